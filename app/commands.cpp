@@ -1,0 +1,257 @@
+#include "app/commands.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <optional>
+#include <sstream>
+
+#include "blocks/standard_blocks.hpp"
+#include "framework/diagram_loader.hpp"
+#include "framework/results_writer.hpp"
+#include "framework/simulator.hpp"
+
+namespace blocksim {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+// Command-line overrides of the diagram's "simulation" settings.
+struct Overrides {
+  std::optional<std::string> solver;
+  std::optional<double> rtol, atol, t_start, t_final, dt, max_step, initial_step, output_interval;
+  std::optional<long> max_steps;
+
+  void add_to(CLI::App& app) {
+    app.add_option("--solver", solver, "bdf | adams | rk4 | euler (overrides the diagram)");
+    app.add_option("--rtol", rtol, "relative tolerance (bdf, adams)");
+    app.add_option("--atol", atol, "absolute tolerance (bdf, adams)");
+    app.add_option("--t-start", t_start, "start time [s]");
+    app.add_option("--t-final", t_final, "final time [s]");
+    app.add_option("--dt", dt, "step size of rk4 and euler [s]");
+    app.add_option("--max-step", max_step, "largest step bdf/adams may take [s] (0: no limit)");
+    app.add_option("--initial-step", initial_step, "first step of bdf/adams [s] (0: automatic)");
+    app.add_option("--max-steps", max_steps, "internal steps allowed between two output times");
+    app.add_option("--output-interval", output_interval, "time between logged rows [s]");
+  }
+
+  // Applies the overrides; problems are reported as "--option".
+  void apply(SimulationSettings& s, Diagnostics& diags) const {
+    if (solver) s.solver.method = *solver;
+    if (rtol) s.solver.rtol = *rtol;
+    if (atol) s.solver.atol = *atol;
+    if (t_start) s.t_start = *t_start;
+    if (t_final) s.t_final = *t_final;
+    if (dt) s.solver.dt = *dt;
+    if (max_step) s.solver.max_step = *max_step;
+    if (initial_step) s.solver.initial_step = *initial_step;
+    if (output_interval) s.output_interval = *output_interval;
+    if (max_steps) s.solver.max_steps = *max_steps;
+    Diagnostics d;
+    check_simulation_settings(s, "", d);
+    for (const auto& item : d.items()) {
+      // "/rtol" -> "--rtol" when it came from the command line, else keep the diagram path.
+      std::string key = item.path.substr(1);
+      std::replace(key.begin(), key.end(), '_', '-');
+      const bool from_cli = (key == "solver" && solver) || (key == "rtol" && rtol) ||
+                            (key == "atol" && atol) || (key == "t-final" && (t_final || t_start)) ||
+                            (key == "dt" && dt) || (key == "max-step" && max_step) ||
+                            (key == "initial-step" && initial_step) ||
+                            (key == "output-interval" && output_interval) ||
+                            (key == "max-steps" && max_steps);
+      diags.error(from_cli ? "--" + key : "/simulation" + item.path, item.message);
+    }
+  }
+};
+
+void print_block_types(const BlockRegistry& reg, const std::string& only, bool as_json,
+                       std::ostream& out) {
+  json all = json::array();
+  for (const BlockType* t : reg.types()) {
+    if (!only.empty() && t->name != only) continue;
+    json j = {{"type", t->name}, {"description", t->description}, {"origin", t->origin}};
+    json params = json::array();
+    for (const auto& p : t->params) {
+      json pj = {{"name", p.name}, {"type", p.describe_type()}, {"description", p.description}};
+      pj["default"] = p.default_value ? *p.default_value : json(nullptr);
+      pj["required"] = !p.default_value.has_value();
+      params.push_back(pj);
+    }
+    j["params"] = params;
+    // Ports with their sizes for the default parameters.
+    json inputs = json::array(), outputs = json::array();
+    int states = 0;
+    try {
+      auto blk = t->make(Params::defaults(t->params));
+      for (int i = 0; i < blk->num_inputs(); ++i) {
+        const auto& p = blk->input_port(i);
+        inputs.push_back({{"name", p.name}, {"size", p.size}, {"size_rule", p.doc},
+                          {"optional", p.optional}});
+      }
+      for (int i = 0; i < blk->num_outputs(); ++i) {
+        const auto& p = blk->output_port(i);
+        json ft = json::array();
+        for (int k : p.feedthrough) ft.push_back(blk->input_port(k).name);
+        outputs.push_back({{"name", p.name}, {"size", p.size}, {"size_rule", p.doc},
+                           {"feedthrough", ft}});
+      }
+      states = blk->num_states();
+    } catch (const std::exception& e) {
+      j["note"] = std::string("ports depend on required parameters: ") + e.what();
+    }
+    j["inputs"] = inputs;
+    j["outputs"] = outputs;
+    j["states_with_defaults"] = states;
+    all.push_back(j);
+  }
+  if (as_json) {
+    out << all.dump(2) << "\n";
+    return;
+  }
+  for (const auto& j : all) {
+    out << j["type"].get<std::string>() << " -- " << j["description"].get<std::string>() << "\n";
+    auto ports = [&](const char* title, const json& list) {
+      if (list.empty()) return;
+      out << "  " << title << ":\n";
+      for (const auto& p : list) {
+        out << "    " << std::left << std::setw(12) << p["name"].get<std::string>() << " size "
+            << p["size"].get<int>();
+        if (!p["size_rule"].get<std::string>().empty())
+          out << " (" << p["size_rule"].get<std::string>() << ")";
+        if (p.contains("optional") && p["optional"].get<bool>()) out << ", optional (zeros if unconnected)";
+        if (p.contains("feedthrough")) {
+          std::string ft;
+          for (const auto& f : p["feedthrough"]) ft += (ft.empty() ? "" : ", ") + f.get<std::string>();
+          out << (ft.empty() ? ", no feedthrough" : ", feedthrough from " + ft);
+        }
+        out << "\n";
+      }
+    };
+    ports("inputs", j["inputs"]);
+    ports("outputs", j["outputs"]);
+    out << "  states: " << j["states_with_defaults"].get<int>() << " (with default parameters)\n";
+    if (!j["params"].empty()) out << "  params:\n";
+    for (const auto& p : j["params"]) {
+      out << "    " << std::left << std::setw(12) << p["name"].get<std::string>() << " "
+          << p["type"].get<std::string>() << ", "
+          << (p["required"].get<bool>() ? std::string("required")
+                                        : "default " + p["default"].dump())
+          << ": " << p["description"].get<std::string>() << "\n";
+    }
+    out << "\n";
+  }
+}
+
+std::string summary_line(const SimulationResult& r) {
+  std::ostringstream os;
+  os << (r.complete ? "complete" : "INCOMPLETE") << ", t = " << r.t_reached
+     << ", steps = " << r.stats.steps << ", rhs evals = " << r.rhs_evals
+     << ", jac evals = " << r.stats.jac_evals << ", wall = " << std::setprecision(3)
+     << r.wall_time << " s";
+  return os.str();
+}
+
+}  // namespace
+
+int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
+  CLI::App app{"blocksim: block-diagram simulation with SUNDIALS CVODE\n"
+               "Diagrams are JSON files (see README.md, \"Diagram format\").",
+               "blocksim"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("blocksim ") + BLOCKSIM_VERSION);
+
+  // run
+  auto* run = app.add_subcommand("run", "simulate a diagram, write signals.csv and stats.json");
+  std::string run_file, out_dir;
+  bool quiet = false;
+  Overrides ov;
+  run->add_option("diagram", run_file, "diagram JSON file")->required();
+  run->add_option("--out,-o", out_dir, "results folder (default results/<diagram name>)");
+  run->add_flag("--quiet,-q", quiet, "print nothing on success");
+  ov.add_to(*run);
+
+  // check
+  auto* check = app.add_subcommand("check", "validate diagrams, listing every problem found");
+  std::vector<std::string> check_files;
+  check->add_option("diagrams", check_files, "diagram JSON files")->required();
+
+  // blocks
+  auto* blocks = app.add_subcommand("blocks", "list block types with their ports and parameters");
+  bool blocks_json = false;
+  std::string blocks_type;
+  blocks->add_flag("--json", blocks_json, "machine-readable output");
+  blocks->add_option("type", blocks_type, "show only this block type");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    std::ostringstream o, eo;
+    const int code = app.exit(e, o, eo);
+    out << o.str();
+    err << eo.str();
+    return code == 0 ? kExitOk : kExitBadInput;
+  }
+
+  BlockRegistry registry;
+  register_standard_blocks(registry);
+
+  try {
+    if (*blocks) {
+      if (!blocks_type.empty() && !registry.find(blocks_type)) {
+        err << "blocksim blocks: unknown block type \"" << blocks_type << "\"\n";
+        return kExitBadInput;
+      }
+      print_block_types(registry, blocks_type, blocks_json, out);
+      return kExitOk;
+    }
+
+    if (*check) {
+      int rc = kExitOk;
+      for (const auto& f : check_files) {
+        try {
+          LoadedDiagram d = load_diagram(f, registry);
+          out << f << ": ok (" << d.diagram->num_blocks() << " blocks, " << d.diagram->size()
+              << " states, " << d.diagram->logged_width() << " logged signals)\n";
+        } catch (const InputError& e) {
+          err << e.what();
+          err << f << ": " << e.diagnostics().size() << " problem(s)\n";
+          rc = kExitBadInput;
+        }
+      }
+      return rc;
+    }
+
+    if (*run) {
+      LoadedDiagram d = load_diagram(run_file, registry);
+      SimulationSettings settings = d.spec.simulation;
+      Diagnostics diags;
+      ov.apply(settings, diags);
+      if (!diags.empty()) throw InputError(run_file, diags);
+      if (out_dir.empty()) out_dir = (fs::path("results") / fs::path(run_file).stem()).string();
+
+      SimulationResult r = simulate(*d.diagram, settings);
+      write_results(out_dir, r, d.spec.name, settings);
+      if (!r.complete) {
+        err << "blocksim run: " << run_file << ": simulation failed: " << r.failure << "\n";
+        err << "blocksim run: kept " << r.rows() << " rows up to t = " << r.t_reached << " in "
+            << out_dir << "/signals.csv (stats.json says \"complete\": false)\n";
+        return kExitSimulationFailed;
+      }
+      if (!quiet) out << d.spec.name << ": " << summary_line(r) << "; wrote " << out_dir << "\n";
+      return kExitOk;
+    }
+  } catch (const InputError& e) {
+    err << e.what();
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    err << "blocksim: error: " << e.what() << "\n";
+    return kExitSimulationFailed;
+  }
+  return kExitOk;
+}
+
+}  // namespace blocksim

@@ -1,0 +1,15 @@
+// The `blocksim` command-line program, callable in-process (tests use this).
+#pragma once
+
+#include <iosfwd>
+
+namespace blocksim {
+
+// Exit codes.
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitSimulationFailed = 1;
+inline constexpr int kExitBadInput = 2;
+
+int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ostream& err);
+
+}  // namespace blocksim

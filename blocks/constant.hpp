@@ -1,0 +1,18 @@
+// constant: y = value.
+//   outputs: y (size len(value)), no inputs, no states.
+#pragma once
+#include "framework/registry.hpp"
+
+namespace blocksim::blocks {
+
+class Constant final : public Block {
+ public:
+  explicit Constant(const Params& p);
+  void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
+  static BlockType type();
+
+ private:
+  Eigen::VectorXd value_;
+};
+
+}  // namespace blocksim::blocks

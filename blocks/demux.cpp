@@ -1,0 +1,27 @@
+#include "blocks/demux.hpp"
+
+namespace blocksim::blocks {
+
+Demux::Demux(const Params& p) {
+  const std::vector<int> sizes = p.sizes("sizes");
+  int total = 0;
+  for (int s : sizes) {
+    offsets_.push_back(total);
+    total += s;
+  }
+  u_ = declare_input("u", total, "sum(sizes)");
+  for (std::size_t i = 0; i < sizes.size(); ++i)
+    declare_output("y" + std::to_string(i + 1), sizes[i], {u_}, "sizes[" + std::to_string(i) + "]");
+}
+
+void Demux::calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {
+  y = ctx.input(u_).segment(offsets_[static_cast<std::size_t>(port)], y.size());
+}
+
+BlockType Demux::type() {
+  return make_block_type<Demux>("demux", "splits u into y1, y2, ... of the given sizes",
+                                {ParamSpec::vector("sizes", nlohmann::json::array({1, 1}),
+                                                   "size of each output")});
+}
+
+}  // namespace blocksim::blocks

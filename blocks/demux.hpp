@@ -1,0 +1,19 @@
+// demux: splits u into y1, y2, ... of the sizes listed in `sizes`.
+//   inputs: u (size sum(sizes)); outputs: y1 ... yN, each with direct feedthrough.
+#pragma once
+#include "framework/registry.hpp"
+
+namespace blocksim::blocks {
+
+class Demux final : public Block {
+ public:
+  explicit Demux(const Params& p);
+  void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
+  static BlockType type();
+
+ private:
+  std::vector<int> offsets_;
+  int u_ = 0;
+};
+
+}  // namespace blocksim::blocks

@@ -1,0 +1,22 @@
+// gain: y = K u, K a scalar or a matrix.
+//   inputs: u (size n = `size` for a scalar K, cols(K) for a matrix)
+//   outputs: y (size n, or rows(K)), direct feedthrough from u. No states.
+#pragma once
+#include "framework/registry.hpp"
+
+namespace blocksim::blocks {
+
+class Gain final : public Block {
+ public:
+  explicit Gain(const Params& p);
+  void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
+  static BlockType type();
+
+ private:
+  bool scalar_;
+  double k_ = 1.0;
+  Eigen::MatrixXd K_;
+  int u_;
+};
+
+}  // namespace blocksim::blocks

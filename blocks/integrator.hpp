@@ -1,0 +1,20 @@
+// integrator: x' = u, y = x.
+//   inputs: u (size n); outputs: y (size n), no direct feedthrough.
+//   states: x (n), initial value x0 (a number broadcasts to every element).
+#pragma once
+#include "framework/registry.hpp"
+
+namespace blocksim::blocks {
+
+class Integrator final : public Block {
+ public:
+  explicit Integrator(const Params& p);
+  void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
+  void calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const override;
+  static BlockType type();
+
+ private:
+  int u_;
+};
+
+}  // namespace blocksim::blocks

@@ -1,0 +1,28 @@
+#include "blocks/mux.hpp"
+
+namespace blocksim::blocks {
+
+Mux::Mux(const Params& p) : sizes_(p.sizes("sizes")) {
+  int total = 0;
+  for (std::size_t i = 0; i < sizes_.size(); ++i) {
+    declare_input("u" + std::to_string(i + 1), sizes_[i], "sizes[" + std::to_string(i) + "]");
+    total += sizes_[i];
+  }
+  declare_output("y", total, all_inputs(), "sum(sizes)");
+}
+
+void Mux::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {
+  int at = 0;
+  for (std::size_t i = 0; i < sizes_.size(); ++i) {
+    y.segment(at, sizes_[i]) = ctx.input(static_cast<int>(i));
+    at += sizes_[i];
+  }
+}
+
+BlockType Mux::type() {
+  return make_block_type<Mux>("mux", "concatenates its inputs: y = [u1; u2; ...]",
+                              {ParamSpec::vector("sizes", nlohmann::json::array({1, 1}),
+                                                 "size of each input")});
+}
+
+}  // namespace blocksim::blocks

@@ -1,0 +1,18 @@
+// mux: y = [u1; u2; ...], inputs of the sizes listed in `sizes`.
+//   inputs: u1 ... uN; outputs: y (size sum(sizes)), direct feedthrough. No states.
+#pragma once
+#include "framework/registry.hpp"
+
+namespace blocksim::blocks {
+
+class Mux final : public Block {
+ public:
+  explicit Mux(const Params& p);
+  void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
+  static BlockType type();
+
+ private:
+  std::vector<int> sizes_;
+};
+
+}  // namespace blocksim::blocks

@@ -1,0 +1,18 @@
+// sine: y = amplitude * sin(omega t + phase) + bias (element-wise).
+//   outputs: y (size len(amplitude)), no inputs, no states.
+#pragma once
+#include "framework/registry.hpp"
+
+namespace blocksim::blocks {
+
+class Sine final : public Block {
+ public:
+  explicit Sine(const Params& p);
+  void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
+  static BlockType type();
+
+ private:
+  Eigen::VectorXd amplitude_, omega_, phase_, bias_;
+};
+
+}  // namespace blocksim::blocks

@@ -1,0 +1,21 @@
+// step: y = before for t < time, after for t >= time (element-wise).
+//   outputs: y (size len(after)), no inputs, no states.
+//   The switching time is a breakpoint: the integrator stops there exactly.
+#pragma once
+#include "framework/registry.hpp"
+
+namespace blocksim::blocks {
+
+class Step final : public Block {
+ public:
+  explicit Step(const Params& p);
+  void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
+  void time_breakpoints(double t0, double t1, std::vector<double>& out) const override;
+  static BlockType type();
+
+ private:
+  double time_;
+  Eigen::VectorXd before_, after_;
+};
+
+}  // namespace blocksim::blocks

@@ -1,0 +1,31 @@
+#include "blocks/sum.hpp"
+
+namespace blocksim::blocks {
+
+Sum::Sum(const Params& p) {
+  const std::string s = p.string("signs");
+  if (s.empty() || s.size() > 64) Params::fail("signs", "signs must have 1 to 64 characters");
+  for (char c : s) {
+    if (c != '+' && c != '-')
+      Params::fail("signs", "signs may only contain '+' and '-', got \"" + s + "\"");
+    signs_.push_back(c == '+' ? 1.0 : -1.0);
+  }
+  const int n = static_cast<int>(p.integer("size"));
+  for (std::size_t i = 0; i < signs_.size(); ++i)
+    declare_input("u" + std::to_string(i + 1), n, "size");
+  declare_output("y", n, all_inputs(), "size");
+}
+
+void Sum::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {
+  y.setZero();
+  for (std::size_t i = 0; i < signs_.size(); ++i) y += signs_[i] * ctx.input(static_cast<int>(i));
+}
+
+BlockType Sum::type() {
+  return make_block_type<Sum>(
+      "sum", "y = +/- u1 +/- u2 ... (signs as a string, e.g. \"+-\")",
+      {ParamSpec::string("signs", "++", {}, "one '+' or '-' per input"),
+       ParamSpec::integer("size", 1, "size of every input and of y").at_least(1).at_most(1e6)});
+}
+
+}  // namespace blocksim::blocks

@@ -1,0 +1,50 @@
+#include "framework/block.hpp"
+
+#include <stdexcept>
+
+namespace blocksim {
+
+int Block::find_input(const std::string& name) const {
+  for (std::size_t i = 0; i < inputs_.size(); ++i)
+    if (inputs_[i].name == name) return static_cast<int>(i);
+  return -1;
+}
+
+int Block::find_output(const std::string& name) const {
+  for (std::size_t i = 0; i < outputs_.size(); ++i)
+    if (outputs_[i].name == name) return static_cast<int>(i);
+  return -1;
+}
+
+void Block::calc_derivatives(const Context&, Eigen::Ref<Eigen::VectorXd> xdot) const {
+  if (xdot.size() != 0)
+    throw std::logic_error("block declares states but does not compute their derivatives");
+}
+
+void Block::time_breakpoints(double, double, std::vector<double>&) const {}
+
+int Block::declare_input(std::string name, int size, std::string doc, bool optional) {
+  if (size <= 0) throw std::logic_error("input port " + name + " must have a positive size");
+  if (find_input(name) >= 0) throw std::logic_error("input port " + name + " declared twice");
+  inputs_.push_back({std::move(name), size, optional, std::move(doc)});
+  return num_inputs() - 1;
+}
+
+int Block::declare_output(std::string name, int size, std::vector<int> feedthrough,
+                          std::string doc) {
+  if (size <= 0) throw std::logic_error("output port " + name + " must have a positive size");
+  if (find_output(name) >= 0) throw std::logic_error("output port " + name + " declared twice");
+  for (int i : feedthrough)
+    if (i < 0 || i >= num_inputs())
+      throw std::logic_error("output port " + name + " reads an undeclared input");
+  outputs_.push_back({std::move(name), size, std::move(feedthrough), std::move(doc)});
+  return num_outputs() - 1;
+}
+
+std::vector<int> Block::all_inputs() const {
+  std::vector<int> v;
+  for (int i = 0; i < num_inputs(); ++i) v.push_back(i);
+  return v;
+}
+
+}  // namespace blocksim

@@ -1,0 +1,120 @@
+// Block: the unit a diagram is made of.
+//
+// A block type derives from Block and declares everything in its constructor: input and
+// output ports with their sizes, which inputs each output reads directly (direct
+// feedthrough), and its continuous states with their initial values. Its maths are const:
+//
+//   calc_output(port, ctx, y)     y      = h_port(t, x, u)  for one output port
+//   calc_derivatives(ctx, xdot)   xdot   = f(t, x, u)
+//
+// `ctx` gives the time, this block's own slice of the state vector and its inputs as
+// Eigen maps. A block never sees the solver, other blocks or the global state: the engine
+// hands it views of its own slices, and calls it at whatever trial points the solver needs,
+// so a block keeps no simulation state in its members (scratch workspaces sized in the
+// constructor are fine; they carry nothing from one call to the next).
+//
+// Discontinuities: a block lists the instants where its outputs jump in time_breakpoints();
+// the engine stops the integrator exactly there and restarts it. Within one integration
+// segment the engine never shows a block a time at or past the segment's end, so a block
+// written as "t < t_switch ? a : b" is smooth over every segment. (Zero-crossing functions
+// and modes are reserved for the discontinuities work; see num_zero_crossings().)
+#pragma once
+
+#include <Eigen/Core>
+
+#include <string>
+#include <vector>
+
+namespace blocksim {
+
+struct InputPortDecl {
+  std::string name;
+  int size = 0;
+  bool optional = false;  // an unconnected optional input reads zeros
+  std::string doc;
+};
+
+struct OutputPortDecl {
+  std::string name;
+  int size = 0;
+  std::vector<int> feedthrough;  // input ports this output reads directly
+  std::string doc;
+};
+
+// A view of one input: where the engine keeps the driving signal.
+struct InputSlot {
+  const double* data = nullptr;
+  int size = 0;
+};
+
+// What a block sees during one evaluation. Built by the engine; cheap to copy.
+class Context {
+ public:
+  double time() const { return t_; }
+  int num_states() const { return nx_; }
+  Eigen::Map<const Eigen::VectorXd> state() const { return {x_, nx_}; }
+  Eigen::Map<const Eigen::VectorXd> input(int port) const {
+    return {inputs_[port].data, inputs_[port].size};
+  }
+
+  // For tests and tools that evaluate a block on its own.
+  Context(double t, const double* x, int nx, const InputSlot* inputs)
+      : t_(t), x_(x), nx_(nx), inputs_(inputs) {}
+  Context() = default;
+  void set_time(double t) { t_ = t; }
+  void set_state(const double* x) { x_ = x; }
+
+ private:
+  double t_ = 0.0;
+  const double* x_ = nullptr;
+  int nx_ = 0;
+  const InputSlot* inputs_ = nullptr;
+};
+
+class Block {
+ public:
+  virtual ~Block() = default;
+  Block(const Block&) = delete;
+  Block& operator=(const Block&) = delete;
+
+  // --- structure, fixed after construction ---------------------------------
+  int num_inputs() const { return static_cast<int>(inputs_.size()); }
+  int num_outputs() const { return static_cast<int>(outputs_.size()); }
+  const InputPortDecl& input_port(int i) const { return inputs_.at(static_cast<std::size_t>(i)); }
+  const OutputPortDecl& output_port(int i) const {
+    return outputs_.at(static_cast<std::size_t>(i));
+  }
+  int find_input(const std::string& name) const;   // -1 when absent
+  int find_output(const std::string& name) const;  // -1 when absent
+  int num_states() const { return static_cast<int>(x0_.size()); }
+  const Eigen::VectorXd& initial_state() const { return x0_; }
+
+  // --- maths ---------------------------------------------------------------
+  virtual void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const = 0;
+  virtual void calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const;
+
+  // Instants in (t0, t1) where this block's outputs or derivatives jump in time.
+  virtual void time_breakpoints(double t0, double t1, std::vector<double>& out) const;
+
+  // Reserved for the discontinuities work (zero crossings with modes, state resets) and
+  // for analytic Jacobians; the engine does not call these yet.
+  virtual int num_zero_crossings() const { return 0; }
+  virtual bool has_analytic_jacobian() const { return false; }
+
+ protected:
+  Block() = default;
+  // Returns the port index; keep it, never look a port up by name in the maths.
+  int declare_input(std::string name, int size, std::string doc = {}, bool optional = false);
+  int declare_output(std::string name, int size, std::vector<int> feedthrough,
+                     std::string doc = {});
+  void declare_state(Eigen::VectorXd x0) { x0_ = std::move(x0); }
+  // All inputs declared so far: for outputs that read every input.
+  std::vector<int> all_inputs() const;
+
+ private:
+  std::vector<InputPortDecl> inputs_;
+  std::vector<OutputPortDecl> outputs_;
+  Eigen::VectorXd x0_;
+};
+
+}  // namespace blocksim

@@ -1,0 +1,202 @@
+// CVODE (SUNDIALS 6.x) behind the Integrator interface. The only file that includes a
+// SUNDIALS header. Set-up follows CVODE's documented order; every call is checked.
+#include <cvode/cvode.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+#include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
+
+#include <cmath>
+#include <string>
+
+#include "framework/diagnostics.hpp"
+#include "framework/integrator.hpp"
+#include "framework/params.hpp"
+
+namespace blocksim {
+namespace {
+
+void check_flag(int flag, const char* call) {
+  if (flag < 0)
+    throw SimulationError(std::string("CVODE: ") + call + " failed with " +
+                          CVodeGetReturnFlagName(flag));
+}
+template <class T>
+T* check_ptr(T* p, const char* call) {
+  if (!p) throw SimulationError(std::string("CVODE: ") + call + " returned no memory");
+  return p;
+}
+
+class CvodeIntegrator final : public Integrator {
+ public:
+  CvodeIntegrator(const SolverSettings& s, OdeSystem& sys) : s_(s), sys_(sys) {
+    n_ = sys.size();
+    check_flag(SUNContext_Create(nullptr, &ctx_), "SUNContext_Create");
+    // A diagram without states still gets a one-element vector (CVODE needs N >= 1);
+    // its derivative is zero.
+    y_ = check_ptr(N_VNew_Serial(std::max<sunindextype>(n_, 1), ctx_), "N_VNew_Serial");
+    N_VConst(0.0, y_);
+    mem_ = check_ptr(CVodeCreate(s.method == "adams" ? CV_ADAMS : CV_BDF, ctx_), "CVodeCreate");
+  }
+
+  ~CvodeIntegrator() override {
+    if (mem_) CVodeFree(&mem_);
+    if (nls_) SUNNonlinSolFree(nls_);
+    if (ls_) SUNLinSolFree(ls_);
+    if (A_) SUNMatDestroy(A_);
+    if (y_) N_VDestroy(y_);
+    if (ctx_) SUNContext_Free(&ctx_);
+  }
+
+  void start(double t0, const Eigen::Ref<const Eigen::VectorXd>& x0, double t_stop) override {
+    Eigen::Map<Eigen::VectorXd>(N_VGetArrayPointer(y_), n_) = x0;
+    if (!initialised_) {
+      check_flag(CVodeInit(mem_, &CvodeIntegrator::rhs_callback, t0, y_), "CVodeInit");
+      check_flag(CVodeSetUserData(mem_, this), "CVodeSetUserData");
+      check_flag(CVodeSetErrHandlerFn(mem_, &CvodeIntegrator::error_callback, this),
+                 "CVodeSetErrHandlerFn");
+      check_flag(CVodeSStolerances(mem_, s_.rtol, s_.atol), "CVodeSStolerances");
+      if (s_.method == "adams") {
+        nls_ = check_ptr(SUNNonlinSol_FixedPoint(y_, 0, ctx_), "SUNNonlinSol_FixedPoint");
+        check_flag(CVodeSetNonlinearSolver(mem_, nls_), "CVodeSetNonlinearSolver");
+      } else {
+        const sunindextype n = std::max<sunindextype>(n_, 1);
+        A_ = check_ptr(SUNDenseMatrix(n, n, ctx_), "SUNDenseMatrix");
+        ls_ = check_ptr(SUNLinSol_Dense(y_, A_, ctx_), "SUNLinSol_Dense");
+        check_flag(CVodeSetLinearSolver(mem_, ls_, A_), "CVodeSetLinearSolver");
+      }
+      check_flag(CVodeSetMaxNumSteps(mem_, s_.max_steps), "CVodeSetMaxNumSteps");
+      if (s_.max_step > 0) check_flag(CVodeSetMaxStep(mem_, s_.max_step), "CVodeSetMaxStep");
+      check_flag(CVodeSetMaxHnilWarns(mem_, -1), "CVodeSetMaxHnilWarns");
+      initialised_ = true;
+    } else {
+      accumulate();
+      ++restarts_;
+      check_flag(CVodeReInit(mem_, t0, y_), "CVodeReInit");
+    }
+    if (s_.initial_step > 0) check_flag(CVodeSetInitStep(mem_, s_.initial_step), "CVodeSetInitStep");
+    check_flag(CVodeSetStopTime(mem_, t_stop), "CVodeSetStopTime");
+    t_ = t0;
+  }
+
+  void advance(double tout, Eigen::Ref<Eigen::VectorXd> x) override {
+    if (tout > t_) {
+      error_text_.clear();
+      double t_reached = t_;
+      const int flag = CVode(mem_, tout, y_, &t_reached, CV_NORMAL);
+      if (flag < 0) {
+        double tcur = t_, hlast = 0.0;
+        CVodeGetCurrentTime(mem_, &tcur);
+        CVodeGetLastStep(mem_, &hlast);
+        t_ = tcur;
+        throw SimulationError(failure_message(flag, tcur, hlast));
+      }
+      t_ = tout;
+    }
+    x = Eigen::Map<const Eigen::VectorXd>(N_VGetArrayPointer(y_), n_);
+  }
+
+  double current_time() const override { return t_; }
+
+  SolverStats stats() const override {
+    SolverStats s = acc_;
+    add_current(s);
+    s.restarts = restarts_;
+    return s;
+  }
+
+ private:
+  static int rhs_callback(sunrealtype t, N_Vector y, N_Vector ydot, void* user) {
+    auto* self = static_cast<CvodeIntegrator*>(user);
+    double* yd = N_VGetArrayPointer(ydot);
+    if (self->n_ == 0) {
+      yd[0] = 0.0;
+      return 0;
+    }
+    try {  // never let an exception cross CVODE's C frames
+      const int r = self->sys_.rhs(t, N_VGetArrayPointer(y), yd);
+      if (r != 0) self->fault_ = self->sys_.last_fault();
+      return r;
+    } catch (const std::exception& e) {
+      self->fault_ = e.what();
+      return -1;
+    } catch (...) {
+      self->fault_ = "unknown exception in the right-hand side";
+      return -1;
+    }
+  }
+
+  static void error_callback(int, const char*, const char*, char* msg, void* user) {
+    static_cast<CvodeIntegrator*>(user)->error_text_ = msg;
+  }
+
+  std::string failure_message(int flag, double t, double h) const {
+    std::string m = std::string("CVODE ") + (s_.method == "adams" ? "Adams" : "BDF") +
+                    " failed at t = " + fmt_number(t) + " (last step size " + fmt_number(h) +
+                    "): " + CVodeGetReturnFlagName(flag);
+    if (!error_text_.empty()) m += ": " + error_text_;
+    if (!fault_.empty() && (flag == CV_RHSFUNC_FAIL || flag == CV_REPTD_RHSFUNC_ERR ||
+                            flag == CV_UNREC_RHSFUNC_ERR || flag == CV_FIRST_RHSFUNC_ERR ||
+                            flag == CV_CONV_FAILURE || flag == CV_ERR_FAILURE))
+      m += "; cause: " + fault_;
+    switch (flag) {
+      case CV_TOO_MUCH_WORK:
+        m += ". Try: a larger max_steps (--max-steps), looser tolerances, or the bdf solver "
+             "if the diagram is stiff";
+        break;
+      case CV_TOO_MUCH_ACC: m += ". Try: looser tolerances (--rtol, --atol)"; break;
+      case CV_ERR_FAILURE:
+      case CV_CONV_FAILURE:
+        m += ". Try: a max step (--max-step), tighter or looser tolerances, or the bdf solver; "
+             "check the diagram for an unhandled discontinuity or a blow-up";
+        break;
+      default: break;
+    }
+    return m;
+  }
+
+  void add_current(SolverStats& s) const {
+    if (!initialised_) return;
+    long v = 0;
+    double h = 0.0;
+    if (CVodeGetNumSteps(mem_, &v) == CV_SUCCESS) s.steps += v;
+    if (CVodeGetNumRhsEvals(mem_, &v) == CV_SUCCESS) s.rhs_evals += v;
+    if (CVodeGetNumNonlinSolvIters(mem_, &v) == CV_SUCCESS) s.newton_iters += v;
+    if (CVodeGetNumNonlinSolvConvFails(mem_, &v) == CV_SUCCESS) s.nonlin_conv_fails += v;
+    if (CVodeGetNumErrTestFails(mem_, &v) == CV_SUCCESS) s.err_test_fails += v;
+    if (ls_) {
+      if (CVodeGetNumJacEvals(mem_, &v) == CV_SUCCESS) s.jac_evals += v;
+      if (CVodeGetNumLinRhsEvals(mem_, &v) == CV_SUCCESS) s.rhs_evals_jac += v;
+    }
+    if (CVodeGetLastStep(mem_, &h) == CV_SUCCESS && h != 0.0) s.last_step = h;
+  }
+  void accumulate() {
+    SolverStats s = acc_;
+    add_current(s);
+    acc_ = s;
+  }
+
+  SolverSettings s_;
+  OdeSystem& sys_;
+  int n_ = 0;
+  SUNContext ctx_ = nullptr;
+  N_Vector y_ = nullptr;
+  SUNMatrix A_ = nullptr;
+  SUNLinearSolver ls_ = nullptr;
+  SUNNonlinearSolver nls_ = nullptr;
+  void* mem_ = nullptr;
+  bool initialised_ = false;
+  double t_ = 0.0;
+  long restarts_ = 0;
+  SolverStats acc_;
+  std::string error_text_, fault_;
+};
+
+}  // namespace
+
+std::unique_ptr<Integrator> make_cvode_integrator(const SolverSettings& s, OdeSystem& sys) {
+  return std::make_unique<CvodeIntegrator>(s, sys);
+}
+
+}  // namespace blocksim

@@ -1,0 +1,72 @@
+// Loading a diagram: JSON text -> DiagramSpec (schema checked) -> CompiledDiagram (blocks
+// made, wiring resolved and checked, schedule computed). Every problem found is reported,
+// not just the first, each with its JSON path (and line:column for syntax errors).
+//
+// The file format is documented in README.md ("Diagram format").
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "framework/compiled_diagram.hpp"
+#include "framework/diagnostics.hpp"
+#include "framework/registry.hpp"
+#include "framework/settings.hpp"
+
+namespace blocksim {
+
+inline constexpr int kDiagramFormatVersion = 1;
+inline constexpr int kMaxJsonDepth = 200;
+
+struct BlockSpec {
+  std::string name, type;
+  nlohmann::json params = nlohmann::json::object();
+  bool valid = true;  // false when the entry itself is malformed
+};
+
+struct ConnectionSpec {
+  std::string from, to;  // "block.port"
+  std::string path;      // JSON path of the "to" endpoint
+};
+
+struct LogSpec {
+  std::string signal;  // "block.port"
+  std::string path;
+};
+
+struct DiagramSpec {
+  std::string file;  // for messages
+  std::filesystem::path dir;  // folder of the file (relative paths in the diagram)
+  std::string name, description;
+  std::vector<BlockSpec> blocks;
+  std::vector<ConnectionSpec> connections;
+  SimulationSettings simulation;
+  std::vector<LogSpec> log;  // empty: every output port
+  nlohmann::json plots = nlohmann::json::array();
+};
+
+// Reads and schema-checks a diagram file; problems go to `diags`.
+DiagramSpec read_diagram_file(const std::string& path, Diagnostics& diags);
+DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diagnostics& diags);
+
+// Makes the blocks and checks the wiring; nullptr when `diags` gained errors.
+std::unique_ptr<CompiledDiagram> build_diagram(const DiagramSpec& spec,
+                                               const BlockRegistry& registry, Diagnostics& diags);
+
+struct LoadedDiagram {
+  DiagramSpec spec;
+  std::unique_ptr<CompiledDiagram> diagram;
+};
+// Everything above; throws InputError listing every problem.
+LoadedDiagram load_diagram(const std::string& path, const BlockRegistry& registry);
+LoadedDiagram load_diagram_text(const std::string& text, const BlockRegistry& registry,
+                                const std::string& file = "<text>");
+
+// Splits "block.port"; false when malformed.
+bool split_port_ref(const std::string& ref, std::string& block, std::string& port);
+
+}  // namespace blocksim

@@ -1,0 +1,26 @@
+#include "framework/integrator.hpp"
+
+#include <stdexcept>
+
+namespace blocksim {
+
+nlohmann::json SolverStats::to_json() const {
+  return {{"steps", steps},
+          {"rhs_evals", rhs_evals + rhs_evals_jac},
+          {"rhs_evals_method", rhs_evals},
+          {"rhs_evals_jacobian", rhs_evals_jac},
+          {"jac_evals", jac_evals},
+          {"newton_iters", newton_iters},
+          {"nonlinear_conv_fails", nonlin_conv_fails},
+          {"error_test_fails", err_test_fails},
+          {"restarts", restarts},
+          {"last_step", last_step}};
+}
+
+std::unique_ptr<Integrator> make_integrator(const SolverSettings& s, OdeSystem& sys) {
+  if (s.method == "bdf" || s.method == "adams") return make_cvode_integrator(s, sys);
+  if (s.method == "rk4" || s.method == "euler") return make_fixed_step_integrator(s, sys);
+  throw std::invalid_argument("unknown solver \"" + s.method + "\"");
+}
+
+}  // namespace blocksim

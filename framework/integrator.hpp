@@ -1,0 +1,61 @@
+// Integrators: one interface over CVODE (BDF, Adams) and the fixed-step methods
+// (classical RK4, explicit Euler). The simulator drives an integrator segment by segment
+// (between time breakpoints); nothing outside cvode_integrator.cpp sees SUNDIALS.
+#pragma once
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include <memory>
+#include <string>
+
+#include "framework/settings.hpp"
+
+namespace blocksim {
+
+// The ODE x' = f(t, x) an integrator solves.
+class OdeSystem {
+ public:
+  virtual ~OdeSystem() = default;
+  virtual int size() const = 0;
+  // Returns 0 on success, > 0 for a recoverable failure (a non-finite value: the solver
+  // may retry with a smaller step), < 0 for an unrecoverable one.
+  virtual int rhs(double t, const double* x, double* xdot) = 0;
+  // Why the last call failed (block, port, time).
+  virtual const std::string& last_fault() const = 0;
+  // "block \"plant\" state 2": for messages about state element i.
+  virtual std::string describe_state(int i) const { return "state " + std::to_string(i); }
+};
+
+struct SolverStats {
+  long steps = 0;
+  long rhs_evals = 0;      // calls of the right-hand side by the method itself
+  long rhs_evals_jac = 0;  // calls made to build difference-quotient Jacobians
+  long jac_evals = 0;
+  long newton_iters = 0;
+  long nonlin_conv_fails = 0;
+  long err_test_fails = 0;
+  long restarts = 0;  // re-initialisations at breakpoints
+  double last_step = 0.0;
+  nlohmann::json to_json() const;
+};
+
+class Integrator {
+ public:
+  virtual ~Integrator() = default;
+  // Starts (or restarts, after a discontinuity) at (t0, x0). The integrator never steps
+  // past t_stop.
+  virtual void start(double t0, const Eigen::Ref<const Eigen::VectorXd>& x0, double t_stop) = 0;
+  // Advances to tout (<= t_stop) and writes x(tout). Throws SimulationError on failure,
+  // after which current_time() tells how far it got.
+  virtual void advance(double tout, Eigen::Ref<Eigen::VectorXd> x) = 0;
+  virtual double current_time() const = 0;
+  virtual SolverStats stats() const = 0;
+};
+
+std::unique_ptr<Integrator> make_integrator(const SolverSettings& s, OdeSystem& sys);
+
+std::unique_ptr<Integrator> make_cvode_integrator(const SolverSettings& s, OdeSystem& sys);
+std::unique_ptr<Integrator> make_fixed_step_integrator(const SolverSettings& s, OdeSystem& sys);
+
+}  // namespace blocksim

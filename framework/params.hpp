@@ -1,0 +1,119 @@
+// Block parameters: typed declarations (ParamSpec) and validated values (Params).
+//
+// A block type lists its parameters as ParamSpecs: name, type, default (or required),
+// allowed range, description. The loader checks a diagram's "params" object against that
+// list -- unknown keys, missing required keys, wrong types, non-finite numbers and values
+// out of range are all reported with their JSON path -- and fills in defaults. Blocks then
+// read typed values from Params; they never see raw, unchecked JSON.
+#pragma once
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "framework/diagnostics.hpp"
+
+namespace blocksim {
+
+enum class ParamType {
+  Number,   // a finite double
+  Integer,  // a whole number
+  Bool,
+  String,   // optionally restricted to `choices`
+  Vector,   // a number (length 1) or an array of numbers
+  Matrix,   // a number (1x1) or an array of equal-length rows
+  Object,   // a JSON object checked by the block itself (e.g. a robot model)
+};
+const char* to_string(ParamType t);
+
+// Largest vector or matrix a parameter may hold (elements): refuses absurd sizes up front.
+inline constexpr std::size_t kMaxParamElements = 1'000'000;
+
+struct ParamSpec {
+  std::string name;
+  ParamType type = ParamType::Number;
+  std::string description;
+  std::optional<nlohmann::json> default_value;  // nullopt: the parameter is required
+  std::optional<double> min, max;               // bounds on every element (numbers)
+  bool min_exclusive = false, max_exclusive = false;
+  std::vector<std::string> choices;  // allowed strings
+
+  // Fluent constructors for the common cases.
+  static ParamSpec number(std::string name, std::optional<double> def, std::string doc);
+  static ParamSpec integer(std::string name, std::optional<long> def, std::string doc);
+  static ParamSpec boolean(std::string name, bool def, std::string doc);
+  static ParamSpec string(std::string name, std::optional<std::string> def,
+                          std::vector<std::string> choices, std::string doc);
+  static ParamSpec vector(std::string name, std::optional<nlohmann::json> def, std::string doc);
+  static ParamSpec matrix(std::string name, std::optional<nlohmann::json> def, std::string doc);
+  static ParamSpec object(std::string name, nlohmann::json def, std::string doc);
+  ParamSpec& positive() { min = 0.0; min_exclusive = true; return *this; }
+  ParamSpec& nonnegative() { min = 0.0; min_exclusive = false; return *this; }
+  ParamSpec& at_least(double v) { min = v; min_exclusive = false; return *this; }
+  ParamSpec& at_most(double v) { max = v; max_exclusive = false; return *this; }
+
+  // "number > 0", "vector, elements in [0, 1]" ...: for `blocksim blocks`.
+  std::string describe_type() const;
+};
+
+// A block's own consistency check failed (shapes that do not agree, a matrix that must be
+// positive definite ...). The loader turns it into a diagnostic at /blocks/i/params/<param>.
+class ParamError : public std::runtime_error {
+ public:
+  ParamError(std::string param, const std::string& message)
+      : std::runtime_error(message), param_(std::move(param)) {}
+  const std::string& param() const { return param_; }
+
+ private:
+  std::string param_;
+};
+
+// Checked parameter values of one block instance, defaults filled in.
+class Params {
+ public:
+  Params() = default;
+  // Checks `given` against `specs`, reporting problems under `path` ("/blocks/3/params").
+  // Returns nullopt when anything is wrong.
+  static std::optional<Params> validate(const std::vector<ParamSpec>& specs,
+                                        const nlohmann::json& given, const std::string& path,
+                                        Diagnostics& diags);
+  // All defaults (used by `blocksim blocks` and by tests).
+  static Params defaults(const std::vector<ParamSpec>& specs);
+  static Params from_json(const std::vector<ParamSpec>& specs, const nlohmann::json& given);
+
+  double number(const std::string& name) const;
+  long integer(const std::string& name) const;
+  bool boolean(const std::string& name) const;
+  std::string string(const std::string& name) const;
+  Eigen::VectorXd vector(const std::string& name) const;
+  Eigen::MatrixXd matrix(const std::string& name) const;
+  const nlohmann::json& object(const std::string& name) const;
+  // A vector parameter read as a list of port sizes (whole numbers >= 1, at most 256 of
+  // them, at most kMaxParamElements in total).
+  std::vector<int> sizes(const std::string& name) const;
+  bool was_given(const std::string& name) const;  // set in the diagram, not defaulted
+  const nlohmann::json& values() const { return values_; }
+
+  // Throws a ParamError for `name`, for the block's own cross-checks.
+  [[noreturn]] static void fail(const std::string& name, const std::string& message);
+
+ private:
+  const nlohmann::json& at(const std::string& name) const;
+  nlohmann::json values_ = nlohmann::json::object();
+  std::vector<std::string> given_;
+};
+
+// Reads a JSON number array or a number into a vector / a matrix; used by Params and
+// by blocks that read nested objects (robot models). Throws ParamError(name) on bad shapes.
+Eigen::VectorXd json_to_vector(const nlohmann::json& j, const std::string& name);
+Eigen::MatrixXd json_to_matrix(const nlohmann::json& j, const std::string& name);
+// A short rendering of a JSON value for messages (truncated).
+std::string brief(const nlohmann::json& j);
+// JSON number formatting shared by messages.
+std::string fmt_number(double v);
+
+}  // namespace blocksim

@@ -1,0 +1,47 @@
+// BlockRegistry: block types by name. An object someone owns (the CLI, a test), filled
+// explicitly -- by register_standard_blocks() for the built-in library and by plugins --
+// never by static initialisers.
+#pragma once
+
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "framework/block.hpp"
+#include "framework/params.hpp"
+
+namespace blocksim {
+
+struct BlockType {
+  std::string name;
+  std::string description;  // one line
+  std::vector<ParamSpec> params;
+  std::function<std::unique_ptr<Block>(const Params&)> make;
+  std::string origin = "built-in";  // or the plugin's path
+};
+
+class BlockRegistry {
+ public:
+  // Throws std::invalid_argument when the name is taken or the type is incomplete.
+  void add(BlockType type);
+  const BlockType* find(const std::string& name) const;
+  std::vector<const BlockType*> types() const;  // sorted by name
+  // Makes a block with checked parameters (throws InputError when they are bad).
+  std::unique_ptr<Block> create(const std::string& type, const nlohmann::json& params = {}) const;
+
+ private:
+  std::map<std::string, BlockType> types_;
+};
+
+// Convenience for block authors: a BlockType for class B constructed from Params.
+template <class B>
+BlockType make_block_type(std::string name, std::string description,
+                          std::vector<ParamSpec> params) {
+  return BlockType{std::move(name), std::move(description), std::move(params),
+                   [](const Params& p) -> std::unique_ptr<Block> { return std::make_unique<B>(p); },
+                   "built-in"};
+}
+
+}  // namespace blocksim

@@ -1,0 +1,120 @@
+#include "framework/settings.hpp"
+
+#include <cmath>
+
+#include "framework/params.hpp"
+
+namespace blocksim {
+
+using nlohmann::json;
+
+json SolverSettings::to_json() const {
+  json j = {{"method", method}};
+  if (is_fixed_step()) {
+    j["dt"] = dt;
+  } else {
+    j["rtol"] = rtol;
+    j["atol"] = atol;
+    j["max_step"] = max_step;
+    j["initial_step"] = initial_step;
+    j["max_steps"] = max_steps;
+  }
+  return j;
+}
+
+namespace {
+
+void read_number(const json& j, const char* key, double& out, const std::string& path,
+                 Diagnostics& diags) {
+  auto it = j.find(key);
+  if (it == j.end()) return;
+  if (!it->is_number() || !std::isfinite(it->get<double>())) {
+    diags.error(path + "/" + key, std::string(key) + " must be a finite number, got " + brief(*it));
+    return;
+  }
+  out = it->get<double>();
+}
+
+}  // namespace
+
+SimulationSettings read_simulation_settings(const json& j, const std::string& path,
+                                            Diagnostics& diags) {
+  SimulationSettings s;
+  if (j.is_null()) return s;
+  if (!j.is_object()) {
+    diags.error(path, "\"simulation\" must be an object, got " + brief(j));
+    return s;
+  }
+  static const char* known[] = {"t_start",  "t_final",      "output_interval", "solver", "rtol",
+                                "atol",     "max_step",     "initial_step",    "max_steps",
+                                "dt"};
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    bool ok = false;
+    for (const char* k : known) ok = ok || it.key() == k;
+    if (!ok)
+      diags.error(path + "/" + it.key(),
+                  "unknown simulation setting \"" + it.key() +
+                      "\" (known: t_start, t_final, output_interval, solver, rtol, atol, "
+                      "max_step, initial_step, max_steps, dt)");
+  }
+  read_number(j, "t_start", s.t_start, path, diags);
+  read_number(j, "t_final", s.t_final, path, diags);
+  read_number(j, "output_interval", s.output_interval, path, diags);
+  read_number(j, "rtol", s.solver.rtol, path, diags);
+  read_number(j, "atol", s.solver.atol, path, diags);
+  read_number(j, "max_step", s.solver.max_step, path, diags);
+  read_number(j, "initial_step", s.solver.initial_step, path, diags);
+  read_number(j, "dt", s.solver.dt, path, diags);
+  if (auto it = j.find("max_steps"); it != j.end()) {
+    if (!it->is_number_integer())
+      diags.error(path + "/max_steps", "max_steps must be a whole number, got " + brief(*it));
+    else
+      s.solver.max_steps = it->get<long>();
+  }
+  if (auto it = j.find("solver"); it != j.end()) {
+    if (!it->is_string())
+      diags.error(path + "/solver", "solver must be a string, got " + brief(*it));
+    else
+      s.solver.method = it->get<std::string>();
+  }
+  check_simulation_settings(s, path, diags);
+  return s;
+}
+
+void check_simulation_settings(const SimulationSettings& s, const std::string& path,
+                               Diagnostics& diags) {
+  bool known = false;
+  for (const char* m : kSolverMethods) known = known || s.solver.method == m;
+  if (!known)
+    diags.error(path + "/solver", "unknown solver \"" + s.solver.method +
+                                      "\" (known: bdf, adams, rk4, euler)");
+  auto positive = [&](const char* key, double v) {
+    if (!(v > 0))
+      diags.error(path + "/" + key, std::string(key) + " must be > 0, got " + fmt_number(v));
+  };
+  auto nonnegative = [&](const char* key, double v) {
+    if (!(v >= 0))
+      diags.error(path + "/" + key, std::string(key) + " must be >= 0, got " + fmt_number(v));
+  };
+  positive("rtol", s.solver.rtol);
+  positive("atol", s.solver.atol);
+  positive("dt", s.solver.dt);
+  nonnegative("max_step", s.solver.max_step);
+  nonnegative("initial_step", s.solver.initial_step);
+  nonnegative("output_interval", s.output_interval);
+  if (s.solver.max_steps <= 0)
+    diags.error(path + "/max_steps",
+                "max_steps must be > 0, got " + std::to_string(s.solver.max_steps));
+  if (!(s.t_final > s.t_start))
+    diags.error(path + "/t_final", "t_final must be > t_start, got t_start = " +
+                                       fmt_number(s.t_start) + ", t_final = " +
+                                       fmt_number(s.t_final));
+  const double span = s.t_final - s.t_start;
+  if (span > 0 && s.output_interval > 0 && span / s.output_interval > 1e8)
+    diags.error(path + "/output_interval",
+                "output_interval " + fmt_number(s.output_interval) + " gives more than 1e8 rows");
+  if (span > 0 && s.solver.is_fixed_step() && s.solver.dt > 0 && span / s.solver.dt > 1e10)
+    diags.error(path + "/dt", "dt " + fmt_number(s.solver.dt) + " gives more than 1e10 steps");
+}
+
+}  // namespace blocksim

@@ -1,0 +1,48 @@
+// Simulation and solver settings: the diagram's "simulation" object, overridable from the
+// command line. One validation routine serves both, so a bad value gets the same message
+// wherever it came from.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+
+#include "framework/diagnostics.hpp"
+
+namespace blocksim {
+
+struct SolverSettings {
+  std::string method = "bdf";  // bdf | adams | rk4 | euler
+  double rtol = 1e-6;
+  double atol = 1e-8;
+  double max_step = 0.0;      // 0: no limit
+  double initial_step = 0.0;  // 0: the solver chooses
+  long max_steps = 50000;     // internal steps allowed between two output times
+  double dt = 1e-4;           // fixed-step methods
+
+  bool is_fixed_step() const { return method == "rk4" || method == "euler"; }
+  nlohmann::json to_json() const;
+};
+
+struct SimulationSettings {
+  double t_start = 0.0;
+  double t_final = 10.0;
+  double output_interval = 0.0;  // 0: (t_final - t_start) / 1000
+  SolverSettings solver;
+
+  double effective_output_interval() const {
+    return output_interval > 0 ? output_interval : (t_final - t_start) / 1000.0;
+  }
+};
+
+inline constexpr const char* kSolverMethods[] = {"bdf", "adams", "rk4", "euler"};
+
+// Reads the "simulation" object at `path` ("/simulation"), reporting every bad field.
+SimulationSettings read_simulation_settings(const nlohmann::json& j, const std::string& path,
+                                            Diagnostics& diags);
+// Checks ranges and consistency (rtol > 0, t_final > t_start, ...). `path` prefixes the
+// JSON paths ("/simulation"); `what` says where the values came from, for messages.
+void check_simulation_settings(const SimulationSettings& s, const std::string& path,
+                               Diagnostics& diags);
+
+}  // namespace blocksim

@@ -1,0 +1,100 @@
+#include "framework/simulator.hpp"
+
+#include <chrono>
+#include <cmath>
+
+#include "framework/diagnostics.hpp"
+#include "framework/params.hpp"
+
+namespace blocksim {
+
+std::atomic<bool> g_stop_requested{false};
+
+int SimulationResult::column(const std::string& name) const {
+  for (std::size_t i = 0; i < columns.size(); ++i)
+    if (columns[i] == name) return static_cast<int>(i);
+  return -1;
+}
+
+namespace {
+
+class Recorder {
+ public:
+  Recorder(CompiledDiagram& d, SimulationResult& r) : d_(d), r_(r), row_(d.logged_width()) {}
+  // Evaluates every output at (t, x) and appends a row.
+  void record(double t, const Eigen::VectorXd& x) {
+    if (!d_.eval_outputs(t, x.data())) throw SimulationError(d_.last_fault());
+    d_.copy_logged(row_.data());
+    r_.times.push_back(t);
+    r_.values.insert(r_.values.end(), row_.begin(), row_.end());
+  }
+
+ private:
+  CompiledDiagram& d_;
+  SimulationResult& r_;
+  std::vector<double> row_;
+};
+
+}  // namespace
+
+SimulationResult simulate(CompiledDiagram& diagram, const SimulationSettings& settings) {
+  SimulationResult r;
+  r.columns = diagram.logged_columns();
+  const double t0 = settings.t_start, tf = settings.t_final;
+  const double h = settings.effective_output_interval();
+  const std::vector<double> bps = diagram.breakpoints(t0, tf);
+  const auto n_grid = static_cast<long>(std::floor((tf - t0) / h + 1e-9));
+  r.times.reserve(static_cast<std::size_t>(n_grid) + 2 * bps.size() + 2);
+  r.values.reserve(r.times.capacity() * r.columns.size());
+
+  Eigen::VectorXd x(diagram.size());
+  diagram.initial_state(x);
+  diagram.reset_counters();
+  std::unique_ptr<Integrator> integ = make_integrator(settings.solver, diagram);
+  Recorder rec(diagram, r);
+  const auto wall0 = std::chrono::steady_clock::now();
+  double t = t0;
+  // Grid points closer than this to a segment end are merged with it.
+  const double merge = 1e-9 * h;
+  try {
+    long k = 1;  // next grid index
+    double seg_start = t0;
+    for (std::size_t s = 0; s <= bps.size(); ++s) {
+      const double seg_end = s < bps.size() ? bps[s] : tf;
+      diagram.set_segment_end(seg_end);
+      if (s == 0) rec.record(t0, x);
+      integ->start(seg_start, x, seg_end);
+      for (; k <= n_grid; ++k) {
+        const double g = t0 + static_cast<double>(k) * h;
+        if (g >= seg_end - merge) break;
+        integ->advance(g, x);
+        t = g;
+        rec.record(g, x);
+        if (g_stop_requested.load(std::memory_order_relaxed))
+          throw SimulationError("interrupted by a signal at t = " + fmt_number(g));
+      }
+      integ->advance(seg_end, x);
+      t = seg_end;
+      rec.record(seg_end, x);  // the left limit at a breakpoint, or t_final
+      if (k <= n_grid && std::abs(t0 + static_cast<double>(k) * h - seg_end) <= merge) ++k;
+      if (s < bps.size()) {
+        diagram.set_segment_end(s + 1 < bps.size() ? bps[s + 1] : tf);
+        rec.record(seg_end, x);  // the value after the jump
+      }
+      seg_start = seg_end;
+    }
+    r.complete = true;
+  } catch (const SimulationError& e) {
+    r.failure = e.what();
+    t = std::max(t, integ->current_time());
+  } catch (const std::exception& e) {
+    r.failure = std::string("internal error: ") + e.what();
+  }
+  r.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  r.t_reached = r.complete ? tf : t;
+  r.stats = integ->stats();
+  r.rhs_evals = diagram.rhs_evals();
+  return r;
+}
+
+}  // namespace blocksim

@@ -1,0 +1,40 @@
+// Simulator: integrates a compiled diagram from t_start to t_final with one integrator,
+// segment by segment between the blocks' time breakpoints, and records the logged signals
+// on the output grid. At a breakpoint it records two rows with the same time: the left
+// limit (just before the jump) and the value after it.
+//
+// A failed run keeps what it computed: simulate() never throws for a run-time failure; it
+// returns the rows so far with complete = false and the reason.
+#pragma once
+
+#include <atomic>
+#include <string>
+#include <vector>
+
+#include "framework/compiled_diagram.hpp"
+#include "framework/integrator.hpp"
+#include "framework/settings.hpp"
+
+namespace blocksim {
+
+struct SimulationResult {
+  std::vector<std::string> columns;  // logged signal elements (without "t")
+  std::vector<double> times;
+  std::vector<double> values;        // row-major, columns.size() per row
+  bool complete = false;
+  std::string failure;               // why the run stopped early
+  double t_reached = 0.0;
+  SolverStats stats;
+  long rhs_evals = 0;                // right-hand-side calls counted by the engine
+  double wall_time = 0.0;            // integration only, seconds
+  std::size_t rows() const { return times.size(); }
+  double at(std::size_t row, std::size_t col) const { return values[row * columns.size() + col]; }
+  int column(const std::string& name) const;  // -1 when absent
+};
+
+// Set (e.g. by a SIGINT handler) to stop a running simulation at the next output time.
+extern std::atomic<bool> g_stop_requested;
+
+SimulationResult simulate(CompiledDiagram& diagram, const SimulationSettings& settings);
+
+}  // namespace blocksim
