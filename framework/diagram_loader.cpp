@@ -111,6 +111,19 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
     d.message = "not valid JSON: " + msg;
     diags.add(d);
     return spec;
+  } catch (const json::exception& e) {
+    // e.g. "number overflow parsing '1e999'": point at the literal when it can be found.
+    Diagnostic d;
+    std::string msg = e.what();
+    if (auto p = msg.find("] "); p != std::string::npos) msg = msg.substr(p + 2);
+    const auto q1 = msg.find('\''), q2 = msg.rfind('\'');
+    if (q1 != std::string::npos && q2 > q1) {
+      const auto at = text.find(msg.substr(q1 + 1, q2 - q1 - 1));
+      if (at != std::string::npos) line_col(text, at, d.line, d.column);
+    }
+    d.message = "not valid JSON: " + msg;
+    diags.add(d);
+    return spec;
   }
   if (!j.is_object()) {
     diags.error("", std::string("a diagram must be a JSON object, got ") + type_name(j));

@@ -1,0 +1,19 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+file(GLOB BLOCKSIM_TEST_SOURCES CONFIGURE_DEPENDS *_test.cpp)
+list(REMOVE_ITEM BLOCKSIM_TEST_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/rhs_allocation_test.cpp)
+add_executable(blocksim_tests ${BLOCKSIM_TEST_SOURCES})
+target_link_libraries(blocksim_tests PRIVATE blocksim_app GTest::gtest_main)
+target_compile_definitions(blocksim_tests PRIVATE
+  BLOCKSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  BLOCKSIM_EXE="$<TARGET_FILE:blocksim>")
+add_dependencies(blocksim_tests blocksim)
+gtest_discover_tests(blocksim_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+# Counts heap allocations around right-hand-side calls: its own binary, because it
+# replaces the global operator new.
+add_executable(rhs_allocation_test rhs_allocation_test.cpp)
+target_link_libraries(rhs_allocation_test PRIVATE blocksim_blocks GTest::gtest_main)
+target_compile_definitions(rhs_allocation_test PRIVATE BLOCKSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(rhs_allocation_test DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,186 @@
+// Every validation error of the loader, from small bad diagrams: message and JSON path.
+#include "tests/test_support.hpp"
+
+namespace blocksim::testing {
+namespace {
+
+// A valid two-block diagram that the cases below break in one place each.
+std::string diagram(const std::string& blocks, const std::string& connections,
+                    const std::string& extra = "") {
+  return R"({"name": "t", "blocks": [)" + blocks + R"(], "connections": [)" + connections + "]" +
+         extra + "}";
+}
+const std::string kSrc = R"({"name": "src", "type": "constant", "params": {"value": [1, 2]}})";
+const std::string kInt = R"({"name": "int", "type": "integrator", "params": {"size": 2}})";
+const std::string kWire = R"({"from": "src.y", "to": "int.u"})";
+
+TEST(DiagramValidation, ValidDiagramLoads) {
+  LoadedDiagram d = load_text(diagram(kSrc + "," + kInt, kWire));
+  EXPECT_EQ(d.diagram->num_blocks(), 2);
+  EXPECT_EQ(d.diagram->size(), 2);
+}
+
+TEST(DiagramValidation, SyntaxErrorGivesLineAndColumn) {
+  Diagnostics d = problems("{\n  \"name\": \"t\",\n  \"blocks\": [,]\n}");
+  ASSERT_EQ(d.size(), 1u);
+  EXPECT_EQ(d.items()[0].line, 3);
+  EXPECT_EQ(d.items()[0].column, 14);
+  EXPECT_THAT(d.items()[0].message, ::testing::HasSubstr("not valid JSON"));
+}
+
+TEST(DiagramValidation, UnknownBlockType) {
+  Diagnostics d = problems(diagram(R"({"name": "a", "type": "warp_drive"})", ""));
+  EXPECT_TRUE(has_problem(d, "/blocks/0/type", "unknown block type \"warp_drive\"")) << dump(d);
+}
+
+TEST(DiagramValidation, UnknownParameter) {
+  Diagnostics d = problems(diagram(R"({"name": "a", "type": "constant", "params": {"valeu": 1}})", ""));
+  EXPECT_TRUE(has_problem(d, "/blocks/0/params/valeu", "unknown parameter \"valeu\"")) << dump(d);
+}
+
+TEST(DiagramValidation, WrongParameterType) {
+  Diagnostics d = problems(diagram(R"({"name": "a", "type": "step", "params": {"time": "soon"}})", ""));
+  EXPECT_TRUE(has_problem(d, "/blocks/0/params/time", "must be a number")) << dump(d);
+}
+
+TEST(DiagramValidation, ParameterOutOfRange) {
+  Diagnostics d = problems(diagram(R"({"name": "a", "type": "integrator", "params": {"size": 0}})", ""));
+  EXPECT_TRUE(has_problem(d, "/blocks/0/params/size", "must be in [1, 1000000], got 0")) << dump(d);
+}
+
+TEST(DiagramValidation, MatrixOfWrongShapeNamesBothShapes) {
+  Diagnostics d = problems(diagram(
+      R"({"name": "ss", "type": "state_space", "params": {"A": [[0, 1], [0, 0]], "B": [[1]], "C": [[1, 0]]}})",
+      ""));
+  EXPECT_TRUE(has_problem(d, "/blocks/0/params/B", "B must have 2 rows")) << dump(d);
+}
+
+TEST(DiagramValidation, UnknownPortListsTheBlocksPorts) {
+  Diagnostics d = problems(diagram(kSrc + "," + kInt, R"({"from": "src.out", "to": "int.u"})"));
+  EXPECT_TRUE(has_problem(d, "/connections/0/from", "has no output port \"out\" (outputs: y)")) << dump(d);
+}
+
+TEST(DiagramValidation, UnknownBlockInConnection) {
+  Diagnostics d = problems(diagram(kSrc + "," + kInt, R"({"from": "nothere.y", "to": "int.u"})"));
+  EXPECT_TRUE(has_problem(d, "/connections/0/from", "no block named \"nothere\"")) << dump(d);
+}
+
+TEST(DiagramValidation, SizeMismatchGivesBothSizes) {
+  const std::string int3 = R"({"name": "int", "type": "integrator", "params": {"size": 3}})";
+  Diagnostics d = problems(diagram(kSrc + "," + int3, kWire));
+  EXPECT_TRUE(has_problem(d, "/connections/0/to", "src.y has 2 element(s), int.u expects 3")) << dump(d);
+}
+
+TEST(DiagramValidation, UnconnectedInput) {
+  Diagnostics d = problems(diagram(kSrc + "," + kInt, ""));
+  EXPECT_TRUE(has_problem(d, "/blocks/1", "input int.u (2 element(s)) is not connected")) << dump(d);
+}
+
+TEST(DiagramValidation, UnconnectedOutputIsFine) {
+  const std::string extra = R"({"name": "spare", "type": "constant"})";
+  EXPECT_NO_THROW(load_text(diagram(kSrc + "," + kInt + "," + extra, kWire)));
+}
+
+TEST(DiagramValidation, InputDrivenTwice) {
+  const std::string src2 = R"({"name": "src2", "type": "constant", "params": {"value": [3, 4]}})";
+  Diagnostics d = problems(diagram(kSrc + "," + src2 + "," + kInt,
+                                   kWire + R"(, {"from": "src2.y", "to": "int.u"})"));
+  EXPECT_TRUE(has_problem(d, "/connections/1/to", "input int.u is driven twice: by src.y")) << dump(d);
+}
+
+TEST(DiagramValidation, DuplicateInstanceNames) {
+  Diagnostics d = problems(diagram(kSrc + "," + kSrc, ""));
+  EXPECT_TRUE(has_problem(d, "/blocks/1/name", "duplicate block name \"src\" (first used at /blocks/0)"))
+      << dump(d);
+}
+
+TEST(DiagramValidation, AlgebraicLoopNamesTheCycleInOrder) {
+  // a = gain(b), b = gain(c), c = sum(a, src): a -> b? wired so the cycle is g1 -> g2 -> s -> g1.
+  const std::string blocks =
+      R"({"name": "g1", "type": "gain", "params": {"k": 2}},
+         {"name": "g2", "type": "gain", "params": {"k": 3}},
+         {"name": "s", "type": "sum", "params": {"signs": "++"}},
+         {"name": "c", "type": "constant"})";
+  const std::string wires =
+      R"({"from": "g1.y", "to": "g2.u"}, {"from": "g2.y", "to": "s.u1"},
+         {"from": "c.y", "to": "s.u2"}, {"from": "s.y", "to": "g1.u"})";
+  Diagnostics d = problems(diagram(blocks, wires));
+  ASSERT_TRUE(has_problem(d, "/connections", "algebraic loop")) << dump(d);
+  // The cycle is printed in data-flow order, starting anywhere on it.
+  const std::string& m = d.items().back().message;
+  const bool in_order = m.find("g1.y -> g2.y -> s.y -> g1.y") != std::string::npos ||
+                        m.find("g2.y -> s.y -> g1.y -> g2.y") != std::string::npos ||
+                        m.find("s.y -> g1.y -> g2.y -> s.y") != std::string::npos;
+  EXPECT_TRUE(in_order) << m;
+}
+
+TEST(DiagramValidation, ReportsEveryProblemNotJustTheFirst) {
+  const std::string blocks =
+      R"({"name": "a", "type": "nope"},
+         {"name": "b", "type": "step", "params": {"time": "x"}},
+         {"name": "c", "type": "integrator"})";
+  Diagnostics d = problems(diagram(blocks, R"({"from": "zz.y", "to": "c.u"})",
+                                   R"(, "simulation": {"rtol": -1})"));
+  EXPECT_TRUE(has_problem(d, "/blocks/0/type", "unknown block type")) << dump(d);
+  EXPECT_TRUE(has_problem(d, "/blocks/1/params/time", "must be a number")) << dump(d);
+  EXPECT_TRUE(has_problem(d, "/connections/0/from", "no block named \"zz\"")) << dump(d);
+  EXPECT_TRUE(has_problem(d, "/simulation/rtol", "rtol must be > 0")) << dump(d);
+}
+
+TEST(DiagramValidation, BadSimulationSettings) {
+  Diagnostics d = problems(diagram(kSrc + "," + kInt, kWire,
+                                   R"(, "simulation": {"t_start": 1, "t_final": 1, "solver": "magic", "dt": 0, "output_interval": -1})"));
+  EXPECT_TRUE(has_problem(d, "/simulation/t_final", "t_final must be > t_start")) << dump(d);
+  EXPECT_TRUE(has_problem(d, "/simulation/solver", "unknown solver \"magic\"")) << dump(d);
+  EXPECT_TRUE(has_problem(d, "/simulation/dt", "dt must be > 0")) << dump(d);
+  EXPECT_TRUE(has_problem(d, "/simulation/output_interval", "must be >= 0")) << dump(d);
+}
+
+TEST(DiagramValidation, MissingRequiredTopLevelKeys) {
+  Diagnostics d = problems(R"({"description": "no name, no blocks"})");
+  EXPECT_TRUE(has_problem(d, "", "missing required key \"name\"")) << dump(d);
+  EXPECT_TRUE(has_problem(d, "", "missing required key \"blocks\"")) << dump(d);
+}
+
+TEST(DiagramValidation, WrongTopLevelType) {
+  Diagnostics d = problems("[1, 2, 3]");
+  EXPECT_TRUE(has_problem(d, "", "must be a JSON object, got array")) << dump(d);
+}
+
+TEST(DiagramValidation, DeepNestingIsRefusedNotRecursed) {
+  Diagnostics d = problems(std::string(100000, '[') + std::string(100000, ']'));
+  ASSERT_EQ(d.size(), 1u);
+  EXPECT_THAT(d.items()[0].message, ::testing::HasSubstr("nesting deeper than"));
+}
+
+TEST(DiagramValidation, AbsurdSizeIsRefusedNotAllocated) {
+  Diagnostics d = problems(diagram(R"({"name": "i", "type": "integrator", "params": {"size": 1000000000}})", ""));
+  EXPECT_TRUE(has_problem(d, "/blocks/0/params/size", "must be in [1, 1000000]")) << dump(d);
+}
+
+TEST(DiagramValidation, OverflowingNumberIsRefusedWithItsPosition) {
+  Diagnostics d = problems(diagram(R"({"name": "a", "type": "step", "params": {"time": 1e999}})", ""));
+  ASSERT_EQ(d.size(), 1u) << dump(d);
+  EXPECT_THAT(d.items()[0].message, ::testing::HasSubstr("number overflow"));
+  EXPECT_EQ(d.items()[0].line, 1);
+  EXPECT_GT(d.items()[0].column, 40);
+}
+
+TEST(DiagramValidation, NumbersGivenAsStringsAreRefused) {
+  Diagnostics d = problems(diagram(R"({"name": "a", "type": "step", "params": {"time": "NaN", "after": ["Infinity"]}})", ""));
+  EXPECT_TRUE(has_problem(d, "/blocks/0/params/time", "must be a number, got \"NaN\"")) << dump(d);
+  EXPECT_TRUE(has_problem(d, "/blocks/0/params/after/0", "must be a number")) << dump(d);
+}
+
+TEST(DiagramValidation, MissingFileAndDirectory) {
+  EXPECT_THROW(load_diagram("/nonexistent/diagram.json", registry()), InputError);
+  try {
+    load_diagram(BLOCKSIM_SOURCE_DIR, registry());
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("is a directory"));
+  }
+}
+
+}  // namespace
+}  // namespace blocksim::testing
