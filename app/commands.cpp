@@ -23,7 +23,7 @@ namespace {
 // Command-line overrides of the diagram's "simulation" settings.
 struct Overrides {
   std::optional<std::string> solver;
-  std::optional<double> rtol, atol, t_start, t_final, dt, max_step, initial_step, output_interval;
+  std::optional<double> rtol, atol, t_start, t_final, dt, max_step, initial_step, output_interval, state_limit;
   std::optional<long> max_steps;
 
   void add_to(CLI::App& app) {
@@ -37,6 +37,7 @@ struct Overrides {
     app.add_option("--initial-step", initial_step, "first step of bdf/adams [s] (0: automatic)");
     app.add_option("--max-steps", max_steps, "internal steps allowed between two output times");
     app.add_option("--output-interval", output_interval, "time between logged rows [s]");
+    app.add_option("--state-limit", state_limit, "stop as diverging when |state| exceeds this");
   }
 
   // Applies the overrides; problems are reported as "--option".
@@ -51,6 +52,7 @@ struct Overrides {
     if (initial_step) s.solver.initial_step = *initial_step;
     if (output_interval) s.output_interval = *output_interval;
     if (max_steps) s.solver.max_steps = *max_steps;
+    if (state_limit) s.state_limit = *state_limit;
     Diagnostics d;
     check_simulation_settings(s, "", d);
     for (const auto& item : d.items()) {
@@ -62,7 +64,8 @@ struct Overrides {
                             (key == "dt" && dt) || (key == "max-step" && max_step) ||
                             (key == "initial-step" && initial_step) ||
                             (key == "output-interval" && output_interval) ||
-                            (key == "max-steps" && max_steps);
+                            (key == "max-steps" && max_steps) ||
+                            (key == "state-limit" && state_limit);
       diags.error(from_cli ? "--" + key : "/simulation" + item.path, item.message);
     }
   }

@@ -1,6 +1,15 @@
 #include "blocks/standard_blocks.hpp"
 
 #include "blocks/constant.hpp"
+#include "blocks/feedback_linearization_law.hpp"
+#include "blocks/high_gain_observer.hpp"
+#include "blocks/nmpc_general_law.hpp"
+#include "blocks/nmpc_law.hpp"
+#include "blocks/piecewise_constant.hpp"
+#include "blocks/reference.hpp"
+#include "blocks/two_link_arm.hpp"
+#include "blocks/uncertainty_estimator_45.hpp"
+#include "blocks/uncertainty_estimator_49.hpp"
 #include "blocks/demux.hpp"
 #include "blocks/gain.hpp"
 #include "blocks/integrator.hpp"
@@ -24,6 +33,16 @@ void register_standard_blocks(BlockRegistry& r) {
   r.add(blocks::Saturation::type());
   r.add(blocks::Integrator::type());
   r.add(blocks::StateSpace::type());
+  // The paper's control loop.
+  r.add(blocks::TwoLinkArm::type());
+  r.add(blocks::PiecewiseConstant::type());
+  r.add(blocks::Reference::type());
+  r.add(blocks::HighGainObserver::type());
+  r.add(blocks::UncertaintyEstimator49::type());
+  r.add(blocks::UncertaintyEstimator45::type());
+  r.add(blocks::NmpcLaw::type());
+  r.add(blocks::NmpcGeneralLaw::type());
+  r.add(blocks::FeedbackLinearizationLaw::type());
 }
 
 }  // namespace blocksim

@@ -28,6 +28,9 @@ struct SimulationSettings {
   double t_start = 0.0;
   double t_final = 10.0;
   double output_interval = 0.0;  // 0: (t_final - t_start) / 1000
+  // A run whose state leaves [-state_limit, state_limit] is stopped as diverging (checked
+  // at every output time): an unstable loop fails fast instead of crawling on tiny steps.
+  double state_limit = 1e10;
   SolverSettings solver;
 
   double effective_output_interval() const {

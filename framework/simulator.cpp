@@ -20,9 +20,16 @@ namespace {
 
 class Recorder {
  public:
-  Recorder(CompiledDiagram& d, SimulationResult& r) : d_(d), r_(r), row_(d.logged_width()) {}
-  // Evaluates every output at (t, x) and appends a row.
+  Recorder(CompiledDiagram& d, SimulationResult& r, double limit)
+      : d_(d), r_(r), row_(d.logged_width()), limit_(limit) {}
+  // Evaluates every output at (t, x) and appends a row; stops a diverging run.
   void record(double t, const Eigen::VectorXd& x) {
+    for (Eigen::Index i = 0; i < x.size(); ++i)
+      if (!(std::abs(x[i]) <= limit_))
+        throw SimulationError("the solution diverges: " + d_.describe_state(static_cast<int>(i)) +
+                              " = " + fmt_number(x[i]) + " at t = " + fmt_number(t) +
+                              " is beyond state_limit = " + fmt_number(limit_) +
+                              " (raise it with --state-limit if such values are expected)");
     if (!d_.eval_outputs(t, x.data())) throw SimulationError(d_.last_fault());
     d_.copy_logged(row_.data());
     r_.times.push_back(t);
@@ -33,6 +40,7 @@ class Recorder {
   CompiledDiagram& d_;
   SimulationResult& r_;
   std::vector<double> row_;
+  double limit_;
 };
 
 }  // namespace
@@ -51,7 +59,7 @@ SimulationResult simulate(CompiledDiagram& diagram, const SimulationSettings& se
   diagram.initial_state(x);
   diagram.reset_counters();
   std::unique_ptr<Integrator> integ = make_integrator(settings.solver, diagram);
-  Recorder rec(diagram, r);
+  Recorder rec(diagram, r, settings.state_limit);
   const auto wall0 = std::chrono::steady_clock::now();
   double t = t0;
   // Grid points closer than this to a segment end are merged with it.

@@ -1,0 +1,24 @@
+#include "blocks/feedback_linearization_law.hpp"
+
+namespace blocksim::blocks {
+
+FeedbackLinearizationLaw::FeedbackLinearizationLaw(const Params& p) : ArmLawBlock(p, true, true) {
+  K1_ = model::per_joint(p, "K1", n());
+  K2_ = model::per_joint(p, "K2", n());
+  declare_output("u", n(), all_inputs(), "n");
+}
+
+void FeedbackLinearizationLaw::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> u) const {
+  model::computed_torque(*model_, ctx.input(q_), ctx.input(qd_), ctx.input(yr_), ctx.input(yrd_),
+                         ctx.input(yrdd_), ctx.input(eta_), K1_, K2_, ws_, u);
+}
+
+BlockType FeedbackLinearizationLaw::type() {
+  return make_block_type<FeedbackLinearizationLaw>(
+      "feedback_linearization_law", "feedback linearization (15)+(16) with diagonal gains K1, K2",
+      {ParamSpec::vector("K1", 400.0, "position gains k1i (number or per joint) [1/s^2]").positive(),
+       ParamSpec::vector("K2", 40.0, "velocity gains k2i (number or per joint) [1/s]").positive(),
+       model::nominal_model_param()});
+}
+
+}  // namespace blocksim::blocks

@@ -1,0 +1,69 @@
+#include "blocks/high_gain_observer.hpp"
+
+#include "blocks/model/arm_law.hpp"
+
+namespace blocksim::blocks {
+
+HighGainObserver::HighGainObserver(const Params& p)
+    : model_(model::make_arm_model(p.object("model"), "model")),
+      h1_(p.number("h1")),
+      h2_(p.number("h2")),
+      ws_(model_->dof()) {
+  if (p.number("eps") > 0) {
+    if (p.was_given("h1") || p.was_given("h2"))
+      Params::fail("eps", "give either h1, h2 or gamma1, gamma2, eps, not both");
+    if (!(p.number("gamma1") > 0) || !(p.number("gamma2") > 0))
+      Params::fail("gamma1", "with eps, gamma1 and gamma2 must be > 0");
+    const double eps = p.number("eps");
+    h1_ = p.number("gamma1") / eps;
+    h2_ = p.number("gamma2") / (eps * eps);
+  }
+  const int n = model_->dof();
+  y_ = declare_input("y", n, "n: measured position");
+  u_ = declare_input("u", n, "n: applied torque");
+  eta_ = declare_input("eta", n, "n: uncertainty estimate", true);
+  xh1_ = declare_output("xh1", n, {}, "n");
+  xh2_ = declare_output("xh2", n, {}, "n");
+  xh_ = declare_output("xh", 2 * n, {}, "2n");
+  Eigen::VectorXd x0 = p.vector("x_hat0");
+  if (x0.size() == 1) x0 = Eigen::VectorXd::Constant(2 * n, x0[0]);
+  if (x0.size() != 2 * n)
+    Params::fail("x_hat0", "x_hat0 must have " + std::to_string(2 * n) + " elements [q; qd], got " +
+                               std::to_string(x0.size()));
+  declare_state(x0);
+}
+
+void HighGainObserver::calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {
+  const auto x = ctx.state();
+  const Eigen::Index n = x.size() / 2;
+  if (port == xh1_) y = x.head(n);
+  else if (port == xh2_) y = x.tail(n);
+  else y = x;
+}
+
+void HighGainObserver::calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const {
+  const auto x = ctx.state();
+  const Eigen::Index n = x.size() / 2;
+  const auto xh1 = x.head(n);
+  const auto xh2 = x.tail(n);
+  const auto y = ctx.input(y_);
+  ws_.tmp = ctx.input(u_) + ctx.input(eta_);
+  // xh2' = D0^-1 (u + eta - C0 xh2 - G0) + H2 (y - xh1)
+  model::forward_dynamics(*model_, xh1, xh2, ws_.tmp, ws_, xdot.tail(n));
+  xdot.tail(n) += h2_ * (y - xh1);
+  xdot.head(n) = xh2 + h1_ * (y - xh1);
+}
+
+BlockType HighGainObserver::type() {
+  return make_block_type<HighGainObserver>(
+      "high_gain_observer", "high-gain state observer (52)-(53), gains h1, h2 or gamma1, gamma2, eps (56)",
+      {ParamSpec::number("h1", 1e4, "gain H1 = h1 I [1/s]").positive(),
+       ParamSpec::number("h2", 1e8, "gain H2 = h2 I [1/s^2]").positive(),
+       ParamSpec::number("gamma1", 0.0, "eq. 56: h1 = gamma1 / eps (used when eps > 0)").nonnegative(),
+       ParamSpec::number("gamma2", 0.0, "eq. 56: h2 = gamma2 / eps^2 (used when eps > 0)").nonnegative(),
+       ParamSpec::number("eps", 0.0, "eq. 56: 0 < eps <= 1; 0 means use h1, h2").nonnegative().at_most(1.0),
+       ParamSpec::vector("x_hat0", 0.0, "initial estimate [q; qd] (2n, or a number)"),
+       model::nominal_model_param()});
+}
+
+}  // namespace blocksim::blocks

@@ -1,0 +1,48 @@
+// Shared plumbing of the joint-space control laws and estimators: the nominal arm model
+// (parameter "model"), its workspace, and the tracking-error ports they all read.
+#pragma once
+
+#include <memory>
+
+#include "blocks/model/rigid_arm_model.hpp"
+#include "framework/block.hpp"
+#include "framework/params.hpp"
+
+namespace blocksim::model {
+
+// The "model" parameter: the nominal model used inside a controller or an observer.
+ParamSpec nominal_model_param();
+
+// The prediction-time parameter and optional explicit gains shared by the NMPC law and
+// estimator (49): K1 = 10 / (3 tau_r^2), K2 = 5 / (2 tau_r) (eq. 29-30) unless K1, K2 > 0
+// are given.
+std::vector<ParamSpec> nmpc_gain_params();
+void nmpc_gains(const Params& p, int n, Eigen::VectorXd& K1, Eigen::VectorXd& K2);
+
+// A per-joint vector parameter: a number broadcasts to n joints.
+Eigen::VectorXd per_joint(const Params& p, const std::string& name, int n);
+
+// u = D0(q) (yrdd - K2 (qd - yrd) - K1 (q - yr)) + C0(q, qd) qd + G0(q) - eta
+// Law (15)+(16) with the uncertainty estimate of (36); with K1, K2 from tau_r it is (30).
+void computed_torque(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,
+                     const Eigen::Ref<const Eigen::VectorXd>& qd,
+                     const Eigen::Ref<const Eigen::VectorXd>& yr,
+                     const Eigen::Ref<const Eigen::VectorXd>& yrd,
+                     const Eigen::Ref<const Eigen::VectorXd>& yrdd,
+                     const Eigen::Ref<const Eigen::VectorXd>& eta, const Eigen::VectorXd& K1,
+                     const Eigen::VectorXd& K2, ArmWorkspace& ws, Eigen::Ref<Eigen::VectorXd> u);
+
+// Base of the blocks that read the tracking error: declares the inputs
+//   q, qd (n): position and velocity (measured or estimated: the wiring decides)
+//   yr, yrd, yrdd (n): reference and derivatives (yrdd only when `with_yrdd`)
+//   eta (n, optional): uncertainty estimate, zeros when unconnected (only when `with_eta`)
+class ArmLawBlock : public Block {
+ protected:
+  ArmLawBlock(const Params& p, bool with_yrdd, bool with_eta);
+  int n() const { return model_->dof(); }
+  std::unique_ptr<RigidArmModel> model_;
+  mutable ArmWorkspace ws_;
+  int q_ = -1, qd_ = -1, yr_ = -1, yrd_ = -1, yrdd_ = -1, eta_ = -1;
+};
+
+}  // namespace blocksim::model

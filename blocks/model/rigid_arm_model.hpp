@@ -1,0 +1,57 @@
+// The rigid-arm model every arm-aware block uses: D(q), C(q, qd), G(q) of
+//
+//     D(q) qdd + C(q, qd) qd + G(q) = tau
+//
+// behind one interface for an n-joint arm. The plant, the observer and the control laws
+// all go through it (laws and observers with the nominal parameters, the plant possibly
+// with the true ones); no block re-derives the equations. A new arm (n-link planar, loaded
+// from a URDF) implements RigidArmModel and registers a name in make_arm_model().
+//
+// Model and workspace are kept apart: the model is immutable, ArmWorkspace holds scratch
+// matrices sized once, so the dynamics allocate nothing per call.
+#pragma once
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include <memory>
+#include <string>
+
+namespace blocksim::model {
+
+class RigidArmModel {
+ public:
+  virtual ~RigidArmModel() = default;
+  virtual int dof() const = 0;
+  virtual void inertia(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::MatrixXd> D) const = 0;
+  virtual void coriolis(const Eigen::Ref<const Eigen::VectorXd>& q,
+                        const Eigen::Ref<const Eigen::VectorXd>& qd,
+                        Eigen::Ref<Eigen::MatrixXd> C) const = 0;
+  virtual void gravity(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::VectorXd> G) const = 0;
+  virtual std::string describe() const = 0;
+};
+
+// Scratch storage for the dynamics of one model, sized once.
+struct ArmWorkspace {
+  explicit ArmWorkspace(int n) : D(n, n), C(n, n), G(n), h(n), tmp(n), llt(n) {}
+  Eigen::MatrixXd D, C;
+  Eigen::VectorXd G, h, tmp;
+  Eigen::LLT<Eigen::MatrixXd> llt;
+};
+
+// h = C(q, qd) qd + G(q): Coriolis, centripetal and gravity torques. Leaves D unset.
+void bias_torques(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,
+                  const Eigen::Ref<const Eigen::VectorXd>& qd, ArmWorkspace& ws);
+
+// qdd = D(q)^-1 (tau - C(q, qd) qd - G(q)). Leaves D, its factor and h in `ws`.
+void forward_dynamics(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,
+                      const Eigen::Ref<const Eigen::VectorXd>& qd,
+                      const Eigen::Ref<const Eigen::VectorXd>& tau, ArmWorkspace& ws,
+                      Eigen::Ref<Eigen::VectorXd> qdd);
+
+// Makes a model from a JSON object {"type": "two_link", ...parameters}; missing
+// parameters take the nominal values of the paper. Throws blocksim::ParamError(param).
+std::unique_ptr<RigidArmModel> make_arm_model(const nlohmann::json& j, const std::string& param);
+
+}  // namespace blocksim::model

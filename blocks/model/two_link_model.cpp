@@ -1,0 +1,64 @@
+#include "blocks/model/two_link_model.hpp"
+
+#include <cmath>
+
+namespace blocksim::model {
+
+std::vector<ParamSpec> two_link_param_specs() {
+  const TwoLinkParams d;
+  return {ParamSpec::number("m1", d.m1, "mass of link 1 [kg]").positive(),
+          ParamSpec::number("l1", d.l1, "length of link 1 [m]").positive(),
+          ParamSpec::number("lc1", d.lc1, "joint 1 to centre of mass of link 1 [m]").nonnegative(),
+          ParamSpec::number("I1", d.I1, "inertia of link 1 about its centre of mass [kg m^2]").positive(),
+          ParamSpec::number("m2", d.m2, "mass of link 2 [kg]").positive(),
+          ParamSpec::number("l2", d.l2, "length of link 2 [m]").positive(),
+          ParamSpec::number("lc2", d.lc2, "joint 2 to centre of mass of link 2 [m]").nonnegative(),
+          ParamSpec::number("I2", d.I2, "inertia of link 2 about its centre of mass [kg m^2]").positive(),
+          ParamSpec::number("g", d.g, "gravitational acceleration [m/s^2]")};
+}
+
+TwoLinkParams two_link_params_from(const Params& p) {
+  TwoLinkParams t;
+  t.m1 = p.number("m1");
+  t.l1 = p.number("l1");
+  t.lc1 = p.number("lc1");
+  t.I1 = p.number("I1");
+  t.m2 = p.number("m2");
+  t.l2 = p.number("l2");
+  t.lc2 = p.number("lc2");
+  t.I2 = p.number("I2");
+  t.g = p.number("g");
+  return t;
+}
+
+void TwoLinkModel::inertia(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::MatrixXd> D) const {
+  const auto& p = p_;
+  const double c2 = std::cos(q[1]);
+  D(0, 0) = p.m1 * p.lc1 * p.lc1 + p.m2 * (p.l1 * p.l1 + p.lc2 * p.lc2 + 2 * p.l1 * p.lc2 * c2) + p.I1 + p.I2;
+  D(0, 1) = D(1, 0) = p.m2 * (p.lc2 * p.lc2 + p.l1 * p.lc2 * c2) + p.I2;
+  D(1, 1) = p.m2 * p.lc2 * p.lc2 + p.I2;
+}
+
+void TwoLinkModel::coriolis(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
+                            Eigen::Ref<Eigen::MatrixXd> C) const {
+  const double hs = p_.m2 * p_.l1 * p_.lc2 * std::sin(q[1]);
+  C(0, 0) = -hs * qd[1];
+  C(0, 1) = -hs * (qd[0] + qd[1]);
+  C(1, 0) = hs * qd[0];
+  C(1, 1) = 0.0;
+}
+
+void TwoLinkModel::gravity(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::VectorXd> G) const {
+  const auto& p = p_;
+  const double c12 = std::cos(q[0] + q[1]);
+  G[0] = (p.m1 * p.lc1 + p.m2 * p.l1) * p.g * std::cos(q[0]) + p.m2 * p.lc2 * p.g * c12;
+  G[1] = p.m2 * p.lc2 * p.g * c12;
+}
+
+std::string TwoLinkModel::describe() const {
+  const auto& p = p_;
+  return "two_link(m1=" + fmt_number(p.m1) + ", m2=" + fmt_number(p.m2) + ", lc2=" + fmt_number(p.lc2) +
+         ", I2=" + fmt_number(p.I2) + ")";
+}
+
+}  // namespace blocksim::model

@@ -1,0 +1,44 @@
+// The two-link planar arm of the paper's section 7 (Spong et al. 2006):
+//
+//   D11 = m1 lc1^2 + m2 (l1^2 + lc2^2 + 2 l1 lc2 cos q2) + I1 + I2
+//   D12 = D21 = m2 (lc2^2 + l1 lc2 cos q2) + I2,      D22 = m2 lc2^2 + I2
+//   C11 = -m2 l1 lc2 sin(q2) qd2,   C12 = -(qd1 + qd2) m2 l1 lc2 sin(q2)
+//   C21 =  m2 l1 lc2 sin(q2) qd1,   C22 = 0
+//   G1  = (m1 lc1 + m2 l1) g cos q1 + m2 lc2 g cos(q1 + q2),   G2 = m2 lc2 g cos(q1 + q2)
+//
+// Angles are measured from the horizontal (gravity acts through cos q).
+#pragma once
+
+#include <vector>
+
+#include "blocks/model/rigid_arm_model.hpp"
+#include "framework/params.hpp"
+
+namespace blocksim::model {
+
+struct TwoLinkParams {
+  double m1 = 10.0, l1 = 1.0, lc1 = 0.5, I1 = 10.0 / 12.0;
+  double m2 = 5.0, l2 = 1.0, lc2 = 0.5, I2 = 5.0 / 12.0;
+  double g = 9.81;
+};
+
+// The parameters as ParamSpecs with the nominal values as defaults (the plant's params).
+std::vector<ParamSpec> two_link_param_specs();
+TwoLinkParams two_link_params_from(const Params& p);
+
+class TwoLinkModel final : public RigidArmModel {
+ public:
+  explicit TwoLinkModel(const TwoLinkParams& p) : p_(p) {}
+  int dof() const override { return 2; }
+  void inertia(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::MatrixXd> D) const override;
+  void coriolis(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
+                Eigen::Ref<Eigen::MatrixXd> C) const override;
+  void gravity(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::VectorXd> G) const override;
+  std::string describe() const override;
+  const TwoLinkParams& params() const { return p_; }
+
+ private:
+  TwoLinkParams p_;
+};
+
+}  // namespace blocksim::model

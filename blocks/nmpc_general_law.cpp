@@ -1,0 +1,92 @@
+#include "blocks/nmpc_general_law.hpp"
+
+#include <Eigen/Eigenvalues>
+
+namespace blocksim::blocks {
+
+namespace {
+Eigen::MatrixXd square(const Params& p, const std::string& name, int n) {
+  Eigen::MatrixXd m = p.matrix(name);
+  if (m.size() == 1) return m(0, 0) * Eigen::MatrixXd::Identity(n, n);
+  if (m.rows() != n || m.cols() != n)
+    Params::fail(name, name + " must be " + std::to_string(n) + "x" + std::to_string(n) + " (or a number)");
+  return m;
+}
+}  // namespace
+
+Eigen::MatrixXd NmpcGeneralLaw::pi_matrix(const Eigen::MatrixXd& Q, double tau) {
+  const Eigen::Index n = Q.rows();
+  // int_0^tau c_i c_j for c = (1, s, s^2/2)
+  const double c[3][3] = {{tau, tau * tau / 2, tau * tau * tau / 6},
+                          {tau * tau / 2, tau * tau * tau / 3, tau * tau * tau * tau / 8},
+                          {tau * tau * tau / 6, tau * tau * tau * tau / 8, tau * tau * tau * tau * tau / 20}};
+  Eigen::MatrixXd Pi(3 * n, 3 * n);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) Pi.block(i * n, j * n, n, n) = c[i][j] * Q;
+  return Pi;
+}
+
+NmpcGeneralLaw::NmpcGeneralLaw(const Params& p) : ArmLawBlock(p, true, true) {
+  const int k = n();
+  const Eigen::MatrixXd Q = square(p, "Q", k);
+  const Eigen::MatrixXd R = square(p, "R", k);
+  if (!Q.isApprox(Q.transpose(), 1e-12)) Params::fail("Q", "Q must be symmetric");
+  if (!R.isApprox(R.transpose(), 1e-12)) Params::fail("R", "R must be symmetric");
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> qe(Q), re(R);
+  if (qe.eigenvalues().minCoeff() < 0) Params::fail("Q", "Q must be positive semi-definite");
+  if (re.eigenvalues().minCoeff() < 0) Params::fail("R", "R must be positive semi-definite");
+  const double tau_r = p.number("tau_r");
+  const double tau_u = p.was_given("tau_u") ? p.number("tau_u") : tau_r;
+  const Eigen::MatrixXd Pi = pi_matrix(Q, tau_r);
+  Pi2t_ = Pi.block(2 * k, 0, k, 2 * k);  // [Pi2^T] = third block row, first two columns
+  Pi3_ = Pi.block(2 * k, 2 * k, k, k);
+  Rtu_ = R * tau_u;
+  // The Hessian D0^-T Pi3 D0^-1 + R tau_u must be positive definite for a unique minimum.
+  if (qe.eigenvalues().minCoeff() <= 0 && re.eigenvalues().minCoeff() <= 0)
+    Params::fail("Q", "Q or R must be positive definite for the cost (31) to have a unique minimum");
+  Dinv_.setZero(k, k);
+  A_.setZero(k, k);
+  err_.setZero(2 * k);
+  rhs_.setZero(k);
+  llt_a_ = Eigen::LLT<Eigen::MatrixXd>(k);
+  declare_output("u", k, all_inputs(), "n");
+}
+
+void NmpcGeneralLaw::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> u) const {
+  const Eigen::Index k = n();
+  const auto q = ctx.input(q_);
+  const auto qd = ctx.input(qd_);
+  model_->inertia(q, ws_.D);
+  model::bias_torques(*model_, q, qd, ws_);
+  ws_.llt.compute(ws_.D);
+  Dinv_.setIdentity();
+  ws_.llt.solveInPlace(Dinv_);  // D0^-1 (symmetric)
+  // Third block of M - Yr: -D0^-1 h - yrdd
+  ws_.tmp.noalias() = -Dinv_ * ws_.h;
+  ws_.tmp -= ctx.input(yrdd_);
+  err_.head(k) = q - ctx.input(yr_);
+  err_.tail(k) = qd - ctx.input(yrd_);
+  // rhs = D0^-T (Pi2^T [e; e'] + Pi3 (f - yrdd))
+  rhs_.noalias() = Pi2t_ * err_;
+  rhs_.noalias() += Pi3_ * ws_.tmp;
+  u.noalias() = Dinv_.transpose() * rhs_;
+  // A = D0^-T Pi3 D0^-1 + R tau_u
+  A_.noalias() = Pi3_ * Dinv_;
+  ws_.C.noalias() = Dinv_.transpose() * A_;  // reuse C's storage
+  A_ = ws_.C + Rtu_;
+  llt_a_.compute(A_);
+  llt_a_.solveInPlace(u);
+  u = -u - ctx.input(eta_);
+}
+
+BlockType NmpcGeneralLaw::type() {
+  return make_block_type<NmpcGeneralLaw>(
+      "nmpc_general_law", "NMPC law (34) for the general cost (31): weights Q, R, horizons tau_r, tau_u",
+      {ParamSpec::matrix("Q", 1.0, "tracking weight (n x n PSD, or a number times I)"),
+       ParamSpec::matrix("R", 0.0, "control weight (n x n PSD, or a number times I)"),
+       ParamSpec::number("tau_r", 1e-3, "prediction horizon tau_r [s]").positive(),
+       ParamSpec::number("tau_u", 1e-3, "control horizon tau_u [s] (default tau_r)").positive(),
+       model::nominal_model_param()});
+}
+
+}  // namespace blocksim::blocks

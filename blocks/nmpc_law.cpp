@@ -1,0 +1,23 @@
+#include "blocks/nmpc_law.hpp"
+
+namespace blocksim::blocks {
+
+NmpcLaw::NmpcLaw(const Params& p) : ArmLawBlock(p, true, true) {
+  model::nmpc_gains(p, n(), K1_, K2_);
+  declare_output("u", n(), all_inputs(), "n");
+}
+
+void NmpcLaw::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> u) const {
+  model::computed_torque(*model_, ctx.input(q_), ctx.input(qd_), ctx.input(yr_), ctx.input(yrd_),
+                         ctx.input(yrdd_), ctx.input(eta_), K1_, K2_, ws_, u);
+}
+
+BlockType NmpcLaw::type() {
+  std::vector<ParamSpec> specs = model::nmpc_gain_params();
+  specs.push_back(model::nominal_model_param());
+  return make_block_type<NmpcLaw>("nmpc_law",
+                                  "NMPC law (30)/(36)/(57): K1 = 10/(3 tau_r^2), K2 = 5/(2 tau_r)",
+                                  std::move(specs));
+}
+
+}  // namespace blocksim::blocks

@@ -1,0 +1,75 @@
+#include "blocks/reference.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace blocksim::blocks {
+
+Reference::Reference(const Params& p)
+    : quintic_(p.string("kind") == "quintic"),
+      a_(p.vector("a")),
+      w_(p.vector("w")),
+      q0_(p.vector("q_start")),
+      q1_(p.vector("q_end")),
+      t_start_(p.number("t_start")),
+      duration_(p.number("duration")) {
+  Eigen::Index n;
+  if (quintic_) {
+    if (q0_.size() == 1 && q1_.size() > 1) q0_ = Eigen::VectorXd::Constant(q1_.size(), q0_[0]);
+    if (q0_.size() != q1_.size())
+      Params::fail("q_end", "q_start has " + std::to_string(q0_.size()) + " elements, q_end has " +
+                                std::to_string(q1_.size()));
+    n = q1_.size();
+  } else {
+    if (w_.size() == 1 && a_.size() > 1) w_ = Eigen::VectorXd::Constant(a_.size(), w_[0]);
+    if (w_.size() != a_.size())
+      Params::fail("w", "w has " + std::to_string(w_.size()) + " elements, a has " + std::to_string(a_.size()));
+    n = a_.size();
+  }
+  const int ni = static_cast<int>(n);
+  yr_ = declare_output("yr", ni, {}, "n");
+  yrd_ = declare_output("yrd", ni, {}, "n");
+  yrdd_ = declare_output("yrdd", ni, {}, "n");
+}
+
+void Reference::calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {
+  const double t = ctx.time();
+  if (!quintic_) {
+    for (Eigen::Index i = 0; i < y.size(); ++i) {
+      const double wt = w_[i] * t;
+      if (port == yr_) y[i] = a_[i] * (1.0 - std::cos(wt));
+      else if (port == yrd_) y[i] = a_[i] * w_[i] * std::sin(wt);
+      else y[i] = a_[i] * w_[i] * w_[i] * std::cos(wt);
+    }
+    return;
+  }
+  const double s = std::clamp((t - t_start_) / duration_, 0.0, 1.0);
+  const double T = duration_;
+  double f;
+  if (port == yr_) f = s * s * s * (10 - 15 * s + 6 * s * s);
+  else if (port == yrd_) f = 30 * s * s * (1 - s) * (1 - s) / T;
+  else f = 60 * s * (1 - s) * (1 - 2 * s) / (T * T);
+  y = f * (q1_ - q0_);
+  if (port == yr_) y += q0_;
+}
+
+void Reference::time_breakpoints(double, double, std::vector<double>& out) const {
+  if (!quintic_) return;
+  out.push_back(t_start_);
+  out.push_back(t_start_ + duration_);
+}
+
+BlockType Reference::type() {
+  using nlohmann::json;
+  return make_block_type<Reference>(
+      "reference", "joint reference yr with yr' and yr'' (cosine or quintic rest-to-rest)",
+      {ParamSpec::string("kind", "cosine", {"cosine", "quintic"}, "trajectory family"),
+       ParamSpec::vector("a", json::array({1.0, 0.5}), "cosine: amplitude a in a (1 - cos(w t)) [rad]"),
+       ParamSpec::vector("w", json::array({1.0, 2.0}), "cosine: angular frequency w [rad/s]"),
+       ParamSpec::vector("q_start", 0.0, "quintic: start position [rad]"),
+       ParamSpec::vector("q_end", json::array({1.0, 0.5}), "quintic: end position [rad]"),
+       ParamSpec::number("t_start", 0.0, "quintic: start time [s]"),
+       ParamSpec::number("duration", 1.0, "quintic: duration [s]").positive()});
+}
+
+}  // namespace blocksim::blocks

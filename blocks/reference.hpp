@@ -1,0 +1,27 @@
+// reference: a joint-space reference trajectory with its first two derivatives.
+//   outputs: yr, yrd, yrdd (n each, n = len(a) or len(q_start)); no inputs, no states.
+//   kind "cosine":  yr = a (1 - cos(w t)), yrd = a w sin(w t), yrdd = a w^2 cos(w t)
+//                   (SCENARIOS.md: a = [1, 0.5], w = [1, 2])
+//   kind "quintic": rest-to-rest from q_start at t_start to q_end at t_start + duration,
+//                   yr = q_start + (q_end - q_start)(10 s^3 - 15 s^4 + 6 s^5), s in [0, 1];
+//                   its start and end are breakpoints.
+#pragma once
+#include "framework/registry.hpp"
+
+namespace blocksim::blocks {
+
+class Reference final : public Block {
+ public:
+  explicit Reference(const Params& p);
+  void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
+  void time_breakpoints(double t0, double t1, std::vector<double>& out) const override;
+  static BlockType type();
+
+ private:
+  bool quintic_;
+  Eigen::VectorXd a_, w_, q0_, q1_;
+  double t_start_, duration_;
+  int yr_, yrd_, yrdd_;
+};
+
+}  // namespace blocksim::blocks

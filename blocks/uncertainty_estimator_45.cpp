@@ -1,0 +1,97 @@
+#include "blocks/uncertainty_estimator_45.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+
+namespace blocksim::blocks {
+
+namespace {
+// A number means that multiple of the identity.
+Eigen::MatrixXd square(const Params& p, const std::string& name, int size) {
+  Eigen::MatrixXd m = p.matrix(name);
+  if (m.size() == 1) return m(0, 0) * Eigen::MatrixXd::Identity(size, size);
+  if (m.rows() != size || m.cols() != size)
+    Params::fail(name, name + " must be " + std::to_string(size) + "x" + std::to_string(size) +
+                           " (or a number), got " + std::to_string(m.rows()) + "x" + std::to_string(m.cols()));
+  return m;
+}
+void require_spd(const Eigen::MatrixXd& m, const std::string& name) {
+  if (!m.isApprox(m.transpose(), 1e-12))
+    Params::fail(name, name + " must be symmetric");
+  Eigen::LLT<Eigen::MatrixXd> llt(m);
+  if (llt.info() != Eigen::Success) Params::fail(name, name + " must be positive definite");
+}
+}  // namespace
+
+Eigen::MatrixXd UncertaintyEstimator45::solve_lyapunov(const Eigen::MatrixXd& A, const Eigen::MatrixXd& Q) {
+  const Eigen::Index n = A.rows();
+  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(n, n);
+  // vec(A^T P + P A) = (I kron A^T + A^T kron I) vec(P)
+  Eigen::MatrixXd K = Eigen::MatrixXd::Zero(n * n, n * n);
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::Index j = 0; j < n; ++j) {
+      K.block(i * n, j * n, n, n) += I(i, j) * A.transpose();
+      K.block(i * n, j * n, n, n) += A(j, i) * I;
+    }
+  const Eigen::VectorXd q = -Eigen::Map<const Eigen::VectorXd>(Q.data(), n * n);
+  const Eigen::VectorXd p = K.partialPivLu().solve(q);
+  Eigen::MatrixXd P = Eigen::Map<const Eigen::MatrixXd>(p.data(), n, n);
+  return 0.5 * (P + P.transpose());
+}
+
+UncertaintyEstimator45::UncertaintyEstimator45(const Params& p) : ArmLawBlock(p, false, false) {
+  const int k = n();
+  if (p.was_given("Q")) {
+    if (p.was_given("P")) Params::fail("Q", "give P or Q, not both");
+    const Eigen::MatrixXd Q = square(p, "Q", 2 * k);
+    require_spd(Q, "Q");
+    Eigen::VectorXd K1, K2;
+    model::nmpc_gains(p, k, K1, K2);
+    Eigen::MatrixXd A1 = Eigen::MatrixXd::Zero(2 * k, 2 * k);
+    A1.topRightCorner(k, k).setIdentity();
+    A1.bottomLeftCorner(k, k) = (-K1).asDiagonal();
+    A1.bottomRightCorner(k, k) = (-K2).asDiagonal();
+    P_ = solve_lyapunov(A1, Q);
+  } else {
+    P_ = square(p, "P", 2 * k);
+  }
+  require_spd(P_, p.was_given("Q") ? "Q" : "P");
+  const Eigen::MatrixXd Gamma = square(p, "Gamma", k);
+  require_spd(Gamma, "Gamma");
+  Gamma_inv_ = Gamma.inverse();
+  BtP_ = P_.bottomRows(k);  // B^T P with B = [0; I]
+  ebar_.setZero(2 * k);
+  w_.setZero(k);
+  declare_output("eta_hat", k, {}, "n");
+  declare_state(Eigen::VectorXd::Zero(k));
+}
+
+void UncertaintyEstimator45::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {
+  y = ctx.state();
+}
+
+void UncertaintyEstimator45::calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const {
+  const Eigen::Index k = n();
+  ebar_.head(k) = ctx.input(q_) - ctx.input(yr_);
+  ebar_.tail(k) = ctx.input(qd_) - ctx.input(yrd_);
+  w_.noalias() = BtP_ * ebar_;
+  // (D0^-1)^T w = D0^-1 w (D0 symmetric)
+  model_->inertia(ctx.input(q_), ws_.D);
+  ws_.llt.compute(ws_.D);
+  ws_.llt.solveInPlace(w_);
+  xdot.noalias() = Gamma_inv_ * w_;
+}
+
+BlockType UncertaintyEstimator45::type() {
+  std::vector<ParamSpec> specs = {
+      ParamSpec::matrix("P", 1e6, "P (2n x 2n SPD, or a number times I)"),
+      ParamSpec::matrix("Q", 1.0, "if given: solve A1^T P + P A1 = -Q for P (eq. 39)"),
+      ParamSpec::matrix("Gamma", 1.0, "Gamma (n x n SPD, or a number times I)")};
+  for (auto& s : model::nmpc_gain_params()) specs.push_back(s);
+  specs.push_back(model::nominal_model_param());
+  return make_block_type<UncertaintyEstimator45>(
+      "uncertainty_estimator_45", "uncertainty estimator (43)/(45), guaranteed-stability form",
+      std::move(specs));
+}
+
+}  // namespace blocksim::blocks

@@ -1,0 +1,33 @@
+// uncertainty_estimator_45: the estimator from the theory of guaranteed stability.
+//   inputs:  q, qd (n) position and velocity (measured or estimated: the wiring decides);
+//            yr, yrd (n) reference
+//   outputs: eta_hat (n), no direct feedthrough (it is the state)
+//   states:  eta_hat (n), zero initially
+//
+//   eta_hat' = Gamma^-1 (D0(q)^-1)^T B^T P [e; e'],  B = [0; I]        (eq. 43, 45)
+//   P (2n x 2n, symmetric positive definite) is given, or solved from the Lyapunov
+//   equation A1^T P + P A1 = -Q (eq. 39), A1 = [0 I; -K1 -K2], for a given Q.
+#pragma once
+
+#include "blocks/model/arm_law.hpp"
+#include "framework/registry.hpp"
+
+namespace blocksim::blocks {
+
+class UncertaintyEstimator45 final : public model::ArmLawBlock {
+ public:
+  explicit UncertaintyEstimator45(const Params& p);
+  void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
+  void calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const override;
+  static BlockType type();
+  const Eigen::MatrixXd& P() const { return P_; }
+
+  // Solves A^T P + P A = -Q for P (A Hurwitz) by the Kronecker-product linear system.
+  static Eigen::MatrixXd solve_lyapunov(const Eigen::MatrixXd& A, const Eigen::MatrixXd& Q);
+
+ private:
+  Eigen::MatrixXd P_, BtP_, Gamma_inv_;
+  mutable Eigen::VectorXd ebar_, w_;
+};
+
+}  // namespace blocksim::blocks
