@@ -4,8 +4,12 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <Eigen/LU>
+
+#include <fstream>
 #include <string>
 
+#include "blocks/model/two_link_model.hpp"
 #include "blocks/standard_blocks.hpp"
 #include "framework/diagram_loader.hpp"
 #include "framework/simulator.hpp"
@@ -53,5 +57,91 @@ inline SimulationResult run_text(const std::string& text) {
 inline std::string source_path(const std::string& rel) {
   return std::string(BLOCKSIM_SOURCE_DIR) + "/" + rel;
 }
+
+}  // namespace blocksim::testing
+
+namespace blocksim::testing {
+
+// Evaluates one block on its own: inputs given as vectors, state as a vector.
+class BlockHarness {
+ public:
+  explicit BlockHarness(const Block& b) : b_(b), inputs_(static_cast<std::size_t>(b.num_inputs())) {
+    slots_.resize(inputs_.size());
+    for (int i = 0; i < b.num_inputs(); ++i) set_input(i, Eigen::VectorXd::Zero(b.input_port(i).size));
+    x_ = b.initial_state();
+  }
+  void set_input(int i, const Eigen::VectorXd& v) {
+    inputs_[static_cast<std::size_t>(i)] = v;
+    slots_[static_cast<std::size_t>(i)] = {inputs_[static_cast<std::size_t>(i)].data(), static_cast<int>(v.size())};
+  }
+  void set_input(const std::string& name, const Eigen::VectorXd& v) {
+    const int i = b_.find_input(name);
+    if (i < 0) throw std::invalid_argument("no input " + name);
+    set_input(i, v);
+  }
+  void set_state(const Eigen::VectorXd& x) { x_ = x; }
+  Eigen::VectorXd output(const std::string& port, double t = 0.0) const {
+    const int p = b_.find_output(port);
+    if (p < 0) throw std::invalid_argument("no output " + port);
+    Eigen::VectorXd y(b_.output_port(p).size);
+    b_.calc_output(p, ctx(t), y);
+    return y;
+  }
+  Eigen::VectorXd derivatives(double t = 0.0) const {
+    Eigen::VectorXd xd(b_.num_states());
+    b_.calc_derivatives(ctx(t), xd);
+    return xd;
+  }
+
+ private:
+  Context ctx(double t) const { return Context(t, x_.data(), static_cast<int>(x_.size()), slots_.data()); }
+  const Block& b_;
+  std::vector<Eigen::VectorXd> inputs_;
+  std::vector<InputSlot> slots_;
+  Eigen::VectorXd x_;
+};
+
+// Reads a diagram file as JSON (tests edit copies of the shipped diagrams).
+inline nlohmann::json read_json(const std::string& rel) {
+  std::ifstream in(source_path(rel));
+  return nlohmann::json::parse(in);
+}
+
+// Makes `from` the only source of input `to` (replacing or adding the connection).
+inline void rewire(nlohmann::json& d, const std::string& to, const std::string& from) {
+  auto& conns = d["connections"];
+  for (auto& c : conns) {
+    if (c["to"].is_string() && c["to"] == to) c["to"] = nlohmann::json::array();
+    if (c["to"].is_array()) {
+      auto& arr = c["to"];
+      for (std::size_t i = arr.size(); i-- > 0;)
+        if (arr[i] == to) arr.erase(i);
+    }
+  }
+  nlohmann::json kept = nlohmann::json::array();
+  for (auto& c : conns)
+    if (!(c["to"].is_array() && c["to"].empty())) kept.push_back(c);
+  kept.push_back({{"from", from}, {"to", to}});
+  d["connections"] = kept;
+}
+
+// Value of column `name` at the last row whose time is <= t.
+inline double value_at(const SimulationResult& r, const std::string& name, double t) {
+  const int c = r.column(name);
+  if (c < 0) throw std::invalid_argument("no column " + name);
+  std::size_t row = 0;
+  for (std::size_t i = 0; i < r.rows() && r.times[i] <= t + 1e-12; ++i) row = i;
+  return r.at(row, static_cast<std::size_t>(c));
+}
+
+// D0(q)^-1 of the nominal two-link arm.
+inline Eigen::Matrix2d nominal_dinv(const Eigen::Vector2d& q) {
+  const model::TwoLinkModel m{model::TwoLinkParams{}};
+  Eigen::MatrixXd D(2, 2);
+  m.inertia(q, D);
+  return D.inverse();
+}
+
+inline SimulationResult run_json(const nlohmann::json& d) { return run_text(d.dump()); }
 
 }  // namespace blocksim::testing

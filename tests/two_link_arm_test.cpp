@@ -1,0 +1,107 @@
+// The arm model and plant: structure of D and C, and conservation of energy.
+#include "blocks/model/two_link_model.hpp"
+#include "blocks/two_link_arm.hpp"
+#include "tests/test_support.hpp"
+
+#include <Eigen/Eigenvalues>
+
+namespace blocksim::testing {
+namespace {
+
+using model::TwoLinkModel;
+using model::TwoLinkParams;
+
+TEST(TwoLinkModel, InertiaIsSymmetricPositiveDefinite) {
+  const TwoLinkModel m{TwoLinkParams{}};
+  Eigen::MatrixXd D(2, 2);
+  for (double q2 = -3.1; q2 <= 3.1; q2 += 0.1) {
+    m.inertia(Eigen::Vector2d(0.3, q2), D);
+    EXPECT_DOUBLE_EQ(D(0, 1), D(1, 0));
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(D);
+    EXPECT_GT(es.eigenvalues().minCoeff(), 0.0) << "q2 = " << q2;
+  }
+}
+
+TEST(TwoLinkModel, DdotMinusTwoCIsSkewSymmetric) {
+  // Along a trajectory: dD/dt = dD/dq qd by central differences; N = Ddot - 2C must be
+  // skew-symmetric (the passivity property the paper's Lyapunov arguments lean on).
+  const TwoLinkModel m{TwoLinkParams{}};
+  Eigen::MatrixXd Dp(2, 2), Dm(2, 2), C(2, 2);
+  double largest = 0;
+  for (double t = 0; t < 3; t += 0.37) {
+    const Eigen::Vector2d q(std::sin(t), 0.5 * std::cos(2 * t));
+    const Eigen::Vector2d qd(std::cos(t), -std::sin(2 * t));
+    const double h = 1e-6;
+    m.inertia(q + h * qd, Dp);
+    m.inertia(q - h * qd, Dm);
+    const Eigen::MatrixXd Ddot = (Dp - Dm) / (2 * h);
+    m.coriolis(q, qd, C);
+    const Eigen::MatrixXd N = Ddot - 2 * C;
+    EXPECT_LT((N + N.transpose()).norm(), 1e-7) << "t = " << t;
+    largest = std::max(largest, N.norm());
+  }
+  EXPECT_GT(largest, 0.5) << "N is not trivially zero";
+}
+
+double energy(const TwoLinkParams& p, const Eigen::Vector4d& x) {
+  const TwoLinkModel m{p};
+  Eigen::MatrixXd D(2, 2);
+  m.inertia(x.head<2>(), D);
+  const Eigen::Vector2d qd = x.tail<2>();
+  // G = dV/dq with V = (m1 lc1 + m2 l1) g sin q1 + m2 lc2 g sin(q1 + q2).
+  const double V = (p.m1 * p.lc1 + p.m2 * p.l1) * p.g * std::sin(x[0]) + p.m2 * p.lc2 * p.g * std::sin(x[0] + x[1]);
+  return 0.5 * qd.dot(D * qd) + V;
+}
+
+void expect_energy_conserved(double g) {
+  nlohmann::json d = {
+      {"name", "free_arm"},
+      {"blocks", {{{"name", "zero"}, {"type", "constant"}, {"params", {{"value", {0.0, 0.0}}}}},
+                  {{"name", "arm"}, {"type", "two_link_arm"},
+                   {"params", {{"g", g}, {"q0", {0.3, -0.4}}, {"qd0", {2.0, -1.5}}}}}}},
+      {"connections", {{{"from", "zero.y"}, {"to", "arm.u"}}}},
+      {"simulation", {{"t_final", 3.0}, {"rtol", 1e-11}, {"atol", 1e-12}, {"output_interval", 0.01}}},
+      {"log", {"arm.x"}}};
+  auto r = run_json(d);
+  ASSERT_TRUE(r.complete) << r.failure;
+  TwoLinkParams p;
+  p.g = g;
+  auto state = [&](std::size_t i) {
+    return Eigen::Vector4d(r.at(i, 0), r.at(i, 1), r.at(i, 2), r.at(i, 3));
+  };
+  const double E0 = energy(p, state(0));
+  double drift = 0, motion = 0;
+  for (std::size_t i = 1; i < r.rows(); ++i) {
+    drift = std::max(drift, std::abs(energy(p, state(i)) - E0));
+    motion = std::max(motion, std::abs(r.at(i, 1) - r.at(0, 1)));
+  }
+  EXPECT_LT(drift, 1e-7 * std::max(1.0, std::abs(E0))) << "g = " << g;
+  EXPECT_GT(motion, 0.5) << "the arm actually moved";
+}
+
+TEST(TwoLinkArm, ConservesKineticEnergyWithoutGravity) { expect_energy_conserved(0.0); }
+TEST(TwoLinkArm, ConservesTotalEnergyWithGravity) { expect_energy_conserved(9.81); }
+
+TEST(TwoLinkArm, ForwardDynamicsInvertsTheEquationOfMotion) {
+  // qdd from the block, put back into D qdd + C qd + G + Fr = u + b.
+  auto blk = registry().create("two_link_arm", {{"Fc", 5.0}, {"Fv", 2.0}});
+  BlockHarness h(*blk);
+  const Eigen::Vector4d x(0.2, -0.7, 1.1, -0.4);
+  const Eigen::Vector2d u(30.0, -12.0), b(1.0, 2.0);
+  h.set_state(x);
+  h.set_input("u", u);
+  h.set_input("b", b);
+  const Eigen::VectorXd xd = h.derivatives();
+  const TwoLinkModel m{TwoLinkParams{}};
+  Eigen::MatrixXd D(2, 2), C(2, 2);
+  Eigen::VectorXd G(2);
+  m.inertia(x.head<2>(), D);
+  m.coriolis(x.head<2>(), x.tail<2>(), C);
+  m.gravity(x.head<2>(), G);
+  const Eigen::Vector2d Fr = 5.0 * x.tail<2>().cwiseSign() + 2.0 * x.tail<2>();
+  EXPECT_LT((D * xd.tail<2>() + C * x.tail<2>() + G + Fr - u - b).norm(), 1e-10);
+  EXPECT_LT((xd.head<2>() - x.tail<2>()).norm(), 1e-15);
+}
+
+}  // namespace
+}  // namespace blocksim::testing
