@@ -62,3 +62,14 @@ TEST(RhsAllocation, GenericBlocksDiagram) {
 
 }  // namespace
 }  // namespace blocksim
+
+namespace blocksim {
+namespace {
+TEST(RhsAllocation, PaperFigure5Loop) {
+  EXPECT_EQ(allocations_in_rhs("diagrams/fig5_nmpc_estimator49.json", 1000), 0);
+  EXPECT_EQ(allocations_in_rhs("diagrams/fig5_nmpc_estimator45.json", 1000), 0);
+  EXPECT_EQ(allocations_in_rhs("diagrams/nmpc_general.json", 1000), 0);
+  EXPECT_EQ(allocations_in_rhs("diagrams/feedback_linearization.json", 1000), 0);
+}
+}  // namespace
+}  // namespace blocksim

@@ -1,0 +1,85 @@
+// The generic blocks, each against its defining formula.
+#include "tests/test_support.hpp"
+
+namespace blocksim::testing {
+namespace {
+
+TEST(GenericBlocks, GainScalarAndMatrix) {
+  auto s = registry().create("gain", {{"k", 2.5}, {"size", 3}});
+  BlockHarness hs(*s);
+  hs.set_input("u", Eigen::Vector3d(1, -2, 4));
+  EXPECT_EQ(hs.output("y"), Eigen::VectorXd(Eigen::Vector3d(2.5, -5, 10)));
+  auto m = registry().create("gain", {{"k", {{1, 2}, {3, 4}, {5, 6}}}});
+  BlockHarness hm(*m);
+  hm.set_input("u", Eigen::Vector2d(1, -1));
+  EXPECT_EQ(hm.output("y"), Eigen::VectorXd(Eigen::Vector3d(-1, -1, -1)));
+}
+
+TEST(GenericBlocks, SumWithSigns) {
+  auto b = registry().create("sum", {{"signs", "+-+"}, {"size", 2}});
+  BlockHarness h(*b);
+  h.set_input("u1", Eigen::Vector2d(1, 2));
+  h.set_input("u2", Eigen::Vector2d(10, 20));
+  h.set_input("u3", Eigen::Vector2d(100, 200));
+  EXPECT_EQ(h.output("y"), Eigen::VectorXd(Eigen::Vector2d(91, 182)));
+  EXPECT_THROW(registry().create("sum", {{"signs", "+*"}}), InputError);
+}
+
+TEST(GenericBlocks, MuxAndDemuxAreInverse) {
+  auto mux = registry().create("mux", {{"sizes", {2, 1}}});
+  auto demux = registry().create("demux", {{"sizes", {2, 1}}});
+  BlockHarness m(*mux), d(*demux);
+  m.set_input("u1", Eigen::Vector2d(1, 2));
+  m.set_input("u2", Eigen::VectorXd::Constant(1, 3));
+  const Eigen::VectorXd y = m.output("y");
+  EXPECT_EQ(y, Eigen::VectorXd(Eigen::Vector3d(1, 2, 3)));
+  d.set_input("u", y);
+  EXPECT_EQ(d.output("y1"), Eigen::VectorXd(Eigen::Vector2d(1, 2)));
+  EXPECT_EQ(d.output("y2"), Eigen::VectorXd::Constant(1, 3));
+}
+
+TEST(GenericBlocks, SaturationClipsElementWise) {
+  auto b = registry().create("saturation", {{"lower", {-1, 0}}, {"upper", {1, 5}}});
+  BlockHarness h(*b);
+  h.set_input("u", Eigen::Vector2d(-3, 2));
+  EXPECT_EQ(h.output("y"), Eigen::VectorXd(Eigen::Vector2d(-1, 2)));
+  h.set_input("u", Eigen::Vector2d(0.5, 7));
+  EXPECT_EQ(h.output("y"), Eigen::VectorXd(Eigen::Vector2d(0.5, 5)));
+  EXPECT_THROW(registry().create("saturation", {{"lower", 2}, {"upper", 1}}), InputError);
+}
+
+TEST(GenericBlocks, SineAndStepAndPiecewiseConstant) {
+  auto s = registry().create("sine", {{"amplitude", 2.0}, {"omega", 3.0}, {"phase", 0.5}, {"bias", 1.0}});
+  BlockHarness hs(*s);
+  EXPECT_DOUBLE_EQ(hs.output("y", 0.7)[0], 2 * std::sin(3 * 0.7 + 0.5) + 1);
+  auto st = registry().create("step", {{"time", 2.0}, {"before", 1.0}, {"after", -1.0}});
+  BlockHarness ht(*st);
+  EXPECT_EQ(ht.output("y", 1.999)[0], 1.0);
+  EXPECT_EQ(ht.output("y", 2.0)[0], -1.0);
+  auto pc = registry().create("piecewise_constant", {{"times", {0.5, 4.0}}, {"values", {{10, 10}, {0, 0}}}, {"initial", 0}});
+  BlockHarness hp(*pc);
+  EXPECT_EQ(hp.output("y", 0.49)[0], 0.0);
+  EXPECT_EQ(hp.output("y", 0.5)[1], 10.0);
+  EXPECT_EQ(hp.output("y", 3.99)[0], 10.0);
+  EXPECT_EQ(hp.output("y", 4.0)[0], 0.0);
+  EXPECT_THROW(registry().create("piecewise_constant", {{"times", {1.0, 0.5}}, {"values", {{1}, {2}}}}), InputError);
+}
+
+TEST(GenericBlocks, DisturbanceSwitchesExactlyAtItsBreakpoints) {
+  auto r = run_json(read_json("diagrams/fig2_nmpc_no_compensation.json"));
+  ASSERT_TRUE(r.complete);
+  const int c = r.column("disturbance.y[0]");
+  int rows_at_05 = 0, rows_at_4 = 0;
+  for (std::size_t i = 0; i < r.rows(); ++i) {
+    const double t = r.times[i], v = r.at(i, static_cast<std::size_t>(c));
+    if (t == 0.5) EXPECT_EQ(v, rows_at_05++ == 0 ? 0.0 : 10.0);
+    if (t == 4.0) EXPECT_EQ(v, rows_at_4++ == 0 ? 10.0 : 0.0);
+    if (t > 0.5 && t < 4.0) EXPECT_EQ(v, 10.0);
+  }
+  EXPECT_EQ(rows_at_05, 2);
+  EXPECT_EQ(rows_at_4, 2);
+  EXPECT_EQ(r.stats.restarts, 2);
+}
+
+}  // namespace
+}  // namespace blocksim::testing

@@ -1,0 +1,57 @@
+// The high-gain observer alone, fed by the plant's y and u: it converges at the rate the
+// roots of s^2 + h1 s + h2 predict.
+#include "blocks/high_gain_observer.hpp"
+#include "tests/test_support.hpp"
+
+namespace blocksim::testing {
+namespace {
+
+TEST(HighGainObserver, GainsFromGammaAndEpsFollowEq56) {
+  auto blk = registry().create("high_gain_observer", {{"gamma1", 2.0}, {"gamma2", 1.0}, {"eps", 0.01}});
+  const auto& obs = dynamic_cast<const blocks::HighGainObserver&>(*blk);
+  EXPECT_DOUBLE_EQ(obs.h1(), 200.0);
+  EXPECT_DOUBLE_EQ(obs.h2(), 10000.0);
+  EXPECT_THROW(registry().create("high_gain_observer", {{"h1", 5.0}, {"gamma1", 2.0}, {"gamma2", 1.0}, {"eps", 0.1}}),
+               InputError);
+}
+
+TEST(HighGainObserver, ConvergesAtThePredictedRate) {
+  // Plant driven by a smooth torque; observer starts 0.01 rad off in position.
+  nlohmann::json d = {
+      {"name", "observer_alone"},
+      {"blocks",
+       {{{"name", "torque"}, {"type", "sine"}, {"params", {{"amplitude", {80.0, 20.0}}, {"omega", 3.0}, {"bias", {120.0, 25.0}}}}},
+        {{"name", "plant"}, {"type", "two_link_arm"}},
+        {{"name", "observer"}, {"type", "high_gain_observer"},
+         {"params", {{"h1", 1e4}, {"h2", 1e8}, {"x_hat0", {0.01, -0.01, 0.0, 0.0}}}}},
+        {{"name", "err"}, {"type", "sum"}, {"params", {{"signs", "+-"}, {"size", 4}}}}}},
+      {"connections",
+       {{{"from", "torque.y"}, {"to", {"plant.u", "observer.u"}}},
+        {{"from", "plant.y"}, {"to", "observer.y"}},
+        {{"from", "plant.x"}, {"to", "err.u1"}},
+        {{"from", "observer.xh"}, {"to", "err.u2"}}}},
+      {"simulation", {{"t_final", 0.01}, {"rtol", 1e-10}, {"atol", 1e-14}, {"output_interval", 1e-5}}},
+      {"log", {"err.y"}}};
+  auto r = run_json(d);
+  ASSERT_TRUE(r.complete) << r.failure;
+  // Linear error dynamics of e = q - xh1: e'' + h1 e' + h2 e = 0 with e(0) = e0 and
+  // e'(0) = (qd - xh2) - h1 e0 = -h1 e0; roots -5000 +- 8660i. So
+  // e(t) = e0 exp(-5000 t) (cos(w t) - (5000 / w) sin(w t)), w = 8660.
+  const double s = 5000.0, w = std::sqrt(1e8 - s * s);
+  auto linear = [&](double e0, double t) {
+    return e0 * std::exp(-s * t) * (std::cos(w * t) - s / w * std::sin(w * t));
+  };
+  for (double t : {5e-5, 1e-4, 2e-4, 4e-4, 6e-4}) {
+    EXPECT_NEAR(value_at(r, "err.y[0]", t), linear(-0.01, t), 0.01 * 0.01) << "t = " << t;
+    EXPECT_NEAR(value_at(r, "err.y[1]", t), linear(0.01, t), 0.01 * 0.01) << "t = " << t;
+  }
+  // After 2 ms the envelope 0.01 e^{-5000 t} (1.16) is 5e-7: the error is below that.
+  for (std::size_t i = 0; i < r.rows(); ++i) {
+    if (r.times[i] < 2e-3) continue;
+    EXPECT_LT(std::abs(r.at(i, 0)), 1e-6) << r.times[i];
+    EXPECT_LT(std::abs(r.at(i, 2)), 1e-2) << r.times[i];
+  }
+}
+
+}  // namespace
+}  // namespace blocksim::testing
