@@ -58,7 +58,7 @@ add_library(blocksim_blocks ${BLOCKSIM_BLOCK_SOURCES})
 target_link_libraries(blocksim_blocks PUBLIC blocksim_framework)
 
 # --- the command-line program -----------------------------------------------
-add_library(blocksim_app app/commands.cpp)
+add_library(blocksim_app app/commands.cpp app/plot.cpp)
 target_link_libraries(blocksim_app PUBLIC blocksim_blocks CLI11::CLI11)
 add_executable(blocksim app/main.cpp)
 target_link_libraries(blocksim PRIVATE blocksim_app)

@@ -3,11 +3,13 @@
 #include <CLI/CLI.hpp>
 
 #include <filesystem>
+#include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <optional>
 #include <sstream>
 
+#include "app/plot.hpp"
 #include "blocks/standard_blocks.hpp"
 #include "framework/diagram_loader.hpp"
 #include "framework/results_writer.hpp"
@@ -170,17 +172,28 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   // run
   auto* run = app.add_subcommand("run", "simulate a diagram, write signals.csv and stats.json");
   std::string run_file, out_dir;
-  bool quiet = false;
+  bool quiet = false, plot = false;
   Overrides ov;
   run->add_option("diagram", run_file, "diagram JSON file")->required();
   run->add_option("--out,-o", out_dir, "results folder (default results/<diagram name>)");
   run->add_flag("--quiet,-q", quiet, "print nothing on success");
+  run->add_flag("--plot", plot, "also draw the diagram's plots (PNG, needs gnuplot)");
   ov.add_to(*run);
 
   // check
   auto* check = app.add_subcommand("check", "validate diagrams, listing every problem found");
   std::vector<std::string> check_files;
   check->add_option("diagrams", check_files, "diagram JSON files")->required();
+
+  // plot
+  auto* plot_cmd = app.add_subcommand("plot", "draw the plots of one or more finished runs (overlaid)");
+  std::vector<std::string> plot_dirs, plot_labels;
+  std::string plot_out, plot_diagram;
+  plot_cmd->add_option("dirs", plot_dirs, "results folders (each with signals.csv)")->required();
+  plot_cmd->add_option("--labels", plot_labels, "legend label per folder (default: folder names)");
+  plot_cmd->add_option("--out,-o", plot_out, "where the PNGs go (default: the first folder)");
+  plot_cmd->add_option("--diagram", plot_diagram,
+                       "take the \"plots\" section from this diagram (default: <first folder>/diagram.json)");
 
   // blocks
   auto* blocks = app.add_subcommand("blocks", "list block types with their ports and parameters");
@@ -217,6 +230,9 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
       for (const auto& f : check_files) {
         try {
           LoadedDiagram d = load_diagram(f, registry);
+          Diagnostics pd;
+          check_plots(d.spec.plots, d.diagram->logged_columns(), "/plots", pd);
+          if (!pd.empty()) throw InputError(f, pd);
           out << f << ": ok (" << d.diagram->num_blocks() << " blocks, " << d.diagram->size()
               << " states, " << d.diagram->logged_width() << " logged signals)\n";
         } catch (const InputError& e) {
@@ -233,11 +249,18 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
       SimulationSettings settings = d.spec.simulation;
       Diagnostics diags;
       ov.apply(settings, diags);
+      check_plots(d.spec.plots, d.diagram->logged_columns(), "/plots", diags);
       if (!diags.empty()) throw InputError(run_file, diags);
       if (out_dir.empty()) out_dir = (fs::path("results") / fs::path(run_file).stem()).string();
 
       SimulationResult r = simulate(*d.diagram, settings);
       write_results(out_dir, r, d.spec.name, settings);
+      {  // the diagram as run, for provenance and for `blocksim plot`
+        std::ifstream in(run_file);
+        std::ostringstream text;
+        text << in.rdbuf();
+        write_file_atomically(fs::path(out_dir) / "diagram.json", text.str());
+      }
       if (!r.complete) {
         err << "blocksim run: " << run_file << ": simulation failed: " << r.failure << "\n";
         err << "blocksim run: kept " << r.rows() << " rows up to t = " << r.t_reached << " in "
@@ -245,6 +268,38 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
         return kExitSimulationFailed;
       }
       if (!quiet) out << d.spec.name << ": " << summary_line(r) << "; wrote " << out_dir << "\n";
+      if (plot) {
+        try {
+          auto pngs = make_plots(d.spec.plots, {{out_dir, ""}}, out_dir);
+          if (!quiet) out << "plots: " << pngs.size() << " PNG file(s) in " << out_dir << "\n";
+        } catch (const std::exception& e) {
+          err << "blocksim run: plotting failed: " << e.what() << "\n";
+          return kExitSimulationFailed;
+        }
+      }
+      return kExitOk;
+    }
+
+    if (*plot_cmd) {
+      if (!plot_labels.empty() && plot_labels.size() != plot_dirs.size())
+        throw InputError("--labels: give one label per folder (" + std::to_string(plot_dirs.size()) +
+                         " folders, " + std::to_string(plot_labels.size()) + " labels)");
+      std::vector<PlotRun> runs;
+      for (std::size_t i = 0; i < plot_dirs.size(); ++i) {
+        if (!fs::exists(fs::path(plot_dirs[i]) / "signals.csv"))
+          throw InputError(plot_dirs[i] + ": no signals.csv here (run `blocksim run` first)");
+        std::string label = plot_labels.empty() ? (plot_dirs.size() > 1 ? fs::path(plot_dirs[i]).filename().string() : "")
+                                                : plot_labels[i];
+        runs.push_back({plot_dirs[i], label});
+      }
+      const std::string dfile = plot_diagram.empty() ? (fs::path(plot_dirs[0]) / "diagram.json").string() : plot_diagram;
+      Diagnostics pd;
+      DiagramSpec spec = read_diagram_file(dfile, pd);
+      if (!pd.empty()) throw InputError(dfile, pd);
+      if (spec.plots.empty()) throw InputError(dfile + ": the diagram has no \"plots\" section");
+      const std::string dest = plot_out.empty() ? plot_dirs[0] : plot_out;
+      auto pngs = make_plots(spec.plots, runs, dest);
+      out << "plots: " << pngs.size() << " PNG file(s) in " << dest << "\n";
       return kExitOk;
     }
   } catch (const InputError& e) {

@@ -1,0 +1,191 @@
+#include "app/plot.hpp"
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+
+#include "framework/params.hpp"
+#include "framework/results_writer.hpp"
+
+namespace blocksim {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+std::string gnuplot_command() {
+  const char* env = std::getenv("BLOCKSIM_GNUPLOT");
+  return env && *env ? env : "gnuplot";
+}
+
+void check_plots(const json& plots, const std::vector<std::string>& columns, const std::string& path,
+                 Diagnostics& diags) {
+  if (!plots.is_array()) {
+    diags.error(path, "plots must be an array");
+    return;
+  }
+  auto known = [&](const std::string& s) {
+    for (const auto& c : columns)
+      if (c == s) return true;
+    return false;
+  };
+  for (std::size_t i = 0; i < plots.size(); ++i) {
+    const std::string p = path + "/" + std::to_string(i);
+    const json& f = plots[i];
+    if (!f.is_object()) {
+      diags.error(p, "a plot must be an object with \"file\" and \"panels\"");
+      continue;
+    }
+    for (auto it = f.begin(); it != f.end(); ++it)
+      if (it.key() != "file" && it.key() != "title" && it.key() != "panels")
+        diags.error(p + "/" + it.key(), "unknown plot key \"" + it.key() + "\" (known: file, title, panels)");
+    if (!f.contains("file") || !f["file"].is_string() || f["file"].get<std::string>().find('/') != std::string::npos ||
+        f["file"].get<std::string>().size() < 5 || !f["file"].get<std::string>().ends_with(".png"))
+      diags.error(p + "/file", "plot needs \"file\": a PNG file name without folders (\"name.png\")");
+    if (f.contains("title") && !f["title"].is_string()) diags.error(p + "/title", "title must be a string");
+    if (!f.contains("panels") || !f["panels"].is_array() || f["panels"].empty()) {
+      diags.error(p + "/panels", "plot needs a non-empty \"panels\" array");
+      continue;
+    }
+    for (std::size_t k = 0; k < f["panels"].size(); ++k) {
+      const std::string pp = p + "/panels/" + std::to_string(k);
+      const json& pan = f["panels"][k];
+      if (!pan.is_object()) {
+        diags.error(pp, "a panel must be an object with \"series\"");
+        continue;
+      }
+      for (auto it = pan.begin(); it != pan.end(); ++it)
+        if (it.key() != "ylabel" && it.key() != "series" && it.key() != "skip_until" && it.key() != "yrange")
+          diags.error(pp + "/" + it.key(),
+                      "unknown panel key \"" + it.key() + "\" (known: ylabel, series, skip_until, yrange)");
+      if (pan.contains("ylabel") && !pan["ylabel"].is_string()) diags.error(pp + "/ylabel", "ylabel must be a string");
+      if (pan.contains("skip_until") && !pan["skip_until"].is_number())
+        diags.error(pp + "/skip_until", "skip_until must be a number (seconds)");
+      if (pan.contains("yrange") && !(pan["yrange"].is_array() && pan["yrange"].size() == 2 &&
+                                      pan["yrange"][0].is_number() && pan["yrange"][1].is_number()))
+        diags.error(pp + "/yrange", "yrange must be [low, high]");
+      if (!pan.contains("series") || !pan["series"].is_array() || pan["series"].empty()) {
+        diags.error(pp + "/series", "panel needs a non-empty \"series\" array");
+        continue;
+      }
+      for (std::size_t s = 0; s < pan["series"].size(); ++s) {
+        const std::string sp = pp + "/series/" + std::to_string(s);
+        const json& ser = pan["series"][s];
+        if (!ser.is_object() || !ser.contains("signal") || !ser["signal"].is_string()) {
+          diags.error(sp, "a series must be {\"signal\": \"block.port[i]\", \"label\": \"...\"}");
+          continue;
+        }
+        const std::string sig = ser["signal"].get<std::string>();
+        if (!known(sig)) diags.error(sp + "/signal", "signal \"" + sig + "\" is not a logged column (add its port to \"log\")");
+      }
+    }
+  }
+}
+
+namespace {
+
+std::vector<std::string> csv_header(const fs::path& csv) {
+  std::ifstream in(csv);
+  if (!in) throw std::runtime_error("cannot read " + csv.string());
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> cols;
+  std::stringstream ss(line);
+  for (std::string c; std::getline(ss, c, ',');) cols.push_back(c);
+  return cols;
+}
+
+std::string quote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("''") : std::string(1, c);
+  return out + "'";
+}
+
+// gnuplot's enhanced text treats _ and ^ as sub/superscripts.
+std::string label_text(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '_' || c == '^' || c == '@' || c == '&' || c == '{' || c == '}') out += '\\';
+    out += c;
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<fs::path> make_plots(const json& plots, const std::vector<PlotRun>& runs, const fs::path& out_dir) {
+  std::vector<fs::path> made;
+  if (!plots.is_array() || plots.empty() || runs.empty()) return made;
+  std::vector<std::vector<std::string>> headers;
+  for (const auto& r : runs) headers.push_back(csv_header(r.dir / "signals.csv"));
+  std::error_code ec;
+  fs::create_directories(out_dir, ec);
+
+  std::ostringstream gp;
+  gp << "set terminal pngcairo size 1100," << 360 << " enhanced font 'DejaVu Sans,10' linewidth 1.5\n"
+     << "set datafile separator ','\nset grid\nset key outside right top\nset format y '%.3g'\n";
+  const char* styles[] = {"lc rgb '#1f77b4'", "lc rgb '#d62728'", "lc rgb '#2ca02c'", "lc rgb '#ff7f0e'",
+                          "lc rgb '#9467bd'", "lc rgb '#8c564b'"};
+  for (const auto& f : plots) {
+    const auto& panels = f["panels"];
+    const fs::path png = out_dir / f["file"].get<std::string>();
+    gp << "set terminal pngcairo size 1100," << 120 + 300 * panels.size()
+       << " enhanced font 'DejaVu Sans,10' linewidth 1.5\n";
+    gp << "set output " << quote(png.string()) << "\n";
+    gp << "set multiplot layout " << panels.size() << ",1 title "
+       << quote(label_text(f.value("title", std::string()))) << " font ',12'\n";
+    for (const auto& pan : panels) {
+      gp << "set xlabel 't [s]'\nset ylabel " << quote(label_text(pan.value("ylabel", std::string()))) << "\n";
+      if (pan.contains("yrange"))
+        gp << "set yrange [" << pan["yrange"][0].get<double>() << ":" << pan["yrange"][1].get<double>() << "]\n";
+      else
+        gp << "set autoscale y\n";
+      const double skip = pan.value("skip_until", -1e300);
+      gp << "plot ";
+      int k = 0;  // series index: the colour; the run index is the dash pattern
+      bool first = true;
+      for (const auto& ser : pan["series"]) {
+        const std::string sig = ser["signal"].get<std::string>();
+        for (std::size_t r = 0; r < runs.size(); ++r) {
+          const auto& h = headers[r];
+          std::size_t col = 0;
+          for (std::size_t c = 0; c < h.size(); ++c)
+            if (h[c] == sig) col = c + 1;
+          if (col == 0) continue;  // not logged in this run
+          std::string label = ser.value("label", sig);
+          if (!runs[r].label.empty()) label += " " + runs[r].label;
+          if (!first) gp << ", \\\n     ";
+          first = false;
+          gp << quote((runs[r].dir / "signals.csv").string()) << " every ::1 using 1:($1 >= "
+             << fmt_number(skip) << " ? $" << col << " : NaN) with lines " << styles[k % 6]
+             << " dt " << (r % 5) + 1 << " title " << quote(label_text(label));
+        }
+        ++k;
+      }
+      gp << "\n";
+    }
+    gp << "unset multiplot\nset output\n";
+    made.push_back(png);
+  }
+
+  const fs::path script = out_dir / "plots.gp";
+  write_file_atomically(script, gp.str());
+  const std::string cmd = gnuplot_command() + " " + quote(script.string()) + " 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (!pipe) throw std::runtime_error("cannot start gnuplot");
+  std::string output;
+  char buf[512];
+  while (fgets(buf, sizeof buf, pipe)) output += buf;
+  const int rc = pclose(pipe);
+  if (rc != 0) {
+    if (WIFEXITED(rc) && WEXITSTATUS(rc) == 127)
+      throw std::runtime_error("gnuplot was not found; install it with `apt-get install gnuplot-nox` "
+                               "(or point BLOCKSIM_GNUPLOT at it). The results themselves are written.");
+    throw std::runtime_error("gnuplot failed on " + script.string() + ":\n" + output);
+  }
+  return made;
+}
+
+}  // namespace blocksim
