@@ -23,6 +23,16 @@ void Block::calc_derivatives(const Context&, Eigen::Ref<Eigen::VectorXd> xdot) c
 
 void Block::time_breakpoints(double, double, std::vector<double>&) const {}
 
+void Block::calc_zero_crossings(const Context&, Eigen::Ref<Eigen::VectorXd> g) const {
+  if (g.size() != 0)
+    throw std::logic_error("block declares zero crossings but does not compute them");
+}
+
+bool Block::update_modes(const Context&, const int*, Eigen::Ref<Eigen::VectorXi>,
+                         Eigen::Ref<Eigen::VectorXd>) const {
+  return false;
+}
+
 int Block::declare_input(std::string name, int size, std::string doc, bool optional) {
   if (size <= 0) throw std::logic_error("input port " + name + " must have a positive size");
   if (find_input(name) >= 0) throw std::logic_error("input port " + name + " declared twice");

@@ -13,11 +13,16 @@
 // so a block keeps no simulation state in its members (scratch workspaces sized in the
 // constructor are fine; they carry nothing from one call to the next).
 //
-// Discontinuities: a block lists the instants where its outputs jump in time_breakpoints();
-// the engine stops the integrator exactly there and restarts it. Within one integration
-// segment the engine never shows a block a time at or past the segment's end, so a block
-// written as "t < t_switch ? a : b" is smooth over every segment. (Zero-crossing functions
-// and modes are reserved for the discontinuities work; see num_zero_crossings().)
+// Discontinuities, the way mature simulators handle them:
+// * Time events: a block lists the instants where its outputs jump in time_breakpoints();
+//   the engine stops the integrator exactly there and restarts it. Within one integration
+//   segment the engine never shows a block a time at or past the segment's end, so a block
+//   written as "t < t_switch ? a : b" is smooth over every segment.
+// * State events: a block declares zero-crossing functions g(t, x, u) and integer modes.
+//   Between events the modes are frozen, so outputs and derivatives are smooth; the
+//   integrator locates sign changes of g (CVODE's rootfinding, bisection for fixed-step
+//   methods); at each one the engine calls update_modes(), where the block picks its new
+//   modes and may reset its own states, then restarts the integrator.
 #pragma once
 
 #include <Eigen/Core>
@@ -56,10 +61,14 @@ class Context {
   Eigen::Map<const Eigen::VectorXd> input(int port) const {
     return {inputs_[port].data, inputs_[port].size};
   }
+  // The block's discrete modes (frozen between events).
+  int mode(int i) const { return modes_[i]; }
+  int num_modes() const { return nm_; }
 
   // For tests and tools that evaluate a block on its own.
-  Context(double t, const double* x, int nx, const InputSlot* inputs)
-      : t_(t), x_(x), nx_(nx), inputs_(inputs) {}
+  Context(double t, const double* x, int nx, const InputSlot* inputs, const int* modes = nullptr,
+          int nm = 0)
+      : t_(t), x_(x), nx_(nx), inputs_(inputs), modes_(modes), nm_(nm) {}
   Context() = default;
   void set_time(double t) { t_ = t; }
   void set_state(const double* x) { x_ = x; }
@@ -69,6 +78,8 @@ class Context {
   const double* x_ = nullptr;
   int nx_ = 0;
   const InputSlot* inputs_ = nullptr;
+  const int* modes_ = nullptr;
+  int nm_ = 0;
 };
 
 class Block {
@@ -96,9 +107,22 @@ class Block {
   // Instants in (t0, t1) where this block's outputs or derivatives jump in time.
   virtual void time_breakpoints(double t0, double t1, std::vector<double>& out) const;
 
-  // Reserved for the discontinuities work (zero crossings with modes, state resets) and
-  // for analytic Jacobians; the engine does not call these yet.
-  virtual int num_zero_crossings() const { return 0; }
+  // --- state events --------------------------------------------------------
+  int num_modes() const { return static_cast<int>(modes0_.size()); }
+  const Eigen::VectorXi& initial_modes() const { return modes0_; }
+  int num_zero_crossings() const { return static_cast<int>(zc_names_.size()); }
+  const std::string& zero_crossing_name(int i) const { return zc_names_.at(static_cast<std::size_t>(i)); }
+  // g(t, x, u) with the current (frozen) modes; an event is a sign change of an element.
+  virtual void calc_zero_crossings(const Context& ctx, Eigen::Ref<Eigen::VectorXd> g) const;
+  // Called at the start, after every time breakpoint and at every state event. `crossed[i]`
+  // is +1 / -1 when zero crossing i rose / fell through zero at this event, else 0. The
+  // block writes its new modes into `modes` (it holds the current ones) and may reset its
+  // own states in `x`. Returns true when it changed anything. The engine repeats the call
+  // on every block until no block changes (modes can feed each other through signals).
+  virtual bool update_modes(const Context& ctx, const int* crossed, Eigen::Ref<Eigen::VectorXi> modes,
+                            Eigen::Ref<Eigen::VectorXd> x) const;
+
+  // Reserved for analytic Jacobians; the engine does not call this yet.
   virtual bool has_analytic_jacobian() const { return false; }
 
  protected:
@@ -108,6 +132,9 @@ class Block {
   int declare_output(std::string name, int size, std::vector<int> feedthrough,
                      std::string doc = {});
   void declare_state(Eigen::VectorXd x0) { x0_ = std::move(x0); }
+  void declare_modes(Eigen::VectorXi initial) { modes0_ = std::move(initial); }
+  // One name per zero-crossing function ("qd[0]", "lower[1]"), used in event statistics.
+  void declare_zero_crossings(std::vector<std::string> names) { zc_names_ = std::move(names); }
   // All inputs declared so far: for outputs that read every input.
   std::vector<int> all_inputs() const;
 
@@ -115,6 +142,8 @@ class Block {
   std::vector<InputPortDecl> inputs_;
   std::vector<OutputPortDecl> outputs_;
   Eigen::VectorXd x0_;
+  Eigen::VectorXi modes0_;
+  std::vector<std::string> zc_names_;
 };
 
 }  // namespace blocksim

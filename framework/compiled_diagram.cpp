@@ -98,6 +98,26 @@ CompiledDiagram::CompiledDiagram(std::string name, Wiring wiring, const std::vec
     if (w_.blocks[b]->num_states() > 0) stateful_.push_back(static_cast<int>(b));
   }
 
+  // Modes and zero crossings.
+  zc_offset_.resize(nb);
+  mode_offset_.resize(nb);
+  for (std::size_t b = 0; b < nb; ++b) {
+    const Block& blk = *w_.blocks[b];
+    zc_offset_[b] = nzc_;
+    mode_offset_[b] = nmodes_;
+    nzc_ += blk.num_zero_crossings();
+    nmodes_ += blk.num_modes();
+    if (blk.num_zero_crossings() > 0) zc_blocks_.push_back(static_cast<int>(b));
+    if (blk.num_modes() > 0) mode_blocks_.push_back(static_cast<int>(b));
+    for (int i = 0; i < blk.num_zero_crossings(); ++i) {
+      zc_event_index_.push_back(events_.size());
+      events_.push_back({w_.names[b], blk.zero_crossing_name(i), 0});
+    }
+  }
+  modes_.assign(static_cast<std::size_t>(std::max(nmodes_, 1)), 0);
+  no_crossing_.assign(static_cast<std::size_t>(std::max(nzc_, 1)), 0);
+  reset_modes();
+
   // Signal slots: one per output port.
   int total = 0, max_in = 0, n_in = 0;
   out_offset_.resize(nb);
@@ -139,7 +159,8 @@ CompiledDiagram::CompiledDiagram(std::string name, Wiring wiring, const std::vec
   }
   for (std::size_t b = 0; b < nb; ++b)
     ctx_[b] = Context(0.0, nullptr, w_.blocks[b]->num_states(),
-                      slots_.data() + static_cast<std::ptrdiff_t>(first_slot[b]));
+                      slots_.data() + static_cast<std::ptrdiff_t>(first_slot[b]),
+                      modes_.data() + mode_offset_[b], w_.blocks[b]->num_modes());
 
   // Schedules.
   PortGraph g(w_);
@@ -148,7 +169,9 @@ CompiledDiagram::CompiledDiagram(std::string name, Wiring wiring, const std::vec
     throw std::logic_error("CompiledDiagram: algebraic loop survived validation");
   std::vector<char> needed(g.nodes.size(), 0);
   std::vector<int> work;
-  for (int b : stateful_) {
+  std::vector<int> readers = stateful_;  // blocks whose inputs the RHS and roots need
+  readers.insert(readers.end(), zc_blocks_.begin(), zc_blocks_.end());
+  for (int b : readers) {
     const Block& blk = *w_.blocks[static_cast<std::size_t>(b)];
     for (int i = 0; i < blk.num_inputs(); ++i) {
       const PortId src = w_.sources[static_cast<std::size_t>(b)][static_cast<std::size_t>(i)];
@@ -225,6 +248,67 @@ int CompiledDiagram::rhs(double t, const double* x, double* xdot) {
   if (finite) return 0;
   locate_fault(t, xdot, true);
   return 1;
+}
+
+void CompiledDiagram::reset_counters() {
+  rhs_evals_ = 0;
+  for (auto& e : events_) e.count = 0;
+}
+
+void CompiledDiagram::reset_modes() {
+  for (std::size_t b = 0; b < w_.blocks.size(); ++b) {
+    const auto& m0 = w_.blocks[b]->initial_modes();
+    for (Eigen::Index i = 0; i < m0.size(); ++i) modes_[static_cast<std::size_t>(mode_offset_[b] + i)] = m0[i];
+  }
+}
+
+int CompiledDiagram::roots(double t, const double* x, double* g) {
+  eval_nodes(rhs_order_, t, x);
+  for (int b : zc_blocks_) {
+    const auto bb = static_cast<std::size_t>(b);
+    Eigen::Map<Eigen::VectorXd> gb(g + zc_offset_[bb], w_.blocks[bb]->num_zero_crossings());
+    w_.blocks[bb]->calc_zero_crossings(ctx_[bb], gb);
+  }
+  return 0;
+}
+
+void CompiledDiagram::update_modes(double t, Eigen::Ref<Eigen::VectorXd> x, const int* crossed) {
+  if (crossed)
+    for (int i = 0; i < nzc_; ++i)
+      if (crossed[i] != 0) ++events_[zc_event_index_[static_cast<std::size_t>(i)]].count;
+  if (mode_blocks_.empty()) return;
+  // Modes feed each other through signals (a saturation's mode changes the torque a
+  // friction mode depends on): iterate to a fixed point.
+  constexpr int kMaxPasses = 50;
+  for (int pass = 0; pass < kMaxPasses; ++pass) {
+    eval_nodes(full_order_, t, x.data());
+    bool changed = false;
+    for (int b : mode_blocks_) {
+      const auto bb = static_cast<std::size_t>(b);
+      const Block& blk = *w_.blocks[bb];
+      mode_scratch_.resize(blk.num_modes());
+      for (int i = 0; i < blk.num_modes(); ++i) mode_scratch_[i] = modes_[static_cast<std::size_t>(mode_offset_[bb] + i)];
+      const int* cr = (crossed && pass == 0) ? crossed + zc_offset_[bb] : no_crossing_.data();
+      if (blk.num_zero_crossings() == 0) cr = no_crossing_.data();
+      const bool c = blk.update_modes(ctx_[bb], cr, mode_scratch_, x.segment(x_offset_[bb], blk.num_states()));
+      for (int i = 0; i < blk.num_modes(); ++i) modes_[static_cast<std::size_t>(mode_offset_[bb] + i)] = mode_scratch_[i];
+      changed = changed || c;
+      if (c) eval_nodes(full_order_, t, x.data());
+    }
+    if (!changed) return;
+  }
+  throw SimulationError("the modes of the diagram do not settle at t = " + fmt_number(t) + " after " +
+                        std::to_string(kMaxPasses) + " passes (blocks switching each other back and forth)");
+}
+
+long CompiledDiagram::total_events() const {
+  long n = 0;
+  for (const auto& e : events_) n += e.count;
+  return n;
+}
+
+const std::string& CompiledDiagram::zero_crossing_block(int i) const {
+  return events_[zc_event_index_[static_cast<std::size_t>(i)]].block;
 }
 
 std::string CompiledDiagram::describe_state(int i) const {

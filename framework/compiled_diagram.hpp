@@ -63,6 +63,26 @@ class CompiledDiagram final : public OdeSystem {
   int size() const override { return nx_; }
   int rhs(double t, const double* x, double* xdot) override;
   std::string describe_state(int i) const override;
+  int num_roots() const override { return nzc_; }
+  int roots(double t, const double* x, double* g) override;
+
+  // --- modes and events ---
+  // Lets every block with modes choose them consistently with (t, x), repeating until
+  // none changes; `crossed` (num_roots() entries, +1/-1/0) says which zero crossings
+  // triggered this call, nullptr at a start or a time breakpoint. Blocks may reset their
+  // states in x. Counts an event for each triggered zero crossing. Throws
+  // SimulationError when the modes do not settle.
+  void update_modes(double t, Eigen::Ref<Eigen::VectorXd> x, const int* crossed);
+  void reset_modes();
+  // Events so far: per block, per zero-crossing name.
+  struct EventCount {
+    std::string block, kind;
+    long count = 0;
+  };
+  const std::vector<EventCount>& event_counts() const { return events_; }
+  long total_events() const;
+  // The block whose zero crossing `i` (global index) is.
+  const std::string& zero_crossing_block(int i) const;
 
   void initial_state(Eigen::Ref<Eigen::VectorXd> x0) const;
   // Evaluates every output at (t, x); the results are readable with signal().
@@ -85,7 +105,7 @@ class CompiledDiagram final : public OdeSystem {
   int logged_width() const { return logged_width_; }
 
   long rhs_evals() const { return rhs_evals_; }
-  void reset_counters() { rhs_evals_ = 0; }
+  void reset_counters();
   const std::string& last_fault() const { return fault_; }
 
  private:
@@ -107,6 +127,13 @@ class CompiledDiagram final : public OdeSystem {
   std::vector<Context> ctx_;
   std::vector<Node> full_order_, rhs_order_;
   std::vector<int> stateful_;
+  int nzc_ = 0, nmodes_ = 0;
+  std::vector<int> zc_offset_, mode_offset_, zc_blocks_, mode_blocks_;
+  std::vector<int> modes_;
+  Eigen::VectorXi mode_scratch_;
+  std::vector<int> no_crossing_;
+  std::vector<EventCount> events_;  // one per zero-crossing function
+  std::vector<std::size_t> zc_event_index_;
   std::vector<LoggedSignal> logged_;
   int logged_width_ = 0;
   double seg_end_, seg_end_left_;

@@ -32,6 +32,8 @@ class CvodeIntegrator final : public Integrator {
  public:
   CvodeIntegrator(const SolverSettings& s, OdeSystem& sys) : s_(s), sys_(sys) {
     n_ = sys.size();
+    nroots_ = sys.num_roots();
+    dirs_.assign(static_cast<std::size_t>(nroots_), 0);
     check_flag(SUNContext_Create(nullptr, &ctx_), "SUNContext_Create");
     // A diagram without states still gets a one-element vector (CVODE needs N >= 1);
     // its derivative is zero.
@@ -69,6 +71,11 @@ class CvodeIntegrator final : public Integrator {
       check_flag(CVodeSetMaxNumSteps(mem_, s_.max_steps), "CVodeSetMaxNumSteps");
       if (s_.max_step > 0) check_flag(CVodeSetMaxStep(mem_, s_.max_step), "CVodeSetMaxStep");
       check_flag(CVodeSetMaxHnilWarns(mem_, -1), "CVodeSetMaxHnilWarns");
+      if (nroots_ > 0) {
+        check_flag(CVodeRootInit(mem_, nroots_, &CvodeIntegrator::root_callback), "CVodeRootInit");
+        // An event never disables a function: warn-free restarts at a root.
+        check_flag(CVodeSetNoInactiveRootWarn(mem_), "CVodeSetNoInactiveRootWarn");
+      }
       initialised_ = true;
     } else {
       accumulate();
@@ -80,7 +87,9 @@ class CvodeIntegrator final : public Integrator {
     t_ = t0;
   }
 
-  void advance(double tout, Eigen::Ref<Eigen::VectorXd> x) override {
+  AdvanceResult advance(double tout, Eigen::Ref<Eigen::VectorXd> x) override {
+    AdvanceResult res;
+    res.t = tout;
     if (tout > t_) {
       error_text_.clear();
       double t_reached = t_;
@@ -92,10 +101,20 @@ class CvodeIntegrator final : public Integrator {
         t_ = tcur;
         throw SimulationError(failure_message(flag, tcur, hlast));
       }
-      t_ = tout;
+      if (flag == CV_ROOT_RETURN) {
+        check_flag(CVodeGetRootInfo(mem_, dirs_.data()), "CVodeGetRootInfo");
+        res.root = true;
+        res.t = t_reached;
+        t_ = t_reached;
+      } else {
+        t_ = tout;
+      }
     }
     x = Eigen::Map<const Eigen::VectorXd>(N_VGetArrayPointer(y_), n_);
+    return res;
   }
+
+  const std::vector<int>& root_directions() const override { return dirs_; }
 
   double current_time() const override { return t_; }
 
@@ -123,6 +142,18 @@ class CvodeIntegrator final : public Integrator {
       return -1;
     } catch (...) {
       self->fault_ = "unknown exception in the right-hand side";
+      return -1;
+    }
+  }
+
+  static int root_callback(sunrealtype t, N_Vector y, sunrealtype* g, void* user) {
+    auto* self = static_cast<CvodeIntegrator*>(user);
+    try {
+      return self->sys_.roots(t, N_VGetArrayPointer(y), g) == 0 ? 0 : -1;
+    } catch (const std::exception& e) {
+      self->fault_ = e.what();
+      return -1;
+    } catch (...) {
       return -1;
     }
   }
@@ -179,7 +210,8 @@ class CvodeIntegrator final : public Integrator {
 
   SolverSettings s_;
   OdeSystem& sys_;
-  int n_ = 0;
+  int n_ = 0, nroots_ = 0;
+  std::vector<int> dirs_;
   SUNContext ctx_ = nullptr;
   N_Vector y_ = nullptr;
   SUNMatrix A_ = nullptr;

@@ -8,6 +8,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "framework/settings.hpp"
 
@@ -25,6 +26,15 @@ class OdeSystem {
   virtual const std::string& last_fault() const = 0;
   // "block \"plant\" state 2": for messages about state element i.
   virtual std::string describe_state(int i) const { return "state " + std::to_string(i); }
+  // Zero-crossing functions g(t, x); an event is a sign change of one element.
+  virtual int num_roots() const { return 0; }
+  virtual int roots(double, const double*, double*) { return 0; }
+};
+
+// How an advance ended.
+struct AdvanceResult {
+  bool root = false;  // stopped at a zero crossing at time t (else reached tout)
+  double t = 0.0;
 };
 
 struct SolverStats {
@@ -46,9 +56,12 @@ class Integrator {
   // Starts (or restarts, after a discontinuity) at (t0, x0). The integrator never steps
   // past t_stop.
   virtual void start(double t0, const Eigen::Ref<const Eigen::VectorXd>& x0, double t_stop) = 0;
-  // Advances to tout (<= t_stop) and writes x(tout). Throws SimulationError on failure,
-  // after which current_time() tells how far it got.
-  virtual void advance(double tout, Eigen::Ref<Eigen::VectorXd> x) = 0;
+  // Advances to tout (<= t_stop) and writes x(tout) -- or stops early at a zero crossing
+  // and writes x there (result.root, result.t; then root_directions() tells which).
+  // Throws SimulationError on failure, after which current_time() tells how far it got.
+  virtual AdvanceResult advance(double tout, Eigen::Ref<Eigen::VectorXd> x) = 0;
+  // After a root: +1 / -1 for each zero-crossing function that rose / fell, else 0.
+  virtual const std::vector<int>& root_directions() const = 0;
   virtual double current_time() const = 0;
   virtual SolverStats stats() const = 0;
 };

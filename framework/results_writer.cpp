@@ -67,6 +67,16 @@ nlohmann::json stats_json(const SimulationResult& r, const std::string& diagram_
   j["rows"] = r.rows();
   j["stats"] = r.stats.to_json();
   j["engine_rhs_evals"] = r.rhs_evals;
+  nlohmann::json by_block = nlohmann::json::object();
+  for (const auto& e : r.events) {
+    if (e.count == 0) continue;
+    by_block[e.block]["total"] = by_block[e.block].value("total", 0L) + e.count;
+    by_block[e.block]["by_zero_crossing"][e.kind] = e.count;
+  }
+  j["events"] = {{"total", r.time_events + r.state_events},
+                 {"time_events", r.time_events},
+                 {"state_events", r.state_events},
+                 {"by_block", by_block}};
   j["wall_time_s"] = r.wall_time;
   return j;
 }

@@ -47,7 +47,7 @@ SimulationSettings read_simulation_settings(const json& j, const std::string& pa
   }
   static const char* known[] = {"t_start",  "t_final",      "output_interval", "solver", "rtol",
                                 "atol",     "max_step",     "initial_step",    "max_steps",
-                                "dt",       "state_limit"};
+                                "dt",       "state_limit", "zeno_events", "zeno_window"};
   for (auto it = j.begin(); it != j.end(); ++it) {
     bool ok = false;
     for (const char* k : known) ok = ok || it.key() == k;
@@ -55,7 +55,7 @@ SimulationSettings read_simulation_settings(const json& j, const std::string& pa
       diags.error(path + "/" + it.key(),
                   "unknown simulation setting \"" + it.key() +
                       "\" (known: t_start, t_final, output_interval, solver, rtol, atol, "
-                      "max_step, initial_step, max_steps, dt, state_limit)");
+                      "max_step, initial_step, max_steps, dt, state_limit, zeno_events, zeno_window)");
   }
   read_number(j, "t_start", s.t_start, path, diags);
   read_number(j, "t_final", s.t_final, path, diags);
@@ -66,6 +66,13 @@ SimulationSettings read_simulation_settings(const json& j, const std::string& pa
   read_number(j, "initial_step", s.solver.initial_step, path, diags);
   read_number(j, "dt", s.solver.dt, path, diags);
   read_number(j, "state_limit", s.state_limit, path, diags);
+  read_number(j, "zeno_window", s.zeno_window, path, diags);
+  if (auto it = j.find("zeno_events"); it != j.end()) {
+    if (!it->is_number_integer())
+      diags.error(path + "/zeno_events", "zeno_events must be a whole number, got " + brief(*it));
+    else
+      s.zeno_events = it->get<long>();
+  }
   if (auto it = j.find("max_steps"); it != j.end()) {
     if (!it->is_number_integer())
       diags.error(path + "/max_steps", "max_steps must be a whole number, got " + brief(*it));
@@ -101,6 +108,9 @@ void check_simulation_settings(const SimulationSettings& s, const std::string& p
   positive("atol", s.solver.atol);
   positive("dt", s.solver.dt);
   positive("state_limit", s.state_limit);
+  positive("zeno_window", s.zeno_window);
+  if (s.zeno_events < 2)
+    diags.error(path + "/zeno_events", "zeno_events must be >= 2, got " + std::to_string(s.zeno_events));
   nonnegative("max_step", s.solver.max_step);
   nonnegative("initial_step", s.solver.initial_step);
   nonnegative("output_interval", s.output_interval);

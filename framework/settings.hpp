@@ -31,6 +31,9 @@ struct SimulationSettings {
   // A run whose state leaves [-state_limit, state_limit] is stopped as diverging (checked
   // at every output time): an unstable loop fails fast instead of crawling on tiny steps.
   double state_limit = 1e10;
+  // Zeno guard: more than zeno_events state events within zeno_window seconds stop the run.
+  long zeno_events = 200;
+  double zeno_window = 1e-6;
   SolverSettings solver;
 
   double effective_output_interval() const {

@@ -58,36 +58,74 @@ SimulationResult simulate(CompiledDiagram& diagram, const SimulationSettings& se
   Eigen::VectorXd x(diagram.size());
   diagram.initial_state(x);
   diagram.reset_counters();
+  diagram.reset_modes();
   std::unique_ptr<Integrator> integ = make_integrator(settings.solver, diagram);
   Recorder rec(diagram, r, settings.state_limit);
   const auto wall0 = std::chrono::steady_clock::now();
   double t = t0;
-  // Grid points closer than this to a segment end are merged with it.
-  const double merge = 1e-9 * h;
+  const double merge = 1e-9 * h;  // grid points this close to a segment end merge with it
+  // The last zeno_events event times, for the Zeno guard.
+  std::vector<double> recent(static_cast<std::size_t>(settings.zeno_events), -1e300);
+  std::size_t recent_at = 0;
+  double seg_end = t0;
+
+  // A state event at te: the row before, new modes (and state resets), the row after.
+  auto handle_event = [&](double te) {
+    t = te;
+    rec.record(te, x);
+    diagram.update_modes(te, x, integ->root_directions().data());
+    rec.record(te, x);
+    ++r.state_events;
+    const double oldest = recent[recent_at];
+    recent[recent_at] = te;
+    recent_at = (recent_at + 1) % recent.size();
+    if (te - oldest < settings.zeno_window) {
+      std::string who;
+      long most = 0;
+      for (const auto& e : diagram.event_counts())
+        if (e.count > most) most = e.count, who = "block \"" + e.block + "\" (zero crossing " + e.kind + ")";
+      throw SimulationError("Zeno behaviour: " + std::to_string(settings.zeno_events) + " events within " +
+                            fmt_number(te - oldest) + " s before t = " + fmt_number(te) + ", most from " + who +
+                            ". Try a smooth model of the discontinuity, or raise zeno_events / zeno_window");
+    }
+    integ->start(te, x, seg_end);
+  };
+  auto advance_to = [&](double tout) {
+    for (;;) {
+      const AdvanceResult res = integ->advance(tout, x);
+      if (!res.root) break;
+      handle_event(res.t);
+    }
+    t = tout;
+  };
+
   try {
     long k = 1;  // next grid index
     double seg_start = t0;
     for (std::size_t s = 0; s <= bps.size(); ++s) {
-      const double seg_end = s < bps.size() ? bps[s] : tf;
+      seg_end = s < bps.size() ? bps[s] : tf;
       diagram.set_segment_end(seg_end);
-      if (s == 0) rec.record(t0, x);
+      if (s == 0) {
+        diagram.update_modes(t0, x, nullptr);
+        rec.record(t0, x);
+      }
       integ->start(seg_start, x, seg_end);
       for (; k <= n_grid; ++k) {
         const double g = t0 + static_cast<double>(k) * h;
         if (g >= seg_end - merge) break;
-        integ->advance(g, x);
-        t = g;
+        advance_to(g);
         rec.record(g, x);
         if (g_stop_requested.load(std::memory_order_relaxed))
           throw SimulationError("interrupted by a signal at t = " + fmt_number(g));
       }
-      integ->advance(seg_end, x);
-      t = seg_end;
+      advance_to(seg_end);
       rec.record(seg_end, x);  // the left limit at a breakpoint, or t_final
       if (k <= n_grid && std::abs(t0 + static_cast<double>(k) * h - seg_end) <= merge) ++k;
       if (s < bps.size()) {
         diagram.set_segment_end(s + 1 < bps.size() ? bps[s + 1] : tf);
+        diagram.update_modes(seg_end, x, nullptr);
         rec.record(seg_end, x);  // the value after the jump
+        ++r.time_events;
       }
       seg_start = seg_end;
     }
@@ -102,6 +140,7 @@ SimulationResult simulate(CompiledDiagram& diagram, const SimulationSettings& se
   r.t_reached = r.complete ? tf : t;
   r.stats = integ->stats();
   r.rhs_evals = diagram.rhs_evals();
+  r.events = diagram.event_counts();
   return r;
 }
 

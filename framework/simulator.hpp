@@ -26,6 +26,9 @@ struct SimulationResult {
   double t_reached = 0.0;
   SolverStats stats;
   long rhs_evals = 0;                // right-hand-side calls counted by the engine
+  long time_events = 0;              // breakpoints passed
+  long state_events = 0;             // zero crossings located
+  std::vector<CompiledDiagram::EventCount> events;  // per block and zero-crossing name
   double wall_time = 0.0;            // integration only, seconds
   std::size_t rows() const { return times.size(); }
   double at(std::size_t row, std::size_t col) const { return values[row * columns.size() + col]; }
