@@ -2,7 +2,8 @@
 
 namespace blocksim::blocks {
 
-Saturation::Saturation(const Params& p) : lower_(p.vector("lower")), upper_(p.vector("upper")) {
+Saturation::Saturation(const Params& p)
+    : lower_(p.vector("lower")), upper_(p.vector("upper")), events_(p.boolean("zero_crossings")) {
   Eigen::Index n = p.integer("size");
   if (lower_.size() > 1) n = lower_.size();
   if (upper_.size() > 1) {
@@ -19,10 +20,51 @@ Saturation::Saturation(const Params& p) : lower_(p.vector("lower")), upper_(p.ve
                                 " is below lower[" + std::to_string(i) + "] = " + fmt_number(lower_[i]));
   u_ = declare_input("u", static_cast<int>(n), "size");
   declare_output("y", static_cast<int>(n), {u_}, "size");
+  if (events_) {
+    declare_modes(Eigen::VectorXi::Zero(n));
+    std::vector<std::string> names;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      names.push_back("lower[" + std::to_string(i) + "]");
+      names.push_back("upper[" + std::to_string(i) + "]");
+    }
+    declare_zero_crossings(std::move(names));
+  }
 }
 
 void Saturation::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {
-  y = ctx.input(u_).cwiseMax(lower_).cwiseMin(upper_);
+  const auto u = ctx.input(u_);
+  if (!events_) {
+    y = u.cwiseMax(lower_).cwiseMin(upper_);
+    return;
+  }
+  for (Eigen::Index i = 0; i < y.size(); ++i) {
+    const int m = ctx.mode(static_cast<int>(i));
+    y[i] = m < 0 ? lower_[i] : (m > 0 ? upper_[i] : u[i]);
+  }
+}
+
+void Saturation::calc_zero_crossings(const Context& ctx, Eigen::Ref<Eigen::VectorXd> g) const {
+  const auto u = ctx.input(u_);
+  for (Eigen::Index i = 0; i < u.size(); ++i) {
+    g[2 * i] = u[i] - lower_[i];
+    g[2 * i + 1] = u[i] - upper_[i];
+  }
+}
+
+bool Saturation::update_modes(const Context& ctx, const int* crossed, Eigen::Ref<Eigen::VectorXi> modes,
+                              Eigen::Ref<Eigen::VectorXd>) const {
+  const auto u = ctx.input(u_);
+  bool changed = false;
+  for (Eigen::Index i = 0; i < u.size(); ++i) {
+    int m;
+    // The direction of a crossing decides at the limit itself; elsewhere the value does.
+    if (crossed[2 * i] != 0) m = crossed[2 * i] < 0 ? -1 : 0;
+    else if (crossed[2 * i + 1] != 0) m = crossed[2 * i + 1] > 0 ? 1 : 0;
+    else m = u[i] < lower_[i] ? -1 : (u[i] > upper_[i] ? 1 : (modes[i] != 0 && (u[i] == lower_[i] || u[i] == upper_[i]) ? modes[i] : 0));
+    changed = changed || m != modes[i];
+    modes[i] = m;
+  }
+  return changed;
 }
 
 BlockType Saturation::type() {
@@ -30,7 +72,8 @@ BlockType Saturation::type() {
       "saturation", "element-wise limits: y = min(max(u, lower), upper)",
       {ParamSpec::vector("lower", -1.0, "lower limit (number or vector)"),
        ParamSpec::vector("upper", 1.0, "upper limit (number or vector)"),
-       ParamSpec::integer("size", 1, "signal size when both limits are numbers").at_least(1).at_most(1e6)});
+       ParamSpec::integer("size", 1, "signal size when both limits are numbers").at_least(1).at_most(1e6),
+       ParamSpec::boolean("zero_crossings", true, "locate the limit crossings as events (modes)")});
 }
 
 }  // namespace blocksim::blocks

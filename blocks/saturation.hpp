@@ -1,8 +1,10 @@
 // saturation: y = min(max(u, lower), upper), element-wise.
 //   inputs: u (size `size`, or len(lower) / len(upper) when they are vectors)
 //   outputs: y (same size), direct feedthrough. No states.
-//   Event handling at the limits (modes) belongs to the discontinuities work; here the
-//   clip is evaluated as is.
+//   With zero_crossings (default): one mode per element, below (-1) / inside (0) /
+//   above (+1) the limits, frozen between events, so y is smooth while the integrator
+//   steps; zero crossings u - lower and u - upper locate the entry and exit times.
+//   Without: the clip is evaluated as is at every call.
 #pragma once
 #include "framework/registry.hpp"
 
@@ -12,10 +14,14 @@ class Saturation final : public Block {
  public:
   explicit Saturation(const Params& p);
   void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
+  void calc_zero_crossings(const Context& ctx, Eigen::Ref<Eigen::VectorXd> g) const override;
+  bool update_modes(const Context& ctx, const int* crossed, Eigen::Ref<Eigen::VectorXi> modes,
+                    Eigen::Ref<Eigen::VectorXd> x) const override;
   static BlockType type();
 
  private:
   Eigen::VectorXd lower_, upper_;
+  bool events_;
   int u_;
 };
 

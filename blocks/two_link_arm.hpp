@@ -8,10 +8,19 @@
 //   states:  q (2), qd (2); initial values q0, qd0
 //
 //   D(q) qdd + C(q, qd) qd + G(q) + Fr(qd) = u + b                        (eq. 3)
-//   Fr = Fc sign(qd) + Fv qd   ("sign"), or Fc tanh(qd / v_eps) + Fv qd ("tanh")
+//   Fr = Fc sign(qd) + Fv qd
 //
 // The parameters m1 ... g are the plant's (true) parameters; they default to the nominal
-// values. sign(0) = 0 here; events and sticking for sign() belong to the discontinuities work.
+// values. The Coulomb term has three models (`friction`):
+//   "stick_slip" (default): Karnopp-style. One mode per joint: sliding forward (+1),
+//       backward (-1) or stuck (0). Sliding: Fr_i = Fc_i m_i + Fv_i qd_i, and the velocity's
+//       zero crossing is an event. At it (and at the start) the joint sticks when the
+//       friction torque f_i needed to hold it (the joint's row of D qdd = u + b - C qd - G
+//       - Fr with qdd_i = 0) is within +-Fc_i: qd_i is reset to 0 and held there, f_i
+//       watched by the zero crossings f_i -+ Fc_i (breakaway, then it slides in the
+//       direction of f_i). A joint that cannot stick reverses without chattering.
+//   "tanh": the smooth Fc tanh(qd / v_eps), no events (for comparison).
+//   "sign": sign(qd) evaluated blindly, no events (to show why events are needed).
 #pragma once
 
 #include "blocks/model/two_link_model.hpp"
@@ -24,17 +33,26 @@ class TwoLinkArm final : public Block {
   explicit TwoLinkArm(const Params& p);
   void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
   void calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const override;
+  void calc_zero_crossings(const Context& ctx, Eigen::Ref<Eigen::VectorXd> g) const override;
+  bool update_modes(const Context& ctx, const int* crossed, Eigen::Ref<Eigen::VectorXi> modes,
+                    Eigen::Ref<Eigen::VectorXd> x) const override;
   static BlockType type();
   const model::TwoLinkModel& arm() const { return model_; }
 
  private:
+  enum class Friction { StickSlip, Tanh, Sign };
+  // qdd under the given modes; f = the friction torque holding each stuck joint.
+  void dynamics(const Eigen::Vector2d& q, const Eigen::Vector2d& qd, const Eigen::Vector2d& tau,
+                const int* modes, Eigen::Vector2d& qdd, Eigen::Vector2d& f) const;
+
   model::TwoLinkModel model_;
   Eigen::Vector2d fc_, fv_;
-  bool smooth_;
+  Friction friction_;
   double v_eps_;
   int u_, b_, y_, qd_, x_;
   mutable model::ArmWorkspace ws_{2};
-  mutable Eigen::Vector2d tau_;
+  mutable Eigen::Matrix2d M_;
+  mutable Eigen::LLT<Eigen::Matrix2d> llt_;
 };
 
 }  // namespace blocksim::blocks

@@ -70,8 +70,9 @@ nlohmann::json stats_json(const SimulationResult& r, const std::string& diagram_
   nlohmann::json by_block = nlohmann::json::object();
   for (const auto& e : r.events) {
     if (e.count == 0) continue;
-    by_block[e.block]["total"] = by_block[e.block].value("total", 0L) + e.count;
-    by_block[e.block]["by_zero_crossing"][e.kind] = e.count;
+    auto& b = by_block[e.block];
+    b["total"] = (b.contains("total") ? b["total"].get<long>() : 0L) + e.count;
+    b["by_zero_crossing"][e.kind] = e.count;
   }
   j["events"] = {{"total", r.time_events + r.state_events},
                  {"time_events", r.time_events},
