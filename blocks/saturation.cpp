@@ -53,6 +53,7 @@ void Saturation::calc_zero_crossings(const Context& ctx, Eigen::Ref<Eigen::Vecto
 
 bool Saturation::update_modes(const Context& ctx, const int* crossed, Eigen::Ref<Eigen::VectorXi> modes,
                               Eigen::Ref<Eigen::VectorXd>) const {
+  if (!events_) return false;
   const auto u = ctx.input(u_);
   bool changed = false;
   for (Eigen::Index i = 0; i < u.size(); ++i) {

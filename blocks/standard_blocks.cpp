@@ -16,6 +16,7 @@
 #include "blocks/mux.hpp"
 #include "blocks/saturation.hpp"
 #include "blocks/sine.hpp"
+#include "blocks/sliding_mass.hpp"
 #include "blocks/state_space.hpp"
 #include "blocks/step.hpp"
 #include "blocks/sum.hpp"
@@ -43,6 +44,7 @@ void register_standard_blocks(BlockRegistry& r) {
   r.add(blocks::NmpcLaw::type());
   r.add(blocks::NmpcGeneralLaw::type());
   r.add(blocks::FeedbackLinearizationLaw::type());
+  r.add(blocks::SlidingMass::type());
 }
 
 }  // namespace blocksim

@@ -17,9 +17,11 @@ int sgn(double v) { return (v > 0) - (v < 0); }
 
 TwoLinkArm::TwoLinkArm(const Params& p)
     : model_(model::two_link_params_from(p)),
-      fc_(per_joint(p, "Fc")),
-      fv_(per_joint(p, "Fv")),
-      v_eps_(p.number("v_eps")) {
+      friction_model_(per_joint(p, "Fc"), per_joint(p, "Fv")),
+      v_eps_(p.number("v_eps")),
+      r_(2),
+      qdd_(2),
+      f_(2) {
   const std::string f = p.string("friction");
   friction_ = f == "tanh" ? Friction::Tanh : (f == "sign" ? Friction::Sign : Friction::StickSlip);
   u_ = declare_input("u", 2, "", false);
@@ -30,9 +32,9 @@ TwoLinkArm::TwoLinkArm(const Params& p)
   Eigen::VectorXd x0(4);
   x0 << per_joint(p, "q0"), per_joint(p, "qd0");
   declare_state(x0);
-  if (friction_ == Friction::StickSlip && (fc_.array() > 0).any()) {
-    declare_modes(Eigen::Vector2i(sgn(x0[2]), sgn(x0[3])));
-    declare_zero_crossings({"joint0: qd=0 or f=+Fc", "joint0: f=-Fc", "joint1: qd=0 or f=+Fc", "joint1: f=-Fc"});
+  if (friction_ == Friction::StickSlip && friction_model_.active()) {
+    declare_modes(friction_model_.initial_modes(x0.tail(2)));
+    declare_zero_crossings(friction_model_.zero_crossing_names());
   }
 }
 
@@ -43,111 +45,63 @@ void TwoLinkArm::calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::Vec
   else y = x;
 }
 
-void TwoLinkArm::dynamics(const Eigen::Vector2d& q, const Eigen::Vector2d& qd, const Eigen::Vector2d& tau,
-                          const int* modes, Eigen::Vector2d& qdd, Eigen::Vector2d& f) const {
+void TwoLinkArm::torque_before_friction(const Eigen::Ref<const Eigen::VectorXd>& q,
+                                        const Eigen::Ref<const Eigen::VectorXd>& qd, const Eigen::Vector2d& tau,
+                                        Eigen::Ref<Eigen::VectorXd> r) const {
   model_.inertia(q, ws_.D);
   model::bias_torques(model_, q, qd, ws_);
-  // r: torque on each joint before the Coulomb term.
-  Eigen::Vector2d r = tau - ws_.h - fv_.cwiseProduct(qd);
-  if (friction_ == Friction::Tanh) {
-    for (int i = 0; i < 2; ++i) r[i] -= fc_[i] * std::tanh(qd[i] / v_eps_);
-  } else if (friction_ == Friction::Sign || !modes) {
-    for (int i = 0; i < 2; ++i) r[i] -= fc_[i] * sgn(qd[i]);
-  }
-  if (!modes) {
-    llt_.compute(ws_.D);
-    qdd = llt_.solve(r);
-    f.setZero();
-    return;
-  }
-  // Sliding joints carry Fc m_i; stuck joints are held at qdd_i = 0 by replacing their row
-  // and column of D with the identity's (keeps the matrix symmetric positive definite).
-  M_ = ws_.D;
-  Eigen::Vector2d rr = r;
-  for (int i = 0; i < 2; ++i) {
-    if (modes[i] != 0) {
-      rr[i] -= fc_[i] * modes[i];
-    } else {
-      M_.row(i).setZero();
-      M_.col(i).setZero();
-      M_(i, i) = 1.0;
-      rr[i] = 0.0;
-    }
-  }
-  // The dropped columns multiply qdd_i = 0, so the sliding rows are unchanged.
-  llt_.compute(M_);
-  qdd = llt_.solve(rr);
-  // Holding torque of stuck joints: their row of D qdd = r - f.
-  for (int i = 0; i < 2; ++i) f[i] = modes[i] == 0 ? r[i] - ws_.D.row(i).dot(qdd) : 0.0;
+  r = tau - ws_.h;
+  if (friction_ == Friction::Tanh)
+    for (int i = 0; i < 2; ++i) r[i] -= friction_model_.Fc()[i] * std::tanh(qd[i] / v_eps_);
+}
+
+const int* TwoLinkArm::modes_of(const Context& ctx, int* buf) const {
+  if (ctx.num_modes() == 0) return nullptr;
+  buf[0] = ctx.mode(0);
+  buf[1] = ctx.mode(1);
+  return buf;
 }
 
 void TwoLinkArm::calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const {
   const auto x = ctx.state();
-  const Eigen::Vector2d q = x.head<2>(), qd = x.tail<2>();
   const Eigen::Vector2d tau = ctx.input(u_) + ctx.input(b_);
-  const int modes[2] = {ctx.num_modes() ? ctx.mode(0) : 0, ctx.num_modes() ? ctx.mode(1) : 0};
-  Eigen::Vector2d qdd, f;
-  dynamics(q, qd, tau, ctx.num_modes() ? modes : nullptr, qdd, f);
-  xdot.head<2>() = qd;
-  xdot.tail<2>() = qdd;
-  for (int i = 0; i < ctx.num_modes(); ++i)
-    if (modes[i] == 0) xdot[i] = 0.0;  // a stuck joint does not move
+  int buf[2];
+  const int* modes = modes_of(ctx, buf);
+  torque_before_friction(x.head<2>(), x.tail<2>(), tau, r_);
+  if (friction_ == Friction::Tanh) {
+    // tanh already in r_; only the viscous part remains, with no Coulomb term.
+    r_ -= friction_model_.Fv().cwiseProduct(x.tail<2>());
+    ws_.llt.compute(ws_.D);
+    qdd_ = r_;
+    ws_.llt.solveInPlace(qdd_);
+  } else {
+    friction_model_.accelerations(ws_.D, r_, x.tail<2>(), modes, qdd_, f_);
+  }
+  xdot.head<2>() = x.tail<2>();
+  xdot.tail<2>() = qdd_;
+  if (modes)
+    for (int i = 0; i < 2; ++i)
+      if (modes[i] == 0) xdot[i] = 0.0;  // a stuck joint does not move
 }
 
 void TwoLinkArm::calc_zero_crossings(const Context& ctx, Eigen::Ref<Eigen::VectorXd> g) const {
   const auto x = ctx.state();
-  const Eigen::Vector2d q = x.head<2>(), qd = x.tail<2>();
-  const Eigen::Vector2d tau = ctx.input(u_) + ctx.input(b_);
-  const int modes[2] = {ctx.mode(0), ctx.mode(1)};
-  Eigen::Vector2d qdd, f;
-  dynamics(q, qd, tau, modes, qdd, f);
-  for (int i = 0; i < 2; ++i) {
-    if (modes[i] != 0) {
-      g[2 * i] = qd[i];
-      g[2 * i + 1] = 1.0;  // unused while sliding
-    } else {
-      g[2 * i] = f[i] - fc_[i];
-      g[2 * i + 1] = f[i] + fc_[i];
-    }
-  }
+  int buf[2];
+  const int* modes = modes_of(ctx, buf);
+  torque_before_friction(x.head<2>(), x.tail<2>(), ctx.input(u_) + ctx.input(b_), r_);
+  friction_model_.accelerations(ws_.D, r_, x.tail<2>(), modes, qdd_, f_);
+  friction_model_.zero_crossings(x.tail<2>(), modes, f_, g);
 }
 
 bool TwoLinkArm::update_modes(const Context& ctx, const int* crossed, Eigen::Ref<Eigen::VectorXi> modes,
                               Eigen::Ref<Eigen::VectorXd> x) const {
   const Eigen::Vector2d tau = ctx.input(u_) + ctx.input(b_);
-  bool changed = false;
-  // Two joints can change each other's holding torque: settle them together.
-  for (int pass = 0; pass < 3; ++pass) {
-    bool any = false;
-    for (int i = 0; i < 2; ++i) {
-      int m[2] = {modes[0], modes[1]};
-      const bool velocity_event = m[i] != 0 && (crossed[2 * i] != 0 || x[2 + i] * m[i] <= 0);
-      const bool breakaway_event = m[i] == 0 && (crossed[2 * i] != 0 || crossed[2 * i + 1] != 0);
-      if (m[i] != 0 && !velocity_event) continue;
-      // Tentatively stuck: is the friction able to hold the joint?
-      m[i] = 0;
-      Eigen::Vector2d qd = x.tail<2>();
-      qd[i] = 0.0;
-      Eigen::Vector2d qdd, f;
-      dynamics(x.head<2>(), qd, tau, m, qdd, f);
-      int next = 0;
-      if (std::abs(f[i]) > fc_[i] || (breakaway_event && std::abs(f[i]) >= fc_[i] * (1 - 1e-9)))
-        next = f[i] > 0 ? 1 : -1;
-      if (next == 0 && x[2 + i] != 0.0) {
-        x[2 + i] = 0.0;  // it sticks: hold the velocity at exactly zero
-        any = true;
-      }
-      if (next != modes[i]) {
-        modes[i] = next;
-        any = true;
-      }
-    }
-    changed = changed || any;
-    if (!any) break;
-    static const int none[4] = {0, 0, 0, 0};
-    crossed = none;  // later passes: only the values decide
-  }
-  return changed;
+  const Eigen::Vector2d q = x.head<2>();
+  auto eval = [&](const Eigen::VectorXd& qd, Eigen::MatrixXd& D, Eigen::VectorXd& r) {
+    torque_before_friction(q, qd, tau, r);
+    D = ws_.D;
+  };
+  return friction_model_.update(eval, crossed, modes, x.tail<2>());
 }
 
 BlockType TwoLinkArm::type() {

@@ -23,6 +23,7 @@
 //   "sign": sign(qd) evaluated blindly, no events (to show why events are needed).
 #pragma once
 
+#include "blocks/model/stick_slip.hpp"
 #include "blocks/model/two_link_model.hpp"
 #include "framework/registry.hpp"
 
@@ -41,18 +42,18 @@ class TwoLinkArm final : public Block {
 
  private:
   enum class Friction { StickSlip, Tanh, Sign };
-  // qdd under the given modes; f = the friction torque holding each stuck joint.
-  void dynamics(const Eigen::Vector2d& q, const Eigen::Vector2d& qd, const Eigen::Vector2d& tau,
-                const int* modes, Eigen::Vector2d& qdd, Eigen::Vector2d& f) const;
+  // r = u + b - C qd - G (and the tanh friction) at (q, qd); D into ws_.D.
+  void torque_before_friction(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
+                              const Eigen::Vector2d& tau, Eigen::Ref<Eigen::VectorXd> r) const;
+  const int* modes_of(const Context& ctx, int* buf) const;
 
   model::TwoLinkModel model_;
-  Eigen::Vector2d fc_, fv_;
+  model::StickSlip friction_model_;
   Friction friction_;
   double v_eps_;
   int u_, b_, y_, qd_, x_;
   mutable model::ArmWorkspace ws_{2};
-  mutable Eigen::Matrix2d M_;
-  mutable Eigen::LLT<Eigen::Matrix2d> llt_;
+  mutable Eigen::VectorXd r_, qdd_, f_;
 };
 
 }  // namespace blocksim::blocks

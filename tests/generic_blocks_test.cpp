@@ -39,12 +39,17 @@ TEST(GenericBlocks, MuxAndDemuxAreInverse) {
 }
 
 TEST(GenericBlocks, SaturationClipsElementWise) {
-  auto b = registry().create("saturation", {{"lower", {-1, 0}}, {"upper", {1, 5}}});
-  BlockHarness h(*b);
-  h.set_input("u", Eigen::Vector2d(-3, 2));
-  EXPECT_EQ(h.output("y"), Eigen::VectorXd(Eigen::Vector2d(-1, 2)));
-  h.set_input("u", Eigen::Vector2d(0.5, 7));
-  EXPECT_EQ(h.output("y"), Eigen::VectorXd(Eigen::Vector2d(0.5, 5)));
+  for (bool events : {false, true}) {
+    auto b = registry().create("saturation", {{"lower", {-1, 0}}, {"upper", {1, 5}}, {"zero_crossings", events}});
+    BlockHarness h(*b);
+    h.set_input("u", Eigen::Vector2d(-3, 2));
+    h.settle_modes();
+    EXPECT_EQ(h.output("y"), Eigen::VectorXd(Eigen::Vector2d(-1, 2)));
+    h.set_input("u", Eigen::Vector2d(0.5, 7));
+    h.settle_modes();
+    EXPECT_EQ(h.output("y"), Eigen::VectorXd(Eigen::Vector2d(0.5, 5)));
+    if (events) EXPECT_EQ(h.modes(), Eigen::VectorXi(Eigen::Vector4i(0, 1, 0, 0).head(2)));
+  }
   EXPECT_THROW(registry().create("saturation", {{"lower", 2}, {"upper", 1}}), InputError);
 }
 
@@ -78,7 +83,9 @@ TEST(GenericBlocks, DisturbanceSwitchesExactlyAtItsBreakpoints) {
   }
   EXPECT_EQ(rows_at_05, 2);
   EXPECT_EQ(rows_at_4, 2);
-  EXPECT_EQ(r.stats.restarts, 2);
+  EXPECT_EQ(r.time_events, 2);
+  // Every event, in time (2) or in state (the saturation's limits), restarts the solver.
+  EXPECT_EQ(r.stats.restarts, r.time_events + r.state_events);
 }
 
 }  // namespace

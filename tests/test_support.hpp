@@ -69,7 +69,19 @@ class BlockHarness {
     slots_.resize(inputs_.size());
     for (int i = 0; i < b.num_inputs(); ++i) set_input(i, Eigen::VectorXd::Zero(b.input_port(i).size));
     x_ = b.initial_state();
+    modes_ = b.initial_modes();
   }
+  // Lets the block choose its modes for the current inputs and state (as the engine does
+  // at a start); returns whether they changed.
+  bool settle_modes(double t = 0.0) {
+    if (b_.num_modes() == 0) return false;
+    std::vector<int> none(static_cast<std::size_t>(b_.num_zero_crossings() + 1), 0);
+    Eigen::VectorXi m = modes_;
+    const bool changed = b_.update_modes(ctx(t), none.data(), m, x_);
+    modes_ = m;
+    return changed;
+  }
+  const Eigen::VectorXi& modes() const { return modes_; }
   void set_input(int i, const Eigen::VectorXd& v) {
     inputs_[static_cast<std::size_t>(i)] = v;
     slots_[static_cast<std::size_t>(i)] = {inputs_[static_cast<std::size_t>(i)].data(), static_cast<int>(v.size())};
@@ -94,11 +106,15 @@ class BlockHarness {
   }
 
  private:
-  Context ctx(double t) const { return Context(t, x_.data(), static_cast<int>(x_.size()), slots_.data()); }
+  Context ctx(double t) const {
+    return Context(t, x_.data(), static_cast<int>(x_.size()), slots_.data(), modes_.data(),
+                   static_cast<int>(modes_.size()));
+  }
   const Block& b_;
   std::vector<Eigen::VectorXd> inputs_;
   std::vector<InputSlot> slots_;
   Eigen::VectorXd x_;
+  Eigen::VectorXi modes_;
 };
 
 // Reads a diagram file as JSON (tests edit copies of the shipped diagrams).

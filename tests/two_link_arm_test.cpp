@@ -91,6 +91,8 @@ TEST(TwoLinkArm, ForwardDynamicsInvertsTheEquationOfMotion) {
   h.set_state(x);
   h.set_input("u", u);
   h.set_input("b", b);
+  EXPECT_TRUE(h.settle_modes());  // both joints move: sliding with their velocities
+  EXPECT_EQ(h.modes(), Eigen::VectorXi(Eigen::Vector2i(1, -1)));
   const Eigen::VectorXd xd = h.derivatives();
   const TwoLinkModel m{TwoLinkParams{}};
   Eigen::MatrixXd D(2, 2), C(2, 2);

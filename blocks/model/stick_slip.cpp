@@ -1,0 +1,118 @@
+#include "blocks/model/stick_slip.hpp"
+
+#include <cmath>
+
+namespace blocksim::model {
+
+namespace {
+int sgn(double v) { return (v > 0) - (v < 0); }
+}  // namespace
+
+StickSlip::StickSlip(Eigen::VectorXd Fc, Eigen::VectorXd Fv)
+    : fc_(std::move(Fc)), fv_(std::move(Fv)), M_(fc_.size(), fc_.size()), rr_(fc_.size()), llt_(fc_.size()) {}
+
+Eigen::VectorXi StickSlip::initial_modes(const Eigen::Ref<const Eigen::VectorXd>& qd0) const {
+  Eigen::VectorXi m(qd0.size());
+  for (Eigen::Index i = 0; i < qd0.size(); ++i) m[i] = sgn(qd0[i]);
+  return m;
+}
+
+std::vector<std::string> StickSlip::zero_crossing_names(const std::string& joint) const {
+  std::vector<std::string> names;
+  for (int i = 0; i < size(); ++i) {
+    const std::string j = joint + std::to_string(i);
+    names.push_back(j + ": qd=0 or f=+Fc");
+    names.push_back(j + ": f=-Fc");
+  }
+  return names;
+}
+
+void StickSlip::accelerations(const Eigen::Ref<const Eigen::MatrixXd>& D, const Eigen::Ref<const Eigen::VectorXd>& r,
+                              const Eigen::Ref<const Eigen::VectorXd>& qd, const int* modes,
+                              Eigen::Ref<Eigen::VectorXd> qdd, Eigen::Ref<Eigen::VectorXd> f) const {
+  const Eigen::Index n = r.size();
+  rr_ = r - fv_.cwiseProduct(qd);
+  M_ = D;
+  f.setZero();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (!modes) {
+      rr_[i] -= fc_[i] * sgn(qd[i]);
+    } else if (modes[i] != 0) {
+      rr_[i] -= fc_[i] * modes[i];
+    } else {
+      // Held at qdd_i = 0: replace its row and column by the identity's (stays SPD); the
+      // dropped column multiplies qdd_i = 0, so the other rows are unchanged.
+      M_.row(i).setZero();
+      M_.col(i).setZero();
+      M_(i, i) = 1.0;
+      rr_[i] = 0.0;
+    }
+  }
+  llt_.compute(M_);
+  qdd = rr_;
+  llt_.solveInPlace(qdd);
+  if (!modes) return;
+  for (Eigen::Index i = 0; i < n; ++i)
+    if (modes[i] == 0) f[i] = r[i] - fv_[i] * qd[i] - D.row(i).dot(qdd);
+}
+
+void StickSlip::zero_crossings(const Eigen::Ref<const Eigen::VectorXd>& qd, const int* modes,
+                               const Eigen::Ref<const Eigen::VectorXd>& f, Eigen::Ref<Eigen::VectorXd> g) const {
+  for (Eigen::Index i = 0; i < qd.size(); ++i) {
+    if (modes[i] != 0) {
+      g[2 * i] = qd[i];
+      g[2 * i + 1] = 1.0;  // unused while sliding
+    } else {
+      g[2 * i] = f[i] - fc_[i];
+      g[2 * i + 1] = f[i] + fc_[i];
+    }
+  }
+}
+
+bool StickSlip::update(const Evaluate& eval, const int* crossed, Eigen::Ref<Eigen::VectorXi> modes,
+                       Eigen::Ref<Eigen::VectorXd> qd) const {
+  const int n = size();
+  Eigen::MatrixXd D(n, n);
+  Eigen::VectorXd r(n), qdd(n), f(n), trial(n);
+  std::vector<int> none(static_cast<std::size_t>(2 * n), 0);
+  bool changed = false;
+  // Joints change each other's holding torque: settle them together.
+  for (int pass = 0; pass <= n; ++pass) {
+    bool any = false;
+    for (int i = 0; i < n; ++i) {
+      if (modes[i] == 0 && qd[i] != 0.0) {  // moving, so not stuck: slide with the motion
+        modes[i] = sgn(qd[i]);
+        any = true;
+        continue;
+      }
+      const int m = modes[i];
+      const bool velocity_event = m != 0 && (crossed[2 * i] != 0 || qd[i] * m <= 0);
+      const bool breakaway_event = m == 0 && (crossed[2 * i] != 0 || crossed[2 * i + 1] != 0);
+      if (m != 0 && !velocity_event) continue;
+      // Tentatively stuck: can the friction hold it?
+      std::vector<int> tm(modes.data(), modes.data() + n);
+      tm[static_cast<std::size_t>(i)] = 0;
+      trial = qd;
+      trial[i] = 0.0;
+      eval(trial, D, r);
+      accelerations(D, r, trial, tm.data(), qdd, f);
+      int next = 0;
+      if (std::abs(f[i]) > fc_[i] || (breakaway_event && std::abs(f[i]) >= fc_[i] * (1 - 1e-9)))
+        next = f[i] > 0 ? 1 : -1;
+      if (next == 0 && qd[i] != 0.0) {
+        qd[i] = 0.0;  // it sticks: the velocity is held at exactly zero
+        any = true;
+      }
+      if (next != modes[i]) {
+        modes[i] = next;
+        any = true;
+      }
+    }
+    changed = changed || any;
+    if (!any) break;
+    crossed = none.data();  // later passes: only the values decide
+  }
+  return changed;
+}
+
+}  // namespace blocksim::model

@@ -1,0 +1,38 @@
+// sliding_mass: a mass on a line with Coulomb and viscous friction.
+//   inputs:  F (1) applied force [N], no feedthrough
+//   outputs: x (1) position [m], v (1) velocity [m/s]
+//   states:  x, v; initial values x0, v0
+//
+//   m v' = F - Fc sign(v) - Fv v
+//
+// The friction is the same stick-slip model as the arm's joints (blocks/model/stick_slip):
+// it sticks while |F| <= Fc at rest. `friction`: "stick_slip" (events), "tanh", "sign".
+#pragma once
+
+#include "blocks/model/stick_slip.hpp"
+#include "framework/registry.hpp"
+
+namespace blocksim::blocks {
+
+class SlidingMass final : public Block {
+ public:
+  explicit SlidingMass(const Params& p);
+  void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
+  void calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const override;
+  void calc_zero_crossings(const Context& ctx, Eigen::Ref<Eigen::VectorXd> g) const override;
+  bool update_modes(const Context& ctx, const int* crossed, Eigen::Ref<Eigen::VectorXi> modes,
+                    Eigen::Ref<Eigen::VectorXd> x) const override;
+  static BlockType type();
+
+ private:
+  double force(const Context& ctx, double v) const;
+  double m_, v_eps_;
+  bool tanh_, events_;
+  model::StickSlip friction_;
+  int F_, x_, v_;
+  mutable Eigen::MatrixXd D_;
+  mutable Eigen::VectorXd r_, a_, f_, qd_;
+  double tanh_fc_ = 0.0;
+};
+
+}  // namespace blocksim::blocks
