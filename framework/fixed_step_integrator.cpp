@@ -41,17 +41,19 @@ class FixedStepIntegrator final : public Integrator {
     k_ = 0;
     t_stop_ = t_stop;
     k1_valid_ = false;
+    root_pending_ = false;
     if (nroots_ > 0) eval_roots(t_, x_, g_prev_);
   }
 
   AdvanceResult advance(double tout, Eigen::Ref<Eigen::VectorXd> x) override {
     if (tout > t_stop_) tout = t_stop_;
     const double eps = 1e-9 * dt_;
-    while (t_ < tout - eps) {
-      if (step()) {
-        x = x_;
-        return {true, t_};
-      }
+    // A crossing located past an earlier output time is reported once that time is out.
+    while (!root_pending_ && t_ < tout - eps) root_pending_ = step();
+    if (root_pending_ && t_ <= tout + eps) {
+      root_pending_ = false;
+      x = x_;
+      return {true, t_};
     }
     if (std::abs(t_ - tout) <= eps) {
       x = x_;
@@ -168,7 +170,7 @@ class FixedStepIntegrator final : public Integrator {
   double dt_;
   bool rk4_;
   OdeSystem& sys_;
-  bool started_ = false, k1_valid_ = false;
+  bool started_ = false, k1_valid_ = false, root_pending_ = false;
   double t_ = 0.0, t_prev_ = 0.0, t_seg_ = 0.0, t_stop_ = 0.0;
   long k_ = 0;
   int nroots_ = 0;
