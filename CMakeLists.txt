@@ -43,6 +43,8 @@ add_library(blocksim_framework
   framework/fixed_step_integrator.cpp
   framework/simulator.cpp
   framework/results_writer.cpp
+  framework/stiffness.cpp
+  framework/comparison.cpp
 )
 target_include_directories(blocksim_framework PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(blocksim_framework

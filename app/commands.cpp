@@ -11,7 +11,9 @@
 
 #include "app/plot.hpp"
 #include "blocks/standard_blocks.hpp"
+#include "framework/comparison.hpp"
 #include "framework/diagram_loader.hpp"
+#include "framework/stiffness.hpp"
 #include "framework/results_writer.hpp"
 #include "framework/simulator.hpp"
 
@@ -195,6 +197,36 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   plot_cmd->add_option("--diagram", plot_diagram,
                        "take the \"plots\" section from this diagram (default: <first folder>/diagram.json)");
 
+  // compare
+  auto* cmp = app.add_subcommand("compare", "run a diagram with several solvers and compare cost and accuracy");
+  std::string cmp_file, cmp_out, cmp_ref = "bdf:rtol=1e-12,atol=1e-14";
+  std::vector<std::string> cmp_solvers, cmp_signals;
+  bool cmp_stiffness = false, cmp_no_plots = false;
+  Overrides cmp_ov;
+  cmp->add_option("diagram", cmp_file, "diagram JSON file")->required();
+  cmp->add_option("--solvers", cmp_solvers,
+                  "configurations method[:key=value,...], e.g. bdf:rtol=1e-6 rk4:dt=1e-4 (keys: rtol, atol, dt, "
+                  "max_step, initial_step, max_steps)")
+      ->required();
+  cmp->add_option("--reference", cmp_ref, "the reference configuration")->capture_default_str();
+  cmp->add_option("--out,-o", cmp_out, "results folder (default results/compare-<diagram name>)");
+  cmp->add_option("--signals", cmp_signals, "compare only these logged signals (prefixes: plant.y tracking_error.y)");
+  cmp->add_flag("--stiffness", cmp_stiffness, "add the stiffness report (eigenvalues along the reference run)");
+  cmp->add_flag("--no-plots", cmp_no_plots, "skip the PNG plots");
+  cmp_ov.add_to(*cmp);
+
+  // stiffness
+  auto* stf = app.add_subcommand("stiffness", "eigenvalues of the closed loop's Jacobian along a reference run");
+  std::string stf_file, stf_ref = "bdf:rtol=1e-10,atol=1e-12";
+  std::vector<double> stf_times;
+  bool stf_json = false;
+  Overrides stf_ov;
+  stf->add_option("diagram", stf_file, "diagram JSON file")->required();
+  stf->add_option("--times", stf_times, "analysis times (default: 2, 25, 50, 75 and 100 % of the run)");
+  stf->add_option("--reference", stf_ref, "solver configuration of the reference run")->capture_default_str();
+  stf->add_flag("--json", stf_json, "machine-readable output");
+  stf_ov.add_to(*stf);
+
   // blocks
   auto* blocks = app.add_subcommand("blocks", "list block types with their ports and parameters");
   bool blocks_json = false;
@@ -276,6 +308,62 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
           err << "blocksim run: plotting failed: " << e.what() << "\n";
           return kExitSimulationFailed;
         }
+      }
+      return kExitOk;
+    }
+
+    if (*cmp || *stf) {
+      const std::string& file = *cmp ? cmp_file : stf_file;
+      LoadedDiagram d = load_diagram(file, registry);
+      SimulationSettings settings = d.spec.simulation;
+      Diagnostics diags;
+      (*cmp ? cmp_ov : stf_ov).apply(settings, diags);
+      if (!diags.empty()) throw InputError(file, diags);
+      if (*stf) {
+        const SolverConfig ref = parse_solver_config(stf_ref, settings.solver, "--reference");
+        SimulationSettings rs = settings;
+        rs.solver = ref.settings;
+        const auto times = stf_times.empty() ? default_stiffness_times(settings) : stf_times;
+        for (double t : times)
+          if (!(t > settings.t_start && t <= settings.t_final))
+            throw InputError("--times: " + fmt_number(t) + " is outside (t_start, t_final]");
+        const StiffnessReport rep = stiffness_report(*d.diagram, rs, times);
+        out << (stf_json ? rep.to_json().dump(2) + "\n" : rep.to_text());
+        return rep.failure.empty() ? kExitOk : kExitSimulationFailed;
+      }
+      std::vector<SolverConfig> configs;
+      for (const auto& s : cmp_solvers) configs.push_back(parse_solver_config(s, settings.solver));
+      const SolverConfig ref = parse_solver_config(cmp_ref, settings.solver, "--reference");
+      if (cmp_out.empty()) cmp_out = (fs::path("results") / ("compare-" + fs::path(file).stem().string())).string();
+      const Comparison c = compare_solvers(*d.diagram, settings, ref, configs, cmp_signals);
+      fs::create_directories(cmp_out);
+      nlohmann::json j = c.to_json();
+      std::string md = c.to_markdown();
+      if (cmp_stiffness) {
+        SimulationSettings rs = settings;
+        rs.solver = ref.settings;
+        const StiffnessReport rep = stiffness_report(*d.diagram, rs, default_stiffness_times(settings));
+        j["stiffness"] = rep.to_json();
+        md += "\n## Stiffness\n\n```\n" + rep.to_text() + "```\n";
+      }
+      write_file_atomically(fs::path(cmp_out) / "compare.json", j.dump(2) + "\n");
+      write_file_atomically(fs::path(cmp_out) / "compare.md", md);
+      write_file_atomically(fs::path(cmp_out) / "compare.csv", c.to_csv());
+      out << c.to_text();
+      if (cmp_stiffness) out << "stiffness: " << (j["stiffness"]["stiff"].get<bool>() ? "stiff" : "not stiff") << " (see compare.md)\n";
+      if (!cmp_no_plots) {
+        try {
+          make_comparison_plots(c, cmp_out);
+        } catch (const std::exception& e) {
+          err << "blocksim compare: plotting failed: " << e.what() << "\n";
+          return kExitSimulationFailed;
+        }
+      }
+      out << "wrote " << cmp_out << "/compare.{md,csv,json}" << (cmp_no_plots ? "" : ", work_precision.png, error_over_time.png")
+          << "\n";
+      if (!c.reference.complete) {
+        err << "blocksim compare: the reference run failed: " << c.reference.failure << "\n";
+        return kExitSimulationFailed;
       }
       return kExitOk;
     }

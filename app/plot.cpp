@@ -7,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "framework/comparison.hpp"
 #include "framework/params.hpp"
 #include "framework/results_writer.hpp"
 
@@ -115,6 +116,76 @@ std::string label_text(const std::string& s) {
 
 }  // namespace
 
+namespace {
+void run_gnuplot(const fs::path& script) {
+  const std::string cmd = gnuplot_command() + " " + quote(script.string()) + " 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (!pipe) throw std::runtime_error("cannot start gnuplot");
+  std::string output;
+  char buf[512];
+  while (fgets(buf, sizeof buf, pipe)) output += buf;
+  const int rc = pclose(pipe);
+  if (rc != 0) {
+    if (WIFEXITED(rc) && WEXITSTATUS(rc) == 127)
+      throw std::runtime_error("gnuplot was not found; install it with `apt-get install gnuplot-nox` "
+                               "(or point BLOCKSIM_GNUPLOT at it). The results themselves are written.");
+    throw std::runtime_error("gnuplot failed on " + script.string() + ":\n" + output);
+  }
+}
+}  // namespace
+
+std::vector<fs::path> make_comparison_plots(const Comparison& c, const fs::path& out_dir) {
+  std::error_code ec;
+  fs::create_directories(out_dir, ec);
+  // Data: one row per finished configuration; error over time, one column per configuration.
+  std::ostringstream pts, eot;
+  pts << "label,rhs_evals,wall_time,max_rel_error\n";
+  for (const auto& r : c.rows)
+    if (r.complete && r.max_rel_error > 0)
+      pts << r.label << "," << r.rhs_evals << "," << r.wall_time << "," << r.max_rel_error << "\n";
+  eot << "t";
+  for (const auto& r : c.rows) eot << "," << r.label;
+  eot << "\n";
+  for (std::size_t g = 0; g < c.grid.size(); ++g) {
+    eot << c.grid[g];
+    for (const auto& r : c.rows) {
+      const double e = r.error_over_time[g];
+      eot << ",";
+      if (std::isfinite(e) && e > 0) eot << e;
+      else eot << "NaN";
+    }
+    eot << "\n";
+  }
+  const fs::path points = out_dir / "work_precision.csv", errors = out_dir / "error_over_time.csv";
+  write_file_atomically(points, pts.str());
+  write_file_atomically(errors, eot.str());
+  const fs::path wp = out_dir / "work_precision.png", et = out_dir / "error_over_time.png";
+  std::ostringstream gp;
+  gp << "set terminal pngcairo size 1100,480 enhanced font 'DejaVu Sans,10'\n"
+     << "set datafile separator ','\nset grid\nset logscale xy\nset offsets graph 0.15, graph 0.15, graph 0.3, graph 0.3\nset format x '10^{%L}'\nset format y '10^{%L}'\n"
+     << "set output " << quote(wp.string()) << "\n"
+     << "set multiplot layout 1,2 title " << quote(label_text("Work-precision: " + c.diagram + " (reference " + c.reference.label + ")")) << "\n"
+     << "set xlabel 'RHS evaluations'\nset ylabel 'max relative error'\n"
+     << "plot " << quote(points.string()) << " every ::1 using 2:4 with points pt 7 ps 1.5 notitle, '' every ::1 using 2:4:(stringcolumn(1)) with labels offset char 0,1 font ',8' notitle\n"
+     << "set xlabel 'integration wall time [s]'\n"
+     << "plot " << quote(points.string()) << " every ::1 using 3:4 with points pt 7 ps 1.5 notitle, '' every ::1 using 3:4:(stringcolumn(1)) with labels offset char 0,1 font ',8' notitle\n"
+     << "unset multiplot\nset output\n"
+     << "set terminal pngcairo size 1100,500 enhanced font 'DejaVu Sans,10'\n"
+     << "unset logscale x\nset offsets 0, 0, 0, 0\nset format x '%g'\nset key outside right top\n"
+     << "set output " << quote(et.string()) << "\n"
+     << "set title " << quote(label_text("Error over time against " + c.reference.label)) << "\n"
+     << "set xlabel 't [s]'\nset ylabel 'max relative error over the logged signals'\n"
+     << "plot ";
+  for (std::size_t i = 0; i < c.rows.size(); ++i)
+    gp << (i ? ", " : "") << quote(errors.string()) << " every ::1 using 1:" << i + 2 << " with lines lw 1.5 title "
+       << quote(label_text(c.rows[i].label + (c.rows[i].complete ? "" : " (failed)")));
+  gp << "\nset output\n";
+  const fs::path script = out_dir / "compare.gp";
+  write_file_atomically(script, gp.str());
+  run_gnuplot(script);
+  return {wp, et};
+}
+
 std::vector<fs::path> make_plots(const json& plots, const std::vector<PlotRun>& runs, const fs::path& out_dir) {
   std::vector<fs::path> made;
   if (!plots.is_array() || plots.empty() || runs.empty()) return made;
@@ -172,19 +243,7 @@ std::vector<fs::path> make_plots(const json& plots, const std::vector<PlotRun>& 
 
   const fs::path script = out_dir / "plots.gp";
   write_file_atomically(script, gp.str());
-  const std::string cmd = gnuplot_command() + " " + quote(script.string()) + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (!pipe) throw std::runtime_error("cannot start gnuplot");
-  std::string output;
-  char buf[512];
-  while (fgets(buf, sizeof buf, pipe)) output += buf;
-  const int rc = pclose(pipe);
-  if (rc != 0) {
-    if (WIFEXITED(rc) && WEXITSTATUS(rc) == 127)
-      throw std::runtime_error("gnuplot was not found; install it with `apt-get install gnuplot-nox` "
-                               "(or point BLOCKSIM_GNUPLOT at it). The results themselves are written.");
-    throw std::runtime_error("gnuplot failed on " + script.string() + ":\n" + output);
-  }
+  run_gnuplot(script);
   return made;
 }
 

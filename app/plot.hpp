@@ -21,6 +21,8 @@
 
 namespace blocksim {
 
+struct Comparison;
+
 struct PlotRun {
   std::filesystem::path dir;  // holds signals.csv
   std::string label;          // legend suffix when overlaying runs ("" for one run)
@@ -35,6 +37,11 @@ void check_plots(const nlohmann::json& plots, const std::vector<std::string>& co
 std::vector<std::filesystem::path> make_plots(const nlohmann::json& plots,
                                               const std::vector<PlotRun>& runs,
                                               const std::filesystem::path& out_dir);
+
+// Work-precision plot (max relative error against RHS evaluations and against wall time,
+// log-log, one point per configuration that finished) and error-over-time plot.
+std::vector<std::filesystem::path> make_comparison_plots(const Comparison& c,
+                                                         const std::filesystem::path& out_dir);
 
 // The gnuplot program used (BLOCKSIM_GNUPLOT overrides "gnuplot").
 std::string gnuplot_command();

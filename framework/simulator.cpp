@@ -20,16 +20,20 @@ namespace {
 
 class Recorder {
  public:
-  Recorder(CompiledDiagram& d, SimulationResult& r, double limit)
-      : d_(d), r_(r), row_(d.logged_width()), limit_(limit) {}
+  Recorder(CompiledDiagram& d, SimulationResult& r, double limit, const SolverSettings& solver)
+      : d_(d), r_(r), row_(d.logged_width()), limit_(limit) {
+    if (solver.is_fixed_step())
+      hint_ = "; with " + solver.method + " at dt = " + fmt_number(solver.dt) +
+              " this is typically a step beyond the method's stability limit (see `blocksim stiffness`)";
+  }
   // Evaluates every output at (t, x) and appends a row; stops a diverging run.
   void record(double t, const Eigen::VectorXd& x) {
     for (Eigen::Index i = 0; i < x.size(); ++i)
       if (!(std::abs(x[i]) <= limit_))
         throw SimulationError("the solution diverges: " + d_.describe_state(static_cast<int>(i)) +
                               " = " + fmt_number(x[i]) + " at t = " + fmt_number(t) +
-                              " is beyond state_limit = " + fmt_number(limit_) +
-                              " (raise it with --state-limit if such values are expected)");
+                              " is beyond state_limit = " + fmt_number(limit_) + hint_ +
+                              " (raise --state-limit if such values are expected)");
     if (!d_.eval_outputs(t, x.data())) throw SimulationError(d_.last_fault());
     d_.copy_logged(row_.data());
     r_.times.push_back(t);
@@ -41,6 +45,7 @@ class Recorder {
   SimulationResult& r_;
   std::vector<double> row_;
   double limit_;
+  std::string hint_;
 };
 
 }  // namespace
@@ -60,7 +65,7 @@ SimulationResult simulate(CompiledDiagram& diagram, const SimulationSettings& se
   diagram.reset_counters();
   diagram.reset_modes();
   std::unique_ptr<Integrator> integ = make_integrator(settings.solver, diagram);
-  Recorder rec(diagram, r, settings.state_limit);
+  Recorder rec(diagram, r, settings.state_limit, settings.solver);
   const auto wall0 = std::chrono::steady_clock::now();
   double t = t0;
   const double merge = 1e-9 * h;  // grid points this close to a segment end merge with it
@@ -141,6 +146,7 @@ SimulationResult simulate(CompiledDiagram& diagram, const SimulationSettings& se
   r.stats = integ->stats();
   r.rhs_evals = diagram.rhs_evals();
   r.events = diagram.event_counts();
+  r.x_final = x;
   return r;
 }
 

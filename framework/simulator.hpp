@@ -29,6 +29,7 @@ struct SimulationResult {
   long time_events = 0;              // breakpoints passed
   long state_events = 0;             // zero crossings located
   std::vector<CompiledDiagram::EventCount> events;  // per block and zero-crossing name
+  Eigen::VectorXd x_final;           // the state where the run ended (t_reached)
   double wall_time = 0.0;            // integration only, seconds
   std::size_t rows() const { return times.size(); }
   double at(std::size_t row, std::size_t col) const { return values[row * columns.size() + col]; }

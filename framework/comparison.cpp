@@ -1,0 +1,239 @@
+#include "framework/comparison.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <limits>
+#include <sstream>
+
+#include "framework/diagnostics.hpp"
+#include "framework/params.hpp"
+
+namespace blocksim {
+
+SolverConfig parse_solver_config(const std::string& text, const SolverSettings& base, const std::string& what) {
+  SolverConfig c;
+  c.label = text;
+  c.settings = base;
+  const auto colon = text.find(':');
+  c.settings.method = text.substr(0, colon);
+  Diagnostics d;
+  if (colon != std::string::npos) {
+    std::stringstream ss(text.substr(colon + 1));
+    for (std::string kv; std::getline(ss, kv, ',');) {
+      const auto eq = kv.find('=');
+      if (eq == std::string::npos) {
+        d.error(what, "\"" + text + "\": expected key=value, got \"" + kv + "\"");
+        continue;
+      }
+      const std::string k = kv.substr(0, eq), v = kv.substr(eq + 1);
+      double x = 0;
+      try {
+        std::size_t used = 0;
+        x = std::stod(v, &used);
+        if (used != v.size()) throw std::invalid_argument(v);
+      } catch (const std::exception&) {
+        d.error(what, "\"" + text + "\": " + k + " must be a number, got \"" + v + "\"");
+        continue;
+      }
+      if (k == "rtol") c.settings.rtol = x;
+      else if (k == "atol") c.settings.atol = x;
+      else if (k == "dt") c.settings.dt = x;
+      else if (k == "max_step") c.settings.max_step = x;
+      else if (k == "initial_step") c.settings.initial_step = x;
+      else if (k == "max_steps") c.settings.max_steps = static_cast<long>(x);
+      else d.error(what, "\"" + text + "\": unknown option \"" + k + "\" (known: rtol, atol, dt, max_step, initial_step, max_steps)");
+    }
+  }
+  SimulationSettings check;
+  check.t_final = 1.0;
+  check.solver = c.settings;
+  Diagnostics cd;
+  check_simulation_settings(check, "", cd);
+  for (const auto& item : cd.items()) d.error(what, "\"" + text + "\": " + item.message);
+  if (!d.empty()) throw InputError(what, d);
+  return c;
+}
+
+namespace {
+
+ComparisonRow run_row(CompiledDiagram& d, const SimulationSettings& base, const SolverConfig& c,
+                      SimulationResult& result) {
+  SimulationSettings s = base;
+  s.solver = c.settings;
+  result = simulate(d, s);
+  ComparisonRow row;
+  row.label = c.label;
+  row.complete = result.complete;
+  row.failure = result.failure;
+  row.t_reached = result.t_reached;
+  row.stats = result.stats;
+  row.rhs_evals = result.rhs_evals;
+  row.events = result.state_events + result.time_events;
+  row.wall_time = result.wall_time;
+  return row;
+}
+
+// Value of column c of r at time t, linear between rows (at a duplicate time, the later row).
+double interpolate(const SimulationResult& r, std::size_t c, double t, std::size_t& hint) {
+  while (hint + 1 < r.rows() && r.times[hint + 1] <= t) ++hint;
+  if (r.times[hint] == t || hint + 1 >= r.rows()) return r.at(hint, c);
+  const double t0 = r.times[hint], t1 = r.times[hint + 1];
+  const double w = (t - t0) / (t1 - t0);
+  return (1 - w) * r.at(hint, c) + w * r.at(hint + 1, c);
+}
+
+}  // namespace
+
+Comparison compare_solvers(CompiledDiagram& d, const SimulationSettings& base, const SolverConfig& reference,
+                           const std::vector<SolverConfig>& configs, const std::vector<std::string>& signals) {
+  Comparison out;
+  out.diagram = d.name();
+  SimulationResult ref;
+  out.reference = run_row(d, base, reference, ref);
+  std::vector<std::size_t> cols;  // compared columns
+  for (std::size_t c = 0; c < ref.columns.size(); ++c) {
+    bool keep = signals.empty();
+    for (const auto& s : signals) keep = keep || ref.columns[c].rfind(s, 0) == 0;
+    if (keep) {
+      cols.push_back(c);
+      out.signals.push_back(ref.columns[c]);
+    }
+  }
+  if (cols.empty()) throw InputError("--signals: no logged column starts with any of the given names");
+  const std::size_t nc = ref.columns.size();
+  // The grid: the reference's times, each once (the later of an event's two rows).
+  std::vector<std::size_t> grid_rows;
+  for (std::size_t i = 0; i < ref.rows(); ++i) {
+    if (i + 1 < ref.rows() && ref.times[i + 1] == ref.times[i]) continue;
+    grid_rows.push_back(i);
+    out.grid.push_back(ref.times[i]);
+  }
+  std::vector<double> scale(nc, 0.0);
+  for (std::size_t i : grid_rows)
+    for (std::size_t c : cols) scale[c] = std::max(scale[c], std::abs(ref.at(i, c)));
+  for (std::size_t c = 0; c < nc; ++c) scale[c] = std::max(scale[c], 1e-300);
+
+  for (const auto& cfg : configs) {
+    SimulationResult r;
+    ComparisonRow row = run_row(d, base, cfg, r);
+    row.error_over_time.assign(out.grid.size(), std::numeric_limits<double>::quiet_NaN());
+    double sum_sq = 0;
+    long count = 0;
+    std::vector<std::size_t> hints(nc, 0);
+    for (std::size_t g = 0; g < grid_rows.size(); ++g) {
+      const double t = out.grid[g];
+      if (r.rows() == 0 || t > r.times.back()) break;
+      double worst = 0;
+      for (std::size_t c : cols) {
+        const double v = interpolate(r, c, t, hints[c]);
+        const double e = std::abs(v - ref.at(grid_rows[g], c));
+        const double rel = std::isfinite(e) ? e / scale[c] : std::numeric_limits<double>::infinity();
+        if (!(e <= row.max_abs_error)) {
+          row.max_abs_error = e;
+          row.max_abs_signal = ref.columns[c];
+        }
+        if (!(rel <= row.max_rel_error)) {
+          row.max_rel_error = rel;
+          row.max_rel_signal = ref.columns[c];
+        }
+        worst = std::max(worst, rel);
+        sum_sq += rel * rel;
+        ++count;
+      }
+      row.error_over_time[g] = worst;
+    }
+    row.rms_rel_error = count ? std::sqrt(sum_sq / static_cast<double>(count)) : 0.0;
+    out.rows.push_back(std::move(row));
+  }
+  return out;
+}
+
+nlohmann::json Comparison::to_json() const {
+  auto row_json = [](const ComparisonRow& r) {
+    return nlohmann::json{{"config", r.label},
+                          {"complete", r.complete},
+                          {"failure", r.failure},
+                          {"t_reached", r.t_reached},
+                          {"steps", r.stats.steps},
+                          {"rhs_evals", r.rhs_evals},
+                          {"jac_evals", r.stats.jac_evals},
+                          {"newton_iters", r.stats.newton_iters},
+                          {"events", r.events},
+                          {"wall_time_s", r.wall_time},
+                          {"max_abs_error", r.max_abs_error},
+                          {"max_abs_error_signal", r.max_abs_signal},
+                          {"max_rel_error", r.max_rel_error},
+                          {"max_rel_error_signal", r.max_rel_signal},
+                          {"rms_rel_error", r.rms_rel_error}};
+  };
+  nlohmann::json j = {{"diagram", diagram}, {"signals", signals}, {"reference", row_json(reference)}};
+  j["reference"].erase("max_abs_error");
+  j["configs"] = nlohmann::json::array();
+  for (const auto& r : rows) j["configs"].push_back(row_json(r));
+  return j;
+}
+
+namespace {
+std::string sci(double v) {
+  if (std::isnan(v)) return "nan";
+  if (std::isinf(v)) return "inf";
+  std::ostringstream os;
+  os << std::setprecision(3) << std::scientific << v;
+  return os.str();
+}
+std::string status(const ComparisonRow& r) {
+  return r.complete ? "ok" : "FAILED at t = " + fmt_number(r.t_reached) + ": " + r.failure;
+}
+}  // namespace
+
+std::string Comparison::to_markdown() const {
+  std::ostringstream os;
+  os << "Solver comparison for `" << diagram << "`; reference `" << reference.label << "` ("
+     << (reference.complete ? "ok" : "FAILED: " + reference.failure) << ", " << reference.stats.steps
+     << " steps). Errors are relative to each signal's largest magnitude in the reference.\n\n";
+  os << "| config | result | steps | RHS evals | Jacobians | Newton iters | events | wall [s] | max rel error | worst signal | RMS rel error | max abs error |\n";
+  os << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& r : rows)
+    os << "| `" << r.label << "` | " << status(r) << " | " << r.stats.steps << " | " << r.rhs_evals << " | "
+       << r.stats.jac_evals << " | " << r.stats.newton_iters << " | " << r.events << " | " << sci(r.wall_time)
+       << " | " << sci(r.max_rel_error) << " | `" << r.max_rel_signal << "` | " << sci(r.rms_rel_error) << " | "
+       << sci(r.max_abs_error) << " (`" << r.max_abs_signal << "`) |\n";
+  return os.str();
+}
+
+std::string Comparison::to_csv() const {
+  std::ostringstream os;
+  os << "config,complete,failure,t_reached,steps,rhs_evals,jac_evals,newton_iters,events,wall_time_s,"
+        "max_rel_error,max_rel_error_signal,rms_rel_error,max_abs_error,max_abs_error_signal\n";
+  auto quote = [](std::string s) {
+    std::string o = "\"";
+    for (char c : s) o += c == '"' ? std::string("\"\"") : std::string(1, c);
+    return o + "\"";
+  };
+  for (const auto& r : rows)
+    os << quote(r.label) << "," << (r.complete ? 1 : 0) << "," << quote(r.failure) << "," << r.t_reached << ","
+       << r.stats.steps << "," << r.rhs_evals << "," << r.stats.jac_evals << "," << r.stats.newton_iters << ","
+       << r.events << "," << r.wall_time << "," << r.max_rel_error << "," << r.max_rel_signal << ","
+       << r.rms_rel_error << "," << r.max_abs_error << "," << r.max_abs_signal << "\n";
+  return os.str();
+}
+
+std::string Comparison::to_text() const {
+  std::ostringstream os;
+  os << "reference " << reference.label << ": " << (reference.complete ? "ok" : "FAILED: " + reference.failure)
+     << ", " << reference.stats.steps << " steps\n";
+  os << std::left << std::setw(22) << "config" << std::setw(8) << "result" << std::right << std::setw(9) << "steps"
+     << std::setw(11) << "RHS evals" << std::setw(8) << "Jacs" << std::setw(8) << "events" << std::setw(11)
+     << "wall [s]" << std::setw(12) << "max rel err" << "  worst signal\n";
+  for (const auto& r : rows) {
+    os << std::left << std::setw(22) << r.label << std::setw(8) << (r.complete ? "ok" : "FAILED") << std::right
+       << std::setw(9) << r.stats.steps << std::setw(11) << r.rhs_evals << std::setw(8) << r.stats.jac_evals
+       << std::setw(8) << r.events << std::setw(11) << sci(r.wall_time) << std::setw(12) << sci(r.max_rel_error)
+       << "  " << r.max_rel_signal << "\n";
+    if (!r.complete) os << "    " << r.failure << "\n";
+  }
+  return os.str();
+}
+
+}  // namespace blocksim

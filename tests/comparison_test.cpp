@@ -1,0 +1,85 @@
+// Solver comparison: convergence orders, the outputs of `blocksim compare`, and a
+// configuration that fails.
+#include <filesystem>
+#include <sstream>
+
+#include "app/commands.hpp"
+#include "framework/comparison.hpp"
+#include "tests/test_support.hpp"
+
+namespace blocksim::testing {
+namespace {
+
+// The free two-link arm under gravity: smooth and nonlinear, no events.
+const char* kArm = R"({"name": "arm", "blocks": [
+    {"name": "zero", "type": "constant", "params": {"value": [0, 0]}},
+    {"name": "arm", "type": "two_link_arm", "params": {"q0": [0.3, -0.4], "qd0": [1.0, -0.5]}}],
+  "connections": [{"from": "zero.y", "to": "arm.u"}], "log": ["arm.x"],
+  "simulation": {"t_final": 1.0, "output_interval": 0.05}})";
+
+double error_of(const std::string& config) {
+  LoadedDiagram d = load_text(kArm);
+  const SolverSettings base = d.spec.simulation.solver;
+  const Comparison c = compare_solvers(*d.diagram, d.spec.simulation,
+                                       parse_solver_config("bdf:rtol=1e-13,atol=1e-14", base),
+                                       {parse_solver_config(config, base)});
+  EXPECT_TRUE(c.rows[0].complete) << c.rows[0].failure;
+  return c.rows[0].max_abs_error;
+}
+
+TEST(Comparison, Rk4IsFourthOrder) {
+  const double e1 = error_of("rk4:dt=0.005"), e2 = error_of("rk4:dt=0.0025");
+  EXPECT_NEAR(e1 / e2, 16.0, 3.0) << e1 << " " << e2;
+}
+
+TEST(Comparison, EulerIsFirstOrder) {
+  const double e1 = error_of("euler:dt=0.001"), e2 = error_of("euler:dt=0.0005");
+  EXPECT_NEAR(e1 / e2, 2.0, 0.2) << e1 << " " << e2;
+}
+
+TEST(Comparison, BdfErrorFallsWithTheTolerance) {
+  const double e6 = error_of("bdf:rtol=1e-6,atol=1e-8"), e8 = error_of("bdf:rtol=1e-8,atol=1e-10"),
+               e10 = error_of("bdf:rtol=1e-10,atol=1e-12");
+  EXPECT_LT(e8, 0.2 * e6);
+  EXPECT_LT(e10, 0.2 * e8);
+}
+
+TEST(Comparison, BadConfigurationsAreInputErrors) {
+  EXPECT_THROW(parse_solver_config("rk5:dt=1", {}), InputError);
+  EXPECT_THROW(parse_solver_config("rk4:dt=-1", {}), InputError);
+  EXPECT_THROW(parse_solver_config("bdf:rtol=abc", {}), InputError);
+  EXPECT_THROW(parse_solver_config("bdf:tolerance=1", {}), InputError);
+}
+
+TEST(Comparison, CommandWritesEveryFileAndListsAFailingConfiguration) {
+  namespace fs = std::filesystem;
+  const fs::path out = fs::temp_directory_path() / "blocksim_compare_test";
+  fs::remove_all(out);
+  const std::string diagram = source_path("diagrams/stiff_linear.json");
+  // Euler at dt = 3e-4 is beyond the -1e4 mode's limit (2e-4): it fails, the others do not.
+  const char* argv[] = {"blocksim", "compare", diagram.c_str(), "--solvers", "bdf:rtol=1e-6", "rk4:dt=2e-4",
+                        "euler:dt=3e-4", "--reference", "bdf:rtol=1e-10,atol=1e-14", "--out", out.c_str(),
+                        "--stiffness"};
+  std::ostringstream o, e;
+  const int rc = blocksim_main(static_cast<int>(std::size(argv)), argv, o, e);
+  EXPECT_EQ(rc, 0) << e.str();
+  for (const char* f : {"compare.md", "compare.csv", "compare.json", "work_precision.png", "error_over_time.png"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  std::ifstream in(out / "compare.json");
+  const auto j = nlohmann::json::parse(in);
+  ASSERT_EQ(j["configs"].size(), 3u);
+  EXPECT_TRUE(j["configs"][0]["complete"].get<bool>());
+  EXPECT_TRUE(j["configs"][1]["complete"].get<bool>());
+  EXPECT_FALSE(j["configs"][2]["complete"].get<bool>());
+  EXPECT_THAT(j["configs"][2]["failure"].get<std::string>(), ::testing::HasSubstr("stability limit"));
+  EXPECT_TRUE(j["stiffness"]["stiff"].get<bool>());
+  EXPECT_THAT(o.str(), ::testing::HasSubstr("FAILED"));
+  std::ifstream md(out / "compare.md");
+  std::stringstream mds;
+  mds << md.rdbuf();
+  EXPECT_THAT(mds.str(), ::testing::HasSubstr("euler:dt=3e-4"));
+  EXPECT_THAT(mds.str(), ::testing::HasSubstr("## Stiffness"));
+}
+
+}  // namespace
+}  // namespace blocksim::testing

@@ -1,0 +1,80 @@
+// The stiffness report: eigenvalues, stable steps, and the verdict, against closed forms.
+#include "framework/stiffness.hpp"
+#include "tests/test_support.hpp"
+
+namespace blocksim::testing {
+namespace {
+
+std::string linear(const std::string& A, const std::string& x0, double t_final, const std::string& extra = "") {
+  return R"({"name": "lin", "blocks": [{"name": "z", "type": "constant"},
+      {"name": "ss", "type": "state_space", "params": {"A": )" + A + R"(, "B": [[0], [0]], "C": [[1, 0]], "x0": )" + x0 +
+         R"(}}], "connections": [{"from": "z.y", "to": "ss.u"}],
+      "simulation": {"t_final": )" + std::to_string(t_final) + extra + "}}";
+}
+
+TEST(Stiffness, Figure5ObserverEigenvaluesAreTheRootsOfItsCharacteristicPolynomial) {
+  LoadedDiagram d = load_diagram(source_path("diagrams/fig5_nmpc_estimator49.json"), registry());
+  SimulationSettings s = d.spec.simulation;
+  s.solver.rtol = 1e-10;
+  const StiffnessReport rep = stiffness_report(*d.diagram, s, {1.0, 3.0});
+  ASSERT_TRUE(rep.failure.empty()) << rep.failure;
+  // s^2 + h1 s + h2 with h1 = 1e4, h2 = 1e8: -5000 +- 8660.25i.
+  const std::complex<double> root(-5000.0, std::sqrt(1e8 - 2.5e7));
+  for (const auto& p : rep.points) {
+    double nearest = 1e300;
+    for (const auto& l : p.eigenvalues) nearest = std::min(nearest, std::abs(l - root));
+    EXPECT_LT(nearest, 0.02 * std::abs(root)) << "t = " << p.t;
+    EXPECT_NEAR(p.spectral_radius, 1e4, 100);
+    // and the NMPC law's: s^2 + K2 s + K1, K1 = 3.33e6, K2 = 2500.
+    const std::complex<double> law(-1250.0, std::sqrt(10.0 / 3.0 * 1e6 - 1250.0 * 1250.0));
+    nearest = 1e300;
+    for (const auto& l : p.eigenvalues) nearest = std::min(nearest, std::abs(l - law));
+    EXPECT_LT(nearest, 1e-3 * std::abs(law));
+  }
+  EXPECT_TRUE(rep.stiff);
+  // Explicit Euler's limit for the observer pair: 2 * 5000 / 1e8 = 1e-4 s, the paper's step.
+  EXPECT_NEAR(rep.euler_step, 1e-4, 2e-6);
+}
+
+TEST(Stiffness, HarmonicOscillatorIsNotStiff) {
+  LoadedDiagram d = load_text(linear("[[0, 1], [-4, 0]]", "[1, 0]", 10.0));
+  const StiffnessReport rep = stiffness_report(*d.diagram, d.spec.simulation, {1.0, 5.0});
+  EXPECT_FALSE(rep.stiff);
+  ASSERT_EQ(rep.points.size(), 2u);
+  for (const auto& l : rep.points[0].eigenvalues) {
+    EXPECT_NEAR(l.real(), 0.0, 1e-6);
+    EXPECT_NEAR(std::abs(l.imag()), 2.0, 1e-6);
+  }
+  EXPECT_EQ(rep.euler_step, 0.0) << "Euler grows an undamped oscillation at every step";
+  EXPECT_NEAR(rep.rk4_step, 2 * std::sqrt(2.0) / 2.0, 1e-6) << "RK4 reaches 2 sqrt(2) on the imaginary axis";
+}
+
+TEST(Stiffness, StiffLinearSystemIsStiff) {
+  LoadedDiagram d = load_text(linear("[[-1, 0], [0, -10000]]", "[1, 1]", 10.0));
+  const StiffnessReport rep = stiffness_report(*d.diagram, d.spec.simulation, {1.0});
+  EXPECT_TRUE(rep.stiff);
+  EXPECT_NEAR(rep.stiffness_ratio, 1e4, 1.0);
+  EXPECT_NEAR(rep.euler_step, 2e-4, 1e-9);
+  EXPECT_NEAR(rep.rk4_step, 2.785293563e-4, 1e-8);  // RK4's real-axis limit 2.7853 / |lambda|
+}
+
+TEST(Stiffness, EulerJustAboveAndBelowItsStableStep) {
+  const double lambda = -5000.0;  // Euler limit 2 / 5000 = 4e-4
+  const Eigenvalues ev = {{lambda, 0.0}};
+  const double h = euler_max_stable_step(ev);
+  EXPECT_NEAR(h, 4e-4, 1e-15);
+  auto run = [&](double dt) {
+    return run_text(R"({"name": "lin", "blocks": [{"name": "z", "type": "constant"},
+        {"name": "ss", "type": "state_space", "params": {"A": [[-5000]], "B": [[0]], "C": [[1]], "x0": 1}}],
+        "connections": [{"from": "z.y", "to": "ss.u"}],
+        "simulation": {"t_final": 4, "solver": "euler", "dt": )" + fmt_number(dt) + "}}");
+  };
+  const auto below = run(0.99 * h), above = run(1.01 * h);
+  EXPECT_TRUE(below.complete) << below.failure;
+  EXPECT_LT(std::abs(below.at(below.rows() - 1, 0)), 1e-3) << "decays below the limit";
+  EXPECT_FALSE(above.complete) << "blows up above the limit";
+  EXPECT_THAT(above.failure, ::testing::HasSubstr("stability limit"));
+}
+
+}  // namespace
+}  // namespace blocksim::testing
