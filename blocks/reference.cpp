@@ -37,8 +37,8 @@ void Reference::calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::Vect
   if (!quintic_) {
     for (Eigen::Index i = 0; i < y.size(); ++i) {
       const double wt = w_[i] * t;
-      if (port == yr_) y[i] = a_[i] * (1.0 - std::cos(wt));
-      else if (port == yrd_) y[i] = a_[i] * w_[i] * std::sin(wt);
+      if (port == yrd_) y[i] = a_[i] * w_[i] * std::sin(wt);
+      else if (port == yr_) y[i] = a_[i] * (1.0 - std::cos(wt));
       else y[i] = a_[i] * w_[i] * w_[i] * std::cos(wt);
     }
     return;

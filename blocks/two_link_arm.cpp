@@ -71,9 +71,8 @@ void TwoLinkArm::calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd
   if (friction_ == Friction::Tanh) {
     // tanh already in r_; only the viscous part remains, with no Coulomb term.
     r_ -= friction_model_.Fv().cwiseProduct(x.tail<2>());
-    ws_.llt.compute(ws_.D);
     qdd_ = r_;
-    ws_.llt.solveInPlace(qdd_);
+    model::solve_spd(ws_.D, ws_.llt, qdd_);
   } else {
     friction_model_.accelerations(ws_.D, r_, x.tail<2>(), modes, qdd_, f_);
   }

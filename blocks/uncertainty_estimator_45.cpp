@@ -77,8 +77,7 @@ void UncertaintyEstimator45::calc_derivatives(const Context& ctx, Eigen::Ref<Eig
   w_.noalias() = BtP_ * ebar_;
   // (D0^-1)^T w = D0^-1 w (D0 symmetric)
   model_->inertia(ctx.input(q_), ws_.D);
-  ws_.llt.compute(ws_.D);
-  ws_.llt.solveInPlace(w_);
+  model::solve_spd(ws_.D, ws_.llt, w_);
   xdot.noalias() = Gamma_inv_ * w_;
 }
 

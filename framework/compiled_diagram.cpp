@@ -199,12 +199,28 @@ CompiledDiagram::CompiledDiagram(std::string name, Wiring wiring, const std::vec
   if (log.empty())
     for (std::size_t b = 0; b < nb; ++b)
       for (int o = 0; o < w_.blocks[b]->num_outputs(); ++o) log.push_back({static_cast<int>(b), o});
+  std::vector<char> for_log(g.nodes.size(), 0);
   for (const PortId& p : log) {
     const auto b = static_cast<std::size_t>(p.block);
     const auto& port = w_.blocks[b]->output_port(p.port);
     logged_.push_back({w_.names[b] + "." + port.name,
                        out_offset_[b][static_cast<std::size_t>(p.port)], port.size});
     logged_width_ += port.size;
+    work.push_back(g.first_node[b] + p.port);
+  }
+  while (!work.empty()) {
+    const int n = work.back();
+    work.pop_back();
+    if (for_log[static_cast<std::size_t>(n)]) continue;
+    for_log[static_cast<std::size_t>(n)] = 1;
+    for (int dep : g.deps[static_cast<std::size_t>(n)]) work.push_back(dep);
+  }
+  for (int n : order) {
+    if (!for_log[static_cast<std::size_t>(n)]) continue;
+    const PortId p = g.nodes[static_cast<std::size_t>(n)];
+    log_order_.push_back({p.block, p.port,
+                          out_offset_[static_cast<std::size_t>(p.block)][static_cast<std::size_t>(p.port)],
+                          w_.blocks[static_cast<std::size_t>(p.block)]->output_port(p.port).size});
   }
 }
 
@@ -325,6 +341,14 @@ bool CompiledDiagram::eval_outputs(double t, const double* x) {
   eval_nodes(full_order_, t, x);
   for (const double v : signals_)
     if (!std::isfinite(v)) return !locate_fault(t, nullptr, false);
+  return true;
+}
+
+bool CompiledDiagram::eval_logged(double t, const double* x) {
+  eval_nodes(log_order_, t, x);
+  for (const auto& s : logged_)
+    for (int i = 0; i < s.size; ++i)
+      if (!std::isfinite(signals_[static_cast<std::size_t>(s.offset + i)])) return !locate_fault(t, nullptr, false);
   return true;
 }
 

@@ -88,6 +88,8 @@ class CompiledDiagram final : public OdeSystem {
   // Evaluates every output at (t, x); the results are readable with signal().
   // Returns false (and sets last_fault()) when an output is not finite.
   bool eval_outputs(double t, const double* x);
+  // Evaluates only the logged outputs and what they depend on (for recording rows).
+  bool eval_logged(double t, const double* x);
   Eigen::Map<const Eigen::VectorXd> signal(PortId p) const;
   Eigen::Map<const Eigen::VectorXd> signal(const std::string& block, const std::string& port) const;
 
@@ -125,7 +127,7 @@ class CompiledDiagram final : public OdeSystem {
   std::vector<double> zeros_;
   std::vector<InputSlot> slots_;  // all input slots, contiguous
   std::vector<Context> ctx_;
-  std::vector<Node> full_order_, rhs_order_;
+  std::vector<Node> full_order_, rhs_order_, log_order_;
   std::vector<int> stateful_;
   int nzc_ = 0, nmodes_ = 0;
   std::vector<int> zc_offset_, mode_offset_, zc_blocks_, mode_blocks_;

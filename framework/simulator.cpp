@@ -34,7 +34,7 @@ class Recorder {
                               " = " + fmt_number(x[i]) + " at t = " + fmt_number(t) +
                               " is beyond state_limit = " + fmt_number(limit_) + hint_ +
                               " (raise --state-limit if such values are expected)");
-    if (!d_.eval_outputs(t, x.data())) throw SimulationError(d_.last_fault());
+    if (!d_.eval_logged(t, x.data())) throw SimulationError(d_.last_fault());
     d_.copy_logged(row_.data());
     r_.times.push_back(t);
     r_.values.insert(r_.values.end(), row_.begin(), row_.end());

@@ -41,6 +41,7 @@ long allocations_in_rhs(const std::string& diagram_file, int calls) {
     x[0] += 1e-3;
     d.diagram->rhs(0.01 * i, x.data(), xdot.data());
     d.diagram->eval_outputs(0.01 * i, x.data());
+    d.diagram->eval_logged(0.01 * i, x.data());
   }
   g_counting = false;
   return g_allocations.load();

@@ -45,7 +45,7 @@ void computed_torque(const RigidArmModel& m, const Eigen::Ref<const Eigen::Vecto
   // v = yr'' - K2 (qd - yr') - K1 (q - yr)                                  (eq. 16)
   ws.tmp = yrdd - K2.cwiseProduct(qd - yrd) - K1.cwiseProduct(q - yr);
   // u = D0 (v + D0^-1 (C0 qd + G0)) - eta = D0 v + h - eta                   (eq. 15, 36)
-  u.noalias() = ws.D * ws.tmp;
+  u = ws.D.lazyProduct(ws.tmp);
   u += ws.h - eta;
 }
 

@@ -5,11 +5,26 @@
 
 namespace blocksim::model {
 
+void solve_spd(const Eigen::Ref<const Eigen::MatrixXd>& D, Eigen::LLT<Eigen::MatrixXd>& llt,
+               Eigen::Ref<Eigen::VectorXd> b) {
+  if (D.rows() == 1) {
+    b[0] /= D(0, 0);
+  } else if (D.rows() == 2) {
+    const double det = D(0, 0) * D(1, 1) - D(0, 1) * D(1, 0);
+    const double b0 = b[0], b1 = b[1];
+    b[0] = (D(1, 1) * b0 - D(0, 1) * b1) / det;
+    b[1] = (D(0, 0) * b1 - D(1, 0) * b0) / det;
+  } else {
+    llt.compute(D);
+    llt.solveInPlace(b);
+  }
+}
+
 void bias_torques(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,
                   const Eigen::Ref<const Eigen::VectorXd>& qd, ArmWorkspace& ws) {
   m.coriolis(q, qd, ws.C);
   m.gravity(q, ws.G);
-  ws.h.noalias() = ws.C * qd;
+  ws.h = ws.C.lazyProduct(qd);  // coefficient-wise: small matrices skip the GEMV kernel
   ws.h += ws.G;
 }
 
@@ -19,9 +34,8 @@ void forward_dynamics(const RigidArmModel& m, const Eigen::Ref<const Eigen::Vect
                       Eigen::Ref<Eigen::VectorXd> qdd) {
   m.inertia(q, ws.D);
   bias_torques(m, q, qd, ws);
-  ws.llt.compute(ws.D);
   qdd = tau - ws.h;
-  ws.llt.solveInPlace(qdd);
+  solve_spd(ws.D, ws.llt, qdd);
 }
 
 std::unique_ptr<RigidArmModel> make_arm_model(const nlohmann::json& j, const std::string& param) {

@@ -40,6 +40,12 @@ struct ArmWorkspace {
   Eigen::LLT<Eigen::MatrixXd> llt;
 };
 
+// Solves D v = b in place for a symmetric positive definite D: closed form for n <= 2
+// (the two-link arm's case, where a general factorisation costs more than the maths),
+// `llt` (sized n) otherwise.
+void solve_spd(const Eigen::Ref<const Eigen::MatrixXd>& D, Eigen::LLT<Eigen::MatrixXd>& llt,
+               Eigen::Ref<Eigen::VectorXd> b);
+
 // h = C(q, qd) qd + G(q): Coriolis, centripetal and gravity torques. Leaves D unset.
 void bias_torques(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,
                   const Eigen::Ref<const Eigen::VectorXd>& qd, ArmWorkspace& ws);

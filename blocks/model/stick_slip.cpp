@@ -1,5 +1,7 @@
 #include "blocks/model/stick_slip.hpp"
 
+#include "blocks/model/rigid_arm_model.hpp"
+
 #include <cmath>
 
 namespace blocksim::model {
@@ -48,9 +50,8 @@ void StickSlip::accelerations(const Eigen::Ref<const Eigen::MatrixXd>& D, const 
       rr_[i] = 0.0;
     }
   }
-  llt_.compute(M_);
   qdd = rr_;
-  llt_.solveInPlace(qdd);
+  solve_spd(M_, llt_, qdd);
   if (!modes) return;
   for (Eigen::Index i = 0; i < n; ++i)
     if (modes[i] == 0) f[i] = r[i] - fv_[i] * qd[i] - D.row(i).dot(qdd);
