@@ -234,6 +234,15 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   blocks->add_flag("--json", blocks_json, "machine-readable output");
   blocks->add_option("type", blocks_type, "show only this block type");
 
+  if (argc > 1 && argv[1][0] != '-') {
+    bool known = false;
+    for (const auto* sub : app.get_subcommands({})) known = known || sub->get_name() == argv[1];
+    if (!known) {
+      err << "blocksim: unknown command \"" << argv[1]
+          << "\" (commands: run, check, blocks, plot, compare, stiffness; see blocksim --help)\n";
+      return kExitBadInput;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -92,6 +92,7 @@ class CvodeIntegrator final : public Integrator {
     res.t = tout;
     if (tout > t_) {
       error_text_.clear();
+      fault_.clear();
       double t_reached = t_;
       const int flag = CVode(mem_, tout, y_, &t_reached, CV_NORMAL);
       if (flag < 0) {
@@ -167,10 +168,7 @@ class CvodeIntegrator final : public Integrator {
                     " failed at t = " + fmt_number(t) + " (last step size " + fmt_number(h) +
                     "): " + CVodeGetReturnFlagName(flag);
     if (!error_text_.empty()) m += ": " + error_text_;
-    if (!fault_.empty() && (flag == CV_RHSFUNC_FAIL || flag == CV_REPTD_RHSFUNC_ERR ||
-                            flag == CV_UNREC_RHSFUNC_ERR || flag == CV_FIRST_RHSFUNC_ERR ||
-                            flag == CV_CONV_FAILURE || flag == CV_ERR_FAILURE))
-      m += "; cause: " + fault_;
+    if (!fault_.empty()) m += "; the right-hand side failed on the way: " + fault_;
     switch (flag) {
       case CV_TOO_MUCH_WORK:
         m += ". Try: a larger max_steps (--max-steps), looser tolerances, or the bdf solver "

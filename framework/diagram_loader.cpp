@@ -438,7 +438,7 @@ std::unique_ptr<CompiledDiagram> build_diagram(const DiagramSpec& spec,
   }
 
   if (diags.size() != before) return nullptr;
-  if (w.blocks.empty()) {
+  if (w.blocks.empty() && diags.empty()) {
     diags.error("/blocks", "the diagram has no blocks");
     return nullptr;
   }

@@ -1,0 +1,208 @@
+// Reliability: bad command-line options, faults at run time, partial results, signals,
+// reproducibility.
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "app/commands.hpp"
+#include "blocks/standard_blocks.hpp"
+#include "tests/test_support.hpp"
+
+namespace blocksim::testing {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CliResult {
+  int rc;
+  std::string out, err;
+};
+
+CliResult cli(std::vector<std::string> args) {
+  args.insert(args.begin(), "blocksim");
+  std::vector<const char*> argv;
+  for (const auto& a : args) argv.push_back(a.c_str());
+  std::ostringstream o, e;
+  const int rc = blocksim_main(static_cast<int>(argv.size()), argv.data(), o, e);
+  return {rc, o.str(), e.str()};
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+fs::path temp_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("blocksim_" + name + "_" + std::to_string(getpid()));
+  fs::remove_all(d);
+  return d;
+}
+
+const std::string kMsd = source_path("diagrams/mass_spring_damper_pd.json");
+
+TEST(CommandLine, BadOptionValuesGetExitCode2AndNameTheOption) {
+  struct Case {
+    std::vector<std::string> args;
+    std::string message;
+  } cases[] = {
+      {{"run", kMsd, "--rtol", "-1"}, "--rtol: rtol must be > 0, got -1"},
+      {{"run", kMsd, "--atol", "0"}, "--atol: atol must be > 0, got 0"},
+      {{"run", kMsd, "--solver", "magic"}, "--solver: unknown solver \"magic\""},
+      {{"run", kMsd, "--solver", "rk4", "--dt", "0"}, "--dt: dt must be > 0, got 0"},
+      {{"run", kMsd, "--t-final", "-1"}, "--t-final: t_final must be > t_start"},
+      {{"run", kMsd, "--output-interval", "-0.5"}, "--output-interval: output_interval must be >= 0"},
+      {{"run", kMsd, "--max-steps", "0"}, "--max-steps: max_steps must be > 0"},
+      {{"run", kMsd, "--rtol", "abc"}, "--rtol"},
+      {{"run", kMsd, "--no-such-option"}, "no-such-option"},
+      {{"run"}, "diagram is required"},
+      {{"frobnicate"}, "frobnicate"},
+      {{"run", "/nonexistent/d.json"}, "/nonexistent/d.json: no such file"},
+      {{"run", source_path("diagrams")}, "is a directory, not a diagram file"},
+      {{"compare", kMsd, "--solvers", "bdf:rtol=-1"}, "--solvers: \"bdf:rtol=-1\": rtol must be > 0"},
+      {{"stiffness", kMsd, "--times", "99"}, "--times: 99 is outside (t_start, t_final]"},
+      {{"plot", "/nonexistent"}, "no signals.csv here"},
+      {{"blocks", "warp"}, "unknown block type \"warp\""},
+  };
+  for (const auto& c : cases) {
+    const CliResult r = cli(c.args);
+    EXPECT_EQ(r.rc, 2) << c.args[0] << " " << (c.args.size() > 2 ? c.args[2] : "") << "\n" << r.err;
+    EXPECT_THAT(r.err, ::testing::HasSubstr(c.message));
+  }
+}
+
+TEST(CommandLine, HelpWorksEverywhere) {
+  for (const char* sub : {"", "run", "check", "blocks", "plot", "compare", "stiffness"}) {
+    std::vector<std::string> args;
+    if (*sub) args.push_back(sub);
+    args.push_back("--help");
+    const CliResult r = cli(args);
+    EXPECT_EQ(r.rc, 0) << sub;
+    EXPECT_THAT(r.out, ::testing::HasSubstr("Usage")) << sub;
+  }
+}
+
+TEST(CommandLine, UnreadableFileIsABadInput) {
+  if (geteuid() == 0) GTEST_SKIP() << "root reads files whatever their permissions";
+  const fs::path d = temp_dir("unreadable");
+  fs::create_directories(d);
+  const fs::path f = d / "d.json";
+  fs::copy_file(kMsd, f);
+  chmod(f.c_str(), 0);
+  const CliResult r = cli({"check", f.string()});
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_THAT(r.err, ::testing::HasSubstr("cannot be read"));
+}
+
+// A block whose output turns NaN at t >= 0.5: a fault the engine must pin down.
+class NanAfter final : public Block {
+ public:
+  explicit NanAfter(const Params&) { declare_output("y", 1, {}); }
+  void calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override {
+    y[0] = ctx.time() >= 0.5 ? std::nan("") : 1.0;
+  }
+  static BlockType type() { return make_block_type<NanAfter>("nan_after", "test", {}); }
+};
+
+TEST(RunTimeFaults, NonFiniteOutputNamesBlockPortAndTime) {
+  BlockRegistry reg;
+  register_standard_blocks(reg);
+  reg.add(NanAfter::type());
+  for (const char* solver : {"bdf", "rk4"}) {
+    LoadedDiagram d = load_diagram_text(std::string(R"({"name": "nan", "blocks": [
+        {"name": "bad", "type": "nan_after"}, {"name": "x", "type": "integrator"}],
+      "connections": [{"from": "bad.y", "to": "x.u"}],
+      "simulation": {"t_final": 1, "output_interval": 0.1, "dt": 0.01, "solver": ")") + solver + "\"}}",
+                                        reg);
+    auto r = simulate(*d.diagram, d.spec.simulation);
+    EXPECT_FALSE(r.complete) << solver;
+    EXPECT_THAT(r.failure, ::testing::HasSubstr("block \"bad\" (nan_after) output \"y\"[0] is NaN at t = 0.5")) << solver;
+    EXPECT_GE(r.rows(), 5u) << "the rows before the fault are kept";
+    EXPECT_NEAR(r.t_reached, 0.5, 0.02) << solver;
+  }
+}
+
+TEST(RunTimeFaults, CvodeFailureSaysWhereAndWhatToTry) {
+  nlohmann::json d = read_json("diagrams/fig5_nmpc_estimator49.json");
+  d["simulation"]["max_steps"] = 5;
+  auto r = run_json(d);
+  EXPECT_FALSE(r.complete);
+  EXPECT_THAT(r.failure, ::testing::HasSubstr("CV_TOO_MUCH_WORK"));
+  EXPECT_THAT(r.failure, ::testing::HasSubstr("failed at t = "));
+  EXPECT_THAT(r.failure, ::testing::HasSubstr("last step size"));
+  EXPECT_THAT(r.failure, ::testing::HasSubstr("Try: a larger max_steps"));
+}
+
+TEST(RunTimeFaults, AFailedRunKeepsItsRowsAndASecondRunOverwritesCleanly) {
+  const fs::path out = temp_dir("failed");
+  const std::string diagram = source_path("diagrams/fig5_nmpc_estimator49.json");
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    const CliResult r = cli({"run", diagram, "--out", out.string(), "--max-steps", "30"});
+    EXPECT_EQ(r.rc, 1) << r.err;
+    EXPECT_THAT(r.err, ::testing::HasSubstr("simulation failed"));
+    const auto stats = nlohmann::json::parse(slurp(out / "stats.json"));
+    EXPECT_FALSE(stats["complete"].get<bool>());
+    EXPECT_THAT(stats["reason"].get<std::string>(), ::testing::HasSubstr("CV_TOO_MUCH_WORK"));
+    const std::string csv = slurp(out / "signals.csv");
+    EXPECT_GT(std::count(csv.begin(), csv.end(), '\n'), 2);
+    EXPECT_EQ(static_cast<long>(std::count(csv.begin(), csv.end(), '\n')) - 1, stats["rows"].get<long>());
+    for (const auto& e : fs::directory_iterator(out)) EXPECT_NE(e.path().extension(), ".tmp") << e.path();
+  }
+}
+
+TEST(RunTimeFaults, SigintStopsTheRunAndKeepsItsResults) {
+  const fs::path out = temp_dir("sigint");
+  // A run far longer than the signal's delay.
+  nlohmann::json d = read_json("diagrams/fig5_nmpc_estimator49.json");
+  d["simulation"]["t_final"] = 1e4;
+  d["simulation"]["rtol"] = 1e-12;
+  d["simulation"]["output_interval"] = 1e-3;
+  d.erase("plots");
+  fs::create_directories(out);
+  std::ofstream(out / "long.json") << d.dump();
+  const std::string cmd = "timeout -s INT --preserve-status 1 " + std::string(BLOCKSIM_EXE) + " run " +
+                          (out / "long.json").string() + " --out " + (out / "res").string() + " > /dev/null 2>&1";
+  const int status = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 1);
+  const auto stats = nlohmann::json::parse(slurp(out / "res" / "stats.json"));
+  EXPECT_FALSE(stats["complete"].get<bool>());
+  EXPECT_THAT(stats["reason"].get<std::string>(), ::testing::HasSubstr("interrupted by a signal"));
+  EXPECT_GT(stats["rows"].get<long>(), 10);
+  EXPECT_GT(fs::file_size(out / "res" / "signals.csv"), 1000u);
+}
+
+TEST(Reproducibility, SameRunGivesByteIdenticalSignals) {
+  const fs::path a = temp_dir("repro_a"), b = temp_dir("repro_b");
+  const std::string diagram = source_path("diagrams/fig7_mismatch_estimator49.json");
+  ASSERT_EQ(cli({"run", diagram, "--out", a.string(), "-q"}).rc, 0);
+  ASSERT_EQ(cli({"run", diagram, "--out", b.string(), "-q"}).rc, 0);
+  const std::string sa = slurp(a / "signals.csv"), sb = slurp(b / "signals.csv");
+  EXPECT_GT(sa.size(), 100000u);
+  EXPECT_TRUE(sa == sb) << "signals.csv differs between two identical runs";
+}
+
+TEST(Documentation, TheReadmeExampleDiagramLoadsAndRuns) {
+  // The diagram-format example in README.md is a real diagram.
+  const std::string readme = [] {
+    std::ifstream in(source_path("README.md"));
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  }();
+  const auto section = readme.find("## Diagram format");
+  ASSERT_NE(section, std::string::npos);
+  const auto start = readme.find("```json\n", section);
+  ASSERT_NE(start, std::string::npos);
+  const auto end = readme.find("```", start + 8);
+  auto r = run_text(readme.substr(start + 8, end - start - 8));
+  EXPECT_TRUE(r.complete) << r.failure;
+  EXPECT_GT(r.rows(), 100u);
+}
+
+}  // namespace
+}  // namespace blocksim::testing
