@@ -5,6 +5,7 @@ set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+include(GNUInstallDirs)
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
@@ -12,6 +13,7 @@ endif()
 option(BLOCKSIM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(BLOCKSIM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(BLOCKSIM_BUILD_BENCH "Build the benchmarks" ON)
+option(BLOCKSIM_FUZZ "Build the libFuzzer target (clang only; implies the sanitizers)" OFF)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(SUNDIALS 6 REQUIRED)
@@ -24,50 +26,66 @@ add_compile_options(-Wall -Wextra)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
   add_compile_options(-Wno-restrict)
 endif()
-if(BLOCKSIM_SANITIZE)
+if(BLOCKSIM_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "BLOCKSIM_FUZZ needs clang (cmake -DCMAKE_CXX_COMPILER=clang++-14)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+elseif(BLOCKSIM_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
-# --- the engine -------------------------------------------------------------
-add_library(blocksim_framework
-  framework/block.cpp
-  framework/params.cpp
-  framework/registry.cpp
-  framework/diagnostics.cpp
-  framework/settings.cpp
-  framework/diagram_loader.cpp
-  framework/compiled_diagram.cpp
-  framework/integrator.cpp
-  framework/cvode_integrator.cpp
-  framework/fixed_step_integrator.cpp
-  framework/simulator.cpp
-  framework/results_writer.cpp
-  framework/stiffness.cpp
-  framework/comparison.cpp
-)
-target_include_directories(blocksim_framework PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(blocksim_framework
-  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
+# --- libblocksim: the engine (framework/) and the block library (blocks/) -----
+# One shared library: the program, the tests and out-of-tree plugins all link it, so a
+# plugin's blocks and the built-in ones share one copy of the framework.
+file(GLOB BLOCKSIM_FRAMEWORK_SOURCES CONFIGURE_DEPENDS framework/*.cpp)
+file(GLOB BLOCKSIM_BLOCK_SOURCES CONFIGURE_DEPENDS blocks/*.cpp blocks/model/*.cpp)
+add_library(blocksim_lib SHARED ${BLOCKSIM_FRAMEWORK_SOURCES} ${BLOCKSIM_BLOCK_SOURCES})
+add_library(blocksim::blocksim ALIAS blocksim_lib)
+set_target_properties(blocksim_lib PROPERTIES OUTPUT_NAME blocksim EXPORT_NAME blocksim
+                      VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+target_include_directories(blocksim_lib PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/blocksim>)
+target_link_libraries(blocksim_lib
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS}
   PRIVATE SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared
           SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared
           SUNDIALS::sunnonlinsolfixedpoint_shared SUNDIALS::sunnonlinsolnewton_shared)
-target_compile_definitions(blocksim_framework PUBLIC BLOCKSIM_VERSION="${PROJECT_VERSION}")
-
-# --- the block library ------------------------------------------------------
-file(GLOB BLOCKSIM_BLOCK_SOURCES CONFIGURE_DEPENDS blocks/*.cpp blocks/model/*.cpp)
-add_library(blocksim_blocks ${BLOCKSIM_BLOCK_SOURCES})
-target_link_libraries(blocksim_blocks PUBLIC blocksim_framework)
+target_compile_definitions(blocksim_lib PUBLIC BLOCKSIM_VERSION="${PROJECT_VERSION}")
 
 # --- the command-line program -----------------------------------------------
-add_library(blocksim_app app/commands.cpp app/plot.cpp)
-target_link_libraries(blocksim_app PUBLIC blocksim_blocks CLI11::CLI11)
+add_library(blocksim_app STATIC app/commands.cpp app/plot.cpp)
+target_link_libraries(blocksim_app PUBLIC blocksim_lib CLI11::CLI11)
 add_executable(blocksim app/main.cpp)
 target_link_libraries(blocksim PRIVATE blocksim_app)
+set_target_properties(blocksim PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+
+# --- installation: the program, the library, the public block API, a package config ---
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+set(BLOCKSIM_PUBLIC_HEADERS framework/block.hpp framework/params.hpp framework/registry.hpp
+    framework/diagnostics.hpp framework/plugin.hpp)
+install(FILES ${BLOCKSIM_PUBLIC_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/blocksim/framework)
+install(TARGETS blocksim_lib EXPORT blocksimTargets
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS blocksim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(EXPORT blocksimTargets NAMESPACE blocksim:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/blocksim)
+configure_package_config_file(cmake/blocksimConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/blocksimConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/blocksim)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/blocksimConfigVersion.cmake
+                                 COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/blocksimConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/blocksimConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/blocksim)
 
 if(BLOCKSIM_BUILD_TESTS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tests/CMakeLists.txt)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(BLOCKSIM_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 if(BLOCKSIM_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
   add_subdirectory(bench)

@@ -13,6 +13,7 @@
 #include "blocks/standard_blocks.hpp"
 #include "framework/comparison.hpp"
 #include "framework/diagram_loader.hpp"
+#include "framework/plugin.hpp"
 #include "framework/stiffness.hpp"
 #include "framework/results_writer.hpp"
 #include "framework/simulator.hpp"
@@ -121,6 +122,7 @@ void print_block_types(const BlockRegistry& reg, const std::string& only, bool a
   }
   for (const auto& j : all) {
     out << j["type"].get<std::string>() << " -- " << j["description"].get<std::string>() << "\n";
+    if (j["origin"] != "built-in") out << "  from: " << j["origin"].get<std::string>() << "\n";
     auto ports = [&](const char* title, const json& list) {
       if (list.empty()) return;
       out << "  " << title << ":\n";
@@ -171,6 +173,13 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("blocksim ") + BLOCKSIM_VERSION);
 
+  std::vector<std::string> plugins;
+  auto add_plugin_option = [&](CLI::App* sub) {
+    sub->add_option("--plugin", plugins, "load block types from this shared library (repeatable)")
+        ->expected(1)
+        ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  };
+
   // run
   auto* run = app.add_subcommand("run", "simulate a diagram, write signals.csv and stats.json");
   std::string run_file, out_dir;
@@ -181,11 +190,13 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   run->add_flag("--quiet,-q", quiet, "print nothing on success");
   run->add_flag("--plot", plot, "also draw the diagram's plots (PNG, needs gnuplot)");
   ov.add_to(*run);
+  add_plugin_option(run);
 
   // check
   auto* check = app.add_subcommand("check", "validate diagrams, listing every problem found");
   std::vector<std::string> check_files;
   check->add_option("diagrams", check_files, "diagram JSON files")->required();
+  add_plugin_option(check);
 
   // plot
   auto* plot_cmd = app.add_subcommand("plot", "draw the plots of one or more finished runs (overlaid)");
@@ -214,6 +225,7 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   cmp->add_flag("--stiffness", cmp_stiffness, "add the stiffness report (eigenvalues along the reference run)");
   cmp->add_flag("--no-plots", cmp_no_plots, "skip the PNG plots");
   cmp_ov.add_to(*cmp);
+  add_plugin_option(cmp);
 
   // stiffness
   auto* stf = app.add_subcommand("stiffness", "eigenvalues of the closed loop's Jacobian along a reference run");
@@ -226,6 +238,7 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   stf->add_option("--reference", stf_ref, "solver configuration of the reference run")->capture_default_str();
   stf->add_flag("--json", stf_json, "machine-readable output");
   stf_ov.add_to(*stf);
+  add_plugin_option(stf);
 
   // blocks
   auto* blocks = app.add_subcommand("blocks", "list block types with their ports and parameters");
@@ -233,6 +246,7 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   std::string blocks_type;
   blocks->add_flag("--json", blocks_json, "machine-readable output");
   blocks->add_option("type", blocks_type, "show only this block type");
+  add_plugin_option(blocks);
 
   if (argc > 1 && argv[1][0] != '-') {
     bool known = false;
@@ -257,6 +271,7 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   register_standard_blocks(registry);
 
   try {
+    for (const auto& p : plugins) load_plugin(p, registry);
     if (*blocks) {
       if (!blocks_type.empty() && !registry.find(blocks_type)) {
         err << "blocksim blocks: unknown block type \"" << blocks_type << "\"\n";

@@ -1,5 +1,5 @@
 # A plain timing program: every figure it prints is a ratio or a count measured in the
 # same run, so a noisy shared machine shifts both sides alike.
 add_executable(blocksim_bench blocksim_bench.cpp)
-target_link_libraries(blocksim_bench PRIVATE blocksim_blocks)
+target_link_libraries(blocksim_bench PRIVATE blocksim_lib)
 target_compile_definitions(blocksim_bench PRIVATE BLOCKSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

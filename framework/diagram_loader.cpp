@@ -6,6 +6,7 @@
 #include <system_error>
 
 #include "framework/params.hpp"
+#include "framework/plugin.hpp"
 
 namespace blocksim {
 
@@ -130,7 +131,7 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
     return spec;
   }
   check_keys(j, "", {"blocksim", "name", "description", "blocks", "connections", "simulation",
-                     "log", "plots"},
+                     "log", "plots", "plugins"},
              "top-level", diags);
   if (auto it = j.find("blocksim"); it != j.end()) {
     if (!it->is_number_integer() || it->get<int>() != kDiagramFormatVersion)
@@ -265,6 +266,18 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
       }
     }
   }
+  if (auto pit = j.find("plugins"); pit != j.end()) {
+    if (!pit->is_array()) {
+      diags.error("/plugins", std::string("plugins must be an array of shared-library paths, got ") + type_name(*pit));
+    } else {
+      for (std::size_t i = 0; i < pit->size(); ++i) {
+        if (!(*pit)[i].is_string() || (*pit)[i].get<std::string>().empty())
+          diags.error("/plugins/" + std::to_string(i), "each plugin must be a non-empty path string");
+        else
+          spec.plugins.push_back({(*pit)[i].get<std::string>(), "/plugins/" + std::to_string(i)});
+      }
+    }
+  }
   if (auto pit = j.find("plots"); pit != j.end()) {
     if (!pit->is_array())
       diags.error("/plots", std::string("plots must be an array, got ") + type_name(*pit));
@@ -338,6 +351,7 @@ std::unique_ptr<CompiledDiagram> build_diagram(const DiagramSpec& spec,
     }
     try {
       auto blk = type->make(*params);
+      if (type->library) w.libraries.push_back(type->library);
       index[b.name] = static_cast<int>(w.blocks.size());
       w.names.push_back(b.name);
       w.types.push_back(b.type);
@@ -445,12 +459,33 @@ std::unique_ptr<CompiledDiagram> build_diagram(const DiagramSpec& spec,
   return std::make_unique<CompiledDiagram>(spec.name, std::move(w), logs);
 }
 
+namespace {
+// The registry extended with the diagram's own plugins (paths relative to the diagram).
+const BlockRegistry& with_plugins(const DiagramSpec& spec, const BlockRegistry& registry, BlockRegistry& local,
+                                  Diagnostics& diags) {
+  if (spec.plugins.empty()) return registry;
+  local = registry;
+  for (const auto& p : spec.plugins) {
+    fs::path file(p.signal);
+    if (file.is_relative()) file = spec.dir / file;
+    try {
+      load_plugin(file.string(), local);
+    } catch (const InputError& e) {
+      for (const auto& d : e.diagnostics().items()) diags.error(p.path, d.message);
+    }
+  }
+  return local;
+}
+}  // namespace
+
 LoadedDiagram load_diagram(const std::string& path, const BlockRegistry& registry) {
   Diagnostics diags;
   LoadedDiagram out;
   out.spec = read_diagram_file(path, diags);
-  if (diags.empty()) out.diagram = build_diagram(out.spec, registry, diags);
-  else if (!out.spec.name.empty() || !out.spec.blocks.empty()) build_diagram(out.spec, registry, diags);
+  BlockRegistry local;
+  const BlockRegistry& reg = with_plugins(out.spec, registry, local, diags);
+  if (diags.empty()) out.diagram = build_diagram(out.spec, reg, diags);
+  else if (!out.spec.name.empty() || !out.spec.blocks.empty()) build_diagram(out.spec, reg, diags);
   if (!diags.empty()) throw InputError(path, diags);
   return out;
 }
@@ -460,8 +495,10 @@ LoadedDiagram load_diagram_text(const std::string& text, const BlockRegistry& re
   Diagnostics diags;
   LoadedDiagram out;
   out.spec = parse_diagram(text, file, diags);
-  if (diags.empty()) out.diagram = build_diagram(out.spec, registry, diags);
-  else if (!out.spec.blocks.empty()) build_diagram(out.spec, registry, diags);
+  BlockRegistry local;
+  const BlockRegistry& reg = with_plugins(out.spec, registry, local, diags);
+  if (diags.empty()) out.diagram = build_diagram(out.spec, reg, diags);
+  else if (!out.spec.blocks.empty()) build_diagram(out.spec, reg, diags);
   if (!diags.empty()) throw InputError(file, diags);
   return out;
 }

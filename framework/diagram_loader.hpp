@@ -47,6 +47,7 @@ struct DiagramSpec {
   SimulationSettings simulation;
   std::vector<LogSpec> log;  // empty: every output port
   nlohmann::json plots = nlohmann::json::array();
+  std::vector<LogSpec> plugins;  // shared libraries to load, as given (relative to dir)
 };
 
 // Reads and schema-checks a diagram file; problems go to `diags`.

@@ -20,6 +20,12 @@ const BlockType* BlockRegistry::find(const std::string& name) const {
   return it == types_.end() ? nullptr : &it->second;
 }
 
+bool BlockRegistry::has_plugin(const std::string& canonical_path) const {
+  for (const auto& p : plugins_)
+    if (p == canonical_path) return true;
+  return false;
+}
+
 std::vector<const BlockType*> BlockRegistry::types() const {
   std::vector<const BlockType*> out;
   for (const auto& [name, t] : types_) out.push_back(&t);

@@ -15,11 +15,14 @@
 namespace blocksim {
 
 struct BlockType {
+  // A plugin's library, kept loaded while the type lives. First, so that it is destroyed
+  // last: `make` points into the library's code.
+  std::shared_ptr<void> library;
   std::string name;
   std::string description;  // one line
   std::vector<ParamSpec> params;
   std::function<std::unique_ptr<Block>(const Params&)> make;
-  std::string origin = "built-in";  // or the plugin's path
+  std::string origin = "built-in";  // or the plugin's name and path
 };
 
 class BlockRegistry {
@@ -31,17 +34,25 @@ class BlockRegistry {
   // Makes a block with checked parameters (throws InputError when they are bad).
   std::unique_ptr<Block> create(const std::string& type, const nlohmann::json& params = {}) const;
 
+  // Plugin files already loaded (canonical paths): loading one twice is a no-op.
+  bool has_plugin(const std::string& canonical_path) const;
+  void note_plugin(const std::string& canonical_path) { plugins_.push_back(canonical_path); }
+
  private:
   std::map<std::string, BlockType> types_;
+  std::vector<std::string> plugins_;
 };
 
 // Convenience for block authors: a BlockType for class B constructed from Params.
 template <class B>
 BlockType make_block_type(std::string name, std::string description,
                           std::vector<ParamSpec> params) {
-  return BlockType{std::move(name), std::move(description), std::move(params),
-                   [](const Params& p) -> std::unique_ptr<Block> { return std::make_unique<B>(p); },
-                   "built-in"};
+  BlockType t;
+  t.name = std::move(name);
+  t.description = std::move(description);
+  t.params = std::move(params);
+  t.make = [](const Params& p) -> std::unique_ptr<Block> { return std::make_unique<B>(p); };
+  return t;
 }
 
 }  // namespace blocksim

@@ -3,6 +3,8 @@
 set -euo pipefail
 PACKAGES=(build-essential cmake libeigen3-dev libsundials-dev nlohmann-json3-dev
           libgtest-dev libgmock-dev libcli11-dev libbenchmark-dev gnuplot-nox)
+# `setup.sh fuzz` adds what the libFuzzer target needs.
+[ "${1:-}" = "fuzz" ] && PACKAGES+=(clang-14 libfuzzer-14-dev libclang-rt-14-dev)
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

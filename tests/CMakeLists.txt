@@ -14,6 +14,17 @@ gtest_discover_tests(blocksim_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 # Counts heap allocations around right-hand-side calls: its own binary, because it
 # replaces the global operator new.
 add_executable(rhs_allocation_test rhs_allocation_test.cpp)
-target_link_libraries(rhs_allocation_test PRIVATE blocksim_blocks GTest::gtest_main)
+target_link_libraries(rhs_allocation_test PRIVATE blocksim_lib GTest::gtest_main)
 target_compile_definitions(rhs_allocation_test PRIVATE BLOCKSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(rhs_allocation_test DISCOVERY_TIMEOUT 60)
+
+# Plugins the plugin tests load (one per failure mode, and one that works).
+foreach(p good_plugin duplicate_plugin throwing_plugin no_entry_plugin wrong_version_plugin)
+  add_library(${p} MODULE plugins/${p}.cpp)
+  target_link_libraries(${p} PRIVATE blocksim_lib)
+  add_dependencies(blocksim_tests ${p})
+  string(TOUPPER ${p} P)
+  target_compile_definitions(blocksim_tests PRIVATE ${P}_PATH="$<TARGET_FILE:${p}>")
+endforeach()
+target_compile_definitions(blocksim_tests PRIVATE
+  BLOCKSIM_BINARY_DIR="${PROJECT_BINARY_DIR}" BLOCKSIM_CXX_COMPILER="${CMAKE_CXX_COMPILER}")

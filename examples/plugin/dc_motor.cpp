@@ -1,0 +1,55 @@
+// dc_motor: armature-controlled DC motors between a control law and an arm, one per joint.
+//   inputs:  v  (n) armature voltage [V]; qd (n) joint velocity [rad/s] (back EMF)
+//   outputs: tau (n) joint torque [N m], no direct feedthrough
+//   states:  i (n) armature current [A], zero initially
+//
+//   L di/dt = v - R i - Ke qd,    tau = Kt i
+//
+// Written against blocksim's public block API only (framework/block.hpp, params.hpp,
+// registry.hpp, plugin.hpp): what an out-of-tree plugin sees.
+#include <framework/plugin.hpp>
+
+namespace {
+
+using blocksim::Block;
+using blocksim::BlockType;
+using blocksim::Context;
+using blocksim::Params;
+using blocksim::ParamSpec;
+
+class DcMotor final : public Block {
+ public:
+  explicit DcMotor(const Params& p)
+      : R_(p.number("R")), L_(p.number("L")), Kt_(p.number("Kt")), Ke_(p.number("Ke")) {
+    const int n = static_cast<int>(p.integer("n"));
+    v_ = declare_input("v", n, "n: armature voltage");
+    qd_ = declare_input("qd", n, "n: joint velocity");
+    declare_output("tau", n, {}, "n");  // tau = Kt i reads the state only
+    declare_state(Eigen::VectorXd::Zero(n));
+  }
+  void calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> tau) const override {
+    tau = Kt_ * ctx.state();
+  }
+  void calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> di) const override {
+    di = (ctx.input(v_) - R_ * ctx.state() - Ke_ * ctx.input(qd_)) / L_;
+  }
+  static BlockType type() {
+    return blocksim::make_block_type<DcMotor>(
+        "dc_motor", "armature-controlled DC motor per joint: L i' = v - R i - Ke qd, tau = Kt i",
+        {ParamSpec::integer("n", 2, "number of joints").at_least(1).at_most(64),
+         ParamSpec::number("R", 1.0, "armature resistance [ohm]").positive(),
+         ParamSpec::number("L", 1e-3, "armature inductance [H]").positive(),
+         ParamSpec::number("Kt", 0.5, "torque constant [N m/A]").positive(),
+         ParamSpec::number("Ke", 0.5, "back-EMF constant [V s/rad]").nonnegative()});
+  }
+
+ private:
+  double R_, L_, Kt_, Ke_;
+  int v_, qd_;
+};
+
+void register_blocks(blocksim::BlockRegistry& r) { r.add(DcMotor::type()); }
+
+}  // namespace
+
+BLOCKSIM_PLUGIN("dc_motor", register_blocks)

@@ -1,0 +1,3 @@
+add_executable(diagram_fuzzer diagram_fuzzer.cpp)
+target_link_libraries(diagram_fuzzer PRIVATE blocksim_lib)
+target_link_options(diagram_fuzzer PRIVATE -fsanitize=fuzzer)

@@ -1,0 +1,9 @@
+// Test plugin: registers a type name the built-in library already has.
+#include "blocks/gain.hpp"
+#include "framework/plugin.hpp"
+
+namespace {
+void register_blocks(blocksim::BlockRegistry& r) { r.add(blocksim::blocks::Gain::type()); }
+}  // namespace
+
+BLOCKSIM_PLUGIN("duplicate_plugin", register_blocks)
