@@ -176,8 +176,7 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   std::vector<std::string> plugins;
   auto add_plugin_option = [&](CLI::App* sub) {
     sub->add_option("--plugin", plugins, "load block types from this shared library (repeatable)")
-        ->expected(1)
-        ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+        ->allow_extra_args(false);  // one path per --plugin: a positional after it stays positional
   };
 
   // run
