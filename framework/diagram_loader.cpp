@@ -131,7 +131,7 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
     return spec;
   }
   check_keys(j, "", {"blocksim", "name", "description", "blocks", "connections", "simulation",
-                     "log", "plots", "plugins"},
+                     "log", "plots", "plugins", "interface"},
              "top-level", diags);
   if (auto it = j.find("blocksim"); it != j.end()) {
     if (!it->is_number_integer() || it->get<int>() != kDiagramFormatVersion)
@@ -172,7 +172,8 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
         spec.blocks.push_back(bs);
         continue;
       }
-      check_keys(b, path, {"name", "type", "params", "description"}, "block", diags);
+      check_keys(b, path, {"name", "type", "params", "description", "subsystem"}, "block", diags);
+      bs.where = path;
       auto n = b.find("name");
       if (n == b.end() || !n->is_string()) {
         diags.error(path + (n == b.end() ? "" : "/name"),
@@ -187,7 +188,15 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
         bs.name = n->get<std::string>();
       }
       auto t = b.find("type");
-      if (t == b.end() || !t->is_string()) {
+      auto sub = b.find("subsystem");
+      if (sub != b.end()) {
+        if (t != b.end()) diags.error(path, "a block has a \"type\" or a \"subsystem\", not both");
+        if (!sub->is_string() || sub->get<std::string>().empty())
+          diags.error(path + "/subsystem", "subsystem must be the path of a diagram file");
+        else
+          bs.subsystem = sub->get<std::string>();
+        bs.type = "subsystem";
+      } else if (t == b.end() || !t->is_string()) {
         diags.error(path + (t == b.end() ? "" : "/type"),
                     t == b.end() ? "block without a \"type\""
                                  : std::string("block type must be a string, got ") + type_name(*t));
@@ -266,6 +275,44 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
       }
     }
   }
+  if (auto iit = j.find("interface"); iit != j.end()) {
+    spec.has_interface = true;
+    if (!iit->is_object()) {
+      diags.error("/interface", "interface must be an object with inputs, outputs, params");
+    } else {
+      check_keys(*iit, "/interface", {"inputs", "outputs", "params"}, "interface", diags);
+      auto read_map = [&](const char* key, std::map<std::string, DiagramSpec::Exposed>& out, bool many) {
+        auto it = iit->find(key);
+        if (it == iit->end()) return;
+        const std::string p = std::string("/interface/") + key;
+        if (!it->is_object()) {
+          diags.error(p, std::string(key) + " must be an object {\"name\": \"block.port\"}");
+          return;
+        }
+        for (auto e = it->begin(); e != it->end(); ++e) {
+          const std::string ep = p + "/" + e.key();
+          if (!is_valid_name(e.key())) diags.error(ep, "exposed name \"" + e.key() + "\" must be letters, digits, '_' or '-'");
+          DiagramSpec::Exposed x;
+          x.path = ep;
+          if (e->is_string()) {
+            x.targets.push_back(e->get<std::string>());
+          } else if (many && e->is_array() && !e->empty()) {
+            for (const auto& t : *e) {
+              if (t.is_string()) x.targets.push_back(t.get<std::string>());
+              else diags.error(ep, "targets must be \"block.port\" strings");
+            }
+          } else {
+            diags.error(ep, many ? "must be \"block.port\" or an array of them" : "must be a \"block.port\" string");
+            continue;
+          }
+          out[e.key()] = x;
+        }
+      };
+      read_map("inputs", spec.interface_inputs, true);
+      read_map("outputs", spec.interface_outputs, false);
+      read_map("params", spec.interface_params, true);
+    }
+  }
   if (auto pit = j.find("plugins"); pit != j.end()) {
     if (!pit->is_array()) {
       diags.error("/plugins", std::string("plugins must be an array of shared-library paths, got ") + type_name(*pit));
@@ -324,12 +371,16 @@ std::unique_ptr<CompiledDiagram> build_diagram(const DiagramSpec& spec,
   std::map<std::string, std::size_t> first_seen;
   for (std::size_t i = 0; i < spec.blocks.size(); ++i) {
     const BlockSpec& b = spec.blocks[i];
-    const std::string path = "/blocks/" + std::to_string(i);
+    // Top-level blocks are named by JSON path, blocks out of subsystems by their place in
+    // the hierarchy: "controller/estimator.params.L".
+    const bool nested = !b.where.empty() && b.where[0] != '/';
+    const std::string path = b.where.empty() ? "/blocks/" + std::to_string(i) : b.where;
+    const std::string sep = nested ? "." : "/";
     if (!b.name.empty()) {
       auto [it, fresh] = first_seen.emplace(b.name, i);
       if (!fresh) {
-        diags.error(path + "/name", "duplicate block name \"" + b.name + "\" (first used at /blocks/" +
-                                        std::to_string(it->second) + ")");
+        diags.error(path + sep + "name", "duplicate block name \"" + b.name + "\" (first used at " +
+                                             spec.blocks[it->second].where + ")");
         continue;
       }
     }
@@ -337,14 +388,24 @@ std::unique_ptr<CompiledDiagram> build_diagram(const DiagramSpec& spec,
       if (!b.name.empty()) invalid[b.name] = b.type;
       continue;
     }
-    const BlockType* type = registry.find(b.type);
-    if (!type) {
-      diags.error(path + "/type", "unknown block type \"" + b.type +
-                                      "\" (`blocksim blocks` lists the known types)");
+    if (!b.subsystem.empty()) {  // a subsystem that could not be flattened (reported there)
       invalid[b.name] = b.type;
       continue;
     }
-    auto params = Params::validate(type->params, b.params, path + "/params", diags);
+    const BlockType* type = registry.find(b.type);
+    if (!type) {
+      diags.error(path + sep + "type", "unknown block type \"" + b.type +
+                                           "\" (`blocksim blocks` lists the known types)");
+      invalid[b.name] = b.type;
+      continue;
+    }
+    Diagnostics pd;
+    auto params = Params::validate(type->params, b.params, path + sep + "params", pd);
+    for (auto item : pd.items()) {
+      if (nested && item.path.rfind(path + ".params/", 0) == 0)
+        item.path = path + ".params." + item.path.substr(path.size() + 8);
+      diags.add(item);
+    }
     if (!params) {
       invalid[b.name] = b.type;
       continue;
@@ -358,7 +419,7 @@ std::unique_ptr<CompiledDiagram> build_diagram(const DiagramSpec& spec,
       w.sources.emplace_back(static_cast<std::size_t>(blk->num_inputs()));
       w.blocks.push_back(std::move(blk));
     } catch (const ParamError& e) {
-      diags.error(path + "/params/" + e.param(), "block \"" + b.name + "\": " + e.what());
+      diags.error(path + sep + "params" + sep + e.param(), "block \"" + b.name + "\": " + e.what());
       invalid[b.name] = b.type;
     } catch (const std::exception& e) {
       diags.error(path, "block \"" + b.name + "\" (" + b.type + ") cannot be made: " + e.what());
@@ -426,8 +487,9 @@ std::unique_ptr<CompiledDiagram> build_diagram(const DiagramSpec& spec,
     const Block& blk = *w.blocks[b];
     for (int i = 0; i < blk.num_inputs(); ++i) {
       if (w.sources[b][static_cast<std::size_t>(i)].valid() || blk.input_port(i).optional) continue;
-      std::size_t spec_index = first_seen[w.names[b]];
-      diags.error("/blocks/" + std::to_string(spec_index),
+      const std::size_t spec_index = first_seen[w.names[b]];
+      const std::string& where = spec.blocks[spec_index].where;
+      diags.error(where.empty() ? "/blocks/" + std::to_string(spec_index) : where,
                   "input " + w.names[b] + "." + blk.input_port(i).name + " (" +
                       std::to_string(blk.input_port(i).size) + " element(s)) is not connected");
     }
@@ -459,6 +521,126 @@ std::unique_ptr<CompiledDiagram> build_diagram(const DiagramSpec& spec,
   return std::make_unique<CompiledDiagram>(spec.name, std::move(w), logs);
 }
 
+void flatten_subsystems(DiagramSpec& spec, Diagnostics& diags, std::vector<std::string> stack) {
+  bool any = false;
+  for (const auto& b : spec.blocks) any = any || !b.subsystem.empty();
+  if (!any) return;
+  std::vector<BlockSpec> blocks;
+  std::vector<ConnectionSpec> connections;
+  // Exposed ports of each subsystem, by "sub.port": the inner ports they stand for.
+  std::map<std::string, std::vector<std::string>> inputs_of;
+  std::map<std::string, std::string> output_of;
+  std::map<std::string, std::string> subsystem_path;  // sub name -> its JSON path
+  for (const auto& b : spec.blocks) {
+    if (b.subsystem.empty()) {
+      blocks.push_back(b);
+      continue;
+    }
+    const std::string& path = b.where;
+    fs::path file(b.subsystem);
+    if (file.is_relative()) file = spec.dir / file;
+    std::error_code ec;
+    const std::string canonical = fs::weakly_canonical(file, ec).string();
+    std::string chain;
+    for (const auto& s : stack) chain += s + " -> ";
+    if (std::find(stack.begin(), stack.end(), canonical) != stack.end() || canonical == fs::weakly_canonical(spec.file, ec).string()) {
+      diags.error(path + "/subsystem", "subsystem \"" + b.name + "\" includes itself: " + chain +
+                                           fs::weakly_canonical(spec.file, ec).string() + " -> " + canonical);
+      continue;
+    }
+    Diagnostics inner_diags;
+    DiagramSpec inner = read_diagram_file(file.string(), inner_diags);
+    std::vector<std::string> inner_stack = stack;
+    inner_stack.push_back(fs::weakly_canonical(spec.file, ec).string());
+    if (inner_diags.empty()) flatten_subsystems(inner, inner_diags, inner_stack);
+    const std::string prefix = "subsystem \"" + b.name + "\" (" + file.string() + "): ";
+    for (const auto& d : inner_diags.items()) {
+      Diagnostic dd = d;
+      dd.message = prefix + (d.line ? std::to_string(d.line) + ":" + std::to_string(d.column) + ": " : (d.path.empty() ? "" : d.path + ": ")) + d.message;
+      dd.path = path + "/subsystem";
+      dd.line = dd.column = 0;
+      diags.add(dd);
+    }
+    if (!inner_diags.empty()) continue;
+    if (!inner.has_interface)
+      diags.error(path + "/subsystem", prefix + "the file has no \"interface\" (inputs, outputs, params it exposes)");
+    // Parameter overrides.
+    std::map<std::string, std::size_t> inner_index;
+    for (std::size_t i = 0; i < inner.blocks.size(); ++i) inner_index[inner.blocks[i].name] = i;
+    if (!b.params.is_object()) continue;
+    for (auto it = b.params.begin(); it != b.params.end(); ++it) {
+      auto ex = inner.interface_params.find(it.key());
+      if (ex == inner.interface_params.end()) {
+        std::string known;
+        for (const auto& [k, v] : inner.interface_params) known += (known.empty() ? "" : ", ") + k;
+        diags.error(path + "/params/" + it.key(), "subsystem \"" + b.name + "\" exposes no parameter \"" + it.key() +
+                                                      "\" (exposed: " + (known.empty() ? "none" : known) + ")");
+        continue;
+      }
+      for (const auto& target : ex->second.targets) {
+        std::string bn, pn;
+        if (!split_port_ref(target, bn, pn) || !inner_index.count(bn)) {
+          diags.error(path + "/params/" + it.key(), prefix + ex->second.path + ": \"" + target +
+                                                        "\" is not \"block.param\" of a block in the subsystem");
+          continue;
+        }
+        inner.blocks[inner_index[bn]].params[pn] = *it;
+      }
+    }
+    // The inner blocks, renamed into the hierarchy, take the subsystem's place.
+    const std::string pre = b.name + "/";
+    for (auto ib : inner.blocks) {
+      ib.where = pre + (ib.where.rfind("/blocks/", 0) == 0 ? ib.name : ib.where);
+      ib.name = pre + ib.name;
+      blocks.push_back(std::move(ib));
+    }
+    auto rename = [&](const std::string& ref) { return pre + ref; };
+    for (auto c : inner.connections) {
+      c.from = rename(c.from);
+      c.to = rename(c.to);
+      c.path = b.name + " (" + file.filename().string() + "): " + c.path;
+      connections.push_back(std::move(c));
+    }
+    for (const auto& [name, ex] : inner.interface_inputs)
+      for (const auto& t : ex.targets) inputs_of[b.name + "." + name].push_back(rename(t));
+    for (const auto& [name, ex] : inner.interface_outputs) output_of[b.name + "." + name] = rename(ex.targets.front());
+    subsystem_path[b.name] = path;
+  }
+  // The outer connections, rewired through the exposed ports.
+  for (const auto& c : spec.connections) {
+    ConnectionSpec r = c;
+    std::string bn, pn;
+    if (split_port_ref(c.from, bn, pn) && subsystem_path.count(bn)) {
+      auto it = output_of.find(c.from);
+      if (it == output_of.end()) {
+        diags.error(c.path.substr(0, c.path.find("/to")) + "/from", "subsystem \"" + bn + "\" exposes no output \"" + pn + "\"");
+        continue;
+      }
+      r.from = it->second;
+    }
+    if (split_port_ref(c.to, bn, pn) && subsystem_path.count(bn)) {
+      auto it = inputs_of.find(c.to);
+      if (it == inputs_of.end()) {
+        diags.error(c.path, "subsystem \"" + bn + "\" exposes no input \"" + pn + "\"");
+        continue;
+      }
+      for (const auto& t : it->second) {
+        ConnectionSpec rr = r;
+        rr.to = t;
+        connections.push_back(rr);
+      }
+      continue;
+    }
+    connections.push_back(r);
+  }
+  for (auto& l : spec.log) {
+    auto it = output_of.find(l.signal);
+    if (it != output_of.end()) l.signal = it->second;
+  }
+  spec.blocks = std::move(blocks);
+  spec.connections = std::move(connections);
+}
+
 namespace {
 // The registry extended with the diagram's own plugins (paths relative to the diagram).
 const BlockRegistry& with_plugins(const DiagramSpec& spec, const BlockRegistry& registry, BlockRegistry& local,
@@ -482,6 +664,7 @@ LoadedDiagram load_diagram(const std::string& path, const BlockRegistry& registr
   Diagnostics diags;
   LoadedDiagram out;
   out.spec = read_diagram_file(path, diags);
+  if (diags.empty()) flatten_subsystems(out.spec, diags);
   BlockRegistry local;
   const BlockRegistry& reg = with_plugins(out.spec, registry, local, diags);
   if (diags.empty()) out.diagram = build_diagram(out.spec, reg, diags);
@@ -495,6 +678,7 @@ LoadedDiagram load_diagram_text(const std::string& text, const BlockRegistry& re
   Diagnostics diags;
   LoadedDiagram out;
   out.spec = parse_diagram(text, file, diags);
+  if (diags.empty()) flatten_subsystems(out.spec, diags);
   BlockRegistry local;
   const BlockRegistry& reg = with_plugins(out.spec, registry, local, diags);
   if (diags.empty()) out.diagram = build_diagram(out.spec, reg, diags);

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -26,6 +27,10 @@ struct BlockSpec {
   std::string name, type;
   nlohmann::json params = nlohmann::json::object();
   bool valid = true;  // false when the entry itself is malformed
+  std::string subsystem;  // a diagram file used as this block (flattened at load time)
+  // Where the block came from, for messages: "/blocks/3" at the top level, or its name in
+  // the hierarchy ("controller/estimator") when it came out of a subsystem.
+  std::string where;
 };
 
 struct ConnectionSpec {
@@ -48,7 +53,20 @@ struct DiagramSpec {
   std::vector<LogSpec> log;  // empty: every output port
   nlohmann::json plots = nlohmann::json::array();
   std::vector<LogSpec> plugins;  // shared libraries to load, as given (relative to dir)
+  // A subsystem's interface: exposed inputs (to inner input ports), outputs (from an inner
+  // output port) and parameters (inner "block.param"), with the JSON path of each.
+  struct Exposed {
+    std::vector<std::string> targets;
+    std::string path;
+  };
+  std::map<std::string, Exposed> interface_inputs, interface_outputs, interface_params;
+  bool has_interface = false;
 };
+
+// Replaces every subsystem block by the blocks of its file (recursively), renaming them
+// "<subsystem>/<inner>", applying parameter overrides and rewiring the exposed ports.
+// `stack` holds the canonical paths of the files being included (cycle detection).
+void flatten_subsystems(DiagramSpec& spec, Diagnostics& diags, std::vector<std::string> stack = {});
 
 // Reads and schema-checks a diagram file; problems go to `diags`.
 DiagramSpec read_diagram_file(const std::string& path, Diagnostics& diags);
