@@ -1,5 +1,6 @@
 #include "framework/diagram_loader.hpp"
 
+#include <algorithm>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -460,11 +461,14 @@ std::unique_ptr<CompiledDiagram> build_diagram(const DiagramSpec& spec,
   };
 
   std::map<std::pair<int, int>, std::string> driven_by;  // input -> "from (path)"
+  std::vector<std::string> excused;  // inputs whose source was already reported (not "unconnected")
+  bool incomplete = false;
   for (const auto& c : spec.connections) {
     const std::string from_path = c.path.substr(0, c.path.find("/to")) + "/from";
     PortId src, dst;
     const bool ok_src = resolve(c.from, true, from_path, src);
     const bool ok_dst = resolve(c.to, false, c.path, dst);
+    if (!ok_src) excused.push_back(c.to);
     if (!ok_src || !ok_dst) continue;
     const auto& in = w.blocks[static_cast<std::size_t>(dst.block)]->input_port(dst.port);
     const auto& outp = w.blocks[static_cast<std::size_t>(src.block)]->output_port(src.port);
@@ -487,6 +491,10 @@ std::unique_ptr<CompiledDiagram> build_diagram(const DiagramSpec& spec,
     const Block& blk = *w.blocks[b];
     for (int i = 0; i < blk.num_inputs(); ++i) {
       if (w.sources[b][static_cast<std::size_t>(i)].valid() || blk.input_port(i).optional) continue;
+      if (std::find(excused.begin(), excused.end(), w.names[b] + "." + blk.input_port(i).name) != excused.end()) {
+        incomplete = true;  // its source is reported elsewhere; the diagram cannot be built
+        continue;
+      }
       const std::size_t spec_index = first_seen[w.names[b]];
       const std::string& where = spec.blocks[spec_index].where;
       diags.error(where.empty() ? "/blocks/" + std::to_string(spec_index) : where,
@@ -513,7 +521,7 @@ std::unique_ptr<CompiledDiagram> build_diagram(const DiagramSpec& spec,
     if (resolve(l.signal, true, l.path, p)) logs.push_back(p);
   }
 
-  if (diags.size() != before) return nullptr;
+  if (diags.size() != before || incomplete) return nullptr;
   if (w.blocks.empty() && diags.empty()) {
     diags.error("/blocks", "the diagram has no blocks");
     return nullptr;
@@ -530,12 +538,17 @@ void flatten_subsystems(DiagramSpec& spec, Diagnostics& diags, std::vector<std::
   // Exposed ports of each subsystem, by "sub.port": the inner ports they stand for.
   std::map<std::string, std::vector<std::string>> inputs_of;
   std::map<std::string, std::string> output_of;
+  std::map<std::string, std::vector<std::string>> param_of;  // "sub.param" -> inner "block.param"s
   std::map<std::string, std::string> subsystem_path;  // sub name -> its JSON path
   for (const auto& b : spec.blocks) {
     if (b.subsystem.empty()) {
       blocks.push_back(b);
       continue;
     }
+    // A subsystem that cannot be flattened stays as an invalid placeholder, so that the
+    // connections to it raise no further errors.
+    BlockSpec placeholder = b;
+    placeholder.valid = false;
     const std::string& path = b.where;
     fs::path file(b.subsystem);
     if (file.is_relative()) file = spec.dir / file;
@@ -546,6 +559,7 @@ void flatten_subsystems(DiagramSpec& spec, Diagnostics& diags, std::vector<std::
     if (std::find(stack.begin(), stack.end(), canonical) != stack.end() || canonical == fs::weakly_canonical(spec.file, ec).string()) {
       diags.error(path + "/subsystem", "subsystem \"" + b.name + "\" includes itself: " + chain +
                                            fs::weakly_canonical(spec.file, ec).string() + " -> " + canonical);
+      blocks.push_back(placeholder);
       continue;
     }
     Diagnostics inner_diags;
@@ -561,7 +575,10 @@ void flatten_subsystems(DiagramSpec& spec, Diagnostics& diags, std::vector<std::
       dd.line = dd.column = 0;
       diags.add(dd);
     }
-    if (!inner_diags.empty()) continue;
+    if (!inner_diags.empty()) {
+      blocks.push_back(placeholder);
+      continue;
+    }
     if (!inner.has_interface)
       diags.error(path + "/subsystem", prefix + "the file has no \"interface\" (inputs, outputs, params it exposes)");
     // Parameter overrides.
@@ -604,6 +621,8 @@ void flatten_subsystems(DiagramSpec& spec, Diagnostics& diags, std::vector<std::
     for (const auto& [name, ex] : inner.interface_inputs)
       for (const auto& t : ex.targets) inputs_of[b.name + "." + name].push_back(rename(t));
     for (const auto& [name, ex] : inner.interface_outputs) output_of[b.name + "." + name] = rename(ex.targets.front());
+    for (const auto& [name, ex] : inner.interface_params)
+      for (const auto& t : ex.targets) param_of[b.name + "." + name].push_back(rename(t));
     subsystem_path[b.name] = path;
   }
   // The outer connections, rewired through the exposed ports.
@@ -636,6 +655,28 @@ void flatten_subsystems(DiagramSpec& spec, Diagnostics& diags, std::vector<std::
   for (auto& l : spec.log) {
     auto it = output_of.find(l.signal);
     if (it != output_of.end()) l.signal = it->second;
+  }
+  // This diagram's own interface, when it refers to a subsystem's exposed ports and
+  // parameters, now refers to the inner ones (nesting of any depth).
+  for (auto& [name, ex] : spec.interface_inputs) {
+    std::vector<std::string> t;
+    for (const auto& target : ex.targets) {
+      auto it = inputs_of.find(target);
+      if (it == inputs_of.end()) t.push_back(target);
+      else t.insert(t.end(), it->second.begin(), it->second.end());
+    }
+    ex.targets = t;
+  }
+  for (auto& [name, ex] : spec.interface_outputs)
+    if (auto it = output_of.find(ex.targets.front()); it != output_of.end()) ex.targets.front() = it->second;
+  for (auto& [name, ex] : spec.interface_params) {
+    std::vector<std::string> t;
+    for (const auto& target : ex.targets) {
+      auto it = param_of.find(target);
+      if (it == param_of.end()) t.push_back(target);
+      else t.insert(t.end(), it->second.begin(), it->second.end());
+    }
+    ex.targets = t;
   }
   spec.blocks = std::move(blocks);
   spec.connections = std::move(connections);

@@ -6,6 +6,7 @@
 
 #include <Eigen/LU>
 
+#include <filesystem>
 #include <fstream>
 #include <string>
 
@@ -118,9 +119,15 @@ class BlockHarness {
 };
 
 // Reads a diagram file as JSON (tests edit copies of the shipped diagrams).
+// Subsystem paths are made absolute, so that the diagram can be run from text anywhere.
 inline nlohmann::json read_json(const std::string& rel) {
   std::ifstream in(source_path(rel));
-  return nlohmann::json::parse(in);
+  nlohmann::json d = nlohmann::json::parse(in);
+  const std::string dir = std::filesystem::path(source_path(rel)).parent_path().string();
+  for (auto& b : d["blocks"])
+    if (b.contains("subsystem") && b["subsystem"].get<std::string>()[0] != '/')
+      b["subsystem"] = dir + "/" + b["subsystem"].get<std::string>();
+  return d;
 }
 
 // Makes `from` the only source of input `to` (replacing or adding the connection).

@@ -1,0 +1,131 @@
+// Subsystems: flattening is exact, parameters can be overridden, errors name the path
+// through the hierarchy, include cycles and loops that only flattening reveals are caught.
+#include "tests/test_support.hpp"
+
+namespace blocksim::testing {
+namespace {
+
+LoadedDiagram load(const std::string& file) {
+  return load_diagram(source_path("tests/subsystems/" + file), registry());
+}
+
+Diagnostics problems_of(const std::string& file) {
+  try {
+    load(file);
+  } catch (const InputError& e) {
+    return e.diagnostics();
+  }
+  ADD_FAILURE() << file << " loaded";
+  return {};
+}
+
+TEST(Subsystems, NestedDiagramGivesBitIdenticalSignalsToTheFlatOne) {
+  LoadedDiagram nested = load("nested.json"), flat = load("flat.json");
+  const auto a = simulate(*nested.diagram, nested.spec.simulation);
+  const auto b = simulate(*flat.diagram, flat.spec.simulation);
+  ASSERT_TRUE(a.complete && b.complete);
+  EXPECT_EQ(a.values, b.values);
+  EXPECT_EQ(a.times, b.times);
+  EXPECT_EQ(a.stats.steps, b.stats.steps);
+  // Logged names carry the hierarchy.
+  EXPECT_GE(a.column("ctrl/law/kp.y[0]"), 0);
+  EXPECT_GE(a.column("ctrl/limit.y[0]"), 0);
+  EXPECT_GE(b.column("kp.y[0]"), 0);
+}
+
+TEST(Subsystems, ParameterOverridesReachTheInnerBlocks) {
+  nlohmann::json d = read_json("tests/subsystems/nested.json");
+  nlohmann::json f = read_json("tests/subsystems/flat.json");
+  for (auto& b : d["blocks"])
+    if (b["name"] == "ctrl") {
+      b["subsystem"] = source_path("tests/subsystems/controller.json");
+      b["params"] = {{"kp", 10.0}, {"limit", 5.0}};
+    }
+  for (auto& b : f["blocks"]) {
+    if (b["name"] == "kp") b["params"]["k"] = 10.0;
+    if (b["name"] == "limit") b["params"]["upper"] = 5.0;
+  }
+  const auto a = run_json(d), b = run_json(f);
+  ASSERT_TRUE(a.complete && b.complete);
+  EXPECT_EQ(a.values, b.values);
+  const auto base = simulate(*load("nested.json").diagram, load("nested.json").spec.simulation);
+  EXPECT_NE(a.values, base.values) << "the overrides changed the run";
+}
+
+TEST(Subsystems, ErrorsNameThePathThroughTheHierarchy) {
+  nlohmann::json d = read_json("tests/subsystems/nested.json");
+  for (auto& b : d["blocks"])
+    if (b["name"] == "ctrl") {
+      b["subsystem"] = source_path("tests/subsystems/controller.json");
+      b["params"] = {{"kp", "fast"}, {"gain", 1}};
+    }
+  Diagnostics p = problems(d.dump());
+  EXPECT_TRUE(has_problem(p, "ctrl/law/kp.params.k", "parameter k must be a number or an array of rows")) << dump(p);
+  EXPECT_THAT(dump(p), ::testing::Not(::testing::HasSubstr("is not connected"))) << "no follow-on errors";
+  EXPECT_TRUE(has_problem(p, "/blocks/3/params/gain", "subsystem \"ctrl\" exposes no parameter \"gain\" (exposed: kp, limit)"))
+      << dump(p);
+}
+
+TEST(Subsystems, AnUnconnectedExposedInputIsReportedWithItsInnerName) {
+  nlohmann::json d = read_json("tests/subsystems/nested.json");
+  for (auto& b : d["blocks"])
+    if (b["name"] == "ctrl") b["subsystem"] = source_path("tests/subsystems/controller.json");
+  nlohmann::json kept = nlohmann::json::array();
+  for (auto& c : d["connections"])
+    if (c["to"] != "ctrl.v") kept.push_back(c);
+  d["connections"] = kept;
+  Diagnostics p = problems(d.dump());
+  EXPECT_TRUE(has_problem(p, "ctrl/law/kd", "input ctrl/law/kd.u (1 element(s)) is not connected")) << dump(p);
+}
+
+TEST(Subsystems, ASubsystemThatIncludesItselfIsAnErrorNotAHang) {
+  Diagnostics p = problems_of("cycle_top.json");
+  ASSERT_FALSE(p.empty());
+  EXPECT_THAT(dump(p), ::testing::HasSubstr("includes itself"));
+  EXPECT_THAT(dump(p), ::testing::HasSubstr("cycle_a.json"));
+  EXPECT_THAT(dump(p), ::testing::HasSubstr("cycle_b.json"));
+}
+
+TEST(Subsystems, AnAlgebraicLoopThatOnlyFlatteningRevealsIsCaught) {
+  Diagnostics p = problems_of("loop_after_flattening.json");
+  EXPECT_TRUE(has_problem(p, "/connections", "algebraic loop")) << dump(p);
+  EXPECT_THAT(dump(p), ::testing::HasSubstr("p/g.y"));
+}
+
+TEST(Subsystems, ThePaperControllerSubsystemReproducesTheFlatFigure5Loop) {
+  // fig5_nmpc_estimator49 uses diagrams/subsystems/nmpc_observer_estimator49.json; built
+  // flat from the same blocks it gives the same bits.
+  nlohmann::json nested = read_json("diagrams/fig5_nmpc_estimator49.json");
+  nlohmann::json flat = read_json("diagrams/fig5_nmpc_estimator49.json");
+  const nlohmann::json sub = read_json("diagrams/subsystems/nmpc_observer_estimator49.json");
+  nlohmann::json blocks = nlohmann::json::array();
+  for (const auto& b : flat["blocks"]) {
+    if (b["name"] != "controller") {
+      blocks.push_back(b);
+      continue;
+    }
+    for (auto ib : sub["blocks"]) {
+      if (ib["name"] == "estimator") ib["params"]["L"] = 100;
+      blocks.push_back(ib);
+    }
+  }
+  flat["blocks"] = blocks;
+  flat["connections"] = sub["connections"];
+  for (const auto& c : std::vector<std::pair<std::string, std::string>>{
+           {"saturation.y", "plant.u"}, {"disturbance.y", "plant.b"}, {"plant.y", "observer.y"},
+           {"ref.yr", "law.yr"}, {"ref.yr", "estimator.yr"}, {"ref.yrd", "law.yrd"}, {"ref.yrd", "estimator.yrd"},
+           {"ref.yrdd", "law.yrdd"}, {"plant.y", "tracking_error.u1"}, {"ref.yr", "tracking_error.u2"},
+           {"plant.x", "observer_error.u1"}, {"observer.xh", "observer_error.u2"}})
+    flat["connections"].push_back({{"from", c.first}, {"to", c.second}});
+  flat.erase("log");
+  flat.erase("plots");
+  nested.erase("log");
+  nested.erase("plots");
+  nested["simulation"]["output_interval"] = flat["simulation"]["output_interval"] = 1e-3;
+  const auto a = run_json(nested), b = run_json(flat);
+  ASSERT_TRUE(a.complete && b.complete) << a.failure << b.failure;
+  EXPECT_EQ(a.values, b.values);
+}
+
+}  // namespace
+}  // namespace blocksim::testing
