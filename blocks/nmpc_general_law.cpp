@@ -4,16 +4,6 @@
 
 namespace blocksim::blocks {
 
-namespace {
-Eigen::MatrixXd square(const Params& p, const std::string& name, int n) {
-  Eigen::MatrixXd m = p.matrix(name);
-  if (m.size() == 1) return m(0, 0) * Eigen::MatrixXd::Identity(n, n);
-  if (m.rows() != n || m.cols() != n)
-    Params::fail(name, name + " must be " + std::to_string(n) + "x" + std::to_string(n) + " (or a number)");
-  return m;
-}
-}  // namespace
-
 Eigen::MatrixXd NmpcGeneralLaw::pi_matrix(const Eigen::MatrixXd& Q, double tau) {
   const Eigen::Index n = Q.rows();
   // int_0^tau c_i c_j for c = (1, s, s^2/2)
@@ -28,8 +18,8 @@ Eigen::MatrixXd NmpcGeneralLaw::pi_matrix(const Eigen::MatrixXd& Q, double tau) 
 
 NmpcGeneralLaw::NmpcGeneralLaw(const Params& p) : ArmLawBlock(p, true, true) {
   const int k = n();
-  const Eigen::MatrixXd Q = square(p, "Q", k);
-  const Eigen::MatrixXd R = square(p, "R", k);
+  const Eigen::MatrixXd Q = p.square_matrix("Q", k);
+  const Eigen::MatrixXd R = p.square_matrix("R", k);
   if (!Q.isApprox(Q.transpose(), 1e-12)) Params::fail("Q", "Q must be symmetric");
   if (!R.isApprox(R.transpose(), 1e-12)) Params::fail("R", "R must be symmetric");
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> qe(Q), re(R);

@@ -1,18 +1,13 @@
 #include "blocks/two_link_arm.hpp"
 
+#include "blocks/model/arm_law.hpp"
+
 #include <cmath>
 
 namespace blocksim::blocks {
 
 namespace {
-Eigen::Vector2d per_joint(const Params& p, const char* name) {
-  Eigen::VectorXd v = p.vector(name);
-  if (v.size() == 1) return Eigen::Vector2d::Constant(v[0]);
-  if (v.size() != 2) Params::fail(name, std::string(name) + " must have 1 or 2 elements, got " +
-                                            std::to_string(v.size()));
-  return v;
-}
-int sgn(double v) { return (v > 0) - (v < 0); }
+Eigen::Vector2d per_joint(const Params& p, const char* name) { return model::per_joint(p, name, 2); }
 }  // namespace
 
 TwoLinkArm::TwoLinkArm(const Params& p)

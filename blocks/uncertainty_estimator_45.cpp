@@ -7,14 +7,6 @@ namespace blocksim::blocks {
 
 namespace {
 // A number means that multiple of the identity.
-Eigen::MatrixXd square(const Params& p, const std::string& name, int size) {
-  Eigen::MatrixXd m = p.matrix(name);
-  if (m.size() == 1) return m(0, 0) * Eigen::MatrixXd::Identity(size, size);
-  if (m.rows() != size || m.cols() != size)
-    Params::fail(name, name + " must be " + std::to_string(size) + "x" + std::to_string(size) +
-                           " (or a number), got " + std::to_string(m.rows()) + "x" + std::to_string(m.cols()));
-  return m;
-}
 void require_spd(const Eigen::MatrixXd& m, const std::string& name) {
   if (!m.isApprox(m.transpose(), 1e-12))
     Params::fail(name, name + " must be symmetric");
@@ -43,7 +35,7 @@ UncertaintyEstimator45::UncertaintyEstimator45(const Params& p) : ArmLawBlock(p,
   const int k = n();
   if (p.was_given("Q")) {
     if (p.was_given("P")) Params::fail("Q", "give P or Q, not both");
-    const Eigen::MatrixXd Q = square(p, "Q", 2 * k);
+    const Eigen::MatrixXd Q = p.square_matrix("Q", 2 * k);
     require_spd(Q, "Q");
     Eigen::VectorXd K1, K2;
     model::nmpc_gains(p, k, K1, K2);
@@ -53,10 +45,10 @@ UncertaintyEstimator45::UncertaintyEstimator45(const Params& p) : ArmLawBlock(p,
     A1.bottomRightCorner(k, k) = (-K2).asDiagonal();
     P_ = solve_lyapunov(A1, Q);
   } else {
-    P_ = square(p, "P", 2 * k);
+    P_ = p.square_matrix("P", 2 * k);
   }
   require_spd(P_, p.was_given("Q") ? "Q" : "P");
-  const Eigen::MatrixXd Gamma = square(p, "Gamma", k);
+  const Eigen::MatrixXd Gamma = p.square_matrix("Gamma", k);
   require_spd(Gamma, "Gamma");
   Gamma_inv_ = Gamma.inverse();
   BtP_ = P_.bottomRows(k);  // B^T P with B = [0; I]

@@ -319,6 +319,15 @@ std::vector<int> Params::sizes(const std::string& name) const {
   return out;
 }
 
+Eigen::MatrixXd Params::square_matrix(const std::string& name, int n) const {
+  Eigen::MatrixXd m = matrix(name);
+  if (m.size() == 1) return m(0, 0) * Eigen::MatrixXd::Identity(n, n);
+  if (m.rows() != n || m.cols() != n)
+    fail(name, name + " must be " + std::to_string(n) + "x" + std::to_string(n) + " (or a number), got " +
+                   std::to_string(m.rows()) + "x" + std::to_string(m.cols()));
+  return m;
+}
+
 bool Params::was_given(const std::string& name) const {
   for (const auto& g : given_)
     if (g == name) return true;

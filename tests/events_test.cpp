@@ -131,8 +131,8 @@ TEST(Events, SineThroughSaturationEntersAndLeavesAtTheAnalyticTimes) {
     // The output is exact: the limit while saturated, the input elsewhere.
     for (std::size_t i = 0; i < r.rows(); ++i) {
       const double u = r.at(i, 0), y = r.at(i, 1);
-      if (std::abs(u) > 0.5 + 1e-9) EXPECT_EQ(std::abs(y), 0.5) << solver << " t=" << r.times[i];
-      if (std::abs(u) < 0.5 - 1e-9) EXPECT_EQ(y, u) << solver << " t=" << r.times[i];
+      if (std::abs(u) > 0.5 + 1e-9) { EXPECT_EQ(std::abs(y), 0.5) << solver << " t=" << r.times[i]; }
+      if (std::abs(u) < 0.5 - 1e-9) { EXPECT_EQ(y, u) << solver << " t=" << r.times[i]; }
     }
     if (std::string(solver) == "euler") continue;  // first order: the integral is less exact
     // Its integral at pi: 2 (1 - cos(pi/6)) + 0.5 (2 pi / 3).
@@ -192,7 +192,7 @@ TEST(Events, MassUnderSinusoidalForceSticksAndSlipsAtTheAnalyticTimes) {
   EXPECT_NEAR(ev[2], pi + tb, 1e-8);
   // Stuck between t_s and pi + t_b: the velocity is exactly zero.
   for (std::size_t i = 0; i < r.rows(); ++i)
-    if (r.times[i] > ts + 1e-6 && r.times[i] < pi + tb - 1e-6) EXPECT_EQ(r.at(i, 2), 0.0) << r.times[i];
+    if (r.times[i] > ts + 1e-6 && r.times[i] < pi + tb - 1e-6) { EXPECT_EQ(r.at(i, 2), 0.0) << r.times[i]; }
   EXPECT_NEAR(value_at(r, "m.v[0]", 1.5), v(1.5), 1e-8);
 }
 

@@ -48,7 +48,7 @@ TEST(GenericBlocks, SaturationClipsElementWise) {
     h.set_input("u", Eigen::Vector2d(0.5, 7));
     h.settle_modes();
     EXPECT_EQ(h.output("y"), Eigen::VectorXd(Eigen::Vector2d(0.5, 5)));
-    if (events) EXPECT_EQ(h.modes(), Eigen::VectorXi(Eigen::Vector4i(0, 1, 0, 0).head(2)));
+    if (events) { EXPECT_EQ(h.modes(), Eigen::VectorXi(Eigen::Vector4i(0, 1, 0, 0).head(2))); }
   }
   EXPECT_THROW(registry().create("saturation", {{"lower", 2}, {"upper", 1}}), InputError);
 }
@@ -77,9 +77,9 @@ TEST(GenericBlocks, DisturbanceSwitchesExactlyAtItsBreakpoints) {
   int rows_at_05 = 0, rows_at_4 = 0;
   for (std::size_t i = 0; i < r.rows(); ++i) {
     const double t = r.times[i], v = r.at(i, static_cast<std::size_t>(c));
-    if (t == 0.5) EXPECT_EQ(v, rows_at_05++ == 0 ? 0.0 : 10.0);
-    if (t == 4.0) EXPECT_EQ(v, rows_at_4++ == 0 ? 10.0 : 0.0);
-    if (t > 0.5 && t < 4.0) EXPECT_EQ(v, 10.0);
+    if (t == 0.5) { EXPECT_EQ(v, rows_at_05++ == 0 ? 0.0 : 10.0); }
+    if (t == 4.0) { EXPECT_EQ(v, rows_at_4++ == 0 ? 10.0 : 0.0); }
+    if (t > 0.5 && t < 4.0) { EXPECT_EQ(v, 10.0); }
   }
   EXPECT_EQ(rows_at_05, 2);
   EXPECT_EQ(rows_at_4, 2);
