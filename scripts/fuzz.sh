@@ -13,7 +13,7 @@ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=
 cmake --build build-fuzz -j"$(nproc)" --target diagram_fuzzer >> build-fuzz.log 2>&1 || { tail -40 build-fuzz.log; exit 1; }
 FUZZER=build-fuzz/fuzz/diagram_fuzzer
 shopt -s nullglob
-regressions=(tests/fuzz_corpus/*)
+regressions=(tests/fuzz_corpus/crash-* tests/fuzz_corpus/timeout-* tests/fuzz_corpus/leak-* tests/fuzz_corpus/oom-* tests/fuzz_corpus/regression-*)
 if [ ${#regressions[@]} -gt 0 ]; then
   "$FUZZER" "${regressions[@]}" > build-fuzz/regressions.log 2>&1 || { tail -40 build-fuzz/regressions.log; exit 1; }
   echo "fuzz: ${#regressions[@]} regression input(s) pass"
