@@ -221,9 +221,13 @@ std::vector<fs::path> make_plots(const json& plots, const std::vector<PlotRun>& 
         const std::string sig = ser["signal"].get<std::string>();
         for (std::size_t r = 0; r < runs.size(); ++r) {
           const auto& h = headers[r];
+          // The signal by its name, or inside a subsystem ("controller/saturation.y[0]" for
+          // "saturation.y[0]"), so runs of flat and hierarchical diagrams overlay.
           std::size_t col = 0;
           for (std::size_t c = 0; c < h.size(); ++c)
             if (h[c] == sig) col = c + 1;
+          for (std::size_t c = 0; c < h.size() && col == 0; ++c)
+            if (h[c].size() > sig.size() && h[c].ends_with("/" + sig)) col = c + 1;
           if (col == 0) continue;  // not logged in this run
           std::string label = ser.value("label", sig);
           if (!runs[r].label.empty()) label += " " + runs[r].label;
