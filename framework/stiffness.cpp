@@ -169,6 +169,12 @@ nlohmann::json StiffnessReport::to_json() const {
 
 std::string StiffnessReport::to_text() const {
   std::ostringstream os;
+  if (points.empty()) {
+    os << "stiffness: not determined, no point was reached";
+    if (!failure.empty()) os << " (" << failure << ")";
+    os << "\n";
+    return os.str();
+  }
   os << "stiffness: " << (stiff ? "STIFF" : "not stiff") << " (stiffness ratio " << fmt_number(stiffness_ratio)
      << ", spectral radius " << fmt_number(spectral_radius) << " 1/s, spectral radius x run length "
      << fmt_number(stiffness_index) << ")\n";

@@ -48,7 +48,7 @@ struct StiffnessReport {
   double stiffness_index = 0.0;              // spectral radius * span
   // Stiff: stiffness ratio >= 1e3, or the fastest mode is >= 1e4 times faster than the
   // run is long (an explicit method would need >= 1e4 steps for stability alone).
-  bool stiff = false;
+  bool stiff = false;                        // (false, and meaningless, without points)
   std::string failure;                       // a reference run that did not reach a point
   nlohmann::json to_json() const;
   std::string to_text() const;
