@@ -16,7 +16,7 @@ Eigen::MatrixXd NmpcGeneralLaw::pi_matrix(const Eigen::MatrixXd& Q, double tau) 
   return Pi;
 }
 
-NmpcGeneralLaw::NmpcGeneralLaw(const Params& p) : ArmLawBlock(p, true, true) {
+NmpcGeneralLaw::NmpcGeneralLaw(const Params& p) : ArmLawBlock(p, true, true), llt_a_(n()) {
   const int k = n();
   const Eigen::MatrixXd Q = p.square_matrix("Q", k);
   const Eigen::MatrixXd R = p.square_matrix("R", k);
@@ -38,7 +38,6 @@ NmpcGeneralLaw::NmpcGeneralLaw(const Params& p) : ArmLawBlock(p, true, true) {
   A_.setZero(k, k);
   err_.setZero(2 * k);
   rhs_.setZero(k);
-  llt_a_ = Eigen::LLT<Eigen::MatrixXd>(k);
   declare_output("u", k, all_inputs(), "n");
 }
 

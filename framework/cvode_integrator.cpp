@@ -8,6 +8,7 @@
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <string>
 
 #include "framework/diagnostics.hpp"
@@ -17,10 +18,16 @@
 namespace blocksim {
 namespace {
 
+// CVodeGetReturnFlagName returns a string the caller must free.
+std::string flag_name(int flag) {
+  char* name = CVodeGetReturnFlagName(flag);
+  std::string s = name ? name : "unknown flag " + std::to_string(flag);
+  std::free(name);
+  return s;
+}
+
 void check_flag(int flag, const char* call) {
-  if (flag < 0)
-    throw SimulationError(std::string("CVODE: ") + call + " failed with " +
-                          CVodeGetReturnFlagName(flag));
+  if (flag < 0) throw SimulationError(std::string("CVODE: ") + call + " failed with " + flag_name(flag));
 }
 template <class T>
 T* check_ptr(T* p, const char* call) {
@@ -166,7 +173,7 @@ class CvodeIntegrator final : public Integrator {
   std::string failure_message(int flag, double t, double h) const {
     std::string m = std::string("CVODE ") + (s_.method == "adams" ? "Adams" : "BDF") +
                     " failed at t = " + fmt_number(t) + " (last step size " + fmt_number(h) +
-                    "): " + CVodeGetReturnFlagName(flag);
+                    "): " + flag_name(flag);
     if (!error_text_.empty()) m += ": " + error_text_;
     if (!fault_.empty()) m += "; the right-hand side failed on the way: " + fault_;
     switch (flag) {
