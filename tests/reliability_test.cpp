@@ -154,8 +154,10 @@ TEST(RunTimeFaults, AFailedRunKeepsItsRowsAndASecondRunOverwritesCleanly) {
   }
 }
 
-TEST(RunTimeFaults, SigintStopsTheRunAndKeepsItsResults) {
-  const fs::path out = temp_dir("sigint");
+class StopSignal : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(StopSignal, StopsTheRunAndKeepsItsResults) {
+  const fs::path out = temp_dir("signal_" + GetParam());
   // A run far longer than the signal's delay.
   nlohmann::json d = read_json("diagrams/fig5_nmpc_estimator49.json");
   d["simulation"]["t_final"] = 1e4;
@@ -164,7 +166,7 @@ TEST(RunTimeFaults, SigintStopsTheRunAndKeepsItsResults) {
   d.erase("plots");
   fs::create_directories(out);
   std::ofstream(out / "long.json") << d.dump();
-  const std::string cmd = "timeout -s INT --preserve-status 1 " + std::string(BLOCKSIM_EXE) + " run " +
+  const std::string cmd = "timeout -s " + GetParam() + " --preserve-status 1 " + std::string(BLOCKSIM_EXE) + " run " +
                           (out / "long.json").string() + " --out " + (out / "res").string() + " > /dev/null 2>&1";
   const int status = std::system(cmd.c_str());
   ASSERT_TRUE(WIFEXITED(status));
@@ -175,6 +177,8 @@ TEST(RunTimeFaults, SigintStopsTheRunAndKeepsItsResults) {
   EXPECT_GT(stats["rows"].get<long>(), 10);
   EXPECT_GT(fs::file_size(out / "res" / "signals.csv"), 1000u);
 }
+
+INSTANTIATE_TEST_SUITE_P(RunTimeFaults, StopSignal, ::testing::Values("INT", "TERM"));
 
 TEST(Reproducibility, SameRunGivesByteIdenticalSignals) {
   const fs::path a = temp_dir("repro_a"), b = temp_dir("repro_b");
