@@ -35,10 +35,18 @@ T* check_ptr(T* p, const char* call) {
   return p;
 }
 
+// Largest system the dense direct linear solver takes (a 200 MB matrix).
+constexpr int kMaxDenseStates = 5000;
+
 class CvodeIntegrator final : public Integrator {
  public:
   CvodeIntegrator(const SolverSettings& s, OdeSystem& sys) : s_(s), sys_(sys) {
     n_ = sys.size();
+    if (s.method == "bdf" && n_ > kMaxDenseStates)
+      throw SimulationError("the diagram has " + std::to_string(n_) + " states; BDF's dense Newton matrix would need " +
+                            fmt_number(8.0 * n_ * n_ / 1e9) + " GB and a dense factorisation per Jacobian. Try "
+                            "--solver adams (no matrix), rk4 or euler; blocksim's BDF is for up to " +
+                            std::to_string(kMaxDenseStates) + " states");
     nroots_ = sys.num_roots();
     dirs_.assign(static_cast<std::size_t>(nroots_), 0);
     check_flag(SUNContext_Create(nullptr, &ctx_), "SUNContext_Create");

@@ -64,7 +64,7 @@ SimulationResult simulate(CompiledDiagram& diagram, const SimulationSettings& se
   diagram.initial_state(x);
   diagram.reset_counters();
   diagram.reset_modes();
-  std::unique_ptr<Integrator> integ = make_integrator(settings.solver, diagram);
+  std::unique_ptr<Integrator> integ;
   Recorder rec(diagram, r, settings.state_limit, settings.solver);
   const auto wall0 = std::chrono::steady_clock::now();
   double t = t0;
@@ -105,6 +105,7 @@ SimulationResult simulate(CompiledDiagram& diagram, const SimulationSettings& se
   };
 
   try {
+    integ = make_integrator(settings.solver, diagram);
     long k = 1;  // next grid index
     double seg_start = t0;
     for (std::size_t s = 0; s <= bps.size(); ++s) {
@@ -137,13 +138,13 @@ SimulationResult simulate(CompiledDiagram& diagram, const SimulationSettings& se
     r.complete = true;
   } catch (const SimulationError& e) {
     r.failure = e.what();
-    t = std::max(t, integ->current_time());
+    if (integ) t = std::max(t, integ->current_time());
   } catch (const std::exception& e) {
     r.failure = std::string("internal error: ") + e.what();
   }
   r.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   r.t_reached = r.complete ? tf : t;
-  r.stats = integ->stats();
+  if (integ) r.stats = integ->stats();
   r.rhs_evals = diagram.rhs_evals();
   r.events = diagram.event_counts();
   r.x_final = x;

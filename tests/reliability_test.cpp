@@ -126,6 +126,20 @@ TEST(RunTimeFaults, NonFiniteOutputNamesBlockPortAndTime) {
   }
 }
 
+TEST(RunTimeFaults, TooManyStatesForDenseBdfIsRefusedNotAllocated) {
+  nlohmann::json j = {{"name", "big"},
+                      {"blocks", {{{"name", "x"}, {"type", "integrator"}, {"params", {{"size", 100000}}}},
+                                  {{"name", "zero"}, {"type", "constant"}, {"params", {{"value", std::vector<double>(100000, 0.0)}}}}}},
+                      {"connections", {{{"from", "zero.y"}, {"to", "x.u"}}}},
+                      {"simulation", {{"t_final", 1.0}, {"output_interval", 0.5}}},
+                      {"log", {"x.y"}}};
+  auto r = run_json(j);
+  EXPECT_FALSE(r.complete);
+  EXPECT_THAT(r.failure, ::testing::HasSubstr("100000 states; BDF's dense Newton matrix would need 80 GB"));
+  j["simulation"]["solver"] = "adams";
+  EXPECT_TRUE(run_json(j).complete) << "Adams needs no matrix";
+}
+
 TEST(RunTimeFaults, CvodeFailureSaysWhereAndWhatToTry) {
   nlohmann::json d = read_json("diagrams/fig5_nmpc_estimator49.json");
   d["simulation"]["max_steps"] = 5;
