@@ -3,8 +3,8 @@
 namespace blocksim::blocks {
 
 FeedbackLinearizationLaw::FeedbackLinearizationLaw(const Params& p) : ArmLawBlock(p, true, true) {
-  K1_ = model::per_joint(p, "K1", n());
-  K2_ = model::per_joint(p, "K2", n());
+  K1_ = p.vector_of_size("K1", n());
+  K2_ = p.vector_of_size("K2", n());
   declare_output("u", n(), all_inputs(), "n");
 }
 

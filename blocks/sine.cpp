@@ -4,21 +4,11 @@
 
 namespace blocksim::blocks {
 
-namespace {
-Eigen::VectorXd broadcast(Eigen::VectorXd v, Eigen::Index n, const char* name) {
-  if (v.size() == 1 && n > 1) return Eigen::VectorXd::Constant(n, v[0]);
-  if (v.size() != n)
-    Params::fail(name, std::string(name) + " has " + std::to_string(v.size()) +
-                           " elements, amplitude has " + std::to_string(n));
-  return v;
-}
-}  // namespace
-
 Sine::Sine(const Params& p) : amplitude_(p.vector("amplitude")) {
   const Eigen::Index n = amplitude_.size();
-  omega_ = broadcast(p.vector("omega"), n, "omega");
-  phase_ = broadcast(p.vector("phase"), n, "phase");
-  bias_ = broadcast(p.vector("bias"), n, "bias");
+  omega_ = p.vector_of_size("omega", static_cast<int>(n));
+  phase_ = p.vector_of_size("phase", static_cast<int>(n));
+  bias_ = p.vector_of_size("bias", static_cast<int>(n));
   declare_output("y", static_cast<int>(n), {}, "len(amplitude)");
 }
 

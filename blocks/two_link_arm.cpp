@@ -1,13 +1,11 @@
 #include "blocks/two_link_arm.hpp"
 
-#include "blocks/model/arm_law.hpp"
-
 #include <cmath>
 
 namespace blocksim::blocks {
 
 namespace {
-Eigen::Vector2d per_joint(const Params& p, const char* name) { return model::per_joint(p, name, 2); }
+Eigen::Vector2d per_joint(const Params& p, const char* name) { return p.vector_of_size(name, 2); }
 }  // namespace
 
 TwoLinkArm::TwoLinkArm(const Params& p)

@@ -34,6 +34,19 @@ struct PortGraph {
     }
   }
 
+  // The nodes `seeds` read, directly or through other outputs, the seeds included.
+  std::vector<char> closure(std::vector<int> seeds) const {
+    std::vector<char> in(nodes.size(), 0);
+    while (!seeds.empty()) {
+      const int n = seeds.back();
+      seeds.pop_back();
+      if (in[static_cast<std::size_t>(n)]) continue;
+      in[static_cast<std::size_t>(n)] = 1;
+      for (int d : deps[static_cast<std::size_t>(n)]) seeds.push_back(d);
+    }
+    return in;
+  }
+
   // Depth-first topological order; on a cycle, fills `cycle` and returns false.
   bool order(std::vector<int>& out, std::vector<int>& cycle) const {
     enum : char { kNew, kActive, kDone };
@@ -167,7 +180,12 @@ CompiledDiagram::CompiledDiagram(std::string name, Wiring wiring, const std::vec
   std::vector<int> order, cycle;
   if (!g.order(order, cycle))
     throw std::logic_error("CompiledDiagram: algebraic loop survived validation");
-  std::vector<char> needed(g.nodes.size(), 0);
+  auto node_of = [&](int n) {
+    const PortId p = g.nodes[static_cast<std::size_t>(n)];
+    return Node{p.block, p.port,
+                out_offset_[static_cast<std::size_t>(p.block)][static_cast<std::size_t>(p.port)],
+                w_.blocks[static_cast<std::size_t>(p.block)]->output_port(p.port).size};
+  };
   std::vector<int> work;
   std::vector<int> readers = stateful_;  // blocks whose inputs the RHS and roots need
   readers.insert(readers.end(), zc_blocks_.begin(), zc_blocks_.end());
@@ -178,20 +196,10 @@ CompiledDiagram::CompiledDiagram(std::string name, Wiring wiring, const std::vec
       if (src.valid()) work.push_back(g.first_node[static_cast<std::size_t>(src.block)] + src.port);
     }
   }
-  while (!work.empty()) {
-    const int n = work.back();
-    work.pop_back();
-    if (needed[static_cast<std::size_t>(n)]) continue;
-    needed[static_cast<std::size_t>(n)] = 1;
-    for (int d : g.deps[static_cast<std::size_t>(n)]) work.push_back(d);
-  }
+  const std::vector<char> needed = g.closure(work);
   for (int n : order) {
-    const PortId p = g.nodes[static_cast<std::size_t>(n)];
-    const Node node{p.block, p.port,
-                    out_offset_[static_cast<std::size_t>(p.block)][static_cast<std::size_t>(p.port)],
-                    w_.blocks[static_cast<std::size_t>(p.block)]->output_port(p.port).size};
-    full_order_.push_back(node);
-    if (needed[static_cast<std::size_t>(n)]) rhs_order_.push_back(node);
+    full_order_.push_back(node_of(n));
+    if (needed[static_cast<std::size_t>(n)]) rhs_order_.push_back(node_of(n));
   }
 
   // Logged signals.
@@ -199,7 +207,7 @@ CompiledDiagram::CompiledDiagram(std::string name, Wiring wiring, const std::vec
   if (log.empty())
     for (std::size_t b = 0; b < nb; ++b)
       for (int o = 0; o < w_.blocks[b]->num_outputs(); ++o) log.push_back({static_cast<int>(b), o});
-  std::vector<char> for_log(g.nodes.size(), 0);
+  work.clear();
   for (const PortId& p : log) {
     const auto b = static_cast<std::size_t>(p.block);
     const auto& port = w_.blocks[b]->output_port(p.port);
@@ -208,20 +216,9 @@ CompiledDiagram::CompiledDiagram(std::string name, Wiring wiring, const std::vec
     logged_width_ += port.size;
     work.push_back(g.first_node[b] + p.port);
   }
-  while (!work.empty()) {
-    const int n = work.back();
-    work.pop_back();
-    if (for_log[static_cast<std::size_t>(n)]) continue;
-    for_log[static_cast<std::size_t>(n)] = 1;
-    for (int dep : g.deps[static_cast<std::size_t>(n)]) work.push_back(dep);
-  }
-  for (int n : order) {
-    if (!for_log[static_cast<std::size_t>(n)]) continue;
-    const PortId p = g.nodes[static_cast<std::size_t>(n)];
-    log_order_.push_back({p.block, p.port,
-                          out_offset_[static_cast<std::size_t>(p.block)][static_cast<std::size_t>(p.port)],
-                          w_.blocks[static_cast<std::size_t>(p.block)]->output_port(p.port).size});
-  }
+  const std::vector<char> for_log = g.closure(work);
+  for (int n : order)
+    if (for_log[static_cast<std::size_t>(n)]) log_order_.push_back(node_of(n));
 }
 
 int CompiledDiagram::find_block(const std::string& name) const {

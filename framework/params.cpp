@@ -319,6 +319,14 @@ std::vector<int> Params::sizes(const std::string& name) const {
   return out;
 }
 
+Eigen::VectorXd Params::vector_of_size(const std::string& name, int n) const {
+  Eigen::VectorXd v = vector(name);
+  if (v.size() == 1) return Eigen::VectorXd::Constant(n, v[0]);
+  if (v.size() != n)
+    fail(name, name + " must have 1 or " + std::to_string(n) + " elements, got " + std::to_string(v.size()));
+  return v;
+}
+
 Eigen::MatrixXd Params::square_matrix(const std::string& name, int n) const {
   Eigen::MatrixXd m = matrix(name);
   if (m.size() == 1) return m(0, 0) * Eigen::MatrixXd::Identity(n, n);

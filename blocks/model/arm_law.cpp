@@ -14,19 +14,10 @@ std::vector<ParamSpec> nmpc_gain_params() {
           ParamSpec::vector("K2", 0.0, "velocity gain; 0: 5 / (2 tau_r)").nonnegative()};
 }
 
-Eigen::VectorXd per_joint(const Params& p, const std::string& name, int n) {
-  Eigen::VectorXd v = p.vector(name);
-  if (v.size() == 1) return Eigen::VectorXd::Constant(n, v[0]);
-  if (v.size() != n)
-    Params::fail(name, name + " must have 1 or " + std::to_string(n) + " elements, got " +
-                           std::to_string(v.size()));
-  return v;
-}
-
 void nmpc_gains(const Params& p, int n, Eigen::VectorXd& K1, Eigen::VectorXd& K2) {
   const double tau = p.number("tau_r");
-  K1 = per_joint(p, "K1", n);
-  K2 = per_joint(p, "K2", n);
+  K1 = p.vector_of_size("K1", n);
+  K2 = p.vector_of_size("K2", n);
   for (int i = 0; i < n; ++i) {
     if (K1[i] == 0.0) K1[i] = 10.0 / (3.0 * tau * tau);
     if (K2[i] == 0.0) K2[i] = 5.0 / (2.0 * tau);

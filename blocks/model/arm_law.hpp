@@ -19,9 +19,6 @@ ParamSpec nominal_model_param();
 std::vector<ParamSpec> nmpc_gain_params();
 void nmpc_gains(const Params& p, int n, Eigen::VectorXd& K1, Eigen::VectorXd& K2);
 
-// A per-joint vector parameter: a number broadcasts to n joints.
-Eigen::VectorXd per_joint(const Params& p, const std::string& name, int n);
-
 // u = D0(q) (yrdd - K2 (qd - yrd) - K1 (q - yr)) + C0(q, qd) qd + G0(q) - eta
 // Law (15)+(16) with the uncertainty estimate of (36); with K1, K2 from tau_r it is (30).
 void computed_torque(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,
