@@ -132,8 +132,13 @@ std::string read(const std::string& path) {
 // loop clips), only the plant's angles logged, output every 1 ms.
 LoadedDiagram fig5(const BlockRegistry& reg, bool peaking = true) {
   nlohmann::json d = nlohmann::json::parse(read(std::string(BLOCKSIM_SOURCE_DIR) + "/diagrams/fig5_nmpc_estimator49.json"));
+  // The controller is a subsystem file; the diagram is loaded from text, so its path is
+  // made absolute, and its saturation's zero crossings are switched off.
   for (auto& b : d["blocks"])
-    if (b["name"] == "saturation") b["params"]["zero_crossings"] = false;
+    if (b.contains("subsystem")) {
+      b["subsystem"] = std::string(BLOCKSIM_SOURCE_DIR) + "/diagrams/" + b["subsystem"].get<std::string>();
+      b["params"]["saturation_events"] = false;
+    }
   d["log"] = {"plant.y"};
   d.erase("plots");
   d["simulation"]["output_interval"] = 1e-3;
