@@ -173,10 +173,13 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("blocksim ") + BLOCKSIM_VERSION);
 
-  std::vector<std::string> plugins;
+  std::vector<std::string> plugins, include_paths;
   auto add_plugin_option = [&](CLI::App* sub) {
-    sub->add_option("--plugin", plugins, "load block types from this shared library (repeatable)")
+    sub->add_option("--plugin", plugins, "load block types from this shared library file (repeatable)")
         ->allow_extra_args(false);  // one path per --plugin: a positional after it stays positional
+    sub->add_option("--include-path,-I", include_paths,
+                    "a folder subsystem files may also come from (repeatable; default: only the diagram's folder)")
+        ->allow_extra_args(false);
   };
 
   // run
@@ -269,6 +272,9 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   BlockRegistry registry;
   register_standard_blocks(registry);
 
+  LoadOptions load_options;
+  for (const auto& p : include_paths) load_options.include_paths.emplace_back(p);
+
   try {
     for (const auto& p : plugins) load_plugin(p, registry);
     if (*blocks) {
@@ -284,7 +290,7 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
       int rc = kExitOk;
       for (const auto& f : check_files) {
         try {
-          LoadedDiagram d = load_diagram(f, registry);
+          LoadedDiagram d = load_diagram(f, registry, load_options);
           Diagnostics pd;
           check_plots(d.spec.plots, d.diagram->logged_columns(), "/plots", pd);
           if (!pd.empty()) throw InputError(f, pd);
@@ -300,7 +306,7 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
     }
 
     if (*run) {
-      LoadedDiagram d = load_diagram(run_file, registry);
+      LoadedDiagram d = load_diagram(run_file, registry, load_options);
       SimulationSettings settings = d.spec.simulation;
       Diagnostics diags;
       ov.apply(settings, diags);
@@ -337,7 +343,7 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
 
     if (*cmp || *stf) {
       const std::string& file = *cmp ? cmp_file : stf_file;
-      LoadedDiagram d = load_diagram(file, registry);
+      LoadedDiagram d = load_diagram(file, registry, load_options);
       SimulationSettings settings = d.spec.simulation;
       Diagnostics diags;
       (*cmp ? cmp_ov : stf_ov).apply(settings, diags);
@@ -401,6 +407,9 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
           throw InputError(plot_dirs[i] + ": no signals.csv here (run `blocksim run` first)");
         std::string label = plot_labels.empty() ? (plot_dirs.size() > 1 ? fs::path(plot_dirs[i]).filename().string() : "")
                                                 : plot_labels[i];
+        if (const std::string bad = describe_control_character(label); !bad.empty())
+          throw InputError("--labels: label " + std::to_string(i + 1) + " contains " + bad +
+                           " (control characters are not allowed in plot text)");
         runs.push_back({plot_dirs[i], label});
       }
       const std::string dfile = plot_diagram.empty() ? (fs::path(plot_dirs[0]) / "diagram.json").string() : plot_diagram;
@@ -408,6 +417,8 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
       DiagramSpec spec = read_diagram_file(dfile, pd);
       if (!pd.empty()) throw InputError(dfile, pd);
       if (spec.plots.empty()) throw InputError(dfile + ": the diagram has no \"plots\" section");
+      check_plots(spec.plots, {}, "/plots", pd, /*check_signals=*/false);
+      if (!pd.empty()) throw InputError(dfile, pd);
       const std::string dest = plot_out.empty() ? plot_dirs[0] : plot_out;
       auto pngs = make_plots(spec.plots, runs, dest);
       out << "plots: " << pngs.size() << " PNG file(s) in " << dest << "\n";

@@ -1,6 +1,12 @@
 #include "app/plot.hpp"
 
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <cstdlib>
 #include <fstream>
 #include <map>
@@ -10,6 +16,8 @@
 #include "framework/comparison.hpp"
 #include "framework/params.hpp"
 #include "framework/results_writer.hpp"
+
+extern char** environ;
 
 namespace blocksim {
 
@@ -21,8 +29,16 @@ std::string gnuplot_command() {
   return env && *env ? env : "gnuplot";
 }
 
+std::string gnuplot_string(const std::string& s) {
+  if (const std::string bad = describe_control_character(s); !bad.empty())
+    throw std::invalid_argument("text for a plot contains " + bad + " (control characters are not allowed)");
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("''") : std::string(1, c);
+  return out + "'";
+}
+
 void check_plots(const json& plots, const std::vector<std::string>& columns, const std::string& path,
-                 Diagnostics& diags) {
+                 Diagnostics& diags, bool check_signals) {
   if (!plots.is_array()) {
     diags.error(path, "plots must be an array");
     return;
@@ -45,7 +61,17 @@ void check_plots(const json& plots, const std::vector<std::string>& columns, con
     if (!f.contains("file") || !f["file"].is_string() || f["file"].get<std::string>().find('/') != std::string::npos ||
         f["file"].get<std::string>().size() < 5 || !f["file"].get<std::string>().ends_with(".png"))
       diags.error(p + "/file", "plot needs \"file\": a PNG file name without folders (\"name.png\")");
-    if (f.contains("title") && !f["title"].is_string()) diags.error(p + "/title", "title must be a string");
+    // Text that reaches the gnuplot script: strings without control characters.
+    auto check_text = [&](const json& obj, const char* key, const std::string& at) {
+      if (!obj.contains(key)) return;
+      if (!obj[key].is_string()) {
+        diags.error(at + "/" + key, std::string(key) + " must be a string");
+        return;
+      }
+      if (const std::string bad = describe_control_character(obj[key].get<std::string>()); !bad.empty())
+        diags.error(at + "/" + key, std::string(key) + " contains " + bad + " (control characters are not allowed in plot text)");
+    };
+    check_text(f, "title", p);
     if (!f.contains("panels") || !f["panels"].is_array() || f["panels"].empty()) {
       diags.error(p + "/panels", "plot needs a non-empty \"panels\" array");
       continue;
@@ -61,7 +87,7 @@ void check_plots(const json& plots, const std::vector<std::string>& columns, con
         if (it.key() != "ylabel" && it.key() != "series" && it.key() != "skip_until" && it.key() != "yrange")
           diags.error(pp + "/" + it.key(),
                       "unknown panel key \"" + it.key() + "\" (known: ylabel, series, skip_until, yrange)");
-      if (pan.contains("ylabel") && !pan["ylabel"].is_string()) diags.error(pp + "/ylabel", "ylabel must be a string");
+      check_text(pan, "ylabel", pp);
       if (pan.contains("skip_until") && !pan["skip_until"].is_number())
         diags.error(pp + "/skip_until", "skip_until must be a number (seconds)");
       if (pan.contains("yrange") && !(pan["yrange"].is_array() && pan["yrange"].size() == 2 &&
@@ -78,8 +104,9 @@ void check_plots(const json& plots, const std::vector<std::string>& columns, con
           diags.error(sp, "a series must be {\"signal\": \"block.port[i]\", \"label\": \"...\"}");
           continue;
         }
+        check_text(ser, "label", sp);
         const std::string sig = ser["signal"].get<std::string>();
-        if (!known(sig)) diags.error(sp + "/signal", "signal \"" + sig + "\" is not a logged column (add its port to \"log\")");
+        if (check_signals && !known(sig)) diags.error(sp + "/signal", "signal \"" + sig + "\" is not a logged column (add its port to \"log\")");
       }
     }
   }
@@ -98,12 +125,6 @@ std::vector<std::string> csv_header(const fs::path& csv) {
   return cols;
 }
 
-std::string quote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("''") : std::string(1, c);
-  return out + "'";
-}
-
 // gnuplot's enhanced text treats _ and ^ as sub/superscripts.
 std::string label_text(const std::string& s) {
   std::string out;
@@ -117,20 +138,43 @@ std::string label_text(const std::string& s) {
 }  // namespace
 
 namespace {
+// Runs gnuplot on the script without a shell (argv, not a command line): no path or name
+// is ever interpreted by sh. Its output (stdout and stderr) is kept for the error message.
 void run_gnuplot(const fs::path& script) {
-  const std::string cmd = gnuplot_command() + " " + quote(script.string()) + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (!pipe) throw std::runtime_error("cannot start gnuplot");
-  std::string output;
-  char buf[512];
-  while (fgets(buf, sizeof buf, pipe)) output += buf;
-  const int rc = pclose(pipe);
-  if (rc != 0) {
-    if (WIFEXITED(rc) && WEXITSTATUS(rc) == 127)
+  int out[2];
+  if (pipe(out) != 0) throw std::runtime_error("cannot start gnuplot: pipe failed");
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_adddup2(&fa, out[1], 1);
+  posix_spawn_file_actions_adddup2(&fa, out[1], 2);
+  posix_spawn_file_actions_addclose(&fa, out[0]);
+  const std::string prog = gnuplot_command(), arg = script.string();
+  char* argv[] = {const_cast<char*>(prog.c_str()), const_cast<char*>(arg.c_str()), nullptr};
+  pid_t pid = 0;
+  const int rc_spawn = posix_spawnp(&pid, prog.c_str(), &fa, nullptr, argv, environ);
+  posix_spawn_file_actions_destroy(&fa);
+  close(out[1]);
+  if (rc_spawn != 0) {
+    close(out[0]);
+    if (rc_spawn == ENOENT)
       throw std::runtime_error("gnuplot was not found; install it with `apt-get install gnuplot-nox` "
                                "(or point BLOCKSIM_GNUPLOT at it). The results themselves are written.");
-    throw std::runtime_error("gnuplot failed on " + script.string() + ":\n" + output);
+    throw std::runtime_error("cannot start " + prog + ": " + std::strerror(rc_spawn));
   }
+  std::string output;
+  char buf[512];
+  for (;;) {
+    const ssize_t n = read(out[0], buf, sizeof buf);
+    if (n > 0) output.append(buf, static_cast<std::size_t>(n));
+    else if (n < 0 && errno == EINTR) continue;
+    else break;
+  }
+  close(out[0]);
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (!(WIFEXITED(status) && WEXITSTATUS(status) == 0))
+    throw std::runtime_error("gnuplot failed on " + script.string() + ":\n" + output);
 }
 }  // namespace
 
@@ -163,22 +207,22 @@ std::vector<fs::path> make_comparison_plots(const Comparison& c, const fs::path&
   std::ostringstream gp;
   gp << "set terminal pngcairo size 1100,480 enhanced font 'DejaVu Sans,10'\n"
      << "set datafile separator ','\nset grid\nset logscale xy\nset offsets graph 0.15, graph 0.15, graph 0.3, graph 0.3\nset format x '10^{%L}'\nset format y '10^{%L}'\n"
-     << "set output " << quote(wp.string()) << "\n"
-     << "set multiplot layout 1,2 title " << quote(label_text("Work-precision: " + c.diagram + " (reference " + c.reference.label + ")")) << "\n"
+     << "set output " << gnuplot_string(wp.string()) << "\n"
+     << "set multiplot layout 1,2 title " << gnuplot_string(label_text("Work-precision: " + c.diagram + " (reference " + c.reference.label + ")")) << "\n"
      << "set xlabel 'RHS evaluations'\nset ylabel 'max relative error'\n"
-     << "plot " << quote(points.string()) << " every ::1 using 2:4 with points pt 7 ps 1.5 notitle, '' every ::1 using 2:4:(stringcolumn(1)) with labels offset char 0,1 font ',8' notitle\n"
+     << "plot " << gnuplot_string(points.string()) << " every ::1 using 2:4 with points pt 7 ps 1.5 notitle, '' every ::1 using 2:4:(stringcolumn(1)) with labels offset char 0,1 font ',8' notitle\n"
      << "set xlabel 'integration wall time [s]'\n"
-     << "plot " << quote(points.string()) << " every ::1 using 3:4 with points pt 7 ps 1.5 notitle, '' every ::1 using 3:4:(stringcolumn(1)) with labels offset char 0,1 font ',8' notitle\n"
+     << "plot " << gnuplot_string(points.string()) << " every ::1 using 3:4 with points pt 7 ps 1.5 notitle, '' every ::1 using 3:4:(stringcolumn(1)) with labels offset char 0,1 font ',8' notitle\n"
      << "unset multiplot\nset output\n"
      << "set terminal pngcairo size 1100,500 enhanced font 'DejaVu Sans,10'\n"
      << "unset logscale x\nset offsets 0, 0, 0, 0\nset format x '%g'\nset key outside right top\n"
-     << "set output " << quote(et.string()) << "\n"
-     << "set title " << quote(label_text("Error over time against " + c.reference.label)) << "\n"
+     << "set output " << gnuplot_string(et.string()) << "\n"
+     << "set title " << gnuplot_string(label_text("Error over time against " + c.reference.label)) << "\n"
      << "set xlabel 't [s]'\nset ylabel 'max relative error over the logged signals'\n"
      << "plot ";
   for (std::size_t i = 0; i < c.rows.size(); ++i)
-    gp << (i ? ", " : "") << quote(errors.string()) << " every ::1 using 1:" << i + 2 << " with lines lw 1.5 title "
-       << quote(label_text(c.rows[i].label + (c.rows[i].complete ? "" : " (failed)")));
+    gp << (i ? ", " : "") << gnuplot_string(errors.string()) << " every ::1 using 1:" << i + 2 << " with lines lw 1.5 title "
+       << gnuplot_string(label_text(c.rows[i].label + (c.rows[i].complete ? "" : " (failed)")));
   gp << "\nset output\n";
   const fs::path script = out_dir / "compare.gp";
   write_file_atomically(script, gp.str());
@@ -204,11 +248,11 @@ std::vector<fs::path> make_plots(const json& plots, const std::vector<PlotRun>& 
     const fs::path png = out_dir / f["file"].get<std::string>();
     gp << "set terminal pngcairo size 1100," << 120 + 300 * panels.size()
        << " enhanced font 'DejaVu Sans,10' linewidth 1.5\n";
-    gp << "set output " << quote(png.string()) << "\n";
+    gp << "set output " << gnuplot_string(png.string()) << "\n";
     gp << "set multiplot layout " << panels.size() << ",1 title "
-       << quote(label_text(f.value("title", std::string()))) << " font ',12'\n";
+       << gnuplot_string(label_text(f.value("title", std::string()))) << " font ',12'\n";
     for (const auto& pan : panels) {
-      gp << "set xlabel 't [s]'\nset ylabel " << quote(label_text(pan.value("ylabel", std::string()))) << "\n";
+      gp << "set xlabel 't [s]'\nset ylabel " << gnuplot_string(label_text(pan.value("ylabel", std::string()))) << "\n";
       if (pan.contains("yrange"))
         gp << "set yrange [" << pan["yrange"][0].get<double>() << ":" << pan["yrange"][1].get<double>() << "]\n";
       else
@@ -233,9 +277,9 @@ std::vector<fs::path> make_plots(const json& plots, const std::vector<PlotRun>& 
           if (!runs[r].label.empty()) label += " " + runs[r].label;
           if (!first) gp << ", \\\n     ";
           first = false;
-          gp << quote((runs[r].dir / "signals.csv").string()) << " every ::1 using 1:($1 >= "
+          gp << gnuplot_string((runs[r].dir / "signals.csv").string()) << " every ::1 using 1:($1 >= "
              << fmt_number(skip) << " ? $" << col << " : NaN) with lines " << styles[k % 6]
-             << " dt " << (r % 5) + 1 << " title " << quote(label_text(label));
+             << " dt " << (r % 5) + 1 << " title " << gnuplot_string(label_text(label));
         }
         ++k;
       }

@@ -28,9 +28,10 @@ struct PlotRun {
   std::string label;          // legend suffix when overlaying runs ("" for one run)
 };
 
-// Checks the "plots" section: fields, types, and that every signal is a logged column.
+// Checks the "plots" section: fields, types, text without control characters, and (unless
+// check_signals is false) that every signal is a logged column.
 void check_plots(const nlohmann::json& plots, const std::vector<std::string>& columns,
-                 const std::string& path, Diagnostics& diags);
+                 const std::string& path, Diagnostics& diags, bool check_signals = true);
 
 // Writes the PNGs into out_dir and returns their paths. Throws std::runtime_error when
 // gnuplot is missing (saying how to install it) or fails.
@@ -42,6 +43,12 @@ std::vector<std::filesystem::path> make_plots(const nlohmann::json& plots,
 // log-log, one point per configuration that finished) and error-over-time plot.
 std::vector<std::filesystem::path> make_comparison_plots(const Comparison& c,
                                                          const std::filesystem::path& out_dir);
+
+// `s` as a gnuplot single-quoted string literal: quotes doubled; inside single quotes
+// gnuplot expands no backslash escapes, backquotes or macros. A control character (a newline
+// would end the command and let the next line run as gnuplot code, `!cmd` included) is
+// refused with std::invalid_argument: labels are checked for them when a diagram is loaded.
+std::string gnuplot_string(const std::string& s);
 
 // The gnuplot program used (BLOCKSIM_GNUPLOT overrides "gnuplot").
 std::string gnuplot_command();

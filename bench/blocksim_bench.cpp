@@ -145,7 +145,7 @@ LoadedDiagram fig5(const BlockRegistry& reg, bool peaking = true) {
   if (!peaking)
     for (auto& b : d["blocks"])
       if (b["name"] == "observer") b["params"]["x_hat0"] = {0.0, 0.0, 0.0, 0.0};
-  return load_diagram_text(d.dump(), reg, "fig5");
+  return load_diagram_text(d.dump(), reg, std::string(BLOCKSIM_SOURCE_DIR) + "/diagrams/fig5");
 }
 
 void engine_overhead(const BlockRegistry& reg, int reps) {

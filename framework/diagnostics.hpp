@@ -20,6 +20,14 @@ struct Diagnostic {
 // Formats "file:line:col: message" or "file: /json/path: message".
 std::string format_diagnostic(const std::string& file, const Diagnostic& d);
 
+// The first control character (bytes 0-31 and 127) in `s` described ("a newline at
+// character 4"), or "" when there is none: for messages about labels and names.
+std::string describe_control_character(const std::string& s);
+
+// At most `max` characters of untrusted text (a file that is not JSON, say) for a message:
+// printable ASCII kept, anything else as \xNN, "..." when cut.
+std::string safe_snippet(const std::string& s, std::size_t max = 40);
+
 class Diagnostics {
  public:
   void error(std::string path, std::string message) {

@@ -110,7 +110,14 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
     // nlohmann's text starts with "[json.exception.parse_error.101] parse error at line..":
     // keep its description, we print the position ourselves.
     if (auto p = msg.find(": "); p != std::string::npos) msg = msg.substr(p + 2);
-    d.message = "not valid JSON: " + msg;
+    // It quotes what it last read, which may be a long run of a file that is not JSON at
+    // all: show a short, escaped piece of it.
+    if (auto lr = msg.find("last read: '"); lr != std::string::npos) {
+      const auto start = lr + 12, end = msg.rfind('\'');
+      const std::string read = end != std::string::npos && end > start ? msg.substr(start, end - start) : msg.substr(start);
+      msg = msg.substr(0, start) + safe_snippet(read, 24) + "'";
+    }
+    d.message = "not valid JSON: " + safe_snippet(msg, 200);
     diags.add(d);
     return spec;
   } catch (const json::exception& e) {
@@ -153,6 +160,8 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
       out = it->get<std::string>();
   };
   read_string("name", spec.name, true);
+  if (const std::string bad = describe_control_character(spec.name); !bad.empty())
+    diags.error("/name", "name contains " + bad + " (control characters are not allowed)");
   read_string("description", spec.description, false);
 
   // Blocks.
@@ -346,6 +355,11 @@ DiagramSpec read_diagram_file(const std::string& path, Diagnostics& diags) {
     diags.error("", "is a directory, not a diagram file");
     return {};
   }
+  if (!fs::is_regular_file(p, ec)) {
+    // A FIFO or a device would block the reader (and ignore signals) or never end.
+    diags.error("", "is not a regular file (a pipe, device or socket); blocksim reads diagrams from regular files");
+    return {};
+  }
   std::ifstream in(p, std::ios::binary);
   if (!in) {
     diags.error("", "cannot be read (permission denied?)");
@@ -359,7 +373,7 @@ DiagramSpec read_diagram_file(const std::string& path, Diagnostics& diags) {
   std::ostringstream ss;
   ss << in.rdbuf();
   DiagramSpec spec = parse_diagram(ss.str(), path, diags);
-  spec.dir = p.parent_path();
+  spec.dir = fs::absolute(p, ec).lexically_normal().parent_path();
   return spec;
 }
 
@@ -529,10 +543,56 @@ std::unique_ptr<CompiledDiagram> build_diagram(const DiagramSpec& spec,
   return std::make_unique<CompiledDiagram>(spec.name, std::move(w), logs);
 }
 
-void flatten_subsystems(DiagramSpec& spec, Diagnostics& diags, std::vector<std::string> stack) {
+namespace {
+// True when `file` (canonical) lies inside the folder `root` (canonical).
+bool is_inside(const fs::path& file, const fs::path& root) {
+  auto f = file.begin();
+  for (auto r = root.begin(); r != root.end(); ++r, ++f) {
+    if (r->empty()) continue;  // a trailing separator
+    if (f == file.end() || *f != *r) return false;
+  }
+  return true;
+}
+}  // namespace
+
+namespace {
+struct FlattenState {
+  const LoadOptions& options;
+  std::vector<fs::path> roots;  // folders subsystem files may come from (canonical)
+  std::size_t made = 0;         // blocks copied out of subsystem files so far, at every level
+};
+void flatten(DiagramSpec& spec, Diagnostics& diags, FlattenState& st, std::vector<std::string> stack);
+}  // namespace
+
+void flatten_subsystems(DiagramSpec& spec, Diagnostics& diags, const LoadOptions& options) {
+  FlattenState st{options, {}, 0};
+  std::error_code ec;
+  st.roots.push_back(fs::weakly_canonical(fs::absolute(spec.dir, ec), ec));
+  for (const auto& p : options.include_paths) st.roots.push_back(fs::weakly_canonical(fs::absolute(p, ec), ec));
+  flatten(spec, diags, st, {});
+}
+
+namespace {
+void flatten(DiagramSpec& spec, Diagnostics& diags, FlattenState& st, std::vector<std::string> stack) {
   bool any = false;
   for (const auto& b : spec.blocks) any = any || !b.subsystem.empty();
   if (!any) return;
+  const LoadOptions& options = st.options;
+  const std::vector<fs::path>& roots = st.roots;
+  auto roots_text = [&] {
+    std::string t;
+    for (const auto& r : roots) t += (t.empty() ? "" : ", ") + r.string();
+    return t;
+  };
+  if (static_cast<int>(stack.size()) >= options.max_subsystem_depth) {
+    std::string chain;
+    for (std::size_t i = 0; i < stack.size(); ++i)
+      if (i < 3 || i + 3 >= stack.size()) chain += stack[i] + " -> ";
+      else if (i == 3) chain += "... -> ";
+    diags.error("", "subsystems are nested more than " + std::to_string(options.max_subsystem_depth) +
+                        " levels deep: " + chain + spec.file);
+    return;
+  }
   std::vector<BlockSpec> blocks;
   std::vector<ConnectionSpec> connections;
   // Exposed ports of each subsystem, by "sub.port": the inner ports they stand for.
@@ -556,9 +616,30 @@ void flatten_subsystems(DiagramSpec& spec, Diagnostics& diags, std::vector<std::
     const std::string canonical = fs::weakly_canonical(file, ec).string();
     std::string chain;
     for (const auto& s : stack) chain += s + " -> ";
+    if (file.extension() != ".json") {
+      diags.error(path + "/subsystem", "subsystem \"" + b.name + "\": \"" + b.subsystem +
+                                           "\" is not a .json file (subsystems are diagram files ending in .json)");
+      blocks.push_back(placeholder);
+      continue;
+    }
+    {
+      bool inside = false;
+      for (const auto& r : roots) inside = inside || is_inside(fs::path(canonical), r);
+      if (!inside) {
+        diags.error(path + "/subsystem", "subsystem \"" + b.name + "\": " + canonical +
+                                             " is outside the folders subsystems may come from (" + roots_text() +
+                                             "); add its folder with --include-path");
+        blocks.push_back(placeholder);
+        continue;
+      }
+    }
     if (std::find(stack.begin(), stack.end(), canonical) != stack.end() || canonical == fs::weakly_canonical(spec.file, ec).string()) {
       diags.error(path + "/subsystem", "subsystem \"" + b.name + "\" includes itself: " + chain +
                                            fs::weakly_canonical(spec.file, ec).string() + " -> " + canonical);
+      blocks.push_back(placeholder);
+      continue;
+    }
+    if (st.made > options.max_blocks) {  // already reported: stop reading files at once
       blocks.push_back(placeholder);
       continue;
     }
@@ -566,7 +647,7 @@ void flatten_subsystems(DiagramSpec& spec, Diagnostics& diags, std::vector<std::
     DiagramSpec inner = read_diagram_file(file.string(), inner_diags);
     std::vector<std::string> inner_stack = stack;
     inner_stack.push_back(fs::weakly_canonical(spec.file, ec).string());
-    if (inner_diags.empty()) flatten_subsystems(inner, inner_diags, inner_stack);
+    if (inner_diags.empty()) flatten(inner, inner_diags, st, inner_stack);
     const std::string prefix = "subsystem \"" + b.name + "\" (" + file.string() + "): ";
     for (const auto& d : inner_diags.items()) {
       Diagnostic dd = d;
@@ -605,6 +686,22 @@ void flatten_subsystems(DiagramSpec& spec, Diagnostics& diags, std::vector<std::
       }
     }
     // The inner blocks, renamed into the hierarchy, take the subsystem's place.
+    if (st.made > options.max_blocks) {  // an inner level ran out and reported it
+      blocks.push_back(placeholder);
+      continue;
+    }
+    st.made += inner.blocks.size();
+    if (blocks.size() + inner.blocks.size() > options.max_blocks || st.made > options.max_blocks) {
+      st.made = options.max_blocks + 1;
+      std::string chain;
+      for (const auto& s : stack) chain += s + " -> ";
+      diags.error(path + "/subsystem", "subsystem \"" + b.name + "\" (" + file.string() + ") takes the diagram past " +
+                                           std::to_string(options.max_blocks) + " blocks made while flattening (include chain: " +
+                                           chain + spec.file + " -> " + canonical + ")");
+      spec.blocks.clear();
+      spec.connections.clear();
+      return;
+    }
     const std::string pre = b.name + "/";
     for (auto ib : inner.blocks) {
       ib.where = pre + (ib.where.rfind("/blocks/", 0) == 0 ? ib.name : ib.where);
@@ -682,6 +779,8 @@ void flatten_subsystems(DiagramSpec& spec, Diagnostics& diags, std::vector<std::
   spec.connections = std::move(connections);
 }
 
+}  // namespace
+
 namespace {
 // The registry extended with the diagram's own plugins (paths relative to the diagram).
 const BlockRegistry& with_plugins(const DiagramSpec& spec, const BlockRegistry& registry, BlockRegistry& local,
@@ -701,11 +800,11 @@ const BlockRegistry& with_plugins(const DiagramSpec& spec, const BlockRegistry& 
 }
 }  // namespace
 
-LoadedDiagram load_diagram(const std::string& path, const BlockRegistry& registry) {
+LoadedDiagram load_diagram(const std::string& path, const BlockRegistry& registry, const LoadOptions& options) {
   Diagnostics diags;
   LoadedDiagram out;
   out.spec = read_diagram_file(path, diags);
-  if (diags.empty()) flatten_subsystems(out.spec, diags);
+  if (diags.empty()) flatten_subsystems(out.spec, diags, options);
   BlockRegistry local;
   const BlockRegistry& reg = with_plugins(out.spec, registry, local, diags);
   if (diags.empty()) out.diagram = build_diagram(out.spec, reg, diags);
@@ -714,12 +813,14 @@ LoadedDiagram load_diagram(const std::string& path, const BlockRegistry& registr
   return out;
 }
 
-LoadedDiagram load_diagram_text(const std::string& text, const BlockRegistry& registry,
-                                const std::string& file) {
+LoadedDiagram load_diagram_text(const std::string& text, const BlockRegistry& registry, const std::string& file,
+                                const LoadOptions& options) {
   Diagnostics diags;
   LoadedDiagram out;
   out.spec = parse_diagram(text, file, diags);
-  if (diags.empty()) flatten_subsystems(out.spec, diags);
+  std::error_code ec;
+  out.spec.dir = fs::absolute(fs::path(file), ec).lexically_normal().parent_path();
+  if (diags.empty()) flatten_subsystems(out.spec, diags, options);
   BlockRegistry local;
   const BlockRegistry& reg = with_plugins(out.spec, registry, local, diags);
   if (diags.empty()) out.diagram = build_diagram(out.spec, reg, diags);

@@ -63,10 +63,20 @@ struct DiagramSpec {
   bool has_interface = false;
 };
 
+// What a diagram may pull in, and how much (see README, "Guarantees").
+struct LoadOptions {
+  // Subsystem files must be regular `.json` files under the top diagram's folder or under
+  // one of these folders (after resolving `..` and symbolic links).
+  std::vector<std::filesystem::path> include_paths;
+  int max_subsystem_depth = 64;            // subsystems inside subsystems
+  std::size_t max_blocks = 1'000'000;      // blocks after flattening
+};
+
 // Replaces every subsystem block by the blocks of its file (recursively), renaming them
 // "<subsystem>/<inner>", applying parameter overrides and rewiring the exposed ports.
-// `stack` holds the canonical paths of the files being included (cycle detection).
-void flatten_subsystems(DiagramSpec& spec, Diagnostics& diags, std::vector<std::string> stack = {});
+// Subsystem files come from the diagram's folder (spec.dir) and the options' include
+// paths; include cycles, nesting depth and the total block count are checked.
+void flatten_subsystems(DiagramSpec& spec, Diagnostics& diags, const LoadOptions& options = {});
 
 // Reads and schema-checks a diagram file; problems go to `diags`.
 DiagramSpec read_diagram_file(const std::string& path, Diagnostics& diags);
@@ -81,9 +91,11 @@ struct LoadedDiagram {
   std::unique_ptr<CompiledDiagram> diagram;
 };
 // Everything above; throws InputError listing every problem.
-LoadedDiagram load_diagram(const std::string& path, const BlockRegistry& registry);
+LoadedDiagram load_diagram(const std::string& path, const BlockRegistry& registry,
+                           const LoadOptions& options = {});
+// `file` names the text in messages; relative paths in it are relative to its folder.
 LoadedDiagram load_diagram_text(const std::string& text, const BlockRegistry& registry,
-                                const std::string& file = "<text>");
+                                const std::string& file = "<text>", const LoadOptions& options = {});
 
 // Splits "block.port"; false when malformed.
 bool split_port_ref(const std::string& ref, std::string& block, std::string& port);

@@ -11,12 +11,22 @@ namespace blocksim {
 void load_plugin(const std::string& path, BlockRegistry& registry) {
   auto fail = [&](const std::string& why) { throw InputError("plugin " + path + ": " + why); };
   std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) fail("no such file");
-  if (std::filesystem::is_directory(path, ec)) fail("is a directory, not a shared library");
-  const std::string canonical = std::filesystem::canonical(path, ec).string();
+  // Always a file path: a name without a slash ("libz.so.1") would make dlopen search the
+  // system's library path instead of loading the file the user named.
+  const std::filesystem::path absolute = std::filesystem::absolute(path, ec);
+  if (path.empty() || ec || !std::filesystem::exists(absolute, ec))
+    fail("no such file" + (path.find('/') == std::string::npos
+                               ? std::string(" (plugin paths are files, relative to the working directory for "
+                                             "--plugin and to the diagram's folder in a diagram, never library "
+                                             "names looked up on the system's search path)")
+                               : std::string()));
+  if (std::filesystem::is_directory(absolute, ec)) fail("is a directory, not a shared library");
+  if (!std::filesystem::is_regular_file(absolute, ec)) fail("is not a regular file");
+  const std::string canonical = std::filesystem::canonical(absolute, ec).string();
+  if (ec || canonical.empty() || canonical[0] != '/') fail("cannot be resolved to an absolute path");
   if (registry.has_plugin(canonical)) return;
   // RTLD_NOW: an unresolved symbol fails here, not in the middle of a simulation.
-  void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+  void* handle = dlopen(canonical.c_str(), RTLD_NOW | RTLD_LOCAL);
   if (!handle) {
     const char* e = dlerror();
     fail(std::string("cannot be loaded as a shared library: ") + (e ? e : "unknown error"));
@@ -44,7 +54,7 @@ void load_plugin(const std::string& path, BlockRegistry& registry) {
   BlockRegistry merged = registry;
   for (const BlockType* t : staged.types()) {
     BlockType copy = *t;
-    copy.origin = "plugin " + std::string(api->name ? api->name : "?") + " (" + path + ")";
+    copy.origin = "plugin " + std::string(api->name ? api->name : "?") + " (" + canonical + ")";
     copy.library = library;
     try {
       merged.add(std::move(copy));

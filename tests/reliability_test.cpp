@@ -9,6 +9,7 @@
 
 #include "app/commands.hpp"
 #include "blocks/standard_blocks.hpp"
+#include "tests/cli_support.hpp"
 #include "tests/test_support.hpp"
 
 namespace blocksim::testing {
@@ -16,32 +17,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct CliResult {
-  int rc;
-  std::string out, err;
-};
-
-CliResult cli(std::vector<std::string> args) {
-  args.insert(args.begin(), "blocksim");
-  std::vector<const char*> argv;
-  for (const auto& a : args) argv.push_back(a.c_str());
-  std::ostringstream o, e;
-  const int rc = blocksim_main(static_cast<int>(argv.size()), argv.data(), o, e);
-  return {rc, o.str(), e.str()};
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-fs::path temp_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("blocksim_" + name + "_" + std::to_string(getpid()));
-  fs::remove_all(d);
-  return d;
-}
 
 const std::string kMsd = source_path("diagrams/mass_spring_damper_pd.json");
 
@@ -181,7 +156,8 @@ TEST_P(StopSignal, StopsTheRunAndKeepsItsResults) {
   fs::create_directories(out);
   std::ofstream(out / "long.json") << d.dump();
   const std::string cmd = "timeout -s " + GetParam() + " --preserve-status 1 " + std::string(BLOCKSIM_EXE) + " run " +
-                          (out / "long.json").string() + " --out " + (out / "res").string() + " > /dev/null 2>&1";
+                          (out / "long.json").string() + " -I " + BLOCKSIM_SOURCE_DIR + " --out " + (out / "res").string() +
+                          " > /dev/null 2>&1";
   const int status = std::system(cmd.c_str());
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 1);

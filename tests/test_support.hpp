@@ -26,8 +26,15 @@ inline const BlockRegistry& registry() {
   return r;
 }
 
+// Tests edit copies of the shipped diagrams, whose subsystems are in the source tree.
+inline LoadOptions source_tree_includes() {
+  LoadOptions o;
+  o.include_paths.emplace_back(BLOCKSIM_SOURCE_DIR);
+  return o;
+}
+
 inline LoadedDiagram load_text(const std::string& text) {
-  return load_diagram_text(text, registry(), "test.json");
+  return load_diagram_text(text, registry(), "test.json", source_tree_includes());
 }
 
 // The diagnostics a bad diagram produces (fails the test if it loads).

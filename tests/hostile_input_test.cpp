@@ -1,0 +1,262 @@
+// Hostile input: diagram text never runs as code (gnuplot, a shell), plugin and subsystem
+// paths are files where the user says they are, and inputs built to hang or blow up the
+// loader fail fast with a clear error.
+#include <sys/stat.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "app/plot.hpp"
+#include "tests/cli_support.hpp"
+#include "tests/test_support.hpp"
+
+namespace blocksim::testing {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Text that an interpreter would act on if it were pasted into a script unescaped.
+std::vector<std::string> hostile_texts(const fs::path& marker) {
+  const std::string m = marker.string();
+  return {"it's a 'quoted' title",
+          "back\\slash \\n \\' \\\\",
+          "!touch " + m,
+          "`touch " + m + "`",
+          "system(\"touch " + m + "\")",
+          "x' . system('touch " + m + "') . '",
+          "@macro $1 \"double\" e_1^2 {x} &y",
+          "x'; !touch " + m + " #"};
+}
+
+TEST(GnuplotText, EveryHostileStringReachesGnuplotAsTheSameText) {
+  const fs::path dir = temp_dir("gnuplot_roundtrip");
+  fs::create_directories(dir);
+  const fs::path marker = dir / "pwned";
+  const auto texts = hostile_texts(marker);
+  std::ofstream script(dir / "print.gp");
+  for (const auto& t : texts) script << "print " << gnuplot_string(t) << "\n";
+  script.close();
+  // Run the real interpreter on the script and read back what it printed.
+  const std::string cmd = gnuplot_command() + " " + (dir / "print.gp").string() + " > " +
+                          (dir / "out.txt").string() + " 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << slurp(dir / "out.txt");
+  std::string expected;
+  for (const auto& t : texts) expected += t + "\n";
+  EXPECT_EQ(slurp(dir / "out.txt"), expected);
+  EXPECT_FALSE(fs::exists(marker)) << "gnuplot ran a command from a label";
+}
+
+TEST(GnuplotText, ControlCharactersAreRefusedNotPasted) {
+  const std::vector<std::string> bad_texts = {"a\nb", "a\rb", "tab\there", std::string("nul\0x", 5), "bell\x07", "del\x7f"};
+  for (const auto& bad : bad_texts)
+    EXPECT_THROW(gnuplot_string(bad), std::invalid_argument) << bad;
+  EXPECT_EQ(gnuplot_string("a'b"), "'a''b'");
+}
+
+// A small diagram with one plot whose text fields are given.
+nlohmann::json plotted_diagram(const std::string& title, const std::string& ylabel, const std::string& label,
+                               const std::string& name = "plotted") {
+  nlohmann::json d = nlohmann::json::parse(R"({"name": "x", "blocks": [
+      {"name": "src", "type": "constant", "params": {"value": [1]}},
+      {"name": "int", "type": "integrator", "params": {"size": 1}}],
+    "connections": [{"from": "src.y", "to": "int.u"}],
+    "simulation": {"t_final": 1, "output_interval": 0.1},
+    "plots": [{"file": "p.png", "panels": [{"series": [{"signal": "int.y[0]"}]}]}]})");
+  d["name"] = name;
+  d["plots"][0]["title"] = title;
+  d["plots"][0]["panels"][0]["ylabel"] = ylabel;
+  d["plots"][0]["panels"][0]["series"][0]["label"] = label;
+  return d;
+}
+
+TEST(GnuplotText, RunPlotWithHostileTitlesLabelsAndOutputFolderRunsNothing) {
+  const fs::path dir = temp_dir("hostile_plot");
+  fs::create_directories(dir);
+  const fs::path marker = dir / "pwned";
+  const auto texts = hostile_texts(marker);
+  for (std::size_t i = 0; i < texts.size(); ++i) {
+    const fs::path file = dir / ("d" + std::to_string(i) + ".json");
+    std::ofstream(file) << plotted_diagram(texts[i], texts[i], texts[i]).dump();
+    // The results folder's own name is hostile too: it reaches gnuplot and the process
+    // that starts gnuplot (no shell may see it).
+    const fs::path out = dir / ("r" + std::to_string(i) + "'; touch " + marker.string() + "; '");
+    const CliResult r = cli({"run", file.string(), "--out", out.string(), "--plot", "-q"});
+    EXPECT_EQ(r.rc, 0) << texts[i] << "\n" << r.err;
+    EXPECT_TRUE(fs::exists(out / "p.png")) << texts[i];
+    EXPECT_FALSE(fs::exists(marker)) << "a command ran for " << texts[i];
+  }
+}
+
+TEST(GnuplotText, NewlinesInEveryTextFieldAreInputErrors) {
+  const fs::path dir = temp_dir("newline_plot");
+  fs::create_directories(dir);
+  const fs::path marker = dir / "pwned";
+  const std::string evil = "x'\n!touch " + marker.string() + "\n#";
+  struct Case {
+    nlohmann::json diagram;
+    std::string path;
+  };
+  const std::vector<Case> cases = {
+      {plotted_diagram(evil, "y", "l"), "/plots/0/title: title contains a newline"},
+      {plotted_diagram("t", evil, "l"), "/plots/0/panels/0/ylabel: ylabel contains a newline"},
+      {plotted_diagram("t", "y", evil), "/plots/0/panels/0/series/0/label: label contains a newline"},
+      {plotted_diagram("t", "y", "l", evil), "/name: name contains a newline"}};
+  for (const auto& c : cases) {
+    const fs::path file = dir / "d.json";
+    std::ofstream(file) << c.diagram.dump();
+    const CliResult r = cli({"run", file.string(), "--out", (dir / "r").string(), "--plot", "-q"});
+    EXPECT_EQ(r.rc, 2) << r.err;
+    EXPECT_THAT(r.err, ::testing::HasSubstr(c.path));
+    EXPECT_FALSE(fs::exists(marker));
+  }
+  // `blocksim plot` re-reads diagram.json from a results folder: a doctored one is refused.
+  const fs::path file = dir / "ok.json";
+  std::ofstream(file) << plotted_diagram("t", "y", "l").dump();
+  ASSERT_EQ(cli({"run", file.string(), "--out", (dir / "ok").string(), "-q"}).rc, 0);
+  std::ofstream(dir / "ok" / "diagram.json") << plotted_diagram(evil, "y", "l").dump();
+  CliResult r = cli({"plot", (dir / "ok").string()});
+  EXPECT_EQ(r.rc, 2) << r.err;
+  EXPECT_THAT(r.err, ::testing::HasSubstr("/plots/0/title: title contains a newline"));
+  std::ofstream(dir / "ok" / "diagram.json") << plotted_diagram("t", "y", "l").dump();
+  r = cli({"plot", (dir / "ok").string(), "--labels", evil});
+  EXPECT_EQ(r.rc, 2) << r.err;
+  EXPECT_THAT(r.err, ::testing::HasSubstr("--labels: label 1 contains a newline"));
+  EXPECT_FALSE(fs::exists(marker));
+}
+
+TEST(PluginPaths, ALibraryNameIsNeverLookedUpOnTheSystemSearchPath) {
+  // libz is on every Debian system's search path; "libz.so.1" must not load it.
+  CliResult r = cli({"blocks", "--plugin", "libz.so.1"});
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_THAT(r.err, ::testing::HasSubstr("plugin libz.so.1: no such file"));
+  EXPECT_THAT(r.err, ::testing::HasSubstr("never library names looked up on the system's search path"));
+  // A file of that name in the working directory is the one loaded.
+  const fs::path dir = temp_dir("plugin_cwd");
+  fs::create_directories(dir);
+  fs::copy_file(GOOD_PLUGIN_PATH, dir / "libgood.so");
+  const fs::path old = fs::current_path();
+  fs::current_path(dir);
+  r = cli({"blocks", "--plugin", "libgood.so"});
+  fs::current_path(old);
+  EXPECT_EQ(r.rc, 0) << r.err;
+  EXPECT_THAT(r.out, ::testing::HasSubstr((dir / "libgood.so").string()));
+}
+
+// Writes a diagram that uses `sub` as a subsystem (the path as written in the file).
+void write_user(const fs::path& file, const std::string& sub) {
+  fs::create_directories(file.parent_path());
+  std::ofstream(file) << nlohmann::json{
+      {"name", "user"},
+      {"blocks", {{{"name", "src"}, {"type", "constant"}, {"params", {{"value", {1.0}}}}}, {{"name", "s"}, {"subsystem", sub}}}},
+      {"connections", {{{"from", "src.y"}, {"to", "s.u"}}}}}
+                             .dump();
+}
+
+void write_passthrough(const fs::path& file) {
+  fs::create_directories(file.parent_path());
+  std::ofstream(file) << R"({"name": "pass", "interface": {"inputs": {"u": "g.u"}, "outputs": {"y": "g.y"}},
+    "blocks": [{"name": "g", "type": "gain", "params": {"k": 2}}]})";
+}
+
+TEST(SubsystemPaths, OnlyJsonFilesUnderTheDiagramsFolderOrAnIncludePath) {
+  const fs::path dir = temp_dir("subsystem_rule");
+  write_passthrough(dir / "lib" / "pass.json");
+  write_passthrough(dir / "top" / "inner" / "pass.json");
+  // Inside the diagram's folder: fine.
+  write_user(dir / "top" / "ok.json", "inner/pass.json");
+  EXPECT_EQ(cli({"check", (dir / "top" / "ok.json").string()}).rc, 0);
+  // Climbing out, or an absolute path elsewhere: refused, unless the folder is included.
+  for (const std::string& sub : {std::string("../lib/pass.json"), (dir / "lib" / "pass.json").string()}) {
+    write_user(dir / "top" / "out.json", sub);
+    CliResult r = cli({"check", (dir / "top" / "out.json").string()});
+    EXPECT_EQ(r.rc, 2) << sub;
+    EXPECT_THAT(r.err, ::testing::HasSubstr("is outside the folders subsystems may come from"));
+    EXPECT_THAT(r.err, ::testing::HasSubstr("--include-path"));
+    r = cli({"check", (dir / "top" / "out.json").string(), "--include-path", (dir / "lib").string()});
+    EXPECT_EQ(r.rc, 0) << r.err;
+  }
+  // A symbolic link inside the folder that points outside it is outside.
+  fs::create_symlink(dir / "lib" / "pass.json", dir / "top" / "link.json");
+  write_user(dir / "top" / "via_link.json", "link.json");
+  CliResult r = cli({"check", (dir / "top" / "via_link.json").string()});
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_THAT(r.err, ::testing::HasSubstr("is outside the folders"));
+  // Not a .json file.
+  write_user(dir / "top" / "passwd.json", "/etc/passwd");
+  r = cli({"check", (dir / "top" / "passwd.json").string()});
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_THAT(r.err, ::testing::HasSubstr("is not a .json file"));
+}
+
+TEST(SubsystemPaths, AFileThatIsNotJsonIsQuotedOnlyAsAShortEscapedSnippet) {
+  const fs::path dir = temp_dir("subsystem_secret");
+  fs::create_directories(dir);
+  const std::string secret = "root:$6$SECRETSECRETSECRETSECRETSECRETSECRET:19000:0:99999:7:::\x01\x02";
+  std::ofstream(dir / "secret.json") << secret;
+  write_user(dir / "d.json", "secret.json");
+  const CliResult r = cli({"check", (dir / "d.json").string()});
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_THAT(r.err, ::testing::HasSubstr("not valid JSON"));
+  EXPECT_THAT(r.err, ::testing::Not(::testing::HasSubstr("SECRETSECRETSECRET")));
+  EXPECT_THAT(r.err, ::testing::Not(::testing::HasSubstr("\x01")));
+}
+
+TEST(SubsystemPaths, DeepNestingIsAnErrorNotAStackOverflow) {
+  const fs::path dir = temp_dir("deep_nesting");
+  constexpr int kDepth = 4000;
+  for (int i = 0; i < kDepth; ++i) {
+    const fs::path f = dir / ("s" + std::to_string(i) + ".json");
+    if (i + 1 < kDepth) {
+      fs::create_directories(dir);
+      std::ofstream(f) << R"({"name": "s", "interface": {"inputs": {"u": "in.u"}, "outputs": {"y": "in.y"}},
+        "blocks": [{"name": "in", "subsystem": "s)" << i + 1 << R"(.json"}]})";
+    } else {
+      write_passthrough(f);
+    }
+  }
+  write_user(dir / "top.json", "s0.json");
+  const CliResult r = cli({"check", (dir / "top.json").string()});
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_THAT(r.err, ::testing::HasSubstr("subsystems are nested more than 64 levels deep"));
+}
+
+TEST(SubsystemPaths, ExponentialExpansionStopsAtTheBlockLimitWithTheIncludeChain) {
+  const fs::path dir = temp_dir("exponential");
+  fs::create_directories(dir);
+  constexpr int kLevels = 21;  // each file includes the next twice: 2^20 blocks
+  for (int i = 0; i < kLevels; ++i) {
+    const fs::path f = dir / ("e" + std::to_string(i) + ".json");
+    if (i + 1 < kLevels)
+      std::ofstream(f) << R"({"name": "e", "interface": {"inputs": {"u": ["a.u", "b.u"]}, "outputs": {"y": "a.y"}},
+        "blocks": [{"name": "a", "subsystem": "e)" << i + 1 << R"(.json"}, {"name": "b", "subsystem": "e)" << i + 1
+                       << R"(.json"}]})";
+    else
+      write_passthrough(f);
+  }
+  write_user(dir / "top.json", "e0.json");
+  LoadOptions o;
+  o.max_blocks = 5000;
+  try {
+    load_diagram((dir / "top.json").string(), registry(), o);
+    ADD_FAILURE() << "loaded";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("past 5000 blocks made while flattening"));
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("e0.json -> "));
+  }
+}
+
+TEST(NonRegularFiles, AFifoAsDiagramOrSubsystemIsRefusedWithoutBlocking) {
+  const fs::path dir = temp_dir("fifo");
+  fs::create_directories(dir);
+  ASSERT_EQ(mkfifo((dir / "pipe.json").c_str(), 0600), 0);
+  CliResult r = cli({"check", (dir / "pipe.json").string()});
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_THAT(r.err, ::testing::HasSubstr("is not a regular file"));
+  write_user(dir / "d.json", "pipe.json");
+  r = cli({"check", (dir / "d.json").string()});
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_THAT(r.err, ::testing::HasSubstr("is not a regular file"));
+}
+
+}  // namespace
+}  // namespace blocksim::testing
