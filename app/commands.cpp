@@ -166,7 +166,9 @@ std::string summary_line(const SimulationResult& r) {
 
 }  // namespace
 
-int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
+int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ostream& err,
+                  const StopSource* stop_source) {
+  const StopToken stop = stop_source ? StopToken(*stop_source) : StopToken();
   CLI::App app{"blocksim: block-diagram simulation with SUNDIALS CVODE\n"
                "Diagrams are JSON files (see README.md, \"Diagram format\").",
                "blocksim"};
@@ -314,7 +316,7 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
       if (!diags.empty()) throw InputError(run_file, diags);
       if (out_dir.empty()) out_dir = (fs::path("results") / fs::path(run_file).stem()).string();
 
-      SimulationResult r = simulate(*d.diagram, settings);
+      SimulationResult r = simulate(*d.diagram, settings, stop);
       write_results(out_dir, r, d.spec.name, settings);
       {  // the diagram as run, for provenance and for `blocksim plot`
         std::ifstream in(run_file);
@@ -364,7 +366,7 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
       for (const auto& s : cmp_solvers) configs.push_back(parse_solver_config(s, settings.solver));
       const SolverConfig ref = parse_solver_config(cmp_ref, settings.solver, "--reference");
       if (cmp_out.empty()) cmp_out = (fs::path("results") / ("compare-" + fs::path(file).stem().string())).string();
-      const Comparison c = compare_solvers(*d.diagram, settings, ref, configs, cmp_signals);
+      const Comparison c = compare_solvers(*d.diagram, settings, ref, configs, cmp_signals, stop);
       fs::create_directories(cmp_out);
       nlohmann::json j = c.to_json();
       std::string md = c.to_markdown();

@@ -2,14 +2,16 @@
 #include <iostream>
 
 #include "app/commands.hpp"
-#include "framework/simulator.hpp"
+#include "framework/run_context.hpp"
 
 namespace {
-extern "C" void on_signal(int) { blocksim::g_stop_requested.store(true); }
+// Every run in flight watches this source; the handler only sets an atomic flag.
+blocksim::StopSource g_stop;
+extern "C" void on_signal(int) { g_stop.request_stop(); }
 }  // namespace
 
 int main(int argc, char** argv) {
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
-  return blocksim::blocksim_main(argc, argv, std::cout, std::cerr);
+  return blocksim::blocksim_main(argc, argv, std::cout, std::cerr, &g_stop);
 }

@@ -159,8 +159,8 @@ void engine_overhead(const BlockRegistry& reg, int reps) {
   SimulationResult er = simulate(*d.diagram, s);
   Eigen::VectorXd x = er.x_final, fe(10), fh(10);
   HandWrittenFig5 hw;
-  d.diagram->set_segment_end(1e9);
-  d.diagram->rhs(4.5, x.data(), fe.data());
+  RunContext ctx(*d.diagram);
+  ctx.rhs(4.5, x.data(), fe.data());
   hw.rhs(4.5, x.data(), fh.data());
   const double rhs_diff = ((fe - fh).cwiseAbs().array() / (fh.cwiseAbs().array() + 1e-300)).maxCoeff();
 
@@ -169,7 +169,7 @@ void engine_overhead(const BlockRegistry& reg, int reps) {
   volatile double sink = 0;
   const double te = median_time(5, [&] {
     for (int i = 0; i < N; ++i) {
-      d.diagram->rhs(4.5, x.data(), fe.data());
+      ctx.rhs(4.5, x.data(), fe.data());
       sink = sink + fe[3];
     }
   });
@@ -232,8 +232,9 @@ void chain_scaling(const BlockRegistry& reg, bool quick) {
     const double tl = median_time(5, [&] { d = load_diagram_text(text, reg, "chain"); });
     Eigen::VectorXd x = Eigen::VectorXd::Ones(1), xd(1);
     const int reps = std::max(100, 2000000 / n);
+    RunContext ctx(*d.diagram);
     const double tr = median_time(5, [&] {
-      for (int i = 0; i < reps; ++i) d.diagram->rhs(0.1, x.data(), xd.data());
+      for (int i = 0; i < reps; ++i) ctx.rhs(0.1, x.data(), xd.data());
     });
     std::printf("| %d | %.3f | %.2f | %.3f | %.1f |\n", n, 1e3 * tl, 1e6 * tl / n, 1e6 * tr / reps, 1e9 * tr / reps / n);
   }

@@ -10,7 +10,7 @@ FeedbackLinearizationLaw::FeedbackLinearizationLaw(const Params& p) : ArmLawBloc
 
 void FeedbackLinearizationLaw::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> u) const {
   model::computed_torque(*model_, ctx.input(q_), ctx.input(qd_), ctx.input(yr_), ctx.input(yrd_),
-                         ctx.input(yrdd_), ctx.input(eta_), K1_, K2_, ws_, u);
+                         ctx.input(yrdd_), ctx.input(eta_), K1_, K2_, ctx.scratch(ws_), u);
 }
 
 BlockType FeedbackLinearizationLaw::type() {

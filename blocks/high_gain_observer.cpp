@@ -7,8 +7,8 @@ namespace blocksim::blocks {
 HighGainObserver::HighGainObserver(const Params& p)
     : model_(model::make_arm_model(p.object("model"), "model")),
       h1_(p.number("h1")),
-      h2_(p.number("h2")),
-      ws_(model_->dof()) {
+      h2_(p.number("h2")) {
+  ws_ = declare_scratch([n = model_->dof()] { return model::ArmWorkspace(n); });
   if (p.number("eps") > 0) {
     if (p.was_given("h1") || p.was_given("h2"))
       Params::fail("eps", "give either h1, h2 or gamma1, gamma2, eps, not both");
@@ -47,9 +47,10 @@ void HighGainObserver::calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::Ve
   const auto xh1 = x.head(n);
   const auto xh2 = x.tail(n);
   const auto y = ctx.input(y_);
-  ws_.tmp = ctx.input(u_) + ctx.input(eta_);
+  model::ArmWorkspace& ws = ctx.scratch(ws_);
+  ws.tmp = ctx.input(u_) + ctx.input(eta_);
   // xh2' = D0^-1 (u + eta - C0 xh2 - G0) + H2 (y - xh1)
-  model::forward_dynamics(*model_, xh1, xh2, ws_.tmp, ws_, xdot.tail(n));
+  model::forward_dynamics(*model_, xh1, xh2, ws.tmp, ws, xdot.tail(n));
   xdot.tail(n) += h2_ * (y - xh1);
   xdot.head(n) = xh2 + h1_ * (y - xh1);
 }

@@ -30,7 +30,7 @@ class HighGainObserver final : public Block {
   std::unique_ptr<model::RigidArmModel> model_;
   double h1_, h2_;
   int y_, u_, eta_, xh1_, xh2_, xh_;
-  mutable model::ArmWorkspace ws_;
+  ScratchIndex<model::ArmWorkspace> ws_;
 };
 
 }  // namespace blocksim::blocks

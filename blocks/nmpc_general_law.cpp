@@ -16,7 +16,7 @@ Eigen::MatrixXd NmpcGeneralLaw::pi_matrix(const Eigen::MatrixXd& Q, double tau) 
   return Pi;
 }
 
-NmpcGeneralLaw::NmpcGeneralLaw(const Params& p) : ArmLawBlock(p, true, true), llt_a_(n()) {
+NmpcGeneralLaw::NmpcGeneralLaw(const Params& p) : ArmLawBlock(p, true, true) {
   const int k = n();
   const Eigen::MatrixXd Q = p.square_matrix("Q", k);
   const Eigen::MatrixXd R = p.square_matrix("R", k);
@@ -34,10 +34,7 @@ NmpcGeneralLaw::NmpcGeneralLaw(const Params& p) : ArmLawBlock(p, true, true), ll
   // The Hessian D0^-T Pi3 D0^-1 + R tau_u must be positive definite for a unique minimum.
   if (qe.eigenvalues().minCoeff() <= 0 && re.eigenvalues().minCoeff() <= 0)
     Params::fail("Q", "Q or R must be positive definite for the cost (31) to have a unique minimum");
-  Dinv_.setZero(k, k);
-  A_.setZero(k, k);
-  err_.setZero(2 * k);
-  rhs_.setZero(k);
+  work_ = declare_scratch([k] { return Work(k); });
   declare_output("u", k, all_inputs(), "n");
 }
 
@@ -45,26 +42,28 @@ void NmpcGeneralLaw::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::Vect
   const Eigen::Index k = n();
   const auto q = ctx.input(q_);
   const auto qd = ctx.input(qd_);
-  model_->inertia(q, ws_.D);
-  model::bias_torques(*model_, q, qd, ws_);
-  ws_.llt.compute(ws_.D);
-  Dinv_.setIdentity();
-  ws_.llt.solveInPlace(Dinv_);  // D0^-1 (symmetric)
+  model::ArmWorkspace& ws = ctx.scratch(ws_);
+  Work& w = ctx.scratch(work_);
+  model_->inertia(q, ws.D);
+  model::bias_torques(*model_, q, qd, ws);
+  ws.llt.compute(ws.D);
+  w.Dinv.setIdentity();
+  ws.llt.solveInPlace(w.Dinv);  // D0^-1 (symmetric)
   // Third block of M - Yr: -D0^-1 h - yrdd
-  ws_.tmp.noalias() = -Dinv_ * ws_.h;
-  ws_.tmp -= ctx.input(yrdd_);
-  err_.head(k) = q - ctx.input(yr_);
-  err_.tail(k) = qd - ctx.input(yrd_);
+  ws.tmp.noalias() = -w.Dinv * ws.h;
+  ws.tmp -= ctx.input(yrdd_);
+  w.err.head(k) = q - ctx.input(yr_);
+  w.err.tail(k) = qd - ctx.input(yrd_);
   // rhs = D0^-T (Pi2^T [e; e'] + Pi3 (f - yrdd))
-  rhs_.noalias() = Pi2t_ * err_;
-  rhs_.noalias() += Pi3_ * ws_.tmp;
-  u.noalias() = Dinv_.transpose() * rhs_;
+  w.rhs.noalias() = Pi2t_ * w.err;
+  w.rhs.noalias() += Pi3_ * ws.tmp;
+  u.noalias() = w.Dinv.transpose() * w.rhs;
   // A = D0^-T Pi3 D0^-1 + R tau_u
-  A_.noalias() = Pi3_ * Dinv_;
-  ws_.C.noalias() = Dinv_.transpose() * A_;  // reuse C's storage
-  A_ = ws_.C + Rtu_;
-  llt_a_.compute(A_);
-  llt_a_.solveInPlace(u);
+  w.A.noalias() = Pi3_ * w.Dinv;
+  ws.C.noalias() = w.Dinv.transpose() * w.A;  // reuse C's storage
+  w.A = ws.C + Rtu_;
+  w.llt_a.compute(w.A);
+  w.llt_a.solveInPlace(u);
   u = -u - ctx.input(eta_);
 }
 

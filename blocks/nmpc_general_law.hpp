@@ -32,9 +32,13 @@ class NmpcGeneralLaw final : public model::ArmLawBlock {
 
  private:
   Eigen::MatrixXd Pi2t_, Pi3_, Rtu_;
-  mutable Eigen::MatrixXd Dinv_, A_;
-  mutable Eigen::VectorXd err_, rhs_;
-  mutable Eigen::LLT<Eigen::MatrixXd> llt_a_;
+  struct Work {  // per run
+    explicit Work(Eigen::Index k) : Dinv(k, k), A(k, k), err(2 * k), rhs(k), llt_a(k) {}
+    Eigen::MatrixXd Dinv, A;
+    Eigen::VectorXd err, rhs;
+    Eigen::LLT<Eigen::MatrixXd> llt_a;
+  };
+  ScratchIndex<Work> work_;
 };
 
 }  // namespace blocksim::blocks

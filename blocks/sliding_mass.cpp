@@ -10,11 +10,8 @@ SlidingMass::SlidingMass(const Params& p)
       tanh_(p.string("friction") == "tanh"),
       events_(p.string("friction") == "stick_slip" && p.number("Fc") > 0),
       friction_(Eigen::VectorXd::Constant(1, tanh_ ? 0.0 : p.number("Fc")), Eigen::VectorXd::Constant(1, p.number("Fv"))),
-      D_(Eigen::MatrixXd::Constant(1, 1, p.number("m"))),
-      r_(1),
-      a_(1),
-      f_(1),
-      qd_(1) {
+      D_(Eigen::MatrixXd::Constant(1, 1, p.number("m"))) {
+  work_ = declare_scratch([] { return Work(); });
   F_ = declare_input("F", 1);
   x_ = declare_output("x", 1, {});
   v_ = declare_output("v", 1, {});
@@ -37,20 +34,22 @@ double SlidingMass::force(const Context& ctx, double v) const {
 void SlidingMass::calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const {
   const auto x = ctx.state();
   const int mode = events_ ? ctx.mode(0) : 0;
-  r_[0] = force(ctx, x[1]);
-  qd_[0] = x[1];
-  friction_.accelerations(D_, r_, qd_, events_ ? &mode : nullptr, a_, f_);
+  Work& w = ctx.scratch(work_);
+  w.r[0] = force(ctx, x[1]);
+  w.qd[0] = x[1];
+  friction_.accelerations(D_, w.r, w.qd, events_ ? &mode : nullptr, w.a, w.f, w.friction);
   xdot[0] = events_ && mode == 0 ? 0.0 : x[1];
-  xdot[1] = a_[0];
+  xdot[1] = w.a[0];
 }
 
 void SlidingMass::calc_zero_crossings(const Context& ctx, Eigen::Ref<Eigen::VectorXd> g) const {
   const auto x = ctx.state();
   const int mode = ctx.mode(0);
-  r_[0] = force(ctx, x[1]);
-  qd_[0] = x[1];
-  friction_.accelerations(D_, r_, qd_, &mode, a_, f_);
-  friction_.zero_crossings(qd_, &mode, f_, g);
+  Work& w = ctx.scratch(work_);
+  w.r[0] = force(ctx, x[1]);
+  w.qd[0] = x[1];
+  friction_.accelerations(D_, w.r, w.qd, &mode, w.a, w.f, w.friction);
+  friction_.zero_crossings(w.qd, &mode, w.f, g);
 }
 
 bool SlidingMass::update_modes(const Context& ctx, const int* crossed, Eigen::Ref<Eigen::VectorXi> modes,

@@ -30,8 +30,13 @@ class SlidingMass final : public Block {
   bool tanh_, events_;
   model::StickSlip friction_;
   int F_, x_, v_;
-  mutable Eigen::MatrixXd D_;
-  mutable Eigen::VectorXd r_, a_, f_, qd_;
+  Eigen::MatrixXd D_;
+  struct Work {  // per run
+    Work() : r(1), a(1), f(1), qd(1), friction(1) {}
+    Eigen::VectorXd r, a, f, qd;
+    model::StickSlip::Workspace friction;
+  };
+  ScratchIndex<Work> work_;
   double tanh_fc_ = 0.0;
 };
 

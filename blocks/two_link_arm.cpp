@@ -11,10 +11,8 @@ Eigen::Vector2d per_joint(const Params& p, const char* name) { return p.vector_o
 TwoLinkArm::TwoLinkArm(const Params& p)
     : model_(model::two_link_params_from(p)),
       friction_model_(per_joint(p, "Fc"), per_joint(p, "Fv")),
-      v_eps_(p.number("v_eps")),
-      r_(2),
-      qdd_(2),
-      f_(2) {
+      v_eps_(p.number("v_eps")) {
+  work_ = declare_scratch([] { return Work(); });
   const std::string f = p.string("friction");
   friction_ = f == "tanh" ? Friction::Tanh : (f == "sign" ? Friction::Sign : Friction::StickSlip);
   u_ = declare_input("u", 2, "", false);
@@ -40,10 +38,10 @@ void TwoLinkArm::calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::Vec
 
 void TwoLinkArm::torque_before_friction(const Eigen::Ref<const Eigen::VectorXd>& q,
                                         const Eigen::Ref<const Eigen::VectorXd>& qd, const Eigen::Vector2d& tau,
-                                        Eigen::Ref<Eigen::VectorXd> r) const {
-  model_.inertia(q, ws_.D);
-  model::bias_torques(model_, q, qd, ws_);
-  r = tau - ws_.h;
+                                        model::ArmWorkspace& arm, Eigen::Ref<Eigen::VectorXd> r) const {
+  model_.inertia(q, arm.D);
+  model::bias_torques(model_, q, qd, arm);
+  r = tau - arm.h;
   if (friction_ == Friction::Tanh)
     for (int i = 0; i < 2; ++i) r[i] -= friction_model_.Fc()[i] * std::tanh(qd[i] / v_eps_);
 }
@@ -60,17 +58,18 @@ void TwoLinkArm::calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd
   const Eigen::Vector2d tau = ctx.input(u_) + ctx.input(b_);
   int buf[2];
   const int* modes = modes_of(ctx, buf);
-  torque_before_friction(x.head<2>(), x.tail<2>(), tau, r_);
+  Work& w = ctx.scratch(work_);
+  torque_before_friction(x.head<2>(), x.tail<2>(), tau, w.arm, w.r);
   if (friction_ == Friction::Tanh) {
-    // tanh already in r_; only the viscous part remains, with no Coulomb term.
-    r_ -= friction_model_.Fv().cwiseProduct(x.tail<2>());
-    qdd_ = r_;
-    model::solve_spd(ws_.D, ws_.llt, qdd_);
+    // tanh already in r; only the viscous part remains, with no Coulomb term.
+    w.r -= friction_model_.Fv().cwiseProduct(x.tail<2>());
+    w.qdd = w.r;
+    model::solve_spd(w.arm.D, w.arm.llt, w.qdd);
   } else {
-    friction_model_.accelerations(ws_.D, r_, x.tail<2>(), modes, qdd_, f_);
+    friction_model_.accelerations(w.arm.D, w.r, x.tail<2>(), modes, w.qdd, w.f, w.friction);
   }
   xdot.head<2>() = x.tail<2>();
-  xdot.tail<2>() = qdd_;
+  xdot.tail<2>() = w.qdd;
   if (modes)
     for (int i = 0; i < 2; ++i)
       if (modes[i] == 0) xdot[i] = 0.0;  // a stuck joint does not move
@@ -80,18 +79,20 @@ void TwoLinkArm::calc_zero_crossings(const Context& ctx, Eigen::Ref<Eigen::Vecto
   const auto x = ctx.state();
   int buf[2];
   const int* modes = modes_of(ctx, buf);
-  torque_before_friction(x.head<2>(), x.tail<2>(), ctx.input(u_) + ctx.input(b_), r_);
-  friction_model_.accelerations(ws_.D, r_, x.tail<2>(), modes, qdd_, f_);
-  friction_model_.zero_crossings(x.tail<2>(), modes, f_, g);
+  Work& w = ctx.scratch(work_);
+  torque_before_friction(x.head<2>(), x.tail<2>(), ctx.input(u_) + ctx.input(b_), w.arm, w.r);
+  friction_model_.accelerations(w.arm.D, w.r, x.tail<2>(), modes, w.qdd, w.f, w.friction);
+  friction_model_.zero_crossings(x.tail<2>(), modes, w.f, g);
 }
 
 bool TwoLinkArm::update_modes(const Context& ctx, const int* crossed, Eigen::Ref<Eigen::VectorXi> modes,
                               Eigen::Ref<Eigen::VectorXd> x) const {
   const Eigen::Vector2d tau = ctx.input(u_) + ctx.input(b_);
   const Eigen::Vector2d q = x.head<2>();
+  model::ArmWorkspace& arm = ctx.scratch(work_).arm;
   auto eval = [&](const Eigen::VectorXd& qd, Eigen::MatrixXd& D, Eigen::VectorXd& r) {
-    torque_before_friction(q, qd, tau, r);
-    D = ws_.D;
+    torque_before_friction(q, qd, tau, arm, r);
+    D = arm.D;
   };
   return friction_model_.update(eval, crossed, modes, x.tail<2>());
 }

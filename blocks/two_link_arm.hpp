@@ -42,9 +42,15 @@ class TwoLinkArm final : public Block {
 
  private:
   enum class Friction { StickSlip, Tanh, Sign };
-  // r = u + b - C qd - G (and the tanh friction) at (q, qd); D into ws_.D.
+  struct Work {  // per run
+    Work() : arm(2), friction(2), r(2), qdd(2), f(2) {}
+    model::ArmWorkspace arm;
+    model::StickSlip::Workspace friction;
+    Eigen::VectorXd r, qdd, f;
+  };
+  // r = u + b - C qd - G (and the tanh friction) at (q, qd); D into arm.D.
   void torque_before_friction(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
-                              const Eigen::Vector2d& tau, Eigen::Ref<Eigen::VectorXd> r) const;
+                              const Eigen::Vector2d& tau, model::ArmWorkspace& arm, Eigen::Ref<Eigen::VectorXd> r) const;
   const int* modes_of(const Context& ctx, int* buf) const;
 
   model::TwoLinkModel model_;
@@ -52,8 +58,7 @@ class TwoLinkArm final : public Block {
   Friction friction_;
   double v_eps_;
   int u_, b_, y_, qd_, x_;
-  mutable model::ArmWorkspace ws_{2};
-  mutable Eigen::VectorXd r_, qdd_, f_;
+  ScratchIndex<Work> work_;
 };
 
 }  // namespace blocksim::blocks

@@ -52,8 +52,7 @@ UncertaintyEstimator45::UncertaintyEstimator45(const Params& p) : ArmLawBlock(p,
   require_spd(Gamma, "Gamma");
   Gamma_inv_ = Gamma.inverse();
   BtP_ = P_.bottomRows(k);  // B^T P with B = [0; I]
-  ebar_.setZero(2 * k);
-  w_.setZero(k);
+  work_ = declare_scratch([k] { return Work(k); });
   declare_output("eta_hat", k, {}, "n");
   declare_state(Eigen::VectorXd::Zero(k));
 }
@@ -64,13 +63,15 @@ void UncertaintyEstimator45::calc_output(int, const Context& ctx, Eigen::Ref<Eig
 
 void UncertaintyEstimator45::calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const {
   const Eigen::Index k = n();
-  ebar_.head(k) = ctx.input(q_) - ctx.input(yr_);
-  ebar_.tail(k) = ctx.input(qd_) - ctx.input(yrd_);
-  w_.noalias() = BtP_ * ebar_;
+  Work& w = ctx.scratch(work_);
+  model::ArmWorkspace& ws = ctx.scratch(ws_);
+  w.ebar.head(k) = ctx.input(q_) - ctx.input(yr_);
+  w.ebar.tail(k) = ctx.input(qd_) - ctx.input(yrd_);
+  w.w.noalias() = BtP_ * w.ebar;
   // (D0^-1)^T w = D0^-1 w (D0 symmetric)
-  model_->inertia(ctx.input(q_), ws_.D);
-  model::solve_spd(ws_.D, ws_.llt, w_);
-  xdot.noalias() = Gamma_inv_ * w_;
+  model_->inertia(ctx.input(q_), ws.D);
+  model::solve_spd(ws.D, ws.llt, w.w);
+  xdot.noalias() = Gamma_inv_ * w.w;
 }
 
 BlockType UncertaintyEstimator45::type() {

@@ -27,7 +27,11 @@ class UncertaintyEstimator45 final : public model::ArmLawBlock {
 
  private:
   Eigen::MatrixXd P_, BtP_, Gamma_inv_;
-  mutable Eigen::VectorXd ebar_, w_;
+  struct Work {  // per run
+    explicit Work(Eigen::Index k) : ebar(2 * k), w(k) {}
+    Eigen::VectorXd ebar, w;
+  };
+  ScratchIndex<Work> work_;
 };
 
 }  // namespace blocksim::blocks

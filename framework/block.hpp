@@ -10,8 +10,11 @@
 // `ctx` gives the time, this block's own slice of the state vector and its inputs as
 // Eigen maps. A block never sees the solver, other blocks or the global state: the engine
 // hands it views of its own slices, and calls it at whatever trial points the solver needs,
-// so a block keeps no simulation state in its members (scratch workspaces sized in the
-// constructor are fine; they carry nothing from one call to the next).
+// so a block keeps no simulation state in its members. A block is immutable once built and
+// may be evaluated from several runs (threads) at once: the memory it computes in is
+// *scratch*, declared in the constructor with declare_scratch(prototype) and reached at
+// evaluation time through the Context (ctx.scratch(index)); every run context holds its
+// own, made when the run context is made, so no evaluation allocates.
 //
 // Discontinuities, the way mature simulators handle them:
 // * Time events: a block lists the instants where its outputs jump in time_breakpoints();
@@ -27,10 +30,30 @@
 
 #include <Eigen/Core>
 
+#include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
 namespace blocksim {
+
+// Scratch memory of one block in one run context (see declare_scratch).
+class ScratchBase {
+ public:
+  virtual ~ScratchBase() = default;
+};
+template <class T>
+class Scratch final : public ScratchBase {
+ public:
+  template <class Make>
+  explicit Scratch(const Make& make) : value(make()) {}  // made in place, never copied
+  T value;
+};
+// What declare_scratch returns: the handle a block keeps to find its scratch in a Context.
+template <class T>
+struct ScratchIndex {
+  int index = -1;
+};
 
 struct InputPortDecl {
   std::string name;
@@ -64,11 +87,17 @@ class Context {
   // The block's discrete modes (frozen between events).
   int mode(int i) const { return modes_[i]; }
   int num_modes() const { return nm_; }
+  // This run's copy of the scratch the block declared (declare_scratch). The Context is
+  // const, the scratch it points at is this run's own, writable memory.
+  template <class T>
+  T& scratch(ScratchIndex<T> i) const {
+    return static_cast<Scratch<T>*>(scratch_[i.index])->value;
+  }
 
-  // For tests and tools that evaluate a block on its own.
+  // For the engine, and for tests and tools that evaluate a block on its own.
   Context(double t, const double* x, int nx, const InputSlot* inputs, const int* modes = nullptr,
-          int nm = 0)
-      : t_(t), x_(x), nx_(nx), inputs_(inputs), modes_(modes), nm_(nm) {}
+          int nm = 0, ScratchBase* const* scratch = nullptr)
+      : t_(t), x_(x), nx_(nx), inputs_(inputs), modes_(modes), nm_(nm), scratch_(scratch) {}
   Context() = default;
   void set_time(double t) { t_ = t; }
   void set_state(const double* x) { x_ = x; }
@@ -80,6 +109,7 @@ class Context {
   const InputSlot* inputs_ = nullptr;
   const int* modes_ = nullptr;
   int nm_ = 0;
+  ScratchBase* const* scratch_ = nullptr;
 };
 
 class Block {
@@ -125,6 +155,13 @@ class Block {
   // Reserved for analytic Jacobians; the engine does not call this yet.
   virtual bool has_analytic_jacobian() const { return false; }
 
+  // --- scratch -------------------------------------------------------------
+  int num_scratch() const { return static_cast<int>(scratch_makers_.size()); }
+  // A fresh scratch `i` (run contexts call this once each).
+  std::unique_ptr<ScratchBase> make_scratch(int i) const {
+    return scratch_makers_.at(static_cast<std::size_t>(i))();
+  }
+
  protected:
   Block() = default;
   // Returns the port index; keep it, never look a port up by name in the maths.
@@ -137,6 +174,15 @@ class Block {
   void declare_zero_crossings(std::vector<std::string> names) { zc_names_ = std::move(names); }
   // All inputs declared so far: for outputs that read every input.
   std::vector<int> all_inputs() const;
+  // Memory the block computes in: `make()` returns it, sized (so evaluations never
+  // allocate), and every run context gets its own, made by calling `make` once; reach it
+  // with ctx.scratch(index). E.g.  ws_ = declare_scratch([n] { return ArmWorkspace(n); });
+  template <class Make>
+  auto declare_scratch(Make make) {
+    using T = decltype(make());
+    scratch_makers_.push_back([make] { return std::make_unique<Scratch<T>>(make); });
+    return ScratchIndex<T>{static_cast<int>(scratch_makers_.size()) - 1};
+  }
 
  private:
   std::vector<InputPortDecl> inputs_;
@@ -144,6 +190,7 @@ class Block {
   Eigen::VectorXd x0_;
   Eigen::VectorXi modes0_;
   std::vector<std::string> zc_names_;
+  std::vector<std::function<std::unique_ptr<ScratchBase>()>> scratch_makers_;
 };
 
 }  // namespace blocksim

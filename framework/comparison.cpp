@@ -57,11 +57,11 @@ SolverConfig parse_solver_config(const std::string& text, const SolverSettings& 
 
 namespace {
 
-ComparisonRow run_row(CompiledDiagram& d, const SimulationSettings& base, const SolverConfig& c,
-                      SimulationResult& result) {
+ComparisonRow run_row(const CompiledDiagram& d, const SimulationSettings& base, const SolverConfig& c,
+                      SimulationResult& result, StopToken stop) {
   SimulationSettings s = base;
   s.solver = c.settings;
-  result = simulate(d, s);
+  result = simulate(d, s, stop);
   ComparisonRow row;
   row.label = c.label;
   row.complete = result.complete;
@@ -85,12 +85,12 @@ double interpolate(const SimulationResult& r, std::size_t c, double t, std::size
 
 }  // namespace
 
-Comparison compare_solvers(CompiledDiagram& d, const SimulationSettings& base, const SolverConfig& reference,
-                           const std::vector<SolverConfig>& configs, const std::vector<std::string>& signals) {
+Comparison compare_solvers(const CompiledDiagram& d, const SimulationSettings& base, const SolverConfig& reference,
+                           const std::vector<SolverConfig>& configs, const std::vector<std::string>& signals, StopToken stop) {
   Comparison out;
   out.diagram = d.name();
   SimulationResult ref;
-  out.reference = run_row(d, base, reference, ref);
+  out.reference = run_row(d, base, reference, ref, stop);
   std::vector<std::size_t> cols;  // compared columns
   for (std::size_t c = 0; c < ref.columns.size(); ++c) {
     bool keep = signals.empty();
@@ -116,7 +116,7 @@ Comparison compare_solvers(CompiledDiagram& d, const SimulationSettings& base, c
 
   for (const auto& cfg : configs) {
     SimulationResult r;
-    ComparisonRow row = run_row(d, base, cfg, r);
+    ComparisonRow row = run_row(d, base, cfg, r, stop);
     row.error_over_time.assign(out.grid.size(), std::numeric_limits<double>::quiet_NaN());
     double sum_sq = 0;
     long count = 0;

@@ -56,7 +56,8 @@ struct Comparison {
 
 // `signals` restricts the comparison to logged columns that start with one of these
 // prefixes ("plant.y", "tracking_error.y[1]"); empty: every logged column.
-Comparison compare_solvers(CompiledDiagram& d, const SimulationSettings& base, const SolverConfig& reference,
-                           const std::vector<SolverConfig>& configs, const std::vector<std::string>& signals = {});
+Comparison compare_solvers(const CompiledDiagram& d, const SimulationSettings& base, const SolverConfig& reference,
+                           const std::vector<SolverConfig>& configs, const std::vector<std::string>& signals = {},
+                           StopToken stop = {});
 
 }  // namespace blocksim

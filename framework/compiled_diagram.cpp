@@ -5,7 +5,6 @@
 #include <limits>
 #include <stdexcept>
 
-#include "framework/params.hpp"
 
 namespace blocksim {
 
@@ -100,8 +99,6 @@ CompiledDiagram::CompiledDiagram(std::string name, Wiring wiring, const std::vec
   const std::size_t nb = w_.blocks.size();
   if (w_.names.size() != nb || w_.sources.size() != nb || w_.types.size() != nb)
     throw std::logic_error("CompiledDiagram: inconsistent wiring");
-  seg_end_ = std::numeric_limits<double>::infinity();
-  seg_end_left_ = seg_end_;
 
   // State slices.
   x_offset_.resize(nb);
@@ -123,57 +120,38 @@ CompiledDiagram::CompiledDiagram(std::string name, Wiring wiring, const std::vec
     if (blk.num_zero_crossings() > 0) zc_blocks_.push_back(static_cast<int>(b));
     if (blk.num_modes() > 0) mode_blocks_.push_back(static_cast<int>(b));
     for (int i = 0; i < blk.num_zero_crossings(); ++i) {
-      zc_event_index_.push_back(events_.size());
-      events_.push_back({w_.names[b], blk.zero_crossing_name(i), 0});
+      zc_event_index_.push_back(event_kinds_.size());
+      event_kinds_.push_back({w_.names[b], blk.zero_crossing_name(i), 0});
     }
   }
-  modes_.assign(static_cast<std::size_t>(std::max(nmodes_, 1)), 0);
-  no_crossing_.assign(static_cast<std::size_t>(std::max(nzc_, 1)), 0);
-  reset_modes();
 
-  // Signal slots: one per output port.
-  int total = 0, max_in = 0, n_in = 0;
+  // Signal slots: one per output port; each input reads the slot of its driver.
   out_offset_.resize(nb);
   for (std::size_t b = 0; b < nb; ++b) {
     const Block& blk = *w_.blocks[b];
     for (int o = 0; o < blk.num_outputs(); ++o) {
-      out_offset_[b].push_back(total);
-      total += blk.output_port(o).size;
+      out_offset_[b].push_back(signal_size_);
+      signal_size_ += blk.output_port(o).size;
     }
-    for (int i = 0; i < blk.num_inputs(); ++i) max_in = std::max(max_in, blk.input_port(i).size);
-    n_in += blk.num_inputs();
+    for (int i = 0; i < blk.num_inputs(); ++i) max_input_ = std::max(max_input_, blk.input_port(i).size);
   }
-  signals_.assign(static_cast<std::size_t>(total), 0.0);
-  zeros_.assign(static_cast<std::size_t>(std::max(max_in, 1)), 0.0);
-
-  // Input slots point at the driving output's slot (or at zeros when unconnected).
-  slots_.reserve(static_cast<std::size_t>(n_in));
-  ctx_.resize(nb);
-  std::vector<std::size_t> first_slot(nb);
+  in_offset_.resize(nb);
   for (std::size_t b = 0; b < nb; ++b) {
     const Block& blk = *w_.blocks[b];
-    first_slot[b] = slots_.size();
     for (int i = 0; i < blk.num_inputs(); ++i) {
       const PortId src = w_.sources[b][static_cast<std::size_t>(i)];
-      InputSlot s;
-      s.size = blk.input_port(i).size;
       if (src.valid()) {
         const auto sb = static_cast<std::size_t>(src.block);
-        if (w_.blocks[sb]->output_port(src.port).size != s.size)
+        if (w_.blocks[sb]->output_port(src.port).size != blk.input_port(i).size)
           throw std::logic_error("CompiledDiagram: size mismatch survived validation");
-        s.data = signals_.data() + out_offset_[sb][static_cast<std::size_t>(src.port)];
+        in_offset_[b].push_back(out_offset_[sb][static_cast<std::size_t>(src.port)]);
       } else {
         if (!blk.input_port(i).optional)
           throw std::logic_error("CompiledDiagram: unconnected input survived validation");
-        s.data = zeros_.data();
+        in_offset_[b].push_back(-1);
       }
-      slots_.push_back(s);
     }
   }
-  for (std::size_t b = 0; b < nb; ++b)
-    ctx_[b] = Context(0.0, nullptr, w_.blocks[b]->num_states(),
-                      slots_.data() + static_cast<std::ptrdiff_t>(first_slot[b]),
-                      modes_.data() + mode_offset_[b], w_.blocks[b]->num_modes());
 
   // Schedules.
   PortGraph g(w_);
@@ -227,6 +205,14 @@ int CompiledDiagram::find_block(const std::string& name) const {
   return -1;
 }
 
+PortId CompiledDiagram::find_output(const std::string& block, const std::string& port) const {
+  const int b = find_block(block);
+  if (b < 0) throw std::invalid_argument("no block named \"" + block + "\"");
+  const int p = w_.blocks[static_cast<std::size_t>(b)]->find_output(port);
+  if (p < 0) throw std::invalid_argument("block \"" + block + "\" has no output \"" + port + "\"");
+  return {b, p};
+}
+
 void CompiledDiagram::initial_state(Eigen::Ref<Eigen::VectorXd> x0) const {
   for (std::size_t b = 0; b < w_.blocks.size(); ++b) {
     const int n = w_.blocks[b]->num_states();
@@ -234,94 +220,8 @@ void CompiledDiagram::initial_state(Eigen::Ref<Eigen::VectorXd> x0) const {
   }
 }
 
-void CompiledDiagram::eval_nodes(const std::vector<Node>& order, double t, const double* x) {
-  const double tb = block_time(t);
-  for (std::size_t b = 0; b < ctx_.size(); ++b) {
-    ctx_[b].set_time(tb);
-    ctx_[b].set_state(x + x_offset_[b]);
-  }
-  for (const Node& n : order) {
-    Eigen::Map<Eigen::VectorXd> y(signals_.data() + n.offset, n.size);
-    w_.blocks[static_cast<std::size_t>(n.block)]->calc_output(
-        n.port, ctx_[static_cast<std::size_t>(n.block)], y);
-  }
-}
-
-int CompiledDiagram::rhs(double t, const double* x, double* xdot) {
-  ++rhs_evals_;
-  eval_nodes(rhs_order_, t, x);
-  for (int b : stateful_) {
-    const auto bb = static_cast<std::size_t>(b);
-    Eigen::Map<Eigen::VectorXd> xd(xdot + x_offset_[bb], w_.blocks[bb]->num_states());
-    w_.blocks[bb]->calc_derivatives(ctx_[bb], xd);
-  }
-  bool finite = true;
-  for (const double v : signals_) finite = finite && std::isfinite(v);
-  for (int i = 0; i < nx_; ++i) finite = finite && std::isfinite(xdot[i]);
-  if (finite) return 0;
-  locate_fault(t, xdot, true);
-  return 1;
-}
-
-void CompiledDiagram::reset_counters() {
-  rhs_evals_ = 0;
-  for (auto& e : events_) e.count = 0;
-}
-
-void CompiledDiagram::reset_modes() {
-  for (std::size_t b = 0; b < w_.blocks.size(); ++b) {
-    const auto& m0 = w_.blocks[b]->initial_modes();
-    for (Eigen::Index i = 0; i < m0.size(); ++i) modes_[static_cast<std::size_t>(mode_offset_[b] + i)] = m0[i];
-  }
-}
-
-int CompiledDiagram::roots(double t, const double* x, double* g) {
-  eval_nodes(rhs_order_, t, x);
-  for (int b : zc_blocks_) {
-    const auto bb = static_cast<std::size_t>(b);
-    Eigen::Map<Eigen::VectorXd> gb(g + zc_offset_[bb], w_.blocks[bb]->num_zero_crossings());
-    w_.blocks[bb]->calc_zero_crossings(ctx_[bb], gb);
-  }
-  return 0;
-}
-
-void CompiledDiagram::update_modes(double t, Eigen::Ref<Eigen::VectorXd> x, const int* crossed) {
-  if (crossed)
-    for (int i = 0; i < nzc_; ++i)
-      if (crossed[i] != 0) ++events_[zc_event_index_[static_cast<std::size_t>(i)]].count;
-  if (mode_blocks_.empty()) return;
-  // Modes feed each other through signals (a saturation's mode changes the torque a
-  // friction mode depends on): iterate to a fixed point.
-  constexpr int kMaxPasses = 50;
-  for (int pass = 0; pass < kMaxPasses; ++pass) {
-    eval_nodes(full_order_, t, x.data());
-    bool changed = false;
-    for (int b : mode_blocks_) {
-      const auto bb = static_cast<std::size_t>(b);
-      const Block& blk = *w_.blocks[bb];
-      mode_scratch_.resize(blk.num_modes());
-      for (int i = 0; i < blk.num_modes(); ++i) mode_scratch_[i] = modes_[static_cast<std::size_t>(mode_offset_[bb] + i)];
-      const int* cr = (crossed && pass == 0) ? crossed + zc_offset_[bb] : no_crossing_.data();
-      if (blk.num_zero_crossings() == 0) cr = no_crossing_.data();
-      const bool c = blk.update_modes(ctx_[bb], cr, mode_scratch_, x.segment(x_offset_[bb], blk.num_states()));
-      for (int i = 0; i < blk.num_modes(); ++i) modes_[static_cast<std::size_t>(mode_offset_[bb] + i)] = mode_scratch_[i];
-      changed = changed || c;
-      if (c) eval_nodes(full_order_, t, x.data());
-    }
-    if (!changed) return;
-  }
-  throw SimulationError("the modes of the diagram do not settle at t = " + fmt_number(t) + " after " +
-                        std::to_string(kMaxPasses) + " passes (blocks switching each other back and forth)");
-}
-
-long CompiledDiagram::total_events() const {
-  long n = 0;
-  for (const auto& e : events_) n += e.count;
-  return n;
-}
-
 const std::string& CompiledDiagram::zero_crossing_block(int i) const {
-  return events_[zc_event_index_[static_cast<std::size_t>(i)]].block;
+  return event_kinds_[zc_event_index_[static_cast<std::size_t>(i)]].block;
 }
 
 std::string CompiledDiagram::describe_state(int i) const {
@@ -334,67 +234,6 @@ std::string CompiledDiagram::describe_state(int i) const {
   return "state " + std::to_string(i);
 }
 
-bool CompiledDiagram::eval_outputs(double t, const double* x) {
-  eval_nodes(full_order_, t, x);
-  for (const double v : signals_)
-    if (!std::isfinite(v)) return !locate_fault(t, nullptr, false);
-  return true;
-}
-
-bool CompiledDiagram::eval_logged(double t, const double* x) {
-  eval_nodes(log_order_, t, x);
-  for (const auto& s : logged_)
-    for (int i = 0; i < s.size; ++i)
-      if (!std::isfinite(signals_[static_cast<std::size_t>(s.offset + i)])) return !locate_fault(t, nullptr, false);
-  return true;
-}
-
-bool CompiledDiagram::locate_fault(double t, const double* xdot, bool with_derivatives) {
-  auto describe = [](double v) { return std::isnan(v) ? std::string("NaN") : fmt_number(v); };
-  // Outputs in evaluation order: the first bad one is the origin.
-  for (const Node& n : full_order_) {
-    for (int i = 0; i < n.size; ++i) {
-      const double v = signals_[static_cast<std::size_t>(n.offset + i)];
-      if (!std::isfinite(v)) {
-        const auto b = static_cast<std::size_t>(n.block);
-        fault_ = "block \"" + w_.names[b] + "\" (" + w_.types[b] + ") output \"" +
-                 w_.blocks[b]->output_port(n.port).name + "\"[" + std::to_string(i) + "] is " +
-                 describe(v) + " at t = " + fmt_number(t);
-        return true;
-      }
-    }
-  }
-  if (with_derivatives) {
-    for (int b : stateful_) {
-      const auto bb = static_cast<std::size_t>(b);
-      for (int i = 0; i < w_.blocks[bb]->num_states(); ++i) {
-        const double v = xdot[x_offset_[bb] + i];
-        if (!std::isfinite(v)) {
-          fault_ = "block \"" + w_.names[bb] + "\" (" + w_.types[bb] + ") derivative of state " +
-                   std::to_string(i) + " is " + describe(v) + " at t = " + fmt_number(t);
-          return true;
-        }
-      }
-    }
-  }
-  return false;
-}
-
-Eigen::Map<const Eigen::VectorXd> CompiledDiagram::signal(PortId p) const {
-  const auto b = static_cast<std::size_t>(p.block);
-  return {signals_.data() + out_offset_[b][static_cast<std::size_t>(p.port)],
-          w_.blocks[b]->output_port(p.port).size};
-}
-
-Eigen::Map<const Eigen::VectorXd> CompiledDiagram::signal(const std::string& block,
-                                                          const std::string& port) const {
-  const int b = find_block(block);
-  if (b < 0) throw std::invalid_argument("no block named \"" + block + "\"");
-  const int p = w_.blocks[static_cast<std::size_t>(b)]->find_output(port);
-  if (p < 0) throw std::invalid_argument("block \"" + block + "\" has no output \"" + port + "\"");
-  return signal(PortId{b, p});
-}
-
 std::vector<double> CompiledDiagram::breakpoints(double t0, double t1) const {
   std::vector<double> out;
   for (const auto& b : w_.blocks) b->time_breakpoints(t0, t1, out);
@@ -404,21 +243,11 @@ std::vector<double> CompiledDiagram::breakpoints(double t0, double t1) const {
   return out;
 }
 
-void CompiledDiagram::set_segment_end(double t_end) {
-  seg_end_ = t_end;
-  seg_end_left_ = std::nextafter(t_end, -std::numeric_limits<double>::infinity());
-}
-
 std::vector<std::string> CompiledDiagram::logged_columns() const {
   std::vector<std::string> cols;
   for (const auto& s : logged_)
     for (int i = 0; i < s.size; ++i) cols.push_back(s.name + "[" + std::to_string(i) + "]");
   return cols;
-}
-
-void CompiledDiagram::copy_logged(double* row) const {
-  for (const auto& s : logged_)
-    for (int i = 0; i < s.size; ++i) *row++ = signals_[static_cast<std::size_t>(s.offset + i)];
 }
 
 }  // namespace blocksim

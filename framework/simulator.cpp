@@ -8,8 +8,6 @@
 
 namespace blocksim {
 
-std::atomic<bool> g_stop_requested{false};
-
 int SimulationResult::column(const std::string& name) const {
   for (std::size_t i = 0; i < columns.size(); ++i)
     if (columns[i] == name) return static_cast<int>(i);
@@ -20,8 +18,8 @@ namespace {
 
 class Recorder {
  public:
-  Recorder(CompiledDiagram& d, SimulationResult& r, double limit, const SolverSettings& solver)
-      : d_(d), r_(r), row_(d.logged_width()), limit_(limit) {
+  Recorder(RunContext& d, SimulationResult& r, double limit, const SolverSettings& solver)
+      : d_(d), r_(r), row_(static_cast<std::size_t>(d.diagram().logged_width())), limit_(limit) {
     if (solver.is_fixed_step())
       hint_ = "; with " + solver.method + " at dt = " + fmt_number(solver.dt) +
               " this is typically a step beyond the method's stability limit (see `blocksim stiffness`)";
@@ -41,7 +39,7 @@ class Recorder {
   }
 
  private:
-  CompiledDiagram& d_;
+  RunContext& d_;
   SimulationResult& r_;
   std::vector<double> row_;
   double limit_;
@@ -50,7 +48,21 @@ class Recorder {
 
 }  // namespace
 
-SimulationResult simulate(CompiledDiagram& diagram, const SimulationSettings& settings) {
+SimulationResult simulate(const CompiledDiagram& diagram, const SimulationSettings& settings, StopToken stop) {
+  try {
+    RunContext ctx(diagram);
+    return simulate(ctx, settings, stop);
+  } catch (const std::bad_alloc&) {
+    SimulationResult r;
+    r.columns = diagram.logged_columns();
+    r.t_reached = settings.t_start;
+    r.failure = "out of memory while setting up the run";
+    return r;
+  }
+}
+
+SimulationResult simulate(RunContext& ctx, const SimulationSettings& settings, StopToken stop) {
+  const CompiledDiagram& diagram = ctx.diagram();
   SimulationResult r;
   r.columns = diagram.logged_columns();
   const double t0 = settings.t_start, tf = settings.t_final;
@@ -62,10 +74,10 @@ SimulationResult simulate(CompiledDiagram& diagram, const SimulationSettings& se
 
   Eigen::VectorXd x(diagram.size());
   diagram.initial_state(x);
-  diagram.reset_counters();
-  diagram.reset_modes();
+  ctx.reset();
+  ctx.set_stop_token(stop);
   std::unique_ptr<Integrator> integ;
-  Recorder rec(diagram, r, settings.state_limit, settings.solver);
+  Recorder rec(ctx, r, settings.state_limit, settings.solver);
   const auto wall0 = std::chrono::steady_clock::now();
   double t = t0;
   const double merge = 1e-9 * h;  // grid points this close to a segment end merge with it
@@ -78,7 +90,7 @@ SimulationResult simulate(CompiledDiagram& diagram, const SimulationSettings& se
   auto handle_event = [&](double te) {
     t = te;
     rec.record(te, x);
-    diagram.update_modes(te, x, integ->root_directions().data());
+    ctx.update_modes(te, x, integ->root_directions().data());
     rec.record(te, x);
     ++r.state_events;
     const double oldest = recent[recent_at];
@@ -87,7 +99,7 @@ SimulationResult simulate(CompiledDiagram& diagram, const SimulationSettings& se
     if (te - oldest < settings.zeno_window) {
       std::string who;
       long most = 0;
-      for (const auto& e : diagram.event_counts())
+      for (const auto& e : ctx.event_counts())
         if (e.count > most) most = e.count, who = "block \"" + e.block + "\" (zero crossing " + e.kind + ")";
       throw SimulationError("Zeno behaviour: " + std::to_string(settings.zeno_events) + " events within " +
                             fmt_number(te - oldest) + " s before t = " + fmt_number(te) + ", most from " + who +
@@ -105,14 +117,14 @@ SimulationResult simulate(CompiledDiagram& diagram, const SimulationSettings& se
   };
 
   try {
-    integ = make_integrator(settings.solver, diagram);
+    integ = make_integrator(settings.solver, ctx);
     long k = 1;  // next grid index
     double seg_start = t0;
     for (std::size_t s = 0; s <= bps.size(); ++s) {
       seg_end = s < bps.size() ? bps[s] : tf;
-      diagram.set_segment_end(seg_end);
+      ctx.set_segment_end(seg_end);
       if (s == 0) {
-        diagram.update_modes(t0, x, nullptr);
+        ctx.update_modes(t0, x, nullptr);
         rec.record(t0, x);
       }
       integ->start(seg_start, x, seg_end);
@@ -121,15 +133,15 @@ SimulationResult simulate(CompiledDiagram& diagram, const SimulationSettings& se
         if (g >= seg_end - merge) break;
         advance_to(g);
         rec.record(g, x);
-        if (g_stop_requested.load(std::memory_order_relaxed))
+        if (stop.stop_requested())
           throw SimulationError("interrupted by a signal at t = " + fmt_number(g));
       }
       advance_to(seg_end);
       rec.record(seg_end, x);  // the left limit at a breakpoint, or t_final
       if (k <= n_grid && std::abs(t0 + static_cast<double>(k) * h - seg_end) <= merge) ++k;
       if (s < bps.size()) {
-        diagram.set_segment_end(s + 1 < bps.size() ? bps[s + 1] : tf);
-        diagram.update_modes(seg_end, x, nullptr);
+        ctx.set_segment_end(s + 1 < bps.size() ? bps[s + 1] : tf);
+        ctx.update_modes(seg_end, x, nullptr);
         rec.record(seg_end, x);  // the value after the jump
         ++r.time_events;
       }
@@ -139,14 +151,19 @@ SimulationResult simulate(CompiledDiagram& diagram, const SimulationSettings& se
   } catch (const SimulationError& e) {
     r.failure = e.what();
     if (integ) t = std::max(t, integ->current_time());
+    // The right-hand side refuses to go on once a stop is requested; say so plainly.
+    if (stop.stop_requested()) r.failure = "interrupted by a signal at t = " + fmt_number(t);
+  } catch (const std::bad_alloc&) {
+    r.failure = "out of memory at t = " + fmt_number(t) + " (" + std::to_string(r.rows()) + " rows recorded)";
   } catch (const std::exception& e) {
     r.failure = std::string("internal error: ") + e.what();
   }
   r.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   r.t_reached = r.complete ? tf : t;
   if (integ) r.stats = integ->stats();
-  r.rhs_evals = diagram.rhs_evals();
-  r.events = diagram.event_counts();
+  r.rhs_evals = ctx.rhs_evals();
+  r.events = ctx.event_counts();
+  ctx.set_stop_token({});
   r.x_final = x;
   return r;
 }

@@ -5,14 +5,17 @@
 //
 // A failed run keeps what it computed: simulate() never throws for a run-time failure; it
 // returns the rows so far with complete = false and the reason.
+//
+// The diagram is const: simulations of one CompiledDiagram may run on several threads at
+// once, each with its own RunContext.
 #pragma once
 
-#include <atomic>
 #include <string>
 #include <vector>
 
 #include "framework/compiled_diagram.hpp"
 #include "framework/integrator.hpp"
+#include "framework/run_context.hpp"
 #include "framework/settings.hpp"
 
 namespace blocksim {
@@ -28,7 +31,7 @@ struct SimulationResult {
   long rhs_evals = 0;                // right-hand-side calls counted by the engine
   long time_events = 0;              // breakpoints passed
   long state_events = 0;             // zero crossings located
-  std::vector<CompiledDiagram::EventCount> events;  // per block and zero-crossing name
+  std::vector<EventCount> events;  // per block and zero-crossing name
   Eigen::VectorXd x_final;           // the state where the run ended (t_reached)
   double wall_time = 0.0;            // integration only, seconds
   std::size_t rows() const { return times.size(); }
@@ -36,9 +39,11 @@ struct SimulationResult {
   int column(const std::string& name) const;  // -1 when absent
 };
 
-// Set (e.g. by a SIGINT handler) to stop a running simulation at the next output time.
-extern std::atomic<bool> g_stop_requested;
-
-SimulationResult simulate(CompiledDiagram& diagram, const SimulationSettings& settings);
+// Runs the diagram in a fresh run context. `stop` is checked at every right-hand-side
+// evaluation and output point: a requested stop ends the run (incomplete, "interrupted by
+// a signal") with the rows computed so far.
+SimulationResult simulate(const CompiledDiagram& diagram, const SimulationSettings& settings, StopToken stop = {});
+// The same in a given run context (reset first): reusing one avoids its allocations.
+SimulationResult simulate(RunContext& context, const SimulationSettings& settings, StopToken stop = {});
 
 }  // namespace blocksim

@@ -28,7 +28,7 @@ std::string fmt_step(double h) {
 }
 }  // namespace
 
-Eigen::MatrixXd finite_difference_jacobian(CompiledDiagram& d, double t, const Eigen::VectorXd& x) {
+Eigen::MatrixXd finite_difference_jacobian(RunContext& d, double t, const Eigen::VectorXd& x) {
   const int n = d.size();
   Eigen::MatrixXd J(n, n);
   Eigen::VectorXd xp = x, fp(n), fm(n);
@@ -92,7 +92,7 @@ double rk4_max_stable_step(const Eigenvalues& ev, double negligible) {
   return h;
 }
 
-StiffnessPoint analyse_point(CompiledDiagram& d, double t, const Eigen::VectorXd& x) {
+StiffnessPoint analyse_point(RunContext& d, double t, const Eigen::VectorXd& x) {
   StiffnessPoint p;
   p.t = t;
   p.eigenvalues = eigenvalues_of(finite_difference_jacobian(d, t, x));
@@ -117,7 +117,7 @@ std::vector<double> default_stiffness_times(const SimulationSettings& s) {
           s.t_start + 0.75 * span, s.t_final};
 }
 
-StiffnessReport stiffness_report(CompiledDiagram& d, const SimulationSettings& reference,
+StiffnessReport stiffness_report(const CompiledDiagram& diagram, const SimulationSettings& reference,
                                  const std::vector<double>& times) {
   StiffnessReport rep;
   rep.euler_step = rep.rk4_step = kInf;
@@ -125,6 +125,7 @@ StiffnessReport stiffness_report(CompiledDiagram& d, const SimulationSettings& r
     SimulationSettings s = reference;
     s.t_final = t;
     if (!(t > s.t_start)) continue;
+    RunContext d(diagram);  // left at t with the run's modes, for the Jacobian
     SimulationResult r = simulate(d, s);
     if (!r.complete) {
       rep.failure = "the reference run failed before t = " + fmt_number(t) + ": " + r.failure;

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "framework/compiled_diagram.hpp"
+#include "framework/run_context.hpp"
 #include "framework/settings.hpp"
 
 namespace blocksim {
@@ -19,7 +20,7 @@ namespace blocksim {
 using Eigenvalues = std::vector<std::complex<double>>;
 
 // df/dx at (t, x) by central differences (step sqrt(eps)-scaled per state).
-Eigen::MatrixXd finite_difference_jacobian(CompiledDiagram& d, double t, const Eigen::VectorXd& x);
+Eigen::MatrixXd finite_difference_jacobian(RunContext& d, double t, const Eigen::VectorXd& x);
 Eigenvalues eigenvalues_of(const Eigen::MatrixXd& J);
 
 // Largest h with |1 + h lambda| <= 1 for every lambda: 2 |Re| / |lambda|^2 minimised over
@@ -54,9 +55,9 @@ struct StiffnessReport {
   std::string to_text() const;
 };
 
-StiffnessPoint analyse_point(CompiledDiagram& d, double t, const Eigen::VectorXd& x);
+StiffnessPoint analyse_point(RunContext& d, double t, const Eigen::VectorXd& x);
 // Integrates with `reference` settings up to each time and analyses the state there.
-StiffnessReport stiffness_report(CompiledDiagram& d, const SimulationSettings& reference,
+StiffnessReport stiffness_report(const CompiledDiagram& diagram, const SimulationSettings& reference,
                                  const std::vector<double>& times);
 // Default analysis times: a few points spread over the run (after its start).
 std::vector<double> default_stiffness_times(const SimulationSettings& s);

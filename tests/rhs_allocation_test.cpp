@@ -1,6 +1,10 @@
-// One right-hand-side evaluation allocates nothing on the heap: counted by replacing the
-// global operator new for this test binary.
+// One right-hand-side evaluation allocates nothing on the heap. Counted by interposing the C
+// allocator (malloc, calloc, realloc, the aligned forms) for this test binary: operator
+// new, std containers and Eigen's temporaries all end there, in this binary and in the
+// shared libraries it loads. (Under AddressSanitizer, which owns malloc, the test skips.)
 #include <gtest/gtest.h>
+
+#include <Eigen/Core>
 
 #include <atomic>
 #include <cstdlib>
@@ -8,22 +12,64 @@
 
 #include "blocks/standard_blocks.hpp"
 #include "framework/diagram_loader.hpp"
+#include "framework/run_context.hpp"
+
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define BLOCKSIM_COUNT_MALLOC 0
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define BLOCKSIM_COUNT_MALLOC 0
+#endif
+#endif
+#ifndef BLOCKSIM_COUNT_MALLOC
+#define BLOCKSIM_COUNT_MALLOC 1
+#endif
 
 namespace {
 std::atomic<long> g_allocations{0};
 std::atomic<bool> g_counting{false};
+void count() {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+}
 }  // namespace
 
-void* operator new(std::size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
+#if BLOCKSIM_COUNT_MALLOC
+// glibc's own entry points, which the interposed functions forward to.
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* __libc_memalign(std::size_t, std::size_t);
+void __libc_free(void*);
+
+void* malloc(std::size_t n) {
+  count();
+  return __libc_malloc(n);
 }
-void* operator new[](std::size_t n) { return operator new(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void* calloc(std::size_t n, std::size_t s) {
+  count();
+  return __libc_calloc(n, s);
+}
+void* realloc(void* p, std::size_t n) {
+  count();
+  return __libc_realloc(p, n);
+}
+void* aligned_alloc(std::size_t a, std::size_t n) {
+  count();
+  return __libc_memalign(a, n);
+}
+void* memalign(std::size_t a, std::size_t n) {
+  count();
+  return __libc_memalign(a, n);
+}
+int posix_memalign(void** out, std::size_t a, std::size_t n) {
+  count();
+  *out = __libc_memalign(a, n);
+  return *out ? 0 : 12;  // ENOMEM
+}
+void free(void* p) { __libc_free(p); }
+}
+#endif
 
 namespace blocksim {
 namespace {
@@ -32,45 +78,69 @@ long allocations_in_rhs(const std::string& diagram_file, int calls) {
   BlockRegistry reg;
   register_standard_blocks(reg);
   LoadedDiagram d = load_diagram(std::string(BLOCKSIM_SOURCE_DIR) + "/" + diagram_file, reg);
+  RunContext ctx(*d.diagram);
   Eigen::VectorXd x(d.diagram->size()), xdot(d.diagram->size());
   d.diagram->initial_state(x);
-  d.diagram->rhs(0.0, x.data(), xdot.data());  // warm-up outside the count
+  ctx.rhs(0.0, x.data(), xdot.data());  // warm-up outside the count
   g_allocations = 0;
   g_counting = true;
   for (int i = 0; i < calls; ++i) {
     x[0] += 1e-3;
-    d.diagram->rhs(0.01 * i, x.data(), xdot.data());
-    d.diagram->eval_outputs(0.01 * i, x.data());
-    d.diagram->eval_logged(0.01 * i, x.data());
+    ctx.rhs(0.01 * i, x.data(), xdot.data());
+    ctx.eval_outputs(0.01 * i, x.data());
+    ctx.eval_logged(0.01 * i, x.data());
   }
   g_counting = false;
   return g_allocations.load();
 }
 
-TEST(RhsAllocation, CounterSeesAllocations) {
-  // The counter itself works: a vector allocation while counting is seen.
+class RhsAllocation : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (!BLOCKSIM_COUNT_MALLOC) GTEST_SKIP() << "the sanitizer owns malloc; counted in the plain build";
+  }
+};
+
+// Each kind of allocation a block could make by mistake is seen by the counter.
+TEST_F(RhsAllocation, CounterSeesNewMallocAndEigenTemporaries) {
+  volatile double sink = 0;
   g_allocations = 0;
   g_counting = true;
   auto* v = new std::vector<double>(100);
   g_counting = false;
   delete v;
-  EXPECT_GE(g_allocations.load(), 2);
+  EXPECT_GE(g_allocations.load(), 2) << "operator new";
+
+  g_allocations = 0;
+  g_counting = true;
+  void* p = std::malloc(64);
+  g_counting = false;
+  std::free(p);
+  EXPECT_EQ(g_allocations.load(), 1) << "malloc";
+
+  Eigen::MatrixXd a = Eigen::MatrixXd::Identity(8, 8), b = a;
+  g_allocations = 0;
+  g_counting = true;
+  sink = sink + (a * b).eval()(0, 0);  // an Eigen temporary, as a careless block would make
+  g_counting = false;
+  EXPECT_GE(g_allocations.load(), 1) << "Eigen temporary";
 }
 
-TEST(RhsAllocation, GenericBlocksDiagram) {
+TEST_F(RhsAllocation, GenericBlocksDiagram) {
   EXPECT_EQ(allocations_in_rhs("diagrams/mass_spring_damper_pd.json", 1000), 0);
 }
 
-}  // namespace
-}  // namespace blocksim
-
-namespace blocksim {
-namespace {
-TEST(RhsAllocation, PaperFigure5Loop) {
+TEST_F(RhsAllocation, PaperFigure5Loop) {
   EXPECT_EQ(allocations_in_rhs("diagrams/fig5_nmpc_estimator49.json", 1000), 0);
   EXPECT_EQ(allocations_in_rhs("diagrams/fig5_nmpc_estimator45.json", 1000), 0);
   EXPECT_EQ(allocations_in_rhs("diagrams/nmpc_general.json", 1000), 0);
   EXPECT_EQ(allocations_in_rhs("diagrams/feedback_linearization.json", 1000), 0);
 }
+
+TEST_F(RhsAllocation, FrictionAndEventDiagrams) {
+  EXPECT_EQ(allocations_in_rhs("diagrams/fig7_mismatch_estimator49.json", 1000), 0);
+  EXPECT_EQ(allocations_in_rhs("diagrams/fig7_mismatch_estimator45.json", 1000), 0);
+}
+
 }  // namespace
 }  // namespace blocksim

@@ -78,6 +78,10 @@ class BlockHarness {
     for (int i = 0; i < b.num_inputs(); ++i) set_input(i, Eigen::VectorXd::Zero(b.input_port(i).size));
     x_ = b.initial_state();
     modes_ = b.initial_modes();
+    for (int i = 0; i < b.num_scratch(); ++i) {
+      scratch_.push_back(b.make_scratch(i));
+      scratch_ptrs_.push_back(scratch_.back().get());
+    }
   }
   // Lets the block choose its modes for the current inputs and state (as the engine does
   // at a start); returns whether they changed.
@@ -116,13 +120,15 @@ class BlockHarness {
  private:
   Context ctx(double t) const {
     return Context(t, x_.data(), static_cast<int>(x_.size()), slots_.data(), modes_.data(),
-                   static_cast<int>(modes_.size()));
+                   static_cast<int>(modes_.size()), scratch_ptrs_.data());
   }
   const Block& b_;
   std::vector<Eigen::VectorXd> inputs_;
   std::vector<InputSlot> slots_;
   Eigen::VectorXd x_;
   Eigen::VectorXi modes_;
+  std::vector<std::unique_ptr<ScratchBase>> scratch_;  // this harness's run memory
+  std::vector<ScratchBase*> scratch_ptrs_;
 };
 
 // Reads a diagram file as JSON (tests edit copies of the shipped diagrams).

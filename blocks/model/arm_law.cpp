@@ -41,7 +41,8 @@ void computed_torque(const RigidArmModel& m, const Eigen::Ref<const Eigen::Vecto
 }
 
 ArmLawBlock::ArmLawBlock(const Params& p, bool with_yrdd, bool with_eta)
-    : model_(make_arm_model(p.object("model"), "model")), ws_(model_->dof()) {
+    : model_(make_arm_model(p.object("model"), "model")) {
+  ws_ = declare_scratch([n = model_->dof()] { return ArmWorkspace(n); });
   const int k = model_->dof();
   q_ = declare_input("q", k, "n: position (measured or estimated)");
   qd_ = declare_input("qd", k, "n: velocity (measured or estimated)");

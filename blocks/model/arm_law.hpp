@@ -38,7 +38,7 @@ class ArmLawBlock : public Block {
   ArmLawBlock(const Params& p, bool with_yrdd, bool with_eta);
   int n() const { return model_->dof(); }
   std::unique_ptr<RigidArmModel> model_;
-  mutable ArmWorkspace ws_;
+  ScratchIndex<ArmWorkspace> ws_;  // the model's workspace, one per run
   int q_ = -1, qd_ = -1, yr_ = -1, yrd_ = -1, yrdd_ = -1, eta_ = -1;
 };
 

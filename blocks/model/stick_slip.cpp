@@ -11,7 +11,7 @@ int sgn(double v) { return (v > 0) - (v < 0); }
 }  // namespace
 
 StickSlip::StickSlip(Eigen::VectorXd Fc, Eigen::VectorXd Fv)
-    : fc_(std::move(Fc)), fv_(std::move(Fv)), M_(fc_.size(), fc_.size()), rr_(fc_.size()), llt_(fc_.size()) {}
+    : fc_(std::move(Fc)), fv_(std::move(Fv)) {}
 
 Eigen::VectorXi StickSlip::initial_modes(const Eigen::Ref<const Eigen::VectorXd>& qd0) const {
   Eigen::VectorXi m(qd0.size());
@@ -31,27 +31,27 @@ std::vector<std::string> StickSlip::zero_crossing_names(const std::string& joint
 
 void StickSlip::accelerations(const Eigen::Ref<const Eigen::MatrixXd>& D, const Eigen::Ref<const Eigen::VectorXd>& r,
                               const Eigen::Ref<const Eigen::VectorXd>& qd, const int* modes,
-                              Eigen::Ref<Eigen::VectorXd> qdd, Eigen::Ref<Eigen::VectorXd> f) const {
+                              Eigen::Ref<Eigen::VectorXd> qdd, Eigen::Ref<Eigen::VectorXd> f, Workspace& ws) const {
   const Eigen::Index n = r.size();
-  rr_ = r - fv_.cwiseProduct(qd);
-  M_ = D;
+  ws.rr = r - fv_.cwiseProduct(qd);
+  ws.M = D;
   f.setZero();
   for (Eigen::Index i = 0; i < n; ++i) {
     if (!modes) {
-      rr_[i] -= fc_[i] * sgn(qd[i]);
+      ws.rr[i] -= fc_[i] * sgn(qd[i]);
     } else if (modes[i] != 0) {
-      rr_[i] -= fc_[i] * modes[i];
+      ws.rr[i] -= fc_[i] * modes[i];
     } else {
       // Held at qdd_i = 0: replace its row and column by the identity's (stays SPD); the
       // dropped column multiplies qdd_i = 0, so the other rows are unchanged.
-      M_.row(i).setZero();
-      M_.col(i).setZero();
-      M_(i, i) = 1.0;
-      rr_[i] = 0.0;
+      ws.M.row(i).setZero();
+      ws.M.col(i).setZero();
+      ws.M(i, i) = 1.0;
+      ws.rr[i] = 0.0;
     }
   }
-  qdd = rr_;
-  solve_spd(M_, llt_, qdd);
+  qdd = ws.rr;
+  solve_spd(ws.M, ws.llt, qdd);
   if (!modes) return;
   for (Eigen::Index i = 0; i < n; ++i)
     if (modes[i] == 0) f[i] = r[i] - fv_[i] * qd[i] - D.row(i).dot(qdd);
@@ -75,6 +75,7 @@ bool StickSlip::update(const Evaluate& eval, const int* crossed, Eigen::Ref<Eige
   const int n = size();
   Eigen::MatrixXd D(n, n);
   Eigen::VectorXd r(n), qdd(n), f(n), trial(n);
+  Workspace ws(n);  // events are rare: this path may allocate
   std::vector<int> none(static_cast<std::size_t>(2 * n), 0);
   bool changed = false;
   // Joints change each other's holding torque: settle them together.
@@ -96,7 +97,7 @@ bool StickSlip::update(const Evaluate& eval, const int* crossed, Eigen::Ref<Eige
       trial = qd;
       trial[i] = 0.0;
       eval(trial, D, r);
-      accelerations(D, r, trial, tm.data(), qdd, f);
+      accelerations(D, r, trial, tm.data(), qdd, f, ws);
       int next = 0;
       if (std::abs(f[i]) > fc_[i] || (breakaway_event && std::abs(f[i]) >= fc_[i] * (1 - 1e-9)))
         next = f[i] > 0 ? 1 : -1;

@@ -23,6 +23,14 @@ namespace blocksim::model {
 
 class StickSlip {
  public:
+  // Scratch of accelerations(): the owning block declares one per run (declare_scratch).
+  struct Workspace {
+    explicit Workspace(Eigen::Index n) : M(n, n), rr(n), llt(n) {}
+    Eigen::MatrixXd M;
+    Eigen::VectorXd rr;
+    Eigen::LLT<Eigen::MatrixXd> llt;
+  };
+
   StickSlip(Eigen::VectorXd Fc, Eigen::VectorXd Fv);
   int size() const { return static_cast<int>(fc_.size()); }
   bool active() const { return (fc_.array() > 0).any(); }
@@ -38,7 +46,7 @@ class StickSlip {
   // f = holding friction of stuck joints (0 elsewhere).
   void accelerations(const Eigen::Ref<const Eigen::MatrixXd>& D, const Eigen::Ref<const Eigen::VectorXd>& r,
                      const Eigen::Ref<const Eigen::VectorXd>& qd, const int* modes,
-                     Eigen::Ref<Eigen::VectorXd> qdd, Eigen::Ref<Eigen::VectorXd> f) const;
+                     Eigen::Ref<Eigen::VectorXd> qdd, Eigen::Ref<Eigen::VectorXd> f, Workspace& ws) const;
   // 2 per joint, see above.
   void zero_crossings(const Eigen::Ref<const Eigen::VectorXd>& qd, const int* modes,
                       const Eigen::Ref<const Eigen::VectorXd>& f, Eigen::Ref<Eigen::VectorXd> g) const;
@@ -52,9 +60,6 @@ class StickSlip {
 
  private:
   Eigen::VectorXd fc_, fv_;
-  mutable Eigen::MatrixXd M_;
-  mutable Eigen::VectorXd rr_;
-  mutable Eigen::LLT<Eigen::MatrixXd> llt_;
 };
 
 }  // namespace blocksim::model

@@ -1,0 +1,210 @@
+#include "framework/run_context.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "framework/diagnostics.hpp"
+#include "framework/params.hpp"
+
+namespace blocksim {
+
+RunContext::RunContext(const CompiledDiagram& d) : d_(d) {
+  const std::size_t nb = d_.w_.blocks.size();
+  signals_.assign(static_cast<std::size_t>(d_.signal_size_), 0.0);
+  zeros_.assign(static_cast<std::size_t>(d_.max_input_), 0.0);
+  modes_.assign(static_cast<std::size_t>(std::max(d_.nmodes_, 1)), 0);
+  no_crossing_.assign(static_cast<std::size_t>(std::max(d_.nzc_, 1)), 0);
+  events_ = d_.event_kinds_;
+
+  // Input slots point into this run's signal buffer (or at zeros when unconnected).
+  std::size_t n_in = 0, n_scratch = 0;
+  for (const auto& b : d_.w_.blocks) {
+    n_in += static_cast<std::size_t>(b->num_inputs());
+    n_scratch += static_cast<std::size_t>(b->num_scratch());
+  }
+  slots_.reserve(n_in);
+  scratch_.reserve(n_scratch);
+  scratch_ptrs_.reserve(std::max<std::size_t>(n_scratch, 1));
+  std::vector<std::size_t> first_slot(nb), first_scratch(nb);
+  for (std::size_t b = 0; b < nb; ++b) {
+    const Block& blk = *d_.w_.blocks[b];
+    first_slot[b] = slots_.size();
+    for (int i = 0; i < blk.num_inputs(); ++i) {
+      const int off = d_.in_offset_[b][static_cast<std::size_t>(i)];
+      slots_.push_back({off >= 0 ? signals_.data() + off : zeros_.data(), blk.input_port(i).size});
+    }
+    first_scratch[b] = scratch_ptrs_.size();
+    for (int k = 0; k < blk.num_scratch(); ++k) {
+      scratch_.push_back(blk.make_scratch(k));
+      scratch_ptrs_.push_back(scratch_.back().get());
+    }
+  }
+  ctx_.resize(nb);
+  for (std::size_t b = 0; b < nb; ++b) {
+    const Block& blk = *d_.w_.blocks[b];
+    ctx_[b] = Context(0.0, nullptr, blk.num_states(), slots_.data() + static_cast<std::ptrdiff_t>(first_slot[b]),
+                      modes_.data() + d_.mode_offset_[b], blk.num_modes(),
+                      scratch_ptrs_.data() + static_cast<std::ptrdiff_t>(first_scratch[b]));
+  }
+  reset();
+}
+
+void RunContext::reset() {
+  for (std::size_t b = 0; b < d_.w_.blocks.size(); ++b) {
+    const auto& m0 = d_.w_.blocks[b]->initial_modes();
+    for (Eigen::Index i = 0; i < m0.size(); ++i) modes_[static_cast<std::size_t>(d_.mode_offset_[b] + i)] = m0[i];
+  }
+  rhs_evals_ = 0;
+  for (auto& e : events_) e.count = 0;
+  seg_end_ = std::numeric_limits<double>::infinity();
+  seg_end_left_ = seg_end_;
+  fault_.clear();
+}
+
+void RunContext::eval_nodes(const std::vector<Node>& order, double t, const double* x) {
+  const double tb = block_time(t);
+  for (std::size_t b = 0; b < ctx_.size(); ++b) {
+    ctx_[b].set_time(tb);
+    ctx_[b].set_state(x + d_.x_offset_[b]);
+  }
+  for (const Node& n : order) {
+    Eigen::Map<Eigen::VectorXd> y(signals_.data() + n.offset, n.size);
+    d_.w_.blocks[static_cast<std::size_t>(n.block)]->calc_output(n.port, ctx_[static_cast<std::size_t>(n.block)], y);
+  }
+}
+
+int RunContext::rhs(double t, const double* x, double* xdot) {
+  ++rhs_evals_;
+  if (stop_.stop_requested()) {
+    fault_ = "interrupted by a signal at t = " + fmt_number(t);
+    return -1;
+  }
+  eval_nodes(d_.rhs_order_, t, x);
+  for (int b : d_.stateful_) {
+    const auto bb = static_cast<std::size_t>(b);
+    Eigen::Map<Eigen::VectorXd> xd(xdot + d_.x_offset_[bb], d_.w_.blocks[bb]->num_states());
+    d_.w_.blocks[bb]->calc_derivatives(ctx_[bb], xd);
+  }
+  bool finite = true;
+  for (const double v : signals_) finite = finite && std::isfinite(v);
+  for (int i = 0; i < d_.nx_; ++i) finite = finite && std::isfinite(xdot[i]);
+  if (finite) return 0;
+  locate_fault(t, xdot, true);
+  return 1;
+}
+
+int RunContext::roots(double t, const double* x, double* g) {
+  eval_nodes(d_.rhs_order_, t, x);
+  for (int b : d_.zc_blocks_) {
+    const auto bb = static_cast<std::size_t>(b);
+    Eigen::Map<Eigen::VectorXd> gb(g + d_.zc_offset_[bb], d_.w_.blocks[bb]->num_zero_crossings());
+    d_.w_.blocks[bb]->calc_zero_crossings(ctx_[bb], gb);
+  }
+  return 0;
+}
+
+void RunContext::update_modes(double t, Eigen::Ref<Eigen::VectorXd> x, const int* crossed) {
+  if (crossed)
+    for (int i = 0; i < d_.nzc_; ++i)
+      if (crossed[i] != 0) ++events_[d_.zc_event_index_[static_cast<std::size_t>(i)]].count;
+  if (d_.mode_blocks_.empty()) return;
+  // Modes feed each other through signals (a saturation's mode changes the torque a
+  // friction mode depends on): iterate to a fixed point.
+  constexpr int kMaxPasses = 50;
+  for (int pass = 0; pass < kMaxPasses; ++pass) {
+    eval_nodes(d_.full_order_, t, x.data());
+    bool changed = false;
+    for (int b : d_.mode_blocks_) {
+      const auto bb = static_cast<std::size_t>(b);
+      const Block& blk = *d_.w_.blocks[bb];
+      const int m0 = d_.mode_offset_[bb];
+      mode_scratch_.resize(blk.num_modes());
+      for (int i = 0; i < blk.num_modes(); ++i) mode_scratch_[i] = modes_[static_cast<std::size_t>(m0 + i)];
+      const int* cr = (crossed && pass == 0) ? crossed + d_.zc_offset_[bb] : no_crossing_.data();
+      if (blk.num_zero_crossings() == 0) cr = no_crossing_.data();
+      const bool c = blk.update_modes(ctx_[bb], cr, mode_scratch_, x.segment(d_.x_offset_[bb], blk.num_states()));
+      for (int i = 0; i < blk.num_modes(); ++i) modes_[static_cast<std::size_t>(m0 + i)] = mode_scratch_[i];
+      changed = changed || c;
+      if (c) eval_nodes(d_.full_order_, t, x.data());
+    }
+    if (!changed) return;
+  }
+  throw SimulationError("the modes of the diagram do not settle at t = " + fmt_number(t) + " after " +
+                        std::to_string(kMaxPasses) + " passes (blocks switching each other back and forth)");
+}
+
+long RunContext::total_events() const {
+  long n = 0;
+  for (const auto& e : events_) n += e.count;
+  return n;
+}
+
+bool RunContext::eval_outputs(double t, const double* x) {
+  eval_nodes(d_.full_order_, t, x);
+  for (const double v : signals_)
+    if (!std::isfinite(v)) return !locate_fault(t, nullptr, false);
+  return true;
+}
+
+bool RunContext::eval_logged(double t, const double* x) {
+  eval_nodes(d_.log_order_, t, x);
+  for (const auto& s : d_.logged_)
+    for (int i = 0; i < s.size; ++i)
+      if (!std::isfinite(signals_[static_cast<std::size_t>(s.offset + i)])) return !locate_fault(t, nullptr, false);
+  return true;
+}
+
+bool RunContext::locate_fault(double t, const double* xdot, bool with_derivatives) {
+  auto describe = [](double v) { return std::isnan(v) ? std::string("NaN") : fmt_number(v); };
+  const auto& w = d_.w_;
+  // Outputs in evaluation order: the first bad one is the origin.
+  for (const Node& n : d_.full_order_) {
+    for (int i = 0; i < n.size; ++i) {
+      const double v = signals_[static_cast<std::size_t>(n.offset + i)];
+      if (!std::isfinite(v)) {
+        const auto b = static_cast<std::size_t>(n.block);
+        fault_ = "block \"" + w.names[b] + "\" (" + w.types[b] + ") output \"" + w.blocks[b]->output_port(n.port).name +
+                 "\"[" + std::to_string(i) + "] is " + describe(v) + " at t = " + fmt_number(t);
+        return true;
+      }
+    }
+  }
+  if (with_derivatives) {
+    for (int b : d_.stateful_) {
+      const auto bb = static_cast<std::size_t>(b);
+      for (int i = 0; i < w.blocks[bb]->num_states(); ++i) {
+        const double v = xdot[d_.x_offset_[bb] + i];
+        if (!std::isfinite(v)) {
+          fault_ = "block \"" + w.names[bb] + "\" (" + w.types[bb] + ") derivative of state " + std::to_string(i) +
+                   " is " + describe(v) + " at t = " + fmt_number(t);
+          return true;
+        }
+      }
+    }
+  }
+  return false;
+}
+
+Eigen::Map<const Eigen::VectorXd> RunContext::signal(PortId p) const {
+  const auto b = static_cast<std::size_t>(p.block);
+  return {signals_.data() + d_.out_offset_[b][static_cast<std::size_t>(p.port)],
+          d_.w_.blocks[b]->output_port(p.port).size};
+}
+
+Eigen::Map<const Eigen::VectorXd> RunContext::signal(const std::string& block, const std::string& port) const {
+  return signal(d_.find_output(block, port));
+}
+
+void RunContext::set_segment_end(double t_end) {
+  seg_end_ = t_end;
+  seg_end_left_ = std::nextafter(t_end, -std::numeric_limits<double>::infinity());
+}
+
+void RunContext::copy_logged(double* row) const {
+  for (const auto& s : d_.logged_)
+    for (int i = 0; i < s.size; ++i) *row++ = signals_[static_cast<std::size_t>(s.offset + i)];
+}
+
+}  // namespace blocksim
