@@ -3,7 +3,7 @@
 namespace blocksim::blocks {
 
 Constant::Constant(const Params& p) : value_(p.vector("value")) {
-  declare_output("y", static_cast<int>(value_.size()), {}, "len(value)");
+  declare_output("y", static_cast<int>(value_.size()), Feedthrough::none(), "len(value)");
 }
 
 void Constant::calc_output(int, const Context&, Eigen::Ref<Eigen::VectorXd> y) const { y = value_; }

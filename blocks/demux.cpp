@@ -11,7 +11,7 @@ Demux::Demux(const Params& p) {
   }
   u_ = declare_input("u", total, "sum(sizes)");
   for (std::size_t i = 0; i < sizes.size(); ++i)
-    declare_output("y" + std::to_string(i + 1), sizes[i], {u_}, "sizes[" + std::to_string(i) + "]");
+    declare_output("y" + std::to_string(i + 1), sizes[i], Feedthrough::of({u_}), "sizes[" + std::to_string(i) + "]");
 }
 
 void Demux::calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {

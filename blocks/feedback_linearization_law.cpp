@@ -5,7 +5,7 @@ namespace blocksim::blocks {
 FeedbackLinearizationLaw::FeedbackLinearizationLaw(const Params& p) : ArmLawBlock(p, true, true) {
   K1_ = p.vector_of_size("K1", n());
   K2_ = p.vector_of_size("K2", n());
-  declare_output("u", n(), all_inputs(), "n");
+  declare_output("u", n(), "n");
 }
 
 void FeedbackLinearizationLaw::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> u) const {

@@ -8,14 +8,14 @@ Gain::Gain(const Params& p) : K_(p.matrix("k")) {
     k_ = K_(0, 0);
     const int n = static_cast<int>(p.integer("size"));
     u_ = declare_input("u", n, "size");
-    declare_output("y", n, {u_}, "size");
+    declare_output("y", n, Feedthrough::of({u_}), "size");
   } else {
     if (p.was_given("size") && p.integer("size") != K_.cols())
       Params::fail("size", "size " + std::to_string(p.integer("size")) +
                                " disagrees with the " + std::to_string(K_.cols()) +
                                " columns of k");
     u_ = declare_input("u", static_cast<int>(K_.cols()), "cols(k)");
-    declare_output("y", static_cast<int>(K_.rows()), {u_}, "rows(k)");
+    declare_output("y", static_cast<int>(K_.rows()), Feedthrough::of({u_}), "rows(k)");
   }
 }
 

@@ -22,9 +22,9 @@ HighGainObserver::HighGainObserver(const Params& p)
   y_ = declare_input("y", n, "n: measured position");
   u_ = declare_input("u", n, "n: applied torque");
   eta_ = declare_input("eta", n, "n: uncertainty estimate", true);
-  xh1_ = declare_output("xh1", n, {}, "n");
-  xh2_ = declare_output("xh2", n, {}, "n");
-  xh_ = declare_output("xh", 2 * n, {}, "2n");
+  xh1_ = declare_output("xh1", n, Feedthrough::none(), "n");
+  xh2_ = declare_output("xh2", n, Feedthrough::none(), "n");
+  xh_ = declare_output("xh", 2 * n, Feedthrough::none(), "2n");
   Eigen::VectorXd x0 = p.vector("x_hat0");
   if (x0.size() == 1) x0 = Eigen::VectorXd::Constant(2 * n, x0[0]);
   if (x0.size() != 2 * n)

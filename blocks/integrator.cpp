@@ -14,7 +14,7 @@ Integrator::Integrator(const Params& p) {
     x0 = Eigen::VectorXd::Constant(n, x0[0]);
   }
   u_ = declare_input("u", static_cast<int>(n), "size");
-  declare_output("y", static_cast<int>(n), {}, "size");
+  declare_output("y", static_cast<int>(n), Feedthrough::none(), "size");
   declare_state(x0);
 }
 

@@ -8,7 +8,7 @@ Mux::Mux(const Params& p) : sizes_(p.sizes("sizes")) {
     declare_input("u" + std::to_string(i + 1), sizes_[i], "sizes[" + std::to_string(i) + "]");
     total += sizes_[i];
   }
-  declare_output("y", total, all_inputs(), "sum(sizes)");
+  declare_output("y", total, "sum(sizes)");
 }
 
 void Mux::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {

@@ -35,7 +35,7 @@ NmpcGeneralLaw::NmpcGeneralLaw(const Params& p) : ArmLawBlock(p, true, true) {
   if (qe.eigenvalues().minCoeff() <= 0 && re.eigenvalues().minCoeff() <= 0)
     Params::fail("Q", "Q or R must be positive definite for the cost (31) to have a unique minimum");
   work_ = declare_scratch([k] { return Work(k); });
-  declare_output("u", k, all_inputs(), "n");
+  declare_output("u", k, "n");
 }
 
 void NmpcGeneralLaw::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> u) const {

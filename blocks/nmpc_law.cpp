@@ -4,7 +4,7 @@ namespace blocksim::blocks {
 
 NmpcLaw::NmpcLaw(const Params& p) : ArmLawBlock(p, true, true) {
   model::nmpc_gains(p, n(), K1_, K2_);
-  declare_output("u", n(), all_inputs(), "n");
+  declare_output("u", n(), "n");
 }
 
 void NmpcLaw::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> u) const {

@@ -18,7 +18,7 @@ PiecewiseConstant::PiecewiseConstant(const Params& p)
                                 fmt_number(t[i]) + " after " + fmt_number(t[i - 1]));
     times_.push_back(t[i]);
   }
-  declare_output("y", static_cast<int>(initial_.size()), {}, "len(initial)");
+  declare_output("y", static_cast<int>(initial_.size()), Feedthrough::none(), "len(initial)");
 }
 
 void PiecewiseConstant::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {

@@ -27,9 +27,9 @@ Reference::Reference(const Params& p)
     n = a_.size();
   }
   const int ni = static_cast<int>(n);
-  yr_ = declare_output("yr", ni, {}, "n");
-  yrd_ = declare_output("yrd", ni, {}, "n");
-  yrdd_ = declare_output("yrdd", ni, {}, "n");
+  yr_ = declare_output("yr", ni, Feedthrough::none(), "n");
+  yrd_ = declare_output("yrd", ni, Feedthrough::none(), "n");
+  yrdd_ = declare_output("yrdd", ni, Feedthrough::none(), "n");
 }
 
 void Reference::calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {

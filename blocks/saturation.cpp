@@ -19,7 +19,7 @@ Saturation::Saturation(const Params& p)
       Params::fail("upper", "upper[" + std::to_string(i) + "] = " + fmt_number(upper_[i]) +
                                 " is below lower[" + std::to_string(i) + "] = " + fmt_number(lower_[i]));
   u_ = declare_input("u", static_cast<int>(n), "size");
-  declare_output("y", static_cast<int>(n), {u_}, "size");
+  declare_output("y", static_cast<int>(n), Feedthrough::of({u_}), "size");
   if (events_) {
     declare_modes(Eigen::VectorXi::Zero(n));
     std::vector<std::string> names;

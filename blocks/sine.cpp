@@ -9,7 +9,7 @@ Sine::Sine(const Params& p) : amplitude_(p.vector("amplitude")) {
   omega_ = p.vector_of_size("omega", static_cast<int>(n));
   phase_ = p.vector_of_size("phase", static_cast<int>(n));
   bias_ = p.vector_of_size("bias", static_cast<int>(n));
-  declare_output("y", static_cast<int>(n), {}, "len(amplitude)");
+  declare_output("y", static_cast<int>(n), Feedthrough::none(), "len(amplitude)");
 }
 
 void Sine::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {

@@ -13,8 +13,8 @@ SlidingMass::SlidingMass(const Params& p)
       D_(Eigen::MatrixXd::Constant(1, 1, p.number("m"))) {
   work_ = declare_scratch([] { return Work(); });
   F_ = declare_input("F", 1);
-  x_ = declare_output("x", 1, {});
-  v_ = declare_output("v", 1, {});
+  x_ = declare_output("x", 1, Feedthrough::none());
+  v_ = declare_output("v", 1, Feedthrough::none());
   declare_state(Eigen::Vector2d(p.number("x0"), p.number("v0")));
   if (events_) {
     declare_modes(friction_.initial_modes(Eigen::VectorXd::Constant(1, p.number("v0"))));

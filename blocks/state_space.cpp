@@ -27,7 +27,7 @@ StateSpace::StateSpace(const Params& p)
                            std::to_string(x0.size()));
   has_d_ = !D_.isZero(0.0);
   u_ = declare_input("u", static_cast<int>(B_.cols()), "cols(B)");
-  declare_output("y", static_cast<int>(C_.rows()), has_d_ ? std::vector<int>{u_} : std::vector<int>{},
+  declare_output("y", static_cast<int>(C_.rows()), has_d_ ? Feedthrough::of({u_}) : Feedthrough::none(),
                  "rows(C)");
   declare_state(x0);
 }

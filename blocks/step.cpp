@@ -9,7 +9,7 @@ Step::Step(const Params& p)
   if (before_.size() != after_.size())
     Params::fail("after", "before has " + std::to_string(before_.size()) + " elements, after has " +
                               std::to_string(after_.size()));
-  declare_output("y", static_cast<int>(after_.size()), {}, "len(after)");
+  declare_output("y", static_cast<int>(after_.size()), Feedthrough::none(), "len(after)");
 }
 
 void Step::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {

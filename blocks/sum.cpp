@@ -13,7 +13,7 @@ Sum::Sum(const Params& p) {
   const int n = static_cast<int>(p.integer("size"));
   for (std::size_t i = 0; i < signs_.size(); ++i)
     declare_input("u" + std::to_string(i + 1), n, "size");
-  declare_output("y", n, all_inputs(), "size");
+  declare_output("y", n, "size");
 }
 
 void Sum::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {

@@ -17,9 +17,9 @@ TwoLinkArm::TwoLinkArm(const Params& p)
   friction_ = f == "tanh" ? Friction::Tanh : (f == "sign" ? Friction::Sign : Friction::StickSlip);
   u_ = declare_input("u", 2, "", false);
   b_ = declare_input("b", 2, "", true);
-  y_ = declare_output("y", 2, {});
-  qd_ = declare_output("qd", 2, {});
-  x_ = declare_output("x", 4, {});
+  y_ = declare_output("y", 2, Feedthrough::none());
+  qd_ = declare_output("qd", 2, Feedthrough::none());
+  x_ = declare_output("x", 4, Feedthrough::none());
   Eigen::VectorXd x0(4);
   x0 << per_joint(p, "q0"), per_joint(p, "qd0");
   declare_state(x0);

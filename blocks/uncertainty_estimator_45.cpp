@@ -53,7 +53,7 @@ UncertaintyEstimator45::UncertaintyEstimator45(const Params& p) : ArmLawBlock(p,
   Gamma_inv_ = Gamma.inverse();
   BtP_ = P_.bottomRows(k);  // B^T P with B = [0; I]
   work_ = declare_scratch([k] { return Work(k); });
-  declare_output("eta_hat", k, {}, "n");
+  declare_output("eta_hat", k, Feedthrough::none(), "n");
   declare_state(Eigen::VectorXd::Zero(k));
 }
 

@@ -5,7 +5,7 @@ namespace blocksim::blocks {
 UncertaintyEstimator49::UncertaintyEstimator49(const Params& p) : ArmLawBlock(p, false, false) {
   L_ = p.vector_of_size("L", n());
   model::nmpc_gains(p, n(), K1_, K2_);
-  declare_output("eta_hat", n(), all_inputs(), "n");
+  declare_output("eta_hat", n(), "n");
   declare_state(Eigen::VectorXd::Zero(n()));
 }
 

@@ -37,17 +37,26 @@ int Block::declare_input(std::string name, int size, std::string doc, bool optio
   if (size <= 0) throw std::logic_error("input port " + name + " must have a positive size");
   if (find_input(name) >= 0) throw std::logic_error("input port " + name + " declared twice");
   inputs_.push_back({std::move(name), size, optional, std::move(doc)});
-  return num_inputs() - 1;
+  const int index = num_inputs() - 1;
+  // Outputs declared with the default feedthrough read every input, later ones included.
+  for (std::size_t o = 0; o < outputs_.size(); ++o)
+    if (feeds_all_[o]) outputs_[o].feedthrough.push_back(index);
+  return index;
 }
 
-int Block::declare_output(std::string name, int size, std::vector<int> feedthrough,
-                          std::string doc) {
+int Block::declare_output(std::string name, int size, std::string doc) {
+  return declare_output(std::move(name), size, Feedthrough::all(), std::move(doc));
+}
+
+int Block::declare_output(std::string name, int size, Feedthrough feedthrough, std::string doc) {
   if (size <= 0) throw std::logic_error("output port " + name + " must have a positive size");
   if (find_output(name) >= 0) throw std::logic_error("output port " + name + " declared twice");
-  for (int i : feedthrough)
+  std::vector<int> reads = feedthrough.is_all() ? all_inputs() : feedthrough.inputs();
+  for (int i : reads)
     if (i < 0 || i >= num_inputs())
       throw std::logic_error("output port " + name + " reads an undeclared input");
-  outputs_.push_back({std::move(name), size, std::move(feedthrough), std::move(doc)});
+  outputs_.push_back({std::move(name), size, std::move(reads), std::move(doc)});
+  feeds_all_.push_back(feedthrough.is_all());
   return num_outputs() - 1;
 }
 

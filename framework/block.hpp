@@ -69,6 +69,24 @@ struct OutputPortDecl {
   std::string doc;
 };
 
+// Which inputs an output reads directly (at the same instant). The default is every input:
+// the safe choice, as a forgotten declaration can only make the engine see an algebraic
+// loop that is not there, never hide one that is. Say none() for outputs that depend on
+// the state and time only (integrators, plants, observers), of({...}) to list inputs.
+class Feedthrough {
+ public:
+  static Feedthrough all() { return Feedthrough(true, {}); }
+  static Feedthrough none() { return Feedthrough(false, {}); }
+  static Feedthrough of(std::vector<int> inputs) { return Feedthrough(false, std::move(inputs)); }
+  bool is_all() const { return all_; }
+  const std::vector<int>& inputs() const { return inputs_; }
+
+ private:
+  Feedthrough(bool all, std::vector<int> inputs) : all_(all), inputs_(std::move(inputs)) {}
+  bool all_;
+  std::vector<int> inputs_;
+};
+
 // A view of one input: where the engine keeps the driving signal.
 struct InputSlot {
   const double* data = nullptr;
@@ -166,8 +184,9 @@ class Block {
   Block() = default;
   // Returns the port index; keep it, never look a port up by name in the maths.
   int declare_input(std::string name, int size, std::string doc = {}, bool optional = false);
-  int declare_output(std::string name, int size, std::vector<int> feedthrough,
-                     std::string doc = {});
+  // An output that reads every input directly (also inputs declared after it).
+  int declare_output(std::string name, int size, std::string doc = {});
+  int declare_output(std::string name, int size, Feedthrough feedthrough, std::string doc = {});
   void declare_state(Eigen::VectorXd x0) { x0_ = std::move(x0); }
   void declare_modes(Eigen::VectorXi initial) { modes0_ = std::move(initial); }
   // One name per zero-crossing function ("qd[0]", "lower[1]"), used in event statistics.
@@ -187,10 +206,22 @@ class Block {
  private:
   std::vector<InputPortDecl> inputs_;
   std::vector<OutputPortDecl> outputs_;
+  std::vector<bool> feeds_all_;  // per output: declared with Feedthrough::all()
   Eigen::VectorXd x0_;
   Eigen::VectorXi modes0_;
   std::vector<std::string> zc_names_;
   std::vector<std::function<std::unique_ptr<ScratchBase>()>> scratch_makers_;
 };
+
+// Owner of a block made by a BlockRegistry: holds the plugin library whose code the block
+// runs (empty for built-in blocks) and lets it go only after the block is deleted.
+struct BlockDeleter {
+  std::shared_ptr<void> library;
+  void operator()(Block* b) {
+    delete b;
+    library.reset();  // after the block's code has run for the last time
+  }
+};
+using BlockPtr = std::unique_ptr<Block, BlockDeleter>;
 
 }  // namespace blocksim

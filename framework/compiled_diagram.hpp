@@ -33,10 +33,9 @@ struct PortId {
 
 // The wiring of a diagram: blocks, their names and what drives each input.
 struct Wiring {
-  std::vector<std::shared_ptr<void>> libraries;  // plugins whose code the blocks run (outlive them)
   std::vector<std::string> names;
   std::vector<std::string> types;
-  std::vector<std::unique_ptr<Block>> blocks;
+  std::vector<BlockPtr> blocks;  // each keeps its plugin's library loaded
   std::vector<std::vector<PortId>> sources;  // sources[b][i]: output driving input i of b
 };
 

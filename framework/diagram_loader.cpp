@@ -426,8 +426,7 @@ std::unique_ptr<CompiledDiagram> build_diagram(const DiagramSpec& spec,
       continue;
     }
     try {
-      auto blk = type->make(*params);
-      if (type->library) w.libraries.push_back(type->library);
+      BlockPtr blk(type->make(*params).release(), BlockDeleter{type->library});
       index[b.name] = static_cast<int>(w.blocks.size());
       w.names.push_back(b.name);
       w.types.push_back(b.type);
@@ -438,6 +437,10 @@ std::unique_ptr<CompiledDiagram> build_diagram(const DiagramSpec& spec,
       invalid[b.name] = b.type;
     } catch (const std::exception& e) {
       diags.error(path, "block \"" + b.name + "\" (" + b.type + ") cannot be made: " + e.what());
+      invalid[b.name] = b.type;
+    } catch (...) {  // a plugin may throw anything
+      diags.error(path, "block \"" + b.name + "\" (" + b.type + ") cannot be made: its constructor threw a "
+                        "non-standard exception (" + type->origin + ")");
       invalid[b.name] = b.type;
     }
   }

@@ -32,7 +32,7 @@ std::vector<const BlockType*> BlockRegistry::types() const {
   return out;
 }
 
-std::unique_ptr<Block> BlockRegistry::create(const std::string& type,
+BlockPtr BlockRegistry::create(const std::string& type,
                                              const nlohmann::json& params) const {
   const BlockType* t = find(type);
   if (!t) throw InputError("unknown block type \"" + type + "\"");
@@ -40,7 +40,7 @@ std::unique_ptr<Block> BlockRegistry::create(const std::string& type,
   auto p = Params::validate(t->params, params, "/params", d);
   if (!p) throw InputError(type, d);
   try {
-    return t->make(*p);
+    return BlockPtr(t->make(*p).release(), BlockDeleter{t->library});
   } catch (const ParamError& e) {
     d.error("/params/" + e.param(), e.what());
     throw InputError(type, d);

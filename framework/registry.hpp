@@ -31,8 +31,9 @@ class BlockRegistry {
   void add(BlockType type);
   const BlockType* find(const std::string& name) const;
   std::vector<const BlockType*> types() const;  // sorted by name
-  // Makes a block with checked parameters (throws InputError when they are bad).
-  std::unique_ptr<Block> create(const std::string& type, const nlohmann::json& params = {}) const;
+  // Makes a block with checked parameters (throws InputError when they are bad). A block
+  // of a plugin's type keeps the plugin loaded for as long as it lives.
+  BlockPtr create(const std::string& type, const nlohmann::json& params = {}) const;
 
   // Plugin files already loaded (canonical paths): loading one twice is a no-op.
   bool has_plugin(const std::string& canonical_path) const;

@@ -157,6 +157,8 @@ SimulationResult simulate(RunContext& ctx, const SimulationSettings& settings, S
     r.failure = "out of memory at t = " + fmt_number(t) + " (" + std::to_string(r.rows()) + " rows recorded)";
   } catch (const std::exception& e) {
     r.failure = std::string("internal error: ") + e.what();
+  } catch (...) {  // a plugin block may throw anything
+    r.failure = "a block threw a non-standard exception at t = " + fmt_number(t);
   }
   r.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   r.t_reached = r.complete ? tf : t;

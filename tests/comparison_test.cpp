@@ -45,10 +45,10 @@ TEST(Comparison, BdfErrorFallsWithTheTolerance) {
 }
 
 TEST(Comparison, BadConfigurationsAreInputErrors) {
-  EXPECT_THROW(parse_solver_config("rk5:dt=1", {}), InputError);
-  EXPECT_THROW(parse_solver_config("rk4:dt=-1", {}), InputError);
-  EXPECT_THROW(parse_solver_config("bdf:rtol=abc", {}), InputError);
-  EXPECT_THROW(parse_solver_config("bdf:tolerance=1", {}), InputError);
+  expect_input_error([] { parse_solver_config("rk5:dt=1", {}); }, {"rk5", "unknown solver"});
+  expect_input_error([] { parse_solver_config("rk4:dt=-1", {}); }, {"dt", "-1"});
+  expect_input_error([] { parse_solver_config("bdf:rtol=abc", {}); }, {"rtol must be a number", "abc"});
+  expect_input_error([] { parse_solver_config("bdf:tolerance=1", {}); }, {"tolerance"});
 }
 
 TEST(Comparison, CommandWritesEveryFileAndListsAFailingConfiguration) {

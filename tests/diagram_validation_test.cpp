@@ -173,7 +173,7 @@ TEST(DiagramValidation, NumbersGivenAsStringsAreRefused) {
 }
 
 TEST(DiagramValidation, MissingFileAndDirectory) {
-  EXPECT_THROW(load_diagram("/nonexistent/diagram.json", registry()), InputError);
+  expect_input_error([] { load_diagram("/nonexistent/diagram.json", registry()); }, {"/nonexistent/diagram.json", "no such file"});
   try {
     load_diagram(BLOCKSIM_SOURCE_DIR, registry());
     FAIL();

@@ -47,16 +47,78 @@ TEST(EngineSchedule, StateSpaceWithoutFeedthroughInALoopIsAccepted) {
     "connections": [{"from": "ss.y", "to": "k.u"}, {"from": "k.y", "to": "ss.u"}]})"));
 }
 
-TEST(EngineSchedule, DemuxPortsAreScheduledSeparately) {
-  // y1 of the demux feeds back into a mux that forms its own input -- but only through
-  // an integrator, and y2 is independent: no loop.
-  EXPECT_NO_THROW(load_text(R"({"name": "ports", "blocks": [
-      {"name": "m", "type": "mux", "params": {"sizes": [1, 1]}},
-      {"name": "d", "type": "demux", "params": {"sizes": [1, 1]}},
-      {"name": "x", "type": "integrator"},
-      {"name": "c", "type": "constant"}],
-    "connections": [{"from": "m.y", "to": "d.u"}, {"from": "d.y1", "to": "x.u"},
-                    {"from": "x.y", "to": "m.u1"}, {"from": "c.y", "to": "m.u2"}]})"));
+// A block with two outputs: `direct` reads input u at the same instant, `held` is its state
+// only (x' = u - x). Only a scheduler that works per output port can run a loop that goes
+// through `held` and back into u; a per-block one sees a loop.
+class SplitFeedthrough final : public Block {
+ public:
+  explicit SplitFeedthrough(const Params&) {
+    u_ = declare_input("u", 1);
+    direct_ = declare_output("direct", 1, Feedthrough::of({u_}));
+    held_ = declare_output("held", 1, Feedthrough::none());
+    declare_state(Eigen::VectorXd::Constant(1, 1.0));
+  }
+  void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override {
+    y = port == direct_ ? Eigen::VectorXd(ctx.input(u_)) : Eigen::VectorXd(ctx.state());
+  }
+  void calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const override {
+    xdot = ctx.input(u_) - ctx.state();
+  }
+  static BlockType type() { return make_block_type<SplitFeedthrough>("split", "test block", {}); }
+
+ private:
+  int u_, direct_, held_;
+};
+
+// Declares its output without saying what it reads: the default (every input) applies.
+class Undeclared final : public Block {
+ public:
+  explicit Undeclared(const Params&) {
+    declare_output("y", 1, "no feedthrough declaration");
+    u_ = declare_input("u", 1);  // declared after the output: still read by it
+  }
+  void calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override { y = ctx.input(u_); }
+  static BlockType type() { return make_block_type<Undeclared>("undeclared", "test block", {}); }
+
+ private:
+  int u_;
+};
+
+BlockRegistry registry_with_test_blocks() {
+  BlockRegistry r = registry();
+  r.add(SplitFeedthrough::type());
+  r.add(Undeclared::type());
+  return r;
+}
+
+TEST(EngineSchedule, OutputPortsAreScheduledSeparatelyNotPerBlock) {
+  // held -> gain(-3) -> u: no loop at the port level (held has no feedthrough). The
+  // direct output must be evaluated after the gain: direct = -3 held at every row.
+  const BlockRegistry reg = registry_with_test_blocks();
+  LoadedDiagram d = load_diagram_text(R"({"name": "split", "blocks": [
+      {"name": "s", "type": "split"}, {"name": "k", "type": "gain", "params": {"k": -3}}],
+    "connections": [{"from": "s.held", "to": "k.u"}, {"from": "k.y", "to": "s.u"}],
+    "simulation": {"t_final": 1, "output_interval": 0.1}, "log": ["s.direct", "s.held"]})",
+                                      reg, "split.json");
+  const SimulationResult r = simulate(*d.diagram, d.spec.simulation);
+  ASSERT_TRUE(r.complete) << r.failure;
+  ASSERT_GT(r.rows(), 5u);
+  for (std::size_t i = 0; i < r.rows(); ++i) EXPECT_DOUBLE_EQ(r.at(i, 0), -3.0 * r.at(i, 1)) << "row " << i;
+  EXPECT_NEAR(value_at(r, "s.held[0]", 1.0), std::exp(-4.0), 1e-5);  // x' = -3x - x
+}
+
+TEST(EngineSchedule, AnOutputWithoutAFeedthroughDeclarationInALoopIsAnAlgebraicLoop) {
+  const BlockRegistry reg = registry_with_test_blocks();
+  try {
+    load_diagram_text(R"({"name": "loop", "blocks": [
+        {"name": "a", "type": "undeclared"}, {"name": "k", "type": "gain", "params": {"k": 0.5}}],
+      "connections": [{"from": "a.y", "to": "k.u"}, {"from": "k.y", "to": "a.u"}]})",
+                      reg, "loop.json");
+    ADD_FAILURE() << "loaded";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("algebraic loop"));
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("a.y"));
+  }
 }
 
 }  // namespace

@@ -11,8 +11,8 @@ namespace {
 class BouncingBall final : public Block {
  public:
   explicit BouncingBall(const Params& p) : g_(p.number("g")), e_(p.number("e")) {
-    declare_output("h", 1, {});
-    declare_output("v", 1, {});
+    declare_output("h", 1, Feedthrough::none());
+    declare_output("v", 1, Feedthrough::none());
     declare_state(Eigen::Vector2d(p.number("h0"), 0.0));
     declare_modes(Eigen::VectorXi::Zero(1));  // no real mode: update_modes does the reset
     declare_zero_crossings({"impact"});
@@ -252,6 +252,11 @@ TEST(Events, BlindSignFrictionIsWhatFails) {
   // Without events the sign() term makes the stiff loop chatter at qd = 0.
   auto r = run_fig7("fig7_mismatch_estimator49", 1e-6, "sign");
   EXPECT_FALSE(r.complete);
+  // It chatters at the first velocity reversal: the step size collapses and CVODE runs
+  // out of steps almost at once.
+  EXPECT_THAT(r.failure, ::testing::HasSubstr("CV_TOO_MUCH_WORK"));
+  EXPECT_THAT(r.failure, ::testing::HasSubstr("last step size"));
+  EXPECT_LT(r.t_reached, 0.1);
 }
 
 }  // namespace

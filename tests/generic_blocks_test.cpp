@@ -22,7 +22,7 @@ TEST(GenericBlocks, SumWithSigns) {
   h.set_input("u2", Eigen::Vector2d(10, 20));
   h.set_input("u3", Eigen::Vector2d(100, 200));
   EXPECT_EQ(h.output("y"), Eigen::VectorXd(Eigen::Vector2d(91, 182)));
-  EXPECT_THROW(registry().create("sum", {{"signs", "+*"}}), InputError);
+  expect_input_error([] { registry().create("sum", {{"signs", "+*"}}); }, {"signs", "*"});
 }
 
 TEST(GenericBlocks, MuxAndDemuxAreInverse) {
@@ -50,7 +50,7 @@ TEST(GenericBlocks, SaturationClipsElementWise) {
     EXPECT_EQ(h.output("y"), Eigen::VectorXd(Eigen::Vector2d(0.5, 5)));
     if (events) { EXPECT_EQ(h.modes(), Eigen::VectorXi(Eigen::Vector4i(0, 1, 0, 0).head(2))); }
   }
-  EXPECT_THROW(registry().create("saturation", {{"lower", 2}, {"upper", 1}}), InputError);
+  expect_input_error([] { registry().create("saturation", {{"lower", 2}, {"upper", 1}}); }, {"upper", "is below lower"});
 }
 
 TEST(GenericBlocks, SineAndStepAndPiecewiseConstant) {
@@ -67,7 +67,7 @@ TEST(GenericBlocks, SineAndStepAndPiecewiseConstant) {
   EXPECT_EQ(hp.output("y", 0.5)[1], 10.0);
   EXPECT_EQ(hp.output("y", 3.99)[0], 10.0);
   EXPECT_EQ(hp.output("y", 4.0)[0], 0.0);
-  EXPECT_THROW(registry().create("piecewise_constant", {{"times", {1.0, 0.5}}, {"values", {{1}, {2}}}}), InputError);
+  expect_input_error([] { registry().create("piecewise_constant", {{"times", {1.0, 0.5}}, {"values", {{1}, {2}}}}); }, {"times", "must increase strictly"});
 }
 
 TEST(GenericBlocks, DisturbanceSwitchesExactlyAtItsBreakpoints) {

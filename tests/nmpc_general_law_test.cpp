@@ -63,7 +63,7 @@ TEST(NmpcGeneralLaw, ControlWeightShrinksTheTorque) {
 }
 
 TEST(NmpcGeneralLaw, RejectsAnIndefiniteWeight) {
-  EXPECT_THROW(registry().create("nmpc_general_law", {{"Q", {{1.0, 0.0}, {0.0, -1.0}}}}), InputError);
+  expect_input_error([] { registry().create("nmpc_general_law", {{"Q", {{1.0, 0.0}, {0.0, -1.0}}}}); }, {"Q", "positive semi-definite"});
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 // Plugins: every loading error, a plugin block against the same block built in, and the
 // out-of-tree example built against the installed package.
+#include <dlfcn.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -39,10 +40,33 @@ TEST(Plugins, EveryLoadingErrorIsClearAndHarmless) {
   std::ofstream(text) << "this is not an ELF file\n";
   expect_load_error(text.string(), "cannot be loaded as a shared library");
   expect_load_error(NO_ENTRY_PLUGIN_PATH, "has no entry point blocksim_plugin");
-  expect_load_error(WRONG_VERSION_PLUGIN_PATH, "was built for plugin API version 999, this blocksim has version 1");
+  expect_load_error(WRONG_VERSION_PLUGIN_PATH, "was built for plugin API version " +
+                                                   std::to_string(BLOCKSIM_PLUGIN_API_VERSION + 998) +
+                                                   ", this blocksim has version " +
+                                                   std::to_string(BLOCKSIM_PLUGIN_API_VERSION));
   expect_load_error(DUPLICATE_PLUGIN_PATH, "block type \"gain\" is already registered (by built-in)");
   expect_load_error(THROWING_PLUGIN_PATH, "threw while registering its blocks: license server unreachable");
   expect_load_error(BLOCKSIM_SOURCE_DIR, "is a directory");
+}
+
+// Whether the plugin is mapped in this process now (the probe takes no lasting reference).
+bool plugin_loaded() {
+  void* h = dlopen(GOOD_PLUGIN_PATH, RTLD_NOW | RTLD_NOLOAD);
+  if (h) dlclose(h);
+  return h != nullptr;
+}
+
+TEST(Plugins, ABlockKeepsItsPluginLoadedAfterTheRegistryIsGone) {
+  ASSERT_FALSE(plugin_loaded()) << "another test of this process loaded the plugin";
+  BlockPtr block;
+  {
+    BlockRegistry r = standard();
+    load_plugin(GOOD_PLUGIN_PATH, r);
+    block = r.create("plugin_state_space", {{"A", -1.0}, {"B", 1.0}, {"C", 1.0}});
+  }
+  EXPECT_TRUE(plugin_loaded()) << "the registry's end unloaded the code a live block runs";
+  block.reset();
+  EXPECT_FALSE(plugin_loaded()) << "the library outlived every block and type made from it";
 }
 
 TEST(Plugins, APluginBlockGivesTheSameResultAsTheBuiltInOne) {

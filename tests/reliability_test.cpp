@@ -76,7 +76,7 @@ TEST(CommandLine, UnreadableFileIsABadInput) {
 // A block whose output turns NaN at t >= 0.5: a fault the engine must pin down.
 class NanAfter final : public Block {
  public:
-  explicit NanAfter(const Params&) { declare_output("y", 1, {}); }
+  explicit NanAfter(const Params&) { declare_output("y", 1, Feedthrough::none()); }
   void calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override {
     y[0] = ctx.time() >= 0.5 ? std::nan("") : 1.0;
   }

@@ -55,6 +55,19 @@ inline bool has_problem(const Diagnostics& d, const std::string& path, const std
   return false;
 }
 
+// Runs `f`, which must throw InputError whose message holds every fragment (the parameter
+// it names and what is wrong with it): a check that passes on *any* input error would not
+// tell one problem from another.
+template <class F>
+void expect_input_error(F&& f, const std::vector<std::string>& fragments) {
+  try {
+    f();
+    ADD_FAILURE() << "no InputError thrown; expected one mentioning " << ::testing::PrintToString(fragments);
+  } catch (const InputError& e) {
+    for (const auto& frag : fragments) EXPECT_THAT(e.what(), ::testing::HasSubstr(frag));
+  }
+}
+
 inline std::string dump(const Diagnostics& d) { return d.to_string("test.json"); }
 
 inline SimulationResult run_text(const std::string& text) {

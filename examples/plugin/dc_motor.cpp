@@ -14,6 +14,7 @@ namespace {
 using blocksim::Block;
 using blocksim::BlockType;
 using blocksim::Context;
+using blocksim::Feedthrough;
 using blocksim::Params;
 using blocksim::ParamSpec;
 
@@ -24,7 +25,7 @@ class DcMotor final : public Block {
     const int n = static_cast<int>(p.integer("n"));
     v_ = declare_input("v", n, "n: armature voltage");
     qd_ = declare_input("qd", n, "n: joint velocity");
-    declare_output("tau", n, {}, "n");  // tau = Kt i reads the state only
+    declare_output("tau", n, Feedthrough::none(), "n");  // tau = Kt i reads the state only
     declare_state(Eigen::VectorXd::Zero(n));
   }
   void calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> tau) const override {
