@@ -170,11 +170,15 @@ TEST_P(StopSignal, StopsTheRunAndKeepsItsResults) {
 
 INSTANTIATE_TEST_SUITE_P(RunTimeFaults, StopSignal, ::testing::Values("INT", "TERM"));
 
-TEST(Reproducibility, SameRunGivesByteIdenticalSignals) {
+TEST(Reproducibility, SameRunInTwoProcessesGivesByteIdenticalSignals) {
+  // Two separate processes (two address spaces, two heaps, two sets of static state):
+  // nothing a run computes may depend on where memory lands or what ran before.
   const fs::path a = temp_dir("repro_a"), b = temp_dir("repro_b");
   const std::string diagram = source_path("diagrams/fig7_mismatch_estimator49.json");
-  ASSERT_EQ(cli({"run", diagram, "--out", a.string(), "-q"}).rc, 0);
-  ASSERT_EQ(cli({"run", diagram, "--out", b.string(), "-q"}).rc, 0);
+  for (const auto& out : {a, b}) {
+    const std::string cmd = std::string(BLOCKSIM_EXE) + " run " + diagram + " --out " + out.string() + " -q";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  }
   const std::string sa = slurp(a / "signals.csv"), sb = slurp(b / "signals.csv");
   EXPECT_GT(sa.size(), 100000u);
   EXPECT_TRUE(sa == sb) << "signals.csv differs between two identical runs";
