@@ -16,6 +16,7 @@
 #include "framework/plugin.hpp"
 #include "framework/stiffness.hpp"
 #include "framework/results_writer.hpp"
+#include "framework/schema.hpp"
 #include "framework/simulator.hpp"
 
 namespace blocksim {
@@ -84,7 +85,8 @@ void print_block_types(const BlockRegistry& reg, const std::string& only, bool a
     json j = {{"type", t->name}, {"description", t->description}, {"origin", t->origin}};
     json params = json::array();
     for (const auto& p : t->params) {
-      json pj = {{"name", p.name}, {"type", p.describe_type()}, {"description", p.description}};
+      json pj = {{"name", p.name}, {"type", p.describe_type()}, {"description", p.description},
+                 {"schema", param_schema(p)}};
       pj["default"] = p.default_value ? *p.default_value : json(nullptr);
       pj["required"] = !p.default_value.has_value();
       params.push_back(pj);
@@ -252,12 +254,17 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   blocks->add_option("type", blocks_type, "show only this block type");
   add_plugin_option(blocks);
 
+  // schema
+  auto* schema = app.add_subcommand("schema", "print the JSON Schema (draft 2020-12) of diagram files, "
+                                              "with every block type (and those of --plugin)");
+  add_plugin_option(schema);
+
   if (argc > 1 && argv[1][0] != '-') {
     bool known = false;
     for (const auto* sub : app.get_subcommands({})) known = known || sub->get_name() == argv[1];
     if (!known) {
       err << "blocksim: unknown command \"" << argv[1]
-          << "\" (commands: run, check, blocks, plot, compare, stiffness; see blocksim --help)\n";
+          << "\" (commands: run, check, blocks, schema, plot, compare, stiffness; see blocksim --help)\n";
       return kExitBadInput;
     }
   }
@@ -285,6 +292,10 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
         return kExitBadInput;
       }
       print_block_types(registry, blocks_type, blocks_json, out);
+      return kExitOk;
+    }
+    if (*schema) {
+      out << diagram_schema(registry).dump(2) << "\n";
       return kExitOk;
     }
 

@@ -28,3 +28,13 @@ foreach(p good_plugin duplicate_plugin throwing_plugin no_entry_plugin wrong_ver
 endforeach()
 target_compile_definitions(blocksim_tests PRIVATE
   BLOCKSIM_BINARY_DIR="${PROJECT_BINARY_DIR}" BLOCKSIM_CXX_COMPILER="${CMAKE_CXX_COMPILER}")
+
+# The example plugin, built in-tree too (its types are part of the schema test).
+add_library(example_dc_motor_plugin MODULE ${PROJECT_SOURCE_DIR}/examples/plugin/dc_motor.cpp)
+target_link_libraries(example_dc_motor_plugin PRIVATE blocksim_lib)
+
+# `blocksim schema` checked with a real JSON Schema validator (Debian's python3-jsonschema):
+# every shipped diagram passes, bad diagrams the schema can see fail.
+add_test(NAME Schema.ShippedDiagramsPassAndBadOnesFail
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/schema_check.py $<TARGET_FILE:blocksim>
+                 ${PROJECT_SOURCE_DIR} $<TARGET_FILE:example_dc_motor_plugin>)

@@ -1,0 +1,177 @@
+#include "framework/schema.hpp"
+
+#include "framework/diagram_loader.hpp"
+#include "framework/settings.hpp"
+
+namespace blocksim {
+
+using nlohmann::json;
+
+namespace {
+
+// Bounds of a number (or of every element of a vector / matrix).
+json number_schema(const ParamSpec& p, const char* type = "number") {
+  json s = {{"type", type}};
+  if (p.min) s[p.min_exclusive ? "exclusiveMinimum" : "minimum"] = *p.min;
+  if (p.max) s[p.max_exclusive ? "exclusiveMaximum" : "maximum"] = *p.max;
+  return s;
+}
+
+const char* kName = "^[A-Za-z0-9_-]{1,200}$";
+const char* kPortRef = "^[^.]+(\\.[^.]+)*\\.[^.]+$";  // block.port (block may hold '/')
+
+json string_or_strings(const json& item) {
+  return {{"oneOf", json::array({item, {{"type", "array"}, {"minItems", 1}, {"items", item}}})}};
+}
+
+json simulation_schema() {
+  auto doc = [](json schema, const char* text) {
+    schema["description"] = text;
+    return schema;
+  };
+  const json positive = {{"type", "number"}, {"exclusiveMinimum", 0}};
+  const json nonnegative = {{"type", "number"}, {"minimum", 0}};
+  json methods = json::array();
+  for (const char* m : {"bdf", "adams", "rk4", "euler"}) methods.push_back(m);
+  return {{"type", "object"},
+          {"description", "solver and time span; command-line options override these"},
+          {"additionalProperties", false},
+          {"properties",
+           {{"t_start", {{"type", "number"}, {"description", "start time [s]"}}},
+            {"t_final", {{"type", "number"}, {"description", "end time [s]"}}},
+            {"output_interval", doc(nonnegative, "output grid [s]")},
+            {"solver", {{"enum", methods}, {"description", "integration method"}}},
+            {"rtol", doc(positive, "relative tolerance (bdf, adams)")},
+            {"atol", doc(positive, "absolute tolerance (bdf, adams)")},
+            {"max_step", doc(nonnegative, "largest step, 0 = unlimited")},
+            {"initial_step", doc(nonnegative, "first step, 0 = solver's choice")},
+            {"max_steps", {{"type", "integer"}, {"minimum", 1}, {"description", "steps per output interval"}}},
+            {"dt", doc(positive, "step of rk4 and euler [s]")},
+            {"state_limit", doc(positive, "a state beyond this stops the run")},
+            {"zeno_events", {{"type", "integer"}, {"minimum", 1}, {"description", "Zeno guard: events ..."}}},
+            {"zeno_window", doc(positive, "... within this many seconds")}}}};
+}
+
+json plots_schema() {
+  // Text that reaches gnuplot: no control characters (the loader says where).
+  const json text = {{"type", "string"}, {"pattern", "^[^\\u0000-\\u001f\\u007f]*$"}};
+  const json series = {{"type", "object"},
+                       {"required", {"signal"}},
+                       {"additionalProperties", false},
+                       {"properties", {{"signal", {{"type", "string"}, {"description", "block.port[i]"}}}, {"label", text}}}};
+  const json panel = {{"type", "object"},
+                      {"required", {"series"}},
+                      {"additionalProperties", false},
+                      {"properties",
+                       {{"ylabel", text},
+                        {"series", {{"type", "array"}, {"minItems", 1}, {"items", series}}},
+                        {"skip_until", {{"type", "number"}}},
+                        {"yrange", {{"type", "array"}, {"minItems", 2}, {"maxItems", 2}, {"items", {{"type", "number"}}}}}}}};
+  const json plot = {{"type", "object"},
+                     {"required", {"file", "panels"}},
+                     {"additionalProperties", false},
+                     {"properties",
+                      {{"file", {{"type", "string"}, {"pattern", "^[^/]+\\.png$"}, {"minLength", 5}}},
+                       {"title", text},
+                       {"panels", {{"type", "array"}, {"minItems", 1}, {"items", panel}}}}}};
+  return {{"type", "array"}, {"items", plot}};
+}
+
+}  // namespace
+
+json param_schema(const ParamSpec& p) {
+  json s;
+  switch (p.type) {
+    case ParamType::Number: s = number_schema(p); break;
+    case ParamType::Integer: s = number_schema(p, "integer"); break;
+    case ParamType::Bool: s = {{"type", "boolean"}}; break;
+    case ParamType::String:
+      s = {{"type", "string"}};
+      if (!p.choices.empty()) s["enum"] = p.choices;
+      break;
+    case ParamType::Vector: {
+      const json element = number_schema(p);
+      s = {{"oneOf", json::array({element, {{"type", "array"}, {"minItems", 1}, {"items", element}}})}};
+      break;
+    }
+    case ParamType::Matrix: {
+      const json element = number_schema(p);
+      const json row = {{"type", "array"}, {"minItems", 1}, {"items", element}};
+      s = {{"oneOf", json::array({element, {{"type", "array"}, {"minItems", 1}, {"items", row}}})}};
+      break;
+    }
+    case ParamType::Object: s = {{"type", "object"}}; break;
+  }
+  s["description"] = p.description;
+  if (p.default_value) s["default"] = *p.default_value;
+  return s;
+}
+
+json diagram_schema(const BlockRegistry& registry) {
+  json branches = json::array();
+  for (const BlockType* t : registry.types()) {
+    json props = json::object(), required = json::array();
+    for (const auto& p : t->params) {
+      props[p.name] = param_schema(p);
+      if (!p.default_value) required.push_back(p.name);
+    }
+    json params = {{"type", "object"}, {"additionalProperties", false}, {"properties", props}};
+    if (!required.empty()) params["required"] = required;
+    branches.push_back({{"title", t->name},
+                        {"description", t->description},
+                        {"type", "object"},
+                        {"required", {"name", "type"}},
+                        {"additionalProperties", false},
+                        {"properties",
+                         {{"name", {{"type", "string"}, {"pattern", kName}}},
+                          {"type", {{"const", t->name}}},
+                          {"description", {{"type", "string"}}},
+                          {"params", params}}}});
+  }
+  branches.push_back({{"title", "subsystem"},
+                      {"description", "a diagram file used as a block (its \"interface\" says what it exposes)"},
+                      {"type", "object"},
+                      {"required", {"name", "subsystem"}},
+                      {"additionalProperties", false},
+                      {"properties",
+                       {{"name", {{"type", "string"}, {"pattern", kName}}},
+                        {"subsystem", {{"type", "string"}, {"pattern", "\\.json$"}}},
+                        {"description", {{"type", "string"}}},
+                        {"params", {{"type", "object"}, {"description", "values of the parameters the subsystem exposes"}}}}}});
+
+  const json port_ref = {{"type", "string"}, {"pattern", kPortRef}};
+  const json exposed_many = {{"type", "object"}, {"propertyNames", {{"pattern", kName}}},
+                             {"additionalProperties", string_or_strings(port_ref)}};
+  return {{"$schema", "https://json-schema.org/draft/2020-12/schema"},
+          {"title", "blocksim diagram"},
+          {"description", "A block diagram for blocksim (README.md, \"Diagram format\")"},
+          {"type", "object"},
+          {"required", {"name", "blocks"}},
+          {"additionalProperties", false},
+          {"properties",
+           {{"blocksim", {{"const", kDiagramFormatVersion}, {"description", "diagram format version"}}},
+            {"name", {{"type", "string"}, {"pattern", "^[^\\u0000-\\u001f\\u007f]*$"}}},
+            {"description", {{"type", "string"}}},
+            {"blocks", {{"type", "array"}, {"items", {{"oneOf", branches}}}}},
+            {"connections",
+             {{"type", "array"},
+              {"items",
+               {{"type", "object"},
+                {"required", {"from", "to"}},
+                {"additionalProperties", false},
+                {"properties", {{"from", port_ref}, {"to", string_or_strings(port_ref)}}}}}}},
+            {"simulation", simulation_schema()},
+            {"log", {{"type", "array"}, {"items", port_ref}}},
+            {"plots", plots_schema()},
+            {"plugins", {{"type", "array"}, {"items", {{"type", "string"}, {"minLength", 1}}}}},
+            {"interface",
+             {{"type", "object"},
+              {"additionalProperties", false},
+              {"properties",
+               {{"inputs", exposed_many},
+                {"outputs", {{"type", "object"}, {"propertyNames", {{"pattern", kName}}},
+                             {"additionalProperties", port_ref}}},
+                {"params", exposed_many}}}}}}}};
+}
+
+}  // namespace blocksim
