@@ -88,7 +88,8 @@ void print_block_types(const BlockRegistry& reg, const std::string& only, bool a
       json pj = {{"name", p.name}, {"type", p.describe_type()}, {"description", p.description},
                  {"schema", param_schema(p)}};
       pj["default"] = p.default_value ? *p.default_value : json(nullptr);
-      pj["required"] = !p.default_value.has_value();
+      if (!p.computed_default.empty()) pj["computed_default"] = p.computed_default;
+      pj["required"] = p.required();
       params.push_back(pj);
     }
     j["params"] = params;
@@ -149,8 +150,9 @@ void print_block_types(const BlockRegistry& reg, const std::string& only, bool a
     for (const auto& p : j["params"]) {
       out << "    " << std::left << std::setw(12) << p["name"].get<std::string>() << " "
           << p["type"].get<std::string>() << ", "
-          << (p["required"].get<bool>() ? std::string("required")
-                                        : "default " + p["default"].dump())
+          << (p["required"].get<bool>()      ? std::string("required")
+              : p.contains("computed_default") ? "default " + p["computed_default"].get<std::string>()
+                                                 : "default " + p["default"].dump())
           << ": " << p["description"].get<std::string>() << "\n";
     }
     out << "\n";

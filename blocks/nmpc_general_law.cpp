@@ -73,7 +73,7 @@ BlockType NmpcGeneralLaw::type() {
       {ParamSpec::matrix("Q", 1.0, "tracking weight (n x n PSD, or a number times I)"),
        ParamSpec::matrix("R", 0.0, "control weight (n x n PSD, or a number times I)"),
        ParamSpec::number("tau_r", 1e-3, "prediction horizon tau_r [s]").positive(),
-       ParamSpec::number("tau_u", 1e-3, "control horizon tau_u [s] (default tau_r)").positive(),
+       ParamSpec::number("tau_u", std::nullopt, "control horizon tau_u [s]").positive().defaults_to("tau_r"),
        model::nominal_model_param()});
 }
 

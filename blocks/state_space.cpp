@@ -9,7 +9,7 @@ std::string shape(const Eigen::MatrixXd& m) {
 }  // namespace
 
 StateSpace::StateSpace(const Params& p)
-    : A_(p.matrix("A")), B_(p.matrix("B")), C_(p.matrix("C")), D_(p.matrix("D")) {
+    : A_(p.matrix("A")), B_(p.matrix("B")), C_(p.matrix("C")), D_(p.was_given("D") ? p.matrix("D") : Eigen::MatrixXd()) {
   const Eigen::Index n = A_.rows();
   if (A_.cols() != n) Params::fail("A", "A must be square, got " + shape(A_));
   if (B_.rows() != n)
@@ -49,7 +49,7 @@ BlockType StateSpace::type() {
       {ParamSpec::matrix("A", json::array({json::array({-1.0})}), "state matrix (n x n)"),
        ParamSpec::matrix("B", json::array({json::array({1.0})}), "input matrix (n x m)"),
        ParamSpec::matrix("C", json::array({json::array({1.0})}), "output matrix (p x n)"),
-       ParamSpec::matrix("D", 0.0, "feedthrough matrix (p x m); default zero"),
+       ParamSpec::matrix("D", std::nullopt, "feedthrough matrix (p x m)").defaults_to("zeros (p x m)"),
        ParamSpec::vector("x0", 0.0, "initial state (number or vector of n)")});
 }
 

@@ -77,7 +77,8 @@ void UncertaintyEstimator45::calc_derivatives(const Context& ctx, Eigen::Ref<Eig
 BlockType UncertaintyEstimator45::type() {
   std::vector<ParamSpec> specs = {
       ParamSpec::matrix("P", 1e6, "P (2n x 2n SPD, or a number times I)"),
-      ParamSpec::matrix("Q", 1.0, "if given: solve A1^T P + P A1 = -Q for P (eq. 39)"),
+      ParamSpec::matrix("Q", std::nullopt, "if given: solve A1^T P + P A1 = -Q for P (eq. 39)")
+          .defaults_to("none (P is used)"),
       ParamSpec::matrix("Gamma", 1.0, "Gamma (n x n SPD, or a number times I)")};
   for (auto& s : model::nmpc_gain_params()) specs.push_back(s);
   specs.push_back(model::nominal_model_param());

@@ -252,6 +252,7 @@ std::optional<Params> Params::validate(const std::vector<ParamSpec>& specs, cons
   for (const auto& s : specs) {
     auto it = g.find(s.name);
     if (it == g.end()) {
+      if (!s.computed_default.empty()) continue;  // the block computes it
       if (!s.default_value) {
         diags.error(path, "missing required parameter \"" + s.name + "\" (" + s.describe_type() +
                               ": " + s.description + ")");
@@ -267,6 +268,11 @@ std::optional<Params> Params::validate(const std::vector<ParamSpec>& specs, cons
   }
   if (diags.size() != before) return std::nullopt;
   return p;
+}
+
+std::string ParamSpec::describe_default() const {
+  if (!computed_default.empty()) return computed_default;
+  return default_value ? default_value->dump() : std::string();
 }
 
 Params Params::defaults(const std::vector<ParamSpec>& specs) {

@@ -41,6 +41,9 @@ struct ParamSpec {
   std::optional<double> min, max;               // bounds on every element (numbers)
   bool min_exclusive = false, max_exclusive = false;
   std::vector<std::string> choices;  // allowed strings
+  // A default computed by the block from other parameters ("tau_r"): the parameter is
+  // optional, has no fixed default, and this text says what it defaults to.
+  std::string computed_default;
 
   // Fluent constructors for the common cases.
   static ParamSpec number(std::string name, std::optional<double> def, std::string doc);
@@ -55,6 +58,16 @@ struct ParamSpec {
   ParamSpec& nonnegative() { min = 0.0; min_exclusive = false; return *this; }
   ParamSpec& at_least(double v) { min = v; min_exclusive = false; return *this; }
   ParamSpec& at_most(double v) { max = v; max_exclusive = false; return *this; }
+  // Optional, defaulting to what the block computes (`rule` documents it); the block reads
+  // it only when was_given().
+  ParamSpec& defaults_to(std::string rule) {
+    default_value.reset();
+    computed_default = std::move(rule);
+    return *this;
+  }
+  bool required() const { return !default_value && computed_default.empty(); }
+  // "1e-3", "tau_r" (a computed default) or "" (required): for `blocksim blocks`.
+  std::string describe_default() const;
 
   // "number > 0", "vector, elements in [0, 1]" ...: for `blocksim blocks`.
   std::string describe_type() const;

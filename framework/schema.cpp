@@ -102,7 +102,7 @@ json param_schema(const ParamSpec& p) {
     }
     case ParamType::Object: s = {{"type", "object"}}; break;
   }
-  s["description"] = p.description;
+  s["description"] = p.description + (p.computed_default.empty() ? "" : " (default: " + p.computed_default + ")");
   if (p.default_value) s["default"] = *p.default_value;
   return s;
 }
@@ -113,7 +113,7 @@ json diagram_schema(const BlockRegistry& registry) {
     json props = json::object(), required = json::array();
     for (const auto& p : t->params) {
       props[p.name] = param_schema(p);
-      if (!p.default_value) required.push_back(p.name);
+      if (p.required()) required.push_back(p.name);
     }
     json params = {{"type", "object"}, {"additionalProperties", false}, {"properties", props}};
     if (!required.empty()) params["required"] = required;

@@ -29,6 +29,29 @@ TEST(NmpcGeneralLaw, PiMatchesNumericalQuadrature) {
   EXPECT_NEAR(Pi(4, 4), std::pow(tau, 5) / 20 * Q(0, 0), 1e-14);
 }
 
+TEST(NmpcGeneralLaw, ControlHorizonDefaultsToThePredictionTime) {
+  // tau_u is declared with a computed default (tau_r), not a placeholder number.
+  auto u_of = [](const nlohmann::json& params) {
+    auto b = registry().create("nmpc_general_law", params);
+    BlockHarness h(*b);
+    h.set_input("q", Eigen::Vector2d(0.3, -0.2));
+    h.set_input("qd", Eigen::Vector2d(0.5, 1.0));
+    h.set_input("yr", Eigen::Vector2d(0.31, -0.25));
+    h.set_input("yrd", Eigen::Vector2d(0.4, 1.1));
+    h.set_input("yrdd", Eigen::Vector2d(-1.0, 2.0));
+    return Eigen::VectorXd(h.output("u"));
+  };
+  const Eigen::VectorXd by_default = u_of({{"R", 1e-4}, {"tau_r", 0.02}});
+  EXPECT_EQ(by_default, u_of({{"R", 1e-4}, {"tau_r", 0.02}, {"tau_u", 0.02}}));
+  EXPECT_GT((by_default - u_of({{"R", 1e-4}, {"tau_r", 0.02}, {"tau_u", 1e-3}})).norm(), 1e-6 * by_default.norm());
+  const ParamSpec* tau_u = nullptr;
+  for (const auto& p : registry().find("nmpc_general_law")->params)
+    if (p.name == "tau_u") tau_u = &p;
+  ASSERT_NE(tau_u, nullptr);
+  EXPECT_FALSE(tau_u->required());
+  EXPECT_EQ(tau_u->describe_default(), "tau_r");
+}
+
 TEST(NmpcGeneralLaw, WithoutControlWeightItIsLaw30) {
   auto general = registry().create("nmpc_general_law", {{"Q", 3.0}, {"R", 0.0}, {"tau_r", 0.01}});
   auto law30 = registry().create("nmpc_law", {{"tau_r", 0.01}});

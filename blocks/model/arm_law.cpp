@@ -10,14 +10,18 @@ ParamSpec nominal_model_param() {
 
 std::vector<ParamSpec> nmpc_gain_params() {
   return {ParamSpec::number("tau_r", 1e-3, "prediction time tau_r [s]").positive(),
-          ParamSpec::vector("K1", 0.0, "position gain; 0: 10 / (3 tau_r^2)").nonnegative(),
-          ParamSpec::vector("K2", 0.0, "velocity gain; 0: 5 / (2 tau_r)").nonnegative()};
+          ParamSpec::vector("K1", std::nullopt, "position gain (an element 0 also means the rule)")
+              .nonnegative()
+              .defaults_to("10 / (3 tau_r^2)"),
+          ParamSpec::vector("K2", std::nullopt, "velocity gain (an element 0 also means the rule)")
+              .nonnegative()
+              .defaults_to("5 / (2 tau_r)")};
 }
 
 void nmpc_gains(const Params& p, int n, Eigen::VectorXd& K1, Eigen::VectorXd& K2) {
   const double tau = p.number("tau_r");
-  K1 = p.vector_of_size("K1", n);
-  K2 = p.vector_of_size("K2", n);
+  K1 = p.was_given("K1") ? p.vector_of_size("K1", n) : Eigen::VectorXd::Zero(n);
+  K2 = p.was_given("K2") ? p.vector_of_size("K2", n) : Eigen::VectorXd::Zero(n);
   for (int i = 0; i < n; ++i) {
     if (K1[i] == 0.0) K1[i] = 10.0 / (3.0 * tau * tau);
     if (K2[i] == 0.0) K2[i] = 5.0 / (2.0 * tau);
