@@ -22,9 +22,9 @@ HighGainObserver::HighGainObserver(const Params& p)
   y_ = declare_input("y", n, "n: measured position");
   u_ = declare_input("u", n, "n: applied torque");
   eta_ = declare_input("eta", n, "n: uncertainty estimate", true);
-  xh1_ = declare_output("xh1", n, Feedthrough::none(), "n");
-  xh2_ = declare_output("xh2", n, Feedthrough::none(), "n");
-  xh_ = declare_output("xh", 2 * n, Feedthrough::none(), "2n");
+  declare_output("xh1", n, &HighGainObserver::calc_xh1, Feedthrough::none(), "n");
+  declare_output("xh2", n, &HighGainObserver::calc_xh2, Feedthrough::none(), "n");
+  declare_output("xh", 2 * n, &HighGainObserver::calc_xh, Feedthrough::none(), "2n");
   Eigen::VectorXd x0 = p.vector("x_hat0");
   if (x0.size() == 1) x0 = Eigen::VectorXd::Constant(2 * n, x0[0]);
   if (x0.size() != 2 * n)
@@ -33,13 +33,13 @@ HighGainObserver::HighGainObserver(const Params& p)
   declare_state(x0);
 }
 
-void HighGainObserver::calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {
-  const auto x = ctx.state();
-  const Eigen::Index n = x.size() / 2;
-  if (port == xh1_) y = x.head(n);
-  else if (port == xh2_) y = x.tail(n);
-  else y = x;
+void HighGainObserver::calc_xh1(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {
+  y = ctx.state().head(y.size());
 }
+void HighGainObserver::calc_xh2(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {
+  y = ctx.state().tail(y.size());
+}
+void HighGainObserver::calc_xh(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const { y = ctx.state(); }
 
 void HighGainObserver::calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const {
   const auto x = ctx.state();

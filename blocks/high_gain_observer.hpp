@@ -20,7 +20,6 @@ namespace blocksim::blocks {
 class HighGainObserver final : public Block {
  public:
   explicit HighGainObserver(const Params& p);
-  void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
   void calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const override;
   static BlockType type();
   double h1() const { return h1_; }
@@ -29,7 +28,10 @@ class HighGainObserver final : public Block {
  private:
   std::unique_ptr<model::RigidArmModel> model_;
   double h1_, h2_;
-  int y_, u_, eta_, xh1_, xh2_, xh_;
+  void calc_xh1(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const;
+  void calc_xh2(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const;
+  void calc_xh(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const;
+  int y_, u_, eta_;
   ScratchIndex<model::ArmWorkspace> ws_;
 };
 

@@ -27,18 +27,21 @@ Reference::Reference(const Params& p)
     n = a_.size();
   }
   const int ni = static_cast<int>(n);
-  yr_ = declare_output("yr", ni, Feedthrough::none(), "n");
-  yrd_ = declare_output("yrd", ni, Feedthrough::none(), "n");
-  yrdd_ = declare_output("yrdd", ni, Feedthrough::none(), "n");
+  declare_output("yr", ni, &Reference::calc_yr, Feedthrough::none(), "n");
+  declare_output("yrd", ni, &Reference::calc_yrd, Feedthrough::none(), "n");
+  declare_output("yrdd", ni, &Reference::calc_yrdd, Feedthrough::none(), "n");
 }
 
-void Reference::calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {
-  const double t = ctx.time();
+void Reference::calc_yr(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const { derivative(0, ctx.time(), y); }
+void Reference::calc_yrd(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const { derivative(1, ctx.time(), y); }
+void Reference::calc_yrdd(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const { derivative(2, ctx.time(), y); }
+
+void Reference::derivative(int order, double t, Eigen::Ref<Eigen::VectorXd> y) const {
   if (!quintic_) {
     for (Eigen::Index i = 0; i < y.size(); ++i) {
       const double wt = w_[i] * t;
-      if (port == yrd_) y[i] = a_[i] * w_[i] * std::sin(wt);
-      else if (port == yr_) y[i] = a_[i] * (1.0 - std::cos(wt));
+      if (order == 0) y[i] = a_[i] * (1.0 - std::cos(wt));
+      else if (order == 1) y[i] = a_[i] * w_[i] * std::sin(wt);
       else y[i] = a_[i] * w_[i] * w_[i] * std::cos(wt);
     }
     return;
@@ -46,11 +49,11 @@ void Reference::calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::Vect
   const double s = std::clamp((t - t_start_) / duration_, 0.0, 1.0);
   const double T = duration_;
   double f;
-  if (port == yr_) f = s * s * s * (10 - 15 * s + 6 * s * s);
-  else if (port == yrd_) f = 30 * s * s * (1 - s) * (1 - s) / T;
+  if (order == 0) f = s * s * s * (10 - 15 * s + 6 * s * s);
+  else if (order == 1) f = 30 * s * s * (1 - s) * (1 - s) / T;
   else f = 60 * s * (1 - s) * (1 - 2 * s) / (T * T);
   y = f * (q1_ - q0_);
-  if (port == yr_) y += q0_;
+  if (order == 0) y += q0_;
 }
 
 void Reference::time_breakpoints(double, double, std::vector<double>& out) const {

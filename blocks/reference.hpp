@@ -13,7 +13,6 @@ namespace blocksim::blocks {
 class Reference final : public Block {
  public:
   explicit Reference(const Params& p);
-  void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
   void time_breakpoints(double t0, double t1, std::vector<double>& out) const override;
   static BlockType type();
 
@@ -21,7 +20,11 @@ class Reference final : public Block {
   bool quintic_;
   Eigen::VectorXd a_, w_, q0_, q1_;
   double t_start_, duration_;
-  int yr_, yrd_, yrdd_;
+  void calc_yr(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const;
+  void calc_yrd(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const;
+  void calc_yrdd(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const;
+  // The reference (order 0) or its first or second time derivative at t.
+  void derivative(int order, double t, Eigen::Ref<Eigen::VectorXd> y) const;
 };
 
 }  // namespace blocksim::blocks

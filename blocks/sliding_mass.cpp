@@ -13,18 +13,16 @@ SlidingMass::SlidingMass(const Params& p)
       D_(Eigen::MatrixXd::Constant(1, 1, p.number("m"))) {
   work_ = declare_scratch([] { return Work(); });
   F_ = declare_input("F", 1);
-  x_ = declare_output("x", 1, Feedthrough::none());
-  v_ = declare_output("v", 1, Feedthrough::none());
+  declare_output("x", 1, [](const Context& c, Eigen::Ref<Eigen::VectorXd> y) { y[0] = c.state()[0]; },
+                 Feedthrough::none(), "position [m]");
+  declare_output("v", 1, [](const Context& c, Eigen::Ref<Eigen::VectorXd> y) { y[0] = c.state()[1]; },
+                 Feedthrough::none(), "velocity [m/s]");
   declare_state(Eigen::Vector2d(p.number("x0"), p.number("v0")));
   if (events_) {
     declare_modes(friction_.initial_modes(Eigen::VectorXd::Constant(1, p.number("v0"))));
     declare_zero_crossings(friction_.zero_crossing_names("mass"));
   }
   tanh_fc_ = p.number("Fc");
-}
-
-void SlidingMass::calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {
-  y[0] = ctx.state()[port == x_ ? 0 : 1];
 }
 
 double SlidingMass::force(const Context& ctx, double v) const {

@@ -17,7 +17,6 @@ namespace blocksim::blocks {
 class SlidingMass final : public Block {
  public:
   explicit SlidingMass(const Params& p);
-  void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
   void calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const override;
   void calc_zero_crossings(const Context& ctx, Eigen::Ref<Eigen::VectorXd> g) const override;
   bool update_modes(const Context& ctx, const int* crossed, Eigen::Ref<Eigen::VectorXi> modes,
@@ -29,7 +28,7 @@ class SlidingMass final : public Block {
   double m_, v_eps_;
   bool tanh_, events_;
   model::StickSlip friction_;
-  int F_, x_, v_;
+  int F_;
   Eigen::MatrixXd D_;
   struct Work {  // per run
     Work() : r(1), a(1), f(1), qd(1), friction(1) {}

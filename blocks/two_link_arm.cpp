@@ -17,9 +17,9 @@ TwoLinkArm::TwoLinkArm(const Params& p)
   friction_ = f == "tanh" ? Friction::Tanh : (f == "sign" ? Friction::Sign : Friction::StickSlip);
   u_ = declare_input("u", 2, "", false);
   b_ = declare_input("b", 2, "", true);
-  y_ = declare_output("y", 2, Feedthrough::none());
-  qd_ = declare_output("qd", 2, Feedthrough::none());
-  x_ = declare_output("x", 4, Feedthrough::none());
+  declare_output("y", 2, &TwoLinkArm::calc_y, Feedthrough::none(), "joint angles q");
+  declare_output("qd", 2, &TwoLinkArm::calc_qd, Feedthrough::none(), "joint velocities");
+  declare_output("x", 4, &TwoLinkArm::calc_x, Feedthrough::none(), "[q; qd]");
   Eigen::VectorXd x0(4);
   x0 << per_joint(p, "q0"), per_joint(p, "qd0");
   declare_state(x0);
@@ -29,12 +29,9 @@ TwoLinkArm::TwoLinkArm(const Params& p)
   }
 }
 
-void TwoLinkArm::calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {
-  const auto x = ctx.state();
-  if (port == y_) y = x.head<2>();
-  else if (port == qd_) y = x.tail<2>();
-  else y = x;
-}
+void TwoLinkArm::calc_y(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const { y = ctx.state().head<2>(); }
+void TwoLinkArm::calc_qd(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const { y = ctx.state().tail<2>(); }
+void TwoLinkArm::calc_x(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const { y = ctx.state(); }
 
 void TwoLinkArm::torque_before_friction(const Eigen::Ref<const Eigen::VectorXd>& q,
                                         const Eigen::Ref<const Eigen::VectorXd>& qd, const Eigen::Vector2d& tau,

@@ -32,7 +32,6 @@ namespace blocksim::blocks {
 class TwoLinkArm final : public Block {
  public:
   explicit TwoLinkArm(const Params& p);
-  void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
   void calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const override;
   void calc_zero_crossings(const Context& ctx, Eigen::Ref<Eigen::VectorXd> g) const override;
   bool update_modes(const Context& ctx, const int* crossed, Eigen::Ref<Eigen::VectorXi> modes,
@@ -57,7 +56,10 @@ class TwoLinkArm final : public Block {
   model::StickSlip friction_model_;
   Friction friction_;
   double v_eps_;
-  int u_, b_, y_, qd_, x_;
+  void calc_y(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const;
+  void calc_qd(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const;
+  void calc_x(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const;
+  int u_, b_;
   ScratchIndex<Work> work_;
 };
 

@@ -25,12 +25,11 @@ class DcMotor final : public Block {
     const int n = static_cast<int>(p.integer("n"));
     v_ = declare_input("v", n, "n: armature voltage");
     qd_ = declare_input("qd", n, "n: joint velocity");
-    declare_output("tau", n, Feedthrough::none(), "n");  // tau = Kt i reads the state only
+    // tau = Kt i reads the state only: no feedthrough.
+    declare_output("tau", n, &DcMotor::calc_tau, Feedthrough::none(), "n");
     declare_state(Eigen::VectorXd::Zero(n));
   }
-  void calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> tau) const override {
-    tau = Kt_ * ctx.state();
-  }
+  void calc_tau(const Context& ctx, Eigen::Ref<Eigen::VectorXd> tau) const { tau = Kt_ * ctx.state(); }
   void calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> di) const override {
     di = (ctx.input(v_) - R_ * ctx.state() - Ke_ * ctx.input(qd_)) / L_;
   }
