@@ -2,7 +2,9 @@
 
 #include <CLI/CLI.hpp>
 
+#include <charconv>
 #include <filesystem>
+#include <limits>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -31,6 +33,7 @@ struct Overrides {
   std::optional<std::string> solver;
   std::optional<double> rtol, atol, t_start, t_final, dt, max_step, initial_step, output_interval, state_limit;
   std::optional<long> max_steps;
+  std::optional<std::string> max_steps_text;  // parsed here: CLI11 would clamp out-of-range values
 
   void add_to(CLI::App& app) {
     app.add_option("--solver", solver, "bdf | adams | rk4 | euler (overrides the diagram)");
@@ -41,13 +44,29 @@ struct Overrides {
     app.add_option("--dt", dt, "step size of rk4 and euler [s]");
     app.add_option("--max-step", max_step, "largest step bdf/adams may take [s] (0: no limit)");
     app.add_option("--initial-step", initial_step, "first step of bdf/adams [s] (0: automatic)");
-    app.add_option("--max-steps", max_steps, "internal steps allowed between two output times");
+    app.add_option("--max-steps", max_steps_text, "internal steps allowed between two output times");
     app.add_option("--output-interval", output_interval, "time between logged rows [s]");
     app.add_option("--state-limit", state_limit, "stop as diverging when |state| exceeds this");
   }
 
   // Applies the overrides; problems are reported as "--option".
-  void apply(SimulationSettings& s, Diagnostics& diags) const {
+  void apply(SimulationSettings& s, Diagnostics& diags) {
+    if (max_steps_text) {
+      long v = 0;
+      const char* b = max_steps_text->data();
+      const char* e = b + max_steps_text->size();
+      const auto [end, ec] = std::from_chars(b, e, v);
+      if (ec == std::errc::result_out_of_range || (ec == std::errc() && end == e && v <= 0)) {
+        diags.error("--max-steps", "max_steps must be a whole number from 1 to " +
+                                       std::to_string(std::numeric_limits<long>::max()) + ", got " + *max_steps_text);
+        return;
+      }
+      if (ec != std::errc() || end != e) {
+        diags.error("--max-steps", "max_steps must be a whole number, got \"" + *max_steps_text + "\"");
+        return;
+      }
+      max_steps = v;
+    }
     if (solver) s.solver.method = *solver;
     if (rtol) s.solver.rtol = *rtol;
     if (atol) s.solver.atol = *atol;
@@ -67,6 +86,7 @@ struct Overrides {
       std::replace(key.begin(), key.end(), '_', '-');
       const bool from_cli = (key == "solver" && solver) || (key == "rtol" && rtol) ||
                             (key == "atol" && atol) || (key == "t-final" && (t_final || t_start)) ||
+                            (key == "t-start" && t_start) ||
                             (key == "dt" && dt) || (key == "max-step" && max_step) ||
                             (key == "initial-step" && initial_step) ||
                             (key == "output-interval" && output_interval) ||

@@ -1,6 +1,8 @@
 #include "framework/settings.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "framework/params.hpp"
 
@@ -104,6 +106,25 @@ void check_simulation_settings(const SimulationSettings& s, const std::string& p
     if (!(v >= 0))
       diags.error(path + "/" + key, std::string(key) + " must be >= 0, got " + fmt_number(v));
   };
+  // Every number finite first: inf passes "> 0" and would silently mean "no limit".
+  bool finite = true;
+  auto require_finite = [&](const char* key, double v) {
+    if (!std::isfinite(v)) {
+      diags.error(path + "/" + key, std::string(key) + " must be a finite number, got " + fmt_number(v));
+      finite = false;
+    }
+  };
+  require_finite("t_start", s.t_start);
+  require_finite("t_final", s.t_final);
+  require_finite("output_interval", s.output_interval);
+  require_finite("rtol", s.solver.rtol);
+  require_finite("atol", s.solver.atol);
+  require_finite("dt", s.solver.dt);
+  require_finite("max_step", s.solver.max_step);
+  require_finite("initial_step", s.solver.initial_step);
+  require_finite("state_limit", s.state_limit);
+  require_finite("zeno_window", s.zeno_window);
+  if (!finite) return;
   positive("rtol", s.solver.rtol);
   positive("atol", s.solver.atol);
   positive("dt", s.solver.dt);
@@ -122,11 +143,25 @@ void check_simulation_settings(const SimulationSettings& s, const std::string& p
                                        fmt_number(s.t_start) + ", t_final = " +
                                        fmt_number(s.t_final));
   const double span = s.t_final - s.t_start;
+  if (!std::isfinite(span)) {
+    diags.error(path + "/t_final", "t_final - t_start = " + fmt_number(span) + " is not a finite time span");
+    return;
+  }
   if (span > 0 && s.output_interval > 0 && span / s.output_interval > 1e8)
     diags.error(path + "/output_interval",
                 "output_interval " + fmt_number(s.output_interval) + " gives more than 1e8 rows");
   if (span > 0 && s.solver.is_fixed_step() && s.solver.dt > 0 && span / s.solver.dt > 1e10)
     diags.error(path + "/dt", "dt " + fmt_number(s.solver.dt) + " gives more than 1e10 steps");
+  if (span > 0 && s.solver.is_fixed_step() && s.solver.dt > span)
+    diags.error(path + "/dt", "dt = " + fmt_number(s.solver.dt) + " is larger than the time span t_final - t_start = " +
+                                  fmt_number(span) + " (" + s.solver.method + " would take no step)");
+  // A step the time cannot resolve: t + dt rounds, and the method integrates a wrong span.
+  const double t_big = std::max(std::abs(s.t_start), std::abs(s.t_final));
+  const double ulp = std::nextafter(t_big, std::numeric_limits<double>::infinity()) - t_big;
+  if (span > 0 && s.solver.is_fixed_step() && s.solver.dt > 0 && s.solver.dt < 1e3 * ulp)
+    diags.error(path + "/dt", "dt = " + fmt_number(s.solver.dt) + " is below the resolution of the time near t = " +
+                                  fmt_number(t_big) + " (one ulp is " + fmt_number(ulp) +
+                                  "; steps would be rounded): shift t_start towards 0 or use a larger dt");
 }
 
 }  // namespace blocksim
