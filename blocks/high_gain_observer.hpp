@@ -17,7 +17,7 @@
 
 namespace blocksim::blocks {
 
-class HighGainObserver final : public Block {
+class HighGainObserver final : public LeafBlock<HighGainObserver> {
  public:
   explicit HighGainObserver(const Params& p);
   void calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const override;

@@ -10,7 +10,7 @@
 
 namespace blocksim::blocks {
 
-class Reference final : public Block {
+class Reference final : public LeafBlock<Reference> {
  public:
   explicit Reference(const Params& p);
   void time_breakpoints(double t0, double t1, std::vector<double>& out) const override;

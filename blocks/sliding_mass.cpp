@@ -13,10 +13,8 @@ SlidingMass::SlidingMass(const Params& p)
       D_(Eigen::MatrixXd::Constant(1, 1, p.number("m"))) {
   work_ = declare_scratch([] { return Work(); });
   F_ = declare_input("F", 1);
-  declare_output("x", 1, [](const Context& c, Eigen::Ref<Eigen::VectorXd> y) { y[0] = c.state()[0]; },
-                 Feedthrough::none(), "position [m]");
-  declare_output("v", 1, [](const Context& c, Eigen::Ref<Eigen::VectorXd> y) { y[0] = c.state()[1]; },
-                 Feedthrough::none(), "velocity [m/s]");
+  declare_output("x", 1, &SlidingMass::calc_x, Feedthrough::none(), "position [m]");
+  declare_output("v", 1, &SlidingMass::calc_v, Feedthrough::none(), "velocity [m/s]");
   declare_state(Eigen::Vector2d(p.number("x0"), p.number("v0")));
   if (events_) {
     declare_modes(friction_.initial_modes(Eigen::VectorXd::Constant(1, p.number("v0"))));
@@ -24,6 +22,9 @@ SlidingMass::SlidingMass(const Params& p)
   }
   tanh_fc_ = p.number("Fc");
 }
+
+void SlidingMass::calc_x(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const { y[0] = ctx.state()[0]; }
+void SlidingMass::calc_v(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const { y[0] = ctx.state()[1]; }
 
 double SlidingMass::force(const Context& ctx, double v) const {
   return ctx.input(F_)[0] - (tanh_ ? tanh_fc_ * std::tanh(v / v_eps_) : 0.0);

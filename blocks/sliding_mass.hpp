@@ -14,7 +14,7 @@
 
 namespace blocksim::blocks {
 
-class SlidingMass final : public Block {
+class SlidingMass final : public LeafBlock<SlidingMass> {
  public:
   explicit SlidingMass(const Params& p);
   void calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const override;
@@ -25,6 +25,8 @@ class SlidingMass final : public Block {
 
  private:
   double force(const Context& ctx, double v) const;
+  void calc_x(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const;
+  void calc_v(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const;
   double m_, v_eps_;
   bool tanh_, events_;
   model::StickSlip friction_;

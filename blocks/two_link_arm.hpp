@@ -29,7 +29,7 @@
 
 namespace blocksim::blocks {
 
-class TwoLinkArm final : public Block {
+class TwoLinkArm final : public LeafBlock<TwoLinkArm> {
  public:
   explicit TwoLinkArm(const Params& p);
   void calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const override;

@@ -57,23 +57,7 @@ int Block::declare_output(std::string name, int size, Feedthrough feedthrough, s
       throw std::logic_error("output port " + name + " reads an undeclared input");
   outputs_.push_back({std::move(name), size, std::move(reads), std::move(doc)});
   feeds_all_.push_back(feedthrough.is_all());
-  calc_.emplace_back();
   return num_outputs() - 1;
-}
-
-int Block::declare_output(std::string name, int size, OutputCalc calc, Feedthrough feedthrough, std::string doc) {
-  if (!calc) throw std::logic_error("output port " + name + " declared with an empty calc function");
-  const int port = declare_output(std::move(name), size, std::move(feedthrough), std::move(doc));
-  calc_[static_cast<std::size_t>(port)] = std::move(calc);
-  return port;
-}
-
-void Block::calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {
-  const auto& calc = calc_[static_cast<std::size_t>(port)];
-  if (!calc)
-    throw std::logic_error("output port " + outputs_[static_cast<std::size_t>(port)].name +
-                           " has no calc function (declare it with the port, or override calc_output)");
-  calc(ctx, y);
 }
 
 std::vector<int> Block::all_inputs() const {

@@ -4,11 +4,12 @@
 // output ports with their sizes, which inputs each output reads directly (direct
 // feedthrough), and its continuous states with their initial values. Its maths are const:
 //
-//   y_port = h_port(t, x, u)     one calc function per output port, declared with the port:
+//   y_port = h_port(t, x, u)     one calc function per output port, declared with the port
+//                                 (derive from LeafBlock<MyBlock>):
 //                                 declare_output("y", n, &MyBlock::calc_y, Feedthrough::none())
 //   calc_derivatives(ctx, xdot)   xdot   = f(t, x, u)
 //
-// (A block may instead override calc_output(port, ctx, y) for all its ports at once.)
+// (A block deriving from Block directly overrides calc_output(port, ctx, y) instead.)
 //
 // `ctx` gives the time, this block's own slice of the state vector and its inputs as
 // Eigen maps. A block never sees the solver, other blocks or the global state: the engine
@@ -35,6 +36,7 @@
 
 #include <functional>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -152,8 +154,8 @@ class Block {
   const Eigen::VectorXd& initial_state() const { return x0_; }
 
   // --- maths ---------------------------------------------------------------
-  // y = h_port(t, x, u). By default, the calc function declared with the port.
-  virtual void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const;
+  // y = h_port(t, x, u). LeafBlock implements it with the calc functions of the ports.
+  virtual void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const = 0;
   virtual void calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const;
 
   // Instants in (t0, t1) where this block's outputs or derivatives jump in time.
@@ -191,21 +193,7 @@ class Block {
   // An output that reads every input directly (also inputs declared after it).
   int declare_output(std::string name, int size, std::string doc = {});
   int declare_output(std::string name, int size, Feedthrough feedthrough, std::string doc = {});
-  // An output with its own calc function: a member function of the block,
-  //   declare_output("y", n, &MyBlock::calc_y, Feedthrough::of({u_}), "n");
-  // or any callable (a lambda capturing `this` and a port index, say).
-  using OutputCalc = std::function<void(const Context&, Eigen::Ref<Eigen::VectorXd>)>;
-  int declare_output(std::string name, int size, OutputCalc calc, Feedthrough feedthrough = Feedthrough::all(),
-                     std::string doc = {});
-  template <class B>
-  int declare_output(std::string name, int size, void (B::*calc)(const Context&, Eigen::Ref<Eigen::VectorXd>) const,
-                     Feedthrough feedthrough = Feedthrough::all(), std::string doc = {}) {
-    const B* self = static_cast<const B*>(this);
-    return declare_output(std::move(name), size, OutputCalc([self, calc](const Context& c, Eigen::Ref<Eigen::VectorXd> y) {
-                            (self->*calc)(c, y);
-                          }),
-                          std::move(feedthrough), std::move(doc));
-  }
+
   void declare_state(Eigen::VectorXd x0) { x0_ = std::move(x0); }
   void declare_modes(Eigen::VectorXi initial) { modes0_ = std::move(initial); }
   // One name per zero-crossing function ("qd[0]", "lower[1]"), used in event statistics.
@@ -226,11 +214,47 @@ class Block {
   std::vector<InputPortDecl> inputs_;
   std::vector<OutputPortDecl> outputs_;
   std::vector<bool> feeds_all_;  // per output: declared with Feedthrough::all()
-  std::vector<OutputCalc> calc_;  // per output: its calc function (empty: calc_output overridden)
   Eigen::VectorXd x0_;
   Eigen::VectorXi modes0_;
   std::vector<std::string> zc_names_;
   std::vector<std::function<std::unique_ptr<ScratchBase>()>> scratch_makers_;
+};
+
+// The base of most blocks (Drake's LeafSystem plays this part): every output port is
+// declared with its own calc function, a const member function of the block, so no code
+// branches on port numbers:
+//
+//   class Arm final : public LeafBlock<Arm> {
+//     explicit Arm(const Params& p) {
+//       declare_output("q", n, &Arm::calc_q, Feedthrough::none(), "n");
+//       declare_output("qd", n, &Arm::calc_qd, Feedthrough::none(), "n");
+//     }
+//     void calc_q(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const;
+//     ...
+//
+// One virtual call and one member-function call per output: as cheap as a hand-written
+// switch.
+template <class Derived>
+class LeafBlock : public Block {
+ public:
+  using Calc = void (Derived::*)(const Context&, Eigen::Ref<Eigen::VectorXd>) const;
+  void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const final {
+    (static_cast<const Derived*>(this)->*calc_[static_cast<std::size_t>(port)])(ctx, y);
+  }
+
+ protected:
+  LeafBlock() = default;
+  // Every output of a LeafBlock has a calc function (Block's other overloads are hidden).
+  int declare_output(std::string name, int size, Calc calc, Feedthrough feedthrough = Feedthrough::all(),
+                     std::string doc = {}) {
+    if (!calc) throw std::logic_error("output port " + name + " declared without a calc function");
+    const int port = Block::declare_output(std::move(name), size, std::move(feedthrough), std::move(doc));
+    calc_.push_back(calc);
+    return port;
+  }
+
+ private:
+  std::vector<Calc> calc_;  // per output port
 };
 
 // Owner of a block made by a BlockRegistry: holds the plugin library whose code the block

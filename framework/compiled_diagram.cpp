@@ -160,9 +160,9 @@ CompiledDiagram::CompiledDiagram(std::string name, Wiring wiring, const std::vec
     throw std::logic_error("CompiledDiagram: algebraic loop survived validation");
   auto node_of = [&](int n) {
     const PortId p = g.nodes[static_cast<std::size_t>(n)];
-    return Node{p.block, p.port,
-                out_offset_[static_cast<std::size_t>(p.block)][static_cast<std::size_t>(p.port)],
-                w_.blocks[static_cast<std::size_t>(p.block)]->output_port(p.port).size};
+    const Block& blk = *w_.blocks[static_cast<std::size_t>(p.block)];
+    return Node{p.block, p.port, out_offset_[static_cast<std::size_t>(p.block)][static_cast<std::size_t>(p.port)],
+                blk.output_port(p.port).size};
   };
   std::vector<int> work;
   std::vector<int> readers = stateful_;  // blocks whose inputs the RHS and roots need

@@ -64,14 +64,21 @@ void RunContext::reset() {
 }
 
 void RunContext::eval_nodes(const std::vector<Node>& order, double t, const double* x) {
+  // Locals, not members: the blocks' calls below could alias any member as far as the
+  // compiler knows, which would make it reload them on every iteration.
   const double tb = block_time(t);
-  for (std::size_t b = 0; b < ctx_.size(); ++b) {
-    ctx_[b].set_time(tb);
-    ctx_[b].set_state(x + d_.x_offset_[b]);
+  Context* ctx = ctx_.data();
+  const std::size_t nb = ctx_.size();
+  const int* x_offset = d_.x_offset_.data();
+  for (std::size_t b = 0; b < nb; ++b) {
+    ctx[b].set_time(tb);
+    ctx[b].set_state(x + x_offset[b]);
   }
+  double* signals = signals_.data();
+  const BlockPtr* blocks = d_.w_.blocks.data();
   for (const Node& n : order) {
-    Eigen::Map<Eigen::VectorXd> y(signals_.data() + n.offset, n.size);
-    d_.w_.blocks[static_cast<std::size_t>(n.block)]->calc_output(n.port, ctx_[static_cast<std::size_t>(n.block)], y);
+    Eigen::Map<Eigen::VectorXd> y(signals + n.offset, n.size);
+    blocks[n.block]->calc_output(n.port, ctx[n.block], y);
   }
 }
 

@@ -18,7 +18,7 @@ using blocksim::Feedthrough;
 using blocksim::Params;
 using blocksim::ParamSpec;
 
-class DcMotor final : public Block {
+class DcMotor final : public blocksim::LeafBlock<DcMotor> {
  public:
   explicit DcMotor(const Params& p)
       : R_(p.number("R")), L_(p.number("L")), Kt_(p.number("Kt")), Ke_(p.number("Ke")) {
