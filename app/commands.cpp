@@ -348,6 +348,11 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
       check_plots(d.spec.plots, d.diagram->logged_columns(), "/plots", diags);
       if (!diags.empty()) throw InputError(run_file, diags);
       if (out_dir.empty()) out_dir = (fs::path("results") / fs::path(run_file).stem()).string();
+      {  // A results folder that cannot be one is bad input: found now, not after the run.
+        std::error_code ec;
+        if (fs::exists(out_dir, ec) && !fs::is_directory(out_dir, ec))
+          throw InputError("--out: " + out_dir + " exists and is not a folder");
+      }
 
       SimulationResult r = simulate(*d.diagram, settings, stop);
       write_results(out_dir, r, d.spec.name, settings);

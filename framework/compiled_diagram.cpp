@@ -237,10 +237,17 @@ std::string CompiledDiagram::describe_state(int i) const {
 std::vector<double> CompiledDiagram::breakpoints(double t0, double t1) const {
   std::vector<double> out;
   for (const auto& b : w_.blocks) b->time_breakpoints(t0, t1, out);
-  std::erase_if(out, [&](double t) { return !(t > t0 && t < t1); });
   std::sort(out.begin(), out.end());
-  out.erase(std::unique(out.begin(), out.end()), out.end());
-  return out;
+  // Instants closer than the solver can resolve (a few ulp; CVODE says CV_TOO_CLOSE) are one
+  // breakpoint; one that close to t0 or t1 is no breakpoint of this span at all.
+  auto tol = [](double t) { return 1e-12 * std::max(1.0, std::abs(t)); };
+  std::vector<double> merged;
+  for (double t : out) {
+    if (!(t - t0 > tol(t) && t1 - t > tol(t))) continue;
+    if (!merged.empty() && t - merged.back() <= tol(t)) continue;
+    merged.push_back(t);
+  }
+  return merged;
 }
 
 std::vector<std::string> CompiledDiagram::logged_columns() const {

@@ -99,10 +99,64 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
     diags.error("", "the file is empty (expected a JSON object describing a diagram)");
     return spec;
   }
+  if (const auto nul = text.find('\0'); nul != std::string::npos) {
+    // The parser would stop there and silently ignore the rest of the file.
+    Diagnostic d;
+    line_col(text, nul, d.line, d.column);
+    d.message = "the file contains a NUL byte (a diagram is JSON text; is this a binary file, or two files joined?)";
+    diags.add(d);
+    return spec;
+  }
   if (!check_depth(text, diags)) return spec;
   json j;
   try {
-    j = json::parse(text);
+    // Duplicate keys: JSON leaves their meaning open (nlohmann keeps the last, others the
+    // first), so a diagram with one is ambiguous. Found while parsing, with their paths.
+    struct Frame {
+      bool array = false;
+      long index = -1;  // arrays: index of the current element
+      std::string key;  // objects: the current key
+      std::vector<std::string> keys;
+    };
+    std::vector<Frame> frames;
+    auto pointer = [&](std::size_t depth) {
+      std::string p;
+      for (std::size_t i = 0; i < depth && i < frames.size(); ++i)
+        p += "/" + (frames[i].array ? std::to_string(frames[i].index) : frames[i].key);
+      return p;
+    };
+    auto enter_element = [&] {
+      if (!frames.empty() && frames.back().array) ++frames.back().index;
+    };
+    j = json::parse(text, [&](int, json::parse_event_t event, json& parsed) {
+      switch (event) {
+        case json::parse_event_t::object_start:
+        case json::parse_event_t::array_start:
+          enter_element();
+          frames.push_back({event == json::parse_event_t::array_start, -1, {}, {}});
+          break;
+        case json::parse_event_t::object_end:
+        case json::parse_event_t::array_end:
+          if (!frames.empty()) frames.pop_back();
+          break;
+        case json::parse_event_t::key: {
+          Frame& f = frames.back();
+          f.key = parsed.get<std::string>();
+          if (std::find(f.keys.begin(), f.keys.end(), f.key) != f.keys.end())
+            diags.error(pointer(frames.size()), "duplicate key \"" + safe_snippet(f.key, 60) + "\" in " +
+                                                    (frames.size() > 1 ? pointer(frames.size() - 1) : std::string("the top-level object")) +
+                                                    " (given twice; say it once)");
+          else
+            f.keys.push_back(f.key);
+          break;
+        }
+        case json::parse_event_t::value:
+          enter_element();
+          break;
+      }
+      return true;
+    });
+    if (!diags.empty()) return spec;
   } catch (const json::parse_error& e) {
     Diagnostic d;
     line_col(text, e.byte > 0 ? e.byte - 1 : 0, d.line, d.column);

@@ -86,6 +86,32 @@ TEST(EngineAccuracy, StepSwitchTimeIsHitExactly) {
   }
 }
 
+TEST(EngineAccuracy, BreakpointsOneUlpApartOrAtTheEndDoNotStopTheSolver) {
+  // Two steps one ulp apart at 0.5, a third 1e-15 before t_final: CVODE cannot step
+  // between them (CV_TOO_CLOSE); the engine merges them and the run completes exactly.
+  const double t1 = 0.5, t2 = std::nextafter(0.5, 1.0), t3 = 1.0 - 1e-15;
+  nlohmann::json d = nlohmann::json::parse(R"({"name": "close", "blocks": [
+      {"name": "a", "type": "step", "params": {"before": 0, "after": 1}},
+      {"name": "b", "type": "step", "params": {"before": 0, "after": 2}},
+      {"name": "c", "type": "step", "params": {"before": 0, "after": 4}},
+      {"name": "s", "type": "sum", "params": {"signs": "+++"}},
+      {"name": "x", "type": "integrator"}],
+    "connections": [{"from": "a.y", "to": "s.u1"}, {"from": "b.y", "to": "s.u2"}, {"from": "c.y", "to": "s.u3"},
+                    {"from": "s.y", "to": "x.u"}],
+    "simulation": {"t_final": 1, "output_interval": 0.25, "rtol": 1e-10, "atol": 1e-12}, "log": ["x.y"]})");
+  d["blocks"][0]["params"]["time"] = t1;
+  d["blocks"][1]["params"]["time"] = t2;
+  d["blocks"][2]["params"]["time"] = t3;
+  for (const char* method : {"bdf", "adams"}) {
+    d["simulation"]["solver"] = method;
+    const SimulationResult r = run_text(d.dump());
+    ASSERT_TRUE(r.complete) << method << ": " << r.failure;
+    EXPECT_EQ(r.t_reached, 1.0);
+    // x(1) = 1 (1 - t1) + 2 (1 - t2) + 4 (1 - t3)
+    EXPECT_NEAR(r.at(r.rows() - 1, 0), (1 - t1) + 2 * (1 - t2) + 4 * (1 - t3), 1e-9) << method;
+  }
+}
+
 TEST(EngineAccuracy, StiffSystemBdfNeedsFarFewerEvaluationsThanRk4) {
   // Eigenvalues -1 and -1e4 over 10 s. RK4 is stable for h |lambda| < 2.785, so its
   // stable step is 2.5e-4 (40 000 steps, 160 000 evaluations); BDF follows the slow mode.

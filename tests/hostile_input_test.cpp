@@ -124,6 +124,16 @@ TEST(GnuplotText, NewlinesInEveryTextFieldAreInputErrors) {
   EXPECT_FALSE(fs::exists(marker));
 }
 
+TEST(ResultsFolder, AnOutPathThatIsAFileIsBadInputBeforeTheRun) {
+  const fs::path dir = temp_dir("out_is_file");
+  fs::create_directories(dir);
+  std::ofstream(dir / "taken") << "not a folder";
+  const CliResult r = cli({"run", source_path("diagrams/fig5_nmpc_estimator49.json"), "--out", (dir / "taken").string()});
+  EXPECT_EQ(r.rc, 2) << r.err;
+  EXPECT_THAT(r.err, ::testing::HasSubstr("exists and is not a folder"));
+  EXPECT_EQ(slurp(dir / "taken"), "not a folder");
+}
+
 TEST(PluginPaths, ALibraryNameIsNeverLookedUpOnTheSystemSearchPath) {
   // libz is on every Debian system's search path; "libz.so.1" must not load it.
   CliResult r = cli({"blocks", "--plugin", "libz.so.1"});
