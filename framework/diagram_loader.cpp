@@ -99,14 +99,6 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
     diags.error("", "the file is empty (expected a JSON object describing a diagram)");
     return spec;
   }
-  if (const auto nul = text.find('\0'); nul != std::string::npos) {
-    // The parser would stop there and silently ignore the rest of the file.
-    Diagnostic d;
-    line_col(text, nul, d.line, d.column);
-    d.message = "the file contains a NUL byte (a diagram is JSON text; is this a binary file, or two files joined?)";
-    diags.add(d);
-    return spec;
-  }
   if (!check_depth(text, diags)) return spec;
   json j;
   try {
@@ -185,6 +177,14 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
       if (at != std::string::npos) line_col(text, at, d.line, d.column);
     }
     d.message = "not valid JSON: " + msg;
+    diags.add(d);
+    return spec;
+  }
+  if (const auto nul = text.find('\0'); nul != std::string::npos) {
+    // The parser stops at a NUL byte: what follows it would be silently ignored.
+    Diagnostic d;
+    line_col(text, nul, d.line, d.column);
+    d.message = "the file contains a NUL byte (a diagram is JSON text; is this a binary file, or two files joined?)";
     diags.add(d);
     return spec;
   }
