@@ -172,7 +172,7 @@ TEST_P(StopSignal, StopsTheRunAndKeepsItsResults) {
   d.erase("plots");
   fs::create_directories(out);
   std::ofstream(out / "long.json") << d.dump();
-  const std::string cmd = "timeout -s " + GetParam() + " --preserve-status 1 " + std::string(BLOCKSIM_EXE) + " run " +
+  const std::string cmd = "timeout -s " + GetParam() + " --preserve-status 2 " + std::string(BLOCKSIM_EXE) + " run " +
                           (out / "long.json").string() + " -I " + BLOCKSIM_SOURCE_DIR + " --out " + (out / "res").string() +
                           " > /dev/null 2>&1";
   const int status = std::system(cmd.c_str());
@@ -181,8 +181,15 @@ TEST_P(StopSignal, StopsTheRunAndKeepsItsResults) {
   const auto stats = nlohmann::json::parse(slurp(out / "res" / "stats.json"));
   EXPECT_FALSE(stats["complete"].get<bool>());
   EXPECT_THAT(stats["reason"].get<std::string>(), ::testing::HasSubstr("interrupted by a signal"));
-  EXPECT_GT(stats["rows"].get<long>(), 10);
-  EXPECT_GT(fs::file_size(out / "res" / "signals.csv"), 1000u);
+  // What it computed is kept, consistently: as many CSV rows as stats.json says. (How many
+  // depends on the machine: under the sanitizers loading alone can take most of the delay.)
+  const long rows = stats["rows"].get<long>();
+  EXPECT_GE(rows, 1);
+  std::ifstream csv(out / "res" / "signals.csv");
+  long lines = 0;
+  for (std::string line; std::getline(csv, line);) ++lines;
+  EXPECT_EQ(lines, rows + 1) << "header plus one line per row";
+  EXPECT_LT(stats["t_reached"].get<double>(), 1e4);
 }
 
 INSTANTIATE_TEST_SUITE_P(RunTimeFaults, StopSignal, ::testing::Values("INT", "TERM"));
