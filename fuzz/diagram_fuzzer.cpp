@@ -7,6 +7,7 @@
 
 #include "blocks/standard_blocks.hpp"
 #include "framework/diagram_loader.hpp"
+#include "framework/run_context.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static const blocksim::BlockRegistry registry = [] {
@@ -20,7 +21,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     // A loaded diagram can be evaluated once at its initial state.
     Eigen::VectorXd x(d.diagram->size()), xd(d.diagram->size());
     d.diagram->initial_state(x);
-    d.diagram->rhs(0.0, x.data(), xd.data());
+    blocksim::RunContext run(*d.diagram);
+    run.rhs(0.0, x.data(), xd.data());
   } catch (const blocksim::InputError&) {
   }
   return 0;
