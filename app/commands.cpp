@@ -32,8 +32,7 @@ namespace {
 struct Overrides {
   std::optional<std::string> solver;
   std::optional<double> rtol, atol, t_start, t_final, dt, max_step, initial_step, output_interval, state_limit;
-  std::optional<long> max_steps;
-  std::optional<std::string> max_steps_text;  // parsed here: CLI11 would clamp out-of-range values
+  std::optional<std::string> max_steps_text;  // parsed in apply(): CLI11 would clamp out-of-range values
 
   void add_to(CLI::App& app) {
     app.add_option("--solver", solver, "bdf | adams | rk4 | euler (overrides the diagram)");
@@ -50,7 +49,8 @@ struct Overrides {
   }
 
   // Applies the overrides; problems are reported as "--option".
-  void apply(SimulationSettings& s, Diagnostics& diags) {
+  void apply(SimulationSettings& s, Diagnostics& diags) const {
+    std::optional<long> max_steps;
     if (max_steps_text) {
       long v = 0;
       const char* b = max_steps_text->data();
