@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.20)
-project(blocksim VERSION 0.1.0 LANGUAGES CXX)
+project(blocksim VERSION 0.1.0 LANGUAGES C CXX)  # C: FindHDF5 probes with the C compiler
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -20,6 +20,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(SUNDIALS 6 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)  # Debian's libhdf5-dev (serial)
 
 add_compile_options(-Wall -Wextra)
 # GCC 12 reports a false -Wrestrict inside libstdc++'s string concatenation at -O2
@@ -44,7 +45,7 @@ endif()
 # --- libblocksim: the engine (framework/) and the block library (blocks/) -----
 # One shared library: the program, the tests and out-of-tree plugins all link it, so a
 # plugin's blocks and the built-in ones share one copy of the framework.
-file(GLOB BLOCKSIM_FRAMEWORK_SOURCES CONFIGURE_DEPENDS framework/*.cpp)
+file(GLOB BLOCKSIM_FRAMEWORK_SOURCES CONFIGURE_DEPENDS framework/*.cpp framework/output/*.cpp)
 file(GLOB BLOCKSIM_BLOCK_SOURCES CONFIGURE_DEPENDS blocks/*.cpp blocks/model/*.cpp)
 add_library(blocksim_lib SHARED ${BLOCKSIM_FRAMEWORK_SOURCES} ${BLOCKSIM_BLOCK_SOURCES})
 add_library(blocksim::blocksim ALIAS blocksim_lib)
@@ -57,7 +58,8 @@ target_link_libraries(blocksim_lib
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS}
   PRIVATE SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared
           SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared
-          SUNDIALS::sunnonlinsolfixedpoint_shared SUNDIALS::sunnonlinsolnewton_shared)
+          SUNDIALS::sunnonlinsolfixedpoint_shared SUNDIALS::sunnonlinsolnewton_shared
+          HDF5::HDF5)
 target_compile_definitions(blocksim_lib PUBLIC BLOCKSIM_VERSION="${PROJECT_VERSION}")
 
 # --- the command-line program -----------------------------------------------

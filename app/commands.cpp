@@ -11,13 +11,16 @@
 #include <optional>
 #include <sstream>
 
+#include <unistd.h>
+
 #include "app/plot.hpp"
 #include "blocks/standard_blocks.hpp"
 #include "framework/comparison.hpp"
 #include "framework/diagram_loader.hpp"
 #include "framework/plugin.hpp"
 #include "framework/stiffness.hpp"
-#include "framework/results_writer.hpp"
+#include "framework/output/progress_sink.hpp"
+#include "framework/output/results_folder.hpp"
 #include "framework/schema.hpp"
 #include "framework/simulator.hpp"
 
@@ -209,14 +212,26 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   };
 
   // run
-  auto* run = app.add_subcommand("run", "simulate a diagram, write signals.csv and stats.json");
+  auto* run = app.add_subcommand("run", "simulate a diagram, write its signals (CSV, HDF5, MAT) and stats.json");
   std::string run_file, out_dir;
-  bool quiet = false, plot = false;
+  bool quiet = false, plot = false, progress = false;
+  std::vector<std::string> run_formats, run_logs;
+  std::optional<std::string> run_every;
   Overrides ov;
   run->add_option("diagram", run_file, "diagram JSON file")->required();
   run->add_option("--out,-o", out_dir, "results folder (default results/<diagram name>)");
-  run->add_flag("--quiet,-q", quiet, "print nothing on success");
-  run->add_flag("--plot", plot, "also draw the diagram's plots (PNG, needs gnuplot)");
+  run->add_option("--format,-f", run_formats,
+                  "result files: csv (signals.csv), hdf5 (signals.h5), mat (signals.mat); several with commas "
+                  "(default: the diagram's output.format, else csv)")
+      ->delimiter(',')
+      ->allow_extra_args(false);
+  run->add_option("--log", run_logs,
+                  "log this signal instead of the diagram's list (repeatable); SIGNAL:K logs it every K-th output time")
+      ->allow_extra_args(false);
+  run->add_option("--every", run_every, "log every K-th output time (signals without their own K; events always)");
+  run->add_flag("--quiet,-q", quiet, "print nothing on success (and no progress line)");
+  run->add_flag("--progress", progress, "show the progress line even when stderr is not a terminal");
+  run->add_flag("--plot", plot, "also draw the diagram's plots (PNG, needs gnuplot; writes signals.csv too)");
   ov.add_to(*run);
   add_plugin_option(run);
 
@@ -341,6 +356,30 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
     }
 
     if (*run) {
+      // --log and --every replace the diagram's log list and output.every.
+      if (!run_logs.empty()) {
+        std::vector<LogSpec> logs;
+        for (std::size_t i = 0; i < run_logs.size(); ++i) {
+          const std::string& e = run_logs[i];
+          LogSpec l{e, "--log"};
+          if (const auto colon = e.rfind(':'); colon != std::string::npos) {
+            l.signal = e.substr(0, colon);
+            Diagnostics ed;
+            json k = json::parse(e.substr(colon + 1), nullptr, /*allow_exceptions=*/false);
+            if (!read_every(k, "--log", l.every, ed))
+              throw InputError("--log " + e + ": after the colon comes how often to log (a whole number >= 1)");
+          }
+          logs.push_back(l);
+        }
+        load_options.log = logs;
+      }
+      if (run_every) {
+        Diagnostics ed;
+        int k = 0;
+        if (!read_every(json::parse(*run_every, nullptr, false), "--every", k, ed))
+          throw InputError("--every: expected a whole number from 1 to 1e9, got \"" + *run_every + "\"");
+        load_options.log_every = k;
+      }
       LoadedDiagram d = load_diagram(run_file, registry, load_options);
       SimulationSettings settings = d.spec.simulation;
       Diagnostics diags;
@@ -353,25 +392,37 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
         if (fs::exists(out_dir, ec) && !fs::is_directory(out_dir, ec))
           throw InputError("--out: " + out_dir + " exists and is not a folder");
       }
-
-      SimulationResult r = simulate(*d.diagram, settings, stop);
-      write_results(out_dir, r, d.spec.name, settings);
-      {  // the diagram as run, for provenance and for `blocksim plot`
-        std::ifstream in(run_file);
-        std::ostringstream text;
-        text << in.rdbuf();
-        write_file_atomically(fs::path(out_dir) / "diagram.json", text.str());
+      RunDescription desc{d.spec.name, run_file, d.spec.text, settings, {}};
+      for (const auto& f : run_formats.empty() ? d.spec.formats : run_formats) {
+        if (results_file_name(f).empty())
+          throw InputError("--format: unknown format \"" + f + "\" (known: csv, hdf5, mat)");
+        if (std::find(desc.formats.begin(), desc.formats.end(), f) == desc.formats.end()) desc.formats.push_back(f);
       }
+      if (desc.formats.empty() || (plot && std::find(desc.formats.begin(), desc.formats.end(), "csv") == desc.formats.end()))
+        desc.formats.insert(desc.formats.begin(), "csv");
+
+      ResultsFolder folder(out_dir, desc);
+      SinkList sinks;
+      sinks.add(folder.sink());
+      // The progress line: on a terminal after a second; from the start with --progress.
+      ProgressSink progress_line(err, progress ? 0.0 : 1.0);
+      if (!quiet && (progress || ::isatty(STDERR_FILENO))) sinks.add(progress_line);
+      SimulationResult r = simulate(*d.diagram, settings, sinks, stop);
+      folder.finish(r);
+      std::string files;
+      for (const auto& f : desc.formats) files += (files.empty() ? "" : ", ") + results_file_name(f);
       if (!r.complete) {
         err << "blocksim run: " << run_file << ": simulation failed: " << r.failure << "\n";
-        err << "blocksim run: kept " << r.rows() << " rows up to t = " << r.t_reached << " in "
-            << out_dir << "/signals.csv (stats.json says \"complete\": false)\n";
+        err << "blocksim run: kept " << r.rows() << " rows up to t = " << r.t_reached << " in " << out_dir << " ("
+            << files << "; stats.json says \"complete\": false)\n";
         return kExitSimulationFailed;
       }
-      if (!quiet) out << d.spec.name << ": " << summary_line(r) << "; wrote " << out_dir << "\n";
+      if (!quiet) out << d.spec.name << ": " << summary_line(r) << "; wrote " << out_dir << " (" << files << ")\n";
       if (plot) {
         try {
           auto pngs = make_plots(d.spec.plots, {{out_dir, ""}}, out_dir);
+          for (const auto& png : pngs) folder.add_file(fs::path(png).filename().string());
+          folder.add_file("plots.gp");
           if (!quiet) out << "plots: " << pngs.size() << " PNG file(s) in " << out_dir << "\n";
         } catch (const std::exception& e) {
           err << "blocksim run: plotting failed: " << e.what() << "\n";

@@ -15,7 +15,7 @@
 
 #include "framework/comparison.hpp"
 #include "framework/params.hpp"
-#include "framework/results_writer.hpp"
+#include "framework/output/results_folder.hpp"
 
 extern char** environ;
 

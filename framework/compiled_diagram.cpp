@@ -94,7 +94,8 @@ std::vector<PortId> find_algebraic_loop(const Wiring& w) {
   return out;
 }
 
-CompiledDiagram::CompiledDiagram(std::string name, Wiring wiring, const std::vector<PortId>& logs)
+CompiledDiagram::CompiledDiagram(std::string name, Wiring wiring, const std::vector<PortId>& logs,
+                                 const std::vector<int>& every)
     : name_(std::move(name)), w_(std::move(wiring)) {
   const std::size_t nb = w_.blocks.size();
   if (w_.names.size() != nb || w_.sources.size() != nb || w_.types.size() != nb)
@@ -186,11 +187,13 @@ CompiledDiagram::CompiledDiagram(std::string name, Wiring wiring, const std::vec
     for (std::size_t b = 0; b < nb; ++b)
       for (int o = 0; o < w_.blocks[b]->num_outputs(); ++o) log.push_back({static_cast<int>(b), o});
   work.clear();
-  for (const PortId& p : log) {
+  for (std::size_t i = 0; i < log.size(); ++i) {
+    const PortId& p = log[i];
     const auto b = static_cast<std::size_t>(p.block);
     const auto& port = w_.blocks[b]->output_port(p.port);
-    logged_.push_back({w_.names[b] + "." + port.name,
-                       out_offset_[b][static_cast<std::size_t>(p.port)], port.size});
+    const std::size_t ei = logs.empty() ? 0 : i;
+    logged_.push_back({w_.names[b] + "." + port.name, out_offset_[b][static_cast<std::size_t>(p.port)],
+                       port.size, ei < every.size() ? std::max(1, every[ei]) : 1});
     logged_width_ += port.size;
     work.push_back(g.first_node[b] + p.port);
   }

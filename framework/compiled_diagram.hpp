@@ -46,6 +46,7 @@ struct LoggedSignal {
   std::string name;  // "block.port"
   int offset = 0;    // in the signal buffer
   int size = 0;
+  int every = 1;     // sampled on every k-th output time (see output/result_sink.hpp)
 };
 
 // Zero-crossing events of one kind of one block, counted over a run.
@@ -61,8 +62,10 @@ class RunContext;
 // RunContext made from it; any number of run contexts can use one CompiledDiagram at once.
 class CompiledDiagram final {
  public:
-  // `logs` lists output ports to record; empty means every output port.
-  CompiledDiagram(std::string name, Wiring wiring, const std::vector<PortId>& logs);
+  // `logs` lists output ports to record; empty means every output port. `every[i]` is the
+  // decimation of logs[i] (missing: 1); with `logs` empty, every[0] applies to all ports.
+  CompiledDiagram(std::string name, Wiring wiring, const std::vector<PortId>& logs,
+                  const std::vector<int>& every = {});
 
   const std::string& name() const { return name_; }
   int num_blocks() const { return static_cast<int>(w_.blocks.size()); }

@@ -66,6 +66,19 @@ bool check_depth(const std::string& text, Diagnostics& diags) {
   return true;
 }
 
+}  // namespace
+
+bool read_every(const json& j, const std::string& path, int& out, Diagnostics& diags) {
+  if (!j.is_number_integer() || j.get<long long>() < 1 || j.get<long long>() > 1'000'000'000) {
+    diags.error(path, "every must be a whole number from 1 to 1e9 (log every k-th output time), got " + brief(j));
+    return false;
+  }
+  out = static_cast<int>(j.get<long long>());
+  return true;
+}
+
+namespace {
+
 bool is_valid_name(const std::string& s) {
   if (s.empty() || s.size() > 200) return false;
   for (char c : s)
@@ -95,6 +108,7 @@ void check_keys(const json& obj, const std::string& path, std::initializer_list<
 DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diagnostics& diags) {
   DiagramSpec spec;
   spec.file = file;
+  spec.text = text;
   if (text.find_first_not_of(" \t\r\n") == std::string::npos) {
     diags.error("", "the file is empty (expected a JSON object describing a diagram)");
     return spec;
@@ -193,7 +207,7 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
     return spec;
   }
   check_keys(j, "", {"blocksim", "name", "description", "blocks", "connections", "simulation",
-                     "log", "plots", "plugins", "interface"},
+                     "log", "output", "plots", "plugins", "interface"},
              "top-level", diags);
   if (auto it = j.find("blocksim"); it != j.end()) {
     if (!it->is_number_integer() || it->get<int>() != kDiagramFormatVersion)
@@ -332,11 +346,47 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
     } else {
       for (std::size_t i = 0; i < lit->size(); ++i) {
         const std::string path = "/log/" + std::to_string(i);
-        if (!(*lit)[i].is_string())
-          diags.error(path, "log entries must be strings \"block.port\"");
-        else
-          spec.log.push_back({(*lit)[i].get<std::string>(), path});
+        const json& e = (*lit)[i];
+        if (e.is_string()) {
+          spec.log.push_back({e.get<std::string>(), path});
+        } else if (e.is_object()) {
+          check_keys(e, path, {"signal", "every"}, "log entry", diags);
+          LogSpec l{"", path};
+          if (auto sit = e.find("signal"); sit == e.end() || !sit->is_string())
+            diags.error(path + "/signal", "a log entry needs \"signal\": \"block.port\"");
+          else
+            l.signal = sit->get<std::string>();
+          if (auto eit = e.find("every"); eit != e.end()) read_every(*eit, path + "/every", l.every, diags);
+          if (!l.signal.empty()) spec.log.push_back(l);
+        } else {
+          diags.error(path, "log entries must be strings \"block.port\" or objects {\"signal\": \"block.port\", "
+                            "\"every\": k}");
+        }
       }
+    }
+  }
+  if (auto oit = j.find("output"); oit != j.end()) {
+    if (!oit->is_object()) {
+      diags.error("/output", std::string("output must be an object {\"format\": [...], \"every\": k}, got ") +
+                                 type_name(*oit));
+    } else {
+      check_keys(*oit, "/output", {"format", "every"}, "output", diags);
+      if (auto fit = oit->find("format"); fit != oit->end()) {
+        const json list = fit->is_string() ? json::array({*fit}) : *fit;
+        if (!list.is_array() || list.empty()) {
+          diags.error("/output/format", "format must be \"csv\", \"hdf5\", \"mat\" or a list of them");
+        } else {
+          for (std::size_t i = 0; i < list.size(); ++i) {
+            const std::string path = fit->is_string() ? "/output/format" : "/output/format/" + std::to_string(i);
+            const std::string f = list[i].is_string() ? list[i].get<std::string>() : "";
+            if (f != "csv" && f != "hdf5" && f != "mat")
+              diags.error(path, "unknown format " + brief(list[i]) + " (known: csv, hdf5, mat)");
+            else if (std::find(spec.formats.begin(), spec.formats.end(), f) == spec.formats.end())
+              spec.formats.push_back(f);
+          }
+        }
+      }
+      if (auto eit = oit->find("every"); eit != oit->end()) read_every(*eit, "/output/every", spec.log_every, diags);
     }
   }
   if (auto iit = j.find("interface"); iit != j.end()) {
@@ -587,17 +637,22 @@ std::unique_ptr<CompiledDiagram> build_diagram(const DiagramSpec& spec,
   }
 
   std::vector<PortId> logs;
+  std::vector<int> every;
   for (const auto& l : spec.log) {
     PortId p;
-    if (resolve(l.signal, true, l.path, p)) logs.push_back(p);
+    if (resolve(l.signal, true, l.path, p)) {
+      logs.push_back(p);
+      every.push_back(l.every > 0 ? l.every : spec.log_every);
+    }
   }
+  if (spec.log.empty()) every.push_back(spec.log_every);
 
   if (diags.size() != before || incomplete) return nullptr;
   if (w.blocks.empty() && diags.empty()) {
     diags.error("/blocks", "the diagram has no blocks");
     return nullptr;
   }
-  return std::make_unique<CompiledDiagram>(spec.name, std::move(w), logs);
+  return std::make_unique<CompiledDiagram>(spec.name, std::move(w), logs, every);
 }
 
 namespace {
@@ -839,6 +894,11 @@ void flatten(DiagramSpec& spec, Diagnostics& diags, FlattenState& st, std::vecto
 }  // namespace
 
 namespace {
+void apply_log_options(DiagramSpec& spec, const LoadOptions& options) {
+  if (options.log) spec.log = *options.log;
+  if (options.log_every) spec.log_every = *options.log_every;
+}
+
 // The registry extended with the diagram's own plugins (paths relative to the diagram).
 const BlockRegistry& with_plugins(const DiagramSpec& spec, const BlockRegistry& registry, BlockRegistry& local,
                                   Diagnostics& diags) {
@@ -861,6 +921,7 @@ LoadedDiagram load_diagram(const std::string& path, const BlockRegistry& registr
   Diagnostics diags;
   LoadedDiagram out;
   out.spec = read_diagram_file(path, diags);
+  apply_log_options(out.spec, options);
   if (diags.empty()) flatten_subsystems(out.spec, diags, options);
   BlockRegistry local;
   const BlockRegistry& reg = with_plugins(out.spec, registry, local, diags);
@@ -877,6 +938,7 @@ LoadedDiagram load_diagram_text(const std::string& text, const BlockRegistry& re
   out.spec = parse_diagram(text, file, diags);
   std::error_code ec;
   out.spec.dir = fs::absolute(fs::path(file), ec).lexically_normal().parent_path();
+  apply_log_options(out.spec, options);
   if (diags.empty()) flatten_subsystems(out.spec, diags, options);
   BlockRegistry local;
   const BlockRegistry& reg = with_plugins(out.spec, registry, local, diags);

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -41,16 +42,25 @@ struct ConnectionSpec {
 struct LogSpec {
   std::string signal;  // "block.port"
   std::string path;
+  int every = 0;       // decimation (every k-th output time); 0: the diagram's output.every
 };
+
+// Checks and reads a decimation factor ("every"): a whole number from 1 to 1e9.
+bool read_every(const nlohmann::json& j, const std::string& path, int& out, Diagnostics& diags);
 
 struct DiagramSpec {
   std::string file;  // for messages
+  std::string text;  // the file's text as read (what was loaded; results record it)
   std::filesystem::path dir;  // folder of the file (relative paths in the diagram)
   std::string name, description;
   std::vector<BlockSpec> blocks;
   std::vector<ConnectionSpec> connections;
   SimulationSettings simulation;
   std::vector<LogSpec> log;  // empty: every output port
+  // "output": result formats ("csv", "hdf5", "mat"; empty: the command line decides) and
+  // the decimation of signals without their own "every".
+  std::vector<std::string> formats;
+  int log_every = 1;
   nlohmann::json plots = nlohmann::json::array();
   std::vector<LogSpec> plugins;  // shared libraries to load, as given (relative to dir)
   // A subsystem's interface: exposed inputs (to inner input ports), outputs (from an inner
@@ -70,6 +80,9 @@ struct LoadOptions {
   std::vector<std::filesystem::path> include_paths;
   int max_subsystem_depth = 64;            // subsystems inside subsystems
   std::size_t max_blocks = 1'000'000;      // blocks after flattening
+  // Command-line replacements of the diagram's "log" list and "output.every".
+  std::optional<std::vector<LogSpec>> log;
+  std::optional<int> log_every;
 };
 
 // Replaces every subsystem block by the blocks of its file (recursively), renaming them

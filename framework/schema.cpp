@@ -140,6 +140,8 @@ json diagram_schema(const BlockRegistry& registry) {
                         {"params", {{"type", "object"}, {"description", "values of the parameters the subsystem exposes"}}}}}});
 
   const json port_ref = {{"type", "string"}, {"pattern", kPortRef}};
+  const json every = {{"type", "integer"}, {"minimum", 1}, {"maximum", 1000000000},
+                      {"description", "log every k-th output time (events, t_start and t_final always)"}};
   const json exposed_many = {{"type", "object"}, {"propertyNames", {{"pattern", kName}}},
                              {"additionalProperties", string_or_strings(port_ref)}};
   return {{"$schema", "https://json-schema.org/draft/2020-12/schema"},
@@ -161,7 +163,21 @@ json diagram_schema(const BlockRegistry& registry) {
                 {"additionalProperties", false},
                 {"properties", {{"from", port_ref}, {"to", string_or_strings(port_ref)}}}}}}},
             {"simulation", simulation_schema()},
-            {"log", {{"type", "array"}, {"items", port_ref}}},
+            {"log",
+             {{"type", "array"},
+              {"items",
+               {{"oneOf",
+                 json::array({port_ref,
+                              {{"type", "object"},
+                               {"required", {"signal"}},
+                               {"additionalProperties", false},
+                               {"properties", {{"signal", port_ref}, {"every", every}}}}})}}}}},
+            {"output",
+             {{"type", "object"},
+              {"additionalProperties", false},
+              {"description", "result files: formats and the decimation of signals without their own every"},
+              {"properties",
+               {{"format", string_or_strings({{"enum", {"csv", "hdf5", "mat"}}})}, {"every", every}}}}},
             {"plots", plots_schema()},
             {"plugins", {{"type", "array"}, {"items", {{"type", "string"}, {"minLength", 1}}}}},
             {"interface",

@@ -2,8 +2,10 @@
 
 #include <chrono>
 #include <cmath>
+#include <optional>
 
 #include "framework/diagnostics.hpp"
+#include "framework/output/output_grid.hpp"
 #include "framework/params.hpp"
 
 namespace blocksim {
@@ -14,110 +16,184 @@ int SimulationResult::column(const std::string& name) const {
   return -1;
 }
 
+std::size_t rows_per_block(int width) {
+  const std::size_t bytes = 256 * 1024;
+  return std::max<std::size_t>(16, bytes / (sizeof(double) * (static_cast<std::size_t>(width) + 2)));
+}
+
 namespace {
 
+using Clock = std::chrono::steady_clock;
+
+// Evaluates the logged signals at output times and events, and hands them to the sink in
+// blocks: a block goes when it is full, or when half a second passed since the last one
+// (so the files of a slow run stay current).
 class Recorder {
  public:
-  Recorder(RunContext& d, SimulationResult& r, double limit, const SolverSettings& solver)
-      : d_(d), r_(r), row_(static_cast<std::size_t>(d.diagram().logged_width())), limit_(limit) {
-    if (solver.is_fixed_step())
-      hint_ = "; with " + solver.method + " at dt = " + fmt_number(solver.dt) +
+  Recorder(RunContext& d, SimulationResult& r, ResultSink& sink, const LogLayout& layout,
+           const SimulationSettings& s, Clock::time_point wall0)
+      : d_(d), r_(r), sink_(sink), layout_(layout), block_(layout.width(), rows_per_block(layout.width())),
+        limit_(s.state_limit), wall0_(wall0), last_handoff_(wall0), last_progress_(wall0) {
+    progress_.t_start = s.t_start;
+    progress_.t_final = s.t_final;
+    if (s.solver.is_fixed_step())
+      hint_ = "; with " + s.solver.method + " at dt = " + fmt_number(s.solver.dt) +
               " this is typically a step beyond the method's stability limit (see `blocksim stiffness`)";
   }
-  // Evaluates every output at (t, x) and appends a row; stops a diverging run.
-  void record(double t, const Eigen::VectorXd& x) {
+  void set_integrator(const Integrator* integ) { integ_ = integ; }
+
+  // Evaluates every output at (t, x) and appends a row (when a signal is due); stops a
+  // diverging run. grid: the output-grid index of a sample, -1 for event and final rows.
+  void record(double t, const Eigen::VectorXd& x, long grid, RowKind kind) {
     for (Eigen::Index i = 0; i < x.size(); ++i)
       if (!(std::abs(x[i]) <= limit_))
         throw SimulationError("the solution diverges: " + d_.describe_state(static_cast<int>(i)) +
                               " = " + fmt_number(x[i]) + " at t = " + fmt_number(t) +
                               " is beyond state_limit = " + fmt_number(limit_) + hint_ +
                               " (raise --state-limit if such values are expected)");
+    const auto now = Clock::now();
+    if (now - last_progress_ > std::chrono::milliseconds(100)) report_progress(t, now);
+    if (kind == RowKind::sample && !layout_.any_due(grid)) return;
     if (!d_.eval_logged(t, x.data())) throw SimulationError(d_.last_fault());
-    d_.copy_logged(row_.data());
-    r_.times.push_back(t);
-    r_.values.insert(r_.values.end(), row_.begin(), row_.end());
+    d_.copy_logged(block_.append(t, grid, kind));
+    ++r_.row_count;
+    if (block_.full() || now - last_handoff_ > std::chrono::milliseconds(500)) hand_off(now);
+  }
+  // Hands the rows held to the sink.
+  void hand_off(Clock::time_point now = Clock::now()) {
+    last_handoff_ = now;
+    if (block_.empty()) return;
+    sink_.write(block_);
+    block_.clear();
+  }
+  void report_progress(double t, Clock::time_point now) {
+    last_progress_ = now;
+    progress_.t = t;
+    progress_.steps = integ_ ? integ_->stats().steps : 0;
+    progress_.events = r_.time_events + r_.state_events;
+    progress_.wall = std::chrono::duration<double>(now - wall0_).count();
+    sink_.progress(progress_);
   }
 
  private:
   RunContext& d_;
   SimulationResult& r_;
-  std::vector<double> row_;
+  ResultSink& sink_;
+  const LogLayout& layout_;
+  RowBlock block_;
   double limit_;
   std::string hint_;
+  const Integrator* integ_ = nullptr;
+  Clock::time_point wall0_, last_handoff_, last_progress_;
+  RunProgress progress_;
 };
 
 }  // namespace
 
+namespace {
+// The outcome of a run with the rows a MemorySink kept.
+SimulationResult with_rows(SimulationResult out, SimulationResult& rows) {
+  if (!rows.columns.empty() || out.columns.empty()) out.columns = std::move(rows.columns);
+  out.times = std::move(rows.times);
+  out.kinds = std::move(rows.kinds);
+  out.values = std::move(rows.values);
+  return out;
+}
+}  // namespace
+
 SimulationResult simulate(const CompiledDiagram& diagram, const SimulationSettings& settings, StopToken stop) {
+  SimulationResult rows;
+  MemorySink memory(rows);
+  return with_rows(simulate(diagram, settings, memory, stop), rows);
+}
+
+SimulationResult simulate(RunContext& ctx, const SimulationSettings& settings, StopToken stop) {
+  SimulationResult rows;
+  MemorySink memory(rows);
+  return with_rows(simulate(ctx, settings, memory, stop), rows);
+}
+
+SimulationResult simulate(const CompiledDiagram& diagram, const SimulationSettings& settings, ResultSink& sink,
+                          StopToken stop) {
+  std::unique_ptr<RunContext> ctx;
   try {
-    RunContext ctx(diagram);
-    return simulate(ctx, settings, stop);
+    ctx = std::make_unique<RunContext>(diagram);
   } catch (const std::bad_alloc&) {
     SimulationResult r;
     r.columns = diagram.logged_columns();
     r.t_reached = settings.t_start;
     r.failure = "out of memory while setting up the run";
+    try {
+      sink.finish(r);
+    } catch (...) {
+    }
     return r;
   }
+  return simulate(*ctx, settings, sink, stop);
 }
 
-SimulationResult simulate(RunContext& ctx, const SimulationSettings& settings, StopToken stop) {
+SimulationResult simulate(RunContext& ctx, const SimulationSettings& settings, ResultSink& sink, StopToken stop) {
   const CompiledDiagram& diagram = ctx.diagram();
   SimulationResult r;
   r.columns = diagram.logged_columns();
   const double t0 = settings.t_start, tf = settings.t_final;
   const double h = settings.effective_output_interval();
-  const std::vector<double> bps = diagram.breakpoints(t0, tf);
-  const auto n_grid = static_cast<long>(std::floor((tf - t0) / h + 1e-9));
-  r.times.reserve(static_cast<std::size_t>(n_grid) + 2 * bps.size() + 2);
-  r.values.reserve(r.times.capacity() * r.columns.size());
+  const OutputGrid grid(t0, h);
+  const LogLayout layout = LogLayout::of(diagram);
 
   Eigen::VectorXd x(diagram.size());
   diagram.initial_state(x);
   ctx.reset();
   ctx.set_stop_token(stop);
   std::unique_ptr<Integrator> integ;
-  Recorder rec(ctx, r, settings.state_limit, settings.solver);
-  const auto wall0 = std::chrono::steady_clock::now();
+  const auto wall0 = Clock::now();
   double t = t0;
+  bool sink_failed = false;
   const double merge = 1e-9 * h;  // grid points this close to a segment end merge with it
   // The last zeno_events event times, for the Zeno guard.
   std::vector<double> recent(static_cast<std::size_t>(settings.zeno_events), -1e300);
   std::size_t recent_at = 0;
   double seg_end = t0;
-
-  // A state event at te: the row before, new modes (and state resets), the row after.
-  auto handle_event = [&](double te) {
-    t = te;
-    rec.record(te, x);
-    ctx.update_modes(te, x, integ->root_directions().data());
-    rec.record(te, x);
-    ++r.state_events;
-    const double oldest = recent[recent_at];
-    recent[recent_at] = te;
-    recent_at = (recent_at + 1) % recent.size();
-    if (te - oldest < settings.zeno_window) {
-      std::string who;
-      long most = 0;
-      for (const auto& e : ctx.event_counts())
-        if (e.count > most) most = e.count, who = "block \"" + e.block + "\" (zero crossing " + e.kind + ")";
-      throw SimulationError("Zeno behaviour: " + std::to_string(settings.zeno_events) + " events within " +
-                            fmt_number(te - oldest) + " s before t = " + fmt_number(te) + ", most from " + who +
-                            ". Try a smooth model of the discontinuity, or raise zeno_events / zeno_window");
-    }
-    integ->start(te, x, seg_end);
-  };
-  auto advance_to = [&](double tout) {
-    for (;;) {
-      const AdvanceResult res = integ->advance(tout, x);
-      if (!res.root) break;
-      handle_event(res.t);
-    }
-    t = tout;
-  };
+  std::optional<Recorder> rec_storage;
 
   try {
+    const std::vector<double> bps = diagram.breakpoints(t0, tf);
+    const auto n_grid = static_cast<long>(std::floor((tf - t0) / h + 1e-9));
+    sink.begin(layout);
+    Recorder& rec = rec_storage.emplace(ctx, r, sink, layout, settings, wall0);
+
+    // A state event at te: the row before, new modes (and state resets), the row after.
+    auto handle_event = [&](double te) {
+      t = te;
+      rec.record(te, x, -1, RowKind::before_event);
+      ctx.update_modes(te, x, integ->root_directions().data());
+      rec.record(te, x, -1, RowKind::after_event);
+      ++r.state_events;
+      const double oldest = recent[recent_at];
+      recent[recent_at] = te;
+      recent_at = (recent_at + 1) % recent.size();
+      if (te - oldest < settings.zeno_window) {
+        std::string who;
+        long most = 0;
+        for (const auto& e : ctx.event_counts())
+          if (e.count > most) most = e.count, who = "block \"" + e.block + "\" (zero crossing " + e.kind + ")";
+        throw SimulationError("Zeno behaviour: " + std::to_string(settings.zeno_events) + " events within " +
+                              fmt_number(te - oldest) + " s before t = " + fmt_number(te) + ", most from " + who +
+                              ". Try a smooth model of the discontinuity, or raise zeno_events / zeno_window");
+      }
+      integ->start(te, x, seg_end);
+    };
+    auto advance_to = [&](double tout) {
+      for (;;) {
+        const AdvanceResult res = integ->advance(tout, x);
+        if (!res.root) break;
+        handle_event(res.t);
+      }
+      t = tout;
+    };
+
     integ = make_integrator(settings.solver, ctx);
+    rec.set_integrator(integ.get());
     long k = 1;  // next grid index
     double seg_start = t0;
     for (std::size_t s = 0; s <= bps.size(); ++s) {
@@ -125,34 +201,39 @@ SimulationResult simulate(RunContext& ctx, const SimulationSettings& settings, S
       ctx.set_segment_end(seg_end);
       if (s == 0) {
         ctx.update_modes(t0, x, nullptr);
-        rec.record(t0, x);
+        rec.record(t0, x, 0, RowKind::sample);
       }
       integ->start(seg_start, x, seg_end);
       for (; k <= n_grid; ++k) {
-        const double g = t0 + static_cast<double>(k) * h;
+        const double g = grid.at(k);
         if (g >= seg_end - merge) break;
         advance_to(g);
-        rec.record(g, x);
+        rec.record(g, x, k, RowKind::sample);
         if (stop.stop_requested())
           throw SimulationError("interrupted by a signal at t = " + fmt_number(g));
       }
       advance_to(seg_end);
-      rec.record(seg_end, x);  // the left limit at a breakpoint, or t_final
-      if (k <= n_grid && std::abs(t0 + static_cast<double>(k) * h - seg_end) <= merge) ++k;
+      // The left limit at a breakpoint, or t_final.
+      rec.record(seg_end, x, -1, s < bps.size() ? RowKind::before_event : RowKind::sample);
+      if (k <= n_grid && std::abs(grid.at(k) - seg_end) <= merge) ++k;
       if (s < bps.size()) {
         ctx.set_segment_end(s + 1 < bps.size() ? bps[s + 1] : tf);
         ctx.update_modes(seg_end, x, nullptr);
-        rec.record(seg_end, x);  // the value after the jump
+        rec.record(seg_end, x, -1, RowKind::after_event);  // the value after the jump
         ++r.time_events;
       }
       seg_start = seg_end;
     }
+    rec.hand_off();
     r.complete = true;
   } catch (const SimulationError& e) {
     r.failure = e.what();
     if (integ) t = std::max(t, integ->current_time());
     // The right-hand side refuses to go on once a stop is requested; say so plainly.
     if (stop.stop_requested()) r.failure = "interrupted by a signal at t = " + fmt_number(t);
+  } catch (const OutputError& e) {
+    sink_failed = true;
+    r.failure = std::string("cannot write results: ") + e.what();
   } catch (const std::bad_alloc&) {
     r.failure = "out of memory at t = " + fmt_number(t) + " (" + std::to_string(r.rows()) + " rows recorded)";
   } catch (const std::exception& e) {
@@ -160,13 +241,29 @@ SimulationResult simulate(RunContext& ctx, const SimulationSettings& settings, S
   } catch (...) {  // a plugin block may throw anything
     r.failure = "a block threw a non-standard exception at t = " + fmt_number(t);
   }
-  r.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  // A failed run keeps what it computed: the rows still held go to the sink.
+  if (!r.complete && !sink_failed && rec_storage) {
+    try {
+      rec_storage->hand_off();
+    } catch (const std::exception& e) {
+      sink_failed = true;
+      r.failure += std::string("; cannot write results: ") + e.what();
+    }
+  }
+  r.wall_time = std::chrono::duration<double>(Clock::now() - wall0).count();
   r.t_reached = r.complete ? tf : t;
   if (integ) r.stats = integ->stats();
   r.rhs_evals = ctx.rhs_evals();
   r.events = ctx.event_counts();
   ctx.set_stop_token({});
   r.x_final = x;
+  try {
+    sink.finish(r);
+  } catch (const std::exception& e) {
+    if (r.complete) r.failure = std::string("cannot write results: ") + e.what();
+    else if (!sink_failed) r.failure += std::string("; cannot write results: ") + e.what();
+    r.complete = false;
+  }
   return r;
 }
 

@@ -15,15 +15,19 @@
 
 #include "framework/compiled_diagram.hpp"
 #include "framework/integrator.hpp"
+#include "framework/output/result_sink.hpp"
 #include "framework/run_context.hpp"
 #include "framework/settings.hpp"
 
 namespace blocksim {
 
 struct SimulationResult {
+  // The rows, when the run kept them in memory (a MemorySink; simulate() without a sink).
   std::vector<std::string> columns;  // logged signal elements (without "t")
   std::vector<double> times;
-  std::vector<double> values;        // row-major, columns.size() per row
+  std::vector<RowKind> kinds;        // per row: a sample, or the row before / after an event
+  std::vector<double> values;        // row-major, columns.size() per row (NaN: not due)
+  std::size_t row_count = 0;         // rows recorded (also when they streamed to a sink)
   bool complete = false;
   std::string failure;               // why the run stopped early
   double t_reached = 0.0;
@@ -34,16 +38,27 @@ struct SimulationResult {
   std::vector<EventCount> events;  // per block and zero-crossing name
   Eigen::VectorXd x_final;           // the state where the run ended (t_reached)
   double wall_time = 0.0;            // integration only, seconds
-  std::size_t rows() const { return times.size(); }
+  std::size_t rows() const { return row_count; }
   double at(std::size_t row, std::size_t col) const { return values[row * columns.size() + col]; }
   int column(const std::string& name) const;  // -1 when absent
 };
 
-// Runs the diagram in a fresh run context. `stop` is checked at every right-hand-side
-// evaluation and output point: a requested stop ends the run (incomplete, "interrupted by
-// a signal") with the rows computed so far.
+// Runs the diagram in a fresh run context and keeps the rows in memory. `stop` is checked
+// at every right-hand-side evaluation and output point: a requested stop ends the run
+// (incomplete, "interrupted by a signal") with the rows computed so far.
 SimulationResult simulate(const CompiledDiagram& diagram, const SimulationSettings& settings, StopToken stop = {});
 // The same in a given run context (reset first): reusing one avoids its allocations.
 SimulationResult simulate(RunContext& context, const SimulationSettings& settings, StopToken stop = {});
+
+// Streams the rows to `sink` instead (in blocks of bounded size, see result_sink.hpp): the
+// result has the outcome and statistics but no rows. sink.finish() is called whatever
+// happens; a sink's OutputError ends the run as a failure ("cannot write results: ...").
+SimulationResult simulate(const CompiledDiagram& diagram, const SimulationSettings& settings, ResultSink& sink,
+                          StopToken stop = {});
+SimulationResult simulate(RunContext& context, const SimulationSettings& settings, ResultSink& sink,
+                          StopToken stop = {});
+
+// Rows per block handed to a sink: about 256 KiB of values, at least 16 rows.
+std::size_t rows_per_block(int width);
 
 }  // namespace blocksim

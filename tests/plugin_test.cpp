@@ -147,11 +147,12 @@ TEST(PluginExample, BuildsOutOfTreeAgainstTheInstalledPackageAndRuns) {
   std::ifstream csv(tmp / "out" / "signals.csv");
   std::string line;
   std::getline(csv, line);
-  EXPECT_EQ(line, "t,voltage.y[0],voltage.y[1],motor.tau[0],motor.tau[1]");
+  EXPECT_EQ(line, "t,event,voltage.y[0],voltage.y[1],motor.tau[0],motor.tau[1]");
   int checked = 0;
   while (std::getline(csv, line)) {
     double t, v0, v1, tau0, tau1;
-    ASSERT_EQ(std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf", &t, &v0, &v1, &tau0, &tau1), 5);
+    int event;
+    ASSERT_EQ(std::sscanf(line.c_str(), "%lf,%d,%lf,%lf,%lf,%lf", &t, &event, &v0, &v1, &tau0, &tau1), 6);
     if (t <= 0.001) continue;
     const double f = 1 - std::exp(-2.0 * (t - 0.001) / 0.01);
     EXPECT_NEAR(tau0, 0.8 * 12 / 2.0 * f, 1e-7) << t;

@@ -1,0 +1,220 @@
+#include "framework/output/hdf5_sink.hpp"
+
+#include <hdf5.h>
+
+#include <chrono>
+#include <string>
+#include <vector>
+
+#include "framework/simulator.hpp"
+
+namespace blocksim {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// HDF5 prints its error stack to stderr unless told not to (per thread).
+void quiet() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+
+struct Dataset {
+  hid_t id = -1;
+  hsize_t rows = 0;
+  hsize_t width = 1;  // 1 and rank 1 for time vectors
+  int rank = 1;
+  hid_t mem_type = -1;
+};
+
+}  // namespace
+
+struct Hdf5Sink::Impl {
+  std::filesystem::path path;
+  RunDescription desc;
+  hid_t file = -1;
+  LogLayout layout;
+  std::vector<Dataset> times;    // one per layout.times
+  Dataset event;
+  std::vector<Dataset> signals;  // one per layout.signals
+  std::vector<double> gather;
+  std::vector<std::uint8_t> gather_u8;
+  Clock::time_point last_flush;
+
+  void check(herr_t status, const std::string& what) const {
+    if (status < 0) throw OutputError("HDF5: cannot " + what + " in " + path.string());
+  }
+  hid_t check_id(hid_t id, const std::string& what) const {
+    if (id < 0) throw OutputError("HDF5: cannot " + what + " in " + path.string());
+    return id;
+  }
+
+  Dataset make(hid_t loc, const std::string& name, hid_t file_type, hid_t mem_type, int rank, hsize_t width) {
+    Dataset d;
+    d.rank = rank;
+    d.width = width;
+    d.mem_type = mem_type;
+    const hsize_t dims[2] = {0, width}, maxdims[2] = {H5S_UNLIMITED, width};
+    const hsize_t elem = H5Tget_size(file_type);
+    hsize_t chunk_rows = 65536 / (elem * width);
+    if (chunk_rows < 256) chunk_rows = 256;
+    const hsize_t chunk[2] = {chunk_rows, width};
+    const hid_t space = check_id(H5Screate_simple(rank, dims, maxdims), "make a dataspace");
+    const hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    const hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
+    H5Pset_create_intermediate_group(lcpl, 1);
+    herr_t st = H5Pset_chunk(dcpl, rank, chunk);
+    if (st >= 0) st = H5Pset_shuffle(dcpl);
+    if (st >= 0) st = H5Pset_deflate(dcpl, 1);
+    if (st >= 0) d.id = H5Dcreate2(loc, name.c_str(), file_type, space, lcpl, dcpl, H5P_DEFAULT);
+    H5Pclose(lcpl);
+    H5Pclose(dcpl);
+    H5Sclose(space);
+    check_id(st < 0 ? -1 : d.id, "create dataset " + name);
+    return d;
+  }
+
+  void append(Dataset& d, const void* data, hsize_t n) {
+    if (n == 0) return;
+    const hsize_t new_dims[2] = {d.rows + n, d.width};
+    check(H5Dset_extent(d.id, new_dims), "extend a dataset");
+    const hid_t fs = check_id(H5Dget_space(d.id), "get a dataspace");
+    const hsize_t start[2] = {d.rows, 0}, count[2] = {n, d.width};
+    herr_t st = H5Sselect_hyperslab(fs, H5S_SELECT_SET, start, nullptr, count, nullptr);
+    const hid_t ms = H5Screate_simple(d.rank, count, nullptr);
+    if (st >= 0 && ms >= 0) st = H5Dwrite(d.id, d.mem_type, ms, fs, H5P_DEFAULT, data);
+    if (ms >= 0) H5Sclose(ms);
+    H5Sclose(fs);
+    check(ms < 0 ? -1 : st, "write rows");
+    d.rows += n;
+  }
+
+  void set_string(hid_t obj, const char* name, const std::string& value) {
+    const hid_t type = H5Tcopy(H5T_C_S1);
+    H5Tset_size(type, H5T_VARIABLE);
+    H5Tset_cset(type, H5T_CSET_UTF8);
+    const hid_t space = H5Screate(H5S_SCALAR);
+    if (H5Aexists(obj, name) > 0) H5Adelete(obj, name);
+    const hid_t a = H5Acreate2(obj, name, type, space, H5P_DEFAULT, H5P_DEFAULT);
+    const char* p = value.c_str();
+    const herr_t st = a < 0 ? -1 : H5Awrite(a, type, &p);
+    if (a >= 0) H5Aclose(a);
+    H5Sclose(space);
+    H5Tclose(type);
+    check(st, std::string("write attribute ") + name);
+  }
+
+  void set_long(hid_t obj, const char* name, long value) {
+    const hid_t space = H5Screate(H5S_SCALAR);
+    if (H5Aexists(obj, name) > 0) H5Adelete(obj, name);
+    const hid_t a = H5Acreate2(obj, name, H5T_STD_I64LE, space, H5P_DEFAULT, H5P_DEFAULT);
+    const long long v = value;
+    const herr_t st = a < 0 ? -1 : H5Awrite(a, H5T_NATIVE_LLONG, &v);
+    if (a >= 0) H5Aclose(a);
+    H5Sclose(space);
+    check(st, std::string("write attribute ") + name);
+  }
+
+  void flush() {
+    check(H5Fflush(file, H5F_SCOPE_GLOBAL), "flush the file");
+    last_flush = Clock::now();
+  }
+
+  void close_all() {
+    for (auto& d : times)
+      if (d.id >= 0) H5Dclose(d.id), d.id = -1;
+    for (auto& d : signals)
+      if (d.id >= 0) H5Dclose(d.id), d.id = -1;
+    if (event.id >= 0) H5Dclose(event.id), event.id = -1;
+    if (file >= 0) H5Fclose(file), file = -1;
+  }
+};
+
+Hdf5Sink::Hdf5Sink(std::filesystem::path path, const RunDescription& description) : p_(std::make_unique<Impl>()) {
+  quiet();
+  p_->path = std::move(path);
+  p_->desc = description;
+  p_->file = H5Fcreate(p_->path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  p_->check_id(p_->file, "create the file");
+}
+
+Hdf5Sink::~Hdf5Sink() {
+  quiet();
+  p_->close_all();
+}
+
+void Hdf5Sink::begin(const LogLayout& layout) {
+  quiet();
+  Impl& p = *p_;
+  p.layout = layout;
+  p.set_string(p.file, "blocksim_version", BLOCKSIM_VERSION);
+  p.set_string(p.file, "diagram", p.desc.diagram_name);
+  p.set_string(p.file, "diagram_file", p.desc.diagram_file);
+  p.set_string(p.file, "diagram_json", p.desc.diagram_text);
+  nlohmann::json settings = stats_json(nullptr, p.desc);
+  p.set_string(p.file, "settings", settings.dump());
+  p.set_long(p.file, "complete", 0);
+  p.set_string(p.file, "reason", "running (or the process was killed: rows up to the last flush are here)");
+  for (const auto& t : layout.times)
+    p.times.push_back(p.make(p.file, t.name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 1, 1));
+  p.event = p.make(p.file, "event", H5T_STD_U8LE, H5T_NATIVE_UINT8, 1, 1);
+  for (const auto& s : layout.signals) {
+    p.signals.push_back(p.make(p.file, "signals/" + s.name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 2,
+                               static_cast<hsize_t>(s.width)));
+    const hid_t ds = p.signals.back().id;
+    p.set_string(ds, "time", "/" + layout.times[static_cast<std::size_t>(s.time)].name);
+    p.set_long(ds, "every", s.every);
+    std::string cols;
+    for (int c = 0; c < s.width; ++c) cols += (c ? "," : "") + layout.columns[static_cast<std::size_t>(s.first + c)];
+    p.set_string(ds, "columns", cols);
+  }
+  p.flush();
+}
+
+void Hdf5Sink::write(const RowBlock& rows) {
+  quiet();
+  Impl& p = *p_;
+  const std::size_t n = rows.size();
+  // Time vectors: rows where their signals are due.
+  for (std::size_t ti = 0; ti < p.layout.times.size(); ++ti) {
+    p.gather.clear();
+    const int every = ti == 0 ? 1 : p.layout.times[ti].every;
+    for (std::size_t i = 0; i < n; ++i)
+      if (ti == 0 || LogLayout::due(every, rows.grid(i))) p.gather.push_back(rows.t(i));
+    p.append(p.times[ti], p.gather.data(), p.gather.size());
+  }
+  p.gather_u8.clear();
+  for (std::size_t i = 0; i < n; ++i) p.gather_u8.push_back(static_cast<std::uint8_t>(rows.kind(i)));
+  p.append(p.event, p.gather_u8.data(), n);
+  for (std::size_t si = 0; si < p.layout.signals.size(); ++si) {
+    const auto& s = p.layout.signals[si];
+    p.gather.clear();
+    std::size_t k = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!LogLayout::due(s.every, rows.grid(i))) continue;
+      const double* v = rows.row(i) + s.first;
+      p.gather.insert(p.gather.end(), v, v + s.width);
+      ++k;
+    }
+    p.append(p.signals[si], p.gather.data(), k);
+  }
+  if (Clock::now() - p.last_flush > std::chrono::seconds(1)) p.flush();
+}
+
+void Hdf5Sink::finish(const SimulationResult& r) {
+  quiet();
+  Impl& p = *p_;
+  if (p.file < 0) return;
+  try {
+    nlohmann::json stats = stats_json(&r, p.desc);
+    p.set_string(p.file, "stats", stats.dump());
+    p.set_string(p.file, "reason", r.complete ? "" : r.failure);
+    p.set_long(p.file, "rows", static_cast<long>(p.times.empty() ? 0 : p.times[0].rows));
+    p.set_long(p.file, "complete", r.complete ? 1 : 0);
+    p.flush();
+  } catch (...) {
+    p.close_all();
+    throw;
+  }
+  p.close_all();
+}
+
+}  // namespace blocksim

@@ -1,0 +1,254 @@
+#include "framework/output/mat_sink.hpp"
+
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "framework/simulator.hpp"
+
+namespace blocksim {
+
+std::string mat_variable_name(const std::string& signal) {
+  std::string n;
+  for (char c : signal) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_';
+    n += ok ? c : '_';
+  }
+  if (n.empty() || !((n[0] >= 'a' && n[0] <= 'z') || (n[0] >= 'A' && n[0] <= 'Z'))) n = "s_" + n;
+  if (n.size() > 63) n.resize(63);  // MATLAB's namelengthmax
+  return n;
+}
+
+namespace {
+
+// MAT-file version 5 data types and array classes (MathWorks, "MAT-File Format").
+constexpr std::uint32_t miINT8 = 1, miINT32 = 5, miUINT32 = 6, miDOUBLE = 9, miMATRIX = 14, miUTF8 = 16;
+constexpr std::uint32_t mxCHAR_CLASS = 4, mxDOUBLE_CLASS = 6;
+
+// A column of numbers kept in an unnamed temporary file until the end.
+struct Spool {
+  std::FILE* f = nullptr;
+  std::uint64_t count = 0;
+  std::vector<double> pending;
+};
+
+}  // namespace
+
+struct MatSink::Impl {
+  std::filesystem::path path;
+  RunDescription desc;
+  LogLayout layout;
+  std::vector<Spool> times;    // per layout.times
+  Spool event;
+  std::vector<std::vector<Spool>> signals;  // [signal][column]
+  std::vector<std::string> names;           // MAT variable per signal
+  bool failed = false;
+
+  [[noreturn]] void fail(const std::string& what) const {
+    throw OutputError(what + " " + path.string() + ": " + std::strerror(errno));
+  }
+
+  void open(Spool& s) {
+    std::string tmpl = (path.parent_path() / ("." + path.filename().string() + ".spool-XXXXXX")).string();
+    const int fd = ::mkstemp(tmpl.data());
+    if (fd < 0) fail("cannot make a temporary file beside");
+    ::unlink(tmpl.c_str());  // unnamed from now on: it goes away with the process
+    s.f = ::fdopen(fd, "w+b");
+    if (!s.f) {
+      ::close(fd);
+      fail("cannot open a temporary file beside");
+    }
+  }
+  void push(Spool& s) {
+    if (s.pending.empty()) return;
+    if (std::fwrite(s.pending.data(), sizeof(double), s.pending.size(), s.f) != s.pending.size())
+      fail("cannot write a temporary file for");
+    s.count += s.pending.size();
+    s.pending.clear();
+  }
+  void close_spools() {
+    auto close = [](Spool& s) {
+      if (s.f) std::fclose(s.f), s.f = nullptr;
+    };
+    for (auto& s : times) close(s);
+    close(event);
+    for (auto& cols : signals)
+      for (auto& s : cols) close(s);
+  }
+
+  // --- the MAT file ---
+  std::FILE* out = nullptr;
+  void put(const void* p, std::size_t n) {
+    if (std::fwrite(p, 1, n, out) != n) fail("cannot write");
+  }
+  void put32(std::uint32_t v) { put(&v, 4); }  // little-endian host: the header says "IM"
+  void pad(std::uint64_t n) {
+    static const char zeros[8] = {};
+    put(zeros, static_cast<std::size_t>((8 - n % 8) % 8));
+  }
+  void matrix_header(const std::string& name, std::uint32_t cls, std::uint64_t rows, std::uint64_t cols,
+                     std::uint32_t type, std::uint64_t bytes) {
+    const std::uint64_t name_bytes = name.size() + (8 - name.size() % 8) % 8;
+    const std::uint64_t total = 16 + 16 + 8 + name_bytes + 8 + bytes + (8 - bytes % 8) % 8;
+    if (total >= (std::uint64_t{1} << 32) || rows >= (std::uint64_t{1} << 31) || cols >= (std::uint64_t{1} << 31))
+      throw OutputError("variable " + name + " is larger than a version 5 MAT-file can hold (4 GiB); "
+                        "use --format hdf5 for runs this long, or decimate the signal (\"every\")");
+    put32(miMATRIX);
+    put32(static_cast<std::uint32_t>(total));
+    put32(miUINT32);
+    put32(8);
+    put32(cls);
+    put32(0);
+    put32(miINT32);
+    put32(8);
+    put32(static_cast<std::uint32_t>(rows));
+    put32(static_cast<std::uint32_t>(cols));
+    put32(miINT8);
+    put32(static_cast<std::uint32_t>(name.size()));
+    put(name.data(), name.size());
+    pad(name.size());
+    put32(type);
+    put32(static_cast<std::uint32_t>(bytes));
+  }
+  void char_variable(const std::string& name, const std::string& ascii) {
+    matrix_header(name, mxCHAR_CLASS, 1, ascii.size(), miUTF8, ascii.size());
+    put(ascii.data(), ascii.size());
+    pad(ascii.size());
+  }
+  void double_variable(const std::string& name, std::vector<Spool*> cols) {
+    const std::uint64_t rows = cols.empty() ? 0 : cols[0]->count;
+    matrix_header(name, mxDOUBLE_CLASS, rows, cols.size(), miDOUBLE, rows * cols.size() * 8);
+    std::vector<char> buf(1 << 16);
+    for (Spool* s : cols) {  // column-major: one column after the other
+      if (std::fflush(s->f) != 0 || std::fseek(s->f, 0, SEEK_SET) != 0) fail("cannot read back a temporary file for");
+      std::uint64_t left = s->count * 8;
+      while (left > 0) {
+        const std::size_t n = static_cast<std::size_t>(std::min<std::uint64_t>(left, buf.size()));
+        if (std::fread(buf.data(), 1, n, s->f) != n) fail("cannot read back a temporary file for");
+        put(buf.data(), n);
+        left -= n;
+      }
+    }
+  }
+};
+
+MatSink::MatSink(std::filesystem::path path, const RunDescription& description) : p_(std::make_unique<Impl>()) {
+  p_->path = std::move(path);
+  p_->desc = description;
+}
+
+MatSink::~MatSink() {
+  if (p_->out) std::fclose(p_->out);
+  p_->close_spools();
+}
+
+void MatSink::begin(const LogLayout& layout) {
+  Impl& p = *p_;
+  p.layout = layout;
+  std::set<std::string> used = {"t", "event", "blocksim_info"};
+  for (const auto& t : layout.times) used.insert(t.name);
+  for (const auto& s : layout.signals) {
+    std::string n = mat_variable_name(s.name), base = n;
+    for (int k = 2; used.count(n); ++k) {
+      const std::string suffix = "_" + std::to_string(k);
+      n = base.substr(0, 63 - suffix.size()) + suffix;
+    }
+    used.insert(n);
+    p.names.push_back(n);
+  }
+  p.times.resize(layout.times.size());
+  for (auto& s : p.times) p.open(s);
+  p.open(p.event);
+  p.signals.resize(layout.signals.size());
+  for (std::size_t i = 0; i < layout.signals.size(); ++i) {
+    p.signals[i].resize(static_cast<std::size_t>(layout.signals[i].width));
+    for (auto& s : p.signals[i]) p.open(s);
+  }
+}
+
+void MatSink::write(const RowBlock& rows) {
+  Impl& p = *p_;
+  const std::size_t n = rows.size();
+  for (std::size_t ti = 0; ti < p.times.size(); ++ti) {
+    const int every = ti == 0 ? 1 : p.layout.times[ti].every;
+    for (std::size_t i = 0; i < n; ++i)
+      if (ti == 0 || LogLayout::due(every, rows.grid(i))) p.times[ti].pending.push_back(rows.t(i));
+    p.push(p.times[ti]);
+  }
+  for (std::size_t i = 0; i < n; ++i) p.event.pending.push_back(static_cast<double>(rows.kind(i)));
+  p.push(p.event);
+  for (std::size_t si = 0; si < p.signals.size(); ++si) {
+    const auto& s = p.layout.signals[si];
+    for (int c = 0; c < s.width; ++c) {
+      Spool& sp = p.signals[si][static_cast<std::size_t>(c)];
+      for (std::size_t i = 0; i < n; ++i)
+        if (LogLayout::due(s.every, rows.grid(i))) sp.pending.push_back(rows.row(i)[s.first + c]);
+      p.push(sp);
+    }
+  }
+}
+
+void MatSink::finish(const SimulationResult& r) {
+  Impl& p = *p_;
+  if (p.times.empty()) return;  // begin() never ran
+  nlohmann::json info = stats_json(&r, p.desc);
+  nlohmann::json vars = nlohmann::json::object();
+  for (std::size_t i = 0; i < p.layout.signals.size(); ++i) {
+    const auto& s = p.layout.signals[i];
+    nlohmann::json cols = nlohmann::json::array();
+    for (int c = 0; c < s.width; ++c) cols.push_back(p.layout.columns[static_cast<std::size_t>(s.first + c)]);
+    vars[p.names[i]] = {{"signal", s.name},
+                        {"time", p.layout.times[static_cast<std::size_t>(s.time)].name},
+                        {"every", s.every},
+                        {"columns", cols}};
+  }
+  info["variables"] = vars;
+  info["event"] = "0: a sample; 1: the row just before an event (left limit); 2: the row just after it";
+
+  std::filesystem::path tmp = p.path;
+  tmp += ".tmp";
+  p.out = std::fopen(tmp.c_str(), "wb");
+  if (!p.out) p.fail("cannot create");
+  try {
+    char header[128];
+    std::memset(header, ' ', 116);
+    const std::string text = std::string("MATLAB 5.0 MAT-file, Platform: GLNXA64, Created by: blocksim ") +
+                             BLOCKSIM_VERSION;
+    std::memcpy(header, text.data(), std::min<std::size_t>(text.size(), 116));
+    std::memset(header + 116, 0, 8);     // no subsystem data
+    header[124] = 0x00, header[125] = 0x01;  // version 0x0100
+    header[126] = 'I', header[127] = 'M';    // written little-endian
+    p.put(header, sizeof header);
+    p.char_variable("blocksim_info", info.dump(-1, ' ', /*ensure_ascii=*/true));
+    p.double_variable("t", {&p.times[0]});
+    p.double_variable("event", {&p.event});
+    for (std::size_t ti = 1; ti < p.times.size(); ++ti) p.double_variable(p.layout.times[ti].name, {&p.times[ti]});
+    for (std::size_t si = 0; si < p.signals.size(); ++si) {
+      std::vector<Spool*> cols;
+      for (auto& s : p.signals[si]) cols.push_back(&s);
+      p.double_variable(p.names[si], cols);
+    }
+    if (std::fclose(p.out) != 0) {
+      p.out = nullptr;
+      p.fail("cannot write");
+    }
+    p.out = nullptr;
+  } catch (...) {
+    if (p.out) std::fclose(p.out), p.out = nullptr;
+    std::remove(tmp.c_str());
+    p.close_spools();
+    throw;
+  }
+  p.close_spools();
+  std::error_code ec;
+  std::filesystem::rename(tmp, p.path, ec);
+  if (ec) throw OutputError("cannot rename " + tmp.string() + " to " + p.path.string() + ": " + ec.message());
+}
+
+}  // namespace blocksim

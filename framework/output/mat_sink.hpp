@@ -1,0 +1,46 @@
+// MATLAB MAT-file results (version 5, the format `load` in MATLAB and Octave and
+// `scipy.io.loadmat` read). Variables:
+//   t              rows x 1      the time of every row written
+//   event          rows x 1      0 sample, 1 just before an event, 2 just after
+//   t_every_K      n x 1         times of signals decimated to every K-th row (if fewer)
+//   <signal>       n x width     one per logged signal, named after it with every
+//                                character that is not a letter, digit or _ made _
+//                                (plant.y -> plant_y, controller/law.u -> controller_law_u)
+//   blocksim_info  char          JSON: which variable is which signal (and its time
+//                                vector and columns), complete, reason, stats, settings
+//
+// Why not through matio: matio 1.5 streams (Mat_VarWriteAppend, Mat_VarWriteData) only into
+// version 7.3 files, which are HDF5 files that scipy.io.loadmat cannot read, and writing a
+// version 5 variable with it needs the whole array in memory. A version 5 file cannot be
+// appended to either (each variable's size comes before its data), so this sink keeps each
+// column in a temporary file next to the target while the run goes, and at the end writes
+// the MAT file (to a temporary name, then renamed) by copying the columns through a small
+// buffer: memory stays bounded, the file appears whole or not at all. A version 5 variable
+// holds at most 4 GiB; a larger one is an error that suggests --format hdf5.
+#pragma once
+
+#include <filesystem>
+#include <memory>
+
+#include "framework/output/result_sink.hpp"
+#include "framework/output/run_description.hpp"
+
+namespace blocksim {
+
+class MatSink final : public ResultSink {
+ public:
+  MatSink(std::filesystem::path path, const RunDescription& description);
+  ~MatSink() override;
+  void begin(const LogLayout& layout) override;
+  void write(const RowBlock& rows) override;
+  void finish(const SimulationResult& r) override;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> p_;
+};
+
+// A valid MATLAB variable name for a signal ("controller/law.u" -> "controller_law_u").
+std::string mat_variable_name(const std::string& signal);
+
+}  // namespace blocksim

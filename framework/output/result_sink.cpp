@@ -1,0 +1,224 @@
+#include "framework/output/result_sink.hpp"
+
+#include <condition_variable>
+#include <deque>
+#include <exception>
+#include <limits>
+#include <mutex>
+#include <numeric>
+#include <thread>
+
+#include "framework/compiled_diagram.hpp"
+#include "framework/simulator.hpp"
+
+namespace blocksim {
+
+LogLayout LogLayout::of(const CompiledDiagram& diagram) {
+  LogLayout l;
+  l.columns = diagram.logged_columns();
+  int col = 0;
+  for (const auto& s : diagram.logged()) {
+    l.signals.push_back({s.name, col, s.size, std::max(1, s.every), 0});
+    col += s.size;
+  }
+  // A signal uses "t" when its rows are every row written: when its `every` divides every
+  // other signal's (rows with grid % k == 0 include those of any multiple of k).
+  l.times.push_back({"t", 1});
+  for (auto& s : l.signals) {
+    bool divides_all = true;
+    for (const auto& o : l.signals) divides_all = divides_all && o.every % s.every == 0;
+    if (divides_all) {
+      l.times[0].every = s.every;
+      continue;
+    }
+    const std::string name = "t_every_" + std::to_string(s.every);
+    std::size_t i = 1;
+    while (i < l.times.size() && l.times[i].name != name) ++i;
+    if (i == l.times.size()) l.times.push_back({name, s.every});
+    s.time = static_cast<int>(i);
+  }
+  return l;
+}
+
+bool LogLayout::any_due(long grid) const {
+  if (grid < 0 || signals.empty()) return true;
+  for (const auto& s : signals)
+    if (grid % s.every == 0) return true;
+  return false;
+}
+
+RowBlock::RowBlock(int width, std::size_t capacity) : width_(width), capacity_(capacity) {
+  t_.reserve(capacity);
+  grid_.reserve(capacity);
+  kind_.reserve(capacity);
+  values_.reserve(capacity * static_cast<std::size_t>(width));
+}
+
+double* RowBlock::append(double t, long grid, RowKind kind) {
+  t_.push_back(t);
+  grid_.push_back(grid);
+  kind_.push_back(kind);
+  values_.resize(values_.size() + static_cast<std::size_t>(width_));
+  return values_.data() + values_.size() - static_cast<std::size_t>(width_);
+}
+
+void RowBlock::clear() {
+  t_.clear();
+  grid_.clear();
+  kind_.clear();
+  values_.clear();
+}
+
+void RowBlock::copy_from(const RowBlock& o) {
+  t_.assign(o.t_.begin(), o.t_.end());
+  grid_.assign(o.grid_.begin(), o.grid_.end());
+  kind_.assign(o.kind_.begin(), o.kind_.end());
+  values_.assign(o.values_.begin(), o.values_.end());
+}
+
+// --- MemorySink ------------------------------------------------------------------
+
+void MemorySink::begin(const LogLayout& layout) {
+  layout_ = layout;
+  r_.columns = layout.columns;
+}
+
+void MemorySink::write(const RowBlock& rows) {
+  const auto w = static_cast<std::size_t>(rows.width());
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    r_.times.push_back(rows.t(i));
+    r_.kinds.push_back(rows.kind(i));
+    const double* v = rows.row(i);
+    const std::size_t at = r_.values.size();
+    r_.values.insert(r_.values.end(), v, v + w);
+    for (const auto& s : layout_.signals)
+      if (!LogLayout::due(s.every, rows.grid(i)))
+        for (int c = 0; c < s.width; ++c)
+          r_.values[at + static_cast<std::size_t>(s.first + c)] = std::numeric_limits<double>::quiet_NaN();
+  }
+}
+
+// --- SinkList --------------------------------------------------------------------
+
+void SinkList::begin(const LogLayout& layout) {
+  for (auto* s : sinks_) s->begin(layout);
+}
+void SinkList::write(const RowBlock& rows) {
+  for (auto* s : sinks_) s->write(rows);
+}
+void SinkList::progress(const RunProgress& p) {
+  for (auto* s : sinks_) s->progress(p);
+}
+void SinkList::finish(const SimulationResult& r) {
+  // Every sink gets to finish (close its file, say "incomplete") even if one fails.
+  std::exception_ptr first;
+  for (auto* s : sinks_) {
+    try {
+      s->finish(r);
+    } catch (...) {
+      if (!first) first = std::current_exception();
+    }
+  }
+  if (first) std::rethrow_exception(first);
+}
+
+// --- AsyncSink -------------------------------------------------------------------
+
+struct AsyncSink::State {
+  std::mutex m;
+  std::condition_variable cv;
+  std::vector<RowBlock> pool;
+  std::deque<std::size_t> queue;  // filled buffers, in order
+  std::vector<std::size_t> free;
+  std::exception_ptr error;
+  bool closing = false;
+  std::thread worker;
+
+  void run(ResultSink& inner) {
+    for (;;) {
+      std::size_t i;
+      bool failed;
+      {
+        std::unique_lock lock(m);
+        cv.wait(lock, [&] { return closing || !queue.empty(); });
+        if (queue.empty()) return;  // closing, and everything written
+        i = queue.front();
+        queue.pop_front();
+        failed = static_cast<bool>(error);
+      }
+      std::exception_ptr e;
+      if (!failed) {
+        try {
+          inner.write(pool[i]);
+        } catch (...) {
+          e = std::current_exception();
+        }
+      }
+      {
+        std::lock_guard lock(m);
+        if (e && !error) error = e;
+        pool[i].clear();
+        free.push_back(i);
+      }
+      cv.notify_all();
+    }
+  }
+};
+
+AsyncSink::AsyncSink(ResultSink& inner, int buffers) : inner_(inner), buffers_(std::max(2, buffers)) {}
+
+AsyncSink::~AsyncSink() {
+  drain_and_join();
+  delete s_;
+}
+
+void AsyncSink::begin(const LogLayout& layout) {
+  inner_.begin(layout);
+  if (!s_) s_ = new State;
+}
+
+void AsyncSink::write(const RowBlock& rows) {
+  if (rows.empty()) return;
+  State& s = *s_;
+  std::size_t i;
+  {
+    std::unique_lock lock(s.m);
+    if (s.pool.empty()) {  // first block: the buffers take its shape
+      for (int k = 0; k < buffers_; ++k) {
+        s.pool.emplace_back(rows.width(), rows.capacity());
+        s.free.push_back(static_cast<std::size_t>(k));
+      }
+      s.worker = std::thread([&s, this] { s.run(inner_); });
+    }
+    s.cv.wait(lock, [&] { return !s.free.empty(); });
+    if (s.error) std::rethrow_exception(s.error);
+    i = s.free.back();
+    s.free.pop_back();
+  }
+  s.pool[i].copy_from(rows);
+  {
+    std::lock_guard lock(s.m);
+    s.queue.push_back(i);
+  }
+  s.cv.notify_all();
+}
+
+void AsyncSink::drain_and_join() {
+  if (!s_ || !s_->worker.joinable()) return;
+  {
+    std::lock_guard lock(s_->m);
+    s_->closing = true;
+  }
+  s_->cv.notify_all();
+  s_->worker.join();
+}
+
+void AsyncSink::finish(const SimulationResult& r) {
+  drain_and_join();
+  std::exception_ptr e = s_ ? s_->error : nullptr;
+  // The inner sink finishes even after a write error: its file says how far it got.
+  inner_.finish(r);
+  if (e) std::rethrow_exception(e);
+}
+
+}  // namespace blocksim

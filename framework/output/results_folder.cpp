@@ -1,0 +1,163 @@
+#include "framework/output/results_folder.hpp"
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include "framework/output/csv_sink.hpp"
+#include "framework/output/hdf5_sink.hpp"
+#include "framework/output/mat_sink.hpp"
+#include "framework/simulator.hpp"
+
+namespace blocksim {
+
+namespace fs = std::filesystem;
+
+void write_file_atomically(const fs::path& path, const std::string& text) {
+  fs::path tmp = path;
+  tmp += ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw OutputError("cannot write " + tmp.string());
+    out.write(text.data(), static_cast<std::streamsize>(text.size()));
+    out.flush();
+    if (!out) {
+      out.close();
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      throw OutputError("error while writing " + tmp.string() + " (disk full?)");
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) throw OutputError("cannot rename " + tmp.string() + " to " + path.string() + ": " + ec.message());
+}
+
+std::string results_file_name(const std::string& format) {
+  if (format == "csv") return "signals.csv";
+  if (format == "hdf5") return "signals.h5";
+  if (format == "mat") return "signals.mat";
+  return "";
+}
+
+nlohmann::json stats_json(const SimulationResult* r, const RunDescription& d) {
+  const SimulationSettings& s = d.settings;
+  nlohmann::json j;
+  j["blocksim_version"] = BLOCKSIM_VERSION;
+  j["diagram"] = d.diagram_name;
+  j["solver"] = s.solver.to_json();
+  j["t_start"] = s.t_start;
+  j["t_final"] = s.t_final;
+  j["output_interval"] = s.effective_output_interval();
+  nlohmann::json files = nlohmann::json::array();
+  for (const auto& f : d.formats) files.push_back(results_file_name(f));
+  j["files"] = files;
+  if (!r) {
+    j["complete"] = false;
+    j["success"] = false;
+    j["running"] = true;
+    j["reason"] = "the run has not finished (if no blocksim process is running, it was killed: "
+                  "signals.csv and signals.h5 hold the rows written until then)";
+    return j;
+  }
+  j["complete"] = r->complete;
+  j["success"] = r->complete;
+  j["reason"] = r->complete ? "" : r->failure;
+  j["t_reached"] = r->t_reached;
+  j["rows"] = r->rows();
+  j["stats"] = r->stats.to_json();
+  j["engine_rhs_evals"] = r->rhs_evals;
+  nlohmann::json by_block = nlohmann::json::object();
+  for (const auto& e : r->events) {
+    if (e.count == 0) continue;
+    auto& b = by_block[e.block];
+    b["total"] = (b.contains("total") ? b["total"].get<long>() : 0L) + e.count;
+    b["by_zero_crossing"][e.kind] = e.count;
+  }
+  j["events"] = {{"total", r->time_events + r->state_events},
+                 {"time_events", r->time_events},
+                 {"state_events", r->state_events},
+                 {"by_block", by_block}};
+  j["wall_time_s"] = r->wall_time;
+  return j;
+}
+
+namespace {
+const char* const kManifest = ".blocksim-manifest";
+const char* const kLock = ".blocksim.lock";
+
+// A name the manifest may list: a plain file name in the folder, nothing else.
+bool plain_name(const std::string& n) {
+  return !n.empty() && n != "." && n != ".." && n.find('/') == std::string::npos && n[0] != '.';
+}
+}  // namespace
+
+ResultsFolder::ResultsFolder(fs::path dir, RunDescription description)
+    : dir_(std::move(dir)), desc_(std::move(description)) {
+  std::error_code ec;
+  fs::create_directories(dir_, ec);
+  if (ec) throw OutputError("cannot create " + dir_.string() + ": " + ec.message());
+  lock_fd_ = ::open((dir_ / kLock).c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (lock_fd_ < 0) throw OutputError("cannot write in " + dir_.string() + ": " + std::strerror(errno));
+  if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
+    ::close(lock_fd_);
+    lock_fd_ = -1;
+    throw OutputError(dir_.string() + " is in use by another blocksim run (wait for it, or choose another --out)");
+  }
+  // What the previous run wrote goes, so the folder is this run's alone.
+  std::vector<std::string> old = {"signals.csv", "signals.h5", "signals.mat", "stats.json", "diagram.json"};
+  {
+    std::ifstream in(dir_ / kManifest);
+    for (std::string line; std::getline(in, line);)
+      if (plain_name(line)) old.push_back(line);
+  }
+  for (const auto& f : old) fs::remove(dir_ / f, ec);
+
+  files_ = {"diagram.json", "stats.json"};
+  for (const auto& f : desc_.formats) files_.push_back(results_file_name(f));
+  write_manifest();
+  write_file_atomically(dir_ / "diagram.json", desc_.diagram_text);
+  write_file_atomically(dir_ / "stats.json", stats_json(nullptr, desc_).dump(2) + "\n");
+  for (const auto& f : desc_.formats) {
+    const fs::path p = dir_ / results_file_name(f);
+    if (f == "csv") file_sinks_.push_back(std::make_unique<CsvSink>(p));
+    else if (f == "hdf5") file_sinks_.push_back(std::make_unique<Hdf5Sink>(p, desc_));
+    else if (f == "mat") file_sinks_.push_back(std::make_unique<MatSink>(p, desc_));
+    else throw OutputError("unknown results format \"" + f + "\"");
+  }
+  for (auto& s : file_sinks_) list_.add(*s);
+  async_ = std::make_unique<AsyncSink>(list_);
+}
+
+ResultsFolder::~ResultsFolder() {
+  async_.reset();
+  file_sinks_.clear();
+  if (lock_fd_ >= 0) ::close(lock_fd_);  // releases the lock
+}
+
+ResultSink& ResultsFolder::sink() { return *async_; }
+
+void ResultsFolder::add_file(const std::string& name) {
+  if (!plain_name(name)) return;
+  for (const auto& f : files_)
+    if (f == name) return;
+  files_.push_back(name);
+  write_manifest();
+}
+
+void ResultsFolder::write_manifest() {
+  std::string text;
+  for (const auto& f : files_) text += f + "\n";
+  write_file_atomically(dir_ / kManifest, text);
+}
+
+void ResultsFolder::finish(const SimulationResult& r) {
+  write_file_atomically(dir_ / "stats.json", stats_json(&r, desc_).dump(2) + "\n");
+}
+
+}  // namespace blocksim

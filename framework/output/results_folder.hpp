@@ -1,0 +1,64 @@
+// A results folder: one run, whole, with stats.json saying whether it completed.
+//
+//   diagram.json   the diagram text as it was loaded
+//   stats.json     written first with "complete": false ("running": true), replaced
+//                  atomically at the end with the outcome and the solver statistics
+//   signals.csv / signals.h5 / signals.mat   the rows, in the formats asked for
+//   *.png          plots (`run --plot`)
+//
+// A run takes the folder's lock (.blocksim.lock, flock(2): released even when the process
+// is killed), so a second run into the same folder at once is refused instead of mixing
+// files. It then removes what the previous run wrote there (listed in .blocksim-manifest),
+// so no file of an older run stays beside the new one. Other files are left alone.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "framework/output/result_sink.hpp"
+#include "framework/output/run_description.hpp"
+
+namespace blocksim {
+
+// Writes text to path atomically (temporary file in the same folder, then rename).
+void write_file_atomically(const std::filesystem::path& path, const std::string& text);
+
+// The file a format is written to ("csv" -> "signals.csv", "hdf5" -> "signals.h5",
+// "mat" -> "signals.mat"); empty for an unknown format.
+std::string results_file_name(const std::string& format);
+inline const std::vector<std::string> kResultFormats = {"csv", "hdf5", "mat"};
+
+class ResultsFolder {
+ public:
+  // Creates and locks `dir`, clears the previous run's files, writes diagram.json and the
+  // first stats.json, and opens the result files. Throws OutputError.
+  ResultsFolder(std::filesystem::path dir, RunDescription description);
+  ~ResultsFolder();
+  ResultsFolder(const ResultsFolder&) = delete;
+  ResultsFolder& operator=(const ResultsFolder&) = delete;
+
+  // The files of the chosen formats, written on a thread of their own.
+  ResultSink& sink();
+  // A file this run wrote besides the standard ones (a plot), for the manifest.
+  void add_file(const std::string& name);
+  // Replaces stats.json with the outcome.
+  void finish(const SimulationResult& r);
+  const std::filesystem::path& dir() const { return dir_; }
+  std::vector<std::string> files() const { return files_; }
+
+ private:
+  void write_manifest();
+  std::filesystem::path dir_;
+  RunDescription desc_;
+  int lock_fd_ = -1;
+  std::vector<std::string> files_;
+  std::vector<std::unique_ptr<ResultSink>> file_sinks_;
+  SinkList list_;
+  std::unique_ptr<AsyncSink> async_;
+};
+
+}  // namespace blocksim

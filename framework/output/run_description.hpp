@@ -1,0 +1,29 @@
+// What a results file says about the run that made it: the diagram (its name and the text
+// that was loaded) and the settings. stats.json, the HDF5 attributes and the MAT file's
+// info variable are all made from this and the SimulationResult.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+#include <vector>
+
+#include "framework/settings.hpp"
+
+namespace blocksim {
+
+struct SimulationResult;
+
+struct RunDescription {
+  std::string diagram_name;
+  std::string diagram_file;  // as given on the command line
+  std::string diagram_text;  // the file's text as it was loaded (not re-read later)
+  SimulationSettings settings;
+  std::vector<std::string> formats;  // "csv", "hdf5", "mat"
+};
+
+// The contents of stats.json. Before the run ends (r == nullptr): "complete": false and
+// "running": true, so a killed run's folder says it is incomplete.
+nlohmann::json stats_json(const SimulationResult* r, const RunDescription& d);
+
+}  // namespace blocksim
