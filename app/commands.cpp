@@ -216,7 +216,7 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   std::string run_file, out_dir;
   bool quiet = false, plot = false, progress = false;
   std::vector<std::string> run_formats, run_logs;
-  std::optional<std::string> run_every;
+  std::optional<std::string> run_every, run_compression;
   Overrides ov;
   run->add_option("diagram", run_file, "diagram JSON file")->required();
   run->add_option("--out,-o", out_dir, "results folder (default results/<diagram name>)");
@@ -228,6 +228,8 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   run->add_option("--log", run_logs,
                   "log this signal instead of the diagram's list (repeatable); SIGNAL:K logs it every K-th output time")
       ->allow_extra_args(false);
+  run->add_option("--compression", run_compression,
+                  "HDF5 compression: none (default), gzip (shuffle + deflate, level 1) or gzip:N (N = 1..9)");
   run->add_option("--every", run_every, "log every K-th output time (signals without their own K; events always)");
   run->add_flag("--quiet,-q", quiet, "print nothing on success (and no progress line)");
   run->add_flag("--progress", progress, "show the progress line even when stderr is not a terminal");
@@ -398,6 +400,9 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
           throw InputError("--format: unknown format \"" + f + "\" (known: csv, hdf5, mat)");
         if (std::find(desc.formats.begin(), desc.formats.end(), f) == desc.formats.end()) desc.formats.push_back(f);
       }
+      desc.hdf5_gzip_level = parse_compression(run_compression.value_or(d.spec.compression));
+      if (desc.hdf5_gzip_level < 0)
+        throw InputError("--compression: expected none, gzip or gzip:N (N = 1..9), got \"" + *run_compression + "\"");
       if (desc.formats.empty() || (plot && std::find(desc.formats.begin(), desc.formats.end(), "csv") == desc.formats.end()))
         desc.formats.insert(desc.formats.begin(), "csv");
 

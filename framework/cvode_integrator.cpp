@@ -100,31 +100,54 @@ class CvodeIntegrator final : public Integrator {
     if (s_.initial_step > 0) check_flag(CVodeSetInitStep(mem_, s_.initial_step), "CVodeSetInitStep");
     check_flag(CVodeSetStopTime(mem_, t_stop), "CVodeSetStopTime");
     t_ = t0;
+    tn_ = t0;
+    t_stop_ = t_stop;
+    root_pending_ = false;
   }
 
+  // CVODE is driven one internal step at a time (CV_ONE_STEP); output times inside a step
+  // are interpolated (CVodeGetDky), so many outputs per step cost no extra root-function
+  // evaluations (CV_NORMAL mode evaluates the zero crossings at every output time).
   AdvanceResult advance(double tout, Eigen::Ref<Eigen::VectorXd> x) override {
     AdvanceResult res;
     res.t = tout;
     if (tout > t_) {
       error_text_.clear();
       fault_.clear();
-      double t_reached = t_;
-      const int flag = CVode(mem_, tout, y_, &t_reached, CV_NORMAL);
-      if (flag < 0) {
-        double tcur = t_, hlast = 0.0;
-        CVodeGetCurrentTime(mem_, &tcur);
-        CVodeGetLastStep(mem_, &hlast);
-        t_ = tcur;
-        throw SimulationError(failure_message(flag, tcur, hlast));
+      long steps = 0;  // max_steps bounds the steps between two output times, as in CV_NORMAL mode
+      while (!(tout <= tn_) && !(root_pending_ && root_t_ <= tout)) {
+        double t_reached = tn_;
+        int flag = ++steps > s_.max_steps ? CV_TOO_MUCH_WORK : CVode(mem_, t_stop_, y_, &t_reached, CV_ONE_STEP);
+        if (flag == CV_TOO_MUCH_WORK && error_text_.empty())
+          error_text_ = "at t = " + fmt_number(tn_) + ", mxstep steps taken before reaching tout = " + fmt_number(tout);
+        if (flag < 0) {
+          double tcur = t_, hlast = 0.0;
+          CVodeGetCurrentTime(mem_, &tcur);
+          CVodeGetLastStep(mem_, &hlast);
+          t_ = tcur;
+          throw SimulationError(failure_message(flag, tcur, hlast));
+        }
+        if (flag == CV_ROOT_RETURN) {
+          // y_ holds the solution at the root; the step went on to the current time.
+          check_flag(CVodeGetRootInfo(mem_, dirs_.data()), "CVodeGetRootInfo");
+          root_pending_ = true;
+          root_t_ = t_reached;
+          root_y_ = Eigen::Map<const Eigen::VectorXd>(N_VGetArrayPointer(y_), n_);
+          CVodeGetCurrentTime(mem_, &tn_);
+        } else {
+          tn_ = flag == CV_TSTOP_RETURN ? t_stop_ : t_reached;
+        }
       }
-      if (flag == CV_ROOT_RETURN) {
-        check_flag(CVodeGetRootInfo(mem_, dirs_.data()), "CVodeGetRootInfo");
+      if (root_pending_ && root_t_ <= tout) {
+        root_pending_ = false;
         res.root = true;
-        res.t = t_reached;
-        t_ = t_reached;
-      } else {
-        t_ = tout;
+        res.t = root_t_;
+        t_ = root_t_;
+        x = root_y_;
+        return res;
       }
+      check_flag(CVodeGetDky(mem_, tout, 0, y_), "CVodeGetDky");
+      t_ = tout;
     }
     x = Eigen::Map<const Eigen::VectorXd>(N_VGetArrayPointer(y_), n_);
     return res;
@@ -232,7 +255,12 @@ class CvodeIntegrator final : public Integrator {
   SUNNonlinearSolver nls_ = nullptr;
   void* mem_ = nullptr;
   bool initialised_ = false;
-  double t_ = 0.0;
+  double t_ = 0.0;       // the time of the last solution returned
+  double tn_ = 0.0;      // how far CVODE has stepped (interpolation is valid back to its last step)
+  double t_stop_ = 0.0;  // the segment end
+  bool root_pending_ = false;  // a zero crossing found beyond the last output time
+  double root_t_ = 0.0;
+  Eigen::VectorXd root_y_;
   long restarts_ = 0;
   SolverStats acc_;
   std::string error_text_, fault_;

@@ -1,4 +1,5 @@
 #include "framework/diagram_loader.hpp"
+#include "framework/output/run_description.hpp"
 
 #include <algorithm>
 #include <fstream>
@@ -370,7 +371,14 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
       diags.error("/output", std::string("output must be an object {\"format\": [...], \"every\": k}, got ") +
                                  type_name(*oit));
     } else {
-      check_keys(*oit, "/output", {"format", "every"}, "output", diags);
+      check_keys(*oit, "/output", {"format", "every", "compression"}, "output", diags);
+      if (auto cit = oit->find("compression"); cit != oit->end()) {
+        if (!cit->is_string() || parse_compression(cit->get<std::string>()) < 0)
+          diags.error("/output/compression", "compression must be \"none\", \"gzip\" or \"gzip:N\" (N = 1..9), got " +
+                                                 brief(*cit));
+        else
+          spec.compression = cit->get<std::string>();
+      }
       if (auto fit = oit->find("format"); fit != oit->end()) {
         const json list = fit->is_string() ? json::array({*fit}) : *fit;
         if (!list.is_array() || list.empty()) {

@@ -61,6 +61,7 @@ struct DiagramSpec {
   // the decimation of signals without their own "every".
   std::vector<std::string> formats;
   int log_every = 1;
+  std::string compression = "none";  // of HDF5 files: "none", "gzip", "gzip:N"
   nlohmann::json plots = nlohmann::json::array();
   std::vector<LogSpec> plugins;  // shared libraries to load, as given (relative to dir)
   // A subsystem's interface: exposed inputs (to inner input ports), outputs (from an inner

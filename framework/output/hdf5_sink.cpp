@@ -30,6 +30,7 @@ struct Dataset {
 struct Hdf5Sink::Impl {
   std::filesystem::path path;
   RunDescription desc;
+  int gzip_level = 0;  // 0: no compression
   hid_t file = -1;
   LogLayout layout;
   std::vector<Dataset> times;    // one per layout.times
@@ -54,7 +55,8 @@ struct Hdf5Sink::Impl {
     d.mem_type = mem_type;
     const hsize_t dims[2] = {0, width}, maxdims[2] = {H5S_UNLIMITED, width};
     const hsize_t elem = H5Tget_size(file_type);
-    hsize_t chunk_rows = 65536 / (elem * width);
+    const hsize_t chunk_bytes = 65536;
+    hsize_t chunk_rows = chunk_bytes / (elem * width);
     if (chunk_rows < 256) chunk_rows = 256;
     const hsize_t chunk[2] = {chunk_rows, width};
     const hid_t space = check_id(H5Screate_simple(rank, dims, maxdims), "make a dataspace");
@@ -62,9 +64,15 @@ struct Hdf5Sink::Impl {
     const hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
     H5Pset_create_intermediate_group(lcpl, 1);
     herr_t st = H5Pset_chunk(dcpl, rank, chunk);
-    if (st >= 0) st = H5Pset_shuffle(dcpl);
-    if (st >= 0) st = H5Pset_deflate(dcpl, 1);
-    if (st >= 0) d.id = H5Dcreate2(loc, name.c_str(), file_type, space, lcpl, dcpl, H5P_DEFAULT);
+    if (gzip_level > 0 && st >= 0) st = H5Pset_shuffle(dcpl);
+    if (gzip_level > 0 && st >= 0) st = H5Pset_deflate(dcpl, static_cast<unsigned>(gzip_level));
+    if (st >= 0) st = H5Pset_fill_time(dcpl, H5D_FILL_TIME_NEVER);
+    const hid_t dapl = H5Pcreate(H5P_DATASET_ACCESS);
+    // A small chunk cache that writes (and compresses) a chunk as soon as it is full: on
+    // the writer thread, while the run goes on, and in bounded memory.
+    H5Pset_chunk_cache(dapl, 11, 4 * chunk_bytes, 1.0);
+    if (st >= 0) d.id = H5Dcreate2(loc, name.c_str(), file_type, space, lcpl, dcpl, dapl);
+    H5Pclose(dapl);
     H5Pclose(lcpl);
     H5Pclose(dcpl);
     H5Sclose(space);
@@ -132,6 +140,7 @@ Hdf5Sink::Hdf5Sink(std::filesystem::path path, const RunDescription& description
   quiet();
   p_->path = std::move(path);
   p_->desc = description;
+  p_->gzip_level = description.hdf5_gzip_level;
   p_->file = H5Fcreate(p_->path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   p_->check_id(p_->file, "create the file");
 }

@@ -5,7 +5,11 @@
 //                                             (only when they have fewer rows than /t)
 //   /signals/<name>    float64 [rows, width]  one per logged signal ("plant.y",
 //                                             "controller/law.u" is in group controller)
-// Every dataset is chunked, extensible and compressed (shuffle + deflate). Each signal has
+// Every dataset is chunked (64 KiB chunks) and extensible; with a gzip level
+// (RunDescription::hdf5_gzip_level, `"output": {"compression": "gzip"}`) also compressed
+// with the shuffle and deflate filters, which every HDF5 reader has. Compression is off by
+// default: zlib runs at about 60 MB/s on these signals, so at fine logging it would cost
+// more than the simulation (see bench/README.md). Each signal has
 // the attributes `time` (the path of its time vector), `every` and `columns`. The root has
 // `blocksim_version`, `diagram` (name), `diagram_json` (the text loaded), `settings`
 // (JSON), `complete` (0 until the run ends well), `reason` and, at the end, `stats` (the

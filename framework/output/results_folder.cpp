@@ -38,6 +38,13 @@ void write_file_atomically(const fs::path& path, const std::string& text) {
   if (ec) throw OutputError("cannot rename " + tmp.string() + " to " + path.string() + ": " + ec.message());
 }
 
+int parse_compression(const std::string& text) {
+  if (text == "none") return 0;
+  if (text == "gzip") return 1;
+  if (text.size() == 6 && text.compare(0, 5, "gzip:") == 0 && text[5] >= '1' && text[5] <= '9') return text[5] - '0';
+  return -1;
+}
+
 std::string results_file_name(const std::string& format) {
   if (format == "csv") return "signals.csv";
   if (format == "hdf5") return "signals.h5";

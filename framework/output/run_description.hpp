@@ -20,7 +20,11 @@ struct RunDescription {
   std::string diagram_text;  // the file's text as it was loaded (not re-read later)
   SimulationSettings settings;
   std::vector<std::string> formats;  // "csv", "hdf5", "mat"
+  int hdf5_gzip_level = 0;           // HDF5 compression: 0 none, 1-9 shuffle + deflate
 };
+
+// "none" -> 0, "gzip" -> 1 (fast), "gzip:N" -> N (1-9); -1 for anything else.
+int parse_compression(const std::string& text);
 
 // The contents of stats.json. Before the run ends (r == nullptr): "complete": false and
 // "running": true, so a killed run's folder says it is incomplete.
