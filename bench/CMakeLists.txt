@@ -2,4 +2,6 @@
 # same run, so a noisy shared machine shifts both sides alike.
 add_executable(blocksim_bench blocksim_bench.cpp)
 target_link_libraries(blocksim_bench PRIVATE blocksim_lib)
-target_compile_definitions(blocksim_bench PRIVATE BLOCKSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(blocksim_bench PRIVATE BLOCKSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           BLOCKSIM_EXE="$<TARGET_FILE:blocksim>")
+add_dependencies(blocksim_bench blocksim)

@@ -3,7 +3,10 @@
 //     written by hand as one monolithic right-hand side, both integrated by the same CVODE
 //     configuration (blocksim's own CVODE integrator: BDF, rtol 1e-6, dense);
 //  2. scaling with diagram size: a chain of N gain blocks, N = 10 ... 10 000;
-//  3. scaling with solver work: BDF at rtol 1e-4 ... 1e-10 on figure 5.
+//  3. scaling with solver work: BDF at rtol 1e-4 ... 1e-10 on figure 5;
+//  4. results that stream: logging to HDF5 against logging off and against the
+//     hand-written loop storing its state, CSV formatting speed, whole `blocksim run`
+//     processes and their peak memory.
 // Usage: blocksim_bench [--quick]
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
@@ -21,7 +24,17 @@
 #include "blocks/standard_blocks.hpp"
 #include "framework/diagram_loader.hpp"
 #include "framework/integrator.hpp"
+#include "framework/output/csv_sink.hpp"
+#include "framework/output/hdf5_sink.hpp"
 #include "framework/simulator.hpp"
+
+#include <spawn.h>
+#include <unistd.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <filesystem>
+
+extern char** environ;
 
 using namespace blocksim;
 using Clock = std::chrono::steady_clock;
@@ -130,7 +143,7 @@ std::string read(const std::string& path) {
 
 // Figure 5 as the engine runs it, made comparable: no saturation events (the hand-written
 // loop clips), only the plant's angles logged, output every 1 ms.
-LoadedDiagram fig5(const BlockRegistry& reg, bool peaking = true) {
+LoadedDiagram fig5(const BlockRegistry& reg, bool peaking = true, bool shipped_log = false) {
   nlohmann::json d = nlohmann::json::parse(read(std::string(BLOCKSIM_SOURCE_DIR) + "/diagrams/fig5_nmpc_estimator49.json"));
   // The controller is a subsystem file; the diagram is loaded from text, so its path is
   // made absolute, and its saturation's zero crossings are switched off.
@@ -139,7 +152,7 @@ LoadedDiagram fig5(const BlockRegistry& reg, bool peaking = true) {
       b["subsystem"] = std::string(BLOCKSIM_SOURCE_DIR) + "/diagrams/" + b["subsystem"].get<std::string>();
       b["params"]["saturation_events"] = false;
     }
-  d["log"] = {"plant.y"};
+  if (!shipped_log) d["log"] = {"plant.y"};
   d.erase("plots");
   d["simulation"]["output_interval"] = 1e-3;
   if (!peaking)
@@ -263,6 +276,159 @@ void tolerance_scaling(const BlockRegistry& reg) {
   std::printf("\n");
 }
 
+
+// A sink that drops the rows (logging off still records t_start and t_final).
+struct NullSink final : ResultSink {
+  void write(const RowBlock&) override {}
+};
+
+// Runs `blocksim ARGS...` and returns (wall seconds, peak resident set in MiB).
+std::pair<double, double> run_process(const std::vector<std::string>& args) {
+  std::vector<char*> argv;
+  const std::string exe = BLOCKSIM_EXE;
+  argv.push_back(const_cast<char*>(exe.c_str()));
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  const auto t0 = Clock::now();
+  pid_t pid;
+  if (posix_spawn(&pid, exe.c_str(), nullptr, nullptr, argv.data(), environ) != 0) return {-1, -1};
+  int status = 0;
+  struct rusage ru {};
+  wait4(pid, &status, 0, &ru);
+  const double wall = seconds_since(t0);
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) std::printf("(blocksim exited with status %d)\n", status);
+  return {wall, static_cast<double>(ru.ru_maxrss) / 1024.0};
+}
+
+void results_streaming(const BlockRegistry& reg, bool quick) {
+  std::printf("## 4. Results that stream\n\n");
+  namespace fs = std::filesystem;
+  const fs::path tmp = fs::temp_directory_path() / ("blocksim-bench-" + std::to_string(::getpid()));
+  fs::create_directories(tmp);
+
+  // (a) Figure 5 (as in section 1, with the shipped diagram's ten logged signals) on a
+  // 1 ms grid: to HDF5 (on the writer thread), logging off, and the hand-written loop that
+  // stores its state on the same grid. The same eight perturbed tolerances as section 1.
+  {
+    LoadedDiagram d = fig5(reg, true, /*shipped_log=*/true);
+    SimulationSettings s = d.spec.simulation;
+    s.solver.rtol = 1e-6;
+    const int K = 8, reps = quick ? 3 : 9;
+    double t_h5 = 0, t_off = 0, t_hand = 0;
+    long steps_h5 = 0, steps_off = 0, steps_hand = 0;
+    std::vector<double> log;
+    RunDescription desc{d.spec.name, "fig5", d.spec.text, s, {"hdf5"}};
+    for (int k = 0; k < K; ++k) {
+      SimulationSettings sk = s;
+      sk.solver.rtol = 1e-6 * (1.0 + 1e-6 * k);
+      sk.output_interval = 1e-3;
+      SimulationSettings off = sk;
+      off.output_interval = sk.t_final;
+      SimulationResult r_h5, r_off;
+      RunStats h;
+      t_h5 += median_time(reps, [&] {
+        Hdf5Sink file(tmp / "bench.h5", desc);
+        AsyncSink async(file);
+        r_h5 = simulate(*d.diagram, sk, async);
+      });
+      t_off += median_time(reps, [&] {
+        NullSink null;
+        r_off = simulate(*d.diagram, off, null);
+      });
+      t_hand += median_time(reps, [&] { h = run_hand_written(sk.solver, 1e-3, log); });
+      steps_h5 += r_h5.stats.steps, steps_off += r_off.stats.steps, steps_hand += h.steps;
+    }
+    const double vs_off = (t_h5 / steps_h5) / (t_off / steps_off);
+    const double vs_hand = (t_h5 / steps_h5) / (t_hand / steps_hand);
+    std::printf("Figure 5, 1 ms grid, %d tolerances, median of %d runs each:\n\n", K, reps);
+    std::printf("| | HDF5, 10 signals | logging off | hand-written, storing x |\n|---|---|---|---|\n");
+    std::printf("| total [s] | %.4g | %.4g | %.4g |\n", t_h5, t_off, t_hand);
+    std::printf("| steps | %ld | %ld | %ld |\n", steps_h5, steps_off, steps_hand);
+    std::printf("| time per step [us] | %.3f | %.3f | %.3f |\n\n", 1e6 * t_h5 / steps_h5, 1e6 * t_off / steps_off,
+                1e6 * t_hand / steps_hand);
+    std::printf("Target: HDF5 logging <= 1.2x logging off per step: %s (%.2f)\n", vs_off <= 1.2 ? "MET" : "NOT MET",
+                vs_off);
+    std::printf("Target: HDF5 logging <= 1.3x the hand-written loop per step: %s (%.2f)\n\n",
+                vs_hand <= 1.3 ? "MET" : "NOT MET", vs_hand);
+  }
+
+  // (b) CSV formatting on its own: the rows of the shipped figure-5 run (1e-4 s grid).
+  {
+    const std::string file = std::string(BLOCKSIM_SOURCE_DIR) + "/diagrams/fig5_nmpc_estimator49.json";
+    LoadedDiagram d = load_diagram(file, reg);
+    SimulationResult r = simulate(*d.diagram, d.spec.simulation);
+    const LogLayout layout = LogLayout::of(*d.diagram);
+    const int w = layout.width();
+    std::vector<RowBlock> blocks;
+    const std::size_t cap = rows_per_block(w);
+    for (std::size_t i = 0; i < r.rows(); ++i) {
+      if (blocks.empty() || blocks.back().full()) blocks.emplace_back(w, cap);
+      double* row = blocks.back().append(r.times[i], static_cast<long>(i), r.kinds[i]);
+      std::copy(r.values.begin() + static_cast<long>(i) * w, r.values.begin() + static_cast<long>(i + 1) * w, row);
+    }
+    std::vector<char> buf;
+    std::size_t bytes = 0;
+    const double t = median_time(quick ? 3 : 9, [&] {
+      bytes = 0;
+      for (const auto& b : blocks) bytes += format_csv_rows(b, layout, buf);
+    });
+    const double mbs = bytes / t / 1e6;
+    std::printf("CSV formatting: %zu rows x %d columns, %.1f MB in %.4g s: %.0f MB/s\n", r.rows(), w, bytes / 1e6, t, mbs);
+    std::printf("Target: CSV writer formats >= 150 MB/s: %s (%.0f MB/s)\n\n", mbs >= 150 ? "MET" : "NOT MET", mbs);
+  }
+
+  // (c) Whole processes: the shipped figure-5 run (50 k rows) with each format against the
+  // same run with logging off; then the peak memory of a 100 s run logging at 1e-4 s.
+  {
+    const std::string file = std::string(BLOCKSIM_SOURCE_DIR) + "/diagrams/fig5_nmpc_estimator49.json";
+    const std::string out = (tmp / "run").string();
+    const int reps = quick ? 3 : 7;
+    auto whole = [&](std::vector<std::string> extra) {
+      std::vector<std::string> args = {"run", file, "--out", out, "-q"};
+      args.insert(args.end(), extra.begin(), extra.end());
+      return median_time(reps, [&] { run_process(args); });
+    };
+    const double off = whole({"--output-interval", "5"});
+    std::printf("Whole `blocksim run` of the shipped figure-5 diagram (5 s, 1e-4 s grid: 50 k rows), median of %d:\n\n", reps);
+    std::printf("| format | wall [s] | / logging off |\n|---|---|---|\n");
+    std::printf("| logging off (--output-interval 5) | %.4g | 1.00 |\n", off);
+    double hdf5_ratio = 0;
+    for (const char* f : {"csv", "hdf5", "mat", "csv,hdf5"}) {
+      const double t = whole({"--format", f});
+      if (std::string(f) == "hdf5") hdf5_ratio = t / off;
+      std::printf("| %s | %.4g | %.2f |\n", f, t, t / off);
+    }
+    const double gz = whole({"--format", "hdf5", "--compression", "gzip"});
+    std::printf("| hdf5, --compression gzip | %.4g | %.2f |\n\n", gz, gz / off);
+    std::printf("Target: --format hdf5 <= 3x logging off: %s (%.2f)\n\n", hdf5_ratio <= 3 ? "MET" : "NOT MET", hdf5_ratio);
+
+    const std::string tf = quick ? "20" : "100";
+    std::printf("Peak memory (max RSS) of a %s s figure-5 run logging at 1e-4 s (%s k rows):\n\n", tf.c_str(),
+                quick ? "200" : "1 000");
+    std::printf("| format | wall [s] | peak memory [MiB] |\n|---|---|---|\n");
+    double worst = 0;
+    // The child's own peak (VmHWM, in stats.json): ru_maxrss of a spawned child includes
+    // this process's memory at the time of the spawn.
+    auto peak = [&] {
+      std::ifstream in(fs::path(out) / "stats.json");
+      std::stringstream ss;
+      ss << in.rdbuf();
+      return nlohmann::json::parse(ss.str()).value("peak_memory_mib", -1.0);
+    };
+    for (const char* f : {"csv", "hdf5", "mat"}) {
+      const double t = run_process({"run", file, "--out", out, "-q", "--t-final", tf, "--format", f}).first;
+      const double mib = peak();
+      worst = std::max(worst, mib);
+      std::printf("| %s | %.3g | %.1f |\n", f, t, mib);
+    }
+    const double t_off = run_process({"run", file, "--out", out, "-q", "--t-final", tf, "--output-interval", tf}).first;
+    std::printf("| logging off | %.3g | %.1f |\n\n", t_off, peak());
+    std::printf("Target: peak memory < 64 MiB with every format: %s (%.1f MiB)\n\n", worst < 64 ? "MET" : "NOT MET", worst);
+  }
+  std::error_code ec;
+  fs::remove_all(tmp, ec);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -272,5 +438,6 @@ int main(int argc, char** argv) {
   engine_overhead(reg, quick ? 3 : 15);
   chain_scaling(reg, quick);
   tolerance_scaling(reg);
+  results_streaming(reg, quick);
   return 0;
 }

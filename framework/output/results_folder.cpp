@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -52,6 +53,10 @@ std::string results_file_name(const std::string& format) {
   return "";
 }
 
+namespace {
+double peak_memory_mib();
+}
+
 nlohmann::json stats_json(const SimulationResult* r, const RunDescription& d) {
   const SimulationSettings& s = d.settings;
   nlohmann::json j;
@@ -91,10 +96,20 @@ nlohmann::json stats_json(const SimulationResult* r, const RunDescription& d) {
                  {"state_events", r->state_events},
                  {"by_block", by_block}};
   j["wall_time_s"] = r->wall_time;
+  j["peak_memory_mib"] = peak_memory_mib();  // of the whole process, so far
   return j;
 }
 
 namespace {
+// The process's peak resident memory (VmHWM of /proc/self/status, Linux) in MiB; -1 when
+// unknown. Unlike getrusage's ru_maxrss it is not inherited across exec from the parent.
+double peak_memory_mib() {
+  std::ifstream in("/proc/self/status");
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind("VmHWM:", 0) == 0) return std::strtod(line.c_str() + 6, nullptr) / 1024.0;
+  return -1;
+}
+
 const char* const kManifest = ".blocksim-manifest";
 const char* const kLock = ".blocksim.lock";
 
