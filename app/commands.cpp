@@ -386,7 +386,10 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
       SimulationSettings settings = d.spec.simulation;
       Diagnostics diags;
       ov.apply(settings, diags);
-      check_plots(d.spec.plots, d.diagram->logged_columns(), "/plots", diags);
+      // With --log the diagram's plots may name signals not logged now: that matters only
+      // when they are drawn.
+      check_plots(d.spec.plots, d.diagram->logged_columns(), "/plots", diags,
+                  /*check_signals=*/run_logs.empty() || plot);
       if (!diags.empty()) throw InputError(run_file, diags);
       if (out_dir.empty()) out_dir = (fs::path("results") / fs::path(run_file).stem()).string();
       {  // A results folder that cannot be one is bad input: found now, not after the run.

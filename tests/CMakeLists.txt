@@ -38,3 +38,10 @@ target_link_libraries(example_dc_motor_plugin PRIVATE blocksim_lib)
 add_test(NAME Schema.ShippedDiagramsPassAndBadOnesFail
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/schema_check.py $<TARGET_FILE:blocksim>
                  ${PROJECT_SOURCE_DIR} $<TARGET_FILE:example_dc_motor_plugin>)
+
+# Results files read by the readers users have (Debian's python3-h5py, python3-scipy):
+# every value equal to the CSV's, decimation, and a run killed with SIGKILL.
+add_test(NAME Results.ReadersSeeTheSameBitsAndAKilledRunIsReadable
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/results_readers_check.py $<TARGET_FILE:blocksim>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/results_readers)
+set_tests_properties(Results.ReadersSeeTheSameBitsAndAKilledRunIsReadable PROPERTIES TIMEOUT 300)
