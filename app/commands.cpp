@@ -231,7 +231,7 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   run->add_option("--compression", run_compression,
                   "HDF5 compression: none (default), gzip (shuffle + deflate, level 1) or gzip:N (N = 1..9)");
   run->add_option("--every", run_every, "log every K-th output time (signals without their own K; events always)");
-  run->add_flag("--quiet,-q", quiet, "print nothing on success (and no progress line)");
+  run->add_flag("--quiet,-q", quiet, "print nothing on success (and no progress line unless --progress)");
   run->add_flag("--progress", progress, "show the progress line even when stderr is not a terminal");
   run->add_flag("--plot", plot, "also draw the diagram's plots (PNG, needs gnuplot; writes signals.csv too)");
   ov.add_to(*run);
@@ -414,7 +414,7 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
       sinks.add(folder.sink());
       // The progress line: on a terminal after a second; from the start with --progress.
       ProgressSink progress_line(err, progress ? 0.0 : 1.0);
-      if (!quiet && (progress || ::isatty(STDERR_FILENO))) sinks.add(progress_line);
+      if (progress || (!quiet && ::isatty(STDERR_FILENO))) sinks.add(progress_line);
       SimulationResult r = simulate(*d.diagram, settings, sinks, stop);
       folder.finish(r);
       std::string files;

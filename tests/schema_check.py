@@ -38,7 +38,7 @@ SCHEMA_VISIBLE = [
     "plot_label_control_character", "plot_label_not_string", "name_with_newline", "name_not_string",
     "subsystem_not_json_file", "missing_blocks", "missing_name", "max_steps_fractional", "rtol_zero",
     "output_interval_negative", "simulation_not_object", "top_level_array", "top_level_string",
-    "unknown_top_level_key", "unknown_simulation_key", "unknown_solver",
+    "unknown_top_level_key", "unknown_simulation_key", "unknown_solver", "log_entry_bad", "output_bad",
 ]
 
 passed = failed = 0

@@ -47,6 +47,8 @@ OutputGrid::OutputGrid(double t0, double h) : t0_(t0), h_(h) {
   int et = 0, eh = 0;
   if (!std::isfinite(t0) || !std::isfinite(h) || !(h > 0)) return;
   if (!to_decimal(t0, mt, et) || !to_decimal(h, mh, eh)) return;
+  // Only short decimals (what a person types): 0.3333333333333333 is a third, not a decimal.
+  if (std::llabs(mt) >= 1'000'000'000'000 || mh >= 1'000'000'000'000) return;
   if (mt == 0) et = eh;
   const int e = std::min(et, eh);
   if (e < -22 || e > 22) return;

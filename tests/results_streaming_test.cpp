@@ -1,0 +1,262 @@
+// Results that stream: the decimal output grid, bounded recorder memory, the event column,
+// the results folder (one run, whole, locked), write failures and the progress line.
+// The file formats themselves are checked by real readers in results_readers_check.py.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "blocks/standard_blocks.hpp"
+#include "cli_support.hpp"
+#include "framework/diagram_loader.hpp"
+#include "framework/output/output_grid.hpp"
+#include "framework/output/results_folder.hpp"
+#include "framework/simulator.hpp"
+
+namespace fs = std::filesystem;
+using namespace blocksim;
+using blocksim::testing::cli;
+using blocksim::testing::slurp;
+using blocksim::testing::temp_dir;
+
+namespace {
+
+const std::string kFig5 = std::string(BLOCKSIM_SOURCE_DIR) + "/diagrams/fig5_nmpc_estimator49.json";
+
+// The decimal number (num / 10^digits) written out and read by strtod: the correctly
+// rounded double, computed without the grid's arithmetic.
+double decimal(long long num, int digits) {
+  std::string s = std::to_string(std::llabs(num));
+  if (static_cast<int>(s.size()) <= digits) s.insert(0, static_cast<std::size_t>(digits) + 1 - s.size(), '0');
+  s.insert(s.size() - static_cast<std::size_t>(digits), ".");
+  return std::strtod(((num < 0 ? "-" : "") + s).c_str(), nullptr);
+}
+
+}  // namespace
+
+TEST(OutputGrid, TimesAreTheNearestDoublesToTheDecimalGrid) {
+  struct Case {
+    double t0, h;
+    long long t0_num, h_num;
+    int digits;
+  };
+  for (const Case c : {Case{0.0, 0.1, 0, 1, 1}, Case{0.0, 1e-4, 0, 1, 4}, Case{0.5, 1e-3, 500, 1, 3},
+                       Case{-1.0, 0.02, -100, 2, 2}, Case{0.001, 0.25, 1, 250, 3}}) {
+    const OutputGrid g(c.t0, c.h);
+    EXPECT_TRUE(g.decimal());
+    int naive_differs = 0;
+    for (long k = 0; k < 200000; k += (k < 1000 ? 1 : 997)) {
+      const double want = decimal(c.t0_num + k * c.h_num, c.digits);
+      ASSERT_EQ(g.at(k), want) << "t0 = " << c.t0 << ", h = " << c.h << ", k = " << k;
+      naive_differs += (c.t0 + static_cast<double>(k) * c.h) != want;
+    }
+    if (c.h == 0.1) {
+      EXPECT_GT(naive_differs, 0) << "t0 + k*h is already exact here: the test shows nothing";
+    }
+  }
+  EXPECT_EQ(OutputGrid(0.0, 0.1).at(39), 3.9);
+  // A step that is no short decimal: t0 + k*h.
+  const OutputGrid third(0.0, 1.0 / 3.0);
+  EXPECT_FALSE(third.decimal());
+  EXPECT_EQ(third.at(7), 7 * (1.0 / 3.0));
+}
+
+namespace {
+// Counts rows and remembers the largest block it was handed.
+struct CountingSink final : ResultSink {
+  std::size_t rows = 0, largest = 0, capacity = 0, blocks = 0;
+  void write(const RowBlock& b) override {
+    rows += b.size();
+    largest = std::max(largest, b.size());
+    capacity = std::max(capacity, b.capacity());
+    ++blocks;
+  }
+};
+}  // namespace
+
+TEST(Recorder, HoldsAFixedNumberOfRowsWhateverTheRunLength) {
+  BlockRegistry reg;
+  register_standard_blocks(reg);
+  LoadedDiagram d = load_diagram(std::string(BLOCKSIM_SOURCE_DIR) + "/diagrams/mass_spring_damper_pd.json", reg);
+  SimulationSettings s = d.spec.simulation;
+  s.output_interval = 1e-4;
+  CountingSink short_run, long_run;
+  s.t_final = s.t_start + 1;
+  ASSERT_TRUE(simulate(*d.diagram, s, short_run).complete);
+  s.t_final = s.t_start + 20;
+  const SimulationResult r = simulate(*d.diagram, s, long_run);
+  ASSERT_TRUE(r.complete);
+  EXPECT_EQ(long_run.rows, r.rows());
+  EXPECT_GT(long_run.rows, 19 * short_run.rows);  // 20x the rows ...
+  const std::size_t cap = rows_per_block(d.diagram->logged_width());
+  EXPECT_LE(short_run.largest, cap);
+  EXPECT_LE(long_run.largest, cap);  // ... through the same fixed-size block
+  EXPECT_EQ(long_run.capacity, cap);
+  EXPECT_GT(long_run.blocks, 19 * short_run.blocks / 2);
+}
+
+TEST(Recorder, PeakMemoryOfARunDoesNotGrowWithItsLength) {
+  // Whole processes, every format: 2 s and 40 s of figure 5 at the 1e-4 s grid (20 k and
+  // 400 k rows; held in memory the long run's rows would take 77 MB more).
+  const fs::path dir = temp_dir("peak");
+  auto peak = [&](const std::string& tf) {
+    const std::string cmd = std::string(BLOCKSIM_EXE) + " run " + kFig5 + " -q --format csv,hdf5,mat --t-final " +
+                            tf + " --out " + (dir / tf).string();
+    EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    return nlohmann::json::parse(slurp(dir / tf / "stats.json")).at("peak_memory_mib").get<double>();
+  };
+  const double short_mib = peak("2"), long_mib = peak("40");
+  EXPECT_GT(short_mib, 0);
+  EXPECT_LT(long_mib - short_mib, 12.0) << "2 s: " << short_mib << " MiB, 40 s: " << long_mib << " MiB";
+  fs::remove_all(dir);
+}
+
+TEST(ResultsCsv, EventRowsComeInPairsAndTheGridIsDecimal) {
+  const fs::path out = temp_dir("csv_events");
+  const auto r = cli({"run", kFig5, "--out", out.string(), "--t-final", "1", "--output-interval", "0.01", "-q"});
+  ASSERT_EQ(r.rc, 0) << r.err;
+  std::ifstream in(out / "signals.csv");
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line.rfind("t,event,ref.yr[0],", 0), 0u) << line;
+  int before = 0, after = 0;
+  double last_before = -1;
+  while (std::getline(in, line)) {
+    const double t = std::strtod(line.c_str(), nullptr);
+    const char kind = line[line.find(',') + 1];
+    if (kind == '1') before++, last_before = t;
+    if (kind == '2') {
+      after++;
+      EXPECT_EQ(t, last_before) << "the row after an event has its time";
+    }
+    if (kind == '0') {
+      EXPECT_EQ(t, std::strtod(std::to_string(t).c_str(), nullptr)) << line.substr(0, 30);
+    }
+  }
+  EXPECT_GE(before, 1);  // the disturbance switches on at t = 0.5
+  EXPECT_EQ(before, after);
+  fs::remove_all(out);
+}
+
+TEST(ResultsFolder, ANewRunRemovesWhatTheLastOneWroteAndNothingElse) {
+  const fs::path out = temp_dir("folder_clear");
+  fs::create_directories(out);
+  std::ofstream(out / "signals.h5") << "old";
+  std::ofstream(out / "old_plot.png") << "old";
+  std::ofstream(out / "notes.txt") << "mine";
+  std::ofstream(out / ".blocksim-manifest") << "signals.h5\nold_plot.png\n../../etc/passwd\n";
+  const auto r = cli({"run", kFig5, "--out", out.string(), "--t-final", "0.1", "-q"});
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_FALSE(fs::exists(out / "signals.h5"));
+  EXPECT_FALSE(fs::exists(out / "old_plot.png"));
+  EXPECT_TRUE(fs::exists(out / "notes.txt")) << "a file blocksim did not write was removed";
+  EXPECT_TRUE(fs::exists(out / "signals.csv"));
+  EXPECT_EQ(slurp(out / "diagram.json"), slurp(kFig5)) << "diagram.json is the text loaded";
+  fs::remove_all(out);
+}
+
+TEST(ResultsFolder, ASecondRunIntoAFolderInUseIsRefused) {
+  const fs::path out = temp_dir("folder_lock");
+  fs::create_directories(out);
+  const int fd = ::open((out / ".blocksim.lock").c_str(), O_RDWR | O_CREAT, 0644);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::flock(fd, LOCK_EX), 0);  // as a run in flight holds it
+  const auto r = cli({"run", kFig5, "--out", out.string(), "--t-final", "0.1", "-q"});
+  EXPECT_EQ(r.rc, kExitSimulationFailed);
+  EXPECT_NE(r.err.find("in use by another blocksim run"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out / "stats.json"));
+  ::close(fd);
+  const auto again = cli({"run", kFig5, "--out", out.string(), "--t-final", "0.1", "-q"});
+  EXPECT_EQ(again.rc, 0) << again.err;
+  fs::remove_all(out);
+}
+
+TEST(ResultsFolder, StatsSayIncompleteUntilTheRunEnds) {
+  const fs::path out = temp_dir("folder_stats");
+  RunDescription desc{"d", "d.json", "{}", SimulationSettings{}, {"csv"}};
+  {
+    ResultsFolder folder(out, desc);
+    const auto first = nlohmann::json::parse(slurp(out / "stats.json"));
+    EXPECT_FALSE(first.at("complete").get<bool>());
+    EXPECT_TRUE(first.at("running").get<bool>());
+    SimulationResult r;
+    r.complete = true;
+    folder.finish(r);
+  }
+  const auto last = nlohmann::json::parse(slurp(out / "stats.json"));
+  EXPECT_TRUE(last.at("complete").get<bool>());
+  EXPECT_FALSE(last.contains("running"));
+  fs::remove_all(out);
+}
+
+TEST(ResultsWriteFailure, AResultFileThatCannotBeCreatedIsAClearError) {
+  const fs::path out = temp_dir("write_fail");
+  fs::create_directories(out / "signals.csv" / "x");  // a folder where the CSV goes
+  const auto r = cli({"run", kFig5, "--out", out.string(), "--t-final", "0.1", "-q"});
+  EXPECT_EQ(r.rc, kExitSimulationFailed);
+  EXPECT_NE(r.err.find("cannot create " + (out / "signals.csv").string()), std::string::npos) << r.err;
+  fs::remove_all(out);
+}
+
+TEST(ResultsWriteFailure, AFullDiskEndsTheRunMarkedIncompleteWithTheReason) {
+  // A file-size limit (ulimit -f, SIGXFSZ ignored) makes write(2) fail with EFBIG mid-run,
+  // as a full disk does with ENOSPC.
+  const fs::path out = temp_dir("disk_full");
+  const std::string cmd = "ulimit -f 2000; trap '' XFSZ; exec " + std::string(BLOCKSIM_EXE) + " run " + kFig5 +
+                          " -q --out " + out.string() + " 2>" + (out.string() + ".err");
+  const int status = std::system(("sh -c \"" + cmd + "\"").c_str());
+  EXPECT_NE(status, 0);
+  const std::string err = slurp(out.string() + ".err");
+  EXPECT_NE(err.find("cannot write results"), std::string::npos) << err;
+  const auto stats = nlohmann::json::parse(slurp(out / "stats.json"));
+  EXPECT_FALSE(stats.at("complete").get<bool>());
+  EXPECT_NE(stats.at("reason").get<std::string>().find("cannot write"), std::string::npos) << stats.dump();
+  EXPECT_GT(fs::file_size(out / "signals.csv"), 100000u) << "the rows written before the failure are kept";
+  fs::remove_all(out);
+  fs::remove(out.string() + ".err");
+}
+
+TEST(Progress, ShownWithProgressAndNotOtherwiseWhenStderrIsNoTerminal) {
+  const fs::path out = temp_dir("progress");
+  const auto shown = cli({"run", kFig5, "--out", out.string(), "--t-final", "30", "--progress", "-q"});
+  ASSERT_EQ(shown.rc, 0) << shown.err;
+  EXPECT_NE(shown.err.find("\rt = "), std::string::npos) << shown.err;
+  EXPECT_NE(shown.err.find(" / 30 s"), std::string::npos) << shown.err;
+  EXPECT_NE(shown.err.find("steps "), std::string::npos);
+  EXPECT_NE(shown.err.find("ETA "), std::string::npos);
+  EXPECT_EQ(shown.err.back(), '\r') << "the line is cleared at the end";
+  const auto hidden = cli({"run", kFig5, "--out", out.string(), "--t-final", "30", "-q"});
+  ASSERT_EQ(hidden.rc, 0);
+  EXPECT_EQ(hidden.err, "");
+  fs::remove_all(out);
+}
+
+TEST(ResultsOptions, BadFormatsLogsAndDecimationAreBadInput) {
+  const fs::path out = temp_dir("bad_options");
+  struct Case {
+    std::vector<std::string> args;
+    std::string message;
+  };
+  for (const auto& c : std::vector<Case>{
+           {{"--format", "xlsx"}, "--format: unknown format \"xlsx\" (known: csv, hdf5, mat)"},
+           {{"--every", "0"}, "--every: expected a whole number from 1 to 1e9"},
+           {{"--every", "ten"}, "--every: expected a whole number"},
+           {{"--log", "plant.y:0"}, "--log plant.y:0: after the colon comes how often to log"},
+           {{"--log", "plant.nope"}, "--log: block \"plant\""},
+           {{"--compression", "zstd"}, "--compression: expected none, gzip or gzip:N"}}) {
+    std::vector<std::string> args = {"run", kFig5, "--out", out.string()};
+    args.insert(args.end(), c.args.begin(), c.args.end());
+    const auto r = cli(args);
+    EXPECT_EQ(r.rc, kExitBadInput) << c.args[0] << " " << c.args[1] << ": " << r.err;
+    EXPECT_NE(r.err.find(c.message), std::string::npos) << r.err;
+  }
+  fs::remove_all(out);
+}
