@@ -6,9 +6,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 bash scripts/build.sh
-./build/blocksim run diagrams/fig5_nmpc_estimator49.json --out results/fig5_nmpc_estimator49 --plot
+./build/blocksim run diagrams/fig5_nmpc_estimator49.json --out results/fig5_nmpc_estimator49 --format csv,hdf5 --plot
 ./build/blocksim run diagrams/fig5_nmpc_estimator45.json --out results/fig5_nmpc_estimator45 --quiet
 ./build/blocksim run diagrams/fig2_nmpc_no_compensation.json --out results/fig2_nmpc_no_compensation --quiet
 ./build/blocksim plot results/fig2_nmpc_no_compensation results/fig5_nmpc_estimator45 \
     results/fig5_nmpc_estimator49 --labels "(none)" "(45)" "(49)" --out results/fig5_overlay
-echo "main job: signals, stats and plots in results/fig5_nmpc_estimator49, overlay in results/fig5_overlay"
+echo "main job: signals (CSV, HDF5), stats and plots in results/fig5_nmpc_estimator49, overlay in results/fig5_overlay"
