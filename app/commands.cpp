@@ -410,12 +410,10 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
         desc.formats.insert(desc.formats.begin(), "csv");
 
       ResultsFolder folder(out_dir, desc);
-      SinkList sinks;
-      sinks.add(folder.sink());
       // The progress line: on a terminal after a second; from the start with --progress.
       ProgressSink progress_line(err, progress ? 0.0 : 1.0);
-      if (progress || (!quiet && ::isatty(STDERR_FILENO))) sinks.add(progress_line);
-      SimulationResult r = simulate(*d.diagram, settings, sinks, stop);
+      const bool show_progress = progress || (!quiet && ::isatty(STDERR_FILENO));
+      SimulationResult r = simulate(*d.diagram, settings, folder.sink(show_progress ? &progress_line : nullptr), stop);
       folder.finish(r);
       std::string files;
       for (const auto& f : desc.formats) files += (files.empty() ? "" : ", ") + results_file_name(f);

@@ -26,6 +26,7 @@
 #include "framework/integrator.hpp"
 #include "framework/output/csv_sink.hpp"
 #include "framework/output/hdf5_sink.hpp"
+#include "framework/output/writer_thread.hpp"
 #include "framework/simulator.hpp"
 
 #include <spawn.h>
@@ -328,8 +329,8 @@ void results_streaming(const BlockRegistry& reg, bool quick) {
       RunStats h;
       t_h5 += median_time(reps, [&] {
         Hdf5Sink file(tmp / "bench.h5", desc);
-        AsyncSink async(file);
-        r_h5 = simulate(*d.diagram, sk, async);
+        WriterThread writer(file);  // as `blocksim run` writes: evaluation and I/O on a writer thread
+        r_h5 = simulate(*d.diagram, sk, writer);
       });
       t_off += median_time(reps, [&] {
         NullSink null;
@@ -346,6 +347,24 @@ void results_streaming(const BlockRegistry& reg, bool quick) {
     std::printf("| steps | %ld | %ld | %ld |\n", steps_h5, steps_off, steps_hand);
     std::printf("| time per step [us] | %.3f | %.3f | %.3f |\n\n", 1e6 * t_h5 / steps_h5, 1e6 * t_off / steps_off,
                 1e6 * t_hand / steps_hand);
+    // The same over 50 s (10x the rows and steps, one file): what is per row and what is
+    // per file.
+    SimulationSettings l = s;
+    l.t_final = 50;
+    l.output_interval = 1e-3;
+    SimulationSettings l_off = l;
+    l_off.output_interval = l.t_final;
+    const double t_long_h5 = median_time(reps, [&] {
+      Hdf5Sink file(tmp / "bench.h5", desc);
+      WriterThread writer(file);
+      simulate(*d.diagram, l, writer);
+    });
+    const double t_long_off = median_time(reps, [&] {
+      NullSink null;
+      simulate(*d.diagram, l_off, null);
+    });
+    std::printf("The same over 50 s (one file, 50 k rows): HDF5 %.4g s, logging off %.4g s: %.2fx\n", t_long_h5,
+                t_long_off, t_long_h5 / t_long_off);
     std::printf("Target: HDF5 logging <= 1.2x logging off per step: %s (%.2f)\n", vs_off <= 1.2 ? "MET" : "NOT MET",
                 vs_off);
     std::printf("Target: HDF5 logging <= 1.3x the hand-written loop per step: %s (%.2f)\n\n",

@@ -13,6 +13,7 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <atomic>
 #include <memory>
 #include <string>
@@ -94,6 +95,12 @@ class RunContext final : public OdeSystem {
   void set_segment_end(double t_end);
 
   long rhs_evals() const { return rhs_evals_; }
+
+  // What outputs depend on besides (t, x): the blocks' modes and the segment end. A second
+  // context given them evaluates the same outputs (rows computed on a writer thread).
+  const std::vector<int>& modes() const { return modes_; }
+  void set_modes(const int* modes) { std::copy(modes, modes + modes_.size(), modes_.begin()); }
+  double segment_end() const { return seg_end_; }
 
  private:
   using Node = CompiledDiagram::Node;

@@ -6,6 +6,7 @@
 
 #include "framework/diagnostics.hpp"
 #include "framework/output/output_grid.hpp"
+#include "framework/output/writer_thread.hpp"
 #include "framework/params.hpp"
 
 namespace blocksim {
@@ -32,8 +33,16 @@ class Recorder {
  public:
   Recorder(RunContext& d, SimulationResult& r, ResultSink& sink, const LogLayout& layout,
            const SimulationSettings& s, Clock::time_point wall0)
-      : d_(d), r_(r), sink_(sink), layout_(layout), block_(layout.width(), rows_per_block(layout.width())),
+      : d_(d), r_(r), sink_(sink), layout_(layout), writer_(sink.as_writer_thread()),
         limit_(s.state_limit), wall0_(wall0), last_handoff_(wall0), last_progress_(wall0) {
+    const std::size_t cap = rows_per_block(layout.width());
+    if (writer_) {  // the writer thread evaluates the rows from their states
+      states_ = StateBlock(d.diagram().size(), static_cast<int>(d.modes().size()), cap);
+      writer_->begin_states(d.diagram(), layout, cap);
+    } else {
+      block_ = RowBlock(layout.width(), cap);
+      sink.begin(layout);
+    }
     progress_.t_start = s.t_start;
     progress_.t_final = s.t_final;
     if (s.solver.is_fixed_step())
@@ -54,17 +63,40 @@ class Recorder {
     const auto now = Clock::now();
     if (now - last_progress_ > std::chrono::milliseconds(100)) report_progress(t, now);
     if (kind == RowKind::sample && !layout_.any_due(grid)) return;
+    ++r_.row_count;
+    if (writer_) {
+      states_.append(t, grid, kind, x.data(), d_.modes().data(), d_.segment_end());
+      if (states_.full() || now - last_handoff_ > std::chrono::milliseconds(500)) hand_off(now);
+      return;
+    }
     if (!d_.eval_logged(t, x.data())) throw SimulationError(d_.last_fault());
     d_.copy_logged(block_.append(t, grid, kind));
-    ++r_.row_count;
     if (block_.full() || now - last_handoff_ > std::chrono::milliseconds(500)) hand_off(now);
   }
   // Hands the rows held to the sink.
   void hand_off(Clock::time_point now = Clock::now()) {
     last_handoff_ = now;
+    if (writer_) {
+      if (states_.empty()) return;
+      writer_->write_states(states_);
+      states_.clear();
+      return;
+    }
     if (block_.empty()) return;
     sink_.write(block_);
     block_.clear();
+  }
+  // With a writer thread: waits for it, and counts the rows it wrote (a non-finite output
+  // it found ends the rows there, and drain() throws it).
+  void drain() {
+    if (!writer_) return;
+    try {
+      writer_->drain();
+    } catch (...) {
+      r_.row_count = writer_->rows_written();
+      throw;
+    }
+    r_.row_count = writer_->rows_written();
   }
   void report_progress(double t, Clock::time_point now) {
     last_progress_ = now;
@@ -80,7 +112,9 @@ class Recorder {
   SimulationResult& r_;
   ResultSink& sink_;
   const LogLayout& layout_;
+  WriterThread* writer_;
   RowBlock block_;
+  StateBlock states_;
   double limit_;
   std::string hint_;
   const Integrator* integ_ = nullptr;
@@ -159,7 +193,6 @@ SimulationResult simulate(RunContext& ctx, const SimulationSettings& settings, R
   try {
     const std::vector<double> bps = diagram.breakpoints(t0, tf);
     const auto n_grid = static_cast<long>(std::floor((tf - t0) / h + 1e-9));
-    sink.begin(layout);
     Recorder& rec = rec_storage.emplace(ctx, r, sink, layout, settings, wall0);
 
     // A state event at te: the row before, new modes (and state resets), the row after.
@@ -225,6 +258,7 @@ SimulationResult simulate(RunContext& ctx, const SimulationSettings& settings, R
       seg_start = seg_end;
     }
     rec.hand_off();
+    rec.drain();
     r.complete = true;
   } catch (const SimulationError& e) {
     r.failure = e.what();
@@ -245,6 +279,11 @@ SimulationResult simulate(RunContext& ctx, const SimulationSettings& settings, R
   if (!r.complete && !sink_failed && rec_storage) {
     try {
       rec_storage->hand_off();
+      rec_storage->drain();
+    } catch (const SimulationError& e) {
+      // The writer thread found a non-finite output in a row before the failure: that
+      // came first.
+      r.failure = e.what();
     } catch (const std::exception& e) {
       sink_failed = true;
       r.failure += std::string("; cannot write results: ") + e.what();

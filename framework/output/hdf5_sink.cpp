@@ -141,8 +141,6 @@ Hdf5Sink::Hdf5Sink(std::filesystem::path path, const RunDescription& description
   p_->path = std::move(path);
   p_->desc = description;
   p_->gzip_level = description.hdf5_gzip_level;
-  p_->file = H5Fcreate(p_->path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  p_->check_id(p_->file, "create the file");
 }
 
 Hdf5Sink::~Hdf5Sink() {
@@ -154,6 +152,9 @@ void Hdf5Sink::begin(const LogLayout& layout) {
   quiet();
   Impl& p = *p_;
   p.layout = layout;
+  // Created here rather than in the constructor: on the writer thread, beside the solver.
+  p.file = H5Fcreate(p.path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  p.check_id(p.file, "create the file");
   p.set_string(p.file, "blocksim_version", BLOCKSIM_VERSION);
   p.set_string(p.file, "diagram", p.desc.diagram_name);
   p.set_string(p.file, "diagram_file", p.desc.diagram_file);
@@ -218,7 +219,6 @@ void Hdf5Sink::finish(const SimulationResult& r) {
     p.set_string(p.file, "reason", r.complete ? "" : r.failure);
     p.set_long(p.file, "rows", static_cast<long>(p.times.empty() ? 0 : p.times[0].rows));
     p.set_long(p.file, "complete", r.complete ? 1 : 0);
-    p.flush();
   } catch (...) {
     p.close_all();
     throw;

@@ -26,6 +26,7 @@ namespace blocksim {
 
 class CompiledDiagram;
 struct SimulationResult;
+class WriterThread;
 
 enum class RowKind : std::uint8_t { sample = 0, before_event = 1, after_event = 2 };
 
@@ -107,6 +108,8 @@ class ResultSink {
   virtual void progress(const RunProgress& p) { (void)p; }
   // Once, after the last row: the run's outcome and statistics (without the rows).
   virtual void finish(const SimulationResult& result) { (void)result; }
+  // A sink that evaluates the logged signals itself, from states (writer_thread.hpp).
+  virtual WriterThread* as_writer_thread() { return nullptr; }
 };
 
 // Keeps the rows in a SimulationResult's arrays (NaN where a signal is not due).

@@ -153,16 +153,18 @@ ResultsFolder::ResultsFolder(fs::path dir, RunDescription description)
     else throw OutputError("unknown results format \"" + f + "\"");
   }
   for (auto& s : file_sinks_) list_.add(*s);
-  async_ = std::make_unique<AsyncSink>(list_);
 }
 
 ResultsFolder::~ResultsFolder() {
-  async_.reset();
+  writer_.reset();
   file_sinks_.clear();
   if (lock_fd_ >= 0) ::close(lock_fd_);  // releases the lock
 }
 
-ResultSink& ResultsFolder::sink() { return *async_; }
+ResultSink& ResultsFolder::sink(ResultSink* progress) {
+  if (!writer_) writer_ = std::make_unique<WriterThread>(list_, progress);
+  return *writer_;
+}
 
 void ResultsFolder::add_file(const std::string& name) {
   if (!plain_name(name)) return;

@@ -21,6 +21,7 @@
 
 #include "framework/output/result_sink.hpp"
 #include "framework/output/run_description.hpp"
+#include "framework/output/writer_thread.hpp"
 
 namespace blocksim {
 
@@ -41,8 +42,9 @@ class ResultsFolder {
   ResultsFolder(const ResultsFolder&) = delete;
   ResultsFolder& operator=(const ResultsFolder&) = delete;
 
-  // The files of the chosen formats, written on a thread of their own.
-  ResultSink& sink();
+  // The files of the chosen formats, evaluated and written on a thread of their own
+  // (writer_thread.hpp); `progress`, if given, gets the progress reports.
+  ResultSink& sink(ResultSink* progress = nullptr);
   // A file this run wrote besides the standard ones (a plot), for the manifest.
   void add_file(const std::string& name);
   // Replaces stats.json with the outcome.
@@ -58,7 +60,7 @@ class ResultsFolder {
   std::vector<std::string> files_;
   std::vector<std::unique_ptr<ResultSink>> file_sinks_;
   SinkList list_;
-  std::unique_ptr<AsyncSink> async_;
+  std::unique_ptr<WriterThread> writer_;
 };
 
 }  // namespace blocksim

@@ -1,0 +1,84 @@
+// WriterThread: computes the logged signals of a run and writes them, on a thread of its
+// own, while the solver goes on.
+//
+// Recording a row costs two things: evaluating the logged outputs at (t, x) (a pass over
+// the diagram, as costly as a right-hand side) and formatting / compressing / writing it.
+// With a WriterThread the solver's thread only interpolates the state and copies it, with
+// the blocks' modes and the segment end, into a StateBlock; the writer thread evaluates
+// those states in a RunContext of its own (the diagram is const and shareable) and hands
+// the rows to the inner sink. The values are the same to the bit: outputs are a function
+// of (t, x, modes, segment end). Memory: `buffers` blocks of states and one of rows.
+//
+// A non-finite output found there ends the run as it would have on the solver's thread:
+// the next hand-off (or drain()) throws SimulationError with the block, port and time,
+// and no row from it on is written.
+#pragma once
+
+#include <cstddef>
+#include <memory>
+#include <vector>
+
+#include "framework/output/result_sink.hpp"
+
+namespace blocksim {
+
+// The states of rows still to be evaluated.
+class StateBlock {
+ public:
+  StateBlock() = default;
+  StateBlock(int nx, int nmodes, std::size_t capacity);
+  void append(double t, long grid, RowKind kind, const double* x, const int* modes, double seg_end);
+  std::size_t size() const { return t_.size(); }
+  std::size_t capacity() const { return capacity_; }
+  bool empty() const { return t_.empty(); }
+  bool full() const { return t_.size() >= capacity_; }
+  void clear();
+  void copy_from(const StateBlock& o);
+  double t(std::size_t i) const { return t_[i]; }
+  long grid(std::size_t i) const { return grid_[i]; }
+  RowKind kind(std::size_t i) const { return kind_[i]; }
+  const double* x(std::size_t i) const { return x_.data() + i * static_cast<std::size_t>(nx_); }
+  const int* modes(std::size_t i) const { return modes_.data() + i * static_cast<std::size_t>(nm_); }
+  double segment_end(std::size_t i) const { return seg_end_[i]; }
+
+ private:
+  int nx_ = 0, nm_ = 0;
+  std::size_t capacity_ = 0;
+  std::vector<double> t_, x_, seg_end_;
+  std::vector<long> grid_;
+  std::vector<RowKind> kind_;
+  std::vector<int> modes_;
+};
+
+class WriterThread final : public ResultSink {
+ public:
+  // `progress` (optional) gets the progress reports, on the solver's thread.
+  explicit WriterThread(ResultSink& inner, ResultSink* progress = nullptr, int buffers = 4);
+  ~WriterThread() override;
+  WriterThread(const WriterThread&) = delete;
+  WriterThread& operator=(const WriterThread&) = delete;
+
+  WriterThread* as_writer_thread() override { return this; }
+  // Called by the simulator instead of begin(): the rows' states come from this diagram.
+  void begin_states(const CompiledDiagram& diagram, const LogLayout& layout, std::size_t capacity);
+  // Copies the block into a free buffer (waits while all are in use) and returns.
+  void write_states(const StateBlock& states);
+  // Waits until every state handed over is written; rethrows the writer's error.
+  void drain();
+  std::size_t rows_written() const;
+
+  // Rows already evaluated (a caller that does not hand states) go through as well.
+  void begin(const LogLayout& layout) override;
+  void write(const RowBlock& rows) override;
+  void progress(const RunProgress& p) override;
+  void finish(const SimulationResult& r) override;
+
+ private:
+  struct State;
+  ResultSink& inner_;
+  ResultSink* progress_;
+  int buffers_;
+  std::unique_ptr<State> s_;
+};
+
+}  // namespace blocksim
