@@ -63,13 +63,16 @@ class Recorder {
     const auto now = Clock::now();
     if (now - last_progress_ > std::chrono::milliseconds(100)) report_progress(t, now);
     if (kind == RowKind::sample && !layout_.any_due(grid)) return;
-    ++r_.row_count;
+    ++r_.row_count;  // a row the writer thread cannot evaluate is uncounted by drain()
     if (writer_) {
       states_.append(t, grid, kind, x.data(), d_.modes().data(), d_.segment_end());
       if (states_.full() || now - last_handoff_ > std::chrono::milliseconds(500)) hand_off(now);
       return;
     }
-    if (!d_.eval_logged(t, x.data())) throw SimulationError(d_.last_fault());
+    if (!d_.eval_logged(t, x.data())) {
+      --r_.row_count;
+      throw SimulationError(d_.last_fault());
+    }
     d_.copy_logged(block_.append(t, grid, kind));
     if (block_.full() || now - last_handoff_ > std::chrono::milliseconds(500)) hand_off(now);
   }

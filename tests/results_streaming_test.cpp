@@ -19,6 +19,7 @@
 #include "framework/diagram_loader.hpp"
 #include "framework/output/output_grid.hpp"
 #include "framework/output/results_folder.hpp"
+#include "framework/output/writer_thread.hpp"
 #include "framework/simulator.hpp"
 
 namespace fs = std::filesystem;
@@ -259,4 +260,53 @@ TEST(ResultsOptions, BadFormatsLogsAndDecimationAreBadInput) {
     EXPECT_NE(r.err.find(c.message), std::string::npos) << r.err;
   }
   fs::remove_all(out);
+}
+
+TEST(WriterThread, RowsAndAFaultAreTheSameAsWhenTheSolverThreadEvaluates) {
+  // g.y = 1e308 * t is logged but feeds no state: only recording evaluates it, and it
+  // overflows past t = 1.797. Evaluated on the writer thread, the run must end with the
+  // same message and keep the same rows, bit for bit, as when evaluated inline.
+  BlockRegistry reg;
+  register_standard_blocks(reg);
+  const std::string text = R"({"name": "overflow",
+    "blocks": [{"name": "one", "type": "constant", "params": {"value": [1.0]}},
+               {"name": "clock", "type": "integrator"},
+               {"name": "g", "type": "gain", "params": {"k": 1e308}}],
+    "connections": [{"from": "one.y", "to": "clock.u"}, {"from": "clock.y", "to": "g.u"}],
+    "log": ["clock.y", "g.y"],
+    "simulation": {"t_final": 3, "output_interval": 0.001}})";
+  LoadedDiagram d = load_diagram_text(text, reg);
+  const SimulationResult inline_run = simulate(*d.diagram, d.spec.simulation);
+  SimulationResult kept;
+  MemorySink memory(kept);
+  WriterThread writer(memory);
+  const SimulationResult threaded = simulate(*d.diagram, d.spec.simulation, writer);
+  ASSERT_FALSE(inline_run.complete);
+  ASSERT_FALSE(threaded.complete);
+  EXPECT_NE(inline_run.failure.find("block \"g\" (gain) output \"y\"[0] is inf at t = 1.798"), std::string::npos)
+      << inline_run.failure;
+  EXPECT_EQ(threaded.failure, inline_run.failure);
+  EXPECT_EQ(threaded.rows(), inline_run.rows());
+  EXPECT_EQ(kept.times, inline_run.times);
+  EXPECT_EQ(kept.values, inline_run.values);
+  EXPECT_GT(kept.times.size(), 1700u);
+}
+
+TEST(WriterThread, ValuesEqualInlineEvaluationOnTheShippedFigure5) {
+  BlockRegistry reg;
+  register_standard_blocks(reg);
+  LoadedDiagram d = load_diagram(kFig5, reg);
+  SimulationSettings s = d.spec.simulation;
+  s.t_final = 1;  // events (saturation, the disturbance switching on) included
+  const SimulationResult inline_run = simulate(*d.diagram, s);
+  SimulationResult kept;
+  MemorySink memory(kept);
+  WriterThread writer(memory);
+  const SimulationResult threaded = simulate(*d.diagram, s, writer);
+  ASSERT_TRUE(threaded.complete) << threaded.failure;
+  EXPECT_GT(threaded.state_events + threaded.time_events, 0);
+  EXPECT_EQ(threaded.rows(), inline_run.rows());
+  EXPECT_EQ(kept.times, inline_run.times);
+  EXPECT_EQ(kept.kinds, inline_run.kinds);
+  EXPECT_TRUE(kept.values == inline_run.values) << "values differ between the writer thread and inline evaluation";
 }
