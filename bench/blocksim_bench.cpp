@@ -407,7 +407,8 @@ void results_streaming(const BlockRegistry& reg, bool quick) {
       args.insert(args.end(), extra.begin(), extra.end());
       return median_time(reps, [&] { run_process(args); });
     };
-    const double off = whole({"--output-interval", "5"});
+    // One output interval over the whole run: max_steps (steps between two outputs) raised.
+    const double off = whole({"--output-interval", "5", "--max-steps", "100000000"});
     std::printf("Whole `blocksim run` of the shipped figure-5 diagram (5 s, 1e-4 s grid: 50 k rows), median of %d:\n\n", reps);
     std::printf("| format | wall [s] | / logging off |\n|---|---|---|\n");
     std::printf("| logging off (--output-interval 5) | %.4g | 1.00 |\n", off);
@@ -440,7 +441,8 @@ void results_streaming(const BlockRegistry& reg, bool quick) {
       worst = std::max(worst, mib);
       std::printf("| %s | %.3g | %.1f |\n", f, t, mib);
     }
-    const double t_off = run_process({"run", file, "--out", out, "-q", "--t-final", tf, "--output-interval", tf}).first;
+    const double t_off = run_process({"run", file, "--out", out, "-q", "--t-final", tf, "--output-interval", tf,
+                                      "--max-steps", "100000000"}).first;
     std::printf("| logging off | %.3g | %.1f |\n\n", t_off, peak());
     std::printf("Target: peak memory < 64 MiB with every format: %s (%.1f MiB)\n\n", worst < 64 ? "MET" : "NOT MET", worst);
   }

@@ -60,7 +60,9 @@ class Recorder {
                               " = " + fmt_number(x[i]) + " at t = " + fmt_number(t) +
                               " is beyond state_limit = " + fmt_number(limit_) + hint_ +
                               " (raise --state-limit if such values are expected)");
-    const auto now = Clock::now();
+    // The clock is read every 8th call (it costs as much as interpolating the state).
+    if ((++calls_ & 7) == 0) now_ = Clock::now();
+    const auto now = now_;
     if (now - last_progress_ > std::chrono::milliseconds(100)) report_progress(t, now);
     if (kind == RowKind::sample && !layout_.any_due(grid)) return;
     ++r_.row_count;  // a row the writer thread cannot evaluate is uncounted by drain()
@@ -121,7 +123,8 @@ class Recorder {
   double limit_;
   std::string hint_;
   const Integrator* integ_ = nullptr;
-  Clock::time_point wall0_, last_handoff_, last_progress_;
+  Clock::time_point wall0_, last_handoff_, last_progress_, now_ = Clock::now();
+  unsigned calls_ = 0;
   RunProgress progress_;
 };
 

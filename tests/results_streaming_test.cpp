@@ -70,6 +70,17 @@ TEST(OutputGrid, TimesAreTheNearestDoublesToTheDecimalGrid) {
   EXPECT_EQ(third.at(7), 7 * (1.0 / 3.0));
 }
 
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define BLOCKSIM_UNDER_SANITIZER 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define BLOCKSIM_UNDER_SANITIZER 1
+#endif
+#endif
+#ifndef BLOCKSIM_UNDER_SANITIZER
+#define BLOCKSIM_UNDER_SANITIZER 0
+#endif
+
 namespace {
 // Counts rows and remembers the largest block it was handed.
 struct CountingSink final : ResultSink {
@@ -107,6 +118,7 @@ TEST(Recorder, HoldsAFixedNumberOfRowsWhateverTheRunLength) {
 TEST(Recorder, PeakMemoryOfARunDoesNotGrowWithItsLength) {
   // Whole processes, every format: 2 s and 40 s of figure 5 at the 1e-4 s grid (20 k and
   // 400 k rows; held in memory the long run's rows would take 77 MB more).
+  if (BLOCKSIM_UNDER_SANITIZER) GTEST_SKIP() << "a sanitizer's own memory (shadow, quarantine) swamps the figure";
   const fs::path dir = temp_dir("peak");
   auto peak = [&](const std::string& tf) {
     const std::string cmd = std::string(BLOCKSIM_EXE) + " run " + kFig5 + " -q --format csv,hdf5,mat --t-final " +

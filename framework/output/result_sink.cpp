@@ -80,22 +80,25 @@ void RowBlock::copy_from(const RowBlock& o) {
 
 void MemorySink::begin(const LogLayout& layout) {
   layout_ = layout;
+  decimated_ = false;
+  for (const auto& sg : layout.signals) decimated_ = decimated_ || sg.every > 1;
   r_.columns = layout.columns;
 }
 
 void MemorySink::write(const RowBlock& rows) {
   const auto w = static_cast<std::size_t>(rows.width());
-  for (std::size_t i = 0; i < rows.size(); ++i) {
-    r_.times.push_back(rows.t(i));
-    r_.kinds.push_back(rows.kind(i));
-    const double* v = rows.row(i);
-    const std::size_t at = r_.values.size();
-    r_.values.insert(r_.values.end(), v, v + w);
+  const std::size_t n = rows.size(), first = r_.times.size();
+  if (n == 0) return;
+  r_.times.resize(first + n);
+  r_.kinds.resize(first + n);
+  for (std::size_t i = 0; i < n; ++i) r_.times[first + i] = rows.t(i), r_.kinds[first + i] = rows.kind(i);
+  r_.values.insert(r_.values.end(), rows.row(0), rows.row(0) + n * w);
+  if (!decimated_) return;
+  for (std::size_t i = 0; i < n; ++i)
     for (const auto& s : layout_.signals)
       if (!LogLayout::due(s.every, rows.grid(i)))
         for (int c = 0; c < s.width; ++c)
-          r_.values[at + static_cast<std::size_t>(s.first + c)] = std::numeric_limits<double>::quiet_NaN();
-  }
+          r_.values[(first + i) * w + static_cast<std::size_t>(s.first + c)] = std::numeric_limits<double>::quiet_NaN();
 }
 
 // --- SinkList --------------------------------------------------------------------

@@ -122,6 +122,7 @@ class MemorySink final : public ResultSink {
  private:
   SimulationResult& r_;
   LogLayout layout_;
+  bool decimated_ = false;
 };
 
 // Sends everything to several sinks, in order.
