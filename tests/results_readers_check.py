@@ -133,7 +133,8 @@ check(m["plant_y"].shape == (has_y.sum(), 2), "MAT plant_y shape %s" % (m["plant
 
 # 3. SIGKILL: a long run killed after a few seconds leaves readable, marked files.
 out = os.path.join(work, "killed")
-p = subprocess.Popen([exe, "run", fig5, "--out", out, "--t-final", "5000", "--format", "csv,hdf5", "-q"],
+p = subprocess.Popen([exe, "run", fig5, "--out", out, "--t-final", "5000", "--output-interval", "0.1",
+                      "--format", "csv,hdf5", "-q"],
                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 time.sleep(3.0)
 p.send_signal(signal.SIGKILL)
