@@ -278,6 +278,37 @@ void tolerance_scaling(const BlockRegistry& reg) {
 }
 
 
+// A piecewise_constant source with N switching times (every 1 ms) into an integrator: each
+// switching time is a breakpoint (a CVODE restart), so the run's work is linear in N when
+// the block finds its interval in O(log N) (it was a linear scan: O(N^2) in all).
+void switching_scaling(const BlockRegistry& reg, bool quick) {
+  std::printf("### Switching times: piecewise_constant with N breakpoints\n\n");
+  std::printf("| N | run [s] | per switching time [us] |\n|---|---|---|\n");
+  double prev = 0;
+  for (int n : {1000, 10000, quick ? 30000 : 100000}) {
+    nlohmann::json times = nlohmann::json::array(), values = nlohmann::json::array();
+    for (int i = 0; i < n; ++i) {
+      times.push_back(1e-3 * (i + 1));
+      values.push_back({static_cast<double>(i % 2)});
+    }
+    const double tf = 1e-3 * (n + 1);
+    nlohmann::json d = {{"name", "switching"},
+                        {"blocks", {{{"name", "src"}, {"type", "piecewise_constant"},
+                                     {"params", {{"times", times}, {"values", values}, {"initial", 0.0}}}},
+                                    {{"name", "x"}, {"type", "integrator"}}}},
+                        {"connections", {{{"from", "src.y"}, {"to", "x.u"}}}},
+                        {"log", {"x.y"}},
+                        {"simulation", {{"t_final", tf}, {"output_interval", tf}, {"solver", "bdf"}}}};
+    LoadedDiagram ld = load_diagram_text(d.dump(), reg);
+    SimulationResult r;
+    const double t = median_time(3, [&] { r = simulate(*ld.diagram, ld.spec.simulation); });
+    std::printf("| %d | %.4g | %.2f |%s\n", n, t, 1e6 * t / n, r.complete ? "" : " (failed)");
+    prev = t;
+  }
+  (void)prev;
+  std::printf("\n");
+}
+
 // A sink that drops the rows (logging off still records t_start and t_final).
 struct NullSink final : ResultSink {
   void write(const RowBlock&) override {}
@@ -459,6 +490,7 @@ int main(int argc, char** argv) {
   engine_overhead(reg, quick ? 3 : 15);
   chain_scaling(reg, quick);
   tolerance_scaling(reg);
+  switching_scaling(reg, quick);
   results_streaming(reg, quick);
   return 0;
 }

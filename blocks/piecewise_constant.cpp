@@ -1,5 +1,7 @@
 #include "blocks/piecewise_constant.hpp"
 
+#include <algorithm>
+
 namespace blocksim::blocks {
 
 PiecewiseConstant::PiecewiseConstant(const Params& p)
@@ -22,9 +24,10 @@ PiecewiseConstant::PiecewiseConstant(const Params& p)
 }
 
 void PiecewiseConstant::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {
-  const double t = ctx.time();
-  Eigen::Index k = -1;
-  for (std::size_t i = 0; i < times_.size() && t >= times_[i]; ++i) k = static_cast<Eigen::Index>(i);
+  // The last switching time <= t, by bisection: a run over N switching times costs
+  // O(N log N), not O(N^2).
+  const auto it = std::upper_bound(times_.begin(), times_.end(), ctx.time());
+  const auto k = static_cast<Eigen::Index>(it - times_.begin()) - 1;
   if (k < 0) y = initial_;
   else y = values_.row(k).transpose();
 }

@@ -70,6 +70,35 @@ TEST(GenericBlocks, SineAndStepAndPiecewiseConstant) {
   expect_input_error([] { registry().create("piecewise_constant", {{"times", {1.0, 0.5}}, {"values", {{1}, {2}}}}); }, {"times", "must increase strictly"});
 }
 
+TEST(GenericBlocks, PiecewiseConstantWithManySwitchesMatchesALinearScan) {
+  // 2001 switching times with irregular gaps; at each time, just before and between, the
+  // value is the row of the last time <= t (found here by a plain scan).
+  std::vector<double> times;
+  nlohmann::json values = nlohmann::json::array();
+  double t = 0.1;
+  for (int i = 0; i <= 2000; ++i) {
+    times.push_back(t);
+    values.push_back({static_cast<double>(i), -static_cast<double>(i)});
+    t += 0.001 * (1 + (i * 7919) % 13);
+  }
+  auto pc = registry().create("piecewise_constant", {{"times", times}, {"values", values}, {"initial", -1.0}});
+  BlockHarness h(*pc);
+  auto expected = [&](double at) {
+    double v = -1.0;
+    for (std::size_t i = 0; i < times.size(); ++i)
+      if (times[i] <= at) v = static_cast<double>(i);
+    return v;
+  };
+  for (std::size_t i = 0; i < times.size(); i += 37) {
+    for (double at : {times[i], std::nextafter(times[i], 0.0), times[i] + 1e-4}) {
+      ASSERT_EQ(h.output("y", at)[0], expected(at)) << "t = " << at;
+      ASSERT_EQ(h.output("y", at)[1], at < times[0] ? -1.0 : -expected(at));
+    }
+  }
+  EXPECT_EQ(h.output("y", 0.0)[0], -1.0);
+  EXPECT_EQ(h.output("y", 1e9)[0], 2000.0);
+}
+
 TEST(GenericBlocks, DisturbanceSwitchesExactlyAtItsBreakpoints) {
   auto r = run_json(read_json("diagrams/fig2_nmpc_no_compensation.json"));
   ASSERT_TRUE(r.complete);
