@@ -524,6 +524,9 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   } catch (const InputError& e) {
     err << e.what();
     return kExitBadInput;
+  } catch (const std::bad_alloc&) {
+    err << "blocksim: out of memory (is a limit set with ulimit -v, or is the diagram very large?)\n";
+    return kExitSimulationFailed;
   } catch (const std::exception& e) {
     err << "blocksim: error: " << e.what() << "\n";
     return kExitSimulationFailed;

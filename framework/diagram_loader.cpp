@@ -39,10 +39,12 @@ void line_col(const std::string& text, std::size_t pos, int& line, int& col) {
   }
 }
 
-// Refuses pathologically deep nesting before parsing (keeps every later recursive walk safe).
+// Refuses pathologically deep nesting (keeps every later recursive walk safe) and texts
+// with more JSON values than kMaxJsonValues, before parsing.
 bool check_depth(const std::string& text, Diagnostics& diags) {
   int depth = 0;
   bool in_string = false, escape = false;
+  std::size_t values = 1;  // each further value or member follows a comma or opens a container
   for (std::size_t i = 0; i < text.size(); ++i) {
     const char c = text[i];
     if (in_string) {
@@ -52,7 +54,14 @@ bool check_depth(const std::string& text, Diagnostics& diags) {
       continue;
     }
     if (c == '"') in_string = true;
-    else if (c == '[' || c == '{') {
+    else if (c == ',' && ++values > kMaxJsonValues) {
+      Diagnostic d;
+      line_col(text, i, d.line, d.column);
+      d.message = "more than " + std::to_string(kMaxJsonValues) + " JSON values (the file is " +
+                  std::to_string(text.size() >> 20) + " MiB): too large for a diagram, refused before parsing";
+      diags.add(d);
+      return false;
+    } else if (c == '[' || c == '{') {
       if (++depth > kMaxJsonDepth) {
         Diagnostic d;
         line_col(text, i, d.line, d.column);
@@ -114,6 +123,11 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
     diags.error("", "the file is empty (expected a JSON object describing a diagram)");
     return spec;
   }
+  if (text.size() > kMaxDiagramBytes) {
+    diags.error("", "the file is " + std::to_string(text.size() >> 20) + " MiB: larger than a diagram can be (" +
+                        std::to_string(kMaxDiagramBytes >> 20) + " MiB)");
+    return spec;
+  }
   if (!check_depth(text, diags)) return spec;
   json j;
   try {
@@ -164,6 +178,9 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
       return true;
     });
     if (!diags.empty()) return spec;
+  } catch (const std::bad_alloc&) {
+    diags.error("", "out of memory while parsing the file (" + std::to_string(text.size() >> 20) + " MiB)");
+    return spec;
   } catch (const json::parse_error& e) {
     Diagnostic d;
     line_col(text, e.byte > 0 ? e.byte - 1 : 0, d.line, d.column);
@@ -477,14 +494,14 @@ DiagramSpec read_diagram_file(const std::string& path, Diagnostics& diags) {
     diags.error("", "cannot be read (permission denied?)");
     return {};
   }
-  constexpr std::uintmax_t kMaxBytes = 64u << 20;
-  if (fs::file_size(p, ec) > kMaxBytes) {
-    diags.error("", "is larger than 64 MiB; not a diagram");
+  if (fs::file_size(p, ec) > kMaxDiagramBytes) {
+    diags.error("", "is larger than " + std::to_string(kMaxDiagramBytes >> 20) + " MiB; not a diagram");
     return {};
   }
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  DiagramSpec spec = parse_diagram(ss.str(), path, diags);
+  std::string text(static_cast<std::size_t>(fs::file_size(p, ec)), '\0');  // one copy of the file, no more
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  text.resize(static_cast<std::size_t>(in.gcount()));
+  DiagramSpec spec = parse_diagram(text, path, diags);
   spec.dir = fs::absolute(p, ec).lexically_normal().parent_path();
   return spec;
 }

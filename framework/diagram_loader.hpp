@@ -23,6 +23,11 @@ namespace blocksim {
 
 inline constexpr int kDiagramFormatVersion = 1;
 inline constexpr int kMaxJsonDepth = 200;
+// A diagram file's size and its number of JSON values are bounded before it is parsed
+// (a parsed value takes 16 bytes and more): a 60 MB array is refused at once instead of
+// taking gigabytes. Above any diagram: 1e5 switching times x 10 values are 1e6.
+inline constexpr std::size_t kMaxDiagramBytes = 64u << 20;
+inline constexpr std::size_t kMaxJsonValues = 2'000'000;
 
 struct BlockSpec {
   std::string name, type;

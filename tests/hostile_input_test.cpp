@@ -268,5 +268,23 @@ TEST(NonRegularFiles, AFifoAsDiagramOrSubsystemIsRefusedWithoutBlocking) {
   EXPECT_THAT(r.err, ::testing::HasSubstr("is not a regular file"));
 }
 
+TEST(HostileInput, AHugeArrayIsRefusedBeforeParsing) {
+  // 30 million numbers in 60 MB (under the 64 MiB file limit): parsed, they would take
+  // gigabytes; the value count is checked first, in one pass over the text.
+  const fs::path dir = temp_dir("huge_array");
+  fs::create_directories(dir);
+  std::string text = R"({"name": "big", "blocks": [{"name": "c", "type": "constant", "params": {"value": [0)";
+  text.reserve(text.size() + 60'000'100);
+  for (int i = 1; i < 30'000'000; ++i) text += ",0";
+  text += "]}}]}";
+  { std::ofstream(dir / "big.json", std::ios::binary) << text; }
+  const auto r = cli({"check", (dir / "big.json").string()});
+  EXPECT_EQ(r.rc, kExitBadInput);
+  EXPECT_NE(r.err.find("more than 2000000 JSON values (the file is 57 MiB): too large for a diagram, refused before parsing"),
+            std::string::npos)
+      << r.err.substr(0, 300);
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace blocksim::testing
