@@ -404,7 +404,7 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
           for (std::size_t i = 0; i < list.size(); ++i) {
             const std::string path = fit->is_string() ? "/output/format" : "/output/format/" + std::to_string(i);
             const std::string f = list[i].is_string() ? list[i].get<std::string>() : "";
-            if (f != "csv" && f != "hdf5" && f != "mat")
+            if (results_file_name(f).empty())
               diags.error(path, "unknown format " + brief(list[i]) + " (known: csv, hdf5, mat)");
             else if (std::find(spec.formats.begin(), spec.formats.end(), f) == spec.formats.end())
               spec.formats.push_back(f);

@@ -33,7 +33,6 @@ void CsvSink::put(const char* data, std::size_t n) {
     }
     data += w;
     n -= static_cast<std::size_t>(w);
-    bytes_ += static_cast<std::size_t>(w);
   }
 }
 

@@ -24,7 +24,6 @@ class CsvSink final : public ResultSink {
   void begin(const LogLayout& layout) override;
   void write(const RowBlock& rows) override;
   void finish(const SimulationResult& r) override;
-  std::size_t bytes_written() const { return bytes_; }
 
  private:
   void put(const char* data, std::size_t n);
@@ -32,7 +31,6 @@ class CsvSink final : public ResultSink {
   int fd_ = -1;
   LogLayout layout_;
   std::vector<char> buf_;
-  std::size_t bytes_ = 0;
 };
 
 // Formats rows as CSV lines (no header) at the start of `out` (grown when too small) and

@@ -18,7 +18,6 @@ class ProgressSink final : public ResultSink {
   void write(const RowBlock&) override {}
   void progress(const RunProgress& p) override;
   void finish(const SimulationResult& r) override;
-  int lines_drawn() const { return drawn_; }
 
   // The line for p (no carriage return): "t = 2.5 / 5 s  50%  steps 1200  ...".
   static std::string format(const RunProgress& p);

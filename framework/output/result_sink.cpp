@@ -1,12 +1,7 @@
 #include "framework/output/result_sink.hpp"
 
-#include <condition_variable>
-#include <deque>
 #include <exception>
 #include <limits>
-#include <mutex>
-#include <numeric>
-#include <thread>
 
 #include "framework/compiled_diagram.hpp"
 #include "framework/simulator.hpp"
@@ -123,105 +118,6 @@ void SinkList::finish(const SimulationResult& r) {
     }
   }
   if (first) std::rethrow_exception(first);
-}
-
-// --- AsyncSink -------------------------------------------------------------------
-
-struct AsyncSink::State {
-  std::mutex m;
-  std::condition_variable cv;
-  std::vector<RowBlock> pool;
-  std::deque<std::size_t> queue;  // filled buffers, in order
-  std::vector<std::size_t> free;
-  std::exception_ptr error;
-  bool closing = false;
-  std::thread worker;
-
-  void run(ResultSink& inner) {
-    for (;;) {
-      std::size_t i;
-      bool failed;
-      {
-        std::unique_lock lock(m);
-        cv.wait(lock, [&] { return closing || !queue.empty(); });
-        if (queue.empty()) return;  // closing, and everything written
-        i = queue.front();
-        queue.pop_front();
-        failed = static_cast<bool>(error);
-      }
-      std::exception_ptr e;
-      if (!failed) {
-        try {
-          inner.write(pool[i]);
-        } catch (...) {
-          e = std::current_exception();
-        }
-      }
-      {
-        std::lock_guard lock(m);
-        if (e && !error) error = e;
-        pool[i].clear();
-        free.push_back(i);
-      }
-      cv.notify_all();
-    }
-  }
-};
-
-AsyncSink::AsyncSink(ResultSink& inner, int buffers) : inner_(inner), buffers_(std::max(2, buffers)) {}
-
-AsyncSink::~AsyncSink() {
-  drain_and_join();
-  delete s_;
-}
-
-void AsyncSink::begin(const LogLayout& layout) {
-  inner_.begin(layout);
-  if (!s_) s_ = new State;
-}
-
-void AsyncSink::write(const RowBlock& rows) {
-  if (rows.empty()) return;
-  State& s = *s_;
-  std::size_t i;
-  {
-    std::unique_lock lock(s.m);
-    if (s.pool.empty()) {  // first block: the buffers take its shape
-      for (int k = 0; k < buffers_; ++k) {
-        s.pool.emplace_back(rows.width(), rows.capacity());
-        s.free.push_back(static_cast<std::size_t>(k));
-      }
-      s.worker = std::thread([&s, this] { s.run(inner_); });
-    }
-    s.cv.wait(lock, [&] { return !s.free.empty(); });
-    if (s.error) std::rethrow_exception(s.error);
-    i = s.free.back();
-    s.free.pop_back();
-  }
-  s.pool[i].copy_from(rows);
-  {
-    std::lock_guard lock(s.m);
-    s.queue.push_back(i);
-  }
-  s.cv.notify_all();
-}
-
-void AsyncSink::drain_and_join() {
-  if (!s_ || !s_->worker.joinable()) return;
-  {
-    std::lock_guard lock(s_->m);
-    s_->closing = true;
-  }
-  s_->cv.notify_all();
-  s_->worker.join();
-}
-
-void AsyncSink::finish(const SimulationResult& r) {
-  drain_and_join();
-  std::exception_ptr e = s_ ? s_->error : nullptr;
-  // The inner sink finishes even after a write error: its file says how far it got.
-  inner_.finish(r);
-  if (e) std::rethrow_exception(e);
 }
 
 }  // namespace blocksim

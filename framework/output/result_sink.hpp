@@ -4,8 +4,8 @@
 // them to a ResultSink in blocks of rows of a fixed capacity, so what a run holds in memory
 // does not grow with its length. Sinks: in memory (MemorySink, for compare, stiffness and
 // tests), CSV, HDF5 and MAT files (csv_sink.hpp, hdf5_sink.hpp, mat_sink.hpp), progress on
-// a terminal (progress_sink.hpp); SinkList sends the rows to several, AsyncSink moves the
-// work of a sink (formatting, compression, I/O) to a thread of its own.
+// a terminal (progress_sink.hpp); SinkList sends the rows to several; WriterThread
+// (writer_thread.hpp) evaluates and writes them on a thread of its own.
 //
 // Row kinds. Every output time gives one row. At an event (a time breakpoint or a located
 // zero crossing) the signals jump, and two rows share the event time: the left limit just
@@ -137,28 +137,6 @@ class SinkList final : public ResultSink {
 
  private:
   std::vector<ResultSink*> sinks_;
-};
-
-// Runs a sink on a thread of its own: write() copies the block into one of a few buffers
-// and returns; the thread writes them in order. Memory: `buffers` blocks. An error of the
-// inner sink is rethrown by the next write() or by finish().
-class AsyncSink final : public ResultSink {
- public:
-  explicit AsyncSink(ResultSink& inner, int buffers = 4);
-  ~AsyncSink() override;
-  AsyncSink(const AsyncSink&) = delete;
-  AsyncSink& operator=(const AsyncSink&) = delete;
-  void begin(const LogLayout& layout) override;
-  void write(const RowBlock& rows) override;
-  void progress(const RunProgress& p) override { (void)p; }  // rows only
-  void finish(const SimulationResult& r) override;
-
- private:
-  struct State;
-  void drain_and_join();
-  ResultSink& inner_;
-  int buffers_;
-  State* s_ = nullptr;
 };
 
 }  // namespace blocksim

@@ -28,10 +28,6 @@ namespace blocksim {
 // Writes text to path atomically (temporary file in the same folder, then rename).
 void write_file_atomically(const std::filesystem::path& path, const std::string& text);
 
-// The file a format is written to ("csv" -> "signals.csv", "hdf5" -> "signals.h5",
-// "mat" -> "signals.mat"); empty for an unknown format.
-std::string results_file_name(const std::string& format);
-inline const std::vector<std::string> kResultFormats = {"csv", "hdf5", "mat"};
 
 class ResultsFolder {
  public:
@@ -50,7 +46,6 @@ class ResultsFolder {
   // Replaces stats.json with the outcome.
   void finish(const SimulationResult& r);
   const std::filesystem::path& dir() const { return dir_; }
-  std::vector<std::string> files() const { return files_; }
 
  private:
   void write_manifest();

@@ -23,6 +23,10 @@ struct RunDescription {
   int hdf5_gzip_level = 0;           // HDF5 compression: 0 none, 1-9 shuffle + deflate
 };
 
+// The file a format is written to ("csv" -> "signals.csv", "hdf5" -> "signals.h5",
+// "mat" -> "signals.mat"); empty for an unknown format. The one list of formats.
+std::string results_file_name(const std::string& format);
+
 // "none" -> 0, "gzip" -> 1 (fast), "gzip:N" -> N (1-9); -1 for anything else.
 int parse_compression(const std::string& text);
 

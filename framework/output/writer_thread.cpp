@@ -49,10 +49,6 @@ void StateBlock::copy_from(const StateBlock& o) {
 }
 
 struct WriterThread::State {
-  // Rows already evaluated (begin()/write() without states): a plain writer thread.
-  std::unique_ptr<AsyncSink> rows_only;
-
-  // Evaluating from states.
   std::unique_ptr<RunContext> ctx;
   LogLayout layout;
   RowBlock rows;
@@ -178,14 +174,8 @@ std::size_t WriterThread::rows_written() const {
   return s_->written;
 }
 
-void WriterThread::begin(const LogLayout& layout) {
-  s_->rows_only = std::make_unique<AsyncSink>(inner_);
-  s_->rows_only->begin(layout);
-}
-
-void WriterThread::write(const RowBlock& rows) {
-  if (!s_->rows_only) throw OutputError("WriterThread::write before begin");
-  s_->rows_only->write(rows);
+void WriterThread::write(const RowBlock&) {
+  throw OutputError("a WriterThread evaluates rows from states (simulate() hands them over); it takes no rows");
 }
 
 void WriterThread::progress(const RunProgress& p) {
@@ -194,19 +184,15 @@ void WriterThread::progress(const RunProgress& p) {
 
 void WriterThread::finish(const SimulationResult& r) {
   State& s = *s_;
-  if (s.rows_only) {
-    s.rows_only->finish(r);
-  } else {
-    if (s.worker.joinable()) {
-      {
-        std::lock_guard lock(s.m);
-        s.closing = true;
-      }
-      s.cv.notify_all();
-      s.worker.join();
+  if (s.worker.joinable()) {
+    {
+      std::lock_guard lock(s.m);
+      s.closing = true;
     }
-    inner_.finish(r);
+    s.cv.notify_all();
+    s.worker.join();
   }
+  inner_.finish(r);
   if (progress_) progress_->finish(r);
 }
 

@@ -67,8 +67,7 @@ class WriterThread final : public ResultSink {
   void drain();
   std::size_t rows_written() const;
 
-  // Rows already evaluated (a caller that does not hand states) go through as well.
-  void begin(const LogLayout& layout) override;
+  // Only simulate() drives a WriterThread, with states: rows evaluated elsewhere are refused.
   void write(const RowBlock& rows) override;
   void progress(const RunProgress& p) override;
   void finish(const SimulationResult& r) override;
