@@ -21,6 +21,7 @@ find_package(SUNDIALS 6 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)  # Debian's libhdf5-dev (serial)
+find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)  # libssl-dev: SHA-256 of the files a run read
 
 add_compile_options(-Wall -Wextra)
 # GCC 12 reports a false -Wrestrict inside libstdc++'s string concatenation at -O2
@@ -59,7 +60,7 @@ target_link_libraries(blocksim_lib
   PRIVATE SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared
           SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared
           SUNDIALS::sunnonlinsolfixedpoint_shared SUNDIALS::sunnonlinsolnewton_shared
-          HDF5::HDF5)
+          HDF5::HDF5 OpenSSL::Crypto)
 target_compile_definitions(blocksim_lib PUBLIC BLOCKSIM_VERSION="${PROJECT_VERSION}")
 
 # --- the command-line program -----------------------------------------------

@@ -17,6 +17,7 @@
 #include "blocks/standard_blocks.hpp"
 #include "framework/comparison.hpp"
 #include "framework/diagram_loader.hpp"
+#include "framework/file_digest.hpp"
 #include "framework/plugin.hpp"
 #include "framework/stiffness.hpp"
 #include "framework/output/progress_sink.hpp"
@@ -397,7 +398,19 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
         if (fs::exists(out_dir, ec) && !fs::is_directory(out_dir, ec))
           throw InputError("--out: " + out_dir + " exists and is not a folder");
       }
-      RunDescription desc{d.spec.name, run_file, d.spec.text, settings, {}};
+      RunDescription desc;
+      desc.diagram_name = d.spec.name;
+      desc.diagram_file = run_file;
+      desc.diagram_text = d.spec.text;
+      desc.settings = settings;
+      desc.flat_diagram_text = flattened_diagram_json(d.spec, settings).dump(2) + "\n";
+      for (const auto& src : d.spec.sources)
+        desc.sources.push_back({{"role", src.role}, {"path", src.path}, {"sha256", src.sha256}, {"bytes", src.bytes}});
+      for (const auto& p : plugins) {  // --plugin libraries (loaded before the diagram)
+        std::error_code ec;
+        const std::string c = fs::canonical(p, ec).string();
+        desc.sources.push_back({{"role", "plugin"}, {"path", c}, {"sha256", sha256_file_hex(c)}, {"bytes", fs::file_size(c, ec)}});
+      }
       for (const auto& f : run_formats.empty() ? d.spec.formats : run_formats) {
         if (results_file_name(f).empty())
           throw InputError("--format: unknown format \"" + f + "\" (known: csv, hdf5, mat)");

@@ -349,7 +349,12 @@ void results_streaming(const BlockRegistry& reg, bool quick) {
     double t_h5 = 0, t_off = 0, t_hand = 0;
     long steps_h5 = 0, steps_off = 0, steps_hand = 0;
     std::vector<double> log;
-    RunDescription desc{d.spec.name, "fig5", d.spec.text, s, {"hdf5"}};
+    RunDescription desc;
+    desc.diagram_name = d.spec.name;
+    desc.diagram_file = "fig5";
+    desc.diagram_text = d.spec.text;
+    desc.settings = s;
+    desc.formats = {"hdf5"};
     for (int k = 0; k < K; ++k) {
       SimulationSettings sk = s;
       sk.solver.rtol = 1e-6 * (1.0 + 1e-6 * k);

@@ -7,6 +7,7 @@
 #include <sstream>
 #include <system_error>
 
+#include "framework/file_digest.hpp"
 #include "framework/params.hpp"
 #include "framework/plugin.hpp"
 
@@ -89,10 +90,13 @@ bool read_every(const json& j, const std::string& path, int& out, Diagnostics& d
 
 namespace {
 
-bool is_valid_name(const std::string& s) {
-  if (s.empty() || s.size() > 200) return false;
+// A name: 1-200 letters, digits, '_' or '-'. In a flattened diagram block names are paths
+// of such names joined by '/' ("controller/law"), of at most 4000 characters.
+bool is_valid_name(const std::string& s, bool path = false) {
+  if (s.empty() || s.size() > (path ? 4000u : 200u)) return false;
+  if (path && (s.front() == '/' || s.back() == '/' || s.find("//") != std::string::npos)) return false;
   for (char c : s)
-    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-')) return false;
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || (path && c == '/'))) return false;
   return true;
 }
 
@@ -225,8 +229,14 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
     return spec;
   }
   check_keys(j, "", {"blocksim", "name", "description", "blocks", "connections", "simulation",
-                     "log", "output", "plots", "plugins", "interface"},
+                     "log", "output", "plots", "plugins", "interface", "flattened"},
              "top-level", diags);
+  if (auto it = j.find("flattened"); it != j.end()) {
+    // Written by blocksim into results folders: the files the diagram was flattened from.
+    if (!it->is_array())
+      diags.error("/flattened", "flattened must be the array of files the diagram was made from, got " + brief(*it));
+    spec.flattened = true;
+  }
   if (auto it = j.find("blocksim"); it != j.end()) {
     if (!it->is_number_integer() || it->get<int>() != kDiagramFormatVersion)
       diags.error("/blocksim", "unsupported diagram format version " + brief(*it) +
@@ -276,7 +286,7 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
                     n == b.end() ? "block without a \"name\""
                                  : std::string("block name must be a string, got ") + type_name(*n));
         bs.valid = false;
-      } else if (!is_valid_name(n->get<std::string>())) {
+      } else if (!is_valid_name(n->get<std::string>(), spec.flattened)) {
         diags.error(path + "/name", "block name \"" + n->get<std::string>() +
                                         "\" must be 1-200 letters, digits, '_' or '-'");
         bs.valid = false;
@@ -503,6 +513,7 @@ DiagramSpec read_diagram_file(const std::string& path, Diagnostics& diags) {
   text.resize(static_cast<std::size_t>(in.gcount()));
   DiagramSpec spec = parse_diagram(text, path, diags);
   spec.dir = fs::absolute(p, ec).lexically_normal().parent_path();
+  spec.sources.push_back({"diagram", fs::weakly_canonical(fs::absolute(p, ec), ec).string(), sha256_hex(text), text.size()});
   return spec;
 }
 
@@ -799,6 +810,21 @@ void flatten(DiagramSpec& spec, Diagnostics& diags, FlattenState& st, std::vecto
     }
     if (!inner.has_interface)
       diags.error(path + "/subsystem", prefix + "the file has no \"interface\" (inputs, outputs, params it exposes)");
+    // The files it was made from, and the plugins it asks for (relative to its own folder).
+    for (auto src : inner.sources) {
+      if (src.role == "diagram") src.role = "subsystem";
+      bool seen = false;
+      for (const auto& have : spec.sources) seen = seen || (have.path == src.path && have.role == src.role);
+      if (!seen) spec.sources.push_back(std::move(src));
+    }
+    for (const auto& pl : inner.plugins) {
+      fs::path pf(pl.signal);
+      if (pf.is_relative()) pf = inner.dir / pf;
+      const std::string abs = pf.lexically_normal().string();
+      bool seen = false;
+      for (const auto& have : spec.plugins) seen = seen || have.signal == abs;
+      if (!seen) spec.plugins.push_back({abs, path + "/subsystem"});
+    }
     // Parameter overrides.
     std::map<std::string, std::size_t> inner_index;
     for (std::size_t i = 0; i < inner.blocks.size(); ++i) inner_index[inner.blocks[i].name] = i;
@@ -924,8 +950,9 @@ void apply_log_options(DiagramSpec& spec, const LoadOptions& options) {
   if (options.log_every) spec.log_every = *options.log_every;
 }
 
-// The registry extended with the diagram's own plugins (paths relative to the diagram).
-const BlockRegistry& with_plugins(const DiagramSpec& spec, const BlockRegistry& registry, BlockRegistry& local,
+// The registry extended with the diagram's own plugins (paths relative to the diagram),
+// each recorded in spec.sources with its digest.
+const BlockRegistry& with_plugins(DiagramSpec& spec, const BlockRegistry& registry, BlockRegistry& local,
                                   Diagnostics& diags) {
   if (spec.plugins.empty()) return registry;
   local = registry;
@@ -934,6 +961,9 @@ const BlockRegistry& with_plugins(const DiagramSpec& spec, const BlockRegistry& 
     if (file.is_relative()) file = spec.dir / file;
     try {
       load_plugin(file.string(), local);
+      std::error_code ec;
+      const std::string canonical = fs::canonical(file, ec).string();
+      spec.sources.push_back({"plugin", canonical, sha256_file_hex(canonical), fs::file_size(canonical, ec)});
     } catch (const InputError& e) {
       for (const auto& d : e.diagnostics().items()) diags.error(p.path, d.message);
     }
@@ -963,6 +993,7 @@ LoadedDiagram load_diagram_text(const std::string& text, const BlockRegistry& re
   out.spec = parse_diagram(text, file, diags);
   std::error_code ec;
   out.spec.dir = fs::absolute(fs::path(file), ec).lexically_normal().parent_path();
+  out.spec.sources.push_back({"diagram", file, sha256_hex(text), text.size()});
   apply_log_options(out.spec, options);
   if (diags.empty()) flatten_subsystems(out.spec, diags, options);
   BlockRegistry local;
@@ -971,6 +1002,49 @@ LoadedDiagram load_diagram_text(const std::string& text, const BlockRegistry& re
   else if (!out.spec.blocks.empty()) build_diagram(out.spec, reg, diags);
   if (!diags.empty()) throw InputError(file, diags);
   return out;
+}
+
+nlohmann::ordered_json flattened_diagram_json(const DiagramSpec& spec, const SimulationSettings& settings) {
+  using ojson = nlohmann::ordered_json;
+  ojson j;
+  j["blocksim"] = kDiagramFormatVersion;
+  j["name"] = spec.name;
+  if (!spec.description.empty()) j["description"] = spec.description;
+  ojson sources = ojson::array();
+  for (const auto& f : spec.sources)
+    sources.push_back({{"role", f.role}, {"path", f.path}, {"sha256", f.sha256}, {"bytes", f.bytes}});
+  j["flattened"] = sources;
+  ojson blocks = ojson::array();
+  for (const auto& b : spec.blocks) {
+    ojson e = {{"name", b.name}, {"type", b.type}};
+    if (b.params.is_object() && !b.params.empty()) e["params"] = b.params;
+    blocks.push_back(std::move(e));
+  }
+  j["blocks"] = blocks;
+  ojson connections = ojson::array();
+  for (const auto& c : spec.connections) connections.push_back({{"from", c.from}, {"to", c.to}});
+  j["connections"] = connections;
+  j["simulation"] = simulation_settings_json(settings);
+  if (!spec.log.empty()) {
+    ojson log = ojson::array();
+    for (const auto& l : spec.log)
+      log.push_back(l.every > 0 ? ojson{{"signal", l.signal}, {"every", l.every}} : ojson(l.signal));
+    j["log"] = log;
+  }
+  ojson output = {{"every", spec.log_every}, {"compression", spec.compression}};
+  if (!spec.formats.empty()) output["format"] = spec.formats;
+  j["output"] = output;
+  if (!spec.plots.empty()) j["plots"] = spec.plots;
+  if (!spec.plugins.empty()) {
+    ojson plugins = ojson::array();
+    for (const auto& p : spec.plugins) {
+      fs::path f(p.signal);
+      if (f.is_relative()) f = spec.dir / f;
+      plugins.push_back(f.lexically_normal().string());
+    }
+    j["plugins"] = plugins;
+  }
+  return j;
 }
 
 }  // namespace blocksim

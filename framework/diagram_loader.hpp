@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cstdint>
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -53,6 +54,15 @@ struct LogSpec {
 // Checks and reads a decimation factor ("every"): a whole number from 1 to 1e9.
 bool read_every(const nlohmann::json& j, const std::string& path, int& out, Diagnostics& diags);
 
+// A file a diagram was made from: results record each with its SHA-256, so a results
+// folder says which files (and which versions of them) made it.
+struct SourceFile {
+  std::string role;    // "diagram", "subsystem" or "plugin"
+  std::string path;    // absolute (as given for a diagram passed as text)
+  std::string sha256;  // lower-case hex; "" when the file could not be read again
+  std::uintmax_t bytes = 0;
+};
+
 struct DiagramSpec {
   std::string file;  // for messages
   std::string text;  // the file's text as read (what was loaded; results record it)
@@ -68,7 +78,10 @@ struct DiagramSpec {
   int log_every = 1;
   std::string compression = "none";  // of HDF5 files: "none", "gzip", "gzip:N"
   nlohmann::json plots = nlohmann::json::array();
-  std::vector<LogSpec> plugins;  // shared libraries to load, as given (relative to dir)
+  // Shared libraries to load, as given (relative to dir); after flattening also those of
+  // the subsystems, as absolute paths.
+  std::vector<LogSpec> plugins;
+  std::vector<SourceFile> sources;  // the diagram file, then its subsystems and plugins
   // A subsystem's interface: exposed inputs (to inner input ports), outputs (from an inner
   // output port) and parameters (inner "block.param"), with the JSON path of each.
   struct Exposed {
@@ -77,6 +90,7 @@ struct DiagramSpec {
   };
   std::map<std::string, Exposed> interface_inputs, interface_outputs, interface_params;
   bool has_interface = false;
+  bool flattened = false;  // a flattened diagram (see flattened_diagram_json): names may hold '/'
 };
 
 // What a diagram may pull in, and how much (see README, "Guarantees").
@@ -115,6 +129,13 @@ LoadedDiagram load_diagram(const std::string& path, const BlockRegistry& registr
 // `file` names the text in messages; relative paths in it are relative to its folder.
 LoadedDiagram load_diagram_text(const std::string& text, const BlockRegistry& registry,
                                 const std::string& file = "<text>", const LoadOptions& options = {});
+
+// The flattened diagram as a diagram file: every block a leaf block named by its place in
+// the hierarchy ("controller/law"), every connection between leaf ports, the given
+// simulation settings (the run's, after command-line overrides), the log, output, plots
+// and absolute plugin paths, and "flattened": the files it was made from. Loading it runs
+// the same blocks with the same wiring (its names may hold '/', allowed only in such files).
+nlohmann::ordered_json flattened_diagram_json(const DiagramSpec& spec, const SimulationSettings& settings);
 
 // Splits "block.port"; false when malformed.
 bool split_port_ref(const std::string& ref, std::string& block, std::string& port);

@@ -183,6 +183,10 @@ json diagram_schema(const BlockRegistry& registry) {
                                  {"description", "HDF5 datasets: none (default, fastest) or shuffle + deflate"}}}}}}},
             {"plots", plots_schema()},
             {"plugins", {{"type", "array"}, {"items", {{"type", "string"}, {"minLength", 1}}}}},
+            {"flattened",
+             {{"type", "array"},
+              {"description", "written by blocksim in results folders (diagram.flat.json): the files a flattened "
+                              "diagram was made from; its block names hold '/' and are not checked by this schema"}}},
             {"interface",
              {{"type", "object"},
               {"additionalProperties", false},

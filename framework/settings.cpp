@@ -91,6 +91,22 @@ SimulationSettings read_simulation_settings(const json& j, const std::string& pa
   return s;
 }
 
+json simulation_settings_json(const SimulationSettings& s) {
+  return {{"t_start", s.t_start},
+          {"t_final", s.t_final},
+          {"output_interval", s.effective_output_interval()},
+          {"state_limit", s.state_limit},
+          {"zeno_events", s.zeno_events},
+          {"zeno_window", s.zeno_window},
+          {"solver", s.solver.method},
+          {"rtol", s.solver.rtol},
+          {"atol", s.solver.atol},
+          {"max_step", s.solver.max_step},
+          {"initial_step", s.solver.initial_step},
+          {"max_steps", s.solver.max_steps},
+          {"dt", s.solver.dt}};
+}
+
 void check_simulation_settings(const SimulationSettings& s, const std::string& path,
                                Diagnostics& diags) {
   bool known = false;

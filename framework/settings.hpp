@@ -46,6 +46,9 @@ inline constexpr const char* kSolverMethods[] = {"bdf", "adams", "rk4", "euler"}
 // Reads the "simulation" object at `path` ("/simulation"), reporting every bad field.
 SimulationSettings read_simulation_settings(const nlohmann::json& j, const std::string& path,
                                             Diagnostics& diags);
+// The inverse: a "simulation" object that read_simulation_settings reads back to `s`
+// (every setting written; the output interval as the one the run uses).
+nlohmann::json simulation_settings_json(const SimulationSettings& s);
 // Checks ranges and consistency (rtol > 0, t_final > t_start, ...). `path` prefixes the
 // JSON paths ("/simulation"); `what` says where the values came from, for messages.
 void check_simulation_settings(const SimulationSettings& s, const std::string& path,

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer target with clang (ASan + UBSan) and runs it: first over the
 # regression corpus tests/fuzz_corpus/ (every input that ever crashed it), then for
-# SECONDS seconds (default 60) seeded with diagrams/ and tests/bad_diagrams/.
+# SECONDS seconds (default 60) seeded with diagrams/, tests/bad_diagrams/ and fuzz/seeds/
+# (multi-file inputs: see fuzz/diagram_fuzzer.cpp), with the dictionary fuzz/diagram.dict.
 # A crash is written to tests/fuzz_corpus/ -- commit it with the fix.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -20,7 +21,7 @@ if [ ${#regressions[@]} -gt 0 ]; then
 fi
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-"$FUZZER" "$work" diagrams tests/bad_diagrams -max_total_time="$SECONDS_TO_RUN" -max_len=8192 -timeout=10 \
+"$FUZZER" "$work" diagrams tests/bad_diagrams fuzz/seeds -dict=fuzz/diagram.dict -max_total_time="$SECONDS_TO_RUN" -max_len=8192 -timeout=10 \
     -rss_limit_mb=2048 -artifact_prefix=tests/fuzz_corpus/ -print_final_stats=1 > build-fuzz/fuzz.log 2>&1 \
   || { tail -60 build-fuzz/fuzz.log; echo "fuzz: FAILED, the input is in tests/fuzz_corpus/"; exit 1; }
 grep -E "stat::number_of_executed_units|cov:" build-fuzz/fuzz.log | tail -2

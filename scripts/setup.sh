@@ -3,7 +3,7 @@
 set -euo pipefail
 PACKAGES=(build-essential cmake libeigen3-dev libsundials-dev nlohmann-json3-dev
           libgtest-dev libgmock-dev libcli11-dev libbenchmark-dev gnuplot-nox python3-jsonschema
-          libhdf5-dev python3-h5py python3-scipy python3-numpy)
+          libhdf5-dev libssl-dev python3-h5py python3-scipy python3-numpy)
 # `setup.sh fuzz` adds what the libFuzzer target needs.
 [ "${1:-}" = "fuzz" ] && PACKAGES+=(clang-14 libfuzzer-14-dev libclang-rt-14-dev)
 missing=()

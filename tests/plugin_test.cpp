@@ -3,6 +3,7 @@
 #include <dlfcn.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -107,6 +108,42 @@ TEST(Plugins, DiagramPluginListIsRelativeToTheDiagramAndErrorsHaveAPath) {
   } catch (const InputError& e) {
     EXPECT_TRUE(has_problem(e.diagnostics(), "/plugins/0", "no such file")) << e.what();
   }
+}
+
+TEST(Plugins, ASubsystemsOwnPluginListIsReadRelativeToItsFile) {
+  // The subsystem (in sub/) asks for a plugin beside it; the top diagram names none.
+  const fs::path dir = fs::temp_directory_path() / ("blocksim_sub_plugin_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir / "sub" / "lib");
+  fs::copy_file(GOOD_PLUGIN_PATH, dir / "sub" / "lib" / "libgood.so", fs::copy_options::overwrite_existing);
+  std::ofstream(dir / "sub" / "filter.json") << R"({"name": "filter", "plugins": ["lib/libgood.so"],
+    "blocks": [{"name": "ss", "type": "plugin_state_space", "params": {"A": [[-1]], "B": [[1]], "C": [[1]]}}],
+    "interface": {"inputs": {"u": "ss.u"}, "outputs": {"y": "ss.y"}}})";
+  std::ofstream(dir / "top.json") << R"({"name": "top", "blocks": [
+      {"name": "z", "type": "constant", "params": {"value": 1}},
+      {"name": "f", "subsystem": "sub/filter.json"}],
+    "connections": [{"from": "z.y", "to": "f.u"}], "simulation": {"t_final": 1}})";
+  LoadedDiagram d = load_diagram((dir / "top.json").string(), standard());
+  ASSERT_EQ(d.spec.plugins.size(), 1u);
+  EXPECT_EQ(fs::path(d.spec.plugins[0].signal), dir / "sub" / "lib" / "libgood.so");
+  // The plugin is among the files the run was made from, with its digest.
+  bool recorded = false;
+  for (const auto& src : d.spec.sources)
+    recorded = recorded || (src.role == "plugin" && fs::path(src.path) == fs::canonical(dir / "sub" / "lib" / "libgood.so") &&
+                            src.sha256.size() == 64);
+  EXPECT_TRUE(recorded);
+  // y' = -y + 1 from 0: y(1) = 1 - e^-1.
+  SimulationResult r = simulate(*d.diagram, d.spec.simulation);
+  ASSERT_TRUE(r.complete) << r.failure;
+  const int col = r.column("f/ss.y[0]");
+  ASSERT_GE(col, 0);
+  EXPECT_NEAR(r.at(r.rows() - 1, static_cast<std::size_t>(col)), 1 - std::exp(-1.0), 1e-5);
+  // Without the subsystem's list the type is unknown: the list is what made it load.
+  std::ofstream(dir / "sub" / "filter.json") << R"({"name": "filter",
+    "blocks": [{"name": "ss", "type": "plugin_state_space", "params": {"A": [[-1]], "B": [[1]], "C": [[1]]}}],
+    "interface": {"inputs": {"u": "ss.u"}, "outputs": {"y": "ss.y"}}})";
+  EXPECT_THROW(load_diagram((dir / "top.json").string(), standard()), InputError);
+  fs::remove_all(dir);
 }
 
 TEST(Plugins, BlocksCommandListsAPluginsBlocks) {

@@ -176,6 +176,63 @@ TEST(ResultsFolder, ANewRunRemovesWhatTheLastOneWroteAndNothingElse) {
   fs::remove_all(out);
 }
 
+namespace {
+// What `sha256sum FILE` prints first: the digest, from a tool that is not blocksim's.
+std::string sha256sum(const fs::path& f) {
+  const std::string cmd = "sha256sum '" + f.string() + "'";
+  FILE* p = ::popen(cmd.c_str(), "r");
+  if (!p) return "";
+  char buf[65] = {};
+  const std::size_t n = std::fread(buf, 1, 64, p);
+  ::pclose(p);
+  return std::string(buf, n);
+}
+}  // namespace
+
+TEST(ResultsFolder, RecordsTheFilesReadWithDigestsAndAFlattenedDiagramThatReproducesTheRun) {
+  // A private copy of figure 5 and its controller subsystem (edited below).
+  const fs::path dir = temp_dir("flat_record");
+  fs::create_directories(dir / "subsystems");
+  const fs::path src = fs::path(BLOCKSIM_SOURCE_DIR) / "diagrams";
+  fs::copy_file(src / "fig5_nmpc_estimator49.json", dir / "fig5.json");
+  fs::copy_file(src / "subsystems" / "nmpc_observer_estimator49.json", dir / "subsystems" / "nmpc_observer_estimator49.json");
+  const fs::path sub = dir / "subsystems" / "nmpc_observer_estimator49.json";
+  auto r = cli({"run", (dir / "fig5.json").string(), "--out", (dir / "a").string(), "--t-final", "0.6", "--rtol", "1e-7", "-q"});
+  ASSERT_EQ(r.rc, 0) << r.err;
+  const auto stats = nlohmann::json::parse(slurp(dir / "a" / "stats.json"));
+  ASSERT_EQ(stats["sources"].size(), 2u) << stats.dump(2);
+  EXPECT_EQ(stats["sources"][0]["role"], "diagram");
+  EXPECT_EQ(stats["sources"][0]["sha256"], sha256sum(dir / "fig5.json"));
+  EXPECT_EQ(stats["sources"][0]["bytes"], fs::file_size(dir / "fig5.json"));
+  EXPECT_EQ(stats["sources"][1]["role"], "subsystem");
+  EXPECT_EQ(fs::path(stats["sources"][1]["path"].get<std::string>()), fs::canonical(sub));
+  EXPECT_EQ(stats["sources"][1]["sha256"], sha256sum(sub));
+  // The flattened diagram holds the run's settings (command-line overrides included).
+  const auto flat = nlohmann::json::parse(slurp(dir / "a" / "diagram.flat.json"));
+  EXPECT_EQ(flat["simulation"]["t_final"], 0.6);
+  EXPECT_EQ(flat["simulation"]["rtol"], 1e-7);
+  EXPECT_EQ(flat["flattened"], stats["sources"]);
+  // Edit the subsystem after the run: the flattened diagram still reproduces the run bit for
+  // bit (it is what was loaded), while the edited original no longer does.
+  std::string text = slurp(sub);
+  const auto at = text.find("\"h1\": 10000.0");  // the observer's gain (not set by fig5.json)
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, std::string("\"h1\": 10000.0").size(), "\"h1\": 20000.0");
+  std::ofstream(sub, std::ios::trunc) << text;
+  r = cli({"run", (dir / "a" / "diagram.flat.json").string(), "--out", (dir / "b").string(), "-q"});
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_EQ(slurp(dir / "b" / "signals.csv"), slurp(dir / "a" / "signals.csv"));
+  r = cli({"run", (dir / "fig5.json").string(), "--out", (dir / "c").string(), "--t-final", "0.6", "--rtol", "1e-7", "-q"});
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_NE(slurp(dir / "c" / "signals.csv"), slurp(dir / "a" / "signals.csv"));
+  // A name with '/' is for flattened files only.
+  std::ofstream(dir / "slash.json") << R"({"name": "s", "blocks": [{"name": "a/b", "type": "constant"}]})";
+  r = cli({"check", (dir / "slash.json").string()});
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.err.find("/blocks/0/name"), std::string::npos) << r.err;
+  fs::remove_all(dir);
+}
+
 TEST(ResultsFolder, ASecondRunIntoAFolderInUseIsRefused) {
   const fs::path out = temp_dir("folder_lock");
   fs::create_directories(out);
@@ -194,7 +251,11 @@ TEST(ResultsFolder, ASecondRunIntoAFolderInUseIsRefused) {
 
 TEST(ResultsFolder, StatsSayIncompleteUntilTheRunEnds) {
   const fs::path out = temp_dir("folder_stats");
-  RunDescription desc{"d", "d.json", "{}", SimulationSettings{}, {"csv"}};
+  RunDescription desc;
+  desc.diagram_name = "d";
+  desc.diagram_file = "d.json";
+  desc.diagram_text = "{}";
+  desc.formats = {"csv"};
   {
     ResultsFolder folder(out, desc);
     const auto first = nlohmann::json::parse(slurp(out / "stats.json"));

@@ -69,6 +69,7 @@ nlohmann::json stats_json(const SimulationResult* r, const RunDescription& d) {
   nlohmann::json files = nlohmann::json::array();
   for (const auto& f : d.formats) files.push_back(results_file_name(f));
   j["files"] = files;
+  j["sources"] = d.sources;
   if (!r) {
     j["complete"] = false;
     j["success"] = false;
@@ -132,7 +133,8 @@ ResultsFolder::ResultsFolder(fs::path dir, RunDescription description)
     throw OutputError(dir_.string() + " is in use by another blocksim run (wait for it, or choose another --out)");
   }
   // What the previous run wrote goes, so the folder is this run's alone.
-  std::vector<std::string> old = {"signals.csv", "signals.h5", "signals.mat", "stats.json", "diagram.json"};
+  std::vector<std::string> old = {"signals.csv", "signals.h5", "signals.mat", "stats.json", "diagram.json",
+                                  "diagram.flat.json"};
   {
     std::ifstream in(dir_ / kManifest);
     for (std::string line; std::getline(in, line);)
@@ -141,9 +143,11 @@ ResultsFolder::ResultsFolder(fs::path dir, RunDescription description)
   for (const auto& f : old) fs::remove(dir_ / f, ec);
 
   files_ = {"diagram.json", "stats.json"};
+  if (!desc_.flat_diagram_text.empty()) files_.push_back("diagram.flat.json");
   for (const auto& f : desc_.formats) files_.push_back(results_file_name(f));
   write_manifest();
   write_file_atomically(dir_ / "diagram.json", desc_.diagram_text);
+  if (!desc_.flat_diagram_text.empty()) write_file_atomically(dir_ / "diagram.flat.json", desc_.flat_diagram_text);
   write_file_atomically(dir_ / "stats.json", stats_json(nullptr, desc_).dump(2) + "\n");
   for (const auto& f : desc_.formats) {
     const fs::path p = dir_ / results_file_name(f);

@@ -21,6 +21,10 @@ struct RunDescription {
   SimulationSettings settings;
   std::vector<std::string> formats;  // "csv", "hdf5", "mat"
   int hdf5_gzip_level = 0;           // HDF5 compression: 0 none, 1-9 shuffle + deflate
+  // The flattened diagram with the run's settings (flattened_diagram_json) and the files it
+  // was made from ([{"role", "path", "sha256", "bytes"}]); empty: not written / none.
+  std::string flat_diagram_text;
+  nlohmann::json sources = nlohmann::json::array();
 };
 
 // The file a format is written to ("csv" -> "signals.csv", "hdf5" -> "signals.h5",
