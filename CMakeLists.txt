@@ -46,7 +46,7 @@ endif()
 # --- libblocksim: the engine (framework/) and the block library (blocks/) -----
 # One shared library: the program, the tests and out-of-tree plugins all link it, so a
 # plugin's blocks and the built-in ones share one copy of the framework.
-file(GLOB BLOCKSIM_FRAMEWORK_SOURCES CONFIGURE_DEPENDS framework/*.cpp framework/output/*.cpp)
+file(GLOB BLOCKSIM_FRAMEWORK_SOURCES CONFIGURE_DEPENDS framework/*.cpp framework/loader/*.cpp framework/output/*.cpp)
 file(GLOB BLOCKSIM_BLOCK_SOURCES CONFIGURE_DEPENDS blocks/*.cpp blocks/model/*.cpp)
 add_library(blocksim_lib SHARED ${BLOCKSIM_FRAMEWORK_SOURCES} ${BLOCKSIM_BLOCK_SOURCES})
 add_library(blocksim::blocksim ALIAS blocksim_lib)

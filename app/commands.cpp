@@ -345,7 +345,7 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
         try {
           LoadedDiagram d = load_diagram(f, registry, load_options);
           Diagnostics pd;
-          check_plots(d.spec.plots, d.diagram->logged_columns(), "/plots", pd);
+          check_plot_signals(d.spec.plots, d.diagram->logged_columns(), JsonPath() / "plots", pd);
           if (!pd.empty()) throw InputError(f, pd);
           out << f << ": ok (" << d.diagram->num_blocks() << " blocks, " << d.diagram->size()
               << " states, " << d.diagram->logged_width() << " logged signals)\n";
@@ -364,12 +364,12 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
         std::vector<LogSpec> logs;
         for (std::size_t i = 0; i < run_logs.size(); ++i) {
           const std::string& e = run_logs[i];
-          LogSpec l{e, "--log"};
+          LogSpec l{e, Origin(JsonPath::raw("--log")), 0};
           if (const auto colon = e.rfind(':'); colon != std::string::npos) {
             l.signal = e.substr(0, colon);
             Diagnostics ed;
             json k = json::parse(e.substr(colon + 1), nullptr, /*allow_exceptions=*/false);
-            if (!read_every(k, "--log", l.every, ed))
+            if (!read_every(k, JsonPath::raw("--log"), l.every, ed))
               throw InputError("--log " + e + ": after the colon comes how often to log (a whole number >= 1)");
           }
           logs.push_back(l);
@@ -379,7 +379,7 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
       if (run_every) {
         Diagnostics ed;
         int k = 0;
-        if (!read_every(json::parse(*run_every, nullptr, false), "--every", k, ed))
+        if (!read_every(json::parse(*run_every, nullptr, false), JsonPath::raw("--every"), k, ed))
           throw InputError("--every: expected a whole number from 1 to 1e9, got \"" + *run_every + "\"");
         load_options.log_every = k;
       }
@@ -389,8 +389,7 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
       ov.apply(settings, diags);
       // With --log the diagram's plots may name signals not logged now: that matters only
       // when they are drawn.
-      check_plots(d.spec.plots, d.diagram->logged_columns(), "/plots", diags,
-                  /*check_signals=*/run_logs.empty() || plot);
+      if (run_logs.empty() || plot) check_plot_signals(d.spec.plots, d.diagram->logged_columns(), JsonPath() / "plots", diags);
       if (!diags.empty()) throw InputError(run_file, diags);
       if (out_dir.empty()) out_dir = (fs::path("results") / fs::path(run_file).stem()).string();
       {  // A results folder that cannot be one is bad input: found now, not after the run.
@@ -527,8 +526,7 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
       DiagramSpec spec = read_diagram_file(dfile, pd);
       if (!pd.empty()) throw InputError(dfile, pd);
       if (spec.plots.empty()) throw InputError(dfile + ": the diagram has no \"plots\" section");
-      check_plots(spec.plots, {}, "/plots", pd, /*check_signals=*/false);
-      if (!pd.empty()) throw InputError(dfile, pd);
+      // (read_diagram_file checked the plots section; make_plots checks the columns.)
       const std::string dest = plot_out.empty() ? plot_dirs[0] : plot_out;
       auto pngs = make_plots(spec.plots, runs, dest);
       out << "plots: " << pngs.size() << " PNG file(s) in " << dest << "\n";

@@ -1,5 +1,5 @@
 // Plots: PNG figures drawn by gnuplot (pngcairo) from a run's signals.csv, as described by
-// the diagram's "plots" section:
+// the diagram's "plots" section (checked when the diagram is read: framework/loader/plot_spec.hpp):
 //
 //   "plots": [{"file": "errors.png", "title": "Tracking errors",
 //              "panels": [{"ylabel": "e1 [rad]", "skip_until": 0.05,
@@ -27,11 +27,6 @@ struct PlotRun {
   std::filesystem::path dir;  // holds signals.csv
   std::string label;          // legend suffix when overlaying runs ("" for one run)
 };
-
-// Checks the "plots" section: fields, types, text without control characters, and (unless
-// check_signals is false) that every signal is a logged column.
-void check_plots(const nlohmann::json& plots, const std::vector<std::string>& columns,
-                 const std::string& path, Diagnostics& diags, bool check_signals = true);
 
 // Writes the PNGs into out_dir and returns their paths. Throws std::runtime_error when
 // gnuplot is missing (saying how to install it) or fails.

@@ -1,5 +1,7 @@
 #include "framework/params.hpp"
 
+#include "framework/loader/json_path.hpp"
+
 #include <cmath>
 #include <sstream>
 
@@ -245,7 +247,7 @@ std::optional<Params> Params::validate(const std::vector<ParamSpec>& specs, cons
     if (!known) {
       std::string names;
       for (const auto& s : specs) names += (names.empty() ? "" : ", ") + s.name;
-      diags.error(path + "/" + it.key(), "unknown parameter \"" + it.key() + "\" (known: " +
+      diags.error(JsonPath::raw(path) / it.key(), "unknown parameter \"" + it.key() + "\" (known: " +
                                              (names.empty() ? "none" : names) + ")");
     }
   }
@@ -261,7 +263,7 @@ std::optional<Params> Params::validate(const std::vector<ParamSpec>& specs, cons
       p.values_[s.name] = *s.default_value;
       continue;
     }
-    if (check_value(s, *it, path + "/" + s.name, diags)) {
+    if (check_value(s, *it, JsonPath::raw(path) / s.name, diags)) {
       p.values_[s.name] = *it;
       p.given_.push_back(s.name);
     }

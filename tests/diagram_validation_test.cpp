@@ -1,4 +1,7 @@
 // Every validation error of the loader, from small bad diagrams: message and JSON path.
+#include <fstream>
+
+#include "tests/cli_support.hpp"
 #include "tests/test_support.hpp"
 
 namespace blocksim::testing {
@@ -179,6 +182,49 @@ TEST(DiagramValidation, MissingFileAndDirectory) {
     FAIL();
   } catch (const InputError& e) {
     EXPECT_THAT(e.what(), ::testing::HasSubstr("is a directory"));
+  }
+}
+
+}  // namespace
+}  // namespace blocksim::testing
+
+namespace blocksim::testing {
+namespace {
+
+TEST(JsonPaths, KeysAreEscapedAsRfc6901SaysAndNestedPiecesNameTheirFiles) {
+  EXPECT_EQ((JsonPath() / "blocks" / 3 / "params" / "a/b~c").str(), "/blocks/3/params/a~1b~0c");
+  EXPECT_EQ((JsonPath() / "connections" / 2 / "to" / 1).before("to").str(), "/connections/2");
+  // A key with '/' in a diagram is one member, not two levels: the pointer says so.
+  Diagnostics p = problems(R"({"name": "d", "blocks": [{"name": "g", "type": "gain", "params": {"k/x": 1}}]})");
+  EXPECT_TRUE(has_problem(p, "/blocks/0/params/k~1x", "unknown parameter \"k/x\"")) << dump(p);
+  // Two levels of subsystems: the message is filed under the top-level block and walks the files.
+  Origin inner(JsonPath() / "blocks" / 1 / "params" / "k");
+  const Origin mid = inner.through("law", "pd.json", JsonPath() / "blocks" / 0);
+  const Origin top = mid.through("ctrl", "c.json", JsonPath() / "blocks" / 3);
+  Diagnostics d;
+  report(d, top, "bad");
+  ASSERT_EQ(d.size(), 1u);
+  EXPECT_EQ(d.items()[0].path, "/blocks/3/subsystem");
+  EXPECT_EQ(d.items()[0].message,
+            "subsystem \"ctrl\" (c.json): /blocks/0/subsystem: subsystem \"law\" (pd.json): /blocks/1/params/k: bad");
+}
+
+TEST(Plots, EveryCommandChecksThePlotsSectionWhenItReadsTheDiagram) {
+  // A bad plots section is refused by check, run, compare and stiffness alike (it used to
+  // be checked by some commands only).
+  const std::string dir = ::testing::TempDir();
+  const std::string file = dir + "/bad_plot.json";
+  std::ofstream(file) << R"({"name": "d", "blocks": [{"name": "c", "type": "constant"}],
+      "simulation": {"t_final": 0.1},
+      "plots": [{"file": "x.png", "panels": [{"series": [{"signal": "c.y[0]", "colour": "red"}]}]}]})";
+  for (const char* cmd : {"check", "run", "compare", "stiffness"}) {
+    std::vector<std::string> args = {cmd, file};
+    if (std::string(cmd) == "run") args.insert(args.end(), {"--out", dir + "/bad_plot_out", "-q"});
+    if (std::string(cmd) == "compare") args.insert(args.end(), {"--solvers", "bdf", "--out", dir + "/bad_plot_cmp"});
+    const auto r = cli(args);
+    EXPECT_EQ(r.rc, 2) << cmd << ": " << r.err;
+    EXPECT_NE(r.err.find("/plots/0/panels/0/series/0/colour: unknown series key \"colour\""), std::string::npos)
+        << cmd << ": " << r.err;
   }
 }
 

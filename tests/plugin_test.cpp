@@ -125,7 +125,7 @@ TEST(Plugins, ASubsystemsOwnPluginListIsReadRelativeToItsFile) {
     "connections": [{"from": "z.y", "to": "f.u"}], "simulation": {"t_final": 1}})";
   LoadedDiagram d = load_diagram((dir / "top.json").string(), standard());
   ASSERT_EQ(d.spec.plugins.size(), 1u);
-  EXPECT_EQ(fs::path(d.spec.plugins[0].signal), dir / "sub" / "lib" / "libgood.so");
+  EXPECT_EQ(fs::path(d.spec.plugins[0].file), dir / "sub" / "lib" / "libgood.so");
   // The plugin is among the files the run was made from, with its digest.
   bool recorded = false;
   for (const auto& src : d.spec.sources)

@@ -60,7 +60,13 @@ TEST(Subsystems, ErrorsNameThePathThroughTheHierarchy) {
       b["params"] = {{"kp", "fast"}, {"gain", 1}};
     }
   Diagnostics p = problems(d.dump());
-  EXPECT_TRUE(has_problem(p, "ctrl/law/kp.params.k", "parameter k must be a number or an array of rows")) << dump(p);
+  // One path syntax: filed under the subsystem block, with the chain of files and the JSON
+  // path inside the innermost one.
+  EXPECT_TRUE(has_problem(p, "/blocks/3/subsystem",
+                          "subsystem \"ctrl\" (" + source_path("tests/subsystems/controller.json") +
+                              "): /blocks/0/subsystem: subsystem \"law\" (" + source_path("tests/subsystems/pd.json") +
+                              "): /blocks/1/params/k: parameter k must be a number or an array of rows"))
+      << dump(p);
   EXPECT_THAT(dump(p), ::testing::Not(::testing::HasSubstr("is not connected"))) << "no follow-on errors";
   EXPECT_TRUE(has_problem(p, "/blocks/3/params/gain", "subsystem \"ctrl\" exposes no parameter \"gain\" (exposed: kp, limit)"))
       << dump(p);
@@ -75,7 +81,10 @@ TEST(Subsystems, AnUnconnectedExposedInputIsReportedWithItsInnerName) {
     if (c["to"] != "ctrl.v") kept.push_back(c);
   d["connections"] = kept;
   Diagnostics p = problems(d.dump());
-  EXPECT_TRUE(has_problem(p, "ctrl/law/kd", "input ctrl/law/kd.u (1 element(s)) is not connected")) << dump(p);
+  EXPECT_TRUE(has_problem(p, "/blocks/3/subsystem",
+                          "subsystem \"law\" (" + source_path("tests/subsystems/pd.json") +
+                              "): /blocks/2: input ctrl/law/kd.u (1 element(s)) is not connected"))
+      << dump(p);
 }
 
 TEST(Subsystems, ASubsystemThatIncludesItselfIsAnErrorNotAHang) {

@@ -1,0 +1,181 @@
+#include "framework/loader/build_diagram.hpp"
+
+#include <algorithm>
+#include <map>
+
+#include "framework/params.hpp"
+
+namespace blocksim {
+
+std::unique_ptr<CompiledDiagram> build_diagram(const DiagramSpec& spec,
+                                               const BlockRegistry& registry, Diagnostics& diags) {
+  const std::size_t before = diags.size();
+  Wiring w;
+  std::map<std::string, int> index;    // name -> block index in w
+  std::map<std::string, std::string> invalid;  // names of blocks that could not be made
+  std::map<std::string, std::size_t> first_seen;
+  for (std::size_t i = 0; i < spec.blocks.size(); ++i) {
+    const BlockSpec& b = spec.blocks[i];
+    const Origin& at = b.origin;
+    if (!b.name.empty()) {
+      auto [it, fresh] = first_seen.emplace(b.name, i);
+      if (!fresh) {
+        report(diags, at / "name", "duplicate block name \"" + b.name + "\" (first used at " +
+                                       spec.blocks[it->second].origin.describe() + ")");
+        continue;
+      }
+    }
+    if (!b.valid) {
+      if (!b.name.empty()) invalid[b.name] = b.type;
+      continue;
+    }
+    if (!b.subsystem.empty()) {  // a subsystem that could not be flattened (reported there)
+      invalid[b.name] = b.type;
+      continue;
+    }
+    const BlockType* type = registry.find(b.type);
+    if (!type) {
+      report(diags, at / "type", "unknown block type \"" + b.type + "\" (`blocksim blocks` lists the known types)");
+      invalid[b.name] = b.type;
+      continue;
+    }
+    Diagnostics pd;
+    auto params = Params::validate(type->params, b.params, (at.path / "params").str(), pd);
+    for (const auto& item : pd.items()) {
+      Origin o = at;
+      o.path = JsonPath::raw(item.path);
+      report(diags, o, item.message);
+    }
+    if (!params) {
+      invalid[b.name] = b.type;
+      continue;
+    }
+    try {
+      BlockPtr blk(type->make(*params).release(), BlockDeleter{type->library});
+      index[b.name] = static_cast<int>(w.blocks.size());
+      w.names.push_back(b.name);
+      w.types.push_back(b.type);
+      w.sources.emplace_back(static_cast<std::size_t>(blk->num_inputs()));
+      w.blocks.push_back(std::move(blk));
+    } catch (const ParamError& e) {
+      // e.param() may name a member inside a parameter ("model/m2"): a relative pointer.
+      Origin o = at / "params";
+      o.path = JsonPath::raw(o.path.str() + "/" + e.param());
+      report(diags, o, "block \"" + b.name + "\": " + e.what());
+      invalid[b.name] = b.type;
+    } catch (const std::exception& e) {
+      report(diags, at, "block \"" + b.name + "\" (" + b.type + ") cannot be made: " + e.what());
+      invalid[b.name] = b.type;
+    } catch (...) {  // a plugin may throw anything
+      report(diags, at, "block \"" + b.name + "\" (" + b.type + ") cannot be made: its constructor threw a "
+                        "non-standard exception (" + type->origin + ")");
+      invalid[b.name] = b.type;
+    }
+  }
+
+  auto port_list = [](const Block& blk, bool outputs) {
+    std::string s;
+    const int n = outputs ? blk.num_outputs() : blk.num_inputs();
+    for (int i = 0; i < n; ++i)
+      s += (s.empty() ? "" : ", ") + (outputs ? blk.output_port(i).name : blk.input_port(i).name);
+    return s.empty() ? std::string("none") : s;
+  };
+  // Resolves "block.port"; false (with a diagnostic unless the block itself was bad).
+  auto resolve = [&](const std::string& ref, bool output, const Origin& path, PortId& out) {
+    std::string bn, pn;
+    if (!split_port_ref(ref, bn, pn)) {
+      report(diags, path, "\"" + ref + "\" is not of the form \"block.port\"");
+      return false;
+    }
+    auto it = index.find(bn);
+    if (it == index.end()) {
+      if (!invalid.count(bn)) report(diags, path, "no block named \"" + bn + "\" (in \"" + ref + "\")");
+      return false;
+    }
+    const Block& blk = *w.blocks[static_cast<std::size_t>(it->second)];
+    const int p = output ? blk.find_output(pn) : blk.find_input(pn);
+    if (p < 0) {
+      const std::string& type = w.types[static_cast<std::size_t>(it->second)];
+      report(diags, path, "block \"" + bn + "\" (" + type + ") has no " +
+                            (output ? "output" : "input") + " port \"" + pn + "\" (" +
+                            (output ? "outputs: " : "inputs: ") + port_list(blk, output) + ")");
+      return false;
+    }
+    out = {it->second, p};
+    return true;
+  };
+
+  std::map<std::pair<int, int>, std::string> driven_by;  // input -> "from (path)"
+  std::vector<std::string> excused;  // inputs whose source was already reported (not "unconnected")
+  bool incomplete = false;
+  for (const auto& c : spec.connections) {
+    PortId src, dst;
+    const bool ok_src = resolve(c.from, true, c.from_at, src);
+    const bool ok_dst = resolve(c.to, false, c.to_at, dst);
+    if (!ok_src) excused.push_back(c.to);
+    if (!ok_src || !ok_dst) continue;
+    const auto& in = w.blocks[static_cast<std::size_t>(dst.block)]->input_port(dst.port);
+    const auto& outp = w.blocks[static_cast<std::size_t>(src.block)]->output_port(src.port);
+    if (in.size != outp.size) {
+      report(diags, c.to_at, "size mismatch: " + c.from + " has " + std::to_string(outp.size) +
+                              " element(s), " + c.to + " expects " + std::to_string(in.size));
+      continue;
+    }
+    auto [it, fresh] = driven_by.emplace(std::make_pair(dst.block, dst.port),
+                                         c.from + " (" + c.from_at.describe() + ")");
+    if (!fresh) {
+      report(diags, c.to_at, "input " + c.to + " is driven twice: by " + it->second + " and by " + c.from + " (" +
+                                 c.from_at.describe() + ")");
+      continue;
+    }
+    w.sources[static_cast<std::size_t>(dst.block)][static_cast<std::size_t>(dst.port)] = src;
+  }
+
+  for (std::size_t b = 0; b < w.blocks.size(); ++b) {
+    const Block& blk = *w.blocks[b];
+    for (int i = 0; i < blk.num_inputs(); ++i) {
+      if (w.sources[b][static_cast<std::size_t>(i)].valid() || blk.input_port(i).optional) continue;
+      if (std::find(excused.begin(), excused.end(), w.names[b] + "." + blk.input_port(i).name) != excused.end()) {
+        incomplete = true;  // its source is reported elsewhere; the diagram cannot be built
+        continue;
+      }
+ const std::size_t spec_index = first_seen[w.names[b]];
+      report(diags, spec.blocks[spec_index].origin,
+                  "input " + w.names[b] + "." + blk.input_port(i).name + " (" +
+                      std::to_string(blk.input_port(i).size) + " element(s)) is not connected");
+    }
+  }
+
+  const auto loop = find_algebraic_loop(w);
+  if (!loop.empty()) {
+    std::string cyc;
+    for (const auto& p : loop)
+      cyc += w.names[static_cast<std::size_t>(p.block)] + "." +
+             w.blocks[static_cast<std::size_t>(p.block)]->output_port(p.port).name + " -> ";
+    cyc += w.names[static_cast<std::size_t>(loop.front().block)] + "." +
+           w.blocks[static_cast<std::size_t>(loop.front().block)]->output_port(loop.front().port).name;
+    diags.error("/connections", "algebraic loop (each output feeds the next directly): " + cyc +
+                                    "; break it with a block that has state (an integrator, a filter)");
+  }
+
+  std::vector<PortId> logs;
+  std::vector<int> every;
+  for (const auto& l : spec.log) {
+    PortId p;
+    if (resolve(l.signal, true, l.at, p)) {
+      logs.push_back(p);
+      every.push_back(l.every > 0 ? l.every : spec.log_every);
+    }
+  }
+  if (spec.log.empty()) every.push_back(spec.log_every);
+
+  if (diags.size() != before || incomplete) return nullptr;
+  if (w.blocks.empty() && diags.empty()) {
+    diags.error("/blocks", "the diagram has no blocks");
+    return nullptr;
+  }
+  return std::make_unique<CompiledDiagram>(spec.name, std::move(w), logs, every);
+}
+
+
+}  // namespace blocksim

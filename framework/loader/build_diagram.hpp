@@ -1,0 +1,20 @@
+// Compiling a flattened DiagramSpec: every block made through the registry (its parameters
+// validated against the type's declarations), every connection resolved to ports and
+// checked (sizes, inputs driven twice or not at all), algebraic loops found, the logged
+// signals resolved; then the CompiledDiagram with its schedule.
+#pragma once
+
+#include <memory>
+
+#include "framework/compiled_diagram.hpp"
+#include "framework/diagnostics.hpp"
+#include "framework/loader/diagram_spec.hpp"
+#include "framework/registry.hpp"
+
+namespace blocksim {
+
+// Makes the blocks and checks the wiring; nullptr when `diags` gained errors.
+std::unique_ptr<CompiledDiagram> build_diagram(const DiagramSpec& spec, const BlockRegistry& registry,
+                                               Diagnostics& diags);
+
+}  // namespace blocksim

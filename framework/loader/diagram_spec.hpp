@@ -1,0 +1,106 @@
+// A diagram as read from its file(s), before any block is made: what parse_diagram()
+// produces, flatten_subsystems() rewrites and build_diagram() compiles. Every piece keeps
+// where it was written (an Origin), so every message can point at it.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "framework/loader/json_path.hpp"
+#include "framework/settings.hpp"
+
+namespace blocksim {
+
+inline constexpr int kDiagramFormatVersion = 1;
+inline constexpr int kMaxJsonDepth = 200;
+// A diagram file's size and its number of JSON values are bounded before it is parsed
+// (a parsed value takes 16 bytes and more): a 60 MB array is refused at once instead of
+// taking gigabytes. Above any diagram: 1e5 switching times x 10 values are 1e6.
+inline constexpr std::size_t kMaxDiagramBytes = 64u << 20;
+inline constexpr std::size_t kMaxJsonValues = 2'000'000;
+
+struct BlockSpec {
+  std::string name, type;
+  nlohmann::json params = nlohmann::json::object();
+  bool valid = true;      // false when the entry itself is malformed
+  std::string subsystem;  // a diagram file used as this block (flattened at load time)
+  Origin origin;          // "/blocks/3", or that place in a subsystem file
+};
+
+struct ConnectionSpec {
+  std::string from, to;  // "block.port"
+  Origin from_at, to_at;  // ".../from" and ".../to" (or ".../to/1")
+};
+
+struct LogSpec {
+  std::string signal;  // "block.port"
+  Origin at;           // "/log/2", or the command-line option ("--log")
+  int every = 0;       // decimation (every k-th output time); 0: the diagram's output.every
+};
+
+struct PluginSpec {
+  std::string file;  // as given (relative to the diagram), or absolute
+  Origin at;
+};
+
+// A file a diagram was made from: results record each with its SHA-256, so a results
+// folder says which files (and which versions of them) made it.
+struct SourceFile {
+  std::string role;    // "diagram", "subsystem" or "plugin"
+  std::string path;    // absolute (as given for a diagram passed as text)
+  std::string sha256;  // lower-case hex; "" when the file could not be read again
+  std::uintmax_t bytes = 0;
+};
+
+struct DiagramSpec {
+  std::string file;  // for messages
+  std::string text;  // the file's text as read (what was loaded; results record it)
+  std::filesystem::path dir;  // folder of the file (relative paths in the diagram)
+  std::string name, description;
+  std::vector<BlockSpec> blocks;
+  std::vector<ConnectionSpec> connections;
+  SimulationSettings simulation;
+  std::vector<LogSpec> log;  // empty: every output port
+  // "output": result formats ("csv", "hdf5", "mat"; empty: the command line decides) and
+  // the decimation of signals without their own "every".
+  std::vector<std::string> formats;
+  int log_every = 1;
+  std::string compression = "none";  // of HDF5 files: "none", "gzip", "gzip:N"
+  nlohmann::json plots = nlohmann::json::array();  // checked (plot_spec.hpp) but for signal names
+  // Shared libraries to load, as given (relative to dir); after flattening also those of
+  // the subsystems, as absolute paths.
+  std::vector<PluginSpec> plugins;
+  std::vector<SourceFile> sources;  // the diagram file, then its subsystems and plugins
+  // A subsystem's interface: exposed inputs (to inner input ports), outputs (from an inner
+  // output port) and parameters (inner "block.param"), with the JSON path of each.
+  struct Exposed {
+    std::vector<std::string> targets;
+    JsonPath path;
+  };
+  std::map<std::string, Exposed> interface_inputs, interface_outputs, interface_params;
+  bool has_interface = false;
+  bool flattened = false;  // a flattened diagram (see flattened_diagram_json): names may hold '/'
+};
+
+// What a diagram may pull in, and how much (see README, "Guarantees").
+struct LoadOptions {
+  // Subsystem files must be regular `.json` files under the top diagram's folder or under
+  // one of these folders (after resolving `..` and symbolic links).
+  std::vector<std::filesystem::path> include_paths;
+  int max_subsystem_depth = 64;            // subsystems inside subsystems
+  std::size_t max_blocks = 1'000'000;      // blocks after flattening
+  // Command-line replacements of the diagram's "log" list and "output.every".
+  std::optional<std::vector<LogSpec>> log;
+  std::optional<int> log_every;
+};
+
+// Splits "block.port"; false when malformed.
+bool split_port_ref(const std::string& ref, std::string& block, std::string& port);
+
+}  // namespace blocksim

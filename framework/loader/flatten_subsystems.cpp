@@ -1,0 +1,268 @@
+#include "framework/loader/flatten_subsystems.hpp"
+
+#include <algorithm>
+#include <map>
+#include <system_error>
+
+#include "framework/loader/parse_diagram.hpp"
+
+namespace blocksim {
+
+namespace fs = std::filesystem;
+
+namespace {
+// True when `file` (canonical) lies inside the folder `root` (canonical).
+bool is_inside(const fs::path& file, const fs::path& root) {
+  auto f = file.begin();
+  for (auto r = root.begin(); r != root.end(); ++r, ++f) {
+    if (r->empty()) continue;  // a trailing separator
+    if (f == file.end() || *f != *r) return false;
+  }
+  return true;
+}
+}  // namespace
+
+namespace {
+struct FlattenState {
+  const LoadOptions& options;
+  std::vector<fs::path> roots;  // folders subsystem files may come from (canonical)
+  std::size_t made = 0;         // blocks copied out of subsystem files so far, at every level
+};
+void flatten(DiagramSpec& spec, Diagnostics& diags, FlattenState& st, std::vector<std::string> stack);
+}  // namespace
+
+void flatten_subsystems(DiagramSpec& spec, Diagnostics& diags, const LoadOptions& options) {
+  FlattenState st{options, {}, 0};
+  std::error_code ec;
+  st.roots.push_back(fs::weakly_canonical(fs::absolute(spec.dir, ec), ec));
+  for (const auto& p : options.include_paths) st.roots.push_back(fs::weakly_canonical(fs::absolute(p, ec), ec));
+  flatten(spec, diags, st, {});
+}
+
+namespace {
+void flatten(DiagramSpec& spec, Diagnostics& diags, FlattenState& st, std::vector<std::string> stack) {
+  bool any = false;
+  for (const auto& b : spec.blocks) any = any || !b.subsystem.empty();
+  if (!any) return;
+  const LoadOptions& options = st.options;
+  const std::vector<fs::path>& roots = st.roots;
+  auto roots_text = [&] {
+    std::string t;
+    for (const auto& r : roots) t += (t.empty() ? "" : ", ") + r.string();
+    return t;
+  };
+  if (static_cast<int>(stack.size()) >= options.max_subsystem_depth) {
+    std::string chain;
+    for (std::size_t i = 0; i < stack.size(); ++i)
+      if (i < 3 || i + 3 >= stack.size()) chain += stack[i] + " -> ";
+      else if (i == 3) chain += "... -> ";
+    diags.error("", "subsystems are nested more than " + std::to_string(options.max_subsystem_depth) +
+                        " levels deep: " + chain + spec.file);
+    return;
+  }
+  std::vector<BlockSpec> blocks;
+  std::vector<ConnectionSpec> connections;
+  // Exposed ports of each subsystem, by "sub.port": the inner ports they stand for.
+  std::map<std::string, std::vector<std::string>> inputs_of;
+  std::map<std::string, std::string> output_of;
+  std::map<std::string, std::vector<std::string>> param_of;  // "sub.param" -> inner "block.param"s
+  std::map<std::string, JsonPath> subsystem_path;  // sub name -> its JSON path
+  for (const auto& b : spec.blocks) {
+    if (b.subsystem.empty()) {
+      blocks.push_back(b);
+      continue;
+    }
+    // A subsystem that cannot be flattened stays as an invalid placeholder, so that the
+    // connections to it raise no further errors.
+    BlockSpec placeholder = b;
+    placeholder.valid = false;
+    const JsonPath& path = b.origin.path;
+    fs::path file(b.subsystem);
+    if (file.is_relative()) file = spec.dir / file;
+    std::error_code ec;
+    const std::string canonical = fs::weakly_canonical(file, ec).string();
+    std::string chain;
+    for (const auto& s : stack) chain += s + " -> ";
+    if (file.extension() != ".json") {
+      diags.error(path / "subsystem", "subsystem \"" + b.name + "\": \"" + b.subsystem +
+                                           "\" is not a .json file (subsystems are diagram files ending in .json)");
+      blocks.push_back(placeholder);
+      continue;
+    }
+    {
+      bool inside = false;
+      for (const auto& r : roots) inside = inside || is_inside(fs::path(canonical), r);
+      if (!inside) {
+        diags.error(path / "subsystem", "subsystem \"" + b.name + "\": " + canonical +
+                                             " is outside the folders subsystems may come from (" + roots_text() +
+                                             "); add its folder with --include-path");
+        blocks.push_back(placeholder);
+        continue;
+      }
+    }
+    if (std::find(stack.begin(), stack.end(), canonical) != stack.end() || canonical == fs::weakly_canonical(spec.file, ec).string()) {
+      diags.error(path / "subsystem", "subsystem \"" + b.name + "\" includes itself: " + chain +
+                                           fs::weakly_canonical(spec.file, ec).string() + " -> " + canonical);
+      blocks.push_back(placeholder);
+      continue;
+    }
+    if (st.made > options.max_blocks) {  // already reported: stop reading files at once
+      blocks.push_back(placeholder);
+      continue;
+    }
+    Diagnostics inner_diags;
+    DiagramSpec inner = read_diagram_file(file.string(), inner_diags);
+    std::vector<std::string> inner_stack = stack;
+    inner_stack.push_back(fs::weakly_canonical(spec.file, ec).string());
+    if (inner_diags.empty()) flatten(inner, inner_diags, st, inner_stack);
+    const std::string prefix = "subsystem \"" + b.name + "\" (" + file.string() + "): ";
+    for (const auto& d : inner_diags.items()) {
+      Diagnostic dd = d;
+      dd.message = prefix + (d.line ? std::to_string(d.line) + ":" + std::to_string(d.column) + ": " : (d.path.empty() ? "" : d.path + ": ")) + d.message;
+      dd.path = (path / "subsystem").str();
+      dd.line = dd.column = 0;
+      diags.add(dd);
+    }
+    if (!inner_diags.empty()) {
+      blocks.push_back(placeholder);
+      continue;
+    }
+    if (!inner.has_interface)
+      diags.error(path / "subsystem", prefix + "the file has no \"interface\" (inputs, outputs, params it exposes)");
+    // The files it was made from, and the plugins it asks for (relative to its own folder).
+    for (auto src : inner.sources) {
+      if (src.role == "diagram") src.role = "subsystem";
+      bool seen = false;
+      for (const auto& have : spec.sources) seen = seen || (have.path == src.path && have.role == src.role);
+      if (!seen) spec.sources.push_back(std::move(src));
+    }
+    for (const auto& pl : inner.plugins) {
+      fs::path pf(pl.file);
+      if (pf.is_relative()) pf = inner.dir / pf;
+      const std::string abs = pf.lexically_normal().string();
+      bool seen = false;
+      for (const auto& have : spec.plugins) seen = seen || have.file == abs;
+      if (!seen) spec.plugins.push_back({abs, pl.at.through(b.name, file.string(), path)});
+    }
+    // Parameter overrides.
+    std::map<std::string, std::size_t> inner_index;
+    for (std::size_t i = 0; i < inner.blocks.size(); ++i) inner_index[inner.blocks[i].name] = i;
+    if (!b.params.is_object()) continue;
+    for (auto it = b.params.begin(); it != b.params.end(); ++it) {
+      auto ex = inner.interface_params.find(it.key());
+      if (ex == inner.interface_params.end()) {
+        std::string known;
+        for (const auto& [k, v] : inner.interface_params) known += (known.empty() ? "" : ", ") + k;
+        diags.error(path / "params" / it.key(), "subsystem \"" + b.name + "\" exposes no parameter \"" + it.key() +
+                                                      "\" (exposed: " + (known.empty() ? "none" : known) + ")");
+        continue;
+      }
+      for (const auto& target : ex->second.targets) {
+        std::string bn, pn;
+        if (!split_port_ref(target, bn, pn) || !inner_index.count(bn)) {
+          diags.error(path / "params" / it.key(), prefix + ex->second.path.str() + ": \"" + target +
+                                                        "\" is not \"block.param\" of a block in the subsystem");
+          continue;
+        }
+        inner.blocks[inner_index[bn]].params[pn] = *it;
+      }
+    }
+    // The inner blocks, renamed into the hierarchy, take the subsystem's place.
+    if (st.made > options.max_blocks) {  // an inner level ran out and reported it
+      blocks.push_back(placeholder);
+      continue;
+    }
+    st.made += inner.blocks.size();
+    if (blocks.size() + inner.blocks.size() > options.max_blocks || st.made > options.max_blocks) {
+      st.made = options.max_blocks + 1;
+      std::string chain;
+      for (const auto& s : stack) chain += s + " -> ";
+      diags.error(path / "subsystem", "subsystem \"" + b.name + "\" (" + file.string() + ") takes the diagram past " +
+                                           std::to_string(options.max_blocks) + " blocks made while flattening (include chain: " +
+                                           chain + spec.file + " -> " + canonical + ")");
+      spec.blocks.clear();
+      spec.connections.clear();
+      return;
+    }
+    const std::string pre = b.name + "/";
+    for (auto ib : inner.blocks) {
+      ib.origin = ib.origin.through(b.name, file.string(), path);
+      ib.name = pre + ib.name;
+      blocks.push_back(std::move(ib));
+    }
+    auto rename = [&](const std::string& ref) { return pre + ref; };
+    for (auto c : inner.connections) {
+      c.from = rename(c.from);
+      c.to = rename(c.to);
+      c.from_at = c.from_at.through(b.name, file.string(), path);
+      c.to_at = c.to_at.through(b.name, file.string(), path);
+      connections.push_back(std::move(c));
+    }
+    for (const auto& [name, ex] : inner.interface_inputs)
+      for (const auto& t : ex.targets) inputs_of[b.name + "." + name].push_back(rename(t));
+    for (const auto& [name, ex] : inner.interface_outputs) output_of[b.name + "." + name] = rename(ex.targets.front());
+    for (const auto& [name, ex] : inner.interface_params)
+      for (const auto& t : ex.targets) param_of[b.name + "." + name].push_back(rename(t));
+    subsystem_path[b.name] = path;
+  }
+  // The outer connections, rewired through the exposed ports.
+  for (const auto& c : spec.connections) {
+    ConnectionSpec r = c;
+    std::string bn, pn;
+    if (split_port_ref(c.from, bn, pn) && subsystem_path.count(bn)) {
+      auto it = output_of.find(c.from);
+      if (it == output_of.end()) {
+        report(diags, c.from_at, "subsystem \"" + bn + "\" exposes no output \"" + pn + "\"");
+        continue;
+      }
+      r.from = it->second;
+    }
+    if (split_port_ref(c.to, bn, pn) && subsystem_path.count(bn)) {
+      auto it = inputs_of.find(c.to);
+      if (it == inputs_of.end()) {
+        report(diags, c.to_at, "subsystem \"" + bn + "\" exposes no input \"" + pn + "\"");
+        continue;
+      }
+      for (const auto& t : it->second) {
+        ConnectionSpec rr = r;
+        rr.to = t;
+        connections.push_back(rr);
+      }
+      continue;
+    }
+    connections.push_back(r);
+  }
+  for (auto& l : spec.log) {
+    auto it = output_of.find(l.signal);
+    if (it != output_of.end()) l.signal = it->second;
+  }
+  // This diagram's own interface, when it refers to a subsystem's exposed ports and
+  // parameters, now refers to the inner ones (nesting of any depth).
+  for (auto& [name, ex] : spec.interface_inputs) {
+    std::vector<std::string> t;
+    for (const auto& target : ex.targets) {
+      auto it = inputs_of.find(target);
+      if (it == inputs_of.end()) t.push_back(target);
+      else t.insert(t.end(), it->second.begin(), it->second.end());
+    }
+    ex.targets = t;
+  }
+  for (auto& [name, ex] : spec.interface_outputs)
+    if (auto it = output_of.find(ex.targets.front()); it != output_of.end()) ex.targets.front() = it->second;
+  for (auto& [name, ex] : spec.interface_params) {
+    std::vector<std::string> t;
+    for (const auto& target : ex.targets) {
+      auto it = param_of.find(target);
+      if (it == param_of.end()) t.push_back(target);
+      else t.insert(t.end(), it->second.begin(), it->second.end());
+    }
+    ex.targets = t;
+  }
+  spec.blocks = std::move(blocks);
+  spec.connections = std::move(connections);
+}
+
+}  // namespace
+
+
+}  // namespace blocksim

@@ -1,0 +1,24 @@
+// Reading a diagram file: the JSON text (size, depth, duplicate keys, syntax) and its
+// schema (sections, keys, types, names, settings, plots), into a DiagramSpec. Every problem
+// found is reported with its JSON path (and line:column for syntax errors), not just the
+// first. Nothing here knows the block types: build_diagram() checks those.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+
+#include "framework/diagnostics.hpp"
+#include "framework/loader/diagram_spec.hpp"
+
+namespace blocksim {
+
+// Reads and schema-checks a diagram file (a regular file of at most kMaxDiagramBytes).
+DiagramSpec read_diagram_file(const std::string& path, Diagnostics& diags);
+// The same of a text; `file` names it in messages.
+DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diagnostics& diags);
+
+// Checks and reads a decimation factor ("every"): a whole number from 1 to 1e9.
+bool read_every(const nlohmann::json& j, const JsonPath& path, int& out, Diagnostics& diags);
+
+}  // namespace blocksim

@@ -1,0 +1,26 @@
+// The "plots" section of a diagram: checked when the diagram is read (every command checks
+// it the same way), drawn by the command line (app/plot.hpp).
+//
+//   "plots": [{"file": "errors.png", "title": "Tracking errors",
+//              "panels": [{"ylabel": "e1 [rad]", "skip_until": 0.05, "yrange": [-1, 1],
+//                          "series": [{"signal": "tracking_error.y[0]", "label": "e1"}]}]}]
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+#include <vector>
+
+#include "framework/diagnostics.hpp"
+#include "framework/loader/json_path.hpp"
+
+namespace blocksim {
+
+// Fields, types, file names, and text without control characters (text reaches gnuplot).
+void check_plot_structure(const nlohmann::json& plots, const JsonPath& path, Diagnostics& diags);
+
+// That every series' signal is one of `columns` (the logged columns of the run drawn).
+void check_plot_signals(const nlohmann::json& plots, const std::vector<std::string>& columns, const JsonPath& path,
+                        Diagnostics& diags);
+
+}  // namespace blocksim
