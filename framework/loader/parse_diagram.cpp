@@ -117,21 +117,21 @@ void check_keys(const json& obj, const JsonPath& path, std::initializer_list<con
 
 }  // namespace
 
-DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diagnostics& diags) {
-  DiagramSpec spec;
-  spec.file = file;
-  spec.text = text;
+namespace {
+
+// The text as JSON: size, depth and value-count limits, duplicate keys, syntax, NUL bytes.
+// false (with the problems in diags) when it is not a JSON document blocksim may read.
+bool parse_json_text(const std::string& text, json& j, Diagnostics& diags) {
   if (text.find_first_not_of(" \t\r\n") == std::string::npos) {
     diags.error("", "the file is empty (expected a JSON object describing a diagram)");
-    return spec;
+    return false;
   }
   if (text.size() > kMaxDiagramBytes) {
     diags.error("", "the file is " + std::to_string(text.size() >> 20) + " MiB: larger than a diagram can be (" +
                         std::to_string(kMaxDiagramBytes >> 20) + " MiB)");
-    return spec;
+    return false;
   }
-  if (!check_depth(text, diags)) return spec;
-  json j;
+  if (!check_depth(text, diags)) return false;
   try {
     // Duplicate keys: JSON leaves their meaning open (nlohmann keeps the last, others the
     // first), so a diagram with one is ambiguous. Found while parsing, with their paths.
@@ -179,10 +179,10 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
       }
       return true;
     });
-    if (!diags.empty()) return spec;
+    if (!diags.empty()) return false;
   } catch (const std::bad_alloc&) {
     diags.error("", "out of memory while parsing the file (" + std::to_string(text.size() >> 20) + " MiB)");
-    return spec;
+    return false;
   } catch (const json::parse_error& e) {
     Diagnostic d;
     line_col(text, e.byte > 0 ? e.byte - 1 : 0, d.line, d.column);
@@ -199,7 +199,7 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
     }
     d.message = "not valid JSON: " + safe_snippet(msg, 200);
     diags.add(d);
-    return spec;
+    return false;
   } catch (const json::exception& e) {
     // e.g. "number overflow parsing '1e999'": point at the literal when it can be found.
     Diagnostic d;
@@ -212,7 +212,7 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
     }
     d.message = "not valid JSON: " + msg;
     diags.add(d);
-    return spec;
+    return false;
   }
   if (const auto nul = text.find('\0'); nul != std::string::npos) {
     // The parser stops at a NUL byte: what follows it would be silently ignored.
@@ -220,44 +220,13 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
     line_col(text, nul, d.line, d.column);
     d.message = "the file contains a NUL byte (a diagram is JSON text; is this a binary file, or two files joined?)";
     diags.add(d);
-    return spec;
+    return false;
   }
-  if (!j.is_object()) {
-    diags.error("", std::string("a diagram must be a JSON object, got ") + type_name(j));
-    return spec;
-  }
-  check_keys(j, JsonPath(), {"blocksim", "name", "description", "blocks", "connections", "simulation",
-                     "log", "output", "plots", "plugins", "interface", "flattened"},
-             "top-level", diags);
-  if (auto it = j.find("flattened"); it != j.end()) {
-    // Written by blocksim into results folders: the files the diagram was flattened from.
-    if (!it->is_array())
-      diags.error("/flattened", "flattened must be the array of files the diagram was made from, got " + brief(*it));
-    spec.flattened = true;
-  }
-  if (auto it = j.find("blocksim"); it != j.end()) {
-    if (!it->is_number_integer() || it->get<int>() != kDiagramFormatVersion)
-      diags.error("/blocksim", "unsupported diagram format version " + brief(*it) +
-                                   " (this blocksim reads version " +
-                                   std::to_string(kDiagramFormatVersion) + ")");
-  }
-  auto read_string = [&](const char* key, std::string& out, bool required) {
-    auto it = j.find(key);
-    if (it == j.end()) {
-      if (required) diags.error("", std::string("missing required key \"") + key + "\"");
-      return;
-    }
-    if (!it->is_string())
-      diags.error(std::string("/") + key,
-                  std::string(key) + " must be a string, got " + type_name(*it));
-    else
-      out = it->get<std::string>();
-  };
-  read_string("name", spec.name, true);
-  if (const std::string bad = describe_control_character(spec.name); !bad.empty())
-    diags.error("/name", "name contains " + bad + " (control characters are not allowed)");
-  read_string("description", spec.description, false);
+  return true;
+}
 
+// "blocks": names, types or subsystem files, params objects.
+void read_blocks(const json& j, DiagramSpec& spec, Diagnostics& diags) {
   // Blocks.
   auto bit = j.find("blocks");
   if (bit == j.end()) {
@@ -321,6 +290,10 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
     }
   }
 
+}
+
+// "connections": from one output to one or more inputs.
+void read_connections(const json& j, DiagramSpec& spec, Diagnostics& diags) {
   // Connections.
   if (auto cit = j.find("connections"); cit != j.end()) {
     if (!cit->is_array()) {
@@ -363,9 +336,10 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
     }
   }
 
-  if (auto sit = j.find("simulation"); sit != j.end())
-    spec.simulation = read_simulation_settings(*sit, "/simulation", diags);
+}
 
+// "log": the signals logged, with their decimation.
+void read_log(const json& j, DiagramSpec& spec, Diagnostics& diags) {
   if (auto lit = j.find("log"); lit != j.end()) {
     if (!lit->is_array()) {
       diags.error("/log", std::string("log must be an array of \"block.port\" strings, got ") + type_name(*lit));
@@ -391,6 +365,10 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
       }
     }
   }
+}
+
+// "output": result formats, decimation, compression.
+void read_output(const json& j, DiagramSpec& spec, Diagnostics& diags) {
   if (auto oit = j.find("output"); oit != j.end()) {
     if (!oit->is_object()) {
       diags.error("/output", std::string("output must be an object {\"format\": [...], \"every\": k}, got ") +
@@ -422,6 +400,10 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
       if (auto eit = oit->find("every"); eit != oit->end()) read_every(*eit, JsonPath() / "output" / "every", spec.log_every, diags);
     }
   }
+}
+
+// "interface": what a subsystem file exposes.
+void read_interface(const json& j, DiagramSpec& spec, Diagnostics& diags) {
   if (auto iit = j.find("interface"); iit != j.end()) {
     spec.has_interface = true;
     if (!iit->is_object()) {
@@ -460,6 +442,10 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
       read_map("params", spec.interface_params, true);
     }
   }
+}
+
+// "plugins": shared libraries with block types.
+void read_plugins(const json& j, DiagramSpec& spec, Diagnostics& diags) {
   if (auto pit = j.find("plugins"); pit != j.end()) {
     if (!pit->is_array()) {
       diags.error("/plugins", std::string("plugins must be an array of shared-library paths, got ") + type_name(*pit));
@@ -472,6 +458,61 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
       }
     }
   }
+}
+
+}  // namespace
+
+DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diagnostics& diags) {
+  DiagramSpec spec;
+  spec.file = file;
+  spec.text = text;
+  json j;
+  if (!parse_json_text(text, j, diags)) return spec;
+  if (!j.is_object()) {
+    diags.error("", std::string("a diagram must be a JSON object, got ") + type_name(j));
+    return spec;
+  }
+  check_keys(j, JsonPath(), {"blocksim", "name", "description", "blocks", "connections", "simulation",
+                     "log", "output", "plots", "plugins", "interface", "flattened"},
+             "top-level", diags);
+  if (auto it = j.find("flattened"); it != j.end()) {
+    // Written by blocksim into results folders: the files the diagram was flattened from.
+    if (!it->is_array())
+      diags.error("/flattened", "flattened must be the array of files the diagram was made from, got " + brief(*it));
+    spec.flattened = true;
+  }
+  if (auto it = j.find("blocksim"); it != j.end()) {
+    if (!it->is_number_integer() || it->get<int>() != kDiagramFormatVersion)
+      diags.error("/blocksim", "unsupported diagram format version " + brief(*it) +
+                                   " (this blocksim reads version " +
+                                   std::to_string(kDiagramFormatVersion) + ")");
+  }
+  auto read_string = [&](const char* key, std::string& out, bool required) {
+    auto it = j.find(key);
+    if (it == j.end()) {
+      if (required) diags.error("", std::string("missing required key \"") + key + "\"");
+      return;
+    }
+    if (!it->is_string())
+      diags.error(std::string("/") + key,
+                  std::string(key) + " must be a string, got " + type_name(*it));
+    else
+      out = it->get<std::string>();
+  };
+  read_string("name", spec.name, true);
+  if (const std::string bad = describe_control_character(spec.name); !bad.empty())
+    diags.error("/name", "name contains " + bad + " (control characters are not allowed)");
+  read_string("description", spec.description, false);
+
+  read_blocks(j, spec, diags);
+  read_connections(j, spec, diags);
+  if (auto sit = j.find("simulation"); sit != j.end())
+    spec.simulation = read_simulation_settings(*sit, "/simulation", diags);
+
+  read_log(j, spec, diags);
+  read_output(j, spec, diags);
+  read_interface(j, spec, diags);
+  read_plugins(j, spec, diags);
   if (auto pit = j.find("plots"); pit != j.end()) {
     check_plot_structure(*pit, JsonPath() / "plots", diags);
     if (pit->is_array()) spec.plots = *pit;
