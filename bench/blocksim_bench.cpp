@@ -7,7 +7,7 @@
 //  4. results that stream: logging to HDF5 against logging off and against the
 //     hand-written loop storing its state, CSV formatting speed, whole `blocksim run`
 //     processes and their peak memory.
-// Usage: blocksim_bench [--quick]
+// Usage: blocksim_bench [--quick] [--section N]
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 
@@ -407,6 +407,53 @@ void results_streaming(const BlockRegistry& reg, bool quick) {
                 vs_hand <= 1.3 ? "MET" : "NOT MET", vs_hand);
   }
 
+  // Where the time of (a) goes: one tolerance, 5 s and 50 s, each piece added in turn.
+  {
+    LoadedDiagram d = fig5(reg, true, /*shipped_log=*/true);
+    RunDescription desc;
+    desc.diagram_name = d.spec.name;
+    desc.diagram_text = d.spec.text;
+    desc.formats = {"hdf5"};
+    const int reps = quick ? 5 : 15;
+    std::printf("Where the time goes (rtol 1e-6, 1 ms grid, median of %d):\n\n", reps);
+    std::printf("| | 5 s [ms] | 50 s [ms] | 50 s - 5 s, per step [us] | / logging off |\n|---|---|---|---|---|\n");
+    double base_marginal = 0;
+    for (int variant = 0; variant < 4; ++variant) {
+      double t[2];
+      long steps[2];
+      for (int len = 0; len < 2; ++len) {
+        SimulationSettings sk = d.spec.simulation;
+        sk.solver.rtol = 1e-6;
+        sk.t_final = len == 0 ? 5 : 50;
+        sk.output_interval = variant == 0 ? sk.t_final : 1e-3;
+        desc.settings = sk;
+        SimulationResult r;
+        t[len] = median_time(reps, [&] {
+          if (variant == 0 || variant == 1) {  // logging off; rows evaluated inline, dropped
+            NullSink null;
+            r = simulate(*d.diagram, sk, null);
+          } else if (variant == 2) {  // rows' states to a writer thread that evaluates and drops them
+            NullSink null;
+            WriterThread writer(null);
+            r = simulate(*d.diagram, sk, writer);
+          } else {  // ... and writes them to HDF5
+            Hdf5Sink file(tmp / "bench.h5", desc);
+            WriterThread writer(file);
+            r = simulate(*d.diagram, sk, writer);
+          }
+        });
+        steps[len] = r.stats.steps;
+      }
+      const double marginal = (t[1] - t[0]) / static_cast<double>(steps[1] - steps[0]);
+      if (variant == 0) base_marginal = marginal;
+      static const char* names[] = {"logging off", "1 ms rows, evaluated inline, dropped",
+                                    "1 ms rows, writer thread, dropped", "1 ms rows, writer thread, HDF5"};
+      std::printf("| %s | %.3f | %.3f | %.3f | %.2f |\n", names[variant], 1e3 * t[0], 1e3 * t[1], 1e6 * marginal,
+                  marginal / base_marginal);
+    }
+    std::printf("\n");
+  }
+
   // (b) CSV formatting on its own: the rows of the shipped figure-5 run (1e-4 s grid).
   {
     const std::string file = std::string(BLOCKSIM_SOURCE_DIR) + "/diagrams/fig5_nmpc_estimator49.json";
@@ -489,13 +536,24 @@ void results_streaming(const BlockRegistry& reg, bool quick) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const bool quick = argc > 1 && std::strcmp(argv[1], "--quick") == 0;
+  bool quick = false;
+  int only = 0;  // --section N runs section N alone
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--quick") == 0) quick = true;
+    else if (std::strcmp(argv[i], "--section") == 0 && i + 1 < argc) only = std::atoi(argv[++i]);
+    else {
+      std::fprintf(stderr, "usage: blocksim_bench [--quick] [--section 1-4]\n");
+      return 2;
+    }
+  }
   BlockRegistry reg;
   register_standard_blocks(reg);
-  engine_overhead(reg, quick ? 3 : 15);
-  chain_scaling(reg, quick);
-  tolerance_scaling(reg);
-  switching_scaling(reg, quick);
-  results_streaming(reg, quick);
+  if (!only || only == 1) engine_overhead(reg, quick ? 3 : 15);
+  if (!only || only == 2) chain_scaling(reg, quick);
+  if (!only || only == 3) {
+    tolerance_scaling(reg);
+    switching_scaling(reg, quick);
+  }
+  if (!only || only == 4) results_streaming(reg, quick);
   return 0;
 }
