@@ -13,6 +13,7 @@
 
 #include <unistd.h>
 
+#include "app/draw.hpp"
 #include "app/plot.hpp"
 #include "blocks/standard_blocks.hpp"
 #include "framework/comparison.hpp"
@@ -244,6 +245,18 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   check->add_option("diagrams", check_files, "diagram JSON files")->required();
   add_plugin_option(check);
 
+  // draw
+  auto* draw = app.add_subcommand("draw", "draw a diagram (Graphviz): blocks, ports, wires, subsystems, loops");
+  std::string draw_file, draw_out;
+  bool draw_flat = false;
+  int draw_depth = -1;
+  draw->add_option("diagram", draw_file, "diagram JSON file")->required();
+  draw->add_option("--out,-o", draw_out, "FILE.svg, .png, .pdf (through Graphviz's dot) or .dot (default: <diagram>.svg here)");
+  draw->add_flag("--flat", draw_flat, "the flattened diagram: no subsystem boxes, hierarchical names");
+  draw->add_option("--depth", draw_depth, "draw subsystems nested N levels deep or more as single blocks (0: every one)")
+      ->check(CLI::Range(0, 64));
+  add_plugin_option(draw);
+
   // plot
   auto* plot_cmd = app.add_subcommand("plot", "draw the plots of one or more finished runs (overlaid)");
   std::vector<std::string> plot_dirs, plot_labels;
@@ -304,7 +317,7 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
     for (const auto* sub : app.get_subcommands({})) known = known || sub->get_name() == argv[1];
     if (!known) {
       err << "blocksim: unknown command \"" << argv[1]
-          << "\" (commands: run, check, blocks, schema, plot, compare, stiffness; see blocksim --help)\n";
+          << "\" (commands: run, check, draw, blocks, schema, plot, compare, stiffness; see blocksim --help)\n";
       return kExitBadInput;
     }
   }
@@ -442,6 +455,10 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
           for (const auto& png : pngs) folder.add_file(fs::path(png).filename().string());
           folder.add_file("plots.gp");
           if (!quiet) out << "plots: " << pngs.size() << " PNG file(s) in " << out_dir << "\n";
+          // The diagram's drawing beside its plots (the loop that made them).
+          folder.add_file("diagram.svg");
+          write_drawing(diagram_dot(drawing_of(d.spec, registry)), fs::path(out_dir) / "diagram.svg");
+          if (!quiet) out << "drawing: " << (fs::path(out_dir) / "diagram.svg").string() << "\n";
         } catch (const std::exception& e) {
           err << "blocksim run: plotting failed: " << e.what() << "\n";
           return kExitSimulationFailed;
@@ -503,6 +520,24 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
         err << "blocksim compare: the reference run failed: " << c.reference.failure << "\n";
         return kExitSimulationFailed;
       }
+      return kExitOk;
+    }
+
+    if (*draw) {
+      DiagramForDrawing d = load_for_drawing(draw_file, registry, load_options);
+      const std::string dest = draw_out.empty() ? fs::path(draw_file).stem().string() + ".svg" : draw_out;
+      try {
+        write_drawing(diagram_dot(d, {draw_flat, draw_depth}), dest);
+      } catch (const std::runtime_error& e) {
+        err << "blocksim draw: " << e.what() << "\n";
+        return kExitSimulationFailed;
+      }
+      if (!d.problems.empty()) {  // drawn anyway: the picture shows what is wrong (a loop in red)
+        err << d.problems.to_string(draw_file);
+        err << "blocksim draw: wrote " << dest << "; the diagram has " << d.problems.size() << " problem(s)\n";
+        return kExitBadInput;
+      }
+      out << "wrote " << dest << " (" << d.wiring.blocks.size() << " blocks)\n";
       return kExitOk;
     }
 

@@ -1,5 +1,7 @@
 #include "app/plot.hpp"
 
+#include "app/external_tool.hpp"
+
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -66,40 +68,9 @@ namespace {
 // Runs gnuplot on the script without a shell (argv, not a command line): no path or name
 // is ever interpreted by sh. Its output (stdout and stderr) is kept for the error message.
 void run_gnuplot(const fs::path& script) {
-  int out[2];
-  if (pipe(out) != 0) throw std::runtime_error("cannot start gnuplot: pipe failed");
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_adddup2(&fa, out[1], 1);
-  posix_spawn_file_actions_adddup2(&fa, out[1], 2);
-  posix_spawn_file_actions_addclose(&fa, out[0]);
-  const std::string prog = gnuplot_command(), arg = script.string();
-  char* argv[] = {const_cast<char*>(prog.c_str()), const_cast<char*>(arg.c_str()), nullptr};
-  pid_t pid = 0;
-  const int rc_spawn = posix_spawnp(&pid, prog.c_str(), &fa, nullptr, argv, environ);
-  posix_spawn_file_actions_destroy(&fa);
-  close(out[1]);
-  if (rc_spawn != 0) {
-    close(out[0]);
-    if (rc_spawn == ENOENT)
-      throw std::runtime_error("gnuplot was not found; install it with `apt-get install gnuplot-nox` "
-                               "(or point BLOCKSIM_GNUPLOT at it). The results themselves are written.");
-    throw std::runtime_error("cannot start " + prog + ": " + std::strerror(rc_spawn));
-  }
-  std::string output;
-  char buf[512];
-  for (;;) {
-    const ssize_t n = read(out[0], buf, sizeof buf);
-    if (n > 0) output.append(buf, static_cast<std::size_t>(n));
-    else if (n < 0 && errno == EINTR) continue;
-    else break;
-  }
-  close(out[0]);
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
-  if (!(WIFEXITED(status) && WEXITSTATUS(status) == 0))
-    throw std::runtime_error("gnuplot failed on " + script.string() + ":\n" + output);
+  run_external_tool({gnuplot_command(), script.string()},
+                    "install it with `apt-get install gnuplot-nox` (or point BLOCKSIM_GNUPLOT at it). "
+                    "The results themselves are written.");
 }
 }  // namespace
 

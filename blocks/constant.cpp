@@ -10,7 +10,8 @@ void Constant::calc_output(int, const Context&, Eigen::Ref<Eigen::VectorXd> y) c
 
 BlockType Constant::type() {
   return make_block_type<Constant>("constant", "constant output y = value",
-                                   {ParamSpec::vector("value", 0.0, "the output value")});
+                                   {ParamSpec::vector("value", 0.0, "the output value")},
+      BlockRole::source);
 }
 
 }  // namespace blocksim::blocks

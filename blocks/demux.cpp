@@ -21,7 +21,8 @@ void Demux::calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd
 BlockType Demux::type() {
   return make_block_type<Demux>("demux", "splits u into y1, y2, ... of the given sizes",
                                 {ParamSpec::vector("sizes", nlohmann::json::array({1, 1}),
-                                                   "size of each output")});
+                                                   "size of each output")},
+      BlockRole::operator_);
 }
 
 }  // namespace blocksim::blocks

@@ -18,7 +18,8 @@ BlockType FeedbackLinearizationLaw::type() {
       "feedback_linearization_law", "feedback linearization (15)+(16) with diagonal gains K1, K2",
       {ParamSpec::vector("K1", 400.0, "position gains k1i (number or per joint) [1/s^2]").positive(),
        ParamSpec::vector("K2", 40.0, "velocity gains k2i (number or per joint) [1/s]").positive(),
-       model::nominal_model_param()});
+       model::nominal_model_param()},
+      BlockRole::controller);
 }
 
 }  // namespace blocksim::blocks

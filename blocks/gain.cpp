@@ -28,7 +28,8 @@ BlockType Gain::type() {
   return make_block_type<Gain>(
       "gain", "y = k u with a scalar or matrix gain",
       {ParamSpec::matrix("k", 1.0, "gain: a number or a matrix (array of rows)"),
-       ParamSpec::integer("size", 1, "signal size when k is a scalar").at_least(1).at_most(1e6)});
+       ParamSpec::integer("size", 1, "signal size when k is a scalar").at_least(1).at_most(1e6)},
+      BlockRole::operator_);
 }
 
 }  // namespace blocksim::blocks

@@ -64,7 +64,8 @@ BlockType HighGainObserver::type() {
        ParamSpec::number("gamma2", 0.0, "eq. 56: h2 = gamma2 / eps^2 (used when eps > 0)").nonnegative(),
        ParamSpec::number("eps", 0.0, "eq. 56: 0 < eps <= 1; 0 means use h1, h2").nonnegative().at_most(1.0),
        ParamSpec::vector("x_hat0", 0.0, "initial estimate [q; qd] (2n, or a number)"),
-       model::nominal_model_param()});
+       model::nominal_model_param()},
+      BlockRole::estimator);
 }
 
 }  // namespace blocksim::blocks

@@ -30,7 +30,8 @@ BlockType Integrator::type() {
   return make_block_type<Integrator>(
       "integrator", "vector integrator x' = u, y = x",
       {ParamSpec::vector("x0", 0.0, "initial state (number or vector)"),
-       ParamSpec::integer("size", 1, "number of states when x0 is a number").at_least(1).at_most(1e6)});
+       ParamSpec::integer("size", 1, "number of states when x0 is a number").at_least(1).at_most(1e6)},
+      BlockRole::operator_);
 }
 
 }  // namespace blocksim::blocks

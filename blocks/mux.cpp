@@ -22,7 +22,8 @@ void Mux::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) co
 BlockType Mux::type() {
   return make_block_type<Mux>("mux", "concatenates its inputs: y = [u1; u2; ...]",
                               {ParamSpec::vector("sizes", nlohmann::json::array({1, 1}),
-                                                 "size of each input")});
+                                                 "size of each input")},
+      BlockRole::operator_);
 }
 
 }  // namespace blocksim::blocks

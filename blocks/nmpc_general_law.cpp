@@ -74,7 +74,8 @@ BlockType NmpcGeneralLaw::type() {
        ParamSpec::matrix("R", 0.0, "control weight (n x n PSD, or a number times I)"),
        ParamSpec::number("tau_r", 1e-3, "prediction horizon tau_r [s]").positive(),
        ParamSpec::number("tau_u", std::nullopt, "control horizon tau_u [s]").positive().defaults_to("tau_r"),
-       model::nominal_model_param()});
+       model::nominal_model_param()},
+      BlockRole::controller);
 }
 
 }  // namespace blocksim::blocks

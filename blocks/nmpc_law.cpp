@@ -17,7 +17,8 @@ BlockType NmpcLaw::type() {
   specs.push_back(model::nominal_model_param());
   return make_block_type<NmpcLaw>("nmpc_law",
                                   "NMPC law (30)/(36)/(57): K1 = 10/(3 tau_r^2), K2 = 5/(2 tau_r)",
-                                  std::move(specs));
+                                  std::move(specs),
+      BlockRole::controller);
 }
 
 }  // namespace blocksim::blocks

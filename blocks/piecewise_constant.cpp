@@ -42,7 +42,8 @@ BlockType PiecewiseConstant::type() {
       "piecewise_constant", "constant on time intervals (e.g. a disturbance switched on and off)",
       {ParamSpec::vector("times", json::array({1.0}), "switching times [s], increasing"),
        ParamSpec::matrix("values", json::array({json::array({1.0})}), "one row per switching time: the value from then on"),
-       ParamSpec::vector("initial", 0.0, "value before the first switching time")});
+       ParamSpec::vector("initial", 0.0, "value before the first switching time")},
+      BlockRole::source);
 }
 
 }  // namespace blocksim::blocks

@@ -72,7 +72,8 @@ BlockType Reference::type() {
        ParamSpec::vector("q_start", 0.0, "quintic: start position [rad]"),
        ParamSpec::vector("q_end", json::array({1.0, 0.5}), "quintic: end position [rad]"),
        ParamSpec::number("t_start", 0.0, "quintic: start time [s]"),
-       ParamSpec::number("duration", 1.0, "quintic: duration [s]").positive()});
+       ParamSpec::number("duration", 1.0, "quintic: duration [s]").positive()},
+      BlockRole::source);
 }
 
 }  // namespace blocksim::blocks

@@ -74,7 +74,8 @@ BlockType Saturation::type() {
       {ParamSpec::vector("lower", -1.0, "lower limit (number or vector)"),
        ParamSpec::vector("upper", 1.0, "upper limit (number or vector)"),
        ParamSpec::integer("size", 1, "signal size when both limits are numbers").at_least(1).at_most(1e6),
-       ParamSpec::boolean("zero_crossings", true, "locate the limit crossings as events (modes)")});
+       ParamSpec::boolean("zero_crossings", true, "locate the limit crossings as events (modes)")},
+      BlockRole::operator_);
 }
 
 }  // namespace blocksim::blocks

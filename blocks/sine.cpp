@@ -23,7 +23,8 @@ BlockType Sine::type() {
                                {ParamSpec::vector("amplitude", 1.0, "amplitude"),
                                 ParamSpec::vector("omega", 1.0, "angular frequency [rad/s]"),
                                 ParamSpec::vector("phase", 0.0, "phase [rad]"),
-                                ParamSpec::vector("bias", 0.0, "offset")});
+                                ParamSpec::vector("bias", 0.0, "offset")},
+      BlockRole::source);
 }
 
 }  // namespace blocksim::blocks

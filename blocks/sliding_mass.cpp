@@ -70,7 +70,8 @@ BlockType SlidingMass::type() {
        ParamSpec::number("x0", 0.0, "initial position [m]"),
        ParamSpec::number("v0", 0.0, "initial velocity [m/s]"),
        ParamSpec::string("friction", "stick_slip", {"stick_slip", "tanh", "sign"}, "Coulomb law"),
-       ParamSpec::number("v_eps", 1e-3, "velocity scale of the tanh law [m/s]").positive()});
+       ParamSpec::number("v_eps", 1e-3, "velocity scale of the tanh law [m/s]").positive()},
+      BlockRole::plant);
 }
 
 }  // namespace blocksim::blocks

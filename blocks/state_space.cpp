@@ -50,7 +50,8 @@ BlockType StateSpace::type() {
        ParamSpec::matrix("B", json::array({json::array({1.0})}), "input matrix (n x m)"),
        ParamSpec::matrix("C", json::array({json::array({1.0})}), "output matrix (p x n)"),
        ParamSpec::matrix("D", std::nullopt, "feedthrough matrix (p x m)").defaults_to("zeros (p x m)"),
-       ParamSpec::vector("x0", 0.0, "initial state (number or vector of n)")});
+       ParamSpec::vector("x0", 0.0, "initial state (number or vector of n)")},
+      BlockRole::operator_);
 }
 
 }  // namespace blocksim::blocks

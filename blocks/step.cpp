@@ -22,7 +22,8 @@ BlockType Step::type() {
   return make_block_type<Step>("step", "step from `before` to `after` at t = time",
                                {ParamSpec::number("time", 1.0, "switching time [s]"),
                                 ParamSpec::vector("before", 0.0, "value for t < time"),
-                                ParamSpec::vector("after", 1.0, "value for t >= time")});
+                                ParamSpec::vector("after", 1.0, "value for t >= time")},
+      BlockRole::source);
 }
 
 }  // namespace blocksim::blocks

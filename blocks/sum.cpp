@@ -25,7 +25,8 @@ BlockType Sum::type() {
   return make_block_type<Sum>(
       "sum", "y = +/- u1 +/- u2 ... (signs as a string, e.g. \"+-\")",
       {ParamSpec::string("signs", "++", {}, "one '+' or '-' per input"),
-       ParamSpec::integer("size", 1, "size of every input and of y").at_least(1).at_most(1e6)});
+       ParamSpec::integer("size", 1, "size of every input and of y").at_least(1).at_most(1e6)},
+      BlockRole::operator_);
 }
 
 }  // namespace blocksim::blocks

@@ -105,7 +105,8 @@ BlockType TwoLinkArm::type() {
   specs.push_back(ParamSpec::number("v_eps", 1e-3, "velocity scale of the tanh law [rad/s]").positive());
   return make_block_type<TwoLinkArm>("two_link_arm",
                                      "two-link rigid arm plant (paper sec. 7) with optional friction",
-                                     std::move(specs));
+                                     std::move(specs),
+      BlockRole::plant);
 }
 
 }  // namespace blocksim::blocks

@@ -84,7 +84,8 @@ BlockType UncertaintyEstimator45::type() {
   specs.push_back(model::nominal_model_param());
   return make_block_type<UncertaintyEstimator45>(
       "uncertainty_estimator_45", "uncertainty estimator (43)/(45), guaranteed-stability form",
-      std::move(specs));
+      std::move(specs),
+      BlockRole::estimator);
 }
 
 }  // namespace blocksim::blocks

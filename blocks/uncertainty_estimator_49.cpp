@@ -25,7 +25,8 @@ BlockType UncertaintyEstimator49::type() {
   specs.push_back(model::nominal_model_param());
   return make_block_type<UncertaintyEstimator49>(
       "uncertainty_estimator_49", "uncertainty estimator (49)/(58) with integral action",
-      std::move(specs));
+      std::move(specs),
+      BlockRole::estimator);
 }
 
 }  // namespace blocksim::blocks

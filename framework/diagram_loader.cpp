@@ -69,4 +69,28 @@ LoadedDiagram load_diagram_text(const std::string& text, const BlockRegistry& re
   return out;
 }
 
+DiagramForDrawing load_for_drawing(const std::string& path, const BlockRegistry& registry,
+                                   const LoadOptions& options) {
+  Diagnostics diags;
+  DiagramSpec spec = read_diagram_file(path, diags);
+  if (diags.empty()) flatten_subsystems(spec, diags, options);
+  if (!diags.empty()) throw InputError(path, diags);
+  return drawing_of(std::move(spec), registry);
+}
+
+DiagramForDrawing drawing_of(DiagramSpec spec, const BlockRegistry& registry) {
+  Diagnostics diags;
+  DiagramForDrawing out;
+  out.spec = std::move(spec);
+  BlockRegistry local;
+  const BlockRegistry& reg = with_plugins(out.spec, registry, local, diags);
+  if (!diags.empty()) throw InputError(out.spec.file, diags);
+  build_diagram(out.spec, reg, out.problems, &out.wiring);
+  for (const auto& t : out.wiring.types) {
+    const BlockType* bt = reg.find(t);
+    out.roles.push_back(bt ? bt->role : BlockRole::other);
+  }
+  return out;
+}
+
 }  // namespace blocksim

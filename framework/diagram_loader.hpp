@@ -43,4 +43,18 @@ LoadedDiagram load_diagram(const std::string& path, const BlockRegistry& registr
 LoadedDiagram load_diagram_text(const std::string& text, const BlockRegistry& registry,
                                 const std::string& file = "<text>", const LoadOptions& options = {});
 
+// For a drawing: the file read and flattened (problems there throw InputError), the blocks
+// made and connections resolved as far as they can be, and the problems building found
+// (an algebraic loop, say), which a drawing shows rather than refuses.
+struct DiagramForDrawing {
+  DiagramSpec spec;
+  Wiring wiring;
+  std::vector<BlockRole> roles;  // of each block made (its type's role)
+  Diagnostics problems;
+};
+DiagramForDrawing load_for_drawing(const std::string& path, const BlockRegistry& registry,
+                                   const LoadOptions& options = {});
+// The same of a spec already read and flattened (the one a run loaded: no file is re-read).
+DiagramForDrawing drawing_of(DiagramSpec spec, const BlockRegistry& registry);
+
 }  // namespace blocksim

@@ -15,6 +15,19 @@ void BlockRegistry::add(BlockType type) {
   types_.emplace(std::move(name), std::move(type));
 }
 
+const char* to_string(BlockRole r) {
+  switch (r) {
+    case BlockRole::source: return "source";
+    case BlockRole::operator_: return "operator";
+    case BlockRole::plant: return "plant";
+    case BlockRole::controller: return "controller";
+    case BlockRole::estimator: return "estimator";
+    case BlockRole::sink: return "sink";
+    case BlockRole::other: break;
+  }
+  return "other";
+}
+
 const BlockType* BlockRegistry::find(const std::string& name) const {
   auto it = types_.find(name);
   return it == types_.end() ? nullptr : &it->second;

@@ -14,6 +14,10 @@
 
 namespace blocksim {
 
+// What a block is for in a control loop: drawings colour blocks by it.
+enum class BlockRole { other, source, operator_, plant, controller, estimator, sink };
+const char* to_string(BlockRole r);
+
 struct BlockType {
   // A plugin's library, kept loaded while the type lives. First, so that it is destroyed
   // last: `make` points into the library's code.
@@ -23,6 +27,7 @@ struct BlockType {
   std::vector<ParamSpec> params;
   std::function<std::unique_ptr<Block>(const Params&)> make;
   std::string origin = "built-in";  // or the plugin's name and path
+  BlockRole role = BlockRole::other;
 };
 
 class BlockRegistry {
@@ -47,8 +52,9 @@ class BlockRegistry {
 // Convenience for block authors: a BlockType for class B constructed from Params.
 template <class B>
 BlockType make_block_type(std::string name, std::string description,
-                          std::vector<ParamSpec> params) {
+                          std::vector<ParamSpec> params, BlockRole role = BlockRole::other) {
   BlockType t;
+  t.role = role;
   t.name = std::move(name);
   t.description = std::move(description);
   t.params = std::move(params);

@@ -83,6 +83,7 @@ TEST(GnuplotText, RunPlotWithHostileTitlesLabelsAndOutputFolderRunsNothing) {
     const CliResult r = cli({"run", file.string(), "--out", out.string(), "--plot", "-q"});
     EXPECT_EQ(r.rc, 0) << texts[i] << "\n" << r.err;
     EXPECT_TRUE(fs::exists(out / "p.png")) << texts[i];
+    EXPECT_TRUE(fs::exists(out / "diagram.svg")) << texts[i];  // the drawing, with the hostile name in it
     EXPECT_FALSE(fs::exists(marker)) << "a command ran for " << texts[i];
   }
 }

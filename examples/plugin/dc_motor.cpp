@@ -40,7 +40,8 @@ class DcMotor final : public blocksim::LeafBlock<DcMotor> {
          ParamSpec::number("R", 1.0, "armature resistance [ohm]").positive(),
          ParamSpec::number("L", 1e-3, "armature inductance [H]").positive(),
          ParamSpec::number("Kt", 0.5, "torque constant [N m/A]").positive(),
-         ParamSpec::number("Ke", 0.5, "back-EMF constant [V s/rad]").nonnegative()});
+         ParamSpec::number("Ke", 0.5, "back-EMF constant [V s/rad]").nonnegative()},
+        blocksim::BlockRole::plant);  // drawings colour it as a plant
   }
 
  private:

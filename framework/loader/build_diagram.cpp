@@ -8,7 +8,7 @@
 namespace blocksim {
 
 std::unique_ptr<CompiledDiagram> build_diagram(const DiagramSpec& spec,
-                                               const BlockRegistry& registry, Diagnostics& diags) {
+                                               const BlockRegistry& registry, Diagnostics& diags, Wiring* keep) {
   const std::size_t before = diags.size();
   Wiring w;
   std::map<std::string, int> index;    // name -> block index in w
@@ -169,6 +169,10 @@ std::unique_ptr<CompiledDiagram> build_diagram(const DiagramSpec& spec,
   }
   if (spec.log.empty()) every.push_back(spec.log_every);
 
+  if (keep) {
+    *keep = std::move(w);
+    return nullptr;
+  }
   if (diags.size() != before || incomplete) return nullptr;
   if (w.blocks.empty() && diags.empty()) {
     diags.error("/blocks", "the diagram has no blocks");

@@ -13,8 +13,10 @@
 
 namespace blocksim {
 
-// Makes the blocks and checks the wiring; nullptr when `diags` gained errors.
+// Makes the blocks and checks the wiring; nullptr when `diags` gained errors. With `keep`,
+// the blocks made and the connections resolved are moved there instead, whatever the
+// problems (for a drawing of a diagram that does not check), and nullptr is returned.
 std::unique_ptr<CompiledDiagram> build_diagram(const DiagramSpec& spec, const BlockRegistry& registry,
-                                               Diagnostics& diags);
+                                               Diagnostics& diags, Wiring* keep = nullptr);
 
 }  // namespace blocksim

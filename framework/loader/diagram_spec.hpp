@@ -58,6 +58,15 @@ struct SourceFile {
   std::uintmax_t bytes = 0;
 };
 
+// A subsystem instance, remembered after flattening (for drawings): its hierarchical
+// name, its file and its exposed ports, as the inner ports (flattened names) they stand for.
+struct SubsystemInstance {
+  std::string name;  // "controller", "controller/law"
+  std::string file;
+  std::map<std::string, std::vector<std::string>> inputs;  // exposed input -> inner "block.port"s
+  std::map<std::string, std::string> outputs;               // exposed output -> inner "block.port"
+};
+
 struct DiagramSpec {
   std::string file;  // for messages
   std::string text;  // the file's text as read (what was loaded; results record it)
@@ -85,6 +94,7 @@ struct DiagramSpec {
   };
   std::map<std::string, Exposed> interface_inputs, interface_outputs, interface_params;
   bool has_interface = false;
+  std::vector<SubsystemInstance> instances;  // filled by flatten_subsystems, outermost first
   bool flattened = false;  // a flattened diagram (see flattened_diagram_json): names may hold '/'
 };
 

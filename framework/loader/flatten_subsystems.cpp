@@ -204,6 +204,20 @@ void flatten(DiagramSpec& spec, Diagnostics& diags, FlattenState& st, std::vecto
     for (const auto& [name, ex] : inner.interface_params)
       for (const auto& t : ex.targets) param_of[b.name + "." + name].push_back(rename(t));
     subsystem_path[b.name] = path;
+    {  // Remembered for drawings: this instance, then the ones inside it, renamed.
+      SubsystemInstance inst{b.name, file.string(), {}, {}};
+      for (const auto& [name, ex] : inner.interface_inputs)
+        for (const auto& t : ex.targets) inst.inputs[name].push_back(rename(t));
+      for (const auto& [name, ex] : inner.interface_outputs) inst.outputs[name] = rename(ex.targets.front());
+      spec.instances.push_back(std::move(inst));
+      for (auto in : inner.instances) {
+        in.name = pre + in.name;
+        for (auto& [n, ts] : in.inputs)
+          for (auto& t : ts) t = rename(t);
+        for (auto& [n, t] : in.outputs) t = rename(t);
+        spec.instances.push_back(std::move(in));
+      }
+    }
   }
   // The outer connections, rewired through the exposed ports.
   for (const auto& c : spec.connections) {

@@ -1,0 +1,265 @@
+#include "app/draw.hpp"
+
+#include <algorithm>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+#include <system_error>
+
+#include "app/external_tool.hpp"
+
+namespace blocksim {
+
+namespace fs = std::filesystem;
+
+std::string dot_html(const std::string& s) {
+  std::string out;
+  out.reserve(s.size());
+  for (char c : s) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      case '\'': out += "&#39;"; break;
+      default: out += (static_cast<unsigned char>(c) < 32 || c == 127) ? ' ' : c;
+    }
+  }
+  return out;
+}
+
+namespace {
+
+const char* fill_of(BlockRole r) {
+  switch (r) {
+    case BlockRole::source: return "#dbe9f9";      // blue
+    case BlockRole::operator_: return "#eeeeee";   // grey
+    case BlockRole::plant: return "#fde2c8";       // orange
+    case BlockRole::controller: return "#d5efd5";  // green
+    case BlockRole::estimator: return "#e9dcf7";   // purple
+    case BlockRole::sink: return "#fff4c2";        // yellow
+    case BlockRole::other: break;
+  }
+  return "#ffffff";
+}
+
+int depth_of(const std::string& name) { return static_cast<int>(std::count(name.begin(), name.end(), '/')); }
+
+}  // namespace
+
+std::string diagram_dot(const DiagramForDrawing& d, const DrawOptions& o) {
+  const Wiring& w = d.wiring;
+  const std::size_t nb = w.blocks.size();
+  std::ostringstream dot;
+  dot << "digraph blocksim {\n"
+      << "  graph [rankdir=LR, newrank=true, nodesep=0.25, ranksep=0.5, fontname=\"Helvetica\", fontsize=12, "
+         "labelloc=t, label=<"
+      << dot_html(d.spec.name) << ">];\n"
+      << "  node [shape=plain, fontname=\"Helvetica\", fontsize=10];\n"
+      << "  edge [fontname=\"Helvetica\", fontsize=9, arrowsize=0.7];\n";
+
+  // Subsystem instances: which are clusters and which are drawn as one block.
+  const auto& inst = d.spec.instances;
+  std::vector<int> collapsed_into(nb, -1);  // block -> instance drawn as one node
+  auto owner = [&](const std::string& name) {  // innermost instance holding `name`
+    int best = -1;
+    for (std::size_t k = 0; k < inst.size(); ++k)
+      if (name.rfind(inst[k].name + "/", 0) == 0 && (best < 0 || inst[k].name.size() > inst[static_cast<std::size_t>(best)].name.size()))
+        best = static_cast<int>(k);
+    return best;
+  };
+  auto collapsed = [&](std::size_t k) { return !o.flat && o.depth >= 0 && depth_of(inst[k].name) >= o.depth; };
+  // The outermost collapsed instance holding a block.
+  for (std::size_t b = 0; b < nb; ++b) {
+    for (int k = owner(w.names[b]); k >= 0; k = owner(inst[static_cast<std::size_t>(k)].name))
+      if (collapsed(static_cast<std::size_t>(k))) collapsed_into[b] = k;
+  }
+
+  // Logged outputs.
+  std::set<std::string> logged;
+  for (const auto& l : d.spec.log) logged.insert(l.signal);
+  const bool log_all = d.spec.log.empty();
+
+  // The algebraic loop, if any: its output ports, blocks and wires.
+  const std::vector<PortId> loop = find_algebraic_loop(w);
+  std::set<int> loop_blocks;
+  std::set<std::pair<int, int>> loop_wires;  // (from block, to block)
+  for (std::size_t i = 0; i < loop.size(); ++i) {
+    loop_blocks.insert(loop[i].block);
+    loop_wires.insert({loop[i].block, loop[(i + 1) % loop.size()].block});
+  }
+
+  auto block_node = [&](std::size_t b, const std::string& indent) {
+    const Block& blk = *w.blocks[b];
+    const bool red = loop_blocks.count(static_cast<int>(b)) > 0;
+    std::ostringstream t;
+    t << indent << "n" << b << " [label=<<table border=\"" << (red ? 3 : 1) << "\" cellborder=\"0\" cellspacing=\"0\" "
+      << "cellpadding=\"3\" bgcolor=\"" << fill_of(b < d.roles.size() ? d.roles[b] : BlockRole::other) << "\""
+      << (red ? " color=\"red\"" : "") << ">";
+    const std::string name = o.flat ? w.names[b] : w.names[b].substr(w.names[b].rfind('/') + 1);
+    t << "<tr><td colspan=\"2\"><b>" << dot_html(name) << "</b><br/><font point-size=\"8\">" << dot_html(w.types[b])
+      << "</font></td></tr>";
+    const int rows = std::max(blk.num_inputs(), blk.num_outputs());
+    for (int r = 0; r < rows; ++r) {
+      t << "<tr>";
+      if (r < blk.num_inputs())
+        t << "<td port=\"i" << r << "\" align=\"left\">" << dot_html(blk.input_port(r).name) << "</td>";
+      else
+        t << "<td></td>";
+      if (r < blk.num_outputs()) {
+        const auto& op = blk.output_port(r);
+        const bool is_logged = !log_all && logged.count(w.names[b] + "." + op.name);
+        t << "<td port=\"o" << r << "\" align=\"right\"" << (is_logged ? " bgcolor=\"#ffe866\"" : "") << ">"
+          << dot_html(op.name) << "</td>";
+      } else {
+        t << "<td></td>";
+      }
+      t << "</tr>";
+    }
+    t << "</table>>];\n";
+    return t.str();
+  };
+  auto instance_node = [&](std::size_t k, const std::string& indent) {
+    const SubsystemInstance& s = inst[k];
+    std::ostringstream t;
+    t << indent << "s" << k << " [label=<<table border=\"1\" style=\"rounded\" cellborder=\"0\" cellspacing=\"0\" "
+      << "cellpadding=\"3\" bgcolor=\"#f7f7f7\"><tr><td colspan=\"2\"><b>" << dot_html(s.name.substr(s.name.rfind('/') + 1))
+      << "</b><br/><font point-size=\"8\">subsystem " << dot_html(fs::path(s.file).filename().string()) << "</font></td></tr>";
+    std::vector<std::string> ins, outs;
+    for (const auto& [n, _] : s.inputs) ins.push_back(n);
+    for (const auto& [n, _] : s.outputs) outs.push_back(n);
+    const std::size_t rows = std::max(ins.size(), outs.size());
+    for (std::size_t r = 0; r < rows; ++r) {
+      t << "<tr>" << (r < ins.size() ? "<td port=\"i" + std::to_string(r) + "\" align=\"left\">" + dot_html(ins[r]) + "</td>" : "<td></td>")
+        << (r < outs.size() ? "<td port=\"o" + std::to_string(r) + "\" align=\"right\">" + dot_html(outs[r]) + "</td>" : "<td></td>")
+        << "</tr>";
+    }
+    t << "</table>>];\n";
+    return t.str();
+  };
+
+  // Nodes, inside their clusters.
+  std::function<void(int, const std::string&)> emit = [&](int parent, const std::string& indent) {
+    for (std::size_t k = 0; k < inst.size(); ++k) {
+      if (o.flat || owner(inst[k].name) != parent) continue;
+      if (collapsed(k)) {
+        dot << instance_node(k, indent);
+        continue;
+      }
+      dot << indent << "subgraph cluster_" << k << " {\n"
+          << indent << "  graph [style=\"rounded,dashed\", color=\"#777777\", fontsize=10, labeljust=l, label=<"
+          << dot_html(inst[k].name.substr(inst[k].name.rfind('/') + 1)) << " <font point-size=\"8\">("
+          << dot_html(fs::path(inst[k].file).filename().string()) << ")</font>>];\n";
+      emit(static_cast<int>(k), indent + "  ");
+      dot << indent << "}\n";
+    }
+    for (std::size_t b = 0; b < nb; ++b)
+      if (collapsed_into[b] < 0 && (o.flat ? parent < 0 : owner(w.names[b]) == parent)) dot << block_node(b, indent);
+  };
+  emit(-1, "  ");
+
+  // Endpoints: a block's port, or a collapsed subsystem's exposed port.
+  auto out_end = [&](const PortId& p) {
+    const std::size_t b = static_cast<std::size_t>(p.block);
+    if (collapsed_into[b] < 0) return "n" + std::to_string(b) + ":o" + std::to_string(p.port) + ":e";
+    const SubsystemInstance& s = inst[static_cast<std::size_t>(collapsed_into[b])];
+    const std::string ref = w.names[b] + "." + w.blocks[b]->output_port(p.port).name;
+    int r = 0;
+    for (const auto& [n, t] : s.outputs) {
+      if (t == ref) return "s" + std::to_string(collapsed_into[b]) + ":o" + std::to_string(r) + ":e";
+      ++r;
+    }
+    return "s" + std::to_string(collapsed_into[b]);
+  };
+  auto in_end = [&](std::size_t b, int port) {
+    if (collapsed_into[b] < 0) return "n" + std::to_string(b) + ":i" + std::to_string(port) + ":w";
+    const SubsystemInstance& s = inst[static_cast<std::size_t>(collapsed_into[b])];
+    const std::string ref = w.names[b] + "." + w.blocks[b]->input_port(port).name;
+    int r = 0;
+    for (const auto& [n, ts] : s.inputs) {
+      if (std::find(ts.begin(), ts.end(), ref) != ts.end())
+        return "s" + std::to_string(collapsed_into[b]) + ":i" + std::to_string(r) + ":w";
+      ++r;
+    }
+    return "s" + std::to_string(collapsed_into[b]);
+  };
+
+  // Feedback edges: those that close a cycle in a depth-first walk from the sources (blocks
+  // with no driven input first, in diagram order) are reversed for the layout.
+  std::vector<std::vector<std::size_t>> next(nb);
+  std::vector<bool> has_input(nb, false);
+  for (std::size_t b = 0; b < nb; ++b)
+    for (const auto& src : w.sources[b])
+      if (src.valid()) {
+        next[static_cast<std::size_t>(src.block)].push_back(b);
+        has_input[b] = true;
+      }
+  std::set<std::pair<std::size_t, std::size_t>> back;
+  std::vector<int> state(nb, 0);  // 0 unseen, 1 on the stack, 2 done
+  std::function<void(std::size_t)> dfs = [&](std::size_t u) {
+    state[u] = 1;
+    for (std::size_t v : next[u]) {
+      if (state[v] == 1) back.insert({u, v});
+      else if (state[v] == 0) dfs(v);
+    }
+    state[u] = 2;
+  };
+  for (int pass = 0; pass < 2; ++pass)
+    for (std::size_t b = 0; b < nb; ++b)
+      if (state[b] == 0 && (pass == 1 || !has_input[b])) dfs(b);
+
+  std::set<std::string> drawn;  // one edge per pair of endpoints (an exposed input feeding two inner ones)
+  for (std::size_t b = 0; b < nb; ++b) {
+    for (std::size_t i = 0; i < w.sources[b].size(); ++i) {
+      const PortId& src = w.sources[b][i];
+      if (!src.valid()) continue;
+      const std::size_t a = static_cast<std::size_t>(src.block);
+      if (collapsed_into[a] >= 0 && collapsed_into[a] == collapsed_into[b]) continue;  // inside one drawn block
+      const std::string from = out_end(src), to = in_end(b, static_cast<int>(i));
+      if (!drawn.insert(from + ">" + to).second) continue;
+      const auto& op = w.blocks[a]->output_port(src.port);
+      const bool red = loop_wires.count({src.block, static_cast<int>(b)}) > 0;
+      const std::string attrs = "label=<" + dot_html(op.name) + " [" + std::to_string(op.size) + "]>" +
+                                (red ? ", color=\"red\", fontcolor=\"red\", penwidth=2" : "");
+      if (back.count({a, b}))  // drawn from the later block back to the earlier one
+        dot << "  " << to << " -> " << from << " [dir=back, " << attrs << "];\n";
+      else
+        dot << "  " << from << " -> " << to << " [" << attrs << "];\n";
+    }
+  }
+  dot << "}\n";
+  return dot.str();
+}
+
+void write_drawing(const std::string& dot, const fs::path& out) {
+  const std::string ext = out.extension().string();
+  std::error_code ec;
+  if (out.has_parent_path()) fs::create_directories(out.parent_path(), ec);
+  if (ext == ".dot" || ext == ".gv") {
+    std::ofstream f(out, std::ios::binary | std::ios::trunc);
+    f << dot;
+    if (!f) throw std::runtime_error("cannot write " + out.string());
+    return;
+  }
+  if (ext != ".svg" && ext != ".png" && ext != ".pdf")
+    throw std::runtime_error(out.string() + ": the drawing is written as .svg, .png, .pdf or .dot");
+  const fs::path src = fs::path(out.string() + ".dot.tmp");
+  {
+    std::ofstream f(src, std::ios::binary | std::ios::trunc);
+    f << dot;
+    if (!f) throw std::runtime_error("cannot write " + src.string());
+  }
+  try {
+    run_external_tool({"dot", "-T" + ext.substr(1), "-o", out.string(), src.string()},
+                      "install Graphviz with `apt-get install graphviz`, or write the DOT text with --out FILE.dot");
+  } catch (...) {
+    fs::remove(src, ec);
+    throw;
+  }
+  fs::remove(src, ec);
+}
+
+}  // namespace blocksim
