@@ -79,6 +79,9 @@ install(FILES ${BLOCKSIM_PUBLIC_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
 install(TARGETS blocksim_lib EXPORT blocksimTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS blocksim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# The paper's diagrams and the examples, so an installed blocksim can run them.
+install(DIRECTORY diagrams/ DESTINATION ${CMAKE_INSTALL_DATADIR}/blocksim/diagrams)
+install(DIRECTORY examples/ DESTINATION ${CMAKE_INSTALL_DATADIR}/blocksim/examples)
 install(EXPORT blocksimTargets NAMESPACE blocksim:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/blocksim)
 configure_package_config_file(cmake/blocksimConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/blocksimConfig.cmake
                               INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/blocksim)

@@ -221,7 +221,7 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   std::optional<std::string> run_every, run_compression;
   Overrides ov;
   run->add_option("diagram", run_file, "diagram JSON file")->required();
-  run->add_option("--out,-o", out_dir, "results folder (default results/<diagram name>)");
+  run->add_option("--out,-o", out_dir, "results folder (default results/<diagram file name without .json>)");
   run->add_option("--format,-f", run_formats,
                   "result files: csv (signals.csv), hdf5 (signals.h5), mat (signals.mat); several with commas "
                   "(default: the diagram's output.format, else csv)")
@@ -327,7 +327,10 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
     std::ostringstream o, eo;
     const int code = app.exit(e, o, eo);
     out << o.str();
-    err << eo.str();
+    // The option parser's message says what is wrong; say which command said it.
+    std::string prefix = "blocksim";
+    for (const auto* sc : app.get_subcommands()) prefix += " " + sc->get_name();
+    err << (code != 0 && !eo.str().empty() ? prefix + ": " : "") << eo.str();
     return code == 0 ? kExitOk : kExitBadInput;
   }
 

@@ -1,5 +1,7 @@
 #include "framework/diagnostics.hpp"
 
+#include <algorithm>
+
 #include <cstdio>
 
 namespace blocksim {
@@ -57,6 +59,34 @@ InputError::InputError(std::string file, Diagnostics diags)
 
 InputError::InputError(const std::string& message) : std::runtime_error(message) {
   diags_.error("", message);
+}
+
+std::string did_you_mean(const std::string& word, const std::vector<std::string>& known) {
+  if (word.size() > 64) return "";
+  // Levenshtein distance, small strings only.
+  auto distance = [](const std::string& a, const std::string& b) {
+    std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
+    for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
+    for (std::size_t i = 1; i <= a.size(); ++i) {
+      cur[0] = i;
+      for (std::size_t j = 1; j <= b.size(); ++j)
+        cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      std::swap(prev, cur);
+    }
+    return prev[b.size()];
+  };
+  std::string best;
+  std::size_t best_d = 0;
+  for (const auto& k : known) {
+    if (k.size() > 64) continue;
+    const std::size_t d = distance(word, k);
+    const std::size_t limit = k.size() <= 3 ? 1 : 2;
+    if (d <= limit && (best.empty() || d < best_d)) {
+      best = k;
+      best_d = d;
+    }
+  }
+  return best.empty() ? "" : " (did you mean \"" + best + "\"?)";
 }
 
 }  // namespace blocksim

@@ -28,6 +28,10 @@ std::string describe_control_character(const std::string& s);
 // printable ASCII kept, anything else as \xNN, "..." when cut.
 std::string safe_snippet(const std::string& s, std::size_t max = 40);
 
+// " (did you mean \"simulation\"?)" when one of `known` is within a few edits of `word`
+// (a misspelling), else "".
+std::string did_you_mean(const std::string& word, const std::vector<std::string>& known);
+
 class Diagnostics {
  public:
   void error(std::string path, std::string message) {

@@ -247,8 +247,11 @@ std::optional<Params> Params::validate(const std::vector<ParamSpec>& specs, cons
     if (!known) {
       std::string names;
       for (const auto& s : specs) names += (names.empty() ? "" : ", ") + s.name;
-      diags.error(JsonPath::raw(path) / it.key(), "unknown parameter \"" + it.key() + "\" (known: " +
-                                             (names.empty() ? "none" : names) + ")");
+      std::vector<std::string> known_names;
+      for (const auto& s : specs) known_names.push_back(s.name);
+      diags.error(JsonPath::raw(path) / it.key(), "unknown parameter \"" + it.key() + "\"" +
+                                                      did_you_mean(it.key(), known_names) + " (known: " +
+                                                      (names.empty() ? "none" : names) + ")");
     }
   }
   for (const auto& s : specs) {

@@ -55,8 +55,9 @@ SimulationSettings read_simulation_settings(const json& j, const std::string& pa
     for (const char* k : known) ok = ok || it.key() == k;
     if (!ok)
       diags.error(path + "/" + it.key(),
-                  "unknown simulation setting \"" + it.key() +
-                      "\" (known: t_start, t_final, output_interval, solver, rtol, atol, "
+                  "unknown simulation setting \"" + it.key() + "\"" +
+                      did_you_mean(it.key(), {std::begin(known), std::end(known)}) +
+                      " (known: t_start, t_final, output_interval, solver, rtol, atol, "
                       "max_step, initial_step, max_steps, dt, state_limit, zeno_events, zeno_window)");
   }
   read_number(j, "t_start", s.t_start, path, diags);

@@ -228,5 +228,19 @@ TEST(Plots, EveryCommandChecksThePlotsSectionWhenItReadsTheDiagram) {
   }
 }
 
+TEST(Plots, AnIndexPastALoggedPortSaysSoAndGivesTheSize) {
+  const std::string file = ::testing::TempDir() + "/plot_index.json";
+  std::ofstream(file) << R"({"name": "d", "blocks": [{"name": "c", "type": "constant", "params": {"value": [1, 2]}}],
+      "plots": [{"file": "x.png", "panels": [{"series": [{"signal": "c.y[5]"}, {"signal": "q.y[0]"}]}]}]})";
+  const auto r = cli({"check", file});
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.err.find("/plots/0/panels/0/series/0/signal: signal \"c.y[5]\": c.y is logged but has 2 element(s), "
+                       "c.y[0] to c.y[1]"),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("/plots/0/panels/0/series/1/signal: signal \"q.y[0]\" is not a logged column"), std::string::npos)
+      << r.err;
+}
+
 }  // namespace
 }  // namespace blocksim::testing

@@ -172,6 +172,9 @@ TEST(PluginExample, BuildsOutOfTreeAgainstTheInstalledPackageAndRuns) {
   fs::create_directories(tmp);
   ASSERT_TRUE(sh("cmake --install " + std::string(BLOCKSIM_BINARY_DIR) + " --prefix " + prefix));
   ASSERT_TRUE(fs::exists(fs::path(prefix) / "include/blocksim/framework/block.hpp"));
+  // The installed program runs the installed paper diagrams (subsystem paths intact).
+  ASSERT_TRUE(sh(prefix + "/bin/blocksim check " + prefix + "/share/blocksim/diagrams/fig5_nmpc_estimator49.json"));
+  ASSERT_TRUE(fs::exists(fs::path(prefix) / "share/blocksim/examples/plugin/dc_motor.cpp"));
   ASSERT_TRUE(sh("cmake -S " + source_path("examples/plugin") + " -B " + build + " -DCMAKE_PREFIX_PATH=" + prefix +
                  " -DCMAKE_CXX_COMPILER=" + BLOCKSIM_CXX_COMPILER));
   ASSERT_TRUE(sh("cmake --build " + build));

@@ -35,7 +35,10 @@ std::unique_ptr<CompiledDiagram> build_diagram(const DiagramSpec& spec,
     }
     const BlockType* type = registry.find(b.type);
     if (!type) {
-      report(diags, at / "type", "unknown block type \"" + b.type + "\" (`blocksim blocks` lists the known types)");
+      std::vector<std::string> names;
+      for (const auto* t : registry.types()) names.push_back(t->name);
+      report(diags, at / "type", "unknown block type \"" + b.type + "\"" + did_you_mean(b.type, names) +
+                                     " (`blocksim blocks` lists the known types)");
       invalid[b.name] = b.type;
       continue;
     }

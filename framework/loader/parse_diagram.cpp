@@ -110,8 +110,8 @@ void check_keys(const json& obj, const JsonPath& path, std::initializer_list<con
       list += (list.empty() ? "" : ", ") + std::string(k);
     }
     if (!ok)
-      diags.error(path / it.key(),
-                  "unknown " + std::string(what) + " key \"" + it.key() + "\" (known: " + list + ")");
+      diags.error(path / it.key(), "unknown " + std::string(what) + " key \"" + it.key() + "\"" +
+                                       did_you_mean(it.key(), {known.begin(), known.end()}) + " (known: " + list + ")");
   }
 }
 

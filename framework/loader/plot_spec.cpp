@@ -88,9 +88,19 @@ void check_plot_signals(const json& plots, const std::vector<std::string>& colum
         const json& ser = pan["series"][s];
         if (!ser.is_object() || !ser.contains("signal") || !ser["signal"].is_string()) continue;
         const std::string sig = ser["signal"].get<std::string>();
-        if (std::find(columns.begin(), columns.end(), sig) == columns.end())
-          diags.error(path / i / "panels" / k / "series" / s / "signal",
-                      "signal \"" + sig + "\" is not a logged column (add its port to \"log\")");
+        if (std::find(columns.begin(), columns.end(), sig) != columns.end()) continue;
+        const JsonPath at = path / i / "panels" / k / "series" / s / "signal";
+        // "port[i]" of a logged port with fewer elements: say so, not "not logged".
+        const auto bracket = sig.rfind('[');
+        const std::string port = bracket == std::string::npos ? sig : sig.substr(0, bracket);
+        std::size_t elements = 0;
+        for (const auto& c : columns)
+          if (c.size() > port.size() + 2 && c.compare(0, port.size(), port) == 0 && c[port.size()] == '[') ++elements;
+        if (elements > 0)
+          diags.error(at, "signal \"" + sig + "\": " + port + " is logged but has " + std::to_string(elements) +
+                              " element(s), " + port + "[0] to " + port + "[" + std::to_string(elements - 1) + "]");
+        else
+          diags.error(at, "signal \"" + sig + "\" is not a logged column (add its port to \"log\")");
       }
     }
   }
