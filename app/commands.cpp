@@ -419,12 +419,11 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
       desc.diagram_text = d.spec.text;
       desc.settings = settings;
       desc.flat_diagram_text = flattened_diagram_json(d.spec, settings).dump(2) + "\n";
-      for (const auto& src : d.spec.sources)
-        desc.sources.push_back({{"role", src.role}, {"path", src.path}, {"sha256", src.sha256}, {"bytes", src.bytes}});
+      desc.sources = d.spec.sources;
       for (const auto& p : plugins) {  // --plugin libraries (loaded before the diagram)
         std::error_code ec;
         const std::string c = fs::canonical(p, ec).string();
-        desc.sources.push_back({{"role", "plugin"}, {"path", c}, {"sha256", sha256_file_hex(c)}, {"bytes", fs::file_size(c, ec)}});
+        desc.sources.push_back(SourceFile{"plugin", c, sha256_file_hex(c), fs::file_size(c, ec)});
       }
       for (const auto& f : run_formats.empty() ? d.spec.formats : run_formats) {
         if (results_file_name(f).empty())

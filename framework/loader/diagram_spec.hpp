@@ -57,6 +57,11 @@ struct SourceFile {
   std::string sha256;  // lower-case hex; "" when the file could not be read again
   std::uintmax_t bytes = 0;
 };
+// {"role", "path", "sha256", "bytes"}: how stats.json and diagram.flat.json list them.
+template <class BasicJson>
+void to_json(BasicJson& j, const SourceFile& f) {
+  j = BasicJson{{"role", f.role}, {"path", f.path}, {"sha256", f.sha256}, {"bytes", f.bytes}};
+}
 
 // A subsystem instance, remembered after flattening (for drawings): its hierarchical
 // name, its file and its exposed ports, as the inner ports (flattened names) they stand for.

@@ -252,26 +252,20 @@ void flatten(DiagramSpec& spec, Diagnostics& diags, FlattenState& st, std::vecto
   }
   // This diagram's own interface, when it refers to a subsystem's exposed ports and
   // parameters, now refers to the inner ones (nesting of any depth).
-  for (auto& [name, ex] : spec.interface_inputs) {
+  // Each target that stands for several inner ones is replaced by them.
+  auto expand = [](std::vector<std::string>& targets, const std::map<std::string, std::vector<std::string>>& inner) {
     std::vector<std::string> t;
-    for (const auto& target : ex.targets) {
-      auto it = inputs_of.find(target);
-      if (it == inputs_of.end()) t.push_back(target);
+    for (const auto& target : targets) {
+      auto it = inner.find(target);
+      if (it == inner.end()) t.push_back(target);
       else t.insert(t.end(), it->second.begin(), it->second.end());
     }
-    ex.targets = t;
-  }
+    targets = t;
+  };
+  for (auto& [name, ex] : spec.interface_inputs) expand(ex.targets, inputs_of);
   for (auto& [name, ex] : spec.interface_outputs)
     if (auto it = output_of.find(ex.targets.front()); it != output_of.end()) ex.targets.front() = it->second;
-  for (auto& [name, ex] : spec.interface_params) {
-    std::vector<std::string> t;
-    for (const auto& target : ex.targets) {
-      auto it = param_of.find(target);
-      if (it == param_of.end()) t.push_back(target);
-      else t.insert(t.end(), it->second.begin(), it->second.end());
-    }
-    ex.targets = t;
-  }
+  for (auto& [name, ex] : spec.interface_params) expand(ex.targets, param_of);
   spec.blocks = std::move(blocks);
   spec.connections = std::move(connections);
 }

@@ -10,10 +10,7 @@ nlohmann::ordered_json flattened_diagram_json(const DiagramSpec& spec, const Sim
   j["blocksim"] = kDiagramFormatVersion;
   j["name"] = spec.name;
   if (!spec.description.empty()) j["description"] = spec.description;
-  ojson sources = ojson::array();
-  for (const auto& f : spec.sources)
-    sources.push_back({{"role", f.role}, {"path", f.path}, {"sha256", f.sha256}, {"bytes", f.bytes}});
-  j["flattened"] = sources;
+  j["flattened"] = spec.sources;
   ojson blocks = ojson::array();
   for (const auto& b : spec.blocks) {
     ojson e = {{"name", b.name}, {"type", b.type}};

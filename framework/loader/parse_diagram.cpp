@@ -227,7 +227,6 @@ bool parse_json_text(const std::string& text, json& j, Diagnostics& diags) {
 
 // "blocks": names, types or subsystem files, params objects.
 void read_blocks(const json& j, DiagramSpec& spec, Diagnostics& diags) {
-  // Blocks.
   auto bit = j.find("blocks");
   if (bit == j.end()) {
     diags.error("", "missing required key \"blocks\" (an array of blocks)");
@@ -289,12 +288,10 @@ void read_blocks(const json& j, DiagramSpec& spec, Diagnostics& diags) {
       spec.blocks.push_back(bs);
     }
   }
-
 }
 
 // "connections": from one output to one or more inputs.
 void read_connections(const json& j, DiagramSpec& spec, Diagnostics& diags) {
-  // Connections.
   if (auto cit = j.find("connections"); cit != j.end()) {
     if (!cit->is_array()) {
       diags.error("/connections", std::string("connections must be an array, got ") + type_name(*cit));
@@ -335,7 +332,6 @@ void read_connections(const json& j, DiagramSpec& spec, Diagnostics& diags) {
       }
     }
   }
-
 }
 
 // "log": the signals logged, with their decimation.
