@@ -9,6 +9,7 @@
 #include <iomanip>
 #include <iostream>
 #include <optional>
+#include <set>
 #include <sstream>
 
 #include <unistd.h>
@@ -245,6 +246,14 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   check->add_option("diagrams", check_files, "diagram JSON files")->required();
   add_plugin_option(check);
 
+  // signals
+  auto* sigs = app.add_subcommand("signals", "list every signal a diagram can log (block.port, size, logged or not)");
+  std::string sigs_file;
+  bool sigs_json = false;
+  sigs->add_option("diagram", sigs_file, "diagram JSON file")->required();
+  sigs->add_flag("--json", sigs_json, "as JSON");
+  add_plugin_option(sigs);
+
   // draw
   auto* draw = app.add_subcommand("draw", "draw a diagram (Graphviz): blocks, ports, wires, subsystems, loops");
   std::string draw_file, draw_out;
@@ -272,6 +281,7 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   std::string cmp_file, cmp_out, cmp_ref = "bdf:rtol=1e-12,atol=1e-14";
   std::vector<std::string> cmp_solvers, cmp_signals;
   bool cmp_stiffness = false, cmp_no_plots = false;
+  double cmp_inaccurate = 0.1;
   Overrides cmp_ov;
   cmp->add_option("diagram", cmp_file, "diagram JSON file")->required();
   cmp->add_option("--solvers", cmp_solvers,
@@ -283,6 +293,10 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   cmp->add_option("--signals", cmp_signals, "compare only these logged signals (prefixes: plant.y tracking_error.y)");
   cmp->add_flag("--stiffness", cmp_stiffness, "add the stiffness report (eigenvalues along the reference run)");
   cmp->add_flag("--no-plots", cmp_no_plots, "skip the PNG plots");
+  cmp->add_option("--inaccurate-above", cmp_inaccurate,
+                  "mark a run inaccurate when its largest error relative to the signal's size is above this")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmp_ov.add_to(*cmp);
   add_plugin_option(cmp);
 
@@ -317,7 +331,7 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
     for (const auto* sub : app.get_subcommands({})) known = known || sub->get_name() == argv[1];
     if (!known) {
       err << "blocksim: unknown command \"" << argv[1]
-          << "\" (commands: run, check, draw, blocks, schema, plot, compare, stiffness; see blocksim --help)\n";
+          << "\" (commands: run, check, signals, draw, blocks, schema, plot, compare, stiffness; see blocksim --help)\n";
       return kExitBadInput;
     }
   }
@@ -493,7 +507,8 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
       for (const auto& s : cmp_solvers) configs.push_back(parse_solver_config(s, settings.solver));
       const SolverConfig ref = parse_solver_config(cmp_ref, settings.solver, "--reference");
       if (cmp_out.empty()) cmp_out = (fs::path("results") / ("compare-" + fs::path(file).stem().string())).string();
-      const Comparison c = compare_solvers(*d.diagram, settings, ref, configs, cmp_signals, stop);
+      Comparison c = compare_solvers(*d.diagram, settings, ref, configs, cmp_signals, stop);
+      c.inaccurate_above = cmp_inaccurate;
       fs::create_directories(cmp_out);
       nlohmann::json j = c.to_json();
       std::string md = c.to_markdown();
@@ -523,6 +538,36 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
         err << "blocksim compare: the reference run failed: " << c.reference.failure << "\n";
         return kExitSimulationFailed;
       }
+      return kExitOk;
+    }
+
+    if (*sigs) {
+      LoadedDiagram d = load_diagram(sigs_file, registry, load_options);
+      const CompiledDiagram& cd = *d.diagram;
+      std::set<std::string> logged;
+      for (const auto& c : cd.logged_columns()) logged.insert(c.substr(0, c.rfind('[')));
+      json list = json::array();
+      std::size_t width = 6;
+      for (int b = 0; b < cd.num_blocks(); ++b)
+        for (int i = 0; i < cd.block(b).num_outputs(); ++i) {
+          const auto& op = cd.block(b).output_port(i);
+          const std::string name = cd.block_name(b) + "." + op.name;
+          width = std::max(width, name.size());
+          list.push_back({{"signal", name}, {"size", op.size}, {"logged", logged.count(name) > 0},
+                          {"block_type", cd.block_type(b)}, {"size_rule", op.doc}});
+        }
+      if (sigs_json) {
+        out << list.dump(2) << "\n";
+        return kExitOk;
+      }
+      out << d.spec.name << ": " << list.size() << " signals, " << logged.size() << " logged ("
+          << cd.logged_width() << " columns); log a signal with \"log\" in the diagram or --log SIGNAL\n";
+      out << std::left << std::setw(static_cast<int>(width) + 2) << "signal" << std::setw(6) << "size" << std::setw(8)
+          << "logged" << "block type\n";
+      for (const auto& e : list)
+        out << std::left << std::setw(static_cast<int>(width) + 2) << e["signal"].get<std::string>() << std::setw(6)
+            << e["size"].get<int>() << std::setw(8) << (e["logged"].get<bool>() ? "yes" : "no")
+            << e["block_type"].get<std::string>() << "\n";
       return kExitOk;
     }
 

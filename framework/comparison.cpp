@@ -18,6 +18,7 @@ SolverConfig parse_solver_config(const std::string& text, const SolverSettings& 
   const auto colon = text.find(':');
   c.settings.method = text.substr(0, colon);
   Diagnostics d;
+  bool rtol_given = false, atol_given = false;
   if (colon != std::string::npos) {
     std::stringstream ss(text.substr(colon + 1));
     for (std::string kv; std::getline(ss, kv, ',');) {
@@ -36,8 +37,8 @@ SolverConfig parse_solver_config(const std::string& text, const SolverSettings& 
         d.error(what, "\"" + text + "\": " + k + " must be a number, got \"" + v + "\"");
         continue;
       }
-      if (k == "rtol") c.settings.rtol = x;
-      else if (k == "atol") c.settings.atol = x;
+      if (k == "rtol") c.settings.rtol = x, rtol_given = true;
+      else if (k == "atol") c.settings.atol = x, atol_given = true;
       else if (k == "dt") c.settings.dt = x;
       else if (k == "max_step") c.settings.max_step = x;
       else if (k == "initial_step") c.settings.initial_step = x;
@@ -45,6 +46,10 @@ SolverConfig parse_solver_config(const std::string& text, const SolverSettings& 
       else d.error(what, "\"" + text + "\": unknown option \"" + k + "\" (known: rtol, atol, dt, max_step, initial_step, max_steps)");
     }
   }
+  // rtol without atol: atol keeps its ratio to rtol (the base's atol / rtol), so a tight
+  // reference is tight in both (bdf:rtol=1e-12 with a base of 1e-6, 1e-8 gets atol 1e-14).
+  if (rtol_given && !atol_given && base.rtol > 0 && c.settings.rtol > 0)
+    c.settings.atol = base.atol * (c.settings.rtol / base.rtol);
   SimulationSettings check;
   check.t_final = 1.0;
   check.solver = c.settings;
@@ -64,6 +69,7 @@ ComparisonRow run_row(const CompiledDiagram& d, const SimulationSettings& base, 
   result = simulate(d, s, stop);
   ComparisonRow row;
   row.label = c.label;
+  row.settings = c.settings;
   row.complete = result.complete;
   row.failure = result.failure;
   row.t_reached = result.t_reached;
@@ -152,6 +158,7 @@ Comparison compare_solvers(const CompiledDiagram& d, const SimulationSettings& b
 nlohmann::json Comparison::to_json() const {
   auto row_json = [](const ComparisonRow& r) {
     return nlohmann::json{{"config", r.label},
+                          {"settings", r.settings.to_json()},
                           {"complete", r.complete},
                           {"failure", r.failure},
                           {"t_reached", r.t_reached},
@@ -170,7 +177,11 @@ nlohmann::json Comparison::to_json() const {
   nlohmann::json j = {{"diagram", diagram}, {"signals", signals}, {"reference", row_json(reference)}};
   j["reference"].erase("max_abs_error");
   j["configs"] = nlohmann::json::array();
-  for (const auto& r : rows) j["configs"].push_back(row_json(r));
+  for (const auto& r : rows) {
+    j["configs"].push_back(row_json(r));
+    j["configs"].back()["verdict"] = r.complete ? r.verdict(inaccurate_above) : "failed";
+  }
+  j["inaccurate_above"] = inaccurate_above;
   return j;
 }
 
@@ -182,20 +193,28 @@ std::string sci(double v) {
   os << std::setprecision(3) << std::scientific << v;
   return os.str();
 }
-std::string status(const ComparisonRow& r) {
-  return r.complete ? "ok" : "FAILED at t = " + fmt_number(r.t_reached) + ": " + r.failure;
+std::string status(const ComparisonRow& r, double limit) {
+  if (!r.complete) return "FAILED at t = " + fmt_number(r.t_reached) + ": " + r.failure;
+  return r.verdict(limit);
+}
+std::string tolerances(const SolverSettings& s) {
+  std::ostringstream os;
+  if (s.is_fixed_step()) os << "dt " << s.dt;
+  else os << "rtol " << s.rtol << ", atol " << s.atol;
+  return os.str();
 }
 }  // namespace
 
 std::string Comparison::to_markdown() const {
   std::ostringstream os;
   os << "Solver comparison for `" << diagram << "`; reference `" << reference.label << "` ("
-     << (reference.complete ? "ok" : "FAILED: " + reference.failure) << ", " << reference.stats.steps
-     << " steps). Errors are relative to each signal's largest magnitude in the reference.\n\n";
+     << tolerances(reference.settings) << "; " << (reference.complete ? "ok" : "FAILED: " + reference.failure) << ", "
+     << reference.stats.steps << " steps). Errors are relative to each signal's largest magnitude in the reference; "
+     << "a run whose largest relative error is above " << inaccurate_above << " is marked inaccurate.\n\n";
   os << "| config | result | steps | RHS evals | Jacobians | Newton iters | events | wall [s] | max rel error | worst signal | RMS rel error | max abs error |\n";
   os << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& r : rows)
-    os << "| `" << r.label << "` | " << status(r) << " | " << r.stats.steps << " | " << r.rhs_evals << " | "
+    os << "| `" << r.label << "` (" << tolerances(r.settings) << ") | " << status(r, inaccurate_above) << " | " << r.stats.steps << " | " << r.rhs_evals << " | "
        << r.stats.jac_evals << " | " << r.stats.newton_iters << " | " << r.events << " | " << sci(r.wall_time)
        << " | " << sci(r.max_rel_error) << " | `" << r.max_rel_signal << "` | " << sci(r.rms_rel_error) << " | "
        << sci(r.max_abs_error) << " (`" << r.max_abs_signal << "`) |\n";
@@ -221,17 +240,18 @@ std::string Comparison::to_csv() const {
 
 std::string Comparison::to_text() const {
   std::ostringstream os;
-  os << "reference " << reference.label << ": " << (reference.complete ? "ok" : "FAILED: " + reference.failure)
-     << ", " << reference.stats.steps << " steps\n";
-  os << std::left << std::setw(22) << "config" << std::setw(8) << "result" << std::right << std::setw(9) << "steps"
+  os << "reference " << reference.label << " (" << tolerances(reference.settings)
+     << "): " << (reference.complete ? "ok" : "FAILED: " + reference.failure) << ", " << reference.stats.steps
+     << " steps; inaccurate: largest relative error above " << inaccurate_above << "\n";
+  os << std::left << std::setw(22) << "config" << std::setw(11) << "result" << std::right << std::setw(9) << "steps"
      << std::setw(11) << "RHS evals" << std::setw(8) << "Jacs" << std::setw(8) << "events" << std::setw(11)
      << "wall [s]" << std::setw(12) << "max rel err" << "  worst signal\n";
   for (const auto& r : rows) {
-    os << std::left << std::setw(22) << r.label << std::setw(8) << (r.complete ? "ok" : "FAILED") << std::right
+    os << std::left << std::setw(22) << r.label << std::setw(11) << (r.complete ? r.verdict(inaccurate_above) : "FAILED") << std::right
        << std::setw(9) << r.stats.steps << std::setw(11) << r.rhs_evals << std::setw(8) << r.stats.jac_evals
        << std::setw(8) << r.events << std::setw(11) << sci(r.wall_time) << std::setw(12) << sci(r.max_rel_error)
        << "  " << r.max_rel_signal << "\n";
-    if (!r.complete) os << "    " << r.failure << "\n";
+    os << "    " << tolerances(r.settings) << (r.complete ? "" : ": " + r.failure) << "\n";
   }
   return os.str();
 }

@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -27,6 +28,7 @@ SolverConfig parse_solver_config(const std::string& text, const SolverSettings& 
 
 struct ComparisonRow {
   std::string label;
+  SolverSettings settings;  // what the run used (rtol and atol, or dt)
   bool complete = false;
   std::string failure;
   double t_reached = 0.0;
@@ -40,10 +42,16 @@ struct ComparisonRow {
   std::string max_rel_signal;
   double rms_rel_error = 0.0;
   std::vector<double> error_over_time;  // max relative error at each grid time (NaN past the end)
+  // "ok", or "inaccurate" when the largest relative error is above `limit` or not finite
+  // (a run that finished but blew up, like explicit Euler past its stability limit).
+  std::string verdict(double limit) const {
+    return std::isfinite(max_rel_error) && max_rel_error <= limit ? "ok" : "inaccurate";
+  }
 };
 
 struct Comparison {
   std::string diagram;
+  double inaccurate_above = 0.1;  // largest relative error a run may have and still be "ok"
   std::vector<std::string> signals;  // the compared columns
   ComparisonRow reference;
   std::vector<double> grid;

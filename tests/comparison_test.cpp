@@ -1,6 +1,7 @@
 // Solver comparison: convergence orders, the outputs of `blocksim compare`, and a
 // configuration that fails.
 #include <filesystem>
+#include <limits>
 #include <sstream>
 
 #include "app/commands.hpp"
@@ -79,6 +80,40 @@ TEST(Comparison, CommandWritesEveryFileAndListsAFailingConfiguration) {
   mds << md.rdbuf();
   EXPECT_THAT(mds.str(), ::testing::HasSubstr("euler:dt=3e-4"));
   EXPECT_THAT(mds.str(), ::testing::HasSubstr("## Stiffness"));
+}
+
+TEST(Comparison, AnRtolOverrideScalesTheAtolAndAnExplicitAtolIsKept) {
+  SolverSettings base;
+  base.rtol = 1e-6;
+  base.atol = 1e-8;
+  EXPECT_DOUBLE_EQ(parse_solver_config("bdf:rtol=1e-12", base).settings.atol, 1e-14);
+  EXPECT_DOUBLE_EQ(parse_solver_config("bdf:rtol=1e-12,atol=1e-9", base).settings.atol, 1e-9);
+  EXPECT_DOUBLE_EQ(parse_solver_config("bdf", base).settings.atol, 1e-8);
+}
+
+TEST(Comparison, ARunThatFinishesWithALargeErrorIsInaccurateNotOk) {
+  // A loose BDF run against a tight reference, with the threshold below its error.
+  const auto out = std::filesystem::temp_directory_path() / "blocksim_compare_inaccurate";
+  const std::string diagram = source_path("diagrams/stiff_linear.json");
+  const char* argv[] = {"blocksim", "compare", diagram.c_str(), "--t-final", "1", "--solvers", "bdf:rtol=1e-3",
+                        "bdf:rtol=1e-9", "--inaccurate-above", "1e-6", "--no-plots", "--out", out.c_str()};
+  std::ostringstream o, e;
+  ASSERT_EQ(blocksim_main(static_cast<int>(std::size(argv)), argv, o, e), 0) << e.str();
+  std::ifstream in(out / "compare.json");
+  const auto j = nlohmann::json::parse(in);
+  ASSERT_EQ(j["configs"].size(), 2u);
+  EXPECT_TRUE(j["configs"][0]["complete"].get<bool>());
+  EXPECT_GT(j["configs"][0]["max_rel_error"].get<double>(), 1e-6);
+  EXPECT_EQ(j["configs"][0]["verdict"], "inaccurate");
+  EXPECT_LT(j["configs"][1]["max_rel_error"].get<double>(), 1e-6);
+  EXPECT_EQ(j["configs"][1]["verdict"], "ok");
+  EXPECT_THAT(o.str(), ::testing::HasSubstr("inaccurate"));
+  EXPECT_THAT(o.str(), ::testing::HasSubstr("rtol 1e-12, atol 1e-14")) << "the reference's tolerances are printed";
+  // A blown-up run that finished has no finite error: inaccurate too.
+  ComparisonRow blown;
+  blown.complete = true;
+  blown.max_rel_error = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(blown.verdict(0.1), "inaccurate");
 }
 
 }  // namespace

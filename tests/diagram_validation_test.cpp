@@ -1,6 +1,9 @@
 // Every validation error of the loader, from small bad diagrams: message and JSON path.
 #include <fstream>
+#include <set>
 
+#include "blocks/standard_blocks.hpp"
+#include "framework/diagram_loader.hpp"
 #include "tests/cli_support.hpp"
 #include "tests/test_support.hpp"
 
@@ -240,6 +243,27 @@ TEST(Plots, AnIndexPastALoggedPortSaysSoAndGivesTheSize) {
       << r.err;
   EXPECT_NE(r.err.find("/plots/0/panels/0/series/1/signal: signal \"q.y[0]\" is not a logged column"), std::string::npos)
       << r.err;
+}
+
+TEST(Signals, ListsEveryOutputPortWithItsSizeAndWhetherItIsLogged) {
+  const std::string file = source_path("diagrams/fig5_nmpc_estimator49.json");
+  const auto r = cli({"signals", file, "--json"});
+  ASSERT_EQ(r.rc, 0) << r.err;
+  const auto list = nlohmann::json::parse(r.out);
+  BlockRegistry reg;
+  register_standard_blocks(reg);
+  const LoadedDiagram d = load_diagram(file, reg);
+  std::size_t ports = 0;
+  for (int b = 0; b < d.diagram->num_blocks(); ++b) ports += static_cast<std::size_t>(d.diagram->block(b).num_outputs());
+  ASSERT_EQ(list.size(), ports);
+  std::set<std::string> logged_in_diagram, logged_listed;
+  for (const auto& l : d.spec.log) logged_in_diagram.insert(l.signal);
+  for (const auto& e : list) {
+    if (e["logged"].get<bool>()) logged_listed.insert(e["signal"].get<std::string>());
+    if (e["signal"] == "plant.y") EXPECT_EQ(e["size"], 2);
+  }
+  EXPECT_EQ(logged_listed, logged_in_diagram);
+  EXPECT_NE(cli({"signals", file}).out.find("controller/estimator.eta_hat"), std::string::npos);
 }
 
 }  // namespace
