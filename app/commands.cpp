@@ -49,7 +49,7 @@ struct Overrides {
     app.add_option("--dt", dt, "step size of rk4 and euler [s]");
     app.add_option("--max-step", max_step, "largest step bdf/adams may take [s] (0: no limit)");
     app.add_option("--initial-step", initial_step, "first step of bdf/adams [s] (0: automatic)");
-    app.add_option("--max-steps", max_steps_text, "internal steps allowed between two output times");
+    app.add_option("--max-steps", max_steps_text, "internal CVODE steps allowed in the whole run (default 5e5)");
     app.add_option("--output-interval", output_interval, "time between logged rows [s]");
     app.add_option("--state-limit", state_limit, "stop as diverging when |state| exceeds this");
   }
@@ -103,6 +103,8 @@ struct Overrides {
   }
 };
 
+void print_type_entries(const json& all, bool as_json, std::ostream& out);
+
 void print_block_types(const BlockRegistry& reg, const std::string& only, bool as_json,
                        std::ostream& out) {
   json all = json::array();
@@ -145,6 +147,70 @@ void print_block_types(const BlockRegistry& reg, const std::string& only, bool a
     j["states_with_defaults"] = states;
     all.push_back(j);
   }
+  print_type_entries(all, as_json, out);
+}
+
+// A subsystem file described like a block type: its exposed inputs and outputs with the
+// sizes of the inner ports they stand for, its exposed parameters with the inner block's
+// value (or default), type and description.
+json describe_subsystem(const DiagramForDrawing& d, const BlockRegistry& reg) {
+  const DiagramSpec& spec = d.spec;
+  json j = {{"type", spec.file}, {"description", spec.description}, {"origin", "subsystem file " + spec.file}};
+  auto size_of = [&](const std::string& ref, bool output) {  // 0: no such port
+    std::string bn, pn;
+    if (!split_port_ref(ref, bn, pn)) return 0;
+    for (std::size_t b = 0; b < d.wiring.names.size(); ++b) {
+      if (d.wiring.names[b] != bn) continue;
+      const Block& blk = *d.wiring.blocks[b];
+      const int i = output ? blk.find_output(pn) : blk.find_input(pn);
+      if (i >= 0) return output ? blk.output_port(i).size : blk.input_port(i).size;
+    }
+    return 0;
+  };
+  auto joined = [](const std::vector<std::string>& v) {
+    std::string s;
+    for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
+    return s;
+  };
+  json inputs = json::array(), outputs = json::array(), params = json::array();
+  for (const auto& [name, ex] : spec.interface_inputs) {
+    const int size = ex.targets.empty() ? 0 : size_of(ex.targets.front(), false);
+    std::string rule = "feeds " + joined(ex.targets);
+    if (!ex.default_source.empty()) rule += "; from " + ex.default_source + " when unconnected";
+    inputs.push_back({{"name", name}, {"size", size}, {"size_rule", rule}, {"optional", !ex.default_source.empty()}});
+  }
+  for (const auto& [name, ex] : spec.interface_outputs) {
+    outputs.push_back({{"name", name}, {"size", size_of(ex.targets.front(), true)}, {"size_rule", "from " + ex.targets.front()}});
+  }
+  for (const auto& [name, ex] : spec.interface_params) {
+    json pj = {{"name", name}, {"type", "?"}, {"description", "sets " + joined(ex.targets)}, {"required", false}};
+    std::string bn, pn;
+    if (!ex.targets.empty() && split_port_ref(ex.targets.front(), bn, pn)) {
+      for (const auto& b : spec.blocks) {
+        if (b.name != bn) continue;
+        if (const BlockType* t = reg.find(b.type))
+          for (const auto& ps : t->params)
+            if (ps.name == pn) {
+              pj["type"] = ps.describe_type();
+              pj["description"] = ps.description + " (sets " + joined(ex.targets) + ")";
+              pj["default"] = ps.default_value ? *ps.default_value : json(nullptr);
+            }
+        if (auto v = b.params.find(pn); v != b.params.end()) pj["default"] = *v;
+      }
+    }
+    if (!pj.contains("default")) pj["default"] = nullptr;
+    params.push_back(pj);
+  }
+  int states = 0;
+  for (const auto& b : d.wiring.blocks) states += b->num_states();
+  j["params"] = params;
+  j["inputs"] = inputs;
+  j["outputs"] = outputs;
+  j["states_with_defaults"] = states;
+  return j;
+}
+
+void print_type_entries(const json& all, bool as_json, std::ostream& out) {
   if (as_json) {
     out << all.dump(2) << "\n";
     return;
@@ -160,7 +226,8 @@ void print_block_types(const BlockRegistry& reg, const std::string& only, bool a
             << p["size"].get<int>();
         if (!p["size_rule"].get<std::string>().empty())
           out << " (" << p["size_rule"].get<std::string>() << ")";
-        if (p.contains("optional") && p["optional"].get<bool>()) out << ", optional (zeros if unconnected)";
+        if (p.contains("optional") && p["optional"].get<bool>() && p["size_rule"].get<std::string>().find("when unconnected") == std::string::npos)
+          out << ", optional (zeros if unconnected)";
         if (p.contains("feedthrough")) {
           std::string ft;
           for (const auto& f : p["feedthrough"]) ft += (ft.empty() ? "" : ", ") + f.get<std::string>();
@@ -357,6 +424,16 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   try {
     for (const auto& p : plugins) load_plugin(p, registry);
     if (*blocks) {
+      if (blocks_type.size() > 5 && blocks_type.ends_with(".json")) {  // a subsystem file
+        LoadOptions lo = load_options;
+        lo.as_subsystem = true;
+        DiagramForDrawing d = load_for_drawing(blocks_type, registry, lo);
+        if (!d.problems.empty()) throw InputError(blocks_type, d.problems);
+        if (!d.spec.has_interface)
+          throw InputError(blocks_type + ": has no \"interface\", so it is a diagram, not a subsystem (blocksim check describes it)");
+        print_type_entries(json::array({describe_subsystem(d, registry)}), blocks_json, out);
+        return kExitOk;
+      }
       if (!blocks_type.empty() && !registry.find(blocks_type)) {
         err << "blocksim blocks: unknown block type \"" << blocks_type << "\"\n";
         return kExitBadInput;
@@ -373,7 +450,21 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
       int rc = kExitOk;
       for (const auto& f : check_files) {
         try {
-          LoadedDiagram d = load_diagram(f, registry, load_options);
+          LoadOptions lo = load_options;
+          lo.as_subsystem = true;  // a file with an "interface" is checked as a subsystem
+          LoadedDiagram d = load_diagram(f, registry, lo);
+          if (d.spec.as_subsystem) {
+            const json desc = describe_subsystem(drawing_of(d.spec, registry), registry);
+            auto ports = [](const json& list) {
+              std::string s;
+              for (const auto& p : list) s += (s.empty() ? "" : ", ") + p["name"].get<std::string>() + "[" + std::to_string(p["size"].get<int>()) + "]";
+              return s.empty() ? std::string("none") : s;
+            };
+            out << f << ": ok as a subsystem (" << d.spec.blocks.size() << " blocks, " << desc["states_with_defaults"].get<int>()
+                << " states; inputs " << ports(desc["inputs"]) << "; outputs " << ports(desc["outputs"]) << "; "
+                << desc["params"].size() << " exposed parameters; `blocksim blocks " << f << "` describes them)\n";
+            continue;
+          }
           Diagnostics pd;
           check_plot_signals(d.spec.plots, d.diagram->logged_columns(), JsonPath() / "plots", pd);
           if (!pd.empty()) throw InputError(f, pd);
@@ -467,10 +558,14 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
       if (!quiet) out << d.spec.name << ": " << summary_line(r) << "; wrote " << out_dir << " (" << files << ")\n";
       if (plot) {
         try {
-          auto pngs = make_plots(d.spec.plots, {{out_dir, ""}}, out_dir);
-          for (const auto& png : pngs) folder.add_file(fs::path(png).filename().string());
+          // A diagram without "plots" gets one panel per logged port (signals.png).
+          const json plots = d.spec.plots.empty() ? default_plots(d.diagram->logged_columns()) : d.spec.plots;
+          auto figures = make_plots(plots, {{out_dir, ""}}, out_dir);
+          for (const auto& f : figures) folder.add_file(fs::path(f).filename().string());
           folder.add_file("plots.gp");
-          if (!quiet) out << "plots: " << pngs.size() << " PNG file(s) in " << out_dir << "\n";
+          if (!quiet)
+            out << "plots: " << figures.size() << " figure(s) in " << out_dir
+                << (d.spec.plots.empty() ? " (the diagram has no \"plots\": every logged signal, by port)" : "") << "\n";
           // The diagram's drawing beside its plots (the loop that made them).
           folder.add_file("diagram.svg");
           write_drawing(diagram_dot(drawing_of(d.spec, registry)), fs::path(out_dir) / "diagram.svg");
@@ -607,11 +702,12 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
       Diagnostics pd;
       DiagramSpec spec = read_diagram_file(dfile, pd);
       if (!pd.empty()) throw InputError(dfile, pd);
-      if (spec.plots.empty()) throw InputError(dfile + ": the diagram has no \"plots\" section");
-      // (read_diagram_file checked the plots section; make_plots checks the columns.)
+      // (read_diagram_file checked the plots section; make_plots checks the columns.) Without
+      // one: a panel per port logged in the first run.
+      const json plots = spec.plots.empty() ? default_plots(csv_columns(fs::path(plot_dirs[0]) / "signals.csv")) : spec.plots;
       const std::string dest = plot_out.empty() ? plot_dirs[0] : plot_out;
-      auto pngs = make_plots(spec.plots, runs, dest);
-      out << "plots: " << pngs.size() << " PNG file(s) in " << dest << "\n";
+      auto figures = make_plots(plots, runs, dest);
+      out << "plots: " << figures.size() << " figure(s) in " << dest << "\n";
       return kExitOk;
     }
   } catch (const InputError& e) {

@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -41,7 +42,9 @@ std::string gnuplot_string(const std::string& s) {
 
 namespace {
 
-std::vector<std::string> csv_header(const fs::path& csv) {
+}  // namespace
+
+std::vector<std::string> csv_columns(const fs::path& csv) {
   std::ifstream in(csv);
   if (!in) throw std::runtime_error("cannot read " + csv.string());
   std::string line;
@@ -51,6 +54,8 @@ std::vector<std::string> csv_header(const fs::path& csv) {
   for (std::string c; std::getline(ss, c, ',');) cols.push_back(c);
   return cols;
 }
+
+namespace {
 
 // gnuplot's enhanced text treats _ and ^ as sub/superscripts.
 std::string label_text(const std::string& s) {
@@ -74,15 +79,42 @@ void run_gnuplot(const fs::path& script) {
 }
 }  // namespace
 
+namespace {
+// Ten colours that stay apart for eight and more curves (matplotlib's "tab10").
+constexpr const char* kPalette[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd",
+                                    "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf"};
+constexpr int kPaletteSize = 10;
+
+// The gnuplot terminal for a figure file: PNG, SVG or PDF by its extension, `w` x `h` pixels
+// (PDF: at 100 pixels per inch).
+std::string terminal_for(const fs::path& file, int w, int h) {
+  const std::string ext = file.extension().string();
+  std::ostringstream t;
+  if (ext == ".svg") t << "set terminal svg size " << w << "," << h << " enhanced font 'DejaVu Sans,10' linewidth 1.5 background '#ffffff'";
+  else if (ext == ".pdf") t << "set terminal pdfcairo size " << w / 100.0 << "in," << h / 100.0 << "in enhanced font 'DejaVu Sans,8' linewidth 1.5";
+  else t << "set terminal pngcairo size " << w << "," << h << " enhanced font 'DejaVu Sans,10' linewidth 1.5";
+  return t.str();
+}
+
+// An absolute path, so that the written script runs from any folder.
+std::string abs_path(const fs::path& p) {
+  std::error_code ec;
+  return fs::absolute(p, ec).lexically_normal().string();
+}
+}  // namespace
+
 std::vector<fs::path> make_comparison_plots(const Comparison& c, const fs::path& out_dir) {
   std::error_code ec;
   fs::create_directories(out_dir, ec);
   // Data: one row per finished configuration; error over time, one column per configuration.
   std::ostringstream pts, eot;
   pts << "label,rhs_evals,wall_time,max_rel_error\n";
+  std::vector<std::string> plotted;  // labels of the rows written, in order
   for (const auto& r : c.rows)
-    if (r.complete && r.max_rel_error > 0)
+    if (r.complete && r.max_rel_error > 0 && std::isfinite(r.max_rel_error)) {
       pts << r.label << "," << r.rhs_evals << "," << r.wall_time << "," << r.max_rel_error << "\n";
+      plotted.push_back(r.label);
+    }
   eot << "t";
   for (const auto& r : c.rows) eot << "," << r.label;
   eot << "\n";
@@ -101,23 +133,41 @@ std::vector<fs::path> make_comparison_plots(const Comparison& c, const fs::path&
   write_file_atomically(errors, eot.str());
   const fs::path wp = out_dir / "work_precision.png", et = out_dir / "error_over_time.png";
   std::ostringstream gp;
-  gp << "set terminal pngcairo size 1100,480 enhanced font 'DejaVu Sans,10'\n"
+  gp << "set terminal pngcairo size 1300,480 enhanced font 'DejaVu Sans,10'\n"
      << "set datafile separator ','\nset grid\nset logscale xy\nset offsets graph 0.15, graph 0.15, graph 0.3, graph 0.3\nset format x '10^{%L}'\nset format y '10^{%L}'\n"
-     << "set output " << gnuplot_string(wp.string()) << "\n"
+     << "set output " << gnuplot_string(abs_path(wp)) << "\n"
      << "set multiplot layout 1,2 title " << gnuplot_string(label_text("Work-precision: " + c.diagram + " (reference " + c.reference.label + ")")) << "\n"
      << "set xlabel 'RHS evaluations'\nset ylabel 'max relative error'\n"
-     << "plot " << gnuplot_string(points.string()) << " every ::1 using 2:4 with points pt 7 ps 1.5 notitle, '' every ::1 using 2:4:(stringcolumn(1)) with labels offset char 0,1 font ',8' notitle\n"
-     << "set xlabel 'integration wall time [s]'\n"
-     << "plot " << gnuplot_string(points.string()) << " every ::1 using 3:4 with points pt 7 ps 1.5 notitle, '' every ::1 using 3:4:(stringcolumn(1)) with labels offset char 0,1 font ',8' notitle\n"
+     << "set key outside right top\n";
+  // One point per configuration with its own legend entry (no labels to overlap): the
+  // colour is the solver family ("bdf", "adams", "rk4", ...), the point shape its index.
+  std::vector<std::string> families;
+  auto points_of = [&](int x_column, bool titles) {
+    std::ostringstream pl;
+    pl << "plot ";
+    for (std::size_t i = 0; i < plotted.size(); ++i) {
+      const std::string family = plotted[i].substr(0, plotted[i].find(':'));
+      auto f = std::find(families.begin(), families.end(), family);
+      if (f == families.end()) f = families.insert(families.end(), family);
+      pl << (i ? ", " : "") << gnuplot_string(abs_path(points)) << " every ::" << i + 1 << "::" << i + 1 << " using "
+         << x_column << ":4 with points pt " << (i % 13) + 1 << " ps 1.8 lw 2 lc rgb '"
+         << kPalette[(f - families.begin()) % kPaletteSize] << "' "
+         << (titles ? "title " + gnuplot_string(label_text(plotted[i])) : std::string("notitle"));
+    }
+    if (plotted.empty()) pl << "NaN notitle";
+    return pl.str() + "\n";
+  };
+  gp << points_of(2, false) << "set xlabel 'integration wall time [s]'\n" << points_of(3, true)
      << "unset multiplot\nset output\n"
      << "set terminal pngcairo size 1100,500 enhanced font 'DejaVu Sans,10'\n"
      << "unset logscale x\nset offsets 0, 0, 0, 0\nset format x '%g'\nset key outside right top\n"
-     << "set output " << gnuplot_string(et.string()) << "\n"
+     << "set output " << gnuplot_string(abs_path(et)) << "\n"
      << "set title " << gnuplot_string(label_text("Error over time against " + c.reference.label)) << "\n"
      << "set xlabel 't [s]'\nset ylabel 'max relative error over the logged signals'\n"
      << "plot ";
   for (std::size_t i = 0; i < c.rows.size(); ++i)
-    gp << (i ? ", " : "") << gnuplot_string(errors.string()) << " every ::1 using 1:" << i + 2 << " with lines lw 1.5 title "
+    gp << (i ? ", " : "") << gnuplot_string(abs_path(errors)) << " every ::1 using 1:" << i + 2 << " with lines lw 1.5 lc rgb '"
+       << kPalette[i % kPaletteSize] << "' dt " << (i / kPaletteSize) % 5 + 1 << " title "
        << gnuplot_string(label_text(c.rows[i].label + (c.rows[i].complete ? "" : " (failed)")));
   gp << "\nset output\n";
   const fs::path script = out_dir / "compare.gp";
@@ -126,36 +176,68 @@ std::vector<fs::path> make_comparison_plots(const Comparison& c, const fs::path&
   return {wp, et};
 }
 
+
+json default_plots(const std::vector<std::string>& columns) {
+  // Columns "block.port[i]" grouped by port, in the order logged; six panels per figure.
+  std::vector<std::pair<std::string, std::vector<std::string>>> ports;
+  for (const auto& c : columns) {
+    if (c == "t" || c == "time") continue;
+    const auto br = c.rfind('[');
+    const std::string port = br == std::string::npos ? c : c.substr(0, br);
+    if (ports.empty() || ports.back().first != port) ports.push_back({port, {}});
+    ports.back().second.push_back(c);
+  }
+  json plots = json::array();
+  const std::size_t per_figure = 6;
+  for (std::size_t i = 0; i < ports.size(); i += per_figure) {
+    json panels = json::array();
+    for (std::size_t k = i; k < std::min(ports.size(), i + per_figure); ++k) {
+      json series = json::array();
+      for (const auto& c : ports[k].second) series.push_back({{"signal", c}, {"label", c}});
+      panels.push_back({{"ylabel", ports[k].first}, {"series", series}});
+    }
+    const std::size_t n = i / per_figure + 1;
+    plots.push_back({{"file", n == 1 ? std::string("signals.png") : "signals_" + std::to_string(n) + ".png"},
+                     {"title", "Logged signals" + (ports.size() > per_figure ? " (" + std::to_string(n) + ")" : std::string())},
+                     {"panels", panels}});
+  }
+  return plots;
+}
+
 std::vector<fs::path> make_plots(const json& plots, const std::vector<PlotRun>& runs, const fs::path& out_dir) {
   std::vector<fs::path> made;
   if (!plots.is_array() || plots.empty() || runs.empty()) return made;
   std::vector<std::vector<std::string>> headers;
-  for (const auto& r : runs) headers.push_back(csv_header(r.dir / "signals.csv"));
+  for (const auto& r : runs) headers.push_back(csv_columns(r.dir / "signals.csv"));
   std::error_code ec;
   fs::create_directories(out_dir, ec);
 
+  // Every path in the script is absolute: `gnuplot plots.gp` works from any folder.
   std::ostringstream gp;
-  gp << "set terminal pngcairo size 1100," << 360 << " enhanced font 'DejaVu Sans,10' linewidth 1.5\n"
+  gp << "# Written by blocksim; run it from anywhere with: gnuplot " << gnuplot_string(abs_path(out_dir / "plots.gp")) << "\n"
      << "set datafile separator ','\nset grid\nset key outside right top\nset format y '%.3g'\n";
-  const char* styles[] = {"lc rgb '#1f77b4'", "lc rgb '#d62728'", "lc rgb '#2ca02c'", "lc rgb '#ff7f0e'",
-                          "lc rgb '#9467bd'", "lc rgb '#8c564b'"};
   for (const auto& f : plots) {
     const auto& panels = f["panels"];
-    const fs::path png = out_dir / f["file"].get<std::string>();
-    gp << "set terminal pngcairo size 1100," << 120 + 300 * panels.size()
-       << " enhanced font 'DejaVu Sans,10' linewidth 1.5\n";
-    gp << "set output " << gnuplot_string(png.string()) << "\n";
+    const fs::path file = out_dir / f["file"].get<std::string>();
+    gp << terminal_for(file, 1100, 120 + 300 * static_cast<int>(panels.size())) << "\n";
+    gp << "set output " << gnuplot_string(abs_path(file)) << "\n";
     gp << "set multiplot layout " << panels.size() << ",1 title "
        << gnuplot_string(label_text(f.value("title", std::string()))) << " font ',12'\n";
     for (const auto& pan : panels) {
-      gp << "set xlabel 't [s]'\nset ylabel " << gnuplot_string(label_text(pan.value("ylabel", std::string()))) << "\n";
+      const bool log_y = pan.value("log_y", false);
+      const std::string ylabel = pan.value("ylabel", std::string());
+      gp << "set xlabel 't [s]'\nset ylabel " << gnuplot_string(label_text(log_y && !ylabel.empty() ? "|" + ylabel + "|" : ylabel)) << "\n";
+      if (log_y) gp << "set logscale y\nset format y '10^{%L}'\n";
+      else gp << "unset logscale y\nset format y '%.3g'\n";
       if (pan.contains("yrange"))
         gp << "set yrange [" << pan["yrange"][0].get<double>() << ":" << pan["yrange"][1].get<double>() << "]\n";
       else
         gp << "set autoscale y\n";
       const double skip = pan.value("skip_until", -1e300);
+      // One run: a colour per series. Several: a colour per run (the palette) and a dash
+      // pattern per series. A series with "dashed" is dashed either way.
       gp << "plot ";
-      int k = 0;  // series index: the colour; the run index is the dash pattern
+      int k = 0;
       bool first = true;
       for (const auto& ser : pan["series"]) {
         const std::string sig = ser["signal"].get<std::string>();
@@ -170,19 +252,24 @@ std::vector<fs::path> make_plots(const json& plots, const std::vector<PlotRun>& 
             if (h[c].size() > sig.size() && h[c].ends_with("/" + sig)) col = c + 1;
           if (col == 0) continue;  // not logged in this run
           std::string label = ser.value("label", sig);
+          if (log_y) label = "|" + label + "|";
           if (!runs[r].label.empty()) label += " " + runs[r].label;
+          const int colour = runs.size() > 1 ? static_cast<int>(r) : k;
+          const int dash = ser.value("dashed", false) ? 2 : (runs.size() > 1 ? k % 5 + 1 : 1);
+          const std::string value = log_y ? "abs($" + std::to_string(col) + ")" : "$" + std::to_string(col);
           if (!first) gp << ", \\\n     ";
           first = false;
-          gp << gnuplot_string((runs[r].dir / "signals.csv").string()) << " every ::1 using 1:($1 >= "
-             << fmt_number(skip) << " ? $" << col << " : NaN) with lines " << styles[k % 6]
-             << " dt " << (r % 5) + 1 << " title " << gnuplot_string(label_text(label));
+          gp << gnuplot_string(abs_path(runs[r].dir / "signals.csv")) << " every ::1 using 1:($1 >= "
+             << fmt_number(skip) << (log_y ? " && $" + std::to_string(col) + " != 0" : std::string()) << " ? " << value
+             << " : NaN) with lines lc rgb '" << kPalette[colour % kPaletteSize] << "' dt " << dash
+             << (ser.value("dashed", false) ? " lw 2" : "") << " title " << gnuplot_string(label_text(label));
         }
         ++k;
       }
       gp << "\n";
     }
     gp << "unset multiplot\nset output\n";
-    made.push_back(png);
+    made.push_back(file);
   }
 
   const fs::path script = out_dir / "plots.gp";

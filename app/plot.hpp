@@ -1,4 +1,4 @@
-// Plots: PNG figures drawn by gnuplot (pngcairo) from a run's signals.csv, as described by
+// Plots: PNG, SVG or PDF figures drawn by gnuplot from a run's signals.csv, as described by
 // the diagram's "plots" section (checked when the diagram is read: framework/loader/plot_spec.hpp):
 //
 //   "plots": [{"file": "errors.png", "title": "Tracking errors",
@@ -7,7 +7,10 @@
 //
 // Each panel is one graph (stacked vertically, time on the x axis); "skip_until" hides the
 // start of the run (e.g. an observer's peaking) so the interesting scale shows; "yrange":
-// [lo, hi] fixes the axis. Several runs can be overlaid, one curve per run and series.
+// [lo, hi] fixes the axis; "log_y": true draws |y| on a logarithmic axis. A series with
+// "dashed": true is drawn dashed. Several runs can be overlaid: then each run has its colour
+// (ten-colour palette) and each series its dash pattern. The script plots.gp uses absolute
+// paths, so it reruns from any folder.
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -28,11 +31,20 @@ struct PlotRun {
   std::string label;          // legend suffix when overlaying runs ("" for one run)
 };
 
-// Writes the PNGs into out_dir and returns their paths. Throws std::runtime_error when
+// Writes the figures (PNG, SVG or PDF by each "file"'s extension) and plots.gp into out_dir
+// and returns the figures' paths. Throws std::runtime_error when
 // gnuplot is missing (saying how to install it) or fails.
 std::vector<std::filesystem::path> make_plots(const nlohmann::json& plots,
                                               const std::vector<PlotRun>& runs,
                                               const std::filesystem::path& out_dir);
+
+// The plots drawn for a diagram without a "plots" section: its logged columns grouped by
+// port ("plant.y[0]", "plant.y[1]" -> one panel "plant.y"), six panels per figure
+// (signals.png, signals_2.png, ...).
+nlohmann::json default_plots(const std::vector<std::string>& columns);
+
+// The header of a signals.csv (column names). Throws std::runtime_error when unreadable.
+std::vector<std::string> csv_columns(const std::filesystem::path& csv);
 
 // Work-precision plot (max relative error against RHS evaluations and against wall time,
 // log-log, one point per configuration that finished) and error-over-time plot.

@@ -3,8 +3,8 @@
 namespace blocksim::blocks {
 
 FeedbackLinearizationLaw::FeedbackLinearizationLaw(const Params& p) : ArmLawBlock(p, true, true) {
-  K1_ = p.vector_of_size("K1", n());
-  K2_ = p.vector_of_size("K2", n());
+  K1_ = p.vector_of_size("K1", n(), "one per joint of the model");
+  K2_ = p.vector_of_size("K2", n(), "one per joint of the model");
   declare_output("u", n(), "n");
 }
 

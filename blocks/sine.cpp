@@ -6,9 +6,10 @@ namespace blocksim::blocks {
 
 Sine::Sine(const Params& p) : amplitude_(p.vector("amplitude")) {
   const Eigen::Index n = amplitude_.size();
-  omega_ = p.vector_of_size("omega", static_cast<int>(n));
-  phase_ = p.vector_of_size("phase", static_cast<int>(n));
-  bias_ = p.vector_of_size("bias", static_cast<int>(n));
+  const std::string why = "as many as amplitude, which has " + std::to_string(n);
+  omega_ = p.vector_of_size("omega", static_cast<int>(n), why);
+  phase_ = p.vector_of_size("phase", static_cast<int>(n), why);
+  bias_ = p.vector_of_size("bias", static_cast<int>(n), why);
   declare_output("y", static_cast<int>(n), Feedthrough::none(), "len(amplitude)");
 }
 

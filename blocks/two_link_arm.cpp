@@ -5,7 +5,7 @@
 namespace blocksim::blocks {
 
 namespace {
-Eigen::Vector2d per_joint(const Params& p, const char* name) { return p.vector_of_size(name, 2); }
+Eigen::Vector2d per_joint(const Params& p, const char* name) { return p.vector_of_size(name, 2, "one per joint"); }
 }  // namespace
 
 TwoLinkArm::TwoLinkArm(const Params& p)

@@ -3,7 +3,7 @@
 namespace blocksim::blocks {
 
 UncertaintyEstimator49::UncertaintyEstimator49(const Params& p) : ArmLawBlock(p, false, false) {
-  L_ = p.vector_of_size("L", n());
+  L_ = p.vector_of_size("L", n(), "one per joint of the model");
   model::nmpc_gains(p, n(), K1_, K2_);
   declare_output("eta_hat", n(), "n");
   declare_state(Eigen::VectorXd::Zero(n()));

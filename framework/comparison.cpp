@@ -242,7 +242,7 @@ std::string Comparison::to_text() const {
   std::ostringstream os;
   os << "reference " << reference.label << " (" << tolerances(reference.settings)
      << "): " << (reference.complete ? "ok" : "FAILED: " + reference.failure) << ", " << reference.stats.steps
-     << " steps; inaccurate: largest relative error above " << inaccurate_above << "\n";
+     << " steps\n(a run is \"inaccurate\" when its largest relative error is above " << inaccurate_above << ")\n";
   os << std::left << std::setw(22) << "config" << std::setw(11) << "result" << std::right << std::setw(9) << "steps"
      << std::setw(11) << "RHS evals" << std::setw(8) << "Jacs" << std::setw(8) << "events" << std::setw(11)
      << "wall [s]" << std::setw(12) << "max rel err" << "  worst signal\n";

@@ -114,12 +114,15 @@ class CvodeIntegrator final : public Integrator {
     if (tout > t_) {
       error_text_.clear();
       fault_.clear();
-      long steps = 0;  // max_steps bounds the steps between two output times, as in CV_NORMAL mode
+      // max_steps bounds the internal steps of the whole run (every segment), whatever the
+      // output interval: CVODE's own mxstep counts per output time in CV_NORMAL mode.
       while (!(tout <= tn_) && !(root_pending_ && root_t_ <= tout)) {
         double t_reached = tn_;
-        int flag = ++steps > s_.max_steps ? CV_TOO_MUCH_WORK : CVode(mem_, t_stop_, y_, &t_reached, CV_ONE_STEP);
+        int flag = run_steps_ >= s_.max_steps ? CV_TOO_MUCH_WORK : CVode(mem_, t_stop_, y_, &t_reached, CV_ONE_STEP);
+        if (flag != CV_TOO_MUCH_WORK) ++run_steps_;
         if (flag == CV_TOO_MUCH_WORK && error_text_.empty())
-          error_text_ = "at t = " + fmt_number(tn_) + ", mxstep steps taken before reaching tout = " + fmt_number(tout);
+          error_text_ = "the run took max_steps = " + std::to_string(s_.max_steps) + " internal steps by t = " + fmt_number(tn_) +
+                        " (the limit counts the steps of the whole run)";
         if (flag < 0) {
           double tcur = t_, hlast = 0.0;
           CVodeGetCurrentTime(mem_, &tcur);
@@ -209,8 +212,11 @@ class CvodeIntegrator final : public Integrator {
     if (!fault_.empty()) m += "; the right-hand side failed on the way: " + fault_;
     switch (flag) {
       case CV_TOO_MUCH_WORK:
-        m += ". Try: a larger max_steps (--max-steps), looser tolerances, or the bdf solver "
-             "if the diagram is stiff";
+        m += s_.method == "adams"
+                 ? ". Try: the bdf solver if the diagram is stiff (`blocksim stiffness` says), looser tolerances, "
+                   "or a larger max_steps (--max-steps)"
+                 : ". Try: a larger max_steps (--max-steps) or looser tolerances; many steps with BDF point at a "
+                   "fast oscillation, a chattering switch (see the events count) or a blow-up";
         break;
       case CV_TOO_MUCH_ACC: m += ". Try: looser tolerances (--rtol, --atol)"; break;
       case CV_ERR_FAILURE:
@@ -262,6 +268,7 @@ class CvodeIntegrator final : public Integrator {
   double root_t_ = 0.0;
   Eigen::VectorXd root_y_;
   long restarts_ = 0;
+  long run_steps_ = 0;  // internal steps taken in this run, every segment
   SolverStats acc_;
   std::string error_text_, fault_;
 };

@@ -42,7 +42,9 @@ LoadedDiagram load_diagram(const std::string& path, const BlockRegistry& registr
   LoadedDiagram out;
   out.spec = read_diagram_file(path, diags);
   apply_log_options(out.spec, options);
-  if (diags.empty()) flatten_subsystems(out.spec, diags, options);
+  // Flattened even after parse errors, so that the checks that follow see the subsystems'
+  // blocks and do not report references to them as follow-on errors.
+  flatten_subsystems(out.spec, diags, options);
   BlockRegistry local;
   const BlockRegistry& reg = with_plugins(out.spec, registry, local, diags);
   if (diags.empty()) out.diagram = build_diagram(out.spec, reg, diags);
@@ -60,7 +62,9 @@ LoadedDiagram load_diagram_text(const std::string& text, const BlockRegistry& re
   out.spec.dir = fs::absolute(fs::path(file), ec).lexically_normal().parent_path();
   out.spec.sources.push_back({"diagram", file, sha256_hex(text), text.size()});
   apply_log_options(out.spec, options);
-  if (diags.empty()) flatten_subsystems(out.spec, diags, options);
+  // Flattened even after parse errors, so that the checks that follow see the subsystems'
+  // blocks and do not report references to them as follow-on errors.
+  flatten_subsystems(out.spec, diags, options);
   BlockRegistry local;
   const BlockRegistry& reg = with_plugins(out.spec, registry, local, diags);
   if (diags.empty()) out.diagram = build_diagram(out.spec, reg, diags);

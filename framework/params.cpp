@@ -330,11 +330,12 @@ std::vector<int> Params::sizes(const std::string& name) const {
   return out;
 }
 
-Eigen::VectorXd Params::vector_of_size(const std::string& name, int n) const {
+Eigen::VectorXd Params::vector_of_size(const std::string& name, int n, const std::string& why) const {
   Eigen::VectorXd v = vector(name);
   if (v.size() == 1) return Eigen::VectorXd::Constant(n, v[0]);
   if (v.size() != n)
-    fail(name, name + " must have 1 or " + std::to_string(n) + " elements, got " + std::to_string(v.size()));
+    fail(name, name + " must have 1 or " + std::to_string(n) + " elements" + (why.empty() ? "" : " (" + why + ")") +
+                   ", got " + std::to_string(v.size()));
   return v;
 }
 

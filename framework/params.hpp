@@ -109,7 +109,8 @@ class Params {
   // them, at most kMaxParamElements in total).
   std::vector<int> sizes(const std::string& name) const;
   // A vector parameter of n elements; a number broadcasts to all n.
-  Eigen::VectorXd vector_of_size(const std::string& name, int n) const;
+  // `why` says where n comes from, for the message ("as many as amplitude has").
+  Eigen::VectorXd vector_of_size(const std::string& name, int n, const std::string& why = {}) const;
   // A square matrix parameter of size n; a number means that multiple of the identity.
   Eigen::MatrixXd square_matrix(const std::string& name, int n) const;
   bool was_given(const std::string& name) const;  // set in the diagram, not defaulted

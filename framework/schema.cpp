@@ -45,7 +45,7 @@ json simulation_schema() {
             {"atol", doc(positive, "absolute tolerance (bdf, adams)")},
             {"max_step", doc(nonnegative, "largest step, 0 = unlimited")},
             {"initial_step", doc(nonnegative, "first step, 0 = solver's choice")},
-            {"max_steps", {{"type", "integer"}, {"minimum", 1}, {"description", "steps per output interval"}}},
+            {"max_steps", {{"type", "integer"}, {"minimum", 1}, {"description", "internal steps allowed in the whole run (bdf, adams)"}}},
             {"dt", doc(positive, "step of rk4 and euler [s]")},
             {"state_limit", doc(positive, "a state beyond this stops the run")},
             {"zeno_events", {{"type", "integer"}, {"minimum", 1}, {"description", "Zeno guard: events ..."}}},
@@ -58,7 +58,9 @@ json plots_schema() {
   const json series = {{"type", "object"},
                        {"required", {"signal"}},
                        {"additionalProperties", false},
-                       {"properties", {{"signal", {{"type", "string"}, {"description", "block.port[i]"}}}, {"label", text}}}};
+                       {"properties", {{"signal", {{"type", "string"}, {"description", "block.port[i]"}}},
+                                       {"label", text},
+                                       {"dashed", {{"type", "boolean"}, {"description", "draw the curve dashed"}}}}}};
   const json panel = {{"type", "object"},
                       {"required", {"series"}},
                       {"additionalProperties", false},
@@ -66,12 +68,13 @@ json plots_schema() {
                        {{"ylabel", text},
                         {"series", {{"type", "array"}, {"minItems", 1}, {"items", series}}},
                         {"skip_until", {{"type", "number"}}},
+                        {"log_y", {{"type", "boolean"}, {"description", "|y| on a logarithmic axis"}}},
                         {"yrange", {{"type", "array"}, {"minItems", 2}, {"maxItems", 2}, {"items", {{"type", "number"}}}}}}}};
   const json plot = {{"type", "object"},
                      {"required", {"file", "panels"}},
                      {"additionalProperties", false},
                      {"properties",
-                      {{"file", {{"type", "string"}, {"pattern", "^[^/]+\\.png$"}, {"minLength", 5}}},
+                      {{"file", {{"type", "string"}, {"pattern", "^[^/\\\\.][^/\\\\]*\\.(png|svg|pdf)$"}, {"minLength", 5}}},
                        {"title", text},
                        {"panels", {{"type", "array"}, {"minItems", 1}, {"items", panel}}}}}};
   return {{"type", "array"}, {"items", plot}};
@@ -137,13 +140,24 @@ json diagram_schema(const BlockRegistry& registry) {
                        {{"name", {{"type", "string"}, {"pattern", kName}}},
                         {"subsystem", {{"type", "string"}, {"pattern", "\\.json$"}}},
                         {"description", {{"type", "string"}}},
-                        {"params", {{"type", "object"}, {"description", "values of the parameters the subsystem exposes"}}}}}});
+                        {"params", {{"type", "object"}, {"description", "values of the parameters the subsystem exposes, or of any inner block's as \"block.param\""}}}}}});
 
   const json port_ref = {{"type", "string"}, {"pattern", kPortRef}};
   const json every = {{"type", "integer"}, {"minimum", 1}, {"maximum", 1000000000},
                       {"description", "log every k-th output time (events, t_start and t_final always)"}};
   const json exposed_many = {{"type", "object"}, {"propertyNames", {{"pattern", kName}}},
                              {"additionalProperties", string_or_strings(port_ref)}};
+  // An exposed input may name the inner output that feeds it when the instance leaves it unconnected.
+  const json exposed_inputs = {
+      {"type", "object"},
+      {"propertyNames", {{"pattern", kName}}},
+      {"additionalProperties",
+       {{"oneOf", {string_or_strings(port_ref),
+                   {{"type", "object"},
+                    {"required", {"to"}},
+                    {"additionalProperties", false},
+                    {"properties", {{"to", string_or_strings(port_ref)},
+                                    {"default", port_ref}}}}}}}}};
   return {{"$schema", "https://json-schema.org/draft/2020-12/schema"},
           {"title", "blocksim diagram"},
           {"description", "A block diagram for blocksim (README.md, \"Diagram format\")"},
@@ -191,7 +205,7 @@ json diagram_schema(const BlockRegistry& registry) {
              {{"type", "object"},
               {"additionalProperties", false},
               {"properties",
-               {{"inputs", exposed_many},
+               {{"inputs", exposed_inputs},
                 {"outputs", {{"type", "object"}, {"propertyNames", {{"pattern", kName}}},
                              {"additionalProperties", port_ref}}},
                 {"params", exposed_many}}}}}}}};

@@ -17,7 +17,7 @@ struct SolverSettings {
   double atol = 1e-8;
   double max_step = 0.0;      // 0: no limit
   double initial_step = 0.0;  // 0: the solver chooses
-  long max_steps = 50000;     // internal steps allowed between two output times
+  long max_steps = 500'000;  // internal steps allowed in the whole run (CVODE methods)
   double dt = 1e-4;           // fixed-step methods
 
   bool is_fixed_step() const { return method == "rk4" || method == "euler"; }

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <iomanip>
 #include <sstream>
 
 #include "framework/params.hpp"
@@ -21,12 +22,35 @@ double radius(const Eigenvalues& ev) {
   return r;
 }
 
+std::string g4(double v) {  // four significant digits
+  std::ostringstream o;
+  o << std::setprecision(4) << v;
+  return o.str();
+}
 std::string fmt_step(double h) {
   if (std::isinf(h)) return "unlimited";
   if (h == 0) return "none (eigenvalues on the imaginary axis)";
   return fmt_number(h) + " s";
 }
 }  // namespace
+
+std::string modes_table(const std::vector<Mode>& modes) {
+  std::ostringstream os;
+  os << "  " << std::left << std::setw(24) << "mode [1/s]" << std::setw(9) << "damping" << std::setw(18) << "nat. freq [rad/s]"
+     << " " << std::setw(16) << "time const [s]" << "blocks (participation)\n";
+  for (const auto& m : modes) {
+    std::string ev = g4(m.eigenvalue.real());
+    if (m.pair) ev += " +- " + g4(m.eigenvalue.imag()) + "i";
+    std::string who;
+    for (const auto& [b, share] : m.blocks) {
+      if (share < 0.1 && !who.empty()) break;  // the blocks that take part, not the noise
+      who += (who.empty() ? "" : ", ") + b + " " + std::to_string(static_cast<int>(std::lround(100 * share))) + "%";
+    }
+    os << "  " << std::left << std::setw(24) << ev << std::setw(9) << g4(m.damping) << std::setw(18) << g4(m.natural_frequency)
+       << " " << std::setw(16) << (std::isinf(m.time_constant) ? std::string("-") : g4(m.time_constant)) << who << "\n";
+  }
+  return os.str();
+}
 
 Eigen::MatrixXd finite_difference_jacobian(RunContext& d, double t, const Eigen::VectorXd& x) {
   const int n = d.size();
@@ -51,6 +75,49 @@ Eigenvalues eigenvalues_of(const Eigen::MatrixXd& J) {
   for (Eigen::Index i = 0; i < es.eigenvalues().size(); ++i) out.push_back(es.eigenvalues()[i]);
   std::sort(out.begin(), out.end(), [](auto a, auto b) { return std::abs(a) > std::abs(b); });
   return out;
+}
+
+std::vector<Mode> modes_of(const Eigen::MatrixXd& J, const std::vector<std::string>& owner) {
+  std::vector<Mode> modes;
+  const Eigen::Index n = J.rows();
+  if (n == 0) return modes;
+  Eigen::EigenSolver<Eigen::MatrixXd> es(J, true);
+  const Eigen::VectorXcd lambda = es.eigenvalues();
+  const Eigen::MatrixXcd V = es.eigenvectors();
+  // Left eigenvectors: the rows of V^-1. A defective J (V singular) falls back to |v_k|^2.
+  Eigen::FullPivLU<Eigen::MatrixXcd> lu(V);
+  const bool invertible = lu.isInvertible() && lu.rcond() > 1e-12;
+  const Eigen::MatrixXcd W = invertible ? Eigen::MatrixXcd(lu.inverse()) : Eigen::MatrixXcd();
+  double rho = 0;
+  for (Eigen::Index i = 0; i < n; ++i) rho = std::max(rho, std::abs(lambda[i]));
+  std::vector<Eigen::Index> order;
+  for (Eigen::Index i = 0; i < n; ++i)
+    if (lambda[i].imag() >= -1e-12 * std::max(rho, 1e-300)) order.push_back(i);  // one of each conjugate pair
+  std::sort(order.begin(), order.end(), [&](auto a, auto b) { return std::abs(lambda[a]) > std::abs(lambda[b]); });
+  for (Eigen::Index i : order) {
+    Mode m;
+    m.eigenvalue = lambda[i];
+    m.pair = std::abs(lambda[i].imag()) > 1e-12 * std::max(rho, 1e-300);
+    if (!m.pair) m.eigenvalue = {lambda[i].real(), 0.0};
+    m.natural_frequency = std::abs(lambda[i]);
+    m.damping = m.natural_frequency > 0 ? -lambda[i].real() / m.natural_frequency : 0.0;
+    m.time_constant = lambda[i].real() < 0 ? -1.0 / lambda[i].real() : kInf;
+    std::vector<std::pair<std::string, double>> share;
+    double total = 0;
+    for (Eigen::Index k = 0; k < n; ++k) {
+      const double pk = invertible ? std::abs(V(k, i) * W(i, k)) : std::norm(V(k, i));
+      total += pk;
+      const std::string& b = static_cast<std::size_t>(k) < owner.size() ? owner[static_cast<std::size_t>(k)] : "?";
+      auto it = std::find_if(share.begin(), share.end(), [&](const auto& e) { return e.first == b; });
+      if (it == share.end()) share.push_back({b, pk});
+      else it->second += pk;
+    }
+    for (auto& e : share) e.second = total > 0 ? e.second / total : 0.0;
+    std::stable_sort(share.begin(), share.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
+    m.blocks = std::move(share);
+    modes.push_back(std::move(m));
+  }
+  return modes;
 }
 
 double euler_max_stable_step(const Eigenvalues& ev, double negligible) {
@@ -95,7 +162,13 @@ double rk4_max_stable_step(const Eigenvalues& ev, double negligible) {
 StiffnessPoint analyse_point(RunContext& d, double t, const Eigen::VectorXd& x) {
   StiffnessPoint p;
   p.t = t;
-  p.eigenvalues = eigenvalues_of(finite_difference_jacobian(d, t, x));
+  const Eigen::MatrixXd J = finite_difference_jacobian(d, t, x);
+  p.eigenvalues = eigenvalues_of(J);
+  std::vector<std::string> owner(static_cast<std::size_t>(d.size()));
+  const CompiledDiagram& cd = d.diagram();
+  for (int b = 0; b < cd.num_blocks(); ++b)
+    for (int k = 0; k < cd.block(b).num_states(); ++k) owner[static_cast<std::size_t>(cd.state_offset(b) + k)] = cd.block_name(b);
+  p.modes = modes_of(J, owner);
   p.spectral_radius = radius(p.eigenvalues);
   double lo = kInf, hi = 0;
   for (const auto& l : p.eigenvalues) {
@@ -157,8 +230,20 @@ nlohmann::json StiffnessReport::to_json() const {
   for (const auto& p : points) {
     nlohmann::json ev = nlohmann::json::array();
     for (const auto& l : p.eigenvalues) ev.push_back({l.real(), l.imag()});
+    nlohmann::json modes = nlohmann::json::array();
+    for (const auto& m : p.modes) {
+      nlohmann::json blocks = nlohmann::json::array();
+      for (const auto& [b, share] : m.blocks) blocks.push_back({{"block", b}, {"participation", share}});
+      modes.push_back({{"eigenvalue", {m.eigenvalue.real(), m.eigenvalue.imag()}},
+                       {"conjugate_pair", m.pair},
+                       {"damping_ratio", m.damping},
+                       {"natural_frequency", m.natural_frequency},
+                       {"time_constant", step(m.time_constant)},
+                       {"blocks", blocks}});
+    }
     j["points"].push_back({{"t", p.t},
                            {"eigenvalues", ev},
+                           {"modes", modes},
                            {"spectral_radius", p.spectral_radius},
                            {"stiffness_ratio", p.stiffness_ratio},
                            {"unstable_eigenvalues", p.unstable},
@@ -185,12 +270,7 @@ std::string StiffnessReport::to_text() const {
        << ", ratio = " << fmt_number(p.stiffness_ratio) << ", Euler h <= " << fmt_step(p.euler_step)
        << ", RK4 h <= " << fmt_step(p.rk4_step);
     if (p.unstable) os << ", " << p.unstable << " growing mode(s)";
-    os << "\n  eigenvalues:";
-    for (const auto& l : p.eigenvalues) {
-      os << " " << fmt_number(l.real());
-      if (l.imag() != 0) os << (l.imag() > 0 ? "+" : "-") << fmt_number(std::abs(l.imag())) << "i";
-    }
-    os << "\n";
+    os << "\n" << modes_table(p.modes);
   }
   if (!failure.empty()) os << "stopped: " << failure << "\n";
   return os.str();

@@ -32,9 +32,27 @@ double euler_max_stable_step(const Eigenvalues& ev, double negligible = 1e-9);
 // eigenvalue's ray by a scan and bisection.
 double rk4_max_stable_step(const Eigenvalues& ev, double negligible = 1e-9);
 
+// One mode of the linearised closed loop: an eigenvalue (of a complex pair, the one with
+// Im > 0 stands for both), its damping ratio -Re/|lambda|, natural frequency |lambda| and time
+// constant -1/Re, and the blocks whose states take part in it, with their share of the
+// participation factors |v_k w_k| (v, w the right and left eigenvectors), largest first.
+struct Mode {
+  std::complex<double> eigenvalue;
+  bool pair = false;  // stands for eigenvalue and its conjugate
+  double damping = 0.0, natural_frequency = 0.0, time_constant = 0.0;  // time_constant: inf if Re >= 0
+  std::vector<std::pair<std::string, double>> blocks;  // block name, share in [0, 1]
+};
+
+// The modes of J (eigenvalues largest first) with each state's owning block (owner[k] for
+// state k): the participation of each block in each mode.
+std::vector<Mode> modes_of(const Eigen::MatrixXd& J, const std::vector<std::string>& owner);
+// The modes as a text table: eigenvalue, damping, natural frequency, time constant, blocks.
+std::string modes_table(const std::vector<Mode>& modes);
+
 struct StiffnessPoint {
   double t = 0.0;
   Eigenvalues eigenvalues;
+  std::vector<Mode> modes;
   double spectral_radius = 0.0;
   double stiffness_ratio = 1.0;  // max |Re| / min |Re| over the decaying modes
   int unstable = 0;              // eigenvalues with Re > 0

@@ -77,6 +77,30 @@ TEST(DiagramValidation, SizeMismatchGivesBothSizes) {
   EXPECT_TRUE(has_problem(d, "/connections/0/to", "src.y has 2 element(s), int.u expects 3")) << dump(d);
 }
 
+TEST(DiagramValidation, ASizeMismatchIsReportedOnceAtTheConnectionNotAgainAsUnconnected) {
+  const std::string int3 = R"({"name": "int", "type": "integrator", "params": {"size": 3}})";
+  Diagnostics d = problems(diagram(kSrc + "," + int3, kWire));
+  EXPECT_EQ(d.size(), 1u) << dump(d);
+  EXPECT_THAT(dump(d), ::testing::Not(::testing::HasSubstr("not connected")));
+}
+
+TEST(DiagramValidation, AMisspelledTopLevelKeyIsTheOnlyProblemReported) {
+  // "simulaton" once added four false errors about the log entries of subsystem blocks:
+  // the subsystems were not flattened after a parse error.
+  nlohmann::json d = read_json("diagrams/fig5_nmpc_estimator49.json");
+  d["simulaton"] = d["simulation"];
+  d.erase("simulation");
+  Diagnostics p = problems(d.dump());
+  ASSERT_EQ(p.size(), 1u) << dump(p);
+  EXPECT_TRUE(has_problem(p, "/simulaton", "unknown top-level key \"simulaton\" (did you mean \"simulation\"?)")) << dump(p);
+}
+
+TEST(DiagramValidation, AVectorOfTheWrongLengthSaysWhatSetsTheLength) {
+  Diagnostics d = problems(diagram(R"({"name": "s", "type": "sine", "params": {"amplitude": [1, 2, 3], "omega": [1, 2]}})", ""));
+  EXPECT_TRUE(has_problem(d, "/blocks/0/params/omega", "omega must have 1 or 3 elements (as many as amplitude, which has 3), got 2"))
+      << dump(d);
+}
+
 TEST(DiagramValidation, UnconnectedInput) {
   Diagnostics d = problems(diagram(kSrc + "," + kInt, ""));
   EXPECT_TRUE(has_problem(d, "/blocks/1", "input int.u (2 element(s)) is not connected")) << dump(d);
@@ -260,10 +284,44 @@ TEST(Signals, ListsEveryOutputPortWithItsSizeAndWhetherItIsLogged) {
   for (const auto& l : d.spec.log) logged_in_diagram.insert(l.signal);
   for (const auto& e : list) {
     if (e["logged"].get<bool>()) logged_listed.insert(e["signal"].get<std::string>());
-    if (e["signal"] == "plant.y") EXPECT_EQ(e["size"], 2);
+    if (e["signal"] == "plant.y") {
+      EXPECT_EQ(e["size"], 2);
+    }
   }
   EXPECT_EQ(logged_listed, logged_in_diagram);
   EXPECT_NE(cli({"signals", file}).out.find("controller/estimator.eta_hat"), std::string::npos);
+}
+
+// A subsystem file is checked as a subsystem: its exposed inputs are fed by its user, so
+// they are no errors; what its interface names must exist; `blocks FILE` describes it.
+TEST(Subsystems, CheckAndBlocksTreatAFileWithAnInterfaceAsASubsystem) {
+  const std::string file = source_path("diagrams/subsystems/nmpc_observer_estimator49.json");
+  auto r = cli({"check", file});
+  EXPECT_EQ(r.rc, 0) << r.err;
+  EXPECT_THAT(r.out, ::testing::HasSubstr("ok as a subsystem (4 blocks"));
+  EXPECT_THAT(r.out, ::testing::HasSubstr("inputs estimator_q[2], estimator_qd[2], y[2], yr[2], yrd[2], yrdd[2]; outputs eta_hat[2], u[2], u_law[2], xh[4]"));
+  r = cli({"blocks", file});
+  EXPECT_EQ(r.rc, 0) << r.err;
+  EXPECT_THAT(r.out, ::testing::HasSubstr("yr           size 2 (feeds law.yr, estimator.yr)"));
+  EXPECT_THAT(r.out, ::testing::HasSubstr("xh           size 4 (from observer.xh)"));
+  EXPECT_THAT(r.out, ::testing::HasSubstr("estimator_q  size 2 (feeds estimator.q; from observer.xh1 when unconnected)"));
+  EXPECT_THAT(r.out, ::testing::HasSubstr("L            vector > 0, default 100: gain L = l I (number or per joint) (sets estimator.L)"));
+  r = cli({"blocks", file, "--json"});
+  ASSERT_EQ(r.rc, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j[0]["states_with_defaults"], 4 + 2) << "the observer's x_hat and the estimator's integral";
+
+  // An interface naming a port that is not there is an error of the file.
+  nlohmann::json bad = nlohmann::json::parse(slurp(file));
+  bad["interface"]["inputs"]["y"] = "observer.yy";
+  bad["interface"]["outputs"]["u"] = "saturation.out";
+  const auto tmp = temp_dir("bad_interface") / "sub.json";
+  std::filesystem::create_directories(tmp.parent_path());
+  std::ofstream(tmp) << bad.dump();
+  r = cli({"check", tmp.string()});
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_THAT(r.err, ::testing::HasSubstr("/interface/inputs/y: block \"observer\" (high_gain_observer) has no input port \"yy\""));
+  EXPECT_THAT(r.err, ::testing::HasSubstr("/interface/outputs/u: block \"saturation\" (saturation) has no output port \"out\""));
 }
 
 }  // namespace

@@ -250,7 +250,16 @@ TEST(Events, Figure7ClaimsHold) {
 
 TEST(Events, BlindSignFrictionIsWhatFails) {
   // Without events the sign() term makes the stiff loop chatter at qd = 0.
-  auto r = run_fig7("fig7_mismatch_estimator49", 1e-6, "sign");
+  nlohmann::json d = read_json("diagrams/fig7_mismatch_estimator49.json");
+  d["simulation"]["output_interval"] = 1e-3;
+  d["simulation"]["rtol"] = 1e-6;
+  d["simulation"]["max_steps"] = 20000;  // fail fast: it would chatter on to the default limit
+  for (auto& b : d["blocks"])
+    if (b["name"] == "plant") {
+      b["params"]["friction"] = "sign";
+      b["params"]["v_eps"] = 1e-5;
+    }
+  auto r = run_json(d);
   EXPECT_FALSE(r.complete);
   // It chatters at the first velocity reversal: the step size collapses and CVODE runs
   // out of steps almost at once.

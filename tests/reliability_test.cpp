@@ -142,6 +142,31 @@ TEST(RunTimeFaults, CvodeFailureSaysWhereAndWhatToTry) {
   EXPECT_THAT(r.failure, ::testing::HasSubstr("failed at t = "));
   EXPECT_THAT(r.failure, ::testing::HasSubstr("last step size"));
   EXPECT_THAT(r.failure, ::testing::HasSubstr("Try: a larger max_steps"));
+  EXPECT_THAT(r.failure, ::testing::Not(::testing::HasSubstr("bdf solver"))) << "BDF ran: the advice must fit it";
+  d["simulation"]["solver"] = "adams";
+  EXPECT_THAT(run_json(d).failure, ::testing::HasSubstr("Try: the bdf solver if the diagram is stiff"));
+}
+
+// max_steps limits the internal steps of the whole run, so whether a run fits does not
+// depend on how often it writes output (CVODE's mxstep counts per output interval).
+TEST(RunTimeFaults, MaxStepsCountsTheWholeRunWhateverTheOutputInterval) {
+  nlohmann::json d = read_json("diagrams/fig5_nmpc_estimator49.json");
+  d.erase("plots");
+  const auto free_run = run_json(d);
+  ASSERT_TRUE(free_run.complete) << free_run.failure;
+  const long steps = free_run.stats.steps;
+  ASSERT_GT(steps, 1000);
+  for (double interval : {1e-4, 0.5}) {
+    d["simulation"]["output_interval"] = interval;
+    d["simulation"]["max_steps"] = steps + 5;
+    const auto enough = run_json(d);
+    EXPECT_TRUE(enough.complete) << "interval " << interval << ": " << enough.failure;
+    EXPECT_EQ(enough.stats.steps, steps) << "the output interval changes no step (one-step mode)";
+    d["simulation"]["max_steps"] = steps - 5;
+    const auto short_of = run_json(d);
+    EXPECT_FALSE(short_of.complete) << "interval " << interval << ": " << steps - 5 << " steps cannot finish the run";
+    EXPECT_THAT(short_of.failure, ::testing::HasSubstr("max_steps = " + std::to_string(steps - 5)));
+  }
 }
 
 TEST(RunTimeFaults, AFailedRunKeepsItsRowsAndASecondRunOverwritesCleanly) {

@@ -36,6 +36,51 @@ TEST(Stiffness, Figure5ObserverEigenvaluesAreTheRootsOfItsCharacteristicPolynomi
   EXPECT_NEAR(rep.euler_step, 1e-4, 2e-6);
 }
 
+// Participation: in a block-diagonal Jacobian each mode belongs wholly to the block whose
+// states form its block; damping and natural frequency are those of the closed form.
+TEST(Stiffness, ModesAreAttributedToTheBlocksWhoseStatesTakePartInThem) {
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(3, 3);
+  J.block(0, 0, 2, 2) << 0, 1, -100, -12;  // s^2 + 12 s + 100: -6 +- 8i, zeta 0.6, wn 10
+  J(2, 2) = -0.5;                          // tau 2 s
+  J(2, 0) = 3.0;                           // the slow state is driven by the pair, not back
+  const auto modes = modes_of(J, {"pair", "pair", "slow"});
+  ASSERT_EQ(modes.size(), 2u) << "the conjugate pair is one mode";
+  EXPECT_TRUE(modes[0].pair);
+  EXPECT_NEAR(modes[0].eigenvalue.real(), -6.0, 1e-9);
+  EXPECT_NEAR(modes[0].eigenvalue.imag(), 8.0, 1e-9);
+  EXPECT_NEAR(modes[0].damping, 0.6, 1e-9);
+  EXPECT_NEAR(modes[0].natural_frequency, 10.0, 1e-9);
+  EXPECT_NEAR(modes[0].time_constant, 1.0 / 6.0, 1e-9);
+  ASSERT_FALSE(modes[0].blocks.empty());
+  EXPECT_EQ(modes[0].blocks[0].first, "pair");
+  EXPECT_NEAR(modes[0].blocks[0].second, 1.0, 1e-9) << "the slow state does not take part (lower triangular)";
+  EXPECT_FALSE(modes[1].pair);
+  EXPECT_NEAR(modes[1].time_constant, 2.0, 1e-9);
+  EXPECT_EQ(modes[1].blocks[0].first, "slow");
+  EXPECT_NEAR(modes[1].blocks[0].second, 1.0, 1e-9);
+  // Coupled both ways the shares are split, and they add up to one.
+  J(0, 2) = 50.0;
+  double sum = 0;
+  for (const auto& [b, share] : modes_of(J, {"pair", "pair", "slow"})[1].blocks) sum += share;
+  EXPECT_NEAR(sum, 1.0, 1e-9);
+}
+
+TEST(Stiffness, Figure5sFastPairBelongsToTheObserver) {
+  LoadedDiagram d = load_diagram(source_path("diagrams/fig5_nmpc_estimator49.json"), registry());
+  SimulationSettings s = d.spec.simulation;
+  s.solver.rtol = 1e-10;
+  const StiffnessReport rep = stiffness_report(*d.diagram, s, {2.0});
+  ASSERT_EQ(rep.points.size(), 1u) << rep.failure;
+  const Mode& fastest = rep.points[0].modes.front();
+  EXPECT_NEAR(fastest.natural_frequency, 1e4, 100);  // sqrt(h2)
+  EXPECT_NEAR(fastest.damping, 0.5, 0.01);           // h1 / (2 sqrt(h2))
+  EXPECT_EQ(fastest.blocks.front().first, "controller/observer");
+  EXPECT_GT(fastest.blocks.front().second, 0.5) << "most of the participation (the rest is the arm it observes)";
+  const std::string text = rep.to_text();
+  EXPECT_THAT(text, ::testing::HasSubstr("controller/observer"));
+  EXPECT_THAT(text, ::testing::HasSubstr("damping"));
+}
+
 TEST(Stiffness, HarmonicOscillatorIsNotStiff) {
   LoadedDiagram d = load_text(linear("[[0, 1], [-4, 0]]", "[1, 0]", 10.0));
   const StiffnessReport rep = stiffness_report(*d.diagram, d.spec.simulation, {1.0, 5.0});

@@ -20,8 +20,8 @@ std::vector<ParamSpec> nmpc_gain_params() {
 
 void nmpc_gains(const Params& p, int n, Eigen::VectorXd& K1, Eigen::VectorXd& K2) {
   const double tau = p.number("tau_r");
-  K1 = p.was_given("K1") ? p.vector_of_size("K1", n) : Eigen::VectorXd::Zero(n);
-  K2 = p.was_given("K2") ? p.vector_of_size("K2", n) : Eigen::VectorXd::Zero(n);
+  K1 = p.was_given("K1") ? p.vector_of_size("K1", n, "one per joint of the model") : Eigen::VectorXd::Zero(n);
+  K2 = p.was_given("K2") ? p.vector_of_size("K2", n, "one per joint of the model") : Eigen::VectorXd::Zero(n);
   for (int i = 0; i < n; ++i) {
     if (K1[i] == 0.0) K1[i] = 10.0 / (3.0 * tau * tau);
     if (K2[i] == 0.0) K2[i] = 5.0 / (2.0 * tau);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <map>
+#include <set>
 
 #include "framework/params.hpp"
 
@@ -122,6 +123,7 @@ std::unique_ptr<CompiledDiagram> build_diagram(const DiagramSpec& spec,
     if (in.size != outp.size) {
       report(diags, c.to_at, "size mismatch: " + c.from + " has " + std::to_string(outp.size) +
                               " element(s), " + c.to + " expects " + std::to_string(in.size));
+      excused.push_back(c.to);  // reported here, not again as "not connected"
       continue;
     }
     auto [it, fresh] = driven_by.emplace(std::make_pair(dst.block, dst.port),
@@ -134,18 +136,44 @@ std::unique_ptr<CompiledDiagram> build_diagram(const DiagramSpec& spec,
     w.sources[static_cast<std::size_t>(dst.block)][static_cast<std::size_t>(dst.port)] = src;
   }
 
+  if (spec.as_subsystem) {  // a subsystem file on its own: what its interface names must exist
+    PortId p;
+    for (const auto& [ref, at] : spec.free_inputs) resolve(ref, false, at, p);
+    for (const auto& [name, ex] : spec.interface_outputs) resolve(ex.targets.front(), true, Origin(ex.path), p);
+  }
+  // An unconnected inner input that a subsystem instance exposes is the instance's
+  // unconnected input: said once, by its exposed name, where the instance is written.
+  auto exposed_by = [&](const std::string& ref) -> std::pair<const SubsystemInstance*, std::string> {
+    for (const auto& inst : spec.instances)  // outermost first
+      for (const auto& [name, targets] : inst.inputs)
+        if (std::find(targets.begin(), targets.end(), ref) != targets.end()) return {&inst, name};
+    return {nullptr, {}};
+  };
+  std::set<std::string> said;  // exposed inputs reported
   for (std::size_t b = 0; b < w.blocks.size(); ++b) {
     const Block& blk = *w.blocks[b];
     for (int i = 0; i < blk.num_inputs(); ++i) {
       if (w.sources[b][static_cast<std::size_t>(i)].valid() || blk.input_port(i).optional) continue;
-      if (std::find(excused.begin(), excused.end(), w.names[b] + "." + blk.input_port(i).name) != excused.end()) {
+      const std::string ref = w.names[b] + "." + blk.input_port(i).name;
+      if (std::find(excused.begin(), excused.end(), ref) != excused.end()) {
         incomplete = true;  // its source is reported elsewhere; the diagram cannot be built
         continue;
       }
- const std::size_t spec_index = first_seen[w.names[b]];
-      report(diags, spec.blocks[spec_index].origin,
-                  "input " + w.names[b] + "." + blk.input_port(i).name + " (" +
-                      std::to_string(blk.input_port(i).size) + " element(s)) is not connected");
+      if (spec.free_inputs.count(ref)) {  // a subsystem file checked on its own: fed by its user
+        incomplete = true;
+        continue;
+      }
+      const std::string size = std::to_string(blk.input_port(i).size) + " element(s)";
+      if (auto [inst, name] = exposed_by(ref); inst) {
+        if (!said.insert(inst->name + "." + name).second) continue;
+        std::string feeds;
+        for (const auto& t : inst->inputs.at(name)) feeds += (feeds.empty() ? "" : ", ") + t;
+        report(diags, inst->origin, "input " + inst->name + "." + name + " of subsystem \"" + inst->name + "\" (" +
+                                        size + ") is not connected (it feeds " + feeds + ")");
+        continue;
+      }
+      const std::size_t spec_index = first_seen[w.names[b]];
+      report(diags, spec.blocks[spec_index].origin, "input " + ref + " (" + size + ") is not connected");
     }
   }
 

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <set>
 #include <optional>
 #include <string>
 #include <vector>
@@ -70,6 +71,7 @@ struct SubsystemInstance {
   std::string file;
   std::map<std::string, std::vector<std::string>> inputs;  // exposed input -> inner "block.port"s
   std::map<std::string, std::string> outputs;               // exposed output -> inner "block.port"
+  Origin origin;  // where the instance is written (the block entry with "subsystem")
 };
 
 struct DiagramSpec {
@@ -96,10 +98,17 @@ struct DiagramSpec {
   struct Exposed {
     std::vector<std::string> targets;
     JsonPath path;
+    // Inputs only: the inner output that feeds the targets when the instance leaves this
+    // input unconnected ({"to": ..., "default": "block.port"}); empty: it must be connected.
+    std::string default_source;
   };
   std::map<std::string, Exposed> interface_inputs, interface_outputs, interface_params;
   bool has_interface = false;
   std::vector<SubsystemInstance> instances;  // filled by flatten_subsystems, outermost first
+  // Inner inputs that the user of a subsystem file feeds: set when the file is checked on its
+  // own (LoadOptions::as_subsystem), so that they are not reported as unconnected.
+  std::map<std::string, Origin> free_inputs;  // inner "block.port" -> the exposed input's path
+  bool as_subsystem = false;  // checked as a subsystem: its interface's targets are checked too
   bool flattened = false;  // a flattened diagram (see flattened_diagram_json): names may hold '/'
 };
 
@@ -113,6 +122,9 @@ struct LoadOptions {
   // Command-line replacements of the diagram's "log" list and "output.every".
   std::optional<std::vector<LogSpec>> log;
   std::optional<int> log_every;
+  // A file with an "interface" is checked as a subsystem: its exposed inputs without a
+  // default are fed by whoever uses it (no diagram is built).
+  bool as_subsystem = false;
 };
 
 // Splits "block.port"; false when malformed.

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <map>
+#include <set>
 #include <system_error>
+#include <tuple>
 
 #include "framework/loader/parse_diagram.hpp"
 
@@ -37,12 +39,22 @@ void flatten_subsystems(DiagramSpec& spec, Diagnostics& diags, const LoadOptions
   st.roots.push_back(fs::weakly_canonical(fs::absolute(spec.dir, ec), ec));
   for (const auto& p : options.include_paths) st.roots.push_back(fs::weakly_canonical(fs::absolute(p, ec), ec));
   flatten(spec, diags, st, {});
+  if (options.as_subsystem && spec.has_interface) {
+    // Checked on its own: the defaults feed their inputs, the other exposed inputs are free.
+    spec.as_subsystem = true;
+    for (const auto& [name, ex] : spec.interface_inputs) {
+      if (ex.default_source.empty())
+        for (const auto& t : ex.targets) spec.free_inputs.emplace(t, Origin(ex.path));
+      else
+        for (const auto& t : ex.targets) spec.connections.push_back({ex.default_source, t, Origin(ex.path / "default"), Origin(ex.path)});
+    }
+  }
 }
 
 namespace {
 void flatten(DiagramSpec& spec, Diagnostics& diags, FlattenState& st, std::vector<std::string> stack) {
   bool any = false;
-  for (const auto& b : spec.blocks) any = any || !b.subsystem.empty();
+  for (const auto& b : spec.blocks) any = any || (b.valid && !b.subsystem.empty());
   if (!any) return;
   const LoadOptions& options = st.options;
   const std::vector<fs::path>& roots = st.roots;
@@ -67,8 +79,11 @@ void flatten(DiagramSpec& spec, Diagnostics& diags, FlattenState& st, std::vecto
   std::map<std::string, std::string> output_of;
   std::map<std::string, std::vector<std::string>> param_of;  // "sub.param" -> inner "block.param"s
   std::map<std::string, JsonPath> subsystem_path;  // sub name -> its JSON path
+  // "sub.port" -> the inner output that feeds it when nothing outside does, and where that is said.
+  std::map<std::string, std::pair<std::string, Origin>> default_of;
+  std::set<std::string> fed;  // exposed inputs connected here (or passed on by this diagram's interface)
   for (const auto& b : spec.blocks) {
-    if (b.subsystem.empty()) {
+    if (b.subsystem.empty() || !b.valid) {  // a block, or an instance already reported as malformed
       blocks.push_back(b);
       continue;
     }
@@ -148,13 +163,35 @@ void flatten(DiagramSpec& spec, Diagnostics& diags, FlattenState& st, std::vecto
     std::map<std::string, std::size_t> inner_index;
     for (std::size_t i = 0; i < inner.blocks.size(); ++i) inner_index[inner.blocks[i].name] = i;
     if (!b.params.is_object()) continue;
+    std::vector<std::tuple<std::size_t, std::string, const nlohmann::json*>> direct;  // applied last: they win
     for (auto it = b.params.begin(); it != b.params.end(); ++it) {
+      // "block.param" (or "inner_sub/block.param") sets any inner block's parameter, exposed or not.
+      if (std::string bn, pn; split_port_ref(it.key(), bn, pn)) {
+        auto ib = inner_index.find(bn);
+        if (ib == inner_index.end()) {
+          std::vector<std::string> names;
+          for (const auto& [n, i] : inner_index) names.push_back(n);
+          std::string list;
+          for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+          diags.error(path / "params" / it.key(), "subsystem \"" + b.name + "\" has no block \"" + bn + "\"" +
+                                                        did_you_mean(bn, names) + " (its blocks: " + list + ")");
+          continue;
+        }
+        direct.emplace_back(ib->second, pn, &*it);  // an unknown pn is reported when the block is made
+        continue;
+      }
       auto ex = inner.interface_params.find(it.key());
       if (ex == inner.interface_params.end()) {
+        std::vector<std::string> names;
         std::string known;
-        for (const auto& [k, v] : inner.interface_params) known += (known.empty() ? "" : ", ") + k;
+        for (const auto& [k, v] : inner.interface_params) {
+          names.push_back(k);
+          known += (known.empty() ? "" : ", ") + k;
+        }
         diags.error(path / "params" / it.key(), "subsystem \"" + b.name + "\" exposes no parameter \"" + it.key() +
-                                                      "\" (exposed: " + (known.empty() ? "none" : known) + ")");
+                                                      "\"" + did_you_mean(it.key(), names) + " (exposed: " +
+                                                      (known.empty() ? "none" : known) +
+                                                      "; any inner parameter is set as \"block.param\")");
         continue;
       }
       for (const auto& target : ex->second.targets) {
@@ -167,6 +204,7 @@ void flatten(DiagramSpec& spec, Diagnostics& diags, FlattenState& st, std::vecto
         inner.blocks[inner_index[bn]].params[pn] = *it;
       }
     }
+    for (const auto& [i, pn, v] : direct) inner.blocks[i].params[pn] = *v;
     // The inner blocks, renamed into the hierarchy, take the subsystem's place.
     if (st.made > options.max_blocks) {  // an inner level ran out and reported it
       blocks.push_back(placeholder);
@@ -198,20 +236,24 @@ void flatten(DiagramSpec& spec, Diagnostics& diags, FlattenState& st, std::vecto
       c.to_at = c.to_at.through(b.name, file.string(), path);
       connections.push_back(std::move(c));
     }
-    for (const auto& [name, ex] : inner.interface_inputs)
+    for (const auto& [name, ex] : inner.interface_inputs) {
       for (const auto& t : ex.targets) inputs_of[b.name + "." + name].push_back(rename(t));
+      if (!ex.default_source.empty())
+        default_of[b.name + "." + name] = {rename(ex.default_source), Origin(ex.path / "default").through(b.name, file.string(), path)};
+    }
     for (const auto& [name, ex] : inner.interface_outputs) output_of[b.name + "." + name] = rename(ex.targets.front());
     for (const auto& [name, ex] : inner.interface_params)
       for (const auto& t : ex.targets) param_of[b.name + "." + name].push_back(rename(t));
     subsystem_path[b.name] = path;
     {  // Remembered for drawings: this instance, then the ones inside it, renamed.
-      SubsystemInstance inst{b.name, file.string(), {}, {}};
+      SubsystemInstance inst{b.name, file.string(), {}, {}, b.origin};
       for (const auto& [name, ex] : inner.interface_inputs)
         for (const auto& t : ex.targets) inst.inputs[name].push_back(rename(t));
       for (const auto& [name, ex] : inner.interface_outputs) inst.outputs[name] = rename(ex.targets.front());
       spec.instances.push_back(std::move(inst));
       for (auto in : inner.instances) {
         in.name = pre + in.name;
+        in.origin = in.origin.through(b.name, file.string(), path);
         for (auto& [n, ts] : in.inputs)
           for (auto& t : ts) t = rename(t);
         for (auto& [n, t] : in.outputs) t = rename(t);
@@ -219,6 +261,16 @@ void flatten(DiagramSpec& spec, Diagnostics& diags, FlattenState& st, std::vecto
       }
     }
   }
+  // "exposes no input "yy" (exposed: y, yr, ...)": the names a subsystem exposes, from a map
+  // keyed by "sub.port", with a suggestion for the one asked for.
+  auto exposed = [](const auto& by_port, const std::string& sub, const std::string& asked) {
+    std::vector<std::string> names;
+    for (const auto& [key, v] : by_port)
+      if (key.size() > sub.size() && key.compare(0, sub.size() + 1, sub + ".") == 0) names.push_back(key.substr(sub.size() + 1));
+    std::string list;
+    for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+    return did_you_mean(asked, names) + " (exposed: " + (list.empty() ? "none" : list) + ")";
+  };
   // The outer connections, rewired through the exposed ports.
   for (const auto& c : spec.connections) {
     ConnectionSpec r = c;
@@ -226,7 +278,7 @@ void flatten(DiagramSpec& spec, Diagnostics& diags, FlattenState& st, std::vecto
     if (split_port_ref(c.from, bn, pn) && subsystem_path.count(bn)) {
       auto it = output_of.find(c.from);
       if (it == output_of.end()) {
-        report(diags, c.from_at, "subsystem \"" + bn + "\" exposes no output \"" + pn + "\"");
+        report(diags, c.from_at, "subsystem \"" + bn + "\" exposes no output \"" + pn + "\"" + exposed(output_of, bn, pn));
         continue;
       }
       r.from = it->second;
@@ -234,7 +286,7 @@ void flatten(DiagramSpec& spec, Diagnostics& diags, FlattenState& st, std::vecto
     if (split_port_ref(c.to, bn, pn) && subsystem_path.count(bn)) {
       auto it = inputs_of.find(c.to);
       if (it == inputs_of.end()) {
-        report(diags, c.to_at, "subsystem \"" + bn + "\" exposes no input \"" + pn + "\"");
+        report(diags, c.to_at, "subsystem \"" + bn + "\" exposes no input \"" + pn + "\"" + exposed(inputs_of, bn, pn));
         continue;
       }
       for (const auto& t : it->second) {
@@ -242,9 +294,16 @@ void flatten(DiagramSpec& spec, Diagnostics& diags, FlattenState& st, std::vecto
         rr.to = t;
         connections.push_back(rr);
       }
+      fed.insert(c.to);
       continue;
     }
     connections.push_back(r);
+  }
+  // Exposed inputs with a default source that nothing outside feeds: the default feeds them.
+  for (const auto& [name, ex] : spec.interface_inputs) fed.insert(ex.targets.begin(), ex.targets.end());
+  for (const auto& [port, d] : default_of) {
+    if (fed.count(port)) continue;
+    for (const auto& t : inputs_of[port]) connections.push_back({d.first, t, d.second, d.second});
   }
   for (auto& l : spec.log) {
     auto it = output_of.find(l.signal);
@@ -262,7 +321,10 @@ void flatten(DiagramSpec& spec, Diagnostics& diags, FlattenState& st, std::vecto
     }
     targets = t;
   };
-  for (auto& [name, ex] : spec.interface_inputs) expand(ex.targets, inputs_of);
+  for (auto& [name, ex] : spec.interface_inputs) {
+    expand(ex.targets, inputs_of);
+    if (auto it = output_of.find(ex.default_source); it != output_of.end()) ex.default_source = it->second;
+  }
   for (auto& [name, ex] : spec.interface_outputs)
     if (auto it = output_of.find(ex.targets.front()); it != output_of.end()) ex.targets.front() = it->second;
   for (auto& [name, ex] : spec.interface_params) expand(ex.targets, param_of);

@@ -419,15 +419,36 @@ void read_interface(const json& j, DiagramSpec& spec, Diagnostics& diags) {
           if (!is_valid_name(e.key())) diags.error(ep, "exposed name \"" + e.key() + "\" must be letters, digits, '_' or '-'");
           DiagramSpec::Exposed x;
           x.path = ep;
-          if (e->is_string()) {
-            x.targets.push_back(e->get<std::string>());
-          } else if (many && e->is_array() && !e->empty()) {
-            for (const auto& t : *e) {
+          const json* targets = &*e;
+          const bool input = std::string(key) == "inputs";
+          if (input && e->is_object()) {  // {"to": targets, "default": "block.port"}
+            check_keys(*e, ep, {"to", "default"}, "exposed input", diags);
+            auto to = e->find("to");
+            if (to == e->end()) {
+              diags.error(ep, "an exposed input written as an object needs \"to\" (the inner \"block.port\"s it feeds)");
+              continue;
+            }
+            targets = &*to;
+            if (auto d = e->find("default"); d != e->end()) {
+              if (!d->is_string() || d->get<std::string>().empty()) {
+                diags.error(ep / "default", "default must be the inner output (\"block.port\") that feeds the input "
+                                            "when the instance leaves it unconnected, got " + brief(*d));
+                continue;
+              }
+              x.default_source = d->get<std::string>();
+            }
+          }
+          if (targets->is_string()) {
+            x.targets.push_back(targets->get<std::string>());
+          } else if (many && targets->is_array() && !targets->empty()) {
+            for (const auto& t : *targets) {
               if (t.is_string()) x.targets.push_back(t.get<std::string>());
               else diags.error(ep, "targets must be \"block.port\" strings");
             }
           } else {
-            diags.error(ep, many ? "must be \"block.port\" or an array of them" : "must be a \"block.port\" string");
+            diags.error(ep, many ? (input ? "must be \"block.port\", an array of them, or {\"to\": ..., \"default\": \"block.port\"}"
+                                          : "must be \"block.port\" or an array of them")
+                                 : "must be a \"block.port\" string");
             continue;
           }
           out[e.key()] = x;

@@ -6,6 +6,18 @@ namespace blocksim {
 
 using nlohmann::json;
 
+namespace {
+void unknown_keys(const json& obj, const JsonPath& at, const std::vector<std::string>& known, const char* what,
+                  Diagnostics& diags) {
+  std::string list;
+  for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
+  for (auto it = obj.begin(); it != obj.end(); ++it)
+    if (std::find(known.begin(), known.end(), it.key()) == known.end())
+      diags.error(at / it.key(), "unknown " + std::string(what) + " key \"" + it.key() + "\"" + did_you_mean(it.key(), known) +
+                                     " (known: " + list + ")");
+}
+}  // namespace
+
 void check_plot_structure(const json& plots, const JsonPath& path, Diagnostics& diags) {
   if (!plots.is_array()) {
     diags.error(path, std::string("plots must be an array, got ") + plots.type_name());
@@ -28,12 +40,15 @@ void check_plot_structure(const json& plots, const JsonPath& path, Diagnostics& 
       diags.error(p, "a plot must be an object with \"file\" and \"panels\"");
       continue;
     }
-    for (auto it = f.begin(); it != f.end(); ++it)
-      if (it.key() != "file" && it.key() != "title" && it.key() != "panels")
-        diags.error(p / it.key(), "unknown plot key \"" + it.key() + "\" (known: file, title, panels)");
-    if (!f.contains("file") || !f["file"].is_string() || f["file"].get<std::string>().find('/') != std::string::npos ||
-        f["file"].get<std::string>().size() < 5 || !f["file"].get<std::string>().ends_with(".png"))
-      diags.error(p / "file", "plot needs \"file\": a PNG file name without folders (\"name.png\")");
+    unknown_keys(f, p, {"file", "title", "panels"}, "plot", diags);
+    auto figure_file = [](const json& v) {
+      if (!v.is_string()) return false;
+      const std::string n = v.get<std::string>();
+      if (n.size() < 5 || n.find('/') != std::string::npos || n.find('\\') != std::string::npos || n.front() == '.') return false;
+      return n.ends_with(".png") || n.ends_with(".svg") || n.ends_with(".pdf");
+    };
+    if (!f.contains("file") || !figure_file(f["file"]))
+      diags.error(p / "file", "plot needs \"file\": a file name without folders ending in .png, .svg or .pdf (\"name.png\")");
     check_text(f, "title", p);
     if (!f.contains("panels") || !f["panels"].is_array() || f["panels"].empty()) {
       diags.error(p / "panels", "plot needs a non-empty \"panels\" array");
@@ -46,9 +61,9 @@ void check_plot_structure(const json& plots, const JsonPath& path, Diagnostics& 
         diags.error(pp, "a panel must be an object with \"series\"");
         continue;
       }
-      for (auto it = pan.begin(); it != pan.end(); ++it)
-        if (it.key() != "ylabel" && it.key() != "series" && it.key() != "skip_until" && it.key() != "yrange")
-          diags.error(pp / it.key(), "unknown panel key \"" + it.key() + "\" (known: ylabel, series, skip_until, yrange)");
+      unknown_keys(pan, pp, {"ylabel", "series", "skip_until", "yrange", "log_y"}, "panel", diags);
+      if (pan.contains("log_y") && !pan["log_y"].is_boolean())
+        diags.error(pp / "log_y", "log_y must be true or false (true: |y| on a logarithmic axis)");
       check_text(pan, "ylabel", pp);
       if (pan.contains("skip_until") && !pan["skip_until"].is_number())
         diags.error(pp / "skip_until", "skip_until must be a number (seconds)");
@@ -66,9 +81,9 @@ void check_plot_structure(const json& plots, const JsonPath& path, Diagnostics& 
           diags.error(sp, "a series must be {\"signal\": \"block.port[i]\", \"label\": \"...\"}");
           continue;
         }
-        for (auto it = ser.begin(); it != ser.end(); ++it)
-          if (it.key() != "signal" && it.key() != "label")
-            diags.error(sp / it.key(), "unknown series key \"" + it.key() + "\" (known: signal, label)");
+        unknown_keys(ser, sp, {"signal", "label", "dashed"}, "series", diags);
+        if (ser.contains("dashed") && !ser["dashed"].is_boolean())
+          diags.error(sp / "dashed", "dashed must be true or false");
         check_text(ser, "label", sp);
       }
     }
