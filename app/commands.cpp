@@ -20,6 +20,7 @@
 #include "framework/comparison.hpp"
 #include "framework/diagram_loader.hpp"
 #include "framework/file_digest.hpp"
+#include "framework/linearize.hpp"
 #include "framework/plugin.hpp"
 #include "framework/stiffness.hpp"
 #include "framework/output/progress_sink.hpp"
@@ -49,7 +50,7 @@ struct Overrides {
     app.add_option("--dt", dt, "step size of rk4 and euler [s]");
     app.add_option("--max-step", max_step, "largest step bdf/adams may take [s] (0: no limit)");
     app.add_option("--initial-step", initial_step, "first step of bdf/adams [s] (0: automatic)");
-    app.add_option("--max-steps", max_steps_text, "internal CVODE steps allowed in the whole run (default 5e5)");
+    app.add_option("--max-steps", max_steps_text, "internal CVODE steps allowed in the whole run (default 1e5 per simulated second, at least 5e5)");
     app.add_option("--output-interval", output_interval, "time between logged rows [s]");
     app.add_option("--state-limit", state_limit, "stop as diverging when |state| exceeds this");
   }
@@ -380,6 +381,25 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   stf_ov.add_to(*stf);
   add_plugin_option(stf);
 
+  // linearize
+  auto* lin = app.add_subcommand("linearize", "linear model A, B, C, D of the closed loop about a point of its run, "
+                                              "with its poles and the blocks they belong to");
+  std::string lin_file, lin_out;
+  std::optional<double> lin_at;
+  std::vector<std::string> lin_inputs, lin_outputs;
+  bool lin_json = false;
+  Overrides lin_ov;
+  lin->add_option("diagram", lin_file, "diagram JSON file")->required();
+  lin->add_option("--at", lin_at, "the time to linearize at: the diagram runs to it first (default: t_start, the initial state)");
+  lin->add_option("--inputs", lin_inputs,
+                  "signals cut open as inputs (block.port or block.port[i]); their perturbation reaches everything downstream")
+      ->allow_extra_args(true);
+  lin->add_option("--outputs", lin_outputs, "signals taken as outputs (block.port or block.port[i])")->allow_extra_args(true);
+  lin->add_option("--out,-o", lin_out, "write linearization.json (t, state/input/output names, A, B, C, D, modes) here");
+  lin->add_flag("--json", lin_json, "print the JSON instead of the text report");
+  lin_ov.add_to(*lin);
+  add_plugin_option(lin);
+
   // blocks
   auto* blocks = app.add_subcommand("blocks", "list block types with their ports and parameters");
   bool blocks_json = false;
@@ -398,7 +418,7 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
     for (const auto* sub : app.get_subcommands({})) known = known || sub->get_name() == argv[1];
     if (!known) {
       err << "blocksim: unknown command \"" << argv[1]
-          << "\" (commands: run, check, signals, draw, blocks, schema, plot, compare, stiffness; see blocksim --help)\n";
+          << "\" (commands: run, check, signals, draw, blocks, schema, plot, compare, stiffness, linearize; see blocksim --help)\n";
       return kExitBadInput;
     }
   }
@@ -575,6 +595,35 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
           return kExitSimulationFailed;
         }
       }
+      return kExitOk;
+    }
+
+    if (*lin) {
+      LoadedDiagram d = load_diagram(lin_file, registry, load_options);
+      SimulationSettings settings = d.spec.simulation;
+      Diagnostics diags;
+      lin_ov.apply(settings, diags);
+      if (!diags.empty()) throw InputError(lin_file, diags);
+      const double at = lin_at.value_or(settings.t_start);
+      if (!(at >= settings.t_start && at <= settings.t_final))
+        throw InputError("--at: " + fmt_number(at) + " is outside [t_start, t_final] = [" + fmt_number(settings.t_start) +
+                         ", " + fmt_number(settings.t_final) + "]");
+      const auto inputs = resolve_scalar_signals(*d.diagram, lin_inputs, "--inputs");
+      const auto outputs = resolve_scalar_signals(*d.diagram, lin_outputs, "--outputs");
+      LinearModel model;
+      try {
+        model = linearize_at(*d.diagram, settings, at, inputs, outputs);
+      } catch (const SimulationError& e) {
+        err << "blocksim linearize: " << lin_file << ": " << e.what() << "\n";
+        return kExitSimulationFailed;
+      }
+      const json j = model.to_json();
+      if (!lin_out.empty()) {
+        fs::create_directories(lin_out);
+        write_file_atomically(fs::path(lin_out) / "linearization.json", j.dump(2) + "\n");
+      }
+      out << (lin_json ? j.dump(2) + "\n" : model.to_text());
+      if (!lin_out.empty() && !lin_json) out << "wrote " << (fs::path(lin_out) / "linearization.json").string() << "\n";
       return kExitOk;
     }
 

@@ -64,6 +64,13 @@ void RunContext::reset() {
 }
 
 void RunContext::eval_nodes(const std::vector<Node>& order, double t, const double* x) {
+  // One test per evaluation, not per block: a simulation runs the loop without perturbations.
+  if (perturb_.empty()) eval_nodes_impl<false>(order, t, x);
+  else eval_nodes_impl<true>(order, t, x);
+}
+
+template <bool kPerturbed>
+void RunContext::eval_nodes_impl(const std::vector<Node>& order, double t, const double* x) {
   // Locals, not members: the blocks' calls below could alias any member as far as the
   // compiler knows, which would make it reload them on every iteration.
   const double tb = block_time(t);
@@ -79,6 +86,10 @@ void RunContext::eval_nodes(const std::vector<Node>& order, double t, const doub
   for (const Node& n : order) {
     Eigen::Map<Eigen::VectorXd> y(signals + n.offset, n.size);
     blocks[n.block]->calc_output(n.port, ctx[n.block], y);
+    if constexpr (kPerturbed) {
+      for (const auto& p : perturb_)
+        if (p.offset >= n.offset && p.offset < n.offset + n.size) signals[p.offset] += p.delta;
+    }
   }
 }
 

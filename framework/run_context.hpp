@@ -49,6 +49,13 @@ class StopToken {
   const std::atomic<bool>* flag_ = nullptr;
 };
 
+// An amount added to one element of the signal buffer right after the block computing it,
+// so everything downstream sees it: an input of a linearization (a connection cut open).
+struct SignalPerturbation {
+  int offset = 0;  // CompiledDiagram::signal_offset(port) + element
+  double delta = 0.0;
+};
+
 class RunContext final : public OdeSystem {
  public:
   explicit RunContext(const CompiledDiagram& diagram);
@@ -86,6 +93,7 @@ class RunContext final : public OdeSystem {
   // Evaluates only the logged outputs and what they depend on (for recording rows).
   bool eval_logged(double t, const double* x);
   Eigen::Map<const Eigen::VectorXd> signal(PortId p) const;
+  const double* signal_buffer() const { return signals_.data(); }  // CompiledDiagram::signal_offset
   Eigen::Map<const Eigen::VectorXd> signal(const std::string& block, const std::string& port) const;
   // Copies the logged signals (after eval_logged) into `row` (logged_width() elements).
   void copy_logged(double* row) const;
@@ -96,6 +104,10 @@ class RunContext final : public OdeSystem {
 
   long rhs_evals() const { return rhs_evals_; }
 
+  // Perturbations applied by every evaluation while the list is not empty (none in a
+  // simulation; blocksim linearize sets them). Set the list up once, then change deltas.
+  std::vector<SignalPerturbation>& perturbations() { return perturb_; }
+
   // What outputs depend on besides (t, x): the blocks' modes and the segment end. A second
   // context given them evaluates the same outputs (rows computed on a writer thread).
   const std::vector<int>& modes() const { return modes_; }
@@ -105,6 +117,8 @@ class RunContext final : public OdeSystem {
  private:
   using Node = CompiledDiagram::Node;
   void eval_nodes(const std::vector<Node>& order, double t, const double* x);
+  template <bool kPerturbed>
+  void eval_nodes_impl(const std::vector<Node>& order, double t, const double* x);
   bool locate_fault(double t, const double* xdot, bool with_derivatives);
   double block_time(double t) const { return t < seg_end_ ? t : seg_end_left_; }
 
@@ -123,6 +137,7 @@ class RunContext final : public OdeSystem {
   long rhs_evals_ = 0;
   std::string fault_;
   StopToken stop_;
+  std::vector<SignalPerturbation> perturb_;
 };
 
 }  // namespace blocksim

@@ -45,7 +45,7 @@ json simulation_schema() {
             {"atol", doc(positive, "absolute tolerance (bdf, adams)")},
             {"max_step", doc(nonnegative, "largest step, 0 = unlimited")},
             {"initial_step", doc(nonnegative, "first step, 0 = solver's choice")},
-            {"max_steps", {{"type", "integer"}, {"minimum", 1}, {"description", "internal steps allowed in the whole run (bdf, adams)"}}},
+            {"max_steps", {{"type", "integer"}, {"minimum", 1}, {"description", "internal steps allowed in the whole run (bdf, adams); default 1e5 per simulated second, at least 5e5"}}},
             {"dt", doc(positive, "step of rk4 and euler [s]")},
             {"state_limit", doc(positive, "a state beyond this stops the run")},
             {"zeno_events", {{"type", "integer"}, {"minimum", 1}, {"description", "Zeno guard: events ..."}}},

@@ -19,7 +19,7 @@ json SolverSettings::to_json() const {
     j["atol"] = atol;
     j["max_step"] = max_step;
     j["initial_step"] = initial_step;
-    j["max_steps"] = max_steps;
+    if (max_steps > 0) j["max_steps"] = max_steps;  // 0: automatic (SimulationSettings::effective_max_steps)
   }
   return j;
 }
@@ -79,6 +79,8 @@ SimulationSettings read_simulation_settings(const json& j, const std::string& pa
   if (auto it = j.find("max_steps"); it != j.end()) {
     if (!it->is_number_integer())
       diags.error(path + "/max_steps", "max_steps must be a whole number, got " + brief(*it));
+    else if (it->get<long>() <= 0)
+      diags.error(path + "/max_steps", "max_steps must be > 0, got " + std::to_string(it->get<long>()));
     else
       s.solver.max_steps = it->get<long>();
   }
@@ -104,7 +106,7 @@ json simulation_settings_json(const SimulationSettings& s) {
           {"atol", s.solver.atol},
           {"max_step", s.solver.max_step},
           {"initial_step", s.solver.initial_step},
-          {"max_steps", s.solver.max_steps},
+          {"max_steps", s.effective_max_steps()},
           {"dt", s.solver.dt}};
 }
 
@@ -152,7 +154,7 @@ void check_simulation_settings(const SimulationSettings& s, const std::string& p
   nonnegative("max_step", s.solver.max_step);
   nonnegative("initial_step", s.solver.initial_step);
   nonnegative("output_interval", s.output_interval);
-  if (s.solver.max_steps <= 0)
+  if (s.solver.max_steps < 0)
     diags.error(path + "/max_steps",
                 "max_steps must be > 0, got " + std::to_string(s.solver.max_steps));
   if (!(s.t_final > s.t_start))

@@ -17,7 +17,7 @@ struct SolverSettings {
   double atol = 1e-8;
   double max_step = 0.0;      // 0: no limit
   double initial_step = 0.0;  // 0: the solver chooses
-  long max_steps = 500'000;  // internal steps allowed in the whole run (CVODE methods)
+  long max_steps = 0;  // internal steps allowed in the whole run (CVODE methods); 0: automatic
   double dt = 1e-4;           // fixed-step methods
 
   bool is_fixed_step() const { return method == "rk4" || method == "euler"; }
@@ -36,6 +36,14 @@ struct SimulationSettings {
   double zeno_window = 1e-6;
   SolverSettings solver;
 
+  // max_steps, or when it is 0 (the default) 1e5 per second of simulated time, at least 5e5:
+  // generous for smooth runs of any length (figure 5 takes 460 per second with BDF), and a
+  // run whose steps collapse (an unhandled switch chattering) stops in seconds.
+  long effective_max_steps() const {
+    if (solver.max_steps > 0) return solver.max_steps;
+    const double automatic = 1e5 * (t_final - t_start);
+    return automatic > 5e5 ? (automatic < 4e18 ? static_cast<long>(automatic) : 4'000'000'000'000'000'000L) : 500'000L;
+  }
   double effective_output_interval() const {
     return output_interval > 0 ? output_interval : (t_final - t_start) / 1000.0;
   }

@@ -231,7 +231,9 @@ SimulationResult simulate(RunContext& ctx, const SimulationSettings& settings, R
       t = tout;
     };
 
-    integ = make_integrator(settings.solver, ctx);
+    SolverSettings solver = settings.solver;
+    solver.max_steps = settings.effective_max_steps();
+    integ = make_integrator(solver, ctx);
     rec.set_integrator(integ.get());
     long k = 1;  // next grid index
     double seg_start = t0;
