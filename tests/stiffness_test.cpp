@@ -61,7 +61,8 @@ TEST(Stiffness, ModesAreAttributedToTheBlocksWhoseStatesTakePartInThem) {
   // Coupled both ways the shares are split, and they add up to one.
   J(0, 2) = 50.0;
   double sum = 0;
-  for (const auto& [b, share] : modes_of(J, {"pair", "pair", "slow"})[1].blocks) sum += share;
+  const auto coupled = modes_of(J, {"pair", "pair", "slow"});  // (a range-for over a temporary's member would dangle)
+  for (const auto& [b, share] : coupled[1].blocks) sum += share;
   EXPECT_NEAR(sum, 1.0, 1e-9);
 }
 
