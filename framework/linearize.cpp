@@ -140,19 +140,8 @@ nlohmann::json LinearModel::to_json() const {
     }
     return rows;
   };
-  nlohmann::json modes_j = nlohmann::json::array();
-  for (const auto& m : modes) {
-    nlohmann::json blocks = nlohmann::json::array();
-    for (const auto& [b, share] : m.blocks) blocks.push_back({{"block", b}, {"participation", share}});
-    modes_j.push_back({{"eigenvalue", {m.eigenvalue.real(), m.eigenvalue.imag()}},
-                       {"conjugate_pair", m.pair},
-                       {"damping_ratio", m.damping},
-                       {"natural_frequency", m.natural_frequency},
-                       {"time_constant", std::isinf(m.time_constant) ? nlohmann::json(nullptr) : nlohmann::json(m.time_constant)},
-                       {"blocks", blocks}});
-  }
   return {{"t", t},        {"states", states}, {"inputs", inputs}, {"outputs", outputs}, {"A", matrix(A)},
-          {"B", matrix(B)}, {"C", matrix(C)},   {"D", matrix(D)},   {"modes", modes_j}};
+          {"B", matrix(B)}, {"C", matrix(C)},   {"D", matrix(D)},   {"modes", modes_json(modes)}};
 }
 
 std::string LinearModel::to_text() const {

@@ -52,6 +52,21 @@ std::string modes_table(const std::vector<Mode>& modes) {
   return os.str();
 }
 
+nlohmann::json modes_json(const std::vector<Mode>& modes) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& m : modes) {
+    nlohmann::json blocks = nlohmann::json::array();
+    for (const auto& [b, share] : m.blocks) blocks.push_back({{"block", b}, {"participation", share}});
+    out.push_back({{"eigenvalue", {m.eigenvalue.real(), m.eigenvalue.imag()}},
+                   {"conjugate_pair", m.pair},
+                   {"damping_ratio", m.damping},
+                   {"natural_frequency", m.natural_frequency},
+                   {"time_constant", std::isinf(m.time_constant) ? nlohmann::json(nullptr) : nlohmann::json(m.time_constant)},
+                   {"blocks", blocks}});
+  }
+  return out;
+}
+
 Eigen::MatrixXd finite_difference_jacobian(RunContext& d, double t, const Eigen::VectorXd& x) {
   const int n = d.size();
   Eigen::MatrixXd J(n, n);
@@ -230,20 +245,9 @@ nlohmann::json StiffnessReport::to_json() const {
   for (const auto& p : points) {
     nlohmann::json ev = nlohmann::json::array();
     for (const auto& l : p.eigenvalues) ev.push_back({l.real(), l.imag()});
-    nlohmann::json modes = nlohmann::json::array();
-    for (const auto& m : p.modes) {
-      nlohmann::json blocks = nlohmann::json::array();
-      for (const auto& [b, share] : m.blocks) blocks.push_back({{"block", b}, {"participation", share}});
-      modes.push_back({{"eigenvalue", {m.eigenvalue.real(), m.eigenvalue.imag()}},
-                       {"conjugate_pair", m.pair},
-                       {"damping_ratio", m.damping},
-                       {"natural_frequency", m.natural_frequency},
-                       {"time_constant", step(m.time_constant)},
-                       {"blocks", blocks}});
-    }
     j["points"].push_back({{"t", p.t},
                            {"eigenvalues", ev},
-                           {"modes", modes},
+                           {"modes", modes_json(p.modes)},
                            {"spectral_radius", p.spectral_radius},
                            {"stiffness_ratio", p.stiffness_ratio},
                            {"unstable_eigenvalues", p.unstable},

@@ -46,6 +46,9 @@ struct Mode {
 // The modes of J (eigenvalues largest first) with each state's owning block (owner[k] for
 // state k): the participation of each block in each mode.
 std::vector<Mode> modes_of(const Eigen::MatrixXd& J, const std::vector<std::string>& owner);
+// A mode as JSON: eigenvalue [re, im], conjugate_pair, damping_ratio, natural_frequency,
+// time_constant (null when it does not decay), blocks [{block, participation}].
+nlohmann::json modes_json(const std::vector<Mode>& modes);
 // The modes as a text table: eigenvalue, damping, natural frequency, time constant, blocks.
 std::string modes_table(const std::vector<Mode>& modes);
 
