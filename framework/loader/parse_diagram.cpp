@@ -86,6 +86,16 @@ bool read_every(const json& j, const JsonPath& path, int& out, Diagnostics& diag
   return true;
 }
 
+void check_keys(const json& obj, const JsonPath& path, const std::vector<std::string>& known, const char* what,
+                Diagnostics& diags) {
+  std::string list;
+  for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
+  for (auto it = obj.begin(); it != obj.end(); ++it)
+    if (std::find(known.begin(), known.end(), it.key()) == known.end())
+      diags.error(path / it.key(), "unknown " + std::string(what) + " key \"" + it.key() + "\"" +
+                                       did_you_mean(it.key(), known) + " (known: " + list + ")");
+}
+
 namespace {
 
 // A name: 1-200 letters, digits, '_' or '-'. In a flattened diagram block names are paths
@@ -99,21 +109,6 @@ bool is_valid_name(const std::string& s, bool path = false) {
 }
 
 const char* type_name(const json& j) { return j.type_name(); }
-
-void check_keys(const json& obj, const JsonPath& path, std::initializer_list<const char*> known,
-                const char* what, Diagnostics& diags) {
-  for (auto it = obj.begin(); it != obj.end(); ++it) {
-    bool ok = false;
-    std::string list;
-    for (const char* k : known) {
-      ok = ok || it.key() == k;
-      list += (list.empty() ? "" : ", ") + std::string(k);
-    }
-    if (!ok)
-      diags.error(path / it.key(), "unknown " + std::string(what) + " key \"" + it.key() + "\"" +
-                                       did_you_mean(it.key(), {known.begin(), known.end()}) + " (known: " + list + ")");
-  }
-}
 
 }  // namespace
 

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include <string>
+#include <vector>
 
 #include "framework/diagnostics.hpp"
 #include "framework/loader/diagram_spec.hpp"
@@ -20,5 +21,10 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
 
 // Checks and reads a decimation factor ("every"): a whole number from 1 to 1e9.
 bool read_every(const nlohmann::json& j, const JsonPath& path, int& out, Diagnostics& diags);
+
+// Reports every key of `obj` not in `known` ("unknown <what> key", with a suggestion and the
+// known keys), at its JSON path.
+void check_keys(const nlohmann::json& obj, const JsonPath& path, const std::vector<std::string>& known, const char* what,
+                Diagnostics& diags);
 
 }  // namespace blocksim

@@ -2,21 +2,11 @@
 
 #include <algorithm>
 
+#include "framework/loader/parse_diagram.hpp"
+
 namespace blocksim {
 
 using nlohmann::json;
-
-namespace {
-void unknown_keys(const json& obj, const JsonPath& at, const std::vector<std::string>& known, const char* what,
-                  Diagnostics& diags) {
-  std::string list;
-  for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
-  for (auto it = obj.begin(); it != obj.end(); ++it)
-    if (std::find(known.begin(), known.end(), it.key()) == known.end())
-      diags.error(at / it.key(), "unknown " + std::string(what) + " key \"" + it.key() + "\"" + did_you_mean(it.key(), known) +
-                                     " (known: " + list + ")");
-}
-}  // namespace
 
 void check_plot_structure(const json& plots, const JsonPath& path, Diagnostics& diags) {
   if (!plots.is_array()) {
@@ -40,7 +30,7 @@ void check_plot_structure(const json& plots, const JsonPath& path, Diagnostics& 
       diags.error(p, "a plot must be an object with \"file\" and \"panels\"");
       continue;
     }
-    unknown_keys(f, p, {"file", "title", "panels"}, "plot", diags);
+    check_keys(f, p, {"file", "title", "panels"}, "plot", diags);
     auto figure_file = [](const json& v) {
       if (!v.is_string()) return false;
       const std::string n = v.get<std::string>();
@@ -61,7 +51,7 @@ void check_plot_structure(const json& plots, const JsonPath& path, Diagnostics& 
         diags.error(pp, "a panel must be an object with \"series\"");
         continue;
       }
-      unknown_keys(pan, pp, {"ylabel", "series", "skip_until", "yrange", "log_y"}, "panel", diags);
+      check_keys(pan, pp, {"ylabel", "series", "skip_until", "yrange", "log_y"}, "panel", diags);
       if (pan.contains("log_y") && !pan["log_y"].is_boolean())
         diags.error(pp / "log_y", "log_y must be true or false (true: |y| on a logarithmic axis)");
       check_text(pan, "ylabel", pp);
@@ -81,7 +71,7 @@ void check_plot_structure(const json& plots, const JsonPath& path, Diagnostics& 
           diags.error(sp, "a series must be {\"signal\": \"block.port[i]\", \"label\": \"...\"}");
           continue;
         }
-        unknown_keys(ser, sp, {"signal", "label", "dashed"}, "series", diags);
+        check_keys(ser, sp, {"signal", "label", "dashed"}, "series", diags);
         if (ser.contains("dashed") && !ser["dashed"].is_boolean())
           diags.error(sp / "dashed", "dashed must be true or false");
         check_text(ser, "label", sp);
