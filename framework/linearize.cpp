@@ -92,8 +92,6 @@ LinearModel linearize(RunContext& ctx, double t, const Eigen::VectorXd& x, const
     if (p > 0) lin.C.col(j) = (yp - ym) / (2 * h);
   }
   // B and D: each input signal perturbed where it is computed, about its value at the point.
-  Eigen::VectorXd f0(n), y0(p);
-  evaluate(x, f0, y0);
   ctx.eval_outputs(t, x.data());
   std::vector<double> u0;
   for (const auto& s : inputs) u0.push_back(ctx.signal_buffer()[s.offset]);
