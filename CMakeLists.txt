@@ -73,7 +73,7 @@ set_target_properties(blocksim PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INST
 # --- installation: the program, the library, the public block API, a package config ---
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
-set(BLOCKSIM_PUBLIC_HEADERS framework/block.hpp framework/params.hpp framework/registry.hpp
+set(BLOCKSIM_PUBLIC_HEADERS framework/block.hpp framework/params.hpp framework/param_list.hpp framework/registry.hpp
     framework/diagnostics.hpp framework/plugin.hpp)
 install(FILES ${BLOCKSIM_PUBLIC_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/blocksim/framework)
 install(TARGETS blocksim_lib EXPORT blocksimTargets

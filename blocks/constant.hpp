@@ -7,7 +7,10 @@ namespace blocksim::blocks {
 
 class Constant final : public Block {
  public:
-  explicit Constant(const Params& p);
+  struct Settings {
+    Eigen::VectorXd value;
+  };
+  explicit Constant(const Settings& s);
   void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
   static BlockType type();
 

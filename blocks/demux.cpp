@@ -2,8 +2,8 @@
 
 namespace blocksim::blocks {
 
-Demux::Demux(const Params& p) {
-  const std::vector<int> sizes = p.sizes("sizes");
+Demux::Demux(const Settings& s) {
+  const std::vector<int> sizes = port_sizes(s.sizes);
   int total = 0;
   for (int s : sizes) {
     offsets_.push_back(total);
@@ -19,10 +19,10 @@ void Demux::calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd
 }
 
 BlockType Demux::type() {
-  return make_block_type<Demux>("demux", "splits u into y1, y2, ... of the given sizes",
-                                {ParamSpec::vector("sizes", nlohmann::json::array({1, 1}),
-                                                   "size of each output")},
-      BlockRole::operator_);
+  ParamList<Settings> p;
+  p.add(&Settings::sizes, ParamSpec::vector("sizes", nlohmann::json::array({1, 1}), "size of each output"));
+  return make_block_type<Demux>("demux", "splits u into y1, y2, ... of the given sizes", std::move(p),
+                                BlockRole::operator_);
 }
 
 }  // namespace blocksim::blocks

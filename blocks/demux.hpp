@@ -7,7 +7,10 @@ namespace blocksim::blocks {
 
 class Demux final : public Block {
  public:
-  explicit Demux(const Params& p);
+  struct Settings {
+    Eigen::VectorXd sizes;
+  };
+  explicit Demux(const Settings& s);
   void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
   static BlockType type();
 

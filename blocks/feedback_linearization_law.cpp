@@ -2,9 +2,9 @@
 
 namespace blocksim::blocks {
 
-FeedbackLinearizationLaw::FeedbackLinearizationLaw(const Params& p) : ArmLawBlock(p, true, true) {
-  K1_ = p.vector_of_size("K1", n(), "one per joint of the model");
-  K2_ = p.vector_of_size("K2", n(), "one per joint of the model");
+FeedbackLinearizationLaw::FeedbackLinearizationLaw(const Settings& s) : ArmLawBlock(s.model, true, true) {
+  K1_ = broadcast(s.K1, n(), "one per joint of the model");
+  K2_ = broadcast(s.K2, n(), "one per joint of the model");
   declare_output("u", n(), "n");
 }
 
@@ -14,11 +14,12 @@ void FeedbackLinearizationLaw::calc_output(int, const Context& ctx, Eigen::Ref<E
 }
 
 BlockType FeedbackLinearizationLaw::type() {
+  ParamList<Settings> p;
+  p.add(&Settings::K1, ParamSpec::vector("K1", 400.0, "position gains k1i (number or per joint) [1/s^2]").positive());
+  p.add(&Settings::K2, ParamSpec::vector("K2", 40.0, "velocity gains k2i (number or per joint) [1/s]").positive());
+  p.add(&Settings::model, model::nominal_model_param());
   return make_block_type<FeedbackLinearizationLaw>(
-      "feedback_linearization_law", "feedback linearization (15)+(16) with diagonal gains K1, K2",
-      {ParamSpec::vector("K1", 400.0, "position gains k1i (number or per joint) [1/s^2]").positive(),
-       ParamSpec::vector("K2", 40.0, "velocity gains k2i (number or per joint) [1/s]").positive(),
-       model::nominal_model_param()},
+      "feedback_linearization_law", "feedback linearization (15)+(16) with diagonal gains K1, K2", std::move(p),
       BlockRole::controller);
 }
 

@@ -14,7 +14,11 @@ namespace blocksim::blocks {
 
 class FeedbackLinearizationLaw final : public model::ArmLawBlock {
  public:
-  explicit FeedbackLinearizationLaw(const Params& p);
+  struct Settings {
+    Eigen::VectorXd K1, K2;
+    nlohmann::json model;
+  };
+  explicit FeedbackLinearizationLaw(const Settings& s);
   void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
   static BlockType type();
 

@@ -8,7 +8,11 @@ namespace blocksim::blocks {
 
 class Gain final : public Block {
  public:
-  explicit Gain(const Params& p);
+  struct Settings {
+    Eigen::MatrixXd k;
+    Given<int> size;
+  };
+  explicit Gain(const Settings& s);
   void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
   static BlockType type();
 

@@ -4,19 +4,14 @@
 
 namespace blocksim::blocks {
 
-HighGainObserver::HighGainObserver(const Params& p)
-    : model_(model::make_arm_model(p.object("model"), "model")),
-      h1_(p.number("h1")),
-      h2_(p.number("h2")) {
+HighGainObserver::HighGainObserver(const Settings& s)
+    : model_(model::make_arm_model(s.model)), h1_(s.h1), h2_(s.h2) {
   ws_ = declare_scratch([n = model_->dof()] { return model::ArmWorkspace(n); });
-  if (p.number("eps") > 0) {
-    if (p.was_given("h1") || p.was_given("h2"))
-      Params::fail("eps", "give either h1, h2 or gamma1, gamma2, eps, not both");
-    if (!(p.number("gamma1") > 0) || !(p.number("gamma2") > 0))
-      Params::fail("gamma1", "with eps, gamma1 and gamma2 must be > 0");
-    const double eps = p.number("eps");
-    h1_ = p.number("gamma1") / eps;
-    h2_ = p.number("gamma2") / (eps * eps);
+  if (s.eps > 0) {
+    if (s.h1.given || s.h2.given) reject(s.eps, ": give either h1, h2 or gamma1, gamma2, eps, not both");
+    if (!(s.gamma1 > 0) || !(s.gamma2 > 0)) reject(s.gamma1, "and gamma2 must be > 0 with eps");
+    h1_ = s.gamma1 / s.eps;
+    h2_ = s.gamma2 / (s.eps * s.eps);
   }
   const int n = model_->dof();
   y_ = declare_input("y", n, "n: measured position");
@@ -25,11 +20,10 @@ HighGainObserver::HighGainObserver(const Params& p)
   declare_output("xh1", n, &HighGainObserver::calc_xh1, Feedthrough::none(), "n");
   declare_output("xh2", n, &HighGainObserver::calc_xh2, Feedthrough::none(), "n");
   declare_output("xh", 2 * n, &HighGainObserver::calc_xh, Feedthrough::none(), "2n");
-  Eigen::VectorXd x0 = p.vector("x_hat0");
+  Eigen::VectorXd x0 = s.x_hat0;
   if (x0.size() == 1) x0 = Eigen::VectorXd::Constant(2 * n, x0[0]);
   if (x0.size() != 2 * n)
-    Params::fail("x_hat0", "x_hat0 must have " + std::to_string(2 * n) + " elements [q; qd], got " +
-                               std::to_string(x0.size()));
+    reject(s.x_hat0, "must have " + std::to_string(2 * n) + " elements [q; qd], got " + std::to_string(x0.size()));
   declare_state(x0);
 }
 
@@ -56,16 +50,20 @@ void HighGainObserver::calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::Ve
 }
 
 BlockType HighGainObserver::type() {
+  ParamList<Settings> p;
+  p.add(&Settings::h1, ParamSpec::number("h1", 1e4, "gain H1 = h1 I [1/s]").positive());
+  p.add(&Settings::h2, ParamSpec::number("h2", 1e8, "gain H2 = h2 I [1/s^2]").positive());
+  p.add(&Settings::gamma1,
+        ParamSpec::number("gamma1", 0.0, "eq. 56: h1 = gamma1 / eps (used when eps > 0)").nonnegative());
+  p.add(&Settings::gamma2,
+        ParamSpec::number("gamma2", 0.0, "eq. 56: h2 = gamma2 / eps^2 (used when eps > 0)").nonnegative());
+  p.add(&Settings::eps,
+        ParamSpec::number("eps", 0.0, "eq. 56: 0 < eps <= 1; 0 means use h1, h2").nonnegative().at_most(1.0));
+  p.add(&Settings::x_hat0, ParamSpec::vector("x_hat0", 0.0, "initial estimate [q; qd] (2n, or a number)"));
+  p.add(&Settings::model, model::nominal_model_param());
   return make_block_type<HighGainObserver>(
       "high_gain_observer", "high-gain state observer (52)-(53), gains h1, h2 or gamma1, gamma2, eps (56)",
-      {ParamSpec::number("h1", 1e4, "gain H1 = h1 I [1/s]").positive(),
-       ParamSpec::number("h2", 1e8, "gain H2 = h2 I [1/s^2]").positive(),
-       ParamSpec::number("gamma1", 0.0, "eq. 56: h1 = gamma1 / eps (used when eps > 0)").nonnegative(),
-       ParamSpec::number("gamma2", 0.0, "eq. 56: h2 = gamma2 / eps^2 (used when eps > 0)").nonnegative(),
-       ParamSpec::number("eps", 0.0, "eq. 56: 0 < eps <= 1; 0 means use h1, h2").nonnegative().at_most(1.0),
-       ParamSpec::vector("x_hat0", 0.0, "initial estimate [q; qd] (2n, or a number)"),
-       model::nominal_model_param()},
-      BlockRole::estimator);
+      std::move(p), BlockRole::estimator);
 }
 
 }  // namespace blocksim::blocks

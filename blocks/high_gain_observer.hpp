@@ -19,7 +19,13 @@ namespace blocksim::blocks {
 
 class HighGainObserver final : public LeafBlock<HighGainObserver> {
  public:
-  explicit HighGainObserver(const Params& p);
+  struct Settings {
+    Given<double> h1, h2;
+    double gamma1, gamma2, eps;
+    Eigen::VectorXd x_hat0;
+    nlohmann::json model;
+  };
+  explicit HighGainObserver(const Settings& s);
   void calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const override;
   static BlockType type();
   double h1() const { return h1_; }

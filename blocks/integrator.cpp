@@ -2,13 +2,12 @@
 
 namespace blocksim::blocks {
 
-Integrator::Integrator(const Params& p) {
-  Eigen::VectorXd x0 = p.vector("x0");
-  Eigen::Index n = p.integer("size");
+Integrator::Integrator(const Settings& s) {
+  Eigen::VectorXd x0 = s.x0;
+  Eigen::Index n = s.size;
   if (x0.size() > 1) {
-    if (p.was_given("size") && n != x0.size())
-      Params::fail("size", "size " + std::to_string(n) + " disagrees with the " +
-                               std::to_string(x0.size()) + " elements of x0");
+    if (s.size.given && n != x0.size())
+      reject(s.size, std::to_string(n) + " disagrees with the " + std::to_string(x0.size()) + " elements of x0");
     n = x0.size();
   } else {
     x0 = Eigen::VectorXd::Constant(n, x0[0]);
@@ -27,11 +26,11 @@ void Integrator::calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd
 }
 
 BlockType Integrator::type() {
-  return make_block_type<Integrator>(
-      "integrator", "vector integrator x' = u, y = x",
-      {ParamSpec::vector("x0", 0.0, "initial state (number or vector)"),
-       ParamSpec::integer("size", 1, "number of states when x0 is a number").at_least(1).at_most(1e6)},
-      BlockRole::operator_);
+  ParamList<Settings> p;
+  p.add(&Settings::x0, ParamSpec::vector("x0", 0.0, "initial state (number or vector)"));
+  p.add(&Settings::size, ParamSpec::integer("size", 1, "number of states when x0 is a number").at_least(1).at_most(1e6));
+  return make_block_type<Integrator>("integrator", "vector integrator x' = u, y = x", std::move(p),
+                                     BlockRole::operator_);
 }
 
 }  // namespace blocksim::blocks

@@ -8,7 +8,11 @@ namespace blocksim::blocks {
 
 class Integrator final : public Block {
  public:
-  explicit Integrator(const Params& p);
+  struct Settings {
+    Eigen::VectorXd x0;
+    Given<int> size;
+  };
+  explicit Integrator(const Settings& s);
   void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
   void calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const override;
   static BlockType type();

@@ -2,7 +2,7 @@
 
 namespace blocksim::blocks {
 
-Mux::Mux(const Params& p) : sizes_(p.sizes("sizes")) {
+Mux::Mux(const Settings& s) : sizes_(port_sizes(s.sizes)) {
   int total = 0;
   for (std::size_t i = 0; i < sizes_.size(); ++i) {
     declare_input("u" + std::to_string(i + 1), sizes_[i], "sizes[" + std::to_string(i) + "]");
@@ -20,10 +20,10 @@ void Mux::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) co
 }
 
 BlockType Mux::type() {
-  return make_block_type<Mux>("mux", "concatenates its inputs: y = [u1; u2; ...]",
-                              {ParamSpec::vector("sizes", nlohmann::json::array({1, 1}),
-                                                 "size of each input")},
-      BlockRole::operator_);
+  ParamList<Settings> p;
+  p.add(&Settings::sizes, ParamSpec::vector("sizes", nlohmann::json::array({1, 1}), "size of each input"));
+  return make_block_type<Mux>("mux", "concatenates its inputs: y = [u1; u2; ...]", std::move(p),
+                              BlockRole::operator_);
 }
 
 }  // namespace blocksim::blocks

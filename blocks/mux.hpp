@@ -7,7 +7,10 @@ namespace blocksim::blocks {
 
 class Mux final : public Block {
  public:
-  explicit Mux(const Params& p);
+  struct Settings {
+    Eigen::VectorXd sizes;
+  };
+  explicit Mux(const Settings& s);
   void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
   static BlockType type();
 

@@ -16,24 +16,24 @@ Eigen::MatrixXd NmpcGeneralLaw::pi_matrix(const Eigen::MatrixXd& Q, double tau) 
   return Pi;
 }
 
-NmpcGeneralLaw::NmpcGeneralLaw(const Params& p) : ArmLawBlock(p, true, true) {
+NmpcGeneralLaw::NmpcGeneralLaw(const Settings& s) : ArmLawBlock(s.model, true, true) {
   const int k = n();
-  const Eigen::MatrixXd Q = p.square_matrix("Q", k);
-  const Eigen::MatrixXd R = p.square_matrix("R", k);
-  if (!Q.isApprox(Q.transpose(), 1e-12)) Params::fail("Q", "Q must be symmetric");
-  if (!R.isApprox(R.transpose(), 1e-12)) Params::fail("R", "R must be symmetric");
+  const Eigen::MatrixXd Q = square(s.Q, k);
+  const Eigen::MatrixXd R = square(s.R, k);
+  if (!Q.isApprox(Q.transpose(), 1e-12)) reject(s.Q, "must be symmetric");
+  if (!R.isApprox(R.transpose(), 1e-12)) reject(s.R, "must be symmetric");
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> qe(Q), re(R);
-  if (qe.eigenvalues().minCoeff() < 0) Params::fail("Q", "Q must be positive semi-definite");
-  if (re.eigenvalues().minCoeff() < 0) Params::fail("R", "R must be positive semi-definite");
-  const double tau_r = p.number("tau_r");
-  const double tau_u = p.was_given("tau_u") ? p.number("tau_u") : tau_r;
+  if (qe.eigenvalues().minCoeff() < 0) reject(s.Q, "must be positive semi-definite");
+  if (re.eigenvalues().minCoeff() < 0) reject(s.R, "must be positive semi-definite");
+  const double tau_r = s.tau_r;
+  const double tau_u = s.tau_u.value_or(tau_r);
   const Eigen::MatrixXd Pi = pi_matrix(Q, tau_r);
   Pi2t_ = Pi.block(2 * k, 0, k, 2 * k);  // [Pi2^T] = third block row, first two columns
   Pi3_ = Pi.block(2 * k, 2 * k, k, k);
   Rtu_ = R * tau_u;
   // The Hessian D0^-T Pi3 D0^-1 + R tau_u must be positive definite for a unique minimum.
   if (qe.eigenvalues().minCoeff() <= 0 && re.eigenvalues().minCoeff() <= 0)
-    Params::fail("Q", "Q or R must be positive definite for the cost (31) to have a unique minimum");
+    reject(s.Q, "or R must be positive definite for the cost (31) to have a unique minimum");
   work_ = declare_scratch([k] { return Work(k); });
   declare_output("u", k, "n");
 }
@@ -68,14 +68,16 @@ void NmpcGeneralLaw::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::Vect
 }
 
 BlockType NmpcGeneralLaw::type() {
+  ParamList<Settings> p;
+  p.add(&Settings::Q, ParamSpec::matrix("Q", 1.0, "tracking weight (n x n PSD, or a number times I)"));
+  p.add(&Settings::R, ParamSpec::matrix("R", 0.0, "control weight (n x n PSD, or a number times I)"));
+  p.add(&Settings::tau_r, ParamSpec::number("tau_r", 1e-3, "prediction horizon tau_r [s]").positive());
+  p.add(&Settings::tau_u,
+        ParamSpec::number("tau_u", std::nullopt, "control horizon tau_u [s]").positive().defaults_to("tau_r"));
+  p.add(&Settings::model, model::nominal_model_param());
   return make_block_type<NmpcGeneralLaw>(
       "nmpc_general_law", "NMPC law (34) for the general cost (31): weights Q, R, horizons tau_r, tau_u",
-      {ParamSpec::matrix("Q", 1.0, "tracking weight (n x n PSD, or a number times I)"),
-       ParamSpec::matrix("R", 0.0, "control weight (n x n PSD, or a number times I)"),
-       ParamSpec::number("tau_r", 1e-3, "prediction horizon tau_r [s]").positive(),
-       ParamSpec::number("tau_u", std::nullopt, "control horizon tau_u [s]").positive().defaults_to("tau_r"),
-       model::nominal_model_param()},
-      BlockRole::controller);
+      std::move(p), BlockRole::controller);
 }
 
 }  // namespace blocksim::blocks

@@ -23,7 +23,13 @@ namespace blocksim::blocks {
 
 class NmpcGeneralLaw final : public model::ArmLawBlock {
  public:
-  explicit NmpcGeneralLaw(const Params& p);
+  struct Settings {
+    Eigen::MatrixXd Q, R;
+    double tau_r;
+    std::optional<double> tau_u;
+    nlohmann::json model;
+  };
+  explicit NmpcGeneralLaw(const Settings& s);
   void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
   static BlockType type();
 

@@ -2,8 +2,8 @@
 
 namespace blocksim::blocks {
 
-NmpcLaw::NmpcLaw(const Params& p) : ArmLawBlock(p, true, true) {
-  model::nmpc_gains(p, n(), K1_, K2_);
+NmpcLaw::NmpcLaw(const Settings& s) : ArmLawBlock(s.model, true, true) {
+  model::nmpc_gains(s.gains, n(), K1_, K2_);
   declare_output("u", n(), "n");
 }
 
@@ -13,12 +13,11 @@ void NmpcLaw::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> u
 }
 
 BlockType NmpcLaw::type() {
-  std::vector<ParamSpec> specs = model::nmpc_gain_params();
-  specs.push_back(model::nominal_model_param());
-  return make_block_type<NmpcLaw>("nmpc_law",
-                                  "NMPC law (30)/(36)/(57): K1 = 10/(3 tau_r^2), K2 = 5/(2 tau_r)",
-                                  std::move(specs),
-      BlockRole::controller);
+  ParamList<Settings> p;
+  p.add_group(&Settings::gains, model::nmpc_gain_params());
+  p.add(&Settings::model, model::nominal_model_param());
+  return make_block_type<NmpcLaw>("nmpc_law", "NMPC law (30)/(36)/(57): K1 = 10/(3 tau_r^2), K2 = 5/(2 tau_r)",
+                                  std::move(p), BlockRole::controller);
 }
 
 }  // namespace blocksim::blocks

@@ -15,7 +15,11 @@ namespace blocksim::blocks {
 
 class NmpcLaw final : public model::ArmLawBlock {
  public:
-  explicit NmpcLaw(const Params& p);
+  struct Settings {
+    model::NmpcGains gains;
+    nlohmann::json model;
+  };
+  explicit NmpcLaw(const Settings& s);
   void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
   static BlockType type();
   const Eigen::VectorXd& K1() const { return K1_; }

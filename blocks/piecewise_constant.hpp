@@ -9,7 +9,12 @@ namespace blocksim::blocks {
 
 class PiecewiseConstant final : public Block {
  public:
-  explicit PiecewiseConstant(const Params& p);
+  struct Settings {
+    Eigen::VectorXd times;
+    Eigen::MatrixXd values;
+    Eigen::VectorXd initial;
+  };
+  explicit PiecewiseConstant(const Settings& s);
   void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
   void time_breakpoints(double t0, double t1, std::vector<double>& out) const override;
   static BlockType type();

@@ -5,25 +5,25 @@
 
 namespace blocksim::blocks {
 
-Reference::Reference(const Params& p)
-    : quintic_(p.string("kind") == "quintic"),
-      a_(p.vector("a")),
-      w_(p.vector("w")),
-      q0_(p.vector("q_start")),
-      q1_(p.vector("q_end")),
-      t_start_(p.number("t_start")),
-      duration_(p.number("duration")) {
+Reference::Reference(const Settings& s)
+    : quintic_(s.kind == "quintic"),
+      a_(s.a),
+      w_(s.w),
+      q0_(s.q_start),
+      q1_(s.q_end),
+      t_start_(s.t_start),
+      duration_(s.duration) {
   Eigen::Index n;
   if (quintic_) {
     if (q0_.size() == 1 && q1_.size() > 1) q0_ = Eigen::VectorXd::Constant(q1_.size(), q0_[0]);
     if (q0_.size() != q1_.size())
-      Params::fail("q_end", "q_start has " + std::to_string(q0_.size()) + " elements, q_end has " +
-                                std::to_string(q1_.size()));
+      reject(s.q_end, "has " + std::to_string(q1_.size()) + " elements, q_start has " +
+                          std::to_string(q0_.size()));
     n = q1_.size();
   } else {
     if (w_.size() == 1 && a_.size() > 1) w_ = Eigen::VectorXd::Constant(a_.size(), w_[0]);
     if (w_.size() != a_.size())
-      Params::fail("w", "w has " + std::to_string(w_.size()) + " elements, a has " + std::to_string(a_.size()));
+      reject(s.w, "has " + std::to_string(w_.size()) + " elements, a has " + std::to_string(a_.size()));
     n = a_.size();
   }
   const int ni = static_cast<int>(n);
@@ -64,16 +64,17 @@ void Reference::time_breakpoints(double, double, std::vector<double>& out) const
 
 BlockType Reference::type() {
   using nlohmann::json;
-  return make_block_type<Reference>(
-      "reference", "joint reference yr with yr' and yr'' (cosine or quintic rest-to-rest)",
-      {ParamSpec::string("kind", "cosine", {"cosine", "quintic"}, "trajectory family"),
-       ParamSpec::vector("a", json::array({1.0, 0.5}), "cosine: amplitude a in a (1 - cos(w t)) [rad]"),
-       ParamSpec::vector("w", json::array({1.0, 2.0}), "cosine: angular frequency w [rad/s]"),
-       ParamSpec::vector("q_start", 0.0, "quintic: start position [rad]"),
-       ParamSpec::vector("q_end", json::array({1.0, 0.5}), "quintic: end position [rad]"),
-       ParamSpec::number("t_start", 0.0, "quintic: start time [s]"),
-       ParamSpec::number("duration", 1.0, "quintic: duration [s]").positive()},
-      BlockRole::source);
+  ParamList<Settings> p;
+  p.add(&Settings::kind, ParamSpec::string("kind", "cosine", {"cosine", "quintic"}, "trajectory family"));
+  p.add(&Settings::a, ParamSpec::vector("a", json::array({1.0, 0.5}), "cosine: amplitude a in a (1 - cos(w t)) [rad]"));
+  p.add(&Settings::w, ParamSpec::vector("w", json::array({1.0, 2.0}), "cosine: angular frequency w [rad/s]"));
+  p.add(&Settings::q_start, ParamSpec::vector("q_start", 0.0, "quintic: start position [rad]"));
+  p.add(&Settings::q_end, ParamSpec::vector("q_end", json::array({1.0, 0.5}), "quintic: end position [rad]"));
+  p.add(&Settings::t_start, ParamSpec::number("t_start", 0.0, "quintic: start time [s]"));
+  p.add(&Settings::duration, ParamSpec::number("duration", 1.0, "quintic: duration [s]").positive());
+  return make_block_type<Reference>("reference",
+                                    "joint reference yr with yr' and yr'' (cosine or quintic rest-to-rest)",
+                                    std::move(p), BlockRole::source);
 }
 
 }  // namespace blocksim::blocks

@@ -12,7 +12,12 @@ namespace blocksim::blocks {
 
 class Reference final : public LeafBlock<Reference> {
  public:
-  explicit Reference(const Params& p);
+  struct Settings {
+    std::string kind;
+    Eigen::VectorXd a, w, q_start, q_end;
+    double t_start, duration;
+  };
+  explicit Reference(const Settings& s);
   void time_breakpoints(double t0, double t1, std::vector<double>& out) const override;
   static BlockType type();
 

@@ -2,22 +2,21 @@
 
 namespace blocksim::blocks {
 
-Saturation::Saturation(const Params& p)
-    : lower_(p.vector("lower")), upper_(p.vector("upper")), events_(p.boolean("zero_crossings")) {
-  Eigen::Index n = p.integer("size");
+Saturation::Saturation(const Settings& s) : lower_(s.lower), upper_(s.upper), events_(s.zero_crossings) {
+  Eigen::Index n = s.size;
   if (lower_.size() > 1) n = lower_.size();
   if (upper_.size() > 1) {
     if (lower_.size() > 1 && upper_.size() != lower_.size())
-      Params::fail("upper", "upper has " + std::to_string(upper_.size()) + " elements, lower has " +
-                                std::to_string(lower_.size()));
+      reject(s.upper, "has " + std::to_string(upper_.size()) + " elements, lower has " +
+                          std::to_string(lower_.size()));
     n = upper_.size();
   }
   if (lower_.size() == 1) lower_ = Eigen::VectorXd::Constant(n, lower_[0]);
   if (upper_.size() == 1) upper_ = Eigen::VectorXd::Constant(n, upper_[0]);
   for (Eigen::Index i = 0; i < n; ++i)
     if (!(lower_[i] <= upper_[i]))
-      Params::fail("upper", "upper[" + std::to_string(i) + "] = " + fmt_number(upper_[i]) +
-                                " is below lower[" + std::to_string(i) + "] = " + fmt_number(lower_[i]));
+      reject(s.upper, "[" + std::to_string(i) + "] = " + fmt_number(upper_[i]) + " is below lower[" +
+                          std::to_string(i) + "] = " + fmt_number(lower_[i]));
   u_ = declare_input("u", static_cast<int>(n), "size");
   declare_output("y", static_cast<int>(n), Feedthrough::of({u_}), "size");
   if (events_) {
@@ -69,13 +68,15 @@ bool Saturation::update_modes(const Context& ctx, const int* crossed, Eigen::Ref
 }
 
 BlockType Saturation::type() {
-  return make_block_type<Saturation>(
-      "saturation", "element-wise limits: y = min(max(u, lower), upper)",
-      {ParamSpec::vector("lower", -1.0, "lower limit (number or vector)"),
-       ParamSpec::vector("upper", 1.0, "upper limit (number or vector)"),
-       ParamSpec::integer("size", 1, "signal size when both limits are numbers").at_least(1).at_most(1e6),
-       ParamSpec::boolean("zero_crossings", true, "locate the limit crossings as events (modes)")},
-      BlockRole::operator_);
+  ParamList<Settings> p;
+  p.add(&Settings::lower, ParamSpec::vector("lower", -1.0, "lower limit (number or vector)"));
+  p.add(&Settings::upper, ParamSpec::vector("upper", 1.0, "upper limit (number or vector)"));
+  p.add(&Settings::size,
+        ParamSpec::integer("size", 1, "signal size when both limits are numbers").at_least(1).at_most(1e6));
+  p.add(&Settings::zero_crossings,
+        ParamSpec::boolean("zero_crossings", true, "locate the limit crossings as events (modes)"));
+  return make_block_type<Saturation>("saturation", "element-wise limits: y = min(max(u, lower), upper)",
+                                     std::move(p), BlockRole::operator_);
 }
 
 }  // namespace blocksim::blocks

@@ -12,7 +12,12 @@ namespace blocksim::blocks {
 
 class Saturation final : public Block {
  public:
-  explicit Saturation(const Params& p);
+  struct Settings {
+    Eigen::VectorXd lower, upper;
+    int size;
+    bool zero_crossings;
+  };
+  explicit Saturation(const Settings& s);
   void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
   void calc_zero_crossings(const Context& ctx, Eigen::Ref<Eigen::VectorXd> g) const override;
   bool update_modes(const Context& ctx, const int* crossed, Eigen::Ref<Eigen::VectorXi> modes,

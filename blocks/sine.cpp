@@ -4,12 +4,12 @@
 
 namespace blocksim::blocks {
 
-Sine::Sine(const Params& p) : amplitude_(p.vector("amplitude")) {
+Sine::Sine(const Settings& s) : amplitude_(s.amplitude) {
   const Eigen::Index n = amplitude_.size();
   const std::string why = "as many as amplitude, which has " + std::to_string(n);
-  omega_ = p.vector_of_size("omega", static_cast<int>(n), why);
-  phase_ = p.vector_of_size("phase", static_cast<int>(n), why);
-  bias_ = p.vector_of_size("bias", static_cast<int>(n), why);
+  omega_ = broadcast(s.omega, static_cast<int>(n), why);
+  phase_ = broadcast(s.phase, static_cast<int>(n), why);
+  bias_ = broadcast(s.bias, static_cast<int>(n), why);
   declare_output("y", static_cast<int>(n), Feedthrough::none(), "len(amplitude)");
 }
 
@@ -20,12 +20,13 @@ void Sine::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) c
 }
 
 BlockType Sine::type() {
-  return make_block_type<Sine>("sine", "sine wave amplitude sin(omega t + phase) + bias",
-                               {ParamSpec::vector("amplitude", 1.0, "amplitude"),
-                                ParamSpec::vector("omega", 1.0, "angular frequency [rad/s]"),
-                                ParamSpec::vector("phase", 0.0, "phase [rad]"),
-                                ParamSpec::vector("bias", 0.0, "offset")},
-      BlockRole::source);
+  ParamList<Settings> p;
+  p.add(&Settings::amplitude, ParamSpec::vector("amplitude", 1.0, "amplitude"));
+  p.add(&Settings::omega, ParamSpec::vector("omega", 1.0, "angular frequency [rad/s]"));
+  p.add(&Settings::phase, ParamSpec::vector("phase", 0.0, "phase [rad]"));
+  p.add(&Settings::bias, ParamSpec::vector("bias", 0.0, "offset"));
+  return make_block_type<Sine>("sine", "sine wave amplitude sin(omega t + phase) + bias", std::move(p),
+                               BlockRole::source);
 }
 
 }  // namespace blocksim::blocks

@@ -7,7 +7,10 @@ namespace blocksim::blocks {
 
 class Sine final : public Block {
  public:
-  explicit Sine(const Params& p);
+  struct Settings {
+    Eigen::VectorXd amplitude, omega, phase, bias;
+  };
+  explicit Sine(const Settings& s);
   void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
   static BlockType type();
 

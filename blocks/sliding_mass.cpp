@@ -4,23 +4,23 @@
 
 namespace blocksim::blocks {
 
-SlidingMass::SlidingMass(const Params& p)
-    : m_(p.number("m")),
-      v_eps_(p.number("v_eps")),
-      tanh_(p.string("friction") == "tanh"),
-      events_(p.string("friction") == "stick_slip" && p.number("Fc") > 0),
-      friction_(Eigen::VectorXd::Constant(1, tanh_ ? 0.0 : p.number("Fc")), Eigen::VectorXd::Constant(1, p.number("Fv"))),
-      D_(Eigen::MatrixXd::Constant(1, 1, p.number("m"))) {
+SlidingMass::SlidingMass(const Settings& s)
+    : m_(s.m),
+      v_eps_(s.v_eps),
+      tanh_(s.friction == "tanh"),
+      events_(s.friction == "stick_slip" && s.Fc > 0),
+      friction_(Eigen::VectorXd::Constant(1, tanh_ ? 0.0 : s.Fc), Eigen::VectorXd::Constant(1, s.Fv)),
+      D_(Eigen::MatrixXd::Constant(1, 1, s.m)) {
   work_ = declare_scratch([] { return Work(); });
   F_ = declare_input("F", 1);
   declare_output("x", 1, &SlidingMass::calc_x, Feedthrough::none(), "position [m]");
   declare_output("v", 1, &SlidingMass::calc_v, Feedthrough::none(), "velocity [m/s]");
-  declare_state(Eigen::Vector2d(p.number("x0"), p.number("v0")));
+  declare_state(Eigen::Vector2d(s.x0, s.v0));
   if (events_) {
-    declare_modes(friction_.initial_modes(Eigen::VectorXd::Constant(1, p.number("v0"))));
+    declare_modes(friction_.initial_modes(Eigen::VectorXd::Constant(1, s.v0)));
     declare_zero_crossings(friction_.zero_crossing_names("mass"));
   }
-  tanh_fc_ = p.number("Fc");
+  tanh_fc_ = s.Fc;
 }
 
 void SlidingMass::calc_x(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const { y[0] = ctx.state()[0]; }
@@ -62,16 +62,16 @@ bool SlidingMass::update_modes(const Context& ctx, const int* crossed, Eigen::Re
 }
 
 BlockType SlidingMass::type() {
-  return make_block_type<SlidingMass>(
-      "sliding_mass", "mass with Coulomb + viscous friction (stick-slip events)",
-      {ParamSpec::number("m", 1.0, "mass [kg]").positive(),
-       ParamSpec::number("Fc", 0.0, "Coulomb friction force [N]").nonnegative(),
-       ParamSpec::number("Fv", 0.0, "viscous friction [N s/m]").nonnegative(),
-       ParamSpec::number("x0", 0.0, "initial position [m]"),
-       ParamSpec::number("v0", 0.0, "initial velocity [m/s]"),
-       ParamSpec::string("friction", "stick_slip", {"stick_slip", "tanh", "sign"}, "Coulomb law"),
-       ParamSpec::number("v_eps", 1e-3, "velocity scale of the tanh law [m/s]").positive()},
-      BlockRole::plant);
+  ParamList<Settings> p;
+  p.add(&Settings::m, ParamSpec::number("m", 1.0, "mass [kg]").positive());
+  p.add(&Settings::Fc, ParamSpec::number("Fc", 0.0, "Coulomb friction force [N]").nonnegative());
+  p.add(&Settings::Fv, ParamSpec::number("Fv", 0.0, "viscous friction [N s/m]").nonnegative());
+  p.add(&Settings::x0, ParamSpec::number("x0", 0.0, "initial position [m]"));
+  p.add(&Settings::v0, ParamSpec::number("v0", 0.0, "initial velocity [m/s]"));
+  p.add(&Settings::friction, ParamSpec::string("friction", "stick_slip", {"stick_slip", "tanh", "sign"}, "Coulomb law"));
+  p.add(&Settings::v_eps, ParamSpec::number("v_eps", 1e-3, "velocity scale of the tanh law [m/s]").positive());
+  return make_block_type<SlidingMass>("sliding_mass", "mass with Coulomb + viscous friction (stick-slip events)",
+                                      std::move(p), BlockRole::plant);
 }
 
 }  // namespace blocksim::blocks

@@ -16,7 +16,12 @@ namespace blocksim::blocks {
 
 class SlidingMass final : public LeafBlock<SlidingMass> {
  public:
-  explicit SlidingMass(const Params& p);
+  struct Settings {
+    double m, Fc, Fv, x0, v0;
+    std::string friction;
+    double v_eps;
+  };
+  explicit SlidingMass(const Settings& s);
   void calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const override;
   void calc_zero_crossings(const Context& ctx, Eigen::Ref<Eigen::VectorXd> g) const override;
   bool update_modes(const Context& ctx, const int* crossed, Eigen::Ref<Eigen::VectorXi> modes,

@@ -8,23 +8,19 @@ std::string shape(const Eigen::MatrixXd& m) {
 }
 }  // namespace
 
-StateSpace::StateSpace(const Params& p)
-    : A_(p.matrix("A")), B_(p.matrix("B")), C_(p.matrix("C")), D_(p.was_given("D") ? p.matrix("D") : Eigen::MatrixXd()) {
+StateSpace::StateSpace(const Settings& s)
+    : A_(s.A), B_(s.B), C_(s.C), D_(s.D.value_or(Eigen::MatrixXd::Zero(s.C.rows(), s.B.cols()))) {
   const Eigen::Index n = A_.rows();
-  if (A_.cols() != n) Params::fail("A", "A must be square, got " + shape(A_));
-  if (B_.rows() != n)
-    Params::fail("B", "B must have " + std::to_string(n) + " rows (like A), got " + shape(B_));
-  if (C_.cols() != n)
-    Params::fail("C", "C must have " + std::to_string(n) + " columns (like A), got " + shape(C_));
-  if (!p.was_given("D")) D_ = Eigen::MatrixXd::Zero(C_.rows(), B_.cols());
+  if (A_.cols() != n) reject(s.A, "must be square, got " + shape(A_));
+  if (B_.rows() != n) reject(s.B, "must have " + std::to_string(n) + " rows (like A), got " + shape(B_));
+  if (C_.cols() != n) reject(s.C, "must have " + std::to_string(n) + " columns (like A), got " + shape(C_));
   if (D_.rows() != C_.rows() || D_.cols() != B_.cols())
-    Params::fail("D", "D must be " + std::to_string(C_.rows()) + "x" + std::to_string(B_.cols()) +
-                          " (rows of C x columns of B), got " + shape(D_));
-  Eigen::VectorXd x0 = p.vector("x0");
+    reject(s.D, "must be " + std::to_string(C_.rows()) + "x" + std::to_string(B_.cols()) +
+                    " (rows of C x columns of B), got " + shape(D_));
+  Eigen::VectorXd x0 = s.x0;
   if (x0.size() == 1 && n > 1) x0 = Eigen::VectorXd::Constant(n, x0[0]);
   if (x0.size() != n)
-    Params::fail("x0", "x0 must have " + std::to_string(n) + " elements, got " +
-                           std::to_string(x0.size()));
+    reject(s.x0, "must have " + std::to_string(n) + " elements, got " + std::to_string(x0.size()));
   has_d_ = !D_.isZero(0.0);
   u_ = declare_input("u", static_cast<int>(B_.cols()), "cols(B)");
   declare_output("y", static_cast<int>(C_.rows()), has_d_ ? Feedthrough::of({u_}) : Feedthrough::none(),
@@ -44,14 +40,14 @@ void StateSpace::calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd
 
 BlockType StateSpace::type() {
   using nlohmann::json;
-  return make_block_type<StateSpace>(
-      "state_space", "linear system x' = A x + B u, y = C x + D u",
-      {ParamSpec::matrix("A", json::array({json::array({-1.0})}), "state matrix (n x n)"),
-       ParamSpec::matrix("B", json::array({json::array({1.0})}), "input matrix (n x m)"),
-       ParamSpec::matrix("C", json::array({json::array({1.0})}), "output matrix (p x n)"),
-       ParamSpec::matrix("D", std::nullopt, "feedthrough matrix (p x m)").defaults_to("zeros (p x m)"),
-       ParamSpec::vector("x0", 0.0, "initial state (number or vector of n)")},
-      BlockRole::operator_);
+  ParamList<Settings> p;
+  p.add(&Settings::A, ParamSpec::matrix("A", json::array({json::array({-1.0})}), "state matrix (n x n)"));
+  p.add(&Settings::B, ParamSpec::matrix("B", json::array({json::array({1.0})}), "input matrix (n x m)"));
+  p.add(&Settings::C, ParamSpec::matrix("C", json::array({json::array({1.0})}), "output matrix (p x n)"));
+  p.add(&Settings::D, ParamSpec::matrix("D", std::nullopt, "feedthrough matrix (p x m)").defaults_to("zeros (p x m)"));
+  p.add(&Settings::x0, ParamSpec::vector("x0", 0.0, "initial state (number or vector of n)"));
+  return make_block_type<StateSpace>("state_space", "linear system x' = A x + B u, y = C x + D u", std::move(p),
+                                     BlockRole::operator_);
 }
 
 }  // namespace blocksim::blocks

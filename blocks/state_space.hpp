@@ -8,7 +8,12 @@ namespace blocksim::blocks {
 
 class StateSpace final : public Block {
  public:
-  explicit StateSpace(const Params& p);
+  struct Settings {
+    Eigen::MatrixXd A, B, C;
+    std::optional<Eigen::MatrixXd> D;
+    Eigen::VectorXd x0;
+  };
+  explicit StateSpace(const Settings& s);
   void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
   void calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const override;
   static BlockType type();

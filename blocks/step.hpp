@@ -8,7 +8,11 @@ namespace blocksim::blocks {
 
 class Step final : public Block {
  public:
-  explicit Step(const Params& p);
+  struct Settings {
+    double time;
+    Eigen::VectorXd before, after;
+  };
+  explicit Step(const Settings& s);
   void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
   void time_breakpoints(double t0, double t1, std::vector<double>& out) const override;
   static BlockType type();

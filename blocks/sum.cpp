@@ -2,15 +2,13 @@
 
 namespace blocksim::blocks {
 
-Sum::Sum(const Params& p) {
-  const std::string s = p.string("signs");
-  if (s.empty() || s.size() > 64) Params::fail("signs", "signs must have 1 to 64 characters");
-  for (char c : s) {
-    if (c != '+' && c != '-')
-      Params::fail("signs", "signs may only contain '+' and '-', got \"" + s + "\"");
+Sum::Sum(const Settings& s) {
+  if (s.signs.empty() || s.signs.size() > 64) reject(s.signs, "must have 1 to 64 characters");
+  for (char c : s.signs) {
+    if (c != '+' && c != '-') reject(s.signs, "may only contain '+' and '-', got \"" + s.signs + "\"");
     signs_.push_back(c == '+' ? 1.0 : -1.0);
   }
-  const int n = static_cast<int>(p.integer("size"));
+  const int n = s.size;
   for (std::size_t i = 0; i < signs_.size(); ++i)
     declare_input("u" + std::to_string(i + 1), n, "size");
   declare_output("y", n, "size");
@@ -22,11 +20,11 @@ void Sum::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) co
 }
 
 BlockType Sum::type() {
-  return make_block_type<Sum>(
-      "sum", "y = +/- u1 +/- u2 ... (signs as a string, e.g. \"+-\")",
-      {ParamSpec::string("signs", "++", {}, "one '+' or '-' per input"),
-       ParamSpec::integer("size", 1, "size of every input and of y").at_least(1).at_most(1e6)},
-      BlockRole::operator_);
+  ParamList<Settings> p;
+  p.add(&Settings::signs, ParamSpec::string("signs", "++", {}, "one '+' or '-' per input"));
+  p.add(&Settings::size, ParamSpec::integer("size", 1, "size of every input and of y").at_least(1).at_most(1e6));
+  return make_block_type<Sum>("sum", "y = +/- u1 +/- u2 ... (signs as a string, e.g. \"+-\")", std::move(p),
+                              BlockRole::operator_);
 }
 
 }  // namespace blocksim::blocks

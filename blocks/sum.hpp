@@ -8,7 +8,11 @@ namespace blocksim::blocks {
 
 class Sum final : public Block {
  public:
-  explicit Sum(const Params& p);
+  struct Settings {
+    std::string signs;
+    int size;
+  };
+  explicit Sum(const Settings& s);
   void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
   static BlockType type();
 

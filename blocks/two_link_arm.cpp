@@ -5,15 +5,13 @@
 namespace blocksim::blocks {
 
 namespace {
-Eigen::Vector2d per_joint(const Params& p, const char* name) { return p.vector_of_size(name, 2, "one per joint"); }
+Eigen::Vector2d per_joint(const Eigen::VectorXd& v) { return broadcast(v, 2, "one per joint"); }
 }  // namespace
 
-TwoLinkArm::TwoLinkArm(const Params& p)
-    : model_(model::two_link_params_from(p)),
-      friction_model_(per_joint(p, "Fc"), per_joint(p, "Fv")),
-      v_eps_(p.number("v_eps")) {
+TwoLinkArm::TwoLinkArm(const Settings& s)
+    : model_(s.arm), friction_model_(per_joint(s.Fc), per_joint(s.Fv)), v_eps_(s.v_eps) {
   work_ = declare_scratch([] { return Work(); });
-  const std::string f = p.string("friction");
+  const std::string& f = s.friction;
   friction_ = f == "tanh" ? Friction::Tanh : (f == "sign" ? Friction::Sign : Friction::StickSlip);
   u_ = declare_input("u", 2, "", false);
   b_ = declare_input("b", 2, "", true);
@@ -21,7 +19,7 @@ TwoLinkArm::TwoLinkArm(const Params& p)
   declare_output("qd", 2, &TwoLinkArm::calc_qd, Feedthrough::none(), "joint velocities");
   declare_output("x", 4, &TwoLinkArm::calc_x, Feedthrough::none(), "[q; qd]");
   Eigen::VectorXd x0(4);
-  x0 << per_joint(p, "q0"), per_joint(p, "qd0");
+  x0 << per_joint(s.q0), per_joint(s.qd0);
   declare_state(x0);
   if (friction_ == Friction::StickSlip && friction_model_.active()) {
     declare_modes(friction_model_.initial_modes(x0.tail(2)));
@@ -95,18 +93,18 @@ bool TwoLinkArm::update_modes(const Context& ctx, const int* crossed, Eigen::Ref
 }
 
 BlockType TwoLinkArm::type() {
-  std::vector<ParamSpec> specs = model::two_link_param_specs();
-  specs.push_back(ParamSpec::vector("q0", 0.0, "initial joint angles [rad]"));
-  specs.push_back(ParamSpec::vector("qd0", 0.0, "initial joint velocities [rad/s]"));
-  specs.push_back(ParamSpec::vector("Fc", 0.0, "Coulomb friction per joint [N m]").nonnegative());
-  specs.push_back(ParamSpec::vector("Fv", 0.0, "viscous friction per joint [N m s/rad]").nonnegative());
-  specs.push_back(ParamSpec::string("friction", "stick_slip", {"stick_slip", "tanh", "sign"},
-                                    "Coulomb law: stick-slip with events, smooth tanh(qd / v_eps), or a blind sign(qd)"));
-  specs.push_back(ParamSpec::number("v_eps", 1e-3, "velocity scale of the tanh law [rad/s]").positive());
-  return make_block_type<TwoLinkArm>("two_link_arm",
-                                     "two-link rigid arm plant (paper sec. 7) with optional friction",
-                                     std::move(specs),
-      BlockRole::plant);
+  ParamList<Settings> p;
+  p.add_group(&Settings::arm, model::two_link_param_list());
+  p.add(&Settings::q0, ParamSpec::vector("q0", 0.0, "initial joint angles [rad]"));
+  p.add(&Settings::qd0, ParamSpec::vector("qd0", 0.0, "initial joint velocities [rad/s]"));
+  p.add(&Settings::Fc, ParamSpec::vector("Fc", 0.0, "Coulomb friction per joint [N m]").nonnegative());
+  p.add(&Settings::Fv, ParamSpec::vector("Fv", 0.0, "viscous friction per joint [N m s/rad]").nonnegative());
+  p.add(&Settings::friction,
+        ParamSpec::string("friction", "stick_slip", {"stick_slip", "tanh", "sign"},
+                          "Coulomb law: stick-slip with events, smooth tanh(qd / v_eps), or a blind sign(qd)"));
+  p.add(&Settings::v_eps, ParamSpec::number("v_eps", 1e-3, "velocity scale of the tanh law [rad/s]").positive());
+  return make_block_type<TwoLinkArm>("two_link_arm", "two-link rigid arm plant (paper sec. 7) with optional friction",
+                                     std::move(p), BlockRole::plant);
 }
 
 }  // namespace blocksim::blocks

@@ -31,7 +31,13 @@ namespace blocksim::blocks {
 
 class TwoLinkArm final : public LeafBlock<TwoLinkArm> {
  public:
-  explicit TwoLinkArm(const Params& p);
+  struct Settings {
+    model::TwoLinkParams arm;
+    Eigen::VectorXd q0, qd0, Fc, Fv;
+    std::string friction;
+    double v_eps;
+  };
+  explicit TwoLinkArm(const Settings& s);
   void calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const override;
   void calc_zero_crossings(const Context& ctx, Eigen::Ref<Eigen::VectorXd> g) const override;
   bool update_modes(const Context& ctx, const int* crossed, Eigen::Ref<Eigen::VectorXi> modes,

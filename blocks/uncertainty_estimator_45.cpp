@@ -6,12 +6,12 @@
 namespace blocksim::blocks {
 
 namespace {
-// A number means that multiple of the identity.
-void require_spd(const Eigen::MatrixXd& m, const std::string& name) {
-  if (!m.isApprox(m.transpose(), 1e-12))
-    Params::fail(name, name + " must be symmetric");
+// Rejects `member` (the parameter m came from) unless m is symmetric positive definite.
+template <class M>
+void require_spd(const Eigen::MatrixXd& m, const M& member) {
+  if (!m.isApprox(m.transpose(), 1e-12)) reject(member, "must be symmetric");
   Eigen::LLT<Eigen::MatrixXd> llt(m);
-  if (llt.info() != Eigen::Success) Params::fail(name, name + " must be positive definite");
+  if (llt.info() != Eigen::Success) reject(member, "must be positive definite");
 }
 }  // namespace
 
@@ -31,25 +31,26 @@ Eigen::MatrixXd UncertaintyEstimator45::solve_lyapunov(const Eigen::MatrixXd& A,
   return 0.5 * (P + P.transpose());
 }
 
-UncertaintyEstimator45::UncertaintyEstimator45(const Params& p) : ArmLawBlock(p, false, false) {
+UncertaintyEstimator45::UncertaintyEstimator45(const Settings& s) : ArmLawBlock(s.model, false, false) {
   const int k = n();
-  if (p.was_given("Q")) {
-    if (p.was_given("P")) Params::fail("Q", "give P or Q, not both");
-    const Eigen::MatrixXd Q = p.square_matrix("Q", 2 * k);
-    require_spd(Q, "Q");
+  if (s.Q) {
+    if (s.P.given) reject(s.Q, ": give P or Q, not both");
+    const Eigen::MatrixXd Q = square(*s.Q, 2 * k);
+    require_spd(Q, s.Q);
     Eigen::VectorXd K1, K2;
-    model::nmpc_gains(p, k, K1, K2);
+    model::nmpc_gains(s.gains, k, K1, K2);
     Eigen::MatrixXd A1 = Eigen::MatrixXd::Zero(2 * k, 2 * k);
     A1.topRightCorner(k, k).setIdentity();
     A1.bottomLeftCorner(k, k) = (-K1).asDiagonal();
     A1.bottomRightCorner(k, k) = (-K2).asDiagonal();
     P_ = solve_lyapunov(A1, Q);
+    require_spd(P_, s.Q);
   } else {
-    P_ = p.square_matrix("P", 2 * k);
+    P_ = square(s.P.value, 2 * k);
+    require_spd(P_, s.P);
   }
-  require_spd(P_, p.was_given("Q") ? "Q" : "P");
-  const Eigen::MatrixXd Gamma = p.square_matrix("Gamma", k);
-  require_spd(Gamma, "Gamma");
+  const Eigen::MatrixXd Gamma = square(s.Gamma, k);
+  require_spd(Gamma, s.Gamma);
   Gamma_inv_ = Gamma.inverse();
   BtP_ = P_.bottomRows(k);  // B^T P with B = [0; I]
   work_ = declare_scratch([k] { return Work(k); });
@@ -75,16 +76,15 @@ void UncertaintyEstimator45::calc_derivatives(const Context& ctx, Eigen::Ref<Eig
 }
 
 BlockType UncertaintyEstimator45::type() {
-  std::vector<ParamSpec> specs = {
-      ParamSpec::matrix("P", 1e6, "P (2n x 2n SPD, or a number times I)"),
-      ParamSpec::matrix("Q", std::nullopt, "if given: solve A1^T P + P A1 = -Q for P (eq. 39)")
-          .defaults_to("none (P is used)"),
-      ParamSpec::matrix("Gamma", 1.0, "Gamma (n x n SPD, or a number times I)")};
-  for (auto& s : model::nmpc_gain_params()) specs.push_back(s);
-  specs.push_back(model::nominal_model_param());
+  ParamList<Settings> p;
+  p.add(&Settings::P, ParamSpec::matrix("P", 1e6, "P (2n x 2n SPD, or a number times I)"));
+  p.add(&Settings::Q, ParamSpec::matrix("Q", std::nullopt, "if given: solve A1^T P + P A1 = -Q for P (eq. 39)")
+                          .defaults_to("none (P is used)"));
+  p.add(&Settings::Gamma, ParamSpec::matrix("Gamma", 1.0, "Gamma (n x n SPD, or a number times I)"));
+  p.add_group(&Settings::gains, model::nmpc_gain_params());
+  p.add(&Settings::model, model::nominal_model_param());
   return make_block_type<UncertaintyEstimator45>(
-      "uncertainty_estimator_45", "uncertainty estimator (43)/(45), guaranteed-stability form",
-      std::move(specs),
+      "uncertainty_estimator_45", "uncertainty estimator (43)/(45), guaranteed-stability form", std::move(p),
       BlockRole::estimator);
 }
 

@@ -16,7 +16,14 @@ namespace blocksim::blocks {
 
 class UncertaintyEstimator45 final : public model::ArmLawBlock {
  public:
-  explicit UncertaintyEstimator45(const Params& p);
+  struct Settings {
+    Given<Eigen::MatrixXd> P;
+    std::optional<Eigen::MatrixXd> Q;
+    Eigen::MatrixXd Gamma;
+    model::NmpcGains gains;
+    nlohmann::json model;
+  };
+  explicit UncertaintyEstimator45(const Settings& s);
   void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
   void calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const override;
   static BlockType type();

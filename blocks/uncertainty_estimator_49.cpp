@@ -2,9 +2,9 @@
 
 namespace blocksim::blocks {
 
-UncertaintyEstimator49::UncertaintyEstimator49(const Params& p) : ArmLawBlock(p, false, false) {
-  L_ = p.vector_of_size("L", n(), "one per joint of the model");
-  model::nmpc_gains(p, n(), K1_, K2_);
+UncertaintyEstimator49::UncertaintyEstimator49(const Settings& s) : ArmLawBlock(s.model, false, false) {
+  L_ = broadcast(s.L, n(), "one per joint of the model");
+  model::nmpc_gains(s.gains, n(), K1_, K2_);
   declare_output("eta_hat", n(), "n");
   declare_state(Eigen::VectorXd::Zero(n()));
 }
@@ -20,12 +20,12 @@ void UncertaintyEstimator49::calc_derivatives(const Context& ctx, Eigen::Ref<Eig
 }
 
 BlockType UncertaintyEstimator49::type() {
-  std::vector<ParamSpec> specs = {ParamSpec::vector("L", 100.0, "gain L = l I (number or per joint)").positive()};
-  for (auto& s : model::nmpc_gain_params()) specs.push_back(s);
-  specs.push_back(model::nominal_model_param());
+  ParamList<Settings> p;
+  p.add(&Settings::L, ParamSpec::vector("L", 100.0, "gain L = l I (number or per joint)").positive());
+  p.add_group(&Settings::gains, model::nmpc_gain_params());
+  p.add(&Settings::model, model::nominal_model_param());
   return make_block_type<UncertaintyEstimator49>(
-      "uncertainty_estimator_49", "uncertainty estimator (49)/(58) with integral action",
-      std::move(specs),
+      "uncertainty_estimator_49", "uncertainty estimator (49)/(58) with integral action", std::move(p),
       BlockRole::estimator);
 }
 

@@ -16,7 +16,12 @@ namespace blocksim::blocks {
 
 class UncertaintyEstimator49 final : public model::ArmLawBlock {
  public:
-  explicit UncertaintyEstimator49(const Params& p);
+  struct Settings {
+    Eigen::VectorXd L;
+    model::NmpcGains gains;
+    nlohmann::json model;
+  };
+  explicit UncertaintyEstimator49(const Settings& s);
   void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
   void calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const override;
   static BlockType type();

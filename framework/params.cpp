@@ -313,38 +313,35 @@ Eigen::MatrixXd Params::matrix(const std::string& name) const {
   return json_to_matrix(at(name), name);
 }
 const json& Params::object(const std::string& name) const { return at(name); }
-std::vector<int> Params::sizes(const std::string& name) const {
-  const Eigen::VectorXd v = vector(name);
-  if (v.size() > 256) fail(name, name + " lists more than 256 ports");
+std::vector<int> port_sizes(const Eigen::VectorXd& v) {
+  if (v.size() > 256) reject(v, "lists more than 256 ports");
   std::vector<int> out;
   double total = 0;
   for (Eigen::Index i = 0; i < v.size(); ++i) {
     if (v[i] < 1 || v[i] > static_cast<double>(kMaxParamElements) || std::floor(v[i]) != v[i])
-      fail(name, name + "[" + std::to_string(i) + "] must be a whole number in [1, " +
-                     std::to_string(kMaxParamElements) + "], got " + fmt_number(v[i]));
+      reject(v, "[" + std::to_string(i) + "] must be a whole number in [1, " + std::to_string(kMaxParamElements) +
+                    "], got " + fmt_number(v[i]));
     total += v[i];
     out.push_back(static_cast<int>(v[i]));
   }
   if (total > static_cast<double>(kMaxParamElements))
-    fail(name, name + ": total size is over " + std::to_string(kMaxParamElements) + " elements");
+    reject(v, "lists a total size over " + std::to_string(kMaxParamElements) + " elements");
   return out;
 }
 
-Eigen::VectorXd Params::vector_of_size(const std::string& name, int n, const std::string& why) const {
-  Eigen::VectorXd v = vector(name);
+Eigen::VectorXd broadcast(const Eigen::VectorXd& v, int n, const std::string& why) {
   if (v.size() == 1) return Eigen::VectorXd::Constant(n, v[0]);
   if (v.size() != n)
-    fail(name, name + " must have 1 or " + std::to_string(n) + " elements" + (why.empty() ? "" : " (" + why + ")") +
-                   ", got " + std::to_string(v.size()));
+    reject(v, "must have 1 or " + std::to_string(n) + " elements" + (why.empty() ? "" : " (" + why + ")") + ", got " +
+                  std::to_string(v.size()));
   return v;
 }
 
-Eigen::MatrixXd Params::square_matrix(const std::string& name, int n) const {
-  Eigen::MatrixXd m = matrix(name);
+Eigen::MatrixXd square(const Eigen::MatrixXd& m, int n) {
   if (m.size() == 1) return m(0, 0) * Eigen::MatrixXd::Identity(n, n);
   if (m.rows() != n || m.cols() != n)
-    fail(name, name + " must be " + std::to_string(n) + "x" + std::to_string(n) + " (or a number), got " +
-                   std::to_string(m.rows()) + "x" + std::to_string(m.cols()));
+    reject(m, "must be " + std::to_string(n) + "x" + std::to_string(n) + " (or a number), got " +
+                  std::to_string(m.rows()) + "x" + std::to_string(m.cols()));
   return m;
 }
 

@@ -75,15 +75,46 @@ struct ParamSpec {
 
 // A block's own consistency check failed (shapes that do not agree, a matrix that must be
 // positive definite ...). The loader turns it into a diagnostic at /blocks/i/params/<param>.
+// Blocks throw it with reject(member, ...), naming the parameter by the settings member it
+// filled; ParamList turns that into the parameter's name.
 class ParamError : public std::runtime_error {
  public:
   ParamError(std::string param, const std::string& message)
       : std::runtime_error(message), param_(std::move(param)) {}
+  // For the parameter held in the settings member at `member` (at `subpath` inside it, a
+  // JSON pointer such as "/m1" for an object parameter); `message` follows its name.
+  ParamError(const void* member, std::string subpath, const std::string& message)
+      : std::runtime_error(message), member_(member), subpath_(std::move(subpath)) {}
   const std::string& param() const { return param_; }
+  const void* member() const { return member_; }
+  const std::string& subpath() const { return subpath_; }
 
  private:
   std::string param_;
+  const void* member_ = nullptr;
+  std::string subpath_;
 };
+
+// Rejects the value of the parameter held in `member` (a member of the block's settings, or
+// an element of one): "<name> <message>", reported at the parameter's JSON path.
+template <class T>
+[[noreturn]] void reject(const T& member, const std::string& message) {
+  throw ParamError(static_cast<const void*>(&member), {}, message);
+}
+// The same for a value inside an object parameter, at JSON pointer `subpath` ("/m1").
+template <class T>
+[[noreturn]] void reject_at(const T& member, const std::string& subpath, const std::string& message) {
+  throw ParamError(static_cast<const void*>(&member), subpath, message);
+}
+
+// Checks on a parameter's value (a member of the block's settings); each rejects `v`.
+// A vector of n elements; a number broadcasts to all n. `why` says where n comes from
+// ("one per joint of the model").
+Eigen::VectorXd broadcast(const Eigen::VectorXd& v, int n, const std::string& why = {});
+// A square matrix of size n; a number means that multiple of the identity.
+Eigen::MatrixXd square(const Eigen::MatrixXd& m, int n);
+// Port sizes: whole numbers >= 1, at most 256 of them, at most kMaxParamElements in total.
+std::vector<int> port_sizes(const Eigen::VectorXd& v);
 
 // Checked parameter values of one block instance, defaults filled in.
 class Params {
@@ -105,14 +136,6 @@ class Params {
   Eigen::VectorXd vector(const std::string& name) const;
   Eigen::MatrixXd matrix(const std::string& name) const;
   const nlohmann::json& object(const std::string& name) const;
-  // A vector parameter read as a list of port sizes (whole numbers >= 1, at most 256 of
-  // them, at most kMaxParamElements in total).
-  std::vector<int> sizes(const std::string& name) const;
-  // A vector parameter of n elements; a number broadcasts to all n.
-  // `why` says where n comes from, for the message ("as many as amplitude has").
-  Eigen::VectorXd vector_of_size(const std::string& name, int n, const std::string& why = {}) const;
-  // A square matrix parameter of size n; a number means that multiple of the identity.
-  Eigen::MatrixXd square_matrix(const std::string& name, int n) const;
   bool was_given(const std::string& name) const;  // set in the diagram, not defaulted
   const nlohmann::json& values() const { return values_; }
 

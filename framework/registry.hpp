@@ -7,9 +7,11 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "framework/block.hpp"
+#include "framework/param_list.hpp"
 #include "framework/params.hpp"
 
 namespace blocksim {
@@ -49,7 +51,38 @@ class BlockRegistry {
   std::vector<std::string> plugins_;
 };
 
-// Convenience for block authors: a BlockType for class B constructed from Params.
+// A BlockType for class B, constructed from its settings struct B::Settings, filled from
+// the parameters declared (once each) in `params`.
+template <class B>
+BlockType make_block_type(std::string name, std::string description, ParamList<typename B::Settings> params,
+                          BlockRole role = BlockRole::other) {
+  BlockType t;
+  t.role = role;
+  t.name = std::move(name);
+  t.description = std::move(description);
+  t.params = params.specs();
+  t.make = [list = std::move(params)](const Params& p) -> std::unique_ptr<Block> {
+    const typename B::Settings s = list.fill(p);
+    return list.naming_errors(s, [&] { return std::unique_ptr<Block>(std::make_unique<B>(s)); });
+  };
+  return t;
+}
+
+// A BlockType for a block without parameters, default-constructed.
+template <class B>
+  requires std::is_default_constructible_v<B>
+BlockType make_block_type(std::string name, std::string description, BlockRole role = BlockRole::other) {
+  BlockType t;
+  t.role = role;
+  t.name = std::move(name);
+  t.description = std::move(description);
+  t.make = [](const Params&) -> std::unique_ptr<Block> { return std::make_unique<B>(); };
+  return t;
+}
+
+// The low-level form: B is constructed from the checked Params themselves and looks its
+// parameters up by name (for blocks whose parameters are not fixed, e.g. generated ones).
+// Prefer the ParamList form above: each parameter is then declared once.
 template <class B>
 BlockType make_block_type(std::string name, std::string description,
                           std::vector<ParamSpec> params, BlockRole role = BlockRole::other) {

@@ -8,20 +8,23 @@ ParamSpec nominal_model_param() {
                            "missing values are the paper's nominal ones");
 }
 
-std::vector<ParamSpec> nmpc_gain_params() {
-  return {ParamSpec::number("tau_r", 1e-3, "prediction time tau_r [s]").positive(),
-          ParamSpec::vector("K1", std::nullopt, "position gain (an element 0 also means the rule)")
-              .nonnegative()
-              .defaults_to("10 / (3 tau_r^2)"),
-          ParamSpec::vector("K2", std::nullopt, "velocity gain (an element 0 also means the rule)")
-              .nonnegative()
-              .defaults_to("5 / (2 tau_r)")};
+ParamList<NmpcGains> nmpc_gain_params() {
+  ParamList<NmpcGains> p;
+  p.add(&NmpcGains::tau_r, ParamSpec::number("tau_r", NmpcGains{}.tau_r, "prediction time tau_r [s]").positive());
+  p.add(&NmpcGains::K1, ParamSpec::vector("K1", std::nullopt, "position gain (an element 0 also means the rule)")
+                            .nonnegative()
+                            .defaults_to("10 / (3 tau_r^2)"));
+  p.add(&NmpcGains::K2, ParamSpec::vector("K2", std::nullopt, "velocity gain (an element 0 also means the rule)")
+                            .nonnegative()
+                            .defaults_to("5 / (2 tau_r)"));
+  return p;
 }
 
-void nmpc_gains(const Params& p, int n, Eigen::VectorXd& K1, Eigen::VectorXd& K2) {
-  const double tau = p.number("tau_r");
-  K1 = p.was_given("K1") ? p.vector_of_size("K1", n, "one per joint of the model") : Eigen::VectorXd::Zero(n);
-  K2 = p.was_given("K2") ? p.vector_of_size("K2", n, "one per joint of the model") : Eigen::VectorXd::Zero(n);
+void nmpc_gains(const NmpcGains& g, int n, Eigen::VectorXd& K1, Eigen::VectorXd& K2) {
+  const double tau = g.tau_r;
+  const std::string why = "one per joint of the model";
+  K1 = g.K1 ? broadcast(*g.K1, n, why) : Eigen::VectorXd::Zero(n);
+  K2 = g.K2 ? broadcast(*g.K2, n, why) : Eigen::VectorXd::Zero(n);
   for (int i = 0; i < n; ++i) {
     if (K1[i] == 0.0) K1[i] = 10.0 / (3.0 * tau * tau);
     if (K2[i] == 0.0) K2[i] = 5.0 / (2.0 * tau);
@@ -44,8 +47,8 @@ void computed_torque(const RigidArmModel& m, const Eigen::Ref<const Eigen::Vecto
   u += ws.h - eta;
 }
 
-ArmLawBlock::ArmLawBlock(const Params& p, bool with_yrdd, bool with_eta)
-    : model_(make_arm_model(p.object("model"), "model")) {
+ArmLawBlock::ArmLawBlock(const nlohmann::json& model, bool with_yrdd, bool with_eta)
+    : model_(make_arm_model(model)) {
   ws_ = declare_scratch([n = model_->dof()] { return ArmWorkspace(n); });
   const int k = model_->dof();
   q_ = declare_input("q", k, "n: position (measured or estimated)");

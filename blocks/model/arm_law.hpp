@@ -6,7 +6,7 @@
 
 #include "blocks/model/rigid_arm_model.hpp"
 #include "framework/block.hpp"
-#include "framework/params.hpp"
+#include "framework/param_list.hpp"
 
 namespace blocksim::model {
 
@@ -14,10 +14,14 @@ namespace blocksim::model {
 ParamSpec nominal_model_param();
 
 // The prediction-time parameter and optional explicit gains shared by the NMPC law and
-// estimator (49): K1 = 10 / (3 tau_r^2), K2 = 5 / (2 tau_r) (eq. 29-30) unless K1, K2 > 0
-// are given.
-std::vector<ParamSpec> nmpc_gain_params();
-void nmpc_gains(const Params& p, int n, Eigen::VectorXd& K1, Eigen::VectorXd& K2);
+// estimators (45), (49): K1 = 10 / (3 tau_r^2), K2 = 5 / (2 tau_r) (eq. 29-30) unless
+// K1, K2 > 0 are given.
+struct NmpcGains {
+  double tau_r = 1e-3;
+  std::optional<Eigen::VectorXd> K1, K2;
+};
+ParamList<NmpcGains> nmpc_gain_params();
+void nmpc_gains(const NmpcGains& g, int n, Eigen::VectorXd& K1, Eigen::VectorXd& K2);
 
 // u = D0(q) (yrdd - K2 (qd - yrd) - K1 (q - yr)) + C0(q, qd) qd + G0(q) - eta
 // Law (15)+(16) with the uncertainty estimate of (36); with K1, K2 from tau_r it is (30).
@@ -35,7 +39,8 @@ void computed_torque(const RigidArmModel& m, const Eigen::Ref<const Eigen::Vecto
 //   eta (n, optional): uncertainty estimate, zeros when unconnected (only when `with_eta`)
 class ArmLawBlock : public Block {
  protected:
-  ArmLawBlock(const Params& p, bool with_yrdd, bool with_eta);
+  // `model` is the block's settings member of the "model" parameter.
+  ArmLawBlock(const nlohmann::json& model, bool with_yrdd, bool with_eta);
   int n() const { return model_->dof(); }
   std::unique_ptr<RigidArmModel> model_;
   ScratchIndex<ArmWorkspace> ws_;  // the model's workspace, one per run

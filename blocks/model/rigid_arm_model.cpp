@@ -1,7 +1,7 @@
 #include "blocks/model/rigid_arm_model.hpp"
 
 #include "blocks/model/two_link_model.hpp"
-#include "framework/params.hpp"
+#include "framework/param_list.hpp"
 
 namespace blocksim::model {
 
@@ -38,20 +38,20 @@ void forward_dynamics(const RigidArmModel& m, const Eigen::Ref<const Eigen::Vect
   solve_spd(ws.D, ws.llt, qdd);
 }
 
-std::unique_ptr<RigidArmModel> make_arm_model(const nlohmann::json& j, const std::string& param) {
-  if (!j.is_object()) Params::fail(param, param + " must be an object {\"type\": \"two_link\", ...}");
+std::unique_ptr<RigidArmModel> make_arm_model(const nlohmann::json& j) {
+  if (!j.is_object()) reject(j, "must be an object {\"type\": \"two_link\", ...}");
   const std::string type = j.value("type", std::string("two_link"));
-  if (type != "two_link")
-    Params::fail(param, param + ": unknown arm model type \"" + type + "\" (known: two_link)");
+  if (type != "two_link") reject(j, ": unknown arm model type \"" + type + "\" (known: two_link)");
   nlohmann::json rest = j;
   rest.erase("type");
   Diagnostics d;
-  auto p = Params::validate(two_link_param_specs(), rest, "", d);
+  const ParamList<TwoLinkParams> list = two_link_param_list();
+  auto p = Params::validate(list.specs(), rest, "", d);
   if (!p) {
     const Diagnostic& first = d.items().front();
-    Params::fail(param + first.path, param + first.path + ": " + first.message);
+    reject_at(j, first.path, ": " + first.message);
   }
-  return std::make_unique<TwoLinkModel>(two_link_params_from(*p));
+  return std::make_unique<TwoLinkModel>(list.fill(*p));
 }
 
 }  // namespace blocksim::model

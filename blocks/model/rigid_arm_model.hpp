@@ -57,7 +57,8 @@ void forward_dynamics(const RigidArmModel& m, const Eigen::Ref<const Eigen::Vect
                       Eigen::Ref<Eigen::VectorXd> qdd);
 
 // Makes a model from a JSON object {"type": "two_link", ...parameters}; missing
-// parameters take the nominal values of the paper. Throws blocksim::ParamError(param).
-std::unique_ptr<RigidArmModel> make_arm_model(const nlohmann::json& j, const std::string& param);
+// parameters take the nominal values of the paper. `j` is the block's settings member: a
+// problem is rejected there (blocksim::reject), at the path of the bad value inside it.
+std::unique_ptr<RigidArmModel> make_arm_model(const nlohmann::json& j);
 
 }  // namespace blocksim::model

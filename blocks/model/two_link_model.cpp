@@ -4,31 +4,21 @@
 
 namespace blocksim::model {
 
-std::vector<ParamSpec> two_link_param_specs() {
+ParamList<TwoLinkParams> two_link_param_list() {
   const TwoLinkParams d;
-  return {ParamSpec::number("m1", d.m1, "mass of link 1 [kg]").positive(),
-          ParamSpec::number("l1", d.l1, "length of link 1 [m]").positive(),
-          ParamSpec::number("lc1", d.lc1, "joint 1 to centre of mass of link 1 [m]").nonnegative(),
-          ParamSpec::number("I1", d.I1, "inertia of link 1 about its centre of mass [kg m^2]").positive(),
-          ParamSpec::number("m2", d.m2, "mass of link 2 [kg]").positive(),
-          ParamSpec::number("l2", d.l2, "length of link 2 [m]").positive(),
-          ParamSpec::number("lc2", d.lc2, "joint 2 to centre of mass of link 2 [m]").nonnegative(),
-          ParamSpec::number("I2", d.I2, "inertia of link 2 about its centre of mass [kg m^2]").positive(),
-          ParamSpec::number("g", d.g, "gravitational acceleration [m/s^2]")};
-}
-
-TwoLinkParams two_link_params_from(const Params& p) {
-  TwoLinkParams t;
-  t.m1 = p.number("m1");
-  t.l1 = p.number("l1");
-  t.lc1 = p.number("lc1");
-  t.I1 = p.number("I1");
-  t.m2 = p.number("m2");
-  t.l2 = p.number("l2");
-  t.lc2 = p.number("lc2");
-  t.I2 = p.number("I2");
-  t.g = p.number("g");
-  return t;
+  ParamList<TwoLinkParams> p;
+  p.add(&TwoLinkParams::m1, ParamSpec::number("m1", d.m1, "mass of link 1 [kg]").positive());
+  p.add(&TwoLinkParams::l1, ParamSpec::number("l1", d.l1, "length of link 1 [m]").positive());
+  p.add(&TwoLinkParams::lc1, ParamSpec::number("lc1", d.lc1, "joint 1 to centre of mass of link 1 [m]").nonnegative());
+  p.add(&TwoLinkParams::I1,
+        ParamSpec::number("I1", d.I1, "inertia of link 1 about its centre of mass [kg m^2]").positive());
+  p.add(&TwoLinkParams::m2, ParamSpec::number("m2", d.m2, "mass of link 2 [kg]").positive());
+  p.add(&TwoLinkParams::l2, ParamSpec::number("l2", d.l2, "length of link 2 [m]").positive());
+  p.add(&TwoLinkParams::lc2, ParamSpec::number("lc2", d.lc2, "joint 2 to centre of mass of link 2 [m]").nonnegative());
+  p.add(&TwoLinkParams::I2,
+        ParamSpec::number("I2", d.I2, "inertia of link 2 about its centre of mass [kg m^2]").positive());
+  p.add(&TwoLinkParams::g, ParamSpec::number("g", d.g, "gravitational acceleration [m/s^2]"));
+  return p;
 }
 
 void TwoLinkModel::inertia(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::MatrixXd> D) const {

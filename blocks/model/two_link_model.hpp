@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "blocks/model/rigid_arm_model.hpp"
-#include "framework/params.hpp"
+#include "framework/param_list.hpp"
 
 namespace blocksim::model {
 
@@ -23,8 +23,9 @@ struct TwoLinkParams {
 };
 
 // The parameters as ParamSpecs with the nominal values as defaults (the plant's params).
-std::vector<ParamSpec> two_link_param_specs();
-TwoLinkParams two_link_params_from(const Params& p);
+// The parameters m1 ... g, defaults the paper's values; a group of the arm plant's
+// parameters and the parameters of a "model" object.
+ParamList<TwoLinkParams> two_link_param_list();
 
 class TwoLinkModel final : public RigidArmModel {
  public:

@@ -6,7 +6,7 @@
 //   L di/dt = v - R i - Ke qd,    tau = Kt i
 //
 // Written against blocksim's public block API only (framework/block.hpp, params.hpp,
-// registry.hpp, plugin.hpp): what an out-of-tree plugin sees.
+// param_list.hpp, registry.hpp, plugin.hpp): what an out-of-tree plugin sees.
 #include <framework/plugin.hpp>
 
 namespace {
@@ -15,32 +15,35 @@ using blocksim::Block;
 using blocksim::BlockType;
 using blocksim::Context;
 using blocksim::Feedthrough;
-using blocksim::Params;
 using blocksim::ParamSpec;
 
 class DcMotor final : public blocksim::LeafBlock<DcMotor> {
  public:
-  explicit DcMotor(const Params& p)
-      : R_(p.number("R")), L_(p.number("L")), Kt_(p.number("Kt")), Ke_(p.number("Ke")) {
-    const int n = static_cast<int>(p.integer("n"));
-    v_ = declare_input("v", n, "n: armature voltage");
-    qd_ = declare_input("qd", n, "n: joint velocity");
+  // What the parameters fill: each is declared once, in type(), bound to its member.
+  struct Settings {
+    int n;
+    double R, L, Kt, Ke;
+  };
+  explicit DcMotor(const Settings& s) : R_(s.R), L_(s.L), Kt_(s.Kt), Ke_(s.Ke) {
+    v_ = declare_input("v", s.n, "n: armature voltage");
+    qd_ = declare_input("qd", s.n, "n: joint velocity");
     // tau = Kt i reads the state only: no feedthrough.
-    declare_output("tau", n, &DcMotor::calc_tau, Feedthrough::none(), "n");
-    declare_state(Eigen::VectorXd::Zero(n));
+    declare_output("tau", s.n, &DcMotor::calc_tau, Feedthrough::none(), "n");
+    declare_state(Eigen::VectorXd::Zero(s.n));
   }
   void calc_tau(const Context& ctx, Eigen::Ref<Eigen::VectorXd> tau) const { tau = Kt_ * ctx.state(); }
   void calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> di) const override {
     di = (ctx.input(v_) - R_ * ctx.state() - Ke_ * ctx.input(qd_)) / L_;
   }
   static BlockType type() {
+    blocksim::ParamList<Settings> p;
+    p.add(&Settings::n, ParamSpec::integer("n", 2, "number of joints").at_least(1).at_most(64));
+    p.add(&Settings::R, ParamSpec::number("R", 1.0, "armature resistance [ohm]").positive());
+    p.add(&Settings::L, ParamSpec::number("L", 1e-3, "armature inductance [H]").positive());
+    p.add(&Settings::Kt, ParamSpec::number("Kt", 0.5, "torque constant [N m/A]").positive());
+    p.add(&Settings::Ke, ParamSpec::number("Ke", 0.5, "back-EMF constant [V s/rad]").nonnegative());
     return blocksim::make_block_type<DcMotor>(
-        "dc_motor", "armature-controlled DC motor per joint: L i' = v - R i - Ke qd, tau = Kt i",
-        {ParamSpec::integer("n", 2, "number of joints").at_least(1).at_most(64),
-         ParamSpec::number("R", 1.0, "armature resistance [ohm]").positive(),
-         ParamSpec::number("L", 1e-3, "armature inductance [H]").positive(),
-         ParamSpec::number("Kt", 0.5, "torque constant [N m/A]").positive(),
-         ParamSpec::number("Ke", 0.5, "back-EMF constant [V s/rad]").nonnegative()},
+        "dc_motor", "armature-controlled DC motor per joint: L i' = v - R i - Ke qd, tau = Kt i", std::move(p),
         blocksim::BlockRole::plant);  // drawings colour it as a plant
   }
 
