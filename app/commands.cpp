@@ -397,6 +397,17 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   lin->add_option("--outputs", lin_outputs, "signals taken as outputs (block.port or block.port[i])")->allow_extra_args(true);
   lin->add_option("--out,-o", lin_out, "write linearization.json (t, state/input/output names, A, B, C, D, modes) here");
   lin->add_flag("--json", lin_json, "print the JSON instead of the text report");
+  bool lin_trim = false, lin_bode = false;
+  std::vector<double> lin_state, lin_omega;
+  lin->add_flag("--trim", lin_trim,
+                "linearize about an equilibrium: Newton on dx/dt = 0 from the point (--at, --state), time, modes and "
+                "sources held");
+  lin->add_option("--state", lin_state, "linearize about this state (all states, in the order of the report)")
+      ->allow_extra_args(true);
+  lin->add_flag("--bode", lin_bode,
+                "frequency response of every input -> output pair, with gain and phase margins (writes bode.csv with --out)");
+  lin->add_option("--omega", lin_omega, "FROM TO [POINTS]: the Bode frequencies [rad/s], log-spaced (default 1e-2 1e4 400)")
+      ->expected(2, 3);
   lin_ov.add_to(*lin);
   add_plugin_option(lin);
 
@@ -612,17 +623,67 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
       const auto outputs = resolve_scalar_signals(*d.diagram, lin_outputs, "--outputs");
       LinearModel model;
       try {
-        model = linearize_at(*d.diagram, settings, at, inputs, outputs);
+        OperatingPoint point;
+        point.trim = lin_trim;
+        if (!lin_state.empty()) point.state = Eigen::Map<const Eigen::VectorXd>(lin_state.data(), static_cast<Eigen::Index>(lin_state.size()));
+        model = linearize_at(*d.diagram, settings, at, inputs, outputs, point);
       } catch (const SimulationError& e) {
         err << "blocksim linearize: " << lin_file << ": " << e.what() << "\n";
         return kExitSimulationFailed;
       }
-      const json j = model.to_json();
+      json j = model.to_json();
+      std::string bode_text;
+      if (lin_bode) {
+        if (inputs.empty() || outputs.empty()) throw InputError("--bode needs --inputs and --outputs");
+        const std::vector<double> omega = log_frequencies(lin_omega.empty() ? 1e-2 : lin_omega[0],
+                                                          lin_omega.size() < 2 ? 1e4 : lin_omega[1],
+                                                          lin_omega.size() < 3 ? 400 : static_cast<int>(lin_omega[2]));
+        std::vector<FrequencyResponse> frs;
+        for (int o = 0; o < static_cast<int>(outputs.size()); ++o)
+          for (int i = 0; i < static_cast<int>(inputs.size()); ++i) frs.push_back(frequency_response(model, i, o, omega));
+        std::ostringstream text, csv;
+        auto csv_field = [](const std::string& f) {  // RFC 4180 quoting
+          if (f.find_first_of(",\"\n\r") == std::string::npos) return f;
+          std::string q = "\"";
+          for (char c : f) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+          return q + "\"";
+        };
+        csv << "omega";
+        text << "frequency response (" << fmt_number(omega.front()) << " to " << fmt_number(omega.back()) << " rad/s):\n";
+        json margins = json::array();
+        for (const auto& fr : frs) {
+          const std::string pair = fr.input + " -> " + fr.output;
+          csv << "," << csv_field("mag_db " + pair) << "," << csv_field("phase_deg " + pair);
+          auto opt = [](const std::optional<double>& v) { return v ? json(*v) : json(nullptr); };
+          margins.push_back({{"input", fr.input}, {"output", fr.output}, {"gain_crossover", opt(fr.gain_crossover)},
+                             {"phase_margin_deg", opt(fr.phase_margin_deg)}, {"phase_crossover", opt(fr.phase_crossover)},
+                             {"gain_margin_db", opt(fr.gain_margin_db)}});
+          text << "  " << pair << ": ";
+          if (fr.phase_margin_deg) text << "phase margin " << fmt_number(*fr.phase_margin_deg) << " deg at " << fmt_number(*fr.gain_crossover) << " rad/s";
+          else text << "no gain crossover";
+          text << "; ";
+          if (fr.gain_margin_db) text << "gain margin " << fmt_number(*fr.gain_margin_db) << " dB at " << fmt_number(*fr.phase_crossover) << " rad/s";
+          else text << "no phase crossover";
+          text << "\n";
+        }
+        csv << "\n";
+        for (std::size_t k = 0; k < omega.size(); ++k) {
+          csv << fmt_number(omega[k]);
+          for (const auto& fr : frs) csv << "," << fmt_number(fr.magnitude_db[k]) << "," << fmt_number(fr.phase_deg[k]);
+          csv << "\n";
+        }
+        j["margins"] = margins;
+        bode_text = text.str();
+        if (!lin_out.empty()) {
+          fs::create_directories(lin_out);
+          write_file_atomically(fs::path(lin_out) / "bode.csv", csv.str());
+        }
+      }
       if (!lin_out.empty()) {
         fs::create_directories(lin_out);
         write_file_atomically(fs::path(lin_out) / "linearization.json", j.dump(2) + "\n");
       }
-      out << (lin_json ? j.dump(2) + "\n" : model.to_text());
+      out << (lin_json ? j.dump(2) + "\n" : model.to_text() + bode_text);
       if (!lin_out.empty() && !lin_json) out << "wrote " << (fs::path(lin_out) / "linearization.json").string() << "\n";
       return kExitOk;
     }

@@ -1,12 +1,15 @@
 #include "framework/linearize.hpp"
 
 #include <cmath>
+#include <complex>
 #include <iomanip>
 #include <sstream>
 
 #include "framework/diagnostics.hpp"
 #include "framework/params.hpp"
 #include "framework/simulator.hpp"
+
+#include <Eigen/Dense>
 
 namespace blocksim {
 
@@ -59,6 +62,7 @@ LinearModel linearize(RunContext& ctx, double t, const Eigen::VectorXd& x, const
   const int n = d.size(), m = static_cast<int>(inputs.size()), p = static_cast<int>(outputs.size());
   LinearModel lin;
   lin.t = t;
+  lin.x = x;
   std::vector<std::string> owner(static_cast<std::size_t>(n));
   for (int b = 0; b < d.num_blocks(); ++b)
     for (int k = 0; k < d.block(b).num_states(); ++k) {
@@ -110,8 +114,121 @@ LinearModel linearize(RunContext& ctx, double t, const Eigen::VectorXd& x, const
   return lin;
 }
 
+Eigen::VectorXd trim(RunContext& ctx, double t, const Eigen::VectorXd& x0, TrimInfo& info, double tol,
+                     int max_iterations) {
+  const int n = static_cast<int>(x0.size());
+  Eigen::VectorXd x = x0, f(n), fn(n), xn(n);
+  auto rhs = [&](const Eigen::VectorXd& at, Eigen::VectorXd& out) {
+    if (ctx.rhs(t, at.data(), out.data()) < 0) throw SimulationError("trim: the right-hand side failed: " + ctx.last_fault());
+    return out.size() ? out.lpNorm<Eigen::Infinity>() : 0.0;
+  };
+  double r = rhs(x, f);
+  info = {};
+  for (int it = 0; it < max_iterations && !(r <= tol); ++it) {
+    const Eigen::MatrixXd J = linearize(ctx, t, x, {}, {}).A;
+    const Eigen::VectorXd step = J.completeOrthogonalDecomposition().solve(-f);
+    double lambda = 1.0, rn = r;
+    for (int halving = 0; halving < 30; ++halving, lambda *= 0.5) {
+      xn = x + lambda * step;
+      rn = rhs(xn, fn);
+      if (std::isfinite(rn) && rn < r) break;
+    }
+    if (!(rn < r)) break;  // no step reduces the residual: a local minimum of |f|, not a root
+    x = xn;
+    f = fn;
+    r = rn;
+    info.iterations = it + 1;
+  }
+  info.residual = r;
+  if (!(r <= tol))
+    throw SimulationError("trim: no equilibrium found: max |dx/dt| = " + fmt_number(r) + " after " +
+                          std::to_string(info.iterations) + " Newton steps (tolerance " + fmt_number(tol) +
+                          "); start elsewhere (--at, --state) or check that the inputs allow one");
+  return x;
+}
+
+std::vector<double> log_frequencies(double from, double to, int points) {
+  if (!(from > 0) || !(to > from) || points < 2)
+    throw InputError("frequencies: need 0 < from < to and at least 2 points, got from = " + fmt_number(from) +
+                     ", to = " + fmt_number(to) + ", points = " + std::to_string(points));
+  std::vector<double> w;
+  const double a = std::log10(from), b = std::log10(to);
+  for (int k = 0; k < points; ++k) w.push_back(std::pow(10.0, a + (b - a) * k / (points - 1)));
+  return w;
+}
+
+namespace {
+std::complex<double> transfer(const LinearModel& m, int input, int output, double w) {
+  const Eigen::Index n = m.A.rows();
+  std::complex<double> g = m.D(output, input);
+  if (n == 0) return g;
+  Eigen::MatrixXcd M = -m.A.cast<std::complex<double>>();
+  M.diagonal().array() += std::complex<double>(0.0, w);
+  const Eigen::VectorXcd v = M.partialPivLu().solve(m.B.col(input).cast<std::complex<double>>());
+  return g + (m.C.row(output).cast<std::complex<double>>() * v)(0);
+}
+constexpr double kPi = 3.14159265358979323846;
+double deg(double rad) { return rad * 180.0 / kPi; }
+// arg(g) in degrees on the branch nearest `near`.
+double phase_near(std::complex<double> g, double near) {
+  double p = deg(std::arg(g));
+  p += 360.0 * std::round((near - p) / 360.0);
+  return p;
+}
+}  // namespace
+
+FrequencyResponse frequency_response(const LinearModel& m, int input, int output, const std::vector<double>& omega) {
+  FrequencyResponse fr;
+  fr.input = m.inputs.at(static_cast<std::size_t>(input));
+  fr.output = m.outputs.at(static_cast<std::size_t>(output));
+  fr.omega = omega;
+  double prev = 0.0;
+  for (std::size_t k = 0; k < omega.size(); ++k) {
+    const std::complex<double> g = transfer(m, input, output, omega[k]);
+    const double p = k == 0 ? deg(std::arg(g)) : phase_near(g, prev);
+    fr.magnitude_db.push_back(20.0 * std::log10(std::abs(g)));
+    fr.phase_deg.push_back(p);
+    prev = p;
+  }
+  // The first crossing in each bracket, refined by bisection in log(omega).
+  auto refine = [&](std::size_t k, auto&& value) {
+    double lo = std::log(omega[k]), hi = std::log(omega[k + 1]);
+    const double vlo = value(std::exp(lo), fr.phase_deg[k]);
+    for (int i = 0; i < 80; ++i) {
+      const double mid = 0.5 * (lo + hi);
+      const double v = value(std::exp(mid), fr.phase_deg[k]);
+      if ((v > 0) == (vlo > 0)) lo = mid;
+      else hi = mid;
+    }
+    return std::exp(0.5 * (lo + hi));
+  };
+  auto mag = [&](double w, double) { return 20.0 * std::log10(std::abs(transfer(m, input, output, w))); };
+  // phase + 180 reduced to the branch through -180 + 360 j nearest the bracket's start.
+  for (std::size_t k = 0; k + 1 < omega.size(); ++k) {
+    if (!fr.gain_crossover && (fr.magnitude_db[k] > 0) != (fr.magnitude_db[k + 1] > 0)) {
+      const double w = refine(k, mag);
+      fr.gain_crossover = w;
+      fr.phase_margin_deg = 180.0 + phase_near(transfer(m, input, output, w), fr.phase_deg[k]);
+      // the margin is taken on the branch nearest -180
+      *fr.phase_margin_deg -= 360.0 * std::round(*fr.phase_margin_deg / 360.0);
+    }
+    if (!fr.phase_crossover) {
+      const double a = fr.phase_deg[k] + 180.0, b = fr.phase_deg[k + 1] + 180.0;
+      const double j = std::round(a / 360.0);  // the -180 + 360 j line nearest the start
+      if ((a - 360.0 * j > 0) != (b - 360.0 * j > 0) && std::abs(b - a) < 180.0) {
+        auto ph = [&](double w, double near) { return phase_near(transfer(m, input, output, w), near) + 180.0 - 360.0 * j; };
+        const double w = refine(k, ph);
+        fr.phase_crossover = w;
+        fr.gain_margin_db = -mag(w, 0.0);
+      }
+    }
+  }
+  return fr;
+}
+
 LinearModel linearize_at(const CompiledDiagram& d, const SimulationSettings& settings, double t,
-                         const std::vector<ScalarSignal>& inputs, const std::vector<ScalarSignal>& outputs) {
+                         const std::vector<ScalarSignal>& inputs, const std::vector<ScalarSignal>& outputs,
+                         const OperatingPoint& at) {
   RunContext ctx(d);
   Eigen::VectorXd x(d.size());
   if (t > settings.t_start) {
@@ -125,7 +242,20 @@ LinearModel linearize_at(const CompiledDiagram& d, const SimulationSettings& set
     d.initial_state(x);
     ctx.update_modes(t, x, nullptr);
   }
-  return linearize(ctx, t, x, inputs, outputs);
+  if (at.state) {
+    if (at.state->size() != x.size())
+      throw InputError("--state: the diagram has " + std::to_string(x.size()) + " states, got " +
+                       std::to_string(at.state->size()) + " values");
+    x = *at.state;
+  }
+  std::optional<TrimInfo> info;
+  if (at.trim) {
+    info.emplace();
+    x = trim(ctx, t, x, *info);
+  }
+  LinearModel m = linearize(ctx, t, x, inputs, outputs);
+  m.trim = info;
+  return m;
 }
 
 nlohmann::json LinearModel::to_json() const {
@@ -138,8 +268,12 @@ nlohmann::json LinearModel::to_json() const {
     }
     return rows;
   };
-  return {{"t", t},        {"states", states}, {"inputs", inputs}, {"outputs", outputs}, {"A", matrix(A)},
-          {"B", matrix(B)}, {"C", matrix(C)},   {"D", matrix(D)},   {"modes", modes_json(modes)}};
+  nlohmann::json j = {{"t", t},        {"states", states}, {"inputs", inputs}, {"outputs", outputs},
+                      {"x", std::vector<double>(x.data(), x.data() + x.size())},
+                      {"A", matrix(A)},  {"B", matrix(B)},   {"C", matrix(C)},   {"D", matrix(D)},
+                      {"modes", modes_json(modes)}};
+  if (trim) j["trim"] = {{"iterations", trim->iterations}, {"residual", trim->residual}};
+  return j;
 }
 
 std::string LinearModel::to_text() const {
@@ -152,6 +286,14 @@ std::string LinearModel::to_text() const {
     for (const auto& s : v) os << " " << s;
     os << "\n";
   };
+  if (trim)
+    os << "operating point: an equilibrium (trim: " << trim->iterations << " Newton steps, max |dx/dt| = "
+       << fmt_number(trim->residual) << ")\n";
+  if (trim || x.size() <= 12) {
+    os << "x:";
+    for (Eigen::Index i = 0; i < x.size(); ++i) os << " " << states[static_cast<std::size_t>(i)] << "=" << fmt_number(x[i]);
+    os << "\n";
+  }
   list("inputs", inputs);
   list("outputs", outputs);
   if (!inputs.empty() && !outputs.empty() && A.rows() == 0) os << "D =\n" << D << "\n";

@@ -12,6 +12,7 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -33,8 +34,16 @@ struct ScalarSignal {
 std::vector<ScalarSignal> resolve_scalar_signals(const CompiledDiagram& d, const std::vector<std::string>& names,
                                                  const std::string& option);
 
+// How the operating point was found by trim(): Newton on dx/dt = 0.
+struct TrimInfo {
+  int iterations = 0;
+  double residual = 0.0;  // max |dx/dt| at the point found
+};
+
 struct LinearModel {
   double t = 0.0;
+  Eigen::VectorXd x;               // the operating point's state
+  std::optional<TrimInfo> trim;    // set when the point is a trimmed equilibrium
   std::vector<std::string> states, inputs, outputs;  // "plant.x[2]", "disturbance.y[0]", ...
   Eigen::MatrixXd A, B, C, D;
   std::vector<Mode> modes;  // of A, with the blocks that own the states taking part
@@ -46,9 +55,45 @@ struct LinearModel {
 LinearModel linearize(RunContext& ctx, double t, const Eigen::VectorXd& x, const std::vector<ScalarSignal>& inputs,
                       const std::vector<ScalarSignal>& outputs);
 
+// An equilibrium near x0: Newton's method on f(t, x) = dx/dt = 0 with the time, the modes
+// and every signal not computed from the state held (so sources keep their value at t), the
+// Jacobian by central differences, the step by a minimum-norm least-squares solve (a
+// singular Jacobian, e.g. an integrator whose state is free, still gives a step), halved
+// while it does not reduce max |f|. Throws SimulationError, with the residual reached,
+// when max |f| does not fall below `tol` within `max_iterations`.
+Eigen::VectorXd trim(RunContext& ctx, double t, const Eigen::VectorXd& x0, TrimInfo& info, double tol = 1e-9,
+                     int max_iterations = 50);
+
+// Where to linearize: the state the run reaches at t (default), a given state, and/or the
+// equilibrium trim() finds from it.
+struct OperatingPoint {
+  std::optional<Eigen::VectorXd> state;  // replaces the run's state at t (size checked)
+  bool trim = false;
+};
+
 // Runs the diagram with `settings` from t_start to t (none when t == t_start) and
-// linearizes there. Throws SimulationError when the run does not reach t.
+// linearizes there (or at the operating point `at` asks for). Throws SimulationError when
+// the run does not reach t or the trim fails, InputError when the given state has the
+// wrong size.
 LinearModel linearize_at(const CompiledDiagram& d, const SimulationSettings& settings, double t,
-                         const std::vector<ScalarSignal>& inputs, const std::vector<ScalarSignal>& outputs);
+                         const std::vector<ScalarSignal>& inputs, const std::vector<ScalarSignal>& outputs,
+                         const OperatingPoint& at = {});
+
+// Frequency response of one input -> output pair: G(jw) = C (jw I - A)^-1 B + D.
+struct FrequencyResponse {
+  std::string input, output;
+  std::vector<double> omega;                // rad/s, increasing
+  std::vector<double> magnitude_db, phase_deg;  // phase unwrapped from the lowest frequency
+  // Classical margins of G taken as the loop transfer of a negative-feedback loop:
+  // gain crossover |G| = 1 (phase margin = 180 + phase there), phase crossover at
+  // phase = -180 (mod 360) (gain margin = -|G| in dB there). Empty when there is no
+  // crossing in the frequency range; the first crossing counts.
+  std::optional<double> gain_crossover, phase_margin_deg;
+  std::optional<double> phase_crossover, gain_margin_db;
+};
+
+// `omega`: log-spaced from `from` to `to` with `points` frequencies.
+std::vector<double> log_frequencies(double from, double to, int points);
+FrequencyResponse frequency_response(const LinearModel& m, int input, int output, const std::vector<double>& omega);
 
 }  // namespace blocksim
