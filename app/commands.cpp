@@ -16,6 +16,7 @@
 
 #include "app/draw.hpp"
 #include "app/plot.hpp"
+#include "app/stability.hpp"
 #include "blocks/standard_blocks.hpp"
 #include "framework/comparison.hpp"
 #include "framework/diagram_loader.hpp"
@@ -381,6 +382,17 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   stf_ov.add_to(*stf);
   add_plugin_option(stf);
 
+  // stability
+  auto* stab = app.add_subcommand("stability", "the paper's Lyapunov checks on the diagram's gains: (39) for estimator "
+                                               "(45), the composite system (63)-(69) of law and observer");
+  std::string stab_file;
+  double stab_q = 1.0;
+  bool stab_json = false;
+  stab->add_option("diagram", stab_file, "diagram JSON file")->required();
+  stab->add_option("--q", stab_q, "Q = q I in (64) (default 1)")->check(CLI::PositiveNumber);
+  stab->add_flag("--json", stab_json, "machine-readable output");
+  add_plugin_option(stab);
+
   // linearize
   auto* lin = app.add_subcommand("linearize", "linear model A, B, C, D of the closed loop about a point of its run, "
                                               "with its poles and the blocks they belong to");
@@ -429,7 +441,7 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
     for (const auto* sub : app.get_subcommands({})) known = known || sub->get_name() == argv[1];
     if (!known) {
       err << "blocksim: unknown command \"" << argv[1]
-          << "\" (commands: run, check, signals, draw, blocks, schema, plot, compare, stiffness, linearize; see blocksim --help)\n";
+          << "\" (commands: run, check, signals, draw, blocks, schema, plot, compare, stiffness, linearize, stability; see blocksim --help)\n";
       return kExitBadInput;
     }
   }
@@ -606,6 +618,13 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
           return kExitSimulationFailed;
         }
       }
+      return kExitOk;
+    }
+
+    if (*stab) {
+      LoadedDiagram d = load_diagram(stab_file, registry, load_options);
+      const StabilityReport rep = stability_report(*d.diagram, stab_q);
+      out << (stab_json ? rep.to_json().dump(2) + "\n" : rep.to_text());
       return kExitOk;
     }
 

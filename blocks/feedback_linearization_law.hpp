@@ -21,6 +21,8 @@ class FeedbackLinearizationLaw final : public model::ArmLawBlock {
   explicit FeedbackLinearizationLaw(const Settings& s);
   void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
   static BlockType type();
+  const Eigen::VectorXd& K1() const { return K1_; }
+  const Eigen::VectorXd& K2() const { return K2_; }
 
  private:
   Eigen::VectorXd K1_, K2_;

@@ -33,16 +33,16 @@ Eigen::MatrixXd UncertaintyEstimator45::solve_lyapunov(const Eigen::MatrixXd& A,
 
 UncertaintyEstimator45::UncertaintyEstimator45(const Settings& s) : ArmLawBlock(s.model, false, false) {
   const int k = n();
+  model::nmpc_gains(s.gains, k, K1_, K2_);
+  from_q_ = s.Q.has_value();
   if (s.Q) {
     if (s.P.given) reject(s.Q, ": give P or Q, not both");
     const Eigen::MatrixXd Q = square(*s.Q, 2 * k);
     require_spd(Q, s.Q);
-    Eigen::VectorXd K1, K2;
-    model::nmpc_gains(s.gains, k, K1, K2);
     Eigen::MatrixXd A1 = Eigen::MatrixXd::Zero(2 * k, 2 * k);
     A1.topRightCorner(k, k).setIdentity();
-    A1.bottomLeftCorner(k, k) = (-K1).asDiagonal();
-    A1.bottomRightCorner(k, k) = (-K2).asDiagonal();
+    A1.bottomLeftCorner(k, k) = (-K1_).asDiagonal();
+    A1.bottomRightCorner(k, k) = (-K2_).asDiagonal();
     P_ = solve_lyapunov(A1, Q);
     require_spd(P_, s.Q);
   } else {

@@ -28,12 +28,18 @@ class UncertaintyEstimator45 final : public model::ArmLawBlock {
   void calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const override;
   static BlockType type();
   const Eigen::MatrixXd& P() const { return P_; }
+  // The gains of A1 = [[0, I], [-K1, -K2]] in (38)-(39), and whether P was solved from Q.
+  const Eigen::VectorXd& K1() const { return K1_; }
+  const Eigen::VectorXd& K2() const { return K2_; }
+  bool P_solved_from_Q() const { return from_q_; }
 
   // Solves A^T P + P A = -Q for P (A Hurwitz) by the Kronecker-product linear system.
   static Eigen::MatrixXd solve_lyapunov(const Eigen::MatrixXd& A, const Eigen::MatrixXd& Q);
 
  private:
   Eigen::MatrixXd P_, BtP_, Gamma_inv_;
+  Eigen::VectorXd K1_, K2_;
+  bool from_q_ = false;
   struct Work {  // per run
     explicit Work(Eigen::Index k) : ebar(2 * k), w(k) {}
     Eigen::VectorXd ebar, w;

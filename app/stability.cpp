@@ -1,0 +1,153 @@
+#include "app/stability.hpp"
+
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <sstream>
+
+#include "blocks/feedback_linearization_law.hpp"
+#include "blocks/high_gain_observer.hpp"
+#include "blocks/nmpc_law.hpp"
+#include "blocks/uncertainty_estimator_45.hpp"
+#include "framework/params.hpp"
+
+namespace blocksim {
+
+Eigen::MatrixXd composite_matrix(const Eigen::VectorXd& K1, const Eigen::VectorXd& K2, double h1, double h2,
+                                 Coupling coupling) {
+  const Eigen::Index n = K1.size();
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(4 * n, 4 * n);
+  // tracking error (60): [e; e']' = [[0, I], [-K1, -K2]] [e; e'] + [[H2, 0], [0, 0]] e_obs
+  A.block(0, n, n, n).setIdentity();
+  A.block(n, 0, n, n) = (-K1).asDiagonal();
+  A.block(n, n, n, n) = (-K2).asDiagonal();
+  // (60) as printed: B = [[H2, 0], [0, 0]]; (59): e'' + K2 e' + K1 e = H2 e_obs,y
+  A.block(coupling == Coupling::as_printed_60 ? 0 : n, 2 * n, n, n) = h2 * Eigen::MatrixXd::Identity(n, n);
+  // observer error (54): e_obs' = [[-H1, I], [-H2, 0]] e_obs
+  A.block(2 * n, 2 * n, n, n) = -h1 * Eigen::MatrixXd::Identity(n, n);
+  A.block(2 * n, 3 * n, n, n).setIdentity();
+  A.block(3 * n, 2 * n, n, n) = -h2 * Eigen::MatrixXd::Identity(n, n);
+  return A;
+}
+
+namespace {
+Eigen::VectorXd sym_eigenvalues(const Eigen::MatrixXd& M) {
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (M + M.transpose()), Eigen::EigenvaluesOnly);
+  return es.eigenvalues();  // ascending
+}
+}  // namespace
+
+StabilityReport stability_report(const CompiledDiagram& d, double q) {
+  StabilityReport rep;
+  std::vector<std::pair<std::string, std::pair<Eigen::VectorXd, Eigen::VectorXd>>> laws;
+  std::vector<std::pair<std::string, std::pair<double, double>>> observers;
+  for (int b = 0; b < d.num_blocks(); ++b) {
+    const Block& blk = d.block(b);
+    if (const auto* e = dynamic_cast<const blocks::UncertaintyEstimator45*>(&blk)) {
+      const Eigen::Index n = e->K1().size();
+      Eigen::MatrixXd A1 = Eigen::MatrixXd::Zero(2 * n, 2 * n);
+      A1.topRightCorner(n, n).setIdentity();
+      A1.bottomLeftCorner(n, n) = (-e->K1()).asDiagonal();
+      A1.bottomRightCorner(n, n) = (-e->K2()).asDiagonal();
+      EstimatorCheck c;
+      c.block = d.block_name(b);
+      c.solved_from_q = e->P_solved_from_Q();
+      c.eigenvalues = sym_eigenvalues(A1.transpose() * e->P() + e->P() * A1);
+      c.negative_definite = c.eigenvalues.maxCoeff() < 0;
+      rep.estimators.push_back(c);
+    } else if (const auto* l = dynamic_cast<const blocks::NmpcLaw*>(&blk)) {
+      laws.push_back({d.block_name(b), {l->K1(), l->K2()}});
+    } else if (const auto* f = dynamic_cast<const blocks::FeedbackLinearizationLaw*>(&blk)) {
+      laws.push_back({d.block_name(b), {f->K1(), f->K2()}});
+    } else if (const auto* o = dynamic_cast<const blocks::HighGainObserver*>(&blk)) {
+      observers.push_back({d.block_name(b), {o->h1(), o->h2()}});
+    }
+  }
+  for (const auto& [law, gains] : laws)
+    for (const auto& [obs, h] : observers)
+      for (Coupling coupling : {Coupling::as_printed_60, Coupling::as_derived_59}) {
+      CompositeCheck c;
+      c.law = law;
+      c.observer = obs;
+      c.coupling = coupling;
+      c.q = q;
+      const Eigen::MatrixXd A = composite_matrix(gains.first, gains.second, h.first, h.second, coupling);
+      const Eigen::VectorXcd ev = A.eigenvalues();
+      c.poles.assign(ev.data(), ev.data() + ev.size());
+      std::sort(c.poles.begin(), c.poles.end(),
+                [](auto a, auto b) { return std::abs(a) > std::abs(b) || (std::abs(a) == std::abs(b) && a.imag() > b.imag()); });
+      c.hurwitz = std::all_of(c.poles.begin(), c.poles.end(), [](auto p) { return p.real() < 0; });
+      if (c.hurwitz) {
+        const Eigen::MatrixXd Q = q * Eigen::MatrixXd::Identity(A.rows(), A.cols());
+        const Eigen::MatrixXd P = blocks::UncertaintyEstimator45::solve_lyapunov(A, Q);
+        const Eigen::VectorXd pe = sym_eigenvalues(P);
+        c.lambda_min_P = pe.minCoeff();
+        c.lambda_max_P = pe.maxCoeff();
+        c.lyapunov_residual = (A.transpose() * P + P * A + Q).cwiseAbs().maxCoeff() / q;
+        c.gamma_bound = q / (2.0 * c.lambda_max_P);
+      }
+      rep.composites.push_back(c);
+    }
+  return rep;
+}
+
+nlohmann::json StabilityReport::to_json() const {
+  nlohmann::json j = {{"estimators_45", nlohmann::json::array()}, {"composite", nlohmann::json::array()}};
+  for (const auto& e : estimators)
+    j["estimators_45"].push_back({{"block", e.block},
+                                  {"P", e.solved_from_q ? "solved from Q (39)" : "given"},
+                                  {"eigenvalues_A1tP_PA1", std::vector<double>(e.eigenvalues.data(), e.eigenvalues.data() + e.eigenvalues.size())},
+                                  {"negative_definite", e.negative_definite}});
+  for (const auto& c : composites) {
+    nlohmann::json poles = nlohmann::json::array();
+    for (auto p : c.poles) poles.push_back({p.real(), p.imag()});
+    nlohmann::json cj = {{"law", c.law},         {"observer", c.observer},
+                         {"coupling", c.coupling == Coupling::as_printed_60 ? "B of (60) as printed" : "B from (59)"},
+                         {"poles", poles},       {"hurwitz", c.hurwitz},
+                         {"q", c.q}};
+    if (c.hurwitz) {
+      cj["lambda_min_P"] = c.lambda_min_P;
+      cj["lambda_max_P"] = c.lambda_max_P;
+      cj["lyapunov_residual"] = c.lyapunov_residual;
+      cj["gamma_bound"] = c.gamma_bound;
+    }
+    j["composite"].push_back(cj);
+  }
+  return j;
+}
+
+std::string StabilityReport::to_text() const {
+  std::ostringstream os;
+  if (estimators.empty() && composites.empty())
+    os << "no uncertainty_estimator_45 block, and no NMPC or feedback-linearization law with a high-gain observer: "
+          "nothing to check\n";
+  for (const auto& e : estimators) {
+    os << "estimator (45) \"" << e.block << "\": P " << (e.solved_from_q ? "solved from Q by (39)" : "given")
+       << "; eigenvalues of A1^T P + P A1 from " << fmt_number(e.eigenvalues.minCoeff()) << " to "
+       << fmt_number(e.eigenvalues.maxCoeff()) << ": "
+       << (e.negative_definite ? "negative definite, (39) holds with Q = -(A1^T P + P A1) > 0"
+                               : "NOT negative definite: no Q > 0 satisfies (39) with this P, so the Lyapunov "
+                                 "argument of section 4 does not apply")
+       << "\n";
+  }
+  for (const auto& c : composites) {
+    os << "composite system (63), law \"" << c.law << "\" with observer \"" << c.observer << "\", "
+       << (c.coupling == Coupling::as_printed_60 ? "B of (60) as printed ([[H2, 0], [0, 0]])"
+                                                  : "B from (59) ([[0, 0], [H2, 0]])")
+       << ": ";
+    if (!c.hurwitz) {
+      os << "A is NOT Hurwitz (a pole with Re >= 0): the gains do not stabilise the error dynamics\n";
+      continue;
+    }
+    os << "A is Hurwitz (slowest pole Re = " << fmt_number(std::max_element(c.poles.begin(), c.poles.end(), [](auto a, auto b) {
+                                                 return a.real() < b.real();
+                                               })->real())
+       << ")\n  (64) with Q = " << fmt_number(c.q) << " I: lambda(P) in [" << fmt_number(c.lambda_min_P) << ", "
+       << fmt_number(c.lambda_max_P) << "], residual " << fmt_number(c.lyapunov_residual)
+       << "\n  (69): V' < 0 while gamma < lambda_min(Q) / (2 lambda_max(P)) = " << fmt_number(c.gamma_bound)
+       << " (gamma bounds the observer disturbance, |delta| <= gamma |e_obs|)\n";
+  }
+  return os.str();
+}
+
+}  // namespace blocksim
