@@ -418,6 +418,8 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
       ->allow_extra_args(true);
   lin->add_flag("--bode", lin_bode,
                 "frequency response of every input -> output pair, with gain and phase margins (writes bode.csv with --out)");
+  bool lin_plot = false;
+  lin->add_flag("--plot", lin_plot, "with --bode and --out: also draw bode.png (needs gnuplot)");
   lin->add_option("--omega", lin_omega, "FROM TO [POINTS]: the Bode frequencies [rad/s], log-spaced (default 1e-2 1e4 400)")
       ->expected(2, 3);
   lin_ov.add_to(*lin);
@@ -652,6 +654,7 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
       }
       json j = model.to_json();
       std::string bode_text;
+      bool plot_failed = false;
       if (lin_bode) {
         if (inputs.empty() || outputs.empty()) throw InputError("--bode needs --inputs and --outputs");
         const std::vector<double> omega = log_frequencies(lin_omega.empty() ? 1e-2 : lin_omega[0],
@@ -696,14 +699,28 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
         if (!lin_out.empty()) {
           fs::create_directories(lin_out);
           write_file_atomically(fs::path(lin_out) / "bode.csv", csv.str());
+          if (lin_plot) {
+            std::vector<std::string> pairs;
+            for (const auto& fr : frs) pairs.push_back(fr.input + " -> " + fr.output);
+            try {
+              bode_text += "plot: " + make_bode_plot(fs::path(lin_out) / "bode.csv", pairs, lin_out).string() + "\n";
+            } catch (const std::exception& e) {
+              err << "blocksim linearize: plotting failed: " << e.what() << "\n";
+              plot_failed = true;
+            }
+          }
         }
+      } else if (lin_plot) {
+        throw InputError("--plot draws the Bode plot: it needs --bode and --out");
       }
+      if (lin_plot && lin_out.empty()) throw InputError("--plot draws the Bode plot: it needs --bode and --out");
       if (!lin_out.empty()) {
         fs::create_directories(lin_out);
         write_file_atomically(fs::path(lin_out) / "linearization.json", j.dump(2) + "\n");
       }
       out << (lin_json ? j.dump(2) + "\n" : model.to_text() + bode_text);
       if (!lin_out.empty() && !lin_json) out << "wrote " << (fs::path(lin_out) / "linearization.json").string() << "\n";
+      if (plot_failed) return kExitSimulationFailed;
       return kExitOk;
     }
 

@@ -279,3 +279,29 @@ std::vector<fs::path> make_plots(const json& plots, const std::vector<PlotRun>& 
 }
 
 }  // namespace blocksim
+
+namespace blocksim {
+
+fs::path make_bode_plot(const fs::path& csv, const std::vector<std::string>& pairs, const fs::path& out_dir) {
+  const fs::path png = out_dir / "bode.png", script = out_dir / "bode.gp";
+  std::ostringstream gp;
+  gp << "# Written by blocksim; run it from anywhere with: gnuplot " << gnuplot_string(abs_path(script)) << "\n"
+     << "set datafile separator ','\nset grid\nset key outside right top\nset logscale x\nset format x '10^{%L}'\n"
+     << terminal_for(png, 1100, 760) << "\nset output " << gnuplot_string(abs_path(png)) << "\n"
+     << "set multiplot layout 2,1 title 'Frequency response' font ',12'\n";
+  for (int part = 0; part < 2; ++part) {
+    gp << "set ylabel " << (part == 0 ? "'magnitude [dB]'" : "'phase [deg]'") << "\n"
+       << (part == 0 ? "unset xlabel\n" : "set xlabel '{/Symbol w} [rad/s]'\n") << "plot ";
+    for (std::size_t i = 0; i < pairs.size(); ++i)
+      gp << (i ? ", " : "") << gnuplot_string(abs_path(csv)) << " every ::1 using 1:" << 2 + 2 * i + part
+         << " with lines lw 1.5 lc rgb '" << kPalette[i % kPaletteSize] << "' title "
+         << gnuplot_string(label_text(pairs[i]));
+    gp << "\n";
+  }
+  gp << "unset multiplot\nset output\n";
+  write_file_atomically(script, gp.str());
+  run_gnuplot(script);
+  return png;
+}
+
+}  // namespace blocksim

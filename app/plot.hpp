@@ -51,6 +51,11 @@ std::vector<std::string> csv_columns(const std::filesystem::path& csv);
 std::vector<std::filesystem::path> make_comparison_plots(const Comparison& c,
                                                          const std::filesystem::path& out_dir);
 
+// The Bode plot of a `blocksim linearize --bode` table (bode.csv: omega, then magnitude and
+// phase per pair): bode.png and bode.gp in out_dir, one colour per pair. Returns the PNG.
+std::filesystem::path make_bode_plot(const std::filesystem::path& csv, const std::vector<std::string>& pairs,
+                                     const std::filesystem::path& out_dir);
+
 // `s` as a gnuplot single-quoted string literal: quotes doubled; inside single quotes
 // gnuplot expands no backslash escapes, backquotes or macros. A control character (a newline
 // would end the command and let the next line run as gnuplot code, `!cmd` included) is

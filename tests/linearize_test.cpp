@@ -1,5 +1,6 @@
 // blocksim linearize: A, B, C, D of linear diagrams are their own matrices; a PD loop's
 // are the closed form; a saturated limit stays saturated; the command writes what it says.
+#include <complex>
 #include <filesystem>
 
 #include "framework/linearize.hpp"
@@ -226,12 +227,47 @@ TEST(Linearize, TheCommandTrimsAndWritesABodeTable) {
   const std::string csv = slurp(dir / "bode.csv");
   EXPECT_EQ(csv.substr(0, csv.find('\n')), "omega,mag_db reference.y[0] -> split.y1[0],phase_deg reference.y[0] -> split.y1[0]");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 51);
+  // --plot draws bode.png from that table (gnuplot is installed by scripts/setup.sh).
+  r = cli({"linearize", file, "--at", "3", "--inputs", "reference.y", "--outputs", "split.y1", "--bode", "--plot", "--out",
+           dir.string()});
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_GT(std::filesystem::file_size(dir / "bode.png"), 1000u);
+  EXPECT_THAT(slurp(dir / "bode.gp"), ::testing::HasSubstr("title 'reference.y[0] -> split.y1[0]'"));
+  r = cli({"linearize", file, "--plot"});
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_THAT(r.err, ::testing::HasSubstr("--plot draws the Bode plot: it needs --bode and --out"));
   r = cli({"linearize", file, "--bode"});
   EXPECT_EQ(r.rc, 2);
   EXPECT_THAT(r.err, ::testing::HasSubstr("--bode needs --inputs and --outputs"));
   r = cli({"linearize", file, "--state", "1", "2", "3"});
   EXPECT_EQ(r.rc, 2);
   EXPECT_THAT(r.err, ::testing::HasSubstr("--state: the diagram has 2 states, got 3 values"));
+}
+
+
+// Figure 2's loop (NMPC law + observer, no estimator) linearized on its trajectory: the
+// poles are the roots of s^2 + K2 s + K1 (tracking error, eq. 30) and s^2 + h1 s + h2
+// (observer error, eq. 54), each once per joint; the pair at |s| = 1e4 belongs mostly to the
+// observer, the slower pair to the plant (the law has no states).
+TEST(Linearize, FigureTwosPolesAreTheLawsAndTheObserversQuadratics) {
+  LoadedDiagram l = load_text(read_json("diagrams/fig2_nmpc_no_compensation.json").dump());
+  const LinearModel m = linearize_at(*l.diagram, l.spec.simulation, 2.0, {}, {});
+  const double tau = 1e-3, k1 = 10 / (3 * tau * tau), k2 = 5 / (2 * tau), h1 = 1e4, h2 = 1e8;
+  auto root = [](double b, double c) { return (-b + std::sqrt(std::complex<double>(b * b - 4 * c))) / 2.0; };
+  int law = 0, observer = 0;
+  for (const auto& mode : m.modes) {
+    ASSERT_TRUE(mode.pair);
+    const std::complex<double> ev(mode.eigenvalue.real(), std::abs(mode.eigenvalue.imag()));
+    if (std::abs(ev - root(h1, h2)) < 1e-4 * h1) {
+      ++observer;
+      EXPECT_EQ(mode.blocks.front().first, "observer");
+    } else if (std::abs(ev - root(k2, k1)) < 1e-4 * k2) {
+      ++law;
+      EXPECT_EQ(mode.blocks.front().first, "plant");
+    }
+  }
+  EXPECT_EQ(observer, 2) << "one observer pair per joint";
+  EXPECT_EQ(law, 2) << "one tracking-error pair per joint";
 }
 
 }  // namespace
