@@ -24,6 +24,7 @@
 #include "framework/linearize.hpp"
 #include "framework/plugin.hpp"
 #include "framework/stiffness.hpp"
+#include "framework/output/linear_model_files.hpp"
 #include "framework/output/progress_sink.hpp"
 #include "framework/output/results_folder.hpp"
 #include "framework/schema.hpp"
@@ -419,6 +420,12 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   lin->add_flag("--bode", lin_bode,
                 "frequency response of every input -> output pair, with gain and phase margins (writes bode.csv with --out)");
   bool lin_plot = false;
+  std::vector<std::string> lin_formats;
+  lin->add_option("--format,-f", lin_formats,
+                  "with --out: linearization.json always, and linearization.mat (mat) and/or linearization.h5 (hdf5); "
+                  "several with commas")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"json", "mat", "hdf5"}));
   lin->add_flag("--plot", lin_plot, "with --bode and --out: also draw bode.png (needs gnuplot)");
   lin->add_option("--omega", lin_omega, "FROM TO [POINTS]: the Bode frequencies [rad/s], log-spaced (default 1e-2 1e4 400)")
       ->expected(2, 3);
@@ -714,12 +721,20 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
         throw InputError("--plot draws the Bode plot: it needs --bode and --out");
       }
       if (lin_plot && lin_out.empty()) throw InputError("--plot draws the Bode plot: it needs --bode and --out");
+      if (!lin_formats.empty() && lin_out.empty()) throw InputError("--format writes files: it needs --out");
+      std::vector<fs::path> written;
       if (!lin_out.empty()) {
         fs::create_directories(lin_out);
         write_file_atomically(fs::path(lin_out) / "linearization.json", j.dump(2) + "\n");
+        written.push_back(fs::path(lin_out) / "linearization.json");
+        for (const auto& f : lin_formats) {
+          if (f == "mat") write_linear_model_mat(model, written.emplace_back(fs::path(lin_out) / "linearization.mat"));
+          if (f == "hdf5") write_linear_model_hdf5(model, written.emplace_back(fs::path(lin_out) / "linearization.h5"));
+        }
       }
       out << (lin_json ? j.dump(2) + "\n" : model.to_text() + bode_text);
-      if (!lin_out.empty() && !lin_json) out << "wrote " << (fs::path(lin_out) / "linearization.json").string() << "\n";
+      if (!lin_json)
+        for (const auto& w : written) out << "wrote " << w.string() << "\n";
       if (plot_failed) return kExitSimulationFailed;
       return kExitOk;
     }

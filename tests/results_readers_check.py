@@ -151,6 +151,27 @@ with h5py.File(os.path.join(out, "signals.h5"), "r") as f:
     check(same_bits(f["t"][:k], csv["t"][:k]), "the killed run's HDF5 rows equal its CSV rows")
     check(same_bits(f["signals/plant.y"][:k, 0], csv["plant.y[0]"][:k]), "the killed run's HDF5 values equal the CSV")
 
+# blocksim linearize --format mat,hdf5: the same A, B, C, D, x and names as its JSON.
+lin = os.path.join(work, "linearize")
+p = subprocess.run([exe, "linearize", fig5, "--at", "2", "--inputs", "disturbance.y", "--outputs",
+                    "tracking_error.y", "--format", "mat,hdf5", "--out", lin], capture_output=True, text=True)
+check(p.returncode == 0, "linearize --format mat,hdf5 runs: " + p.stderr)
+if p.returncode == 0:
+    with open(os.path.join(lin, "linearization.json")) as f:
+        j = json.load(f)
+    m = scipy.io.loadmat(os.path.join(lin, "linearization.mat"))
+    with h5py.File(os.path.join(lin, "linearization.h5"), "r") as h:
+        for k in "ABCD":
+            want = np.array(j[k], dtype=float)
+            check(m[k].shape == want.shape and same_bits(m[k].ravel(), want.ravel()), "MAT %s equals the JSON's" % k)
+            check(h[k].shape == want.shape and same_bits(h[k][()].ravel(), want.ravel()), "HDF5 %s equals the JSON's" % k)
+        check(same_bits(m["x"].ravel(), np.array(j["x"])), "MAT x equals the JSON's")
+        check(same_bits(h["x"][()].ravel(), np.array(j["x"])), "HDF5 x equals the JSON's")
+        check(float(h.attrs["t"]) == 2.0 and float(m["t"][0, 0]) == 2.0, "both files hold t = 2")
+        for k in ("states", "inputs", "outputs"):
+            check([s.rstrip() for s in m[k]] == j[k], "MAT %s are the JSON's names" % k)
+            check([s.decode() for s in h[k][()]] == j[k], "HDF5 %s are the JSON's names" % k)
+
 if failures:
     print("%d check(s) failed" % len(failures))
     sys.exit(1)

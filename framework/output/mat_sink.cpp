@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdint>
 #include <cstdio>
@@ -10,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "framework/output/mat_file.hpp"
 #include "framework/simulator.hpp"
 
 namespace blocksim {
@@ -26,10 +28,6 @@ std::string mat_variable_name(const std::string& signal) {
 }
 
 namespace {
-
-// MAT-file version 5 data types and array classes (MathWorks, "MAT-File Format").
-constexpr std::uint32_t miINT8 = 1, miINT32 = 5, miUINT32 = 6, miDOUBLE = 9, miMATRIX = 14, miUTF8 = 16;
-constexpr std::uint32_t mxCHAR_CLASS = 4, mxDOUBLE_CLASS = 6;
 
 // A column of numbers kept in an unnamed temporary file until the end.
 struct Spool {
@@ -82,56 +80,18 @@ struct MatSink::Impl {
       for (auto& s : cols) close(s);
   }
 
-  // --- the MAT file ---
-  std::FILE* out = nullptr;
-  void put(const void* p, std::size_t n) {
-    if (std::fwrite(p, 1, n, out) != n) fail("cannot write");
-  }
-  void put32(std::uint32_t v) { put(&v, 4); }  // little-endian host: the header says "IM"
-  void pad(std::uint64_t n) {
-    static const char zeros[8] = {};
-    put(zeros, static_cast<std::size_t>((8 - n % 8) % 8));
-  }
-  void matrix_header(const std::string& name, std::uint32_t cls, std::uint64_t rows, std::uint64_t cols,
-                     std::uint32_t type, std::uint64_t bytes) {
-    const std::uint64_t name_bytes = name.size() + (8 - name.size() % 8) % 8;
-    const std::uint64_t total = 16 + 16 + 8 + name_bytes + 8 + bytes + (8 - bytes % 8) % 8;
-    if (total >= (std::uint64_t{1} << 32) || rows >= (std::uint64_t{1} << 31) || cols >= (std::uint64_t{1} << 31))
-      throw OutputError("variable " + name + " is larger than a version 5 MAT-file can hold (4 GiB); "
-                        "use --format hdf5 for runs this long, or decimate the signal (\"every\")");
-    put32(miMATRIX);
-    put32(static_cast<std::uint32_t>(total));
-    put32(miUINT32);
-    put32(8);
-    put32(cls);
-    put32(0);
-    put32(miINT32);
-    put32(8);
-    put32(static_cast<std::uint32_t>(rows));
-    put32(static_cast<std::uint32_t>(cols));
-    put32(miINT8);
-    put32(static_cast<std::uint32_t>(name.size()));
-    put(name.data(), name.size());
-    pad(name.size());
-    put32(type);
-    put32(static_cast<std::uint32_t>(bytes));
-  }
-  void char_variable(const std::string& name, const std::string& ascii) {
-    matrix_header(name, mxCHAR_CLASS, 1, ascii.size(), miUTF8, ascii.size());
-    put(ascii.data(), ascii.size());
-    pad(ascii.size());
-  }
-  void double_variable(const std::string& name, std::vector<Spool*> cols) {
+  // Writes a double matrix of the spooled columns (column-major: one after the other).
+  void double_variable(MatFile& out, const std::string& name, std::vector<Spool*> cols) {
     const std::uint64_t rows = cols.empty() ? 0 : cols[0]->count;
-    matrix_header(name, mxDOUBLE_CLASS, rows, cols.size(), miDOUBLE, rows * cols.size() * 8);
+    out.begin_matrix(name, rows, cols.size());
     std::vector<char> buf(1 << 16);
-    for (Spool* s : cols) {  // column-major: one column after the other
+    for (Spool* s : cols) {
       if (std::fflush(s->f) != 0 || std::fseek(s->f, 0, SEEK_SET) != 0) fail("cannot read back a temporary file for");
       std::uint64_t left = s->count * 8;
       while (left > 0) {
         const std::size_t n = static_cast<std::size_t>(std::min<std::uint64_t>(left, buf.size()));
         if (std::fread(buf.data(), 1, n, s->f) != n) fail("cannot read back a temporary file for");
-        put(buf.data(), n);
+        out.put(buf.data(), n);
         left -= n;
       }
     }
@@ -143,10 +103,7 @@ MatSink::MatSink(std::filesystem::path path, const RunDescription& description) 
   p_->desc = description;
 }
 
-MatSink::~MatSink() {
-  if (p_->out) std::fclose(p_->out);
-  p_->close_spools();
-}
+MatSink::~MatSink() { p_->close_spools(); }
 
 void MatSink::begin(const LogLayout& layout) {
   Impl& p = *p_;
@@ -211,44 +168,23 @@ void MatSink::finish(const SimulationResult& r) {
   info["variables"] = vars;
   info["event"] = "0: a sample; 1: the row just before an event (left limit); 2: the row just after it";
 
-  std::filesystem::path tmp = p.path;
-  tmp += ".tmp";
-  p.out = std::fopen(tmp.c_str(), "wb");
-  if (!p.out) p.fail("cannot create");
   try {
-    char header[128];
-    std::memset(header, ' ', 116);
-    const std::string text = std::string("MATLAB 5.0 MAT-file, Platform: GLNXA64, Created by: blocksim ") +
-                             BLOCKSIM_VERSION;
-    std::memcpy(header, text.data(), std::min<std::size_t>(text.size(), 116));
-    std::memset(header + 116, 0, 8);     // no subsystem data
-    header[124] = 0x00, header[125] = 0x01;  // version 0x0100
-    header[126] = 'I', header[127] = 'M';    // written little-endian
-    p.put(header, sizeof header);
-    p.char_variable("blocksim_info", info.dump(-1, ' ', /*ensure_ascii=*/true));
-    p.double_variable("t", {&p.times[0]});
-    p.double_variable("event", {&p.event});
-    for (std::size_t ti = 1; ti < p.times.size(); ++ti) p.double_variable(p.layout.times[ti].name, {&p.times[ti]});
+    MatFile out(p.path);
+    out.text("blocksim_info", info.dump(-1, ' ', /*ensure_ascii=*/true));
+    p.double_variable(out, "t", {&p.times[0]});
+    p.double_variable(out, "event", {&p.event});
+    for (std::size_t ti = 1; ti < p.times.size(); ++ti) p.double_variable(out, p.layout.times[ti].name, {&p.times[ti]});
     for (std::size_t si = 0; si < p.signals.size(); ++si) {
       std::vector<Spool*> cols;
       for (auto& s : p.signals[si]) cols.push_back(&s);
-      p.double_variable(p.names[si], cols);
+      p.double_variable(out, p.names[si], cols);
     }
-    if (std::fclose(p.out) != 0) {
-      p.out = nullptr;
-      p.fail("cannot write");
-    }
-    p.out = nullptr;
+    out.commit();
   } catch (...) {
-    if (p.out) std::fclose(p.out), p.out = nullptr;
-    std::remove(tmp.c_str());
     p.close_spools();
     throw;
   }
   p.close_spools();
-  std::error_code ec;
-  std::filesystem::rename(tmp, p.path, ec);
-  if (ec) throw OutputError("cannot rename " + tmp.string() + " to " + p.path.string() + ": " + ec.message());
 }
 
 }  // namespace blocksim
