@@ -392,6 +392,12 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   stab->add_option("diagram", stab_file, "diagram JSON file")->required();
   stab->add_option("--q", stab_q, "Q = q I in (64) (default 1)")->check(CLI::PositiveNumber);
   stab->add_flag("--json", stab_json, "machine-readable output");
+  std::vector<double> stab_times;
+  bool stab_no_run = false;
+  stab->add_option("--times", stab_times, "times at which gamma = |delta| / |e_obs| is measured on the run (default: ten, "
+                                          "evenly spaced up to t_final)")
+      ->allow_extra_args(true);
+  stab->add_flag("--no-run", stab_no_run, "only the matrix checks: do not run the diagram to measure gamma");
   add_plugin_option(stab);
 
   // linearize
@@ -632,7 +638,16 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
 
     if (*stab) {
       LoadedDiagram d = load_diagram(stab_file, registry, load_options);
-      const StabilityReport rep = stability_report(*d.diagram, stab_q);
+      const SimulationSettings& settings = d.spec.simulation;
+      std::vector<double> times = stab_times;
+      if (times.empty() && !stab_no_run)
+        for (int k = 1; k <= 10; ++k) times.push_back(settings.t_start + (settings.t_final - settings.t_start) * k / 10.0);
+      for (double t : times)
+        if (!(t > settings.t_start && t <= settings.t_final))
+          throw InputError("--times: " + fmt_number(t) + " is outside (t_start, t_final] = (" + fmt_number(settings.t_start) +
+                           ", " + fmt_number(settings.t_final) + "]");
+      const StabilityReport rep =
+          stab_no_run ? stability_report(*d.diagram, stab_q) : stability_report(*d.diagram, stab_q, settings, times);
       out << (stab_json ? rep.to_json().dump(2) + "\n" : rep.to_text());
       return kExitOk;
     }

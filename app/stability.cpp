@@ -3,11 +3,15 @@
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
+#include <cmath>
 #include <sstream>
 
 #include "blocks/feedback_linearization_law.hpp"
 #include "blocks/high_gain_observer.hpp"
 #include "blocks/nmpc_law.hpp"
+#include "blocks/two_link_arm.hpp"
+#include "framework/run_context.hpp"
+#include "framework/simulator.hpp"
 #include "blocks/uncertainty_estimator_45.hpp"
 #include "framework/params.hpp"
 
@@ -36,6 +40,52 @@ Eigen::VectorXd sym_eigenvalues(const Eigen::MatrixXd& M) {
   return es.eigenvalues();  // ascending
 }
 }  // namespace
+
+StabilityReport stability_report(const CompiledDiagram& d, double q, const SimulationSettings& settings,
+                                 const std::vector<double>& times) {
+  StabilityReport rep = stability_report(d, q);
+  int plant = -1;
+  for (int b = 0; b < d.num_blocks() && plant < 0; ++b)
+    if (dynamic_cast<const blocks::TwoLinkArm*>(&d.block(b))) plant = b;
+  for (int b = 0; b < d.num_blocks(); ++b) {
+    const auto* o = dynamic_cast<const blocks::HighGainObserver*>(&d.block(b));
+    if (!o) continue;
+    GammaEstimate g;
+    g.observer = d.block_name(b);
+    if (plant < 0) {
+      g.failure = "no two_link_arm plant whose state [q; qd] the observer estimates";
+      rep.gammas.push_back(g);
+      continue;
+    }
+    g.plant = d.block_name(plant);
+    const int n = 2, xp = d.state_offset(plant), xo = d.state_offset(b);
+    for (double t : times) {
+      RunContext ctx(d);
+      SimulationSettings s = settings;
+      s.t_final = t;
+      s.output_interval = t - settings.t_start;  // no rows needed, only the end state
+      const SimulationResult r = simulate(ctx, s);
+      if (!r.complete) {
+        g.failure = "the run to t = " + fmt_number(t) + " failed: " + r.failure;
+        break;
+      }
+      Eigen::VectorXd f(d.size());
+      if (ctx.rhs(t, r.x_final.data(), f.data()) < 0) {
+        g.failure = "the right-hand side failed at t = " + fmt_number(t) + ": " + ctx.last_fault();
+        break;
+      }
+      const Eigen::VectorXd e = r.x_final.segment(xp, 2 * n) - r.x_final.segment(xo, 2 * n);
+      const Eigen::VectorXd ed = f.segment(xp, 2 * n) - f.segment(xo, 2 * n);
+      const Eigen::VectorXd delta = ed.tail(n) + o->h2() * e.head(n);  // (54): e2' = -H2 e1 + delta
+      const double gamma = e.norm() > 0 ? delta.norm() / e.norm() : (delta.norm() > 0 ? INFINITY : 0.0);
+      g.times.push_back(t);
+      g.gamma.push_back(gamma);
+      if (gamma > g.largest || g.times.size() == 1) g.largest = gamma, g.at = t;
+    }
+    rep.gammas.push_back(g);
+  }
+  return rep;
+}
 
 StabilityReport stability_report(const CompiledDiagram& d, double q) {
   StabilityReport rep;
@@ -113,6 +163,13 @@ nlohmann::json StabilityReport::to_json() const {
     }
     j["composite"].push_back(cj);
   }
+  j["gamma_on_the_run"] = nlohmann::json::array();
+  for (const auto& g : gammas) {
+    nlohmann::json gj = {{"observer", g.observer}, {"plant", g.plant}, {"times", g.times}, {"gamma", g.gamma}};
+    if (!g.times.empty()) gj["largest"] = {{"gamma", g.largest}, {"t", g.at}};
+    if (!g.failure.empty()) gj["failure"] = g.failure;
+    j["gamma_on_the_run"].push_back(gj);
+  }
   return j;
 }
 
@@ -146,6 +203,21 @@ std::string StabilityReport::to_text() const {
        << fmt_number(c.lambda_max_P) << "], residual " << fmt_number(c.lyapunov_residual)
        << "\n  (69): V' < 0 while gamma < lambda_min(Q) / (2 lambda_max(P)) = " << fmt_number(c.gamma_bound)
        << " (gamma bounds the observer disturbance, |delta| <= gamma |e_obs|)\n";
+  }
+  for (const auto& g : gammas) {
+    if (!g.failure.empty()) {
+      os << "gamma on the run (observer \"" << g.observer << "\"): not measured: " << g.failure << "\n";
+      continue;
+    }
+    if (g.times.empty()) continue;
+    os << "gamma on the run (observer \"" << g.observer << "\", plant \"" << g.plant
+       << "\"): |delta| / |e_obs| at " << g.times.size() << " times, largest " << fmt_number(g.largest) << " at t = "
+       << fmt_number(g.at) << "\n";
+    for (const auto& c : composites)
+      if (c.observer == g.observer && c.hurwitz)
+        os << "  against the bound for B " << (c.coupling == Coupling::as_printed_60 ? "as printed (60)" : "from (59)")
+           << ": " << (g.largest < c.gamma_bound ? "within it" : "beyond it") << ", gamma / bound = "
+           << fmt_number(g.largest / c.gamma_bound) << "\n";
   }
   return os.str();
 }

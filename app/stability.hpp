@@ -12,6 +12,10 @@
 //   The paper's B of (60) puts H2 e_obs into the first row (the velocity equation), while
 //   (59), from which it is derived, puts it into the second (the acceleration): both are
 //   checked. The poles are the same (A is block triangular); P and the bound differ.
+//   Whether the loop meets the bound is measured on its run: at chosen times the observer
+//   error e_obs = x - x_hat of the plant (the two_link_arm block) and its derivative give
+//   delta = e_obs2' + H2 e_obs1 (from (54)), and gamma(t) = |delta| / |e_obs|; the largest
+//   is compared with the bound.
 #pragma once
 
 #include <Eigen/Core>
@@ -22,6 +26,7 @@
 #include <vector>
 
 #include "framework/compiled_diagram.hpp"
+#include "framework/settings.hpp"
 
 namespace blocksim {
 
@@ -46,9 +51,19 @@ struct CompositeCheck {
   double gamma_bound = 0.0;                 // lambda_min(Q) / (2 lambda_max(P))
 };
 
+// gamma(t) = |delta(t)| / |e_obs(t)| along the run (empty when the diagram has no
+// two_link_arm plant or the run fails; `failure` says why).
+struct GammaEstimate {
+  std::string plant, observer;
+  std::vector<double> times, gamma;
+  double largest = 0.0, at = 0.0;
+  std::string failure;
+};
+
 struct StabilityReport {
   std::vector<EstimatorCheck> estimators;
   std::vector<CompositeCheck> composites;
+  std::vector<GammaEstimate> gammas;  // one per observer
   nlohmann::json to_json() const;
   std::string to_text() const;
 };
@@ -59,6 +74,9 @@ Eigen::MatrixXd composite_matrix(const Eigen::VectorXd& K1, const Eigen::VectorX
 
 // Checks every uncertainty_estimator_45 block, and the composite system of every pair of
 // an NMPC or feedback-linearization law and a high-gain observer in the diagram.
+// With `settings` and `times` (in (t_start, t_final]) it also estimates gamma on the run.
 StabilityReport stability_report(const CompiledDiagram& d, double q = 1.0);
+StabilityReport stability_report(const CompiledDiagram& d, double q, const SimulationSettings& settings,
+                                 const std::vector<double>& times);
 
 }  // namespace blocksim

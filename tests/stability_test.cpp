@@ -108,5 +108,26 @@ TEST(Stability, TheCommandReportsBothChecks) {
   EXPECT_THAT(r.out, ::testing::HasSubstr("nothing to check"));
 }
 
+
+// On figure 2's run the observer error settles where e_obs1' = e_obs2 - h1 e_obs1 = 0 and
+// e_obs2' = delta - h2 e_obs1 = 0: then |delta| / |e_obs| = h2 |e1| / (|e1| sqrt(1 + h1^2))
+// ~ h2 / h1 = 1e4, eight orders of magnitude beyond the bound of (69).
+TEST(Stability, TheRunsGammaIsAboutH2OverH1FarBeyondTheBound) {
+  const LoadedDiagram l = load_json(read_json("diagrams/fig2_nmpc_no_compensation.json"));
+  const StabilityReport rep = stability_report(*l.diagram, 1.0, l.spec.simulation, {1.0, 2.0, 3.0});
+  ASSERT_EQ(rep.gammas.size(), 1u);
+  const GammaEstimate& g = rep.gammas[0];
+  EXPECT_TRUE(g.failure.empty()) << g.failure;
+  EXPECT_EQ(g.plant, "plant");
+  ASSERT_EQ(g.gamma.size(), 3u);
+  for (double v : g.gamma) EXPECT_NEAR(v, 1e8 / std::sqrt(1.0 + 1e8), 1e-3 * 1e4);
+  ASSERT_EQ(rep.composites.size(), 2u);
+  for (const auto& c : rep.composites) EXPECT_GT(g.largest / c.gamma_bound, 1e6);
+  // A time outside the run is refused by the command.
+  auto r = cli({"stability", source_path("diagrams/fig2_nmpc_no_compensation.json"), "--times", "99"});
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_THAT(r.err, ::testing::HasSubstr("--times: 99 is outside (t_start, t_final]"));
+}
+
 }  // namespace
 }  // namespace blocksim::testing
