@@ -9,21 +9,22 @@
 
 namespace blocksim {
 
-void write_linear_model_mat(const LinearModel& m, const std::filesystem::path& path) {
-  MatFile f(path);
+namespace {
+
+// The variables of both files, through a writer with matrix, scalar, strings and commit.
+template <class File>
+void write_model(File& f, const LinearModel& m) {
   f.matrix("A", m.A);
   f.matrix("B", m.B);
   f.matrix("C", m.C);
   f.matrix("D", m.D);
   f.matrix("x", m.x);
-  f.matrix("t", Eigen::MatrixXd::Constant(1, 1, m.t));
+  f.scalar("t", m.t);
   f.strings("states", m.states);
   f.strings("inputs", m.inputs);
   f.strings("outputs", m.outputs);
   f.commit();
 }
-
-namespace {
 
 class H5File {
  public:
@@ -39,12 +40,12 @@ class H5File {
       std::remove(tmp_.c_str());
     }
   }
-  void matrix(const char* name, const Eigen::MatrixXd& m) {
+  void matrix(const std::string& name, const Eigen::MatrixXd& m) {
     const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> rm = m;
     const hsize_t dims[2] = {static_cast<hsize_t>(m.rows()), static_cast<hsize_t>(m.cols())};
     write(name, H5Screate_simple(2, dims, nullptr), H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, rm.data());
   }
-  void strings(const char* name, const std::vector<std::string>& v) {
+  void strings(const std::string& name, const std::vector<std::string>& v) {
     std::vector<const char*> p;
     for (const auto& s : v) p.push_back(s.c_str());
     const hsize_t dims[1] = {v.size()};
@@ -54,13 +55,14 @@ class H5File {
     write(name, H5Screate_simple(1, dims, nullptr), type, type, p.data());
     H5Tclose(type);
   }
-  void scalar_attribute(const char* name, double v) {
+  // A scalar is an attribute of the file.
+  void scalar(const std::string& name, double v) {
     const hid_t space = H5Screate(H5S_SCALAR);
-    const hid_t a = H5Acreate2(id_, name, H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT);
+    const hid_t a = H5Acreate2(id_, name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT);
     const bool ok = a >= 0 && H5Awrite(a, H5T_NATIVE_DOUBLE, &v) >= 0;
     if (a >= 0) H5Aclose(a);
     H5Sclose(space);
-    if (!ok) throw OutputError("cannot write attribute " + std::string(name) + " to " + path_.string());
+    if (!ok) throw OutputError("cannot write attribute " + name + " to " + path_.string());
   }
   void commit() {
     const hid_t id = id_;
@@ -78,12 +80,12 @@ class H5File {
   }
 
  private:
-  void write(const char* name, hid_t space, hid_t file_type, hid_t mem_type, const void* data) {
-    const hid_t d = H5Dcreate2(id_, name, file_type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  void write(const std::string& name, hid_t space, hid_t file_type, hid_t mem_type, const void* data) {
+    const hid_t d = H5Dcreate2(id_, name.c_str(), file_type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
     const bool ok = d >= 0 && H5Dwrite(d, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) >= 0;
     if (d >= 0) H5Dclose(d);
     H5Sclose(space);
-    if (!ok) throw OutputError("cannot write " + std::string(name) + " to " + path_.string() + " (HDF5)");
+    if (!ok) throw OutputError("cannot write " + name + " to " + path_.string() + " (HDF5)");
   }
   std::filesystem::path path_, tmp_;
   hid_t id_ = -1;
@@ -91,18 +93,14 @@ class H5File {
 
 }  // namespace
 
+void write_linear_model_mat(const LinearModel& m, const std::filesystem::path& path) {
+  MatFile f(path);
+  write_model(f, m);
+}
+
 void write_linear_model_hdf5(const LinearModel& m, const std::filesystem::path& path) {
   H5File f(path);
-  f.matrix("A", m.A);
-  f.matrix("B", m.B);
-  f.matrix("C", m.C);
-  f.matrix("D", m.D);
-  f.matrix("x", m.x);
-  f.strings("states", m.states);
-  f.strings("inputs", m.inputs);
-  f.strings("outputs", m.outputs);
-  f.scalar_attribute("t", m.t);
-  f.commit();
+  write_model(f, m);
 }
 
 }  // namespace blocksim

@@ -23,8 +23,9 @@ class MatFile {
 
   // A 1 x n char variable (ASCII).
   void text(const std::string& name, const std::string& ascii);
-  // A double matrix.
+  // A double matrix, and a 1 x 1 one.
   void matrix(const std::string& name, const Eigen::MatrixXd& m);
+  void scalar(const std::string& name, double v) { matrix(name, Eigen::MatrixXd::Constant(1, 1, v)); }
   // A char matrix with one string per row, padded with spaces (MATLAB's char(...) of a list;
   // scipy reads it as an array of strings).
   void strings(const std::string& name, const std::vector<std::string>& rows);
