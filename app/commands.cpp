@@ -20,6 +20,7 @@
 #include "blocks/standard_blocks.hpp"
 #include "framework/comparison.hpp"
 #include "framework/diagram_loader.hpp"
+#include "framework/loader/overrides.hpp"
 #include "framework/file_digest.hpp"
 #include "framework/linearize.hpp"
 #include "framework/plugin.hpp"
@@ -284,6 +285,14 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
         ->allow_extra_args(false);
   };
 
+  std::vector<std::string> sets;
+  auto add_set_option = [&](CLI::App* sub) {
+    sub->add_option("--set", sets,
+                    "NAME=VALUE: replace a value of the diagram (repeatable): block.param, instance.param, "
+                    "instance/block.param, simulation.key; VALUE is JSON ([0.1,0], 2e6) or else a string")
+        ->allow_extra_args(false);
+  };
+
   // run
   auto* run = app.add_subcommand("run", "simulate a diagram, write its signals (CSV, HDF5, MAT) and stats.json");
   std::string run_file, out_dir;
@@ -309,12 +318,14 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   run->add_flag("--plot", plot, "also draw the diagram's plots (PNG, needs gnuplot; writes signals.csv too)");
   ov.add_to(*run);
   add_plugin_option(run);
+  add_set_option(run);
 
   // check
   auto* check = app.add_subcommand("check", "validate diagrams, listing every problem found");
   std::vector<std::string> check_files;
   check->add_option("diagrams", check_files, "diagram JSON files")->required();
   add_plugin_option(check);
+  add_set_option(check);
 
   // signals
   auto* sigs = app.add_subcommand("signals", "list every signal a diagram can log (block.port, size, logged or not)");
@@ -323,6 +334,7 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   sigs->add_option("diagram", sigs_file, "diagram JSON file")->required();
   sigs->add_flag("--json", sigs_json, "as JSON");
   add_plugin_option(sigs);
+  add_set_option(sigs);
 
   // draw
   auto* draw = app.add_subcommand("draw", "draw a diagram (Graphviz): blocks, ports, wires, subsystems, loops");
@@ -335,6 +347,7 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   draw->add_option("--depth", draw_depth, "draw subsystems nested N levels deep or more as single blocks (0: every one)")
       ->check(CLI::Range(0, 64));
   add_plugin_option(draw);
+  add_set_option(draw);
 
   // plot
   auto* plot_cmd = app.add_subcommand("plot", "draw the plots of one or more finished runs (overlaid)");
@@ -369,6 +382,7 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
       ->capture_default_str();
   cmp_ov.add_to(*cmp);
   add_plugin_option(cmp);
+  add_set_option(cmp);
 
   // stiffness
   auto* stf = app.add_subcommand("stiffness", "eigenvalues of the closed loop's Jacobian along a reference run");
@@ -382,6 +396,7 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   stf->add_flag("--json", stf_json, "machine-readable output");
   stf_ov.add_to(*stf);
   add_plugin_option(stf);
+  add_set_option(stf);
 
   // stability
   auto* stab = app.add_subcommand("stability", "the paper's Lyapunov checks on the diagram's gains: (39) for estimator "
@@ -399,6 +414,7 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
       ->allow_extra_args(true);
   stab->add_flag("--no-run", stab_no_run, "only the matrix checks: do not run the diagram to measure gamma");
   add_plugin_option(stab);
+  add_set_option(stab);
 
   // linearize
   auto* lin = app.add_subcommand("linearize", "linear model A, B, C, D of the closed loop about a point of its run, "
@@ -437,6 +453,7 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
       ->expected(2, 3);
   lin_ov.add_to(*lin);
   add_plugin_option(lin);
+  add_set_option(lin);
 
   // blocks
   auto* blocks = app.add_subcommand("blocks", "list block types with their ports and parameters");
@@ -480,6 +497,7 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   for (const auto& p : include_paths) load_options.include_paths.emplace_back(p);
 
   try {
+    for (const auto& a : sets) load_options.set.push_back(parse_override(a));
     for (const auto& p : plugins) load_plugin(p, registry);
     if (*blocks) {
       if (blocks_type.size() > 5 && blocks_type.ends_with(".json")) {  // a subsystem file

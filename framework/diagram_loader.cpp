@@ -1,5 +1,7 @@
 #include "framework/diagram_loader.hpp"
 
+#include "framework/loader/overrides.hpp"
+
 #include <system_error>
 
 #include "framework/file_digest.hpp"
@@ -42,6 +44,7 @@ LoadedDiagram load_diagram(const std::string& path, const BlockRegistry& registr
   LoadedDiagram out;
   out.spec = read_diagram_file(path, diags);
   apply_log_options(out.spec, options);
+  if (diags.empty()) apply_overrides(out.spec, options.set, diags);  // a file that does not parse: its errors first
   // Flattened even after parse errors, so that the checks that follow see the subsystems'
   // blocks and do not report references to them as follow-on errors.
   flatten_subsystems(out.spec, diags, options);
@@ -62,6 +65,7 @@ LoadedDiagram load_diagram_text(const std::string& text, const BlockRegistry& re
   out.spec.dir = fs::absolute(fs::path(file), ec).lexically_normal().parent_path();
   out.spec.sources.push_back({"diagram", file, sha256_hex(text), text.size()});
   apply_log_options(out.spec, options);
+  if (diags.empty()) apply_overrides(out.spec, options.set, diags);  // a file that does not parse: its errors first
   // Flattened even after parse errors, so that the checks that follow see the subsystems'
   // blocks and do not report references to them as follow-on errors.
   flatten_subsystems(out.spec, diags, options);
@@ -77,6 +81,7 @@ DiagramForDrawing load_for_drawing(const std::string& path, const BlockRegistry&
                                    const LoadOptions& options) {
   Diagnostics diags;
   DiagramSpec spec = read_diagram_file(path, diags);
+  if (diags.empty()) apply_overrides(spec, options.set, diags);
   if (diags.empty()) flatten_subsystems(spec, diags, options);
   if (!diags.empty()) throw InputError(path, diags);
   return drawing_of(std::move(spec), registry);

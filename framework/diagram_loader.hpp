@@ -7,6 +7,7 @@
 //   diagram_spec     what a diagram file says, before any block is made
 //   parse_diagram    text and schema checks -> DiagramSpec
 //   plot_spec        the "plots" section's checks
+//   overrides        --set NAME=VALUE applied to the spec
 //   flatten_subsystems  subsystem files -> one flat DiagramSpec
 //   build_diagram    blocks, wiring, algebraic loops -> CompiledDiagram
 //   flattened_diagram   the flat spec written back as a diagram file

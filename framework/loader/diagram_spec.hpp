@@ -113,6 +113,12 @@ struct DiagramSpec {
 };
 
 // What a diagram may pull in, and how much (see README, "Guarantees").
+// `--set NAME=VALUE` (loader/overrides.hpp).
+struct ValueOverride {
+  std::string name;  // "controller/law.K1"
+  nlohmann::json value;
+};
+
 struct LoadOptions {
   // Subsystem files must be regular `.json` files under the top diagram's folder or under
   // one of these folders (after resolving `..` and symbolic links).
@@ -125,6 +131,8 @@ struct LoadOptions {
   // A file with an "interface" is checked as a subsystem: its exposed inputs without a
   // default are fed by whoever uses it (no diagram is built).
   bool as_subsystem = false;
+  // Values replaced before anything is checked (loader/overrides.hpp).
+  std::vector<ValueOverride> set;
 };
 
 // Splits "block.port"; false when malformed.

@@ -1,0 +1,83 @@
+#include "framework/loader/overrides.hpp"
+
+#include "framework/settings.hpp"
+
+namespace blocksim {
+
+ValueOverride parse_override(const std::string& arg) {
+  const auto eq = arg.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw InputError("--set \"" + arg + "\": expected NAME=VALUE (block.param, instance/block.param or simulation.key)");
+  ValueOverride o;
+  o.name = arg.substr(0, eq);
+  const std::string text = arg.substr(eq + 1);
+  o.value = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
+  if (o.value.is_discarded()) o.value = text;  // not JSON: a string (law.kind=quintic)
+  return o;
+}
+
+namespace {
+
+std::string block_list(const DiagramSpec& spec) {
+  std::string list;
+  for (const auto& b : spec.blocks)
+    if (b.valid) list += (list.empty() ? "" : ", ") + b.name;
+  return list.empty() ? "none" : list;
+}
+
+}  // namespace
+
+void apply_overrides(DiagramSpec& spec, const std::vector<ValueOverride>& overrides, Diagnostics& diags) {
+  // Simulation settings: the file's own "simulation" object with the overrides merged in,
+  // read again (so that defaults that depend on others, such as the output interval, stay
+  // defaults).
+  nlohmann::json sim;
+  bool sim_changed = false;
+  for (const auto& o : overrides) {
+    const std::string where = "--set " + o.name;
+    const auto dot = o.name.rfind('.');
+    if (dot == std::string::npos || dot == 0 || dot + 1 == o.name.size()) {
+      diags.error(where, "expected block.param, instance/block.param or simulation.key");
+      continue;
+    }
+    const std::string target = o.name.substr(0, dot), key = o.name.substr(dot + 1);
+    if (target == "simulation") {
+      if (!sim_changed) {
+        const nlohmann::json file = nlohmann::json::parse(spec.text, nullptr, /*allow_exceptions=*/false);
+        sim = file.is_object() && file.contains("simulation") && file["simulation"].is_object() ? file["simulation"]
+                                                                                               : nlohmann::json::object();
+        sim_changed = true;
+      }
+      sim[key] = o.value;
+      continue;
+    }
+    const auto slash = target.find('/');
+    const std::string block = target.substr(0, slash);
+    BlockSpec* b = nullptr;
+    for (auto& bs : spec.blocks)
+      if (bs.valid && bs.name == block) b = &bs;
+    if (!b) {
+      diags.error(where, "no block named \"" + block + "\" in the diagram (blocks: " + block_list(spec) + ")");
+      continue;
+    }
+    if (slash == std::string::npos) {
+      b->params[key] = o.value;  // checked when the block (or the instance) is made
+    } else if (b->subsystem.empty()) {
+      diags.error(where, "\"" + block + "\" is a " + b->type + " block, not a subsystem: there is nothing inside it to set");
+    } else {
+      b->params[target.substr(slash + 1) + "." + key] = o.value;  // the instance's "inner.param"
+    }
+  }
+  if (sim_changed) {
+    Diagnostics d;
+    const SimulationSettings s = read_simulation_settings(sim, "/simulation", d);
+    for (const auto& item : d.items()) {
+      // "/simulation/t_final" -> "--set simulation.t_final"
+      std::string key = item.path.size() > 12 ? item.path.substr(12) : std::string();
+      diags.error("--set simulation" + (key.empty() ? std::string() : "." + key), item.message);
+    }
+    if (d.empty()) spec.simulation = s;
+  }
+}
+
+}  // namespace blocksim
