@@ -46,7 +46,7 @@ endif()
 # --- libblocksim: the engine (framework/) and the block library (blocks/) -----
 # One shared library: the program, the tests and out-of-tree plugins all link it, so a
 # plugin's blocks and the built-in ones share one copy of the framework.
-file(GLOB BLOCKSIM_FRAMEWORK_SOURCES CONFIGURE_DEPENDS framework/*.cpp framework/loader/*.cpp framework/output/*.cpp)
+file(GLOB BLOCKSIM_FRAMEWORK_SOURCES CONFIGURE_DEPENDS framework/*.cpp framework/loader/*.cpp framework/output/*.cpp framework/sweep/*.cpp)
 file(GLOB BLOCKSIM_BLOCK_SOURCES CONFIGURE_DEPENDS blocks/*.cpp blocks/model/*.cpp)
 add_library(blocksim_lib SHARED ${BLOCKSIM_FRAMEWORK_SOURCES} ${BLOCKSIM_BLOCK_SOURCES})
 add_library(blocksim::blocksim ALIAS blocksim_lib)
@@ -64,7 +64,7 @@ target_link_libraries(blocksim_lib
 target_compile_definitions(blocksim_lib PUBLIC BLOCKSIM_VERSION="${PROJECT_VERSION}")
 
 # --- the command-line program -----------------------------------------------
-add_library(blocksim_app STATIC app/commands.cpp app/plot.cpp app/draw.cpp app/external_tool.cpp app/stability.cpp)
+add_library(blocksim_app STATIC app/commands.cpp app/plot.cpp app/draw.cpp app/external_tool.cpp app/stability.cpp app/sweep_command.cpp)
 target_link_libraries(blocksim_app PUBLIC blocksim_lib CLI11::CLI11)
 add_executable(blocksim app/main.cpp)
 target_link_libraries(blocksim PRIVATE blocksim_app)

@@ -17,6 +17,7 @@
 #include "app/draw.hpp"
 #include "app/plot.hpp"
 #include "app/stability.hpp"
+#include "app/sweep_command.hpp"
 #include "blocks/standard_blocks.hpp"
 #include "framework/comparison.hpp"
 #include "framework/diagram_loader.hpp"
@@ -455,6 +456,12 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   add_plugin_option(lin);
   add_set_option(lin);
 
+  // sweep, sweep-merge
+  SweepCommand sweep_cmd;
+  sweep_cmd.add_to(app);
+  add_plugin_option(sweep_cmd.sweep);
+  add_set_option(sweep_cmd.sweep);
+
   // blocks
   auto* blocks = app.add_subcommand("blocks", "list block types with their ports and parameters");
   bool blocks_json = false;
@@ -473,7 +480,7 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
     for (const auto* sub : app.get_subcommands({})) known = known || sub->get_name() == argv[1];
     if (!known) {
       err << "blocksim: unknown command \"" << argv[1]
-          << "\" (commands: run, check, signals, draw, blocks, schema, plot, compare, stiffness, linearize, stability; see blocksim --help)\n";
+          << "\" (commands: run, check, signals, draw, blocks, schema, plot, compare, stiffness, linearize, stability, sweep, sweep-merge; see blocksim --help)\n";
       return kExitBadInput;
     }
   }
@@ -517,6 +524,7 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
       print_block_types(registry, blocks_type, blocks_json, out);
       return kExitOk;
     }
+    if (*sweep_cmd.sweep || *sweep_cmd.merge) return sweep_cmd.execute(registry, load_options, stop, out, err);
     if (*schema) {
       out << diagram_schema(registry).dump(2) << "\n";
       return kExitOk;

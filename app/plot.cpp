@@ -7,6 +7,9 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <iomanip>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -19,6 +22,7 @@
 #include "framework/comparison.hpp"
 #include "framework/params.hpp"
 #include "framework/output/results_folder.hpp"
+#include "framework/sweep/sweep_runner.hpp"
 
 extern char** environ;
 
@@ -302,6 +306,128 @@ fs::path make_bode_plot(const fs::path& csv, const std::vector<std::string>& pai
   write_file_atomically(script, gp.str());
   run_gnuplot(script);
   return png;
+}
+
+namespace {
+
+// A name as part of a file name: letters, digits, '-' and '_' kept, the rest '_'.
+std::string file_part(const std::string& s) {
+  std::string f;
+  for (char c : s) f += (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_') ? c : '_';
+  return f;
+}
+
+double field_number(const std::string& f) {
+  if (f.empty()) return std::nan("");
+  return std::strtod(f.c_str(), nullptr);
+}
+
+}  // namespace
+
+std::vector<fs::path> make_sweep_plots(const fs::path& dir, const SweepSpec& spec) {
+  const SummaryTable t = read_summary_table(dir / "summary.csv");
+  const fs::path pdir = dir / "plots";
+  fs::create_directories(pdir);
+  const int success = t.column("success");
+  std::vector<int> metric_cols;
+  for (int c = t.column("events") + 1; c < static_cast<int>(t.columns.size()); ++c) metric_cols.push_back(c);
+  std::vector<fs::path> figures;
+  std::ostringstream gp;
+  const fs::path script = pdir / "sweep_plots.gp";
+  gp << "# Written by blocksim; run it from anywhere with: gnuplot " << gnuplot_string(abs_path(script)) << "\n"
+     << "set datafile separator ','\nset grid\nset key outside right top\nset datafile missing ''\n";
+  auto ok = [&](const std::vector<std::string>& r) { return success >= 0 && r[static_cast<std::size_t>(success)] == "1"; };
+
+  // Each metric against each grid axis with more than one value: the largest value over
+  // the other axes and samples, one line per value of a second grid axis.
+  std::vector<int> grid_axes;
+  for (std::size_t a = 0; a < spec.grid.size(); ++a)
+    if (spec.grid[a].values.size() > 1) grid_axes.push_back(static_cast<int>(a));
+  for (int x : grid_axes) {
+    const int xcol = t.column(spec.grid[static_cast<std::size_t>(x)].name);
+    int line_axis = -1;
+    for (int a : grid_axes)
+      if (a != x) {
+        line_axis = a;
+        break;
+      }
+    const int lcol = line_axis >= 0 ? t.column(spec.grid[static_cast<std::size_t>(line_axis)].name) : -1;
+    const std::vector<double>& xs = spec.grid[static_cast<std::size_t>(x)].values;
+    const std::vector<double> ls = line_axis >= 0 ? spec.grid[static_cast<std::size_t>(line_axis)].values : std::vector<double>{0.0};
+    const bool others = spec.grid.size() > (line_axis >= 0 ? 2u : 1u) || spec.samples > 1;
+    for (int m : metric_cols) {
+      // data: x, then per line value the worst (largest) metric over the other axes
+      std::vector<std::vector<double>> worst(xs.size(), std::vector<double>(ls.size(), std::nan("")));
+      for (const auto& r : t.rows) {
+        if (!ok(r)) continue;
+        const double xv = field_number(r[static_cast<std::size_t>(xcol)]);
+        const double lv = lcol >= 0 ? field_number(r[static_cast<std::size_t>(lcol)]) : 0.0;
+        const double v = field_number(r[static_cast<std::size_t>(m)]);
+        const auto xi = std::find(xs.begin(), xs.end(), xv) - xs.begin();
+        const auto li = std::find(ls.begin(), ls.end(), lv) - ls.begin();
+        if (xi >= static_cast<long>(xs.size()) || li >= static_cast<long>(ls.size()) || std::isnan(v)) continue;
+        double& w = worst[static_cast<std::size_t>(xi)][static_cast<std::size_t>(li)];
+        if (std::isnan(w) || v > w) w = v;
+      }
+      const std::string base = "sweep_" + file_part(t.columns[static_cast<std::size_t>(m)]) + "_vs_" +
+                               file_part(spec.grid[static_cast<std::size_t>(x)].name);
+      const fs::path data = pdir / (base + ".csv"), png = pdir / (base + ".png");
+      std::ostringstream d;
+      for (std::size_t i = 0; i < xs.size(); ++i) {
+        d << xs[i];
+        for (double w : worst[i]) d << "," << (std::isnan(w) ? std::string() : (std::ostringstream() << std::setprecision(17) << w).str());
+        d << "\n";
+      }
+      write_file_atomically(data, d.str());
+      const std::string& mname = t.columns[static_cast<std::size_t>(m)];
+      gp << terminal_for(png, 900, 560) << "\nset output " << gnuplot_string(abs_path(png)) << "\n"
+         << "set title " << gnuplot_string(label_text(mname + (others ? " (largest over the other axes and samples)" : ""))) << "\n"
+         << "set xlabel " << gnuplot_string(label_text(spec.grid[static_cast<std::size_t>(x)].name)) << "\nset ylabel "
+         << gnuplot_string(label_text(mname)) << "\nplot ";
+      for (std::size_t l = 0; l < ls.size(); ++l)
+        gp << (l ? ", " : "") << gnuplot_string(abs_path(data)) << " using 1:" << l + 2 << " with linespoints lw 1.5 pt 7 lc rgb '"
+           << kPalette[l % kPaletteSize] << "' dt " << (l / kPaletteSize) % 5 + 1 << " title "
+           << gnuplot_string(line_axis >= 0 ? label_text(spec.grid[static_cast<std::size_t>(line_axis)].name + " = " +
+                                                         (std::ostringstream() << ls[l]).str())
+                                            : std::string());
+      gp << "\nset output\n";
+      figures.push_back(png);
+    }
+  }
+  // Histograms of every metric when there are random axes.
+  if (!spec.random.empty()) {
+    for (int m : metric_cols) {
+      std::vector<double> v;
+      for (const auto& r : t.rows)
+        if (ok(r)) {
+          const double x = field_number(r[static_cast<std::size_t>(m)]);
+          if (std::isfinite(x)) v.push_back(x);
+        }
+      if (v.empty()) continue;
+      const auto [lo_it, hi_it] = std::minmax_element(v.begin(), v.end());
+      const double lo = *lo_it, hi = *hi_it;
+      const int bins = std::clamp(static_cast<int>(std::sqrt(static_cast<double>(v.size()))), 1, 40);
+      const double width = hi > lo ? (hi - lo) / bins : 1.0;
+      std::vector<long> count(static_cast<std::size_t>(bins), 0);
+      for (double x : v) ++count[static_cast<std::size_t>(std::min(bins - 1, static_cast<int>((x - lo) / width)))];
+      const std::string base = "sweep_" + file_part(t.columns[static_cast<std::size_t>(m)]) + "_histogram";
+      const fs::path data = pdir / (base + ".csv"), png = pdir / (base + ".png");
+      std::ostringstream d;
+      d << std::setprecision(17);
+      for (int b = 0; b < bins; ++b) d << lo + (b + 0.5) * width << "," << count[static_cast<std::size_t>(b)] << "\n";
+      write_file_atomically(data, d.str());
+      const std::string& mname = t.columns[static_cast<std::size_t>(m)];
+      gp << terminal_for(png, 900, 560) << "\nset output " << gnuplot_string(abs_path(png)) << "\n"
+         << "set title " << gnuplot_string(label_text(mname + " over " + std::to_string(v.size()) + " runs")) << "\n"
+         << "set xlabel " << gnuplot_string(label_text(mname)) << "\nset ylabel 'runs'\nset style fill solid 0.6\n"
+         << "set boxwidth " << std::setprecision(17) << width * 0.9 << "\nplot " << gnuplot_string(abs_path(data))
+         << " using 1:2 with boxes lc rgb '" << kPalette[0] << "' notitle\nset output\nset style fill empty\n";
+      figures.push_back(png);
+    }
+  }
+  write_file_atomically(script, gp.str());
+  if (!figures.empty()) run_gnuplot(script);
+  return figures;
 }
 
 }  // namespace blocksim

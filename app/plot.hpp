@@ -25,6 +25,7 @@
 namespace blocksim {
 
 struct Comparison;
+struct SweepSpec;
 
 struct PlotRun {
   std::filesystem::path dir;  // holds signals.csv
@@ -55,6 +56,13 @@ std::vector<std::filesystem::path> make_comparison_plots(const Comparison& c,
 // phase per pair): bode.png and bode.gp in out_dir, one colour per pair. Returns the PNG.
 std::filesystem::path make_bode_plot(const std::filesystem::path& csv, const std::vector<std::string>& pairs,
                                      const std::filesystem::path& out_dir);
+
+// A sweep's plots, from its summary.csv (failed runs left out): each metric against each
+// grid axis with more than one value (the largest value over the other axes and samples,
+// one line per value of a second grid axis), and a histogram of each metric when the sweep
+// has random axes. sweep_<metric>_vs_<axis>.png / sweep_<metric>_histogram.png with their
+// data (.csv) and sweep_plots.gp in dir/plots/. Throws std::runtime_error when gnuplot fails.
+std::vector<std::filesystem::path> make_sweep_plots(const std::filesystem::path& dir, const SweepSpec& spec);
 
 // `s` as a gnuplot single-quoted string literal: quotes doubled; inside single quotes
 // gnuplot expands no backslash escapes, backquotes or macros. A control character (a newline

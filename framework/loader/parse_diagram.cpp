@@ -114,112 +114,6 @@ const char* type_name(const json& j) { return j.type_name(); }
 
 namespace {
 
-// The text as JSON: size, depth and value-count limits, duplicate keys, syntax, NUL bytes.
-// false (with the problems in diags) when it is not a JSON document blocksim may read.
-bool parse_json_text(const std::string& text, json& j, Diagnostics& diags) {
-  if (text.find_first_not_of(" \t\r\n") == std::string::npos) {
-    diags.error("", "the file is empty (expected a JSON object describing a diagram)");
-    return false;
-  }
-  if (text.size() > kMaxDiagramBytes) {
-    diags.error("", "the file is " + std::to_string(text.size() >> 20) + " MiB: larger than a diagram can be (" +
-                        std::to_string(kMaxDiagramBytes >> 20) + " MiB)");
-    return false;
-  }
-  if (!check_depth(text, diags)) return false;
-  try {
-    // Duplicate keys: JSON leaves their meaning open (nlohmann keeps the last, others the
-    // first), so a diagram with one is ambiguous. Found while parsing, with their paths.
-    struct Frame {
-      bool array = false;
-      long index = -1;  // arrays: index of the current element
-      std::string key;  // objects: the current key
-      std::vector<std::string> keys;
-    };
-    std::vector<Frame> frames;
-    auto pointer = [&](std::size_t depth) {
-      JsonPath p;
-      for (std::size_t i = 0; i < depth && i < frames.size(); ++i)
-        p = frames[i].array ? p / static_cast<std::size_t>(frames[i].index) : p / frames[i].key;
-      return p;
-    };
-    auto enter_element = [&] {
-      if (!frames.empty() && frames.back().array) ++frames.back().index;
-    };
-    j = json::parse(text, [&](int, json::parse_event_t event, json& parsed) {
-      switch (event) {
-        case json::parse_event_t::object_start:
-        case json::parse_event_t::array_start:
-          enter_element();
-          frames.push_back({event == json::parse_event_t::array_start, -1, {}, {}});
-          break;
-        case json::parse_event_t::object_end:
-        case json::parse_event_t::array_end:
-          if (!frames.empty()) frames.pop_back();
-          break;
-        case json::parse_event_t::key: {
-          Frame& f = frames.back();
-          f.key = parsed.get<std::string>();
-          if (std::find(f.keys.begin(), f.keys.end(), f.key) != f.keys.end())
-            diags.error(pointer(frames.size()), "duplicate key \"" + safe_snippet(f.key, 60) + "\" in " +
-                                                    (frames.size() > 1 ? pointer(frames.size() - 1).str() : std::string("the top-level object")) +
-                                                    " (given twice; say it once)");
-          else
-            f.keys.push_back(f.key);
-          break;
-        }
-        case json::parse_event_t::value:
-          enter_element();
-          break;
-      }
-      return true;
-    });
-    if (!diags.empty()) return false;
-  } catch (const std::bad_alloc&) {
-    diags.error("", "out of memory while parsing the file (" + std::to_string(text.size() >> 20) + " MiB)");
-    return false;
-  } catch (const json::parse_error& e) {
-    Diagnostic d;
-    line_col(text, e.byte > 0 ? e.byte - 1 : 0, d.line, d.column);
-    std::string msg = e.what();
-    // nlohmann's text starts with "[json.exception.parse_error.101] parse error at line..":
-    // keep its description, we print the position ourselves.
-    if (auto p = msg.find(": "); p != std::string::npos) msg = msg.substr(p + 2);
-    // It quotes what it last read, which may be a long run of a file that is not JSON at
-    // all: show a short, escaped piece of it.
-    if (auto lr = msg.find("last read: '"); lr != std::string::npos) {
-      const auto start = lr + 12, end = msg.rfind('\'');
-      const std::string read = end != std::string::npos && end > start ? msg.substr(start, end - start) : msg.substr(start);
-      msg = msg.substr(0, start) + safe_snippet(read, 24) + "'";
-    }
-    d.message = "not valid JSON: " + safe_snippet(msg, 200);
-    diags.add(d);
-    return false;
-  } catch (const json::exception& e) {
-    // e.g. "number overflow parsing '1e999'": point at the literal when it can be found.
-    Diagnostic d;
-    std::string msg = e.what();
-    if (auto p = msg.find("] "); p != std::string::npos) msg = msg.substr(p + 2);
-    const auto q1 = msg.find('\''), q2 = msg.rfind('\'');
-    if (q1 != std::string::npos && q2 > q1) {
-      const auto at = text.find(msg.substr(q1 + 1, q2 - q1 - 1));
-      if (at != std::string::npos) line_col(text, at, d.line, d.column);
-    }
-    d.message = "not valid JSON: " + msg;
-    diags.add(d);
-    return false;
-  }
-  if (const auto nul = text.find('\0'); nul != std::string::npos) {
-    // The parser stops at a NUL byte: what follows it would be silently ignored.
-    Diagnostic d;
-    line_col(text, nul, d.line, d.column);
-    d.message = "the file contains a NUL byte (a diagram is JSON text; is this a binary file, or two files joined?)";
-    diags.add(d);
-    return false;
-  }
-  return true;
-}
-
 // "blocks": names, types or subsystem files, params objects.
 void read_blocks(const json& j, DiagramSpec& spec, Diagnostics& diags) {
   auto bit = j.find("blocks");
@@ -532,34 +426,149 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
   return spec;
 }
 
-DiagramSpec read_diagram_file(const std::string& path, Diagnostics& diags) {
+// The text as JSON (parse_diagram.hpp): size, depth and value-count limits, duplicate keys, syntax, NUL bytes.
+// false (with the problems in diags) when it is not a JSON document blocksim may read.
+bool parse_json_text(const std::string& text, json& j, Diagnostics& diags) {
+  if (text.find_first_not_of(" \t\r\n") == std::string::npos) {
+    diags.error("", "the file is empty (expected a JSON object describing a diagram)");
+    return false;
+  }
+  if (text.size() > kMaxDiagramBytes) {
+    diags.error("", "the file is " + std::to_string(text.size() >> 20) + " MiB: larger than a diagram can be (" +
+                        std::to_string(kMaxDiagramBytes >> 20) + " MiB)");
+    return false;
+  }
+  if (!check_depth(text, diags)) return false;
+  try {
+    // Duplicate keys: JSON leaves their meaning open (nlohmann keeps the last, others the
+    // first), so a diagram with one is ambiguous. Found while parsing, with their paths.
+    struct Frame {
+      bool array = false;
+      long index = -1;  // arrays: index of the current element
+      std::string key;  // objects: the current key
+      std::vector<std::string> keys;
+    };
+    std::vector<Frame> frames;
+    auto pointer = [&](std::size_t depth) {
+      JsonPath p;
+      for (std::size_t i = 0; i < depth && i < frames.size(); ++i)
+        p = frames[i].array ? p / static_cast<std::size_t>(frames[i].index) : p / frames[i].key;
+      return p;
+    };
+    auto enter_element = [&] {
+      if (!frames.empty() && frames.back().array) ++frames.back().index;
+    };
+    j = json::parse(text, [&](int, json::parse_event_t event, json& parsed) {
+      switch (event) {
+        case json::parse_event_t::object_start:
+        case json::parse_event_t::array_start:
+          enter_element();
+          frames.push_back({event == json::parse_event_t::array_start, -1, {}, {}});
+          break;
+        case json::parse_event_t::object_end:
+        case json::parse_event_t::array_end:
+          if (!frames.empty()) frames.pop_back();
+          break;
+        case json::parse_event_t::key: {
+          Frame& f = frames.back();
+          f.key = parsed.get<std::string>();
+          if (std::find(f.keys.begin(), f.keys.end(), f.key) != f.keys.end())
+            diags.error(pointer(frames.size()), "duplicate key \"" + safe_snippet(f.key, 60) + "\" in " +
+                                                    (frames.size() > 1 ? pointer(frames.size() - 1).str() : std::string("the top-level object")) +
+                                                    " (given twice; say it once)");
+          else
+            f.keys.push_back(f.key);
+          break;
+        }
+        case json::parse_event_t::value:
+          enter_element();
+          break;
+      }
+      return true;
+    });
+    if (!diags.empty()) return false;
+  } catch (const std::bad_alloc&) {
+    diags.error("", "out of memory while parsing the file (" + std::to_string(text.size() >> 20) + " MiB)");
+    return false;
+  } catch (const json::parse_error& e) {
+    Diagnostic d;
+    line_col(text, e.byte > 0 ? e.byte - 1 : 0, d.line, d.column);
+    std::string msg = e.what();
+    // nlohmann's text starts with "[json.exception.parse_error.101] parse error at line..":
+    // keep its description, we print the position ourselves.
+    if (auto p = msg.find(": "); p != std::string::npos) msg = msg.substr(p + 2);
+    // It quotes what it last read, which may be a long run of a file that is not JSON at
+    // all: show a short, escaped piece of it.
+    if (auto lr = msg.find("last read: '"); lr != std::string::npos) {
+      const auto start = lr + 12, end = msg.rfind('\'');
+      const std::string read = end != std::string::npos && end > start ? msg.substr(start, end - start) : msg.substr(start);
+      msg = msg.substr(0, start) + safe_snippet(read, 24) + "'";
+    }
+    d.message = "not valid JSON: " + safe_snippet(msg, 200);
+    diags.add(d);
+    return false;
+  } catch (const json::exception& e) {
+    // e.g. "number overflow parsing '1e999'": point at the literal when it can be found.
+    Diagnostic d;
+    std::string msg = e.what();
+    if (auto p = msg.find("] "); p != std::string::npos) msg = msg.substr(p + 2);
+    const auto q1 = msg.find('\''), q2 = msg.rfind('\'');
+    if (q1 != std::string::npos && q2 > q1) {
+      const auto at = text.find(msg.substr(q1 + 1, q2 - q1 - 1));
+      if (at != std::string::npos) line_col(text, at, d.line, d.column);
+    }
+    d.message = "not valid JSON: " + msg;
+    diags.add(d);
+    return false;
+  }
+  if (const auto nul = text.find('\0'); nul != std::string::npos) {
+    // The parser stops at a NUL byte: what follows it would be silently ignored.
+    Diagnostic d;
+    line_col(text, nul, d.line, d.column);
+    d.message = "the file contains a NUL byte (a diagram is JSON text; is this a binary file, or two files joined?)";
+    diags.add(d);
+    return false;
+  }
+  return true;
+}
+
+bool read_text_file(const std::string& path, std::string& text, Diagnostics& diags, const char* what) {
   std::error_code ec;
   const fs::path p(path);
   if (!fs::exists(p, ec)) {
     diags.error("", "no such file");
-    return {};
+    return false;
   }
   if (fs::is_directory(p, ec)) {
-    diags.error("", "is a directory, not a diagram file");
-    return {};
+    diags.error("", std::string("is a directory, not a ") + what + " file");
+    return false;
   }
   if (!fs::is_regular_file(p, ec)) {
     // A FIFO or a device would block the reader (and ignore signals) or never end.
-    diags.error("", "is not a regular file (a pipe, device or socket); blocksim reads diagrams from regular files");
-    return {};
+    diags.error("", std::string("is not a regular file (a pipe, device or socket); blocksim reads ") + what +
+                        " files from regular files");
+    return false;
   }
   std::ifstream in(p, std::ios::binary);
   if (!in) {
     diags.error("", "cannot be read (permission denied?)");
-    return {};
+    return false;
   }
   if (fs::file_size(p, ec) > kMaxDiagramBytes) {
-    diags.error("", "is larger than " + std::to_string(kMaxDiagramBytes >> 20) + " MiB; not a diagram");
-    return {};
+    diags.error("", "is larger than " + std::to_string(kMaxDiagramBytes >> 20) + " MiB; not a " + what);
+    return false;
   }
-  std::string text(static_cast<std::size_t>(fs::file_size(p, ec)), '\0');  // one copy of the file, no more
+  text.assign(static_cast<std::size_t>(fs::file_size(p, ec)), '\0');  // one copy of the file, no more
   in.read(text.data(), static_cast<std::streamsize>(text.size()));
   text.resize(static_cast<std::size_t>(in.gcount()));
+  return true;
+}
+
+DiagramSpec read_diagram_file(const std::string& path, Diagnostics& diags) {
+  std::error_code ec;
+  const fs::path p(path);
+  std::string text;
+  if (!read_text_file(path, text, diags, "diagram")) return {};
   DiagramSpec spec = parse_diagram(text, path, diags);
   spec.dir = fs::absolute(p, ec).lexically_normal().parent_path();
   spec.sources.push_back({"diagram", fs::weakly_canonical(fs::absolute(p, ec), ec).string(), sha256_hex(text), text.size()});

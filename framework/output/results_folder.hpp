@@ -41,6 +41,9 @@ class ResultsFolder {
   // The files of the chosen formats, evaluated and written on a thread of their own
   // (writer_thread.hpp); `progress`, if given, gets the progress reports.
   ResultSink& sink(ResultSink* progress = nullptr);
+  // Another sink for the same rows (a sweep's metrics), fed on the writer thread after the
+  // files; before sink() is first called.
+  void add_sink(ResultSink& s) { list_.add(s); }
   // A file this run wrote besides the standard ones (a plot), for the manifest.
   void add_file(const std::string& name);
   // Replaces stats.json with the outcome.

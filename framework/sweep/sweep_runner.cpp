@@ -1,0 +1,549 @@
+#include "framework/sweep/sweep_runner.hpp"
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "framework/diagram_loader.hpp"
+#include "framework/file_digest.hpp"
+#include "framework/loader/overrides.hpp"
+#include "framework/output/h5_file.hpp"
+#include "framework/output/results_folder.hpp"
+#include "framework/params.hpp"
+#include "framework/simulator.hpp"
+#include "framework/sweep/metrics.hpp"
+
+namespace blocksim {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+namespace {
+
+const char* const kRunColumns[] = {"success", "failure", "t_reached", "steps", "rhs_evals", "events"};
+
+// Shortest text that reads back as the same double; "" for NaN (no value), "inf", "-inf".
+std::string number_text(double v) {
+  if (std::isnan(v)) return "";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  char buf[32];
+  return std::string(buf, std::to_chars(buf, buf + sizeof buf, v).ptr);
+}
+
+// One CSV field (RFC 4180): control characters become spaces (a row is one line), and a
+// field with a comma or a quote is quoted.
+std::string csv_field(const std::string& s) {
+  std::string f = s;
+  for (char& c : f)
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = ' ';
+  if (f.find_first_of(",\"") == std::string::npos) return f;
+  std::string q = "\"";
+  for (char c : f) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
+// The fields of one CSV line (quoted fields as written by csv_field).
+std::vector<std::string> csv_split(const std::string& line) {
+  std::vector<std::string> out(1);
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+        out.back() += '"';
+        ++i;
+      } else if (c == '"') {
+        quoted = false;
+      } else {
+        out.back() += c;
+      }
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      out.emplace_back();
+    } else {
+      out.back() += c;
+    }
+  }
+  return out;
+}
+
+std::string join_header(const std::vector<std::string>& columns) {
+  std::string h;
+  for (const auto& c : columns) h += (h.empty() ? "" : ",") + csv_field(c);
+  return h;
+}
+
+// A summary file's rows: index -> line (without the newline). A last line without its
+// newline (a process killed while writing it) is not a row.
+struct SummaryText {
+  std::string header;
+  std::map<long, std::string> rows;
+};
+
+SummaryText read_summary(const fs::path& file) {
+  SummaryText s;
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(file.string() + ": cannot be read");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string text = ss.str();
+  std::size_t pos = 0;
+  bool first = true;
+  while (pos < text.size()) {
+    const auto nl = text.find('\n', pos);
+    if (nl == std::string::npos) break;  // an unfinished last line
+    std::string line = text.substr(pos, nl - pos);
+    pos = nl + 1;
+    if (first) {
+      s.header = line;
+      first = false;
+      continue;
+    }
+    if (line.empty()) continue;
+    long run = -1;
+    const auto comma = line.find(',');
+    const auto res = std::from_chars(line.data(), line.data() + (comma == std::string::npos ? line.size() : comma), run);
+    if (res.ec != std::errc() || run < 0)
+      throw InputError(file.string() + ": a row does not start with a run index: \"" + safe_snippet(line, 60) + "\"");
+    s.rows[run] = line;
+  }
+  if (first) throw InputError(file.string() + ": has no header line");
+  return s;
+}
+
+std::map<long, double> read_timings(const fs::path& file) {
+  std::map<long, double> t;
+  std::ifstream in(file);
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) {
+    const auto f = csv_split(line);
+    if (f.size() != 2) continue;
+    char* end = nullptr;
+    const long run = std::strtol(f[0].c_str(), &end, 10);
+    t[run] = std::strtod(f[1].c_str(), nullptr);
+  }
+  return t;
+}
+
+// summary.csv sorted, summary.h5 and timings.csv, each written whole (atomically).
+void write_summary_files(const fs::path& dir, const std::vector<std::string>& columns, const SummaryText& s,
+                         const std::map<long, double>& timings) {
+  std::string text = s.header + "\n";
+  for (const auto& [run, line] : s.rows) text += line + "\n";
+  write_file_atomically(dir / "summary.csv", text);
+  std::string tt = "run,wall_time_s\n";
+  for (const auto& [run, w] : timings)
+    if (s.rows.count(run)) tt += std::to_string(run) + "," + number_text(w) + "\n";
+  write_file_atomically(dir / "timings.csv", tt);
+
+  // The HDF5 file: a 1-D dataset per column; "run", "steps", "rhs_evals", "events" and
+  // "success" as integers, "failure" as strings, everything else as doubles (NaN: none).
+  H5File h(dir / "summary.h5");
+  const std::set<std::string> ints = {"run", "success", "steps", "rhs_evals", "events"};
+  std::vector<std::vector<std::string>> fields;
+  for (const auto& [run, line] : s.rows) fields.push_back(csv_split(line));
+  for (std::size_t c = 0; c < columns.size(); ++c) {
+    std::string name = columns[c];
+    std::replace(name.begin(), name.end(), '/', '|');
+    auto field = [&](std::size_t r) -> const std::string& {
+      static const std::string none;
+      return c < fields[r].size() ? fields[r][c] : none;
+    };
+    if (columns[c] == "failure") {
+      std::vector<std::string> v;
+      for (std::size_t r = 0; r < fields.size(); ++r) v.push_back(field(r));
+      h.strings(name, v);
+    } else if (ints.count(columns[c])) {
+      std::vector<std::int64_t> v;
+      for (std::size_t r = 0; r < fields.size(); ++r) v.push_back(std::strtoll(field(r).c_str(), nullptr, 10));
+      h.column(name, v);
+    } else {
+      std::vector<double> v;
+      for (std::size_t r = 0; r < fields.size(); ++r)
+        v.push_back(field(r).empty() ? std::nan("") : std::strtod(field(r).c_str(), nullptr));
+      h.column(name, v);
+    }
+  }
+  h.strings("columns", columns);
+  h.commit();
+}
+
+// flock(2) on DIR/.blocksim.lock for the life of the object: released when the process
+// ends however it ends.
+class FolderLock {
+ public:
+  explicit FolderLock(const fs::path& dir) {
+    const std::string p = (dir / ".blocksim.lock").string();
+    fd_ = ::open(p.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd_ < 0) throw OutputError("cannot create " + p);
+    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+      ::close(fd_);
+      throw OutputError(dir.string() + " is in use by another blocksim process (its lock is held)");
+    }
+  }
+  ~FolderLock() { ::close(fd_); }
+  FolderLock(const FolderLock&) = delete;
+  FolderLock& operator=(const FolderLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
+std::string spec_digest(const json& spec) { return sha256_hex(spec.dump()); }
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+std::string first_problem(const InputError& e) {
+  if (!e.diagnostics().empty()) {
+    const auto& d = e.diagnostics().items().front();
+    std::string s = (d.path.empty() ? "" : d.path + ": ") + d.message;
+    if (e.diagnostics().size() > 1) s += " (and " + std::to_string(e.diagnostics().size() - 1) + " more)";
+    return s;
+  }
+  std::string s = e.what();
+  while (!s.empty() && s.back() == '\n') s.pop_back();
+  return s;
+}
+
+}  // namespace
+
+int SummaryTable::column(const std::string& name) const {
+  const auto it = std::find(columns.begin(), columns.end(), name);
+  return it == columns.end() ? -1 : static_cast<int>(it - columns.begin());
+}
+
+SummaryTable read_summary_table(const fs::path& csv) {
+  const SummaryText s = read_summary(csv);
+  SummaryTable t;
+  t.columns = csv_split(s.header);
+  for (const auto& [run, line] : s.rows) t.rows.push_back(csv_split(line));
+  return t;
+}
+
+std::pair<long, long> parse_shard(const std::string& text) {
+  auto number = [&](const std::string& s, const char* what) {
+    long v = -1;
+    const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+    if (s.empty() || r.ec != std::errc() || r.ptr != s.data() + s.size())
+      throw InputError(std::string("--shard ") + text + ": " + what + " \"" + s + "\" is not a whole number");
+    return v;
+  };
+  long k = 0, n = 0;
+  if (text == "slurm") {
+    const char* id = std::getenv("SLURM_ARRAY_TASK_ID");
+    const char* count = std::getenv("SLURM_ARRAY_TASK_COUNT");
+    if (!id || !count)
+      throw InputError("--shard slurm: SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT are not set (is this a Slurm job "
+                       "array task? submit with sbatch --array=0-(N-1))");
+    const char* min = std::getenv("SLURM_ARRAY_TASK_MIN");
+    k = number(id, "SLURM_ARRAY_TASK_ID") - (min ? number(min, "SLURM_ARRAY_TASK_MIN") : 0);
+    n = number(count, "SLURM_ARRAY_TASK_COUNT");
+  } else {
+    const auto slash = text.find('/');
+    if (slash == std::string::npos) throw InputError("--shard " + text + ": expected K/N (0 <= K < N) or slurm");
+    k = number(text.substr(0, slash), "K");
+    n = number(text.substr(slash + 1), "N");
+  }
+  if (n < 1 || k < 0 || k >= n)
+    throw InputError("--shard " + text + ": the shard index must be in 0 .. N-1 for N >= 1 (got " + std::to_string(k) + " of " +
+                     std::to_string(n) + ")");
+  return {k, n};
+}
+
+SweepOutcome run_sweep(const SweepSpec& spec, const BlockRegistry& registry, const SweepOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  SweepOutcome out;
+  out.runs_total = spec.total_runs();
+
+  // The overrides of run i: the spec's "set", then --set, then the axes.
+  auto run_overrides = [&](long run) {
+    std::vector<ValueOverride> o = spec.set;
+    o.insert(o.end(), opt.load.set.begin(), opt.load.set.end());
+    const std::vector<ValueOverride> all = spec.overrides(run);
+    o.insert(o.end(), all.begin() + static_cast<std::ptrdiff_t>(spec.set.size()), all.end());
+    return o;
+  };
+
+  // The base diagram (no axis values): it must load, and its logged columns decide the
+  // metrics' columns. Summary-only sweeps log just the metrics' signals.
+  LoadOptions base = opt.load;
+  base.set = spec.set;
+  base.set.insert(base.set.end(), opt.load.set.begin(), opt.load.set.end());
+  // Every name an axis sets must resolve (checked on the spec with run 0's values; a
+  // value a block refuses is that run's failure, not the sweep's).
+  Diagnostics diags;
+  DiagramSpec written = read_diagram_file(opt.diagram, diags);
+  if (diags.empty()) apply_overrides(written, run_overrides(0), diags);
+  if (!diags.empty()) throw InputError(opt.diagram, diags);
+  {
+    std::vector<LogSpec> logs;
+    std::set<std::string> have;
+    if (spec.keep_signals)
+      for (const auto& l : written.log) {
+        logs.push_back(l);
+        have.insert(l.signal);
+      }
+    if (!spec.keep_signals || !written.log.empty())
+      for (const auto& m : spec.metrics) {
+        const std::string port = m.signal.substr(0, m.signal.find('['));
+        if (have.insert(port).second) logs.push_back(LogSpec{port, Origin(JsonPath::raw(m.where)), 0});
+      }
+    if (!logs.empty() || !spec.keep_signals) base.log = logs;
+  }
+  LoadedDiagram probe = load_diagram(opt.diagram, registry, base);
+  const std::vector<std::string> metric_cols = metric_columns(spec.metrics, probe.diagram->logged_columns());
+  out.columns = {"run"};
+  for (const auto* axes : {&spec.grid, &spec.random})
+    for (const auto& a : *axes) out.columns.push_back(a.name);
+  for (const char* c : kRunColumns) out.columns.push_back(c);
+  out.columns.insert(out.columns.end(), metric_cols.begin(), metric_cols.end());
+  const std::string header = join_header(out.columns);
+
+  // The folder: locked, sweep.json first (incomplete), then the rows as they come.
+  std::error_code ec;
+  fs::create_directories(opt.out, ec);
+  if (!fs::is_directory(opt.out, ec)) throw OutputError("cannot create the folder " + opt.out.string());
+  FolderLock lock(opt.out);
+  const json spec_json = spec.to_json();
+  json info = {{"blocksim_version", BLOCKSIM_VERSION},
+               {"spec", spec_json},
+               {"spec_sha256", spec_digest(spec_json)},
+               {"spec_file", spec.file},
+               {"diagram", {{"file", opt.diagram}, {"sha256", probe.spec.sources.empty() ? "" : probe.spec.sources.front().sha256}}},
+               {"set", json::object()},
+               {"runs_total", out.runs_total},
+               {"shard", {{"index", opt.shard_index}, {"count", opt.shard_count}}},
+               {"columns", out.columns},
+               {"jobs", opt.jobs},
+               {"complete", false}};
+  for (const auto& o : opt.load.set) info["set"][o.name] = o.value;
+  const fs::path summary_path = opt.out / "summary.csv";
+  SummaryText summary{header, {}};
+  std::map<long, double> timings;
+  if (opt.resume && fs::exists(summary_path)) {
+    std::ifstream in(opt.out / "sweep.json");
+    json old = json::parse(in, nullptr, false);
+    if (old.is_discarded() || old.value("spec_sha256", "") != info["spec_sha256"] || old["shard"] != info["shard"] ||
+        old["set"] != info["set"])
+      throw InputError("--resume: " + opt.out.string() + " holds another sweep (its sweep.json has a different spec, --set or "
+                       "shard); run into another --out, or without --resume to start again");
+    summary = read_summary(summary_path);
+    if (summary.header != header)
+      throw InputError("--resume: the columns of " + summary_path.string() + " differ from this sweep's");
+    timings = read_timings(opt.out / "timings.csv");
+  } else {
+    for (const char* f : {"summary.csv", "summary.h5", "timings.csv", "sweep.json"}) fs::remove(opt.out / f, ec);
+  }
+  for (auto it = summary.rows.begin(); it != summary.rows.end();)  // rows of other shards are not ours
+    it = (it->first % opt.shard_count != opt.shard_index || it->first >= out.runs_total) ? summary.rows.erase(it) : std::next(it);
+  write_file_atomically(opt.out / "sweep.json", info.dump(2) + "\n");
+  // Append as runs finish: the sorted file replaces this one at the end.
+  write_summary_files(opt.out, out.columns, summary, timings);
+  std::FILE* append = std::fopen(summary_path.c_str(), "ab");
+  std::FILE* append_t = std::fopen((opt.out / "timings.csv").c_str(), "ab");
+  if (!append || !append_t) {
+    if (append) std::fclose(append);
+    if (append_t) std::fclose(append_t);
+    throw OutputError("cannot write " + summary_path.string());
+  }
+
+  std::vector<long> todo;
+  for (long i = opt.shard_index; i < out.runs_total; i += opt.shard_count) {
+    ++out.runs_selected;
+    if (summary.rows.count(i)) ++out.resumed;
+    else todo.push_back(i);
+  }
+  for (const auto& [run, line] : summary.rows)
+    if (csv_split(line).size() > spec.grid.size() + spec.random.size() + 1 &&
+        csv_split(line)[spec.grid.size() + spec.random.size() + 1] == "0")
+      ++out.failed;
+
+  std::mutex mu;
+  std::atomic<long> next{0};
+  SweepProgress progress{out.resumed, out.failed, out.runs_selected, 0};
+  std::string write_error;
+  const int width = std::max<int>(6, static_cast<int>(std::to_string(out.runs_total - 1).size()));
+
+  auto worker = [&] {
+    while (!opt.stop.stop_requested()) {
+      const long k = next.fetch_add(1);
+      if (k >= static_cast<long>(todo.size())) return;
+      const long run = todo[static_cast<std::size_t>(k)];
+      const auto r0 = std::chrono::steady_clock::now();
+      const std::vector<double> values = spec.values(run);
+      std::string failure;
+      SimulationResult r;
+      std::vector<double> metric_values;
+      try {
+        LoadOptions lo = base;
+        lo.set = run_overrides(run);
+        LoadedDiagram d = load_diagram(opt.diagram, registry, lo);
+        if (metric_columns(spec.metrics, d.diagram->logged_columns()) != metric_cols)
+          throw InputError("the metrics' signals have other sizes in this run than in the nominal diagram");
+        MetricsSink metrics(spec.metrics);
+        if (spec.keep_signals) {
+          std::string idx = std::to_string(run);
+          idx.insert(0, static_cast<std::size_t>(std::max(0, width - static_cast<int>(idx.size()))), '0');
+          RunDescription desc;
+          desc.diagram_name = d.spec.name;
+          desc.diagram_file = opt.diagram;
+          desc.diagram_text = d.spec.text;
+          desc.settings = d.spec.simulation;
+          desc.flat_diagram_text = flattened_diagram_json(d.spec, d.spec.simulation).dump(2) + "\n";
+          desc.sources = d.spec.sources;
+          desc.formats = spec.formats.empty() ? std::vector<std::string>{"csv"} : spec.formats;
+          ResultsFolder folder(opt.out / "runs" / idx, desc);
+          folder.add_sink(metrics);
+          r = simulate(*d.diagram, d.spec.simulation, folder.sink(), opt.stop);
+          folder.finish(r);
+        } else {
+          r = simulate(*d.diagram, d.spec.simulation, metrics, opt.stop);
+        }
+        if (!r.complete && opt.stop.stop_requested()) return;  // interrupted: not a result
+        if (r.complete) metric_values = metrics.values();
+        else failure = r.failure;
+      } catch (const InputError& e) {
+        failure = "bad input: " + first_problem(e);
+      } catch (const std::exception& e) {
+        failure = std::string("error: ") + e.what();
+      }
+      std::string line = std::to_string(run);
+      for (double v : values) line += "," + number_text(v);
+      line += failure.empty() ? ",1," : ",0," + csv_field(failure);
+      const bool ran = failure.rfind("bad input: ", 0) != 0 && failure.rfind("error: ", 0) != 0;
+      line += "," + (ran ? number_text(r.t_reached) : std::string()) + "," + (ran ? std::to_string(r.stats.steps) : "") + "," +
+              (ran ? std::to_string(r.rhs_evals) : "") + "," + (ran ? std::to_string(r.time_events + r.state_events) : "");
+      for (std::size_t c = 0; c < metric_cols.size(); ++c)
+        line += "," + (c < metric_values.size() ? number_text(metric_values[c]) : std::string());
+      const double wall = seconds_since(r0);
+      std::lock_guard<std::mutex> g(mu);
+      const std::string row = line + "\n";
+      const std::string trow = std::to_string(run) + "," + number_text(wall) + "\n";
+      if (std::fwrite(row.data(), 1, row.size(), append) != row.size() || std::fflush(append) != 0 ||
+          std::fwrite(trow.data(), 1, trow.size(), append_t) != trow.size() || std::fflush(append_t) != 0)
+        write_error = "cannot write " + summary_path.string();
+      summary.rows[run] = line;
+      timings[run] = wall;
+      ++out.done;
+      ++progress.done;
+      if (!failure.empty()) {
+        ++out.failed;
+        ++progress.failed;
+      }
+      progress.wall = seconds_since(t0);
+      if (opt.progress) opt.progress(progress);
+    }
+  };
+  const int jobs = std::max(1, std::min<int>(opt.jobs, static_cast<int>(std::max<std::size_t>(1, todo.size()))));
+  std::vector<std::thread> threads;
+  for (int j = 1; j < jobs; ++j) threads.emplace_back(worker);
+  worker();
+  for (auto& t : threads) t.join();
+  std::fclose(append);
+  std::fclose(append_t);
+  if (!write_error.empty()) throw OutputError(write_error);
+
+  out.complete = out.resumed + out.done == out.runs_selected;
+  out.wall = seconds_since(t0);
+  write_summary_files(opt.out, out.columns, summary, timings);
+  info["runs_selected"] = out.runs_selected;
+  info["runs_done"] = static_cast<long>(summary.rows.size());
+  info["runs_failed"] = out.failed;
+  info["resumed"] = out.resumed;
+  info["complete"] = out.complete;
+  info["wall_time_s"] = out.wall;
+  write_file_atomically(opt.out / "sweep.json", info.dump(2) + "\n");
+  return out;
+}
+
+SweepOutcome merge_sweeps(const std::vector<fs::path>& shards, const fs::path& dest) {
+  if (shards.empty()) throw InputError("sweep-merge: give the shard folders");
+  SweepOutcome out;
+  json first;
+  SummaryText merged;
+  std::map<long, double> timings;
+  std::set<long> seen_shards;
+  json shard_list = json::array();
+  for (const auto& dir : shards) {
+    std::ifstream in(dir / "sweep.json");
+    if (!in) throw InputError(dir.string() + ": no sweep.json here (is it a folder written by blocksim sweep?)");
+    json info = json::parse(in, nullptr, false);
+    if (info.is_discarded() || !info.contains("shard") || !info.contains("spec_sha256"))
+      throw InputError(dir.string() + "/sweep.json: not a sweep's record");
+    if (first.is_null()) {
+      first = info;
+      out.runs_total = info.value("runs_total", 0L);
+      out.columns = info["columns"].get<std::vector<std::string>>();
+    } else if (info["spec_sha256"] != first["spec_sha256"] || info["set"] != first["set"] ||
+               info["shard"]["count"] != first["shard"]["count"] || info["diagram"]["sha256"] != first["diagram"]["sha256"]) {
+      throw InputError(dir.string() + ": is a shard of another sweep than " + shards.front().string() +
+                       " (its spec, --set, diagram or number of shards differ)");
+    }
+    const long k = info["shard"]["index"].get<long>();
+    if (!seen_shards.insert(k).second) throw InputError(dir.string() + ": shard " + std::to_string(k) + " is given twice");
+    if (!info.value("complete", false))
+      throw InputError(dir.string() + ": shard " + std::to_string(k) + " is incomplete (run it again with --resume)");
+    SummaryText s = read_summary(dir / "summary.csv");
+    if (merged.header.empty()) merged.header = s.header;
+    else if (s.header != merged.header) throw InputError(dir.string() + "/summary.csv: its columns differ from the other shards'");
+    for (auto& [run, line] : s.rows) {
+      if (!merged.rows.emplace(run, std::move(line)).second)
+        throw InputError(dir.string() + ": run " + std::to_string(run) + " is in two shards");
+    }
+    for (const auto& [run, w] : read_timings(dir / "timings.csv")) timings[run] = w;
+    out.wall += info.value("wall_time_s", 0.0);
+    shard_list.push_back({{"folder", fs::absolute(dir).lexically_normal().string()}, {"index", k}});
+  }
+  const long count = first["shard"]["count"].get<long>();
+  if (static_cast<long>(seen_shards.size()) != count) {
+    std::string missing;
+    for (long k = 0; k < count; ++k)
+      if (!seen_shards.count(k)) missing += (missing.empty() ? "" : ", ") + std::to_string(k);
+    throw InputError("sweep-merge: the sweep has " + std::to_string(count) + " shards; missing: " + missing);
+  }
+  if (static_cast<long>(merged.rows.size()) != out.runs_total)
+    throw InputError("sweep-merge: the shards hold " + std::to_string(merged.rows.size()) + " rows of " +
+                     std::to_string(out.runs_total) + " runs");
+  std::error_code ec;
+  fs::create_directories(dest, ec);
+  FolderLock lock(dest);
+  for (const auto& [run, line] : merged.rows) {
+    const auto f = csv_split(line);
+    const std::size_t success = std::find(out.columns.begin(), out.columns.end(), "success") - out.columns.begin();
+    if (success < f.size() && f[success] == "0") ++out.failed;
+  }
+  out.done = out.runs_selected = out.runs_total;
+  out.complete = true;
+  write_summary_files(dest, out.columns, merged, timings);
+  json info = first;
+  info["shard"] = nullptr;
+  info["merged_from"] = shard_list;
+  info["runs_selected"] = out.runs_total;
+  info["runs_done"] = out.runs_total;
+  info["runs_failed"] = out.failed;
+  info["resumed"] = 0;
+  info["complete"] = true;
+  info["wall_time_s"] = out.wall;  // the shards' total
+  write_file_atomically(dest / "sweep.json", info.dump(2) + "\n");
+  return out;
+}
+
+}  // namespace blocksim
