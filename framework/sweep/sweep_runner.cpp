@@ -287,12 +287,23 @@ SweepOutcome run_sweep(const SweepSpec& spec, const BlockRegistry& registry, con
   LoadOptions base = opt.load;
   base.set = spec.set;
   base.set.insert(base.set.end(), opt.load.set.begin(), opt.load.set.end());
-  // Every name an axis sets must resolve (checked on the spec with run 0's values; a
-  // value a block refuses is that run's failure, not the sweep's).
   Diagnostics diags;
   DiagramSpec written = read_diagram_file(opt.diagram, diags);
-  if (diags.empty()) apply_overrides(written, run_overrides(0), diags);
   if (!diags.empty()) throw InputError(opt.diagram, diags);
+  LoadedDiagram probe = load_diagram(opt.diagram, registry, base);
+  {  // the metrics' signals, among every output of the diagram (they are logged for them)
+    std::vector<std::string> every;
+    const CompiledDiagram& cd = *probe.diagram;
+    for (int b = 0; b < cd.num_blocks(); ++b)
+      for (int i = 0; i < cd.block(b).num_outputs(); ++i)
+        for (int e = 0; e < cd.block(b).output_port(i).size; ++e)
+          every.push_back(cd.block_name(b) + "." + cd.block(b).output_port(i).name + "[" + std::to_string(e) + "]");
+    try {
+      metric_columns(spec.metrics, every);
+    } catch (const InputError& e) {
+      throw InputError((spec.file.empty() ? std::string("sweep") : spec.file) + ": " + e.what() + "\n");
+    }
+  }
   {
     std::vector<LogSpec> logs;
     std::set<std::string> have;
@@ -308,7 +319,34 @@ SweepOutcome run_sweep(const SweepSpec& spec, const BlockRegistry& registry, con
       }
     if (!logs.empty() || !spec.keep_signals) base.log = logs;
   }
-  LoadedDiagram probe = load_diagram(opt.diagram, registry, base);
+  // Every name an axis sets must resolve: each axis alone must load with one of its values
+  // (a grid axis: one of its first ten; a random axis: its distribution's centre). A value
+  // a block refuses is that run's failure, not the sweep's; a name no value can make
+  // work stops the sweep before it starts.
+  for (const auto* axes : {&spec.grid, &spec.random})
+    for (const auto& a : *axes) {
+      std::vector<double> candidates;
+      if (!a.random) candidates.assign(a.values.begin(), a.values.begin() + static_cast<std::ptrdiff_t>(std::min<std::size_t>(10, a.values.size())));
+      else candidates.push_back(a.dist == Distribution::uniform ? 0.5 * (a.a + a.b) : a.dist == Distribution::normal ? a.a : std::exp(a.a));
+      std::string first_error;
+      bool loads = false;
+      for (double v : candidates) {
+        LoadOptions lo = base;
+        for (const auto& t : a.targets) lo.set.push_back({t.param, axis_value_json(t.offset + t.scale * v)});
+        try {
+          load_diagram(opt.diagram, registry, lo);
+          loads = true;
+          break;
+        } catch (const InputError& e) {
+          if (first_error.empty()) first_error = std::string("with ") + a.name + " = " + number_text(v) + ":\n" + e.what();
+        }
+      }
+      if (!loads)
+        throw InputError("axis \"" + a.name + "\" (" + a.where + "): the diagram loads with none of " +
+                         (a.random ? std::string("its distribution's centre") : "its first " + std::to_string(candidates.size()) + " value(s)") +
+                         "; " + first_error);
+    }
+  probe = load_diagram(opt.diagram, registry, base);  // with the sweep's log list
   const std::vector<std::string> metric_cols = metric_columns(spec.metrics, probe.diagram->logged_columns());
   out.columns = {"run"};
   for (const auto* axes : {&spec.grid, &spec.random})

@@ -278,7 +278,16 @@ bool read_metric(const std::string& key, const json& j, const JsonPath& at, Metr
   return true;
 }
 
-json number_json(double v) { return json(v); }
+}  // namespace
+
+json axis_value_json(double v) {
+  // A whole number as a JSON integer, so that settings and parameters that must be whole
+  // numbers (max_steps, a size) take it.
+  if (v == std::floor(v) && std::abs(v) < 9.0e15) return json(static_cast<std::int64_t>(v));
+  return json(v);
+}
+
+namespace {
 
 }  // namespace
 
@@ -324,7 +333,7 @@ std::vector<ValueOverride> SweepSpec::overrides(long run) const {
   std::size_t k = 0;
   for (const auto* axes : {&grid, &random})
     for (const auto& a : *axes) {
-      for (const auto& t : a.targets) o.push_back({t.param, number_json(t.offset + t.scale * v[k])});
+      for (const auto& t : a.targets) o.push_back({t.param, axis_value_json(t.offset + t.scale * v[k])});
       ++k;
     }
   return o;

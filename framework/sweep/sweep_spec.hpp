@@ -111,4 +111,7 @@ void check_sweep_spec(const SweepSpec& spec, Diagnostics& diags);
 
 const char* metric_kind_name(MetricKind k);
 
+// An axis value as the JSON value an override gets: whole numbers as integers.
+nlohmann::json axis_value_json(double v);
+
 }  // namespace blocksim
