@@ -45,3 +45,10 @@ add_test(NAME Results.ReadersSeeTheSameBitsAndAKilledRunIsReadable
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/results_readers_check.py $<TARGET_FILE:blocksim>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/results_readers)
 set_tests_properties(Results.ReadersSeeTheSameBitsAndAKilledRunIsReadable PROPERTIES TIMEOUT 300)
+
+# A sweep's summary.h5 read with h5py against its summary.csv, bit for bit; a sweep killed
+# with SIGKILL keeps whole rows and --resume completes it to the same bytes.
+add_test(NAME Sweeps.ReadersSeeTheSameBitsAndAKilledSweepResumes
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/sweep_readers_check.py $<TARGET_FILE:blocksim>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/sweep_readers)
+set_tests_properties(Sweeps.ReadersSeeTheSameBitsAndAKilledSweepResumes PROPERTIES TIMEOUT 300)
