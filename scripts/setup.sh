@@ -3,7 +3,8 @@
 set -euo pipefail
 PACKAGES=(build-essential cmake libeigen3-dev libsundials-dev nlohmann-json3-dev
           libgtest-dev libgmock-dev libcli11-dev libbenchmark-dev gnuplot-nox graphviz python3-jsonschema
-          libhdf5-dev libssl-dev python3-h5py python3-scipy python3-numpy)
+          libhdf5-dev libssl-dev python3-h5py python3-scipy python3-numpy
+          slurm-wlm munge)  # the Slurm test starts its own single-node cluster
 # `setup.sh fuzz` adds what the libFuzzer target needs.
 [ "${1:-}" = "fuzz" ] && PACKAGES+=(clang-14 libfuzzer-14-dev libclang-rt-14-dev)
 missing=()
@@ -17,5 +18,15 @@ fi
 SUDO=""
 [ "$(id -u)" -eq 0 ] || SUDO="sudo"
 echo "setup: installing ${missing[*]}"
+# Installing slurm-wlm and munge must not start their system services (the test starts
+# daemons of its own, with its own configuration): a policy-rc.d that refuses every start,
+# for the time of the install, unless the machine has one already.
+guard=""
+if [ ! -e /usr/sbin/policy-rc.d ]; then
+  printf '#!/bin/sh\nexit 101\n' | $SUDO tee /usr/sbin/policy-rc.d >/dev/null
+  $SUDO chmod +x /usr/sbin/policy-rc.d
+  guard=1
+fi
+trap '[ -n "$guard" ] && $SUDO rm -f /usr/sbin/policy-rc.d' EXIT
 $SUDO apt-get update -qq
 DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"

@@ -52,3 +52,11 @@ add_test(NAME Sweeps.ReadersSeeTheSameBitsAndAKilledSweepResumes
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/sweep_readers_check.py $<TARGET_FILE:blocksim>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/sweep_readers)
 set_tests_properties(Sweeps.ReadersSeeTheSameBitsAndAKilledSweepResumes PROPERTIES TIMEOUT 300)
+
+# examples/slurm/ on a real single-node Slurm cluster started by the script on localhost:
+# a job array of shards and a dependent merge job give the local sweep's summary. Exit 77
+# (the daemons cannot start here: not root, no slurm-wlm) is reported as skipped.
+add_test(NAME Sweeps.SlurmJobArrayAndMergeGiveTheLocalSummary
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_check.sh $<TARGET_FILE:blocksim> ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/slurm_check)
+set_tests_properties(Sweeps.SlurmJobArrayAndMergeGiveTheLocalSummary PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400 RUN_SERIAL TRUE)
