@@ -42,7 +42,7 @@ const BlockRegistry& with_plugins(DiagramSpec& spec, const BlockRegistry& regist
 LoadedDiagram load_diagram(const std::string& path, const BlockRegistry& registry, const LoadOptions& options) {
   Diagnostics diags;
   LoadedDiagram out;
-  out.spec = read_diagram_file(path, diags);
+  out.spec = read_diagram_file(path, diags, options.file_cache.get());
   apply_log_options(out.spec, options);
   if (diags.empty()) apply_overrides(out.spec, options.set, diags);  // a file that does not parse: its errors first
   // Flattened even after parse errors, so that the checks that follow see the subsystems'

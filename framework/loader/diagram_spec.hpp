@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <set>
 #include <optional>
 #include <string>
@@ -82,6 +83,7 @@ struct DiagramSpec {
   std::vector<BlockSpec> blocks;
   std::vector<ConnectionSpec> connections;
   SimulationSettings simulation;
+  nlohmann::json simulation_source;  // the file's "simulation" object as written (--set re-reads it)
   std::vector<LogSpec> log;  // empty: every output port
   // "output": result formats ("csv", "hdf5", "mat"; empty: the command line decides) and
   // the decimation of signals without their own "every".
@@ -112,6 +114,8 @@ struct DiagramSpec {
   bool flattened = false;  // a flattened diagram (see flattened_diagram_json): names may hold '/'
 };
 
+class DiagramFileCache;
+
 // What a diagram may pull in, and how much (see README, "Guarantees").
 // `--set NAME=VALUE` (loader/overrides.hpp).
 struct ValueOverride {
@@ -133,6 +137,9 @@ struct LoadOptions {
   bool as_subsystem = false;
   // Values replaced before anything is checked (loader/overrides.hpp).
   std::vector<ValueOverride> set;
+  // Diagram and subsystem files read once and reused (a sweep loads one diagram thousands of
+  // times); null: every load reads the files (parse_diagram.hpp).
+  std::shared_ptr<DiagramFileCache> file_cache;
 };
 
 // Splits "block.port"; false when malformed.

@@ -126,7 +126,7 @@ void flatten(DiagramSpec& spec, Diagnostics& diags, FlattenState& st, std::vecto
       continue;
     }
     Diagnostics inner_diags;
-    DiagramSpec inner = read_diagram_file(file.string(), inner_diags);
+    DiagramSpec inner = read_diagram_file(file.string(), inner_diags, options.file_cache.get());
     std::vector<std::string> inner_stack = stack;
     inner_stack.push_back(fs::weakly_canonical(spec.file, ec).string());
     if (inner_diags.empty()) flatten(inner, inner_diags, st, inner_stack);

@@ -43,9 +43,7 @@ void apply_overrides(DiagramSpec& spec, const std::vector<ValueOverride>& overri
     const std::string target = o.name.substr(0, dot), key = o.name.substr(dot + 1);
     if (target == "simulation") {
       if (!sim_changed) {
-        const nlohmann::json file = nlohmann::json::parse(spec.text, nullptr, /*allow_exceptions=*/false);
-        sim = file.is_object() && file.contains("simulation") && file["simulation"].is_object() ? file["simulation"]
-                                                                                               : nlohmann::json::object();
+        sim = spec.simulation_source.is_object() ? spec.simulation_source : nlohmann::json::object();
         sim_changed = true;
       }
       sim[key] = o.value;

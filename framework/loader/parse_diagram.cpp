@@ -412,8 +412,10 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
 
   read_blocks(j, spec, diags);
   read_connections(j, spec, diags);
-  if (auto sit = j.find("simulation"); sit != j.end())
+  if (auto sit = j.find("simulation"); sit != j.end()) {
     spec.simulation = read_simulation_settings(*sit, "/simulation", diags);
+    spec.simulation_source = *sit;
+  }
 
   read_log(j, spec, diags);
   read_output(j, spec, diags);
@@ -575,5 +577,21 @@ DiagramSpec read_diagram_file(const std::string& path, Diagnostics& diags) {
   return spec;
 }
 
+
+DiagramSpec DiagramFileCache::read(const std::string& path, Diagnostics& diags) {
+  std::lock_guard<std::mutex> g(mu_);
+  auto it = files_.find(path);
+  if (it == files_.end()) {
+    Diagnostics d;
+    DiagramSpec spec = read_diagram_file(path, d);
+    it = files_.emplace(path, std::make_pair(std::move(spec), std::move(d))).first;
+  }
+  for (const auto& item : it->second.second.items()) diags.add(item);
+  return it->second.first;
+}
+
+DiagramSpec read_diagram_file(const std::string& path, Diagnostics& diags, DiagramFileCache* cache) {
+  return cache ? cache->read(path, diags) : read_diagram_file(path, diags);
+}
 
 }  // namespace blocksim

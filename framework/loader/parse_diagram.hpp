@@ -6,6 +6,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <map>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -26,6 +28,21 @@ bool read_text_file(const std::string& path, std::string& text, Diagnostics& dia
 // The text as one JSON document blocksim may read: size, nesting depth and value-count
 // limits, no duplicate keys, no NUL byte, valid syntax (line:column in the diagnostic).
 bool parse_json_text(const std::string& text, nlohmann::json& j, Diagnostics& diags);
+
+// Diagram files read and schema-checked once per path, then copied out: what a sweep's
+// thousands of loads of one diagram share. Thread-safe. A file is read when first asked
+// for; later changes to it are not seen (a sweep runs the diagram it started with).
+class DiagramFileCache {
+ public:
+  DiagramSpec read(const std::string& path, Diagnostics& diags);
+
+ private:
+  std::mutex mu_;
+  std::map<std::string, std::pair<DiagramSpec, Diagnostics>> files_;
+};
+
+// read_diagram_file through the cache when there is one.
+DiagramSpec read_diagram_file(const std::string& path, Diagnostics& diags, DiagramFileCache* cache);
 
 // Checks and reads a decimation factor ("every"): a whole number from 1 to 1e9.
 bool read_every(const nlohmann::json& j, const JsonPath& path, int& out, Diagnostics& diags);

@@ -285,10 +285,11 @@ SweepOutcome run_sweep(const SweepSpec& spec, const BlockRegistry& registry, con
   // The base diagram (no axis values): it must load, and its logged columns decide the
   // metrics' columns. Summary-only sweeps log just the metrics' signals.
   LoadOptions base = opt.load;
+  if (!base.file_cache) base.file_cache = std::make_shared<DiagramFileCache>();  // read once, for every run
   base.set = spec.set;
   base.set.insert(base.set.end(), opt.load.set.begin(), opt.load.set.end());
   Diagnostics diags;
-  DiagramSpec written = read_diagram_file(opt.diagram, diags);
+  DiagramSpec written = read_diagram_file(opt.diagram, diags, base.file_cache.get());
   if (!diags.empty()) throw InputError(opt.diagram, diags);
   LoadedDiagram probe = load_diagram(opt.diagram, registry, base);
   {  // the metrics' signals, among every output of the diagram (they are logged for them)
