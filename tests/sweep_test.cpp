@@ -364,5 +364,33 @@ TEST(Sweeps, KeepSignalsWritesEveryRunsFolderWithTheSameValues) {
   }
 }
 
+TEST(Sweeps, ProgressLineAndPlotsOfMetricsAgainstAxesAndHistograms) {
+  const fs::path dir = testing::temp_dir("sweep_plots");
+  const fs::path spec = write_case(dir, kSpec);
+  auto r = cli({"sweep", "--spec", spec.string(), "-o", (dir / "o").string(), "--plot", "--progress", "-j", "1"});
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("sweep: 12/12 runs, 0 failed,"));
+  EXPECT_THAT(r.err, HasSubstr("runs/s"));
+  EXPECT_THAT(r.out, HasSubstr("plots: 8 figure(s)"));  // 4 metric columns x (1 grid axis + histograms)
+  for (const char* f : {"sweep_peak_vs_amp.png", "sweep_lv_1__vs_amp.png", "sweep_fin_histogram.png"}) {
+    const std::string png = slurp(dir / "o" / "plots" / f);
+    EXPECT_EQ(png.substr(0, 4), "\x89PNG") << f;
+  }
+  // The data behind "peak against amp": the largest peak over the samples at each amplitude.
+  const SummaryTable t = read_summary_table(dir / "o" / "summary.csv");
+  std::vector<double> worst(3, 0.0);
+  for (const auto& row : t.rows)
+    worst[static_cast<std::size_t>(std::stod(row[t.column("amp")]) - 1)] =
+        std::max(worst[static_cast<std::size_t>(std::stod(row[t.column("amp")]) - 1)], std::stod(row[t.column("peak")]));
+  std::istringstream data(slurp(dir / "o" / "plots" / "sweep_peak_vs_amp.csv"));
+  std::string line;
+  for (int i = 0; i < 3; ++i) {
+    ASSERT_TRUE(std::getline(data, line));
+    EXPECT_NEAR(std::stod(line.substr(line.find(',') + 1)), worst[static_cast<std::size_t>(i)], 1e-12 * worst[static_cast<std::size_t>(i)]);
+  }
+  r = cli({"sweep", "--spec", spec.string(), "-o", (dir / "q").string(), "-q"});
+  EXPECT_EQ(r.out + r.err, "");  // quiet, and no terminal: no progress line
+}
+
 }  // namespace
 }  // namespace blocksim
