@@ -3,9 +3,11 @@
 # runs it. Any data race report fails the run: the concurrency tests simulate one diagram
 # from eight threads at once.
 set -euo pipefail
+# -O1 -g1: the sanitizers need no more optimisation than that, line tables are enough for
+# their stack traces, and the build is about half as long as at -O2 -g.
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh fuzz   # clang-14 and its sanitizer runtimes
-cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++-14 -DBLOCKSIM_TSAN=ON \
+cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG" -DCMAKE_CXX_COMPILER=clang++-14 -DBLOCKSIM_TSAN=ON \
       -DBLOCKSIM_BUILD_BENCH=OFF > build-tsan.log 2>&1 || { cat build-tsan.log; exit 1; }
 cmake --build build-tsan -j"$(nproc)" >> build-tsan.log 2>&1 || { tail -50 build-tsan.log; exit 1; }
 export TSAN_OPTIONS="halt_on_error=1:abort_on_error=1:second_deadlock_stack=1"
