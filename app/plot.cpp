@@ -329,14 +329,30 @@ std::vector<fs::path> make_sweep_plots(const fs::path& dir, const SweepSpec& spe
   const fs::path pdir = dir / "plots";
   fs::create_directories(pdir);
   const int success = t.column("success");
-  std::vector<int> metric_cols;
-  for (int c = t.column("events") + 1; c < static_cast<int>(t.columns.size()); ++c) metric_cols.push_back(c);
+  // The metrics, each with its columns (one per element: a panel each).
+  struct Metric {
+    std::string name;
+    std::vector<int> cols;
+  };
+  std::vector<Metric> metrics;
+  for (int c = t.column("events") + 1; c < static_cast<int>(t.columns.size()); ++c) {
+    const std::string& col = t.columns[static_cast<std::size_t>(c)];
+    const std::string name = col.substr(0, col.find('['));
+    if (metrics.empty() || metrics.back().name != name) metrics.push_back({name, {}});
+    metrics.back().cols.push_back(c);
+  }
   std::vector<fs::path> figures;
   std::ostringstream gp;
   const fs::path script = pdir / "sweep_plots.gp";
   gp << "# Written by blocksim; run it from anywhere with: gnuplot " << gnuplot_string(abs_path(script)) << "\n"
      << "set datafile separator ','\nset grid\nset key outside right top\nset datafile missing ''\n";
   auto ok = [&](const std::vector<std::string>& r) { return success >= 0 && r[static_cast<std::size_t>(success)] == "1"; };
+  auto number17 = [](double v) { return (std::ostringstream() << std::setprecision(17) << v).str(); };
+  auto begin_figure = [&](const fs::path& png, const Metric& m, const std::string& title) {
+    const int panels = static_cast<int>(m.cols.size());
+    gp << terminal_for(png, 900, 120 + 300 * panels) << "\nset output " << gnuplot_string(abs_path(png)) << "\n"
+       << "set multiplot layout " << panels << ",1 title " << gnuplot_string(label_text(title)) << " font ',12'\n";
+  };
 
   // Each metric against each grid axis with more than one value: the largest value over
   // the other axes and samples, one line per value of a second grid axis.
@@ -344,7 +360,8 @@ std::vector<fs::path> make_sweep_plots(const fs::path& dir, const SweepSpec& spe
   for (std::size_t a = 0; a < spec.grid.size(); ++a)
     if (spec.grid[a].values.size() > 1) grid_axes.push_back(static_cast<int>(a));
   for (int x : grid_axes) {
-    const int xcol = t.column(spec.grid[static_cast<std::size_t>(x)].name);
+    const SweepAxis& xa = spec.grid[static_cast<std::size_t>(x)];
+    const int xcol = t.column(xa.name);
     int line_axis = -1;
     for (int a : grid_axes)
       if (a != x) {
@@ -352,76 +369,88 @@ std::vector<fs::path> make_sweep_plots(const fs::path& dir, const SweepSpec& spe
         break;
       }
     const int lcol = line_axis >= 0 ? t.column(spec.grid[static_cast<std::size_t>(line_axis)].name) : -1;
-    const std::vector<double>& xs = spec.grid[static_cast<std::size_t>(x)].values;
+    const std::vector<double>& xs = xa.values;
     const std::vector<double> ls = line_axis >= 0 ? spec.grid[static_cast<std::size_t>(line_axis)].values : std::vector<double>{0.0};
     const bool others = spec.grid.size() > (line_axis >= 0 ? 2u : 1u) || spec.samples > 1;
-    for (int m : metric_cols) {
-      // data: x, then per line value the worst (largest) metric over the other axes
-      std::vector<std::vector<double>> worst(xs.size(), std::vector<double>(ls.size(), std::nan("")));
+    for (const Metric& m : metrics) {
+      // worst[element][x][line]: the value largest in magnitude over everything else
+      std::vector<std::vector<std::vector<double>>> worst(
+          m.cols.size(), std::vector<std::vector<double>>(xs.size(), std::vector<double>(ls.size(), std::nan(""))));
       for (const auto& r : t.rows) {
         if (!ok(r)) continue;
         const double xv = field_number(r[static_cast<std::size_t>(xcol)]);
         const double lv = lcol >= 0 ? field_number(r[static_cast<std::size_t>(lcol)]) : 0.0;
-        const double v = field_number(r[static_cast<std::size_t>(m)]);
         const auto xi = std::find(xs.begin(), xs.end(), xv) - xs.begin();
         const auto li = std::find(ls.begin(), ls.end(), lv) - ls.begin();
-        if (xi >= static_cast<long>(xs.size()) || li >= static_cast<long>(ls.size()) || std::isnan(v)) continue;
-        double& w = worst[static_cast<std::size_t>(xi)][static_cast<std::size_t>(li)];
-        if (std::isnan(w) || v > w) w = v;
+        if (xi >= static_cast<long>(xs.size()) || li >= static_cast<long>(ls.size())) continue;
+        for (std::size_t e = 0; e < m.cols.size(); ++e) {
+          const double v = field_number(r[static_cast<std::size_t>(m.cols[e])]);
+          double& w = worst[e][static_cast<std::size_t>(xi)][static_cast<std::size_t>(li)];
+          if (!std::isnan(v) && (std::isnan(w) || std::abs(v) > std::abs(w))) w = v;  // the largest in magnitude
+        }
       }
-      const std::string base = "sweep_" + file_part(t.columns[static_cast<std::size_t>(m)]) + "_vs_" +
-                               file_part(spec.grid[static_cast<std::size_t>(x)].name);
+      const std::string base = "sweep_" + file_part(m.name) + "_vs_" + file_part(xa.name);
       const fs::path data = pdir / (base + ".csv"), png = pdir / (base + ".png");
-      std::ostringstream d;
+      std::ostringstream d;  // x, then per element the lines' values
       for (std::size_t i = 0; i < xs.size(); ++i) {
-        d << xs[i];
-        for (double w : worst[i]) d << "," << (std::isnan(w) ? std::string() : (std::ostringstream() << std::setprecision(17) << w).str());
+        d << number17(xs[i]);
+        for (const auto& el : worst)
+          for (double w : el[i]) d << "," << (std::isnan(w) ? std::string() : number17(w));
         d << "\n";
       }
       write_file_atomically(data, d.str());
-      const std::string& mname = t.columns[static_cast<std::size_t>(m)];
-      gp << terminal_for(png, 900, 560) << "\nset output " << gnuplot_string(abs_path(png)) << "\n"
-         << "set title " << gnuplot_string(label_text(mname + (others ? " (largest over the other axes and samples)" : ""))) << "\n"
-         << "set xlabel " << gnuplot_string(label_text(spec.grid[static_cast<std::size_t>(x)].name)) << "\nset ylabel "
-         << gnuplot_string(label_text(mname)) << "\nplot ";
-      for (std::size_t l = 0; l < ls.size(); ++l)
-        gp << (l ? ", " : "") << gnuplot_string(abs_path(data)) << " using 1:" << l + 2 << " with linespoints lw 1.5 pt 7 lc rgb '"
-           << kPalette[l % kPaletteSize] << "' dt " << (l / kPaletteSize) % 5 + 1 << " title "
-           << gnuplot_string(line_axis >= 0 ? label_text(spec.grid[static_cast<std::size_t>(line_axis)].name + " = " +
-                                                         (std::ostringstream() << ls[l]).str())
-                                            : std::string());
-      gp << "\nset output\n";
+      begin_figure(png, m, m.name + " against " + xa.name + (others ? " (largest in magnitude over the other axes and samples)" : ""));
+      for (std::size_t e = 0; e < m.cols.size(); ++e) {
+        const std::string& col = t.columns[static_cast<std::size_t>(m.cols[e])];
+        gp << (e + 1 == m.cols.size() ? "set xlabel " + gnuplot_string(label_text(xa.name)) : std::string("unset xlabel"))
+           << "\nset ylabel " << gnuplot_string(label_text(col)) << "\nplot ";
+        for (std::size_t l = 0; l < ls.size(); ++l)
+          gp << (l ? ", " : "") << gnuplot_string(abs_path(data)) << " using 1:" << 2 + e * ls.size() + l
+             << " with linespoints lw 1.5 pt 7 lc rgb '" << kPalette[l % kPaletteSize] << "' dt " << (l / kPaletteSize) % 5 + 1
+             << " title "
+             << gnuplot_string(line_axis >= 0 && e == 0 ? label_text(spec.grid[static_cast<std::size_t>(line_axis)].name + " = " +
+                                                                     (std::ostringstream() << ls[l]).str())
+                                                        : std::string());
+        gp << "\n";
+      }
+      gp << "unset multiplot\nset output\n";
       figures.push_back(png);
     }
   }
-  // Histograms of every metric when there are random axes.
+  // A histogram of every metric when there are random axes.
   if (!spec.random.empty()) {
-    for (int m : metric_cols) {
-      std::vector<double> v;
-      for (const auto& r : t.rows)
-        if (ok(r)) {
-          const double x = field_number(r[static_cast<std::size_t>(m)]);
-          if (std::isfinite(x)) v.push_back(x);
+    for (const Metric& m : metrics) {
+      const std::string base = "sweep_" + file_part(m.name) + "_histogram";
+      const fs::path png = pdir / (base + ".png");
+      std::ostringstream panels;
+      for (std::size_t e = 0; e < m.cols.size(); ++e) {
+        std::vector<double> v;
+        for (const auto& r : t.rows)
+          if (ok(r)) {
+            const double x = field_number(r[static_cast<std::size_t>(m.cols[e])]);
+            if (std::isfinite(x)) v.push_back(x);
+          }
+        const std::string& col = t.columns[static_cast<std::size_t>(m.cols[e])];
+        if (v.empty()) {
+          panels << "set title " << gnuplot_string(label_text(col + ": no finite value")) << "\nplot NaN notitle\nunset title\n";
+          continue;
         }
-      if (v.empty()) continue;
-      const auto [lo_it, hi_it] = std::minmax_element(v.begin(), v.end());
-      const double lo = *lo_it, hi = *hi_it;
-      const int bins = std::clamp(static_cast<int>(std::sqrt(static_cast<double>(v.size()))), 1, 40);
-      const double width = hi > lo ? (hi - lo) / bins : 1.0;
-      std::vector<long> count(static_cast<std::size_t>(bins), 0);
-      for (double x : v) ++count[static_cast<std::size_t>(std::min(bins - 1, static_cast<int>((x - lo) / width)))];
-      const std::string base = "sweep_" + file_part(t.columns[static_cast<std::size_t>(m)]) + "_histogram";
-      const fs::path data = pdir / (base + ".csv"), png = pdir / (base + ".png");
-      std::ostringstream d;
-      d << std::setprecision(17);
-      for (int b = 0; b < bins; ++b) d << lo + (b + 0.5) * width << "," << count[static_cast<std::size_t>(b)] << "\n";
-      write_file_atomically(data, d.str());
-      const std::string& mname = t.columns[static_cast<std::size_t>(m)];
-      gp << terminal_for(png, 900, 560) << "\nset output " << gnuplot_string(abs_path(png)) << "\n"
-         << "set title " << gnuplot_string(label_text(mname + " over " + std::to_string(v.size()) + " runs")) << "\n"
-         << "set xlabel " << gnuplot_string(label_text(mname)) << "\nset ylabel 'runs'\nset style fill solid 0.6\n"
-         << "set boxwidth " << std::setprecision(17) << width * 0.9 << "\nplot " << gnuplot_string(abs_path(data))
-         << " using 1:2 with boxes lc rgb '" << kPalette[0] << "' notitle\nset output\nset style fill empty\n";
+        const auto [lo_it, hi_it] = std::minmax_element(v.begin(), v.end());
+        const double lo = *lo_it, hi = *hi_it;
+        const int bins = std::clamp(static_cast<int>(std::sqrt(static_cast<double>(v.size()))), 1, 40);
+        const double width = hi > lo ? (hi - lo) / bins : 1.0;
+        std::vector<long> count(static_cast<std::size_t>(bins), 0);
+        for (double x : v) ++count[static_cast<std::size_t>(std::min(bins - 1, static_cast<int>((x - lo) / width)))];
+        const fs::path data = pdir / (base + (m.cols.size() > 1 ? "_" + std::to_string(e) : std::string()) + ".csv");
+        std::ostringstream d;
+        for (int b = 0; b < bins; ++b) d << number17(lo + (b + 0.5) * width) << "," << count[static_cast<std::size_t>(b)] << "\n";
+        write_file_atomically(data, d.str());
+        panels << "set xlabel " << gnuplot_string(label_text(col)) << "\nset ylabel 'runs'\nset style fill solid 0.6\n"
+               << "set boxwidth " << number17(width * 0.9) << "\nplot " << gnuplot_string(abs_path(data))
+               << " using 1:2 with boxes lc rgb '" << kPalette[0] << "' notitle\n";
+      }
+      begin_figure(png, m, m.name + " over " + std::to_string(t.rows.size()) + " runs");
+      gp << panels.str() << "unset multiplot\nset output\nset style fill empty\n";
       figures.push_back(png);
     }
   }

@@ -58,9 +58,9 @@ std::filesystem::path make_bode_plot(const std::filesystem::path& csv, const std
                                      const std::filesystem::path& out_dir);
 
 // A sweep's plots, from its summary.csv (failed runs left out): each metric against each
-// grid axis with more than one value (the largest value over the other axes and samples,
+// grid axis with more than one value (the value largest in magnitude over the other axes and samples,
 // one line per value of a second grid axis), and a histogram of each metric when the sweep
-// has random axes. sweep_<metric>_vs_<axis>.png / sweep_<metric>_histogram.png with their
+// has random axes; a metric of several elements has a panel per element. sweep_<metric>_vs_<axis>.png / sweep_<metric>_histogram.png with their
 // data (.csv) and sweep_plots.gp in dir/plots/. Throws std::runtime_error when gnuplot fails.
 std::vector<std::filesystem::path> make_sweep_plots(const std::filesystem::path& dir, const SweepSpec& spec);
 

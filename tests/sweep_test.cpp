@@ -371,12 +371,13 @@ TEST(Sweeps, ProgressLineAndPlotsOfMetricsAgainstAxesAndHistograms) {
   ASSERT_EQ(r.rc, 0) << r.err;
   EXPECT_THAT(r.err, HasSubstr("sweep: 12/12 runs, 0 failed,"));
   EXPECT_THAT(r.err, HasSubstr("runs/s"));
-  EXPECT_THAT(r.out, HasSubstr("plots: 8 figure(s)"));  // 4 metric columns x (1 grid axis + histograms)
-  for (const char* f : {"sweep_peak_vs_amp.png", "sweep_lv_1__vs_amp.png", "sweep_fin_histogram.png"}) {
+  EXPECT_THAT(r.out, HasSubstr("plots: 6 figure(s)"));  // 3 metrics x (1 grid axis + histograms)
+  for (const char* f : {"sweep_peak_vs_amp.png", "sweep_lv_vs_amp.png", "sweep_fin_histogram.png", "sweep_lv_histogram.png"}) {
     const std::string png = slurp(dir / "o" / "plots" / f);
     EXPECT_EQ(png.substr(0, 4), "\x89PNG") << f;
   }
-  // The data behind "peak against amp": the largest peak over the samples at each amplitude.
+  // The data behind "peak against amp": the largest peak over the samples at each amplitude
+  // (peaks are positive: the largest in magnitude).
   const SummaryTable t = read_summary_table(dir / "o" / "summary.csv");
   std::vector<double> worst(3, 0.0);
   for (const auto& row : t.rows)
@@ -388,6 +389,21 @@ TEST(Sweeps, ProgressLineAndPlotsOfMetricsAgainstAxesAndHistograms) {
     ASSERT_TRUE(std::getline(data, line));
     EXPECT_NEAR(std::stod(line.substr(line.find(',') + 1)), worst[static_cast<std::size_t>(i)], 1e-12 * worst[static_cast<std::size_t>(i)]);
   }
+  // A signed metric: the value of the largest magnitude, with its sign (the bias is normal).
+  std::vector<double> fin(3, 0.0);
+  for (const auto& row : t.rows) {
+    double& f = fin[static_cast<std::size_t>(std::stod(row[t.column("amp")]) - 1)];
+    const double v = std::stod(row[t.column("fin")]);
+    if (std::abs(v) > std::abs(f)) f = v;
+  }
+  std::istringstream fdata(slurp(dir / "o" / "plots" / "sweep_fin_vs_amp.csv"));
+  bool negative = false;
+  for (int i = 0; i < 3; ++i) {
+    ASSERT_TRUE(std::getline(fdata, line));
+    EXPECT_EQ(std::stod(line.substr(line.find(',') + 1)), fin[static_cast<std::size_t>(i)]);
+    negative = negative || fin[static_cast<std::size_t>(i)] < 0;
+  }
+  EXPECT_TRUE(negative) << "the seed should give a negative extreme somewhere, or this checks nothing about signs";
   r = cli({"sweep", "--spec", spec.string(), "-o", (dir / "q").string(), "-q"});
   EXPECT_EQ(r.out + r.err, "");  // quiet, and no terminal: no progress line
 }
