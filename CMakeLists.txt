@@ -22,6 +22,7 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)  # Debian's libhdf5-dev (serial)
 find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)  # libssl-dev: SHA-256 of the files a run read
+find_package(muparser 2.3 REQUIRED)  # libmuparser-dev: the expression and ode blocks
 
 add_compile_options(-Wall -Wextra)
 # GCC 12 reports a false -Wrestrict inside libstdc++'s string concatenation at -O2
@@ -46,7 +47,7 @@ endif()
 # --- libblocksim: the engine (framework/) and the block library (blocks/) -----
 # One shared library: the program, the tests and out-of-tree plugins all link it, so a
 # plugin's blocks and the built-in ones share one copy of the framework.
-file(GLOB BLOCKSIM_FRAMEWORK_SOURCES CONFIGURE_DEPENDS framework/*.cpp framework/loader/*.cpp framework/output/*.cpp framework/sweep/*.cpp)
+file(GLOB BLOCKSIM_FRAMEWORK_SOURCES CONFIGURE_DEPENDS framework/*.cpp framework/loader/*.cpp framework/output/*.cpp framework/sweep/*.cpp framework/expressions/*.cpp)
 file(GLOB BLOCKSIM_BLOCK_SOURCES CONFIGURE_DEPENDS blocks/*.cpp blocks/model/*.cpp)
 add_library(blocksim_lib SHARED ${BLOCKSIM_FRAMEWORK_SOURCES} ${BLOCKSIM_BLOCK_SOURCES})
 add_library(blocksim::blocksim ALIAS blocksim_lib)
@@ -60,7 +61,7 @@ target_link_libraries(blocksim_lib
   PRIVATE SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared
           SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared
           SUNDIALS::sunnonlinsolfixedpoint_shared SUNDIALS::sunnonlinsolnewton_shared
-          HDF5::HDF5 OpenSSL::Crypto)
+          HDF5::HDF5 OpenSSL::Crypto muparser::muparser)
 target_compile_definitions(blocksim_lib PUBLIC BLOCKSIM_VERSION="${PROJECT_VERSION}")
 
 # --- the command-line program -----------------------------------------------

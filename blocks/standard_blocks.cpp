@@ -11,6 +11,8 @@
 #include "blocks/uncertainty_estimator_45.hpp"
 #include "blocks/uncertainty_estimator_49.hpp"
 #include "blocks/demux.hpp"
+#include "blocks/expression.hpp"
+#include "blocks/ode.hpp"
 #include "blocks/gain.hpp"
 #include "blocks/integrator.hpp"
 #include "blocks/mux.hpp"
@@ -34,6 +36,8 @@ void register_standard_blocks(BlockRegistry& r) {
   r.add(blocks::Saturation::type());
   r.add(blocks::Integrator::type());
   r.add(blocks::StateSpace::type());
+  r.add(blocks::Expression::type());
+  r.add(blocks::Ode::type());
   // The paper's control loop.
   r.add(blocks::TwoLinkArm::type());
   r.add(blocks::PiecewiseConstant::type());

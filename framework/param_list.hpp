@@ -86,7 +86,7 @@ struct param_member<Eigen::MatrixXd> {
 };
 template <>
 struct param_member<nlohmann::json> {
-  static constexpr ParamType types[] = {ParamType::Object};
+  static constexpr ParamType types[] = {ParamType::Object, ParamType::Json};
   static const nlohmann::json& read(const Params& p, const std::string& n) { return p.object(n); }
 };
 template <class T>

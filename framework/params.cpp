@@ -18,6 +18,7 @@ const char* to_string(ParamType t) {
     case ParamType::Vector: return "vector";
     case ParamType::Matrix: return "matrix";
     case ParamType::Object: return "object";
+    case ParamType::Json: return "JSON";
   }
   return "?";
 }
@@ -72,6 +73,13 @@ ParamSpec ParamSpec::vector(std::string name, std::optional<json> def, std::stri
 ParamSpec ParamSpec::matrix(std::string name, std::optional<json> def, std::string doc) {
   ParamSpec s = vector(std::move(name), std::move(def), std::move(doc));
   s.type = ParamType::Matrix;
+  return s;
+}
+ParamSpec ParamSpec::any(std::string name, std::optional<json> def, json schema, std::string doc) {
+  ParamSpec s = number(std::move(name), std::nullopt, std::move(doc));
+  s.type = ParamType::Json;
+  s.default_value = std::move(def);
+  s.json_schema = std::move(schema);
   return s;
 }
 ParamSpec ParamSpec::object(std::string name, json def, std::string doc) {
@@ -219,6 +227,7 @@ bool check_value(const ParamSpec& s, const json& v, const std::string& where,
       }
       return ok;
     }
+    case ParamType::Json: return true;  // the block checks it
     case ParamType::Object:
       if (!v.is_object()) {
         diags.error(where, "parameter " + s.name + " must be an object, got " + brief(v));

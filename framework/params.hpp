@@ -27,6 +27,7 @@ enum class ParamType {
   Vector,   // a number (length 1) or an array of numbers
   Matrix,   // a number (1x1) or an array of equal-length rows
   Object,   // a JSON object checked by the block itself (e.g. a robot model)
+  Json,     // any JSON value checked by the block itself (`json_schema` describes it)
 };
 const char* to_string(ParamType t);
 
@@ -44,6 +45,8 @@ struct ParamSpec {
   // A default computed by the block from other parameters ("tau_r"): the parameter is
   // optional, has no fixed default, and this text says what it defaults to.
   std::string computed_default;
+  // For Json parameters: the JSON Schema of the value (`blocksim schema`); null: any.
+  nlohmann::json json_schema;
 
   // Fluent constructors for the common cases.
   static ParamSpec number(std::string name, std::optional<double> def, std::string doc);
@@ -54,6 +57,9 @@ struct ParamSpec {
   static ParamSpec vector(std::string name, std::optional<nlohmann::json> def, std::string doc);
   static ParamSpec matrix(std::string name, std::optional<nlohmann::json> def, std::string doc);
   static ParamSpec object(std::string name, nlohmann::json def, std::string doc);
+  // Any JSON value (nullopt default: required), described to users by `schema`.
+  static ParamSpec any(std::string name, std::optional<nlohmann::json> def, nlohmann::json schema,
+                        std::string doc);
   ParamSpec& positive() { min = 0.0; min_exclusive = true; return *this; }
   ParamSpec& nonnegative() { min = 0.0; min_exclusive = false; return *this; }
   ParamSpec& at_least(double v) { min = v; min_exclusive = false; return *this; }

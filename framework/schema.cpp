@@ -104,6 +104,7 @@ json param_schema(const ParamSpec& p) {
       break;
     }
     case ParamType::Object: s = {{"type", "object"}}; break;
+    case ParamType::Json: s = p.json_schema.is_null() ? json::object() : p.json_schema; break;
   }
   s["description"] = p.description + (p.computed_default.empty() ? "" : " (default: " + p.computed_default + ")");
   if (p.default_value) s["default"] = *p.default_value;
