@@ -54,7 +54,7 @@ struct Overrides {
     app.add_option("--dt", dt, "step size of rk4 and euler [s]");
     app.add_option("--max-step", max_step, "largest step bdf/adams may take [s] (0: no limit)");
     app.add_option("--initial-step", initial_step, "first step of bdf/adams [s] (0: automatic)");
-    app.add_option("--max-steps", max_steps_text, "internal CVODE steps allowed in the whole run (default 1e5 per simulated second, at least 5e5)");
+    app.add_option("--max-steps", max_steps_text, "internal CVODE steps allowed in the whole run (default 1e5 per simulated second, at least 5e5, at most 2e7)");
     app.add_option("--output-interval", output_interval, "time between logged rows [s]");
     app.add_option("--state-limit", state_limit, "stop as diverging when |state| exceeds this");
   }
@@ -80,13 +80,16 @@ struct Overrides {
     }
     if (solver) s.solver.method = *solver;
     if (rtol) s.solver.rtol = *rtol;
-    if (atol) s.solver.atol = *atol;
+    if (atol) set_atol(s, *atol);
     if (t_start) s.t_start = *t_start;
     if (t_final) s.t_final = *t_final;
     if (dt) s.solver.dt = *dt;
     if (max_step) s.solver.max_step = *max_step;
     if (initial_step) s.solver.initial_step = *initial_step;
-    if (output_interval) s.output_interval = *output_interval;
+    if (output_interval) {
+      s.output_interval = *output_interval;
+      s.output_times.clear();  // the interval asked for replaces the diagram's instants
+    }
     if (max_steps) s.solver.max_steps = *max_steps;
     if (state_limit) s.state_limit = *state_limit;
     Diagnostics d;
@@ -803,7 +806,8 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
       for (const auto& s : cmp_solvers) configs.push_back(parse_solver_config(s, settings.solver));
       const SolverConfig ref = parse_solver_config(cmp_ref, settings.solver, "--reference");
       if (cmp_out.empty()) cmp_out = (fs::path("results") / ("compare-" + fs::path(file).stem().string())).string();
-      Comparison c = compare_solvers(*d.diagram, settings, ref, configs, cmp_signals, stop);
+      Comparison c = compare_solvers(*d.diagram, settings, ref, configs, cmp_signals, stop,
+                                     d.spec.reference.given() && d.spec.reference.t == settings.t_final ? &d.spec.reference : nullptr);
       c.inaccurate_above = cmp_inaccurate;
       fs::create_directories(cmp_out);
       nlohmann::json j = c.to_json();

@@ -112,11 +112,14 @@ std::vector<fs::path> make_comparison_plots(const Comparison& c, const fs::path&
   fs::create_directories(out_dir, ec);
   // Data: one row per finished configuration; error over time, one column per configuration.
   std::ostringstream pts, eot;
-  pts << "label,rhs_evals,wall_time,max_rel_error\n";
+  // With a reference solution the y axis is its significant correct digits (the Test Set
+  // for IVP Solvers' work-precision diagram); otherwise the error against the reference run.
+  const bool scd = !c.reference_source.empty();
+  pts << "label,rhs_evals,wall_time," << (scd ? "scd" : "max_rel_error") << "\n";
   std::vector<std::string> plotted;  // labels of the rows written, in order
   for (const auto& r : c.rows)
-    if (r.complete && r.max_rel_error > 0 && std::isfinite(r.max_rel_error)) {
-      pts << r.label << "," << r.rhs_evals << "," << r.wall_time << "," << r.max_rel_error << "\n";
+    if (scd ? r.complete && std::isfinite(r.scd) : r.complete && r.max_rel_error > 0 && std::isfinite(r.max_rel_error)) {
+      pts << r.label << "," << r.rhs_evals << "," << r.wall_time << "," << (scd ? r.scd : r.max_rel_error) << "\n";
       plotted.push_back(r.label);
     }
   eot << "t";
@@ -138,10 +141,12 @@ std::vector<fs::path> make_comparison_plots(const Comparison& c, const fs::path&
   const fs::path wp = out_dir / "work_precision.png", et = out_dir / "error_over_time.png";
   std::ostringstream gp;
   gp << "set terminal pngcairo size 1300,480 enhanced font 'DejaVu Sans,10'\n"
-     << "set datafile separator ','\nset grid\nset logscale xy\nset offsets graph 0.15, graph 0.15, graph 0.3, graph 0.3\nset format x '10^{%L}'\nset format y '10^{%L}'\n"
+     << "set datafile separator ','\nset grid\n"
+     << (scd ? "set logscale x\nset offsets graph 0.15, graph 0.15, graph 0.3, graph 0.3\nset format x '10^{%L}'\n"
+             : "set logscale xy\nset offsets graph 0.15, graph 0.15, graph 0.3, graph 0.3\nset format x '10^{%L}'\nset format y '10^{%L}'\n")
      << "set output " << gnuplot_string(abs_path(wp)) << "\n"
      << "set multiplot layout 1,2 title " << gnuplot_string(label_text("Work-precision: " + c.diagram + " (reference " + c.reference.label + ")")) << "\n"
-     << "set xlabel 'RHS evaluations'\nset ylabel 'max relative error'\n"
+     << "set xlabel 'RHS evaluations'\nset ylabel " << (scd ? "'significant correct digits at t_{final}'" : "'max relative error'") << "\n"
      << "set key outside right top\n";
   // One point per configuration with its own legend entry (no labels to overlap): the
   // colour is the solver family ("bdf", "adams", "rk4", ...), the point shape its index.
@@ -164,7 +169,7 @@ std::vector<fs::path> make_comparison_plots(const Comparison& c, const fs::path&
   gp << points_of(2, false) << "set xlabel 'integration wall time [s]'\n" << points_of(3, true)
      << "unset multiplot\nset output\n"
      << "set terminal pngcairo size 1100,500 enhanced font 'DejaVu Sans,10'\n"
-     << "unset logscale x\nset offsets 0, 0, 0, 0\nset format x '%g'\nset key outside right top\n"
+     << "unset logscale x\nset logscale y\nset offsets 0, 0, 0, 0\nset format x '%g'\nset format y '10^{%L}'\nset key outside right top\n"
      << "set output " << gnuplot_string(abs_path(et)) << "\n"
      << "set title " << gnuplot_string(label_text("Error over time against " + c.reference.label)) << "\n"
      << "set xlabel 't [s]'\nset ylabel 'max relative error over the logged signals'\n"

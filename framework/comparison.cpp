@@ -65,6 +65,7 @@ namespace {
 ComparisonRow run_row(const CompiledDiagram& d, const SimulationSettings& base, const SolverConfig& c,
                       SimulationResult& result, StopToken stop) {
   SimulationSettings s = base;
+  set_atol(s, c.settings.atol);  // scales the diagram's per-state tolerances alike
   s.solver = c.settings;
   result = simulate(d, s, stop);
   ComparisonRow row;
@@ -92,11 +93,34 @@ double interpolate(const SimulationResult& r, std::size_t c, double t, std::size
 }  // namespace
 
 Comparison compare_solvers(const CompiledDiagram& d, const SimulationSettings& base, const SolverConfig& reference,
-                           const std::vector<SolverConfig>& configs, const std::vector<std::string>& signals, StopToken stop) {
+                           const std::vector<SolverConfig>& configs, const std::vector<std::string>& signals, StopToken stop,
+                           const ReferenceSolution* known) {
   Comparison out;
   out.diagram = d.name();
+  // The known solution's elements as logged columns ("hires.y" -> hires.y[0], ...).
+  std::vector<std::pair<std::string, double>> known_at_end;
+  if (known && known->given()) {
+    if (known->t != base.t_final)
+      throw InputError("the diagram's reference solution is at t = " + fmt_number(known->t) + ", the run ends at t_final = " +
+                       fmt_number(base.t_final) + " (significant digits are measured at the end point)");
+    for (const auto& [signal, xs] : known->values)
+      for (std::size_t i = 0; i < xs.size(); ++i) known_at_end.emplace_back(signal + "[" + std::to_string(i) + "]", xs[i]);
+    out.reference_source = known->source.empty() ? "the diagram's reference" : known->source;
+  }
+  auto score = [&](ComparisonRow& row, const SimulationResult& r) {
+    if (known_at_end.empty() || !r.complete || r.rows() == 0) return;
+    double worst = 0;
+    for (const auto& [col, value] : known_at_end) {
+      const int c = r.column(col);
+      if (c < 0) throw InputError("reference/values: no logged column " + col + " (log the signal, or fix its name)");
+      const double e = std::abs(r.at(r.rows() - 1, static_cast<std::size_t>(c)) - value) / std::max(std::abs(value), 1e-300);
+      if (!(e <= worst)) worst = e, row.scd_element = col;
+    }
+    row.scd = worst > 0 ? -std::log10(worst) : std::numeric_limits<double>::infinity();
+  };
   SimulationResult ref;
   out.reference = run_row(d, base, reference, ref, stop);
+  score(out.reference, ref);
   std::vector<std::size_t> cols;  // compared columns
   for (std::size_t c = 0; c < ref.columns.size(); ++c) {
     bool keep = signals.empty();
@@ -150,6 +174,7 @@ Comparison compare_solvers(const CompiledDiagram& d, const SimulationSettings& b
       row.error_over_time[g] = worst;
     }
     row.rms_rel_error = count ? std::sqrt(sum_sq / static_cast<double>(count)) : 0.0;
+    score(row, r);
     out.rows.push_back(std::move(row));
   }
   return out;
@@ -157,7 +182,7 @@ Comparison compare_solvers(const CompiledDiagram& d, const SimulationSettings& b
 
 nlohmann::json Comparison::to_json() const {
   auto row_json = [](const ComparisonRow& r) {
-    return nlohmann::json{{"config", r.label},
+    nlohmann::json j{{"config", r.label},
                           {"settings", r.settings.to_json()},
                           {"complete", r.complete},
                           {"failure", r.failure},
@@ -173,8 +198,14 @@ nlohmann::json Comparison::to_json() const {
                           {"max_rel_error", r.max_rel_error},
                           {"max_rel_error_signal", r.max_rel_signal},
                           {"rms_rel_error", r.rms_rel_error}};
+    // Significant correct digits against the diagram's reference solution (null: no
+    // reference, or the run did not finish; a value past 16 is written as 16).
+    if (!std::isnan(r.scd) || r.complete) j["scd"] = std::isnan(r.scd) ? nlohmann::json() : nlohmann::json(std::min(r.scd, 16.0));
+    if (!r.scd_element.empty()) j["scd_element"] = r.scd_element;
+    return j;
   };
   nlohmann::json j = {{"diagram", diagram}, {"signals", signals}, {"reference", row_json(reference)}};
+  if (!reference_source.empty()) j["reference_solution"] = reference_source;
   j["reference"].erase("max_abs_error");
   j["configs"] = nlohmann::json::array();
   for (const auto& r : rows) {
@@ -197,6 +228,12 @@ std::string status(const ComparisonRow& r, double limit) {
   if (!r.complete) return "FAILED at t = " + fmt_number(r.t_reached) + ": " + r.failure;
   return r.verdict(limit);
 }
+std::string digits(double scd) {
+  if (std::isnan(scd)) return "-";
+  std::ostringstream os;
+  os << std::fixed << std::setprecision(2) << std::min(scd, 16.0);
+  return os.str();
+}
 std::string tolerances(const SolverSettings& s) {
   std::ostringstream os;
   if (s.is_fixed_step()) os << "dt " << s.dt;
@@ -211,12 +248,17 @@ std::string Comparison::to_markdown() const {
      << tolerances(reference.settings) << "; " << (reference.complete ? "ok" : "FAILED: " + reference.failure) << ", "
      << reference.stats.steps << " steps). Errors are relative to each signal's largest magnitude in the reference; "
      << "a run whose largest relative error is above " << inaccurate_above << " is marked inaccurate.\n\n";
-  os << "| config | result | steps | RHS evals | Jacobians | Newton iters | events | wall [s] | max rel error | worst signal | RMS rel error | max abs error |\n";
-  os << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  const bool scd = !reference_source.empty();
+  if (scd)
+    os << "Significant correct digits (scd) at t_final: -log10 of the largest relative error against the reference "
+          "solution (" << reference_source << "); the reference run scores " << digits(reference.scd) << ".\n\n";
+  os << "| config | result | steps | RHS evals | Jacobians | Newton iters | events | wall [s] | " << (scd ? "scd | " : "")
+     << "max rel error | worst signal | RMS rel error | max abs error |\n";
+  os << "|---|---|---|---|---|---|---|---|" << (scd ? "---|" : "") << "---|---|---|---|\n";
   for (const auto& r : rows)
     os << "| `" << r.label << "` (" << tolerances(r.settings) << ") | " << status(r, inaccurate_above) << " | " << r.stats.steps << " | " << r.rhs_evals << " | "
        << r.stats.jac_evals << " | " << r.stats.newton_iters << " | " << r.events << " | " << sci(r.wall_time)
-       << " | " << sci(r.max_rel_error) << " | `" << r.max_rel_signal << "` | " << sci(r.rms_rel_error) << " | "
+       << " | " << (scd ? digits(r.scd) + " | " : "") << sci(r.max_rel_error) << " | `" << r.max_rel_signal << "` | " << sci(r.rms_rel_error) << " | "
        << sci(r.max_abs_error) << " (`" << r.max_abs_signal << "`) |\n";
   return os.str();
 }
@@ -224,7 +266,7 @@ std::string Comparison::to_markdown() const {
 std::string Comparison::to_csv() const {
   std::ostringstream os;
   os << "config,complete,failure,t_reached,steps,rhs_evals,jac_evals,newton_iters,events,wall_time_s,"
-        "max_rel_error,max_rel_error_signal,rms_rel_error,max_abs_error,max_abs_error_signal\n";
+        "max_rel_error,max_rel_error_signal,rms_rel_error,max_abs_error,max_abs_error_signal,scd\n";
   auto quote = [](std::string s) {
     std::string o = "\"";
     for (char c : s) o += c == '"' ? std::string("\"\"") : std::string(1, c);
@@ -234,7 +276,8 @@ std::string Comparison::to_csv() const {
     os << quote(r.label) << "," << (r.complete ? 1 : 0) << "," << quote(r.failure) << "," << r.t_reached << ","
        << r.stats.steps << "," << r.rhs_evals << "," << r.stats.jac_evals << "," << r.stats.newton_iters << ","
        << r.events << "," << r.wall_time << "," << r.max_rel_error << "," << r.max_rel_signal << ","
-       << r.rms_rel_error << "," << r.max_abs_error << "," << r.max_abs_signal << "\n";
+       << r.rms_rel_error << "," << r.max_abs_error << "," << r.max_abs_signal << ","
+       << (std::isnan(r.scd) ? std::string() : digits(r.scd)) << "\n";
   return os.str();
 }
 
@@ -243,13 +286,17 @@ std::string Comparison::to_text() const {
   os << "reference " << reference.label << " (" << tolerances(reference.settings)
      << "): " << (reference.complete ? "ok" : "FAILED: " + reference.failure) << ", " << reference.stats.steps
      << " steps\n(a run is \"inaccurate\" when its largest relative error is above " << inaccurate_above << ")\n";
+  if (!reference_source.empty())
+    os << "scd: significant correct digits at t_final against " << reference_source << " (the reference run: "
+       << digits(reference.scd) << ")\n";
   os << std::left << std::setw(22) << "config" << std::setw(11) << "result" << std::right << std::setw(9) << "steps"
      << std::setw(11) << "RHS evals" << std::setw(8) << "Jacs" << std::setw(8) << "events" << std::setw(11)
-     << "wall [s]" << std::setw(12) << "max rel err" << "  worst signal\n";
+     << "wall [s]" << std::setw(12) << "max rel err" << (reference_source.empty() ? "" : "    scd") << "  worst signal\n";
   for (const auto& r : rows) {
     os << std::left << std::setw(22) << r.label << std::setw(11) << (r.complete ? r.verdict(inaccurate_above) : "FAILED") << std::right
        << std::setw(9) << r.stats.steps << std::setw(11) << r.rhs_evals << std::setw(8) << r.stats.jac_evals
        << std::setw(8) << r.events << std::setw(11) << sci(r.wall_time) << std::setw(12) << sci(r.max_rel_error)
+       << (reference_source.empty() ? std::string() : (std::ostringstream() << std::setw(7) << digits(r.scd)).str())
        << "  " << r.max_rel_signal << "\n";
     os << "    " << tolerances(r.settings) << (r.complete ? "" : ": " + r.failure) << "\n";
   }

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -41,6 +42,11 @@ struct ComparisonRow {
   double max_rel_error = 0.0;  // error / max |reference signal|
   std::string max_rel_signal;
   double rms_rel_error = 0.0;
+  // Against the diagram's reference solution, when it has one at t_final: the significant
+  // correct digits, -log10 of the largest relative error over its elements (the Test Set
+  // for IVP Solvers' scd), and the element with that error. NaN without one.
+  double scd = std::numeric_limits<double>::quiet_NaN();
+  std::string scd_element;
   std::vector<double> error_over_time;  // max relative error at each grid time (NaN past the end)
   // "ok", or "inaccurate" when the largest relative error is above `limit` or not finite
   // (a run that finished but blew up, like explicit Euler past its stability limit).
@@ -56,6 +62,7 @@ struct Comparison {
   ComparisonRow reference;
   std::vector<double> grid;
   std::vector<ComparisonRow> rows;
+  std::string reference_source;  // where the reference solution's values come from ("": none)
   nlohmann::json to_json() const;
   std::string to_markdown() const;
   std::string to_csv() const;
@@ -66,6 +73,6 @@ struct Comparison {
 // prefixes ("plant.y", "tracking_error.y[1]"); empty: every logged column.
 Comparison compare_solvers(const CompiledDiagram& d, const SimulationSettings& base, const SolverConfig& reference,
                            const std::vector<SolverConfig>& configs, const std::vector<std::string>& signals = {},
-                           StopToken stop = {});
+                           StopToken stop = {}, const ReferenceSolution* known = nullptr);
 
 }  // namespace blocksim

@@ -7,6 +7,7 @@
 #include <sunmatrix/sunmatrix_dense.h>
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <string>
@@ -73,7 +74,15 @@ class CvodeIntegrator final : public Integrator {
       check_flag(CVodeSetUserData(mem_, this), "CVodeSetUserData");
       check_flag(CVodeSetErrHandlerFn(mem_, &CvodeIntegrator::error_callback, this),
                  "CVodeSetErrHandlerFn");
-      check_flag(CVodeSStolerances(mem_, s_.rtol, s_.atol), "CVodeSStolerances");
+      if (s_.atol_per_state.empty() || n_ == 0) {
+        check_flag(CVodeSStolerances(mem_, s_.rtol, s_.atol), "CVodeSStolerances");
+      } else {
+        N_Vector tol = check_ptr(N_VNew_Serial(n_, ctx_), "N_VNew_Serial");
+        std::copy(s_.atol_per_state.begin(), s_.atol_per_state.end(), N_VGetArrayPointer(tol));
+        const int flag = CVodeSVtolerances(mem_, s_.rtol, tol);  // CVODE keeps a copy
+        N_VDestroy(tol);
+        check_flag(flag, "CVodeSVtolerances");
+      }
       if (s_.method == "adams") {
         nls_ = check_ptr(SUNNonlinSol_FixedPoint(y_, 0, ctx_), "SUNNonlinSol_FixedPoint");
         check_flag(CVodeSetNonlinearSolver(mem_, nls_), "CVodeSetNonlinearSolver");
@@ -103,6 +112,7 @@ class CvodeIntegrator final : public Integrator {
     tn_ = t0;
     t_stop_ = t_stop;
     root_pending_ = false;
+    fresh_ = true;
   }
 
   // CVODE is driven one internal step at a time (CV_ONE_STEP); output times inside a step
@@ -118,7 +128,13 @@ class CvodeIntegrator final : public Integrator {
       // output interval: CVODE's own mxstep counts per output time in CV_NORMAL mode.
       while (!(tout <= tn_) && !(root_pending_ && root_t_ <= tout)) {
         double t_reached = tn_;
-        int flag = run_steps_ >= s_.max_steps ? CV_TOO_MUCH_WORK : CVode(mem_, t_stop_, y_, &t_reached, CV_ONE_STEP);
+        // The first step after a (re)start is sized by CVODE from the distance to `tout`
+        // it is given: the next output time, as a hand-written CV_NORMAL loop gives it
+        // (the segment end would allow a first step up to a tenth of the segment).
+        double target = t_stop_;
+        if (fresh_ && tout < t_stop_ && tout - t_ > 1e-10 * std::max({1.0, std::abs(t_), std::abs(tout)})) target = tout;
+        fresh_ = false;
+        int flag = run_steps_ >= s_.max_steps ? CV_TOO_MUCH_WORK : CVode(mem_, target, y_, &t_reached, CV_ONE_STEP);
         if (flag != CV_TOO_MUCH_WORK) ++run_steps_;
         if (flag == CV_TOO_MUCH_WORK && error_text_.empty())
           error_text_ = "the run took max_steps = " + std::to_string(s_.max_steps) + " internal steps by t = " + fmt_number(tn_) +
@@ -265,6 +281,7 @@ class CvodeIntegrator final : public Integrator {
   double tn_ = 0.0;      // how far CVODE has stepped (interpolation is valid back to its last step)
   double t_stop_ = 0.0;  // the segment end
   bool root_pending_ = false;  // a zero crossing found beyond the last output time
+  bool fresh_ = false;         // no step taken since start()
   double root_t_ = 0.0;
   Eigen::VectorXd root_y_;
   long restarts_ = 0;

@@ -1,6 +1,8 @@
 #include "framework/settings.hpp"
 
 #include <algorithm>
+#include <charconv>
+#include <cstdlib>
 #include <cmath>
 #include <limits>
 
@@ -39,6 +41,126 @@ void read_number(const json& j, const char* key, double& out, const std::string&
 
 }  // namespace
 
+// The shortest decimal that reads back as v, with `exp10` added to its exponent, read back:
+// 0.4 and 3 give 4e2 exactly (as a user who wrote 400 would get), not 0.4 * 1000.
+static double shifted_decimal(double v, int exp10) {
+  char buf[64];
+  auto res = std::to_chars(buf, buf + sizeof buf - 8, v, std::chars_format::scientific);
+  // "d.ddde[+-]xx": add exp10 to the exponent.
+  std::string s(buf, res.ptr);
+  const auto e = s.find('e');
+  const int ex = std::stoi(s.substr(e + 1)) + exp10;
+  s = s.substr(0, e) + "e" + std::to_string(ex);
+  return std::strtod(s.c_str(), nullptr);
+}
+
+static void read_output_times(const json& v, const std::string& path, std::vector<double>& out, Diagnostics& diags) {
+  constexpr double kMaxTimes = 1e8;
+  if (v.is_array()) {
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      if (!v[i].is_number()) {
+        diags.error(path + "/" + std::to_string(i), "an output time must be a number, got " + brief(v[i]));
+        return;
+      }
+      out.push_back(v[i].get<double>());
+    }
+    if (out.empty()) diags.error(path, "output_times is an empty list");
+    return;
+  }
+  if (!v.is_object()) {
+    diags.error(path, "output_times must be a list of times, {\"log_from\": a, \"to\": b, \"per_decade\": n} or "
+                      "{\"from\": a, \"to\": b, \"num\": n}, got " + brief(v));
+    return;
+  }
+  const bool log = v.contains("log_from");
+  const std::vector<std::string> keys = log ? std::vector<std::string>{"log_from", "to", "per_decade"}
+                                            : std::vector<std::string>{"from", "to", "num"};
+  for (auto it = v.begin(); it != v.end(); ++it)
+    if (std::find(keys.begin(), keys.end(), it.key()) == keys.end()) {
+      diags.error(path + "/" + it.key(), "unknown key \"" + it.key() + "\" (" +
+                                             (log ? "a log-spaced range has log_from, to, per_decade"
+                                                  : "a range has from, to, num; or log_from, to, per_decade") + ")");
+      return;
+    }
+  for (const auto& k : keys)
+    if (!v.contains(k) || !v[k].is_number()) {
+      diags.error(path + "/" + k, "\"" + k + "\" must be a number" + (v.contains(k) ? ", got " + brief(v[k]) : " (missing)"));
+      return;
+    }
+  const double a = v[keys[0]].get<double>(), b = v["to"].get<double>();
+  if (!v[keys[2]].is_number_integer() || v[keys[2]].get<long>() < 1) {
+    diags.error(path + "/" + keys[2], keys[2] + " must be a whole number >= 1, got " + brief(v[keys[2]]));
+    return;
+  }
+  const long n = v[keys[2]].get<long>();
+  if (!std::isfinite(a) || !std::isfinite(b) || !(b > a) || (log && !(a > 0))) {
+    diags.error(path, log ? "a log-spaced range needs 0 < log_from < to" : "a range needs from < to");
+    return;
+  }
+  if (log) {
+    const double count = std::log10(b / a) * static_cast<double>(n) + 1;
+    if (count > kMaxTimes) {
+      diags.error(path, "more than 1e8 output times");
+      return;
+    }
+    for (long i = 0;; ++i) {
+      const long q = i / n, r = i % n;
+      const double base = r == 0 ? a : a * std::pow(10.0, static_cast<double>(r) / static_cast<double>(n));
+      const double t = shifted_decimal(base, static_cast<int>(q));
+      if (t > b * (1 + 1e-12)) break;
+      out.push_back(std::min(t, b));
+    }
+    return;
+  }
+  if (n > kMaxTimes) {
+    diags.error(path + "/num", "more than 1e8 output times");
+    return;
+  }
+  for (long i = 0; i < n; ++i)
+    out.push_back(n == 1 ? b : a + (b - a) * static_cast<double>(i) / static_cast<double>(n - 1));
+}
+
+void set_atol(SimulationSettings& s, double atol) {
+  if (s.solver.atol > 0 && atol != s.solver.atol)
+    for (auto& [block, tol] : s.state_atol)
+      for (double& a : tol) a *= atol / s.solver.atol;
+  s.solver.atol = atol;
+}
+
+ReferenceSolution read_reference_solution(const json& j, const std::string& path, Diagnostics& diags) {
+  ReferenceSolution r;
+  if (!j.is_object()) {
+    diags.error(path, "\"reference\" must be an object {\"t\": time, \"values\": {\"block.port\": [...]}, \"source\": text}");
+    return r;
+  }
+  for (auto it = j.begin(); it != j.end(); ++it)
+    if (it.key() != "t" && it.key() != "values" && it.key() != "source")
+      diags.error(path + "/" + it.key(), "unknown reference key \"" + it.key() + "\" (known: t, values, source)");
+  if (!j.contains("t") || !j["t"].is_number() || !std::isfinite(j["t"].get<double>()))
+    diags.error(path + "/t", "the reference needs \"t\", a finite time");
+  else
+    r.t = j["t"].get<double>();
+  if (j.contains("source") && !j["source"].is_string()) diags.error(path + "/source", "source must be a string");
+  else r.source = j.value("source", "");
+  const auto v = j.find("values");
+  if (v == j.end() || !v->is_object() || v->empty()) {
+    diags.error(path + "/values", "the reference needs \"values\": {\"block.port\": [elements]}");
+    return r;
+  }
+  for (const auto& [signal, list] : v->items()) {
+    std::vector<double> xs;
+    if (list.is_number()) xs.push_back(list.get<double>());
+    else if (list.is_array())
+      for (const auto& e : list) xs.push_back(e.is_number() ? e.get<double>() : std::nan(""));
+    if (xs.empty() || std::any_of(xs.begin(), xs.end(), [](double x) { return !std::isfinite(x); })) {
+      diags.error(path + "/values/" + signal, "reference values are finite numbers, got " + brief(list));
+      continue;
+    }
+    r.values.emplace_back(signal, std::move(xs));
+  }
+  return r;
+}
+
 SimulationSettings read_simulation_settings(const json& j, const std::string& path,
                                             Diagnostics& diags) {
   SimulationSettings s;
@@ -49,7 +171,8 @@ SimulationSettings read_simulation_settings(const json& j, const std::string& pa
   }
   static const char* known[] = {"t_start",  "t_final",      "output_interval", "solver", "rtol",
                                 "atol",     "max_step",     "initial_step",    "max_steps",
-                                "dt",       "state_limit", "zeno_events", "zeno_window"};
+                                "dt",       "state_limit", "zeno_events", "zeno_window", "output_times",
+                                "state_atol"};
   for (auto it = j.begin(); it != j.end(); ++it) {
     bool ok = false;
     for (const char* k : known) ok = ok || it.key() == k;
@@ -58,7 +181,8 @@ SimulationSettings read_simulation_settings(const json& j, const std::string& pa
                   "unknown simulation setting \"" + it.key() + "\"" +
                       did_you_mean(it.key(), {std::begin(known), std::end(known)}) +
                       " (known: t_start, t_final, output_interval, solver, rtol, atol, "
-                      "max_step, initial_step, max_steps, dt, state_limit, zeno_events, zeno_window)");
+                      "max_step, initial_step, max_steps, dt, state_limit, zeno_events, zeno_window, "
+                      "output_times, state_atol)");
   }
   read_number(j, "t_start", s.t_start, path, diags);
   read_number(j, "t_final", s.t_final, path, diags);
@@ -84,6 +208,28 @@ SimulationSettings read_simulation_settings(const json& j, const std::string& pa
     else
       s.solver.max_steps = it->get<long>();
   }
+  if (auto it = j.find("output_times"); it != j.end()) {
+    if (j.contains("output_interval"))
+      diags.error(path + "/output_times", "give output_interval or output_times, not both");
+    read_output_times(*it, path + "/output_times", s.output_times, diags);
+  }
+  if (auto it = j.find("state_atol"); it != j.end()) {
+    if (!it->is_object()) {
+      diags.error(path + "/state_atol", "state_atol must be an object {\"block\": atol or [one per state]}, got " + brief(*it));
+    } else {
+      for (const auto& [block, v] : it->items()) {
+        std::vector<double> tol;
+        if (v.is_number()) tol.push_back(v.get<double>());
+        else if (v.is_array())
+          for (const auto& e : v) tol.push_back(e.is_number() ? e.get<double>() : std::nan(""));
+        if (tol.empty() || std::any_of(tol.begin(), tol.end(), [](double a) { return !(a > 0) || !std::isfinite(a); })) {
+          diags.error(path + "/state_atol/" + block, "an absolute tolerance is a number > 0 or a list of them, got " + brief(v));
+          continue;
+        }
+        s.state_atol.emplace_back(block, std::move(tol));
+      }
+    }
+  }
   if (auto it = j.find("solver"); it != j.end()) {
     if (!it->is_string())
       diags.error(path + "/solver", "solver must be a string, got " + brief(*it));
@@ -95,9 +241,8 @@ SimulationSettings read_simulation_settings(const json& j, const std::string& pa
 }
 
 json simulation_settings_json(const SimulationSettings& s) {
-  return {{"t_start", s.t_start},
+  json j = {{"t_start", s.t_start},
           {"t_final", s.t_final},
-          {"output_interval", s.effective_output_interval()},
           {"state_limit", s.state_limit},
           {"zeno_events", s.zeno_events},
           {"zeno_window", s.zeno_window},
@@ -108,6 +253,14 @@ json simulation_settings_json(const SimulationSettings& s) {
           {"initial_step", s.solver.initial_step},
           {"max_steps", s.effective_max_steps()},
           {"dt", s.solver.dt}};
+  if (!s.state_atol.empty()) {
+    json a = json::object();
+    for (const auto& [block, tol] : s.state_atol) a[block] = tol;
+    j["state_atol"] = a;
+  }
+  if (s.output_times.empty()) j["output_interval"] = s.effective_output_interval();
+  else j["output_times"] = s.output_times;
+  return j;
 }
 
 void check_simulation_settings(const SimulationSettings& s, const std::string& path,
@@ -166,6 +319,24 @@ void check_simulation_settings(const SimulationSettings& s, const std::string& p
     diags.error(path + "/t_final", "t_final - t_start = " + fmt_number(span) + " is not a finite time span");
     return;
   }
+  for (std::size_t i = 0; i < s.output_times.size(); ++i) {
+    const double ti = s.output_times[i];
+    const std::string at = path + "/output_times/" + std::to_string(i);
+    if (!std::isfinite(ti)) {
+      diags.error(at, "output time " + fmt_number(ti) + " is not finite");
+      break;
+    }
+    if (ti < s.t_start || ti > s.t_final) {
+      diags.error(at, "output time " + fmt_number(ti) + " is outside [t_start, t_final] = [" + fmt_number(s.t_start) +
+                          ", " + fmt_number(s.t_final) + "]");
+      break;
+    }
+    if (i > 0 && !(ti > s.output_times[i - 1])) {
+      diags.error(at, "output times must increase: " + fmt_number(ti) + " follows " + fmt_number(s.output_times[i - 1]));
+      break;
+    }
+  }
+  if (s.output_times.size() > 100'000'000) diags.error(path + "/output_times", "more than 1e8 output times");
   if (span > 0 && s.output_interval > 0 && span / s.output_interval > 1e8)
     diags.error(path + "/output_interval",
                 "output_interval " + fmt_number(s.output_interval) + " gives more than 1e8 rows");

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include <string>
+#include <vector>
 
 #include "framework/diagnostics.hpp"
 
@@ -19,6 +20,9 @@ struct SolverSettings {
   double initial_step = 0.0;  // 0: the solver chooses
   long max_steps = 0;  // internal steps allowed in the whole run (CVODE methods); 0: automatic
   double dt = 1e-4;           // fixed-step methods
+  // Absolute tolerance per state (CVODE methods), from SimulationSettings::state_atol and
+  // the diagram's layout when the run starts; empty: atol for every state.
+  std::vector<double> atol_per_state;
 
   bool is_fixed_step() const { return method == "rk4" || method == "euler"; }
   nlohmann::json to_json() const;
@@ -28,6 +32,13 @@ struct SimulationSettings {
   double t_start = 0.0;
   double t_final = 10.0;
   double output_interval = 0.0;  // 0: (t_final - t_start) / 1000
+  // Rows at these instants instead of a uniform grid (strictly increasing, in
+  // (t_start, t_final]; t_start and t_final get rows anyway). The diagram writes a list, a
+  // log-spaced {"log_from": a, "to": b, "per_decade": n} or a linear {"from", "to", "num"}.
+  std::vector<double> output_times;
+  // Absolute tolerances of chosen blocks' states, {"block": atol or [one per state]}: the
+  // others keep atol. (Robertson's kinetics needs 1e-14 on a species of size 1e-5.)
+  std::vector<std::pair<std::string, std::vector<double>>> state_atol;
   // A run whose state leaves [-state_limit, state_limit] is stopped as diverging (checked
   // at every output time): an unstable loop fails fast instead of crawling on tiny steps.
   double state_limit = 1e10;
@@ -36,20 +47,39 @@ struct SimulationSettings {
   double zeno_window = 1e-6;
   SolverSettings solver;
 
-  // max_steps, or when it is 0 (the default) 1e5 per second of simulated time, at least 5e5:
+  // max_steps, or when it is 0 (the default) 1e5 per second of simulated time, at least 5e5
+  // and at most 2e7:
   // generous for smooth runs of any length (figure 5 takes 460 per second with BDF), and a
   // run whose steps collapse (an unhandled switch chattering) stops in seconds.
   long effective_max_steps() const {
     if (solver.max_steps > 0) return solver.max_steps;
     const double automatic = 1e5 * (t_final - t_start);
-    return automatic > 5e5 ? (automatic < 4e18 ? static_cast<long>(automatic) : 4'000'000'000'000'000'000L) : 500'000L;
+    // At most 2e7: a run over ten decades of time (Robertson's kinetics to 4e10 s) with a
+    // non-stiff method would otherwise crawl for hours before giving up.
+    return automatic > 5e5 ? (automatic < 2e7 ? static_cast<long>(automatic) : 20'000'000L) : 500'000L;
   }
   double effective_output_interval() const {
     return output_interval > 0 ? output_interval : (t_final - t_start) / 1000.0;
   }
 };
 
+// A published (or independently computed) solution at one instant: the diagram's
+// "reference", {"t": 321.8122, "values": {"hires.y": [...]}, "source": "..."}. `blocksim
+// compare` reports each run's significant correct digits against it.
+struct ReferenceSolution {
+  double t = 0.0;
+  std::vector<std::pair<std::string, std::vector<double>>> values;  // "block.port" -> elements
+  std::string source;
+  bool given() const { return !values.empty(); }
+};
+// Reads "reference" at `path`, reporting what is wrong.
+ReferenceSolution read_reference_solution(const nlohmann::json& j, const std::string& path, Diagnostics& diags);
+
 inline constexpr const char* kSolverMethods[] = {"bdf", "adams", "rk4", "euler"};
+
+// `s` with the absolute tolerance `atol`: state_atol scales by the same factor, so a
+// tighter run (a compare reference, --atol) is tighter on every state.
+void set_atol(SimulationSettings& s, double atol);
 
 // Reads the "simulation" object at `path` ("/simulation"), reporting every bad field.
 SimulationSettings read_simulation_settings(const nlohmann::json& j, const std::string& path,

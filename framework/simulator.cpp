@@ -1,5 +1,6 @@
 #include "framework/simulator.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <optional>
@@ -172,6 +173,36 @@ SimulationResult simulate(const CompiledDiagram& diagram, const SimulationSettin
   return simulate(*ctx, settings, sink, stop);
 }
 
+void check_state_tolerances(const SimulationSettings& s, const CompiledDiagram& d, Diagnostics& diags) {
+  for (const auto& [block, tol] : s.state_atol) {
+    const std::string at = "/simulation/state_atol/" + block;
+    const int b = d.find_block(block);
+    if (b < 0) {
+      diags.error(at, "no block \"" + block + "\" in the diagram");
+      continue;
+    }
+    const int n = d.block(b).num_states();
+    if (n == 0) diags.error(at, "block \"" + block + "\" has no states");
+    else if (tol.size() != 1 && static_cast<int>(tol.size()) != n)
+      diags.error(at, std::to_string(tol.size()) + " tolerances for block \"" + block + "\", which has " +
+                          std::to_string(n) + " states (give one, or one per state)");
+  }
+}
+
+std::vector<double> state_tolerances(const SimulationSettings& s, const CompiledDiagram& d) {
+  std::vector<double> out(static_cast<std::size_t>(d.size()), s.solver.atol);
+  for (const auto& [block, tol] : s.state_atol) {
+    const int b = d.find_block(block);
+    if (b < 0) throw SimulationError("state_atol names no block \"" + block + "\"");
+    const int n = d.block(b).num_states(), off = d.state_offset(b);
+    if (tol.size() != 1 && static_cast<int>(tol.size()) != n)
+      throw SimulationError("state_atol of block \"" + block + "\" has " + std::to_string(tol.size()) + " values for " +
+                            std::to_string(n) + " states");
+    for (int i = 0; i < n; ++i) out[static_cast<std::size_t>(off + i)] = tol.size() == 1 ? tol[0] : tol[static_cast<std::size_t>(i)];
+  }
+  return out;
+}
+
 SimulationResult simulate(RunContext& ctx, const SimulationSettings& settings, ResultSink& sink, StopToken stop) {
   const CompiledDiagram& diagram = ctx.diagram();
   SimulationResult r;
@@ -179,6 +210,13 @@ SimulationResult simulate(RunContext& ctx, const SimulationSettings& settings, R
   const double t0 = settings.t_start, tf = settings.t_final;
   const double h = settings.effective_output_interval();
   const OutputGrid grid(t0, h);
+  // Rows on the uniform grid, or at the listed times (entries at t0 are the initial row).
+  const std::vector<double>& listed = settings.output_times;
+  const std::size_t listed_from = static_cast<std::size_t>(
+      std::upper_bound(listed.begin(), listed.end(), t0) - listed.begin());
+  auto grid_at = [&](long k) {
+    return listed.empty() ? grid.at(k) : listed[listed_from + static_cast<std::size_t>(k - 1)];
+  };
   const LogLayout layout = LogLayout::of(diagram);
 
   Eigen::VectorXd x(diagram.size());
@@ -189,7 +227,8 @@ SimulationResult simulate(RunContext& ctx, const SimulationSettings& settings, R
   const auto wall0 = Clock::now();
   double t = t0;
   bool sink_failed = false;
-  const double merge = 1e-9 * h;  // grid points this close to a segment end merge with it
+  // Grid points this close to a segment end merge with it (listed times: a few ulps).
+  auto merge_at = [&](double end) { return listed.empty() ? 1e-9 * h : 1e-14 * std::max(1.0, std::abs(end)); };
   // The last zeno_events event times, for the Zeno guard.
   std::vector<double> recent(static_cast<std::size_t>(settings.zeno_events), -1e300);
   std::size_t recent_at = 0;
@@ -198,7 +237,8 @@ SimulationResult simulate(RunContext& ctx, const SimulationSettings& settings, R
 
   try {
     const std::vector<double> bps = diagram.breakpoints(t0, tf);
-    const auto n_grid = static_cast<long>(std::floor((tf - t0) / h + 1e-9));
+    const auto n_grid = listed.empty() ? static_cast<long>(std::floor((tf - t0) / h + 1e-9))
+                                       : static_cast<long>(listed.size() - listed_from);
     Recorder& rec = rec_storage.emplace(ctx, r, sink, layout, settings, wall0);
 
     // A state event at te: the row before, new modes (and state resets), the row after.
@@ -233,6 +273,7 @@ SimulationResult simulate(RunContext& ctx, const SimulationSettings& settings, R
 
     SolverSettings solver = settings.solver;
     solver.max_steps = settings.effective_max_steps();
+    if (!settings.state_atol.empty()) solver.atol_per_state = state_tolerances(settings, diagram);
     integ = make_integrator(solver, ctx);
     rec.set_integrator(integ.get());
     long k = 1;  // next grid index
@@ -246,8 +287,8 @@ SimulationResult simulate(RunContext& ctx, const SimulationSettings& settings, R
       }
       integ->start(seg_start, x, seg_end);
       for (; k <= n_grid; ++k) {
-        const double g = grid.at(k);
-        if (g >= seg_end - merge) break;
+        const double g = grid_at(k);
+        if (g >= seg_end - merge_at(seg_end)) break;
         advance_to(g);
         rec.record(g, x, k, RowKind::sample);
         if (stop.stop_requested())
@@ -256,7 +297,7 @@ SimulationResult simulate(RunContext& ctx, const SimulationSettings& settings, R
       advance_to(seg_end);
       // The left limit at a breakpoint, or t_final.
       rec.record(seg_end, x, -1, s < bps.size() ? RowKind::before_event : RowKind::sample);
-      if (k <= n_grid && std::abs(grid.at(k) - seg_end) <= merge) ++k;
+      if (k <= n_grid && std::abs(grid_at(k) - seg_end) <= merge_at(seg_end)) ++k;
       if (s < bps.size()) {
         ctx.set_segment_end(s + 1 < bps.size() ? bps[s + 1] : tf);
         ctx.update_modes(seg_end, x, nullptr);

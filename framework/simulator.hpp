@@ -58,6 +58,11 @@ SimulationResult simulate(const CompiledDiagram& diagram, const SimulationSettin
 SimulationResult simulate(RunContext& context, const SimulationSettings& settings, ResultSink& sink,
                           StopToken stop = {});
 
+// The absolute tolerance of every state of `diagram` (settings.state_atol over atol).
+// check_state_tolerances reports blocks that do not exist or sizes that do not match.
+std::vector<double> state_tolerances(const SimulationSettings& settings, const CompiledDiagram& diagram);
+void check_state_tolerances(const SimulationSettings& settings, const CompiledDiagram& diagram, Diagnostics& diags);
+
 // Rows per block handed to a sink: about 256 KiB of values, at least 16 rows.
 std::size_t rows_per_block(int width);
 

@@ -83,6 +83,7 @@ struct DiagramSpec {
   std::vector<BlockSpec> blocks;
   std::vector<ConnectionSpec> connections;
   SimulationSettings simulation;
+  ReferenceSolution reference;  // "reference": a known solution at one instant
   nlohmann::json simulation_source;  // the file's "simulation" object as written (--set re-reads it)
   std::vector<LogSpec> log;  // empty: every output port
   // "output": result formats ("csv", "hdf5", "mat"; empty: the command line decides) and

@@ -379,7 +379,7 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
     return spec;
   }
   check_keys(j, JsonPath(), {"blocksim", "name", "description", "blocks", "connections", "simulation",
-                     "log", "output", "plots", "plugins", "interface", "flattened"},
+                     "log", "output", "plots", "plugins", "interface", "flattened", "reference"},
              "top-level", diags);
   if (auto it = j.find("flattened"); it != j.end()) {
     // Written by blocksim into results folders: the files the diagram was flattened from.
@@ -417,6 +417,8 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
     spec.simulation_source = *sit;
   }
 
+  if (auto rit = j.find("reference"); rit != j.end())
+    spec.reference = read_reference_solution(*rit, "/reference", diags);
   read_log(j, spec, diags);
   read_output(j, spec, diags);
   read_interface(j, spec, diags);
