@@ -112,7 +112,6 @@ class CvodeIntegrator final : public Integrator {
     tn_ = t0;
     t_stop_ = t_stop;
     root_pending_ = false;
-    fresh_ = true;
   }
 
   // CVODE is driven one internal step at a time (CV_ONE_STEP); output times inside a step
@@ -128,13 +127,7 @@ class CvodeIntegrator final : public Integrator {
       // output interval: CVODE's own mxstep counts per output time in CV_NORMAL mode.
       while (!(tout <= tn_) && !(root_pending_ && root_t_ <= tout)) {
         double t_reached = tn_;
-        // The first step after a (re)start is sized by CVODE from the distance to `tout`
-        // it is given: the next output time, as a hand-written CV_NORMAL loop gives it
-        // (the segment end would allow a first step up to a tenth of the segment).
-        double target = t_stop_;
-        if (fresh_ && tout < t_stop_ && tout - t_ > 1e-10 * std::max({1.0, std::abs(t_), std::abs(tout)})) target = tout;
-        fresh_ = false;
-        int flag = run_steps_ >= s_.max_steps ? CV_TOO_MUCH_WORK : CVode(mem_, target, y_, &t_reached, CV_ONE_STEP);
+        int flag = run_steps_ >= s_.max_steps ? CV_TOO_MUCH_WORK : CVode(mem_, t_stop_, y_, &t_reached, CV_ONE_STEP);
         if (flag != CV_TOO_MUCH_WORK) ++run_steps_;
         if (flag == CV_TOO_MUCH_WORK && error_text_.empty())
           error_text_ = "the run took max_steps = " + std::to_string(s_.max_steps) + " internal steps by t = " + fmt_number(tn_) +
@@ -281,7 +274,6 @@ class CvodeIntegrator final : public Integrator {
   double tn_ = 0.0;      // how far CVODE has stepped (interpolation is valid back to its last step)
   double t_stop_ = 0.0;  // the segment end
   bool root_pending_ = false;  // a zero crossing found beyond the last output time
-  bool fresh_ = false;         // no step taken since start()
   double root_t_ = 0.0;
   Eigen::VectorXd root_y_;
   long restarts_ = 0;

@@ -52,8 +52,8 @@ LoadedDiagram load_diagram(const std::string& path, const BlockRegistry& registr
   BlockRegistry local;
   const BlockRegistry& reg = with_plugins(out.spec, registry, local, diags);
   if (diags.empty()) out.diagram = build_diagram(out.spec, reg, diags);
-  if (out.diagram) check_state_tolerances(out.spec.simulation, *out.diagram, diags);
   else if (!out.spec.name.empty() || !out.spec.blocks.empty()) build_diagram(out.spec, reg, diags);
+  if (out.diagram) check_state_tolerances(out.spec.simulation, *out.diagram, diags);
   if (!diags.empty()) throw InputError(path, diags);
   return out;
 }
@@ -74,8 +74,8 @@ LoadedDiagram load_diagram_text(const std::string& text, const BlockRegistry& re
   BlockRegistry local;
   const BlockRegistry& reg = with_plugins(out.spec, registry, local, diags);
   if (diags.empty()) out.diagram = build_diagram(out.spec, reg, diags);
-  if (out.diagram) check_state_tolerances(out.spec.simulation, *out.diagram, diags);
   else if (!out.spec.blocks.empty()) build_diagram(out.spec, reg, diags);
+  if (out.diagram) check_state_tolerances(out.spec.simulation, *out.diagram, diags);
   if (!diags.empty()) throw InputError(file, diags);
   return out;
 }
