@@ -137,6 +137,13 @@ TEST_F(RhsAllocation, PaperFigure5Loop) {
   EXPECT_EQ(allocations_in_rhs("diagrams/feedback_linearization.json", 1000), 0);
 }
 
+// Expressions run compiled muParser bytecode into a fixed stack: nothing per call.
+TEST_F(RhsAllocation, EquationBlocks) {
+  EXPECT_EQ(allocations_in_rhs("diagrams/fig5_ode_plant_estimator49.json", 1000), 0);
+  EXPECT_EQ(allocations_in_rhs("diagrams/stiff/robertson.json", 1000), 0);
+  EXPECT_EQ(allocations_in_rhs("diagrams/stiff/hires.json", 1000), 0);
+}
+
 TEST_F(RhsAllocation, FrictionAndEventDiagrams) {
   EXPECT_EQ(allocations_in_rhs("diagrams/fig7_mismatch_estimator49.json", 1000), 0);
   EXPECT_EQ(allocations_in_rhs("diagrams/fig7_mismatch_estimator45.json", 1000), 0);
