@@ -51,8 +51,12 @@ TEST(Draw, EveryShippedDiagramDrawsWithOneNodePerBlockAndOneEdgePerConnection) {
   BlockRegistry reg;
   register_standard_blocks(reg);
   int drawn = 0;
-  for (const auto& e : fs::directory_iterator(source_path("diagrams"))) {
-    if (e.path().extension() != ".json") continue;
+  std::vector<fs::path> files;
+  for (const char* dir : {"diagrams", "diagrams/stiff"})
+    for (const auto& e : fs::directory_iterator(source_path(dir)))
+      if (e.path().extension() == ".json") files.push_back(e.path());
+  for (const auto& file : files) {
+    const fs::directory_entry e(file);
     const DiagramForDrawing d = load_for_drawing(e.path().string(), reg);
     ASSERT_TRUE(d.problems.empty()) << e.path();
     std::size_t connections = 0;

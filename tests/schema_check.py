@@ -54,7 +54,7 @@ def report(ok, what):
 
 
 good = []
-for pattern in ["diagrams/*.json", "diagrams/subsystems/*.json", "examples/*/*.json", "tests/subsystems/*.json"]:
+for pattern in ["diagrams/*.json", "diagrams/stiff/*.json", "diagrams/subsystems/*.json", "examples/*/*.json", "tests/subsystems/*.json"]:
     good += sorted(glob.glob(os.path.join(src, pattern)))
 assert len(good) >= 15, good
 for f in good:
