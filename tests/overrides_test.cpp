@@ -56,6 +56,26 @@ TEST(Overrides, AValueSetOnTheCommandLineEqualsTheSameValueInTheFile) {
   EXPECT_NE(c.x_final[0], a.x_final[0]);
 }
 
+// A key inside an object parameter: the ode block's constants (what a sweep over mu sets).
+TEST(Overrides, AKeyInsideAnObjectParameterIsSetAndTheRestKept) {
+  const std::string file = source_path("diagrams/stiff/van_der_pol.json");
+  const LoadedDiagram set = load_diagram(file, registry(), with_set({"vdp.constants.mu=10", "simulation.t_final=0.5"}));
+  EXPECT_EQ(flat_params(set.spec, "vdp")["constants"], (nlohmann::json{{"mu", 10}}));
+  nlohmann::json j = read_json("diagrams/stiff/van_der_pol.json");
+  block_named(j, "vdp")["params"]["constants"]["mu"] = 10;
+  j["simulation"]["t_final"] = 0.5;
+  const LoadedDiagram edited = load_diagram_text(j.dump(), registry(), file, source_tree_includes());
+  const SimulationResult a = simulate(*set.diagram, set.spec.simulation);
+  const SimulationResult b = simulate(*edited.diagram, edited.spec.simulation);
+  ASSERT_TRUE(a.complete) << a.failure;
+  EXPECT_EQ(a.x_final, b.x_final);
+  // A new key is added beside the others; a path through a number is an error.
+  const LoadedDiagram added = load_diagram(file, registry(), with_set({"vdp.constants.c=2"}));
+  EXPECT_EQ(flat_params(added.spec, "vdp")["constants"], (nlohmann::json{{"c", 2}, {"mu", 1000}}));
+  expect_input_error([&] { load_diagram(file, registry(), with_set({"vdp.constants.mu.x=1"})); },
+                     {"--set vdp.constants.mu.x", "\"vdp.constants.mu\" is number, not an object"});
+}
+
 TEST(Overrides, DefaultsThatDependOnASetValueFollowIt) {
   // A diagram without an output_interval: it stays (t_final - t_start) / 1000.
   const std::string text = R"({"name": "i", "blocks": [{"name": "c", "type": "constant", "params": {"value": 1}},

@@ -50,7 +50,7 @@ void apply_overrides(DiagramSpec& spec, const std::vector<ValueOverride>& overri
       continue;
     }
     const auto slash = target.find('/');
-    const std::string block = target.substr(0, slash);
+    const std::string block = slash == std::string::npos ? o.name.substr(0, o.name.find('.')) : target.substr(0, slash);
     BlockSpec* b = nullptr;
     for (auto& bs : spec.blocks)
       if (bs.valid && bs.name == block) b = &bs;
@@ -59,7 +59,32 @@ void apply_overrides(DiagramSpec& spec, const std::vector<ValueOverride>& overri
       continue;
     }
     if (slash == std::string::npos) {
-      b->params[key] = o.value;  // checked when the block (or the instance) is made
+      // block.param, or block.param.key... inside an object parameter (vdp.constants.mu).
+      const auto first = o.name.find('.');
+      const std::string path = o.name.substr(first + 1);
+      if (path.find('.') == std::string::npos) {
+        b->params[key] = o.value;  // checked when the block (or the instance) is made
+        continue;
+      }
+      nlohmann::json* at = &b->params;
+      std::string walked;
+      bool ok = true;
+      for (std::size_t start = 0; ok;) {
+        const auto end = path.find('.', start);
+        const std::string part = path.substr(start, end == std::string::npos ? std::string::npos : end - start);
+        if (at->is_null()) *at = nlohmann::json::object();
+        if (!at->is_object()) {
+          diags.error(where, "\"" + block + "." + walked + "\" is " + std::string(at->type_name()) +
+                                 ", not an object: there is no \"" + part + "\" in it");
+          ok = false;
+          break;
+        }
+        walked += (walked.empty() ? "" : ".") + part;
+        at = &(*at)[part];
+        if (end == std::string::npos) break;
+        start = end + 1;
+      }
+      if (ok) *at = o.value;
     } else if (b->subsystem.empty()) {
       diags.error(where, "\"" + block + "\" is a " + b->type + " block, not a subsystem: there is nothing inside it to set");
     } else {

@@ -5,6 +5,7 @@
 //   plant.m2=6                 a parameter of a top-level block
 //   controller.L=70            a parameter a subsystem instance exposes
 //   controller/law.K1=2e6      any parameter inside an instance (nested: a/b/c.p)
+//   vdp.constants.mu=10        a key inside an object parameter (created when absent)
 //   simulation.t_final=2       a simulation setting
 //   plant.q0=[0.1,0]           VALUE is JSON when it parses as JSON, else a string
 //                              (law.kind=quintic)
