@@ -21,7 +21,7 @@ if [ ${#regressions[@]} -gt 0 ]; then
 fi
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-"$FUZZER" "$work" diagrams tests/bad_diagrams fuzz/seeds -dict=fuzz/diagram.dict -max_total_time="$SECONDS_TO_RUN" -max_len=8192 -timeout=10 \
+"$FUZZER" "$work" diagrams diagrams/stiff tests/bad_diagrams fuzz/seeds -dict=fuzz/diagram.dict -max_total_time="$SECONDS_TO_RUN" -max_len=8192 -timeout=10 \
     -rss_limit_mb=2048 -artifact_prefix=tests/fuzz_corpus/ -print_final_stats=1 > build-fuzz/fuzz.log 2>&1 \
   || { tail -60 build-fuzz/fuzz.log; echo "fuzz: FAILED, the input is in tests/fuzz_corpus/"; exit 1; }
 grep -E "stat::number_of_executed_units|cov:" build-fuzz/fuzz.log | tail -2

@@ -241,3 +241,42 @@ TEST(EquationErrors, OdeStatesAndDerivativesMustMatch) {
 
 }  // namespace
 }  // namespace blocksim::testing
+
+namespace blocksim::testing {
+namespace {
+
+// More expressions than muParser compiles at once (20000 characters): the group is split
+// into chunks, each with the definitions it reads. Decoupled decays y_i' = -(i+1) s y_i
+// (s a definition every chunk needs) from y_i(0) = 1: y_i(1) = exp(-(i+1) s), different
+// for every i, so an expression evaluated into the wrong element shows.
+TEST(OdeBlock, ALargeSystemIsSplitIntoChunksAndStaysExact) {
+  const int n = 2500;
+  json deriv = json::array();
+  for (int i = 0; i < n; ++i) deriv.push_back("-" + std::to_string(i + 1) + "*s*y[" + std::to_string(i) + "]");
+  const json d = {{"name", "chain"},
+                  {"blocks", {{{"name", "c"}, {"type", "ode"},
+                               {"params", {{"states", {{"y", std::vector<double>(n, 1.0)}}}, {"constants", {{"k", 1.0}}},
+                                           {"definitions", {"s = 1e-3*k"}}, {"derivatives", deriv}}}}}},
+                  {"simulation", {{"t_final", 1.0}, {"solver", "rk4"}, {"dt", 1e-3}, {"output_interval", 0.5}}}};
+  std::string all;
+  for (const auto& e : deriv) all += e.get<std::string>() + ", ";
+  ASSERT_GT(all.size(), 40000u);  // at least three chunks
+  const SimulationResult r = run_json(d);
+  ASSERT_TRUE(r.complete) << r.failure;
+  ASSERT_EQ(r.x_final.size(), n);
+  double worst = 0;
+  for (int i = 0; i < n; ++i) worst = std::max(worst, std::abs(r.x_final[i] - std::exp(-(i + 1) * 1e-3)));
+  EXPECT_LT(worst, 1e-12);
+}
+
+TEST(EquationErrors, OneExpressionTooLongForMuParserSaysSo) {
+  std::string e = "t";
+  while (e.size() < 25000) e += " + t";
+  const Diagnostics d = problems(json{{"name", "t"},
+                                      {"blocks", {{{"name", "f"}, {"type", "expression"}, {"params", {{"outputs", {{"y", e}}}}}}}}}
+                                     .dump());
+  EXPECT_TRUE(has_problem(d, "/blocks/0/params/outputs/y", "characters long")) << dump(d);
+}
+
+}  // namespace
+}  // namespace blocksim::testing

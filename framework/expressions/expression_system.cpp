@@ -99,37 +99,56 @@ const char* const kFunctions =
 
 }  // namespace
 
-ExpressionSystem::ExpressionSystem() = default;
+ExpressionSystem::ExpressionSystem() : probe_(std::make_unique<mu::Parser>()) { add_functions(*probe_); }
 ExpressionSystem::~ExpressionSystem() = default;
 ExpressionSystem::ExpressionSystem(ExpressionSystem&&) noexcept = default;
 ExpressionSystem& ExpressionSystem::operator=(ExpressionSystem&&) noexcept = default;
 
+namespace {
+const std::unordered_set<std::string>& function_names() {
+  static const std::unordered_set<std::string> names = [] {
+    mu::Parser p;
+    add_functions(p);
+    std::unordered_set<std::string> out;
+    for (const auto& f : p.GetFunDef()) out.insert(f.first);
+    return out;
+  }();
+  return names;
+}
+}  // namespace
+
 void ExpressionSystem::check_name(const std::string& name, const Origin& where) const {
   if (!is_identifier(name))
     fail(where, ": \"" + name + "\" is not a valid name (a letter or '_', then letters, digits, '_')");
-  static const std::vector<std::string> reserved = {"pi", "_pi", "_e"};
-  for (const auto& s : slots_)
-    if (s.name == name) fail(where, ": the name \"" + name + "\" is taken (names: " + known_names() + ")");
-  for (const auto& c : constants_)
-    if (c.first == name) fail(where, ": the name \"" + name + "\" is taken (names: " + known_names() + ")");
-  if (std::find(reserved.begin(), reserved.end(), name) != reserved.end())
-    fail(where, ": \"" + name + "\" is reserved");
-  mu::Parser p;
-  add_functions(p);
-  const auto& funs = p.GetFunDef();
-  if (funs.count(name)) fail(where, ": \"" + name + "\" is the name of a function");
+  if (name.size() > static_cast<std::size_t>(mu::MaxLenIdentifier) - 1)
+    fail(where, ": the name \"" + name.substr(0, 20) + "...\" is longer than " +
+                    std::to_string(mu::MaxLenIdentifier - 1) + " characters");
+  if (names_.count(name)) fail(where, ": the name \"" + name + "\" is taken (names: " + known_names() + ")");
+  if (name == "pi" || name == "_pi" || name == "_e") fail(where, ": \"" + name + "\" is reserved");
+  if (function_names().count(name)) fail(where, ": \"" + name + "\" is the name of a function");
+}
+
+void ExpressionSystem::probe_variable(const std::string& name, int slot) {
+  probe_store_.push_back(0.0);
+  probe_->DefineVar(name, &probe_store_.back());
+  probe_slot_[&probe_store_.back()] = slot;
 }
 
 int ExpressionSystem::add_variable(const std::string& name, const Origin& where) {
   check_name(name, where);
   slots_.push_back({name, false});
-  return static_cast<int>(slots_.size()) - 1;
+  names_.insert(name);
+  const int slot = static_cast<int>(slots_.size()) - 1;
+  probe_variable(name, slot);
+  return slot;
 }
 
 void ExpressionSystem::add_constant(const std::string& name, double value, const Origin& where) {
   check_name(name, where);
   if (!std::isfinite(value)) fail(where, ": must be a finite number");
   constants_.emplace_back(name, value);
+  names_.insert(name);
+  probe_->DefineConst(name, value);
 }
 
 void ExpressionSystem::define_all(mu::Parser& p, double* storage) const {
@@ -138,24 +157,24 @@ void ExpressionSystem::define_all(mu::Parser& p, double* storage) const {
   for (const auto& [name, value] : constants_) p.DefineConst(name, value);
 }
 
-std::vector<int> ExpressionSystem::parse(const std::string& text, const Origin& where, int column0) const {
+std::vector<int> ExpressionSystem::parse(const std::string& text, const Origin& where, int column0) {
   if (trim(text).empty()) fail(where, ": the expression is empty");
+  if (text.size() >= static_cast<std::size_t>(mu::MaxLenExpression) - 16)
+    fail(where, ": the expression is " + std::to_string(text.size()) + " characters long; muParser takes at most " +
+                    std::to_string(mu::MaxLenExpression - 16) + " (split it with definitions)");
   const auto eq = assignment_at(text);
   if (eq != std::string::npos)
     fail(where, ": column " + std::to_string(column0 + static_cast<int>(eq) + 1) +
                     ": '=' assigns; an expression cannot (write a definition \"name = ...\" in "
                     "\"definitions\"; compare with ==)");
-  std::vector<double> storage(slots_.size(), 0.0);
-  mu::Parser p;
-  define_all(p, storage.data());
   try {
-    p.SetExpr(text);
-    p.Eval();
-    if (p.GetNumResults() != 1)
-      fail(where, ": one expression expected, found " + std::to_string(p.GetNumResults()) +
+    probe_->SetExpr(text);
+    probe_->Eval();
+    if (probe_->GetNumResults() != 1)
+      fail(where, ": one expression expected, found " + std::to_string(probe_->GetNumResults()) +
                       " separated by commas");
     std::vector<int> reads;
-    for (const auto& [name, ptr] : p.GetUsedVar()) reads.push_back(static_cast<int>(ptr - storage.data()));
+    for (const auto& [name, ptr] : probe_->GetUsedVar()) reads.push_back(probe_slot_.at(ptr));
     std::sort(reads.begin(), reads.end());
     return reads;
   } catch (const mu::Parser::exception_type& e) {
@@ -176,48 +195,95 @@ int ExpressionSystem::add_definition(const std::string& text, const Origin& wher
   const std::string rhs = text.substr(eq + 1);
   // The definition's own name is not readable in its expression yet.
   auto reads = parse(rhs, where, static_cast<int>(eq) + 1);
-  Definition d{static_cast<int>(slots_.size()), name, rhs, std::move(reads)};
+  const int slot = static_cast<int>(slots_.size());
   slots_.push_back({name, true});
-  defs_.push_back(std::move(d));
-  return defs_.back().slot;
+  names_.insert(name);
+  def_of_slot_[slot] = static_cast<int>(defs_.size());
+  defs_.push_back({slot, name, rhs, std::move(reads)});
+  probe_variable(name, slot);
+  return slot;
+}
+
+std::vector<int> ExpressionSystem::definitions_for(const std::vector<int>& slots) const {
+  // A definition reads earlier ones only, so one backward pass closes the set.
+  std::vector<bool> used(defs_.size(), false);
+  for (int s : slots)
+    if (auto it = def_of_slot_.find(s); it != def_of_slot_.end()) used[static_cast<std::size_t>(it->second)] = true;
+  for (std::size_t k = defs_.size(); k-- > 0;)
+    if (used[k])
+      for (int s : defs_[k].reads)
+        if (auto it = def_of_slot_.find(s); it != def_of_slot_.end()) used[static_cast<std::size_t>(it->second)] = true;
+  std::vector<int> out;
+  for (std::size_t k = 0; k < defs_.size(); ++k)
+    if (used[k]) out.push_back(static_cast<int>(k));
+  return out;
 }
 
 int ExpressionSystem::add_group(const std::vector<std::string>& expressions, const std::vector<Origin>& where) {
   Group g;
-  std::vector<bool> used_def(defs_.size(), false);
-  std::vector<int> direct;
+  std::vector<std::vector<int>> direct(expressions.size());
+  std::vector<int> all_direct;
   for (std::size_t i = 0; i < expressions.size(); ++i) {
-    const auto r = parse(expressions[i], where.at(i), 0);
-    direct.insert(direct.end(), r.begin(), r.end());
+    direct[i] = parse(expressions[i], where.at(i), 0);
+    all_direct.insert(all_direct.end(), direct[i].begin(), direct[i].end());
   }
-  // Definitions read, directly or through other definitions (a definition reads earlier
-  // ones only, so one backward pass closes the set).
-  auto def_of_slot = [&](int slot) -> int {
-    for (std::size_t k = 0; k < defs_.size(); ++k)
-      if (defs_[k].slot == slot) return static_cast<int>(k);
-    return -1;
-  };
-  for (int s : direct)
-    if (int k = def_of_slot(s); k >= 0) used_def[static_cast<std::size_t>(k)] = true;
-  for (std::size_t k = defs_.size(); k-- > 0;)
-    if (used_def[k])
-      for (int s : defs_[k].reads)
-        if (int j = def_of_slot(s); j >= 0) used_def[static_cast<std::size_t>(j)] = true;
+  // The variables read, through the definitions.
   std::vector<int> reads;
-  for (int s : direct)
+  for (int s : all_direct)
     if (!slots_[static_cast<std::size_t>(s)].definition) reads.push_back(s);
-  for (std::size_t k = 0; k < defs_.size(); ++k) {
-    if (!used_def[k]) continue;
-    g.definitions.push_back(static_cast<int>(k));
-    for (int s : defs_[k].reads)
+  for (int k : definitions_for(all_direct))
+    for (int s : defs_[static_cast<std::size_t>(k)].reads)
       if (!slots_[static_cast<std::size_t>(s)].definition) reads.push_back(s);
-    g.compiled += defs_[k].name + " = (" + defs_[k].text + "), ";
-  }
   std::sort(reads.begin(), reads.end());
   reads.erase(std::unique(reads.begin(), reads.end()), reads.end());
   g.reads = std::move(reads);
-  for (std::size_t i = 0; i < expressions.size(); ++i)
-    g.compiled += (i ? ", (" : "(") + expressions[i] + ")";
+  // Chunks: as many expressions as fit, each chunk with the definitions they need.
+  const std::size_t limit = static_cast<std::size_t>(mu::MaxLenExpression) - 64;
+  auto compile = [&](std::size_t first, std::size_t count, Chunk& c) {
+    std::vector<int> slots;
+    for (std::size_t i = first; i < first + count; ++i) slots.insert(slots.end(), direct[i].begin(), direct[i].end());
+    const std::vector<int> defs = definitions_for(slots);
+    c = Chunk{};
+    c.first = static_cast<int>(first);
+    c.count = static_cast<int>(count);
+    c.skip = static_cast<int>(defs.size());
+    for (int k : defs) c.compiled += defs_[static_cast<std::size_t>(k)].name + " = (" + defs_[static_cast<std::size_t>(k)].text + "), ";
+    for (std::size_t i = first; i < first + count; ++i) c.compiled += (i > first ? ", (" : "(") + expressions[i] + ")";
+    return c.compiled.size() < limit;
+  };
+  for (std::size_t first = 0; first < expressions.size();) {
+    Chunk best;
+    if (!compile(first, 1, best))
+      fail(where.at(first), ": with the definitions it reads, this expression is " + std::to_string(best.compiled.size()) +
+                                " characters long; muParser compiles at most " + std::to_string(limit) +
+                                " at once (read fewer or shorter definitions)");
+    // Grow the chunk while it fits (doubling, then one by one).
+    std::size_t count = 1;
+    for (std::size_t step = 1; first + count < expressions.size();) {
+      Chunk c;
+      const std::size_t n = std::min(count + step, expressions.size() - first);
+      if (compile(first, n, c)) {
+        best = std::move(c);
+        count = n;
+        step *= 2;
+      } else if (step > 1) {
+        step = 1;
+      } else {
+        break;
+      }
+    }
+    g.chunks.push_back(std::move(best));
+    first += count;
+  }
+  // Each chunk compiles (checked now: a run context's compile cannot fail later).
+  for (const auto& c : g.chunks) {
+    try {
+      probe_->SetExpr(c.compiled);
+      probe_->Eval();
+    } catch (const mu::Parser::exception_type& e) {
+      fail(where.at(static_cast<std::size_t>(c.first)), ": these expressions do not compile together: " + clean_message(e.GetMsg()));
+    }
+  }
   g.text = expressions;
   groups_.push_back(std::move(g));
   return static_cast<int>(groups_.size()) - 1;
@@ -232,9 +298,14 @@ const std::vector<int>& ExpressionSystem::slots_read(int group) const {
 }
 
 std::string ExpressionSystem::known_names() const {
+  // The first 60 names are enough to see what is there.
   std::string out;
-  for (const auto& s : slots_) out += (out.empty() ? "" : ", ") + s.name;
-  for (const auto& c : constants_) out += (out.empty() ? "" : ", ") + c.first;
+  std::size_t n = 0;
+  for (const auto& s : slots_)
+    if (n++ < 60) out += (out.empty() ? "" : ", ") + s.name;
+  for (const auto& c : constants_)
+    if (n++ < 60) out += (out.empty() ? "" : ", ") + c.first;
+  if (n > 60) out += ", ... (" + std::to_string(n - 60) + " more)";
   out += (out.empty() ? "" : ", ") + std::string("pi");
   return out;
 }
@@ -246,17 +317,20 @@ std::unique_ptr<ExpressionWorkspace> ExpressionSystem::make_workspace() const {
 ExpressionWorkspace::ExpressionWorkspace(const ExpressionSystem& system)
     : values_(system.slots_.size(), 0.0) {
   for (const auto& g : system.groups_) {
-    auto p = std::make_unique<mu::Parser>();
-    system.define_all(*p, values_.data());
-    if (g.text.empty()) {
-      parsers_.push_back(nullptr);
-      skip_.push_back(0);
-      continue;
+    std::vector<Compiled> chunks;
+    for (const auto& c : g.chunks) {
+      Compiled k;
+      k.parser = std::make_unique<mu::Parser>();
+      system.define_all(*k.parser, values_.data());
+      k.parser->SetExpr(c.compiled);
+      k.parser->Eval();  // compiles the bytecode now: evaluations only run it
+      k.first = c.first;
+      k.count = c.count;
+      k.skip = c.skip;
+      chunks.push_back(std::move(k));
     }
-    p->SetExpr(g.compiled);
-    p->Eval();  // compiles the bytecode now: evaluations only run it
-    parsers_.push_back(std::move(p));
-    skip_.push_back(static_cast<int>(g.definitions.size()));
+    results_.emplace_back(chunks.size() > 1 ? g.text.size() : 0, 0.0);
+    groups_.push_back(std::move(chunks));
   }
   std::fill(values_.begin(), values_.end(), 0.0);
 }
@@ -264,11 +338,16 @@ ExpressionWorkspace::ExpressionWorkspace(const ExpressionSystem& system)
 ExpressionWorkspace::~ExpressionWorkspace() = default;
 
 const double* ExpressionWorkspace::eval(int group) {
-  auto& p = parsers_[static_cast<std::size_t>(group)];
-  if (!p) return nullptr;
+  auto& chunks = groups_[static_cast<std::size_t>(group)];
+  if (chunks.empty()) return nullptr;
   int n = 0;
-  const double* r = p->Eval(n);
-  return r + skip_[static_cast<std::size_t>(group)];
+  if (chunks.size() == 1) return chunks[0].parser->Eval(n) + chunks[0].skip;
+  double* out = results_[static_cast<std::size_t>(group)].data();
+  for (auto& c : chunks) {
+    const double* r = c.parser->Eval(n) + c.skip;
+    std::copy(r, r + c.count, out + c.first);
+  }
+  return out;
 }
 
 }  // namespace blocksim::expr

@@ -18,8 +18,11 @@
 // it), made once per run context.
 #pragma once
 
+#include <deque>
 #include <memory>
 #include <string>
+#include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 namespace mu {
@@ -74,21 +77,36 @@ class ExpressionSystem {
     std::string name, text;
     std::vector<int> reads;  // slots read directly
   };
+  // muParser compiles at most 20000 characters at once: a group's expressions are split
+  // into chunks, each a multi-expression with the definitions its expressions read.
+  struct Chunk {
+    std::string compiled;
+    int first = 0, count = 0;  // the group's expressions it computes
+    int skip = 0;              // definitions in front of them
+  };
   struct Group {
     std::vector<std::string> text;
-    std::vector<int> definitions;  // indices into defs_, in order
-    std::vector<int> reads;        // variable slots, through definitions
-    std::string compiled;          // the multi-expression
+    std::vector<int> reads;  // variable slots, through definitions
+    std::vector<Chunk> chunks;
   };
   void check_name(const std::string& name, const Origin& where) const;
   // Parses `text` alone; the slots it reads. Errors name the column (offset by `column0`).
-  std::vector<int> parse(const std::string& text, const Origin& where, int column0) const;
+  std::vector<int> parse(const std::string& text, const Origin& where, int column0);
   void define_all(mu::Parser& p, double* storage) const;
+  void probe_variable(const std::string& name, int slot);
+  // The definitions (indices into defs_) the expressions reading `slots` need, in order.
+  std::vector<int> definitions_for(const std::vector<int>& slots) const;
 
   std::vector<Slot> slots_;
+  std::unordered_set<std::string> names_;
   std::vector<std::pair<std::string, double>> constants_;
   std::vector<Definition> defs_;
+  std::unordered_map<int, int> def_of_slot_;
   std::vector<Group> groups_;
+  // The parser every expression is checked with at load (variables bound to probe_store_).
+  std::unique_ptr<mu::Parser> probe_;
+  std::deque<double> probe_store_;
+  std::unordered_map<const double*, int> probe_slot_;
 };
 
 // One run's evaluation memory for one system.
@@ -106,8 +124,12 @@ class ExpressionWorkspace {
 
  private:
   std::vector<double> values_;
-  std::vector<std::unique_ptr<mu::Parser>> parsers_;  // per group
-  std::vector<int> skip_;                             // per group: definitions in front
+  struct Compiled {
+    std::unique_ptr<mu::Parser> parser;
+    int first = 0, count = 0, skip = 0;
+  };
+  std::vector<std::vector<Compiled>> groups_;   // per group, per chunk
+  std::vector<std::vector<double>> results_;    // per group of several chunks
 };
 
 }  // namespace blocksim::expr
