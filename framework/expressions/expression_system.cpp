@@ -151,9 +151,12 @@ void ExpressionSystem::add_constant(const std::string& name, double value, const
   probe_->DefineConst(name, value);
 }
 
-void ExpressionSystem::define_all(mu::Parser& p, double* storage) const {
+void ExpressionSystem::define(mu::Parser& p, double* storage, const std::vector<int>* slots) const {
   add_functions(p);
-  for (std::size_t i = 0; i < slots_.size(); ++i) p.DefineVar(slots_[i].name, storage + i);
+  if (slots)
+    for (int i : *slots) p.DefineVar(slots_[static_cast<std::size_t>(i)].name, storage + i);
+  else
+    for (std::size_t i = 0; i < slots_.size(); ++i) p.DefineVar(slots_[i].name, storage + i);
   for (const auto& [name, value] : constants_) p.DefineConst(name, value);
 }
 
@@ -247,6 +250,14 @@ int ExpressionSystem::add_group(const std::vector<std::string>& expressions, con
     c.first = static_cast<int>(first);
     c.count = static_cast<int>(count);
     c.skip = static_cast<int>(defs.size());
+    c.slots = slots;
+    for (int k : defs) {
+      const auto& def = defs_[static_cast<std::size_t>(k)];
+      c.slots.push_back(def.slot);
+      c.slots.insert(c.slots.end(), def.reads.begin(), def.reads.end());
+    }
+    std::sort(c.slots.begin(), c.slots.end());
+    c.slots.erase(std::unique(c.slots.begin(), c.slots.end()), c.slots.end());
     for (int k : defs) c.compiled += defs_[static_cast<std::size_t>(k)].name + " = (" + defs_[static_cast<std::size_t>(k)].text + "), ";
     for (std::size_t i = first; i < first + count; ++i) c.compiled += (i > first ? ", (" : "(") + expressions[i] + ")";
     return c.compiled.size() < limit;
@@ -321,7 +332,7 @@ ExpressionWorkspace::ExpressionWorkspace(const ExpressionSystem& system)
     for (const auto& c : g.chunks) {
       Compiled k;
       k.parser = std::make_unique<mu::Parser>();
-      system.define_all(*k.parser, values_.data());
+      system.define(*k.parser, values_.data(), &c.slots);
       k.parser->SetExpr(c.compiled);
       k.parser->Eval();  // compiles the bytecode now: evaluations only run it
       k.first = c.first;

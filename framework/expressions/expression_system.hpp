@@ -83,6 +83,7 @@ class ExpressionSystem {
     std::string compiled;
     int first = 0, count = 0;  // the group's expressions it computes
     int skip = 0;              // definitions in front of them
+    std::vector<int> slots;    // the variables and definitions it names (all it defines)
   };
   struct Group {
     std::vector<std::string> text;
@@ -92,7 +93,8 @@ class ExpressionSystem {
   void check_name(const std::string& name, const Origin& where) const;
   // Parses `text` alone; the slots it reads. Errors name the column (offset by `column0`).
   std::vector<int> parse(const std::string& text, const Origin& where, int column0);
-  void define_all(mu::Parser& p, double* storage) const;
+  // Binds the variables `slots` (every one when empty) and every constant.
+  void define(mu::Parser& p, double* storage, const std::vector<int>* slots) const;
   void probe_variable(const std::string& name, int slot);
   // The definitions (indices into defs_) the expressions reading `slots` need, in order.
   std::vector<int> definitions_for(const std::vector<int>& slots) const;
