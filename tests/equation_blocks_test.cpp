@@ -204,6 +204,10 @@ TEST(EquationErrors, SyntaxErrorsAssignmentsAndEmptyExpressions) {
   EXPECT_TRUE(has_problem(d, "/blocks/0/params/outputs/y", "empty")) << dump(d);
   d = problems(bad({{"outputs", {{"y", "t, 2"}}}}).dump());
   EXPECT_TRUE(has_problem(d, "/blocks/0/params/outputs/y", "one expression expected")) << dump(d);
+  d = problems(bad({{"outputs", {{"y", "2 $ t"}}}}).dump());
+  EXPECT_TRUE(has_problem(d, "/blocks/0/params/outputs/y", "column 3: unexpected character '$'")) << dump(d);
+  d = problems(bad({{"outputs", {{"y", "t\x01"}}}}).dump());
+  EXPECT_TRUE(has_problem(d, "/blocks/0/params/outputs/y", "column 2: unexpected character byte 1")) << dump(d);
   d = problems(bad({{"outputs", {{"y", 3}}}}).dump());
   EXPECT_TRUE(has_problem(d, "/blocks/0/params/outputs/y", "a string or a list of strings")) << dump(d);
 }

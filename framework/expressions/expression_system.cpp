@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstring>
 
 #include "framework/params.hpp"
 
@@ -165,6 +166,15 @@ std::vector<int> ExpressionSystem::parse(const std::string& text, const Origin& 
   if (text.size() >= static_cast<std::size_t>(mu::MaxLenExpression) - 16)
     fail(where, ": the expression is " + std::to_string(text.size()) + " characters long; muParser takes at most " +
                     std::to_string(mu::MaxLenExpression - 16) + " (split it with definitions)");
+  // Only what an expression can hold reaches muParser: a clear error for anything else.
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const unsigned char c = static_cast<unsigned char>(text[i]);
+    if (!(std::isalnum(c) || std::strchr(" \t_[]().,+-*/^<>=!&|?:", c) != nullptr) || c == 0)
+      fail(where, ": column " + std::to_string(column0 + static_cast<int>(i) + 1) + ": unexpected character " +
+                      (c >= 32 && c < 127 ? "'" + std::string(1, static_cast<char>(c)) + "'" : "byte " + std::to_string(c)) +
+                      " (an expression holds names, numbers, operators + - * / ^ == != < <= > >= && || ?:, "
+                      "parentheses and commas)");
+  }
   const auto eq = assignment_at(text);
   if (eq != std::string::npos)
     fail(where, ": column " + std::to_string(column0 + static_cast<int>(eq) + 1) +
