@@ -193,6 +193,11 @@ TEST(CompareWithReference, ReportsSignificantDigitsThatGrowWithTheTolerance) {
   EXPECT_LT(c.rows[0].scd, 4.0);
   EXPECT_GT(c.rows[1].scd, 6.0);
   EXPECT_GT(c.reference.scd, 8.5);  // the reference values have about ten digits
+  // The same digits as a run of that configuration measured here, from its end state.
+  SimulationSettings s = d.spec.simulation;
+  s.solver = configs[1].settings;
+  const SimulationResult r = simulate(*d.diagram, s);
+  EXPECT_NEAR(c.rows[1].scd, digits_at_end(d, r), 1e-9);
   EXPECT_THAT(c.to_text(), ::testing::HasSubstr("Test Set for IVP Solvers"));
   EXPECT_TRUE(c.to_json()["configs"][1].contains("scd"));
 }
