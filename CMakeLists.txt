@@ -61,6 +61,7 @@ target_link_libraries(blocksim_lib
   PRIVATE SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared
           SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared
           SUNDIALS::sunnonlinsolfixedpoint_shared SUNDIALS::sunnonlinsolnewton_shared
+          SUNDIALS::sunmatrixsparse_shared SUNDIALS::sunlinsolklu_shared SUNDIALS::KLU
           HDF5::HDF5 OpenSSL::Crypto muparser::muparser)
 target_compile_definitions(blocksim_lib PUBLIC BLOCKSIM_VERSION="${PROJECT_VERSION}")
 

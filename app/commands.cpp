@@ -23,6 +23,8 @@
 #include "framework/diagram_loader.hpp"
 #include "framework/loader/overrides.hpp"
 #include "framework/file_digest.hpp"
+#include "framework/jacobian.hpp"
+#include "framework/jacobian_check.hpp"
 #include "framework/linearize.hpp"
 #include "framework/plugin.hpp"
 #include "framework/stiffness.hpp"
@@ -39,9 +41,15 @@ using nlohmann::json;
 
 namespace {
 
+std::string short_number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", v);
+  return buf;
+}
+
 // Command-line overrides of the diagram's "simulation" settings.
 struct Overrides {
-  std::optional<std::string> solver;
+  std::optional<std::string> solver, jacobian, linear_solver;
   std::optional<double> rtol, atol, t_start, t_final, dt, max_step, initial_step, output_interval, state_limit;
   std::optional<std::string> max_steps_text;  // parsed in apply(): CLI11 would clamp out-of-range values
 
@@ -57,6 +65,8 @@ struct Overrides {
     app.add_option("--max-steps", max_steps_text, "internal CVODE steps allowed in the whole run (default 1e5 per simulated second, at least 5e5, at most 2e7)");
     app.add_option("--output-interval", output_interval, "time between logged rows [s]");
     app.add_option("--state-limit", state_limit, "stop as diverging when |state| exceeds this");
+    app.add_option("--jacobian", jacobian, "bdf's Jacobian: analytic (assembled from the blocks' partial derivatives; the default) | dq (CVODE differences the whole system)");
+    app.add_option("--linear-solver", linear_solver, "bdf's linear solver: auto (KLU for large sparse diagrams; the default) | dense | klu");
   }
 
   // Applies the overrides; problems are reported as "--option".
@@ -92,6 +102,8 @@ struct Overrides {
     }
     if (max_steps) s.solver.max_steps = *max_steps;
     if (state_limit) s.state_limit = *state_limit;
+    if (jacobian) s.solver.jacobian = *jacobian;
+    if (linear_solver) s.solver.linear_solver = *linear_solver;
     Diagnostics d;
     check_simulation_settings(s, "", d);
     for (const auto& item : d.items()) {
@@ -105,7 +117,8 @@ struct Overrides {
                             (key == "initial-step" && initial_step) ||
                             (key == "output-interval" && output_interval) ||
                             (key == "max-steps" && max_steps) ||
-                            (key == "state-limit" && state_limit);
+                            (key == "state-limit" && state_limit) || (key == "jacobian" && jacobian) ||
+                            (key == "linear-solver" && (linear_solver || jacobian));
       diags.error(from_cli ? "--" + key : "/simulation" + item.path, item.message);
     }
   }
@@ -402,6 +415,24 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   add_plugin_option(stf);
   add_set_option(stf);
 
+  // check-jacobian
+  auto* cj = app.add_subcommand("check-jacobian", "compare the Jacobian blocksim assembles from the blocks' partial "
+                                                  "derivatives with central differences, at points along a run");
+  std::string cj_file;
+  int cj_points = 5, cj_top = 10;
+  double cj_tol = 1e-5;
+  bool cj_json = false;
+  Overrides cj_ov;
+  cj->add_option("diagram", cj_file, "diagram JSON file")->required();
+  cj->add_option("--points", cj_points, "instants along the run, t_start and t_final included")->capture_default_str()->check(CLI::Range(1, 1000));
+  cj->add_option("--top", cj_top, "worst entries to list")->capture_default_str()->check(CLI::Range(1, 10000));
+  cj->add_option("--tolerance", cj_tol, "largest error accepted (relative to the largest entry of its row); above it the exit status is 1")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  cj->add_flag("--json", cj_json, "machine-readable output");
+  cj_ov.add_to(*cj);
+  add_plugin_option(cj);
+  add_set_option(cj);
+
   // stability
   auto* stab = app.add_subcommand("stability", "the paper's Lyapunov checks on the diagram's gains: (39) for estimator "
                                                "(45), the composite system (63)-(69) of law and observer");
@@ -483,7 +514,7 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
     for (const auto* sub : app.get_subcommands({})) known = known || sub->get_name() == argv[1];
     if (!known) {
       err << "blocksim: unknown command \"" << argv[1]
-          << "\" (commands: run, check, signals, draw, blocks, schema, plot, compare, stiffness, linearize, stability, sweep, sweep-merge; see blocksim --help)\n";
+          << "\" (commands: run, check, signals, draw, blocks, schema, plot, compare, stiffness, check-jacobian, linearize, stability, sweep, sweep-merge; see blocksim --help)\n";
       return kExitBadInput;
     }
   }
@@ -781,6 +812,60 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
         for (const auto& w : written) out << "wrote " << w.string() << "\n";
       if (plot_failed) return kExitSimulationFailed;
       return kExitOk;
+    }
+
+    if (*cj) {
+      LoadedDiagram d = load_diagram(cj_file, registry, load_options);
+      SimulationSettings settings = d.spec.simulation;
+      Diagnostics diags;
+      cj_ov.apply(settings, diags);
+      if (!diags.empty()) throw InputError(cj_file, diags);
+      const CompiledDiagram& cd = *d.diagram;
+      std::vector<JacobianComparison> points;
+      std::vector<int> differenced;
+      try {
+        RunContext probe(cd);
+        if (cd.size() > 0) differenced = probe.jacobian_assembler().differenced_blocks();
+        points = check_jacobian_along_run(cd, settings, cj_points, cj_top);
+      } catch (const SimulationError& e) {
+        err << "blocksim check-jacobian: " << cj_file << ": " << e.what() << "\n";
+        return kExitSimulationFailed;
+      }
+      double worst = 0;
+      long outside = 0;
+      for (const auto& p : points) worst = std::max(worst, p.max_error), outside += p.outside_pattern;
+      const bool ok = worst <= cj_tol && outside == 0;
+      std::vector<std::string> diff_names;
+      for (int b : differenced) diff_names.push_back(cd.block_name(b) + " (" + cd.block_type(b) + ")");
+      if (cj_json) {
+        json j = {{"diagram", cd.name()}, {"states", cd.size()}, {"tolerance", cj_tol}, {"max_error", worst}, {"ok", ok},
+                  {"differenced_blocks", diff_names}, {"points", json::array()}};
+        for (const auto& p : points) j["points"].push_back(to_json(p, cd));
+        out << j.dump(2) << "\n";
+      } else {
+        const long nnz = points.empty() ? 0 : points.front().nnz;
+        out << "check-jacobian " << cd.name() << ": " << cd.size() << " states, " << nnz << " entries in the pattern ("
+            << short_number(cd.size() ? 100.0 * static_cast<double>(nnz) / (static_cast<double>(cd.size()) * cd.size()) : 0.0)
+            << " % of a dense matrix)\n";
+        out << "blocks differenced on their own states and inputs (no partial derivatives of their own): "
+            << (diff_names.empty() ? std::string("none") : "") ;
+        for (std::size_t i = 0; i < diff_names.size(); ++i) out << (i ? ", " : "") << diff_names[i];
+        out << "\n\n";
+        for (const auto& p : points) {
+          out << "t = " << fmt_number(p.t) << ": max error " << short_number(p.max_error) << " over " << p.columns_checked
+              << " columns";
+          if (p.outside_pattern) out << ", " << p.outside_pattern << " nonzero entries OUTSIDE the assembled pattern";
+          out << "\n";
+          for (const auto& e : p.worst) {
+            if (e.error < 1e-14) break;
+            out << "    " << short_number(e.error) << "  d(" << cd.describe_state(e.row) << ")' / d(" << cd.describe_state(e.col)
+                << "): assembled " << fmt_number(e.assembled) << ", differenced " << fmt_number(e.differenced) << "\n";
+          }
+        }
+        out << (ok ? "ok" : "FAILED") << ": largest error " << short_number(worst) << (ok ? " <= " : " > ") << "tolerance "
+            << fmt_number(cj_tol) << (outside ? " (and entries outside the pattern)" : "") << "\n";
+      }
+      return ok ? kExitOk : kExitSimulationFailed;
     }
 
     if (*cmp || *stf) {

@@ -12,6 +12,9 @@ class Constant final : public Block {
   };
   explicit Constant(const Settings& s);
   void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
+  // A source: its outputs depend on t only, every partial derivative is zero.
+  bool has_jacobian() const override { return true; }
+  void calc_jacobian(const Context&, const BlockJacobian&) const override {}
   static BlockType type();
 
  private:

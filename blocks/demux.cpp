@@ -12,10 +12,19 @@ Demux::Demux(const Settings& s) {
   u_ = declare_input("u", total, "sum(sizes)");
   for (std::size_t i = 0; i < sizes.size(); ++i)
     declare_output("y" + std::to_string(i + 1), sizes[i], Feedthrough::of({u_}), "sizes[" + std::to_string(i) + "]");
+  for (std::size_t i = 0; i < sizes.size(); ++i) {
+    SparsityPattern p;
+    for (int k = 0; k < sizes[i]; ++k) p.emplace_back(k, offsets_[i] + k);
+    declare_sparsity(JacobianPart::dy_du(static_cast<int>(i), u_), std::move(p));
+  }
 }
 
 void Demux::calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {
   y = ctx.input(u_).segment(offsets_[static_cast<std::size_t>(port)], y.size());
+}
+
+void Demux::calc_jacobian(const Context&, const BlockJacobian& J) const {
+  for (int p = 0; p < num_outputs(); ++p) J.values(JacobianPart::dy_du(p, u_)).setOnes();
 }
 
 BlockType Demux::type() {

@@ -12,6 +12,8 @@ class Demux final : public Block {
   };
   explicit Demux(const Settings& s);
   void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
+  bool has_jacobian() const override { return true; }
+  void calc_jacobian(const Context& ctx, const BlockJacobian& J) const override;
   static BlockType type();
 
  private:

@@ -15,6 +15,9 @@ Integrator::Integrator(const Settings& s) {
   u_ = declare_input("u", static_cast<int>(n), "size");
   declare_output("y", static_cast<int>(n), Feedthrough::none(), "size");
   declare_state(x0);
+  declare_sparsity(JacobianPart::dxdot_dx(), {});
+  declare_sparsity(JacobianPart::dxdot_du(u_), diagonal_pattern(static_cast<int>(n)));
+  declare_sparsity(JacobianPart::dy_dx(0), diagonal_pattern(static_cast<int>(n)));
 }
 
 void Integrator::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {
@@ -23,6 +26,11 @@ void Integrator::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd
 
 void Integrator::calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const {
   xdot = ctx.input(u_);
+}
+
+void Integrator::calc_jacobian(const Context&, const BlockJacobian& J) const {
+  J.values(JacobianPart::dxdot_du(u_)).setOnes();
+  J.values(JacobianPart::dy_dx(0)).setOnes();
 }
 
 BlockType Integrator::type() {

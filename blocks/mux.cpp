@@ -9,6 +9,13 @@ Mux::Mux(const Settings& s) : sizes_(port_sizes(s.sizes)) {
     total += sizes_[i];
   }
   declare_output("y", total, "sum(sizes)");
+  int at = 0;
+  for (std::size_t i = 0; i < sizes_.size(); ++i) {
+    SparsityPattern p;
+    for (int k = 0; k < sizes_[i]; ++k) p.emplace_back(at + k, k);
+    declare_sparsity(JacobianPart::dy_du(0, static_cast<int>(i)), std::move(p));
+    at += sizes_[i];
+  }
 }
 
 void Mux::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {
@@ -17,6 +24,10 @@ void Mux::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) co
     y.segment(at, sizes_[i]) = ctx.input(static_cast<int>(i));
     at += sizes_[i];
   }
+}
+
+void Mux::calc_jacobian(const Context&, const BlockJacobian& J) const {
+  for (int i = 0; i < num_inputs(); ++i) J.values(JacobianPart::dy_du(0, i)).setOnes();
 }
 
 BlockType Mux::type() {

@@ -19,6 +19,9 @@ class Reference final : public LeafBlock<Reference> {
   };
   explicit Reference(const Settings& s);
   void time_breakpoints(double t0, double t1, std::vector<double>& out) const override;
+  // A source: its outputs depend on t only, every partial derivative is zero.
+  bool has_jacobian() const override { return true; }
+  void calc_jacobian(const Context&, const BlockJacobian&) const override {}
   static BlockType type();
 
  private:

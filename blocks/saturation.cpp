@@ -19,6 +19,7 @@ Saturation::Saturation(const Settings& s) : lower_(s.lower), upper_(s.upper), ev
                           std::to_string(i) + "] = " + fmt_number(lower_[i]));
   u_ = declare_input("u", static_cast<int>(n), "size");
   declare_output("y", static_cast<int>(n), Feedthrough::of({u_}), "size");
+  declare_sparsity(JacobianPart::dy_du(0, u_), diagonal_pattern(static_cast<int>(n)));
   if (events_) {
     declare_modes(Eigen::VectorXi::Zero(n));
     std::vector<std::string> names;
@@ -65,6 +66,17 @@ bool Saturation::update_modes(const Context& ctx, const int* crossed, Eigen::Ref
     modes[i] = m;
   }
   return changed;
+}
+
+// dy/du: 1 between the limits, 0 at a limit (by the frozen mode, or by the value without
+// events).
+void Saturation::calc_jacobian(const Context& ctx, const BlockJacobian& J) const {
+  auto d = J.values(JacobianPart::dy_du(0, u_));
+  const auto u = ctx.input(u_);
+  for (Eigen::Index i = 0; i < d.size(); ++i) {
+    const bool inside = events_ ? ctx.mode(static_cast<int>(i)) == 0 : (u[i] > lower_[i] && u[i] < upper_[i]);
+    d[i] = inside ? 1.0 : 0.0;
+  }
 }
 
 BlockType Saturation::type() {

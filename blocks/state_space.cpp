@@ -38,6 +38,13 @@ void StateSpace::calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd
   xdot.noalias() += B_ * ctx.input(u_);
 }
 
+void StateSpace::calc_jacobian(const Context&, const BlockJacobian& J) const {
+  J.dxdot_dx() = A_;
+  J.dxdot_du(u_) = B_;
+  J.dy_dx(0) = C_;
+  if (has_d_) J.dy_du(0, u_) = D_;
+}
+
 BlockType StateSpace::type() {
   using nlohmann::json;
   ParamList<Settings> p;

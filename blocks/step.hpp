@@ -15,6 +15,9 @@ class Step final : public Block {
   explicit Step(const Settings& s);
   void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
   void time_breakpoints(double t0, double t1, std::vector<double>& out) const override;
+  // A source: its outputs depend on t only, every partial derivative is zero.
+  bool has_jacobian() const override { return true; }
+  void calc_jacobian(const Context&, const BlockJacobian&) const override {}
   static BlockType type();
 
  private:

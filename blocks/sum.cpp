@@ -12,11 +12,17 @@ Sum::Sum(const Settings& s) {
   for (std::size_t i = 0; i < signs_.size(); ++i)
     declare_input("u" + std::to_string(i + 1), n, "size");
   declare_output("y", n, "size");
+  for (int i = 0; i < num_inputs(); ++i) declare_sparsity(JacobianPart::dy_du(0, i), diagonal_pattern(n));
 }
 
 void Sum::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {
   y.setZero();
   for (std::size_t i = 0; i < signs_.size(); ++i) y += signs_[i] * ctx.input(static_cast<int>(i));
+}
+
+void Sum::calc_jacobian(const Context&, const BlockJacobian& J) const {
+  for (std::size_t i = 0; i < signs_.size(); ++i)
+    J.values(JacobianPart::dy_du(0, static_cast<int>(i))).setConstant(signs_[i]);
 }
 
 BlockType Sum::type() {

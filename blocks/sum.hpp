@@ -14,6 +14,8 @@ class Sum final : public Block {
   };
   explicit Sum(const Settings& s);
   void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
+  bool has_jacobian() const override { return true; }
+  void calc_jacobian(const Context& ctx, const BlockJacobian& J) const override;
   static BlockType type();
 
  private:

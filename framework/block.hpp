@@ -38,6 +38,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace blocksim {
@@ -124,6 +125,7 @@ class Context {
   Context() = default;
   void set_time(double t) { t_ = t; }
   void set_state(const double* x) { x_ = x; }
+  void set_inputs(const InputSlot* inputs) { inputs_ = inputs; }
 
  private:
   double t_ = 0.0;
@@ -133,6 +135,76 @@ class Context {
   const int* modes_ = nullptr;
   int nm_ = 0;
   ScratchBase* const* scratch_ = nullptr;
+};
+
+// One matrix of a block's partial derivatives: d xdot/d x, d xdot/d u_i, d y_p/d x or
+// d y_p/d u_i (u_i: input port i, y_p: output port p).
+struct JacobianPart {
+  enum Kind { kXX, kXU, kYX, kYU };
+  Kind kind = kXX;
+  int output = -1, input = -1;
+  static JacobianPart dxdot_dx() { return {kXX, -1, -1}; }
+  static JacobianPart dxdot_du(int input) { return {kXU, -1, input}; }
+  static JacobianPart dy_dx(int output) { return {kYX, output, -1}; }
+  static JacobianPart dy_du(int output, int input) { return {kYU, output, input}; }
+  bool operator==(const JacobianPart&) const = default;
+};
+
+// The entries of a sparse part, (row, column) pairs; its values are stored in this order.
+using SparsityPattern = std::vector<std::pair<int, int>>;
+SparsityPattern diagonal_pattern(int n);
+
+class Block;
+
+// Where each partial-derivative matrix of one block lives in a buffer: dense parts
+// column-major, sparse parts (declared by a block with declare_sparsity) as their values in
+// the order of their pattern.
+struct JacobianLayout {
+  struct Part {
+    int offset = -1;  // -1: no such matrix (an output that does not read that input)
+    int rows = 0, cols = 0;
+    const SparsityPattern* pattern = nullptr;  // null: dense
+    int num_values() const { return pattern ? static_cast<int>(pattern->size()) : rows * cols; }
+  };
+  // `use_sparsity`: honour the block's declared patterns (false: every part dense, for
+  // blocks differenced by the engine).
+  JacobianLayout(const Block& b, bool use_sparsity);
+  const Part& part(const JacobianPart& p) const;
+  int nx = 0, ni = 0, no = 0;
+  std::vector<Part> parts;  // [xx, xu_0..xu_ni-1, yx_0..yx_no-1, yu_(p*ni+i)...]
+  long total = 0;           // doubles in all
+};
+
+// The partial derivatives of one block, as Eigen maps into the engine's memory (what
+// Block::calc_jacobian fills). Cheap to copy.
+class BlockJacobian {
+ public:
+  BlockJacobian(const JacobianLayout& l, double* data) : l_(&l), data_(data) {}
+  // A dense part as a matrix; throws for a part declared sparse or absent.
+  Eigen::Map<Eigen::MatrixXd> matrix(const JacobianPart& p) const {
+    const auto& q = l_->part(p);
+    if (q.offset < 0 || q.pattern) throw std::logic_error("BlockJacobian::matrix: that part is sparse or absent");
+    return {data_ + q.offset, q.rows, q.cols};
+  }
+  Eigen::Map<Eigen::MatrixXd> dxdot_dx() const { return matrix(JacobianPart::dxdot_dx()); }
+  Eigen::Map<Eigen::MatrixXd> dxdot_du(int input) const { return matrix(JacobianPart::dxdot_du(input)); }
+  Eigen::Map<Eigen::MatrixXd> dy_dx(int output) const { return matrix(JacobianPart::dy_dx(output)); }
+  // Only for an input the output reads directly (its feedthrough).
+  Eigen::Map<Eigen::MatrixXd> dy_du(int output, int input) const {
+    return matrix(JacobianPart::dy_du(output, input));
+  }
+  // A sparse part's values, in the order of its declared pattern.
+  Eigen::Map<Eigen::VectorXd> values(const JacobianPart& p) const {
+    const auto& q = l_->part(p);
+    if (q.offset < 0 || !q.pattern) throw std::logic_error("BlockJacobian::values: that part is dense or absent");
+    return {data_ + q.offset, static_cast<Eigen::Index>(q.pattern->size())};
+  }
+  const JacobianLayout& layout() const { return *l_; }
+  double* data() const { return data_; }
+
+ private:
+  const JacobianLayout* l_;
+  double* data_;
 };
 
 class Block {
@@ -176,8 +248,18 @@ class Block {
   virtual bool update_modes(const Context& ctx, const int* crossed, Eigen::Ref<Eigen::VectorXi> modes,
                             Eigen::Ref<Eigen::VectorXd> x) const;
 
-  // Reserved for analytic Jacobians; the engine does not call this yet.
-  virtual bool has_analytic_jacobian() const { return false; }
+  // --- partial derivatives (optional) ---------------------------------------
+  // A block that knows its partial derivatives says so and fills them in calc_jacobian:
+  // d xdot/d x, d xdot/d u_i, d y_p/d x and d y_p/d u_i (only for the inputs output p reads
+  // directly), at (t, x, u) with the modes frozen. The matrices are zero on entry; write
+  // the nonzero entries. The engine assembles the closed loop's Jacobian from them by the
+  // chain rule through the schedule; a block without them is differenced on its own
+  // states and inputs only (see framework/jacobian.hpp).
+  virtual bool has_jacobian() const { return false; }
+  virtual void calc_jacobian(const Context& ctx, const BlockJacobian& J) const;
+
+  // The pattern declared for a part, or null (dense).
+  const SparsityPattern* sparsity(const JacobianPart& p) const;
 
   // --- scratch -------------------------------------------------------------
   int num_scratch() const { return static_cast<int>(scratch_makers_.size()); }
@@ -198,6 +280,11 @@ class Block {
   void declare_modes(Eigen::VectorXi initial) { modes0_ = std::move(initial); }
   // One name per zero-crossing function ("qd[0]", "lower[1]"), used in event statistics.
   void declare_zero_crossings(std::vector<std::string> names) { zc_names_ = std::move(names); }
+  // The structure of one part of the partial derivatives (for blocks with has_jacobian()):
+  // the (row, column) entries that can be nonzero, e.g. diagonal_pattern(n) for an
+  // elementwise block; an empty pattern for a part that is always zero. Undeclared parts
+  // are dense. Large blocks need this: a 10^5-element integrator's d y/d x is diagonal.
+  void declare_sparsity(const JacobianPart& part, SparsityPattern entries);
   // All inputs declared so far: for outputs that read every input.
   std::vector<int> all_inputs() const;
   // Memory the block computes in: `make()` returns it, sized (so evaluations never
@@ -218,6 +305,7 @@ class Block {
   Eigen::VectorXi modes0_;
   std::vector<std::string> zc_names_;
   std::vector<std::function<std::unique_ptr<ScratchBase>()>> scratch_makers_;
+  std::vector<std::pair<JacobianPart, std::unique_ptr<SparsityPattern>>> sparsity_;
 };
 
 // The base of most blocks (Drake's LeafSystem plays this part): every output port is

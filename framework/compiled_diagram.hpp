@@ -99,6 +99,7 @@ class CompiledDiagram final {
 
  private:
   friend class RunContext;
+  friend class DiagramJacobian;
   struct Node {  // one output port in the schedule
     int block, port, offset, size;
   };

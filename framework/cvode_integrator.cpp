@@ -4,13 +4,17 @@
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
 #include <sunlinsol/sunlinsol_dense.h>
+#include <sunlinsol/sunlinsol_klu.h>
 #include <sunmatrix/sunmatrix_dense.h>
+#include <sunmatrix/sunmatrix_sparse.h>
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <string>
+#include <vector>
 
 #include "framework/diagnostics.hpp"
 #include "framework/integrator.hpp"
@@ -43,11 +47,19 @@ class CvodeIntegrator final : public Integrator {
  public:
   CvodeIntegrator(const SolverSettings& s, OdeSystem& sys) : s_(s), sys_(sys) {
     n_ = sys.size();
-    if (s.method == "bdf" && n_ > kMaxDenseStates)
-      throw SimulationError("the diagram has " + std::to_string(n_) + " states; BDF's dense Newton matrix would need " +
-                            fmt_number(8.0 * n_ * n_ / 1e9) + " GB and a dense factorisation per Jacobian. Try "
-                            "--solver adams (no matrix), rk4 or euler; blocksim's BDF is for up to " +
-                            std::to_string(kMaxDenseStates) + " states");
+    if (s.method == "bdf" && n_ > 0) {
+      // The Newton matrix: assembled from the blocks (dense or KLU), or CVODE's differences.
+      if (s.jacobian == "analytic" && sys.has_jacobian()) pattern_ = &sys.jacobian_pattern();
+      sparse_ = pattern_ && (s.linear_solver == "klu" ||
+                             (s.linear_solver == "auto" && n_ >= SolverSettings::kAutoSparseStates &&
+                              pattern_->density() <= SolverSettings::kAutoSparseDensity));
+      if (!sparse_ && n_ > kMaxDenseStates)
+        throw SimulationError("the diagram has " + std::to_string(n_) + " states; BDF's dense Newton matrix would need " +
+                              fmt_number(8.0 * n_ * n_ / 1e9) + " GB and a dense factorisation per Jacobian. Try "
+                              "--linear-solver klu (sparse; with the analytic Jacobian), --solver adams (no matrix), "
+                              "rk4 or euler; dense BDF is for up to " + std::to_string(kMaxDenseStates) + " states");
+      if (pattern_) values_.assign(static_cast<std::size_t>(pattern_->nnz()), 0.0);
+    }
     nroots_ = sys.num_roots();
     dirs_.assign(static_cast<std::size_t>(nroots_), 0);
     check_flag(SUNContext_Create(nullptr, &ctx_), "SUNContext_Create");
@@ -63,6 +75,7 @@ class CvodeIntegrator final : public Integrator {
     if (nls_) SUNNonlinSolFree(nls_);
     if (ls_) SUNLinSolFree(ls_);
     if (A_) SUNMatDestroy(A_);
+    if (ewt_) N_VDestroy(ewt_);
     if (y_) N_VDestroy(y_);
     if (ctx_) SUNContext_Free(&ctx_);
   }
@@ -88,9 +101,19 @@ class CvodeIntegrator final : public Integrator {
         check_flag(CVodeSetNonlinearSolver(mem_, nls_), "CVodeSetNonlinearSolver");
       } else {
         const sunindextype n = std::max<sunindextype>(n_, 1);
-        A_ = check_ptr(SUNDenseMatrix(n, n, ctx_), "SUNDenseMatrix");
-        ls_ = check_ptr(SUNLinSol_Dense(y_, A_, ctx_), "SUNLinSol_Dense");
+        if (sparse_) {
+          A_ = check_ptr(SUNSparseMatrix(n, n, static_cast<sunindextype>(pattern_->nnz()), CSC_MAT, ctx_), "SUNSparseMatrix");
+          ls_ = check_ptr(SUNLinSol_KLU(y_, A_, ctx_), "SUNLinSol_KLU");
+        } else {
+          A_ = check_ptr(SUNDenseMatrix(n, n, ctx_), "SUNDenseMatrix");
+          ls_ = check_ptr(SUNLinSol_Dense(y_, A_, ctx_), "SUNLinSol_Dense");
+        }
         check_flag(CVodeSetLinearSolver(mem_, ls_, A_), "CVodeSetLinearSolver");
+        if (pattern_) {
+          ewt_ = check_ptr(N_VNew_Serial(n, ctx_), "N_VNew_Serial");
+          scale_.assign(static_cast<std::size_t>(n_), 1.0);
+          check_flag(CVodeSetJacFn(mem_, &CvodeIntegrator::jac_callback), "CVodeSetJacFn");
+        }
       }
       check_flag(CVodeSetMaxNumSteps(mem_, s_.max_steps), "CVodeSetMaxNumSteps");
       if (s_.max_step > 0) check_flag(CVodeSetMaxStep(mem_, s_.max_step), "CVodeSetMaxStep");
@@ -173,6 +196,11 @@ class CvodeIntegrator final : public Integrator {
     SolverStats s = acc_;
     add_current(s);
     s.restarts = restarts_;
+    if (s_.method == "bdf") {
+      s.jacobian = pattern_ ? "analytic" : "dq";
+      s.linear_solver = sparse_ ? "klu" : "dense";
+      s.jacobian_nnz = pattern_ ? pattern_->nnz() : 0;
+    }
     return s;
   }
 
@@ -193,6 +221,56 @@ class CvodeIntegrator final : public Integrator {
       return -1;
     } catch (...) {
       self->fault_ = "unknown exception in the right-hand side";
+      return -1;
+    }
+  }
+
+  // J = df/dx assembled by the system, into CVODE's dense or CSC matrix.
+  static int jac_callback(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void* user, N_Vector, N_Vector,
+                          N_Vector) {
+    auto* self = static_cast<CvodeIntegrator*>(user);
+    try {
+      // Blocks without partial derivatives are differenced with CVODE's own increments
+      // (cvLsDenseDQJac): max(sqrt(eps) |x_j|, minInc / ewt_j), minInc = 1000 |h| eps N
+      // ||f||_wrms. As a typical magnitude: scale_j = minInc / (sqrt(eps) ewt_j).
+      if (CVodeGetErrWeights(self->mem_, self->ewt_) == CV_SUCCESS) {
+        double h = 0.0;
+        CVodeGetCurrentStep(self->mem_, &h);
+        const double eps = std::numeric_limits<double>::epsilon(), srur = std::sqrt(eps);
+        const double fnorm = N_VWrmsNorm(fy, self->ewt_);
+        const double min_inc = fnorm != 0.0 ? 1000.0 * std::abs(h) * eps * self->n_ * fnorm : 1.0;
+        const double* w = N_VGetArrayPointer(self->ewt_);
+        for (int i = 0; i < self->n_; ++i)
+          self->scale_[static_cast<std::size_t>(i)] = w[i] > 0 ? min_inc / (srur * w[i]) : 1.0;
+      }
+      const int r = self->sys_.jacobian(t, N_VGetArrayPointer(y), self->scale_.data(), self->values_.data());
+      if (r != 0) {
+        self->fault_ = self->sys_.last_fault();
+        return r;
+      }
+      const SparsePattern& p = *self->pattern_;
+      if (self->sparse_) {
+        // SUNMatZero clears the index arrays too: write the pattern every time.
+        sunindextype* colptr = SUNSparseMatrix_IndexPointers(J);
+        sunindextype* rowidx = SUNSparseMatrix_IndexValues(J);
+        std::copy(p.colptr.begin(), p.colptr.end(), colptr);
+        std::copy(p.rowidx.begin(), p.rowidx.end(), rowidx);
+        std::copy(self->values_.begin(), self->values_.end(), SUNSparseMatrix_Data(J));
+      } else {
+        double* a = SUNDenseMatrix_Data(J);
+        const auto ld = static_cast<std::size_t>(SUNDenseMatrix_LData(J)) / static_cast<std::size_t>(std::max(self->n_, 1));
+        std::fill(a, a + SUNDenseMatrix_LData(J), 0.0);
+        for (int c = 0; c < p.n; ++c)
+          for (int k = p.colptr[static_cast<std::size_t>(c)]; k < p.colptr[static_cast<std::size_t>(c) + 1]; ++k)
+            a[static_cast<std::size_t>(c) * ld + static_cast<std::size_t>(p.rowidx[static_cast<std::size_t>(k)])] =
+                self->values_[static_cast<std::size_t>(k)];
+      }
+      return 0;
+    } catch (const std::exception& e) {
+      self->fault_ = e.what();
+      return -1;
+    } catch (...) {
+      self->fault_ = "unknown exception in the Jacobian";
       return -1;
     }
   }
@@ -266,6 +344,10 @@ class CvodeIntegrator final : public Integrator {
   SUNContext ctx_ = nullptr;
   N_Vector y_ = nullptr;
   SUNMatrix A_ = nullptr;
+  const SparsePattern* pattern_ = nullptr;  // the assembled Jacobian's (null: CVODE differences)
+  bool sparse_ = false;
+  std::vector<double> values_, scale_;
+  N_Vector ewt_ = nullptr;
   SUNLinearSolver ls_ = nullptr;
   SUNNonlinearSolver nls_ = nullptr;
   void* mem_ = nullptr;

@@ -5,7 +5,7 @@
 namespace blocksim {
 
 nlohmann::json SolverStats::to_json() const {
-  return {{"steps", steps},
+  nlohmann::json j = {{"steps", steps},
           {"rhs_evals", rhs_evals + rhs_evals_jac},
           {"rhs_evals_method", rhs_evals},
           {"rhs_evals_jacobian", rhs_evals_jac},
@@ -15,6 +15,12 @@ nlohmann::json SolverStats::to_json() const {
           {"error_test_fails", err_test_fails},
           {"restarts", restarts},
           {"last_step", last_step}};
+  if (!jacobian.empty()) {
+    j["jacobian"] = jacobian;
+    j["linear_solver"] = linear_solver;
+    if (jacobian_nnz > 0) j["jacobian_nnz"] = jacobian_nnz;
+  }
+  return j;
 }
 
 std::unique_ptr<Integrator> make_integrator(const SolverSettings& s, OdeSystem& sys) {

@@ -7,12 +7,23 @@
 #include <nlohmann/json.hpp>
 
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "framework/settings.hpp"
 
 namespace blocksim {
+
+// The structure of a Jacobian in compressed sparse column form. Row indices are sorted
+// within each column and every diagonal entry is present.
+struct SparsePattern {
+  int n = 0;
+  std::vector<int> colptr;  // n + 1 entries
+  std::vector<int> rowidx;  // nnz entries
+  long nnz() const { return static_cast<long>(rowidx.size()); }
+  double density() const { return n > 0 ? static_cast<double>(nnz()) / (static_cast<double>(n) * n) : 0.0; }
+};
 
 // The ODE x' = f(t, x) an integrator solves.
 class OdeSystem {
@@ -29,6 +40,13 @@ class OdeSystem {
   // Zero-crossing functions g(t, x); an event is a sign change of one element.
   virtual int num_roots() const { return 0; }
   virtual int roots(double, const double*, double*) { return 0; }
+  // The Jacobian df/dx, when the system can assemble it: its pattern (fixed), then its
+  // values at (t, x) in the pattern's order. `state_scale` (or null): a typical magnitude
+  // of each state (the integrator's 1 / error weight), for difference quotients. Returns
+  // like rhs().
+  virtual bool has_jacobian() const { return false; }
+  virtual const SparsePattern& jacobian_pattern() { throw std::logic_error("no Jacobian"); }
+  virtual int jacobian(double, const double*, const double*, double*) { return -1; }
 };
 
 // How an advance ended.
@@ -47,6 +65,8 @@ struct SolverStats {
   long err_test_fails = 0;
   long restarts = 0;  // re-initialisations at breakpoints
   double last_step = 0.0;
+  std::string jacobian, linear_solver;  // what BDF used: "analytic"/"dq", "dense"/"klu"
+  long jacobian_nnz = 0;                // entries of the assembled Jacobian's pattern
   nlohmann::json to_json() const;
 };
 

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "framework/diagnostics.hpp"
+#include "framework/jacobian.hpp"
 #include "framework/params.hpp"
 
 namespace blocksim {
@@ -49,6 +50,23 @@ RunContext::RunContext(const CompiledDiagram& d) : d_(d) {
                       scratch_ptrs_.data() + static_cast<std::ptrdiff_t>(first_scratch[b]));
   }
   reset();
+}
+
+RunContext::~RunContext() = default;
+
+DiagramJacobian& RunContext::jacobian_assembler() {
+  if (!jac_) jac_ = std::make_unique<DiagramJacobian>(*this);
+  return *jac_;
+}
+
+const SparsePattern& RunContext::jacobian_pattern() { return jacobian_assembler().pattern(); }
+
+int RunContext::jacobian(double t, const double* x, const double* state_scale, double* values) {
+  if (stop_.stop_requested()) {
+    fault_ = "interrupted by a signal at t = " + fmt_number(t);
+    return -1;
+  }
+  return jacobian_assembler().evaluate(t, x, state_scale, values);
 }
 
 void RunContext::reset() {

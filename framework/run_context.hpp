@@ -56,9 +56,12 @@ struct SignalPerturbation {
   double delta = 0.0;
 };
 
+class DiagramJacobian;
+
 class RunContext final : public OdeSystem {
  public:
   explicit RunContext(const CompiledDiagram& diagram);
+  ~RunContext() override;
   RunContext(const RunContext&) = delete;
   RunContext& operator=(const RunContext&) = delete;
 
@@ -76,6 +79,12 @@ class RunContext final : public OdeSystem {
   std::string describe_state(int i) const override { return d_.describe_state(i); }
   int num_roots() const override { return d_.num_roots(); }
   int roots(double t, const double* x, double* g) override;
+  // The closed loop's Jacobian, assembled from the blocks' partial derivatives
+  // (framework/jacobian.hpp); built on first use.
+  bool has_jacobian() const override { return true; }
+  const SparsePattern& jacobian_pattern() override;
+  int jacobian(double t, const double* x, const double* state_scale, double* values) override;
+  DiagramJacobian& jacobian_assembler();
 
   // --- modes and events ---
   // Lets every block with modes choose them consistently with (t, x), repeating until
@@ -115,6 +124,7 @@ class RunContext final : public OdeSystem {
   double segment_end() const { return seg_end_; }
 
  private:
+  friend class DiagramJacobian;
   using Node = CompiledDiagram::Node;
   void eval_nodes(const std::vector<Node>& order, double t, const double* x);
   template <bool kPerturbed>
@@ -138,6 +148,7 @@ class RunContext final : public OdeSystem {
   std::string fault_;
   StopToken stop_;
   std::vector<SignalPerturbation> perturb_;
+  std::unique_ptr<DiagramJacobian> jac_;
 };
 
 }  // namespace blocksim

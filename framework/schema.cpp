@@ -47,6 +47,8 @@ json simulation_schema() {
             {"initial_step", doc(nonnegative, "first step, 0 = solver's choice")},
             {"max_steps", {{"type", "integer"}, {"minimum", 1}, {"description", "internal steps allowed in the whole run (bdf, adams); default 1e5 per simulated second, at least 5e5, at most 2e7"}}},
             {"dt", doc(positive, "step of rk4 and euler [s]")},
+            {"jacobian", {{"enum", {"analytic", "dq"}}, {"description", "bdf's Jacobian: assembled from the blocks' partial derivatives, or CVODE's differences over the whole system"}}},
+            {"linear_solver", {{"enum", {"auto", "dense", "klu"}}, {"description", "bdf's linear solver: dense, sparse KLU, or chosen by size and density"}}},
             {"state_limit", doc(positive, "a state beyond this stops the run")},
             {"zeno_events", {{"type", "integer"}, {"minimum", 1}, {"description", "Zeno guard: events ..."}}},
             {"zeno_window", doc(positive, "... within this many seconds")},

@@ -22,6 +22,10 @@ json SolverSettings::to_json() const {
     j["max_step"] = max_step;
     j["initial_step"] = initial_step;
     if (max_steps > 0) j["max_steps"] = max_steps;  // 0: automatic (SimulationSettings::effective_max_steps)
+    if (method == "bdf") {
+      j["jacobian"] = jacobian;
+      j["linear_solver"] = linear_solver;
+    }
   }
   return j;
 }
@@ -172,7 +176,7 @@ SimulationSettings read_simulation_settings(const json& j, const std::string& pa
   static const char* known[] = {"t_start",  "t_final",      "output_interval", "solver", "rtol",
                                 "atol",     "max_step",     "initial_step",    "max_steps",
                                 "dt",       "state_limit", "zeno_events", "zeno_window", "output_times",
-                                "state_atol"};
+                                "state_atol", "jacobian", "linear_solver"};
   for (auto it = j.begin(); it != j.end(); ++it) {
     bool ok = false;
     for (const char* k : known) ok = ok || it.key() == k;
@@ -182,7 +186,7 @@ SimulationSettings read_simulation_settings(const json& j, const std::string& pa
                       did_you_mean(it.key(), {std::begin(known), std::end(known)}) +
                       " (known: t_start, t_final, output_interval, solver, rtol, atol, "
                       "max_step, initial_step, max_steps, dt, state_limit, zeno_events, zeno_window, "
-                      "output_times, state_atol)");
+                      "output_times, state_atol, jacobian, linear_solver)");
   }
   read_number(j, "t_start", s.t_start, path, diags);
   read_number(j, "t_final", s.t_final, path, diags);
@@ -230,6 +234,13 @@ SimulationSettings read_simulation_settings(const json& j, const std::string& pa
       }
     }
   }
+  for (const char* key : {"jacobian", "linear_solver"})
+    if (auto it = j.find(key); it != j.end()) {
+      if (!it->is_string())
+        diags.error(path + "/" + key, std::string(key) + " must be a string, got " + brief(*it));
+      else
+        (std::string(key) == "jacobian" ? s.solver.jacobian : s.solver.linear_solver) = it->get<std::string>();
+    }
   if (auto it = j.find("solver"); it != j.end()) {
     if (!it->is_string())
       diags.error(path + "/solver", "solver must be a string, got " + brief(*it));
@@ -252,7 +263,9 @@ json simulation_settings_json(const SimulationSettings& s) {
           {"max_step", s.solver.max_step},
           {"initial_step", s.solver.initial_step},
           {"max_steps", s.effective_max_steps()},
-          {"dt", s.solver.dt}};
+          {"dt", s.solver.dt},
+          {"jacobian", s.solver.jacobian},
+          {"linear_solver", s.solver.linear_solver}};
   if (!s.state_atol.empty()) {
     json a = json::object();
     for (const auto& [block, tol] : s.state_atol) a[block] = tol;
@@ -270,6 +283,13 @@ void check_simulation_settings(const SimulationSettings& s, const std::string& p
   if (!known)
     diags.error(path + "/solver", "unknown solver \"" + s.solver.method +
                                       "\" (known: bdf, adams, rk4, euler)");
+  if (s.solver.jacobian != "analytic" && s.solver.jacobian != "dq")
+    diags.error(path + "/jacobian", "unknown jacobian \"" + s.solver.jacobian + "\" (known: analytic, dq)");
+  if (s.solver.linear_solver != "auto" && s.solver.linear_solver != "dense" && s.solver.linear_solver != "klu")
+    diags.error(path + "/linear_solver",
+                "unknown linear_solver \"" + s.solver.linear_solver + "\" (known: auto, dense, klu)");
+  else if (s.solver.linear_solver == "klu" && s.solver.jacobian == "dq")
+    diags.error(path + "/linear_solver", "linear_solver klu needs jacobian analytic (CVODE differences only dense matrices)");
   auto positive = [&](const char* key, double v) {
     if (!(v > 0))
       diags.error(path + "/" + key, std::string(key) + " must be > 0, got " + fmt_number(v));

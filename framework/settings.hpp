@@ -23,6 +23,16 @@ struct SolverSettings {
   // Absolute tolerance per state (CVODE methods), from SimulationSettings::state_atol and
   // the diagram's layout when the run starts; empty: atol for every state.
   std::vector<double> atol_per_state;
+  // BDF's Newton matrix: "analytic" assembles the Jacobian from the blocks' partial
+  // derivatives (blocks without them are differenced on their own states and inputs);
+  // "dq" lets CVODE difference the whole system (one right-hand side per state).
+  std::string jacobian = "analytic";
+  // "dense", "klu" (sparse, SuiteSparse's KLU; needs the analytic Jacobian) or "auto":
+  // KLU from kAutoSparseStates states when the Jacobian's density is at most
+  // kAutoSparseDensity, dense otherwise.
+  std::string linear_solver = "auto";
+  static constexpr int kAutoSparseStates = 100;
+  static constexpr double kAutoSparseDensity = 0.1;
 
   bool is_fixed_step() const { return method == "rk4" || method == "euler"; }
   nlohmann::json to_json() const;

@@ -119,16 +119,25 @@ TEST(RunTimeFaults, NonFiniteOutputNamesBlockPortAndTime) {
   }
 }
 
-TEST(RunTimeFaults, TooManyStatesForDenseBdfIsRefusedNotAllocated) {
+TEST(RunTimeFaults, TooManyStatesForDenseBdfIsRefusedNotAllocatedAndKluRunsThem) {
   nlohmann::json j = {{"name", "big"},
                       {"blocks", {{{"name", "x"}, {"type", "integrator"}, {"params", {{"size", 100000}}}},
                                   {{"name", "zero"}, {"type", "constant"}, {"params", {{"value", std::vector<double>(100000, 0.0)}}}}}},
                       {"connections", {{{"from", "zero.y"}, {"to", "x.u"}}}},
                       {"simulation", {{"t_final", 1.0}, {"output_interval", 0.5}}},
                       {"log", {"x.y"}}};
+  j["simulation"]["linear_solver"] = "dense";
   auto r = run_json(j);
   EXPECT_FALSE(r.complete);
   EXPECT_THAT(r.failure, ::testing::HasSubstr("100000 states; BDF's dense Newton matrix would need 80 GB"));
+  EXPECT_THAT(r.failure, ::testing::HasSubstr("--linear-solver klu"));
+  j["simulation"]["jacobian"] = "dq";
+  j["simulation"]["linear_solver"] = "auto";
+  EXPECT_THAT(run_json(j).failure, ::testing::HasSubstr("80 GB")) << "CVODE's differences need the dense matrix";
+  j["simulation"].erase("jacobian");
+  j["simulation"].erase("linear_solver");
+  const auto sparse = run_json(j);
+  EXPECT_TRUE(sparse.complete) << "the defaults choose KLU with the assembled (diagonal) Jacobian: " << sparse.failure;
   j["simulation"]["solver"] = "adams";
   EXPECT_TRUE(run_json(j).complete) << "Adams needs no matrix";
 }

@@ -83,6 +83,11 @@ TEST(Robertson, WithTheExampleSettingsReproducesCvRobertsDns) {
   // Rows: t = 0, then exactly the 12 output times of the example (0.4 * 10^k).
   ASSERT_EQ(r.rows(), 13u);
   const double atol[3] = {1e-8, 1e-14, 1e-6};
+  // The true solution at the same instants (a run 10^6 times tighter).
+  const LoadedDiagram tight = load_stiff("robertson", {"simulation.rtol=1e-10", "simulation.state_atol={\"rober\": [1e-20, 1e-24, 1e-20]}"});
+  const SimulationResult truth = simulate(*tight.diagram, tight.spec.simulation);
+  ASSERT_TRUE(truth.complete) << truth.failure;
+  ASSERT_EQ(truth.rows(), 13u);
   for (std::size_t k = 0; k < 12; ++k) {
     const Printed& p = kCvRobertsOut[k];
     EXPECT_EQ(r.times[k + 1], p.t);
@@ -95,7 +100,9 @@ TEST(Robertson, WithTheExampleSettingsReproducesCvRobertsDns) {
       } else {
         // Later, both runs are as accurate as rtol 1e-4 and these atol ask, no more: the
         // printed digits past that depend on the Jacobian (README, "Stiff test problems").
-        EXPECT_LE(std::abs(v - p.y[i]), 10 * (1e-4 * std::abs(p.y[i]) + atol[i])) << "t = " << p.t << ", y" << i + 1;
+        // blocksim's error against the true solution is what the tolerances allow.
+        const double y = truth.at(k + 1, static_cast<std::size_t>(i));
+        EXPECT_LE(std::abs(v - y), 10 * (1e-4 * std::abs(y) + atol[i])) << "t = " << p.t << ", y" << i + 1;
       }
     }
   }
