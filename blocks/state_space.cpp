@@ -6,6 +6,21 @@ namespace {
 std::string shape(const Eigen::MatrixXd& m) {
   return std::to_string(m.rows()) + "x" + std::to_string(m.cols());
 }
+// The nonzero entries of m, column by column: the structure of a part.
+SparsityPattern nonzeros(const Eigen::MatrixXd& m) {
+  SparsityPattern p;
+  for (Eigen::Index c = 0; c < m.cols(); ++c)
+    for (Eigen::Index r = 0; r < m.rows(); ++r)
+      if (m(r, c) != 0.0) p.emplace_back(static_cast<int>(r), static_cast<int>(c));
+  return p;
+}
+// m's nonzero entries in the same order.
+void copy_nonzeros(const Eigen::MatrixXd& m, Eigen::Map<Eigen::VectorXd> v) {
+  Eigen::Index k = 0;
+  for (Eigen::Index c = 0; c < m.cols(); ++c)
+    for (Eigen::Index r = 0; r < m.rows(); ++r)
+      if (m(r, c) != 0.0) v[k++] = m(r, c);
+}
 }  // namespace
 
 StateSpace::StateSpace(const Settings& s)
@@ -26,6 +41,11 @@ StateSpace::StateSpace(const Settings& s)
   declare_output("y", static_cast<int>(C_.rows()), has_d_ ? Feedthrough::of({u_}) : Feedthrough::none(),
                  "rows(C)");
   declare_state(x0);
+  // The matrices' zeros are structural: a chain of these has an exactly sparse Jacobian.
+  declare_sparsity(JacobianPart::dxdot_dx(), nonzeros(A_));
+  declare_sparsity(JacobianPart::dxdot_du(u_), nonzeros(B_));
+  declare_sparsity(JacobianPart::dy_dx(0), nonzeros(C_));
+  if (has_d_) declare_sparsity(JacobianPart::dy_du(0, u_), nonzeros(D_));
 }
 
 void StateSpace::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {
@@ -39,10 +59,10 @@ void StateSpace::calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd
 }
 
 void StateSpace::calc_jacobian(const Context&, const BlockJacobian& J) const {
-  J.dxdot_dx() = A_;
-  J.dxdot_du(u_) = B_;
-  J.dy_dx(0) = C_;
-  if (has_d_) J.dy_du(0, u_) = D_;
+  copy_nonzeros(A_, J.values(JacobianPart::dxdot_dx()));
+  copy_nonzeros(B_, J.values(JacobianPart::dxdot_du(u_)));
+  copy_nonzeros(C_, J.values(JacobianPart::dy_dx(0)));
+  if (has_d_) copy_nonzeros(D_, J.values(JacobianPart::dy_du(0, u_)));
 }
 
 BlockType StateSpace::type() {

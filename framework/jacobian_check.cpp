@@ -12,9 +12,9 @@
 namespace blocksim {
 namespace {
 
-// Differences below this (relative to the largest entry of the row, at least 1e-8 in
-// absolute terms) are noise.
-constexpr double kRowFloor = 1e-8;
+// A row whose entries and derivative are all below this is measured against it: an error
+// of 1e-12 on an entry the truth has at 0 is no error.
+constexpr double kRowFloor = 1e-6;
 
 double step_for(double v) { return std::cbrt(std::numeric_limits<double>::epsilon()) * std::max(std::abs(v), 1.0); }
 
@@ -34,7 +34,8 @@ Eigen::MatrixXd dense_part(const JacobianLayout& L, const JacobianPart& which, c
 
 }  // namespace
 
-JacobianComparison compare_jacobian(RunContext& ctx, double t, const Eigen::VectorXd& x, int keep, int max_columns) {
+JacobianComparison compare_jacobian(RunContext& ctx, double t, const Eigen::VectorXd& x, int keep, int max_columns,
+                                    const std::vector<double>& state_scale) {
   const CompiledDiagram& d = ctx.diagram();
   const int n = d.size();
   JacobianComparison out;
@@ -44,7 +45,9 @@ JacobianComparison compare_jacobian(RunContext& ctx, double t, const Eigen::Vect
   const SparsePattern& p = ctx.jacobian_pattern();
   out.nnz = p.nnz();
   std::vector<double> values(static_cast<std::size_t>(p.nnz()));
-  if (ctx.jacobian(t, x.data(), nullptr, values.data()) != 0)
+  if (state_scale.size() != 0 && state_scale.size() != static_cast<std::size_t>(n))
+    throw std::logic_error("compare_jacobian: one scale per state");
+  if (ctx.jacobian(t, x.data(), state_scale.empty() ? nullptr : state_scale.data(), values.data()) != 0)
     throw SimulationError("check-jacobian: the Jacobian at t = " + fmt_number(t) + " failed: " + ctx.last_fault());
   std::vector<int> cols;
   if (n <= max_columns) {
@@ -75,7 +78,11 @@ JacobianComparison compare_jacobian(RunContext& ctx, double t, const Eigen::Vect
       throw SimulationError("check-jacobian: the right-hand side failed next to t = " + fmt_number(t) + ": " + ctx.last_fault());
     D.col(static_cast<Eigen::Index>(c)) = (fp - fm) / (2 * h);
   }
-  const Eigen::VectorXd scale = A.cwiseAbs().rowwise().maxCoeff().cwiseMax(D.cwiseAbs().rowwise().maxCoeff()).cwiseMax(kRowFloor);
+  Eigen::VectorXd f0(n);
+  if (ctx.rhs(t, x.data(), f0.data()) != 0)
+    throw SimulationError("check-jacobian: the right-hand side failed at t = " + fmt_number(t) + ": " + ctx.last_fault());
+  const Eigen::VectorXd scale =
+      A.cwiseAbs().rowwise().maxCoeff().cwiseMax(D.cwiseAbs().rowwise().maxCoeff()).cwiseMax(f0.cwiseAbs()).cwiseMax(kRowFloor);
   std::vector<JacobianEntryError> all;
   for (std::size_t c = 0; c < cols.size(); ++c)
     for (int r = 0; r < n; ++r) {
@@ -110,7 +117,9 @@ std::vector<JacobianComparison> check_jacobian_along_run(const CompiledDiagram& 
       if (!r.complete) throw SimulationError("check-jacobian: the run to t = " + fmt_number(t) + " failed: " + r.failure);
       x = r.x_final;
     }
-    out.push_back(compare_jacobian(ctx, t, x, keep));
+    std::vector<double> scale = state_tolerances(s, d);
+    for (double& v : scale) v /= s.solver.rtol;
+    out.push_back(compare_jacobian(ctx, t, x, keep, 2000, scale));
   }
   return out;
 }

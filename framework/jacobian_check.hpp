@@ -2,9 +2,10 @@
 // Jacobian against its right-hand side, and one block's calc_jacobian against its own
 // calc functions. What `blocksim check-jacobian` prints and the tests assert.
 //
-// The error of an entry is |assembled - differenced| over the largest magnitude in its row
-// (of either matrix): central differences are good to ~1e-10 of that, forward
-// differences (blocks without derivatives) to ~1e-7.
+// The error of an entry is |assembled - differenced| over the larger of the largest
+// magnitude in its row (of either matrix) and |f_i| (what an entry is for states of unit
+// size): central differences are good to ~1e-10 of that, forward differences (blocks
+// without derivatives) to ~1e-6.
 #pragma once
 
 #include <Eigen/Core>
@@ -38,8 +39,11 @@ struct JacobianComparison {
 // The assembled Jacobian at (t, x) (the context's modes and segment as they are) against
 // central differences of the right-hand side. Checks every column when n <= max_columns,
 // else max_columns evenly spaced ones. Keeps the `keep` worst entries.
+// `state_scale` (or empty): each state's typical magnitude for the forward differences of
+// blocks without derivatives (check_jacobian_along_run gives atol_j / rtol, where the
+// absolute tolerance takes over).
 JacobianComparison compare_jacobian(RunContext& ctx, double t, const Eigen::VectorXd& x, int keep = 10,
-                                    int max_columns = 2000);
+                                    int max_columns = 2000, const std::vector<double>& state_scale = {});
 
 // Runs the diagram and compares at `points` instants spread over the run (t_start
 // included). Throws SimulationError when the run fails before the last point.

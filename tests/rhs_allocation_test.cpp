@@ -9,6 +9,7 @@
 #include <atomic>
 #include <cstdlib>
 #include <new>
+#include <vector>
 
 #include "blocks/standard_blocks.hpp"
 #include "framework/diagram_loader.hpp"
@@ -94,6 +95,28 @@ long allocations_in_rhs(const std::string& diagram_file, int calls) {
   return g_allocations.load();
 }
 
+// The assembled Jacobian (analytic parts and per-block differences alike), after the
+// first call built its pattern.
+long allocations_in_jacobian(const std::string& diagram_file, int calls) {
+  BlockRegistry reg;
+  register_standard_blocks(reg);
+  LoadedDiagram d = load_diagram(std::string(BLOCKSIM_SOURCE_DIR) + "/" + diagram_file, reg);
+  RunContext ctx(*d.diagram);
+  Eigen::VectorXd x(d.diagram->size());
+  d.diagram->initial_state(x);
+  std::vector<double> values(static_cast<std::size_t>(ctx.jacobian_pattern().nnz()));
+  std::vector<double> scale(static_cast<std::size_t>(x.size()), 1e-3);
+  ctx.jacobian(0.0, x.data(), scale.data(), values.data());  // warm-up outside the count
+  g_allocations = 0;
+  g_counting = true;
+  for (int i = 0; i < calls; ++i) {
+    x[0] += 1e-3;
+    ctx.jacobian(0.01 * i, x.data(), scale.data(), values.data());
+  }
+  g_counting = false;
+  return g_allocations.load();
+}
+
 class RhsAllocation : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -147,6 +170,13 @@ TEST_F(RhsAllocation, EquationBlocks) {
 TEST_F(RhsAllocation, FrictionAndEventDiagrams) {
   EXPECT_EQ(allocations_in_rhs("diagrams/fig7_mismatch_estimator49.json", 1000), 0);
   EXPECT_EQ(allocations_in_rhs("diagrams/fig7_mismatch_estimator45.json", 1000), 0);
+}
+
+TEST_F(RhsAllocation, AssembledJacobian) {
+  EXPECT_EQ(allocations_in_jacobian("diagrams/fig5_nmpc_estimator49.json", 200), 0);
+  EXPECT_EQ(allocations_in_jacobian("diagrams/mass_spring_damper_pd.json", 200), 0);
+  EXPECT_EQ(allocations_in_jacobian("diagrams/fig7_mismatch_estimator45.json", 200), 0);
+  EXPECT_EQ(allocations_in_jacobian("diagrams/stiff/robertson.json", 200), 0);
 }
 
 }  // namespace

@@ -1,0 +1,208 @@
+// The closed loop's Jacobian assembled from the blocks' partial derivatives: every block
+// that gives its own against central differences of its calc functions, every shipped
+// diagram's assembled Jacobian against central differences of its right-hand side, the
+// pattern exactly the structure, and KLU, dense and CVODE's differences agreeing on a run.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <random>
+#include <set>
+
+#include "framework/jacobian.hpp"
+#include "framework/jacobian_check.hpp"
+#include "framework/simulator.hpp"
+#include "test_support.hpp"
+
+namespace blocksim {
+namespace {
+using namespace blocksim::testing;
+
+// A chain of n second-order low-pass stages (state_space), natural frequencies from 1 to
+// 1000 rad/s: stiff, and its Jacobian block-bidiagonal.
+nlohmann::json chain(int n, double t_final = 2.0) {
+  nlohmann::json blocks = nlohmann::json::array(), wires = nlohmann::json::array();
+  blocks.push_back({{"name", "src"}, {"type", "sine"}, {"params", {{"amplitude", 1.0}, {"omega", 6.0}}}});
+  for (int k = 0; k < n; ++k) {
+    const double w = std::pow(1000.0, n > 1 ? double(k % 50) / 49.0 : 0.0), z = 0.7;
+    blocks.push_back({{"name", "s" + std::to_string(k)},
+                      {"type", "state_space"},
+                      {"params", {{"A", {{0.0, 1.0}, {-w * w, -2 * z * w}}}, {"B", {{0.0}, {w * w}}}, {"C", {{1.0, 0.0}}}}}});
+    wires.push_back({{"from", k == 0 ? std::string("src.y") : "s" + std::to_string(k - 1) + ".y"}, {"to", "s" + std::to_string(k) + ".u"}});
+  }
+  return {{"name", "chain"}, {"blocks", blocks}, {"connections", wires},
+          {"simulation", {{"t_final", t_final}, {"output_interval", t_final / 10}}},
+          {"log", {"s" + std::to_string(n - 1) + ".y"}}};
+}
+
+Eigen::VectorXd random_vector(std::mt19937& rng, int n, double lo = -2.0, double hi = 2.0) {
+  std::uniform_real_distribution<double> u(lo, hi);
+  Eigen::VectorXd v(n);
+  for (int i = 0; i < n; ++i) v[i] = u(rng);
+  return v;
+}
+
+// Blocks built with parameters that exercise their parts (matrix gains, feedthrough D,
+// a saturation with and without events, several inputs).
+struct Case {
+  std::string type;
+  nlohmann::json params;
+};
+const Case kCases[] = {
+    {"integrator", {{"size", 3}}},
+    {"gain", {{"k", 2.5}, {"size", 2}}},
+    {"gain", {{"k", {{1.0, -2.0, 0.5}, {0.0, 3.0, 1.0}}}}},
+    {"sum", {{"signs", "+-+"}, {"size", 2}}},
+    {"mux", {{"sizes", {2, 1, 3}}}},
+    {"demux", {{"sizes", {1, 3, 2}}}},
+    {"state_space", {{"A", {{-1.0, 2.0}, {-3.0, -4.0}}}, {"B", {{1.0, 0.0}, {0.5, 2.0}}}, {"C", {{1.0, -1.0}}}, {"D", {{0.0, 0.7}}}}},
+    {"state_space", {{"A", {{-1.0}}}, {"B", {{1.0}}}, {"C", {{2.0}}}}},
+    {"saturation", {{"lower", -0.5}, {"upper", 0.8}, {"size", 4}, {"zero_crossings", false}}},
+    {"saturation", {{"lower", -0.5}, {"upper", 0.8}, {"size", 4}}},
+    {"constant", {{"value", {1.0, 2.0}}}},
+    {"sine", {}},
+    {"step", {}},
+};
+
+TEST(BlockJacobians, AnalyticPartsMatchCentralDifferences) {
+  std::mt19937 rng(7);
+  for (const Case& c : kCases) {
+    const BlockPtr b = registry().create(c.type, c.params);
+    ASSERT_TRUE(b->has_jacobian()) << c.type;
+    for (int trial = 0; trial < 20; ++trial) {
+      const Eigen::VectorXd x = random_vector(rng, b->num_states());
+      std::vector<Eigen::VectorXd> u;
+      for (int i = 0; i < b->num_inputs(); ++i) u.push_back(random_vector(rng, b->input_port(i).size));
+      Eigen::VectorXi modes = b->initial_modes();
+      // A saturation with events: the modes as update_modes picks them for these inputs.
+      if (b->num_modes() > 0) {
+        std::vector<InputSlot> slots;
+        for (auto& v : u) slots.push_back({v.data(), static_cast<int>(v.size())});
+        const Context ctx(0.3, x.data(), b->num_states(), slots.data(), modes.data(), b->num_modes());
+        std::vector<int> none(static_cast<std::size_t>(b->num_zero_crossings()), 0);
+        Eigen::VectorXd xs = x;
+        b->update_modes(ctx, none.data(), modes, xs);
+      }
+      const BlockJacobianCheck r = check_block_jacobian(*b, 0.3, x, u, modes);
+      EXPECT_LT(r.max_error, 1e-8) << c.type << " " << c.params.dump() << ": " << r.worst_part;
+    }
+  }
+}
+
+// Every block type the library ships either gives its partial derivatives or is listed
+// here as differenced by the engine (on its own states and inputs).
+TEST(BlockJacobians, EveryTypeIsAnalyticOrKnownToBeDifferenced) {
+  const std::set<std::string> differenced = {"two_link_arm", "high_gain_observer", "nmpc_law", "nmpc_general_law",
+                                             "uncertainty_estimator_45", "uncertainty_estimator_49",
+                                             "feedback_linearization_law", "sliding_mass", "expression", "ode",
+                                             "reference", "piecewise_constant"};
+  for (const BlockType* t : registry().types()) {
+    BlockPtr b;
+    try {
+      b = registry().create(t->name, {});
+    } catch (const std::exception&) {
+      continue;  // needs parameters (covered by the diagrams below)
+    }
+    if (differenced.count(t->name)) continue;
+    EXPECT_TRUE(b->has_jacobian()) << t->name << " neither gives its partial derivatives nor is listed";
+  }
+}
+
+// The assembled Jacobian of every shipped diagram, at the start, the middle and the end
+// of its run, against central differences of the whole right-hand side.
+TEST(DiagramJacobians, EveryShippedDiagramMatchesCentralDifferencesAlongItsRun) {
+  namespace fs = std::filesystem;
+  int checked = 0;
+  for (const std::string dir : {"diagrams", "diagrams/stiff"})
+    for (const auto& e : fs::directory_iterator(source_path(dir))) {
+      if (e.path().extension() != ".json") continue;
+      const LoadedDiagram d = load_diagram(e.path().string(), registry(), source_tree_includes());
+      SimulationSettings s = d.spec.simulation;
+      // Long stiff runs: the first decades are where the Jacobian changes most.
+      if (s.t_final > 10 * std::max(1.0, s.t_start)) s.t_final = 10;
+      // The literal wiring of (45) diverges by t = 0.2 (README, "Figure 5"): check the part
+      // of its run that exists.
+      if (e.path().filename() == "fig5_nmpc_estimator45_literal.json") s.t_final = 0.15;
+      const auto points = check_jacobian_along_run(*d.diagram, s, 3, 3);
+      for (const auto& p : points) {
+        // Forward differences of blocks without their own derivatives are good to ~1e-6
+        // of a row's largest entry; analytic ones to central differences' ~1e-9.
+        EXPECT_LT(p.max_error, 1e-4) << e.path().filename() << " at t = " << p.t << ": worst d("
+                                     << (p.worst.empty() ? "" : d.diagram->describe_state(p.worst[0].row)) << ")/d("
+                                     << (p.worst.empty() ? "" : d.diagram->describe_state(p.worst[0].col)) << ")";
+        EXPECT_EQ(p.outside_pattern, 0) << e.path().filename() << " at t = " << p.t;
+      }
+      ++checked;
+    }
+  EXPECT_GE(checked, 16);
+}
+
+// The pattern is the structure, no more: stage k's states depend on their own and on
+// stage k-1's first state only.
+TEST(DiagramJacobians, ChainPatternIsExactlyItsStructure) {
+  const int n = 40;
+  const LoadedDiagram d = load_text(chain(n).dump());
+  RunContext ctx(*d.diagram);
+  const SparsePattern& p = ctx.jacobian_pattern();
+  ASSERT_EQ(p.n, 2 * n);
+  // Each stage: its 2x2 A (x1' = x2: the diagonal of row 0 is kept though zero, CVODE
+  // needs it) and row 1's entry on the previous stage's position: 4 + 1 per stage after
+  // the first.
+  EXPECT_EQ(p.nnz(), 4L * n + (n - 1));
+  for (int k = 1; k < n; ++k) {
+    // Column 2(k-1) (stage k-1's position) holds rows 2(k-1), 2(k-1)+1 and 2k+1.
+    const int c = 2 * (k - 1);
+    std::vector<int> rows(p.rowidx.begin() + p.colptr[c], p.rowidx.begin() + p.colptr[c + 1]);
+    EXPECT_EQ(rows, (std::vector<int>{c, c + 1, 2 * k + 1})) << "column " << c;
+  }
+  Eigen::VectorXd x(p.n);
+  std::mt19937 rng(3);
+  x = random_vector(rng, p.n);
+  const JacobianComparison c = compare_jacobian(ctx, 0.2, x);
+  EXPECT_LT(c.max_error, 1e-8);
+  EXPECT_EQ(c.outside_pattern, 0);
+}
+
+// KLU (chosen automatically from 100 states), the dense solver and CVODE's differences
+// solve the same problem: the same solution to the tolerance, and the statistics say which
+// solver ran.
+TEST(DiagramJacobians, KluDenseAndDifferencesAgreeOnAStiffChain) {
+  nlohmann::json j = chain(150);
+  j["simulation"]["rtol"] = 1e-8;
+  j["simulation"]["atol"] = 1e-10;
+  const auto klu = run_json(j);
+  j["simulation"]["linear_solver"] = "dense";
+  const auto dense = run_json(j);
+  j["simulation"]["jacobian"] = "dq";
+  const auto dq = run_json(j);
+  ASSERT_TRUE(klu.complete && dense.complete && dq.complete) << klu.failure << dense.failure << dq.failure;
+  EXPECT_EQ(klu.stats.linear_solver, "klu");
+  EXPECT_EQ(klu.stats.jacobian, "analytic");
+  EXPECT_EQ(dense.stats.linear_solver, "dense");
+  EXPECT_EQ(dq.stats.jacobian, "dq");
+  EXPECT_EQ(klu.stats.rhs_evals_jac, 0) << "no right-hand side is spent on the assembled Jacobian";
+  EXPECT_GT(dq.stats.rhs_evals_jac, 300 * dq.stats.jac_evals / 2) << "CVODE differences one RHS per state";
+  // The same Jacobian up to rounding: KLU and dense take the same steps.
+  EXPECT_NEAR(double(klu.stats.steps), double(dense.stats.steps), 0.02 * double(dense.stats.steps));
+  for (std::size_t k = 0; k < klu.rows(); ++k) {
+    EXPECT_NEAR(klu.at(k, 0), dense.at(k, 0), 1e-6) << k;
+    EXPECT_NEAR(klu.at(k, 0), dq.at(k, 0), 1e-6) << k;
+  }
+}
+
+TEST(DiagramJacobians, SmallDiagramsKeepTheDenseSolverAndBadOptionsAreNamed) {
+  const auto r = run_json(read_json("diagrams/fig5_nmpc_estimator49.json"));
+  ASSERT_TRUE(r.complete) << r.failure;
+  EXPECT_EQ(r.stats.linear_solver, "dense");
+  EXPECT_EQ(r.stats.jacobian, "analytic");
+  Diagnostics p = problems(R"({"name": "x", "blocks": [{"name": "i", "type": "integrator"}], "connections": [],
+                              "simulation": {"jacobian": "exact", "linear_solver": "lu"}})");
+  EXPECT_TRUE(has_problem(p, "/simulation/jacobian", "unknown jacobian \"exact\" (known: analytic, dq)")) << dump(p);
+  EXPECT_TRUE(has_problem(p, "/simulation/linear_solver", "(known: auto, dense, klu)")) << dump(p);
+  p = problems(R"({"name": "x", "blocks": [{"name": "i", "type": "integrator"}], "connections": [],
+                   "simulation": {"jacobian": "dq", "linear_solver": "klu"}})");
+  EXPECT_TRUE(has_problem(p, "/simulation/linear_solver", "klu needs jacobian analytic")) << dump(p);
+}
+
+}  // namespace
+}  // namespace blocksim
