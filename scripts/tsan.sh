@@ -11,4 +11,7 @@ cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RE
       -DBLOCKSIM_BUILD_BENCH=OFF > build-tsan.log 2>&1 || { cat build-tsan.log; exit 1; }
 cmake --build build-tsan -j"$(nproc)" >> build-tsan.log 2>&1 || { tail -50 build-tsan.log; exit 1; }
 export TSAN_OPTIONS="halt_on_error=1:abort_on_error=1:second_deadlock_stack=1"
-cd build-tsan && ctest --output-on-failure -j"$(nproc)"
+# The tests that run threads (run contexts in parallel, sweeps with --jobs, the results
+# writer thread, progress); the rest of the suite is single-threaded and runs in the plain
+# and ASan builds.
+cd build-tsan && ctest --output-on-failure -j"$(nproc)" -R "^(Concurrency|Sweep|Recorder|Results|WriterThread|Progress|OutputGrid)"
