@@ -25,6 +25,15 @@ void add_equation_params(ParamList<EquationBlock::Settings>& p, bool outputs_req
                                      outputs_required ? "output ports, {\"name\": expression or [one per element]}"
                                                       : "output ports, {\"name\": expression or [one per element]} "
                                                         "(default: one port per state vector, the state as is)"));
+  p.add(&S::jacobian,
+        ParamSpec::any("jacobian", json(),
+                       {{"type", "object"},
+                        {"additionalProperties",
+                         {{"type", "array"}, {"items", {{"type", "array"}, {"items", {{"type", "string"}}}}}}}},
+                       "partial derivatives as expressions, one matrix (rows of expressions) per pair: "
+                       "\"y'/y\" (the derivatives of state y by state y), \"y'/u\", \"out/y\", \"out/u\"; "
+                       "\"0\" entries are structural zeros. Given, every pair the expressions read must be; "
+                       "without it the engine differences the block"));
   p.add(&S::zero_crossings, ParamSpec::any("zero_crossings", json::array(), kStrings,
                                             "expressions whose sign changes are state events; mode[i] is the sign "
                                             "of the i-th, frozen between events"));

@@ -19,6 +19,7 @@ nlohmann::json SolverStats::to_json() const {
     j["jacobian"] = jacobian;
     j["linear_solver"] = linear_solver;
     if (jacobian_nnz > 0) j["jacobian_nnz"] = jacobian_nnz;
+    if (jacobian == "analytic") j["jacobian_block_evals"] = jacobian_block_evals;
   }
   return j;
 }

@@ -67,6 +67,7 @@ struct SolverStats {
   double last_step = 0.0;
   std::string jacobian, linear_solver;  // what BDF used: "analytic"/"dq", "dense"/"klu"
   long jacobian_nnz = 0;                // entries of the assembled Jacobian's pattern
+  long jacobian_block_evals = 0;        // block calls differencing blocks without derivatives
   nlohmann::json to_json() const;
 };
 

@@ -44,6 +44,7 @@ class DiagramJacobian {
   std::vector<int> differenced_blocks() const;
   long evaluations() const { return evaluations_; }
   long block_evals() const { return block_evals_; }  // block calls made for differencing
+  void reset_counters() { evaluations_ = block_evals_ = 0; }
 
   // For check-jacobian: the partial derivatives of one block at the last evaluation.
   // `block` must take part (have states or an output the derivatives read); null otherwise.

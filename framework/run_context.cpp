@@ -59,6 +59,8 @@ DiagramJacobian& RunContext::jacobian_assembler() {
   return *jac_;
 }
 
+long RunContext::jacobian_block_evals() const { return jac_ ? jac_->block_evals() : 0; }
+
 const SparsePattern& RunContext::jacobian_pattern() { return jacobian_assembler().pattern(); }
 
 int RunContext::jacobian(double t, const double* x, const double* state_scale, double* values) {
@@ -75,6 +77,7 @@ void RunContext::reset() {
     for (Eigen::Index i = 0; i < m0.size(); ++i) modes_[static_cast<std::size_t>(d_.mode_offset_[b] + i)] = m0[i];
   }
   rhs_evals_ = 0;
+  if (jac_) jac_->reset_counters();
   for (auto& e : events_) e.count = 0;
   seg_end_ = std::numeric_limits<double>::infinity();
   seg_end_left_ = seg_end_;

@@ -85,6 +85,9 @@ class RunContext final : public OdeSystem {
   const SparsePattern& jacobian_pattern() override;
   int jacobian(double t, const double* x, const double* state_scale, double* values) override;
   DiagramJacobian& jacobian_assembler();
+  // Block calls made to difference blocks without partial derivatives (0 before any
+  // Jacobian).
+  long jacobian_block_evals() const;
 
   // --- modes and events ---
   // Lets every block with modes choose them consistently with (t, x), repeating until

@@ -341,6 +341,7 @@ SimulationResult simulate(RunContext& ctx, const SimulationSettings& settings, R
   r.wall_time = std::chrono::duration<double>(Clock::now() - wall0).count();
   r.t_reached = r.complete ? tf : t;
   if (integ) r.stats = integ->stats();
+  r.stats.jacobian_block_evals = ctx.jacobian_block_evals();
   r.rhs_evals = ctx.rhs_evals();
   r.events = ctx.event_counts();
   ctx.set_stop_token({});

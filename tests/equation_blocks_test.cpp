@@ -5,6 +5,7 @@
 #include <random>
 
 #include "blocks/two_link_arm.hpp"
+#include "framework/jacobian_check.hpp"
 #include "tests/test_support.hpp"
 
 namespace blocksim::testing {
@@ -186,6 +187,76 @@ json bad(const json& params) {
   return one_block({{"name", "f"}, {"type", "expression"}, {"params", params}});
 }
 json bad_ode(const json& params) { return one_block({{"name", "f"}, {"type", "ode"}, {"params", params}}); }
+
+// A pendulum with a torque input and an output that reads both: its partial derivatives
+// written out ("jacobian") against central differences of its own expressions.
+json pendulum(const json& jacobian) {
+  return {{"states", {{"x", {0.3, -0.2}}}},
+          {"inputs", {{"u", 1}}},
+          {"derivatives", {"x[1]", "-sin(x[0]) - 0.5*x[1] + u"}},
+          {"outputs", {{"e", {"x[0]*x[0] + 2*u"}}}},
+          {"jacobian", jacobian}};
+}
+const json kPendulumJacobian = json::parse(R"J({"x'/x": [["0", "1"], ["-cos(x[0])", "-0.5"]],
+                                                "x'/u": [["0"], ["1"]],
+                                                "e/x": [["2*x[0]", "0"]],
+                                                "e/u": [["2"]]})J");
+
+TEST(EquationJacobian, WrittenOutPartialDerivativesMatchCentralDifferences) {
+  const auto b = registry().create("ode", pendulum(kPendulumJacobian));
+  ASSERT_TRUE(b->has_jacobian());
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> U(-2, 2);
+  for (int k = 0; k < 20; ++k) {
+    const Eigen::Vector2d x(U(rng), U(rng));
+    const std::vector<Eigen::VectorXd> u = {Eigen::VectorXd::Constant(1, U(rng))};
+    const BlockJacobianCheck r = check_block_jacobian(*b, 0.0, x, u, Eigen::VectorXi());
+    EXPECT_LT(r.max_error, 1e-8) << r.worst_part;
+  }
+  // A wrong entry is seen: d(x1')/d(x0) = +cos instead of -cos.
+  json wrong = kPendulumJacobian;
+  wrong["x'/x"][1][0] = "cos(x[0])";
+  const auto w = registry().create("ode", pendulum(wrong));
+  const BlockJacobianCheck r = check_block_jacobian(*w, 0.0, Eigen::Vector2d(0.3, 0.1), {Eigen::VectorXd::Constant(1, 0.5)}, Eigen::VectorXi());
+  EXPECT_GT(r.max_error, 0.1);
+  EXPECT_EQ(r.worst_part, "dxdot/dx");
+  // Without "jacobian" the block has none (the engine differences it).
+  json none = pendulum(nullptr);
+  none.erase("jacobian");
+  EXPECT_FALSE(registry().create("ode", none)->has_jacobian());
+}
+
+TEST(EquationJacobian, MissingPairsBadKeysAndShapesAreNamed) {
+  auto jac_problem = [](const json& jac) { return problems(bad_ode(pendulum(jac)).dump()); };
+  json j = kPendulumJacobian;
+  j.erase("x'/u");
+  Diagnostics d = jac_problem(j);
+  EXPECT_TRUE(has_problem(d, "/blocks/0/params/jacobian", "\"x'/u\" is missing (the expressions of x' read u)")) << dump(d);
+  j = kPendulumJacobian;
+  j["x/x"] = j["x'/x"];
+  d = jac_problem(j);
+  EXPECT_TRUE(has_problem(d, "/blocks/0/params/jacobian/x~1x", "\"x\" is not an output")) << dump(d);
+  j = kPendulumJacobian;
+  j["x'/v"] = json::parse(R"([["0"], ["0"]])");
+  d = jac_problem(j);
+  EXPECT_TRUE(has_problem(d, "/blocks/0/params/jacobian/x'~1v", "neither a state nor an input")) << dump(d);
+  j = kPendulumJacobian;
+  j["x'/x"] = json::parse(R"([["0", "1"]])");
+  d = jac_problem(j);
+  EXPECT_TRUE(has_problem(d, "/blocks/0/params/jacobian/x'~1x", "must be 2 rows")) << dump(d);
+  j = kPendulumJacobian;
+  j["x'/x"][1] = json::parse(R"(["-cos(x[0]"])");
+  d = jac_problem(j);
+  EXPECT_TRUE(has_problem(d, "/blocks/0/params/jacobian/x'~1x/1", "a row is a list of 2 expressions")) << dump(d);
+  j = kPendulumJacobian;
+  j["x'/x"][1][0] = "-cos(x[0]";
+  d = jac_problem(j);
+  EXPECT_TRUE(has_problem(d, "/blocks/0/params/jacobian/x'~1x/1/0", "missing parenthesis")) << dump(d);
+  j = kPendulumJacobian;
+  j["xx"] = json::parse(R"([["0"]])");
+  d = jac_problem(j);
+  EXPECT_TRUE(has_problem(d, "/blocks/0/params/jacobian/xx", "\"row/column\"")) << dump(d);
+}
 
 TEST(EquationErrors, UnknownNameGivesThePathTheColumnAndTheNamesThatExist) {
   const Diagnostics d = problems(bad({{"inputs", {{"q", 2}}}, {"outputs", {{"y", {"q[0]", "2*q[1] + zz"}}}}}).dump());

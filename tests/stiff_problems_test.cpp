@@ -77,35 +77,44 @@ const Printed kCvRobertsOut[] = {
     {4.0e+09, {5.258603e-07, 2.103442e-12, 9.999995e-01}}, {4.0e+10, {6.934511e-08, 2.773804e-13, 9.999999e-01}}};
 
 TEST(Robertson, WithTheExampleSettingsReproducesCvRobertsDns) {
-  const LoadedDiagram d = load_stiff("robertson");  // BDF, rtol 1e-4, atol (1e-8, 1e-14, 1e-6)
+  // BDF, rtol 1e-4, atol (1e-8, 1e-14, 1e-6), the example's Jacobian written out. The
+  // example calls CVode(tout) in CV_NORMAL mode: CVODE steps past each output time and
+  // interpolates back, the last one (4e10) included; a run to 4e11 does the same at 4e10
+  // (a run that ends at 4e10 stops exactly there, one step shorter, see below).
+  const LoadedDiagram d = load_stiff("robertson", {"simulation.t_final=4e11"});
   const SimulationResult r = simulate(*d.diagram, d.spec.simulation);
   ASSERT_TRUE(r.complete) << r.failure;
-  // Rows: t = 0, then exactly the 12 output times of the example (0.4 * 10^k).
-  ASSERT_EQ(r.rows(), 13u);
+  EXPECT_EQ(r.stats.jacobian, "analytic");
+  EXPECT_EQ(r.stats.jacobian_block_evals, 0) << "the block's own derivatives, no differences";
+  ASSERT_GE(r.rows(), 13u);
+  for (std::size_t k = 0; k < 12; ++k) {
+    const Printed& p = kCvRobertsOut[k];
+    EXPECT_EQ(r.times[k + 1], p.t);
+    for (int i = 0; i < 3; ++i)
+      // To the example's 7 printed digits (half a unit of the last one).
+      EXPECT_NEAR(r.at(k + 1, static_cast<std::size_t>(i)), p.y[i], 0.5e-6 * std::pow(10.0, std::floor(std::log10(std::abs(p.y[i])))))
+          << "t = " << p.t << ", y" << i + 1;
+  }
+}
+
+TEST(Robertson, TheDiagramAsShippedIsAsAccurateAsItsTolerancesAsk) {
+  const LoadedDiagram d = load_stiff("robertson");  // ends at 4e10 exactly
+  const SimulationResult r = simulate(*d.diagram, d.spec.simulation);
+  ASSERT_TRUE(r.complete) << r.failure;
+  ASSERT_EQ(r.rows(), 13u);  // t = 0, then exactly the 12 output times
   const double atol[3] = {1e-8, 1e-14, 1e-6};
-  // The true solution at the same instants (a run 10^6 times tighter).
   const LoadedDiagram tight = load_stiff("robertson", {"simulation.rtol=1e-10", "simulation.state_atol={\"rober\": [1e-20, 1e-24, 1e-20]}"});
   const SimulationResult truth = simulate(*tight.diagram, tight.spec.simulation);
   ASSERT_TRUE(truth.complete) << truth.failure;
   ASSERT_EQ(truth.rows(), 13u);
-  for (std::size_t k = 0; k < 12; ++k) {
-    const Printed& p = kCvRobertsOut[k];
-    EXPECT_EQ(r.times[k + 1], p.t);
+  for (std::size_t k = 1; k < 13; ++k)
     for (int i = 0; i < 3; ++i) {
-      const double v = r.at(k + 1, static_cast<std::size_t>(i));
-      if (p.t <= 4.0) {
-        // To the printed precision (the example's last printed digit), where the example's
-        // analytic Jacobian and blocksim's difference quotients have not parted yet.
-        EXPECT_NEAR(v, p.y[i], 0.5e-6 * std::pow(10.0, std::floor(std::log10(std::abs(p.y[i]))))) << "t = " << p.t << ", y" << i + 1;
-      } else {
-        // Later, both runs are as accurate as rtol 1e-4 and these atol ask, no more: the
-        // printed digits past that depend on the Jacobian (README, "Stiff test problems").
-        // blocksim's error against the true solution is what the tolerances allow.
-        const double y = truth.at(k + 1, static_cast<std::size_t>(i));
-        EXPECT_LE(std::abs(v - y), 10 * (1e-4 * std::abs(y) + atol[i])) << "t = " << p.t << ", y" << i + 1;
-      }
+      const double y = truth.at(k, static_cast<std::size_t>(i));
+      EXPECT_LE(std::abs(r.at(k, static_cast<std::size_t>(i)) - y), 10 * (1e-4 * std::abs(y) + atol[i])) << "t = " << r.times[k] << ", y" << i + 1;
     }
-  }
+  // The last row is the step that ends at 4e10, not an interpolation past it: it differs
+  // from the example's (6.934511e-08) in the second digit, as much as rtol 1e-4 allows there.
+  EXPECT_GT(std::abs(r.at(12, 0) - kCvRobertsOut[11].y[0]), 1e-10);
 }
 
 TEST(Robertson, TightRunMatchesTheTrueSolutionWhereTheExampleIsOffInTheFourthDigit) {

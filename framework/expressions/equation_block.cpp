@@ -180,12 +180,177 @@ EquationBlock::EquationBlock(const Settings& s, bool with_states) {
     derivatives_ = sys_.add_group(all, where);
     declare_state(x0);
   }
+  if (!s.jacobian.is_null()) {
+    std::vector<std::string> output_names;
+    for (int p = 0; p < num_outputs(); ++p) output_names.push_back(output_port(p).name);
+    read_jacobian(s, state_names, output_names);
+  }
   if (num_zc_ > 0) {
     zero_crossings_ = sys_.add_group(zc, zc_where);
     declare_modes(Eigen::VectorXi::Ones(num_zc_));
     declare_zero_crossings(zc);
   }
   ws_ = declare_scratch([this] { return sys_.make_workspace(); });
+}
+
+// "jacobian": {"y'/y": [[...], ...], "out/u": [[...]]}: each key a row group (a state's
+// derivative, written with a prime, or an output) and a column variable (a state or an
+// input); each value a matrix of expressions, "0" a structural zero.
+void EquationBlock::read_jacobian(const Settings& s, const std::vector<std::string>& state_names,
+                                  const std::vector<std::string>& output_names) {
+  const void* m = &s.jacobian;
+  if (!s.jacobian.is_object()) throw ParamError(m, "", ": must be an object {\"y'/y\": [[expressions], ...]}");
+  has_jac_ = true;
+  // Rows and columns of each name.
+  auto state_index = [&](const std::string& n) {
+    const auto it = std::find(state_names.begin(), state_names.end(), n);
+    return it == state_names.end() ? -1 : static_cast<int>(it - state_names.begin());
+  };
+  auto input_index = [&](const std::string& n) { return find_input(n); };
+  struct Entry {
+    int r, c;
+    std::string e;
+    Origin at;
+  };
+  // Per part (by kind, output, input): its entries.
+  std::vector<std::pair<JacobianPart, std::vector<Entry>>> parts;
+  auto part_entries = [&](const JacobianPart& p) -> std::vector<Entry>& {
+    for (auto& [q, v] : parts)
+      if (q == p) return v;
+    parts.emplace_back(p, std::vector<Entry>{});
+    return parts.back().second;
+  };
+  std::vector<std::pair<std::string, std::string>> given;  // (row group, column variable)
+  for (const auto& [key, matrix] : s.jacobian.items()) {
+    const std::string at = pointer_token(key);
+    const auto slash = key.find('/');
+    if (slash == std::string::npos)
+      throw ParamError(m, at, ": a key is \"row/column\": \"y'/y\" (state y's derivatives by y), \"out/u\" (output out by input u)");
+    std::string row = key.substr(0, slash), col = key.substr(slash + 1);
+    const bool derivative = !row.empty() && row.back() == '\'';
+    if (derivative) row.pop_back();
+    int row_offset = 0, rows = 0, out_port = -1;
+    if (derivative) {
+      const int i = state_index(row);
+      if (i < 0) throw ParamError(m, at, ": \"" + row + "\" is not a state" + (state_names.empty() ? " (the block has none)" : ""));
+      row_offset = states_[static_cast<std::size_t>(i)].port;
+      rows = states_[static_cast<std::size_t>(i)].size;
+    } else {
+      const auto it = std::find(output_names.begin(), output_names.end(), row);
+      if (it == output_names.end()) throw ParamError(m, at, ": \"" + row + "\" is not an output (a state's derivatives are written \"" + row + "'\")");
+      out_port = static_cast<int>(it - output_names.begin());
+      if (outputs_[static_cast<std::size_t>(out_port)].group < 0)
+        throw ParamError(m, at, ": output \"" + row + "\" is the state itself: its derivatives are known");
+      rows = output_port(out_port).size;
+    }
+    const int si = state_index(col), ui = input_index(col);
+    if (si < 0 && ui < 0) throw ParamError(m, at, ": \"" + col + "\" is neither a state nor an input");
+    int col_offset = 0, cols = 0;
+    JacobianPart part;
+    if (si >= 0) {
+      col_offset = states_[static_cast<std::size_t>(si)].port;
+      cols = states_[static_cast<std::size_t>(si)].size;
+      part = derivative ? JacobianPart::dxdot_dx() : JacobianPart::dy_dx(out_port);
+    } else {
+      const auto& ft = output_port(std::max(out_port, 0)).feedthrough;
+      if (!derivative && std::find(ft.begin(), ft.end(), ui) == ft.end())
+        throw ParamError(m, at, ": output \"" + row + "\" does not read input \"" + col + "\": its derivative by it is 0");
+      cols = input_port(ui).size;
+      part = derivative ? JacobianPart::dxdot_du(ui) : JacobianPart::dy_du(out_port, ui);
+    }
+    if (!matrix.is_array() || static_cast<int>(matrix.size()) != rows)
+      throw ParamError(m, at, ": must be " + std::to_string(rows) + " rows (lists of " + std::to_string(cols) + " expressions)");
+    auto& entries = part_entries(part);
+    for (int r = 0; r < rows; ++r) {
+      const json& line = matrix[static_cast<std::size_t>(r)];
+      const std::string rp = at + "/" + std::to_string(r);
+      if (!line.is_array() || static_cast<int>(line.size()) != cols)
+        throw ParamError(m, rp, ": a row is a list of " + std::to_string(cols) + " expressions");
+      for (int c = 0; c < cols; ++c) {
+        const json& e = line[static_cast<std::size_t>(c)];
+        const std::string ep = rp + "/" + std::to_string(c);
+        if (!e.is_string()) throw ParamError(m, ep, ": must be a string (an expression), got " + std::string(e.type_name()));
+        std::string text = e.get<std::string>();
+        if (text.find_first_not_of(" ") == std::string::npos) throw ParamError(m, ep, ": an empty expression");
+        if (text == "0" || text == " 0" || text == "0 ") continue;  // a structural zero
+        entries.push_back({row_offset + r, col_offset + c, std::move(text), {m, ep}});
+      }
+    }
+    given.emplace_back(derivative ? row + "'" : row, col);
+  }
+  // Every pair the maths read must be there: a missing one would be a silent zero.
+  auto reads = [&](int group, int slot, int size, int alias) {
+    const auto& r = sys_.slots_read(group);
+    return std::any_of(r.begin(), r.end(), [&](int sl) { return (sl >= slot && sl < slot + size) || sl == alias; });
+  };
+  auto require = [&](const std::string& row, int group) {
+    for (std::size_t i = 0; i < states_.size(); ++i)
+      if (reads(group, states_[i].slot, states_[i].size, states_[i].alias) &&
+          std::find(given.begin(), given.end(), std::make_pair(row, state_names[i])) == given.end())
+        throw ParamError(m, "", ": \"" + row + "/" + state_names[i] + "\" is missing (the expressions of " + row + " read " + state_names[i] + ")");
+    for (const auto& in : inputs_)
+      if (reads(group, in.slot, in.size, in.alias) &&
+          std::find(given.begin(), given.end(), std::make_pair(row, input_port(in.port).name)) == given.end())
+        throw ParamError(m, "", ": \"" + row + "/" + input_port(in.port).name + "\" is missing (the expressions of " + row + " read " +
+                                    input_port(in.port).name + ")");
+  };
+  if (derivatives_ >= 0) {
+    // The derivatives group holds every state's; check per state vector by its rows' reads
+    // (one group: a pair counts for every state vector when any of them reads it).
+    for (std::size_t i = 0; i < states_.size(); ++i) require(state_names[i] + "'", derivatives_);
+  }
+  for (int p = 0; p < num_outputs(); ++p)
+    if (outputs_[static_cast<std::size_t>(p)].group >= 0) require(output_names[static_cast<std::size_t>(p)], outputs_[static_cast<std::size_t>(p)].group);
+  // Parts: their patterns and one group of expressions each; state outputs: identity.
+  for (auto& [part, entries] : parts) {
+    SparsityPattern pattern;
+    std::vector<std::string> exprs;
+    std::vector<Origin> where;
+    for (auto& e : entries) {
+      pattern.emplace_back(e.r, e.c);
+      exprs.push_back(e.e);
+      where.push_back(e.at);
+    }
+    declare_sparsity(part, std::move(pattern));
+    jac_parts_.push_back({part, exprs.empty() ? -2 : sys_.add_group(exprs, where)});
+  }
+  // Parts nobody gave: structurally zero.
+  auto declared = [&](const JacobianPart& p) {
+    return std::any_of(parts.begin(), parts.end(), [&](const auto& q) { return q.first == p; });
+  };
+  if (num_states() > 0 || !states_.empty()) {
+    if (!declared(JacobianPart::dxdot_dx())) declare_sparsity(JacobianPart::dxdot_dx(), {});
+    for (int i = 0; i < num_inputs(); ++i)
+      if (!declared(JacobianPart::dxdot_du(i))) declare_sparsity(JacobianPart::dxdot_du(i), {});
+  }
+  for (int p = 0; p < num_outputs(); ++p) {
+    const Output& o = outputs_[static_cast<std::size_t>(p)];
+    if (o.group < 0) {
+      SparsityPattern id;
+      for (int k = 0; k < o.size; ++k) id.emplace_back(k, o.state + k);
+      declare_sparsity(JacobianPart::dy_dx(p), std::move(id));
+      jac_parts_.push_back({JacobianPart::dy_dx(p), -1});
+      continue;
+    }
+    if (!declared(JacobianPart::dy_dx(p))) declare_sparsity(JacobianPart::dy_dx(p), {});
+    for (int i : output_port(p).feedthrough)
+      if (!declared(JacobianPart::dy_du(p, i))) declare_sparsity(JacobianPart::dy_du(p, i), {});
+  }
+}
+
+void EquationBlock::calc_jacobian(const Context& ctx, const BlockJacobian& J) const {
+  bool loaded = false;
+  for (const JacPart& jp : jac_parts_) {
+    auto v = J.values(jp.part);
+    if (jp.group == -1) {
+      v.setOnes();
+      continue;
+    }
+    if (jp.group < 0) continue;
+    if (!loaded) load(ctx, nullptr), loaded = true;
+    const double* r = ctx.scratch(ws_)->eval(jp.group);
+    std::copy(r, r + v.size(), v.data());
+  }
 }
 
 expr::ExpressionWorkspace& EquationBlock::load(const Context& ctx, const int* modes) const {

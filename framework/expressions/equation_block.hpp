@@ -33,7 +33,7 @@ namespace blocksim {
 class EquationBlock : public Block {
  public:
   struct Settings {
-    nlohmann::json inputs, states, constants, definitions, outputs, derivatives, zero_crossings;
+    nlohmann::json inputs, states, constants, definitions, outputs, derivatives, zero_crossings, jacobian;
   };
   // `with_states`: an `ode` block (states and derivatives read, default outputs = states).
   EquationBlock(const Settings& s, bool with_states);
@@ -43,6 +43,10 @@ class EquationBlock : public Block {
   void calc_zero_crossings(const Context& ctx, Eigen::Ref<Eigen::VectorXd> g) const override;
   bool update_modes(const Context& ctx, const int* crossed, Eigen::Ref<Eigen::VectorXi> modes,
                     Eigen::Ref<Eigen::VectorXd> x) const override;
+
+  // With a "jacobian" parameter: its expressions, compiled like the others.
+  bool has_jacobian() const override { return !jac_parts_.empty() || has_jac_; }
+  void calc_jacobian(const Context& ctx, const BlockJacobian& J) const override;
 
   const expr::ExpressionSystem& system() const { return sys_; }
 
@@ -55,6 +59,12 @@ class EquationBlock : public Block {
     int group = -1;             // expressions, or
     int state = 0, size = 0;    // a state vector as is
   };
+  struct JacPart {  // one part of the partial derivatives: a group of expressions, or ones
+    JacobianPart part;
+    int group = -1;  // -1: the identity of a state output
+  };
+  void read_jacobian(const Settings& s, const std::vector<std::string>& state_names,
+                     const std::vector<std::string>& output_names);
   using Workspace = std::unique_ptr<expr::ExpressionWorkspace>;
   expr::ExpressionWorkspace& load(const Context& ctx, const int* modes) const;
 
@@ -65,6 +75,8 @@ class EquationBlock : public Block {
   int mode_slot_ = 0, num_zc_ = 0;
   std::vector<Output> outputs_;
   int derivatives_ = -1, zero_crossings_ = -1;
+  bool has_jac_ = false;
+  std::vector<JacPart> jac_parts_;
   ScratchIndex<Workspace> ws_;
 };
 
