@@ -386,7 +386,7 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   cmp->add_option("diagram", cmp_file, "diagram JSON file")->required();
   cmp->add_option("--solvers", cmp_solvers,
                   "configurations method[:key=value,...], e.g. bdf:rtol=1e-6 rk4:dt=1e-4 (keys: rtol, atol, dt, "
-                  "max_step, initial_step, max_steps)")
+                  "max_step, initial_step, max_steps, jacobian, linear_solver)")
       ->required();
   cmp->add_option("--reference", cmp_ref, "the reference configuration")->capture_default_str();
   cmp->add_option("--out,-o", cmp_out, "results folder (default results/compare-<diagram name>)");

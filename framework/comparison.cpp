@@ -28,6 +28,15 @@ SolverConfig parse_solver_config(const std::string& text, const SolverSettings& 
         continue;
       }
       const std::string k = kv.substr(0, eq), v = kv.substr(eq + 1);
+      if (k == "jacobian" || k == "linear_solver") {
+        const bool ok = k == "jacobian" ? (v == "analytic" || v == "dq") : (v == "auto" || v == "dense" || v == "klu");
+        if (!ok)
+          d.error(what, "\"" + text + "\": " + k + " must be " + (k == "jacobian" ? "analytic or dq" : "auto, dense or klu") +
+                            ", got \"" + v + "\"");
+        else
+          (k == "jacobian" ? c.settings.jacobian : c.settings.linear_solver) = v;
+        continue;
+      }
       double x = 0;
       try {
         std::size_t used = 0;
@@ -43,7 +52,7 @@ SolverConfig parse_solver_config(const std::string& text, const SolverSettings& 
       else if (k == "max_step") c.settings.max_step = x;
       else if (k == "initial_step") c.settings.initial_step = x;
       else if (k == "max_steps") c.settings.max_steps = static_cast<long>(x);
-      else d.error(what, "\"" + text + "\": unknown option \"" + k + "\" (known: rtol, atol, dt, max_step, initial_step, max_steps)");
+      else d.error(what, "\"" + text + "\": unknown option \"" + k + "\" (known: rtol, atol, dt, max_step, initial_step, max_steps, jacobian, linear_solver)");
     }
   }
   // rtol without atol: atol keeps its ratio to rtol (the base's atol / rtol), so a tight
@@ -190,6 +199,7 @@ nlohmann::json Comparison::to_json() const {
                           {"steps", r.stats.steps},
                           {"rhs_evals", r.rhs_evals},
                           {"jac_evals", r.stats.jac_evals},
+                          {"jacobian_block_evals", r.stats.jacobian_block_evals},
                           {"newton_iters", r.stats.newton_iters},
                           {"events", r.events},
                           {"wall_time_s", r.wall_time},
@@ -265,7 +275,7 @@ std::string Comparison::to_markdown() const {
 
 std::string Comparison::to_csv() const {
   std::ostringstream os;
-  os << "config,complete,failure,t_reached,steps,rhs_evals,jac_evals,newton_iters,events,wall_time_s,"
+  os << "config,complete,failure,t_reached,steps,rhs_evals,jac_evals,jacobian_block_evals,newton_iters,events,wall_time_s,"
         "max_rel_error,max_rel_error_signal,rms_rel_error,max_abs_error,max_abs_error_signal,scd\n";
   auto quote = [](std::string s) {
     std::string o = "\"";
@@ -274,7 +284,8 @@ std::string Comparison::to_csv() const {
   };
   for (const auto& r : rows)
     os << quote(r.label) << "," << (r.complete ? 1 : 0) << "," << quote(r.failure) << "," << r.t_reached << ","
-       << r.stats.steps << "," << r.rhs_evals << "," << r.stats.jac_evals << "," << r.stats.newton_iters << ","
+       << r.stats.steps << "," << r.rhs_evals << "," << r.stats.jac_evals << "," << r.stats.jacobian_block_evals << ","
+       << r.stats.newton_iters << ","
        << r.events << "," << r.wall_time << "," << r.max_rel_error << "," << r.max_rel_signal << ","
        << r.rms_rel_error << "," << r.max_abs_error << "," << r.max_abs_signal << ","
        << (std::isnan(r.scd) ? std::string() : digits(r.scd)) << "\n";

@@ -50,6 +50,17 @@ TEST(Comparison, BadConfigurationsAreInputErrors) {
   expect_input_error([] { parse_solver_config("rk4:dt=-1", {}); }, {"dt", "-1"});
   expect_input_error([] { parse_solver_config("bdf:rtol=abc", {}); }, {"rtol must be a number", "abc"});
   expect_input_error([] { parse_solver_config("bdf:tolerance=1", {}); }, {"tolerance"});
+  expect_input_error([] { parse_solver_config("bdf:jacobian=exact", {}); }, {"jacobian must be analytic or dq", "exact"});
+  expect_input_error([] { parse_solver_config("bdf:linear_solver=lu", {}); }, {"auto, dense or klu"});
+}
+
+TEST(Comparison, ConfigurationsChooseTheJacobianAndTheLinearSolver) {
+  const SolverConfig c = parse_solver_config("bdf:rtol=1e-6,jacobian=dq", {});
+  EXPECT_EQ(c.settings.jacobian, "dq");
+  EXPECT_EQ(c.settings.linear_solver, "auto");
+  const SolverConfig k = parse_solver_config("bdf:linear_solver=klu", {});
+  EXPECT_EQ(k.settings.jacobian, "analytic");
+  EXPECT_EQ(k.settings.linear_solver, "klu");
 }
 
 TEST(Comparison, CommandWritesEveryFileAndListsAFailingConfiguration) {
