@@ -54,7 +54,8 @@ struct Overrides {
   std::optional<std::string> max_steps_text;  // parsed in apply(): CLI11 would clamp out-of-range values
 
   void add_to(CLI::App& app) {
-    app.add_option("--solver", solver, "bdf | adams | rk4 | euler (overrides the diagram)");
+    app.add_option("--solver", solver, "bdf | adams | dirk | erk | rk4 | euler, optionally with options as compare takes them: "
+                                       "dirk:table=KVAERNO_4_2_3, erk:table=VERNER_8_5_6 (overrides the diagram)");
     app.add_option("--rtol", rtol, "relative tolerance (bdf, adams)");
     app.add_option("--atol", atol, "absolute tolerance (bdf, adams)");
     app.add_option("--t-start", t_start, "start time [s]");
@@ -88,7 +89,11 @@ struct Overrides {
       }
       max_steps = v;
     }
-    if (solver) s.solver.method = *solver;
+    if (solver) {
+      // "dirk:table=KVAERNO_4_2_3", "bdf:rtol=1e-8": a configuration as compare takes it.
+      if (solver->find(':') != std::string::npos) s.solver = parse_solver_config(*solver, s.solver, "--solver").settings;
+      else s.solver.method = *solver;
+    }
     if (rtol) s.solver.rtol = *rtol;
     if (atol) set_atol(s, *atol);
     if (t_start) s.t_start = *t_start;

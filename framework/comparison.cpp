@@ -28,6 +28,10 @@ SolverConfig parse_solver_config(const std::string& text, const SolverSettings& 
         continue;
       }
       const std::string k = kv.substr(0, eq), v = kv.substr(eq + 1);
+      if (k == "table") {
+        c.settings.table = v;
+        continue;
+      }
       if (k == "jacobian" || k == "linear_solver") {
         const bool ok = k == "jacobian" ? (v == "analytic" || v == "dq") : (v == "auto" || v == "dense" || v == "klu");
         if (!ok)
@@ -52,7 +56,7 @@ SolverConfig parse_solver_config(const std::string& text, const SolverSettings& 
       else if (k == "max_step") c.settings.max_step = x;
       else if (k == "initial_step") c.settings.initial_step = x;
       else if (k == "max_steps") c.settings.max_steps = static_cast<long>(x);
-      else d.error(what, "\"" + text + "\": unknown option \"" + k + "\" (known: rtol, atol, dt, max_step, initial_step, max_steps, jacobian, linear_solver)");
+      else d.error(what, "\"" + text + "\": unknown option \"" + k + "\" (known: rtol, atol, dt, max_step, initial_step, max_steps, jacobian, linear_solver, table)");
     }
   }
   // rtol without atol: atol keeps its ratio to rtol (the base's atol / rtol), so a tight

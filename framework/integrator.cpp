@@ -26,6 +26,7 @@ nlohmann::json SolverStats::to_json() const {
 
 std::unique_ptr<Integrator> make_integrator(const SolverSettings& s, OdeSystem& sys) {
   if (s.method == "bdf" || s.method == "adams") return make_cvode_integrator(s, sys);
+  if (s.method == "dirk" || s.method == "erk") return make_arkode_integrator(s, sys);
   if (s.method == "rk4" || s.method == "euler") return make_fixed_step_integrator(s, sys);
   throw std::invalid_argument("unknown solver \"" + s.method + "\"");
 }

@@ -1,6 +1,7 @@
-// Integrators: one interface over CVODE (BDF, Adams) and the fixed-step methods
-// (classical RK4, explicit Euler). The simulator drives an integrator segment by segment
-// (between time breakpoints); nothing outside cvode_integrator.cpp sees SUNDIALS.
+// Integrators: one interface over CVODE (BDF, Adams), ARKODE (DIRK/ESDIRK and ERK tables)
+// and the fixed-step methods (classical RK4, explicit Euler). The simulator drives an
+// integrator segment by segment (between time breakpoints); nothing outside
+// sundials_integrator.cpp sees SUNDIALS.
 #pragma once
 
 #include <Eigen/Core>
@@ -90,6 +91,7 @@ class Integrator {
 std::unique_ptr<Integrator> make_integrator(const SolverSettings& s, OdeSystem& sys);
 
 std::unique_ptr<Integrator> make_cvode_integrator(const SolverSettings& s, OdeSystem& sys);
+std::unique_ptr<Integrator> make_arkode_integrator(const SolverSettings& s, OdeSystem& sys);
 std::unique_ptr<Integrator> make_fixed_step_integrator(const SolverSettings& s, OdeSystem& sys);
 
 }  // namespace blocksim

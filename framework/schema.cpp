@@ -32,7 +32,7 @@ json simulation_schema() {
   const json positive = {{"type", "number"}, {"exclusiveMinimum", 0}};
   const json nonnegative = {{"type", "number"}, {"minimum", 0}};
   json methods = json::array();
-  for (const char* m : {"bdf", "adams", "rk4", "euler"}) methods.push_back(m);
+  for (const char* m : kSolverMethods) methods.push_back(m);
   return {{"type", "object"},
           {"description", "solver and time span; command-line options override these"},
           {"additionalProperties", false},
@@ -49,6 +49,7 @@ json simulation_schema() {
             {"dt", doc(positive, "step of rk4 and euler [s]")},
             {"jacobian", {{"enum", {"analytic", "dq"}}, {"description", "bdf's Jacobian: assembled from the blocks' partial derivatives, or CVODE's differences over the whole system"}}},
             {"linear_solver", {{"enum", {"auto", "dense", "klu"}}, {"description", "bdf's linear solver: dense, sparse KLU, or chosen by size and density"}}},
+            {"table", {{"type", "string"}, {"description", "ARKODE Butcher table of the dirk or erk solver (e.g. ESDIRK436L2SA_6_3_4, KVAERNO_4_2_3, DORMAND_PRINCE_7_4_5, VERNER_8_5_6)"}}},
             {"state_limit", doc(positive, "a state beyond this stops the run")},
             {"zeno_events", {{"type", "integer"}, {"minimum", 1}, {"description", "Zeno guard: events ..."}}},
             {"zeno_window", doc(positive, "... within this many seconds")},

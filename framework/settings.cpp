@@ -22,7 +22,8 @@ json SolverSettings::to_json() const {
     j["max_step"] = max_step;
     j["initial_step"] = initial_step;
     if (max_steps > 0) j["max_steps"] = max_steps;  // 0: automatic (SimulationSettings::effective_max_steps)
-    if (method == "bdf") {
+    if (method == "dirk" || method == "erk") j["table"] = table.empty() ? (method == "dirk" ? "ESDIRK436L2SA_6_3_4" : "DORMAND_PRINCE_7_4_5") : table;
+    if (method == "bdf" || method == "dirk") {
       j["jacobian"] = jacobian;
       j["linear_solver"] = linear_solver;
     }
@@ -176,7 +177,7 @@ SimulationSettings read_simulation_settings(const json& j, const std::string& pa
   static const char* known[] = {"t_start",  "t_final",      "output_interval", "solver", "rtol",
                                 "atol",     "max_step",     "initial_step",    "max_steps",
                                 "dt",       "state_limit", "zeno_events", "zeno_window", "output_times",
-                                "state_atol", "jacobian", "linear_solver"};
+                                "state_atol", "jacobian", "linear_solver", "table"};
   for (auto it = j.begin(); it != j.end(); ++it) {
     bool ok = false;
     for (const char* k : known) ok = ok || it.key() == k;
@@ -186,7 +187,7 @@ SimulationSettings read_simulation_settings(const json& j, const std::string& pa
                       did_you_mean(it.key(), {std::begin(known), std::end(known)}) +
                       " (known: t_start, t_final, output_interval, solver, rtol, atol, "
                       "max_step, initial_step, max_steps, dt, state_limit, zeno_events, zeno_window, "
-                      "output_times, state_atol, jacobian, linear_solver)");
+                      "output_times, state_atol, jacobian, linear_solver, table)");
   }
   read_number(j, "t_start", s.t_start, path, diags);
   read_number(j, "t_final", s.t_final, path, diags);
@@ -234,12 +235,13 @@ SimulationSettings read_simulation_settings(const json& j, const std::string& pa
       }
     }
   }
-  for (const char* key : {"jacobian", "linear_solver"})
+  for (const char* key : {"jacobian", "linear_solver", "table"})
     if (auto it = j.find(key); it != j.end()) {
+      const std::string k = key;
       if (!it->is_string())
-        diags.error(path + "/" + key, std::string(key) + " must be a string, got " + brief(*it));
+        diags.error(path + "/" + key, k + " must be a string, got " + brief(*it));
       else
-        (std::string(key) == "jacobian" ? s.solver.jacobian : s.solver.linear_solver) = it->get<std::string>();
+        (k == "jacobian" ? s.solver.jacobian : k == "table" ? s.solver.table : s.solver.linear_solver) = it->get<std::string>();
     }
   if (auto it = j.find("solver"); it != j.end()) {
     if (!it->is_string())
@@ -265,7 +267,8 @@ json simulation_settings_json(const SimulationSettings& s) {
           {"max_steps", s.effective_max_steps()},
           {"dt", s.solver.dt},
           {"jacobian", s.solver.jacobian},
-          {"linear_solver", s.solver.linear_solver}};
+          {"linear_solver", s.solver.linear_solver},
+          {"table", s.solver.table}};
   if (!s.state_atol.empty()) {
     json a = json::object();
     for (const auto& [block, tol] : s.state_atol) a[block] = tol;
@@ -282,7 +285,21 @@ void check_simulation_settings(const SimulationSettings& s, const std::string& p
   for (const char* m : kSolverMethods) known = known || s.solver.method == m;
   if (!known)
     diags.error(path + "/solver", "unknown solver \"" + s.solver.method +
-                                      "\" (known: bdf, adams, rk4, euler)");
+                                      "\" (known: bdf, adams, dirk, erk, rk4, euler)");
+  if (!s.solver.table.empty()) {
+    const bool dirk = s.solver.method == "dirk", erk = s.solver.method == "erk";
+    const std::string t = s.solver.table.rfind("ARKODE_", 0) == 0 ? s.solver.table.substr(7) : s.solver.table;
+    bool found = false;
+    std::string names;
+    if (dirk)
+      for (const char* n : kDirkTables) found = found || t == n, names += std::string(names.empty() ? "" : ", ") + n;
+    if (erk)
+      for (const char* n : kErkTables) found = found || t == n, names += std::string(names.empty() ? "" : ", ") + n;
+    if (!dirk && !erk)
+      diags.error(path + "/table", "a table is for the dirk and erk solvers, not " + s.solver.method);
+    else if (!found)
+      diags.error(path + "/table", "unknown " + s.solver.method + " table \"" + s.solver.table + "\" (known: " + names + ")");
+  }
   if (s.solver.jacobian != "analytic" && s.solver.jacobian != "dq")
     diags.error(path + "/jacobian", "unknown jacobian \"" + s.solver.jacobian + "\" (known: analytic, dq)");
   if (s.solver.linear_solver != "auto" && s.solver.linear_solver != "dense" && s.solver.linear_solver != "klu")

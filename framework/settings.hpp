@@ -13,7 +13,10 @@
 namespace blocksim {
 
 struct SolverSettings {
-  std::string method = "bdf";  // bdf | adams | rk4 | euler
+  std::string method = "bdf";  // bdf | adams | dirk | erk | rk4 | euler
+  // ARKODE's Butcher table for dirk / erk ("ESDIRK436L2SA_6_3_4", "KVAERNO_4_2_3",
+  // "DORMAND_PRINCE_7_4_5", ...; "ARKODE_" may be omitted); empty: the default one.
+  std::string table;
   double rtol = 1e-6;
   double atol = 1e-8;
   double max_step = 0.0;      // 0: no limit
@@ -85,7 +88,18 @@ struct ReferenceSolution {
 // Reads "reference" at `path`, reporting what is wrong.
 ReferenceSolution read_reference_solution(const nlohmann::json& j, const std::string& path, Diagnostics& diags);
 
-inline constexpr const char* kSolverMethods[] = {"bdf", "adams", "rk4", "euler"};
+inline constexpr const char* kSolverMethods[] = {"bdf", "adams", "dirk", "erk", "rk4", "euler"};
+// ARKODE's tables with an embedded error estimate (adaptive steps), by method.
+inline constexpr const char* kDirkTables[] = {
+    "SDIRK_2_1_2", "BILLINGTON_3_3_2", "TRBDF2_3_3_2", "KVAERNO_4_2_3", "ARK324L2SA_DIRK_4_2_3", "CASH_5_2_4",
+    "CASH_5_3_4", "SDIRK_5_3_4", "KVAERNO_5_3_4", "ARK436L2SA_DIRK_6_3_4", "KVAERNO_7_4_5", "ARK548L2SA_DIRK_8_4_5",
+    "ARK437L2SA_DIRK_7_3_4", "ARK548L2SAb_DIRK_8_4_5", "ESDIRK324L2SA_4_2_3", "ESDIRK325L2SA_5_2_3",
+    "ESDIRK32I5L2SA_5_2_3", "ESDIRK436L2SA_6_3_4", "ESDIRK43I6L2SA_6_3_4", "QESDIRK436L2SA_6_3_4",
+    "ESDIRK437L2SA_7_3_4", "ESDIRK547L2SA_7_4_5", "ESDIRK547L2SA2_7_4_5"};
+inline constexpr const char* kErkTables[] = {
+    "HEUN_EULER_2_1_2", "BOGACKI_SHAMPINE_4_2_3", "ARK324L2SA_ERK_4_2_3", "ZONNEVELD_5_3_4", "ARK436L2SA_ERK_6_3_4",
+    "SAYFY_ABURUB_6_3_4", "CASH_KARP_6_4_5", "FEHLBERG_6_4_5", "DORMAND_PRINCE_7_4_5", "ARK548L2SA_ERK_8_4_5",
+    "VERNER_8_5_6", "FEHLBERG_13_7_8", "ARK437L2SA_ERK_7_3_4", "ARK548L2SAb_ERK_8_4_5"};
 
 // `s` with the absolute tolerance `atol`: state_atol scales by the same factor, so a
 // tighter run (a compare reference, --atol) is tighter on every state.

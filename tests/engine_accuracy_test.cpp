@@ -13,7 +13,7 @@ std::string with_solver(const std::string& method, const std::string& opts) {
 }
 
 TEST(EngineAccuracy, IntegratorOfAConstantIsARamp) {
-  for (const char* method : {"bdf", "adams", "rk4", "euler"}) {
+  for (const char* method : {"bdf", "adams", "dirk", "erk", "rk4", "euler"}) {
     auto r = run_text(R"({"name": "ramp", "blocks": [
         {"name": "c", "type": "constant", "params": {"value": [2, -0.5]}},
         {"name": "x", "type": "integrator", "params": {"x0": [1, 0]}}],
@@ -56,6 +56,15 @@ TEST(EngineAccuracy, LinearSystemMatchesMatrixExponentialBdf) {
 TEST(EngineAccuracy, LinearSystemMatchesMatrixExponentialAdams) {
   expect_matches_expm("adams", R"(, "rtol": 1e-10, "atol": 1e-12)", 1e-8);
 }
+// One-step methods control the error of each step, not the global one: at the same rtol
+// their global error is larger than BDF's (measured: ESDIRK436 1.7e-7, Verner 6(5)
+// 2.2e-8; Kvaerno 4(3) below 1e-8), still converging to expm.
+TEST(EngineAccuracy, LinearSystemMatchesMatrixExponentialArkodeDirkAndErk) {
+  expect_matches_expm("dirk", R"(, "rtol": 1e-10, "atol": 1e-12)", 1e-6);
+  expect_matches_expm("dirk", R"(, "rtol": 1e-10, "atol": 1e-12, "table": "KVAERNO_4_2_3")", 1e-8);
+  expect_matches_expm("erk", R"(, "rtol": 1e-10, "atol": 1e-12)", 1e-7);
+  expect_matches_expm("erk", R"(, "rtol": 1e-10, "atol": 1e-12, "table": "VERNER_8_5_6")", 1e-7);
+}
 TEST(EngineAccuracy, LinearSystemMatchesMatrixExponentialRk4) {
   // RK4's global error ~ C h^4: h = 1e-3 gives ~1e-12 here.
   expect_matches_expm("rk4", R"(, "dt": 0.001)", 1e-10);
@@ -64,7 +73,7 @@ TEST(EngineAccuracy, LinearSystemMatchesMatrixExponentialRk4) {
 TEST(EngineAccuracy, StepSwitchTimeIsHitExactly) {
   // x' = step(t - 0.7037): x(t) = max(0, t - 0.7037). A solver stepping across the switch
   // blindly would smear it; the breakpoint makes the kink exact.
-  for (const char* method : {"bdf", "adams", "rk4"}) {
+  for (const char* method : {"bdf", "adams", "dirk", "erk", "rk4"}) {
     auto r = run_text(R"({"name": "kink", "blocks": [
         {"name": "s", "type": "step", "params": {"time": 0.7037, "before": 0, "after": 1}},
         {"name": "x", "type": "integrator"}],
@@ -102,13 +111,15 @@ TEST(EngineAccuracy, BreakpointsOneUlpApartOrAtTheEndDoNotStopTheSolver) {
   d["blocks"][0]["params"]["time"] = t1;
   d["blocks"][1]["params"]["time"] = t2;
   d["blocks"][2]["params"]["time"] = t3;
-  for (const char* method : {"bdf", "adams"}) {
+  for (const char* method : {"bdf", "adams", "dirk", "erk"}) {
     d["simulation"]["solver"] = method;
     const SimulationResult r = run_text(d.dump());
     ASSERT_TRUE(r.complete) << method << ": " << r.failure;
     EXPECT_EQ(r.t_reached, 1.0);
     // x(1) = 1 (1 - t1) + 2 (1 - t2) + 4 (1 - t3)
-    EXPECT_NEAR(r.at(r.rows() - 1, 0), (1 - t1) + 2 * (1 - t2) + 4 * (1 - t3), 1e-9) << method;
+    // DIRK's stages are Newton solves to a tolerance (2.4e-9 here), not exact.
+    EXPECT_NEAR(r.at(r.rows() - 1, 0), (1 - t1) + 2 * (1 - t2) + 4 * (1 - t3), std::string(method) == "dirk" ? 1e-8 : 1e-9)
+        << method;
   }
 }
 
@@ -138,6 +149,15 @@ TEST(EngineAccuracy, StiffSystemBdfNeedsFarFewerEvaluationsThanRk4) {
   EXPECT_EQ(rk4.rhs_evals, 4 * 40000);
   EXPECT_LT(bdf.rhs_evals * 50, rk4.rhs_evals)
       << "bdf " << bdf.rhs_evals << " vs rk4 " << rk4.rhs_evals;
+  // ARKODE: the L-stable ESDIRK follows the slow mode too; the explicit Dormand-Prince,
+  // adaptive as it is, is held to the fast mode's stability limit like RK4.
+  auto dirk = with("dirk");
+  auto erk = with("erk");
+  ASSERT_TRUE(dirk.complete && erk.complete) << dirk.failure << erk.failure;
+  EXPECT_NEAR(dirk.at(dirk.rows() - 1, 0), std::exp(-10.0), 1e-7);
+  EXPECT_NEAR(erk.at(erk.rows() - 1, 0), std::exp(-10.0), 1e-7);
+  EXPECT_LT(dirk.stats.steps * 20, erk.stats.steps) << "dirk " << dirk.stats.steps << " vs erk " << erk.stats.steps;
+  EXPECT_GT(erk.stats.steps, 10.0 * 10000 / 3.3 / 2) << "ERK's steps stay near its stability bound (|h lambda| ~ 3.3)";
 }
 
 TEST(EngineAccuracy, ExplicitEulerBeyondItsStableStepFailsClearly) {

@@ -122,7 +122,7 @@ nlohmann::json sine_saturation(const std::string& solver) {
 TEST(Events, SineThroughSaturationEntersAndLeavesAtTheAnalyticTimes) {
   const double pi = std::acos(-1.0);
   const std::vector<double> expected = {pi / 6, 5 * pi / 6, 7 * pi / 6, 11 * pi / 6};
-  for (const char* solver : {"bdf", "adams", "rk4", "euler"}) {
+  for (const char* solver : {"bdf", "adams", "dirk", "erk", "rk4", "euler"}) {
     auto r = run_with(sine_saturation(solver));
     ASSERT_TRUE(r.complete) << solver << ": " << r.failure;
     const auto ev = event_rows(r);

@@ -153,7 +153,7 @@ TEST(RunTimeFaults, CvodeFailureSaysWhereAndWhatToTry) {
   EXPECT_THAT(r.failure, ::testing::HasSubstr("Try: a larger max_steps"));
   EXPECT_THAT(r.failure, ::testing::Not(::testing::HasSubstr("bdf solver"))) << "BDF ran: the advice must fit it";
   d["simulation"]["solver"] = "adams";
-  EXPECT_THAT(run_json(d).failure, ::testing::HasSubstr("Try: the bdf solver if the diagram is stiff"));
+  EXPECT_THAT(run_json(d).failure, ::testing::HasSubstr("Try: the bdf solver (or dirk) if the diagram is stiff"));
 }
 
 // max_steps limits the internal steps of the whole run, so whether a run fits does not
