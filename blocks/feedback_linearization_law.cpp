@@ -9,8 +9,11 @@ FeedbackLinearizationLaw::FeedbackLinearizationLaw(const Settings& s) : ArmLawBl
 }
 
 void FeedbackLinearizationLaw::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> u) const {
-  model::computed_torque(*model_, ctx.input(q_), ctx.input(qd_), ctx.input(yr_), ctx.input(yrd_),
-                         ctx.input(yrdd_), ctx.input(eta_), K1_, K2_, ctx.scratch(ws_), u);
+  calc_computed_torque(ctx, K1_, K2_, u);
+}
+
+void FeedbackLinearizationLaw::calc_jacobian(const Context& ctx, const BlockJacobian& J) const {
+  calc_computed_torque_jacobian(ctx, K1_, K2_, J);
 }
 
 BlockType FeedbackLinearizationLaw::type() {

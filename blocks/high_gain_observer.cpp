@@ -7,6 +7,7 @@ namespace blocksim::blocks {
 HighGainObserver::HighGainObserver(const Settings& s)
     : model_(model::make_arm_model(s.model)), h1_(s.h1), h2_(s.h2) {
   ws_ = declare_scratch([n = model_->dof()] { return model::ArmWorkspace(n); });
+  dws_ = declare_scratch([n = model_->dof()] { return Work(n); });
   if (s.eps > 0) {
     if (s.h1.given || s.h2.given) reject(s.eps, ": give either h1, h2 or gamma1, gamma2, eps, not both");
     if (!(s.gamma1 > 0) || !(s.gamma2 > 0)) reject(s.gamma1, "and gamma2 must be > 0 with eps");
@@ -25,6 +26,14 @@ HighGainObserver::HighGainObserver(const Settings& s)
   if (x0.size() != 2 * n)
     reject(s.x_hat0, "must have " + std::to_string(2 * n) + " elements [q; qd], got " + std::to_string(x0.size()));
   declare_state(x0);
+  SparsityPattern head, tail;
+  for (int i = 0; i < n; ++i) {
+    head.emplace_back(i, i);
+    tail.emplace_back(i, n + i);
+  }
+  declare_sparsity(JacobianPart::dy_dx(0), head);
+  declare_sparsity(JacobianPart::dy_dx(1), tail);
+  declare_sparsity(JacobianPart::dy_dx(2), diagonal_pattern(2 * n));
 }
 
 void HighGainObserver::calc_xh1(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {
@@ -47,6 +56,33 @@ void HighGainObserver::calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::Ve
   model::forward_dynamics(*model_, xh1, xh2, ws.tmp, ws, xdot.tail(n));
   xdot.tail(n) += h2_ * (y - xh1);
   xdot.head(n) = xh2 + h1_ * (y - xh1);
+}
+
+// xh1' = xh2 + h1 (y - xh1), xh2' = qdd0(xh1, xh2, u + eta) + h2 (y - xh1): the nominal
+// model's forward-dynamics derivatives plus the gains.
+void HighGainObserver::calc_jacobian(const Context& ctx, const BlockJacobian& J) const {
+  const auto x = ctx.state();
+  const Eigen::Index n = x.size() / 2;
+  model::ArmWorkspace& ws = ctx.scratch(ws_);
+  Work& w = ctx.scratch(dws_);
+  ws.tmp = ctx.input(u_) + ctx.input(eta_);
+  model::forward_dynamics(*model_, x.head(n), x.tail(n), ws.tmp, ws, w.qdd);
+  auto A = J.dxdot_dx();
+  auto Bu = J.dxdot_du(u_);
+  model::forward_dynamics_derivatives(*model_, x.head(n), x.tail(n), ws.D, w.qdd, w.no_friction, nullptr, w.d,
+                                      A.bottomLeftCorner(n, n), A.bottomRightCorner(n, n), Bu.bottomRows(n));
+  J.dxdot_du(eta_) = Bu;
+  auto By = J.dxdot_du(y_);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    A(i, i) = -h1_;
+    A(i, n + i) = 1.0;
+    A(n + i, i) -= h2_;
+    By(i, i) = h1_;
+    By(n + i, i) = h2_;
+  }
+  J.values(JacobianPart::dy_dx(0)).setOnes();
+  J.values(JacobianPart::dy_dx(1)).setOnes();
+  J.values(JacobianPart::dy_dx(2)).setOnes();
 }
 
 BlockType HighGainObserver::type() {

@@ -27,6 +27,8 @@ class HighGainObserver final : public LeafBlock<HighGainObserver> {
   };
   explicit HighGainObserver(const Settings& s);
   void calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const override;
+  bool has_jacobian() const override { return model_->has_derivatives(); }
+  void calc_jacobian(const Context& ctx, const BlockJacobian& J) const override;
   static BlockType type();
   double h1() const { return h1_; }
   double h2() const { return h2_; }
@@ -39,6 +41,12 @@ class HighGainObserver final : public LeafBlock<HighGainObserver> {
   void calc_xh(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const;
   int y_, u_, eta_;
   ScratchIndex<model::ArmWorkspace> ws_;
+  struct Work {  // per run, for calc_jacobian
+    explicit Work(int n) : d(n), qdd(n) {}
+    model::ArmDerivativeWorkspace d;
+    Eigen::VectorXd qdd, no_friction;
+  };
+  ScratchIndex<Work> dws_;
 };
 
 }  // namespace blocksim::blocks

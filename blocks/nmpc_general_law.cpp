@@ -38,12 +38,10 @@ NmpcGeneralLaw::NmpcGeneralLaw(const Settings& s) : ArmLawBlock(s.model, true, t
   declare_output("u", k, "n");
 }
 
-void NmpcGeneralLaw::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> u) const {
+void NmpcGeneralLaw::solve(const Context& ctx, model::ArmWorkspace& ws, Work& w) const {
   const Eigen::Index k = n();
   const auto q = ctx.input(q_);
   const auto qd = ctx.input(qd_);
-  model::ArmWorkspace& ws = ctx.scratch(ws_);
-  Work& w = ctx.scratch(work_);
   model_->inertia(q, ws.D);
   model::bias_torques(*model_, q, qd, ws);
   ws.llt.compute(ws.D);
@@ -54,17 +52,74 @@ void NmpcGeneralLaw::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::Vect
   ws.tmp -= ctx.input(yrdd_);
   w.err.head(k) = q - ctx.input(yr_);
   w.err.tail(k) = qd - ctx.input(yrd_);
-  // rhs = D0^-T (Pi2^T [e; e'] + Pi3 (f - yrdd))
+  // rhs = Pi2^T [e; e'] + Pi3 (f - yrdd);  s = D0^-T rhs
   w.rhs.noalias() = Pi2t_ * w.err;
   w.rhs.noalias() += Pi3_ * ws.tmp;
-  u.noalias() = w.Dinv.transpose() * w.rhs;
+  w.up.noalias() = w.Dinv.transpose() * w.rhs;
   // A = D0^-T Pi3 D0^-1 + R tau_u
-  w.A.noalias() = Pi3_ * w.Dinv;
-  ws.C.noalias() = w.Dinv.transpose() * w.A;  // reuse C's storage
-  w.A = ws.C + Rtu_;
+  w.Pi3M.noalias() = Pi3_ * w.Dinv;
+  w.A.noalias() = w.Dinv.transpose() * w.Pi3M;
+  w.A += Rtu_;
   w.llt_a.compute(w.A);
-  w.llt_a.solveInPlace(u);
-  u = -u - ctx.input(eta_);
+  w.llt_a.solveInPlace(w.up);  // u + eta = -A^-1 s
+}
+
+void NmpcGeneralLaw::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> u) const {
+  Work& w = ctx.scratch(work_);
+  solve(ctx, ctx.scratch(ws_), w);
+  u = -w.up - ctx.input(eta_);
+}
+
+// u = -A^-1 s - eta with M = D0^-1, s = M rhs, A = M Pi3 M + R tau_u. For a parameter z:
+//   dM = -M dD M,  d rhs = Pi2^T d[e; e'] - Pi3 (dM h + M dh + d yrdd),
+//   du = -A^-1 (dM rhs + M d rhs - (dM Pi3 M + M Pi3 dM) A^-1 s).
+void NmpcGeneralLaw::calc_jacobian(const Context& ctx, const BlockJacobian& J) const {
+  const Eigen::Index k = n();
+  model::ArmWorkspace& ws = ctx.scratch(ws_);
+  model::ArmDerivativeWorkspace& d = ctx.scratch(dws_);
+  Work& w = ctx.scratch(work_);
+  solve(ctx, ws, w);
+  const auto q = ctx.input(q_);
+  model_->bias_derivatives(q, ctx.input(qd_), d.dh_dq, d.dh_dqd);
+  auto dq = J.dy_du(0, q_), dqd = J.dy_du(0, qd_), dyr = J.dy_du(0, yr_), dyrd = J.dy_du(0, yrd_),
+       dyrdd = J.dy_du(0, yrdd_);
+  // du = -A^-1 M d rhs for the parameters that leave M alone; d rhs into v1.
+  auto through_rhs = [&](Eigen::Ref<Eigen::MatrixXd> out, Eigen::Index j) {
+    w.v2.noalias() = w.Dinv * w.v1;
+    w.llt_a.solveInPlace(w.v2);
+    out.col(j) = -w.v2;
+  };
+  for (Eigen::Index j = 0; j < k; ++j) {
+    // qd_j: d rhs = Pi2^T e_(k+j) - Pi3 M dh/dqd_j
+    w.v3.noalias() = w.Dinv * d.dh_dqd.col(j);
+    w.v1 = Pi2t_.col(k + j);
+    w.v1.noalias() -= Pi3_ * w.v3;
+    through_rhs(dqd, j);
+    w.v1 = -Pi2t_.col(j);
+    through_rhs(dyr, j);
+    w.v1 = -Pi2t_.col(k + j);
+    through_rhs(dyrd, j);
+    w.v1 = -Pi3_.col(j);
+    through_rhs(dyrdd, j);
+    // q_j: M changes too.
+    model_->inertia_derivative(q, static_cast<int>(j), d.dD);
+    d.M.noalias() = d.dD * w.Dinv;
+    w.dM.noalias() = -w.Dinv * d.M;
+    w.v3.noalias() = w.dM * ws.h;
+    w.v3.noalias() += w.Dinv * d.dh_dq.col(j);
+    w.v1 = Pi2t_.col(j);
+    w.v1.noalias() -= Pi3_ * w.v3;              // d rhs
+    w.v2.noalias() = w.Dinv * w.v1;             // M d rhs
+    w.v2.noalias() += w.dM * w.rhs;             // + dM rhs
+    w.v3.noalias() = w.Pi3M * w.up;             // Pi3 M u'
+    w.v2.noalias() -= w.dM * w.v3;              // - dM Pi3 M u'
+    w.v3.noalias() = w.dM * w.up;
+    w.v4.noalias() = Pi3_ * w.v3;
+    w.v2.noalias() -= w.Dinv * w.v4;            // - M Pi3 dM u'
+    w.llt_a.solveInPlace(w.v2);
+    dq.col(j) = -w.v2;
+  }
+  J.dy_du(0, eta_) = -Eigen::MatrixXd::Identity(k, k);
 }
 
 BlockType NmpcGeneralLaw::type() {

@@ -31,6 +31,8 @@ class NmpcGeneralLaw final : public model::ArmLawBlock {
   };
   explicit NmpcGeneralLaw(const Settings& s);
   void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
+  bool has_jacobian() const override { return model_->has_derivatives(); }
+  void calc_jacobian(const Context& ctx, const BlockJacobian& J) const override;
   static BlockType type();
 
   // The 3n x 3n matrix Pi of eq. (32) for weight Q (n x n) and horizon tau_r.
@@ -39,11 +41,15 @@ class NmpcGeneralLaw final : public model::ArmLawBlock {
  private:
   Eigen::MatrixXd Pi2t_, Pi3_, Rtu_;
   struct Work {  // per run
-    explicit Work(Eigen::Index k) : Dinv(k, k), A(k, k), err(2 * k), rhs(k), llt_a(k) {}
-    Eigen::MatrixXd Dinv, A;
-    Eigen::VectorXd err, rhs;
+    explicit Work(Eigen::Index k)
+        : Dinv(k, k), A(k, k), Pi3M(k, k), dM(k, k), err(2 * k), rhs(k), up(k), v1(k), v2(k), v3(k), v4(k),
+          llt_a(k) {}
+    Eigen::MatrixXd Dinv, A, Pi3M, dM;
+    Eigen::VectorXd err, rhs, up, v1, v2, v3, v4;
     Eigen::LLT<Eigen::MatrixXd> llt_a;
   };
+  // u + eta into w.up, leaving D0^-1, rhs, Pi3 D0^-1, A's factor (w) and h (ws).
+  void solve(const Context& ctx, model::ArmWorkspace& ws, Work& w) const;
   ScratchIndex<Work> work_;
 };
 

@@ -21,6 +21,8 @@ class NmpcLaw final : public model::ArmLawBlock {
   };
   explicit NmpcLaw(const Settings& s);
   void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
+  bool has_jacobian() const override { return model_->has_derivatives(); }
+  void calc_jacobian(const Context& ctx, const BlockJacobian& J) const override;
   static BlockType type();
   const Eigen::VectorXd& K1() const { return K1_; }
   const Eigen::VectorXd& K2() const { return K2_; }

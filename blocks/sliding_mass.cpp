@@ -21,6 +21,10 @@ SlidingMass::SlidingMass(const Settings& s)
     declare_zero_crossings(friction_.zero_crossing_names("mass"));
   }
   tanh_fc_ = s.Fc;
+  declare_sparsity(JacobianPart::dxdot_dx(), {{0, 1}, {1, 1}});
+  declare_sparsity(JacobianPart::dxdot_du(F_), {{1, 0}});
+  declare_sparsity(JacobianPart::dy_dx(0), {{0, 0}});
+  declare_sparsity(JacobianPart::dy_dx(1), {{0, 1}});
 }
 
 void SlidingMass::calc_x(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const { y[0] = ctx.state()[0]; }
@@ -59,6 +63,29 @@ bool SlidingMass::update_modes(const Context& ctx, const int* crossed, Eigen::Re
     r[0] = force(ctx, v[0]);
   };
   return friction_.update(eval, crossed, modes, x.tail(1));
+}
+
+// x' = v, v' = (F - Fr(v)) / m while sliding (Fr's slope: Fv, plus the tanh law's); a
+// stuck mass (mode 0) has x' = v' = 0 whatever F and v are, until the breakaway event.
+void SlidingMass::calc_jacobian(const Context& ctx, const BlockJacobian& J) const {
+  const bool stuck = events_ && ctx.mode(0) == 0;
+  auto A = J.values(JacobianPart::dxdot_dx());
+  auto B = J.values(JacobianPart::dxdot_du(F_));
+  if (stuck) {
+    A.setZero();
+    B.setZero();
+  } else {
+    double slope = friction_.Fv()[0];
+    if (tanh_) {
+      const double th = std::tanh(ctx.state()[1] / v_eps_);
+      slope += tanh_fc_ * (1 - th * th) / v_eps_;
+    }
+    A[0] = 1.0;
+    A[1] = -slope / m_;
+    B[0] = 1.0 / m_;
+  }
+  J.values(JacobianPart::dy_dx(0)).setOnes();
+  J.values(JacobianPart::dy_dx(1)).setOnes();
 }
 
 BlockType SlidingMass::type() {

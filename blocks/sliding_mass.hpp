@@ -26,6 +26,8 @@ class SlidingMass final : public LeafBlock<SlidingMass> {
   void calc_zero_crossings(const Context& ctx, Eigen::Ref<Eigen::VectorXd> g) const override;
   bool update_modes(const Context& ctx, const int* crossed, Eigen::Ref<Eigen::VectorXi> modes,
                     Eigen::Ref<Eigen::VectorXd> x) const override;
+  bool has_jacobian() const override { return true; }
+  void calc_jacobian(const Context& ctx, const BlockJacobian& J) const override;
   static BlockType type();
 
  private:

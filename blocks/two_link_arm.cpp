@@ -21,6 +21,9 @@ TwoLinkArm::TwoLinkArm(const Settings& s)
   Eigen::VectorXd x0(4);
   x0 << per_joint(s.q0), per_joint(s.qd0);
   declare_state(x0);
+  declare_sparsity(JacobianPart::dy_dx(0), {{0, 0}, {1, 1}});
+  declare_sparsity(JacobianPart::dy_dx(1), {{0, 2}, {1, 3}});
+  declare_sparsity(JacobianPart::dy_dx(2), diagonal_pattern(4));
   if (friction_ == Friction::StickSlip && friction_model_.active()) {
     declare_modes(friction_model_.initial_modes(x0.tail(2)));
     declare_zero_crossings(friction_model_.zero_crossing_names());
@@ -48,12 +51,9 @@ const int* TwoLinkArm::modes_of(const Context& ctx, int* buf) const {
   return buf;
 }
 
-void TwoLinkArm::calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const {
+void TwoLinkArm::accelerations(const Context& ctx, const int* modes, Work& w) const {
   const auto x = ctx.state();
   const Eigen::Vector2d tau = ctx.input(u_) + ctx.input(b_);
-  int buf[2];
-  const int* modes = modes_of(ctx, buf);
-  Work& w = ctx.scratch(work_);
   torque_before_friction(x.head<2>(), x.tail<2>(), tau, w.arm, w.r);
   if (friction_ == Friction::Tanh) {
     // tanh already in r; only the viscous part remains, with no Coulomb term.
@@ -63,21 +63,52 @@ void TwoLinkArm::calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd
   } else {
     friction_model_.accelerations(w.arm.D, w.r, x.tail<2>(), modes, w.qdd, w.f, w.friction);
   }
-  xdot.head<2>() = x.tail<2>();
+}
+
+void TwoLinkArm::calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const {
+  int buf[2];
+  const int* modes = modes_of(ctx, buf);
+  Work& w = ctx.scratch(work_);
+  accelerations(ctx, modes, w);
+  xdot.head<2>() = ctx.state().tail<2>();
   xdot.tail<2>() = w.qdd;
   if (modes)
     for (int i = 0; i < 2; ++i)
       if (modes[i] == 0) xdot[i] = 0.0;  // a stuck joint does not move
 }
 
-void TwoLinkArm::calc_zero_crossings(const Context& ctx, Eigen::Ref<Eigen::VectorXd> g) const {
-  const auto x = ctx.state();
+// x' = [qd; qdd(q, qd, u + b)]: the forward dynamics' derivatives under the frozen friction
+// modes (a stuck joint's rows are zero); friction enters through its slope dFr/dqd.
+void TwoLinkArm::calc_jacobian(const Context& ctx, const BlockJacobian& J) const {
   int buf[2];
   const int* modes = modes_of(ctx, buf);
   Work& w = ctx.scratch(work_);
-  torque_before_friction(x.head<2>(), x.tail<2>(), ctx.input(u_) + ctx.input(b_), w.arm, w.r);
-  friction_model_.accelerations(w.arm.D, w.r, x.tail<2>(), modes, w.qdd, w.f, w.friction);
-  friction_model_.zero_crossings(x.tail<2>(), modes, w.f, g);
+  accelerations(ctx, modes, w);
+  const auto x = ctx.state();
+  w.slope = friction_model_.Fv();
+  if (friction_ == Friction::Tanh)
+    for (int i = 0; i < 2; ++i) {
+      const double th = std::tanh(x[2 + i] / v_eps_);
+      w.slope[i] += friction_model_.Fc()[i] * (1 - th * th) / v_eps_;
+    }
+  auto A = J.dxdot_dx();
+  for (int i = 0; i < 2; ++i)
+    if (!modes || modes[i] != 0) A(i, 2 + i) = 1.0;
+  auto Bu = J.dxdot_du(u_);
+  model::forward_dynamics_derivatives(model_, x.head<2>(), x.tail<2>(), w.arm.D, w.qdd, w.slope, modes, w.d,
+                                      A.bottomLeftCorner<2, 2>(), A.bottomRightCorner<2, 2>(), Bu.bottomRows<2>());
+  J.dxdot_du(b_) = Bu;
+  J.values(JacobianPart::dy_dx(0)).setOnes();
+  J.values(JacobianPart::dy_dx(1)).setOnes();
+  J.values(JacobianPart::dy_dx(2)).setOnes();
+}
+
+void TwoLinkArm::calc_zero_crossings(const Context& ctx, Eigen::Ref<Eigen::VectorXd> g) const {
+  int buf[2];
+  const int* modes = modes_of(ctx, buf);
+  Work& w = ctx.scratch(work_);
+  accelerations(ctx, modes, w);
+  friction_model_.zero_crossings(ctx.state().tail<2>(), modes, w.f, g);
 }
 
 bool TwoLinkArm::update_modes(const Context& ctx, const int* crossed, Eigen::Ref<Eigen::VectorXi> modes,

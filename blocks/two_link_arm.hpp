@@ -42,17 +42,22 @@ class TwoLinkArm final : public LeafBlock<TwoLinkArm> {
   void calc_zero_crossings(const Context& ctx, Eigen::Ref<Eigen::VectorXd> g) const override;
   bool update_modes(const Context& ctx, const int* crossed, Eigen::Ref<Eigen::VectorXi> modes,
                     Eigen::Ref<Eigen::VectorXd> x) const override;
+  bool has_jacobian() const override { return true; }
+  void calc_jacobian(const Context& ctx, const BlockJacobian& J) const override;
   static BlockType type();
   const model::TwoLinkModel& arm() const { return model_; }
 
  private:
   enum class Friction { StickSlip, Tanh, Sign };
   struct Work {  // per run
-    Work() : arm(2), friction(2), r(2), qdd(2), f(2) {}
+    Work() : arm(2), friction(2), d(2), r(2), qdd(2), f(2), slope(2) {}
     model::ArmWorkspace arm;
     model::StickSlip::Workspace friction;
-    Eigen::VectorXd r, qdd, f;
+    model::ArmDerivativeWorkspace d;
+    Eigen::VectorXd r, qdd, f, slope;
   };
+  // qdd at the context's state and inputs under `modes` (D, r, qdd, f into w).
+  void accelerations(const Context& ctx, const int* modes, Work& w) const;
   // r = u + b - C qd - G (and the tanh friction) at (q, qd); D into arm.D.
   void torque_before_friction(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
                               const Eigen::Vector2d& tau, model::ArmWorkspace& arm, Eigen::Ref<Eigen::VectorXd> r) const;

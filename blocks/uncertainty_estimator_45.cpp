@@ -56,6 +56,7 @@ UncertaintyEstimator45::UncertaintyEstimator45(const Settings& s) : ArmLawBlock(
   work_ = declare_scratch([k] { return Work(k); });
   declare_output("eta_hat", k, Feedthrough::none(), "n");
   declare_state(Eigen::VectorXd::Zero(k));
+  declare_sparsity(JacobianPart::dy_dx(0), diagonal_pattern(k));
 }
 
 void UncertaintyEstimator45::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {
@@ -73,6 +74,35 @@ void UncertaintyEstimator45::calc_derivatives(const Context& ctx, Eigen::Ref<Eig
   model_->inertia(ctx.input(q_), ws.D);
   model::solve_spd(ws.D, ws.llt, w.w);
   xdot.noalias() = Gamma_inv_ * w.w;
+}
+
+// eta' = Gamma^-1 D0(q)^-1 w, w = B^T P [q - yr; qd - yrd]: with v = D0^-1 w,
+// d v/d q_k = D0^-1 (B^T P e_k - dD0/dq_k v).
+void UncertaintyEstimator45::calc_jacobian(const Context& ctx, const BlockJacobian& J) const {
+  const Eigen::Index k = n();
+  Work& w = ctx.scratch(work_);
+  model::ArmWorkspace& ws = ctx.scratch(ws_);
+  model::ArmDerivativeWorkspace& d = ctx.scratch(dws_);
+  const auto q = ctx.input(q_);
+  w.ebar.head(k) = q - ctx.input(yr_);
+  w.ebar.tail(k) = ctx.input(qd_) - ctx.input(yrd_);
+  w.w.noalias() = BtP_ * w.ebar;
+  model_->inertia(q, ws.D);
+  model::invert_spd(ws.D, ws.llt, d.Minv);
+  d.col.noalias() = d.Minv * w.w;        // v
+  d.M.noalias() = Gamma_inv_ * d.Minv;  // Gamma^-1 D0^-1
+  auto dq = J.dxdot_du(q_);
+  auto dqd = J.dxdot_du(qd_);
+  dq.noalias() = d.M * BtP_.leftCols(k);
+  dqd.noalias() = d.M * BtP_.rightCols(k);
+  J.dxdot_du(yr_) = -dq;
+  J.dxdot_du(yrd_) = -dqd;
+  for (Eigen::Index j = 0; j < k; ++j) {
+    model_->inertia_derivative(q, static_cast<int>(j), d.dD);
+    d.col2.noalias() = d.dD * d.col;
+    dq.col(j).noalias() -= d.M * d.col2;
+  }
+  J.values(JacobianPart::dy_dx(0)).setOnes();
 }
 
 BlockType UncertaintyEstimator45::type() {

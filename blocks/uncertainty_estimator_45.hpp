@@ -26,6 +26,8 @@ class UncertaintyEstimator45 final : public model::ArmLawBlock {
   explicit UncertaintyEstimator45(const Settings& s);
   void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
   void calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const override;
+  bool has_jacobian() const override { return model_->has_derivatives(); }
+  void calc_jacobian(const Context& ctx, const BlockJacobian& J) const override;
   static BlockType type();
   const Eigen::MatrixXd& P() const { return P_; }
   // The gains of A1 = [[0, I], [-K1, -K2]] in (38)-(39), and whether P was solved from Q.

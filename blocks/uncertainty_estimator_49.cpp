@@ -7,6 +7,11 @@ UncertaintyEstimator49::UncertaintyEstimator49(const Settings& s) : ArmLawBlock(
   model::nmpc_gains(s.gains, n(), K1_, K2_);
   declare_output("eta_hat", n(), "n");
   declare_state(Eigen::VectorXd::Zero(n()));
+  const SparsityPattern diag = diagonal_pattern(n());
+  declare_sparsity(JacobianPart::dxdot_du(q_), diag);
+  declare_sparsity(JacobianPart::dxdot_du(yr_), diag);
+  declare_sparsity(JacobianPart::dy_dx(0), diag);
+  for (int in : {q_, qd_, yr_, yrd_}) declare_sparsity(JacobianPart::dy_du(0, in), diag);
 }
 
 void UncertaintyEstimator49::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {
@@ -17,6 +22,17 @@ void UncertaintyEstimator49::calc_output(int, const Context& ctx, Eigen::Ref<Eig
 
 void UncertaintyEstimator49::calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const {
   xdot = ctx.input(q_) - ctx.input(yr_);
+}
+
+// Linear in everything: z' = q - yr, eta_hat = L ((qd - yrd) + K2 (q - yr) + K1 z).
+void UncertaintyEstimator49::calc_jacobian(const Context&, const BlockJacobian& J) const {
+  J.values(JacobianPart::dxdot_du(q_)).setOnes();
+  J.values(JacobianPart::dxdot_du(yr_)).setConstant(-1.0);
+  J.values(JacobianPart::dy_dx(0)) = L_.cwiseProduct(K1_);
+  J.values(JacobianPart::dy_du(0, q_)) = L_.cwiseProduct(K2_);
+  J.values(JacobianPart::dy_du(0, yr_)) = -L_.cwiseProduct(K2_);
+  J.values(JacobianPart::dy_du(0, qd_)) = L_;
+  J.values(JacobianPart::dy_du(0, yrd_)) = -L_;
 }
 
 BlockType UncertaintyEstimator49::type() {

@@ -24,6 +24,8 @@ class UncertaintyEstimator49 final : public model::ArmLawBlock {
   explicit UncertaintyEstimator49(const Settings& s);
   void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
   void calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const override;
+  bool has_jacobian() const override { return true; }
+  void calc_jacobian(const Context& ctx, const BlockJacobian& J) const override;
   static BlockType type();
 
  private:

@@ -42,11 +42,24 @@ Eigen::VectorXd random_vector(std::mt19937& rng, int n, double lo = -2.0, double
   return v;
 }
 
+// One run's scratch of a block, for a Context built by hand.
+struct Scratch {
+  explicit Scratch(const Block& b) {
+    for (int i = 0; i < b.num_scratch(); ++i) {
+      owned.push_back(b.make_scratch(i));
+      ptrs.push_back(owned.back().get());
+    }
+  }
+  std::vector<std::unique_ptr<ScratchBase>> owned;
+  std::vector<ScratchBase*> ptrs;
+};
+
 // Blocks built with parameters that exercise their parts (matrix gains, feedthrough D,
 // a saturation with and without events, several inputs).
 struct Case {
   std::string type;
   nlohmann::json params;
+  double tolerance = 1e-8;  // against central differences, relative to each row's scale
 };
 const Case kCases[] = {
     {"integrator", {{"size", 3}}},
@@ -62,6 +75,28 @@ const Case kCases[] = {
     {"constant", {{"value", {1.0, 2.0}}}},
     {"sine", {}},
     {"step", {}},
+    // The paper's blocks: the arm (friction laws, mismatched parameters), observer, laws
+    // and estimators; a stick-slip arm's modes are those update_modes picks below.
+    {"two_link_arm", {}},
+    {"two_link_arm", {{"m2", 7.5}, {"I2", 0.6}, {"Fc", {1.0, 2.0}}, {"Fv", {0.5, 0.3}}}},
+    {"two_link_arm", {{"friction", "tanh"}, {"Fc", 1.0}, {"Fv", 0.2}, {"v_eps", 0.5}}},
+    {"two_link_arm", {{"friction", "sign"}, {"Fc", 1.0}, {"Fv", 0.2}}},
+    {"high_gain_observer", {}},
+    {"high_gain_observer", {{"eps", 0.01}, {"gamma1", 2.0}, {"gamma2", 1.0}, {"model", {{"m2", 6.0}}}}},
+    {"nmpc_law", {}},
+    {"nmpc_law", {{"tau_r", 0.1}, {"K2", {0.0, 7.0}}}},
+    {"feedback_linearization_law", {{"K1", {400.0, 300.0}}, {"K2", 40.0}}},
+    // R = 0: the Hessian is D0^-1 Pi3 D0^-1, condition number cond(D0)^2 cond(Pi3), and
+    // the differences lose two more digits to it (the next test checks it exactly).
+    {"nmpc_general_law", {}, 1e-7},
+    {"nmpc_general_law", {{"Q", {{2.0, 0.5}, {0.5, 1.0}}}, {"R", 0.01}, {"tau_r", 0.05}, {"tau_u", 0.02}}},
+    {"uncertainty_estimator_45", {}},
+    {"uncertainty_estimator_45", {{"Q", 1.0}, {"tau_r", 0.1}, {"Gamma", {{2.0, 0.3}, {0.3, 1.0}}}}},
+    {"uncertainty_estimator_49", {}},
+    {"uncertainty_estimator_49", {{"L", {10.0, 20.0}}, {"tau_r", 0.01}}},
+    {"sliding_mass", {}},
+    {"sliding_mass", {{"m", 2.0}, {"Fc", 1.0}, {"Fv", 0.3}}},
+    {"sliding_mass", {{"friction", "tanh"}, {"Fc", 1.0}, {"v_eps", 0.5}}},
 };
 
 TEST(BlockJacobians, AnalyticPartsMatchCentralDifferences) {
@@ -78,24 +113,80 @@ TEST(BlockJacobians, AnalyticPartsMatchCentralDifferences) {
       if (b->num_modes() > 0) {
         std::vector<InputSlot> slots;
         for (auto& v : u) slots.push_back({v.data(), static_cast<int>(v.size())});
-        const Context ctx(0.3, x.data(), b->num_states(), slots.data(), modes.data(), b->num_modes());
+        Scratch scratch(*b);
+        const Context ctx(0.3, x.data(), b->num_states(), slots.data(), modes.data(), b->num_modes(),
+                          scratch.ptrs.data());
         std::vector<int> none(static_cast<std::size_t>(b->num_zero_crossings()), 0);
         Eigen::VectorXd xs = x;
         b->update_modes(ctx, none.data(), modes, xs);
       }
       const BlockJacobianCheck r = check_block_jacobian(*b, 0.3, x, u, modes);
-      EXPECT_LT(r.max_error, 1e-8) << c.type << " " << c.params.dump() << ": " << r.worst_part;
+      EXPECT_LT(r.max_error, c.tolerance) << c.type << " " << c.params.dump() << ": " << r.worst_part;
     }
   }
+}
+
+// A block's partial derivatives at (x, u, modes), as calc_jacobian fills them.
+struct Partials {
+  Partials(const Block& b, const Eigen::VectorXd& x, std::vector<Eigen::VectorXd> u, Eigen::VectorXi modes)
+      : layout(b, true), vals(static_cast<std::size_t>(layout.total), 0.0) {
+    Scratch scratch(b);
+    std::vector<InputSlot> slots;
+    for (auto& v : u) slots.push_back({v.data(), static_cast<int>(v.size())});
+    Eigen::VectorXd xs = x;
+    const Context ctx(0.0, xs.data(), static_cast<int>(xs.size()), slots.data(), modes.data(),
+                      static_cast<int>(modes.size()), scratch.ptrs.data());
+    b.calc_jacobian(ctx, BlockJacobian(layout, vals.data()));
+  }
+  Eigen::MatrixXd dense(const JacobianPart& p) { return BlockJacobian(layout, vals.data()).matrix(p); }
+  JacobianLayout layout;
+  std::vector<double> vals;
+};
+
+// With R = 0 and Q = I the general law (34) is law (30) (Pi3^-1 Pi2^T = [K1, K2]): the two
+// blocks' derivatives agree, with no differences involved.
+TEST(BlockJacobians, TheGeneralLawWithoutControlWeightHasTheDerivativesOfLaw30) {
+  std::mt19937 rng(3);
+  for (double tau : {1e-3, 0.05}) {
+    const BlockPtr general = registry().create("nmpc_general_law", {{"tau_r", tau}, {"R", 0.0}});
+    const BlockPtr law = registry().create("nmpc_law", {{"tau_r", tau}});
+    ASSERT_EQ(general->num_inputs(), law->num_inputs());
+    for (int trial = 0; trial < 20; ++trial) {
+      std::vector<Eigen::VectorXd> u;
+      for (int i = 0; i < law->num_inputs(); ++i) u.push_back(random_vector(rng, 2));
+      Partials a(*general, {}, u, {}), b(*law, {}, u, {});
+      for (int i = 0; i < law->num_inputs(); ++i) {
+        const Eigen::MatrixXd ga = a.dense(JacobianPart::dy_du(0, i)), lb = b.dense(JacobianPart::dy_du(0, i));
+        EXPECT_LT((ga - lb).norm(), 1e-9 * std::max(1.0, lb.norm())) << law->input_port(i).name << "\n"
+                                                                      << ga << "\n" << lb;
+      }
+    }
+  }
+}
+
+// A stuck joint (stick-slip mode 0) is held: its rows are zero, and the free joint's
+// derivatives are those of the reduced system, as differences under the same modes say.
+TEST(BlockJacobians, AStuckJointHasZeroRowsAndTheFreeOneMatchesDifferences) {
+  const BlockPtr arm = registry().create("two_link_arm", {{"Fc", {1e3, 0.5}}, {"Fv", {0.2, 0.1}}});
+  const Eigen::Vector4d x(0.3, -0.4, 0.0, 0.7);
+  const std::vector<Eigen::VectorXd> u = {Eigen::Vector2d(5.0, -3.0), Eigen::Vector2d(0.5, 0.2)};
+  const Eigen::Vector2i modes(0, 1);
+  const BlockJacobianCheck r = check_block_jacobian(*arm, 0.0, x, u, modes);
+  EXPECT_LT(r.max_error, 1e-8) << r.worst_part;
+  // The same point sliding gives other derivatives: the modes matter.
+  const Eigen::MatrixXd stuck = Partials(*arm, x, u, modes).dense(JacobianPart::dxdot_dx());
+  const Eigen::MatrixXd sliding = Partials(*arm, x, u, Eigen::Vector2i(1, 1)).dense(JacobianPart::dxdot_dx());
+  EXPECT_EQ(stuck.row(0).norm(), 0.0);
+  EXPECT_EQ(stuck.row(2).norm(), 0.0);
+  EXPECT_GT(sliding.row(2).norm(), 0.0);
+  EXPECT_GT((stuck.row(3) - sliding.row(3)).norm(), 1e-3 * sliding.row(3).norm());
 }
 
 // Every block type the library ships either gives its partial derivatives or is listed
 // here as differenced by the engine (on its own states and inputs).
 TEST(BlockJacobians, EveryTypeIsAnalyticOrKnownToBeDifferenced) {
-  const std::set<std::string> differenced = {"two_link_arm", "high_gain_observer", "nmpc_law", "nmpc_general_law",
-                                             "uncertainty_estimator_45", "uncertainty_estimator_49",
-                                             "feedback_linearization_law", "sliding_mass", "expression", "ode",
-                                             "reference", "piecewise_constant"};
+  // expression and ode blocks give theirs when the diagram writes them ("jacobian").
+  const std::set<std::string> differenced = {"expression", "ode"};
   for (const BlockType* t : registry().types()) {
     BlockPtr b;
     try {
@@ -112,7 +203,7 @@ TEST(BlockJacobians, EveryTypeIsAnalyticOrKnownToBeDifferenced) {
 // of its run, against central differences of the whole right-hand side.
 TEST(DiagramJacobians, EveryShippedDiagramMatchesCentralDifferencesAlongItsRun) {
   namespace fs = std::filesystem;
-  int checked = 0;
+  int checked = 0, analytic = 0;
   for (const std::string dir : {"diagrams", "diagrams/stiff"})
     for (const auto& e : fs::directory_iterator(source_path(dir))) {
       if (e.path().extension() != ".json") continue;
@@ -124,17 +215,22 @@ TEST(DiagramJacobians, EveryShippedDiagramMatchesCentralDifferencesAlongItsRun) 
       // of its run that exists.
       if (e.path().filename() == "fig5_nmpc_estimator45_literal.json") s.t_final = 0.15;
       const auto points = check_jacobian_along_run(*d.diagram, s, 3, 3);
+      RunContext probe(*d.diagram);
+      probe.reset();
+      const bool all_analytic = probe.jacobian_assembler().differenced_blocks().empty();
       for (const auto& p : points) {
         // Forward differences of blocks without their own derivatives are good to ~1e-6
-        // of a row's largest entry; analytic ones to central differences' ~1e-9.
-        EXPECT_LT(p.max_error, 1e-4) << e.path().filename() << " at t = " << p.t << ": worst d("
+        // of a row's largest entry; analytic ones to central differences' ~1e-10.
+        EXPECT_LT(p.max_error, all_analytic ? 1e-8 : 1e-4) << e.path().filename() << " at t = " << p.t << ": worst d("
                                      << (p.worst.empty() ? "" : d.diagram->describe_state(p.worst[0].row)) << ")/d("
                                      << (p.worst.empty() ? "" : d.diagram->describe_state(p.worst[0].col)) << ")";
         EXPECT_EQ(p.outside_pattern, 0) << e.path().filename() << " at t = " << p.t;
       }
       ++checked;
+      analytic += all_analytic;
     }
   EXPECT_GE(checked, 16);
+  EXPECT_GE(analytic, 11);  // every diagram of the paper's blocks, and robertson
 }
 
 // The pattern is the structure, no more: stage k's states depend on their own and on

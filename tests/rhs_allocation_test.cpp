@@ -177,6 +177,8 @@ TEST_F(RhsAllocation, AssembledJacobian) {
   EXPECT_EQ(allocations_in_jacobian("diagrams/mass_spring_damper_pd.json", 200), 0);
   EXPECT_EQ(allocations_in_jacobian("diagrams/fig7_mismatch_estimator45.json", 200), 0);
   EXPECT_EQ(allocations_in_jacobian("diagrams/stiff/robertson.json", 200), 0);
+  EXPECT_EQ(allocations_in_jacobian("diagrams/nmpc_general.json", 200), 0);
+  EXPECT_EQ(allocations_in_jacobian("diagrams/feedback_linearization.json", 200), 0);
 }
 
 }  // namespace

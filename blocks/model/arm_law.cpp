@@ -47,9 +47,49 @@ void computed_torque(const RigidArmModel& m, const Eigen::Ref<const Eigen::Vecto
   u += ws.h - eta;
 }
 
+void computed_torque_derivatives(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,
+                                 const Eigen::Ref<const Eigen::VectorXd>& qd,
+                                 const Eigen::Ref<const Eigen::VectorXd>& yr,
+                                 const Eigen::Ref<const Eigen::VectorXd>& yrd,
+                                 const Eigen::Ref<const Eigen::VectorXd>& yrdd, const Eigen::VectorXd& K1,
+                                 const Eigen::VectorXd& K2, ArmWorkspace& ws, ArmDerivativeWorkspace& w,
+                                 Eigen::Ref<Eigen::MatrixXd> du_dq, Eigen::Ref<Eigen::MatrixXd> du_dqd,
+                                 Eigen::Ref<Eigen::MatrixXd> du_dyr, Eigen::Ref<Eigen::MatrixXd> du_dyrd,
+                                 Eigen::Ref<Eigen::MatrixXd> du_dyrdd) {
+  const Eigen::Index n = q.size();
+  m.inertia(q, ws.D);
+  m.bias_derivatives(q, qd, w.dh_dq, w.dh_dqd);
+  ws.tmp = yrdd - K2.cwiseProduct(qd - yrd) - K1.cwiseProduct(q - yr);  // v of (16)
+  // u = D(q) v + h(q, qd) - eta:  du/dq_k = dD/dq_k v - D_k K1_k + dh/dq_k, ...
+  for (Eigen::Index k = 0; k < n; ++k) {
+    m.inertia_derivative(q, static_cast<int>(k), w.dD);
+    du_dq.col(k).noalias() = w.dD.lazyProduct(ws.tmp);
+    du_dq.col(k) += w.dh_dq.col(k) - K1[k] * ws.D.col(k);
+    du_dqd.col(k) = w.dh_dqd.col(k) - K2[k] * ws.D.col(k);
+    du_dyr.col(k) = K1[k] * ws.D.col(k);
+    du_dyrd.col(k) = K2[k] * ws.D.col(k);
+  }
+  du_dyrdd = ws.D;
+}
+
+void ArmLawBlock::calc_computed_torque(const Context& ctx, const Eigen::VectorXd& K1, const Eigen::VectorXd& K2,
+                                       Eigen::Ref<Eigen::VectorXd> u) const {
+  computed_torque(*model_, ctx.input(q_), ctx.input(qd_), ctx.input(yr_), ctx.input(yrd_), ctx.input(yrdd_),
+                  ctx.input(eta_), K1, K2, ctx.scratch(ws_), u);
+}
+
+void ArmLawBlock::calc_computed_torque_jacobian(const Context& ctx, const Eigen::VectorXd& K1,
+                                                const Eigen::VectorXd& K2, const BlockJacobian& J) const {
+  computed_torque_derivatives(*model_, ctx.input(q_), ctx.input(qd_), ctx.input(yr_), ctx.input(yrd_),
+                              ctx.input(yrdd_), K1, K2, ctx.scratch(ws_), ctx.scratch(dws_), J.dy_du(0, q_),
+                              J.dy_du(0, qd_), J.dy_du(0, yr_), J.dy_du(0, yrd_), J.dy_du(0, yrdd_));
+  J.dy_du(0, eta_) = -Eigen::MatrixXd::Identity(n(), n());
+}
+
 ArmLawBlock::ArmLawBlock(const nlohmann::json& model, bool with_yrdd, bool with_eta)
     : model_(make_arm_model(model)) {
   ws_ = declare_scratch([n = model_->dof()] { return ArmWorkspace(n); });
+  dws_ = declare_scratch([n = model_->dof()] { return ArmDerivativeWorkspace(n); });
   const int k = model_->dof();
   q_ = declare_input("q", k, "n: position (measured or estimated)");
   qd_ = declare_input("qd", k, "n: velocity (measured or estimated)");

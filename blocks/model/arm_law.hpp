@@ -33,6 +33,18 @@ void computed_torque(const RigidArmModel& m, const Eigen::Ref<const Eigen::Vecto
                      const Eigen::Ref<const Eigen::VectorXd>& eta, const Eigen::VectorXd& K1,
                      const Eigen::VectorXd& K2, ArmWorkspace& ws, Eigen::Ref<Eigen::VectorXd> u);
 
+// Partial derivatives of computed_torque's u with respect to q, qd, yr, yrd, yrdd (eta: -I,
+// left to the caller), for the laws' Jacobians. Needs m.has_derivatives().
+void computed_torque_derivatives(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,
+                                 const Eigen::Ref<const Eigen::VectorXd>& qd,
+                                 const Eigen::Ref<const Eigen::VectorXd>& yr,
+                                 const Eigen::Ref<const Eigen::VectorXd>& yrd,
+                                 const Eigen::Ref<const Eigen::VectorXd>& yrdd, const Eigen::VectorXd& K1,
+                                 const Eigen::VectorXd& K2, ArmWorkspace& ws, ArmDerivativeWorkspace& w,
+                                 Eigen::Ref<Eigen::MatrixXd> du_dq, Eigen::Ref<Eigen::MatrixXd> du_dqd,
+                                 Eigen::Ref<Eigen::MatrixXd> du_dyr, Eigen::Ref<Eigen::MatrixXd> du_dyrd,
+                                 Eigen::Ref<Eigen::MatrixXd> du_dyrdd);
+
 // Base of the blocks that read the tracking error: declares the inputs
 //   q, qd (n): position and velocity (measured or estimated: the wiring decides)
 //   yr, yrd, yrdd (n): reference and derivatives (yrdd only when `with_yrdd`)
@@ -42,8 +54,14 @@ class ArmLawBlock : public Block {
   // `model` is the block's settings member of the "model" parameter.
   ArmLawBlock(const nlohmann::json& model, bool with_yrdd, bool with_eta);
   int n() const { return model_->dof(); }
+  // computed_torque and its derivatives at the context's inputs, for the laws built on it.
+  void calc_computed_torque(const Context& ctx, const Eigen::VectorXd& K1, const Eigen::VectorXd& K2,
+                            Eigen::Ref<Eigen::VectorXd> u) const;
+  void calc_computed_torque_jacobian(const Context& ctx, const Eigen::VectorXd& K1, const Eigen::VectorXd& K2,
+                                     const BlockJacobian& J) const;
   std::unique_ptr<RigidArmModel> model_;
   ScratchIndex<ArmWorkspace> ws_;  // the model's workspace, one per run
+  ScratchIndex<ArmDerivativeWorkspace> dws_;  // its derivatives' workspace, one per run
   int q_ = -1, qd_ = -1, yr_ = -1, yrd_ = -1, yrdd_ = -1, eta_ = -1;
 };
 

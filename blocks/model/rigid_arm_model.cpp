@@ -3,6 +3,8 @@
 #include "blocks/model/two_link_model.hpp"
 #include "framework/param_list.hpp"
 
+#include <stdexcept>
+
 namespace blocksim::model {
 
 void solve_spd(const Eigen::Ref<const Eigen::MatrixXd>& D, Eigen::LLT<Eigen::MatrixXd>& llt,
@@ -18,6 +20,77 @@ void solve_spd(const Eigen::Ref<const Eigen::MatrixXd>& D, Eigen::LLT<Eigen::Mat
     llt.compute(D);
     llt.solveInPlace(b);
   }
+}
+
+void RigidArmModel::inertia_derivative(const Eigen::Ref<const Eigen::VectorXd>&, int,
+                                       Eigen::Ref<Eigen::MatrixXd>) const {
+  throw std::logic_error(describe() + ": the model has no partial derivatives");
+}
+
+void RigidArmModel::bias_derivatives(const Eigen::Ref<const Eigen::VectorXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
+                                     Eigen::Ref<Eigen::MatrixXd>, Eigen::Ref<Eigen::MatrixXd>) const {
+  throw std::logic_error(describe() + ": the model has no partial derivatives");
+}
+
+void invert_spd(const Eigen::Ref<const Eigen::MatrixXd>& D, Eigen::LLT<Eigen::MatrixXd>& llt,
+                Eigen::Ref<Eigen::MatrixXd> Dinv) {
+  if (D.rows() == 1) {
+    Dinv(0, 0) = 1.0 / D(0, 0);
+  } else if (D.rows() == 2) {
+    const double det = D(0, 0) * D(1, 1) - D(0, 1) * D(1, 0);
+    Dinv(0, 0) = D(1, 1) / det;
+    Dinv(1, 1) = D(0, 0) / det;
+    Dinv(0, 1) = -D(0, 1) / det;
+    Dinv(1, 0) = -D(1, 0) / det;
+  } else {
+    llt.compute(D);
+    Dinv.setIdentity();
+    llt.solveInPlace(Dinv);
+  }
+}
+
+void forward_dynamics_derivatives(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,
+                                  const Eigen::Ref<const Eigen::VectorXd>& qd,
+                                  const Eigen::Ref<const Eigen::MatrixXd>& D,
+                                  const Eigen::Ref<const Eigen::VectorXd>& qdd,
+                                  const Eigen::Ref<const Eigen::VectorXd>& friction_slope, const int* modes,
+                                  ArmDerivativeWorkspace& w, Eigen::Ref<Eigen::MatrixXd> dqdd_dq,
+                                  Eigen::Ref<Eigen::MatrixXd> dqdd_dqd, Eigen::Ref<Eigen::MatrixXd> dqdd_dtau) {
+  const Eigen::Index n = q.size();
+  auto held = [&](Eigen::Index i) { return modes && modes[i] == 0; };
+  // M: D with a held joint's row and column replaced by the identity's (StickSlip does the
+  // same); its inverse maps the free rows' torques to the free accelerations.
+  w.M = D;
+  for (Eigen::Index i = 0; i < n; ++i)
+    if (held(i)) {
+      w.M.row(i).setZero();
+      w.M.col(i).setZero();
+      w.M(i, i) = 1.0;
+    }
+  invert_spd(w.M, w.llt, w.Minv);
+  m.bias_derivatives(q, qd, w.dh_dq, w.dh_dqd);
+  // d qdd = M^-1 (d tau - d h - d Fr - dD qdd) on the free rows (a held column of dD
+  // multiplies qdd_i = 0; M^-1 keeps a held row's entries out of the free ones), zero on
+  // the held rows.
+  for (Eigen::Index k = 0; k < n; ++k) {
+    m.inertia_derivative(q, static_cast<int>(k), w.dD);
+    w.col.noalias() = w.dD.lazyProduct(qdd);
+    w.col += w.dh_dq.col(k);
+    w.col = -w.col;
+    dqdd_dq.col(k).noalias() = w.Minv.lazyProduct(w.col);
+    w.col = -w.dh_dqd.col(k);
+    if (friction_slope.size() > 0) w.col[k] -= friction_slope[k];
+    dqdd_dqd.col(k).noalias() = w.Minv.lazyProduct(w.col);
+    w.col.setZero();
+    w.col[k] = 1.0;
+    dqdd_dtau.col(k).noalias() = w.Minv.lazyProduct(w.col);
+  }
+  for (Eigen::Index i = 0; i < n; ++i)
+    if (held(i)) {
+      dqdd_dq.row(i).setZero();
+      dqdd_dqd.row(i).setZero();
+      dqdd_dtau.row(i).setZero();
+    }
 }
 
 void bias_torques(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,

@@ -30,6 +30,18 @@ class RigidArmModel {
                         Eigen::Ref<Eigen::MatrixXd> C) const = 0;
   virtual void gravity(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::VectorXd> G) const = 0;
   virtual std::string describe() const = 0;
+
+  // Partial derivatives, for the blocks' Jacobians (framework/jacobian.hpp). A model that
+  // has them says so; blocks built on a model without them are differenced by the engine
+  // over their own states and inputs instead.
+  virtual bool has_derivatives() const { return false; }
+  // dD/dq_k.
+  virtual void inertia_derivative(const Eigen::Ref<const Eigen::VectorXd>& q, int k,
+                                  Eigen::Ref<Eigen::MatrixXd> dD) const;
+  // dh/dq and dh/dqd of the bias torques h = C(q, qd) qd + G(q).
+  virtual void bias_derivatives(const Eigen::Ref<const Eigen::VectorXd>& q,
+                                const Eigen::Ref<const Eigen::VectorXd>& qd, Eigen::Ref<Eigen::MatrixXd> dh_dq,
+                                Eigen::Ref<Eigen::MatrixXd> dh_dqd) const;
 };
 
 // Scratch storage for the dynamics of one model, sized once.
@@ -39,6 +51,35 @@ struct ArmWorkspace {
   Eigen::VectorXd G, h, tmp;
   Eigen::LLT<Eigen::MatrixXd> llt;
 };
+
+// Scratch storage for the partial derivatives of the dynamics, sized once.
+struct ArmDerivativeWorkspace {
+  explicit ArmDerivativeWorkspace(int n)
+      : dD(n, n), dh_dq(n, n), dh_dqd(n, n), Minv(n, n), M(n, n), col(n), col2(n), llt(n) {}
+  Eigen::MatrixXd dD, dh_dq, dh_dqd, Minv, M;
+  Eigen::VectorXd col, col2;
+  Eigen::LLT<Eigen::MatrixXd> llt;
+};
+
+// Inverts the symmetric positive definite D into Dinv (closed form for n <= 2).
+void invert_spd(const Eigen::Ref<const Eigen::MatrixXd>& D, Eigen::LLT<Eigen::MatrixXd>& llt,
+                Eigen::Ref<Eigen::MatrixXd> Dinv);
+
+// Partial derivatives of the forward dynamics with joint friction,
+//
+//     qdd = D(q)^-1 (tau - h(q, qd) - Fr(qd)),
+//
+// at a point where qdd is already known (forward_dynamics, StickSlip::accelerations), D = D(q)
+// given. `friction_slope` is dFr_i/dqd_i (size 0: no friction). With `modes` (stick-slip, may
+// be null) a stuck joint (mode 0) is held: its rows of every derivative are zero and its
+// acceleration does not enter the others' (StickSlip's reduced system).
+void forward_dynamics_derivatives(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,
+                                  const Eigen::Ref<const Eigen::VectorXd>& qd,
+                                  const Eigen::Ref<const Eigen::MatrixXd>& D,
+                                  const Eigen::Ref<const Eigen::VectorXd>& qdd,
+                                  const Eigen::Ref<const Eigen::VectorXd>& friction_slope, const int* modes,
+                                  ArmDerivativeWorkspace& w, Eigen::Ref<Eigen::MatrixXd> dqdd_dq,
+                                  Eigen::Ref<Eigen::MatrixXd> dqdd_dqd, Eigen::Ref<Eigen::MatrixXd> dqdd_dtau);
 
 // Solves D v = b in place for a symmetric positive definite D: closed form for n <= 2
 // (the two-link arm's case, where a general factorisation costs more than the maths),

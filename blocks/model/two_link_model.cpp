@@ -45,6 +45,32 @@ void TwoLinkModel::gravity(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Re
   G[1] = p.m2 * p.lc2 * p.g * c12;
 }
 
+void TwoLinkModel::inertia_derivative(const Eigen::Ref<const Eigen::VectorXd>& q, int k,
+                                      Eigen::Ref<Eigen::MatrixXd> dD) const {
+  dD.setZero();
+  if (k != 1) return;
+  const double s = p_.m2 * p_.l1 * p_.lc2 * std::sin(q[1]);
+  dD(0, 0) = -2 * s;
+  dD(0, 1) = dD(1, 0) = -s;
+}
+
+void TwoLinkModel::bias_derivatives(const Eigen::Ref<const Eigen::VectorXd>& q,
+                                    const Eigen::Ref<const Eigen::VectorXd>& qd, Eigen::Ref<Eigen::MatrixXd> dh_dq,
+                                    Eigen::Ref<Eigen::MatrixXd> dh_dqd) const {
+  const auto& p = p_;
+  const double hs = p.m2 * p.l1 * p.lc2 * std::sin(q[1]), hc = p.m2 * p.l1 * p.lc2 * std::cos(q[1]);
+  const double a = (p.m1 * p.lc1 + p.m2 * p.l1) * p.g, b = p.m2 * p.lc2 * p.g;
+  const double s1 = std::sin(q[0]), s12 = std::sin(q[0] + q[1]);
+  dh_dq(0, 0) = -a * s1 - b * s12;
+  dh_dq(0, 1) = -hc * (2 * qd[0] * qd[1] + qd[1] * qd[1]) - b * s12;
+  dh_dq(1, 0) = -b * s12;
+  dh_dq(1, 1) = hc * qd[0] * qd[0] - b * s12;
+  dh_dqd(0, 0) = -2 * hs * qd[1];
+  dh_dqd(0, 1) = -2 * hs * (qd[0] + qd[1]);
+  dh_dqd(1, 0) = 2 * hs * qd[0];
+  dh_dqd(1, 1) = 0.0;
+}
+
 std::string TwoLinkModel::describe() const {
   const auto& p = p_;
   return "two_link(m1=" + fmt_number(p.m1) + ", m2=" + fmt_number(p.m2) + ", lc2=" + fmt_number(p.lc2) +

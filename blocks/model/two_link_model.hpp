@@ -6,7 +6,11 @@
 //   C21 =  m2 l1 lc2 sin(q2) qd1,   C22 = 0
 //   G1  = (m1 lc1 + m2 l1) g cos q1 + m2 lc2 g cos(q1 + q2),   G2 = m2 lc2 g cos(q1 + q2)
 //
-// Angles are measured from the horizontal (gravity acts through cos q).
+// Angles are measured from the horizontal (gravity acts through cos q). With h = C qd + G:
+//
+//   h1 = -m2 l1 lc2 sin(q2) (2 qd1 qd2 + qd2^2) + G1,   h2 = m2 l1 lc2 sin(q2) qd1^2 + G2
+//
+// whose partial derivatives (and D's, which depends on q2 only) are written out.
 #pragma once
 
 #include <vector>
@@ -36,6 +40,11 @@ class TwoLinkModel final : public RigidArmModel {
                 Eigen::Ref<Eigen::MatrixXd> C) const override;
   void gravity(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::VectorXd> G) const override;
   std::string describe() const override;
+  bool has_derivatives() const override { return true; }
+  void inertia_derivative(const Eigen::Ref<const Eigen::VectorXd>& q, int k,
+                          Eigen::Ref<Eigen::MatrixXd> dD) const override;
+  void bias_derivatives(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
+                        Eigen::Ref<Eigen::MatrixXd> dh_dq, Eigen::Ref<Eigen::MatrixXd> dh_dqd) const override;
   const TwoLinkParams& params() const { return p_; }
 
  private:
