@@ -389,9 +389,11 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   double cmp_inaccurate = 0.1;
   Overrides cmp_ov;
   cmp->add_option("diagram", cmp_file, "diagram JSON file")->required();
+  std::string solver_keys;
+  for (const char* k : kSolverSettingKeys) solver_keys += std::string(solver_keys.empty() ? "" : ", ") + k;
   cmp->add_option("--solvers", cmp_solvers,
-                  "configurations method[:key=value,...], e.g. bdf:rtol=1e-6 rk4:dt=1e-4 (keys: rtol, atol, dt, "
-                  "max_step, initial_step, max_steps, jacobian, linear_solver)")
+                  "configurations method[:key=value,...], e.g. bdf:rtol=1e-6 rk4:dt=1e-4 bdf:max_order=4 "
+                  "(keys: the simulation settings " + solver_keys + ")")
       ->required();
   cmp->add_option("--reference", cmp_ref, "the reference configuration")->capture_default_str();
   cmp->add_option("--out,-o", cmp_out, "results folder (default results/compare-<diagram name>)");

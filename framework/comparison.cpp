@@ -14,9 +14,16 @@ namespace blocksim {
 SolverConfig parse_solver_config(const std::string& text, const SolverSettings& base, const std::string& what) {
   SolverConfig c;
   c.label = text;
-  c.settings = base;
   const auto colon = text.find(':');
-  c.settings.method = text.substr(0, colon);
+  const std::string method = text.substr(0, colon);
+  // The base's settings as a "simulation" object, the configuration's keys on top, read back
+  // by the one settings reader (so a bad value gets the message a diagram would get).
+  SimulationSettings start;
+  start.t_final = 1.0;
+  start.solver = base.for_method(method);
+  nlohmann::json j = simulation_settings_json(start);
+  j.erase("max_steps");  // effective_max_steps(): keep "automatic" automatic
+  if (base.max_steps > 0) j["max_steps"] = base.max_steps;
   Diagnostics d;
   bool rtol_given = false, atol_given = false;
   if (colon != std::string::npos) {
@@ -28,48 +35,44 @@ SolverConfig parse_solver_config(const std::string& text, const SolverSettings& 
         continue;
       }
       const std::string k = kv.substr(0, eq), v = kv.substr(eq + 1);
-      if (k == "table") {
-        c.settings.table = v;
+      if (std::find(std::begin(kSolverSettingKeys), std::end(kSolverSettingKeys), k) == std::end(kSolverSettingKeys)) {
+        std::string known;
+        for (const char* key : kSolverSettingKeys) known += std::string(known.empty() ? "" : ", ") + key;
+        d.error(what, "\"" + text + "\": unknown option \"" + k + "\" (known: " + known + ")");
         continue;
       }
-      if (k == "jacobian" || k == "linear_solver") {
-        const bool ok = k == "jacobian" ? (v == "analytic" || v == "dq") : (v == "auto" || v == "dense" || v == "klu");
-        if (!ok)
-          d.error(what, "\"" + text + "\": " + k + " must be " + (k == "jacobian" ? "analytic or dq" : "auto, dense or klu") +
-                            ", got \"" + v + "\"");
-        else
-          (k == "jacobian" ? c.settings.jacobian : c.settings.linear_solver) = v;
-        continue;
+      rtol_given = rtol_given || k == "rtol";
+      atol_given = atol_given || k == "atol";
+      // A number where it reads as one, true/false, else the text.
+      nlohmann::json value = v;
+      if (v == "true" || v == "false") value = v == "true";
+      else if (!v.empty()) {
+        try {
+          std::size_t used = 0;
+          const double x = std::stod(v, &used);
+          if (used == v.size()) {
+            if (x == std::floor(x) && std::abs(x) < 1e15)
+              value = static_cast<long long>(x);
+            else
+              value = x;
+          }
+        } catch (const std::exception&) {
+        }
       }
-      double x = 0;
-      try {
-        std::size_t used = 0;
-        x = std::stod(v, &used);
-        if (used != v.size()) throw std::invalid_argument(v);
-      } catch (const std::exception&) {
-        d.error(what, "\"" + text + "\": " + k + " must be a number, got \"" + v + "\"");
-        continue;
-      }
-      if (k == "rtol") c.settings.rtol = x, rtol_given = true;
-      else if (k == "atol") c.settings.atol = x, atol_given = true;
-      else if (k == "dt") c.settings.dt = x;
-      else if (k == "max_step") c.settings.max_step = x;
-      else if (k == "initial_step") c.settings.initial_step = x;
-      else if (k == "max_steps") c.settings.max_steps = static_cast<long>(x);
-      else d.error(what, "\"" + text + "\": unknown option \"" + k + "\" (known: rtol, atol, dt, max_step, initial_step, max_steps, jacobian, linear_solver, table)");
+      j[k] = value;
     }
   }
+  j["solver"] = method;
+  Diagnostics rd;
+  SimulationSettings read = read_simulation_settings(j, "", rd);
+  for (const auto& item : rd.items()) d.error(what, "\"" + text + "\": " + item.message);
+  if (!d.empty()) throw InputError(what, d);
+  c.settings = read.solver;
+  c.settings.atol_per_state = base.atol_per_state;
   // rtol without atol: atol keeps its ratio to rtol (the base's atol / rtol), so a tight
   // reference is tight in both (bdf:rtol=1e-12 with a base of 1e-6, 1e-8 gets atol 1e-14).
   if (rtol_given && !atol_given && base.rtol > 0 && c.settings.rtol > 0)
     c.settings.atol = base.atol * (c.settings.rtol / base.rtol);
-  SimulationSettings check;
-  check.t_final = 1.0;
-  check.solver = c.settings;
-  Diagnostics cd;
-  check_simulation_settings(check, "", cd);
-  for (const auto& item : cd.items()) d.error(what, "\"" + text + "\": " + item.message);
-  if (!d.empty()) throw InputError(what, d);
   return c;
 }
 
@@ -308,7 +311,10 @@ std::string Comparison::to_text() const {
      << std::setw(11) << "RHS evals" << std::setw(8) << "Jacs" << std::setw(8) << "events" << std::setw(11)
      << "wall [s]" << std::setw(12) << "max rel err" << (reference_source.empty() ? "" : "    scd") << "  worst signal\n";
   for (const auto& r : rows) {
-    os << std::left << std::setw(22) << r.label << std::setw(11) << (r.complete ? r.verdict(inaccurate_above) : "FAILED") << std::right
+    // A long label gets a line of its own, the numbers below it.
+    if (r.label.size() >= 22) os << r.label << "\n" << std::string(22, ' ');
+    else os << std::left << std::setw(22) << r.label;
+    os << std::left << std::setw(11) << (r.complete ? r.verdict(inaccurate_above) : "FAILED") << std::right
        << std::setw(9) << r.stats.steps << std::setw(11) << r.rhs_evals << std::setw(8) << r.stats.jac_evals
        << std::setw(8) << r.events << std::setw(11) << sci(r.wall_time) << std::setw(12) << sci(r.max_rel_error)
        << (reference_source.empty() ? std::string() : (std::ostringstream() << std::setw(7) << digits(r.scd)).str())

@@ -27,8 +27,27 @@ json SolverSettings::to_json() const {
       j["jacobian"] = jacobian;
       j["linear_solver"] = linear_solver;
     }
+    if (max_order > 0) j["max_order"] = max_order;
+    if (stability_limit_detection) j["stability_limit_detection"] = true;
+    if (max_nonlinear_iters > 0) j["max_nonlinear_iters"] = max_nonlinear_iters;
+    if (nonlinear_conv_coef > 0) j["nonlinear_conv_coef"] = nonlinear_conv_coef;
+    if (max_error_test_fails > 0) j["max_error_test_fails"] = max_error_test_fails;
+    if (predictor > 0) j["predictor"] = predictor;
   }
   return j;
+}
+
+SolverSettings SolverSettings::for_method(const std::string& m) const {
+  SolverSettings s = *this;
+  if (m != method) {
+    const SolverSettings d;
+    s.table = d.table;
+    s.max_order = d.max_order;
+    s.stability_limit_detection = d.stability_limit_detection;
+    s.predictor = d.predictor;
+  }
+  s.method = m;
+  return s;
 }
 
 namespace {
@@ -177,7 +196,9 @@ SimulationSettings read_simulation_settings(const json& j, const std::string& pa
   static const char* known[] = {"t_start",  "t_final",      "output_interval", "solver", "rtol",
                                 "atol",     "max_step",     "initial_step",    "max_steps",
                                 "dt",       "state_limit", "zeno_events", "zeno_window", "output_times",
-                                "state_atol", "jacobian", "linear_solver", "table"};
+                                "state_atol", "jacobian", "linear_solver", "table", "max_order",
+                                "stability_limit_detection", "max_nonlinear_iters", "nonlinear_conv_coef",
+                                "max_error_test_fails", "predictor"};
   for (auto it = j.begin(); it != j.end(); ++it) {
     bool ok = false;
     for (const char* k : known) ok = ok || it.key() == k;
@@ -187,7 +208,9 @@ SimulationSettings read_simulation_settings(const json& j, const std::string& pa
                       did_you_mean(it.key(), {std::begin(known), std::end(known)}) +
                       " (known: t_start, t_final, output_interval, solver, rtol, atol, "
                       "max_step, initial_step, max_steps, dt, state_limit, zeno_events, zeno_window, "
-                      "output_times, state_atol, jacobian, linear_solver, table)");
+                      "output_times, state_atol, jacobian, linear_solver, table, max_order, "
+                      "stability_limit_detection, max_nonlinear_iters, nonlinear_conv_coef, "
+                      "max_error_test_fails, predictor)");
   }
   read_number(j, "t_start", s.t_start, path, diags);
   read_number(j, "t_final", s.t_final, path, diags);
@@ -199,6 +222,23 @@ SimulationSettings read_simulation_settings(const json& j, const std::string& pa
   read_number(j, "dt", s.solver.dt, path, diags);
   read_number(j, "state_limit", s.state_limit, path, diags);
   read_number(j, "zeno_window", s.zeno_window, path, diags);
+  read_number(j, "nonlinear_conv_coef", s.solver.nonlinear_conv_coef, path, diags);
+  for (const auto& [key, field] : {std::pair<const char*, int*>{"max_order", &s.solver.max_order},
+                                   {"max_nonlinear_iters", &s.solver.max_nonlinear_iters},
+                                   {"max_error_test_fails", &s.solver.max_error_test_fails},
+                                   {"predictor", &s.solver.predictor}})
+    if (auto it = j.find(key); it != j.end()) {
+      if (!it->is_number_integer() || it->get<long long>() < -1'000'000 || it->get<long long>() > 1'000'000)
+        diags.error(path + "/" + key, std::string(key) + " must be a whole number, got " + brief(*it));
+      else
+        *field = it->get<int>();
+    }
+  if (auto it = j.find("stability_limit_detection"); it != j.end()) {
+    if (!it->is_boolean())
+      diags.error(path + "/stability_limit_detection", "stability_limit_detection must be true or false, got " + brief(*it));
+    else
+      s.solver.stability_limit_detection = it->get<bool>();
+  }
   if (auto it = j.find("zeno_events"); it != j.end()) {
     if (!it->is_number_integer())
       diags.error(path + "/zeno_events", "zeno_events must be a whole number, got " + brief(*it));
@@ -268,7 +308,13 @@ json simulation_settings_json(const SimulationSettings& s) {
           {"dt", s.solver.dt},
           {"jacobian", s.solver.jacobian},
           {"linear_solver", s.solver.linear_solver},
-          {"table", s.solver.table}};
+          {"table", s.solver.table},
+          {"max_order", s.solver.max_order},
+          {"stability_limit_detection", s.solver.stability_limit_detection},
+          {"max_nonlinear_iters", s.solver.max_nonlinear_iters},
+          {"nonlinear_conv_coef", s.solver.nonlinear_conv_coef},
+          {"max_error_test_fails", s.solver.max_error_test_fails},
+          {"predictor", s.solver.predictor}};
   if (!s.state_atol.empty()) {
     json a = json::object();
     for (const auto& [block, tol] : s.state_atol) a[block] = tol;
@@ -307,6 +353,31 @@ void check_simulation_settings(const SimulationSettings& s, const std::string& p
                 "unknown linear_solver \"" + s.solver.linear_solver + "\" (known: auto, dense, klu)");
   else if (s.solver.linear_solver == "klu" && s.solver.jacobian == "dq")
     diags.error(path + "/linear_solver", "linear_solver klu needs jacobian analytic (CVODE differences only dense matrices)");
+  {
+    // The tuning options, each for the methods it applies to (0 / false: the default).
+    const SolverSettings& v = s.solver;
+    const std::string& m = v.method;
+    const bool cvode = m == "bdf" || m == "adams", implicit = cvode || m == "dirk";
+    auto only = [&](const char* key, bool given, bool applies, const char* methods) {
+      if (given && !applies) diags.error(path + "/" + key, std::string(key) + " is for " + methods + ", not " + m);
+      return given && applies;
+    };
+    const int top = m == "adams" ? 12 : 5;
+    if (only("max_order", v.max_order != 0, cvode, "bdf and adams") && (v.max_order < 1 || v.max_order > top))
+      diags.error(path + "/max_order", m + "'s max_order is from 1 to " + std::to_string(top) + ", got " + std::to_string(v.max_order));
+    only("stability_limit_detection", v.stability_limit_detection, m == "bdf", "bdf");
+    if (only("max_nonlinear_iters", v.max_nonlinear_iters != 0, implicit, "bdf, adams and dirk") && v.max_nonlinear_iters < 1)
+      diags.error(path + "/max_nonlinear_iters", "max_nonlinear_iters must be >= 1, got " + std::to_string(v.max_nonlinear_iters));
+    if (only("nonlinear_conv_coef", v.nonlinear_conv_coef != 0, implicit, "bdf, adams and dirk") &&
+        !(v.nonlinear_conv_coef > 0 && std::isfinite(v.nonlinear_conv_coef)))
+      diags.error(path + "/nonlinear_conv_coef", "nonlinear_conv_coef must be a finite number > 0, got " + fmt_number(v.nonlinear_conv_coef));
+    if (only("max_error_test_fails", v.max_error_test_fails != 0, !v.is_fixed_step(), "bdf, adams, dirk and erk") &&
+        v.max_error_test_fails < 1)
+      diags.error(path + "/max_error_test_fails", "max_error_test_fails must be >= 1, got " + std::to_string(v.max_error_test_fails));
+    if (only("predictor", v.predictor != 0, m == "dirk", "dirk") && (v.predictor < 0 || v.predictor > 3))
+      diags.error(path + "/predictor", "predictor is 0 (trivial), 1 (maximum order), 2 (variable order) or 3 (cutoff), got " +
+                                           std::to_string(v.predictor));
+  }
   auto positive = [&](const char* key, double v) {
     if (!(v > 0))
       diags.error(path + "/" + key, std::string(key) + " must be > 0, got " + fmt_number(v));

@@ -36,8 +36,18 @@ struct SolverSettings {
   std::string linear_solver = "auto";
   static constexpr int kAutoSparseStates = 100;
   static constexpr double kAutoSparseDensity = 0.1;
+  // Tuning of the variable-step solvers; 0 / false leave SUNDIALS' defaults.
+  int max_order = 0;                       // bdf: 1..5 (default 5), adams: 1..12 (default 12)
+  bool stability_limit_detection = false;  // bdf: CVODE's BDF stability-limit detection
+  int max_nonlinear_iters = 0;             // bdf, adams, dirk: per nonlinear solve (default 3)
+  double nonlinear_conv_coef = 0.0;        // bdf, adams, dirk: safety factor of the test (default 0.1)
+  int max_error_test_fails = 0;            // bdf, adams, dirk, erk: per step (default 7)
+  int predictor = 0;                       // dirk: ARKODE's predictor 0 (trivial) .. 3 (cutoff)
 
   bool is_fixed_step() const { return method == "rk4" || method == "euler"; }
+  // These settings for another method: what applies only to this one (table, max_order,
+  // stability_limit_detection, predictor) back to the defaults, the rest kept.
+  SolverSettings for_method(const std::string& m) const;
   nlohmann::json to_json() const;
 };
 
@@ -87,6 +97,13 @@ struct ReferenceSolution {
 };
 // Reads "reference" at `path`, reporting what is wrong.
 ReferenceSolution read_reference_solution(const nlohmann::json& j, const std::string& path, Diagnostics& diags);
+
+// The simulation settings that choose and tune the solver (what a `blocksim compare`
+// configuration may set).
+inline constexpr const char* kSolverSettingKeys[] = {
+    "rtol", "atol", "max_step", "initial_step", "max_steps", "dt", "jacobian", "linear_solver", "table",
+    "max_order", "stability_limit_detection", "max_nonlinear_iters", "nonlinear_conv_coef",
+    "max_error_test_fails", "predictor"};
 
 inline constexpr const char* kSolverMethods[] = {"bdf", "adams", "dirk", "erk", "rk4", "euler"};
 // ARKODE's tables with an embedded error estimate (adaptive steps), by method.

@@ -252,6 +252,14 @@ class SundialsIntegrator final : public Integrator {
     }
     check_flag(CVodeSetMaxNumSteps(mem_, s_.max_steps), "CVodeSetMaxNumSteps");
     if (s_.max_step > 0) check_flag(CVodeSetMaxStep(mem_, s_.max_step), "CVodeSetMaxStep");
+    if (s_.max_order > 0) check_flag(CVodeSetMaxOrd(mem_, s_.max_order), "CVodeSetMaxOrd");
+    if (s_.stability_limit_detection) check_flag(CVodeSetStabLimDet(mem_, SUNTRUE), "CVodeSetStabLimDet");
+    if (s_.max_nonlinear_iters > 0)
+      check_flag(CVodeSetMaxNonlinIters(mem_, s_.max_nonlinear_iters), "CVodeSetMaxNonlinIters");
+    if (s_.nonlinear_conv_coef > 0)
+      check_flag(CVodeSetNonlinConvCoef(mem_, s_.nonlinear_conv_coef), "CVodeSetNonlinConvCoef");
+    if (s_.max_error_test_fails > 0)
+      check_flag(CVodeSetMaxErrTestFails(mem_, s_.max_error_test_fails), "CVodeSetMaxErrTestFails");
     check_flag(CVodeSetMaxHnilWarns(mem_, -1), "CVodeSetMaxHnilWarns");
     if (nroots_ > 0) {
       check_flag(CVodeRootInit(mem_, nroots_, &SundialsIntegrator::root_callback), "CVodeRootInit");
@@ -279,6 +287,13 @@ class SundialsIntegrator final : public Integrator {
     }
     check_flag(ARKStepSetMaxNumSteps(mem_, s_.max_steps), "ARKStepSetMaxNumSteps");
     if (s_.max_step > 0) check_flag(ARKStepSetMaxStep(mem_, s_.max_step), "ARKStepSetMaxStep");
+    if (s_.max_nonlinear_iters > 0)
+      check_flag(ARKStepSetMaxNonlinIters(mem_, s_.max_nonlinear_iters), "ARKStepSetMaxNonlinIters");
+    if (s_.nonlinear_conv_coef > 0)
+      check_flag(ARKStepSetNonlinConvCoef(mem_, s_.nonlinear_conv_coef), "ARKStepSetNonlinConvCoef");
+    if (s_.max_error_test_fails > 0)
+      check_flag(ARKStepSetMaxErrTestFails(mem_, s_.max_error_test_fails), "ARKStepSetMaxErrTestFails");
+    if (s_.predictor > 0) check_flag(ARKStepSetPredictorMethod(mem_, s_.predictor), "ARKStepSetPredictorMethod");
     check_flag(ARKStepSetMaxHnilWarns(mem_, -1), "ARKStepSetMaxHnilWarns");
     if (nroots_ > 0) {
       check_flag(ARKStepRootInit(mem_, nroots_, &SundialsIntegrator::root_callback), "ARKStepRootInit");
@@ -407,8 +422,11 @@ class SundialsIntegrator final : public Integrator {
     else if (flag == Api::kTooMuchAcc)
       m += ". Try: looser tolerances (--rtol, --atol)";
     else if (flag == Api::kErrFailure || flag == Api::kConvFailure)
-      m += ". Try: a max step (--max-step), tighter or looser tolerances, or the bdf solver; "
-           "check the diagram for an unhandled discontinuity or a blow-up";
+      m += std::string(". Try: a max step (--max-step), tighter or looser tolerances, ") +
+           (s_.method == "dirk" ? "more Newton iterations and a tighter nonlinear test (max_nonlinear_iters=8, "
+                                  "nonlinear_conv_coef=1e-7 as SUNDIALS' ark_robertson example), "
+                                : "") +
+           "or the bdf solver; check the diagram for an unhandled discontinuity or a blow-up";
     return m;
   }
 

@@ -48,10 +48,57 @@ TEST(Comparison, BdfErrorFallsWithTheTolerance) {
 TEST(Comparison, BadConfigurationsAreInputErrors) {
   expect_input_error([] { parse_solver_config("rk5:dt=1", {}); }, {"rk5", "unknown solver"});
   expect_input_error([] { parse_solver_config("rk4:dt=-1", {}); }, {"dt", "-1"});
-  expect_input_error([] { parse_solver_config("bdf:rtol=abc", {}); }, {"rtol must be a number", "abc"});
+  expect_input_error([] { parse_solver_config("bdf:rtol=abc", {}); }, {"rtol must be a finite number", "abc"});
   expect_input_error([] { parse_solver_config("bdf:tolerance=1", {}); }, {"tolerance"});
-  expect_input_error([] { parse_solver_config("bdf:jacobian=exact", {}); }, {"jacobian must be analytic or dq", "exact"});
-  expect_input_error([] { parse_solver_config("bdf:linear_solver=lu", {}); }, {"auto, dense or klu"});
+  expect_input_error([] { parse_solver_config("bdf:jacobian=exact", {}); }, {"unknown jacobian", "exact"});
+  expect_input_error([] { parse_solver_config("bdf:linear_solver=lu", {}); }, {"known: auto, dense, klu"});
+  // The tuning options, each for its methods and range.
+  expect_input_error([] { parse_solver_config("bdf:max_order=6", {}); }, {"bdf's max_order is from 1 to 5", "6"});
+  expect_input_error([] { parse_solver_config("adams:max_order=13", {}); }, {"from 1 to 12"});
+  expect_input_error([] { parse_solver_config("dirk:max_order=3", {}); }, {"max_order is for bdf and adams, not dirk"});
+  expect_input_error([] { parse_solver_config("adams:stability_limit_detection=true", {}); },
+                     {"stability_limit_detection is for bdf, not adams"});
+  expect_input_error([] { parse_solver_config("bdf:stability_limit_detection=1", {}); },
+                     {"stability_limit_detection must be true or false"});
+  expect_input_error([] { parse_solver_config("erk:max_nonlinear_iters=4", {}); }, {"max_nonlinear_iters is for bdf, adams and dirk"});
+  expect_input_error([] { parse_solver_config("dirk:nonlinear_conv_coef=-1", {}); }, {"nonlinear_conv_coef must be a finite number > 0"});
+  expect_input_error([] { parse_solver_config("rk4:max_error_test_fails=3", {}); }, {"max_error_test_fails is for"});
+  expect_input_error([] { parse_solver_config("dirk:predictor=4", {}); }, {"predictor is 0 (trivial)", "got 4"});
+  expect_input_error([] { parse_solver_config("bdf:predictor=1", {}); }, {"predictor is for dirk, not bdf"});
+  expect_input_error([] { parse_solver_config("bdf:max_order=2.5", {}); }, {"max_order must be a whole number"});
+}
+
+// A configuration starts from the diagram's solver settings; what belongs to the diagram's
+// method alone (its table, max_order, ...) stays behind when a configuration changes method.
+TEST(Comparison, MethodSpecificSettingsStayWithTheirMethod) {
+  SolverSettings base;
+  base.method = "bdf";
+  base.max_order = 4;
+  base.stability_limit_detection = true;
+  base.max_nonlinear_iters = 5;
+  const SolverConfig same = parse_solver_config("bdf:rtol=1e-7", base);
+  EXPECT_EQ(same.settings.max_order, 4);
+  EXPECT_TRUE(same.settings.stability_limit_detection);
+  const SolverConfig other = parse_solver_config("dirk", base);
+  EXPECT_EQ(other.settings.max_order, 0);
+  EXPECT_FALSE(other.settings.stability_limit_detection);
+  EXPECT_EQ(other.settings.max_nonlinear_iters, 5);  // applies to dirk too
+}
+
+// max_order reaches CVODE: BDF held to order 1 (backward Euler) needs many more steps for
+// the same tolerance than BDF up to order 5.
+TEST(Comparison, MaxOrderReachesTheSolver) {
+  const LoadedDiagram d = load_diagram(source_path("diagrams/stiff_linear.json"), registry(), source_tree_includes());
+  SimulationSettings s = d.spec.simulation;
+  s.solver = parse_solver_config("bdf:rtol=1e-6", s.solver).settings;
+  const SimulationResult five = simulate(*d.diagram, s);
+  s.solver = parse_solver_config("bdf:rtol=1e-6,max_order=1", s.solver).settings;
+  const SimulationResult one = simulate(*d.diagram, s);
+  s.solver = parse_solver_config("bdf:rtol=1e-6,max_order=2,stability_limit_detection=true", s.solver).settings;
+  const SimulationResult two = simulate(*d.diagram, s);
+  ASSERT_TRUE(five.complete && one.complete && two.complete);
+  EXPECT_GT(one.stats.steps, 5 * five.stats.steps);
+  EXPECT_GT(one.stats.steps, two.stats.steps);
 }
 
 TEST(Comparison, ConfigurationsChooseTheJacobianAndTheLinearSolver) {

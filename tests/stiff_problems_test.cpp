@@ -129,6 +129,28 @@ TEST(Robertson, TightRunMatchesTheTrueSolutionWhereTheExampleIsOffInTheFourthDig
   EXPECT_LT(std::abs(y1 - 0.18320225778) / y1, 1e-8);  // the reference run (BDF 1e-12, Radau)
 }
 
+// ARKODE's ESDIRK with its default Newton settings crawls through Robertson's kinetics
+// (tens of thousands of steps at rtol 1e-6); with those of SUNDIALS' ark_robertson example
+// (8 iterations, convergence coefficient 1e-7, 20 error test failures, maximum-order
+// predictor) it takes a few hundred, and is as accurate as its tolerance.
+TEST(Robertson, DirkWithArkRobertsonsNewtonSettingsTakesAFractionOfTheSteps) {
+  const LoadedDiagram d = load_stiff("robertson");
+  SimulationSettings s = d.spec.simulation;
+  s.solver.method = "dirk";
+  s.solver.rtol = 1e-6;
+  set_atol(s, 1e-10);  // the per-species tolerances scale with it, as compare's rtol= does
+  const SimulationResult a = simulate(*d.diagram, s);
+  s.solver.max_nonlinear_iters = 8;
+  s.solver.nonlinear_conv_coef = 1e-7;
+  s.solver.max_error_test_fails = 20;
+  s.solver.predictor = 1;
+  const SimulationResult b = simulate(*d.diagram, s);
+  ASSERT_TRUE(b.complete) << b.failure;
+  EXPECT_GE(digits_at_end(d, b), 3.0);
+  if (a.complete) EXPECT_GT(a.stats.steps, 10 * b.stats.steps);
+  EXPECT_GT(b.stats.newton_iters, 0);
+}
+
 TEST(Robertson, MassIsConservedToTheToleranceAlongTheRun) {
   const LoadedDiagram d = load_stiff("robertson", {"simulation.output_times={\"log_from\": 1e-6, \"to\": 4e10, \"per_decade\": 4}"});
   const SimulationResult r = simulate(*d.diagram, d.spec.simulation);
