@@ -827,6 +827,45 @@ void jacobians(const BlockRegistry& reg, bool quick) {
   std::printf("\nTarget: the cost per step and state grows at most 1.3x per 2x in N: %s (worst %.2f)\n\n", worst <= 1.3 ? "MET" : "NOT MET", worst);
 }
 
+// Where the paper's loop spends its time: the right-hand side, the Jacobian, the linear
+// solver's factorisations and solves, and the rest (the solver's own work, events, output),
+// measured by the integrator's profile (SolverSettings::profile) in the same runs.
+void time_shares(const BlockRegistry& reg, bool quick) {
+  std::printf("## 8. Figures 5 and 7: where the time goes (profiled runs, rows at 1e-2 s)\n\n");
+  std::printf("| diagram | solver | Jacobian | steps | RHS evals | Jacobians | Newton matrices | Newton failures | wall [ms] "
+              "| RHS | Jacobian | LU | solves | zero crossings | rest |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  for (const char* file : {"diagrams/fig5_nmpc_estimator49.json", "diagrams/fig7_mismatch_estimator49.json"}) {
+    const LoadedDiagram d = load_diagram(std::string(BLOCKSIM_SOURCE_DIR) + "/" + file, reg);
+    for (const char* method : {"bdf", "dirk"})
+      for (const char* jac : {"analytic", "dq"}) {
+        SimulationSettings s = d.spec.simulation;
+        s.output_interval = 0.01;
+        s.solver.method = method;
+        s.solver.jacobian = jac;
+        s.solver.profile = true;
+        SimulationResult r;
+        double best = 1e9;
+        SolverStats st;
+        for (int k = 0; k < (quick ? 1 : 5); ++k) {  // the fastest of five, with its profile
+          r = simulate(*d.diagram, s);
+          if (r.wall_time < best) best = r.wall_time, st = r.stats;
+        }
+        // A difference Jacobian is right-hand sides: their share of the RHS time.
+        const long rhs_all = st.rhs_evals + st.rhs_evals_jac;
+        const double rhs_jac = rhs_all > 0 ? st.time_rhs_s * double(st.rhs_evals_jac) / double(rhs_all) : 0.0;
+        const double t_jac = st.time_jacobian_s + rhs_jac, t_rhs = st.time_rhs_s - rhs_jac;
+        const double rest = best - t_rhs - t_jac - st.time_linear_setup_s - st.time_linear_solve_s - st.time_roots_s;
+        auto pc = [&](double v) { return 100.0 * v / best; };
+        std::printf("| %s | %s | %s | %ld | %ld | %ld | %ld | %ld | %.1f | %.0f %% | %.0f %% | %.0f %% | %.0f %% | %.0f %% | %.0f %% |\n",
+                    d.spec.name.c_str(), method, jac, st.steps, rhs_all, st.jac_evals, st.linear_setups,
+                    st.nonlin_conv_fails, 1e3 * best, pc(t_rhs), pc(t_jac), pc(st.time_linear_setup_s),
+                    pc(st.time_linear_solve_s), pc(st.time_roots_s), pc(rest));
+        if (!r.complete) std::printf("(run failed: %s)\n", r.failure.c_str());
+      }
+  }
+  std::printf("\n(dq: the Jacobian's share is its right-hand sides' share of the RHS time.)\n\n");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -836,7 +875,7 @@ int main(int argc, char** argv) {
     if (std::strcmp(argv[i], "--quick") == 0) quick = true;
     else if (std::strcmp(argv[i], "--section") == 0 && i + 1 < argc) only = std::atoi(argv[++i]);
     else {
-      std::fprintf(stderr, "usage: blocksim_bench [--quick] [--section 1-7]\n");
+      std::fprintf(stderr, "usage: blocksim_bench [--quick] [--section 1-8]\n");
       return 2;
     }
   }
@@ -852,5 +891,6 @@ int main(int argc, char** argv) {
   if (!only || only == 5) sweeps(reg, quick);
   if (!only || only == 6) equations_in_the_diagram(reg, quick);
   if (!only || only == 7) jacobians(reg, quick);
+  if (!only || only == 8) time_shares(reg, quick);
   return 0;
 }

@@ -20,7 +20,14 @@ nlohmann::json SolverStats::to_json() const {
     j["linear_solver"] = linear_solver;
     if (jacobian_nnz > 0) j["jacobian_nnz"] = jacobian_nnz;
     if (jacobian == "analytic") j["jacobian_block_evals"] = jacobian_block_evals;
+    j["linear_setups"] = linear_setups;
   }
+  if (time_rhs_s >= 0)
+    j["profile"] = {{"rhs_s", time_rhs_s},
+                    {"jacobian_s", time_jacobian_s},
+                    {"linear_setup_s", time_linear_setup_s},
+                    {"linear_solve_s", time_linear_solve_s},
+                    {"zero_crossings_s", time_roots_s}};
   return j;
 }
 

@@ -69,6 +69,12 @@ struct SolverStats {
   std::string jacobian, linear_solver;  // what BDF used: "analytic"/"dq", "dense"/"klu"
   long jacobian_nnz = 0;                // entries of the assembled Jacobian's pattern
   long jacobian_block_evals = 0;        // block calls differencing blocks without derivatives
+  long linear_setups = 0;               // Newton matrices formed and factorised
+  // With SolverSettings::profile: seconds in the right-hand side (every call, the
+  // difference-quotient Jacobians' included), in the assembled Jacobian, and in the linear
+  // solver's setup (factorisation) and solves, and in the zero-crossing functions.
+  // Negative: not measured.
+  double time_rhs_s = -1, time_jacobian_s = -1, time_linear_setup_s = -1, time_linear_solve_s = -1, time_roots_s = -1;
   nlohmann::json to_json() const;
 };
 

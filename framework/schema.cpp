@@ -56,6 +56,7 @@ json simulation_schema() {
             {"nonlinear_conv_coef", doc(nonnegative, "bdf, adams, dirk: safety factor of the nonlinear convergence test; 0 = the solver's (0.1)")},
             {"max_error_test_fails", {{"type", "integer"}, {"minimum", 0}, {"description", "error test failures allowed per step; 0 = the solver's (7)"}}},
             {"predictor", {{"type", "integer"}, {"minimum", 0}, {"maximum", 3}, {"description", "dirk: ARKODE's predictor (0 trivial, 1 maximum order, 2 variable order, 3 cutoff)"}}},
+            {"profile", {{"type", "boolean"}, {"description", "bdf, adams, dirk, erk: time the right-hand side, the Jacobian and the linear solver (stats.json \"profile\")"}}},
             {"state_limit", doc(positive, "a state beyond this stops the run")},
             {"zeno_events", {{"type", "integer"}, {"minimum", 1}, {"description", "Zeno guard: events ..."}}},
             {"zeno_window", doc(positive, "... within this many seconds")},

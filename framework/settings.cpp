@@ -33,6 +33,7 @@ json SolverSettings::to_json() const {
     if (nonlinear_conv_coef > 0) j["nonlinear_conv_coef"] = nonlinear_conv_coef;
     if (max_error_test_fails > 0) j["max_error_test_fails"] = max_error_test_fails;
     if (predictor > 0) j["predictor"] = predictor;
+    if (profile) j["profile"] = true;
   }
   return j;
 }
@@ -198,7 +199,7 @@ SimulationSettings read_simulation_settings(const json& j, const std::string& pa
                                 "dt",       "state_limit", "zeno_events", "zeno_window", "output_times",
                                 "state_atol", "jacobian", "linear_solver", "table", "max_order",
                                 "stability_limit_detection", "max_nonlinear_iters", "nonlinear_conv_coef",
-                                "max_error_test_fails", "predictor"};
+                                "max_error_test_fails", "predictor", "profile"};
   for (auto it = j.begin(); it != j.end(); ++it) {
     bool ok = false;
     for (const char* k : known) ok = ok || it.key() == k;
@@ -210,7 +211,7 @@ SimulationSettings read_simulation_settings(const json& j, const std::string& pa
                       "max_step, initial_step, max_steps, dt, state_limit, zeno_events, zeno_window, "
                       "output_times, state_atol, jacobian, linear_solver, table, max_order, "
                       "stability_limit_detection, max_nonlinear_iters, nonlinear_conv_coef, "
-                      "max_error_test_fails, predictor)");
+                      "max_error_test_fails, predictor, profile)");
   }
   read_number(j, "t_start", s.t_start, path, diags);
   read_number(j, "t_final", s.t_final, path, diags);
@@ -233,12 +234,14 @@ SimulationSettings read_simulation_settings(const json& j, const std::string& pa
       else
         *field = it->get<int>();
     }
-  if (auto it = j.find("stability_limit_detection"); it != j.end()) {
-    if (!it->is_boolean())
-      diags.error(path + "/stability_limit_detection", "stability_limit_detection must be true or false, got " + brief(*it));
-    else
-      s.solver.stability_limit_detection = it->get<bool>();
-  }
+  for (const auto& [key, field] : {std::pair<const char*, bool*>{"stability_limit_detection", &s.solver.stability_limit_detection},
+                                   {"profile", &s.solver.profile}})
+    if (auto it = j.find(key); it != j.end()) {
+      if (!it->is_boolean())
+        diags.error(path + "/" + key, std::string(key) + " must be true or false, got " + brief(*it));
+      else
+        *field = it->get<bool>();
+    }
   if (auto it = j.find("zeno_events"); it != j.end()) {
     if (!it->is_number_integer())
       diags.error(path + "/zeno_events", "zeno_events must be a whole number, got " + brief(*it));
@@ -314,7 +317,8 @@ json simulation_settings_json(const SimulationSettings& s) {
           {"max_nonlinear_iters", s.solver.max_nonlinear_iters},
           {"nonlinear_conv_coef", s.solver.nonlinear_conv_coef},
           {"max_error_test_fails", s.solver.max_error_test_fails},
-          {"predictor", s.solver.predictor}};
+          {"predictor", s.solver.predictor},
+          {"profile", s.solver.profile}};
   if (!s.state_atol.empty()) {
     json a = json::object();
     for (const auto& [block, tol] : s.state_atol) a[block] = tol;
@@ -366,6 +370,7 @@ void check_simulation_settings(const SimulationSettings& s, const std::string& p
     if (only("max_order", v.max_order != 0, cvode, "bdf and adams") && (v.max_order < 1 || v.max_order > top))
       diags.error(path + "/max_order", m + "'s max_order is from 1 to " + std::to_string(top) + ", got " + std::to_string(v.max_order));
     only("stability_limit_detection", v.stability_limit_detection, m == "bdf", "bdf");
+    only("profile", v.profile, !v.is_fixed_step(), "bdf, adams, dirk and erk");
     if (only("max_nonlinear_iters", v.max_nonlinear_iters != 0, implicit, "bdf, adams and dirk") && v.max_nonlinear_iters < 1)
       diags.error(path + "/max_nonlinear_iters", "max_nonlinear_iters must be >= 1, got " + std::to_string(v.max_nonlinear_iters));
     if (only("nonlinear_conv_coef", v.nonlinear_conv_coef != 0, implicit, "bdf, adams and dirk") &&

@@ -43,6 +43,9 @@ struct SolverSettings {
   double nonlinear_conv_coef = 0.0;        // bdf, adams, dirk: safety factor of the test (default 0.1)
   int max_error_test_fails = 0;            // bdf, adams, dirk, erk: per step (default 7)
   int predictor = 0;                       // dirk: ARKODE's predictor 0 (trivial) .. 3 (cutoff)
+  // Time the right-hand side, the Jacobian and the linear solver (SolverStats::time_*):
+  // two clock reads per call, so off by default.
+  bool profile = false;
 
   bool is_fixed_step() const { return method == "rk4" || method == "euler"; }
   // These settings for another method: what applies only to this one (table, max_order,
@@ -103,7 +106,7 @@ ReferenceSolution read_reference_solution(const nlohmann::json& j, const std::st
 inline constexpr const char* kSolverSettingKeys[] = {
     "rtol", "atol", "max_step", "initial_step", "max_steps", "dt", "jacobian", "linear_solver", "table",
     "max_order", "stability_limit_detection", "max_nonlinear_iters", "nonlinear_conv_coef",
-    "max_error_test_fails", "predictor"};
+    "max_error_test_fails", "predictor", "profile"};
 
 inline constexpr const char* kSolverMethods[] = {"bdf", "adams", "dirk", "erk", "rk4", "euler"};
 // ARKODE's tables with an embedded error estimate (adaptive steps), by method.

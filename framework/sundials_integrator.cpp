@@ -14,6 +14,7 @@
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
@@ -110,6 +111,7 @@ class SundialsIntegrator final : public Integrator {
   ~SundialsIntegrator() override {
     if (mem_) Api::free(&mem_);
     if (nls_) SUNNonlinSolFree(nls_);
+    if (timed_ls_) SUNLinSolFreeEmpty(timed_ls_);
     if (ls_) SUNLinSolFree(ls_);
     if (A_) SUNMatDestroy(A_);
     if (ewt_) N_VDestroy(ewt_);
@@ -235,6 +237,34 @@ class SundialsIntegrator final : public Integrator {
       ewt_ = check_ptr(N_VNew_Serial(n, ctx_), "N_VNew_Serial");
       scale_.assign(static_cast<std::size_t>(n_), 1.0);
     }
+    if (s_.profile) {
+      // A linear solver of our own in front of the real one, timing its setup (the
+      // factorisation) and solve; SUNDIALS' documented way to supply a linear solver.
+      timed_ls_ = check_ptr(SUNLinSolNewEmpty(ctx_), "SUNLinSolNewEmpty");
+      timed_ls_->content = this;
+      timed_ls_->ops->gettype = [](SUNLinearSolver S) { return SUNLinSolGetType(self_of(S)->ls_); };
+      timed_ls_->ops->getid = [](SUNLinearSolver S) { return SUNLinSolGetID(self_of(S)->ls_); };
+      timed_ls_->ops->initialize = [](SUNLinearSolver S) { return SUNLinSolInitialize(self_of(S)->ls_); };
+      timed_ls_->ops->setup = [](SUNLinearSolver S, SUNMatrix A) {
+        const auto t0 = std::chrono::steady_clock::now();
+        const int r = SUNLinSolSetup(self_of(S)->ls_, A);
+        self_of(S)->time_setup_ += seconds_since(t0);
+        return r;
+      };
+      timed_ls_->ops->solve = [](SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, sunrealtype tol) {
+        const auto t0 = std::chrono::steady_clock::now();
+        const int r = SUNLinSolSolve(self_of(S)->ls_, A, x, b, tol);
+        self_of(S)->time_solve_ += seconds_since(t0);
+        return r;
+      };
+      timed_ls_->ops->lastflag = [](SUNLinearSolver S) { return SUNLinSolLastFlag(self_of(S)->ls_); };
+      timed_ls_->ops->free = [](SUNLinearSolver) { return 0; };  // the destructor frees both
+    }
+  }
+  SUNLinearSolver linear_solver() const { return timed_ls_ ? timed_ls_ : ls_; }
+  static SundialsIntegrator* self_of(SUNLinearSolver S) { return static_cast<SundialsIntegrator*>(S->content); }
+  static double seconds_since(std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
 
   void init_cvode(double t0) {
@@ -247,7 +277,7 @@ class SundialsIntegrator final : public Integrator {
       check_flag(CVodeSetNonlinearSolver(mem_, nls_), "CVodeSetNonlinearSolver");
     } else {
       make_linear_solver();
-      check_flag(CVodeSetLinearSolver(mem_, ls_, A_), "CVodeSetLinearSolver");
+      check_flag(CVodeSetLinearSolver(mem_, linear_solver(), A_), "CVodeSetLinearSolver");
       if (pattern_) check_flag(CVodeSetJacFn(mem_, &SundialsIntegrator::jac_callback), "CVodeSetJacFn");
     }
     check_flag(CVodeSetMaxNumSteps(mem_, s_.max_steps), "CVodeSetMaxNumSteps");
@@ -282,7 +312,7 @@ class SundialsIntegrator final : public Integrator {
                "ARKStepSetTableName");
     if (dirk) {
       make_linear_solver();
-      check_flag(ARKStepSetLinearSolver(mem_, ls_, A_), "ARKStepSetLinearSolver");
+      check_flag(ARKStepSetLinearSolver(mem_, linear_solver(), A_), "ARKStepSetLinearSolver");
       if (pattern_) check_flag(ARKStepSetJacFn(mem_, &SundialsIntegrator::jac_callback), "ARKStepSetJacFn");
     }
     check_flag(ARKStepSetMaxNumSteps(mem_, s_.max_steps), "ARKStepSetMaxNumSteps");
@@ -314,6 +344,13 @@ class SundialsIntegrator final : public Integrator {
       s.linear_solver = sparse_ ? "klu" : "dense";
       s.jacobian_nnz = pattern_ ? pattern_->nnz() : 0;
     }
+    if (s_.profile) {
+      s.time_rhs_s = time_rhs_;
+      s.time_jacobian_s = time_jac_;
+      s.time_linear_setup_s = time_setup_;
+      s.time_linear_solve_s = time_solve_;
+      s.time_roots_s = time_roots_;
+    }
     return s;
   }
 
@@ -326,6 +363,13 @@ class SundialsIntegrator final : public Integrator {
       return 0;
     }
     try {  // never let an exception cross CVODE's C frames
+      if (self->s_.profile) {
+        const auto t0 = std::chrono::steady_clock::now();
+        const int r = self->sys_.rhs(t, N_VGetArrayPointer(y), yd);
+        self->time_rhs_ += seconds_since(t0);
+        if (r != 0) self->fault_ = self->sys_.last_fault();
+        return r;
+      }
       const int r = self->sys_.rhs(t, N_VGetArrayPointer(y), yd);
       if (r != 0) self->fault_ = self->sys_.last_fault();
       return r;
@@ -342,6 +386,14 @@ class SundialsIntegrator final : public Integrator {
   static int jac_callback(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void* user, N_Vector, N_Vector,
                           N_Vector) {
     auto* self = static_cast<SundialsIntegrator*>(user);
+    const auto t0 = std::chrono::steady_clock::now();
+    struct Timer {  // adds this call's time on every way out
+      SundialsIntegrator* self;
+      std::chrono::steady_clock::time_point t0;
+      ~Timer() {
+        if (self->s_.profile) self->time_jac_ += seconds_since(t0);
+      }
+    } timer{self, t0};
     try {
       // Blocks without partial derivatives are differenced with CVODE's own increments
       // (cvLsDenseDQJac): max(sqrt(eps) |x_j|, minInc / ewt_j), minInc = 1000 |h| eps N
@@ -391,6 +443,12 @@ class SundialsIntegrator final : public Integrator {
   static int root_callback(sunrealtype t, N_Vector y, sunrealtype* g, void* user) {
     auto* self = static_cast<SundialsIntegrator*>(user);
     try {
+      if (self->s_.profile) {
+        const auto t0 = std::chrono::steady_clock::now();
+        const int r = self->sys_.roots(t, N_VGetArrayPointer(y), g);
+        self->time_roots_ += seconds_since(t0);
+        return r == 0 ? 0 : -1;
+      }
       return self->sys_.roots(t, N_VGetArrayPointer(y), g) == 0 ? 0 : -1;
     } catch (const std::exception& e) {
       self->fault_ = e.what();
@@ -443,6 +501,7 @@ class SundialsIntegrator final : public Integrator {
         if (ARKStepGetNumNonlinSolvConvFails(mem_, &v) == ARK_SUCCESS) s.nonlin_conv_fails += v;
         if (ARKStepGetNumJacEvals(mem_, &v) == ARK_SUCCESS) s.jac_evals += v;
         if (ARKStepGetNumLinRhsEvals(mem_, &v) == ARK_SUCCESS) s.rhs_evals_jac += v;
+        if (ARKStepGetNumLinSolvSetups(mem_, &v) == ARK_SUCCESS) s.linear_setups += v;
       }
       if (ARKStepGetLastStep(mem_, &h) == ARK_SUCCESS && h != 0.0) s.last_step = h;
     } else {
@@ -454,6 +513,7 @@ class SundialsIntegrator final : public Integrator {
       if (ls_) {
         if (CVodeGetNumJacEvals(mem_, &v) == CV_SUCCESS) s.jac_evals += v;
         if (CVodeGetNumLinRhsEvals(mem_, &v) == CV_SUCCESS) s.rhs_evals_jac += v;
+        if (CVodeGetNumLinSolvSetups(mem_, &v) == CV_SUCCESS) s.linear_setups += v;
       }
       if (CVodeGetLastStep(mem_, &h) == CV_SUCCESS && h != 0.0) s.last_step = h;
     }
@@ -466,6 +526,8 @@ class SundialsIntegrator final : public Integrator {
 
   SolverSettings s_;
   OdeSystem& sys_;
+  SUNLinearSolver timed_ls_ = nullptr;  // the profiling front of ls_ (s_.profile)
+  double time_rhs_ = 0.0, time_jac_ = 0.0, time_setup_ = 0.0, time_solve_ = 0.0, time_roots_ = 0.0;
   int n_ = 0, nroots_ = 0;
   std::vector<int> dirs_;
   SUNContext ctx_ = nullptr;

@@ -101,6 +101,37 @@ TEST(Comparison, MaxOrderReachesTheSolver) {
   EXPECT_GT(one.stats.steps, two.stats.steps);
 }
 
+// profile=true times the parts of a run through a linear solver of blocksim's own in front
+// of SUNDIALS' one: the run is the same to the last bit, and the parts add up to at most
+// the whole.
+TEST(Comparison, ProfilingTimesThePartsAndChangesNothing) {
+  const LoadedDiagram d = load_diagram(source_path("diagrams/fig7_mismatch_estimator49.json"), registry(), source_tree_includes());
+  for (const char* method : {"bdf", "dirk"}) {
+    SimulationSettings s = d.spec.simulation;
+    s.t_final = 1.0;
+    s.output_interval = 0.1;
+    s.solver = parse_solver_config(method, s.solver).settings;
+    const SimulationResult plain = simulate(*d.diagram, s);
+    s.solver.profile = true;
+    const SimulationResult timed = simulate(*d.diagram, s);
+    ASSERT_TRUE(plain.complete && timed.complete) << method;
+    EXPECT_EQ(plain.stats.steps, timed.stats.steps) << method;
+    EXPECT_EQ(plain.x_final, timed.x_final) << method;
+    EXPECT_LT(plain.stats.time_rhs_s, 0) << method;  // not measured
+    const SolverStats& p = timed.stats;
+    EXPECT_GT(p.time_rhs_s, 0) << method;
+    EXPECT_GT(p.time_jacobian_s, 0) << method;
+    EXPECT_GT(p.time_linear_setup_s, 0) << method;
+    EXPECT_GT(p.time_linear_solve_s, 0) << method;
+    EXPECT_GT(p.time_roots_s, 0) << method;  // the saturation's and the friction's crossings
+    EXPECT_LE(p.time_rhs_s + p.time_jacobian_s + p.time_linear_setup_s + p.time_linear_solve_s + p.time_roots_s,
+              timed.wall_time) << method;
+    EXPECT_GT(p.linear_setups, 0) << method;
+    EXPECT_TRUE(timed.stats.to_json().contains("profile"));
+  }
+  expect_input_error([] { parse_solver_config("rk4:profile=true", {}); }, {"profile is for bdf, adams, dirk and erk"});
+}
+
 TEST(Comparison, ConfigurationsChooseTheJacobianAndTheLinearSolver) {
   const SolverConfig c = parse_solver_config("bdf:rtol=1e-6,jacobian=dq", {});
   EXPECT_EQ(c.settings.jacobian, "dq");

@@ -147,7 +147,9 @@ TEST(Robertson, DirkWithArkRobertsonsNewtonSettingsTakesAFractionOfTheSteps) {
   const SimulationResult b = simulate(*d.diagram, s);
   ASSERT_TRUE(b.complete) << b.failure;
   EXPECT_GE(digits_at_end(d, b), 3.0);
-  if (a.complete) EXPECT_GT(a.stats.steps, 10 * b.stats.steps);
+  if (a.complete) {
+    EXPECT_GT(a.stats.steps, 10 * b.stats.steps);
+  }
   EXPECT_GT(b.stats.newton_iters, 0);
 }
 
