@@ -836,12 +836,20 @@ void time_shares(const BlockRegistry& reg, bool quick) {
               "| RHS | Jacobian | LU | solves | zero crossings | rest |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (const char* file : {"diagrams/fig5_nmpc_estimator49.json", "diagrams/fig7_mismatch_estimator49.json"}) {
     const LoadedDiagram d = load_diagram(std::string(BLOCKSIM_SOURCE_DIR) + "/" + file, reg);
-    for (const char* method : {"bdf", "dirk"})
-      for (const char* jac : {"analytic", "dq"}) {
+    struct Config {
+      const char* method;
+      const char* jac;
+      int predictor;
+    };
+    for (const Config c : {Config{"bdf", "analytic", 0}, Config{"bdf", "dq", 0}, Config{"dirk", "analytic", 0},
+                           Config{"dirk", "dq", 0}, Config{"dirk", "analytic", 1}}) {
+        const char* method = c.method;
+        const char* jac = c.jac;
         SimulationSettings s = d.spec.simulation;
         s.output_interval = 0.01;
         s.solver.method = method;
         s.solver.jacobian = jac;
+        s.solver.predictor = c.predictor;
         s.solver.profile = true;
         SimulationResult r;
         double best = 1e9;
@@ -857,7 +865,7 @@ void time_shares(const BlockRegistry& reg, bool quick) {
         const double rest = best - t_rhs - t_jac - st.time_linear_setup_s - st.time_linear_solve_s - st.time_roots_s;
         auto pc = [&](double v) { return 100.0 * v / best; };
         std::printf("| %s | %s | %s | %ld | %ld | %ld | %ld | %ld | %.1f | %.0f %% | %.0f %% | %.0f %% | %.0f %% | %.0f %% | %.0f %% |\n",
-                    d.spec.name.c_str(), method, jac, st.steps, rhs_all, st.jac_evals, st.linear_setups,
+                    d.spec.name.c_str(), c.predictor ? "dirk predictor=1" : method, jac, st.steps, rhs_all, st.jac_evals, st.linear_setups,
                     st.nonlin_conv_fails, 1e3 * best, pc(t_rhs), pc(t_jac), pc(st.time_linear_setup_s),
                     pc(st.time_linear_solve_s), pc(st.time_roots_s), pc(rest));
         if (!r.complete) std::printf("(run failed: %s)\n", r.failure.c_str());
