@@ -170,7 +170,8 @@ void print_block_types(const BlockRegistry& reg, const std::string& only, bool a
     }
     j["inputs"] = inputs;
     j["outputs"] = outputs;
-    j["states_with_defaults"] = states;
+    // null: the block cannot be built without its required parameters (the note says why).
+    j["states_with_defaults"] = j.contains("note") ? json(nullptr) : json(states);
     all.push_back(j);
   }
   print_type_entries(all, as_json, out);
@@ -264,7 +265,10 @@ void print_type_entries(const json& all, bool as_json, std::ostream& out) {
     };
     ports("inputs", j["inputs"]);
     ports("outputs", j["outputs"]);
-    out << "  states: " << j["states_with_defaults"].get<int>() << " (with default parameters)\n";
+    if (j["states_with_defaults"].is_null())
+      out << "  states: set by its parameters\n";
+    else
+      out << "  states: " << j["states_with_defaults"].get<int>() << " (with default parameters)\n";
     if (!j["params"].empty()) out << "  params:\n";
     for (const auto& p : j["params"]) {
       out << "    " << std::left << std::setw(12) << p["name"].get<std::string>() << " "

@@ -271,8 +271,9 @@ void EquationBlock::read_jacobian(const Settings& s, const std::vector<std::stri
         const std::string ep = rp + "/" + std::to_string(c);
         if (!e.is_string()) throw ParamError(m, ep, ": must be a string (an expression), got " + std::string(e.type_name()));
         std::string text = e.get<std::string>();
-        if (text.find_first_not_of(" ") == std::string::npos) throw ParamError(m, ep, ": an empty expression");
-        if (text == "0" || text == " 0" || text == "0 ") continue;  // a structural zero
+        const auto first = text.find_first_not_of(" \t"), last = text.find_last_not_of(" \t");
+        if (first == std::string::npos) throw ParamError(m, ep, ": an empty expression");
+        if (text.substr(first, last - first + 1) == "0") continue;  // a structural zero
         entries.push_back({row_offset + r, col_offset + c, std::move(text), {m, ep}});
       }
     }

@@ -45,7 +45,7 @@ class EquationBlock : public Block {
                     Eigen::Ref<Eigen::VectorXd> x) const override;
 
   // With a "jacobian" parameter: its expressions, compiled like the others.
-  bool has_jacobian() const override { return !jac_parts_.empty() || has_jac_; }
+  bool has_jacobian() const override { return has_jac_; }
   void calc_jacobian(const Context& ctx, const BlockJacobian& J) const override;
 
   const expr::ExpressionSystem& system() const { return sys_; }
