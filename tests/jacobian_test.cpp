@@ -4,6 +4,7 @@
 // pattern exactly the structure, and KLU, dense and CVODE's differences agreeing on a run.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <random>
@@ -75,6 +76,8 @@ const Case kCases[] = {
     {"constant", {{"value", {1.0, 2.0}}}},
     {"sine", {}},
     {"step", {}},
+    {"piecewise_constant", {}},
+    {"reference", {{"kind", "quintic"}}},
     // The paper's blocks: the arm (friction laws, mismatched parameters), observer, laws
     // and estimators; a stick-slip arm's modes are those update_modes picks below.
     {"two_link_arm", {}},
@@ -188,6 +191,9 @@ TEST(BlockJacobians, EveryTypeIsAnalyticOrKnownToBeDifferenced) {
   // expression and ode blocks give theirs when the diagram writes them ("jacobian").
   const std::set<std::string> differenced = {"expression", "ode"};
   for (const BlockType* t : registry().types()) {
+    // ... and is checked against differences: here, or by the EquationJacobian tests.
+    const bool here = std::any_of(std::begin(kCases), std::end(kCases), [&](const Case& c) { return c.type == t->name; });
+    EXPECT_TRUE(here || differenced.count(t->name)) << t->name << " has no case in BlockJacobians.AnalyticParts...";
     BlockPtr b;
     try {
       b = registry().create(t->name, {});
