@@ -572,7 +572,7 @@ void sweeps(const BlockRegistry& reg, bool quick) {
   opt.diagram = src + "/diagrams/fig7_mismatch_estimator49.json";
   double best[3] = {0, 1e30, 1e30};
   long runs = 0;
-  for (int rep = 0; rep < 3; ++rep)
+  for (int rep = 0; rep < (quick ? 2 : 5); ++rep)
     for (int jobs : {1, 2}) {
       opt.jobs = jobs;
       opt.out = tmp / ("mc" + std::to_string(jobs));
@@ -582,7 +582,7 @@ void sweeps(const BlockRegistry& reg, bool quick) {
       runs = o.runs_selected;
     }
   const bool same = slurp_file(tmp / "mc1" / "summary.csv") == slurp_file(tmp / "mc2" / "summary.csv");
-  std::printf("Figure 7 Monte Carlo, %ld runs (best of 3 each, alternating):\n\n", runs);
+  std::printf("Figure 7 Monte Carlo, %ld runs (best of %d each, alternating):\n\n", runs, quick ? 2 : 5);
   std::printf("| jobs | wall [s] | runs/s |\n|---|---|---|\n");
   for (int j : {1, 2}) std::printf("| %d | %.4g | %.1f |\n", j, best[j], runs / best[j]);
   const unsigned cores = std::thread::hardware_concurrency();

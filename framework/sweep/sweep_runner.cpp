@@ -6,6 +6,9 @@
 
 #include <algorithm>
 #include <atomic>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 #include <charconv>
 #include <chrono>
 #include <cmath>
@@ -492,6 +495,14 @@ SweepOutcome run_sweep(const SweepSpec& spec, const BlockRegistry& registry, con
     }
   };
   const int jobs = std::max(1, std::min<int>(opt.jobs, static_cast<int>(std::max<std::size_t>(1, todo.size()))));
+#if defined(__GLIBC__)
+  // glibc gives a worker thread's heap back to the kernel whenever 128 KiB at its top are
+  // free, which is after every run, and the next run faults the pages back in: measured,
+  // --jobs 2 on figure 7's Monte Carlo went from 1.74x to 1.9x the runs per second of
+  // --jobs 1 with a high trim threshold (bench/README.md, section 5). The memory kept is
+  // what a run used anyway. Process-wide, and left so (a sweep is what the process does).
+  if (jobs > 1) mallopt(M_TRIM_THRESHOLD, 256 * 1024 * 1024);
+#endif
   std::vector<std::thread> threads;
   for (int j = 1; j < jobs; ++j) threads.emplace_back(worker);
   worker();
