@@ -123,7 +123,13 @@ struct RunStats {
 };
 
 // The same segments (breakpoints 0.5 s and 4 s) and output grid the engine uses.
-RunStats run_hand_written(const SolverSettings& s, double out_dt, std::vector<double>& log) {
+RunStats run_hand_written(const SolverSettings& settings, double out_dt, std::vector<double>& log) {
+  // The step budget as the simulator sets it (0 in the settings means automatic).
+  SimulationSettings budget;
+  budget.t_final = 5.0;
+  budget.solver = settings;
+  SolverSettings s = settings;
+  s.max_steps = budget.effective_max_steps();
   HandWrittenFig5 sys;
   auto integ = make_cvode_integrator(s, sys);
   Eigen::VectorXd x = Eigen::VectorXd::Zero(10);
