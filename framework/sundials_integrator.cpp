@@ -35,6 +35,24 @@ T* check_ptr(T* p, const char* call) {
   return p;
 }
 
+// Adds the time from its construction to its end to *total; does nothing (and reads no
+// clock) when total is null. The profile's timer (SolverSettings::profile).
+class ScopedTimer {
+ public:
+  explicit ScopedTimer(double* total) : total_(total) {
+    if (total_) t0_ = std::chrono::steady_clock::now();
+  }
+  ~ScopedTimer() {
+    if (total_) *total_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+  }
+  ScopedTimer(const ScopedTimer&) = delete;
+  ScopedTimer& operator=(const ScopedTimer&) = delete;
+
+ private:
+  double* total_;
+  std::chrono::steady_clock::time_point t0_;
+};
+
 // Largest system the dense direct linear solver takes (a 200 MB matrix).
 constexpr int kMaxDenseStates = 5000;
 
@@ -49,6 +67,9 @@ struct CvodeApi {
   static int err_weights(void* m, N_Vector w) { return CVodeGetErrWeights(m, w); }
   static int init_step(void* m, double h) { return CVodeSetInitStep(m, h); }
   static int stop_time(void* m, double t) { return CVodeSetStopTime(m, t); }
+  static int max_nonlin_iters(void* m, int k) { return CVodeSetMaxNonlinIters(m, k); }
+  static int nonlin_conv_coef(void* m, double c) { return CVodeSetNonlinConvCoef(m, c); }
+  static int max_err_test_fails(void* m, int k) { return CVodeSetMaxErrTestFails(m, k); }
   static void free(void** m) { CVodeFree(m); }
   static char* flag_name(int flag) { return CVodeGetReturnFlagName(flag); }
   static constexpr int kRoot = CV_ROOT_RETURN, kTstop = CV_TSTOP_RETURN, kTooMuchWork = CV_TOO_MUCH_WORK,
@@ -64,6 +85,9 @@ struct ArkApi {
   static int err_weights(void* m, N_Vector w) { return ARKStepGetErrWeights(m, w); }
   static int init_step(void* m, double h) { return ARKStepSetInitStep(m, h); }
   static int stop_time(void* m, double t) { return ARKStepSetStopTime(m, t); }
+  static int max_nonlin_iters(void* m, int k) { return ARKStepSetMaxNonlinIters(m, k); }
+  static int nonlin_conv_coef(void* m, double c) { return ARKStepSetNonlinConvCoef(m, c); }
+  static int max_err_test_fails(void* m, int k) { return ARKStepSetMaxErrTestFails(m, k); }
   static void free(void** m) { ARKStepFree(m); }
   static char* flag_name(int flag) { return ARKStepGetReturnFlagName(flag); }
   static constexpr int kRoot = ARK_ROOT_RETURN, kTstop = ARK_TSTOP_RETURN, kTooMuchWork = ARK_TOO_MUCH_WORK,
@@ -246,16 +270,12 @@ class SundialsIntegrator final : public Integrator {
       timed_ls_->ops->getid = [](SUNLinearSolver S) { return SUNLinSolGetID(self_of(S)->ls_); };
       timed_ls_->ops->initialize = [](SUNLinearSolver S) { return SUNLinSolInitialize(self_of(S)->ls_); };
       timed_ls_->ops->setup = [](SUNLinearSolver S, SUNMatrix A) {
-        const auto t0 = std::chrono::steady_clock::now();
-        const int r = SUNLinSolSetup(self_of(S)->ls_, A);
-        self_of(S)->time_setup_ += seconds_since(t0);
-        return r;
+        const ScopedTimer timer(&self_of(S)->time_setup_);
+        return SUNLinSolSetup(self_of(S)->ls_, A);
       };
       timed_ls_->ops->solve = [](SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, sunrealtype tol) {
-        const auto t0 = std::chrono::steady_clock::now();
-        const int r = SUNLinSolSolve(self_of(S)->ls_, A, x, b, tol);
-        self_of(S)->time_solve_ += seconds_since(t0);
-        return r;
+        const ScopedTimer timer(&self_of(S)->time_solve_);
+        return SUNLinSolSolve(self_of(S)->ls_, A, x, b, tol);
       };
       timed_ls_->ops->lastflag = [](SUNLinearSolver S) { return SUNLinSolLastFlag(self_of(S)->ls_); };
       timed_ls_->ops->free = [](SUNLinearSolver) { return 0; };  // the destructor frees both
@@ -263,9 +283,8 @@ class SundialsIntegrator final : public Integrator {
   }
   SUNLinearSolver linear_solver() const { return timed_ls_ ? timed_ls_ : ls_; }
   static SundialsIntegrator* self_of(SUNLinearSolver S) { return static_cast<SundialsIntegrator*>(S->content); }
-  static double seconds_since(std::chrono::steady_clock::time_point t0) {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  }
+  // Where a profiled part's time goes: null (no clock read) unless s_.profile.
+  double* profiled(double& total) { return s_.profile ? &total : nullptr; }
 
   void init_cvode(double t0) {
     check_flag(CVodeInit(mem_, &SundialsIntegrator::rhs_callback, t0, y_), "CVodeInit");
@@ -284,18 +303,20 @@ class SundialsIntegrator final : public Integrator {
     if (s_.max_step > 0) check_flag(CVodeSetMaxStep(mem_, s_.max_step), "CVodeSetMaxStep");
     if (s_.max_order > 0) check_flag(CVodeSetMaxOrd(mem_, s_.max_order), "CVodeSetMaxOrd");
     if (s_.stability_limit_detection) check_flag(CVodeSetStabLimDet(mem_, SUNTRUE), "CVodeSetStabLimDet");
-    if (s_.max_nonlinear_iters > 0)
-      check_flag(CVodeSetMaxNonlinIters(mem_, s_.max_nonlinear_iters), "CVodeSetMaxNonlinIters");
-    if (s_.nonlinear_conv_coef > 0)
-      check_flag(CVodeSetNonlinConvCoef(mem_, s_.nonlinear_conv_coef), "CVodeSetNonlinConvCoef");
-    if (s_.max_error_test_fails > 0)
-      check_flag(CVodeSetMaxErrTestFails(mem_, s_.max_error_test_fails), "CVodeSetMaxErrTestFails");
+    set_common_tuning();
     check_flag(CVodeSetMaxHnilWarns(mem_, -1), "CVodeSetMaxHnilWarns");
     if (nroots_ > 0) {
       check_flag(CVodeRootInit(mem_, nroots_, &SundialsIntegrator::root_callback), "CVodeRootInit");
       // An event never disables a function: warn-free restarts at a root.
       check_flag(CVodeSetNoInactiveRootWarn(mem_), "CVodeSetNoInactiveRootWarn");
     }
+  }
+
+  // The tuning both packages take (0: their default).
+  void set_common_tuning() {
+    if (s_.max_nonlinear_iters > 0) check_flag(Api::max_nonlin_iters(mem_, s_.max_nonlinear_iters), "SetMaxNonlinIters");
+    if (s_.nonlinear_conv_coef > 0) check_flag(Api::nonlin_conv_coef(mem_, s_.nonlinear_conv_coef), "SetNonlinConvCoef");
+    if (s_.max_error_test_fails > 0) check_flag(Api::max_err_test_fails(mem_, s_.max_error_test_fails), "SetMaxErrTestFails");
   }
 
   // ARKStep: the method's right-hand side implicit (DIRK) or explicit (ERK).
@@ -317,12 +338,7 @@ class SundialsIntegrator final : public Integrator {
     }
     check_flag(ARKStepSetMaxNumSteps(mem_, s_.max_steps), "ARKStepSetMaxNumSteps");
     if (s_.max_step > 0) check_flag(ARKStepSetMaxStep(mem_, s_.max_step), "ARKStepSetMaxStep");
-    if (s_.max_nonlinear_iters > 0)
-      check_flag(ARKStepSetMaxNonlinIters(mem_, s_.max_nonlinear_iters), "ARKStepSetMaxNonlinIters");
-    if (s_.nonlinear_conv_coef > 0)
-      check_flag(ARKStepSetNonlinConvCoef(mem_, s_.nonlinear_conv_coef), "ARKStepSetNonlinConvCoef");
-    if (s_.max_error_test_fails > 0)
-      check_flag(ARKStepSetMaxErrTestFails(mem_, s_.max_error_test_fails), "ARKStepSetMaxErrTestFails");
+    set_common_tuning();
     if (s_.predictor > 0) check_flag(ARKStepSetPredictorMethod(mem_, s_.predictor), "ARKStepSetPredictorMethod");
     check_flag(ARKStepSetMaxHnilWarns(mem_, -1), "ARKStepSetMaxHnilWarns");
     if (nroots_ > 0) {
@@ -363,13 +379,7 @@ class SundialsIntegrator final : public Integrator {
       return 0;
     }
     try {  // never let an exception cross CVODE's C frames
-      if (self->s_.profile) {
-        const auto t0 = std::chrono::steady_clock::now();
-        const int r = self->sys_.rhs(t, N_VGetArrayPointer(y), yd);
-        self->time_rhs_ += seconds_since(t0);
-        if (r != 0) self->fault_ = self->sys_.last_fault();
-        return r;
-      }
+      const ScopedTimer timer(self->profiled(self->time_rhs_));
       const int r = self->sys_.rhs(t, N_VGetArrayPointer(y), yd);
       if (r != 0) self->fault_ = self->sys_.last_fault();
       return r;
@@ -386,14 +396,7 @@ class SundialsIntegrator final : public Integrator {
   static int jac_callback(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void* user, N_Vector, N_Vector,
                           N_Vector) {
     auto* self = static_cast<SundialsIntegrator*>(user);
-    const auto t0 = std::chrono::steady_clock::now();
-    struct Timer {  // adds this call's time on every way out
-      SundialsIntegrator* self;
-      std::chrono::steady_clock::time_point t0;
-      ~Timer() {
-        if (self->s_.profile) self->time_jac_ += seconds_since(t0);
-      }
-    } timer{self, t0};
+    const ScopedTimer timer(self->profiled(self->time_jac_));
     try {
       // Blocks without partial derivatives are differenced with CVODE's own increments
       // (cvLsDenseDQJac): max(sqrt(eps) |x_j|, minInc / ewt_j), minInc = 1000 |h| eps N
@@ -443,12 +446,7 @@ class SundialsIntegrator final : public Integrator {
   static int root_callback(sunrealtype t, N_Vector y, sunrealtype* g, void* user) {
     auto* self = static_cast<SundialsIntegrator*>(user);
     try {
-      if (self->s_.profile) {
-        const auto t0 = std::chrono::steady_clock::now();
-        const int r = self->sys_.roots(t, N_VGetArrayPointer(y), g);
-        self->time_roots_ += seconds_since(t0);
-        return r == 0 ? 0 : -1;
-      }
+      const ScopedTimer timer(self->profiled(self->time_roots_));
       return self->sys_.roots(t, N_VGetArrayPointer(y), g) == 0 ? 0 : -1;
     } catch (const std::exception& e) {
       self->fault_ = e.what();

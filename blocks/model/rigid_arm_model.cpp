@@ -81,10 +81,8 @@ void forward_dynamics_derivatives(const RigidArmModel& m, const Eigen::Ref<const
     w.col = -w.dh_dqd.col(k);
     if (friction_slope.size() > 0) w.col[k] -= friction_slope[k];
     dqdd_dqd.col(k).noalias() = w.Minv.lazyProduct(w.col);
-    w.col.setZero();
-    w.col[k] = 1.0;
-    dqdd_dtau.col(k).noalias() = w.Minv.lazyProduct(w.col);
   }
+  dqdd_dtau = w.Minv;
   for (Eigen::Index i = 0; i < n; ++i)
     if (held(i)) {
       dqdd_dq.row(i).setZero();
