@@ -6,7 +6,7 @@ namespace blocksim::blocks {
 
 HighGainObserver::HighGainObserver(const Settings& s)
     : model_(model::make_arm_model(s.model)), h1_(s.h1), h2_(s.h2) {
-  ws_ = declare_scratch([n = model_->dof()] { return model::ArmWorkspace(n); });
+  ws_ = declare_scratch([m = model_.get()] { return model::ArmWorkspace(*m); });
   dws_ = declare_scratch([n = model_->dof()] { return Work(n); });
   if (s.eps > 0) {
     if (s.h1.given || s.h2.given) reject(s.eps, ": give either h1, h2 or gamma1, gamma2, eps, not both");

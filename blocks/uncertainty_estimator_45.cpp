@@ -71,7 +71,7 @@ void UncertaintyEstimator45::calc_derivatives(const Context& ctx, Eigen::Ref<Eig
   w.ebar.tail(k) = ctx.input(qd_) - ctx.input(yrd_);
   w.w.noalias() = BtP_ * w.ebar;
   // (D0^-1)^T w = D0^-1 w (D0 symmetric)
-  model_->inertia(ctx.input(q_), ws.D);
+  model_->inertia(ctx.input(q_), ws.D, ws.scratch.get());
   model::solve_spd(ws.D, ws.llt, w.w);
   xdot.noalias() = Gamma_inv_ * w.w;
 }
@@ -87,7 +87,7 @@ void UncertaintyEstimator45::calc_jacobian(const Context& ctx, const BlockJacobi
   w.ebar.head(k) = q - ctx.input(yr_);
   w.ebar.tail(k) = ctx.input(qd_) - ctx.input(yrd_);
   w.w.noalias() = BtP_ * w.ebar;
-  model_->inertia(q, ws.D);
+  model_->inertia(q, ws.D, ws.scratch.get());
   model::invert_spd(ws.D, ws.llt, d.Minv);
   d.col.noalias() = d.Minv * w.w;        // v
   d.M.noalias() = Gamma_inv_ * d.Minv;  // Gamma^-1 D0^-1

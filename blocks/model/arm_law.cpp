@@ -38,7 +38,7 @@ void computed_torque(const RigidArmModel& m, const Eigen::Ref<const Eigen::Vecto
                      const Eigen::Ref<const Eigen::VectorXd>& yrdd,
                      const Eigen::Ref<const Eigen::VectorXd>& eta, const Eigen::VectorXd& K1,
                      const Eigen::VectorXd& K2, ArmWorkspace& ws, Eigen::Ref<Eigen::VectorXd> u) {
-  m.inertia(q, ws.D);
+  m.inertia(q, ws.D, ws.scratch.get());
   bias_torques(m, q, qd, ws);
   // v = yr'' - K2 (qd - yr') - K1 (q - yr)                                  (eq. 16)
   ws.tmp = yrdd - K2.cwiseProduct(qd - yrd) - K1.cwiseProduct(q - yr);
@@ -57,7 +57,7 @@ void computed_torque_derivatives(const RigidArmModel& m, const Eigen::Ref<const 
                                  Eigen::Ref<Eigen::MatrixXd> du_dyr, Eigen::Ref<Eigen::MatrixXd> du_dyrd,
                                  Eigen::Ref<Eigen::MatrixXd> du_dyrdd) {
   const Eigen::Index n = q.size();
-  m.inertia(q, ws.D);
+  m.inertia(q, ws.D, ws.scratch.get());
   m.bias_derivatives(q, qd, w.dh_dq, w.dh_dqd);
   ws.tmp = yrdd - K2.cwiseProduct(qd - yrd) - K1.cwiseProduct(q - yr);  // v of (16)
   // u = D(q) v + h(q, qd) - eta:  du/dq_k = dD/dq_k v - D_k K1_k + dh/dq_k, ...
@@ -88,7 +88,7 @@ void ArmLawBlock::calc_computed_torque_jacobian(const Context& ctx, const Eigen:
 
 ArmLawBlock::ArmLawBlock(const nlohmann::json& model, bool with_yrdd, bool with_eta)
     : model_(make_arm_model(model)) {
-  ws_ = declare_scratch([n = model_->dof()] { return ArmWorkspace(n); });
+  ws_ = declare_scratch([m = model_.get()] { return ArmWorkspace(*m); });
   dws_ = declare_scratch([n = model_->dof()] { return ArmDerivativeWorkspace(n); });
   const int k = model_->dof();
   q_ = declare_input("q", k, "n: position (measured or estimated)");

@@ -22,6 +22,27 @@ void solve_spd(const Eigen::Ref<const Eigen::MatrixXd>& D, Eigen::LLT<Eigen::Mat
   }
 }
 
+void RigidArmModel::inertia(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::MatrixXd> D,
+                            Scratch* s) const {
+  if (s) return calc_inertia(q, D, s);
+  const auto tmp = make_scratch();
+  calc_inertia(q, D, tmp.get());
+}
+
+void RigidArmModel::bias(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
+                         Eigen::Ref<Eigen::VectorXd> h, Scratch* s) const {
+  if (s) return calc_bias(q, qd, h, s);
+  const auto tmp = make_scratch();
+  calc_bias(q, qd, h, tmp.get());
+}
+
+void RigidArmModel::gravity(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::VectorXd> G,
+                            Scratch* s) const {
+  if (s) return calc_gravity(q, G, s);
+  const auto tmp = make_scratch();
+  calc_gravity(q, G, tmp.get());
+}
+
 void RigidArmModel::inertia_derivative(const Eigen::Ref<const Eigen::VectorXd>&, int,
                                        Eigen::Ref<Eigen::MatrixXd>) const {
   throw std::logic_error(describe() + ": the model has no partial derivatives");
@@ -93,17 +114,14 @@ void forward_dynamics_derivatives(const RigidArmModel& m, const Eigen::Ref<const
 
 void bias_torques(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,
                   const Eigen::Ref<const Eigen::VectorXd>& qd, ArmWorkspace& ws) {
-  m.coriolis(q, qd, ws.C);
-  m.gravity(q, ws.G);
-  ws.h = ws.C.lazyProduct(qd);  // coefficient-wise: small matrices skip the GEMV kernel
-  ws.h += ws.G;
+  m.bias(q, qd, ws.h, ws.scratch.get());
 }
 
 void forward_dynamics(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,
                       const Eigen::Ref<const Eigen::VectorXd>& qd,
                       const Eigen::Ref<const Eigen::VectorXd>& tau, ArmWorkspace& ws,
                       Eigen::Ref<Eigen::VectorXd> qdd) {
-  m.inertia(q, ws.D);
+  m.inertia(q, ws.D, ws.scratch.get());
   bias_torques(m, q, qd, ws);
   qdd = tau - ws.h;
   solve_spd(ws.D, ws.llt, qdd);

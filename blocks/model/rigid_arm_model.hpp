@@ -20,16 +20,37 @@
 
 namespace blocksim::model {
 
+// Joint limits read from a model's description (a URDF): +-inf / 0 where not given.
+struct JointLimits {
+  Eigen::VectorXd lower, upper;  // position [rad or m]
+  Eigen::VectorXd effort;        // |tau| bound [N m or N], 0: none given
+  Eigen::VectorXd velocity;      // |qd| bound, 0: none given
+};
+
 class RigidArmModel {
  public:
+  // Per-run scratch of a model whose dynamics keep buffers (KDL's solvers do): made once per
+  // workspace by make_scratch(), so that the model itself stays immutable and shareable
+  // between runs on several threads. Models without such state return null.
+  struct Scratch {
+    virtual ~Scratch() = default;
+  };
+  virtual std::unique_ptr<Scratch> make_scratch() const { return nullptr; }
+
   virtual ~RigidArmModel() = default;
   virtual int dof() const = 0;
-  virtual void inertia(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::MatrixXd> D) const = 0;
-  virtual void coriolis(const Eigen::Ref<const Eigen::VectorXd>& q,
-                        const Eigen::Ref<const Eigen::VectorXd>& qd,
-                        Eigen::Ref<Eigen::MatrixXd> C) const = 0;
-  virtual void gravity(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::VectorXd> G) const = 0;
+  // D(q), h(q, qd) = C(q, qd) qd + G(q) and G(q). `s` is a scratch of this model's
+  // make_scratch() (the blocks pass their workspace's); null makes a temporary one, which
+  // allocates for a model that needs one (tests, setup code).
+  void inertia(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::MatrixXd> D,
+               Scratch* s = nullptr) const;
+  void bias(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
+            Eigen::Ref<Eigen::VectorXd> h, Scratch* s = nullptr) const;
+  void gravity(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::VectorXd> G,
+               Scratch* s = nullptr) const;
   virtual std::string describe() const = 0;
+  // Limits from the model's description, or null (the two-link model has none).
+  virtual const JointLimits* joint_limits() const { return nullptr; }
 
   // Partial derivatives, for the blocks' Jacobians (framework/jacobian.hpp). A model that
   // has them says so; blocks built on a model without them are differenced by the engine
@@ -42,14 +63,24 @@ class RigidArmModel {
   virtual void bias_derivatives(const Eigen::Ref<const Eigen::VectorXd>& q,
                                 const Eigen::Ref<const Eigen::VectorXd>& qd, Eigen::Ref<Eigen::MatrixXd> dh_dq,
                                 Eigen::Ref<Eigen::MatrixXd> dh_dqd) const;
+
+ protected:
+  virtual void calc_inertia(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::MatrixXd> D,
+                            Scratch* s) const = 0;
+  virtual void calc_bias(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
+                         Eigen::Ref<Eigen::VectorXd> h, Scratch* s) const = 0;
+  virtual void calc_gravity(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::VectorXd> G,
+                            Scratch* s) const = 0;
 };
 
-// Scratch storage for the dynamics of one model, sized once.
+// Scratch storage for the dynamics of one model, sized once (with the model's own scratch).
 struct ArmWorkspace {
-  explicit ArmWorkspace(int n) : D(n, n), C(n, n), G(n), h(n), tmp(n), llt(n) {}
-  Eigen::MatrixXd D, C;
-  Eigen::VectorXd G, h, tmp;
+  explicit ArmWorkspace(const RigidArmModel& m) : ArmWorkspace(m.dof()) { scratch = m.make_scratch(); }
+  explicit ArmWorkspace(int n) : D(n, n), h(n), tmp(n), llt(n) {}
+  Eigen::MatrixXd D;
+  Eigen::VectorXd h, tmp;
   Eigen::LLT<Eigen::MatrixXd> llt;
+  std::unique_ptr<RigidArmModel::Scratch> scratch;
 };
 
 // Scratch storage for the partial derivatives of the dynamics, sized once.
@@ -87,7 +118,7 @@ void forward_dynamics_derivatives(const RigidArmModel& m, const Eigen::Ref<const
 void solve_spd(const Eigen::Ref<const Eigen::MatrixXd>& D, Eigen::LLT<Eigen::MatrixXd>& llt,
                Eigen::Ref<Eigen::VectorXd> b);
 
-// h = C(q, qd) qd + G(q): Coriolis, centripetal and gravity torques. Leaves D unset.
+// h = C(q, qd) qd + G(q) into ws.h: Coriolis, centripetal and gravity torques. Leaves D unset.
 void bias_torques(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,
                   const Eigen::Ref<const Eigen::VectorXd>& qd, ArmWorkspace& ws);
 

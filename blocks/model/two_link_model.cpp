@@ -21,7 +21,8 @@ ParamList<TwoLinkParams> two_link_param_list() {
   return p;
 }
 
-void TwoLinkModel::inertia(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::MatrixXd> D) const {
+void TwoLinkModel::calc_inertia(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::MatrixXd> D,
+                                Scratch*) const {
   const auto& p = p_;
   const double c2 = std::cos(q[1]);
   D(0, 0) = p.m1 * p.lc1 * p.lc1 + p.m2 * (p.l1 * p.l1 + p.lc2 * p.lc2 + 2 * p.l1 * p.lc2 * c2) + p.I1 + p.I2;
@@ -38,7 +39,20 @@ void TwoLinkModel::coriolis(const Eigen::Ref<const Eigen::VectorXd>& q, const Ei
   C(1, 1) = 0.0;
 }
 
-void TwoLinkModel::gravity(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::VectorXd> G) const {
+void TwoLinkModel::calc_bias(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
+                             Eigen::Ref<Eigen::VectorXd> h, Scratch*) const {
+  // C qd + G written out: h1 = -hs (2 qd1 qd2 + qd2^2) + G1, h2 = hs qd1^2 + G2.
+  const auto& p = p_;
+  const double hs = p.m2 * p.l1 * p.lc2 * std::sin(q[1]);
+  const double c12 = std::cos(q[0] + q[1]);
+  const double g2 = p.m2 * p.lc2 * p.g * c12;
+  const double g1 = (p.m1 * p.lc1 + p.m2 * p.l1) * p.g * std::cos(q[0]) + g2;
+  h[0] = (-hs * qd[1] * qd[0] + -hs * (qd[0] + qd[1]) * qd[1]) + g1;
+  h[1] = hs * qd[0] * qd[0] + g2;
+}
+
+void TwoLinkModel::calc_gravity(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::VectorXd> G,
+                                Scratch*) const {
   const auto& p = p_;
   const double c12 = std::cos(q[0] + q[1]);
   G[0] = (p.m1 * p.lc1 + p.m2 * p.l1) * p.g * std::cos(q[0]) + p.m2 * p.lc2 * p.g * c12;

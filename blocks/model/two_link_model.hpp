@@ -35,10 +35,9 @@ class TwoLinkModel final : public RigidArmModel {
  public:
   explicit TwoLinkModel(const TwoLinkParams& p) : p_(p) {}
   int dof() const override { return 2; }
-  void inertia(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::MatrixXd> D) const override;
+  // The Coriolis matrix of the paper's section 7 (h = C qd + G).
   void coriolis(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
-                Eigen::Ref<Eigen::MatrixXd> C) const override;
-  void gravity(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::VectorXd> G) const override;
+                Eigen::Ref<Eigen::MatrixXd> C) const;
   std::string describe() const override;
   bool has_derivatives() const override { return true; }
   void inertia_derivative(const Eigen::Ref<const Eigen::VectorXd>& q, int k,
@@ -46,6 +45,14 @@ class TwoLinkModel final : public RigidArmModel {
   void bias_derivatives(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
                         Eigen::Ref<Eigen::MatrixXd> dh_dq, Eigen::Ref<Eigen::MatrixXd> dh_dqd) const override;
   const TwoLinkParams& params() const { return p_; }
+
+ protected:
+  void calc_inertia(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::MatrixXd> D,
+                    Scratch*) const override;
+  void calc_bias(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
+                 Eigen::Ref<Eigen::VectorXd> h, Scratch*) const override;
+  void calc_gravity(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::VectorXd> G,
+                    Scratch*) const override;
 
  private:
   TwoLinkParams p_;
