@@ -23,6 +23,8 @@ find_package(CLI11 REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)  # Debian's libhdf5-dev (serial)
 find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)  # libssl-dev: SHA-256 of the files a run read
 find_package(muparser 2.3 REQUIRED)  # libmuparser-dev: the expression and ode blocks
+find_package(orocos_kdl 1.4 REQUIRED)  # liborocos-kdl-dev: the dynamics of URDF arms
+find_package(urdfdom REQUIRED)  # liburdfdom-dev: reading URDF files
 
 add_compile_options(-Wall -Wextra)
 # GCC 12 reports a false -Wrestrict inside libstdc++'s string concatenation at -O2
@@ -57,8 +59,8 @@ target_include_directories(blocksim_lib PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/blocksim>)
 target_link_libraries(blocksim_lib
-  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS}
-  PRIVATE SUNDIALS::cvode_shared SUNDIALS::arkode_shared SUNDIALS::nvecserial_shared
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json ${orocos_kdl_LIBRARIES} ${CMAKE_DL_LIBS}
+  PRIVATE urdfdom::urdfdom_model SUNDIALS::cvode_shared SUNDIALS::arkode_shared SUNDIALS::nvecserial_shared
           SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared
           SUNDIALS::sunnonlinsolfixedpoint_shared SUNDIALS::sunnonlinsolnewton_shared
           SUNDIALS::sunmatrixsparse_shared SUNDIALS::sunlinsolklu_shared SUNDIALS::KLU

@@ -66,6 +66,7 @@ LoadedDiagram load_diagram_text(const std::string& text, const BlockRegistry& re
   std::error_code ec;
   out.spec.dir = fs::absolute(fs::path(file), ec).lexically_normal().parent_path();
   out.spec.sources.push_back({"diagram", file, sha256_hex(text), text.size()});
+  resolve_model_files(out.spec);
   apply_log_options(out.spec, options);
   if (diags.empty()) apply_overrides(out.spec, options.set, diags);  // a file that does not parse: its errors first
   // Flattened even after parse errors, so that the checks that follow see the subsystems'

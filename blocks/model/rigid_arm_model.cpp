@@ -1,6 +1,7 @@
 #include "blocks/model/rigid_arm_model.hpp"
 
 #include "blocks/model/two_link_model.hpp"
+#include "blocks/model/urdf_model.hpp"
 #include "framework/param_list.hpp"
 
 #include <stdexcept>
@@ -130,7 +131,8 @@ void forward_dynamics(const RigidArmModel& m, const Eigen::Ref<const Eigen::Vect
 std::unique_ptr<RigidArmModel> make_arm_model(const nlohmann::json& j) {
   if (!j.is_object()) reject(j, "must be an object {\"type\": \"two_link\", ...}");
   const std::string type = j.value("type", std::string("two_link"));
-  if (type != "two_link") reject(j, ": unknown arm model type \"" + type + "\" (known: two_link)");
+  if (type == "urdf") return make_urdf_arm_model(j);
+  if (type != "two_link") reject(j, ": unknown arm model type \"" + type + "\" (known: two_link, urdf)");
   nlohmann::json rest = j;
   rest.erase("type");
   Diagnostics d;

@@ -568,6 +568,32 @@ bool read_text_file(const std::string& path, std::string& text, Diagnostics& dia
   return true;
 }
 
+namespace {
+void resolve_model_files(json& j, const fs::path& dir, std::vector<SourceFile>& sources) {
+  if (j.is_array()) {
+    for (auto& e : j) resolve_model_files(e, dir, sources);
+    return;
+  }
+  if (!j.is_object()) return;
+  const auto type = j.find("type");
+  const auto file = j.find("file");
+  if (type != j.end() && *type == "urdf" && file != j.end() && file->is_string()) {
+    fs::path f(file->get<std::string>());
+    if (f.is_relative() && !f.empty()) f = (dir / f).lexically_normal();
+    *file = f.string();
+    std::error_code ec;
+    const auto size = fs::file_size(f, ec);
+    if (!ec) sources.push_back({"urdf", f.string(), sha256_file_hex(f.string()), size});
+    return;
+  }
+  for (auto& [k, v] : j.items()) resolve_model_files(v, dir, sources);
+}
+}  // namespace
+
+void resolve_model_files(DiagramSpec& spec) {
+  for (auto& b : spec.blocks) resolve_model_files(b.params, spec.dir, spec.sources);
+}
+
 DiagramSpec read_diagram_file(const std::string& path, Diagnostics& diags) {
   std::error_code ec;
   const fs::path p(path);
@@ -576,6 +602,7 @@ DiagramSpec read_diagram_file(const std::string& path, Diagnostics& diags) {
   DiagramSpec spec = parse_diagram(text, path, diags);
   spec.dir = fs::absolute(p, ec).lexically_normal().parent_path();
   spec.sources.push_back({"diagram", fs::weakly_canonical(fs::absolute(p, ec), ec).string(), sha256_hex(text), text.size()});
+  resolve_model_files(spec);
   return spec;
 }
 
