@@ -7,6 +7,7 @@
 #include "blocks/nmpc_law.hpp"
 #include "blocks/piecewise_constant.hpp"
 #include "blocks/reference.hpp"
+#include "blocks/rigid_arm.hpp"
 #include "blocks/two_link_arm.hpp"
 #include "blocks/uncertainty_estimator_45.hpp"
 #include "blocks/uncertainty_estimator_49.hpp"
@@ -40,6 +41,7 @@ void register_standard_blocks(BlockRegistry& r) {
   r.add(blocks::Ode::type());
   // The paper's control loop.
   r.add(blocks::TwoLinkArm::type());
+  r.add(blocks::RigidArm::type());
   r.add(blocks::PiecewiseConstant::type());
   r.add(blocks::Reference::type());
   r.add(blocks::HighGainObserver::type());
