@@ -25,6 +25,7 @@ Reference::Reference(const Settings& s)
     if (w_.size() != a_.size())
       reject(s.w, "has " + std::to_string(w_.size()) + " elements, a has " + std::to_string(a_.size()));
     n = a_.size();
+    offset_ = broadcast(s.offset, static_cast<int>(n), "one per element of a");
   }
   const int ni = static_cast<int>(n);
   declare_output("yr", ni, &Reference::calc_yr, Feedthrough::none(), "n");
@@ -40,7 +41,7 @@ void Reference::derivative(int order, double t, Eigen::Ref<Eigen::VectorXd> y) c
   if (!quintic_) {
     for (Eigen::Index i = 0; i < y.size(); ++i) {
       const double wt = w_[i] * t;
-      if (order == 0) y[i] = a_[i] * (1.0 - std::cos(wt));
+      if (order == 0) y[i] = a_[i] * (1.0 - std::cos(wt)) + offset_[i];
       else if (order == 1) y[i] = a_[i] * w_[i] * std::sin(wt);
       else y[i] = a_[i] * w_[i] * w_[i] * std::cos(wt);
     }
@@ -68,6 +69,7 @@ BlockType Reference::type() {
   p.add(&Settings::kind, ParamSpec::string("kind", "cosine", {"cosine", "quintic"}, "trajectory family"));
   p.add(&Settings::a, ParamSpec::vector("a", json::array({1.0, 0.5}), "cosine: amplitude a in a (1 - cos(w t)) [rad]"));
   p.add(&Settings::w, ParamSpec::vector("w", json::array({1.0, 2.0}), "cosine: angular frequency w [rad/s]"));
+  p.add(&Settings::offset, ParamSpec::vector("offset", 0.0, "cosine: yr = offset + a (1 - cos(w t)), the start pose [rad]"));
   p.add(&Settings::q_start, ParamSpec::vector("q_start", 0.0, "quintic: start position [rad]"));
   p.add(&Settings::q_end, ParamSpec::vector("q_end", json::array({1.0, 0.5}), "quintic: end position [rad]"));
   p.add(&Settings::t_start, ParamSpec::number("t_start", 0.0, "quintic: start time [s]"));

@@ -14,7 +14,7 @@ class Reference final : public LeafBlock<Reference> {
  public:
   struct Settings {
     std::string kind;
-    Eigen::VectorXd a, w, q_start, q_end;
+    Eigen::VectorXd a, w, q_start, q_end, offset;
     double t_start, duration;
   };
   explicit Reference(const Settings& s);
@@ -26,7 +26,7 @@ class Reference final : public LeafBlock<Reference> {
 
  private:
   bool quintic_;
-  Eigen::VectorXd a_, w_, q0_, q1_;
+  Eigen::VectorXd a_, w_, q0_, q1_, offset_;
   double t_start_, duration_;
   void calc_yr(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const;
   void calc_yrd(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const;
