@@ -114,10 +114,18 @@ std::string names(const std::vector<urdf::LinkSharedPtr>& links) {
   return s;
 }
 
+// The chain is copied into every scratch: KDL's joints cache their last pose in mutable
+// members (Joint::pose), so two threads evaluating one KDL::Chain race even through const
+// calls (found as runs that failed at random times when the writer thread evaluated the
+// logged outputs while the integrator stepped).
 struct KdlScratch final : RigidArmModel::Scratch {
   KdlScratch(const KDL::Chain& c, const KDL::Vector& g)
-      : dyn(c, g), rne(c, g), q(c.getNrOfJoints()), qd(c.getNrOfJoints()), zero(c.getNrOfJoints()),
-        tau(c.getNrOfJoints()), H(c.getNrOfJoints()), f_ext(c.getNrOfSegments(), KDL::Wrench::Zero()) {}
+      : chain(c), dyn(chain, g), rne(chain, g), q(c.getNrOfJoints()), qd(c.getNrOfJoints()),
+        zero(c.getNrOfJoints()), tau(c.getNrOfJoints()), H(c.getNrOfJoints()),
+        f_ext(c.getNrOfSegments(), KDL::Wrench::Zero()) {}
+  KdlScratch(const KdlScratch&) = delete;  // the solvers refer to `chain`
+  KdlScratch& operator=(const KdlScratch&) = delete;
+  KDL::Chain chain;
   KDL::ChainDynParam dyn;
   KDL::ChainIdSolver_RNE rne;
   KDL::JntArray q, qd, zero, tau;

@@ -16,8 +16,9 @@
 // that is not positive definite, an unknown link and a file that is not URDF are rejected
 // with the reason, at the "model" parameter's JSON path.
 //
-// KDL's solvers keep buffers: each run's workspace gets its own (make_scratch()), so one
-// model serves runs on several threads; with them the dynamics allocate nothing per call.
+// KDL's solvers keep buffers and its joints cache their pose: each run's workspace gets its
+// own solvers and its own copy of the chain (make_scratch()), so one model serves runs on
+// several threads; with them the dynamics allocate nothing per call.
 #pragma once
 
 #include <kdl/chain.hpp>
@@ -62,7 +63,7 @@ class UrdfArmModel final : public RigidArmModel {
 
  private:
   Options options_;
-  KDL::Chain chain_;  // the solvers of every scratch refer to it: the model never moves
+  KDL::Chain chain_;  // copied into every scratch (KDL's joints are not thread-safe)
   std::vector<std::string> joint_names_;
   JointLimits limits_;
 };
