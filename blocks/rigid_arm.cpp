@@ -36,8 +36,9 @@ RigidArm::RigidArm(const Settings& s)
   declare_sparsity(JacobianPart::dy_dx(1), pqd);
   declare_sparsity(JacobianPart::dy_dx(2), diagonal_pattern(2 * k));
   std::vector<std::string> zc;
+  Eigen::VectorXi modes;
   if (friction_ == Friction::StickSlip && friction_model_.active()) {
-    declare_modes(friction_model_.initial_modes(x0.tail(k)));
+    modes = friction_model_.initial_modes(x0.tail(k));
     zc = friction_model_.zero_crossing_names();
     n_friction_zc_ = static_cast<int>(zc.size());
   }
@@ -56,6 +57,13 @@ RigidArm::RigidArm(const Settings& s)
         zc.push_back("joint" + std::to_string(i + 1) + (side < 0 ? ".lower_limit" : ".upper_limit"));
       }
   }
+  // The engine hands crossings to blocks with modes: a watched limit has one (always 0).
+  if (!limit_joint_.empty()) {
+    const auto m = modes.size();
+    modes.conservativeResize(m + static_cast<Eigen::Index>(limit_joint_.size()));
+    modes.tail(static_cast<Eigen::Index>(limit_joint_.size())).setZero();
+  }
+  if (modes.size() > 0) declare_modes(modes);
   if (!zc.empty()) declare_zero_crossings(zc);
 }
 
@@ -75,7 +83,7 @@ void RigidArm::torque_before_friction(const Eigen::Ref<const Eigen::VectorXd>& q
 }
 
 const int* RigidArm::modes_of(const Context& ctx, Work& w) const {
-  if (ctx.num_modes() == 0) return nullptr;
+  if (n_friction_zc_ == 0) return nullptr;
   for (int i = 0; i < n(); ++i) w.modes[i] = ctx.mode(i);
   return w.modes.data();
 }
@@ -168,7 +176,7 @@ bool RigidArm::update_modes(const Context& ctx, const int* crossed, Eigen::Ref<E
     torque_before_friction(q, qd, tau, w.arm, r);
     D = w.arm.D;
   };
-  return friction_model_.update(eval, crossed, modes, x.tail(k));
+  return friction_model_.update(eval, crossed, modes.head(k), x.tail(k));
 }
 
 BlockType RigidArm::type() {

@@ -52,7 +52,8 @@ void run_concurrently(const std::string& diagram_file, double t_final) {
   nlohmann::json j = read_json(diagram_file);
   j["simulation"]["t_final"] = t_final;
   j.erase("plots");
-  const LoadedDiagram loaded = load_text(j.dump());
+  // Loaded as if from its own file: a URDF it names is relative to it.
+  const LoadedDiagram loaded = load_diagram_text(j.dump(), registry(), source_path(diagram_file), source_tree_includes());
   const CompiledDiagram& diagram = *loaded.diagram;  // shared, const
   const auto configs = eight_configurations(loaded.spec.simulation);
 
@@ -77,6 +78,12 @@ TEST(Concurrency, EightRunsOfFigure5AtOnceMatchTheSameRunsOneAfterTheOther) {
 TEST(Concurrency, EightRunsWithFrictionEventsAtOnceMatchTheSameRunsOneAfterTheOther) {
   // Stick-slip modes, saturation modes and zero crossings: all state in the run contexts.
   run_concurrently("diagrams/fig7_mismatch_estimator49.json", 2.0);
+}
+
+TEST(Concurrency, EightRunsOfTheUr5LoopAtOnceMatchTheSameRunsOneAfterTheOther) {
+  // KDL's solvers and joints keep state (Joint caches its last pose): every run context
+  // needs its own copies, or runs on other threads change this one's dynamics.
+  run_concurrently("diagrams/arm6_nmpc_estimator49.json", 0.3);
 }
 
 TEST(Concurrency, OneRunContextReusedGivesTheSameRunAgain) {

@@ -84,6 +84,9 @@ const Case kCases[] = {
     {"two_link_arm", {{"m2", 7.5}, {"I2", 0.6}, {"Fc", {1.0, 2.0}}, {"Fv", {0.5, 0.3}}}},
     {"two_link_arm", {{"friction", "tanh"}, {"Fc", 1.0}, {"Fv", 0.2}, {"v_eps", 0.5}}},
     {"two_link_arm", {{"friction", "sign"}, {"Fc", 1.0}, {"Fv", 0.2}}},
+    {"rigid_arm", {}},  // the two-link model: analytic; a URDF model is differenced by the engine
+    {"rigid_arm", {{"model", {{"type", "two_link"}, {"m2", 7.5}}}, {"Fc", {1.0, 2.0}}, {"Fv", {0.5, 0.3}}}},
+    {"rigid_arm", {{"friction", "tanh"}, {"Fc", 1.0}, {"Fv", 0.2}, {"v_eps", 0.5}}},
     {"high_gain_observer", {}},
     {"high_gain_observer", {{"eps", 0.01}, {"gamma1", 2.0}, {"gamma2", 1.0}, {"model", {{"m2", 6.0}}}}},
     {"nmpc_law", {}},
@@ -224,10 +227,15 @@ TEST(DiagramJacobians, EveryShippedDiagramMatchesCentralDifferencesAlongItsRun) 
       RunContext probe(*d.diagram);
       probe.reset();
       const bool all_analytic = probe.jacobian_assembler().differenced_blocks().empty();
+      // A URDF arm's blocks are differenced (KDL gives no derivatives); on the UR5 the wrist's
+      // acceleration (inertia 1e-4 kg m^2) curves so strongly in the upper joints that the
+      // forward differences lose another digit.
+      const bool urdf = d.spec.sources.end() != std::find_if(d.spec.sources.begin(), d.spec.sources.end(),
+                                                              [](const SourceFile& f) { return f.role == "urdf"; });
       for (const auto& p : points) {
         // Forward differences of blocks without their own derivatives are good to ~1e-6
         // of a row's largest entry; analytic ones to central differences' ~1e-10.
-        EXPECT_LT(p.max_error, all_analytic ? 1e-8 : 1e-4) << e.path().filename() << " at t = " << p.t << ": worst d("
+        EXPECT_LT(p.max_error, all_analytic ? 1e-8 : (urdf ? 1e-3 : 1e-4)) << e.path().filename() << " at t = " << p.t << ": worst d("
                                      << (p.worst.empty() ? "" : d.diagram->describe_state(p.worst[0].row)) << ")/d("
                                      << (p.worst.empty() ? "" : d.diagram->describe_state(p.worst[0].col)) << ")";
         EXPECT_EQ(p.outside_pattern, 0) << e.path().filename() << " at t = " << p.t;

@@ -172,6 +172,14 @@ TEST_F(RhsAllocation, FrictionAndEventDiagrams) {
   EXPECT_EQ(allocations_in_rhs("diagrams/fig7_mismatch_estimator45.json", 1000), 0);
 }
 
+TEST_F(RhsAllocation, UrdfArms) {
+  // KDL's solvers, one set per run context, sized once.
+  EXPECT_EQ(allocations_in_rhs("diagrams/arm6_nmpc_estimator49.json", 1000), 0);
+  EXPECT_EQ(allocations_in_rhs("diagrams/arm6_mismatch_estimator49.json", 1000), 0);
+  EXPECT_EQ(allocations_in_rhs("diagrams/arm7_nmpc_estimator49.json", 1000), 0);
+  EXPECT_EQ(allocations_in_jacobian("diagrams/arm6_nmpc_estimator49.json", 100), 0);
+}
+
 TEST_F(RhsAllocation, AssembledJacobian) {
   EXPECT_EQ(allocations_in_jacobian("diagrams/fig5_nmpc_estimator49.json", 200), 0);
   EXPECT_EQ(allocations_in_jacobian("diagrams/mass_spring_damper_pd.json", 200), 0);
