@@ -7,6 +7,9 @@
 //
 //   eta_hat = L (e' + K2 e + K1 integral(e) dt),  e = q - yr, e' = qd - yrd  (eq. 49, 58)
 //   L = l I; K1, K2 from tau_r as in the NMPC law, or given.
+//   "gain": "inertia" makes it eta_hat = D0(q) L (...): the paper's L is a torque gain, whose
+//   loop through the law runs at D0^-1 L, 1e6 1/s on a light wrist; scaled by the nominal
+//   inertia it runs at L whatever the arm (README, "Arms from URDF").
 #pragma once
 
 #include "blocks/model/arm_law.hpp"
@@ -20,16 +23,18 @@ class UncertaintyEstimator49 final : public model::ArmLawBlock {
     Eigen::VectorXd L;
     model::NmpcGains gains;
     nlohmann::json model;
+    std::string gain;
   };
   explicit UncertaintyEstimator49(const Settings& s);
   void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
   void calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const override;
-  bool has_jacobian() const override { return true; }
+  bool has_jacobian() const override { return !inertia_ || model_->has_derivatives(); }
   void calc_jacobian(const Context& ctx, const BlockJacobian& J) const override;
   static BlockType type();
 
  private:
   Eigen::VectorXd L_, K1_, K2_;
+  bool inertia_;
 };
 
 }  // namespace blocksim::blocks

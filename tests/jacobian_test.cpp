@@ -100,6 +100,7 @@ const Case kCases[] = {
     {"uncertainty_estimator_45", {{"Q", 1.0}, {"tau_r", 0.1}, {"Gamma", {{2.0, 0.3}, {0.3, 1.0}}}}},
     {"uncertainty_estimator_49", {}},
     {"uncertainty_estimator_49", {{"L", {10.0, 20.0}}, {"tau_r", 0.01}}},
+    {"uncertainty_estimator_49", {{"gain", "inertia"}, {"L", {10.0, 20.0}}, {"tau_r", 0.01}}},
     {"sliding_mass", {}},
     {"sliding_mass", {{"m", 2.0}, {"Fc", 1.0}, {"Fv", 0.3}}},
     {"sliding_mass", {{"friction", "tanh"}, {"Fc", 1.0}, {"v_eps", 0.5}}},
