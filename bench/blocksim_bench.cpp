@@ -840,10 +840,11 @@ void jacobians(const BlockRegistry& reg, bool quick) {
 // solver's factorisations and solves, and the rest (the solver's own work, events, output),
 // measured by the integrator's profile (SolverSettings::profile) in the same runs.
 void time_shares(const BlockRegistry& reg, bool quick) {
-  std::printf("## 8. Figures 5 and 7: where the time goes (profiled runs, rows at 1e-2 s)\n\n");
+  std::printf("## 8. Figures 5 and 7 and the UR5 loop: where the time goes (profiled runs, rows at 1e-2 s)\n\n");
   std::printf("| diagram | solver | Jacobian | steps | RHS evals | Jacobians | Newton matrices | Newton failures | wall [ms] "
               "| RHS | Jacobian | LU | solves | zero crossings | rest |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
-  for (const char* file : {"diagrams/fig5_nmpc_estimator49.json", "diagrams/fig7_mismatch_estimator49.json"}) {
+  for (const char* file : {"diagrams/fig5_nmpc_estimator49.json", "diagrams/fig7_mismatch_estimator49.json",
+                           "diagrams/arm6_nmpc_estimator49.json"}) {
     const LoadedDiagram d = load_diagram(std::string(BLOCKSIM_SOURCE_DIR) + "/" + file, reg);
     struct Config {
       const char* method;

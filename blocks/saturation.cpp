@@ -1,8 +1,21 @@
 #include "blocks/saturation.hpp"
 
+#include "blocks/model/rigid_arm_model.hpp"
+
 namespace blocksim::blocks {
 
 Saturation::Saturation(const Settings& s) : lower_(s.lower), upper_(s.upper), events_(s.zero_crossings) {
+  if (s.effort_limits_of.is_object() && !s.effort_limits_of.empty()) {
+    const auto m = model::make_arm_model(s.effort_limits_of);
+    const model::JointLimits* lim = m->joint_limits();
+    if (!lim) reject(s.effort_limits_of, ": the model (" + m->describe() + ") has no effort limits");
+    for (Eigen::Index i = 0; i < lim->effort.size(); ++i)
+      if (!(lim->effort[i] > 0))
+        reject(s.effort_limits_of, ": joint " + std::to_string(i + 1) + " of " + m->describe() +
+                                       " has no effort limit (<limit effort> > 0)");
+    upper_ = lim->effort;
+    lower_ = -lim->effort;
+  }
   Eigen::Index n = s.size;
   if (lower_.size() > 1) n = lower_.size();
   if (upper_.size() > 1) {
@@ -85,6 +98,10 @@ BlockType Saturation::type() {
   p.add(&Settings::upper, ParamSpec::vector("upper", 1.0, "upper limit (number or vector)"));
   p.add(&Settings::size,
         ParamSpec::integer("size", 1, "signal size when both limits are numbers").at_least(1).at_most(1e6));
+  p.add(&Settings::effort_limits_of,
+        ParamSpec::object("effort_limits_of", nlohmann::json::object(),
+                          "an arm model ({\"type\": \"urdf\", \"file\": ...}): its joints' effort limits replace "
+                          "lower and upper (-effort, +effort)"));
   p.add(&Settings::zero_crossings,
         ParamSpec::boolean("zero_crossings", true, "locate the limit crossings as events (modes)"));
   return make_block_type<Saturation>("saturation", "element-wise limits: y = min(max(u, lower), upper)",

@@ -16,6 +16,7 @@ class Saturation final : public Block {
     Eigen::VectorXd lower, upper;
     int size;
     bool zero_crossings;
+    nlohmann::json effort_limits_of;
   };
   explicit Saturation(const Settings& s);
   void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;

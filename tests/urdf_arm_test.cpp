@@ -290,14 +290,16 @@ TEST(UrdfArm, AnInertialsRotationTurnsItsTensor) {
   }
 }
 
-std::string model_error(const nlohmann::json& model) {
+std::string model_error_of(const std::string& type, const nlohmann::json& params) {
   try {
-    registry().create("rigid_arm", {{"model", model}});
+    registry().create(type, params);
   } catch (const InputError& e) {
     return e.what();
   }
   return "(no error)";
 }
+
+std::string model_error(const nlohmann::json& model) { return model_error_of("rigid_arm", {{"model", model}}); }
 
 TEST(UrdfArm, BadFilesAreNamedWithTheReason) {
   const std::string good = source_path("diagrams/arms/two_link.urdf");
@@ -336,6 +338,23 @@ TEST(UrdfArm, BadFilesAreNamedWithTheReason) {
   EXPECT_THAT(model_error(with(one_link(""))), ::testing::HasSubstr("moves no mass"));
   // The error is at the model's file, in the block's parameters.
   EXPECT_THAT(model_error(with("/nonexistent/arm.urdf")), ::testing::HasSubstr("model/file"));
+}
+
+TEST(UrdfArm, ASaturationTakesTheUrdfsEffortLimits) {
+  const BlockPtr sat = registry().create(
+      "saturation", {{"effort_limits_of", {{"type", "urdf"}, {"file", source_path("diagrams/arms/ur5.urdf")}}},
+                     {"zero_crossings", false}});
+  ASSERT_EQ(sat->input_port(0).size, 6);
+  const Eigen::VectorXd u = Eigen::VectorXd::Constant(6, 1e3);
+  const InputSlot slot{u.data(), 6};
+  const Context ctx(0.0, nullptr, 0, &slot);
+  Eigen::VectorXd y(6);
+  sat->calc_output(0, ctx, y);
+  Eigen::VectorXd expect(6);
+  expect << 150, 150, 150, 28, 28, 28;  // the URDF's <limit effort>
+  EXPECT_EQ(y, expect);
+  EXPECT_THAT(model_error_of("saturation", {{"effort_limits_of", {{"type", "two_link"}}}}),
+              ::testing::HasSubstr("has no effort limits"));
 }
 
 TEST(UrdfArm, APositionLimitEndsTheRunNamingTheJoint) {
