@@ -18,6 +18,7 @@
 
 #include "blocks/model/two_link_model.hpp"
 #include "blocks/model/urdf_model.hpp"
+#include "blocks/feedback_linearization_law.hpp"
 #include "blocks/rigid_arm.hpp"
 #include "framework/diagram_loader.hpp"
 #include "framework/simulator.hpp"
@@ -201,6 +202,57 @@ TEST(UrdfArm, Ur5GravityAtZeroIsTheHandComputedOne) {
   EXPECT_NEAR(G[2], G3, 1e-9 * std::abs(G3));
   for (int i = 3; i < 6; ++i) EXPECT_NEAR(G[i], 0.0, 1e-12) << "joint " << i + 1;
   EXPECT_NEAR(G2, -53.80, 0.01);  // sanity of the hand computation itself
+}
+
+// Every arm-aware block of the paper takes the UR5: ports sized by the model, finite
+// outputs and derivatives; the computed-torque law (15)+(16) gives D(q) v + h(q, qd) with
+// v = yrdd - K2 (qd - yrd) - K1 (q - yr) for six joints.
+TEST(UrdfArm, ThePapersBlocksTakeASixJointModel) {
+  const nlohmann::json ur5 = {{"type", "urdf"}, {"file", source_path("diagrams/arms/ur5.urdf")}};
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> r(-1, 1);
+  for (const char* type : {"rigid_arm", "high_gain_observer", "nmpc_law", "nmpc_general_law", "feedback_linearization_law",
+                           "uncertainty_estimator_45", "uncertainty_estimator_49"}) {
+    SCOPED_TRACE(type);
+    const BlockPtr b = registry().create(type, {{"model", ur5}});
+    std::vector<std::unique_ptr<ScratchBase>> scratch;
+    std::vector<ScratchBase*> ptrs;
+    for (int i = 0; i < b->num_scratch(); ++i) scratch.push_back(b->make_scratch(i)), ptrs.push_back(scratch.back().get());
+    std::vector<Eigen::VectorXd> u;
+    for (int i = 0; i < b->num_inputs(); ++i) {
+      const int sz = b->input_port(i).size;
+      EXPECT_TRUE(sz == 6 || sz == 12) << b->input_port(i).name << " has " << sz;
+      u.push_back(Eigen::VectorXd::NullaryExpr(sz, [&] { return r(rng); }));
+    }
+    std::vector<InputSlot> slots;
+    for (auto& v : u) slots.push_back({v.data(), static_cast<int>(v.size())});
+    Eigen::VectorXd x = Eigen::VectorXd::NullaryExpr(b->num_states(), [&] { return 0.1 * r(rng); });
+    const Eigen::VectorXi modes = b->initial_modes();
+    const Context ctx(0.1, x.data(), static_cast<int>(x.size()), slots.data(), modes.data(),
+                      static_cast<int>(modes.size()), ptrs.data());
+    Eigen::VectorXd xd(b->num_states());
+    if (b->num_states() > 0) {
+      b->calc_derivatives(ctx, xd);
+      EXPECT_TRUE(xd.allFinite());
+    }
+    for (int p = 0; p < b->num_outputs(); ++p) {
+      Eigen::VectorXd y(b->output_port(p).size);
+      EXPECT_TRUE(y.size() == 6 || y.size() == 12);
+      b->calc_output(p, ctx, y);
+      EXPECT_TRUE(y.allFinite()) << b->output_port(p).name;
+      if (std::string(type) == "feedback_linearization_law") {
+        const auto& law = static_cast<const blocks::FeedbackLinearizationLaw&>(*b);
+        const UrdfArmModel m = urdf_model("diagrams/arms/ur5.urdf");
+        // inputs: q, qd, yr, yrd, yrdd, eta (unset here: random too)
+        const Eigen::VectorXd v = u[4] - law.K2().cwiseProduct(u[1] - u[3]) - law.K1().cwiseProduct(u[0] - u[2]);
+        Eigen::MatrixXd D(6, 6);
+        Eigen::VectorXd h(6);
+        m.inertia(u[0], D);
+        m.bias(u[0], u[1], h);
+        EXPECT_LT((y - (D * v + h - u[5])).norm(), 1e-9 * y.norm());
+      }
+    }
+  }
 }
 
 std::string write_temp(const std::string& name, const std::string& text) {

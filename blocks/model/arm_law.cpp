@@ -4,8 +4,9 @@ namespace blocksim::model {
 
 ParamSpec nominal_model_param() {
   return ParamSpec::object("model", {{"type", "two_link"}},
-                           "nominal arm model {\"type\": \"two_link\", m1, l1, lc1, I1, m2, l2, lc2, I2, g}; "
-                           "missing values are the paper's nominal ones");
+                           "nominal arm model {\"type\": \"two_link\", m1, l1, lc1, I1, m2, l2, lc2, I2, g} (missing "
+                           "values are the paper's nominal ones) or {\"type\": \"urdf\", \"file\", \"base\", \"tip\", "
+                           "\"gravity\", \"payload\"}");
 }
 
 ParamList<NmpcGains> nmpc_gain_params() {
