@@ -388,8 +388,11 @@ TEST(UrdfArm, BadFilesAreNamedWithTheReason) {
   EXPECT_THAT(model_error(with(one_link(inertial(1, "0 0 0", 0.01, 0.01, -0.01)))),
               ::testing::HasSubstr("not positive definite"));
   EXPECT_THAT(model_error(with(one_link(""))), ::testing::HasSubstr("moves no mass"));
-  // The error is at the model's file, in the block's parameters.
+  // The error is at the setting that is wrong, in the block's parameters.
   EXPECT_THAT(model_error(with("/nonexistent/arm.urdf")), ::testing::HasSubstr("model/file"));
+  EXPECT_THAT(model_error({{"type", "urdf"}, {"file", good}, {"tip", "link9"}}), ::testing::HasSubstr("model/tip"));
+  EXPECT_THAT(model_error({{"type", "urdf"}, {"file", good}, {"payload", {{"mass", 1}, {"inertia", {1, 1, -1, 0, 0, 0}}}}}),
+              ::testing::HasSubstr("model/payload"));
 }
 
 TEST(UrdfArm, ASaturationTakesTheUrdfsEffortLimits) {

@@ -22,7 +22,13 @@ namespace blocksim::model {
 
 namespace {
 
-[[noreturn]] void fail(const std::string& why) { throw std::invalid_argument(why); }
+// A problem with the file or with one of the model's settings (`key`: where to report it).
+struct UrdfError : std::invalid_argument {
+  UrdfError(const std::string& why, std::string k) : std::invalid_argument(why), key(std::move(k)) {}
+  std::string key;
+};
+
+[[noreturn]] void fail(const std::string& why, const std::string& key = "file") { throw UrdfError(why, key); }
 
 // urdfdom reports through console_bridge (to stderr); the messages are collected instead,
 // for the error. console_bridge's handler is global: one parse at a time.
@@ -141,26 +147,26 @@ UrdfArmModel::UrdfArmModel(const Options& o) : options_(o) {
   const urdf::ModelInterfaceSharedPtr m = parse(o.file);
   const std::string base = o.base.empty() ? m->getRoot()->name : o.base;
   urdf::LinkConstSharedPtr base_link = m->getLink(base);
-  if (!base_link) fail("the URDF has no link \"" + base + "\" (base)");
+  if (!base_link) fail("the URDF has no link \"" + base + "\" (base)", "base");
   std::string tip = o.tip;
   if (tip.empty()) {  // the only leaf below the base
     urdf::LinkConstSharedPtr l = base_link;
     while (l->child_links.size() == 1) l = l->child_links.front();
     if (!l->child_links.empty())
       fail("link \"" + l->name + "\" has several children (" + names(l->child_links) +
-           "): say which link is the tip (\"tip\")");
+           "): say which link is the tip (\"tip\")", "file");
     tip = l->name;
   }
   urdf::LinkConstSharedPtr tip_link = m->getLink(tip);
-  if (!tip_link) fail("the URDF has no link \"" + tip + "\" (tip)");
+  if (!tip_link) fail("the URDF has no link \"" + tip + "\" (tip)", "tip");
 
   // The path from tip up to base.
   std::vector<urdf::LinkConstSharedPtr> path;
   for (urdf::LinkConstSharedPtr l = tip_link; l->name != base; l = l->getParent()) {
-    if (!l->getParent()) fail("link \"" + base + "\" is not an ancestor of link \"" + tip + "\"");
+    if (!l->getParent()) fail("link \"" + base + "\" is not an ancestor of link \"" + tip + "\"", o.tip.empty() ? "base" : "tip");
     path.push_back(l);
   }
-  if (path.empty()) fail("base and tip are the same link \"" + base + "\": the chain has no joint");
+  if (path.empty()) fail("base and tip are the same link \"" + base + "\": the chain has no joint", "tip");
   std::reverse(path.begin(), path.end());
 
   for (std::size_t i = 0; i < path.size(); ++i) {
@@ -203,8 +209,12 @@ UrdfArmModel::UrdfArmModel(const Options& o) : options_(o) {
       const auto& p = o.payload;
       const Eigen::Matrix3d Ip = inertia_matrix(p.inertia[0], p.inertia[1], p.inertia[2], p.inertia[3], p.inertia[4],
                                                 p.inertia[5]);
-      if (!(p.mass > 0)) fail("the payload's mass must be > 0");
-      if (!Ip.isZero()) check_inertia("the payload", p.mass, Ip);  // zero: a point mass
+      if (!(p.mass > 0)) fail("the payload's mass must be > 0", "payload");
+      try {
+        if (!Ip.isZero()) check_inertia("the payload", p.mass, Ip);  // zero: a point mass
+      } catch (const UrdfError& e) {
+        fail(e.what(), "payload");
+      }
       I = I + body_inertia(p.mass, p.com, Eigen::Matrix3d::Identity(), Ip);
     }
     chain_.addSegment(KDL::Segment(link.name, joint, F, I));
@@ -323,6 +333,8 @@ std::unique_ptr<RigidArmModel> make_urdf_arm_model(const nlohmann::json& j) {
   }
   try {
     return std::make_unique<UrdfArmModel>(o);
+  } catch (const UrdfError& e) {
+    reject_at(j, "/" + e.key, std::string(": ") + e.what());
   } catch (const std::invalid_argument& e) {
     reject_at(j, "/file", std::string(": ") + e.what());
   }

@@ -43,7 +43,8 @@ class UrdfArmModel final : public RigidArmModel {
     Eigen::Vector3d gravity{0.0, 0.0, -9.81};
     Payload payload;
   };
-  // Reads and checks the file; throws std::invalid_argument with the reason.
+  // Reads and checks the file; throws std::invalid_argument (naming the setting at fault)
+  // with the reason.
   explicit UrdfArmModel(const Options& o);
 
   int dof() const override { return static_cast<int>(chain_.getNrOfJoints()); }
