@@ -357,6 +357,9 @@ TEST(UrdfArm, BadFilesAreNamedWithTheReason) {
   const std::string good = source_path("diagrams/arms/two_link.urdf");
   auto with = [](const std::string& file) { return nlohmann::json{{"type", "urdf"}, {"file", file}}; };
   EXPECT_THAT(model_error(with("/nonexistent/arm.urdf")), ::testing::HasSubstr("cannot read the URDF file"));
+  // A device never ends and a directory is no file: refused before reading.
+  EXPECT_THAT(model_error(with("/dev/zero")), ::testing::HasSubstr("not a regular file"));
+  EXPECT_THAT(model_error(with("/tmp")), ::testing::HasSubstr("is a directory"));
   EXPECT_THAT(model_error(with(write_temp("badxml", "<robot name=\"x\"><link name=\"a\"></robot>"))),
               ::testing::HasSubstr("is not a valid URDF file"));
   EXPECT_THAT(model_error({{"type", "urdf"}, {"file", good}, {"tip", "link9"}}),

@@ -16,6 +16,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "framework/loader/parse_diagram.hpp"
 #include "framework/params.hpp"
 
 namespace blocksim::model {
@@ -44,17 +45,19 @@ class CollectMessages final : public console_bridge::OutputHandler {
 };
 
 urdf::ModelInterfaceSharedPtr parse(const std::string& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) fail("cannot read the URDF file \"" + file + "\"");
-  std::ostringstream text;
-  text << in.rdbuf();
+  // Regular files only, and at most the diagrams' size limit: a FIFO would block, a device
+  // such as /dev/zero never end.
+  Diagnostics diags;
+  std::string text;
+  if (!read_text_file(file, text, diags, "URDF"))
+    fail("cannot read the URDF file \"" + file + "\": " + diags.items().front().message);
   static std::mutex console;
   const std::lock_guard<std::mutex> lock(console);
   CollectMessages messages;
   console_bridge::useOutputHandler(&messages);
   urdf::ModelInterfaceSharedPtr m;
   try {
-    m = urdf::parseURDF(text.str());
+    m = urdf::parseURDF(text);
   } catch (const std::exception& e) {
     console_bridge::restorePreviousOutputHandler();
     fail("\"" + file + "\" is not a valid URDF file: " + e.what());

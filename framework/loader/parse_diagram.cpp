@@ -582,8 +582,10 @@ void resolve_model_files(json& j, const fs::path& dir, std::vector<SourceFile>& 
     if (f.is_relative() && !f.empty()) f = (dir / f).lexically_normal();
     *file = f.string();
     std::error_code ec;
-    const auto size = fs::file_size(f, ec);
-    if (!ec) sources.push_back({"urdf", f.string(), sha256_file_hex(f.string()), size});
+    const auto size = fs::is_regular_file(f, ec) ? fs::file_size(f, ec) : 0;
+    // Regular files the model will read (the model itself refuses the rest, and the large).
+    if (!ec && size > 0 && size <= kMaxDiagramBytes)
+      sources.push_back({"urdf", f.string(), sha256_file_hex(f.string()), size});
     return;
   }
   for (auto& [k, v] : j.items()) resolve_model_files(v, dir, sources);
