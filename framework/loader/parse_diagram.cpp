@@ -584,7 +584,8 @@ void resolve_model_files(json& j, const fs::path& dir, std::vector<SourceFile>& 
     std::error_code ec;
     const auto size = fs::is_regular_file(f, ec) ? fs::file_size(f, ec) : 0;
     // Regular files the model will read (the model itself refuses the rest, and the large).
-    if (!ec && size > 0 && size <= kMaxDiagramBytes)
+    const bool listed = std::any_of(sources.begin(), sources.end(), [&](const SourceFile& s) { return s.path == f.string(); });
+    if (!ec && !listed && size > 0 && size <= kMaxDiagramBytes)
       sources.push_back({"urdf", f.string(), sha256_file_hex(f.string()), size});
     return;
   }
