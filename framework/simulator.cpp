@@ -38,8 +38,7 @@ class Recorder {
         limit_(s.state_limit), wall0_(wall0), last_handoff_(wall0), last_progress_(wall0) {
     const std::size_t cap = rows_per_block(layout.width());
     if (writer_) {  // the writer thread evaluates the rows from their states
-      states_ = StateBlock(d.diagram().size(), static_cast<int>(d.modes().size()), cap);
-      writer_->begin_states(d.diagram(), layout, cap);
+      states_ = writer_->begin_states(d.diagram(), layout, cap);
     } else {
       block_ = RowBlock(layout.width(), cap);
       sink.begin(layout);
@@ -85,7 +84,6 @@ class Recorder {
     if (writer_) {
       if (states_.empty()) return;
       writer_->write_states(states_);
-      states_.clear();
       return;
     }
     if (block_.empty()) return;

@@ -383,3 +383,34 @@ TEST(WriterThread, ValuesEqualInlineEvaluationOnTheShippedFigure5) {
   EXPECT_EQ(kept.kinds, inline_run.kinds);
   EXPECT_TRUE(kept.values == inline_run.values) << "values differ between the writer thread and inline evaluation";
 }
+
+TEST(WriterThread, RowsReachTheSinkInFullBlocksThoughStatesComeInSmallOnes) {
+  // The solver hands states over kStateRows at a time (so the writer keeps pace); the
+  // inner sink still gets its rows a full block at a time (an HDF5 write per dataset and
+  // call costs microseconds), with only the last block short.
+  struct Counting final : ResultSink {
+    std::vector<std::size_t> sizes;
+    void begin(const LogLayout&) override {}
+    void write(const RowBlock& rows) override { sizes.push_back(rows.size()); }
+    void finish(const SimulationResult&) override {}
+  } counting;
+  BlockRegistry reg;
+  register_standard_blocks(reg);
+  LoadedDiagram d = load_diagram(kFig5, reg);
+  SimulationSettings s = d.spec.simulation;
+  s.t_final = 1;  // 10 k rows at the diagram's 1e-4 s
+  const std::size_t cap = rows_per_block(d.diagram->logged_width());
+  ASSERT_GT(cap, 4 * WriterThread::kStateRows);
+  WriterThread writer(counting);
+  const SimulationResult r = simulate(*d.diagram, s, writer);
+  ASSERT_TRUE(r.complete) << r.failure;
+  ASSERT_GE(counting.sizes.size(), 2u);
+  std::size_t total = 0;
+  for (std::size_t i = 0; i < counting.sizes.size(); ++i) {
+    total += counting.sizes[i];
+    if (i + 1 < counting.sizes.size()) {
+      EXPECT_EQ(counting.sizes[i], cap) << "block " << i;
+    }
+  }
+  EXPECT_EQ(total, r.rows());
+}

@@ -1,5 +1,7 @@
 #include "framework/output/writer_thread.hpp"
 
+#include <algorithm>
+#include <chrono>
 #include <condition_variable>
 #include <deque>
 #include <exception>
@@ -39,19 +41,22 @@ void StateBlock::clear() {
   modes_.clear();
 }
 
-void StateBlock::copy_from(const StateBlock& o) {
-  t_.assign(o.t_.begin(), o.t_.end());
-  grid_.assign(o.grid_.begin(), o.grid_.end());
-  kind_.assign(o.kind_.begin(), o.kind_.end());
-  seg_end_.assign(o.seg_end_.begin(), o.seg_end_.end());
-  x_.assign(o.x_.begin(), o.x_.end());
-  modes_.assign(o.modes_.begin(), o.modes_.end());
+void StateBlock::swap(StateBlock& o) noexcept {
+  std::swap(nx_, o.nx_);
+  std::swap(nm_, o.nm_);
+  std::swap(capacity_, o.capacity_);
+  t_.swap(o.t_);
+  grid_.swap(o.grid_);
+  kind_.swap(o.kind_);
+  seg_end_.swap(o.seg_end_);
+  x_.swap(o.x_);
+  modes_.swap(o.modes_);
 }
 
 struct WriterThread::State {
   std::unique_ptr<RunContext> ctx;
   LogLayout layout;
-  RowBlock rows;
+  RowBlock rows;  // evaluated rows, written to the inner sink when full (or on a flush)
   std::vector<StateBlock> pool;
   std::deque<std::size_t> queue;
   std::vector<std::size_t> free;
@@ -59,9 +64,21 @@ struct WriterThread::State {
   std::size_t written = 0;
   std::exception_ptr error;
   bool closing = false;
+  bool flush_requested = false;  // drain(): write the rows held once the queue is empty
+  std::chrono::steady_clock::time_point last_write = std::chrono::steady_clock::now();
+  std::chrono::microseconds nap{250};
   std::mutex m;
   std::condition_variable cv;
   std::thread worker;
+
+  // Hands the rows held to the inner sink (outside the lock: only this thread touches rows).
+  std::size_t write_rows(ResultSink& inner) {
+    const std::size_t n = rows.size();
+    if (n > 0) inner.write(rows);
+    rows.clear();
+    last_write = std::chrono::steady_clock::now();
+    return n;
+  }
 
   void run(ResultSink& inner) {
     try {
@@ -71,44 +88,65 @@ struct WriterThread::State {
       error = std::current_exception();
     }
     for (;;) {
-      std::size_t i;
-      bool failed;
+      std::size_t i = 0;
+      bool have_block = false, failed, flush;
       {
         std::unique_lock lock(m);
-        cv.wait(lock, [&] { return closing || !queue.empty(); });
-        if (queue.empty()) return;
-        i = queue.front();
-        queue.pop_front();
+        // The solver does not wake this thread for every block (a wake-up is a system call,
+        // and on a virtual machine an interrupt to the other CPU, each costing the solver
+        // microseconds): it looks for blocks itself, every `nap`, which doubles while it
+        // finds none (up to 64 ms) and is back at 0.25 ms when it does.
+        const auto ready = [&] { return closing || flush_requested || !queue.empty(); };
+        if (!ready()) {
+          if (!cv.wait_for(lock, nap, ready)) nap = std::min(nap * 2, std::chrono::microseconds(64000));
+        }
+        if (!ready()) continue;
+        nap = std::chrono::microseconds(250);
+        if (queue.empty() && closing && !flush_requested && rows.empty()) return;
+        if (!queue.empty()) {
+          i = queue.front();
+          queue.pop_front();
+          have_block = true;
+        }
         failed = static_cast<bool>(error);
+        // Rows go to the file when the block fills, half a second after the last write (a
+        // slow run's file stays current), and when the solver waits for them.
+        flush = queue.empty() && (flush_requested || closing);
       }
       std::exception_ptr e;
       std::size_t n = 0;
       if (!failed) {
         try {
-          const StateBlock& b = pool[i];
-          for (std::size_t r = 0; r < b.size(); ++r) {
-            ctx->set_modes(b.modes(r));
-            ctx->set_segment_end(b.segment_end(r));
-            if (!ctx->eval_logged(b.t(r), b.x(r))) {
-              e = std::make_exception_ptr(SimulationError(ctx->last_fault()));
-              break;
+          if (have_block) {
+            const StateBlock& b = pool[i];
+            for (std::size_t r = 0; r < b.size(); ++r) {
+              ctx->set_modes(b.modes(r));
+              ctx->set_segment_end(b.segment_end(r));
+              if (!ctx->eval_logged(b.t(r), b.x(r))) {
+                e = std::make_exception_ptr(SimulationError(ctx->last_fault()));
+                break;
+              }
+              ctx->copy_logged(rows.append(b.t(r), b.grid(r), b.kind(r)));
+              if (rows.full()) n += write_rows(inner);
             }
-            ctx->copy_logged(rows.append(b.t(r), b.grid(r), b.kind(r)));
           }
-          if (!rows.empty()) inner.write(rows);
-          n = rows.size();
+          if (e || flush || std::chrono::steady_clock::now() - last_write > std::chrono::milliseconds(500))
+            n += write_rows(inner);
         } catch (...) {
           if (!e) e = std::current_exception();
         }
-        rows.clear();
       }
+      if (failed || e) rows.clear();
       {
         std::lock_guard lock(m);
         if (e && !error) error = e;
         written += n;
-        pool[i].clear();
-        free.push_back(i);
-        --in_flight;
+        if (have_block) {
+          pool[i].clear();
+          free.push_back(i);
+          --in_flight;
+        }
+        if (flush && queue.empty()) flush_requested = false;
       }
       cv.notify_all();
     }
@@ -129,35 +167,36 @@ WriterThread::~WriterThread() {
   }
 }
 
-void WriterThread::begin_states(const CompiledDiagram& diagram, const LogLayout& layout, std::size_t capacity) {
+StateBlock WriterThread::begin_states(const CompiledDiagram& diagram, const LogLayout& layout, std::size_t capacity) {
   State& s = *s_;
   s.ctx = std::make_unique<RunContext>(diagram);
   s.layout = layout;
   s.rows = RowBlock(layout.width(), capacity);
   const int nm = static_cast<int>(s.ctx->modes().size());
   for (int k = 0; k < buffers_; ++k) {
-    s.pool.emplace_back(diagram.size(), nm, capacity);
+    s.pool.emplace_back(diagram.size(), nm, kStateRows);
     s.free.push_back(static_cast<std::size_t>(k));
   }
   s.worker = std::thread([&s, this] { s.run(inner_); });
+  return StateBlock(diagram.size(), nm, kStateRows);
 }
 
-void WriterThread::write_states(const StateBlock& states) {
+void WriterThread::write_states(StateBlock& states) {
   if (states.empty()) return;
   State& s = *s_;
-  std::size_t i;
   {
     std::unique_lock lock(s.m);
     s.cv.wait(lock, [&] { return !s.free.empty(); });
     if (s.error) std::rethrow_exception(s.error);
-    i = s.free.back();
+    const std::size_t i = s.free.back();
     s.free.pop_back();
     ++s.in_flight;
-  }
-  s.pool[i].copy_from(states);
-  {
-    std::lock_guard lock(s.m);
+    // The caller's block and the free one trade places: same shape, nothing copied.
+    s.pool[i].swap(states);
     s.queue.push_back(i);
+    // The writer finds the block on its own (see run()); it is woken only when the
+    // blocks pile up, so that the solver seldom waits for a free one.
+    if (s.queue.size() < s.pool.size() / 2) return;
   }
   s.cv.notify_all();
 }
@@ -165,7 +204,9 @@ void WriterThread::write_states(const StateBlock& states) {
 void WriterThread::drain() {
   State& s = *s_;
   std::unique_lock lock(s.m);
-  s.cv.wait(lock, [&] { return s.in_flight == 0; });
+  s.flush_requested = true;
+  s.cv.notify_all();
+  s.cv.wait(lock, [&] { return s.in_flight == 0 && !s.flush_requested; });
   if (s.error) std::rethrow_exception(s.error);
 }
 

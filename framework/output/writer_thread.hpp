@@ -33,7 +33,7 @@ class StateBlock {
   bool empty() const { return t_.empty(); }
   bool full() const { return t_.size() >= capacity_; }
   void clear();
-  void copy_from(const StateBlock& o);
+  void swap(StateBlock& o) noexcept;
   double t(std::size_t i) const { return t_[i]; }
   long grid(std::size_t i) const { return grid_[i]; }
   RowKind kind(std::size_t i) const { return kind_[i]; }
@@ -52,18 +52,27 @@ class StateBlock {
 
 class WriterThread final : public ResultSink {
  public:
-  // `progress` (optional) gets the progress reports, on the solver's thread.
-  explicit WriterThread(ResultSink& inner, ResultSink* progress = nullptr, int buffers = 4);
+  // Rows per block of states handed over: small, so that the writer keeps pace with the
+  // solver and a run's last rows are evaluated soon after its last step (the rows
+  // themselves go to the inner sink in blocks of `capacity`, see begin_states).
+  static constexpr std::size_t kStateRows = 128;
+
+  // `progress` (optional) gets the progress reports, on the solver's thread. `buffers`
+  // blocks of kStateRows states may wait for the writer (the solver waits when all do).
+  explicit WriterThread(ResultSink& inner, ResultSink* progress = nullptr, int buffers = 32);
   ~WriterThread() override;
   WriterThread(const WriterThread&) = delete;
   WriterThread& operator=(const WriterThread&) = delete;
 
   WriterThread* as_writer_thread() override { return this; }
-  // Called by the simulator instead of begin(): the rows' states come from this diagram.
-  void begin_states(const CompiledDiagram& diagram, const LogLayout& layout, std::size_t capacity);
-  // Copies the block into a free buffer (waits while all are in use) and returns.
-  void write_states(const StateBlock& states);
-  // Waits until every state handed over is written; rethrows the writer's error.
+  // Called by the simulator instead of begin(): the rows' states come from this diagram;
+  // rows go to the inner sink `capacity` at a time. Returns an empty block of states of
+  // the shape write_states() takes.
+  StateBlock begin_states(const CompiledDiagram& diagram, const LogLayout& layout, std::size_t capacity);
+  // Trades the block for a free one (waits while none is free), leaving `states` empty.
+  void write_states(StateBlock& states);
+  // Waits until every state handed over is evaluated and its row written to the inner
+  // sink; rethrows the writer's error.
   void drain();
   std::size_t rows_written() const;
 
