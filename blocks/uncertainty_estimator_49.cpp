@@ -17,16 +17,18 @@ UncertaintyEstimator49::UncertaintyEstimator49(const Settings& s)
   }
 }
 
+void UncertaintyEstimator49::torque_estimate(const Context& ctx, Eigen::Ref<Eigen::VectorXd> w) const {
+  w = L_.cwiseProduct((ctx.input(qd_) - ctx.input(yrd_)) + K2_.cwiseProduct(ctx.input(q_) - ctx.input(yr_)) +
+                      K1_.cwiseProduct(ctx.state()));
+}
+
 void UncertaintyEstimator49::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {
-  const auto z = ctx.state();
   if (!inertia_) {
-    y = L_.cwiseProduct((ctx.input(qd_) - ctx.input(yrd_)) + K2_.cwiseProduct(ctx.input(q_) - ctx.input(yr_)) +
-                        K1_.cwiseProduct(z));
+    torque_estimate(ctx, y);
     return;
   }
   model::ArmWorkspace& ws = ctx.scratch(ws_);
-  ws.tmp = L_.cwiseProduct((ctx.input(qd_) - ctx.input(yrd_)) + K2_.cwiseProduct(ctx.input(q_) - ctx.input(yr_)) +
-                           K1_.cwiseProduct(z));
+  torque_estimate(ctx, ws.tmp);
   model_->inertia(ctx.input(q_), ws.D, ws.scratch.get());
   y.noalias() = ws.D * ws.tmp;
 }
@@ -44,8 +46,7 @@ void UncertaintyEstimator49::calc_jacobian(const Context& ctx, const BlockJacobi
     model::ArmWorkspace& ws = ctx.scratch(ws_);
     model::ArmDerivativeWorkspace& d = ctx.scratch(dws_);
     const auto q = ctx.input(q_);
-    ws.tmp = L_.cwiseProduct((ctx.input(qd_) - ctx.input(yrd_)) + K2_.cwiseProduct(q - ctx.input(yr_)) +
-                             K1_.cwiseProduct(ctx.state()));
+    torque_estimate(ctx, ws.tmp);
     model_->inertia(q, ws.D, ws.scratch.get());
     J.dy_dx(0) = ws.D * L_.cwiseProduct(K1_).asDiagonal();
     J.dy_du(0, qd_) = ws.D * L_.asDiagonal();

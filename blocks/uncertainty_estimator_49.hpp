@@ -33,6 +33,9 @@ class UncertaintyEstimator49 final : public model::ArmLawBlock {
   static BlockType type();
 
  private:
+  // w = L ((qd - yrd) + K2 (q - yr) + K1 z): estimate (49) itself, a torque; with the
+  // inertia gain the output is D0(q) w.
+  void torque_estimate(const Context& ctx, Eigen::Ref<Eigen::VectorXd> w) const;
   Eigen::VectorXd L_, K1_, K2_;
   bool inertia_;
 };

@@ -25,23 +25,17 @@ void solve_spd(const Eigen::Ref<const Eigen::MatrixXd>& D, Eigen::LLT<Eigen::Mat
 
 void RigidArmModel::inertia(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::MatrixXd> D,
                             Scratch* s) const {
-  if (s) return calc_inertia(q, D, s);
-  const auto tmp = make_scratch();
-  calc_inertia(q, D, tmp.get());
+  with_scratch(s, [&](Scratch* w) { calc_inertia(q, D, w); });
 }
 
 void RigidArmModel::bias(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
                          Eigen::Ref<Eigen::VectorXd> h, Scratch* s) const {
-  if (s) return calc_bias(q, qd, h, s);
-  const auto tmp = make_scratch();
-  calc_bias(q, qd, h, tmp.get());
+  with_scratch(s, [&](Scratch* w) { calc_bias(q, qd, h, w); });
 }
 
 void RigidArmModel::gravity(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::VectorXd> G,
                             Scratch* s) const {
-  if (s) return calc_gravity(q, G, s);
-  const auto tmp = make_scratch();
-  calc_gravity(q, G, tmp.get());
+  with_scratch(s, [&](Scratch* w) { calc_gravity(q, G, w); });
 }
 
 void RigidArmModel::inertia_derivative(const Eigen::Ref<const Eigen::VectorXd>&, int,

@@ -65,6 +65,13 @@ class RigidArmModel {
                                 Eigen::Ref<Eigen::MatrixXd> dh_dqd) const;
 
  protected:
+  // Runs f with the caller's scratch, or with a temporary one when it gave none.
+  template <class F>
+  void with_scratch(Scratch* s, F&& f) const {
+    if (s) return f(s);
+    const auto tmp = make_scratch();
+    f(tmp.get());
+  }
   virtual void calc_inertia(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::MatrixXd> D,
                             Scratch* s) const = 0;
   virtual void calc_bias(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
