@@ -164,16 +164,15 @@ bool RigidArm::update_modes(const Context& ctx, const int* crossed, Eigen::Ref<E
         const model::JointLimits* lim = model_->joint_limits();
         throw SimulationError("joint " + std::to_string(i + 1) + " of the arm reached its " +
                               (limit_side_[c] < 0 ? "lower" : "upper") + " position limit " +
-                              std::to_string(limit_side_[c] < 0 ? lim->lower[i] : lim->upper[i]) + " at t = " +
-                              std::to_string(ctx.time()) + " (\"position_limits\": \"stop\")");
+                              fmt_number(limit_side_[c] < 0 ? lim->lower[i] : lim->upper[i]) + " at t = " +
+                              fmt_number(ctx.time()) + " (\"position_limits\": \"stop\")");
       }
   if (n_friction_zc_ == 0) return false;
   Work& w = ctx.scratch(work_);
-  w.qdd = ctx.input(u_) + ctx.input(b_);
-  const Eigen::VectorXd tau = w.qdd;
-  const Eigen::VectorXd q = x.head(k);
+  w.qdd = ctx.input(u_) + ctx.input(b_);  // the applied torque (no copies: this runs at every event)
+  const auto q = x.head(k);
   auto eval = [&](const Eigen::VectorXd& qd, Eigen::MatrixXd& D, Eigen::VectorXd& r) {
-    torque_before_friction(q, qd, tau, w.arm, r);
+    torque_before_friction(q, qd, w.qdd, w.arm, r);
     D = w.arm.D;
   };
   return friction_model_.update(eval, crossed, modes.head(k), x.tail(k));
