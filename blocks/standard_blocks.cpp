@@ -12,6 +12,7 @@
 #include "blocks/uncertainty_estimator_45.hpp"
 #include "blocks/uncertainty_estimator_49.hpp"
 #include "blocks/demux.hpp"
+#include "blocks/discrete_integrator.hpp"
 #include "blocks/expression.hpp"
 #include "blocks/ode.hpp"
 #include "blocks/gain.hpp"
@@ -23,6 +24,8 @@
 #include "blocks/state_space.hpp"
 #include "blocks/step.hpp"
 #include "blocks/sum.hpp"
+#include "blocks/unit_delay.hpp"
+#include "blocks/zero_order_hold.hpp"
 
 namespace blocksim {
 
@@ -39,6 +42,10 @@ void register_standard_blocks(BlockRegistry& r) {
   r.add(blocks::StateSpace::type());
   r.add(blocks::Expression::type());
   r.add(blocks::Ode::type());
+  // Discrete time: sampled at hits, held in between.
+  r.add(blocks::ZeroOrderHold::type());
+  r.add(blocks::UnitDelay::type());
+  r.add(blocks::DiscreteIntegrator::type());
   // The paper's control loop.
   r.add(blocks::TwoLinkArm::type());
   r.add(blocks::RigidArm::type());

@@ -78,6 +78,10 @@ const Case kCases[] = {
     {"step", {}},
     {"piecewise_constant", {}},
     {"reference", {{"kind", "quintic"}}},
+    // Discrete blocks between hits: held outputs of their own states, nothing moves.
+    {"zero_order_hold", {{"sample_time", 0.1}, {"size", 2}}},
+    {"unit_delay", {{"sample_time", {0.1, 0.05}}, {"initial", {1.0, 2.0}}}},
+    {"discrete_integrator", {{"sample_time", 0.1}, {"method", "trapezoidal"}, {"size", 2}}},
     // The paper's blocks: the arm (friction laws, mismatched parameters), observer, laws
     // and estimators; a stick-slip arm's modes are those update_modes picks below.
     {"two_link_arm", {}},

@@ -1,0 +1,26 @@
+// zero_order_hold: samples u at the hits t_k = offset + k Ts and holds it: y(t) = u(t_k)
+// for t_k <= t < t_{k+1} (framework/discrete_block.hpp for the semantics).
+//   inputs: u (size n); outputs: y (size n), no direct feedthrough between hits.
+//   params: sample_time Ts or [Ts, offset]; initial (y before the first hit); size.
+#pragma once
+#include "framework/discrete_block.hpp"
+#include "framework/registry.hpp"
+
+namespace blocksim::blocks {
+
+class ZeroOrderHold final : public DiscreteBlock {
+ public:
+  struct Settings {
+    Eigen::VectorXd sample_time;
+    Eigen::VectorXd initial;
+    Given<int> size;
+  };
+  explicit ZeroOrderHold(const Settings& s);
+  static BlockType type();
+
+ private:
+  void step(const Eigen::Ref<const Eigen::VectorXd>& xd, const Eigen::Ref<const Eigen::VectorXd>& u,
+            Eigen::Ref<Eigen::VectorXd> xd_next, Eigen::Ref<Eigen::VectorXd> y) const override;
+};
+
+}  // namespace blocksim::blocks

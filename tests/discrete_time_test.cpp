@@ -1,0 +1,215 @@
+// Discrete blocks: sample hits, zero-order hold, unit delay, discrete integrator, each
+// against a closed form (framework/discrete_block.hpp has the semantics).
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <string>
+
+#include "blocks/standard_blocks.hpp"
+#include "framework/diagram_loader.hpp"
+#include "framework/output/writer_thread.hpp"
+#include "framework/simulator.hpp"
+
+namespace blocksim {
+namespace {
+
+using nlohmann::json;
+
+LoadedDiagram load(const json& d) {
+  static BlockRegistry reg = [] {
+    BlockRegistry r;
+    register_standard_blocks(r);
+    return r;
+  }();
+  return load_diagram_text(d.dump(), reg);
+}
+
+// The value of column `name` in the last row at or before t (rows after an event win).
+double held(const SimulationResult& r, const std::string& name, double t) {
+  const int c = r.column(name);
+  EXPECT_GE(c, 0) << name;
+  double v = NAN;
+  for (std::size_t i = 0; i < r.rows(); ++i)
+    if (r.times[i] <= t + 1e-12) v = r.values[i * r.columns.size() + static_cast<std::size_t>(c)];
+  return v;
+}
+
+TEST(DiscreteTime, ZohSampledFirstOrderLoopIsExactAtTheSamples) {
+  // x' = -a x + b u with u = -K x sampled and held every T: at the samples
+  // x_(k+1) = (e^(-aT) - K b (1 - e^(-aT)) / a) x_k, whatever the integrator between them.
+  const double a = 2.0, b = 3.0, K = 1.5, T = 0.05, x0 = 1.0;
+  const json d = {{"name", "zoh_loop"},
+                  {"blocks",
+                   {{{"name", "plant"}, {"type", "state_space"},
+                     {"params", {{"A", {{-a}}}, {"B", {{b}}}, {"C", {{1.0}}}, {"x0", x0}}}},
+                    {{"name", "k"}, {"type", "gain"}, {"params", {{"k", -K}}}},
+                    {{"name", "hold"}, {"type", "zero_order_hold"}, {"params", {{"sample_time", T}}}}}},
+                  {"connections",
+                   {{{"from", "plant.y"}, {"to", "k.u"}}, {{"from", "k.y"}, {"to", "hold.u"}},
+                    {{"from", "hold.y"}, {"to", "plant.u"}}}},
+                  {"log", {"plant.y", "hold.y"}},
+                  {"simulation", {{"t_final", 1.0}, {"output_interval", T}, {"rtol", 1e-10}, {"atol", 1e-12}}}};
+  LoadedDiagram ld = load(d);
+  const SimulationResult r = simulate(*ld.diagram, ld.spec.simulation);
+  ASSERT_TRUE(r.complete) << r.failure;
+  const double phi = std::exp(-a * T), gamma = b * (1 - phi) / a, m = phi - gamma * K;
+  const int c = r.column("plant.y[0]");
+  int checked = 0;
+  for (std::size_t i = 0; i < r.rows(); ++i) {
+    const double t = r.times[i];
+    const long k = std::lround(t / T);
+    if (std::abs(t - k * T) > 1e-12) continue;
+    EXPECT_NEAR(r.values[i * r.columns.size() + c], x0 * std::pow(m, k), 1e-8) << "t = " << t;
+    ++checked;
+  }
+  EXPECT_GE(checked, 20);
+  // The hold between samples: u(t) = -K x(t_k) on [t_k, t_(k+1)).
+  EXPECT_NEAR(held(r, "hold.y[0]", 0.5 * T), -K * x0, 1e-12);
+  EXPECT_NEAR(held(r, "hold.y[0]", 10.5 * T), -K * x0 * std::pow(m, 10), 1e-8);
+  // The hits are time events (an event pair of rows each, counted as time events).
+  EXPECT_EQ(r.time_events, 19);
+}
+
+json chain(bool delays_first) {
+  // A clock (u = t) sampled by a hold, then two unit delays: y = t_(k-2) on [t_k, t_(k+1)).
+  json blocks = {{{"name", "one"}, {"type", "constant"}, {"params", {{"value", 1.0}}}},
+                 {{"name", "clock"}, {"type", "integrator"}},
+                 {{"name", "hold"}, {"type", "zero_order_hold"}, {"params", {{"sample_time", 0.1}}}}};
+  json delays = {{{"name", "d1"}, {"type", "unit_delay"}, {"params", {{"sample_time", 0.1}, {"initial", -1.0}}}},
+                 {{"name", "d2"}, {"type", "unit_delay"}, {"params", {{"sample_time", 0.1}, {"initial", -2.0}}}}};
+  json all = json::array();
+  if (delays_first) {
+    for (auto& b : {delays[1], delays[0]}) all.push_back(b);
+    for (auto& b : blocks) all.push_back(b);
+  } else {
+    for (auto& b : blocks) all.push_back(b);
+    for (auto& b : delays) all.push_back(b);
+  }
+  return {{"name", "delays"},
+          {"blocks", all},
+          {"connections",
+           {{{"from", "one.y"}, {"to", "clock.u"}}, {{"from", "clock.y"}, {"to", "hold.u"}},
+            {{"from", "hold.y"}, {"to", "d1.u"}}, {{"from", "d1.y"}, {"to", "d2.u"}}}},
+          {"log", {"hold.y", "d1.y", "d2.y"}},
+          {"simulation", {{"t_final", 1.0}, {"output_interval", 0.05}}}};
+}
+
+TEST(DiscreteTime, AUnitDelayChainDelaysBySamplesWhateverTheBlockOrder) {
+  for (bool delays_first : {false, true}) {
+    LoadedDiagram ld = load(chain(delays_first));
+    const SimulationResult r = simulate(*ld.diagram, ld.spec.simulation);
+    ASSERT_TRUE(r.complete) << r.failure;
+    for (int k = 0; k < 10; ++k) {
+      const double t = 0.1 * k + 0.05;  // between hits k and k + 1
+      EXPECT_NEAR(held(r, "hold.y[0]", t), 0.1 * k, 1e-9) << "k = " << k << (delays_first ? " (delays first)" : "");
+      EXPECT_NEAR(held(r, "d1.y[0]", t), k >= 1 ? 0.1 * (k - 1) : -1.0, 1e-9) << "k = " << k;
+      EXPECT_NEAR(held(r, "d2.y[0]", t), k >= 2 ? 0.1 * (k - 2) : k == 1 ? -1.0 : -2.0, 1e-9) << "k = " << k;
+    }
+  }
+}
+
+TEST(DiscreteTime, DiscreteIntegratorsOfARampMatchTheirSums) {
+  // u = t sampled every T: trapezoidal sums it exactly (K t_k^2 / 2); forward Euler gives
+  // K T^2 k (k - 1) / 2 and backward Euler K T^2 k (k + 1) / 2.
+  const double T = 0.1, K = 2.0;
+  json blocks = {{{"name", "one"}, {"type", "constant"}, {"params", {{"value", 1.0}}}},
+                 {{"name", "clock"}, {"type", "integrator"}}};
+  json conns = {{{"from", "one.y"}, {"to", "clock.u"}}};
+  for (std::string m : {"forward_euler", "backward_euler", "trapezoidal"}) {
+    blocks.push_back({{"name", m}, {"type", "discrete_integrator"}, {"params", {{"sample_time", T}, {"k", K}, {"method", m}}}});
+    conns.push_back({{"from", "clock.y"}, {"to", m + ".u"}});
+  }
+  const json d = {{"name", "ramp"}, {"blocks", blocks}, {"connections", conns},
+                  {"log", {"forward_euler.y", "backward_euler.y", "trapezoidal.y"}},
+                  {"simulation", {{"t_final", 1.0}, {"output_interval", 0.05}}}};
+  LoadedDiagram ld = load(d);
+  const SimulationResult r = simulate(*ld.diagram, ld.spec.simulation);
+  ASSERT_TRUE(r.complete) << r.failure;
+  for (int k = 0; k < 10; ++k) {
+    const double t = T * k + 0.05;
+    EXPECT_NEAR(held(r, "trapezoidal.y[0]", t), K * (T * k) * (T * k) / 2, 1e-9) << "k = " << k;
+    EXPECT_NEAR(held(r, "forward_euler.y[0]", t), K * T * T * k * (k - 1) / 2, 1e-9) << "k = " << k;
+    EXPECT_NEAR(held(r, "backward_euler.y[0]", t), K * T * T * k * (k + 1) / 2, 1e-9) << "k = " << k;
+  }
+}
+
+TEST(DiscreteTime, ALimitedIntegratorStopsAtItsLimitAndLeavesItAtOnce) {
+  // u = +1 until t = 0.5, then -1 (a step); forward Euler, T = 0.1, upper = 0.25: the sum
+  // climbs 0, 0.1, 0.2, 0.25, 0.25, 0.25 and, with no wind-up, falls from 0.25 at once.
+  const json d = {{"name", "limited"},
+                  {"blocks",
+                   {{{"name", "u"}, {"type", "piecewise_constant"},
+                     {"params", {{"times", {0.55}}, {"values", {{-1.0}}}, {"initial", 1.0}}}},
+                    {{"name", "i"}, {"type", "discrete_integrator"}, {"params", {{"sample_time", 0.1}, {"upper", 0.25}}}}}},
+                  {"connections", {{{"from", "u.y"}, {"to", "i.u"}}}},
+                  {"log", {"i.y"}},
+                  {"simulation", {{"t_final", 1.0}, {"output_interval", 0.05}}}};
+  LoadedDiagram ld = load(d);
+  const SimulationResult r = simulate(*ld.diagram, ld.spec.simulation);
+  ASSERT_TRUE(r.complete) << r.failure;
+  const double expect[] = {0, 0.1, 0.2, 0.25, 0.25, 0.25, 0.25, 0.15, 0.05, -0.05};
+  for (int k = 0; k < 10; ++k) EXPECT_NEAR(held(r, "i.y[0]", 0.1 * k + 0.05), expect[k], 1e-12) << "k = " << k;
+}
+
+TEST(DiscreteTime, TheWriterThreadRecordsTheSameHeldValues) {
+  LoadedDiagram ld = load(chain(false));
+  const SimulationResult inline_run = simulate(*ld.diagram, ld.spec.simulation);
+  SimulationResult kept;
+  MemorySink memory(kept);
+  WriterThread writer(memory);
+  const SimulationResult threaded = simulate(*ld.diagram, ld.spec.simulation, writer);
+  ASSERT_TRUE(threaded.complete) << threaded.failure;
+  EXPECT_EQ(kept.times, inline_run.times);
+  EXPECT_TRUE(kept.values == inline_run.values);
+}
+
+TEST(DiscreteTime, HitTimesAreTheDecimalValues) {
+  // 3 * 0.1 is 0.30000000000000004 in floating point; the hit (and its rows) is at 0.3.
+  LoadedDiagram ld = load(chain(false));
+  const std::vector<double> bps = ld.diagram->breakpoints(0.0, 1.0);
+  ASSERT_EQ(bps.size(), 9u);
+  EXPECT_EQ(bps[2], 0.3);
+  EXPECT_EQ(bps[6], 0.7);
+}
+
+TEST(DiscreteTime, BadSampleTimesAreRefusedAtTheParameter) {
+  struct Case {
+    json st;
+    std::string message;
+  };
+  for (const Case& c : {Case{0.0, "must be > 0"}, Case{-1.0, "must be > 0"}, Case{json::array({0.1, 0.1}), "offset 0.1"},
+                        Case{json::array({0.1, -0.01}), "offset -0.01"}, Case{json::array({0.1, 0.0, 1.0}), "Ts or [Ts, offset]"}}) {
+    const json d = {{"name", "bad"},
+                    {"blocks",
+                     {{{"name", "one"}, {"type", "constant"}},
+                      {{"name", "h"}, {"type", "zero_order_hold"}, {"params", {{"sample_time", c.st}}}}}},
+                    {"connections", {{{"from", "one.y"}, {"to", "h.u"}}}},
+                    {"simulation", {{"t_final", 1.0}}}};
+    try {
+      load(d);
+      ADD_FAILURE() << c.st.dump() << " was accepted";
+    } catch (const InputError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("/blocks/1/params/sample_time"), std::string::npos) << what;
+      EXPECT_NE(what.find(c.message), std::string::npos) << what;
+    }
+  }
+}
+
+TEST(DiscreteTime, TooManyHitsEndTheRunWithTheCount) {
+  const json d = {{"name", "fine"},
+                  {"blocks",
+                   {{{"name", "one"}, {"type", "constant"}},
+                    {{"name", "h"}, {"type", "zero_order_hold"}, {"params", {{"sample_time", 1e-9}}}}}},
+                  {"connections", {{{"from", "one.y"}, {"to", "h.u"}}}},
+                  {"simulation", {{"t_final", 100.0}}}};
+  LoadedDiagram ld = load(d);
+  const SimulationResult r = simulate(*ld.diagram, ld.spec.simulation);
+  EXPECT_FALSE(r.complete);
+  EXPECT_NE(r.failure.find("sample hits"), std::string::npos) << r.failure;
+  EXPECT_NE(r.failure.find("1e+11"), std::string::npos) << r.failure;
+}
+
+}  // namespace
+}  // namespace blocksim
