@@ -96,6 +96,8 @@ void Block::declare_sparsity(const JacobianPart& part, SparsityPattern entries) 
 
 void Block::time_breakpoints(double, double, std::vector<double>&) const {}
 
+void Block::sample_hits(double, double, std::vector<double>&) const {}
+
 void Block::calc_zero_crossings(const Context&, Eigen::Ref<Eigen::VectorXd> g) const {
   if (g.size() != 0)
     throw std::logic_error("block declares zero crossings but does not compute them");

@@ -232,6 +232,10 @@ class Block {
 
   // Instants in (t0, t1) where this block's outputs or derivatives jump in time.
   virtual void time_breakpoints(double t0, double t1, std::vector<double>& out) const;
+  // The sample hits of a discrete block in (t0, t1) (framework/discrete_block.hpp): time
+  // breakpoints too, but recorded as the output grid says (no event rows) and counted as
+  // sample hits.
+  virtual void sample_hits(double t0, double t1, std::vector<double>& out) const;
 
   // --- state events --------------------------------------------------------
   int num_modes() const { return static_cast<int>(modes0_.size()); }

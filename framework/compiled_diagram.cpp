@@ -237,18 +237,31 @@ std::string CompiledDiagram::describe_state(int i) const {
   return "state " + std::to_string(i);
 }
 
-std::vector<double> CompiledDiagram::breakpoints(double t0, double t1) const {
-  std::vector<double> out;
-  for (const auto& b : w_.blocks) b->time_breakpoints(t0, t1, out);
-  std::sort(out.begin(), out.end());
+std::vector<double> CompiledDiagram::breakpoints(double t0, double t1, std::vector<char>* sample_only) const {
+  std::vector<double> out, hits;
+  for (const auto& b : w_.blocks) {
+    b->time_breakpoints(t0, t1, out);
+    b->sample_hits(t0, t1, hits);
+  }
+  // (t, 1 for a sample hit), sorted by time, events before hits at the same instant.
+  std::vector<std::pair<double, char>> all;
+  all.reserve(out.size() + hits.size());
+  for (double t : out) all.emplace_back(t, 0);
+  for (double t : hits) all.emplace_back(t, 1);
+  std::sort(all.begin(), all.end());
   // Instants closer than the solver can resolve (a few ulp; CVODE says CV_TOO_CLOSE) are one
   // breakpoint; one that close to t0 or t1 is no breakpoint of this span at all.
   auto tol = [](double t) { return 1e-12 * std::max(1.0, std::abs(t)); };
   std::vector<double> merged;
-  for (double t : out) {
+  if (sample_only) sample_only->clear();
+  for (const auto& [t, hit] : all) {
     if (!(t - t0 > tol(t) && t1 - t > tol(t))) continue;
-    if (!merged.empty() && t - merged.back() <= tol(t)) continue;
+    if (!merged.empty() && t - merged.back() <= tol(t)) {
+      if (sample_only && !hit) sample_only->back() = 0;
+      continue;
+    }
     merged.push_back(t);
+    if (sample_only) sample_only->push_back(hit);
   }
   return merged;
 }

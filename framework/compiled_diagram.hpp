@@ -90,8 +90,9 @@ class CompiledDiagram final {
   const std::string& zero_crossing_block(int i) const;
   const std::vector<EventCount>& event_kinds() const { return event_kinds_; }
 
-  // Sorted, distinct time breakpoints of all blocks in (t0, t1).
-  std::vector<double> breakpoints(double t0, double t1) const;
+  // Sorted, distinct time breakpoints of all blocks in (t0, t1), sample hits included;
+  // `sample_only` (optional) gets, per breakpoint, 1 when it is nothing but sample hits.
+  std::vector<double> breakpoints(double t0, double t1, std::vector<char>* sample_only = nullptr) const;
 
   const std::vector<LoggedSignal>& logged() const { return logged_; }
   std::vector<std::string> logged_columns() const;  // "block.port[i]"

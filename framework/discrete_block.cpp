@@ -60,7 +60,7 @@ void DiscreteBlock::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::Vecto
 
 void DiscreteBlock::calc_derivatives(const Context&, Eigen::Ref<Eigen::VectorXd> xdot) const { xdot.setZero(); }
 
-void DiscreteBlock::time_breakpoints(double t0, double t1, std::vector<double>& out) const {
+void DiscreteBlock::sample_hits(double t0, double t1, std::vector<double>& out) const {
   const double first = std::floor((t0 - st_.offset) / st_.period) + 1;
   const double last = std::ceil((t1 - st_.offset) / st_.period) - 1;
   if (last - first + 1 > static_cast<double>(kMaxHits))

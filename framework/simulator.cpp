@@ -234,7 +234,8 @@ SimulationResult simulate(RunContext& ctx, const SimulationSettings& settings, R
   std::optional<Recorder> rec_storage;
 
   try {
-    const std::vector<double> bps = diagram.breakpoints(t0, tf);
+    std::vector<char> sample_only;
+    const std::vector<double> bps = diagram.breakpoints(t0, tf, &sample_only);
     const auto n_grid = listed.empty() ? static_cast<long>(std::floor((tf - t0) / h + 1e-9))
                                        : static_cast<long>(listed.size() - listed_from);
     Recorder& rec = rec_storage.emplace(ctx, r, sink, layout, settings, wall0);
@@ -293,14 +294,23 @@ SimulationResult simulate(RunContext& ctx, const SimulationSettings& settings, R
           throw SimulationError("interrupted by a signal at t = " + fmt_number(g));
       }
       advance_to(seg_end);
+      // A sample hit (and nothing else) is no event for the rows: held outputs change there
+      // as the output grid shows them, the value after the hit at a grid point on it.
+      const bool hit = s < bps.size() && sample_only[s];
+      const bool on_grid = k <= n_grid && std::abs(grid_at(k) - seg_end) <= merge_at(seg_end);
       // The left limit at a breakpoint, or t_final.
-      rec.record(seg_end, x, -1, s < bps.size() ? RowKind::before_event : RowKind::sample);
-      if (k <= n_grid && std::abs(grid_at(k) - seg_end) <= merge_at(seg_end)) ++k;
+      if (!hit) rec.record(seg_end, x, -1, s < bps.size() ? RowKind::before_event : RowKind::sample);
+      const long k_here = on_grid ? k++ : -1;
       if (s < bps.size()) {
         ctx.set_segment_end(s + 1 < bps.size() ? bps[s + 1] : tf);
         ctx.update_modes(seg_end, x, nullptr);
-        rec.record(seg_end, x, -1, RowKind::after_event);  // the value after the jump
-        ++r.time_events;
+        if (hit) {
+          if (k_here >= 0) rec.record(grid_at(k_here), x, k_here, RowKind::sample);
+          ++r.sample_hits;
+        } else {
+          rec.record(seg_end, x, -1, RowKind::after_event);  // the value after the jump
+          ++r.time_events;
+        }
       }
       seg_start = seg_end;
     }

@@ -33,7 +33,8 @@ struct SimulationResult {
   double t_reached = 0.0;
   SolverStats stats;
   long rhs_evals = 0;                // right-hand-side calls counted by the engine
-  long time_events = 0;              // breakpoints passed
+  long time_events = 0;              // breakpoints passed (sample hits not counted)
+  long sample_hits = 0;              // instants where discrete blocks sampled (and nothing else happened)
   long state_events = 0;             // zero crossings located
   std::vector<EventCount> events;  // per block and zero-crossing name
   Eigen::VectorXd x_final;           // the state where the run ended (t_reached)

@@ -67,8 +67,9 @@ TEST(DiscreteTime, ZohSampledFirstOrderLoopIsExactAtTheSamples) {
   // The hold between samples: u(t) = -K x(t_k) on [t_k, t_(k+1)).
   EXPECT_NEAR(held(r, "hold.y[0]", 0.5 * T), -K * x0, 1e-12);
   EXPECT_NEAR(held(r, "hold.y[0]", 10.5 * T), -K * x0 * std::pow(m, 10), 1e-8);
-  // The hits are time events (an event pair of rows each, counted as time events).
-  EXPECT_EQ(r.time_events, 19);
+  // The hits are counted as sample hits, not time events, and make no event rows.
+  EXPECT_EQ(r.sample_hits, 19);
+  EXPECT_EQ(r.time_events, 0);
 }
 
 json chain(bool delays_first) {
@@ -209,6 +210,30 @@ TEST(DiscreteTime, TooManyHitsEndTheRunWithTheCount) {
   EXPECT_FALSE(r.complete);
   EXPECT_NE(r.failure.find("sample hits"), std::string::npos) << r.failure;
   EXPECT_NE(r.failure.find("1e+11"), std::string::npos) << r.failure;
+}
+
+}  // namespace
+}  // namespace blocksim
+
+namespace blocksim {
+namespace {
+
+TEST(DiscreteTime, SampleHitsMakeNoEventRowsAndAGridRowOnAHitShowsTheValueAfterIt) {
+  LoadedDiagram ld = load(chain(false));
+  const SimulationResult r = simulate(*ld.diagram, ld.spec.simulation);
+  ASSERT_TRUE(r.complete) << r.failure;
+  EXPECT_EQ(r.rows(), 21u);  // the 0.05 s grid over [0, 1], nothing else
+  for (std::size_t i = 0; i < r.rows(); ++i) EXPECT_EQ(r.kinds[i], RowKind::sample) << "t = " << r.times[i];
+  const int c = r.column("hold.y[0]");
+  bool seen = false;
+  for (std::size_t i = 0; i < r.rows(); ++i) {
+    if (r.times[i] != 0.3) continue;
+    seen = true;
+    EXPECT_NEAR(r.values[i * r.columns.size() + static_cast<std::size_t>(c)], 0.3, 1e-12);
+  }
+  EXPECT_TRUE(seen) << "no row at t = 0.3";
+  EXPECT_EQ(r.sample_hits, 9);
+  EXPECT_EQ(r.time_events, 0);
 }
 
 }  // namespace

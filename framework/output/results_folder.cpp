@@ -94,6 +94,7 @@ nlohmann::json stats_json(const SimulationResult* r, const RunDescription& d) {
   }
   j["events"] = {{"total", r->time_events + r->state_events},
                  {"time_events", r->time_events},
+                 {"sample_hits", r->sample_hits},
                  {"state_events", r->state_events},
                  {"by_block", by_block}};
   j["wall_time_s"] = r->wall_time;
