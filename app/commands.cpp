@@ -19,6 +19,7 @@
 #include "app/stability.hpp"
 #include "app/sweep_command.hpp"
 #include "blocks/standard_blocks.hpp"
+#include "framework/discrete_block.hpp"
 #include "framework/comparison.hpp"
 #include "framework/diagram_loader.hpp"
 #include "framework/loader/overrides.hpp"
@@ -599,6 +600,20 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
           if (!pd.empty()) throw InputError(f, pd);
           out << f << ": ok (" << d.diagram->num_blocks() << " blocks, " << d.diagram->size()
               << " states, " << d.diagram->logged_width() << " logged signals)\n";
+          // Sample times, as text (Simulink shows them as colours): a line per block once
+          // any block is discrete.
+          std::vector<std::string> rates;
+          bool any_discrete = false;
+          for (int b = 0; b < d.diagram->num_blocks(); ++b) {
+            const auto* disc = dynamic_cast<const DiscreteBlock*>(&d.diagram->block(b));
+            any_discrete = any_discrete || disc;
+            rates.push_back("  " + d.diagram->block_name(b) + ": " +
+                            (disc ? "discrete " + disc->sample_time().describe() : std::string("continuous")));
+          }
+          if (any_discrete) {
+            out << "sample times [Ts, offset] (s):\n";
+            for (const auto& line : rates) out << line << "\n";
+          }
         } catch (const InputError& e) {
           err << e.what();
           err << f << ": " << e.diagnostics().size() << " problem(s)\n";

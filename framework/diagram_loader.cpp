@@ -53,7 +53,11 @@ LoadedDiagram load_diagram(const std::string& path, const BlockRegistry& registr
   const BlockRegistry& reg = with_plugins(out.spec, registry, local, diags);
   if (diags.empty()) out.diagram = build_diagram(out.spec, reg, diags);
   else if (!out.spec.name.empty() || !out.spec.blocks.empty()) build_diagram(out.spec, reg, diags);
-  if (out.diagram) check_state_tolerances(out.spec.simulation, *out.diagram, diags);
+  if (out.diagram) {
+    check_state_tolerances(out.spec.simulation, *out.diagram, diags);
+    if (const std::string why = fixed_step_sample_time_problem(out.spec.simulation, *out.diagram); !why.empty())
+      diags.error("/simulation/dt", why);
+  }
   if (!diags.empty()) throw InputError(path, diags);
   return out;
 }
@@ -76,7 +80,11 @@ LoadedDiagram load_diagram_text(const std::string& text, const BlockRegistry& re
   const BlockRegistry& reg = with_plugins(out.spec, registry, local, diags);
   if (diags.empty()) out.diagram = build_diagram(out.spec, reg, diags);
   else if (!out.spec.blocks.empty()) build_diagram(out.spec, reg, diags);
-  if (out.diagram) check_state_tolerances(out.spec.simulation, *out.diagram, diags);
+  if (out.diagram) {
+    check_state_tolerances(out.spec.simulation, *out.diagram, diags);
+    if (const std::string why = fixed_step_sample_time_problem(out.spec.simulation, *out.diagram); !why.empty())
+      diags.error("/simulation/dt", why);
+  }
   if (!diags.empty()) throw InputError(file, diags);
   return out;
 }

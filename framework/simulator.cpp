@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "framework/diagnostics.hpp"
+#include "framework/discrete_block.hpp"
 #include "framework/output/output_grid.hpp"
 #include "framework/output/writer_thread.hpp"
 #include "framework/params.hpp"
@@ -187,6 +188,25 @@ void check_state_tolerances(const SimulationSettings& s, const CompiledDiagram& 
   }
 }
 
+std::string fixed_step_sample_time_problem(const SimulationSettings& s, const CompiledDiagram& d) {
+  if (!s.solver.is_fixed_step()) return {};
+  const double dt = s.solver.dt;
+  auto multiple = [dt](double v) {
+    const double r = v / dt, k = std::round(r);
+    return std::abs(r - k) <= 1e-9 * std::max(1.0, r);
+  };
+  for (int b = 0; b < d.num_blocks(); ++b) {
+    const auto* disc = dynamic_cast<const DiscreteBlock*>(&d.block(b));
+    if (!disc) continue;
+    const SampleTime& st = disc->sample_time();
+    if (multiple(st.period) && st.period >= dt * (1 - 1e-9) && multiple(st.offset - s.t_start)) continue;
+    return "dt = " + fmt_number(dt) + " of the fixed-step " + s.solver.method + " solver does not divide the sample time " +
+           st.describe() + " of block \"" + d.block_name(b) + "\" (from t_start = " + fmt_number(s.t_start) +
+           "): fixed-step solvers step on every sample hit; choose dt = Ts / m";
+  }
+  return {};
+}
+
 std::vector<double> state_tolerances(const SimulationSettings& s, const CompiledDiagram& d) {
   std::vector<double> out(static_cast<std::size_t>(d.size()), s.solver.atol);
   for (const auto& [block, tol] : s.state_atol) {
@@ -270,6 +290,8 @@ SimulationResult simulate(RunContext& ctx, const SimulationSettings& settings, R
       t = tout;
     };
 
+    if (const std::string why = fixed_step_sample_time_problem(settings, diagram); !why.empty())
+      throw SimulationError(why);
     SolverSettings solver = settings.solver;
     solver.max_steps = settings.effective_max_steps();
     if (!settings.state_atol.empty()) solver.atol_per_state = state_tolerances(settings, diagram);

@@ -63,6 +63,9 @@ SimulationResult simulate(RunContext& context, const SimulationSettings& setting
 // check_state_tolerances reports blocks that do not exist or sizes that do not match.
 std::vector<double> state_tolerances(const SimulationSettings& settings, const CompiledDiagram& diagram);
 void check_state_tolerances(const SimulationSettings& settings, const CompiledDiagram& diagram, Diagnostics& diags);
+// With a fixed-step solver: why dt does not fit a discrete block's sample time (its
+// period and offset must be whole multiples of dt), or "" when it does.
+std::string fixed_step_sample_time_problem(const SimulationSettings& settings, const CompiledDiagram& diagram);
 
 // Rows per block handed to a sink: about 256 KiB of values, at least 16 rows.
 std::size_t rows_per_block(int width);

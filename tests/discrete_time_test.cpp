@@ -4,9 +4,11 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <fstream>
 #include <string>
 
 #include "blocks/standard_blocks.hpp"
+#include "cli_support.hpp"
 #include "framework/diagram_loader.hpp"
 #include "framework/output/writer_thread.hpp"
 #include "framework/simulator.hpp"
@@ -234,6 +236,57 @@ TEST(DiscreteTime, SampleHitsMakeNoEventRowsAndAGridRowOnAHitShowsTheValueAfterI
   EXPECT_TRUE(seen) << "no row at t = 0.3";
   EXPECT_EQ(r.sample_hits, 9);
   EXPECT_EQ(r.time_events, 0);
+}
+
+}  // namespace
+}  // namespace blocksim
+
+namespace blocksim {
+namespace {
+
+TEST(DiscreteTime, AFixedStepDtMustDivideTheSampleTime) {
+  json d = chain(false);
+  d["simulation"]["solver"] = "rk4";
+  d["simulation"]["dt"] = 0.03;
+  try {
+    load(d);
+    ADD_FAILURE() << "dt = 0.03 against Ts = 0.1 was accepted";
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("/simulation/dt"), std::string::npos) << what;
+    EXPECT_NE(what.find("does not divide the sample time [0.1, 0] of block \"hold\""), std::string::npos) << what;
+  }
+  d["simulation"]["dt"] = 0.025;  // Ts / 4: steps land on every hit
+  LoadedDiagram ld = load(d);
+  const SimulationResult r = simulate(*ld.diagram, ld.spec.simulation);
+  ASSERT_TRUE(r.complete) << r.failure;
+  EXPECT_NEAR(held(r, "d2.y[0]", 0.55), 0.3, 1e-12);  // the clock is linear: RK4 is exact
+  SimulationSettings s = ld.spec.simulation;  // a setting changed after loading (the command line)
+  s.solver.dt = 0.03;
+  const SimulationResult bad = simulate(*ld.diagram, s);
+  EXPECT_FALSE(bad.complete);
+  EXPECT_NE(bad.failure.find("does not divide"), std::string::npos) << bad.failure;
+}
+
+}  // namespace
+}  // namespace blocksim
+
+namespace blocksim {
+namespace {
+
+TEST(DiscreteTime, CheckPrintsTheSampleTimeOfEveryBlock) {
+  const auto dir = testing::temp_dir("discrete_check");
+  json d = chain(false);
+  d["blocks"][4]["params"]["sample_time"] = {0.2, 0.05};  // d2 at its own rate
+  std::filesystem::create_directories(dir);
+  const auto file = dir / "chain.json";
+  std::ofstream(file) << d.dump();
+  const auto r = testing::cli({"check", file.string()});
+  EXPECT_EQ(r.rc, 0) << r.err;
+  for (const char* line : {"  clock: continuous\n", "  hold: discrete [0.1, 0]\n", "  d1: discrete [0.1, 0]\n",
+                           "  d2: discrete [0.2, 0.05]\n"})
+    EXPECT_NE(r.out.find(line), std::string::npos) << line << " not in:\n" << r.out;
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
