@@ -291,3 +291,49 @@ TEST(DiscreteTime, CheckPrintsTheSampleTimeOfEveryBlock) {
 
 }  // namespace
 }  // namespace blocksim
+
+namespace blocksim {
+namespace {
+
+TEST(DiscreteTime, Figure5WithTheTorqueHeldEveryTenthOfAMillisecondStillTracks) {
+  // The shipped diagram: the plant sees the controller's torque through a zero-order hold
+  // at the paper's Ts = 1e-4 s. It tracks as the continuous loop does (the hold's delay,
+  // Ts / 2 on average, is far below the loop's time constants), and the torque the plant
+  // gets is constant between hits.
+  static BlockRegistry reg = [] {
+    BlockRegistry r;
+    register_standard_blocks(r);
+    return r;
+  }();
+  const std::string dir = std::string(BLOCKSIM_SOURCE_DIR) + "/diagrams/";
+  LoadedDiagram held_d = load_diagram(dir + "fig5_zoh_torque_estimator49.json", reg);
+  SimulationSettings s = held_d.spec.simulation;
+  s.t_final = 3.95;
+  s.output_interval = 5e-5;  // two rows per sample period
+  const SimulationResult r = simulate(*held_d.diagram, s);
+  ASSERT_TRUE(r.complete) << r.failure;
+  // Hits k = 1 ... 39 499 in (0, 3.95); the one at 0.5 s is also the disturbance's switch,
+  // a time event.
+  EXPECT_EQ(r.sample_hits, 39498);
+  EXPECT_EQ(r.time_events, 1);
+  for (int j = 0; j < 2; ++j)
+    EXPECT_LT(std::abs(held(r, "tracking_error.y[" + std::to_string(j) + "]", 3.9)), 1e-6) << "joint " << j + 1;
+  const int hold = r.column("hold.y[0]"), law = r.column("controller/saturation.y[0]");
+  int compared = 0;
+  for (std::size_t i = 0; i + 1 < r.rows(); ++i) {
+    const double t = r.times[i];
+    const long k = std::lround(t / 1e-4);
+    if (std::abs(t - k * 1e-4) > 1e-12 || r.kinds[i] != RowKind::sample || t < 1.0) continue;
+    const std::size_t w = r.columns.size();
+    // At the hit the hold takes the law's torque; half a period later it still has it.
+    EXPECT_EQ(r.values[i * w + hold], r.values[i * w + law]) << "t = " << t;
+    if (r.times[i + 1] - t < 0.6e-4) {
+      EXPECT_EQ(r.values[(i + 1) * w + hold], r.values[i * w + hold]) << "t = " << t;
+    }
+    ++compared;
+  }
+  EXPECT_GT(compared, 20000);
+}
+
+}  // namespace
+}  // namespace blocksim
