@@ -13,6 +13,7 @@
 #include "blocks/uncertainty_estimator_49.hpp"
 #include "blocks/demux.hpp"
 #include "blocks/discrete_integrator.hpp"
+#include "blocks/discrete_state_space.hpp"
 #include "blocks/expression.hpp"
 #include "blocks/ode.hpp"
 #include "blocks/gain.hpp"
@@ -46,6 +47,7 @@ void register_standard_blocks(BlockRegistry& r) {
   r.add(blocks::ZeroOrderHold::type());
   r.add(blocks::UnitDelay::type());
   r.add(blocks::DiscreteIntegrator::type());
+  r.add(blocks::DiscreteStateSpace::type());
   // The paper's control loop.
   r.add(blocks::TwoLinkArm::type());
   r.add(blocks::RigidArm::type());

@@ -3,9 +3,6 @@
 namespace blocksim::blocks {
 
 namespace {
-std::string shape(const Eigen::MatrixXd& m) {
-  return std::to_string(m.rows()) + "x" + std::to_string(m.cols());
-}
 // The nonzero entries of m, column by column: the structure of a part.
 SparsityPattern nonzeros(const Eigen::MatrixXd& m) {
   SparsityPattern p;
@@ -23,19 +20,9 @@ void copy_nonzeros(const Eigen::MatrixXd& m, Eigen::Map<Eigen::VectorXd> v) {
 }
 }  // namespace
 
-StateSpace::StateSpace(const Settings& s)
-    : A_(s.A), B_(s.B), C_(s.C), D_(s.D.value_or(Eigen::MatrixXd::Zero(s.C.rows(), s.B.cols()))) {
-  const Eigen::Index n = A_.rows();
-  if (A_.cols() != n) reject(s.A, "must be square, got " + shape(A_));
-  if (B_.rows() != n) reject(s.B, "must have " + std::to_string(n) + " rows (like A), got " + shape(B_));
-  if (C_.cols() != n) reject(s.C, "must have " + std::to_string(n) + " columns (like A), got " + shape(C_));
-  if (D_.rows() != C_.rows() || D_.cols() != B_.cols())
-    reject(s.D, "must be " + std::to_string(C_.rows()) + "x" + std::to_string(B_.cols()) +
-                    " (rows of C x columns of B), got " + shape(D_));
-  Eigen::VectorXd x0 = s.x0;
-  if (x0.size() == 1 && n > 1) x0 = Eigen::VectorXd::Constant(n, x0[0]);
-  if (x0.size() != n)
-    reject(s.x0, "must have " + std::to_string(n) + " elements, got " + std::to_string(x0.size()));
+StateSpace::StateSpace(const Settings& s) : A_(s.A), B_(s.B), C_(s.C) {
+  Eigen::VectorXd x0;
+  std::tie(D_, x0) = checked_state_space(s);
   has_d_ = !D_.isZero(0.0);
   u_ = declare_input("u", static_cast<int>(B_.cols()), "cols(B)");
   declare_output("y", static_cast<int>(C_.rows()), has_d_ ? Feedthrough::of({u_}) : Feedthrough::none(),

@@ -266,6 +266,16 @@ std::vector<double> CompiledDiagram::breakpoints(double t0, double t1, std::vect
   return merged;
 }
 
+bool CompiledDiagram::sample_hit_at(double t) const {
+  const double tol = 1e-12 * std::max(1.0, std::abs(t));
+  std::vector<double> hits;
+  for (const auto& b : w_.blocks) {
+    b->sample_hits(t - tol, t + tol, hits);
+    if (!hits.empty()) return true;
+  }
+  return false;
+}
+
 std::vector<std::string> CompiledDiagram::logged_columns() const {
   std::vector<std::string> cols;
   for (const auto& s : logged_)

@@ -93,6 +93,8 @@ class CompiledDiagram final {
   // Sorted, distinct time breakpoints of all blocks in (t0, t1), sample hits included;
   // `sample_only` (optional) gets, per breakpoint, 1 when it is nothing but sample hits.
   std::vector<double> breakpoints(double t0, double t1, std::vector<char>* sample_only = nullptr) const;
+  // Whether some discrete block has a sample hit at t.
+  bool sample_hit_at(double t) const;
 
   const std::vector<LoggedSignal>& logged() const { return logged_; }
   std::vector<std::string> logged_columns() const;  // "block.port[i]"

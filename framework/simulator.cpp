@@ -320,6 +320,8 @@ SimulationResult simulate(RunContext& ctx, const SimulationSettings& settings, R
       // as the output grid shows them, the value after the hit at a grid point on it.
       const bool hit = s < bps.size() && sample_only[s];
       const bool on_grid = k <= n_grid && std::abs(grid_at(k) - seg_end) <= merge_at(seg_end);
+      // A sample hit at t_final is taken, as any other: the last row shows its outputs.
+      if (s == bps.size() && diagram.sample_hit_at(tf)) ctx.update_modes(tf, x, nullptr);
       // The left limit at a breakpoint, or t_final.
       if (!hit) rec.record(seg_end, x, -1, s < bps.size() ? RowKind::before_event : RowKind::sample);
       const long k_here = on_grid ? k++ : -1;

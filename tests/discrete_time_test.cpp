@@ -337,3 +337,51 @@ TEST(DiscreteTime, Figure5WithTheTorqueHeldEveryTenthOfAMillisecondStillTracks) 
 
 }  // namespace
 }  // namespace blocksim
+
+#include <unsupported/Eigen/MatrixFunctions>
+
+namespace blocksim {
+namespace {
+
+TEST(DiscreteTime, TheZohDiscretizationOfALinearSystemIsExactAtTheSamples) {
+  // x' = A x + B u with u held (a sampled sine): Phi = e^(A T), Gamma = int_0^T e^(A s) ds B
+  // (from the exponential of [[A, B], [0, 0]] T) make a discrete_state_space that equals
+  // the continuous state_space at every sample, whatever u does.
+  const double T = 0.05;
+  Eigen::Matrix2d A;
+  A << 0.0, 1.0, -4.0, -0.4;
+  const Eigen::Vector2d B(0.0, 1.0);
+  Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
+  M.topLeftCorner<2, 2>() = A * T;
+  M.topRightCorner<2, 1>() = B * T;
+  const Eigen::Matrix3d E = M.exp();
+  const json Phi = {{E(0, 0), E(0, 1)}, {E(1, 0), E(1, 1)}}, Gamma = {{E(0, 2)}, {E(1, 2)}};
+  const json d = {{"name", "c2d"},
+                  {"blocks",
+                   {{{"name", "u"}, {"type", "sine"}, {"params", {{"omega", 3.0}, {"amplitude", 2.0}}}},
+                    {{"name", "hold"}, {"type", "zero_order_hold"}, {"params", {{"sample_time", T}}}},
+                    {{"name", "plant"}, {"type", "state_space"},
+                     {"params", {{"A", {{0.0, 1.0}, {-4.0, -0.4}}}, {"B", {{0.0}, {1.0}}}, {"C", {{1.0, 0.0}}}, {"x0", {0.3, -0.2}}}}},
+                    {{"name", "model"}, {"type", "discrete_state_space"},
+                     {"params", {{"A", Phi}, {"B", Gamma}, {"C", {{1.0, 0.0}}}, {"x0", {0.3, -0.2}}, {"sample_time", T}}}}}},
+                  {"connections",
+                   {{{"from", "u.y"}, {"to", "hold.u"}}, {{"from", "hold.y"}, {"to", "plant.u"}}, {{"from", "u.y"}, {"to", "model.u"}}}},
+                  {"log", {"plant.y", "model.y"}},
+                  {"simulation", {{"t_final", 2.0}, {"output_interval", T}, {"rtol", 1e-10}, {"atol", 1e-12}}}};
+  LoadedDiagram ld = load(d);
+  const SimulationResult r = simulate(*ld.diagram, ld.spec.simulation);
+  ASSERT_TRUE(r.complete) << r.failure;
+  const std::size_t w = r.columns.size();
+  const int p = r.column("plant.y[0]"), m = r.column("model.y[0]");
+  double worst = 0, scale = 0;
+  for (std::size_t i = 0; i < r.rows(); ++i) {
+    worst = std::max(worst, std::abs(r.values[i * w + p] - r.values[i * w + m]));
+    scale = std::max(scale, std::abs(r.values[i * w + p]));
+  }
+  EXPECT_GT(scale, 0.2);
+  EXPECT_LT(worst, 1e-8) << "the discrete model leaves the continuous plant at the samples";
+  EXPECT_EQ(r.rows(), 41u);  // one row per sample, nothing else
+}
+
+}  // namespace
+}  // namespace blocksim

@@ -82,6 +82,7 @@ const Case kCases[] = {
     {"zero_order_hold", {{"sample_time", 0.1}, {"size", 2}}},
     {"unit_delay", {{"sample_time", {0.1, 0.05}}, {"initial", {1.0, 2.0}}}},
     {"discrete_integrator", {{"sample_time", 0.1}, {"method", "trapezoidal"}, {"size", 2}}},
+    {"discrete_state_space", {{"A", {{0.9, 0.1}, {0.0, 0.8}}}, {"B", {{0.0}, {1.0}}}, {"C", {{1.0, 0.0}}}, {"D", {{0.5}}}, {"sample_time", 0.01}}},
     // The paper's blocks: the arm (friction laws, mismatched parameters), observer, laws
     // and estimators; a stick-slip arm's modes are those update_modes picks below.
     {"two_link_arm", {}},
