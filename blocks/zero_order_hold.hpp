@@ -16,6 +16,7 @@ class ZeroOrderHold final : public DiscreteBlock {
     Given<int> size;
   };
   explicit ZeroOrderHold(const Settings& s);
+  bool is_rate_transition() const override { return true; }
   static BlockType type();
 
  private:

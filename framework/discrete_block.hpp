@@ -61,6 +61,9 @@ class DiscreteBlock : public Block {
   void calc_jacobian(const Context& ctx, const BlockJacobian& J) const final;
 
   const SampleTime& sample_time() const { return st_; }
+  // A block that may read a discrete signal of another rate (a hold: it samples whatever
+  // it is given); the loader refuses other discrete blocks wired across rates.
+  virtual bool is_rate_transition() const { return false; }
   int discrete_size() const { return nd_; }
 
   // Hits in one run at most (each is an integrator restart): a sample time far below the

@@ -277,13 +277,13 @@ namespace {
 TEST(DiscreteTime, CheckPrintsTheSampleTimeOfEveryBlock) {
   const auto dir = testing::temp_dir("discrete_check");
   json d = chain(false);
-  d["blocks"][4]["params"]["sample_time"] = {0.2, 0.05};  // d2 at its own rate
+  for (int b : {2, 3, 4}) d["blocks"][b]["params"]["sample_time"] = {0.2, 0.05};  // hold, d1, d2
   std::filesystem::create_directories(dir);
   const auto file = dir / "chain.json";
   std::ofstream(file) << d.dump();
   const auto r = testing::cli({"check", file.string()});
   EXPECT_EQ(r.rc, 0) << r.err;
-  for (const char* line : {"  clock: continuous\n", "  hold: discrete [0.1, 0]\n", "  d1: discrete [0.1, 0]\n",
+  for (const char* line : {"  clock: continuous\n", "  hold: discrete [0.2, 0.05]\n", "  d1: discrete [0.2, 0.05]\n",
                            "  d2: discrete [0.2, 0.05]\n"})
     EXPECT_NE(r.out.find(line), std::string::npos) << line << " not in:\n" << r.out;
   std::filesystem::remove_all(dir);
@@ -381,6 +381,37 @@ TEST(DiscreteTime, TheZohDiscretizationOfALinearSystemIsExactAtTheSamples) {
   EXPECT_GT(scale, 0.2);
   EXPECT_LT(worst, 1e-8) << "the discrete model leaves the continuous plant at the samples";
   EXPECT_EQ(r.rows(), 41u);  // one row per sample, nothing else
+}
+
+}  // namespace
+}  // namespace blocksim
+
+namespace blocksim {
+namespace {
+
+TEST(DiscreteTime, TwoRatesMeetOnlyThroughAHold) {
+  json d = chain(false);
+  d["blocks"][4]["params"]["sample_time"] = 0.2;  // d2 reads d1 (0.1 s) at 0.2 s
+  try {
+    load(d);
+    ADD_FAILURE() << "a unit delay reading another rate directly was accepted";
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("/connections/3/to"), std::string::npos) << what;
+    EXPECT_NE(what.find("d2.u (discrete [0.2, 0]) reads d1.y (discrete [0.1, 0]) at another rate"), std::string::npos)
+        << what;
+  }
+  // With a hold at d2's rate between them it loads, and d2 delays the 0.2 s samples.
+  d["blocks"].push_back({{"name", "rt"}, {"type", "zero_order_hold"}, {"params", {{"sample_time", 0.2}}}});
+  d["connections"][3] = {{"from", "d1.y"}, {"to", "rt.u"}};
+  d["connections"].push_back({{"from", "rt.y"}, {"to", "d2.u"}});
+  d["log"].push_back("rt.y");
+  LoadedDiagram ld = load(d);
+  const SimulationResult r = simulate(*ld.diagram, ld.spec.simulation);
+  ASSERT_TRUE(r.complete) << r.failure;
+  // rt holds d1 = t_(k-1) sampled at 0.2 s hits (0.1 at t = 0.2, 0.3 at 0.4); d2 is one 0.2 s hit later.
+  EXPECT_NEAR(held(r, "rt.y[0]", 0.45), 0.3, 1e-9);
+  EXPECT_NEAR(held(r, "d2.y[0]", 0.45), 0.1, 1e-9);
 }
 
 }  // namespace

@@ -1,3 +1,4 @@
+#include "framework/discrete_block.hpp"
 #include "framework/loader/build_diagram.hpp"
 
 #include <algorithm>
@@ -134,6 +135,17 @@ std::unique_ptr<CompiledDiagram> build_diagram(const DiagramSpec& spec,
       continue;
     }
     w.sources[static_cast<std::size_t>(dst.block)][static_cast<std::size_t>(dst.port)] = src;
+    // Between two discrete rates the data goes through a hold at the reader's rate, said
+    // explicitly (Simulink asks for a rate transition there).
+    const auto* from_d = dynamic_cast<const DiscreteBlock*>(w.blocks[static_cast<std::size_t>(src.block)].get());
+    const auto* to_d = dynamic_cast<const DiscreteBlock*>(w.blocks[static_cast<std::size_t>(dst.block)].get());
+    if (from_d && to_d && !to_d->is_rate_transition()) {
+      const SampleTime &a = from_d->sample_time(), &b = to_d->sample_time();
+      if (a.period != b.period || a.offset != b.offset)
+        report(diags, c.to_at, c.to + " (discrete " + b.describe() + ") reads " + c.from + " (discrete " + a.describe() +
+                                   ") at another rate: put a zero_order_hold with sample_time " + b.describe() +
+                                   " between them (the rate transition)");
+    }
   }
 
   if (spec.as_subsystem) {  // a subsystem file on its own: what its interface names must exist
