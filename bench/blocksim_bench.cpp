@@ -980,6 +980,51 @@ void arms_against_n(const BlockRegistry& reg, bool quick) {
   std::filesystem::remove(chain, ec);
 }
 
+// 10. Discrete time: figure 5 with the torque held every Ts = 1e-4 s (a zero-order hold
+// before the plant: 49 997 sample hits, each an integrator restart) with BDF, Adams and
+// RK4 at dt = Ts, against the continuous loop with BDF; the same run alternately, median.
+void sampled_loops(const BlockRegistry& reg, bool quick) {
+  std::printf("## 10. Discrete time: figure 5 with the torque held every 1e-4 s\n\n");
+  const std::string dir = std::string(BLOCKSIM_SOURCE_DIR) + "/diagrams/";
+  LoadedDiagram cont = load_diagram(dir + "fig5_nmpc_estimator49.json", reg);
+  LoadedDiagram held = load_diagram(dir + "fig5_zoh_torque_estimator49.json", reg);
+  struct Variant {
+    const char* name;
+    LoadedDiagram* d;
+    const char* method;
+  };
+  const Variant variants[] = {{"continuous loop, bdf rtol 1e-6", &cont, "bdf"},
+                              {"held torque, bdf rtol 1e-6", &held, "bdf"},
+                              {"held torque, adams rtol 1e-6", &held, "adams"},
+                              {"held torque, rk4 dt = 1e-4", &held, "rk4"}};
+  const int reps = quick ? 3 : 7;
+  std::vector<std::vector<double>> times(std::size(variants));
+  std::vector<SimulationResult> last(std::size(variants));
+  for (int rep = 0; rep < reps; ++rep)
+    for (std::size_t v = 0; v < std::size(variants); ++v) {
+      SimulationSettings s = variants[v].d->spec.simulation;
+      s.solver.method = variants[v].method;
+      s.solver.rtol = 1e-6;
+      s.solver.dt = 1e-4;
+      s.output_interval = 1e-3;
+      const auto t0 = Clock::now();
+      NullSink null;
+      last[v] = simulate(*variants[v].d->diagram, s, null);
+      times[v].push_back(seconds_since(t0));
+    }
+  std::printf("| run | steps | Jacobians | sample hits | wall [s] | / continuous |\n|---|---|---|---|---|---|\n");
+  double base = 0;
+  for (std::size_t v = 0; v < std::size(variants); ++v) {
+    std::sort(times[v].begin(), times[v].end());
+    const double t = times[v][times[v].size() / 2];
+    if (v == 0) base = t;
+    const SimulationResult& r = last[v];
+    std::printf("| %s | %ld | %ld | %ld | %.4g | %.1f |%s\n", variants[v].name, r.stats.steps, r.stats.jac_evals,
+                r.sample_hits, t, t / base, r.complete ? "" : " (failed)");
+  }
+  std::printf("\n");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -989,7 +1034,7 @@ int main(int argc, char** argv) {
     if (std::strcmp(argv[i], "--quick") == 0) quick = true;
     else if (std::strcmp(argv[i], "--section") == 0 && i + 1 < argc) only = std::atoi(argv[++i]);
     else {
-      std::fprintf(stderr, "usage: blocksim_bench [--quick] [--section 1-9]\n");
+      std::fprintf(stderr, "usage: blocksim_bench [--quick] [--section 1-10]\n");
       return 2;
     }
   }
@@ -1007,5 +1052,6 @@ int main(int argc, char** argv) {
   if (!only || only == 7) jacobians(reg, quick);
   if (!only || only == 8) time_shares(reg, quick);
   if (!only || only == 9) arms_against_n(reg, quick);
+  if (!only || only == 10) sampled_loops(reg, quick);
   return 0;
 }
