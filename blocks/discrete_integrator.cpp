@@ -4,25 +4,24 @@ namespace blocksim::blocks {
 
 namespace {
 // The discrete state: [y_(k-1) (n), u_(k-1) (n), 1 before the first hit else 0].
-Eigen::VectorXd state0(const DiscreteIntegrator::Settings& s) {
-  const Eigen::VectorXd y0 = sized_initial(s.initial, s.size);
+Eigen::VectorXd state0(const Eigen::VectorXd& y0) {
   Eigen::VectorXd xd = Eigen::VectorXd::Zero(2 * y0.size() + 1);
   xd.head(y0.size()) = y0;
   xd[xd.size() - 1] = 1.0;
   return xd;
 }
-int size_of(const DiscreteIntegrator::Settings& s) { return static_cast<int>(sized_initial(s.initial, s.size).size()); }
 }  // namespace
 
-DiscreteIntegrator::DiscreteIntegrator(const Settings& s)
-    : DiscreteBlock(sample_time_of(s.sample_time), size_of(s), size_of(s), sized_initial(s.initial, s.size), state0(s),
-                    "size", "size"),
+DiscreteIntegrator::DiscreteIntegrator(const Settings& s) : DiscreteIntegrator(s, sized_initial(s.initial, s.size)) {}
+
+DiscreteIntegrator::DiscreteIntegrator(const Settings& s, const Eigen::VectorXd& y0)
+    : DiscreteBlock(sample_time_of(s.sample_time), static_cast<int>(y0.size()), static_cast<int>(y0.size()), y0,
+                    state0(y0), "size", "size"),
       method_(s.method == "backward_euler" ? Method::backward_euler
               : s.method == "trapezoidal"  ? Method::trapezoidal
                                            : Method::forward_euler),
-      kt_(s.k * period()), lower_(s.lower), upper_(s.upper), n_(size_of(s)) {
+      kt_(s.k * period()), lower_(s.lower), upper_(s.upper), n_(static_cast<int>(y0.size())) {
   if (!(lower_ <= upper_)) reject(s.upper, fmt_number(upper_) + " is below lower = " + fmt_number(lower_));
-  const Eigen::VectorXd y0 = sized_initial(s.initial, s.size);
   if (!((y0.array() >= lower_).all() && (y0.array() <= upper_).all()))
     reject(s.initial, "is outside [lower, upper] = [" + fmt_number(lower_) + ", " + fmt_number(upper_) + "]");
 }
@@ -55,9 +54,9 @@ void DiscreteIntegrator::step(const Eigen::Ref<const Eigen::VectorXd>& xd, const
 
 BlockType DiscreteIntegrator::type() {
   ParamList<Settings> p;
-  p.add(&Settings::sample_time, ParamSpec::vector("sample_time", std::nullopt, "T or [T, offset] [s]: hits at offset + k T"));
+  p.add(&Settings::sample_time, sample_time_param());
   p.add(&Settings::initial, ParamSpec::vector("initial", 0.0, "y_0, the output at the first hit and before it"));
-  p.add(&Settings::size, ParamSpec::integer("size", 1, "signal size when initial is a number").at_least(1).at_most(1e6));
+  p.add(&Settings::size, signal_size_param());
   p.add(&Settings::method, ParamSpec::string("method", "forward_euler", {"forward_euler", "backward_euler", "trapezoidal"},
                                              "how u is summed between hits"));
   p.add(&Settings::k, ParamSpec::number("k", 1.0, "gain K"));

@@ -4,15 +4,13 @@
 
 namespace blocksim::blocks {
 
-namespace {
-// y before the first hit: C x0 (the input is not known yet).
-Eigen::VectorXd output0(const DiscreteStateSpace::Settings& s) { return s.C * checked_state_space(s).second; }
-}  // namespace
+DiscreteStateSpace::DiscreteStateSpace(const Settings& s) : DiscreteStateSpace(s, checked_state_space(s)) {}
 
-DiscreteStateSpace::DiscreteStateSpace(const Settings& s)
+// y before the first hit is C x0 (the input is not known yet).
+DiscreteStateSpace::DiscreteStateSpace(const Settings& s, const std::pair<Eigen::MatrixXd, Eigen::VectorXd>& d_x0)
     : DiscreteBlock(sample_time_of(s.sample_time), static_cast<int>(s.B.cols()), static_cast<int>(s.C.rows()),
-                    output0(s), checked_state_space(s).second, "cols(B)", "rows(C)"),
-      A_(s.A), B_(s.B), C_(s.C), D_(checked_state_space(s).first) {}
+                    s.C * d_x0.second, d_x0.second, "cols(B)", "rows(C)"),
+      A_(s.A), B_(s.B), C_(s.C), D_(d_x0.first) {}
 
 void DiscreteStateSpace::step(const Eigen::Ref<const Eigen::VectorXd>& xd, const Eigen::Ref<const Eigen::VectorXd>& u,
                               Eigen::Ref<Eigen::VectorXd> xd_next, Eigen::Ref<Eigen::VectorXd> y) const {
@@ -30,7 +28,7 @@ BlockType DiscreteStateSpace::type() {
   p.add(&Settings::C, ParamSpec::matrix("C", json::array({json::array({1.0})}), "output matrix (p x n)"));
   p.add(&Settings::D, ParamSpec::matrix("D", std::nullopt, "feedthrough matrix (p x m)").defaults_to("zeros (p x m)"));
   p.add(&Settings::x0, ParamSpec::vector("x0", 0.0, "initial state (number or vector of n)"));
-  p.add(&Settings::sample_time, ParamSpec::vector("sample_time", std::nullopt, "Ts or [Ts, offset] [s]: hits at offset + k Ts"));
+  p.add(&Settings::sample_time, sample_time_param());
   return make_block_type<DiscreteStateSpace>("discrete_state_space",
                                              "linear difference equation x_(k+1) = A x_k + B u_k, y_k = C x_k + D u_k",
                                              std::move(p), BlockRole::operator_);

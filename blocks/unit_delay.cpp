@@ -2,15 +2,12 @@
 
 namespace blocksim::blocks {
 
-namespace {
-Eigen::VectorXd initial_of(const UnitDelay::Settings& s) { return sized_initial(s.initial, s.size); }
-int size_of(const UnitDelay::Settings& s) { return static_cast<int>(initial_of(s).size()); }
-}  // namespace
+UnitDelay::UnitDelay(const Settings& s) : UnitDelay(s, sized_initial(s.initial, s.size)) {}
 
 // The discrete state is the input of the hit before: y_k = xd_k, xd_{k+1} = u_k.
-UnitDelay::UnitDelay(const Settings& s)
-    : DiscreteBlock(sample_time_of(s.sample_time), size_of(s), size_of(s), initial_of(s), initial_of(s), "size",
-                    "size") {}
+UnitDelay::UnitDelay(const Settings& s, const Eigen::VectorXd& y0)
+    : DiscreteBlock(sample_time_of(s.sample_time), static_cast<int>(y0.size()), static_cast<int>(y0.size()), y0, y0,
+                    "size", "size") {}
 
 void UnitDelay::step(const Eigen::Ref<const Eigen::VectorXd>& xd, const Eigen::Ref<const Eigen::VectorXd>& u,
                      Eigen::Ref<Eigen::VectorXd> xd_next, Eigen::Ref<Eigen::VectorXd> y) const {
@@ -20,9 +17,9 @@ void UnitDelay::step(const Eigen::Ref<const Eigen::VectorXd>& xd, const Eigen::R
 
 BlockType UnitDelay::type() {
   ParamList<Settings> p;
-  p.add(&Settings::sample_time, ParamSpec::vector("sample_time", std::nullopt, "Ts or [Ts, offset] [s]: hits at offset + k Ts"));
+  p.add(&Settings::sample_time, sample_time_param());
   p.add(&Settings::initial, ParamSpec::vector("initial", 0.0, "output at the first hit and before it (number or vector)"));
-  p.add(&Settings::size, ParamSpec::integer("size", 1, "signal size when initial is a number").at_least(1).at_most(1e6));
+  p.add(&Settings::size, signal_size_param());
   return make_block_type<UnitDelay>("unit_delay", "y_k = u_(k-1): its input one sample period late, held between hits",
                                     std::move(p), BlockRole::operator_);
 }

@@ -2,12 +2,10 @@
 
 namespace blocksim::blocks {
 
-namespace {
-int size_of(const ZeroOrderHold::Settings& s) { return static_cast<int>(sized_initial(s.initial, s.size).size()); }
-}  // namespace
+ZeroOrderHold::ZeroOrderHold(const Settings& s) : ZeroOrderHold(s, sized_initial(s.initial, s.size)) {}
 
-ZeroOrderHold::ZeroOrderHold(const Settings& s)
-    : DiscreteBlock(sample_time_of(s.sample_time), size_of(s), size_of(s), sized_initial(s.initial, s.size),
+ZeroOrderHold::ZeroOrderHold(const Settings& s, const Eigen::VectorXd& y0)
+    : DiscreteBlock(sample_time_of(s.sample_time), static_cast<int>(y0.size()), static_cast<int>(y0.size()), y0,
                     Eigen::VectorXd(), "size", "size") {}
 
 void ZeroOrderHold::step(const Eigen::Ref<const Eigen::VectorXd>&, const Eigen::Ref<const Eigen::VectorXd>& u,
@@ -17,9 +15,9 @@ void ZeroOrderHold::step(const Eigen::Ref<const Eigen::VectorXd>&, const Eigen::
 
 BlockType ZeroOrderHold::type() {
   ParamList<Settings> p;
-  p.add(&Settings::sample_time, ParamSpec::vector("sample_time", std::nullopt, "Ts or [Ts, offset] [s]: hits at offset + k Ts"));
+  p.add(&Settings::sample_time, sample_time_param());
   p.add(&Settings::initial, ParamSpec::vector("initial", 0.0, "output before the first hit (number or vector)"));
-  p.add(&Settings::size, ParamSpec::integer("size", 1, "signal size when initial is a number").at_least(1).at_most(1e6));
+  p.add(&Settings::size, signal_size_param());
   return make_block_type<ZeroOrderHold>("zero_order_hold", "samples its input at each hit and holds it until the next",
                                         std::move(p), BlockRole::operator_);
 }

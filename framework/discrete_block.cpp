@@ -36,22 +36,30 @@ Eigen::VectorXd sized_initial(const Eigen::VectorXd& initial, const Given<int>& 
   return Eigen::VectorXd::Constant(size.value, initial.size() == 1 ? initial[0] : 0.0);
 }
 
+ParamSpec sample_time_param() {
+  return ParamSpec::vector("sample_time", std::nullopt, "Ts or [Ts, offset] [s]: hits at offset + k Ts");
+}
+
+ParamSpec signal_size_param() {
+  return ParamSpec::integer("size", 1, "signal size when initial is a number").at_least(1).at_most(1e6);
+}
+
 DiscreteBlock::DiscreteBlock(SampleTime st, int nu, int ny, const Eigen::VectorXd& y0, const Eigen::VectorXd& xd0,
                              std::string u_doc, std::string y_doc)
-    : st_(st), hits_(st.offset, st.period), nu_(nu), ny_(ny), nd_(static_cast<int>(xd0.size())) {
+    : st_(st), hits_(st.offset, st.period), ny_(ny), nd_(static_cast<int>(xd0.size())) {
   u_ = declare_input("u", nu, std::move(u_doc));
   declare_output("y", ny, Feedthrough::none(), std::move(y_doc));
   Eigen::VectorXd x0(ny_ + 2 * nd_);
   x0 << y0, xd0, xd0;
   declare_state(x0);
   declare_modes(Eigen::VectorXi::Constant(1, kNoHit));
-  const int nx = ny_ + 2 * nd_;
+  const int changing = ny_ + nd_;
+  before_ = declare_scratch([changing] { return Eigen::VectorXd(changing); });
   declare_sparsity(JacobianPart::dxdot_dx(), {});
   declare_sparsity(JacobianPart::dxdot_du(u_), {});
   SparsityPattern sel;
   for (int i = 0; i < ny_; ++i) sel.emplace_back(i, i);
   declare_sparsity(JacobianPart::dy_dx(0), sel);
-  (void)nx;
 }
 
 void DiscreteBlock::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {
@@ -83,7 +91,8 @@ bool DiscreteBlock::update_modes(const Context& ctx, const int*, Eigen::Ref<Eige
   }
   auto y = x.head(ny_);
   auto next = x.segment(ny_, nd_);
-  const Eigen::VectorXd before = x.head(ny_ + nd_);  // (an event, not the RHS: may allocate)
+  Eigen::VectorXd& before = ctx.scratch(before_);
+  before = x.head(ny_ + nd_);
   step(x.tail(nd_), ctx.input(u_), next, y);
   return !(x.head(ny_ + nd_).array() == before.array()).all();
 }

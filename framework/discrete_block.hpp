@@ -48,6 +48,10 @@ SampleTime sample_time_of(const Eigen::VectorXd& member);
 // holding them): the length of a vector initial value, else `size`; rejects a size that
 // disagrees with the vector. Returns the initial value broadcast to that size.
 Eigen::VectorXd sized_initial(const Eigen::VectorXd& initial, const Given<int>& size);
+// The parameters discrete blocks share: "sample_time" (Ts or [Ts, offset], required) and
+// "size" (of a signal whose `initial` value is a number).
+ParamSpec sample_time_param();
+ParamSpec signal_size_param();
 
 class DiscreteBlock : public Block {
  public:
@@ -84,8 +88,9 @@ class DiscreteBlock : public Block {
   static constexpr int kNoHit = INT_MIN;
   SampleTime st_;
   OutputGrid hits_;  // t_k as the decimal values written (3 * 0.1 is 0.3, not 0.30000000000000004)
-  int nu_, ny_, nd_;
+  int ny_, nd_;
   int u_;
+  ScratchIndex<Eigen::VectorXd> before_;  // [y, xd_next] before a call: did it change them?
 };
 
 }  // namespace blocksim

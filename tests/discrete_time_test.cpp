@@ -18,14 +18,16 @@ namespace {
 
 using nlohmann::json;
 
-LoadedDiagram load(const json& d) {
-  static BlockRegistry reg = [] {
+const BlockRegistry& registry() {
+  static const BlockRegistry reg = [] {
     BlockRegistry r;
     register_standard_blocks(r);
     return r;
   }();
-  return load_diagram_text(d.dump(), reg);
+  return reg;
 }
+
+LoadedDiagram load(const json& d) { return load_diagram_text(d.dump(), registry()); }
 
 // The value of column `name` in the last row at or before t (rows after an event win).
 double held(const SimulationResult& r, const std::string& name, double t) {
@@ -300,13 +302,8 @@ TEST(DiscreteTime, Figure5WithTheTorqueHeldEveryTenthOfAMillisecondStillTracks) 
   // at the paper's Ts = 1e-4 s. It tracks as the continuous loop does (the hold's delay,
   // Ts / 2 on average, is far below the loop's time constants), and the torque the plant
   // gets is constant between hits.
-  static BlockRegistry reg = [] {
-    BlockRegistry r;
-    register_standard_blocks(r);
-    return r;
-  }();
   const std::string dir = std::string(BLOCKSIM_SOURCE_DIR) + "/diagrams/";
-  LoadedDiagram held_d = load_diagram(dir + "fig5_zoh_torque_estimator49.json", reg);
+  LoadedDiagram held_d = load_diagram(dir + "fig5_zoh_torque_estimator49.json", registry());
   SimulationSettings s = held_d.spec.simulation;
   s.t_final = 3.95;
   s.output_interval = 5e-5;  // two rows per sample period
