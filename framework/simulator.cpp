@@ -84,7 +84,13 @@ class Recorder {
     last_handoff_ = now;
     if (writer_) {
       if (states_.empty()) return;
-      writer_->write_states(states_);
+      try {
+        writer_->write_states(states_);  // throws a fault the writer found in an earlier block
+      } catch (...) {
+        states_.clear();  // rows after the fault: not results
+        r_.row_count = writer_->rows_written();
+        throw;
+      }
       return;
     }
     if (block_.empty()) return;

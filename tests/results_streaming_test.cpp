@@ -347,7 +347,9 @@ TEST(WriterThread, RowsAndAFaultAreTheSameAsWhenTheSolverThreadEvaluates) {
                {"name": "g", "type": "gain", "params": {"k": 1e308}}],
     "connections": [{"from": "one.y", "to": "clock.u"}, {"from": "clock.y", "to": "g.u"}],
     "log": ["clock.y", "g.y"],
-    "simulation": {"t_final": 3, "output_interval": 0.001}})";
+    "simulation": {"t_final": 30, "output_interval": 0.001}})";
+  // 30 000 rows are more blocks than the writer's pool holds: the solver must hand a block
+  // over after the writer found the fault, and learns of it there.
   LoadedDiagram d = load_diagram_text(text, reg);
   const SimulationResult inline_run = simulate(*d.diagram, d.spec.simulation);
   SimulationResult kept;
