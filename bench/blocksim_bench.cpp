@@ -981,13 +981,15 @@ void arms_against_n(const BlockRegistry& reg, bool quick) {
 }
 
 // 10. Discrete time: figure 5 with the torque held every Ts = 1e-4 s (a zero-order hold
-// before the plant: 49 997 sample hits, each an integrator restart) with BDF, Adams and
-// RK4 at dt = Ts, against the continuous loop with BDF; the same run alternately, median.
+// before the plant: 49 997 sample hits, each an integrator restart), and with the whole
+// controller sampled (a sampled subsystem: only the plant continuous), with BDF, Adams and
+// RK4 at dt = Ts, against the continuous loop with BDF; the runs alternate, median.
 void sampled_loops(const BlockRegistry& reg, bool quick) {
   std::printf("## 10. Discrete time: figure 5 with the torque held every 1e-4 s\n\n");
   const std::string dir = std::string(BLOCKSIM_SOURCE_DIR) + "/diagrams/";
   LoadedDiagram cont = load_diagram(dir + "fig5_nmpc_estimator49.json", reg);
   LoadedDiagram held = load_diagram(dir + "fig5_zoh_torque_estimator49.json", reg);
+  LoadedDiagram sampled = load_diagram(dir + "fig5_sampled_estimator49.json", reg);
   struct Variant {
     const char* name;
     LoadedDiagram* d;
@@ -996,7 +998,10 @@ void sampled_loops(const BlockRegistry& reg, bool quick) {
   const Variant variants[] = {{"continuous loop, bdf rtol 1e-6", &cont, "bdf"},
                               {"held torque, bdf rtol 1e-6", &held, "bdf"},
                               {"held torque, adams rtol 1e-6", &held, "adams"},
-                              {"held torque, rk4 dt = 1e-4", &held, "rk4"}};
+                              {"held torque, rk4 dt = 1e-4", &held, "rk4"},
+                              {"sampled controller (rk4 inside), plant bdf rtol 1e-6", &sampled, "bdf"},
+                              {"sampled controller (rk4 inside), plant adams rtol 1e-6", &sampled, "adams"},
+                              {"sampled controller (rk4 inside), plant rk4 dt = 1e-4", &sampled, "rk4"}};
   const int reps = quick ? 3 : 7;
   std::vector<std::vector<double>> times(std::size(variants));
   std::vector<SimulationResult> last(std::size(variants));

@@ -26,7 +26,7 @@ DiscreteIntegrator::DiscreteIntegrator(const Settings& s, const Eigen::VectorXd&
     reject(s.initial, "is outside [lower, upper] = [" + fmt_number(lower_) + ", " + fmt_number(upper_) + "]");
 }
 
-void DiscreteIntegrator::step(const Eigen::Ref<const Eigen::VectorXd>& xd, const Eigen::Ref<const Eigen::VectorXd>& u,
+void DiscreteIntegrator::step(const Context&, const Eigen::Ref<const Eigen::VectorXd>& xd, const Eigen::Ref<const Eigen::VectorXd>& u,
                               Eigen::Ref<Eigen::VectorXd> xd_next, Eigen::Ref<Eigen::VectorXd> y) const {
   const auto y_prev = xd.head(n_);
   const auto u_prev = xd.segment(n_, n_);

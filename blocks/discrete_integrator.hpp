@@ -27,7 +27,7 @@ class DiscreteIntegrator final : public DiscreteBlock {
  private:
   enum class Method { forward_euler, backward_euler, trapezoidal };
   DiscreteIntegrator(const Settings& s, const Eigen::VectorXd& y0);
-  void step(const Eigen::Ref<const Eigen::VectorXd>& xd, const Eigen::Ref<const Eigen::VectorXd>& u,
+  void step(const Context& ctx, const Eigen::Ref<const Eigen::VectorXd>& xd, const Eigen::Ref<const Eigen::VectorXd>& u,
             Eigen::Ref<Eigen::VectorXd> xd_next, Eigen::Ref<Eigen::VectorXd> y) const override;
   Method method_;
   double kt_;

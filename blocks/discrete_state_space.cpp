@@ -12,7 +12,7 @@ DiscreteStateSpace::DiscreteStateSpace(const Settings& s, const std::pair<Eigen:
                     s.C * d_x0.second, d_x0.second, "cols(B)", "rows(C)"),
       A_(s.A), B_(s.B), C_(s.C), D_(d_x0.first) {}
 
-void DiscreteStateSpace::step(const Eigen::Ref<const Eigen::VectorXd>& xd, const Eigen::Ref<const Eigen::VectorXd>& u,
+void DiscreteStateSpace::step(const Context&, const Eigen::Ref<const Eigen::VectorXd>& xd, const Eigen::Ref<const Eigen::VectorXd>& u,
                               Eigen::Ref<Eigen::VectorXd> xd_next, Eigen::Ref<Eigen::VectorXd> y) const {
   y.noalias() = C_ * xd;
   y.noalias() += D_ * u;

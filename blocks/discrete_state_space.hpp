@@ -24,7 +24,7 @@ class DiscreteStateSpace final : public DiscreteBlock {
 
  private:
   DiscreteStateSpace(const Settings& s, const std::pair<Eigen::MatrixXd, Eigen::VectorXd>& d_x0);
-  void step(const Eigen::Ref<const Eigen::VectorXd>& xd, const Eigen::Ref<const Eigen::VectorXd>& u,
+  void step(const Context& ctx, const Eigen::Ref<const Eigen::VectorXd>& xd, const Eigen::Ref<const Eigen::VectorXd>& u,
             Eigen::Ref<Eigen::VectorXd> xd_next, Eigen::Ref<Eigen::VectorXd> y) const override;
   Eigen::MatrixXd A_, B_, C_, D_;
 };

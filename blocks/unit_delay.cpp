@@ -9,7 +9,7 @@ UnitDelay::UnitDelay(const Settings& s, const Eigen::VectorXd& y0)
     : DiscreteBlock(sample_time_of(s.sample_time), static_cast<int>(y0.size()), static_cast<int>(y0.size()), y0, y0,
                     "size", "size") {}
 
-void UnitDelay::step(const Eigen::Ref<const Eigen::VectorXd>& xd, const Eigen::Ref<const Eigen::VectorXd>& u,
+void UnitDelay::step(const Context&, const Eigen::Ref<const Eigen::VectorXd>& xd, const Eigen::Ref<const Eigen::VectorXd>& u,
                      Eigen::Ref<Eigen::VectorXd> xd_next, Eigen::Ref<Eigen::VectorXd> y) const {
   y = xd;
   xd_next = u;

@@ -21,7 +21,7 @@ class ZeroOrderHold final : public DiscreteBlock {
 
  private:
   ZeroOrderHold(const Settings& s, const Eigen::VectorXd& y0);
-  void step(const Eigen::Ref<const Eigen::VectorXd>& xd, const Eigen::Ref<const Eigen::VectorXd>& u,
+  void step(const Context& ctx, const Eigen::Ref<const Eigen::VectorXd>& xd, const Eigen::Ref<const Eigen::VectorXd>& u,
             Eigen::Ref<Eigen::VectorXd> xd_next, Eigen::Ref<Eigen::VectorXd> y) const override;
 };
 

@@ -229,6 +229,9 @@ class Block {
   // y = h_port(t, x, u). LeafBlock implements it with the calc functions of the ports.
   virtual void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const = 0;
   virtual void calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const;
+  // False for a block whose derivatives never read its inputs (a discrete block: its
+  // states change at hits only): the right-hand side then skips computing what feeds it.
+  virtual bool derivatives_read_inputs() const { return true; }
 
   // Instants in (t0, t1) where this block's outputs or derivatives jump in time.
   virtual void time_breakpoints(double t0, double t1, std::vector<double>& out) const;

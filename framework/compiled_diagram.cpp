@@ -166,19 +166,28 @@ CompiledDiagram::CompiledDiagram(std::string name, Wiring wiring, const std::vec
                 blk.output_port(p.port).size};
   };
   std::vector<int> work;
-  std::vector<int> readers = stateful_;  // blocks whose inputs the RHS and roots need
-  readers.insert(readers.end(), zc_blocks_.begin(), zc_blocks_.end());
-  for (int b : readers) {
-    const Block& blk = *w_.blocks[static_cast<std::size_t>(b)];
-    for (int i = 0; i < blk.num_inputs(); ++i) {
-      const PortId src = w_.sources[static_cast<std::size_t>(b)][static_cast<std::size_t>(i)];
-      if (src.valid()) work.push_back(g.first_node[static_cast<std::size_t>(src.block)] + src.port);
+  // The inputs of `blocks`, as schedule nodes.
+  auto inputs_of = [&](const std::vector<int>& blocks, std::vector<int>& out) {
+    for (int b : blocks) {
+      const Block& blk = *w_.blocks[static_cast<std::size_t>(b)];
+      for (int i = 0; i < blk.num_inputs(); ++i) {
+        const PortId src = w_.sources[static_cast<std::size_t>(b)][static_cast<std::size_t>(i)];
+        if (src.valid()) out.push_back(g.first_node[static_cast<std::size_t>(src.block)] + src.port);
+      }
     }
-  }
+  };
+  std::vector<int> readers;  // blocks whose inputs the RHS and roots need
+  for (int b : stateful_)
+    if (w_.blocks[static_cast<std::size_t>(b)]->derivatives_read_inputs()) readers.push_back(b);
+  readers.insert(readers.end(), zc_blocks_.begin(), zc_blocks_.end());
+  inputs_of(readers, work);
   const std::vector<char> needed = g.closure(work);
+  inputs_of(mode_blocks_, work);  // and the mode updates
+  const std::vector<char> for_modes = g.closure(work);
   for (int n : order) {
     full_order_.push_back(node_of(n));
     if (needed[static_cast<std::size_t>(n)]) rhs_order_.push_back(node_of(n));
+    if (for_modes[static_cast<std::size_t>(n)]) mode_order_.push_back(node_of(n));
   }
 
   // Logged signals.
@@ -192,7 +201,9 @@ CompiledDiagram::CompiledDiagram(std::string name, Wiring wiring, const std::vec
     const auto b = static_cast<std::size_t>(p.block);
     const auto& port = w_.blocks[b]->output_port(p.port);
     const std::size_t ei = logs.empty() ? 0 : i;
-    logged_.push_back({w_.names[b] + "." + port.name, out_offset_[b][static_cast<std::size_t>(p.port)],
+    // A port named "law.u" is a sampled subsystem's inner signal: logged as "controller/law.u".
+    const char sep = port.name.find('.') == std::string::npos ? '.' : '/';
+    logged_.push_back({w_.names[b] + sep + port.name, out_offset_[b][static_cast<std::size_t>(p.port)],
                        port.size, ei < every.size() ? std::max(1, every[ei]) : 1});
     logged_width_ += port.size;
     work.push_back(g.first_node[b] + p.port);

@@ -114,7 +114,9 @@ class CompiledDiagram final {
   std::vector<std::vector<int>> out_offset_;  // [block][port] -> signal offset
   // Where each input reads: signal offset, or -1 for an unconnected (zero) input.
   std::vector<std::vector<int>> in_offset_;
-  std::vector<Node> full_order_, rhs_order_, log_order_;
+  // Every output; those the right-hand side and roots need; those the mode updates need
+  // besides; those the logged signals need.
+  std::vector<Node> full_order_, rhs_order_, mode_order_, log_order_;
   std::vector<int> stateful_;
   int nzc_ = 0, nmodes_ = 0;
   std::vector<int> zc_offset_, mode_offset_, zc_blocks_, mode_blocks_;

@@ -1,6 +1,7 @@
 #include "framework/discrete_block.hpp"
 
 #include <cmath>
+#include <stdexcept>
 
 #include "framework/diagnostics.hpp"
 
@@ -46,24 +47,55 @@ ParamSpec signal_size_param() {
 
 DiscreteBlock::DiscreteBlock(SampleTime st, int nu, int ny, const Eigen::VectorXd& y0, const Eigen::VectorXd& xd0,
                              std::string u_doc, std::string y_doc)
-    : st_(st), hits_(st.offset, st.period), ny_(ny), nd_(static_cast<int>(xd0.size())) {
-  u_ = declare_input("u", nu, std::move(u_doc));
-  declare_output("y", ny, Feedthrough::none(), std::move(y_doc));
+    : DiscreteBlock(st, {{"u", nu, std::move(u_doc)}}, {{"y", ny, std::move(y_doc)}}, y0, xd0) {}
+
+DiscreteBlock::DiscreteBlock(SampleTime st, const std::vector<Port>& inputs, const std::vector<Port>& outputs,
+                             const Eigen::VectorXd& y0, const Eigen::VectorXd& xd0)
+    : st_(st), hits_(st.offset, st.period), ny_(0), nd_(static_cast<int>(xd0.size())), nu_(0) {
+  for (const auto& p : inputs) {
+    declare_input(p.name, p.size, p.doc);
+    nu_ += p.size;
+  }
+  for (const auto& p : outputs) {
+    declare_output(p.name, p.size, Feedthrough::none(), p.doc);
+    y_offset_.push_back(ny_);
+    ny_ += p.size;
+  }
+  held_ = static_cast<int>(outputs.size());
+  if (y0.size() != ny_) throw std::logic_error("DiscreteBlock: y0 has the wrong size");
   Eigen::VectorXd x0(ny_ + 2 * nd_);
   x0 << y0, xd0, xd0;
   declare_state(x0);
   declare_modes(Eigen::VectorXi::Constant(1, kNoHit));
   const int changing = ny_ + nd_;
   before_ = declare_scratch([changing] { return Eigen::VectorXd(changing); });
+  const int nu = nu_;
+  u_all_ = declare_scratch([nu] { return Eigen::VectorXd(nu); });
   declare_sparsity(JacobianPart::dxdot_dx(), {});
-  declare_sparsity(JacobianPart::dxdot_du(u_), {});
-  SparsityPattern sel;
-  for (int i = 0; i < ny_; ++i) sel.emplace_back(i, i);
-  declare_sparsity(JacobianPart::dy_dx(0), sel);
+  for (int i = 0; i < num_inputs(); ++i) declare_sparsity(JacobianPart::dxdot_du(i), {});
+  for (int p = 0; p < held_; ++p) {
+    SparsityPattern sel;
+    for (int i = 0; i < outputs[static_cast<std::size_t>(p)].size; ++i) sel.emplace_back(i, y_offset_[static_cast<std::size_t>(p)] + i);
+    declare_sparsity(JacobianPart::dy_dx(p), sel);
+  }
 }
 
-void DiscreteBlock::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {
-  y = ctx.state().head(ny_);
+int DiscreteBlock::declare_derived_output(std::string name, int size, std::string doc) {
+  const int p = declare_output(std::move(name), size, Feedthrough::none(), std::move(doc));
+  declare_sparsity(JacobianPart::dy_dx(p), {});
+  return p;
+}
+
+void DiscreteBlock::calc_derived_output(int, const Context&, Eigen::Ref<Eigen::VectorXd>) const {
+  throw std::logic_error("DiscreteBlock: a derived output without calc_derived_output");
+}
+
+void DiscreteBlock::calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {
+  if (port < held_) {
+    y = ctx.state().segment(y_offset_[static_cast<std::size_t>(port)], y.size());
+    return;
+  }
+  calc_derived_output(port, ctx, y);
 }
 
 void DiscreteBlock::calc_derivatives(const Context&, Eigen::Ref<Eigen::VectorXd> xdot) const { xdot.setZero(); }
@@ -93,12 +125,22 @@ bool DiscreteBlock::update_modes(const Context& ctx, const int*, Eigen::Ref<Eige
   auto next = x.segment(ny_, nd_);
   Eigen::VectorXd& before = ctx.scratch(before_);
   before = x.head(ny_ + nd_);
-  step(x.tail(nd_), ctx.input(u_), next, y);
+  if (num_inputs() == 1) {
+    step(ctx, x.tail(nd_), ctx.input(0), next, y);
+  } else {
+    Eigen::VectorXd& u = ctx.scratch(u_all_);
+    for (int i = 0, at = 0; i < num_inputs(); ++i) {
+      const auto in = ctx.input(i);
+      u.segment(at, in.size()) = in;
+      at += static_cast<int>(in.size());
+    }
+    step(ctx, x.tail(nd_), u, next, y);
+  }
   return !(x.head(ny_ + nd_).array() == before.array()).all();
 }
 
 void DiscreteBlock::calc_jacobian(const Context&, const BlockJacobian& J) const {
-  J.values(JacobianPart::dy_dx(0)).setOnes();
+  for (int p = 0; p < held_; ++p) J.values(JacobianPart::dy_dx(p)).setOnes();
 }
 
 }  // namespace blocksim

@@ -23,6 +23,7 @@
 
 #include <climits>
 #include <string>
+#include <vector>
 
 #include "framework/block.hpp"
 #include "framework/output/output_grid.hpp"
@@ -58,6 +59,7 @@ class DiscreteBlock : public Block {
   // --- Block ---
   void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const final;
   void calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const final;
+  bool derivatives_read_inputs() const final { return false; }
   void sample_hits(double t0, double t1, std::vector<double>& out) const final;
   bool update_modes(const Context& ctx, const int* crossed, Eigen::Ref<Eigen::VectorXi> modes,
                     Eigen::Ref<Eigen::VectorXd> x) const final;
@@ -75,22 +77,47 @@ class DiscreteBlock : public Block {
   static constexpr long kMaxHits = 10'000'000;
 
  protected:
+  struct Port {
+    std::string name;
+    int size = 0;
+    std::string doc;
+  };
   // One input u (size nu) and one output y (size ny); y before the first hit is y0, the
   // discrete state starts at xd0.
   DiscreteBlock(SampleTime st, int nu, int ny, const Eigen::VectorXd& y0, const Eigen::VectorXd& xd0,
                 std::string u_doc = {}, std::string y_doc = {});
-  // y_k and xd_{k+1} from xd_k and u_k (xd_next and xd never alias).
-  virtual void step(const Eigen::Ref<const Eigen::VectorXd>& xd, const Eigen::Ref<const Eigen::VectorXd>& u,
-                    Eigen::Ref<Eigen::VectorXd> xd_next, Eigen::Ref<Eigen::VectorXd> y) const = 0;
+  // Several inputs and held outputs: step() sees the inputs one after the other in u and
+  // writes the outputs one after the other in y (y0 likewise).
+  DiscreteBlock(SampleTime st, const std::vector<Port>& inputs, const std::vector<Port>& outputs,
+                const Eigen::VectorXd& y0, const Eigen::VectorXd& xd0);
+  // y_k and xd_{k+1} from xd_k and u_k (xd_next and xd never alias); ctx is the block's
+  // context at the hit (its time is t_k, its scratch the run's).
+  virtual void step(const Context& ctx, const Eigen::Ref<const Eigen::VectorXd>& xd,
+                    const Eigen::Ref<const Eigen::VectorXd>& u, Eigen::Ref<Eigen::VectorXd> xd_next,
+                    Eigen::Ref<Eigen::VectorXd> y) const = 0;
+  // An output that is not held but computed from the state when read (a sampled
+  // subsystem's inner signals, for logging); its calc_derived_output says how. Such outputs
+  // feed nothing in the diagram (their partial derivatives are declared zero).
+  int declare_derived_output(std::string name, int size, std::string doc = {});
+  virtual void calc_derived_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const;
+  // Between hits k and k+1: xd_k and xd_{k+1} as the state holds them.
+  Eigen::Map<const Eigen::VectorXd> committed_state(const Context& ctx) const {
+    return {ctx.state().data() + ny_ + nd_, nd_};
+  }
+  Eigen::Map<const Eigen::VectorXd> next_state(const Context& ctx) const { return {ctx.state().data() + ny_, nd_}; }
   double period() const { return st_.period; }
+  // The hit time t_k of index k, as the decimal values written.
+  double hit_time(long k) const { return hits_.at(k); }
 
  private:
   static constexpr int kNoHit = INT_MIN;
   SampleTime st_;
   OutputGrid hits_;  // t_k as the decimal values written (3 * 0.1 is 0.3, not 0.30000000000000004)
-  int ny_, nd_;
-  int u_;
+  int ny_, nd_, nu_;
+  std::vector<int> y_offset_;  // per held output, in y
+  int held_ = 0;               // outputs 0 .. held_-1 are held
   ScratchIndex<Eigen::VectorXd> before_;  // [y, xd_next] before a call: did it change them?
+  ScratchIndex<Eigen::VectorXd> u_all_;   // the inputs one after the other (several inputs)
 };
 
 }  // namespace blocksim

@@ -151,7 +151,7 @@ DiagramJacobian::DiagramJacobian(RunContext& rc) : rc_(rc) {
     const auto own = by_row(m.layout->part(JacobianPart::dxdot_dx()), m.data);
     std::vector<std::pair<int, std::vector<std::vector<std::pair<long, int>>>>> inputs;
     for (int i = 0; i < blk.num_inputs(); ++i)
-      if (d.in_offset_[bb][static_cast<std::size_t>(i)] >= 0)
+      if (d.in_offset_[bb][static_cast<std::size_t>(i)] >= 0 && blk.derivatives_read_inputs())
         inputs.emplace_back(i, by_row(m.layout->part(JacobianPart::dxdot_du(i)), m.data));
     for (int r = 0; r < blk.num_states(); ++r) {
       const int row = d.x_offset_[bb] + r;

@@ -126,9 +126,10 @@ int RunContext::rhs(double t, const double* x, double* xdot) {
     Eigen::Map<Eigen::VectorXd> xd(xdot + d_.x_offset_[bb], d_.w_.blocks[bb]->num_states());
     d_.w_.blocks[bb]->calc_derivatives(ctx_[bb], xd);
   }
+  // Every value checked, no early exit: the loop vectorizes (faults are rare).
   bool finite = true;
-  for (const double v : signals_) finite = finite && std::isfinite(v);
-  for (int i = 0; i < d_.nx_; ++i) finite = finite && std::isfinite(xdot[i]);
+  for (const double v : signals_) finite &= std::isfinite(v);
+  for (int i = 0; i < d_.nx_; ++i) finite &= std::isfinite(xdot[i]);
   if (finite) return 0;
   locate_fault(t, xdot, true);
   return 1;
@@ -152,8 +153,10 @@ void RunContext::update_modes(double t, Eigen::Ref<Eigen::VectorXd> x, const int
   // Modes feed each other through signals (a saturation's mode changes the torque a
   // friction mode depends on): iterate to a fixed point.
   constexpr int kMaxPasses = 50;
+  bool fresh = false;  // the signals are those of (t, x) and the current modes
   for (int pass = 0; pass < kMaxPasses; ++pass) {
-    eval_nodes(d_.full_order_, t, x.data());
+    if (!fresh) eval_nodes(d_.mode_order_, t, x.data());
+    fresh = true;
     bool changed = false;
     for (int b : d_.mode_blocks_) {
       const auto bb = static_cast<std::size_t>(b);
@@ -166,7 +169,7 @@ void RunContext::update_modes(double t, Eigen::Ref<Eigen::VectorXd> x, const int
       const bool c = blk.update_modes(ctx_[bb], cr, mode_scratch_, x.segment(d_.x_offset_[bb], blk.num_states()));
       for (int i = 0; i < blk.num_modes(); ++i) modes_[static_cast<std::size_t>(m0 + i)] = mode_scratch_[i];
       changed = changed || c;
-      if (c) eval_nodes(d_.full_order_, t, x.data());
+      if (c) eval_nodes(d_.mode_order_, t, x.data());
     }
     if (!changed) return;
   }

@@ -162,6 +162,12 @@ json diagram_schema(const BlockRegistry& registry) {
                        {{"name", {{"type", "string"}, {"pattern", kName}}},
                         {"subsystem", {{"type", "string"}, {"pattern", "\\.json$"}}},
                         {"description", {{"type", "string"}}},
+                        {"sample_time",
+                         {{"description", "makes it a sampled subsystem: Ts or [Ts, offset] [s]; inputs sampled and outputs held at each hit"},
+                          {"oneOf", json::array({{{"type", "number"}, {"exclusiveMinimum", 0}},
+                                                 {{"type", "array"}, {"items", {{"type", "number"}}}, {"minItems", 1}, {"maxItems", 2}}})}}},
+                        {"method", {{"enum", {"euler", "rk4"}}, {"description", "how a sampled subsystem advances its inner states over a period (default rk4)"}}},
+                        {"substeps", {{"type", "integer"}, {"minimum", 1}, {"maximum", 1000000}, {"description", "steps of Ts / substeps per period (default 1)"}}},
                         {"params", {{"type", "object"}, {"description", "values of the parameters the subsystem exposes, or of any inner block's as \"block.param\""}}}}}});
 
   const json port_ref = {{"type", "string"}, {"pattern", kPortRef}};

@@ -1,5 +1,6 @@
 #include "framework/discrete_block.hpp"
 #include "framework/loader/build_diagram.hpp"
+#include "framework/loader/sampled_groups.hpp"
 
 #include <algorithm>
 #include <map>
@@ -221,6 +222,7 @@ std::unique_ptr<CompiledDiagram> build_diagram(const DiagramSpec& spec,
     diags.error("/blocks", "the diagram has no blocks");
     return nullptr;
   }
+  if (!group_sampled_subsystems(spec, w, logs, diags)) return nullptr;
   return std::make_unique<CompiledDiagram>(spec.name, std::move(w), logs, every);
 }
 

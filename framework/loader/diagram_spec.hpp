@@ -32,6 +32,9 @@ struct BlockSpec {
   nlohmann::json params = nlohmann::json::object();
   bool valid = true;      // false when the entry itself is malformed
   std::string subsystem;  // a diagram file used as this block (flattened at load time)
+  // A subsystem's "sample_time", "method" and "substeps" as written (an object holding
+  // those given; null: a continuous subsystem). See framework/sampled_subsystem.hpp.
+  nlohmann::json sampling;
   Origin origin;          // "/blocks/3", or that place in a subsystem file
 };
 
@@ -73,6 +76,7 @@ struct SubsystemInstance {
   std::map<std::string, std::vector<std::string>> inputs;  // exposed input -> inner "block.port"s
   std::map<std::string, std::string> outputs;               // exposed output -> inner "block.port"
   Origin origin;  // where the instance is written (the block entry with "subsystem")
+  nlohmann::json sampling;  // BlockSpec::sampling of the instance
 };
 
 struct DiagramSpec {

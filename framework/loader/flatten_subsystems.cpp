@@ -246,7 +246,7 @@ void flatten(DiagramSpec& spec, Diagnostics& diags, FlattenState& st, std::vecto
       for (const auto& t : ex.targets) param_of[b.name + "." + name].push_back(rename(t));
     subsystem_path[b.name] = path;
     {  // Remembered for drawings: this instance, then the ones inside it, renamed.
-      SubsystemInstance inst{b.name, file.string(), {}, {}, b.origin};
+      SubsystemInstance inst{b.name, file.string(), {}, {}, b.origin, b.sampling};
       for (const auto& [name, ex] : inner.interface_inputs)
         for (const auto& t : ex.targets) inst.inputs[name].push_back(rename(t));
       for (const auto& [name, ex] : inner.interface_outputs) inst.outputs[name] = rename(ex.targets.front());

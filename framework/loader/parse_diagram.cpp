@@ -133,7 +133,8 @@ void read_blocks(const json& j, DiagramSpec& spec, Diagnostics& diags) {
         spec.blocks.push_back(bs);
         continue;
       }
-      check_keys(b, path, {"name", "type", "params", "description", "subsystem"}, "block", diags);
+      check_keys(b, path, {"name", "type", "params", "description", "subsystem", "sample_time", "method", "substeps"},
+                 "block", diags);
       bs.origin = path;
       auto n = b.find("name");
       if (n == b.end() || !n->is_string()) {
@@ -150,6 +151,11 @@ void read_blocks(const json& j, DiagramSpec& spec, Diagnostics& diags) {
       }
       auto t = b.find("type");
       auto sub = b.find("subsystem");
+      if (sub == b.end())
+        for (const char* key : {"sample_time", "method", "substeps"})
+          if (b.contains(key))
+            diags.error(path / key, std::string("\"") + key + "\" belongs to a subsystem entry (a sampled subsystem); a "
+                                    "block's own sample time is one of its params");
       if (sub != b.end()) {
         if (t != b.end()) diags.error(path, "a block has a \"type\" or a \"subsystem\", not both");
         if (!sub->is_string() || sub->get<std::string>().empty())
@@ -157,6 +163,11 @@ void read_blocks(const json& j, DiagramSpec& spec, Diagnostics& diags) {
         else
           bs.subsystem = sub->get<std::string>();
         bs.type = "subsystem";
+        for (const char* key : {"sample_time", "method", "substeps"})
+          if (auto k = b.find(key); k != b.end()) {
+            if (!bs.sampling.is_object()) bs.sampling = json::object();
+            bs.sampling[key] = *k;
+          }
       } else if (t == b.end() || !t->is_string()) {
         diags.error((t == b.end() ? path : path / "type"),
                     t == b.end() ? "block without a \"type\""

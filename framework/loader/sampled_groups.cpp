@@ -1,0 +1,250 @@
+#include "framework/loader/sampled_groups.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include "framework/params.hpp"
+#include "framework/sampled_subsystem.hpp"
+
+namespace blocksim {
+
+namespace {
+
+struct Group {
+  const SubsystemInstance* inst = nullptr;
+  SampleTime st;
+  SampledSubsystem::Method method = SampledSubsystem::Method::rk4;
+  int substeps = 1;
+  std::vector<int> members;                      // flat block indices, in order
+  std::vector<PortId> held;                      // inner ports read outside, in order
+  std::map<std::pair<int, int>, int> held_port;  // flat (block, port) -> output port
+  std::vector<PortId> derived;                   // logged inner ports
+  std::map<std::pair<int, int>, int> derived_port;
+  int index = -1;  // in the new wiring
+};
+
+// The sampling of one instance, or false with the reasons.
+bool read_sampling(const SubsystemInstance& inst, Group& g, Diagnostics& diags) {
+  const nlohmann::json& s = inst.sampling;
+  bool ok = true;
+  auto bad = [&](const char* key, const std::string& message) {
+    report(diags, inst.origin / key, "subsystem \"" + inst.name + "\": " + message);
+    ok = false;
+  };
+  auto ts = s.find("sample_time");
+  if (ts == s.end()) {
+    bad(s.contains("method") ? "method" : "substeps",
+        "\"method\" and \"substeps\" belong to a sampled subsystem: give its \"sample_time\" too");
+    return false;
+  }
+  std::vector<double> v;
+  if (ts->is_number()) v.push_back(ts->get<double>());
+  else if (ts->is_array() && !ts->empty() && ts->size() <= 2 && std::all_of(ts->begin(), ts->end(), [](const auto& e) { return e.is_number(); }))
+    for (const auto& e : *ts) v.push_back(e.get<double>());
+  else {
+    bad("sample_time", "sample_time must be Ts or [Ts, offset] (numbers, in s), got " + ts->dump());
+    return false;
+  }
+  g.st = {v[0], v.size() == 2 ? v[1] : 0.0};
+  if (!(g.st.period > 0) || !std::isfinite(g.st.period))
+    bad("sample_time", "sample_time: the period Ts = " + fmt_number(g.st.period) + " must be > 0");
+  else if (!(g.st.offset >= 0 && g.st.offset < g.st.period))
+    bad("sample_time", "sample_time: the offset " + fmt_number(g.st.offset) + " must be in [0, Ts) = [0, " +
+                           fmt_number(g.st.period) + ")");
+  if (auto m = s.find("method"); m != s.end()) {
+    if (!m->is_string() || !SampledSubsystem::parse_method(m->get<std::string>(), g.method))
+      bad("method", "method must be \"euler\" or \"rk4\" (how the inner states advance over a period), got " + m->dump());
+  }
+  if (auto n = s.find("substeps"); n != s.end()) {
+    if (!n->is_number_integer() || n->get<long long>() < 1 || n->get<long long>() > 1000000)
+      bad("substeps", "substeps must be a whole number from 1 to 1e6 (steps of Ts / substeps per period), got " + n->dump());
+    else
+      g.substeps = static_cast<int>(n->get<long long>());
+  }
+  return ok;
+}
+
+std::string ref_of(const Wiring& w, PortId p) {
+  return w.names[static_cast<std::size_t>(p.block)] + "." +
+         w.blocks[static_cast<std::size_t>(p.block)]->output_port(p.port).name;
+}
+
+}  // namespace
+
+bool group_sampled_subsystems(const DiagramSpec& spec, Wiring& w, std::vector<PortId>& logs, Diagnostics& diags) {
+  std::vector<Group> groups;
+  bool ok = true;
+  for (const auto& inst : spec.instances) {
+    if (inst.sampling.is_null()) continue;
+    for (const auto& g : groups)
+      if (inst.name.compare(0, g.inst->name.size() + 1, g.inst->name + "/") == 0) {
+        report(diags, inst.origin, "subsystem \"" + inst.name + "\" is sampled inside the sampled subsystem \"" +
+                                       g.inst->name + "\": a sampled subsystem holds continuous blocks only");
+        ok = false;
+      }
+    Group g;
+    g.inst = &inst;
+    ok = read_sampling(inst, g, diags) && ok;
+    groups.push_back(std::move(g));
+  }
+  if (groups.empty()) return true;
+  if (!ok) return false;
+
+  // Which group each flat block belongs to (-1: none).
+  const int nb = static_cast<int>(w.blocks.size());
+  std::vector<int> group_of(static_cast<std::size_t>(nb), -1);
+  for (int b = 0; b < nb; ++b)
+    for (std::size_t gi = 0; gi < groups.size(); ++gi) {
+      const std::string& name = groups[gi].inst->name;
+      if (w.names[static_cast<std::size_t>(b)].compare(0, name.size() + 1, name + "/") == 0) {
+        group_of[static_cast<std::size_t>(b)] = static_cast<int>(gi);
+        groups[gi].members.push_back(b);
+      }
+    }
+  for (auto& g : groups) {
+    for (int b : g.members)
+      if (dynamic_cast<const DiscreteBlock*>(w.blocks[static_cast<std::size_t>(b)].get())) {
+        report(diags, g.inst->origin / "sample_time",
+               "subsystem \"" + g.inst->name + "\" is sampled, and its block \"" + w.names[static_cast<std::size_t>(b)] +
+                   "\" (" + w.types[static_cast<std::size_t>(b)] +
+                   ") is discrete: a sampled subsystem holds continuous blocks (the subsystem's sample time is theirs)");
+        ok = false;
+      }
+    if (g.members.empty()) {
+      report(diags, g.inst->origin, "subsystem \"" + g.inst->name + "\" is sampled but has no blocks");
+      ok = false;
+    }
+  }
+  if (!ok) return false;
+
+  // New indices: outer blocks keep their order, a group takes the place of its first member.
+  std::vector<int> new_index(static_cast<std::size_t>(nb), -1);
+  int next = 0;
+  for (int b = 0; b < nb; ++b) {
+    const int gi = group_of[static_cast<std::size_t>(b)];
+    if (gi < 0) new_index[static_cast<std::size_t>(b)] = next++;
+    else if (groups[static_cast<std::size_t>(gi)].index < 0) groups[static_cast<std::size_t>(gi)].index = next++;
+  }
+  // The inner ports read from outside their group are its held outputs.
+  for (int b = 0; b < nb; ++b)
+    for (const PortId& s : w.sources[static_cast<std::size_t>(b)]) {
+      if (!s.valid()) continue;
+      const int gs = group_of[static_cast<std::size_t>(s.block)];
+      if (gs < 0 || gs == group_of[static_cast<std::size_t>(b)]) continue;
+      Group& g = groups[static_cast<std::size_t>(gs)];
+      if (g.held_port.emplace(std::make_pair(s.block, s.port), static_cast<int>(g.held.size())).second) g.held.push_back(s);
+    }
+  for (const PortId& p : logs) {
+    const int gi = group_of[static_cast<std::size_t>(p.block)];
+    if (gi < 0) continue;
+    Group& g = groups[static_cast<std::size_t>(gi)];
+    if (g.derived_port.emplace(std::make_pair(p.block, p.port), static_cast<int>(g.derived.size())).second) g.derived.push_back(p);
+  }
+  // A source as the new wiring sees it from outside its group.
+  auto outside = [&](PortId s) -> PortId {
+    const int gs = group_of[static_cast<std::size_t>(s.block)];
+    if (gs < 0) return {new_index[static_cast<std::size_t>(s.block)], s.port};
+    const Group& g = groups[static_cast<std::size_t>(gs)];
+    return {g.index, g.held_port.at({s.block, s.port})};
+  };
+
+  Wiring out;
+  out.names.resize(static_cast<std::size_t>(next));
+  out.types.resize(static_cast<std::size_t>(next));
+  out.blocks.resize(static_cast<std::size_t>(next));
+  out.sources.resize(static_cast<std::size_t>(next));
+  for (int b = 0; b < nb; ++b) {
+    if (group_of[static_cast<std::size_t>(b)] >= 0) continue;
+    const auto nbi = static_cast<std::size_t>(new_index[static_cast<std::size_t>(b)]);
+    out.names[nbi] = w.names[static_cast<std::size_t>(b)];
+    out.types[nbi] = w.types[static_cast<std::size_t>(b)];
+    for (const PortId& s : w.sources[static_cast<std::size_t>(b)]) out.sources[nbi].push_back(s.valid() ? outside(s) : s);
+    out.blocks[nbi] = std::move(w.blocks[static_cast<std::size_t>(b)]);
+  }
+  for (auto& g : groups) {
+    const SubsystemInstance& inst = *g.inst;
+    Wiring inner;
+    std::map<int, int> inner_index;
+    for (int b : g.members) {
+      inner_index[b] = static_cast<int>(inner.names.size());
+      inner.names.push_back(w.names[static_cast<std::size_t>(b)]);
+      inner.types.push_back(w.types[static_cast<std::size_t>(b)]);
+      inner.sources.emplace_back();
+    }
+    // The subsystem's inputs: one per exposed input fed from outside (an inport inside).
+    std::vector<SampledSubsystem::Input> inputs;
+    std::vector<PortId> input_sources;                  // outer, per input
+    std::map<std::string, int> inport_of;               // exposed name -> inner inport block
+    auto exposed_input = [&](const std::string& ref) {
+      for (const auto& [name, targets] : inst.inputs)
+        if (std::find(targets.begin(), targets.end(), ref) != targets.end()) return name;
+      return "in" + std::to_string(inputs.size());
+    };
+    for (int b : g.members) {
+      const auto bb = static_cast<std::size_t>(b);
+      for (std::size_t i = 0; i < w.sources[bb].size(); ++i) {
+        const PortId s = w.sources[bb][i];
+        if (!s.valid()) {
+          inner.sources[static_cast<std::size_t>(inner_index[b])].push_back(s);
+          continue;
+        }
+        if (group_of[static_cast<std::size_t>(s.block)] == group_of[bb]) {
+          inner.sources[static_cast<std::size_t>(inner_index[b])].push_back({inner_index[s.block], s.port});
+          continue;
+        }
+        const std::string name = exposed_input(w.names[bb] + "." + w.blocks[bb]->input_port(static_cast<int>(i)).name);
+        auto it = inport_of.find(name);
+        if (it == inport_of.end()) {
+          const int size = w.blocks[bb]->input_port(static_cast<int>(i)).size;
+          it = inport_of.emplace(name, static_cast<int>(g.members.size() + inputs.size())).first;  // after the members
+          inputs.push_back({name, size, 0});
+          input_sources.push_back(outside(s));
+        }
+        inner.sources[static_cast<std::size_t>(inner_index[b])].push_back({it->second, 0});
+      }
+    }
+    // Output names: the exposed output that is the port, else the inner port's own name.
+    std::vector<SampledSubsystem::Output> held, derived;
+    for (const PortId& p : g.held) {
+      std::string name;
+      for (const auto& [n, ref] : inst.outputs)
+        if (ref == ref_of(w, p) && name.empty()) name = n;
+      if (name.empty()) name = "out" + std::to_string(held.size());
+      held.push_back({name, {inner_index[p.block], p.port}});
+    }
+    const std::string prefix = inst.name + "/";
+    for (const PortId& p : g.derived) derived.push_back({ref_of(w, p).substr(prefix.size()), {inner_index[p.block], p.port}});
+    for (int b : g.members) inner.blocks.push_back(std::move(w.blocks[static_cast<std::size_t>(b)]));
+    for (const auto& in : inputs) {
+      inner.names.push_back(inst.name + "/input " + in.name);
+      inner.types.push_back("inport");
+      inner.sources.emplace_back();
+      inner.blocks.push_back(SampledSubsystem::make_inport(in.size));
+    }
+    const int n_members = static_cast<int>(g.members.size());
+    auto compiled = std::make_unique<CompiledDiagram>(inst.name, std::move(inner), std::vector<PortId>{});
+    for (std::size_t i = 0; i < inputs.size(); ++i)
+      inputs[i].state_offset = compiled->state_offset(n_members + static_cast<int>(i));
+    const auto gi = static_cast<std::size_t>(g.index);
+    out.names[gi] = inst.name;
+    out.types[gi] = "sampled_subsystem";
+    out.sources[gi] = input_sources;
+    out.blocks[gi] = BlockPtr(new SampledSubsystem(g.st, g.method, g.substeps, std::move(compiled), std::move(inputs),
+                                                   std::move(held), std::move(derived)));
+  }
+  for (PortId& p : logs) {
+    const int gi = group_of[static_cast<std::size_t>(p.block)];
+    if (gi < 0) {
+      p = {new_index[static_cast<std::size_t>(p.block)], p.port};
+      continue;
+    }
+    const Group& g = groups[static_cast<std::size_t>(gi)];
+    const Block& blk = *out.blocks[static_cast<std::size_t>(g.index)];
+    p = {g.index, blk.num_outputs() - static_cast<int>(g.derived.size()) + g.derived_port.at({p.block, p.port})};
+  }
+  w = std::move(out);
+  return true;
+}
+
+}  // namespace blocksim
