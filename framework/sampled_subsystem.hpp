@@ -51,6 +51,8 @@ class SampledSubsystem final : public DiscreteBlock {
                    std::vector<Input> inputs, std::vector<Output> outputs, std::vector<Output> derived);
   ~SampledSubsystem() override;
 
+  // It samples its inputs at its own hits, whatever drives them (as a hold does).
+  bool is_rate_transition() const override { return true; }
   const CompiledDiagram& inner() const { return *inner_; }
   Method method() const { return method_; }
   int substeps() const { return substeps_; }

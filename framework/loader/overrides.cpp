@@ -58,6 +58,13 @@ void apply_overrides(DiagramSpec& spec, const std::vector<ValueOverride>& overri
       diags.error(where, "no block named \"" + block + "\" in the diagram (blocks: " + block_list(spec) + ")");
       continue;
     }
+    if (slash == std::string::npos && !b->subsystem.empty() &&
+        (key == "sample_time" || key == "method" || key == "substeps") && o.name.find('.') == dot) {
+      // A subsystem's sampling (sampled_subsystem.hpp): controller.sample_time=2e-4 samples it.
+      if (!b->sampling.is_object()) b->sampling = nlohmann::json::object();
+      b->sampling[key] = o.value;
+      continue;
+    }
     if (slash == std::string::npos) {
       // block.param, or block.param.key... inside an object parameter (vdp.constants.mu).
       const auto first = o.name.find('.');
