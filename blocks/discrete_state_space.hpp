@@ -11,7 +11,7 @@
 
 namespace blocksim::blocks {
 
-class DiscreteStateSpace final : public DiscreteBlock {
+class DiscreteStateSpace : public DiscreteBlock {
  public:
   struct Settings {
     Eigen::MatrixXd A, B, C;

@@ -12,19 +12,25 @@
 #include "blocks/uncertainty_estimator_45.hpp"
 #include "blocks/uncertainty_estimator_49.hpp"
 #include "blocks/demux.hpp"
+#include "blocks/band_limited_noise.hpp"
 #include "blocks/discrete_integrator.hpp"
+#include "blocks/discrete_pid.hpp"
+#include "blocks/discrete_transfer_function.hpp"
 #include "blocks/discrete_state_space.hpp"
 #include "blocks/expression.hpp"
 #include "blocks/ode.hpp"
 #include "blocks/gain.hpp"
 #include "blocks/integrator.hpp"
 #include "blocks/mux.hpp"
+#include "blocks/pid.hpp"
+#include "blocks/quantizer.hpp"
 #include "blocks/saturation.hpp"
 #include "blocks/sine.hpp"
 #include "blocks/sliding_mass.hpp"
 #include "blocks/state_space.hpp"
 #include "blocks/step.hpp"
 #include "blocks/sum.hpp"
+#include "blocks/transfer_function.hpp"
 #include "blocks/unit_delay.hpp"
 #include "blocks/zero_order_hold.hpp"
 
@@ -41,6 +47,9 @@ void register_standard_blocks(BlockRegistry& r) {
   r.add(blocks::Saturation::type());
   r.add(blocks::Integrator::type());
   r.add(blocks::StateSpace::type());
+  r.add(blocks::TransferFunction::type());
+  r.add(blocks::Pid::type());
+  r.add(blocks::Quantizer::type());
   r.add(blocks::Expression::type());
   r.add(blocks::Ode::type());
   // Discrete time: sampled at hits, held in between.
@@ -48,6 +57,9 @@ void register_standard_blocks(BlockRegistry& r) {
   r.add(blocks::UnitDelay::type());
   r.add(blocks::DiscreteIntegrator::type());
   r.add(blocks::DiscreteStateSpace::type());
+  r.add(blocks::DiscreteTransferFunction::type());
+  r.add(blocks::DiscretePid::type());
+  r.add(blocks::BandLimitedNoise::type());
   // The paper's control loop.
   r.add(blocks::TwoLinkArm::type());
   r.add(blocks::RigidArm::type());

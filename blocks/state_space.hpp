@@ -26,7 +26,7 @@ std::pair<Eigen::MatrixXd, Eigen::VectorXd> checked_state_space(const Settings& 
   return {D, x0};
 }
 
-class StateSpace final : public Block {
+class StateSpace : public Block {
  public:
   struct Settings {
     Eigen::MatrixXd A, B, C;

@@ -83,6 +83,15 @@ const Case kCases[] = {
     {"unit_delay", {{"sample_time", {0.1, 0.05}}, {"initial", {1.0, 2.0}}}},
     {"discrete_integrator", {{"sample_time", 0.1}, {"method", "trapezoidal"}, {"size", 2}}},
     {"discrete_state_space", {{"A", {{0.9, 0.1}, {0.0, 0.8}}}, {"B", {{0.0}, {1.0}}}, {"C", {{1.0, 0.0}}}, {"D", {{0.5}}}, {"sample_time", 0.01}}},
+    {"discrete_transfer_function", {{"num", {0.5, 0.2}}, {"den", {1.0, -0.3, 0.1}}, {"sample_time", 0.1}}},
+    {"discrete_pid", {{"Kp", 2.0}, {"Ki", 1.0}, {"Kd", 0.3}, {"upper", 0.5}, {"size", 2}, {"sample_time", 0.1}}},
+    {"band_limited_noise", {{"sample_time", 0.1}, {"size", 2}}},
+    // Continuous control blocks.
+    {"transfer_function", {{"num", {1.0, 2.0, 3.0}}, {"den", {2.0, 1.0, 4.0}}}},
+    {"pid", {{"Kp", 2.0}, {"Ki", 1.5}, {"Kd", 0.3}, {"N", 20.0}, {"size", 2}}},
+    {"pid", {{"Kp", 2.0}, {"Ki", 1.5}, {"Kd", 0.3}, {"lower", -0.2}, {"upper", 0.2}, {"size", 3}}},
+    {"quantizer", {{"interval", 0.1}, {"size", 2}}},
+    {"quantizer", {{"interval", 0.1}, {"size", 2}, {"zero_crossings", false}}},
     // The paper's blocks: the arm (friction laws, mismatched parameters), observer, laws
     // and estimators; a stick-slip arm's modes are those update_modes picks below.
     {"two_link_arm", {}},
