@@ -20,6 +20,7 @@
 #include "app/sweep_command.hpp"
 #include "blocks/standard_blocks.hpp"
 #include "framework/discrete_block.hpp"
+#include "framework/sample_times.hpp"
 #include "framework/comparison.hpp"
 #include "framework/diagram_loader.hpp"
 #include "framework/loader/overrides.hpp"
@@ -604,11 +605,10 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
           // any block is discrete.
           std::vector<std::string> rates;
           bool any_discrete = false;
+          const std::vector<BlockRate> rate = block_rates(d.diagram->wiring());
           for (int b = 0; b < d.diagram->num_blocks(); ++b) {
-            const auto* disc = dynamic_cast<const DiscreteBlock*>(&d.diagram->block(b));
-            any_discrete = any_discrete || disc;
-            rates.push_back("  " + d.diagram->block_name(b) + ": " +
-                            (disc ? "discrete " + disc->sample_time().describe() : std::string("continuous")));
+            any_discrete = any_discrete || rate[static_cast<std::size_t>(b)].kind == BlockRate::discrete;
+            rates.push_back("  " + d.diagram->block_name(b) + ": " + rate[static_cast<std::size_t>(b)].describe());
           }
           if (any_discrete) {
             out << "sample times [Ts, offset] (s):\n";

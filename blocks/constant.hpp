@@ -7,6 +7,7 @@ namespace blocksim::blocks {
 
 class Constant final : public Block {
  public:
+  Timing timing() const override { return Timing::constant; }
   struct Settings {
     Eigen::VectorXd value;
   };

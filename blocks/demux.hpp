@@ -7,6 +7,7 @@ namespace blocksim::blocks {
 
 class Demux final : public Block {
  public:
+  Timing timing() const override { return Timing::inherits; }
   struct Settings {
     Eigen::VectorXd sizes;
   };

@@ -8,6 +8,7 @@ namespace blocksim::blocks {
 
 class Gain final : public Block {
  public:
+  Timing timing() const override { return Timing::inherits; }
   struct Settings {
     Eigen::MatrixXd k;
     Given<int> size;

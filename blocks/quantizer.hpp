@@ -12,6 +12,7 @@ namespace blocksim::blocks {
 
 class Quantizer final : public Block {
  public:
+  Timing timing() const override { return Timing::inherits; }
   struct Settings {
     double interval;
     Given<int> size;

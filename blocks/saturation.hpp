@@ -12,6 +12,7 @@ namespace blocksim::blocks {
 
 class Saturation final : public Block {
  public:
+  Timing timing() const override { return Timing::inherits; }
   struct Settings {
     Eigen::VectorXd lower, upper;
     int size;

@@ -8,6 +8,7 @@ namespace blocksim::blocks {
 
 class Sum final : public Block {
  public:
+  Timing timing() const override { return Timing::inherits; }
   struct Settings {
     std::string signs;
     int size;

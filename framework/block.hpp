@@ -229,6 +229,13 @@ class Block {
   // y = h_port(t, x, u). LeafBlock implements it with the calc functions of the ports.
   virtual void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const = 0;
   virtual void calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const;
+  // How the block's outputs change in time, for sample times (framework/sample_times.hpp):
+  // a memoryless block that does not read the time (gain, sum, saturation ...) says
+  // inherits: its outputs change only when its inputs do, so it takes their rate; a block
+  // whose outputs never change says constant. Every other block is continuous (or
+  // discrete: DiscreteBlock).
+  enum class Timing { continuous, inherits, constant };
+  virtual Timing timing() const { return Timing::continuous; }
   // False for a block whose derivatives never read its inputs (a discrete block: its
   // states change at hits only): the right-hand side then skips computing what feeds it.
   virtual bool derivatives_read_inputs() const { return true; }

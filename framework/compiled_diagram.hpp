@@ -72,6 +72,7 @@ class CompiledDiagram final {
   const Block& block(int b) const { return *w_.blocks[static_cast<std::size_t>(b)]; }
   const std::string& block_name(int b) const { return w_.names[static_cast<std::size_t>(b)]; }
   const std::string& block_type(int b) const { return w_.types[static_cast<std::size_t>(b)]; }
+  const Wiring& wiring() const { return w_; }
   int find_block(const std::string& name) const;  // -1 when absent
   PortId find_output(const std::string& block, const std::string& port) const;  // throws when absent
   int state_offset(int b) const { return x_offset_[static_cast<std::size_t>(b)]; }

@@ -411,5 +411,49 @@ TEST(DiscreteTime, TwoRatesMeetOnlyThroughAHold) {
   EXPECT_NEAR(held(r, "d2.y[0]", 0.45), 0.1, 1e-9);
 }
 
+// A gain between two discrete blocks takes its driver's rate (inherited): the rate check
+// sees through it, and `blocksim check` prints it, with constants and mixed rates.
+TEST(DiscreteTime, InheritedRatesAreSeenThroughAndPrinted) {
+  auto diagram = [](double delay_ts) {
+    return json{{"name", "inherit"},
+                {"blocks",
+                 {{{"name", "clock"}, {"type", "integrator"}},
+                  {{"name", "one"}, {"type", "constant"}, {"params", {{"value", 1.0}}}},
+                  {{"name", "hold"}, {"type", "zero_order_hold"}, {"params", {{"sample_time", 0.1}}}},
+                  {{"name", "slow"}, {"type", "zero_order_hold"}, {"params", {{"sample_time", 0.3}}}},
+                  {{"name", "g"}, {"type", "gain"}, {"params", {{"k", 2.0}}}},
+                  {{"name", "s"}, {"type", "sum"}, {"params", {{"signs", "++"}}}},
+                  {{"name", "mixed"}, {"type", "sum"}, {"params", {{"signs", "++"}}}},
+                  {{"name", "two"}, {"type", "gain"}, {"params", {{"k", 2.0}}}},
+                  {{"name", "d"}, {"type", "unit_delay"}, {"params", {{"sample_time", delay_ts}}}}}},
+                {"connections",
+                 {{{"from", "one.y"}, {"to", {"clock.u", "two.u", "s.u2"}}},
+                  {{"from", "clock.y"}, {"to", {"hold.u", "slow.u"}}},
+                  {{"from", "hold.y"}, {"to", {"g.u", "mixed.u1"}}},
+                  {{"from", "g.y"}, {"to", "s.u1"}},
+                  {{"from", "slow.y"}, {"to", "mixed.u2"}},
+                  {{"from", "s.y"}, {"to", "d.u"}}}},
+                {"simulation", {{"t_final", 1.0}}}};
+  };
+  try {
+    load(diagram(0.2));
+    ADD_FAILURE() << "a unit delay reading another rate through a gain and a sum was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("d.u (discrete [0.2, 0]) reads s.y (inherited [0.1, 0]) at another rate"),
+              std::string::npos)
+        << e.what();
+  }
+  const auto dir = testing::temp_dir("inherit_check");
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "d.json") << diagram(0.1).dump();
+  const auto r = testing::cli({"check", (dir / "d.json").string()});
+  EXPECT_EQ(r.rc, 0) << r.err;
+  for (const char* line : {"  clock: continuous\n", "  one: constant\n", "  two: constant\n", "  hold: discrete [0.1, 0]\n",
+                           "  g: inherited [0.1, 0]\n", "  s: inherited [0.1, 0]\n", "  mixed: continuous\n",
+                           "  d: discrete [0.1, 0]\n"})
+    EXPECT_NE(r.out.find(line), std::string::npos) << line << " not in:\n" << r.out;
+  std::filesystem::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace blocksim

@@ -1,6 +1,7 @@
 #include "framework/discrete_block.hpp"
 #include "framework/loader/build_diagram.hpp"
 #include "framework/loader/sampled_groups.hpp"
+#include "framework/sample_times.hpp"
 
 #include <algorithm>
 #include <map>
@@ -113,6 +114,11 @@ std::unique_ptr<CompiledDiagram> build_diagram(const DiagramSpec& spec,
 
   std::map<std::pair<int, int>, std::string> driven_by;  // input -> "from (path)"
   std::vector<std::string> excused;  // inputs whose source was already reported (not "unconnected")
+  struct Connected {
+    std::string from, to;
+    Origin to_at;
+  };
+  std::map<std::pair<int, int>, Connected> connected_at;  // input -> the connection driving it
   bool incomplete = false;
   for (const auto& c : spec.connections) {
     PortId src, dst;
@@ -136,15 +142,23 @@ std::unique_ptr<CompiledDiagram> build_diagram(const DiagramSpec& spec,
       continue;
     }
     w.sources[static_cast<std::size_t>(dst.block)][static_cast<std::size_t>(dst.port)] = src;
-    // Between two discrete rates the data goes through a hold at the reader's rate, said
-    // explicitly (Simulink asks for a rate transition there).
-    const auto* from_d = dynamic_cast<const DiscreteBlock*>(w.blocks[static_cast<std::size_t>(src.block)].get());
-    const auto* to_d = dynamic_cast<const DiscreteBlock*>(w.blocks[static_cast<std::size_t>(dst.block)].get());
-    if (from_d && to_d && !to_d->is_rate_transition()) {
-      const SampleTime &a = from_d->sample_time(), &b = to_d->sample_time();
-      if (a.period != b.period || a.offset != b.offset)
-        report(diags, c.to_at, c.to + " (discrete " + b.describe() + ") reads " + c.from + " (discrete " + a.describe() +
-                                   ") at another rate: put a zero_order_hold with sample_time " + b.describe() +
+    connected_at[{dst.block, dst.port}] = {c.from, c.to, c.to_at};
+  }
+
+  // Between two discrete rates the data goes through a hold at the reader's rate, said
+  // explicitly (Simulink asks for a rate transition there); inherited rates (a gain
+  // between two discrete blocks) are seen through.
+  {
+    const std::vector<BlockRate> rates = block_rates(w);
+    for (const auto& [dst, c] : connected_at) {
+      const auto* to_d = dynamic_cast<const DiscreteBlock*>(w.blocks[static_cast<std::size_t>(dst.first)].get());
+      if (!to_d || to_d->is_rate_transition()) continue;
+      const PortId src = w.sources[static_cast<std::size_t>(dst.first)][static_cast<std::size_t>(dst.second)];
+      const BlockRate& from = rates[static_cast<std::size_t>(src.block)];
+      const BlockRate& to = rates[static_cast<std::size_t>(dst.first)];
+      if (from.sampled() && !from.same_rate(to))
+        report(diags, c.to_at, c.to + " (" + to.describe() + ") reads " + c.from + " (" + from.describe() +
+                                   ") at another rate: put a zero_order_hold with sample_time " + to.st.describe() +
                                    " between them (the rate transition)");
     }
   }
