@@ -1,6 +1,9 @@
 #include "framework/sampled_subsystem.hpp"
 
+#include <algorithm>
 #include <stdexcept>
+
+#include <unsupported/Eigen/MatrixFunctions>
 
 #include "framework/run_context.hpp"
 #include "framework/settings.hpp"
@@ -42,6 +45,10 @@ struct SampledSubsystem::Work {
       : ctx(d), x(d.size()), stage(d.size()), k1(d.size()), k2(d.size()), k3(d.size()), k4(d.size()) {}
   RunContext ctx;
   Eigen::VectorXd x, stage, k1, k2, k3, k4;
+  // "exact": the inner Jacobian M (with the inports' columns: [[A, B], [0, 0]]) and
+  // e^(M Ts), computed at the first hit.
+  bool have_phi = false;
+  Eigen::MatrixXd M, phi;
   // The last step: its arguments and results.
   bool have_last = false;
   double last_t = 0.0;
@@ -55,11 +62,14 @@ struct SampledSubsystem::Work {
 bool SampledSubsystem::parse_method(const std::string& name, Method& m) {
   if (name == "euler") m = Method::euler;
   else if (name == "rk4") m = Method::rk4;
+  else if (name == "exact") m = Method::exact;
   else return false;
   return true;
 }
 
-const char* SampledSubsystem::method_name(Method m) { return m == Method::euler ? "euler" : "rk4"; }
+const char* SampledSubsystem::method_name(Method m) {
+  return m == Method::euler ? "euler" : (m == Method::rk4 ? "rk4" : "exact");
+}
 
 BlockPtr SampledSubsystem::make_inport(int size) { return BlockPtr(new Inport(size)); }
 
@@ -143,6 +153,17 @@ void SampledSubsystem::step(const Context& ctx, const Eigen::Ref<const Eigen::Ve
     y.segment(static_cast<Eigen::Index>(at), s.size()) = s;
     at += static_cast<std::size_t>(s.size());
   }
+  if (method_ == Method::exact) {
+    advance_exactly(w, t, x);
+    xd_next = x;
+    w.have_last = true;
+    w.last_t = t;
+    w.last_u = u;
+    w.last_xd = xd;
+    w.last_next = xd_next;
+    w.last_y = y;
+    return;
+  }
   // x_{k+1}: the inner states over one period, inputs and modes held.
   const double h = T / substeps_;
   auto rhs = [&](double tt, const Eigen::VectorXd& xx, Eigen::VectorXd& k) {
@@ -170,6 +191,36 @@ void SampledSubsystem::step(const Context& ctx, const Eigen::Ref<const Eigen::Ve
   w.last_xd = xd;
   w.last_next = xd_next;
   w.last_y = y;
+}
+
+// x_{k+1} = e^(M Ts) x_k, exact for x' = M x (the inports constant). The inner blocks must
+// be linear and time-invariant: f(t_k, x_k) = M x_k is checked at every hit.
+void SampledSubsystem::advance_exactly(Work& w, double t, Eigen::VectorXd& x) const {
+  RunContext& c = w.ctx;
+  const int n = static_cast<int>(x.size());
+  if (!w.have_phi) {
+    const SparsePattern& p = c.jacobian_pattern();
+    std::vector<double> values(static_cast<std::size_t>(p.nnz()));
+    const std::vector<double> scale(static_cast<std::size_t>(n), 1.0);
+    if (c.jacobian(t, x.data(), scale.data(), values.data()) != 0)
+      throw SimulationError("sampled subsystem (exact): " + c.last_fault());
+    w.M = Eigen::MatrixXd::Zero(n, n);
+    for (int col = 0; col < n; ++col)
+      for (int q = p.colptr[static_cast<std::size_t>(col)]; q < p.colptr[static_cast<std::size_t>(col) + 1]; ++q)
+        w.M(p.rowidx[static_cast<std::size_t>(q)], col) = values[static_cast<std::size_t>(q)];
+    w.phi = (w.M * period()).exp();
+    w.have_phi = true;
+  }
+  if (c.rhs(t, x.data(), w.k1.data()) != 0) throw SimulationError("sampled subsystem: " + c.last_fault());
+  w.k2.noalias() = w.M * x;
+  const double scale = std::max({1.0, w.k1.lpNorm<Eigen::Infinity>(), (w.M.cwiseAbs() * x.cwiseAbs()).maxCoeff()});
+  const double off = (w.k1 - w.k2).lpNorm<Eigen::Infinity>();
+  if (off > 1e-9 * scale)
+    throw SimulationError("sampled subsystem: method \"exact\" needs linear time-invariant inner blocks, but at t = " +
+                          fmt_number(t) + " their derivatives differ from M x (M their Jacobian) by " + fmt_number(off) +
+                          "; use \"rk4\" or \"euler\"");
+  w.stage.noalias() = w.phi * x;
+  x = w.stage;
 }
 
 void SampledSubsystem::calc_derived_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {

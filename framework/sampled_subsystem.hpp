@@ -8,7 +8,9 @@
 //   2. lets the inner blocks choose their modes at (t_k, x_k, u_k) (a saturation's side),
 //   3. computes the inner outputs y_k = h(t_k, x_k, u_k), held until t_{k+1},
 //   4. advances the inner state over one period with the inputs held,
-//        x_{k+1} = Phi(x_k, u_k)   (forward Euler or classic RK4, `substeps` steps of Ts/m),
+//        x_{k+1} = Phi(x_k, u_k)   (forward Euler or classic RK4, `substeps` steps of Ts/m;
+//                                   or "exact": x_{k+1} = e^(M Ts) [x_k; u_k] for linear
+//                                   time-invariant inner blocks, M their Jacobian),
 // which is DiscreteBlock's y_k = g(xd_k, u_k), xd_{k+1} = f(xd_k, u_k) with the inner
 // diagram as g and f. The inner modes are frozen over a period and chosen again at the next
 // hit; inner zero crossings are not located (a digital controller does not see them).
@@ -31,8 +33,8 @@ class RunContext;
 
 class SampledSubsystem final : public DiscreteBlock {
  public:
-  enum class Method { euler, rk4 };
-  // "euler", "rk4"; false for anything else.
+  enum class Method { euler, rk4, exact };
+  // "euler", "rk4", "exact"; false for anything else.
   static bool parse_method(const std::string& name, Method& m);
   static const char* method_name(Method m);
 
@@ -70,6 +72,7 @@ class SampledSubsystem final : public DiscreteBlock {
   void calc_derived_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
   // Inner modes chosen and outputs evaluated at (t, x): throws SimulationError on a fault.
   void evaluate(RunContext& c, double t, Eigen::VectorXd& x) const;
+  void advance_exactly(Work& w, double t, Eigen::VectorXd& x) const;
 
   std::unique_ptr<CompiledDiagram> inner_;
   Method method_;

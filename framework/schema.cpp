@@ -166,7 +166,7 @@ json diagram_schema(const BlockRegistry& registry) {
                          {{"description", "makes it a sampled subsystem: Ts or [Ts, offset] [s]; inputs sampled and outputs held at each hit"},
                           {"oneOf", json::array({{{"type", "number"}, {"exclusiveMinimum", 0}},
                                                  {{"type", "array"}, {"items", {{"type", "number"}}}, {"minItems", 1}, {"maxItems", 2}}})}}},
-                        {"method", {{"enum", {"euler", "rk4"}}, {"description", "how a sampled subsystem advances its inner states over a period (default rk4)"}}},
+                        {"method", {{"enum", {"euler", "rk4", "exact"}}, {"description", "how a sampled subsystem advances its inner states over a period: euler, rk4 (the default), exact (e^(M Ts): linear time-invariant inner blocks)"}}},
                         {"substeps", {{"type", "integer"}, {"minimum", 1}, {"maximum", 1000000}, {"description", "steps of Ts / substeps per period (default 1)"}}},
                         {"params", {{"type", "object"}, {"description", "values of the parameters the subsystem exposes, or of any inner block's as \"block.param\""}}}}}});
 

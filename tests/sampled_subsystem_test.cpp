@@ -90,7 +90,8 @@ TEST(SampledSubsystem, AGainSampledInASubsystemIsTheZohLoopExactlyAtTheSamples) 
 
 // A first-order lag y' = p (u - y) inside a subsystem sampled every T with u = 1: the
 // method's recurrence y_(k+1) - 1 = R(-p T / m)^m (y_k - 1), R the method's stability
-// polynomial (1 + z for Euler, the exponential's Taylor polynomial of degree 4 for RK4).
+// polynomial (1 + z for Euler, the exponential's Taylor polynomial of degree 4 for RK4,
+// the exponential itself for "exact").
 TEST(SampledSubsystem, InnerStatesAdvanceByTheMethodsRecurrence) {
   const double p = 20.0, T = 0.01;
   Folder f("sampled_lag");
@@ -102,7 +103,7 @@ TEST(SampledSubsystem, InnerStatesAdvanceByTheMethodsRecurrence) {
     const char* method;
     int substeps;
   };
-  for (const Case c : {Case{"euler", 1}, Case{"rk4", 1}, Case{"rk4", 3}, Case{"euler", 4}}) {
+  for (const Case c : {Case{"euler", 1}, Case{"rk4", 1}, Case{"rk4", 3}, Case{"euler", 4}, Case{"exact", 1}}) {
     const json d = {{"name", "lag_run"},
                     {"blocks", {{{"name", "one"}, {"type", "constant"}, {"params", {{"value", 1.0}}}},
                                 {{"name", "lag"}, {"subsystem", "lag.json"}, {"sample_time", T},
@@ -115,7 +116,8 @@ TEST(SampledSubsystem, InnerStatesAdvanceByTheMethodsRecurrence) {
     const SimulationResult r = simulate(*ld.diagram, ld.spec.simulation);
     ASSERT_TRUE(r.complete) << r.failure;
     const double z = -p * T / c.substeps;
-    const double R1 = std::string(c.method) == "euler" ? 1 + z : 1 + z + z * z / 2 + z * z * z / 6 + z * z * z * z / 24;
+    const std::string m = c.method;
+    const double R1 = m == "euler" ? 1 + z : (m == "rk4" ? 1 + z + z * z / 2 + z * z * z / 6 + z * z * z * z / 24 : std::exp(z));
     const double R = std::pow(R1, c.substeps);
     int n = 0;
     for (const auto& [k, y] : at_samples(r, "lag/ss.y[0]", T)) {
@@ -207,7 +209,7 @@ TEST(SampledSubsystem, BadSamplingIsReportedWhereItIsWritten) {
            {plus({{"sample_time", -0.1}}), "/blocks/1/sample_time", "the period Ts = -0.1 must be > 0"},
            {plus({{"sample_time", {0.1, 0.2}}}), "/blocks/1/sample_time", "the offset 0.2 must be in [0, Ts)"},
            {plus({{"sample_time", "fast"}}), "/blocks/1/sample_time", "sample_time must be Ts or [Ts, offset]"},
-           {plus({{"sample_time", 0.1}, {"method", "rk45"}}), "/blocks/1/method", "method must be \"euler\" or \"rk4\""},
+           {plus({{"sample_time", 0.1}, {"method", "rk45"}}), "/blocks/1/method", "method must be \"euler\", \"rk4\" or \"exact\""},
            {plus({{"sample_time", 0.1}, {"substeps", 0}}), "/blocks/1/substeps", "substeps must be a whole number"},
            {plus({{"method", "euler"}}), "/blocks/1/method", "give its \"sample_time\" too"},
            {json{{"name", "c"}, {"subsystem", "dctl.json"}, {"sample_time", 0.1}}, "/blocks/1/sample_time",
@@ -224,6 +226,27 @@ TEST(SampledSubsystem, BadSamplingIsReportedWhereItIsWritten) {
       EXPECT_TRUE(found) << c.entry.dump() << "\n" << e.what();
     }
   }
+}
+
+// "exact" is e^(M Ts) with M the inner Jacobian: a nonlinear inner block is refused at the
+// first hit where its derivatives are not M x.
+TEST(SampledSubsystem, ExactRefusesANonlinearInnerBlockWithTheReason) {
+  Folder f("sampled_exact_nonlinear");
+  f.write("sq.json", {{"name", "sq"},
+                      {"interface", {{"inputs", {{"u", "e.u"}}}, {"outputs", {{"y", "i.y"}}}}},
+                      {"blocks", {{{"name", "e"}, {"type", "expression"}, {"params", {{"inputs", {{"u", 1}}}, {"outputs", {{"y", "u[0] * u[0]"}}}}}},
+                                  {{"name", "i"}, {"type", "integrator"}}}},
+                      {"connections", {{{"from", "e.y"}, {"to", "i.u"}}}}});
+  const json d = {{"name", "nl"},
+                  {"blocks", {{{"name", "c"}, {"type", "constant"}, {"params", {{"value", 2.0}}}},
+                              {{"name", "s"}, {"subsystem", "sq.json"}, {"sample_time", 0.1}, {"method", "exact"}},
+                              {{"name", "g"}, {"type", "gain"}}}},
+                  {"connections", {{{"from", "c.y"}, {"to", "s.u"}}, {{"from", "s.y"}, {"to", "g.u"}}}},
+                  {"simulation", {{"t_final", 1.0}}}};
+  LoadedDiagram ld = f.load(d);
+  const SimulationResult r = simulate(*ld.diagram, ld.spec.simulation);
+  EXPECT_FALSE(r.complete);
+  EXPECT_NE(r.failure.find("method \"exact\" needs linear time-invariant inner blocks"), std::string::npos) << r.failure;
 }
 
 TEST(SampledSubsystem, CompareRunsOnTheSampledDiagram) {

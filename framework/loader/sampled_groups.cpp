@@ -54,7 +54,8 @@ bool read_sampling(const SubsystemInstance& inst, Group& g, Diagnostics& diags) 
                            fmt_number(g.st.period) + ")");
   if (auto m = s.find("method"); m != s.end()) {
     if (!m->is_string() || !SampledSubsystem::parse_method(m->get<std::string>(), g.method))
-      bad("method", "method must be \"euler\" or \"rk4\" (how the inner states advance over a period), got " + m->dump());
+      bad("method", "method must be \"euler\", \"rk4\" or \"exact\" (how the inner states advance over a period), got " +
+                        m->dump());
   }
   if (auto n = s.find("substeps"); n != s.end()) {
     if (!n->is_number_integer() || n->get<long long>() < 1 || n->get<long long>() > 1000000)
