@@ -162,12 +162,15 @@ void RunContext::update_modes(double t, Eigen::Ref<Eigen::VectorXd> x, const int
       const auto bb = static_cast<std::size_t>(b);
       const Block& blk = *d_.w_.blocks[bb];
       const int m0 = d_.mode_offset_[bb];
-      mode_scratch_.resize(blk.num_modes());
-      for (int i = 0; i < blk.num_modes(); ++i) mode_scratch_[i] = modes_[static_cast<std::size_t>(m0 + i)];
+      // One buffer as large as the most modes any block has: resizing it for blocks with
+      // different numbers of modes would allocate at every event.
+      if (mode_scratch_.size() < d_.nmodes_) mode_scratch_.resize(d_.nmodes_);
+      auto ms = mode_scratch_.head(blk.num_modes());
+      for (int i = 0; i < blk.num_modes(); ++i) ms[i] = modes_[static_cast<std::size_t>(m0 + i)];
       const int* cr = (crossed && pass == 0) ? crossed + d_.zc_offset_[bb] : no_crossing_.data();
       if (blk.num_zero_crossings() == 0) cr = no_crossing_.data();
-      const bool c = blk.update_modes(ctx_[bb], cr, mode_scratch_, x.segment(d_.x_offset_[bb], blk.num_states()));
-      for (int i = 0; i < blk.num_modes(); ++i) modes_[static_cast<std::size_t>(m0 + i)] = mode_scratch_[i];
+      const bool c = blk.update_modes(ctx_[bb], cr, ms, x.segment(d_.x_offset_[bb], blk.num_states()));
+      for (int i = 0; i < blk.num_modes(); ++i) modes_[static_cast<std::size_t>(m0 + i)] = ms[i];
       changed = changed || c;
       if (c) eval_nodes(d_.mode_order_, t, x.data());
     }

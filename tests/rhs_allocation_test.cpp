@@ -117,6 +117,30 @@ long allocations_in_jacobian(const std::string& diagram_file, int calls) {
   return g_allocations.load();
 }
 
+// Sample hits: the mode update that steps discrete blocks and sampled subsystems (their
+// inner diagrams' evaluations and RK4 stages), then the right-hand side and the logged
+// signals between hits (a sampled subsystem's inner signals), after a first hit.
+long allocations_at_hits(const std::string& diagram_file, double ts, int hits) {
+  BlockRegistry reg;
+  register_standard_blocks(reg);
+  LoadedDiagram d = load_diagram(std::string(BLOCKSIM_SOURCE_DIR) + "/" + diagram_file, reg);
+  RunContext ctx(*d.diagram);
+  Eigen::VectorXd x(d.diagram->size()), xdot(d.diagram->size());
+  d.diagram->initial_state(x);
+  ctx.update_modes(0.0, x, nullptr);  // warm-up outside the count
+  ctx.rhs(0.0, x.data(), xdot.data());
+  ctx.eval_logged(0.5 * ts, x.data());
+  g_allocations = 0;
+  g_counting = true;
+  for (int k = 1; k <= hits; ++k) {
+    ctx.update_modes(k * ts, x, nullptr);
+    ctx.rhs(k * ts, x.data(), xdot.data());
+    ctx.eval_logged((k + 0.5) * ts, x.data());
+  }
+  g_counting = false;
+  return g_allocations.load();
+}
+
 class RhsAllocation : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -178,6 +202,12 @@ TEST_F(RhsAllocation, UrdfArms) {
   EXPECT_EQ(allocations_in_rhs("diagrams/arm6_mismatch_estimator49.json", 1000), 0);
   EXPECT_EQ(allocations_in_rhs("diagrams/arm7_nmpc_estimator49.json", 1000), 0);
   EXPECT_EQ(allocations_in_jacobian("diagrams/arm6_nmpc_estimator49.json", 100), 0);
+}
+
+TEST_F(RhsAllocation, SampleHitsOfDiscreteBlocksAndSampledSubsystems) {
+  EXPECT_EQ(allocations_at_hits("diagrams/fig5_zoh_torque_estimator49.json", 1e-4, 200), 0);
+  EXPECT_EQ(allocations_at_hits("diagrams/fig5_sampled_estimator49.json", 1e-4, 200), 0);
+  EXPECT_EQ(allocations_at_hits("diagrams/fig5_sampled_estimator45.json", 1e-4, 200), 0);
 }
 
 TEST_F(RhsAllocation, AssembledJacobian) {
