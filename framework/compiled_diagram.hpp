@@ -76,6 +76,7 @@ class CompiledDiagram final {
   int find_block(const std::string& name) const;  // -1 when absent
   PortId find_output(const std::string& block, const std::string& port) const;  // throws when absent
   int state_offset(int b) const { return x_offset_[static_cast<std::size_t>(b)]; }
+  int mode_offset(int b) const { return mode_offset_[static_cast<std::size_t>(b)]; }
   // Where output port p's values start in a run's signal buffer.
   int signal_offset(PortId p) const {
     return out_offset_[static_cast<std::size_t>(p.block)][static_cast<std::size_t>(p.port)];

@@ -45,6 +45,8 @@ class FixedStepIntegrator final : public Integrator {
     if (nroots_ > 0) eval_roots(t_, x_, g_prev_);
   }
 
+  void extend(double t_stop) override { t_stop_ = t_stop; }
+
   AdvanceResult advance(double tout, Eigen::Ref<Eigen::VectorXd> x) override {
     if (tout > t_stop_) tout = t_stop_;
     const double eps = 1e-9 * dt_;

@@ -84,6 +84,10 @@ class Integrator {
   // Starts (or restarts, after a discontinuity) at (t0, x0). The integrator never steps
   // past t_stop.
   virtual void start(double t0, const Eigen::Ref<const Eigen::VectorXd>& x0, double t_stop) = 0;
+  // Goes on past the current t_stop to a later one without a restart: nothing changed at
+  // the old one (a sample hit that left the states and the continuous part's modes as
+  // they were).
+  virtual void extend(double t_stop) = 0;
   // Advances to tout (<= t_stop) and writes x(tout) -- or stops early at a zero crossing
   // and writes x there (result.root, result.t; then root_directions() tells which).
   // Throws SimulationError on failure, after which current_time() tells how far it got.

@@ -305,6 +305,14 @@ SimulationResult simulate(RunContext& ctx, const SimulationSettings& settings, R
     rec.set_integrator(integ.get());
     long k = 1;  // next grid index
     double seg_start = t0;
+    // A sample hit that changes no state and no mode of the continuous part (the hit
+    // indices discrete blocks keep as modes aside) needs no restart: the integrator goes on.
+    std::vector<char> hit_tag(static_cast<std::size_t>(diagram.num_modes()), 0);
+    for (int b = 0; b < diagram.num_blocks(); ++b)
+      if (dynamic_cast<const DiscreteBlock*>(&diagram.block(b))) hit_tag[static_cast<std::size_t>(diagram.mode_offset(b))] = 1;
+    Eigen::VectorXd x_before(x.size());
+    std::vector<int> modes_before(hit_tag.size());
+    bool go_on = false;
     for (std::size_t s = 0; s <= bps.size(); ++s) {
       seg_end = s < bps.size() ? bps[s] : tf;
       ctx.set_segment_end(seg_end);
@@ -312,7 +320,9 @@ SimulationResult simulate(RunContext& ctx, const SimulationSettings& settings, R
         ctx.update_modes(t0, x, nullptr);
         rec.record(t0, x, 0, RowKind::sample);
       }
-      integ->start(seg_start, x, seg_end);
+      if (go_on) integ->extend(seg_end);
+      else integ->start(seg_start, x, seg_end);
+      go_on = false;
       for (; k <= n_grid; ++k) {
         const double g = grid_at(k);
         if (g >= seg_end - merge_at(seg_end)) break;
@@ -333,8 +343,15 @@ SimulationResult simulate(RunContext& ctx, const SimulationSettings& settings, R
       const long k_here = on_grid ? k++ : -1;
       if (s < bps.size()) {
         ctx.set_segment_end(s + 1 < bps.size() ? bps[s + 1] : tf);
+        if (hit) {
+          x_before = x;
+          std::copy(ctx.modes().begin(), ctx.modes().end(), modes_before.begin());
+        }
         ctx.update_modes(seg_end, x, nullptr);
         if (hit) {
+          go_on = (x.array() == x_before.array()).all();
+          for (std::size_t m = 0; go_on && m < hit_tag.size(); ++m)
+            go_on = hit_tag[m] || ctx.modes()[m] == modes_before[m];
           if (k_here >= 0) rec.record(grid_at(k_here), x, k_here, RowKind::sample);
           ++r.sample_hits;
         } else {

@@ -169,6 +169,11 @@ class SundialsIntegrator final : public Integrator {
     root_pending_ = false;
   }
 
+  void extend(double t_stop) override {
+    check_flag(Api::stop_time(mem_, t_stop), "SetStopTime");
+    t_stop_ = t_stop;
+  }
+
   // The package is driven one internal step at a time (CV_ONE_STEP, ARK_ONE_STEP); output
   // times inside a step are interpolated (GetDky), so many outputs per step cost no extra
   // root-function evaluations (the normal mode evaluates the zero crossings at every

@@ -455,5 +455,32 @@ TEST(DiscreteTime, InheritedRatesAreSeenThroughAndPrinted) {
   std::filesystem::remove_all(dir);
 }
 
+// A hit that changes nothing continuous (a hold of a constant) does not restart the
+// integrator; one whose held value changes does.
+TEST(DiscreteTime, AHitThatChangesNothingDoesNotRestartTheIntegrator) {
+  auto run = [](const json& source, const std::string& method) {
+    const json d = {{"name", "quiet"},
+                    {"blocks", {source,
+                                {{"name", "hold"}, {"type", "zero_order_hold"}, {"params", {{"sample_time", 0.01}}}},
+                                {{"name", "i"}, {"type", "integrator"}}}},
+                    {"connections", {{{"from", "src.y"}, {"to", "hold.u"}}, {{"from", "hold.y"}, {"to", "i.u"}}}},
+                    {"log", {"i.y"}},
+                    {"simulation", {{"t_final", 1.0}, {"solver", method}, {"dt", 0.01}}}};
+    LoadedDiagram ld = load(d);
+    SimulationResult r = simulate(*ld.diagram, ld.spec.simulation);
+    EXPECT_TRUE(r.complete) << r.failure;
+    return r;
+  };
+  const json constant = {{"name", "src"}, {"type", "constant"}, {"params", {{"value", 3.0}}}};
+  const json sine = {{"name", "src"}, {"type", "sine"}, {"params", {{"omega", 2.0}}}};
+  for (const std::string m : {"bdf", "rk4"}) {
+    const SimulationResult quiet = run(constant, m), busy = run(sine, m);
+    EXPECT_EQ(quiet.sample_hits, 99) << m;
+    EXPECT_EQ(quiet.stats.restarts, 0) << m;  // the hold took 3 at t = 0; no later hit changes it
+    EXPECT_EQ(busy.stats.restarts, 99) << m;
+    EXPECT_NEAR(quiet.values.back(), 3.0, 1e-8) << m;  // 3 t at t = 1: the hit at t = 0 took the value
+  }
+}
+
 }  // namespace
 }  // namespace blocksim
