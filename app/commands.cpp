@@ -401,7 +401,10 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
                   "configurations method[:key=value,...], e.g. bdf:rtol=1e-6 rk4:dt=1e-4 bdf:max_order=4 "
                   "(keys: the simulation settings " + solver_keys + ")")
       ->required();
-  cmp->add_option("--reference", cmp_ref, "the reference configuration")->capture_default_str();
+  auto* cmp_ref_opt = cmp->add_option("--reference", cmp_ref,
+                                      "the reference configuration (a diagram with sample hits: rk4 at dt = the "
+                                      "smallest Ts / 10 unless given)")
+                         ->capture_default_str();
   cmp->add_option("--out,-o", cmp_out, "results folder (default results/compare-<diagram name>)");
   cmp->add_option("--signals", cmp_signals, "compare only these logged signals (prefixes: plant.y tracking_error.y)");
   cmp->add_flag("--stiffness", cmp_stiffness, "add the stiffness report (eigenvalues along the reference run)");
@@ -915,6 +918,24 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
       }
       std::vector<SolverConfig> configs;
       for (const auto& s : cmp_solvers) configs.push_back(parse_solver_config(s, settings.solver));
+      // With sample hits, BDF at 1e-12 restarts at every hit and runs out of steps: a
+      // one-step reference at a tenth of the fastest sample time is exact at the hits.
+      if (cmp_ref_opt->count() == 0) {
+        double ts = 0;
+        for (int b = 0; b < d.diagram->num_blocks(); ++b)
+          if (const auto* disc = dynamic_cast<const DiscreteBlock*>(&d.diagram->block(b)))
+            ts = ts == 0 ? disc->sample_time().period : std::min(ts, disc->sample_time().period);
+        if (ts > 0) {
+          SimulationSettings probe = settings;
+          probe.solver.method = "rk4";
+          probe.solver.dt = ts / 10;
+          if (fixed_step_sample_time_problem(probe, *d.diagram).empty()) {
+            cmp_ref = "rk4:dt=" + fmt_number(ts / 10);
+            out << "reference " << cmp_ref << ": the diagram has sample hits (every " << fmt_number(ts)
+                << " s), where BDF restarts; --reference chooses another\n";
+          }
+        }
+      }
       const SolverConfig ref = parse_solver_config(cmp_ref, settings.solver, "--reference");
       if (cmp_out.empty()) cmp_out = (fs::path("results") / ("compare-" + fs::path(file).stem().string())).string();
       Comparison c = compare_solvers(*d.diagram, settings, ref, configs, cmp_signals, stop,

@@ -249,11 +249,14 @@ TEST(SampledSubsystem, ExactRefusesANonlinearInnerBlockWithTheReason) {
   EXPECT_NE(r.failure.find("method \"exact\" needs linear time-invariant inner blocks"), std::string::npos) << r.failure;
 }
 
+// compare on a sampled diagram; its default reference is RK4 at a tenth of the sample
+// time (BDF at 1e-12 restarting at every hit runs out of steps on the 5 s run).
 TEST(SampledSubsystem, CompareRunsOnTheSampledDiagram) {
   const fs::path out = testing::temp_dir("sampled_compare");
   const auto r = cli({"compare", std::string(BLOCKSIM_SOURCE_DIR) + "/diagrams/fig5_sampled_estimator49.json", "--out",
-                      out.string(), "--t-final", "0.2", "--solvers", "rk4:dt=1e-4", "adams", "--reference", "rk4:dt=1e-5", "--no-plots"});
+                      out.string(), "--t-final", "0.2", "--solvers", "rk4:dt=1e-4", "adams", "--no-plots"});
   EXPECT_EQ(r.rc, 0) << r.err << r.out;
+  EXPECT_NE(r.out.find("reference rk4:dt=1e-05: the diagram has sample hits (every 0.0001 s)"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("rk4"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("adams"), std::string::npos) << r.out;
   fs::remove_all(out);
