@@ -153,19 +153,22 @@ void SampledSubsystem::step(const Context& ctx, const Eigen::Ref<const Eigen::Ve
     y.segment(static_cast<Eigen::Index>(at), s.size()) = s;
     at += static_cast<std::size_t>(s.size());
   }
-  if (method_ == Method::exact) {
-    advance_exactly(w, t, x);
-    xd_next = x;
-    w.have_last = true;
-    w.last_t = t;
-    w.last_u = u;
-    w.last_xd = xd;
-    w.last_next = xd_next;
-    w.last_y = y;
-    return;
-  }
-  // x_{k+1}: the inner states over one period, inputs and modes held.
-  const double h = T / substeps_;
+  if (method_ == Method::exact) advance_exactly(w, t, x);
+  else advance_fixed_step(w, t, x);
+  xd_next = x;
+  w.have_last = true;
+  w.last_t = t;
+  w.last_u = u;
+  w.last_xd = xd;
+  w.last_next = xd_next;
+  w.last_y = y;
+}
+
+// x_{k+1} by `substeps` steps of forward Euler or classic RK4 over the period, the inputs
+// (inport states) and the modes held.
+void SampledSubsystem::advance_fixed_step(Work& w, double t, Eigen::VectorXd& x) const {
+  RunContext& c = w.ctx;
+  const double h = period() / substeps_;
   auto rhs = [&](double tt, const Eigen::VectorXd& xx, Eigen::VectorXd& k) {
     if (c.rhs(tt, xx.data(), k.data()) != 0) throw SimulationError("sampled subsystem: " + c.last_fault());
   };
@@ -184,13 +187,6 @@ void SampledSubsystem::step(const Context& ctx, const Eigen::Ref<const Eigen::Ve
     rhs(ts + h, w.stage, w.k4);
     x += (h / 6) * (w.k1 + 2 * w.k2 + 2 * w.k3 + w.k4);
   }
-  xd_next = x;
-  w.have_last = true;
-  w.last_t = t;
-  w.last_u = u;
-  w.last_xd = xd;
-  w.last_next = xd_next;
-  w.last_y = y;
 }
 
 // x_{k+1} = e^(M Ts) x_k, exact for x' = M x (the inports constant). The inner blocks must

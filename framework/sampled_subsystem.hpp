@@ -72,6 +72,7 @@ class SampledSubsystem final : public DiscreteBlock {
   void calc_derived_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
   // Inner modes chosen and outputs evaluated at (t, x): throws SimulationError on a fault.
   void evaluate(RunContext& c, double t, Eigen::VectorXd& x) const;
+  void advance_fixed_step(Work& w, double t, Eigen::VectorXd& x) const;
   void advance_exactly(Work& w, double t, Eigen::VectorXd& x) const;
 
   std::unique_ptr<CompiledDiagram> inner_;

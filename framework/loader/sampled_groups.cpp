@@ -46,12 +46,11 @@ bool read_sampling(const SubsystemInstance& inst, Group& g, Diagnostics& diags) 
     bad("sample_time", "sample_time must be Ts or [Ts, offset] (numbers, in s), got " + ts->dump());
     return false;
   }
-  g.st = {v[0], v.size() == 2 ? v[1] : 0.0};
-  if (!(g.st.period > 0) || !std::isfinite(g.st.period))
-    bad("sample_time", "sample_time: the period Ts = " + fmt_number(g.st.period) + " must be > 0");
-  else if (!(g.st.offset >= 0 && g.st.offset < g.st.period))
-    bad("sample_time", "sample_time: the offset " + fmt_number(g.st.offset) + " must be in [0, Ts) = [0, " +
-                           fmt_number(g.st.period) + ")");
+  try {  // the checks of a discrete block's sample_time parameter
+    g.st = sample_time_of(Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())));
+  } catch (const ParamError& e) {
+    bad("sample_time", std::string("sample_time: the ") + e.what());
+  }
   if (auto m = s.find("method"); m != s.end()) {
     if (!m->is_string() || !SampledSubsystem::parse_method(m->get<std::string>(), g.method))
       bad("method", "method must be \"euler\", \"rk4\" or \"exact\" (how the inner states advance over a period), got " +
