@@ -239,6 +239,11 @@ json diagram_schema(const BlockRegistry& registry) {
              {{"type", "array"},
               {"description", "written by blocksim in results folders (diagram.flat.json): the files a flattened "
                               "diagram was made from; its block names hold '/' and are not checked by this schema"}}},
+            {"subsystems",
+             {{"type", "array"},
+              {"description", "written by blocksim in flattened diagrams only: the subsystem instances the blocks "
+                              "came from, their exposed ports and their sampling (sample_time, method, substeps)"},
+              {"items", {{"type", "object"}, {"required", {"name"}}}}}},
             {"interface",
              {{"type", "object"},
               {"additionalProperties", false},

@@ -262,5 +262,53 @@ TEST(SampledSubsystem, CompareRunsOnTheSampledDiagram) {
   fs::remove_all(out);
 }
 
+// results/x/diagram.flat.json records the sampled subsystem (its ports and sampling), so
+// running it is the sampled run bit for bit; --set samples it as in the original diagram.
+TEST(SampledSubsystem, TheFlatFileOfASampledRunIsThatRun) {
+  const fs::path dir = testing::temp_dir("sampled_flat");
+  const std::string fig = std::string(BLOCKSIM_SOURCE_DIR) + "/diagrams/fig5_sampled_estimator49.json";
+  auto run = [&](const std::string& file, const std::string& out, std::vector<std::string> extra) {
+    std::vector<std::string> args = {"run", file, "--out", (dir / out).string(), "--t-final", "0.3", "-q"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const auto r = cli(args);
+    EXPECT_EQ(r.rc, 0) << r.err;
+    return testing::slurp(dir / out / "signals.csv");
+  };
+  const std::string a = run(fig, "a", {});
+  const std::string flat = (dir / "a" / "diagram.flat.json").string();
+  const json fj = json::parse(testing::slurp(flat));
+  ASSERT_EQ(fj["subsystems"].size(), 1u) << fj.dump(1);
+  EXPECT_EQ(fj["subsystems"][0]["sample_time"], 1e-4);
+  EXPECT_EQ(fj["subsystems"][0]["outputs"]["u"], "controller/saturation.y");
+  EXPECT_EQ(run(flat, "b", {}), a);
+  const auto stats = json::parse(testing::slurp(dir / "b" / "stats.json"));
+  EXPECT_EQ(stats["events"]["sample_hits"], 2999) << stats.dump(1);
+  // Resampled on the command line: the flat file and the diagram agree, and differ from a.
+  const std::string c = run(flat, "c", {"--set", "controller.sample_time=5e-5", "--set", "simulation.dt=5e-5"});
+  EXPECT_EQ(run(fig, "d", {"--set", "controller.sample_time=5e-5", "--set", "simulation.dt=5e-5"}), c);
+  EXPECT_NE(c, a);
+  // A flat file's inner parameters are set by their full names.
+  EXPECT_NE(run(flat, "e", {"--set", "controller/law.K1=50"}), a);
+  // "subsystems" entries are checked where they are written.
+  json bad = fj;
+  bad["subsystems"][0]["method"] = "rk45";
+  bad["subsystems"][0]["outputs"]["u"] = 3;
+  std::ofstream(dir / "bad.json") << bad.dump();
+  auto r = cli({"check", (dir / "bad.json").string()});
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.err.find("/subsystems/0/outputs/u"), std::string::npos) << r.err;
+  bad["subsystems"][0]["outputs"]["u"] = "controller/saturation.y";
+  std::ofstream(dir / "bad.json", std::ios::trunc) << bad.dump();
+  r = cli({"check", (dir / "bad.json").string()});
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.err.find("/subsystems/0/method"), std::string::npos) << r.err;
+  bad.erase("flattened");
+  std::ofstream(dir / "bad.json", std::ios::trunc) << bad.dump();
+  r = cli({"check", (dir / "bad.json").string()});
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.err.find("belongs to a flattened diagram"), std::string::npos) << r.err;
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace blocksim

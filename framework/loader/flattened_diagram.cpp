@@ -21,6 +21,24 @@ nlohmann::ordered_json flattened_diagram_json(const DiagramSpec& spec, const Sim
   ojson connections = ojson::array();
   for (const auto& c : spec.connections) connections.push_back({{"from", c.from}, {"to", c.to}});
   j["connections"] = connections;
+  if (!spec.instances.empty()) {
+    // The subsystem instances the blocks came from: their exposed ports (for drawings and
+    // the names of a sampled subsystem's ports) and their sampling, which makes the flat
+    // file run as the diagram did.
+    ojson instances = ojson::array();
+    for (const auto& inst : spec.instances) {
+      ojson e = {{"name", inst.name}, {"file", inst.file}};
+      ojson inputs = ojson::object(), outputs = ojson::object();
+      for (const auto& [name, targets] : inst.inputs) inputs[name] = targets;
+      for (const auto& [name, target] : inst.outputs) outputs[name] = target;
+      e["inputs"] = inputs;
+      e["outputs"] = outputs;
+      if (inst.sampling.is_object())
+        for (const auto& [key, value] : inst.sampling.items()) e[key] = value;
+      instances.push_back(std::move(e));
+    }
+    j["subsystems"] = instances;
+  }
   j["simulation"] = simulation_settings_json(settings);
   if (!spec.log.empty()) {
     ojson log = ojson::array();

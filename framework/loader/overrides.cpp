@@ -49,17 +49,29 @@ void apply_overrides(DiagramSpec& spec, const std::vector<ValueOverride>& overri
       sim[key] = o.value;
       continue;
     }
-    const auto slash = target.find('/');
+    // In a flattened diagram block names are paths ("controller/law"), and '.' ends them.
+    const auto slash = spec.flattened ? std::string::npos : target.find('/');
     const std::string block = slash == std::string::npos ? o.name.substr(0, o.name.find('.')) : target.substr(0, slash);
+    const bool sampling_key = key == "sample_time" || key == "method" || key == "substeps";
     BlockSpec* b = nullptr;
     for (auto& bs : spec.blocks)
       if (bs.valid && bs.name == block) b = &bs;
+    if (!b && spec.flattened && sampling_key && o.name.find('.') == dot) {
+      // The sampling of a subsystem instance the flattened diagram records.
+      SubsystemInstance* inst = nullptr;
+      for (auto& in : spec.instances)
+        if (in.name == block) inst = &in;
+      if (inst) {
+        if (!inst->sampling.is_object()) inst->sampling = nlohmann::json::object();
+        inst->sampling[key] = o.value;
+        continue;
+      }
+    }
     if (!b) {
       diags.error(where, "no block named \"" + block + "\" in the diagram (blocks: " + block_list(spec) + ")");
       continue;
     }
-    if (slash == std::string::npos && !b->subsystem.empty() &&
-        (key == "sample_time" || key == "method" || key == "substeps") && o.name.find('.') == dot) {
+    if (slash == std::string::npos && !b->subsystem.empty() && sampling_key && o.name.find('.') == dot) {
       // A subsystem's sampling (sampled_subsystem.hpp): controller.sample_time=2e-4 samples it.
       if (!b->sampling.is_object()) b->sampling = nlohmann::json::object();
       b->sampling[key] = o.value;

@@ -377,6 +377,85 @@ void read_plugins(const json& j, DiagramSpec& spec, Diagnostics& diags) {
   }
 }
 
+// "subsystems" of a flattened diagram (flattened_diagram.hpp): the instances its blocks came
+// from, with their exposed ports and sampling, as flatten_subsystems remembers them.
+void read_flat_subsystems(const json& j, DiagramSpec& spec, Diagnostics& diags) {
+  auto sit = j.find("subsystems");
+  if (sit == j.end()) return;
+  const JsonPath top = JsonPath() / "subsystems";
+  if (!spec.flattened) {
+    diags.error(top, "\"subsystems\" belongs to a flattened diagram (diagram.flat.json, with \"flattened\"); a "
+                     "diagram uses a subsystem as a block entry with \"subsystem\": FILE");
+    return;
+  }
+  if (!sit->is_array()) {
+    diags.error(top, std::string("subsystems must be an array of subsystem instances, got ") + type_name(*sit));
+    return;
+  }
+  auto is_ref = [](const json& r) { return r.is_string() && r.get<std::string>().find('.') != std::string::npos; };
+  for (std::size_t i = 0; i < sit->size(); ++i) {
+    const json& e = (*sit)[i];
+    const JsonPath path = top / i;
+    if (!e.is_object()) {
+      diags.error(path, std::string("a subsystem instance must be an object with name, inputs and outputs, got ") + type_name(e));
+      continue;
+    }
+    check_keys(e, path, {"name", "file", "inputs", "outputs", "sample_time", "method", "substeps"}, "subsystem instance",
+               diags);
+    SubsystemInstance inst;
+    inst.origin = Origin(path);
+    bool ok = true;
+    auto n = e.find("name");
+    if (n == e.end() || !n->is_string() || !is_valid_name(n->get<std::string>(), true)) {
+      diags.error(n == e.end() ? path : path / "name",
+                  "a subsystem instance needs a \"name\": names joined by '/' (\"controller\", \"controller/law\")");
+      ok = false;
+    } else {
+      inst.name = n->get<std::string>();
+    }
+    if (auto f = e.find("file"); f != e.end()) {
+      if (f->is_string()) inst.file = f->get<std::string>();
+      else diags.error(path / "file", std::string("file must be a string, got ") + type_name(*f)), ok = false;
+    }
+    if (auto in = e.find("inputs"); in != e.end()) {
+      if (!in->is_object()) {
+        diags.error(path / "inputs", "inputs must map each exposed input to the inner \"block.port\"s it feeds");
+        ok = false;
+      } else {
+        for (const auto& [name, targets] : in->items()) {
+          if (!targets.is_array() || targets.empty() || !std::all_of(targets.begin(), targets.end(), is_ref)) {
+            diags.error(path / "inputs" / name, "an exposed input maps to an array of inner \"block.port\"s, got " + brief(targets));
+            ok = false;
+            continue;
+          }
+          for (const auto& t : targets) inst.inputs[name].push_back(t.get<std::string>());
+        }
+      }
+    }
+    if (auto out = e.find("outputs"); out != e.end()) {
+      if (!out->is_object()) {
+        diags.error(path / "outputs", "outputs must map each exposed output to the inner \"block.port\" it is");
+        ok = false;
+      } else {
+        for (const auto& [name, target] : out->items()) {
+          if (!is_ref(target)) {
+            diags.error(path / "outputs" / name, "an exposed output maps to an inner \"block.port\", got " + brief(target));
+            ok = false;
+            continue;
+          }
+          inst.outputs[name] = target.get<std::string>();
+        }
+      }
+    }
+    for (const char* key : {"sample_time", "method", "substeps"})  // checked where the blocks are grouped
+      if (auto k = e.find(key); k != e.end()) {
+        if (!inst.sampling.is_object()) inst.sampling = json::object();
+        inst.sampling[key] = *k;
+      }
+    if (ok) spec.instances.push_back(std::move(inst));
+  }
+}
+
 }  // namespace
 
 DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diagnostics& diags) {
@@ -390,7 +469,7 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
     return spec;
   }
   check_keys(j, JsonPath(), {"blocksim", "name", "description", "blocks", "connections", "simulation",
-                     "log", "output", "plots", "plugins", "interface", "flattened", "reference"},
+                     "log", "output", "plots", "plugins", "interface", "flattened", "subsystems", "reference"},
              "top-level", diags);
   if (auto it = j.find("flattened"); it != j.end()) {
     // Written by blocksim into results folders: the files the diagram was flattened from.
@@ -434,6 +513,7 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
   read_output(j, spec, diags);
   read_interface(j, spec, diags);
   read_plugins(j, spec, diags);
+  read_flat_subsystems(j, spec, diags);
   if (auto pit = j.find("plots"); pit != j.end()) {
     check_plot_structure(*pit, JsonPath() / "plots", diags);
     if (pit->is_array()) spec.plots = *pit;
