@@ -189,6 +189,14 @@ CompiledDiagram::CompiledDiagram(std::string name, Wiring wiring, const std::vec
     if (needed[static_cast<std::size_t>(n)]) rhs_order_.push_back(node_of(n));
     if (for_modes[static_cast<std::size_t>(n)]) mode_order_.push_back(node_of(n));
   }
+  for (const Node& n : rhs_order_) rhs_spans_.emplace_back(n.offset, n.offset + n.size);
+  std::sort(rhs_spans_.begin(), rhs_spans_.end());
+  std::vector<std::pair<int, int>> merged;
+  for (const auto& sp : rhs_spans_) {
+    if (!merged.empty() && sp.first <= merged.back().second) merged.back().second = std::max(merged.back().second, sp.second);
+    else merged.push_back(sp);
+  }
+  rhs_spans_ = std::move(merged);
 
   // Logged signals.
   std::vector<PortId> log = logs;

@@ -119,6 +119,8 @@ class CompiledDiagram final {
   // Every output; those the right-hand side and roots need; those the mode updates need
   // besides; those the logged signals need.
   std::vector<Node> full_order_, rhs_order_, mode_order_, log_order_;
+  // The signals rhs_order_ writes, as merged [begin, end) spans: what the right-hand side checks.
+  std::vector<std::pair<int, int>> rhs_spans_;
   std::vector<int> stateful_;
   int nzc_ = 0, nmodes_ = 0;
   std::vector<int> zc_offset_, mode_offset_, zc_blocks_, mode_blocks_;

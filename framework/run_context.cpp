@@ -121,16 +121,33 @@ int RunContext::rhs(double t, const double* x, double* xdot) {
     return -1;
   }
   eval_nodes(d_.rhs_order_, t, x);
+  return derivatives_and_check(t, xdot);
+}
+
+int RunContext::derivatives_from_signals(double t, double* xdot) {
+  ++rhs_evals_;
+  if (stop_.stop_requested()) {
+    fault_ = "interrupted by a signal at t = " + fmt_number(t);
+    return -1;
+  }
+  return derivatives_and_check(t, xdot);
+}
+
+int RunContext::derivatives_and_check(double t, double* xdot) {
   for (int b : d_.stateful_) {
     const auto bb = static_cast<std::size_t>(b);
     Eigen::Map<Eigen::VectorXd> xd(xdot + d_.x_offset_[bb], d_.w_.blocks[bb]->num_states());
     d_.w_.blocks[bb]->calc_derivatives(ctx_[bb], xd);
   }
-  // Every value checked, no early exit: the loop vectorizes (faults are rare).
-  bool finite = true;
-  for (const double v : signals_) finite &= std::isfinite(v);
-  for (int i = 0; i < d_.nx_; ++i) finite &= std::isfinite(xdot[i]);
-  if (finite) return 0;
+  // Every value the right-hand side wrote checked, no early exit (faults are rare): the
+  // sum of v * 0 is 0 for finite values and NaN once one is Inf or NaN, and Eigen's sum
+  // vectorizes where a loop of isfinite does not.
+  auto finite = [](const double* p, int n) {
+    return (Eigen::Map<const Eigen::ArrayXd>(p, n) * 0.0).sum() == 0.0;
+  };
+  bool ok = finite(xdot, d_.nx_);
+  for (const auto& [begin, end] : d_.rhs_spans_) ok &= finite(signals_.data() + begin, end - begin);
+  if (ok) return 0;
   locate_fault(t, xdot, true);
   return 1;
 }
@@ -150,12 +167,27 @@ void RunContext::update_modes(double t, Eigen::Ref<Eigen::VectorXd> x, const int
     for (int i = 0; i < d_.nzc_; ++i)
       if (crossed[i] != 0) ++events_[d_.zc_event_index_[static_cast<std::size_t>(i)]].count;
   if (d_.mode_blocks_.empty()) return;
+  settle_modes(d_.mode_order_, t, x, crossed);
+}
+
+bool RunContext::update_modes_and_outputs(double t, Eigen::Ref<Eigen::VectorXd> x) {
+  // The full order holds the mode order's nodes in the same relative order, so the mode
+  // blocks see the same inputs, and the last evaluation is every output's.
+  if (d_.mode_blocks_.empty()) eval_nodes(d_.full_order_, t, x.data());
+  else settle_modes(d_.full_order_, t, x, nullptr);
+  for (const double v : signals_)
+    if (!std::isfinite(v)) return !locate_fault(t, nullptr, false);
+  return true;
+}
+
+void RunContext::settle_modes(const std::vector<Node>& order, double t, Eigen::Ref<Eigen::VectorXd> x,
+                              const int* crossed) {
   // Modes feed each other through signals (a saturation's mode changes the torque a
   // friction mode depends on): iterate to a fixed point.
   constexpr int kMaxPasses = 50;
   bool fresh = false;  // the signals are those of (t, x) and the current modes
   for (int pass = 0; pass < kMaxPasses; ++pass) {
-    if (!fresh) eval_nodes(d_.mode_order_, t, x.data());
+    if (!fresh) eval_nodes(order, t, x.data());
     fresh = true;
     bool changed = false;
     for (int b : d_.mode_blocks_) {
@@ -172,7 +204,7 @@ void RunContext::update_modes(double t, Eigen::Ref<Eigen::VectorXd> x, const int
       const bool c = blk.update_modes(ctx_[bb], cr, ms, x.segment(d_.x_offset_[bb], blk.num_states()));
       for (int i = 0; i < blk.num_modes(); ++i) modes_[static_cast<std::size_t>(m0 + i)] = ms[i];
       changed = changed || c;
-      if (c) eval_nodes(d_.mode_order_, t, x.data());
+      if (c) eval_nodes(order, t, x.data());
     }
     if (!changed) return;
   }

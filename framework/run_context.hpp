@@ -96,6 +96,12 @@ class RunContext final : public OdeSystem {
   // states in x. Counts an event for each triggered zero crossing. Throws
   // SimulationError when the modes do not settle.
   void update_modes(double t, Eigen::Ref<Eigen::VectorXd> x, const int* crossed);
+  // update_modes(t, x, nullptr) followed by eval_outputs(t, x), in one pass over the outputs
+  // when no mode changes (a sampled subsystem's hit). Same results; same errors.
+  bool update_modes_and_outputs(double t, Eigen::Ref<Eigen::VectorXd> x);
+  // rhs(t, x, xdot) from the signals as they are, which must be those of an evaluation of
+  // every output at (t, x) with the current modes (update_modes_and_outputs, eval_outputs).
+  int derivatives_from_signals(double t, double* xdot);
   const std::vector<EventCount>& event_counts() const { return events_; }
   long total_events() const;
 
@@ -130,6 +136,9 @@ class RunContext final : public OdeSystem {
   friend class DiagramJacobian;
   using Node = CompiledDiagram::Node;
   void eval_nodes(const std::vector<Node>& order, double t, const double* x);
+  // update_modes' fixed point, evaluating `order` (which holds what mode blocks read).
+  void settle_modes(const std::vector<Node>& order, double t, Eigen::Ref<Eigen::VectorXd> x, const int* crossed);
+  int derivatives_and_check(double t, double* xdot);
   template <bool kPerturbed>
   void eval_nodes_impl(const std::vector<Node>& order, double t, const double* x);
   bool locate_fault(double t, const double* xdot, bool with_derivatives);

@@ -122,8 +122,7 @@ SampledSubsystem::SampledSubsystem(SampleTime st, Method method, int substeps, s
 SampledSubsystem::~SampledSubsystem() = default;
 
 void SampledSubsystem::evaluate(RunContext& c, double t, Eigen::VectorXd& x) const {
-  c.update_modes(t, x, nullptr);
-  if (!c.eval_outputs(t, x.data())) throw SimulationError("sampled subsystem: " + c.last_fault());
+  if (!c.update_modes_and_outputs(t, x)) throw SimulationError("sampled subsystem: " + c.last_fault());
 }
 
 void SampledSubsystem::step(const Context& ctx, const Eigen::Ref<const Eigen::VectorXd>& xd,
@@ -165,7 +164,7 @@ void SampledSubsystem::step(const Context& ctx, const Eigen::Ref<const Eigen::Ve
 }
 
 // x_{k+1} by `substeps` steps of forward Euler or classic RK4 over the period, the inputs
-// (inport states) and the modes held.
+// (inport states) and the modes held. Called right after evaluate(t, x).
 void SampledSubsystem::advance_fixed_step(Work& w, double t, Eigen::VectorXd& x) const {
   RunContext& c = w.ctx;
   const double h = period() / substeps_;
@@ -174,7 +173,11 @@ void SampledSubsystem::advance_fixed_step(Work& w, double t, Eigen::VectorXd& x)
   };
   for (int s = 0; s < substeps_; ++s) {
     const double ts = t + s * h;
-    rhs(ts, x, w.k1);
+    if (s == 0) {  // at (t_k, x_k): the signals evaluate() left are those the derivatives read
+      if (c.derivatives_from_signals(t, w.k1.data()) != 0) throw SimulationError("sampled subsystem: " + c.last_fault());
+    } else {
+      rhs(ts, x, w.k1);
+    }
     if (method_ == Method::euler) {
       x += h * w.k1;
       continue;

@@ -121,5 +121,36 @@ TEST(EngineSchedule, AnOutputWithoutAFeedthroughDeclarationInALoopIsAnAlgebraicL
   }
 }
 
+// A sampled subsystem's hit chooses the modes and evaluates every output in one pass
+// (RunContext::update_modes_and_outputs): the same modes and signals as update_modes then
+// eval_outputs, at states where the saturations and the friction switch.
+TEST(EngineSchedule, ModesAndOutputsInOnePassAreModesThenOutputs) {
+  LoadedDiagram d = load_diagram(source_path("diagrams/fig5_nmpc_estimator49.json"), registry());
+  const CompiledDiagram& cd = *d.diagram;
+  RunContext a(cd), b(cd);
+  Eigen::VectorXd x0(cd.size());
+  cd.initial_state(x0);
+  std::srand(7);
+  int switched = 0;
+  for (int i = 0; i < 200; ++i) {
+    const double scale = i % 2 ? 1e-3 : 50.0;  // near rest (friction sticks) and far (saturations)
+    Eigen::VectorXd xa = x0 + scale * Eigen::VectorXd::Random(cd.size()), xb = xa;
+    const double t = 0.025 * i;
+    a.update_modes(t, xa, nullptr);
+    ASSERT_TRUE(a.eval_outputs(t, xa.data())) << a.last_fault();
+    ASSERT_TRUE(b.update_modes_and_outputs(t, xb)) << b.last_fault();
+    ASSERT_EQ(a.modes(), b.modes()) << i;
+    ASSERT_EQ(xa, xb) << i;
+    for (int k = 0; k < cd.signal_size(); ++k) ASSERT_EQ(a.signal_buffer()[k], b.signal_buffer()[k]) << i << " " << k;
+    RunContext fresh(cd);
+    switched += fresh.modes() != b.modes();
+    Eigen::VectorXd da(cd.size()), db(cd.size());
+    ASSERT_EQ(a.rhs(t, xa.data(), da.data()), 0);
+    ASSERT_EQ(b.derivatives_from_signals(t, db.data()), 0);
+    ASSERT_EQ(da, db) << i;
+  }
+  EXPECT_GT(switched, 20);
+}
+
 }  // namespace
 }  // namespace blocksim::testing
