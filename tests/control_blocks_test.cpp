@@ -9,6 +9,7 @@
 
 #include "blocks/band_limited_noise.hpp"
 #include "blocks/standard_blocks.hpp"
+#include "tests/test_support.hpp"
 #include "framework/diagram_loader.hpp"
 #include "framework/simulator.hpp"
 
@@ -17,14 +18,7 @@ namespace {
 
 using nlohmann::json;
 
-const BlockRegistry& registry() {
-  static const BlockRegistry reg = [] {
-    BlockRegistry r;
-    register_standard_blocks(r);
-    return r;
-  }();
-  return reg;
-}
+using testing::registry;  // every built-in block (tests/test_support.hpp)
 
 SimulationResult run(const json& d) {
   LoadedDiagram ld = load_diagram_text(d.dump(), registry());

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "blocks/standard_blocks.hpp"
+#include "tests/test_support.hpp"
 #include "cli_support.hpp"
 #include "framework/diagram_loader.hpp"
 #include "framework/output/writer_thread.hpp"
@@ -18,14 +19,7 @@ namespace {
 
 using nlohmann::json;
 
-const BlockRegistry& registry() {
-  static const BlockRegistry reg = [] {
-    BlockRegistry r;
-    register_standard_blocks(r);
-    return r;
-  }();
-  return reg;
-}
+using testing::registry;  // every built-in block (tests/test_support.hpp)
 
 LoadedDiagram load(const json& d) { return load_diagram_text(d.dump(), registry()); }
 

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "blocks/standard_blocks.hpp"
+#include "tests/test_support.hpp"
 #include "cli_support.hpp"
 #include "framework/diagram_loader.hpp"
 #include "framework/simulator.hpp"
@@ -22,14 +23,7 @@ using nlohmann::json;
 namespace fs = std::filesystem;
 using testing::cli;
 
-const BlockRegistry& registry() {
-  static const BlockRegistry reg = [] {
-    BlockRegistry r;
-    register_standard_blocks(r);
-    return r;
-  }();
-  return reg;
-}
+using testing::registry;  // every built-in block (tests/test_support.hpp)
 
 // A folder holding subsystem files, and a loader for diagrams next to them.
 struct Folder {
