@@ -239,6 +239,10 @@ class Block {
   // False for a block whose derivatives never read its inputs (a discrete block: its
   // states change at hits only): the right-hand side then skips computing what feeds it.
   virtual bool derivatives_read_inputs() const { return true; }
+  // True for a block whose derivatives are zero whatever its context (a discrete block's
+  // held values, a sampled input): the right-hand side writes the zeros itself instead of
+  // calling calc_derivatives. calc_derivatives must still write zeros.
+  virtual bool derivatives_are_zero() const { return false; }
 
   // Instants in (t0, t1) where this block's outputs or derivatives jump in time.
   virtual void time_breakpoints(double t0, double t1, std::vector<double>& out) const;

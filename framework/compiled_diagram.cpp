@@ -106,7 +106,14 @@ CompiledDiagram::CompiledDiagram(std::string name, Wiring wiring, const std::vec
   for (std::size_t b = 0; b < nb; ++b) {
     x_offset_[b] = nx_;
     nx_ += w_.blocks[b]->num_states();
-    if (w_.blocks[b]->num_states() > 0) stateful_.push_back(static_cast<int>(b));
+    if (w_.blocks[b]->num_states() > 0) {
+      stateful_.push_back(static_cast<int>(b));
+      if (!w_.blocks[b]->derivatives_are_zero()) rate_blocks_.push_back(static_cast<int>(b));
+      else if (!still_spans_.empty() && still_spans_.back().second == x_offset_[b])
+        still_spans_.back().second += w_.blocks[b]->num_states();
+      else
+        still_spans_.emplace_back(x_offset_[b], x_offset_[b] + w_.blocks[b]->num_states());
+    }
   }
 
   // Modes and zero crossings.

@@ -122,6 +122,10 @@ class CompiledDiagram final {
   // The signals rhs_order_ writes, as merged [begin, end) spans: what the right-hand side checks.
   std::vector<std::pair<int, int>> rhs_spans_;
   std::vector<int> stateful_;
+  // The right-hand side's work: stateful blocks with derivatives to compute, and the state
+  // spans [begin, end) of those whose derivatives are zero (Block::derivatives_are_zero).
+  std::vector<int> rate_blocks_;
+  std::vector<std::pair<int, int>> still_spans_;
   int nzc_ = 0, nmodes_ = 0;
   std::vector<int> zc_offset_, mode_offset_, zc_blocks_, mode_blocks_;
   std::vector<EventCount> event_kinds_;  // one per zero-crossing function, count 0

@@ -60,6 +60,7 @@ class DiscreteBlock : public Block {
   void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const final;
   void calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const final;
   bool derivatives_read_inputs() const final { return false; }
+  bool derivatives_are_zero() const final { return true; }
   void sample_hits(double t0, double t1, std::vector<double>& out) const final;
   bool update_modes(const Context& ctx, const int* crossed, Eigen::Ref<Eigen::VectorXi> modes,
                     Eigen::Ref<Eigen::VectorXd> x) const final;

@@ -134,11 +134,12 @@ int RunContext::derivatives_from_signals(double t, double* xdot) {
 }
 
 int RunContext::derivatives_and_check(double t, double* xdot) {
-  for (int b : d_.stateful_) {
+  for (int b : d_.rate_blocks_) {
     const auto bb = static_cast<std::size_t>(b);
     Eigen::Map<Eigen::VectorXd> xd(xdot + d_.x_offset_[bb], d_.w_.blocks[bb]->num_states());
     d_.w_.blocks[bb]->calc_derivatives(ctx_[bb], xd);
   }
+  for (const auto& [begin, end] : d_.still_spans_) std::fill(xdot + begin, xdot + end, 0.0);
   // Every value the right-hand side wrote checked, no early exit (faults are rare): the
   // sum of v * 0 is 0 for finite values and NaN once one is Inf or NaN, and Eigen's sum
   // vectorizes where a loop of isfinite does not.

@@ -23,6 +23,7 @@ class Inport final : public Block {
   }
   void calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override { y = ctx.state(); }
   void calc_derivatives(const Context&, Eigen::Ref<Eigen::VectorXd> xdot) const override { xdot.setZero(); }
+  bool derivatives_are_zero() const override { return true; }
   bool has_jacobian() const override { return true; }
   void calc_jacobian(const Context&, const BlockJacobian& J) const override {
     J.values(JacobianPart::dy_dx(0)).setOnes();

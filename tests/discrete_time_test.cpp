@@ -11,6 +11,7 @@
 #include "tests/test_support.hpp"
 #include "cli_support.hpp"
 #include "framework/diagram_loader.hpp"
+#include "framework/discrete_block.hpp"
 #include "framework/output/writer_thread.hpp"
 #include "framework/simulator.hpp"
 
@@ -106,6 +107,27 @@ TEST(DiscreteTime, AUnitDelayChainDelaysBySamplesWhateverTheBlockOrder) {
       EXPECT_NEAR(held(r, "d2.y[0]", t), k >= 2 ? 0.1 * (k - 2) : k == 1 ? -1.0 : -2.0, 1e-9) << "k = " << k;
     }
   }
+}
+
+// A discrete block's states (and a sampled subsystem's inputs) change only at hits: the
+// right-hand side writes their derivatives as zeros without asking the block, whatever the
+// buffer held, and computes the others.
+TEST(DiscreteTime, TheRightHandSideWritesZerosForHeldStates) {
+  LoadedDiagram ld = load(chain(false));
+  const CompiledDiagram& d = *ld.diagram;
+  RunContext c(d);
+  Eigen::VectorXd x(d.size()), xdot = Eigen::VectorXd::Constant(d.size(), std::nan(""));
+  d.initial_state(x);
+  ASSERT_EQ(c.rhs(0.05, x.data(), xdot.data()), 0) << c.last_fault();
+  int held = 0;
+  for (int b = 0; b < d.num_blocks(); ++b) {
+    const bool discrete = dynamic_cast<const DiscreteBlock*>(&d.block(b)) != nullptr;
+    held += discrete ? d.block(b).num_states() : 0;
+    for (int i = 0; i < d.block(b).num_states(); ++i)
+      if (discrete) EXPECT_EQ(xdot[d.state_offset(b) + i], 0.0) << b << " " << i;
+      else EXPECT_TRUE(std::isfinite(xdot[d.state_offset(b) + i])) << b << " " << i;
+  }
+  EXPECT_GE(held, 3);
 }
 
 TEST(DiscreteTime, DiscreteIntegratorsOfARampMatchTheirSums) {
