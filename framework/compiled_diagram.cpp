@@ -9,6 +9,19 @@
 namespace blocksim {
 
 namespace {
+// [begin, end) spans sorted, overlapping and touching ones joined.
+std::vector<std::pair<int, int>> merged_spans(std::vector<std::pair<int, int>> spans) {
+  std::sort(spans.begin(), spans.end());
+  std::vector<std::pair<int, int>> out;
+  for (const auto& sp : spans) {
+    if (!out.empty() && sp.first <= out.back().second) out.back().second = std::max(out.back().second, sp.second);
+    else out.push_back(sp);
+  }
+  return out;
+}
+}  // namespace
+
+namespace {
 
 // Output ports as graph nodes: node id = first_node[b] + port.
 struct PortGraph {
@@ -109,10 +122,7 @@ CompiledDiagram::CompiledDiagram(std::string name, Wiring wiring, const std::vec
     if (w_.blocks[b]->num_states() > 0) {
       stateful_.push_back(static_cast<int>(b));
       if (!w_.blocks[b]->derivatives_are_zero()) rate_blocks_.push_back(static_cast<int>(b));
-      else if (!still_spans_.empty() && still_spans_.back().second == x_offset_[b])
-        still_spans_.back().second += w_.blocks[b]->num_states();
-      else
-        still_spans_.emplace_back(x_offset_[b], x_offset_[b] + w_.blocks[b]->num_states());
+      else still_spans_.emplace_back(x_offset_[b], x_offset_[b] + w_.blocks[b]->num_states());
     }
   }
 
@@ -197,13 +207,8 @@ CompiledDiagram::CompiledDiagram(std::string name, Wiring wiring, const std::vec
     if (for_modes[static_cast<std::size_t>(n)]) mode_order_.push_back(node_of(n));
   }
   for (const Node& n : rhs_order_) rhs_spans_.emplace_back(n.offset, n.offset + n.size);
-  std::sort(rhs_spans_.begin(), rhs_spans_.end());
-  std::vector<std::pair<int, int>> merged;
-  for (const auto& sp : rhs_spans_) {
-    if (!merged.empty() && sp.first <= merged.back().second) merged.back().second = std::max(merged.back().second, sp.second);
-    else merged.push_back(sp);
-  }
-  rhs_spans_ = std::move(merged);
+  rhs_spans_ = merged_spans(std::move(rhs_spans_));
+  still_spans_ = merged_spans(std::move(still_spans_));
 
   // Logged signals.
   std::vector<PortId> log = logs;

@@ -114,22 +114,21 @@ void RunContext::eval_nodes_impl(const std::vector<Node>& order, double t, const
   }
 }
 
-int RunContext::rhs(double t, const double* x, double* xdot) {
+bool RunContext::begin_rhs(double t) {
   ++rhs_evals_;
-  if (stop_.stop_requested()) {
-    fault_ = "interrupted by a signal at t = " + fmt_number(t);
-    return -1;
-  }
+  if (!stop_.stop_requested()) return true;
+  fault_ = "interrupted by a signal at t = " + fmt_number(t);
+  return false;
+}
+
+int RunContext::rhs(double t, const double* x, double* xdot) {
+  if (!begin_rhs(t)) return -1;
   eval_nodes(d_.rhs_order_, t, x);
   return derivatives_and_check(t, xdot);
 }
 
 int RunContext::derivatives_from_signals(double t, double* xdot) {
-  ++rhs_evals_;
-  if (stop_.stop_requested()) {
-    fault_ = "interrupted by a signal at t = " + fmt_number(t);
-    return -1;
-  }
+  if (!begin_rhs(t)) return -1;
   return derivatives_and_check(t, xdot);
 }
 
@@ -176,9 +175,7 @@ bool RunContext::update_modes_and_outputs(double t, Eigen::Ref<Eigen::VectorXd> 
   // blocks see the same inputs, and the last evaluation is every output's.
   if (d_.mode_blocks_.empty()) eval_nodes(d_.full_order_, t, x.data());
   else settle_modes(d_.full_order_, t, x, nullptr);
-  for (const double v : signals_)
-    if (!std::isfinite(v)) return !locate_fault(t, nullptr, false);
-  return true;
+  return outputs_finite(t);
 }
 
 void RunContext::settle_modes(const std::vector<Node>& order, double t, Eigen::Ref<Eigen::VectorXd> x,
@@ -221,6 +218,10 @@ long RunContext::total_events() const {
 
 bool RunContext::eval_outputs(double t, const double* x) {
   eval_nodes(d_.full_order_, t, x);
+  return outputs_finite(t);
+}
+
+bool RunContext::outputs_finite(double t) {
   for (const double v : signals_)
     if (!std::isfinite(v)) return !locate_fault(t, nullptr, false);
   return true;

@@ -138,7 +138,11 @@ class RunContext final : public OdeSystem {
   void eval_nodes(const std::vector<Node>& order, double t, const double* x);
   // update_modes' fixed point, evaluating `order` (which holds what mode blocks read).
   void settle_modes(const std::vector<Node>& order, double t, Eigen::Ref<Eigen::VectorXd> x, const int* crossed);
+  // rhs' start: counts the evaluation; false (with the fault) once a stop is requested.
+  bool begin_rhs(double t);
   int derivatives_and_check(double t, double* xdot);
+  // After evaluating every output: false (and the fault located) when one is not finite.
+  bool outputs_finite(double t);
   template <bool kPerturbed>
   void eval_nodes_impl(const std::vector<Node>& order, double t, const double* x);
   bool locate_fault(double t, const double* xdot, bool with_derivatives);

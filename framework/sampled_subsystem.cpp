@@ -169,16 +169,16 @@ void SampledSubsystem::step(const Context& ctx, const Eigen::Ref<const Eigen::Ve
 void SampledSubsystem::advance_fixed_step(Work& w, double t, Eigen::VectorXd& x) const {
   RunContext& c = w.ctx;
   const double h = period() / substeps_;
-  auto rhs = [&](double tt, const Eigen::VectorXd& xx, Eigen::VectorXd& k) {
-    if (c.rhs(tt, xx.data(), k.data()) != 0) throw SimulationError("sampled subsystem: " + c.last_fault());
+  auto check = [&](int rc) {
+    if (rc != 0) throw SimulationError("sampled subsystem: " + c.last_fault());
   };
+  auto rhs = [&](double tt, const Eigen::VectorXd& xx, Eigen::VectorXd& k) { check(c.rhs(tt, xx.data(), k.data())); };
   for (int s = 0; s < substeps_; ++s) {
     const double ts = t + s * h;
-    if (s == 0) {  // at (t_k, x_k): the signals evaluate() left are those the derivatives read
-      if (c.derivatives_from_signals(t, w.k1.data()) != 0) throw SimulationError("sampled subsystem: " + c.last_fault());
-    } else {
+    if (s == 0)  // at (t_k, x_k): the signals evaluate() left are those the derivatives read
+      check(c.derivatives_from_signals(t, w.k1.data()));
+    else
       rhs(ts, x, w.k1);
-    }
     if (method_ == Method::euler) {
       x += h * w.k1;
       continue;

@@ -56,14 +56,19 @@ void apply_overrides(DiagramSpec& spec, const std::vector<ValueOverride>& overri
     BlockSpec* b = nullptr;
     for (auto& bs : spec.blocks)
       if (bs.valid && bs.name == block) b = &bs;
-    if (!b && spec.flattened && sampling_key && o.name.find('.') == dot) {
+    // A subsystem's sampling (sampled_subsystem.hpp): controller.sample_time=2e-4 samples it.
+    const bool sets_sampling = sampling_key && o.name.find('.') == dot;
+    auto set_sampling = [&](nlohmann::json& sampling) {
+      if (!sampling.is_object()) sampling = nlohmann::json::object();
+      sampling[key] = o.value;
+    };
+    if (!b && spec.flattened && sets_sampling) {
       // The sampling of a subsystem instance the flattened diagram records.
       SubsystemInstance* inst = nullptr;
       for (auto& in : spec.instances)
         if (in.name == block) inst = &in;
       if (inst) {
-        if (!inst->sampling.is_object()) inst->sampling = nlohmann::json::object();
-        inst->sampling[key] = o.value;
+        set_sampling(inst->sampling);
         continue;
       }
     }
@@ -71,10 +76,8 @@ void apply_overrides(DiagramSpec& spec, const std::vector<ValueOverride>& overri
       diags.error(where, "no block named \"" + block + "\" in the diagram (blocks: " + block_list(spec) + ")");
       continue;
     }
-    if (slash == std::string::npos && !b->subsystem.empty() && sampling_key && o.name.find('.') == dot) {
-      // A subsystem's sampling (sampled_subsystem.hpp): controller.sample_time=2e-4 samples it.
-      if (!b->sampling.is_object()) b->sampling = nlohmann::json::object();
-      b->sampling[key] = o.value;
+    if (slash == std::string::npos && !b->subsystem.empty() && sets_sampling) {
+      set_sampling(b->sampling);
       continue;
     }
     if (slash == std::string::npos) {

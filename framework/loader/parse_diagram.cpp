@@ -110,6 +110,18 @@ bool is_valid_name(const std::string& s, bool path = false) {
 
 const char* type_name(const json& j) { return j.type_name(); }
 
+// The keys that make a subsystem instance sampled (sampled_subsystem.hpp).
+constexpr const char* kSamplingKeys[] = {"sample_time", "method", "substeps"};
+
+// An entry's sampling keys as an object, null when it has none (checked where the blocks
+// are grouped: loader/sampled_groups.hpp).
+json sampling_of(const json& entry) {
+  json sampling;
+  for (const char* key : kSamplingKeys)
+    if (auto k = entry.find(key); k != entry.end()) sampling[key] = *k;
+  return sampling;
+}
+
 }  // namespace
 
 namespace {
@@ -152,7 +164,7 @@ void read_blocks(const json& j, DiagramSpec& spec, Diagnostics& diags) {
       auto t = b.find("type");
       auto sub = b.find("subsystem");
       if (sub == b.end())
-        for (const char* key : {"sample_time", "method", "substeps"})
+        for (const char* key : kSamplingKeys)
           if (b.contains(key))
             diags.error(path / key, std::string("\"") + key + "\" belongs to a subsystem entry (a sampled subsystem); a "
                                     "block's own sample time is one of its params");
@@ -163,11 +175,7 @@ void read_blocks(const json& j, DiagramSpec& spec, Diagnostics& diags) {
         else
           bs.subsystem = sub->get<std::string>();
         bs.type = "subsystem";
-        for (const char* key : {"sample_time", "method", "substeps"})
-          if (auto k = b.find(key); k != b.end()) {
-            if (!bs.sampling.is_object()) bs.sampling = json::object();
-            bs.sampling[key] = *k;
-          }
+        bs.sampling = sampling_of(b);
       } else if (t == b.end() || !t->is_string()) {
         diags.error((t == b.end() ? path : path / "type"),
                     t == b.end() ? "block without a \"type\""
@@ -447,11 +455,7 @@ void read_flat_subsystems(const json& j, DiagramSpec& spec, Diagnostics& diags) 
         }
       }
     }
-    for (const char* key : {"sample_time", "method", "substeps"})  // checked where the blocks are grouped
-      if (auto k = e.find(key); k != e.end()) {
-        if (!inst.sampling.is_object()) inst.sampling = json::object();
-        inst.sampling[key] = *k;
-      }
+    inst.sampling = sampling_of(e);
     if (ok) spec.instances.push_back(std::move(inst));
   }
 }
