@@ -1,7 +1,7 @@
 // SUNDIALS 6.x behind the Integrator interface: CVODE (BDF, Adams) and ARKODE's ARKStep
-// (DIRK/ESDIRK, ERK). The only file that includes a SUNDIALS header. One driver steps
-// either package one internal step at a time; a small API struct per package says which
-// function does what. Set-up follows each package's documented order; every call is
+// (DIRK/ESDIRK, ERK). With serial_vector_ops, the only file that includes a SUNDIALS
+// header. One driver steps either package one internal step at a time; a small API struct
+// per package says which function does what. Set-up follows each package's documented order; every call is
 // checked.
 #include <arkode/arkode_arkstep.h>
 #include <cvode/cvode.h>
@@ -25,6 +25,7 @@
 #include "framework/diagnostics.hpp"
 #include "framework/integrator.hpp"
 #include "framework/params.hpp"
+#include "framework/serial_vector_ops.hpp"
 
 namespace blocksim {
 namespace {
@@ -52,6 +53,11 @@ class ScopedTimer {
   double* total_;
   std::chrono::steady_clock::time_point t0_;
 };
+
+// The values of a serial vector (every vector here is one: ours, and the package's clones
+// of them). The header's macro rather than N_VGetArrayPointer: a call into the library per
+// use, on the right-hand side's and the output's paths.
+double* data_of(N_Vector v) { return NV_DATA_S(v); }
 
 // Largest system the dense direct linear solver takes (a 200 MB matrix).
 constexpr int kMaxDenseStates = 5000;
@@ -129,6 +135,9 @@ class SundialsIntegrator final : public Integrator {
     // its derivative is zero.
     y_ = check_ptr(N_VNew_Serial(std::max<sunindextype>(n_, 1), ctx_), "N_VNew_Serial");
     N_VConst(0.0, y_);
+    // Operations of our own where Debian's unoptimised build costs most (serial_vector_ops.hpp);
+    // the package's vectors are cloned from y_ and inherit them.
+    use_own_serial_ops(y_);
     if constexpr (!kArk) mem_ = check_ptr(CVodeCreate(s.method == "adams" ? CV_ADAMS : CV_BDF, ctx_), "CVodeCreate");
   }
 
@@ -144,7 +153,7 @@ class SundialsIntegrator final : public Integrator {
   }
 
   void start(double t0, const Eigen::Ref<const Eigen::VectorXd>& x0, double t_stop) override {
-    Eigen::Map<Eigen::VectorXd>(N_VGetArrayPointer(y_), n_) = x0;
+    Eigen::Map<Eigen::VectorXd>(data_of(y_), n_) = x0;
     if (!initialised_) {
       if constexpr (kArk) init_arkode(t0);
       else init_cvode(t0);
@@ -205,7 +214,7 @@ class SundialsIntegrator final : public Integrator {
           check_flag(Api::root_info(mem_, dirs_.data()), "GetRootInfo");
           root_pending_ = true;
           root_t_ = t_reached;
-          root_y_ = Eigen::Map<const Eigen::VectorXd>(N_VGetArrayPointer(y_), n_);
+          root_y_ = Eigen::Map<const Eigen::VectorXd>(data_of(y_), n_);
           Api::current_time(mem_, &tn_);
         } else {
           tn_ = flag == Api::kTstop ? t_stop_ : t_reached;
@@ -222,7 +231,7 @@ class SundialsIntegrator final : public Integrator {
       check_flag(Api::dky(mem_, tout, y_), "GetDky");
       t_ = tout;
     }
-    x = Eigen::Map<const Eigen::VectorXd>(N_VGetArrayPointer(y_), n_);
+    x = Eigen::Map<const Eigen::VectorXd>(data_of(y_), n_);
     return res;
   }
 
@@ -246,7 +255,7 @@ class SundialsIntegrator final : public Integrator {
       check_flag(scalar(mem_, s_.rtol, s_.atol), "SStolerances");
     } else {
       N_Vector tol = check_ptr(N_VNew_Serial(n_, ctx_), "N_VNew_Serial");
-      std::copy(s_.atol_per_state.begin(), s_.atol_per_state.end(), N_VGetArrayPointer(tol));
+      std::copy(s_.atol_per_state.begin(), s_.atol_per_state.end(), data_of(tol));
       const int flag = vector(mem_, s_.rtol, tol);
       N_VDestroy(tol);
       check_flag(flag, "SVtolerances");
@@ -378,14 +387,14 @@ class SundialsIntegrator final : public Integrator {
  private:
   static int rhs_callback(sunrealtype t, N_Vector y, N_Vector ydot, void* user) {
     auto* self = static_cast<SundialsIntegrator*>(user);
-    double* yd = N_VGetArrayPointer(ydot);
+    double* yd = data_of(ydot);
     if (self->n_ == 0) {
       yd[0] = 0.0;
       return 0;
     }
     try {  // never let an exception cross CVODE's C frames
       const ScopedTimer timer(self->profiled(self->time_rhs_));
-      const int r = self->sys_.rhs(t, N_VGetArrayPointer(y), yd);
+      const int r = self->sys_.rhs(t, data_of(y), yd);
       if (r != 0) self->fault_ = self->sys_.last_fault();
       return r;
     } catch (const std::exception& e) {
@@ -412,11 +421,11 @@ class SundialsIntegrator final : public Integrator {
         const double eps = std::numeric_limits<double>::epsilon(), srur = std::sqrt(eps);
         const double fnorm = N_VWrmsNorm(fy, self->ewt_);
         const double min_inc = fnorm != 0.0 ? 1000.0 * std::abs(h) * eps * self->n_ * fnorm : 1.0;
-        const double* w = N_VGetArrayPointer(self->ewt_);
+        const double* w = data_of(self->ewt_);
         for (int i = 0; i < self->n_; ++i)
           self->scale_[static_cast<std::size_t>(i)] = w[i] > 0 ? min_inc / (srur * w[i]) : 1.0;
       }
-      const int r = self->sys_.jacobian(t, N_VGetArrayPointer(y), self->scale_.data(), self->values_.data());
+      const int r = self->sys_.jacobian(t, data_of(y), self->scale_.data(), self->values_.data());
       if (r != 0) {
         self->fault_ = self->sys_.last_fault();
         return r;
@@ -452,7 +461,7 @@ class SundialsIntegrator final : public Integrator {
     auto* self = static_cast<SundialsIntegrator*>(user);
     try {
       const ScopedTimer timer(self->profiled(self->time_roots_));
-      return self->sys_.roots(t, N_VGetArrayPointer(y), g) == 0 ? 0 : -1;
+      return self->sys_.roots(t, data_of(y), g) == 0 ? 0 : -1;
     } catch (const std::exception& e) {
       self->fault_ = e.what();
       return -1;

@@ -4,7 +4,7 @@ include(GoogleTest)
 file(GLOB BLOCKSIM_TEST_SOURCES CONFIGURE_DEPENDS *_test.cpp)
 list(REMOVE_ITEM BLOCKSIM_TEST_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/rhs_allocation_test.cpp)
 add_executable(blocksim_tests ${BLOCKSIM_TEST_SOURCES})
-target_link_libraries(blocksim_tests PRIVATE blocksim_app GTest::gmock GTest::gtest_main)
+target_link_libraries(blocksim_tests PRIVATE blocksim_app GTest::gmock GTest::gtest_main SUNDIALS::nvecserial_shared)
 target_compile_definitions(blocksim_tests PRIVATE
   BLOCKSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   BLOCKSIM_EXE="$<TARGET_FILE:blocksim>")
