@@ -55,12 +55,14 @@ class Recorder {
   // Evaluates every output at (t, x) and appends a row (when a signal is due); stops a
   // diverging run. grid: the output-grid index of a sample, -1 for event and final rows.
   void record(double t, const Eigen::VectorXd& x, long grid, RowKind kind) {
-    for (Eigen::Index i = 0; i < x.size(); ++i)
-      if (!(std::abs(x[i]) <= limit_))
-        throw SimulationError("the solution diverges: " + d_.describe_state(static_cast<int>(i)) +
-                              " = " + fmt_number(x[i]) + " at t = " + fmt_number(t) +
-                              " is beyond state_limit = " + fmt_number(limit_) + hint_ +
-                              " (raise --state-limit if such values are expected)");
+    // One vectorised test per row (false for NaN too); the loop only finds which state.
+    if (!(x.array().abs() <= limit_).all())
+      for (Eigen::Index i = 0; i < x.size(); ++i)
+        if (!(std::abs(x[i]) <= limit_))
+          throw SimulationError("the solution diverges: " + d_.describe_state(static_cast<int>(i)) +
+                                " = " + fmt_number(x[i]) + " at t = " + fmt_number(t) +
+                                " is beyond state_limit = " + fmt_number(limit_) + hint_ +
+                                " (raise --state-limit if such values are expected)");
     // The clock is read every 8th call (it costs as much as interpolating the state).
     if ((++calls_ & 7) == 0) now_ = Clock::now();
     const auto now = now_;

@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <stdexcept>
 #include <string>
 
 #include "blocks/standard_blocks.hpp"
@@ -415,4 +416,25 @@ TEST(WriterThread, RowsReachTheSinkInFullBlocksThoughStatesComeInSmallOnes) {
     }
   }
   EXPECT_EQ(total, r.rows());
+}
+
+TEST(WriterThread, AStateBlockHoldsItsCapacityAndRefusesMore) {
+  // Appending writes in place into arrays allocated at full capacity: a row beyond it is
+  // refused, not written past the end; clear() makes room again.
+  const double x[3] = {1, 2, 3};
+  const int modes[2] = {-1, 1};
+  StateBlock b(3, 2, 4);
+  for (int i = 0; i < 4; ++i) b.append(0.1 * i, i, RowKind::sample, x, modes, 5.0);
+  ASSERT_TRUE(b.full());
+  EXPECT_EQ(b.size(), 4u);
+  EXPECT_THROW(b.append(0.4, 4, RowKind::sample, x, modes, 5.0), std::length_error);
+  EXPECT_EQ(b.size(), 4u);
+  EXPECT_EQ(b.t(3), 0.1 * 3);
+  EXPECT_EQ(b.x(3)[2], 3.0);
+  EXPECT_EQ(b.modes(3)[0], -1);
+  b.clear();
+  EXPECT_TRUE(b.empty());
+  b.append(1.0, -1, RowKind::after_event, x, modes, 5.0);
+  EXPECT_EQ(b.kind(0), RowKind::after_event);
+  EXPECT_EQ(b.grid(0), -1);
 }

@@ -6,6 +6,7 @@
 #include <deque>
 #include <exception>
 #include <mutex>
+#include <stdexcept>
 #include <thread>
 
 #include "framework/diagnostics.hpp"
@@ -14,37 +15,28 @@
 
 namespace blocksim {
 
-StateBlock::StateBlock(int nx, int nmodes, std::size_t capacity) : nx_(nx), nm_(nmodes), capacity_(capacity) {
-  t_.reserve(capacity);
-  grid_.reserve(capacity);
-  kind_.reserve(capacity);
-  seg_end_.reserve(capacity);
-  x_.reserve(capacity * static_cast<std::size_t>(nx));
-  modes_.reserve(capacity * static_cast<std::size_t>(nmodes));
-}
+StateBlock::StateBlock(int nx, int nmodes, std::size_t capacity)
+    : nx_(nx), nm_(nmodes), capacity_(capacity), t_(capacity), x_(capacity * static_cast<std::size_t>(nx)),
+      seg_end_(capacity), grid_(capacity), kind_(capacity), modes_(capacity * static_cast<std::size_t>(nmodes)) {}
 
 void StateBlock::append(double t, long grid, RowKind kind, const double* x, const int* modes, double seg_end) {
-  t_.push_back(t);
-  grid_.push_back(grid);
-  kind_.push_back(kind);
-  seg_end_.push_back(seg_end);
-  x_.insert(x_.end(), x, x + nx_);
-  modes_.insert(modes_.end(), modes, modes + nm_);
+  if (n_ >= capacity_) throw std::length_error("StateBlock::append on a full block (hand it over first)");
+  const std::size_t i = n_++;
+  t_[i] = t;
+  grid_[i] = grid;
+  kind_[i] = kind;
+  seg_end_[i] = seg_end;
+  std::copy(x, x + nx_, x_.begin() + static_cast<std::ptrdiff_t>(i * static_cast<std::size_t>(nx_)));
+  std::copy(modes, modes + nm_, modes_.begin() + static_cast<std::ptrdiff_t>(i * static_cast<std::size_t>(nm_)));
 }
 
-void StateBlock::clear() {
-  t_.clear();
-  grid_.clear();
-  kind_.clear();
-  seg_end_.clear();
-  x_.clear();
-  modes_.clear();
-}
+void StateBlock::clear() { n_ = 0; }
 
 void StateBlock::swap(StateBlock& o) noexcept {
   std::swap(nx_, o.nx_);
   std::swap(nm_, o.nm_);
   std::swap(capacity_, o.capacity_);
+  std::swap(n_, o.n_);
   t_.swap(o.t_);
   grid_.swap(o.grid_);
   kind_.swap(o.kind_);

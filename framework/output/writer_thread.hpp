@@ -28,10 +28,10 @@ class StateBlock {
   StateBlock() = default;
   StateBlock(int nx, int nmodes, std::size_t capacity);
   void append(double t, long grid, RowKind kind, const double* x, const int* modes, double seg_end);
-  std::size_t size() const { return t_.size(); }
+  std::size_t size() const { return n_; }
   std::size_t capacity() const { return capacity_; }
-  bool empty() const { return t_.empty(); }
-  bool full() const { return t_.size() >= capacity_; }
+  bool empty() const { return n_ == 0; }
+  bool full() const { return n_ >= capacity_; }
   void clear();
   void swap(StateBlock& o) noexcept;
   double t(std::size_t i) const { return t_[i]; }
@@ -43,7 +43,8 @@ class StateBlock {
 
  private:
   int nx_ = 0, nm_ = 0;
-  std::size_t capacity_ = 0;
+  std::size_t capacity_ = 0, n_ = 0;
+  // Allocated at full capacity: appending writes in place (no growth check per array).
   std::vector<double> t_, x_, seg_end_;
   std::vector<long> grid_;
   std::vector<RowKind> kind_;
