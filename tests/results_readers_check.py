@@ -80,6 +80,7 @@ with h5py.File(os.path.join(out, "signals.h5"), "r") as f:
     check(same_bits(f["t"][:], csv["t"]), "HDF5 /t equals the CSV's t to the bit")
     check(np.array_equal(f["event"][:], events.astype(np.uint8)), "HDF5 /event equals the CSV")
     check(json.loads(f.attrs["stats"])["complete"] is True, "HDF5 stats attribute is stats.json")
+    check(int(f.attrs["rows"]) == len(csv["t"]), "HDF5 rows attribute counts the rows")
     check(f.attrs["diagram_json"] == open(fig5).read(), "HDF5 diagram_json is the file as loaded")
     seen = 0
 
@@ -145,6 +146,7 @@ header, csv = read_csv(os.path.join(out, "signals.csv"), complete_lines_only=Tru
 check(len(csv["t"]) > 1000, "the killed run's CSV holds its rows (%d)" % len(csv["t"]))
 with h5py.File(os.path.join(out, "signals.h5"), "r") as f:
     check(int(f.attrs["complete"]) == 0, "the killed run's HDF5 file says complete = 0")
+    check(json.loads(f.attrs["stats"]).get("running") is True, "the killed run's HDF5 stats attribute says running")
     rows = f["t"].shape[0]
     check(rows > 1000, "the killed run's HDF5 file holds the rows up to its last flush (%d)" % rows)
     k = min(rows, len(csv["t"]))

@@ -55,7 +55,12 @@ struct Hdf5Sink::Impl {
     d.mem_type = mem_type;
     const hsize_t dims[2] = {0, width}, maxdims[2] = {H5S_UNLIMITED, width};
     const hsize_t elem = H5Tget_size(file_type);
-    const hsize_t chunk_bytes = 65536;
+    // 16 KiB chunks (HDF5's guidance: 10 KiB to 1 MiB), of which the cache below holds one
+    // per dataset: a chunk is written when the next one starts, on the writer thread while
+    // the run goes on, and what is left for the close, after the run's last step, is one
+    // partial chunk per dataset. (With 64 KiB chunks and a cache of four, a 5 000-row run
+    // wrote all of its 1.5 MB at the close.)
+    const hsize_t chunk_bytes = 16384;
     hsize_t chunk_rows = chunk_bytes / (elem * width);
     if (chunk_rows < 256) chunk_rows = 256;
     const hsize_t chunk[2] = {chunk_rows, width};
@@ -68,9 +73,9 @@ struct Hdf5Sink::Impl {
     if (gzip_level > 0 && st >= 0) st = H5Pset_deflate(dcpl, static_cast<unsigned>(gzip_level));
     if (st >= 0) st = H5Pset_fill_time(dcpl, H5D_FILL_TIME_NEVER);
     const hid_t dapl = H5Pcreate(H5P_DATASET_ACCESS);
-    // A small chunk cache that writes (and compresses) a chunk as soon as it is full: on
-    // the writer thread, while the run goes on, and in bounded memory.
-    H5Pset_chunk_cache(dapl, 11, 4 * chunk_bytes, 1.0);
+    // A cache of one chunk: a full chunk is written (and compressed) as soon as rows go to
+    // the next, on the writer thread and in bounded memory.
+    H5Pset_chunk_cache(dapl, 11, chunk_rows * width * elem, 1.0);
     if (st >= 0) d.id = H5Dcreate2(loc, name.c_str(), file_type, space, lcpl, dcpl, dapl);
     H5Pclose(dapl);
     H5Pclose(lcpl);
@@ -95,13 +100,19 @@ struct Hdf5Sink::Impl {
     d.rows += n;
   }
 
+  // An attribute that exists (written at begin, rewritten at finish) is written over in
+  // place: deleting and creating it again costs a rewrite of the object header.
+  hid_t open_or_create(hid_t obj, const char* name, hid_t type, hid_t space) {
+    return H5Aexists(obj, name) > 0 ? H5Aopen(obj, name, H5P_DEFAULT)
+                                    : H5Acreate2(obj, name, type, space, H5P_DEFAULT, H5P_DEFAULT);
+  }
+
   void set_string(hid_t obj, const char* name, const std::string& value) {
     const hid_t type = H5Tcopy(H5T_C_S1);
     H5Tset_size(type, H5T_VARIABLE);
     H5Tset_cset(type, H5T_CSET_UTF8);
     const hid_t space = H5Screate(H5S_SCALAR);
-    if (H5Aexists(obj, name) > 0) H5Adelete(obj, name);
-    const hid_t a = H5Acreate2(obj, name, type, space, H5P_DEFAULT, H5P_DEFAULT);
+    const hid_t a = open_or_create(obj, name, type, space);
     const char* p = value.c_str();
     const herr_t st = a < 0 ? -1 : H5Awrite(a, type, &p);
     if (a >= 0) H5Aclose(a);
@@ -112,8 +123,7 @@ struct Hdf5Sink::Impl {
 
   void set_long(hid_t obj, const char* name, long value) {
     const hid_t space = H5Screate(H5S_SCALAR);
-    if (H5Aexists(obj, name) > 0) H5Adelete(obj, name);
-    const hid_t a = H5Acreate2(obj, name, H5T_STD_I64LE, space, H5P_DEFAULT, H5P_DEFAULT);
+    const hid_t a = open_or_create(obj, name, H5T_STD_I64LE, space);
     const long long v = value;
     const herr_t st = a < 0 ? -1 : H5Awrite(a, H5T_NATIVE_LLONG, &v);
     if (a >= 0) H5Aclose(a);
@@ -168,6 +178,9 @@ void Hdf5Sink::begin(const LogLayout& layout) {
   p.set_string(p.file, "diagram_json", p.desc.diagram_text);
   nlohmann::json settings = stats_json(nullptr, p.desc);
   p.set_string(p.file, "settings", settings.dump());
+  // What finish() writes, made now (a killed run's file says it is incomplete).
+  p.set_string(p.file, "stats", settings.dump());
+  p.set_long(p.file, "rows", 0);
   p.set_long(p.file, "complete", 0);
   p.set_string(p.file, "reason", "running (or the process was killed: rows up to the last flush are here)");
   for (const auto& t : layout.times)

@@ -105,11 +105,18 @@ nlohmann::json stats_json(const SimulationResult* r, const RunDescription& d) {
 namespace {
 // The process's peak resident memory (VmHWM of /proc/self/status, Linux) in MiB; -1 when
 // unknown. Unlike getrusage's ru_maxrss it is not inherited across exec from the parent.
+// Read with one read() into a buffer on the stack: an ifstream and getline over it cost a
+// sixth of the HDF5 sink's finish, which runs after the last step.
 double peak_memory_mib() {
-  std::ifstream in("/proc/self/status");
-  for (std::string line; std::getline(in, line);)
-    if (line.rfind("VmHWM:", 0) == 0) return std::strtod(line.c_str() + 6, nullptr) / 1024.0;
-  return -1;
+  const int fd = ::open("/proc/self/status", O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return -1;
+  char buf[8192];
+  std::size_t n = 0;
+  for (ssize_t got; n + 1 < sizeof buf && (got = ::read(fd, buf + n, sizeof buf - 1 - n)) > 0;) n += static_cast<std::size_t>(got);
+  ::close(fd);
+  buf[n] = '\0';
+  const char* line = std::strstr(buf, "\nVmHWM:");
+  return line ? std::strtod(line + 7, nullptr) / 1024.0 : -1;
 }
 
 const char* const kManifest = ".blocksim-manifest";
