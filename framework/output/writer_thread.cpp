@@ -16,8 +16,15 @@
 namespace blocksim {
 
 StateBlock::StateBlock(int nx, int nmodes, std::size_t capacity)
-    : nx_(nx), nm_(nmodes), capacity_(capacity), t_(capacity), x_(capacity * static_cast<std::size_t>(nx)),
-      seg_end_(capacity), grid_(capacity), kind_(capacity), modes_(capacity * static_cast<std::size_t>(nmodes)) {}
+    : nx_(nx),
+      nm_(nmodes),
+      capacity_(capacity),
+      t_(std::make_unique_for_overwrite<double[]>(capacity)),
+      x_(std::make_unique_for_overwrite<double[]>(capacity * static_cast<std::size_t>(nx))),
+      seg_end_(std::make_unique_for_overwrite<double[]>(capacity)),
+      grid_(std::make_unique_for_overwrite<long[]>(capacity)),
+      kind_(std::make_unique_for_overwrite<RowKind[]>(capacity)),
+      modes_(std::make_unique_for_overwrite<int[]>(capacity * static_cast<std::size_t>(nmodes))) {}
 
 void StateBlock::append(double t, long grid, RowKind kind, const double* x, const int* modes, double seg_end) {
   if (n_ >= capacity_) throw std::length_error("StateBlock::append on a full block (hand it over first)");
@@ -26,8 +33,8 @@ void StateBlock::append(double t, long grid, RowKind kind, const double* x, cons
   grid_[i] = grid;
   kind_[i] = kind;
   seg_end_[i] = seg_end;
-  std::copy(x, x + nx_, x_.begin() + static_cast<std::ptrdiff_t>(i * static_cast<std::size_t>(nx_)));
-  std::copy(modes, modes + nm_, modes_.begin() + static_cast<std::ptrdiff_t>(i * static_cast<std::size_t>(nm_)));
+  std::copy(x, x + nx_, x_.get() + i * static_cast<std::size_t>(nx_));
+  std::copy(modes, modes + nm_, modes_.get() + i * static_cast<std::size_t>(nm_));
 }
 
 void StateBlock::clear() { n_ = 0; }
@@ -49,7 +56,13 @@ struct WriterThread::State {
   std::unique_ptr<RunContext> ctx;
   LogLayout layout;
   RowBlock rows;  // evaluated rows, written to the inner sink when full (or on a flush)
+  // Up to `buffers` blocks, made when the solver first needs one more (a block the writer
+  // has not given back yet): when the writer keeps pace a run uses a few, and an unused
+  // block costs no allocation (each page the first touch of a block faults in costs
+  // microseconds on a virtual machine). Sized once: slots never move.
   std::vector<StateBlock> pool;
+  std::size_t made = 0;
+  int nx = 0, nm = 0;
   std::deque<std::size_t> queue;
   std::vector<std::size_t> free;
   std::size_t in_flight = 0;
@@ -164,13 +177,11 @@ StateBlock WriterThread::begin_states(const CompiledDiagram& diagram, const LogL
   s.ctx = std::make_unique<RunContext>(diagram);
   s.layout = layout;
   s.rows = RowBlock(layout.width(), capacity);
-  const int nm = static_cast<int>(s.ctx->modes().size());
-  for (int k = 0; k < buffers_; ++k) {
-    s.pool.emplace_back(diagram.size(), nm, kStateRows);
-    s.free.push_back(static_cast<std::size_t>(k));
-  }
+  s.nx = diagram.size();
+  s.nm = static_cast<int>(s.ctx->modes().size());
+  s.pool.resize(static_cast<std::size_t>(buffers_));
   s.worker = std::thread([&s, this] { s.run(inner_); });
-  return StateBlock(diagram.size(), nm, kStateRows);
+  return StateBlock(s.nx, s.nm, kStateRows);
 }
 
 void WriterThread::write_states(StateBlock& states) {
@@ -178,10 +189,16 @@ void WriterThread::write_states(StateBlock& states) {
   State& s = *s_;
   {
     std::unique_lock lock(s.m);
-    s.cv.wait(lock, [&] { return !s.free.empty(); });
+    s.cv.wait(lock, [&] { return !s.free.empty() || s.made < s.pool.size(); });
     if (s.error) std::rethrow_exception(s.error);
-    const std::size_t i = s.free.back();
-    s.free.pop_back();
+    std::size_t i;
+    if (!s.free.empty()) {
+      i = s.free.back();  // the most recently freed: its pages are the warmest
+      s.free.pop_back();
+    } else {
+      i = s.made++;
+      s.pool[i] = StateBlock(s.nx, s.nm, kStateRows);
+    }
     ++s.in_flight;
     // The caller's block and the free one trade places: same shape, nothing copied.
     s.pool[i].swap(states);

@@ -37,18 +37,21 @@ class StateBlock {
   double t(std::size_t i) const { return t_[i]; }
   long grid(std::size_t i) const { return grid_[i]; }
   RowKind kind(std::size_t i) const { return kind_[i]; }
-  const double* x(std::size_t i) const { return x_.data() + i * static_cast<std::size_t>(nx_); }
-  const int* modes(std::size_t i) const { return modes_.data() + i * static_cast<std::size_t>(nm_); }
+  const double* x(std::size_t i) const { return x_.get() + i * static_cast<std::size_t>(nx_); }
+  const int* modes(std::size_t i) const { return modes_.get() + i * static_cast<std::size_t>(nm_); }
   double segment_end(std::size_t i) const { return seg_end_[i]; }
 
  private:
   int nx_ = 0, nm_ = 0;
   std::size_t capacity_ = 0, n_ = 0;
-  // Allocated at full capacity: appending writes in place (no growth check per array).
-  std::vector<double> t_, x_, seg_end_;
-  std::vector<long> grid_;
-  std::vector<RowKind> kind_;
-  std::vector<int> modes_;
+  // Allocated at full capacity and not filled: appending writes in place (no growth check),
+  // and a block's pages are touched only when rows are written to it (the writer's pool
+  // of blocks is mostly a reserve: it keeps pace, and the most recently freed block is
+  // reused first).
+  std::unique_ptr<double[]> t_, x_, seg_end_;
+  std::unique_ptr<long[]> grid_;
+  std::unique_ptr<RowKind[]> kind_;
+  std::unique_ptr<int[]> modes_;
 };
 
 class WriterThread final : public ResultSink {
