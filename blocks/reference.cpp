@@ -28,25 +28,41 @@ Reference::Reference(const Settings& s)
     offset_ = broadcast(s.offset, static_cast<int>(n), "one per element of a");
   }
   const int ni = static_cast<int>(n);
+  if (!quintic_) trig_ = declare_scratch([n] { return Trig(n); });
   declare_output("yr", ni, &Reference::calc_yr, Feedthrough::none(), "n");
   declare_output("yrd", ni, &Reference::calc_yrd, Feedthrough::none(), "n");
   declare_output("yrdd", ni, &Reference::calc_yrdd, Feedthrough::none(), "n");
 }
 
-void Reference::calc_yr(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const { derivative(0, ctx.time(), y); }
-void Reference::calc_yrd(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const { derivative(1, ctx.time(), y); }
-void Reference::calc_yrdd(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const { derivative(2, ctx.time(), y); }
+void Reference::calc_yr(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const { derivative(0, ctx, y); }
+void Reference::calc_yrd(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const { derivative(1, ctx, y); }
+void Reference::calc_yrdd(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const { derivative(2, ctx, y); }
 
-void Reference::derivative(int order, double t, Eigen::Ref<Eigen::VectorXd> y) const {
-  if (!quintic_) {
-    for (Eigen::Index i = 0; i < y.size(); ++i) {
+const Reference::Trig& Reference::trig_at(const Context& ctx) const {
+  Trig& g = ctx.scratch(trig_);
+  const double t = ctx.time();
+  if (!(g.t == t)) {
+    for (Eigen::Index i = 0; i < g.s.size(); ++i) {
       const double wt = w_[i] * t;
-      if (order == 0) y[i] = a_[i] * (1.0 - std::cos(wt)) + offset_[i];
-      else if (order == 1) y[i] = a_[i] * w_[i] * std::sin(wt);
-      else y[i] = a_[i] * w_[i] * w_[i] * std::cos(wt);
+      g.s[i] = std::sin(wt);
+      g.c[i] = std::cos(wt);
+    }
+    g.t = t;
+  }
+  return g;
+}
+
+void Reference::derivative(int order, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {
+  if (!quintic_) {
+    const Trig& g = trig_at(ctx);
+    for (Eigen::Index i = 0; i < y.size(); ++i) {
+      if (order == 0) y[i] = a_[i] * (1.0 - g.c[i]) + offset_[i];
+      else if (order == 1) y[i] = a_[i] * w_[i] * g.s[i];
+      else y[i] = a_[i] * w_[i] * w_[i] * g.c[i];
     }
     return;
   }
+  const double t = ctx.time();
   const double s = std::clamp((t - t_start_) / duration_, 0.0, 1.0);
   const double T = duration_;
   double f;

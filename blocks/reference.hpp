@@ -6,6 +6,8 @@
 //                   yr = q_start + (q_end - q_start)(10 s^3 - 15 s^4 + 6 s^5), s in [0, 1];
 //                   its start and end are breakpoints.
 #pragma once
+#include <limits>
+
 #include "framework/registry.hpp"
 
 namespace blocksim::blocks {
@@ -32,7 +34,17 @@ class Reference final : public LeafBlock<Reference> {
   void calc_yrd(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const;
   void calc_yrdd(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const;
   // The reference (order 0) or its first or second time derivative at t.
-  void derivative(int order, double t, Eigen::Ref<Eigen::VectorXd> y) const;
+  void derivative(int order, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const;
+  // Per run: sin(w t) and cos(w t) at the last time asked. The three outputs are evaluated
+  // one after the other at the same t (every right-hand side and output pass): one sin
+  // and one cos per element instead of two cosines and a sine.
+  struct Trig {
+    explicit Trig(Eigen::Index n) : s(n), c(n) {}
+    double t = std::numeric_limits<double>::quiet_NaN();
+    Eigen::VectorXd s, c;
+  };
+  const Trig& trig_at(const Context& ctx) const;
+  ScratchIndex<Trig> trig_;
 };
 
 }  // namespace blocksim::blocks
