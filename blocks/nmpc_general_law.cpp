@@ -42,8 +42,7 @@ void NmpcGeneralLaw::solve(const Context& ctx, model::ArmWorkspace& ws, Work& w)
   const Eigen::Index k = n();
   const auto q = ctx.input(q_);
   const auto qd = ctx.input(qd_);
-  model_->inertia(q, ws.D, ws.scratch.get());
-  model::bias_torques(*model_, q, qd, ws);
+  model::inertia_and_bias(*model_, q, qd, ws);
   ws.llt.compute(ws.D);
   w.Dinv.setIdentity();
   ws.llt.solveInPlace(w.Dinv);  // D0^-1 (symmetric)

@@ -75,8 +75,7 @@ void RigidArm::torque_before_friction(const Eigen::Ref<const Eigen::VectorXd>& q
                                       const Eigen::Ref<const Eigen::VectorXd>& qd,
                                       const Eigen::Ref<const Eigen::VectorXd>& tau, model::ArmWorkspace& arm,
                                       Eigen::Ref<Eigen::VectorXd> r) const {
-  model_->inertia(q, arm.D, arm.scratch.get());
-  model::bias_torques(*model_, q, qd, arm);
+  model::inertia_and_bias(*model_, q, qd, arm);
   r = tau - arm.h;
   if (friction_ == Friction::Tanh)
     for (int i = 0; i < n(); ++i) r[i] -= friction_model_.Fc()[i] * std::tanh(qd[i] / v_eps_);

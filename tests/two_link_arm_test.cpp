@@ -4,6 +4,7 @@
 #include "tests/test_support.hpp"
 
 #include <Eigen/Eigenvalues>
+#include <random>
 
 namespace blocksim::testing {
 namespace {
@@ -19,6 +20,24 @@ TEST(TwoLinkModel, InertiaIsSymmetricPositiveDefinite) {
     EXPECT_DOUBLE_EQ(D(0, 1), D(1, 0));
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(D);
     EXPECT_GT(es.eigenvalues().minCoeff(), 0.0) << "q2 = " << q2;
+  }
+}
+
+TEST(TwoLinkModel, InertiaAndBiasTogetherAreTheSameBitsAsApart) {
+  // The blocks ask for D and h at once (one sincos of q2); the separate calls are what
+  // the tests, the URDF comparison and the Jacobians use. Both must agree to the bit.
+  const TwoLinkModel m{TwoLinkParams{}};
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-4.0, 4.0);
+  for (int k = 0; k < 200; ++k) {
+    const Eigen::Vector2d q(u(rng), u(rng)), qd(u(rng), u(rng));
+    Eigen::MatrixXd D1(2, 2), D2(2, 2);
+    Eigen::VectorXd h1(2), h2(2);
+    m.inertia(q, D1);
+    m.bias(q, qd, h1);
+    m.inertia_and_bias(q, qd, D2, h2);
+    ASSERT_TRUE((D1.array() == D2.array()).all()) << "q = " << q.transpose();
+    ASSERT_TRUE((h1.array() == h2.array()).all()) << "q = " << q.transpose() << ", qd = " << qd.transpose();
   }
 }
 

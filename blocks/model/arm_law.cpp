@@ -39,8 +39,7 @@ void computed_torque(const RigidArmModel& m, const Eigen::Ref<const Eigen::Vecto
                      const Eigen::Ref<const Eigen::VectorXd>& yrdd,
                      const Eigen::Ref<const Eigen::VectorXd>& eta, const Eigen::VectorXd& K1,
                      const Eigen::VectorXd& K2, ArmWorkspace& ws, Eigen::Ref<Eigen::VectorXd> u) {
-  m.inertia(q, ws.D, ws.scratch.get());
-  bias_torques(m, q, qd, ws);
+  inertia_and_bias(m, q, qd, ws);
   // v = yr'' - K2 (qd - yr') - K1 (q - yr)                                  (eq. 16)
   ws.tmp = yrdd - K2.cwiseProduct(qd - yrd) - K1.cwiseProduct(q - yr);
   // u = D0 (v + D0^-1 (C0 qd + G0)) - eta = D0 v + h - eta                   (eq. 15, 36)

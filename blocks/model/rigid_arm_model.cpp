@@ -38,6 +38,12 @@ void RigidArmModel::gravity(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::R
   with_scratch(s, [&](Scratch* w) { calc_gravity(q, G, w); });
 }
 
+void RigidArmModel::inertia_and_bias(const Eigen::Ref<const Eigen::VectorXd>& q,
+                                     const Eigen::Ref<const Eigen::VectorXd>& qd, Eigen::Ref<Eigen::MatrixXd> D,
+                                     Eigen::Ref<Eigen::VectorXd> h, Scratch* s) const {
+  with_scratch(s, [&](Scratch* w) { calc_inertia_and_bias(q, qd, D, h, w); });
+}
+
 void RigidArmModel::inertia_derivative(const Eigen::Ref<const Eigen::VectorXd>&, int,
                                        Eigen::Ref<Eigen::MatrixXd>) const {
   throw std::logic_error(describe() + ": the model has no partial derivatives");
@@ -112,12 +118,16 @@ void bias_torques(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd
   m.bias(q, qd, ws.h, ws.scratch.get());
 }
 
+void inertia_and_bias(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,
+                      const Eigen::Ref<const Eigen::VectorXd>& qd, ArmWorkspace& ws) {
+  m.inertia_and_bias(q, qd, ws.D, ws.h, ws.scratch.get());
+}
+
 void forward_dynamics(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,
                       const Eigen::Ref<const Eigen::VectorXd>& qd,
                       const Eigen::Ref<const Eigen::VectorXd>& tau, ArmWorkspace& ws,
                       Eigen::Ref<Eigen::VectorXd> qdd) {
-  m.inertia(q, ws.D, ws.scratch.get());
-  bias_torques(m, q, qd, ws);
+  inertia_and_bias(m, q, qd, ws);
   qdd = tau - ws.h;
   solve_spd(ws.D, ws.llt, qdd);
 }

@@ -48,6 +48,10 @@ class RigidArmModel {
             Eigen::Ref<Eigen::VectorXd> h, Scratch* s = nullptr) const;
   void gravity(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::VectorXd> G,
                Scratch* s = nullptr) const;
+  // D(q) and h(q, qd) at once (what the blocks need on every evaluation): a model may share
+  // the work of the two (the two-link model's sin q2 and cos q2).
+  void inertia_and_bias(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
+                        Eigen::Ref<Eigen::MatrixXd> D, Eigen::Ref<Eigen::VectorXd> h, Scratch* s = nullptr) const;
   virtual std::string describe() const = 0;
   // Limits from the model's description, or null (the two-link model has none).
   virtual const JointLimits* joint_limits() const { return nullptr; }
@@ -78,6 +82,13 @@ class RigidArmModel {
                          Eigen::Ref<Eigen::VectorXd> h, Scratch* s) const = 0;
   virtual void calc_gravity(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::VectorXd> G,
                             Scratch* s) const = 0;
+  // By default calc_inertia, then calc_bias.
+  virtual void calc_inertia_and_bias(const Eigen::Ref<const Eigen::VectorXd>& q,
+                                     const Eigen::Ref<const Eigen::VectorXd>& qd, Eigen::Ref<Eigen::MatrixXd> D,
+                                     Eigen::Ref<Eigen::VectorXd> h, Scratch* s) const {
+    calc_inertia(q, D, s);
+    calc_bias(q, qd, h, s);
+  }
 };
 
 // Scratch storage for the dynamics of one model, sized once (with the model's own scratch).
@@ -128,6 +139,9 @@ void solve_spd(const Eigen::Ref<const Eigen::MatrixXd>& D, Eigen::LLT<Eigen::Mat
 // h = C(q, qd) qd + G(q) into ws.h: Coriolis, centripetal and gravity torques. Leaves D unset.
 void bias_torques(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,
                   const Eigen::Ref<const Eigen::VectorXd>& qd, ArmWorkspace& ws);
+// D(q) into ws.D and h(q, qd) into ws.h.
+void inertia_and_bias(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,
+                      const Eigen::Ref<const Eigen::VectorXd>& qd, ArmWorkspace& ws);
 
 // qdd = D(q)^-1 (tau - C(q, qd) qd - G(q)). Leaves D, its factor and h in `ws`.
 void forward_dynamics(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,

@@ -21,13 +21,38 @@ ParamList<TwoLinkParams> two_link_param_list() {
   return p;
 }
 
-void TwoLinkModel::calc_inertia(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::MatrixXd> D,
-                                Scratch*) const {
-  const auto& p = p_;
-  const double c2 = std::cos(q[1]);
+namespace {
+// D(q) from c2 = cos q2, and h(q, qd) from s2 = sin q2: the expressions of calc_inertia and
+// calc_bias, shared with calc_inertia_and_bias (the same bits whichever is called).
+void inertia_from(const TwoLinkParams& p, double c2, Eigen::Ref<Eigen::MatrixXd> D) {
   D(0, 0) = p.m1 * p.lc1 * p.lc1 + p.m2 * (p.l1 * p.l1 + p.lc2 * p.lc2 + 2 * p.l1 * p.lc2 * c2) + p.I1 + p.I2;
   D(0, 1) = D(1, 0) = p.m2 * (p.lc2 * p.lc2 + p.l1 * p.lc2 * c2) + p.I2;
   D(1, 1) = p.m2 * p.lc2 * p.lc2 + p.I2;
+}
+
+void bias_from(const TwoLinkParams& p, double s2, const Eigen::Ref<const Eigen::VectorXd>& q,
+               const Eigen::Ref<const Eigen::VectorXd>& qd, Eigen::Ref<Eigen::VectorXd> h) {
+  // C qd + G written out: h1 = -hs (2 qd1 qd2 + qd2^2) + G1, h2 = hs qd1^2 + G2.
+  const double hs = p.m2 * p.l1 * p.lc2 * s2;
+  const double c12 = std::cos(q[0] + q[1]);
+  const double g2 = p.m2 * p.lc2 * p.g * c12;
+  const double g1 = (p.m1 * p.lc1 + p.m2 * p.l1) * p.g * std::cos(q[0]) + g2;
+  h[0] = (-hs * qd[1] * qd[0] + -hs * (qd[0] + qd[1]) * qd[1]) + g1;
+  h[1] = hs * qd[0] * qd[0] + g2;
+}
+}  // namespace
+
+void TwoLinkModel::calc_inertia(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::MatrixXd> D,
+                                Scratch*) const {
+  inertia_from(p_, std::cos(q[1]), D);
+}
+
+void TwoLinkModel::calc_inertia_and_bias(const Eigen::Ref<const Eigen::VectorXd>& q,
+                                         const Eigen::Ref<const Eigen::VectorXd>& qd, Eigen::Ref<Eigen::MatrixXd> D,
+                                         Eigen::Ref<Eigen::VectorXd> h, Scratch*) const {
+  const double s2 = std::sin(q[1]), c2 = std::cos(q[1]);  // one sincos
+  inertia_from(p_, c2, D);
+  bias_from(p_, s2, q, qd, h);
 }
 
 void TwoLinkModel::coriolis(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
@@ -41,14 +66,7 @@ void TwoLinkModel::coriolis(const Eigen::Ref<const Eigen::VectorXd>& q, const Ei
 
 void TwoLinkModel::calc_bias(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
                              Eigen::Ref<Eigen::VectorXd> h, Scratch*) const {
-  // C qd + G written out: h1 = -hs (2 qd1 qd2 + qd2^2) + G1, h2 = hs qd1^2 + G2.
-  const auto& p = p_;
-  const double hs = p.m2 * p.l1 * p.lc2 * std::sin(q[1]);
-  const double c12 = std::cos(q[0] + q[1]);
-  const double g2 = p.m2 * p.lc2 * p.g * c12;
-  const double g1 = (p.m1 * p.lc1 + p.m2 * p.l1) * p.g * std::cos(q[0]) + g2;
-  h[0] = (-hs * qd[1] * qd[0] + -hs * (qd[0] + qd[1]) * qd[1]) + g1;
-  h[1] = hs * qd[0] * qd[0] + g2;
+  bias_from(p_, std::sin(q[1]), q, qd, h);
 }
 
 void TwoLinkModel::calc_gravity(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::VectorXd> G,

@@ -53,6 +53,9 @@ class TwoLinkModel final : public RigidArmModel {
                  Eigen::Ref<Eigen::VectorXd> h, Scratch*) const override;
   void calc_gravity(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::VectorXd> G,
                     Scratch*) const override;
+  // sin q2 and cos q2 once for both.
+  void calc_inertia_and_bias(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
+                             Eigen::Ref<Eigen::MatrixXd> D, Eigen::Ref<Eigen::VectorXd> h, Scratch*) const override;
 
  private:
   TwoLinkParams p_;
