@@ -113,11 +113,6 @@ void forward_dynamics_derivatives(const RigidArmModel& m, const Eigen::Ref<const
     }
 }
 
-void bias_torques(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,
-                  const Eigen::Ref<const Eigen::VectorXd>& qd, ArmWorkspace& ws) {
-  m.bias(q, qd, ws.h, ws.scratch.get());
-}
-
 void inertia_and_bias(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,
                       const Eigen::Ref<const Eigen::VectorXd>& qd, ArmWorkspace& ws) {
   m.inertia_and_bias(q, qd, ws.D, ws.h, ws.scratch.get());

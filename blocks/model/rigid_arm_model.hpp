@@ -136,10 +136,8 @@ void forward_dynamics_derivatives(const RigidArmModel& m, const Eigen::Ref<const
 void solve_spd(const Eigen::Ref<const Eigen::MatrixXd>& D, Eigen::LLT<Eigen::MatrixXd>& llt,
                Eigen::Ref<Eigen::VectorXd> b);
 
-// h = C(q, qd) qd + G(q) into ws.h: Coriolis, centripetal and gravity torques. Leaves D unset.
-void bias_torques(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,
-                  const Eigen::Ref<const Eigen::VectorXd>& qd, ArmWorkspace& ws);
-// D(q) into ws.D and h(q, qd) into ws.h.
+// D(q) into ws.D and h(q, qd) = C(q, qd) qd + G(q) (Coriolis, centripetal and gravity
+// torques) into ws.h.
 void inertia_and_bias(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,
                       const Eigen::Ref<const Eigen::VectorXd>& qd, ArmWorkspace& ws);
 
