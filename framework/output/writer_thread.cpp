@@ -62,6 +62,8 @@ struct WriterThread::State {
   // microseconds on a virtual machine). Sized once: slots never move.
   std::vector<StateBlock> pool;
   std::size_t made = 0;
+  // The blocks' shape, kept here: the solver's thread makes blocks and does not read the
+  // writer's context for it.
   int nx = 0, nm = 0;
   std::deque<std::size_t> queue;
   std::vector<std::size_t> free;
