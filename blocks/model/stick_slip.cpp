@@ -33,13 +33,19 @@ void StickSlip::accelerations(const Eigen::Ref<const Eigen::MatrixXd>& D, const 
                               const Eigen::Ref<const Eigen::VectorXd>& qd, const int* modes,
                               Eigen::Ref<Eigen::VectorXd> qdd, Eigen::Ref<Eigen::VectorXd> f, Workspace& ws) const {
   const Eigen::Index n = r.size();
+  f.setZero();
+  if (!modes) {
+    // No stuck joint: D itself is the matrix (the right-hand side of a plant without
+    // modes, on every evaluation: no copy of D).
+    qdd = r - fv_.cwiseProduct(qd);
+    for (Eigen::Index i = 0; i < n; ++i) qdd[i] -= fc_[i] * sgn(qd[i]);
+    solve_spd(D, ws.llt, qdd);
+    return;
+  }
   ws.rr = r - fv_.cwiseProduct(qd);
   ws.M = D;
-  f.setZero();
   for (Eigen::Index i = 0; i < n; ++i) {
-    if (!modes) {
-      ws.rr[i] -= fc_[i] * sgn(qd[i]);
-    } else if (modes[i] != 0) {
+    if (modes[i] != 0) {
       ws.rr[i] -= fc_[i] * modes[i];
     } else {
       // Held at qdd_i = 0: replace its row and column by the identity's (stays SPD); the
@@ -52,7 +58,6 @@ void StickSlip::accelerations(const Eigen::Ref<const Eigen::MatrixXd>& D, const 
   }
   qdd = ws.rr;
   solve_spd(ws.M, ws.llt, qdd);
-  if (!modes) return;
   for (Eigen::Index i = 0; i < n; ++i)
     if (modes[i] == 0) f[i] = r[i] - fv_[i] * qd[i] - D.row(i).dot(qdd);
 }
