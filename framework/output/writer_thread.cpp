@@ -35,6 +35,38 @@ void StateBlock::append(double t, long grid, RowKind kind, const double* x, cons
   seg_end_[i] = seg_end;
   std::copy(x, x + nx_, x_.get() + i * static_cast<std::size_t>(nx_));
   std::copy(modes, modes + nm_, modes_.get() + i * static_cast<std::size_t>(nm_));
+  prefetch_next();
+}
+
+// A block is reused after the writer thread has read it, so its cache lines are in the
+// other CPU's cache: the solver's first store to each of them waits for that CPU to give
+// the line up, and the stores behind it (the solver's code stores a lot: Debian's
+// SUNDIALS is -O0 code) wait too. Measured on the figure-5 run: 90 ns per row, a third of
+// what a row cost the solver. Asking for the next row's lines for writing now, a step
+// ahead of their use, moves that wait off the solver's path.
+void StateBlock::prefetch_next() const {
+  const std::size_t i = n_;
+  if (i >= capacity_) return;
+  const auto ahead = [](const void* p) {
+#if defined(__x86_64__) || defined(__i386__)
+    // PREFETCHW (every x86-64 CPU of the last decade; a no-op hint on older ones): GCC
+    // emits a plain read prefetch for __builtin_prefetch(p, 1) unless built for a CPU
+    // that has it, and a read prefetch leaves the line shared.
+    asm volatile("prefetchw %0" : : "m"(*static_cast<const char*>(p)));
+#else
+    __builtin_prefetch(p, 1, 3);
+#endif
+  };
+  ahead(t_.get() + i);
+  ahead(grid_.get() + i);
+  ahead(kind_.get() + i);
+  ahead(seg_end_.get() + i);
+  const double* x = x_.get() + i * static_cast<std::size_t>(nx_);
+  for (int k = 0; k < nx_; k += 8) ahead(x + k);  // 8 doubles per 64-byte line
+  if (nx_ > 0) ahead(x + nx_ - 1);
+  const int* m = modes_.get() + i * static_cast<std::size_t>(nm_);
+  for (int k = 0; k < nm_; k += 16) ahead(m + k);
+  if (nm_ > 0) ahead(m + nm_ - 1);
 }
 
 void StateBlock::clear() { n_ = 0; }
@@ -87,8 +119,13 @@ struct WriterThread::State {
     return n;
   }
 
-  void run(ResultSink& inner) {
+  void run(ResultSink& inner, const CompiledDiagram& diagram, std::size_t capacity) {
     try {
+      // The writer's context and rows are allocated here, from this thread's own heap: made
+      // on the solver's thread they came from the heap the solver's data lives in, and
+      // shared cache lines, which the two CPUs then passed back and forth at every write.
+      ctx = std::make_unique<RunContext>(diagram);
+      rows = RowBlock(layout.width(), capacity);
       inner.begin(layout);  // files are created here, off the solver's thread
     } catch (...) {
       std::lock_guard lock(m);
@@ -176,13 +213,11 @@ WriterThread::~WriterThread() {
 
 StateBlock WriterThread::begin_states(const CompiledDiagram& diagram, const LogLayout& layout, std::size_t capacity) {
   State& s = *s_;
-  s.ctx = std::make_unique<RunContext>(diagram);
   s.layout = layout;
-  s.rows = RowBlock(layout.width(), capacity);
   s.nx = diagram.size();
-  s.nm = static_cast<int>(s.ctx->modes().size());
+  s.nm = diagram.num_modes();
   s.pool.resize(static_cast<std::size_t>(buffers_));
-  s.worker = std::thread([&s, this] { s.run(inner_); });
+  s.worker = std::thread([&s, &diagram, capacity, this] { s.run(inner_, diagram, capacity); });
   return StateBlock(s.nx, s.nm, kStateRows);
 }
 
@@ -205,6 +240,7 @@ void WriterThread::write_states(StateBlock& states) {
     // The caller's block and the free one trade places: same shape, nothing copied.
     s.pool[i].swap(states);
     s.queue.push_back(i);
+    states.prefetch_next();
     // The writer finds the block on its own (see run()); it is woken only when the
     // blocks pile up, so that the solver seldom waits for a free one.
     if (s.queue.size() < s.pool.size() / 2) return;

@@ -34,6 +34,8 @@ class StateBlock {
   bool full() const { return n_ >= capacity_; }
   void clear();
   void swap(StateBlock& o) noexcept;
+  // Asks for the cache lines the next append() writes, for writing (see append()).
+  void prefetch_next() const;
   double t(std::size_t i) const { return t_[i]; }
   long grid(std::size_t i) const { return grid_[i]; }
   RowKind kind(std::size_t i) const { return kind_[i]; }
