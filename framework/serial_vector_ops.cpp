@@ -2,10 +2,39 @@
 
 namespace blocksim {
 
+namespace {
+
+// z[j] = c0 x0[j] + c1 x1[j] + ... summed left to right, element by element: the sums of
+// the library's kernel (which adds one vector at a time into z) in the same order, so
+// the same bits, with each element's sum kept in a register instead of z being loaded
+// and stored once per vector. X[0] may be z (read before written, element by element);
+// the others are not (SUNDIALS' contract for the operation).
+template <int NV>
+void combine(const double* c, N_Vector* X, double* z, sunindextype n) {
+  double cc[NV];
+  const double* x[NV];
+  for (int i = 0; i < NV; ++i) cc[i] = c[i], x[i] = NV_DATA_S(X[i]);
+  for (sunindextype j = 0; j < n; ++j) {
+    double acc = cc[0] * x[0][j];
+    for (int i = 1; i < NV; ++i) acc += cc[i] * x[i][j];
+    z[j] = acc;
+  }
+}
+
+}  // namespace
+
 int serial_linear_combination(int nvec, sunrealtype* c, N_Vector* X, N_Vector z) {
   if (nvec < 3) return N_VLinearCombination_Serial(nvec, c, X, z);
   const sunindextype n = NV_LENGTH_S(z);
   double* zd = NV_DATA_S(z);
+  // CVODE's dense output combines q + 1 <= 6 vectors (BDF's orders 1 to 5).
+  switch (nvec) {
+    case 3: combine<3>(c, X, zd, n); return 0;
+    case 4: combine<4>(c, X, zd, n); return 0;
+    case 5: combine<5>(c, X, zd, n); return 0;
+    case 6: combine<6>(c, X, zd, n); return 0;
+    default: break;
+  }
   const double* x0 = NV_DATA_S(X[0]);
   if (x0 != zd) {
     for (sunindextype j = 0; j < n; ++j) zd[j] = c[0] * x0[j];
