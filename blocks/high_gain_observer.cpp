@@ -8,6 +8,7 @@ HighGainObserver::HighGainObserver(const Settings& s)
     : model_(model::make_arm_model(s.model)), h1_(s.h1), h2_(s.h2) {
   ws_ = declare_scratch([m = model_.get()] { return model::ArmWorkspace(*m); });
   dws_ = declare_scratch([n = model_->dof()] { return Work(n); });
+  memo_ = declare_shared_scratch(model::arm_memo_key(s.model), [n = model_->dof()] { return model::ArmEvalMemo(n); });
   if (s.eps > 0) {
     if (s.h1.given || s.h2.given) reject(s.eps, ": give either h1, h2 or gamma1, gamma2, eps, not both");
     if (!(s.gamma1 > 0) || !(s.gamma2 > 0)) reject(s.gamma1, "and gamma2 must be > 0 with eps");
@@ -51,6 +52,7 @@ void HighGainObserver::calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::Ve
   const auto xh2 = x.tail(n);
   const auto y = ctx.input(y_);
   model::ArmWorkspace& ws = ctx.scratch(ws_);
+  ws.memo = &ctx.scratch(memo_);
   ws.tmp = ctx.input(u_) + ctx.input(eta_);
   // xh2' = D0^-1 (u + eta - C0 xh2 - G0) + H2 (y - xh1)
   model::forward_dynamics(*model_, xh1, xh2, ws.tmp, ws, xdot.tail(n));

@@ -38,6 +38,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <typeinfo>
 #include <utility>
 #include <vector>
 
@@ -285,6 +286,9 @@ class Block {
   std::unique_ptr<ScratchBase> make_scratch(int i) const {
     return scratch_makers_.at(static_cast<std::size_t>(i))();
   }
+  // Empty for a block's own scratch; for a shared one (declare_shared_scratch) the key
+  // that the blocks sharing it have in common.
+  const std::string& scratch_key(int i) const { return scratch_keys_.at(static_cast<std::size_t>(i)); }
 
  protected:
   Block() = default;
@@ -310,12 +314,27 @@ class Block {
   // with ctx.scratch(index). E.g.  ws_ = declare_scratch([n] { return ArmWorkspace(n); });
   template <class Make>
   auto declare_scratch(Make make) {
+    return declare_scratch_keyed(std::string(), std::move(make));
+  }
+  // Scratch that every block of a diagram declaring the same `key` (and type) shares in a
+  // run context: one is made, by the first such block's `make`. For memory that holds a
+  // pure function's last result, e.g. an arm model's D(q) and h(q, qd), which an observer
+  // and a control law evaluate at the same estimate (see model::ArmEvalMemo).
+  template <class Make>
+  auto declare_shared_scratch(const std::string& key, Make make) {
     using T = decltype(make());
-    scratch_makers_.push_back([make] { return std::make_unique<Scratch<T>>(make); });
-    return ScratchIndex<T>{static_cast<int>(scratch_makers_.size()) - 1};
+    return declare_scratch_keyed(key + "\n" + typeid(T).name(), std::move(make));
   }
 
  private:
+  template <class Make>
+  auto declare_scratch_keyed(std::string key, Make make) {
+    using T = decltype(make());
+    scratch_makers_.push_back([make] { return std::make_unique<Scratch<T>>(make); });
+    scratch_keys_.push_back(std::move(key));
+    return ScratchIndex<T>{static_cast<int>(scratch_makers_.size()) - 1};
+  }
+
   std::vector<InputPortDecl> inputs_;
   std::vector<OutputPortDecl> outputs_;
   std::vector<bool> feeds_all_;  // per output: declared with Feedthrough::all()
@@ -323,6 +342,7 @@ class Block {
   Eigen::VectorXi modes0_;
   std::vector<std::string> zc_names_;
   std::vector<std::function<std::unique_ptr<ScratchBase>()>> scratch_makers_;
+  std::vector<std::string> scratch_keys_;
   std::vector<std::pair<JacobianPart, std::unique_ptr<SparsityPattern>>> sparsity_;
 };
 

@@ -18,7 +18,7 @@
 #include "framework/registry.hpp"
 
 // Bumped whenever the block interface changes in a way a compiled plugin would notice.
-#define BLOCKSIM_PLUGIN_API_VERSION 6
+#define BLOCKSIM_PLUGIN_API_VERSION 7
 
 namespace blocksim {
 

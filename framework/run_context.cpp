@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <stdexcept>
 
 #include "framework/diagnostics.hpp"
@@ -30,6 +31,7 @@ RunContext::RunContext(const CompiledDiagram& d) : d_(d) {
   scratch_.reserve(n_scratch);
   scratch_ptrs_.reserve(std::max<std::size_t>(n_scratch, 1));
   std::vector<std::size_t> first_slot(nb), first_scratch(nb);
+  std::map<std::string, ScratchBase*> shared;  // declare_shared_scratch: one per key
   for (std::size_t b = 0; b < nb; ++b) {
     const Block& blk = *d_.w_.blocks[b];
     first_slot[b] = slots_.size();
@@ -39,8 +41,16 @@ RunContext::RunContext(const CompiledDiagram& d) : d_(d) {
     }
     first_scratch[b] = scratch_ptrs_.size();
     for (int k = 0; k < blk.num_scratch(); ++k) {
+      const std::string& key = blk.scratch_key(k);
+      if (!key.empty()) {
+        if (const auto it = shared.find(key); it != shared.end()) {
+          scratch_ptrs_.push_back(it->second);
+          continue;
+        }
+      }
       scratch_.push_back(blk.make_scratch(k));
       scratch_ptrs_.push_back(scratch_.back().get());
+      if (!key.empty()) shared.emplace(key, scratch_.back().get());
     }
   }
   ctx_.resize(nb);

@@ -121,6 +121,9 @@ class RunContext final : public OdeSystem {
   void set_segment_end(double t_end);
 
   long rhs_evals() const { return rhs_evals_; }
+  // Scratch objects this context made: blocks that share one (declare_shared_scratch)
+  // count once.
+  std::size_t scratch_objects() const { return scratch_.size(); }
 
   // Perturbations applied by every evaluation while the list is not empty (none in a
   // simulation; blocksim linearize sets them). Set the list up once, then change deltas.

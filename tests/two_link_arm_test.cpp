@@ -4,6 +4,7 @@
 #include "tests/test_support.hpp"
 
 #include <Eigen/Eigenvalues>
+#include <cstring>
 #include <random>
 
 namespace blocksim::testing {
@@ -38,6 +39,52 @@ TEST(TwoLinkModel, InertiaAndBiasTogetherAreTheSameBitsAsApart) {
     m.inertia_and_bias(q, qd, D2, h2);
     ASSERT_TRUE((D1.array() == D2.array()).all()) << "q = " << q.transpose();
     ASSERT_TRUE((h1.array() == h2.array()).all()) << "q = " << q.transpose() << ", qd = " << qd.transpose();
+  }
+}
+
+TEST(TwoLinkModel, AMemoGivesWhatTheModelGivesAndOnlyRepeatsAreCopies) {
+  // model::inertia_and_bias with a memo (what the observer and the law share): each call
+  // gives the model's own D and h to the bit; only a call at the q and qd of the last one
+  // is a copy. q alike with qd changed (and the reverse) must be computed again.
+  const TwoLinkModel m{TwoLinkParams{}};
+  model::ArmWorkspace ws(m), fresh(m);
+  model::ArmEvalMemo memo(2);
+  ws.memo = &memo;
+  const Eigen::Vector2d q1(0.3, -1.1), q2(0.3, -1.2), qd1(0.5, 2.0), qd2(0.5, 2.5);
+  const std::pair<Eigen::Vector2d, Eigen::Vector2d> calls[] = {{q1, qd1}, {q1, qd1}, {q1, qd2}, {q2, qd2},
+                                                               {q2, qd2}, {q1, qd2}, {q1, qd1}};
+  const long expected_hits[] = {0, 1, 1, 1, 2, 2, 2};
+  for (std::size_t i = 0; i < std::size(calls); ++i) {
+    const auto& [q, qd] = calls[i];
+    model::inertia_and_bias(m, q, qd, ws);
+    model::inertia_and_bias(m, q, qd, fresh);
+    EXPECT_TRUE((ws.D.array() == fresh.D.array()).all()) << "call " << i;
+    EXPECT_TRUE((ws.h.array() == fresh.h.array()).all()) << "call " << i;
+    EXPECT_EQ(memo.hits, expected_hits[i]) << "call " << i;
+  }
+}
+
+TEST(TwoLinkModel, TheObserverAndTheLawShareTheirModelAndTheRunIsTheSame) {
+  // In figure 5 the observer and the NMPC law evaluate the nominal model at the estimate:
+  // one memo serves both. The same diagram with the law's model written out (an equal
+  // model under another key: nothing shared) runs to the same bits, with the assembled
+  // Jacobian and with CVODE's differences (which perturb q and qd one at a time).
+  const std::string file = std::string(BLOCKSIM_SOURCE_DIR) + "/diagrams/fig5_nmpc_estimator49.json";
+  LoadedDiagram shared = load_diagram(file, registry());
+  LoadOptions o;
+  o.set.push_back({"controller/law.model", {{"type", "two_link"}, {"m1", 10.0}}});  // m1 as by default
+  LoadedDiagram separate = load_diagram(file, registry(), o);
+  RunContext a(*shared.diagram), b(*separate.diagram);
+  EXPECT_EQ(a.scratch_objects() + 1, b.scratch_objects());
+  for (const char* jac : {"analytic", "dq"}) {
+    SimulationSettings s = shared.spec.simulation;
+    s.output_interval = 1e-2;
+    s.solver.jacobian = jac;
+    const SimulationResult ra = simulate(*shared.diagram, s), rb = simulate(*separate.diagram, s);
+    ASSERT_TRUE(ra.complete && rb.complete) << ra.failure << rb.failure;
+    ASSERT_EQ(ra.values.size(), rb.values.size()) << jac;
+    EXPECT_EQ(std::memcmp(ra.values.data(), rb.values.data(), sizeof(double) * ra.values.size()), 0) << jac;
+    EXPECT_EQ(ra.stats.steps, rb.stats.steps) << jac;
   }
 }
 

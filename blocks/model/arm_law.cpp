@@ -74,8 +74,10 @@ void computed_torque_derivatives(const RigidArmModel& m, const Eigen::Ref<const 
 
 void ArmLawBlock::calc_computed_torque(const Context& ctx, const Eigen::VectorXd& K1, const Eigen::VectorXd& K2,
                                        Eigen::Ref<Eigen::VectorXd> u) const {
+  ArmWorkspace& ws = ctx.scratch(ws_);
+  ws.memo = &ctx.scratch(memo_);
   computed_torque(*model_, ctx.input(q_), ctx.input(qd_), ctx.input(yr_), ctx.input(yrd_), ctx.input(yrdd_),
-                  ctx.input(eta_), K1, K2, ctx.scratch(ws_), u);
+                  ctx.input(eta_), K1, K2, ws, u);
 }
 
 void ArmLawBlock::calc_computed_torque_jacobian(const Context& ctx, const Eigen::VectorXd& K1,
@@ -90,6 +92,7 @@ ArmLawBlock::ArmLawBlock(const nlohmann::json& model, bool with_yrdd, bool with_
     : model_(make_arm_model(model)) {
   ws_ = declare_scratch([m = model_.get()] { return ArmWorkspace(*m); });
   dws_ = declare_scratch([n = model_->dof()] { return ArmDerivativeWorkspace(n); });
+  memo_ = declare_shared_scratch(arm_memo_key(model), [n = model_->dof()] { return ArmEvalMemo(n); });
   const int k = model_->dof();
   q_ = declare_input("q", k, "n: position (measured or estimated)");
   qd_ = declare_input("qd", k, "n: velocity (measured or estimated)");

@@ -62,6 +62,7 @@ class ArmLawBlock : public Block {
   std::unique_ptr<RigidArmModel> model_;
   ScratchIndex<ArmWorkspace> ws_;  // the model's workspace, one per run
   ScratchIndex<ArmDerivativeWorkspace> dws_;  // its derivatives' workspace, one per run
+  ScratchIndex<ArmEvalMemo> memo_;  // shared with the blocks of the same model
   int q_ = -1, qd_ = -1, yr_ = -1, yrd_ = -1, yrdd_ = -1, eta_ = -1;
 };
 

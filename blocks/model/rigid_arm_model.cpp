@@ -1,5 +1,7 @@
 #include "blocks/model/rigid_arm_model.hpp"
 
+#include <cstring>
+
 #include "blocks/model/two_link_model.hpp"
 #include "blocks/model/urdf_model.hpp"
 #include "framework/param_list.hpp"
@@ -113,9 +115,31 @@ void forward_dynamics_derivatives(const RigidArmModel& m, const Eigen::Ref<const
     }
 }
 
+std::string arm_memo_key(const nlohmann::json& model) { return "arm model " + model.dump(); }
+
+namespace {
+bool same_bits(const Eigen::Ref<const Eigen::VectorXd>& a, const Eigen::VectorXd& b) {
+  return a.size() == b.size() &&
+         std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(b.size())) == 0;
+}
+}  // namespace
+
 void inertia_and_bias(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,
                       const Eigen::Ref<const Eigen::VectorXd>& qd, ArmWorkspace& ws) {
+  ArmEvalMemo* memo = ws.memo;
+  if (memo && memo->valid && same_bits(q, memo->q) && same_bits(qd, memo->qd)) {
+    ws.D = memo->D;
+    ws.h = memo->h;
+    ++memo->hits;
+    return;
+  }
   m.inertia_and_bias(q, qd, ws.D, ws.h, ws.scratch.get());
+  if (!memo) return;
+  memo->q = q;
+  memo->qd = qd;
+  memo->D = ws.D;
+  memo->h = ws.h;
+  memo->valid = true;
 }
 
 void forward_dynamics(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,

@@ -91,6 +91,23 @@ class RigidArmModel {
   }
 };
 
+// The last D(q) and h(q, qd) one model gave, with the q and qd they are of: blocks that
+// evaluate the same model at the same point in one right-hand side (the high-gain
+// observer and the control law, both at the estimate) share one in a run context
+// (declare_shared_scratch with arm_memo_key), and the second evaluation is a copy. D and
+// h are functions of q and qd alone, so a hit compares their bits and nothing else.
+struct ArmEvalMemo {
+  explicit ArmEvalMemo(int n) : q(n), qd(n), D(n, n), h(n) {}
+  Eigen::VectorXd q, qd;
+  Eigen::MatrixXd D;
+  Eigen::VectorXd h;
+  bool valid = false;
+  long hits = 0;  // evaluations saved (tests read it)
+};
+// The key under which blocks share an ArmEvalMemo: the model's JSON, so equal models
+// share one.
+std::string arm_memo_key(const nlohmann::json& model);
+
 // Scratch storage for the dynamics of one model, sized once (with the model's own scratch).
 struct ArmWorkspace {
   explicit ArmWorkspace(const RigidArmModel& m) : ArmWorkspace(m.dof()) { scratch = m.make_scratch(); }
@@ -99,6 +116,9 @@ struct ArmWorkspace {
   Eigen::VectorXd h, tmp;
   Eigen::LLT<Eigen::MatrixXd> llt;
   std::unique_ptr<RigidArmModel::Scratch> scratch;
+  // When set (by the block, from its context), inertia_and_bias looks here first and
+  // leaves its result here.
+  ArmEvalMemo* memo = nullptr;
 };
 
 // Scratch storage for the partial derivatives of the dynamics, sized once.
@@ -137,7 +157,7 @@ void solve_spd(const Eigen::Ref<const Eigen::MatrixXd>& D, Eigen::LLT<Eigen::Mat
                Eigen::Ref<Eigen::VectorXd> b);
 
 // D(q) into ws.D and h(q, qd) = C(q, qd) qd + G(q) (Coriolis, centripetal and gravity
-// torques) into ws.h.
+// torques) into ws.h; copied from ws.memo when it holds this q and qd.
 void inertia_and_bias(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,
                       const Eigen::Ref<const Eigen::VectorXd>& qd, ArmWorkspace& ws);
 
