@@ -125,11 +125,13 @@ struct RunStats {
   double final_q0 = 0;
 };
 
-// The same segments (breakpoints 0.5 s and 4 s) and output grid the engine uses.
-RunStats run_hand_written(const SolverSettings& settings, double out_dt, std::vector<double>& log) {
+// The same segments (breakpoints 0.5 s and 4 s) and output grid the engine uses; every
+// row stores the whole state (10 values) into memory reserved beforehand.
+RunStats run_hand_written(const SolverSettings& settings, double out_dt, std::vector<double>& log,
+                          double t_final = 5.0) {
   // The step budget as the simulator sets it (0 in the settings means automatic).
   SimulationSettings budget;
-  budget.t_final = 5.0;
+  budget.t_final = t_final;
   budget.solver = settings;
   SolverSettings s = settings;
   s.max_steps = budget.effective_max_steps();
@@ -138,7 +140,9 @@ RunStats run_hand_written(const SolverSettings& settings, double out_dt, std::ve
   Eigen::VectorXd x = Eigen::VectorXd::Zero(10);
   x[4] = x[5] = g_xhat0;
   log.clear();
-  const double seg[4] = {0.0, 0.5, 4.0, 5.0};
+  log.reserve(static_cast<std::size_t>(10 * (t_final / out_dt + 4)));
+  const auto store = [&] { log.insert(log.end(), x.data(), x.data() + x.size()); };
+  const double seg[4] = {0.0, 0.5, 4.0, t_final};
   const double bval[3] = {0.0, 10.0, 0.0};
   long k = 1;
   for (int i = 0; i < 3; ++i) {
@@ -146,12 +150,10 @@ RunStats run_hand_written(const SolverSettings& settings, double out_dt, std::ve
     integ->start(seg[i], x, seg[i + 1]);
     for (; k * out_dt < seg[i + 1] - 1e-12; ++k) {
       integ->advance(k * out_dt, x);
-      log.push_back(x[0]);
-      log.push_back(x[1]);
+      store();
     }
     integ->advance(seg[i + 1], x);
-    log.push_back(x[0]);
-    log.push_back(x[1]);
+    store();
   }
   return {integ->stats().steps, sys.evals, x[0]};
 }
@@ -361,71 +363,70 @@ void results_streaming(const BlockRegistry& reg, bool quick) {
 
   // (a) Figure 5 (as in section 1, with the shipped diagram's ten logged signals) on a
   // 1 ms grid: to HDF5 (on the writer thread), logging off, and the hand-written loop that
-  // stores its state on the same grid. The same eight perturbed tolerances as section 1.
+  // stores its state on the same grid. The same eight perturbed tolerances as section 1,
+  // over the shipped 5 s and over 50 s: a 5 s run is 6 ms, of which a file's creation and
+  // close and the writer thread's start and end are a tenth; over 50 s they are a
+  // hundredth, and what is left is the cost per step.
   {
     LoadedDiagram d = fig5(reg, true, /*shipped_log=*/true);
     SimulationSettings s = d.spec.simulation;
     s.solver.rtol = 1e-6;
-    const int K = 8, reps = quick ? 3 : 9;
-    double t_h5 = 0, t_off = 0, t_hand = 0;
-    long steps_h5 = 0, steps_off = 0, steps_hand = 0;
-    std::vector<double> log;
+    const int K = 8;
     RunDescription desc;
     desc.diagram_name = d.spec.name;
     desc.diagram_file = "fig5";
     desc.diagram_text = d.spec.text;
     desc.settings = s;
     desc.formats = {"hdf5"};
-    for (int k = 0; k < K; ++k) {
-      SimulationSettings sk = s;
-      sk.solver.rtol = 1e-6 * (1.0 + 1e-6 * k);
-      sk.output_interval = 1e-3;
-      SimulationSettings off = sk;
-      off.output_interval = sk.t_final;
-      SimulationResult r_h5, r_off;
-      RunStats h;
-      t_h5 += median_time(reps, [&] {
-        Hdf5Sink file(tmp / "bench.h5", desc);
-        WriterThread writer(file);  // as `blocksim run` writes: evaluation and I/O on a writer thread
-        r_h5 = simulate(*d.diagram, sk, writer);
-      });
-      t_off += median_time(reps, [&] {
-        NullSink null;
-        r_off = simulate(*d.diagram, off, null);
-      });
-      t_hand += median_time(reps, [&] { h = run_hand_written(sk.solver, 1e-3, log); });
-      steps_h5 += r_h5.stats.steps, steps_off += r_off.stats.steps, steps_hand += h.steps;
+    std::vector<double> log;
+    double ratio_off[2] = {0, 0}, ratio_hand[2] = {0, 0};
+    for (int len = 0; len < 2; ++len) {
+      const double tf = len == 0 ? 5.0 : 50.0;
+      const int reps = len == 0 ? (quick ? 3 : 9) : (quick ? 1 : 3);
+      double t_h5 = 0, t_off = 0, t_hand = 0;
+      long steps_h5 = 0, steps_off = 0, steps_hand = 0;
+      for (int k = 0; k < K; ++k) {
+        SimulationSettings sk = s;
+        sk.t_final = tf;
+        sk.solver.rtol = 1e-6 * (1.0 + 1e-6 * k);
+        sk.output_interval = 1e-3;
+        SimulationSettings off = sk;
+        off.output_interval = sk.t_final;
+        SimulationResult r_h5, r_off;
+        RunStats h;
+        // Alternating, so that a slow minute of the shared machine hits all three alike.
+        std::vector<double> a, b, c;
+        for (int rep = 0; rep < reps; ++rep) {
+          a.push_back(median_time(1, [&] {
+            Hdf5Sink file(tmp / "bench.h5", desc);
+            WriterThread writer(file);  // as `blocksim run` writes: evaluation and I/O on a writer thread
+            r_h5 = simulate(*d.diagram, sk, writer);
+          }));
+          b.push_back(median_time(1, [&] {
+            NullSink null;
+            r_off = simulate(*d.diagram, off, null);
+          }));
+          c.push_back(median_time(1, [&] { h = run_hand_written(sk.solver, 1e-3, log, tf); }));
+        }
+        for (auto* v : {&a, &b, &c}) std::sort(v->begin(), v->end());
+        t_h5 += a[a.size() / 2], t_off += b[b.size() / 2], t_hand += c[c.size() / 2];
+        steps_h5 += r_h5.stats.steps, steps_off += r_off.stats.steps, steps_hand += h.steps;
+      }
+      ratio_off[len] = (t_h5 / steps_h5) / (t_off / steps_off);
+      ratio_hand[len] = (t_h5 / steps_h5) / (t_hand / steps_hand);
+      std::printf("Figure 5 over %.0f s, 1 ms grid, %d tolerances, median of %d runs each (alternating):\n\n", tf, K,
+                  reps);
+      std::printf("| | HDF5, 10 signals | logging off | hand-written, storing x |\n|---|---|---|---|\n");
+      std::printf("| total [s] | %.4g | %.4g | %.4g |\n", t_h5, t_off, t_hand);
+      std::printf("| steps | %ld | %ld | %ld |\n", steps_h5, steps_off, steps_hand);
+      std::printf("| time per step [us] | %.3f | %.3f | %.3f |\n", 1e6 * t_h5 / steps_h5, 1e6 * t_off / steps_off,
+                  1e6 * t_hand / steps_hand);
+      std::printf("| HDF5 per step / this | 1 | %.2f | %.2f |\n\n", ratio_off[len], ratio_hand[len]);
     }
-    const double vs_off = (t_h5 / steps_h5) / (t_off / steps_off);
-    const double vs_hand = (t_h5 / steps_h5) / (t_hand / steps_hand);
-    std::printf("Figure 5, 1 ms grid, %d tolerances, median of %d runs each:\n\n", K, reps);
-    std::printf("| | HDF5, 10 signals | logging off | hand-written, storing x |\n|---|---|---|---|\n");
-    std::printf("| total [s] | %.4g | %.4g | %.4g |\n", t_h5, t_off, t_hand);
-    std::printf("| steps | %ld | %ld | %ld |\n", steps_h5, steps_off, steps_hand);
-    std::printf("| time per step [us] | %.3f | %.3f | %.3f |\n\n", 1e6 * t_h5 / steps_h5, 1e6 * t_off / steps_off,
-                1e6 * t_hand / steps_hand);
-    // The same over 50 s (10x the rows and steps, one file): what is per row and what is
-    // per file.
-    SimulationSettings l = s;
-    l.t_final = 50;
-    l.output_interval = 1e-3;
-    SimulationSettings l_off = l;
-    l_off.output_interval = l.t_final;
-    const double t_long_h5 = median_time(reps, [&] {
-      Hdf5Sink file(tmp / "bench.h5", desc);
-      WriterThread writer(file);
-      simulate(*d.diagram, l, writer);
-    });
-    const double t_long_off = median_time(reps, [&] {
-      NullSink null;
-      simulate(*d.diagram, l_off, null);
-    });
-    std::printf("The same over 50 s (one file, 50 k rows): HDF5 %.4g s, logging off %.4g s: %.2fx\n", t_long_h5,
-                t_long_off, t_long_h5 / t_long_off);
-    std::printf("Target: HDF5 logging <= 1.2x logging off per step: %s (%.2f)\n", vs_off <= 1.2 ? "MET" : "NOT MET",
-                vs_off);
-    std::printf("Target: HDF5 logging <= 1.3x the hand-written loop per step: %s (%.2f)\n\n",
-                vs_hand <= 1.3 ? "MET" : "NOT MET", vs_hand);
+    std::printf("Target: HDF5 logging <= 1.2x logging off per step: %s (%.2f over 50 s; %.2f over 5 s)\n",
+                ratio_off[1] <= 1.2 ? "MET" : "NOT MET", ratio_off[1], ratio_off[0]);
+    std::printf("Target: HDF5 logging <= 1.3x the hand-written loop per step: %s (%.2f over 50 s; %.2f over 5 s)\n\n",
+                ratio_hand[1] <= 1.3 ? "MET" : "NOT MET", ratio_hand[1], ratio_hand[0]);
   }
 
   // Where the time of (a) goes: one tolerance, 5 s and 50 s, each piece added in turn.
