@@ -215,7 +215,9 @@ StateBlock WriterThread::begin_states(const CompiledDiagram& diagram, const LogL
   State& s = *s_;
   s.layout = layout;
   s.nx = diagram.size();
-  s.nm = diagram.num_modes();
+  // As many modes as a run context holds (RunContext::modes(): at least one), which is
+  // what the solver appends and the writer's set_modes() reads.
+  s.nm = std::max(diagram.num_modes(), 1);
   s.pool.resize(static_cast<std::size_t>(buffers_));
   s.worker = std::thread([&s, &diagram, capacity, this] { s.run(inner_, diagram, capacity); });
   return StateBlock(s.nx, s.nm, kStateRows);
