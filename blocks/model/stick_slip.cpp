@@ -34,29 +34,27 @@ void StickSlip::accelerations(const Eigen::Ref<const Eigen::MatrixXd>& D, const 
                               Eigen::Ref<Eigen::VectorXd> qdd, Eigen::Ref<Eigen::VectorXd> f, Workspace& ws) const {
   const Eigen::Index n = r.size();
   f.setZero();
+  qdd = r - fv_.cwiseProduct(qd);
   if (!modes) {
     // No stuck joint: D itself is the matrix (the right-hand side of a plant without
     // modes, on every evaluation: no copy of D).
-    qdd = r - fv_.cwiseProduct(qd);
     for (Eigen::Index i = 0; i < n; ++i) qdd[i] -= fc_[i] * sgn(qd[i]);
     solve_spd(D, ws.llt, qdd);
     return;
   }
-  ws.rr = r - fv_.cwiseProduct(qd);
   ws.M = D;
   for (Eigen::Index i = 0; i < n; ++i) {
     if (modes[i] != 0) {
-      ws.rr[i] -= fc_[i] * modes[i];
+      qdd[i] -= fc_[i] * modes[i];
     } else {
       // Held at qdd_i = 0: replace its row and column by the identity's (stays SPD); the
       // dropped column multiplies qdd_i = 0, so the other rows are unchanged.
       ws.M.row(i).setZero();
       ws.M.col(i).setZero();
       ws.M(i, i) = 1.0;
-      ws.rr[i] = 0.0;
+      qdd[i] = 0.0;
     }
   }
-  qdd = ws.rr;
   solve_spd(ws.M, ws.llt, qdd);
   for (Eigen::Index i = 0; i < n; ++i)
     if (modes[i] == 0) f[i] = r[i] - fv_[i] * qd[i] - D.row(i).dot(qdd);

@@ -25,9 +25,8 @@ class StickSlip {
  public:
   // Scratch of accelerations(): the owning block declares one per run (declare_scratch).
   struct Workspace {
-    explicit Workspace(Eigen::Index n) : M(n, n), rr(n), llt(n) {}
+    explicit Workspace(Eigen::Index n) : M(n, n), llt(n) {}
     Eigen::MatrixXd M;
-    Eigen::VectorXd rr;
     Eigen::LLT<Eigen::MatrixXd> llt;
   };
 
@@ -43,7 +42,7 @@ class StickSlip {
   std::vector<std::string> zero_crossing_names(const std::string& joint = "joint") const;
 
   // qdd under the modes (nullptr: no modes, Fc sign(qd) evaluated as is);
-  // f = holding friction of stuck joints (0 elsewhere).
+  // f = holding friction of stuck joints (0 elsewhere). qdd is not r or qd.
   void accelerations(const Eigen::Ref<const Eigen::MatrixXd>& D, const Eigen::Ref<const Eigen::VectorXd>& r,
                      const Eigen::Ref<const Eigen::VectorXd>& qd, const int* modes,
                      Eigen::Ref<Eigen::VectorXd> qdd, Eigen::Ref<Eigen::VectorXd> f, Workspace& ws) const;
