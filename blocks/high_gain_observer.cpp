@@ -51,8 +51,7 @@ void HighGainObserver::calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::Ve
   const auto xh1 = x.head(n);
   const auto xh2 = x.tail(n);
   const auto y = ctx.input(y_);
-  model::ArmWorkspace& ws = ctx.scratch(ws_);
-  ws.memo = &ctx.scratch(memo_);
+  model::ArmWorkspace& ws = model::with_memo(ctx.scratch(ws_), ctx.scratch(memo_));
   ws.tmp = ctx.input(u_) + ctx.input(eta_);
   // xh2' = D0^-1 (u + eta - C0 xh2 - G0) + H2 (y - xh1)
   model::forward_dynamics(*model_, xh1, xh2, ws.tmp, ws, xdot.tail(n));
@@ -65,7 +64,7 @@ void HighGainObserver::calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::Ve
 void HighGainObserver::calc_jacobian(const Context& ctx, const BlockJacobian& J) const {
   const auto x = ctx.state();
   const Eigen::Index n = x.size() / 2;
-  model::ArmWorkspace& ws = ctx.scratch(ws_);
+  model::ArmWorkspace& ws = model::with_memo(ctx.scratch(ws_), ctx.scratch(memo_));
   Work& w = ctx.scratch(dws_);
   ws.tmp = ctx.input(u_) + ctx.input(eta_);
   model::forward_dynamics(*model_, x.head(n), x.tail(n), ws.tmp, ws, w.qdd);

@@ -65,7 +65,7 @@ void NmpcGeneralLaw::solve(const Context& ctx, model::ArmWorkspace& ws, Work& w)
 
 void NmpcGeneralLaw::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> u) const {
   Work& w = ctx.scratch(work_);
-  solve(ctx, ctx.scratch(ws_), w);
+  solve(ctx, workspace(ctx), w);
   u = -w.up - ctx.input(eta_);
 }
 
@@ -74,7 +74,7 @@ void NmpcGeneralLaw::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::Vect
 //   du = -A^-1 (dM rhs + M d rhs - (dM Pi3 M + M Pi3 dM) A^-1 s).
 void NmpcGeneralLaw::calc_jacobian(const Context& ctx, const BlockJacobian& J) const {
   const Eigen::Index k = n();
-  model::ArmWorkspace& ws = ctx.scratch(ws_);
+  model::ArmWorkspace& ws = workspace(ctx);
   model::ArmDerivativeWorkspace& d = ctx.scratch(dws_);
   Work& w = ctx.scratch(work_);
   solve(ctx, ws, w);

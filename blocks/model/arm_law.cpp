@@ -74,16 +74,14 @@ void computed_torque_derivatives(const RigidArmModel& m, const Eigen::Ref<const 
 
 void ArmLawBlock::calc_computed_torque(const Context& ctx, const Eigen::VectorXd& K1, const Eigen::VectorXd& K2,
                                        Eigen::Ref<Eigen::VectorXd> u) const {
-  ArmWorkspace& ws = ctx.scratch(ws_);
-  ws.memo = &ctx.scratch(memo_);
   computed_torque(*model_, ctx.input(q_), ctx.input(qd_), ctx.input(yr_), ctx.input(yrd_), ctx.input(yrdd_),
-                  ctx.input(eta_), K1, K2, ws, u);
+                  ctx.input(eta_), K1, K2, workspace(ctx), u);
 }
 
 void ArmLawBlock::calc_computed_torque_jacobian(const Context& ctx, const Eigen::VectorXd& K1,
                                                 const Eigen::VectorXd& K2, const BlockJacobian& J) const {
   computed_torque_derivatives(*model_, ctx.input(q_), ctx.input(qd_), ctx.input(yr_), ctx.input(yrd_),
-                              ctx.input(yrdd_), K1, K2, ctx.scratch(ws_), ctx.scratch(dws_), J.dy_du(0, q_),
+                              ctx.input(yrdd_), K1, K2, workspace(ctx), ctx.scratch(dws_), J.dy_du(0, q_),
                               J.dy_du(0, qd_), J.dy_du(0, yr_), J.dy_du(0, yrd_), J.dy_du(0, yrdd_));
   J.dy_du(0, eta_) = -Eigen::MatrixXd::Identity(n(), n());
 }

@@ -54,6 +54,9 @@ class ArmLawBlock : public Block {
   // `model` is the block's settings member of the "model" parameter.
   ArmLawBlock(const nlohmann::json& model, bool with_yrdd, bool with_eta);
   int n() const { return model_->dof(); }
+  // This run's workspace of the model, its memo linked (the one the blocks of the same
+  // model share).
+  ArmWorkspace& workspace(const Context& ctx) const { return with_memo(ctx.scratch(ws_), ctx.scratch(memo_)); }
   // computed_torque and its derivatives at the context's inputs, for the laws built on it.
   void calc_computed_torque(const Context& ctx, const Eigen::VectorXd& K1, const Eigen::VectorXd& K2,
                             Eigen::Ref<Eigen::VectorXd> u) const;

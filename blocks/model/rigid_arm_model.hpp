@@ -116,10 +116,16 @@ struct ArmWorkspace {
   Eigen::VectorXd h, tmp;
   Eigen::LLT<Eigen::MatrixXd> llt;
   std::unique_ptr<RigidArmModel::Scratch> scratch;
-  // When set (by the block, from its context), inertia_and_bias looks here first and
-  // leaves its result here.
+  // When set (with_memo), inertia_and_bias looks here first and leaves its result here.
   ArmEvalMemo* memo = nullptr;
 };
+
+// The workspace with the (shared) memo linked: blocks fetch both from their context and
+// join them here, at every use, so that every evaluation through the workspace can hit.
+inline ArmWorkspace& with_memo(ArmWorkspace& ws, ArmEvalMemo& memo) {
+  ws.memo = &memo;
+  return ws;
+}
 
 // Scratch storage for the partial derivatives of the dynamics, sized once.
 struct ArmDerivativeWorkspace {
