@@ -59,16 +59,23 @@ namespace {
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
+double median(std::vector<double> ts) {
+  std::sort(ts.begin(), ts.end());
+  return ts[ts.size() / 2];
+}
+
+template <class F>
+double time_once(F&& f) {
+  const auto t0 = Clock::now();
+  f();
+  return seconds_since(t0);
+}
+
 template <class F>
 double median_time(int reps, F&& f) {
   std::vector<double> ts;
-  for (int i = 0; i < reps; ++i) {
-    const auto t0 = Clock::now();
-    f();
-    ts.push_back(seconds_since(t0));
-  }
-  std::sort(ts.begin(), ts.end());
-  return ts[ts.size() / 2];
+  for (int i = 0; i < reps; ++i) ts.push_back(time_once(f));
+  return median(std::move(ts));
 }
 
 // The figure-5 loop (estimator 49, observer, NMPC law, saturation, reference,
@@ -397,19 +404,18 @@ void results_streaming(const BlockRegistry& reg, bool quick) {
         // Alternating, so that a slow minute of the shared machine hits all three alike.
         std::vector<double> a, b, c;
         for (int rep = 0; rep < reps; ++rep) {
-          a.push_back(median_time(1, [&] {
+          a.push_back(time_once([&] {
             Hdf5Sink file(tmp / "bench.h5", desc);
             WriterThread writer(file);  // as `blocksim run` writes: evaluation and I/O on a writer thread
             r_h5 = simulate(*d.diagram, sk, writer);
           }));
-          b.push_back(median_time(1, [&] {
+          b.push_back(time_once([&] {
             NullSink null;
             r_off = simulate(*d.diagram, off, null);
           }));
-          c.push_back(median_time(1, [&] { h = run_hand_written(sk.solver, 1e-3, log, tf); }));
+          c.push_back(time_once([&] { h = run_hand_written(sk.solver, 1e-3, log, tf); }));
         }
-        for (auto* v : {&a, &b, &c}) std::sort(v->begin(), v->end());
-        t_h5 += a[a.size() / 2], t_off += b[b.size() / 2], t_hand += c[c.size() / 2];
+        t_h5 += median(a), t_off += median(b), t_hand += median(c);
         steps_h5 += r_h5.stats.steps, steps_off += r_off.stats.steps, steps_hand += h.steps;
       }
       ratio_off[len] = (t_h5 / steps_h5) / (t_off / steps_off);
@@ -1013,16 +1019,15 @@ void sampled_loops(const BlockRegistry& reg, bool quick) {
       s.solver.rtol = 1e-6;
       s.solver.dt = 1e-4;
       s.output_interval = 1e-3;
-      const auto t0 = Clock::now();
-      NullSink null;
-      last[v] = simulate(*variants[v].d->diagram, s, null);
-      times[v].push_back(seconds_since(t0));
+      times[v].push_back(time_once([&] {
+        NullSink null;
+        last[v] = simulate(*variants[v].d->diagram, s, null);
+      }));
     }
   std::printf("| run | steps | Jacobians | sample hits | wall [s] | / continuous |\n|---|---|---|---|---|---|\n");
   double base = 0;
   for (std::size_t v = 0; v < std::size(variants); ++v) {
-    std::sort(times[v].begin(), times[v].end());
-    const double t = times[v][times[v].size() / 2];
+    const double t = median(times[v]);
     if (v == 0) base = t;
     const SimulationResult& r = last[v];
     std::printf("| %s | %ld | %ld | %ld | %.4g | %.1f |%s\n", variants[v].name, r.stats.steps, r.stats.jac_evals,
