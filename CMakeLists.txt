@@ -54,7 +54,7 @@ file(GLOB BLOCKSIM_BLOCK_SOURCES CONFIGURE_DEPENDS blocks/*.cpp blocks/model/*.c
 add_library(blocksim_lib SHARED ${BLOCKSIM_FRAMEWORK_SOURCES} ${BLOCKSIM_BLOCK_SOURCES})
 add_library(blocksim::blocksim ALIAS blocksim_lib)
 # Our SUNDIALS vector kernels must round as the library's: no fused multiply-add.
-set_source_files_properties(framework/serial_vector_ops.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+set_source_files_properties(framework/serial_vector_ops.cpp framework/dense_output.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 set_target_properties(blocksim_lib PROPERTIES OUTPUT_NAME blocksim EXPORT_NAME blocksim
                       VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 target_include_directories(blocksim_lib PUBLIC

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "framework/dense_output.hpp"
 #include "framework/settings.hpp"
 
 namespace blocksim {
@@ -92,6 +93,17 @@ class Integrator {
   // and writes x there (result.root, result.t; then root_directions() tells which).
   // Throws SimulationError on failure, after which current_time() tells how far it got.
   virtual AdvanceResult advance(double tout, Eigen::Ref<Eigen::VectorXd> x) = 0;
+  // Integrators whose steps leave a polynomial (CVODE's Nordsieck array, dense_output.hpp)
+  // can have rows interpolated elsewhere. step_past(tout, x) steps as advance() does until
+  // tout lies in the last step, or stops at a zero crossing first (and then writes x there,
+  // as advance() does), but does not interpolate at tout: nordsieck() describes the step
+  // (valid until the next call that steps), and advance(tout, x) would only interpolate.
+  virtual bool has_nordsieck() const { return false; }
+  virtual AdvanceResult step_past(double tout, Eigen::Ref<Eigen::VectorXd> x) {
+    (void)tout, (void)x;
+    throw std::logic_error("step_past: this integrator has no polynomial");
+  }
+  virtual const NordsieckStep& nordsieck() { throw std::logic_error("nordsieck: this integrator has no polynomial"); }
   // After a root: +1 / -1 for each zero-crossing function that rose / fell, else 0.
   virtual const std::vector<int>& root_directions() const = 0;
   virtual double current_time() const = 0;

@@ -10,11 +10,11 @@ namespace {
 // and stored once per vector. X[0] may be z (read before written, element by element);
 // the others are not (SUNDIALS' contract for the operation).
 template <int NV>
-void combine(const double* c, N_Vector* X, double* z, sunindextype n) {
+void combine(const double* c, const double* const* X, double* z, long n) {
   double cc[NV];
   const double* x[NV];
-  for (int i = 0; i < NV; ++i) cc[i] = c[i], x[i] = NV_DATA_S(X[i]);
-  for (sunindextype j = 0; j < n; ++j) {
+  for (int i = 0; i < NV; ++i) cc[i] = c[i], x[i] = X[i];
+  for (long j = 0; j < n; ++j) {
     double acc = cc[0] * x[0][j];
     for (int i = 1; i < NV; ++i) acc += cc[i] * x[i][j];
     z[j] = acc;
@@ -23,29 +23,35 @@ void combine(const double* c, N_Vector* X, double* z, sunindextype n) {
 
 }  // namespace
 
-int serial_linear_combination(int nvec, sunrealtype* c, N_Vector* X, N_Vector z) {
-  if (nvec < 3) return N_VLinearCombination_Serial(nvec, c, X, z);
-  const sunindextype n = NV_LENGTH_S(z);
-  double* zd = NV_DATA_S(z);
+void linear_combination(int nvec, const double* c, const double* const* X, double* z, long n) {
   // CVODE's dense output combines q + 1 <= 6 vectors (BDF's orders 1 to 5).
   switch (nvec) {
-    case 3: combine<3>(c, X, zd, n); return 0;
-    case 4: combine<4>(c, X, zd, n); return 0;
-    case 5: combine<5>(c, X, zd, n); return 0;
-    case 6: combine<6>(c, X, zd, n); return 0;
+    case 2: combine<2>(c, X, z, n); return;
+    case 3: combine<3>(c, X, z, n); return;
+    case 4: combine<4>(c, X, z, n); return;
+    case 5: combine<5>(c, X, z, n); return;
+    case 6: combine<6>(c, X, z, n); return;
     default: break;
   }
-  const double* x0 = NV_DATA_S(X[0]);
-  if (x0 != zd) {
-    for (sunindextype j = 0; j < n; ++j) zd[j] = c[0] * x0[j];
+  const double* x0 = X[0];
+  if (x0 != z) {
+    for (long j = 0; j < n; ++j) z[j] = c[0] * x0[j];
   } else if (c[0] != 1.0) {
-    for (sunindextype j = 0; j < n; ++j) zd[j] *= c[0];
+    for (long j = 0; j < n; ++j) z[j] *= c[0];
   }
   for (int i = 1; i < nvec; ++i) {
-    const double* __restrict xi = NV_DATA_S(X[i]);
+    const double* __restrict xi = X[i];
     const double ci = c[i];
-    for (sunindextype j = 0; j < n; ++j) zd[j] += ci * xi[j];
+    for (long j = 0; j < n; ++j) z[j] += ci * xi[j];
   }
+}
+
+int serial_linear_combination(int nvec, sunrealtype* c, N_Vector* X, N_Vector z) {
+  if (nvec < 3) return N_VLinearCombination_Serial(nvec, c, X, z);
+  const double* x[kMaxCombined];
+  if (nvec > kMaxCombined) return N_VLinearCombination_Serial(nvec, c, X, z);
+  for (int i = 0; i < nvec; ++i) x[i] = NV_DATA_S(X[i]);
+  linear_combination(nvec, c, x, NV_DATA_S(z), NV_LENGTH_S(z));
   return 0;
 }
 

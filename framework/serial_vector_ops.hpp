@@ -21,6 +21,13 @@ namespace blocksim {
 // would not reproduce).
 int serial_linear_combination(int nvec, sunrealtype* c, N_Vector* X, N_Vector z);
 
+// The kernel behind it, on arrays of n values: z = sum_i c[i] X[i], the same sums in the
+// same order (3 <= nvec <= kMaxCombined: serial_linear_combination's bits). With two
+// vectors and c[1] == 1 it is also the library's (its linear sum's special cases, a = +-1,
+// all give c0 x0 + x1): the case of CVODE's dense output at order 1 (dense_output.hpp).
+constexpr int kMaxCombined = 16;
+void linear_combination(int nvec, const double* c, const double* const* X, double* z, long n);
+
 // Installs the operations above in v's table (vectors cloned from v inherit them).
 void use_own_serial_ops(N_Vector v);
 

@@ -50,7 +50,38 @@ class Recorder {
       hint_ = "; with " + s.solver.method + " at dt = " + fmt_number(s.solver.dt) +
               " this is typically a step beyond the method's stability limit (see `blocksim stiffness`)";
   }
-  void set_integrator(const Integrator* integ) { integ_ = integ; }
+  void set_integrator(Integrator* integ) {
+    integ_ = integ;
+    in_step_ = writer_ && integ && integ->has_nordsieck();
+  }
+  // Whether sample rows go to the writer as their step's polynomial (record_in_step).
+  bool records_in_step() const { return in_step_; }
+
+  // A sample row at t inside the integrator's last step (Integrator::step_past), for the
+  // writer to interpolate there: the step's polynomial goes to the writer once, with the
+  // rows in it. Returns false, recording nothing, when a row in the step could be beyond
+  // state_limit (or not finite): the caller interpolates it and calls record(), which
+  // finds the state and says so, at the row it does today.
+  bool record_in_step(double t, long grid) {
+    const NordsieckStep& p = integ_->nordsieck();
+    if (p.serial != checked_serial_) {
+      checked_serial_ = p.serial;
+      checked_ok_ = p.bounded_by(limit_);
+    }
+    if (!checked_ok_ || !(std::abs(p.s(t)) <= 1.0 + 1e-9)) return false;
+    if ((++calls_ & 7) == 0) now_ = Clock::now();
+    const auto now = now_;
+    if (now - last_progress_ > std::chrono::milliseconds(100)) report_progress(t, now);
+    if (!layout_.any_due(grid)) return true;
+    if (states_.last_step_serial() != p.serial && !states_.add_step(p)) {
+      hand_off(now);
+      if (!states_.add_step(p)) return false;  // a step larger than a block holds
+    }
+    ++r_.row_count;
+    states_.append_in_step(t, grid, RowKind::sample, d_.modes().data(), d_.segment_end());
+    if (states_.full() || now - last_handoff_ > std::chrono::milliseconds(500)) hand_off(now);
+    return true;
+  }
 
   // Evaluates every output at (t, x) and appends a row (when a signal is due); stops a
   // diverging run. grid: the output-grid index of a sample, -1 for event and final rows.
@@ -130,7 +161,10 @@ class Recorder {
   StateBlock states_;
   double limit_;
   std::string hint_;
-  const Integrator* integ_ = nullptr;
+  Integrator* integ_ = nullptr;
+  bool in_step_ = false;
+  long checked_serial_ = -1;  // the last step whose polynomial was checked against limit_
+  bool checked_ok_ = false;
   Clock::time_point wall0_, last_handoff_, last_progress_, now_ = Clock::now();
   unsigned calls_ = 0;
   RunProgress progress_;
@@ -289,6 +323,14 @@ SimulationResult simulate(RunContext& ctx, const SimulationSettings& settings, R
       }
       integ->start(te, x, seg_end);
     };
+    // Steps until tout is in the last step, handling the events before it; false when an
+    // event came first, after which the integrator has restarted and advance_to() goes on.
+    auto step_past = [&](double tout) {
+      const AdvanceResult res = integ->step_past(tout, x);
+      if (!res.root) return true;
+      handle_event(res.t);
+      return false;
+    };
     auto advance_to = [&](double tout) {
       for (;;) {
         const AdvanceResult res = integ->advance(tout, x);
@@ -328,8 +370,18 @@ SimulationResult simulate(RunContext& ctx, const SimulationSettings& settings, R
       for (; k <= n_grid; ++k) {
         const double g = grid_at(k);
         if (g >= seg_end - merge_at(seg_end)) break;
-        advance_to(g);
-        rec.record(g, x, k, RowKind::sample);
+        if (rec.records_in_step()) {
+          // The writer interpolates the row from its step (the solver's thread only steps).
+          if (step_past(g) && rec.record_in_step(g, k)) {
+            t = g;
+          } else {
+            advance_to(g);
+            rec.record(g, x, k, RowKind::sample);
+          }
+        } else {
+          advance_to(g);
+          rec.record(g, x, k, RowKind::sample);
+        }
         if (stop.stop_requested())
           throw SimulationError("interrupted by a signal at t = " + fmt_number(g));
       }

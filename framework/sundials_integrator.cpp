@@ -147,6 +147,7 @@ class SundialsIntegrator final : public Integrator {
     if (timed_ls_) SUNLinSolFreeEmpty(timed_ls_);
     if (ls_) SUNLinSolFree(ls_);
     if (A_) SUNMatDestroy(A_);
+    if (noter_) N_VFreeEmpty(noter_);  // its content is this integrator
     if (ewt_) N_VDestroy(ewt_);
     if (y_) N_VDestroy(y_);
     if (ctx_) SUNContext_Free(&ctx_);
@@ -188,6 +189,17 @@ class SundialsIntegrator final : public Integrator {
   // root-function evaluations (the normal mode evaluates the zero crossings at every
   // output time).
   AdvanceResult advance(double tout, Eigen::Ref<Eigen::VectorXd> x) override {
+    const AdvanceResult res = step_past(tout, x);
+    if (res.root) return res;
+    if (tout > t_) {
+      check_flag(Api::dky(mem_, tout, y_), "GetDky");
+      t_ = tout;
+    }
+    x = Eigen::Map<const Eigen::VectorXd>(data_of(y_), n_);
+    return res;
+  }
+
+  AdvanceResult step_past(double tout, Eigen::Ref<Eigen::VectorXd> x) override {
     AdvanceResult res;
     res.t = tout;
     if (tout > t_) {
@@ -226,15 +238,50 @@ class SundialsIntegrator final : public Integrator {
         res.t = root_t_;
         t_ = root_t_;
         x = root_y_;
-        return res;
       }
-      check_flag(Api::dky(mem_, tout, y_), "GetDky");
-      t_ = tout;
     }
-    x = Eigen::Map<const Eigen::VectorXd>(data_of(y_), n_);
     return res;
   }
 
+  // CVODE's polynomial (ARKODE's dense output is of another kind: its steps interpolate
+  // with GetDky). A diagram without states has nothing to interpolate.
+  bool has_nordsieck() const override { return !kArk && n_ > 0; }
+
+  // After a step, CVODE's tn, h (the step just taken: the next one is rescaled when it
+  // starts) and q (the order it was taken with) are CVodeGetCurrentTime, CVodeGetLastStep
+  // and CVodeGetLastOrder, what CVodeGetDky reads. Where the vectors zn[0..q] are is not
+  // in CVODE's interface; they are the vectors CVodeGetDky combines, and a vector of ours
+  // whose linear combination only notes them is handed to it once per new order (CVODE
+  // makes the array once, in CVodeInit: the addresses stay).
+  const NordsieckStep& nordsieck() override {
+    if (!has_nordsieck()) return Integrator::nordsieck();
+    if constexpr (!kArk) {
+      if (dense_.serial != run_steps_) {
+        int q = 0;
+        check_flag(CVodeGetCurrentTime(mem_, &dense_.tn), "CVodeGetCurrentTime");
+        check_flag(CVodeGetLastStep(mem_, &dense_.h), "CVodeGetLastStep");
+        check_flag(CVodeGetLastOrder(mem_, &q), "CVodeGetLastOrder");
+        if (q < 1 || q + 1 > NordsieckStep::kMaxVectors) throw SimulationError("CVODE: order " + std::to_string(q) + " out of range");
+        if (q > noted_q_) {
+          if (!noter_) {
+            noter_ = check_ptr(N_VNewEmpty(ctx_), "N_VNewEmpty");
+            check_flag(N_VCopyOps(y_, noter_), "N_VCopyOps");
+            noter_->ops->nvlinearcombination = &SundialsIntegrator::note_vectors;
+            noter_->content = this;
+          }
+          noted_ = 0;
+          check_flag(CVodeGetDky(mem_, dense_.tn, 0, noter_), "GetDky");
+          if (noted_ != q + 1) throw SimulationError("CVODE: the dense output combined " + std::to_string(noted_) +
+                                                     " vectors at order " + std::to_string(q));
+          noted_q_ = q;
+        }
+        dense_.q = q;
+        dense_.n = n_;
+        dense_.serial = run_steps_;
+      }
+    }
+    return dense_;
+  }
   const std::vector<int>& root_directions() const override { return dirs_; }
 
  private:
@@ -385,6 +432,13 @@ class SundialsIntegrator final : public Integrator {
   }
 
  private:
+  // The linear combination of noter_: CVodeGetDky passes zn[q], ..., zn[0].
+  static int note_vectors(int nvec, sunrealtype*, N_Vector* X, N_Vector z) {
+    auto* self = static_cast<SundialsIntegrator*>(z->content);
+    self->noted_ = nvec;
+    for (int i = 0; i < nvec && i < NordsieckStep::kMaxVectors; ++i) self->dense_.zn[nvec - 1 - i] = data_of(X[i]);
+    return 0;
+  }
   static int rhs_callback(sunrealtype t, N_Vector y, N_Vector ydot, void* user) {
     auto* self = static_cast<SundialsIntegrator*>(user);
     double* yd = data_of(ydot);
@@ -561,6 +615,9 @@ class SundialsIntegrator final : public Integrator {
   Eigen::VectorXd root_y_;
   long restarts_ = 0;
   long run_steps_ = 0;  // internal steps taken in this run, every segment
+  NordsieckStep dense_;          // the last step's polynomial, when asked for (nordsieck())
+  N_Vector noter_ = nullptr;     // notes where zn is (nordsieck()); holds no values
+  int noted_q_ = 0, noted_ = 0;  // the highest order whose vectors are noted; vectors noted
   SolverStats acc_;
   std::string error_text_, fault_;
 };

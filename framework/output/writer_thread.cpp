@@ -1,6 +1,8 @@
 #include "framework/output/writer_thread.hpp"
 
 #include <algorithm>
+#include <cstdint>
+#include <cstring>
 #include <chrono>
 #include <condition_variable>
 #include <deque>
@@ -9,11 +11,33 @@
 #include <stdexcept>
 #include <thread>
 
+#include "framework/dense_output.hpp"
 #include "framework/diagnostics.hpp"
 #include "framework/run_context.hpp"
 #include "framework/simulator.hpp"
 
 namespace blocksim {
+
+namespace {
+
+// A block is reused after the writer thread has read it, so its cache lines are in the
+// other CPU's cache: the solver's first store to each of them waits for that CPU to give
+// the line up, and the stores behind it (the solver's code stores a lot: Debian's
+// SUNDIALS is -O0 code) wait too. Measured on the figure-5 run: 90 ns per row, a third of
+// what a row cost the solver. Asking for the lines the next row writes for writing now, a
+// row ahead of their use, moves that wait off the solver's path.
+inline void prefetch_for_write(const void* p) {
+#if defined(__x86_64__) || defined(__i386__)
+  // PREFETCHW (every x86-64 CPU of the last decade; a no-op hint on older ones): GCC
+  // emits a plain read prefetch for __builtin_prefetch(p, 1) unless built for a CPU
+  // that has it, and a read prefetch leaves the line shared.
+  asm volatile("prefetchw %0" : : "m"(*static_cast<const char*>(p)));
+#else
+  __builtin_prefetch(p, 1, 3);
+#endif
+}
+
+}  // namespace
 
 StateBlock::StateBlock(int nx, int nmodes, std::size_t capacity)
     : nx_(nx),
@@ -24,7 +48,14 @@ StateBlock::StateBlock(int nx, int nmodes, std::size_t capacity)
       seg_end_(std::make_unique_for_overwrite<double[]>(capacity)),
       grid_(std::make_unique_for_overwrite<long[]>(capacity)),
       kind_(std::make_unique_for_overwrite<RowKind[]>(capacity)),
-      modes_(std::make_unique_for_overwrite<int[]>(capacity * static_cast<std::size_t>(nmodes))) {}
+      modes_(std::make_unique_for_overwrite<int[]>(capacity * static_cast<std::size_t>(nmodes))),
+      step_of_(std::make_unique_for_overwrite<int[]>(capacity)),
+      step_tn_(std::make_unique_for_overwrite<double[]>(capacity)),
+      step_h_(std::make_unique_for_overwrite<double[]>(capacity)),
+      arena_(std::make_unique_for_overwrite<double[]>(4 * capacity * static_cast<std::size_t>(nx))),
+      step_q_(std::make_unique_for_overwrite<int[]>(capacity)),
+      step_at_(std::make_unique_for_overwrite<std::size_t[]>(capacity)),
+      arena_size_(4 * capacity * static_cast<std::size_t>(nx)) {}
 
 void StateBlock::append(double t, long grid, RowKind kind, const double* x, const int* modes, double seg_end) {
   if (n_ >= capacity_) throw std::length_error("StateBlock::append on a full block (hand it over first)");
@@ -35,41 +66,85 @@ void StateBlock::append(double t, long grid, RowKind kind, const double* x, cons
   seg_end_[i] = seg_end;
   std::copy(x, x + nx_, x_.get() + i * static_cast<std::size_t>(nx_));
   std::copy(modes, modes + nm_, modes_.get() + i * static_cast<std::size_t>(nm_));
+  step_of_[i] = -1;
+  prefetch_next();
+  prefetch_next_state();
+}
+
+bool StateBlock::add_step(const NordsieckStep& p) {
+  const std::size_t need = static_cast<std::size_t>(p.q + 1) * static_cast<std::size_t>(nx_);
+  if (n_steps_ >= capacity_ || arena_used_ + need > arena_size_ || p.n != nx_) return false;
+  const std::size_t k = n_steps_++;
+  step_tn_[k] = p.tn;
+  step_h_[k] = p.h;
+  step_q_[k] = p.q;
+  step_at_[k] = arena_used_;
+  double* to = arena_.get() + arena_used_;
+  for (int j = 0; j <= p.q; ++j) std::memcpy(to + static_cast<std::size_t>(j) * static_cast<std::size_t>(nx_), p.zn[j], sizeof(double) * static_cast<std::size_t>(nx_));
+  arena_used_ += need;
+  last_serial_ = p.serial;
+  // The next step's lines, for writing (see prefetch_next()), as many as this one took.
+  const double* next = arena_.get() + arena_used_;
+  for (std::size_t k2 = 0; k2 < need && arena_used_ + k2 < arena_size_; k2 += 8) prefetch_for_write(next + k2);
+  return true;
+}
+
+void StateBlock::append_in_step(double t, long grid, RowKind kind, const int* modes, double seg_end) {
+  if (n_ >= capacity_ || n_steps_ == 0) throw std::length_error("StateBlock::append_in_step on a full block or without a step");
+  const std::size_t i = n_++;
+  t_[i] = t;
+  grid_[i] = grid;
+  kind_[i] = kind;
+  seg_end_[i] = seg_end;
+  std::copy(modes, modes + nm_, modes_.get() + i * static_cast<std::size_t>(nm_));
+  step_of_[i] = static_cast<int>(n_steps_ - 1);
   prefetch_next();
 }
 
-// A block is reused after the writer thread has read it, so its cache lines are in the
-// other CPU's cache: the solver's first store to each of them waits for that CPU to give
-// the line up, and the stores behind it (the solver's code stores a lot: Debian's
-// SUNDIALS is -O0 code) wait too. Measured on the figure-5 run: 90 ns per row, a third of
-// what a row cost the solver. Asking for the next row's lines for writing now, a step
-// ahead of their use, moves that wait off the solver's path.
+const double* StateBlock::state(std::size_t i, double* scratch) const {
+  const int k = step_of_[i];
+  if (k < 0) return x(i);
+  const std::size_t ks = static_cast<std::size_t>(k);
+  const double* zn[NordsieckStep::kMaxVectors];
+  for (int j = 0; j <= step_q_[ks]; ++j) zn[j] = arena_.get() + step_at_[ks] + static_cast<std::size_t>(j) * static_cast<std::size_t>(nx_);
+  nordsieck_value(step_tn_[ks], step_h_[ks], step_q_[ks], zn, nx_, t_[i], scratch);
+  return scratch;
+}
+
 void StateBlock::prefetch_next() const {
   const std::size_t i = n_;
   if (i >= capacity_) return;
-  const auto ahead = [](const void* p) {
-#if defined(__x86_64__) || defined(__i386__)
-    // PREFETCHW (every x86-64 CPU of the last decade; a no-op hint on older ones): GCC
-    // emits a plain read prefetch for __builtin_prefetch(p, 1) unless built for a CPU
-    // that has it, and a read prefetch leaves the line shared.
-    asm volatile("prefetchw %0" : : "m"(*static_cast<const char*>(p)));
-#else
-    __builtin_prefetch(p, 1, 3);
-#endif
+  // A line of each array is asked for once, when the next row is the first in it (8 rows
+  // of doubles share a line, 64 of kinds), and the first row's lines in any case.
+  const auto ask = [i](const auto* p) {
+    if (i == 0 || (reinterpret_cast<std::uintptr_t>(p) & 63) < sizeof(*p)) prefetch_for_write(p);
   };
-  ahead(t_.get() + i);
-  ahead(grid_.get() + i);
-  ahead(kind_.get() + i);
-  ahead(seg_end_.get() + i);
-  const double* x = x_.get() + i * static_cast<std::size_t>(nx_);
-  for (int k = 0; k < nx_; k += 8) ahead(x + k);  // 8 doubles per 64-byte line
-  if (nx_ > 0) ahead(x + nx_ - 1);
-  const int* m = modes_.get() + i * static_cast<std::size_t>(nm_);
-  for (int k = 0; k < nm_; k += 16) ahead(m + k);
-  if (nm_ > 0) ahead(m + nm_ - 1);
+  ask(t_.get() + i);
+  ask(grid_.get() + i);
+  ask(seg_end_.get() + i);
+  ask(step_of_.get() + i);
+  ask(kind_.get() + i);
+  if (nm_ > 0) {
+    const int* m = modes_.get() + i * static_cast<std::size_t>(nm_);
+    for (int k = 0; k < nm_; k += 16) prefetch_for_write(m + k);
+    prefetch_for_write(m + nm_ - 1);
+  }
 }
 
-void StateBlock::clear() { n_ = 0; }
+// The next row's state, for a row that holds one (append()).
+void StateBlock::prefetch_next_state() const {
+  if (n_ >= capacity_ || nx_ == 0) return;
+  const double* x = x_.get() + n_ * static_cast<std::size_t>(nx_);
+  for (int k = 0; k < nx_; k += 8) prefetch_for_write(x + k);  // 8 doubles per 64-byte line
+  prefetch_for_write(x + nx_ - 1);
+}
+
+void StateBlock::clear() {
+  n_ = 0;
+  n_steps_ = 0;
+  arena_used_ = 0;
+  last_serial_ = -1;
+}
 
 void StateBlock::swap(StateBlock& o) noexcept {
   std::swap(nx_, o.nx_);
@@ -82,12 +157,23 @@ void StateBlock::swap(StateBlock& o) noexcept {
   seg_end_.swap(o.seg_end_);
   x_.swap(o.x_);
   modes_.swap(o.modes_);
+  step_of_.swap(o.step_of_);
+  step_tn_.swap(o.step_tn_);
+  step_h_.swap(o.step_h_);
+  arena_.swap(o.arena_);
+  step_q_.swap(o.step_q_);
+  step_at_.swap(o.step_at_);
+  std::swap(n_steps_, o.n_steps_);
+  std::swap(arena_used_, o.arena_used_);
+  std::swap(arena_size_, o.arena_size_);
+  std::swap(last_serial_, o.last_serial_);
 }
 
 struct WriterThread::State {
   std::unique_ptr<RunContext> ctx;
   LogLayout layout;
   RowBlock rows;  // evaluated rows, written to the inner sink when full (or on a flush)
+  std::vector<double> x;  // a row's state, interpolated in its step
   // Up to `buffers` blocks, made when the solver first needs one more (a block the writer
   // has not given back yet): when the writer keeps pace a run uses a few, and an unused
   // block costs no allocation (each page the first touch of a block faults in costs
@@ -126,6 +212,7 @@ struct WriterThread::State {
       // shared cache lines, which the two CPUs then passed back and forth at every write.
       ctx = std::make_unique<RunContext>(diagram);
       rows = RowBlock(layout.width(), capacity);
+      x.assign(static_cast<std::size_t>(nx), 0.0);
       inner.begin(layout);  // files are created here, off the solver's thread
     } catch (...) {
       std::lock_guard lock(m);
@@ -166,7 +253,7 @@ struct WriterThread::State {
             for (std::size_t r = 0; r < b.size(); ++r) {
               ctx->set_modes(b.modes(r));
               ctx->set_segment_end(b.segment_end(r));
-              if (!ctx->eval_logged(b.t(r), b.x(r))) {
+              if (!ctx->eval_logged(b.t(r), b.state(r, x.data()))) {
                 e = std::make_exception_ptr(SimulationError(ctx->last_fault()));
                 break;
               }

@@ -22,12 +22,25 @@
 
 namespace blocksim {
 
-// The states of rows still to be evaluated.
+struct NordsieckStep;
+
+// The states of rows still to be evaluated. A row holds its state, or the polynomial of the
+// integrator's step it lies in (dense_output.hpp): a step's polynomial is copied in once
+// for all its rows, and the writer evaluates it at each row's time.
 class StateBlock {
  public:
   StateBlock() = default;
   StateBlock(int nx, int nmodes, std::size_t capacity);
   void append(double t, long grid, RowKind kind, const double* x, const int* modes, double seg_end);
+  // Copies a step's polynomial in, for the rows append_in_step() adds after it; false when
+  // the block has no room left for it (hand the block over first).
+  bool add_step(const NordsieckStep& p);
+  // The serial of the last step added (NordsieckStep::serial; -1: none since clear()).
+  long last_step_serial() const { return last_serial_; }
+  // A row whose state is the last added step's polynomial at t.
+  void append_in_step(double t, long grid, RowKind kind, const int* modes, double seg_end);
+  // Row i's state: x(i), or the polynomial of its step at t(i), written to `scratch` (nx values).
+  const double* state(std::size_t i, double* scratch) const;
   std::size_t size() const { return n_; }
   std::size_t capacity() const { return capacity_; }
   bool empty() const { return n_ == 0; }
@@ -54,6 +67,16 @@ class StateBlock {
   std::unique_ptr<long[]> grid_;
   std::unique_ptr<RowKind[]> kind_;
   std::unique_ptr<int[]> modes_;
+  void prefetch_next_state() const;
+  // Steps: per row, the index of its step (-1: x(i) holds its state); per step, its tn, h,
+  // q and where its q + 1 vectors are in the arena (4 states' worth of values per row:
+  // room for about 80 steps of order 5 before the block must go).
+  std::unique_ptr<int[]> step_of_;
+  std::unique_ptr<double[]> step_tn_, step_h_, arena_;
+  std::unique_ptr<int[]> step_q_;
+  std::unique_ptr<std::size_t[]> step_at_;
+  std::size_t n_steps_ = 0, arena_used_ = 0, arena_size_ = 0;
+  long last_serial_ = -1;
 };
 
 class WriterThread final : public ResultSink {
