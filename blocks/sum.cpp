@@ -16,8 +16,16 @@ Sum::Sum(const Settings& s) {
 }
 
 void Sum::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {
-  y.setZero();
-  for (std::size_t i = 0; i < signs_.size(); ++i) y += signs_[i] * ctx.input(static_cast<int>(i));
+  // 0 + s1 u1 + s2 u2 ..., element by element (plain loops: the signals are short, and
+  // Eigen's expressions on dynamic sizes cost more than the sums).
+  double* const out = y.data();
+  const Eigen::Index n = y.size();
+  for (Eigen::Index j = 0; j < n; ++j) out[j] = 0.0;
+  for (std::size_t i = 0; i < signs_.size(); ++i) {
+    const double* u = ctx.input(static_cast<int>(i)).data();
+    const double s = signs_[i];
+    for (Eigen::Index j = 0; j < n; ++j) out[j] += s * u[j];
+  }
 }
 
 void Sum::calc_jacobian(const Context&, const BlockJacobian& J) const {

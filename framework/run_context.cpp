@@ -292,8 +292,15 @@ void RunContext::set_segment_end(double t_end) {
 }
 
 void RunContext::copy_logged(double* row) const {
-  for (const auto& s : d_.logged_)
-    for (int i = 0; i < s.size; ++i) *row++ = signals_[static_cast<std::size_t>(s.offset + i)];
+  // Locals: the stores through row could otherwise alias the signals' vector and the
+  // list's elements, which the compiler would reload after every value.
+  const double* const signals = signals_.data();
+  for (const auto& s : d_.logged_) {
+    const double* from = signals + s.offset;
+    const int n = s.size;
+    for (int i = 0; i < n; ++i) row[i] = from[i];
+    row += n;
+  }
 }
 
 }  // namespace blocksim
