@@ -3,11 +3,13 @@
 //
 // Recording a row costs two things: evaluating the logged outputs at (t, x) (a pass over
 // the diagram, as costly as a right-hand side) and formatting / compressing / writing it.
-// With a WriterThread the solver's thread only interpolates the state and copies it, with
-// the blocks' modes and the segment end, into a StateBlock; the writer thread evaluates
-// those states in a RunContext of its own (the diagram is const and shareable) and hands
-// the rows to the inner sink. The values are the same to the bit: outputs are a function
-// of (t, x, modes, segment end). Memory: `buffers` blocks of states and one of rows.
+// With a WriterThread the solver's thread only copies, into a StateBlock, the row's state
+// (or, with CVODE, the polynomial of the step the rows lie in, once for all of them: see
+// dense_output.hpp) with the blocks' modes and the segment end; the writer thread
+// interpolates and evaluates those states in a RunContext of its own (the diagram is
+// const and shareable) and hands the rows to the inner sink. The values are the same to
+// the bit: outputs are a function of (t, x, modes, segment end), and the interpolation is
+// CVODE's. Memory: `buffers` blocks of states and one of rows.
 //
 // A non-finite output found there ends the run as it would have on the solver's thread:
 // the next hand-off (or drain()) throws SimulationError with the block, port and time,
