@@ -370,14 +370,11 @@ SimulationResult simulate(RunContext& ctx, const SimulationSettings& settings, R
       for (; k <= n_grid; ++k) {
         const double g = grid_at(k);
         if (g >= seg_end - merge_at(seg_end)) break;
-        if (rec.records_in_step()) {
-          // The writer interpolates the row from its step (the solver's thread only steps).
-          if (step_past(g) && rec.record_in_step(g, k)) {
-            t = g;
-          } else {
-            advance_to(g);
-            rec.record(g, x, k, RowKind::sample);
-          }
+        // With a writer and CVODE the writer interpolates the row from its step (the
+        // solver's thread only steps); else, or after an event or for a step that could
+        // pass state_limit, the row is interpolated here.
+        if (rec.records_in_step() && step_past(g) && rec.record_in_step(g, k)) {
+          t = g;
         } else {
           advance_to(g);
           rec.record(g, x, k, RowKind::sample);

@@ -57,16 +57,21 @@ StateBlock::StateBlock(int nx, int nmodes, std::size_t capacity)
       step_at_(std::make_unique_for_overwrite<std::size_t[]>(capacity)),
       arena_size_(4 * capacity * static_cast<std::size_t>(nx)) {}
 
-void StateBlock::append(double t, long grid, RowKind kind, const double* x, const int* modes, double seg_end) {
-  if (n_ >= capacity_) throw std::length_error("StateBlock::append on a full block (hand it over first)");
+std::size_t StateBlock::begin_row(double t, long grid, RowKind kind, const int* modes, double seg_end, int step) {
   const std::size_t i = n_++;
   t_[i] = t;
   grid_[i] = grid;
   kind_[i] = kind;
   seg_end_[i] = seg_end;
-  std::copy(x, x + nx_, x_.get() + i * static_cast<std::size_t>(nx_));
   std::copy(modes, modes + nm_, modes_.get() + i * static_cast<std::size_t>(nm_));
-  step_of_[i] = -1;
+  step_of_[i] = step;
+  return i;
+}
+
+void StateBlock::append(double t, long grid, RowKind kind, const double* x, const int* modes, double seg_end) {
+  if (n_ >= capacity_) throw std::length_error("StateBlock::append on a full block (hand it over first)");
+  const std::size_t i = begin_row(t, grid, kind, modes, seg_end, -1);
+  std::copy(x, x + nx_, x_.get() + i * static_cast<std::size_t>(nx_));
   prefetch_next();
   prefetch_next_state();
 }
@@ -91,13 +96,7 @@ bool StateBlock::add_step(const NordsieckStep& p) {
 
 void StateBlock::append_in_step(double t, long grid, RowKind kind, const int* modes, double seg_end) {
   if (n_ >= capacity_ || n_steps_ == 0) throw std::length_error("StateBlock::append_in_step on a full block or without a step");
-  const std::size_t i = n_++;
-  t_[i] = t;
-  grid_[i] = grid;
-  kind_[i] = kind;
-  seg_end_[i] = seg_end;
-  std::copy(modes, modes + nm_, modes_.get() + i * static_cast<std::size_t>(nm_));
-  step_of_[i] = static_cast<int>(n_steps_ - 1);
+  begin_row(t, grid, kind, modes, seg_end, static_cast<int>(n_steps_ - 1));
   prefetch_next();
 }
 

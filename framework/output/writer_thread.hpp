@@ -70,6 +70,8 @@ class StateBlock {
   std::unique_ptr<RowKind[]> kind_;
   std::unique_ptr<int[]> modes_;
   void prefetch_next_state() const;
+  // Writes row n_'s time, grid index, kind, modes, segment end and step; returns its index.
+  std::size_t begin_row(double t, long grid, RowKind kind, const int* modes, double seg_end, int step);
   // Steps: per row, the index of its step (-1: x(i) holds its state); per step, its tn, h,
   // q and where its q + 1 vectors are in the arena (4 states' worth of values per row:
   // room for about 80 steps of order 5 before the block must go).
