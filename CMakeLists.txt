@@ -14,7 +14,18 @@ option(BLOCKSIM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanit
 option(BLOCKSIM_TSAN "Build with ThreadSanitizer" OFF)
 option(BLOCKSIM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(BLOCKSIM_BUILD_BENCH "Build the benchmarks" ON)
-option(BLOCKSIM_FUZZ "Build the libFuzzer target (clang only; implies the sanitizers)" OFF)
+option(BLOCKSIM_FUZZ "Also build the libFuzzer target (clang only; implies BLOCKSIM_SANITIZE)" OFF)
+option(BLOCKSIM_PCH "Precompile the external headers (Eigen, nlohmann-json, GoogleTest)" ON)
+# The tests exercise the library; their own code needs little optimisation, and compiling
+# them at -O1 (-O0 in the sanitizer builds) instead of the build type's level halves their
+# build time. Empty: the build type's flags.
+set(BLOCKSIM_TEST_OPT "-O1" CACHE STRING "Optimisation flag for the test programs")
+# A subset of tests/*_test.cpp (file names without _test.cpp) for builds that run only
+# some tests, such as the ThreadSanitizer job. Empty: all of them.
+set(BLOCKSIM_TEST_SUBSET "" CACHE STRING "Build only these test files (names without _test.cpp)")
+if(BLOCKSIM_FUZZ)
+  set(BLOCKSIM_SANITIZE ON)
+endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(SUNDIALS 6 REQUIRED)
@@ -32,13 +43,10 @@ add_compile_options(-Wall -Wextra)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
   add_compile_options(-Wno-restrict)
 endif()
-if(BLOCKSIM_FUZZ)
-  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
-    message(FATAL_ERROR "BLOCKSIM_FUZZ needs clang (cmake -DCMAKE_CXX_COMPILER=clang++-14)")
-  endif()
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
-  add_link_options(-fsanitize=address,undefined)
-elseif(BLOCKSIM_TSAN)
+if(BLOCKSIM_FUZZ AND NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  message(FATAL_ERROR "BLOCKSIM_FUZZ needs clang (cmake -DCMAKE_CXX_COMPILER=clang++-14)")
+endif()
+if(BLOCKSIM_TSAN)
   add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
   add_link_options(-fsanitize=thread)
 elseif(BLOCKSIM_SANITIZE)
@@ -54,7 +62,17 @@ file(GLOB BLOCKSIM_BLOCK_SOURCES CONFIGURE_DEPENDS blocks/*.cpp blocks/model/*.c
 add_library(blocksim_lib SHARED ${BLOCKSIM_FRAMEWORK_SOURCES} ${BLOCKSIM_BLOCK_SOURCES})
 add_library(blocksim::blocksim ALIAS blocksim_lib)
 # Our SUNDIALS vector kernels must round as the library's: no fused multiply-add.
-set_source_files_properties(framework/serial_vector_ops.cpp framework/dense_output.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+set_source_files_properties(framework/serial_vector_ops.cpp framework/dense_output.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off
+                            SKIP_PRECOMPILE_HEADERS ON)
+if(BLOCKSIM_PCH)
+  target_precompile_headers(blocksim_lib PRIVATE <algorithm> <functional> <map> <memory> <string> <vector>
+                            <Eigen/Dense> <nlohmann/json.hpp>)
+endif()
+# The fuzzer's coverage: the library is what it explores (the tests linking this build are
+# not instrumented; the sanitizer runtime has no-op hooks for them).
+if(BLOCKSIM_FUZZ)
+  target_compile_options(blocksim_lib PRIVATE -fsanitize=fuzzer-no-link)
+endif()
 set_target_properties(blocksim_lib PROPERTIES OUTPUT_NAME blocksim EXPORT_NAME blocksim
                       VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 target_include_directories(blocksim_lib PUBLIC

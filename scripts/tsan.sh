@@ -8,10 +8,12 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh fuzz   # clang-14 and its sanitizer runtimes
 cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG" -DCMAKE_CXX_COMPILER=clang++-14 -DBLOCKSIM_TSAN=ON \
+      -DBLOCKSIM_TEST_OPT=-O0 "-DBLOCKSIM_TEST_SUBSET=concurrency;dense_output;hostile_input;results_streaming;sweep" \
       -DBLOCKSIM_BUILD_BENCH=OFF > build-tsan.log 2>&1 || { cat build-tsan.log; exit 1; }
 cmake --build build-tsan -j"$(nproc)" >> build-tsan.log 2>&1 || { tail -50 build-tsan.log; exit 1; }
 export TSAN_OPTIONS="halt_on_error=1:abort_on_error=1:second_deadlock_stack=1"
 # The tests that run threads (run contexts in parallel, sweeps with --jobs, the results
-# writer thread, progress); the rest of the suite is single-threaded and runs in the plain
-# and ASan builds.
-cd build-tsan && ctest --output-on-failure -j"$(nproc)" -R "^(Concurrency|Sweep|Recorder|Results|WriterThread|Progress|OutputGrid)"
+# writer thread and its dense output, progress): only their files are built
+# (BLOCKSIM_TEST_SUBSET), the rest of the suite is single-threaded and runs in the plain and
+# ASan builds.
+cd build-tsan && ctest --output-on-failure -j"$(nproc)" -R "^(Concurrency|Sweep|Recorder|Results|WriterThread|Progress|OutputGrid|DenseOutput)"

@@ -3,7 +3,23 @@ include(GoogleTest)
 
 file(GLOB BLOCKSIM_TEST_SOURCES CONFIGURE_DEPENDS *_test.cpp)
 list(REMOVE_ITEM BLOCKSIM_TEST_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/rhs_allocation_test.cpp)
+if(BLOCKSIM_TEST_SUBSET)
+  list(TRANSFORM BLOCKSIM_TEST_SUBSET REPLACE "(.+)" "${CMAKE_CURRENT_SOURCE_DIR}/\\1_test.cpp" OUTPUT_VARIABLE subset)
+  foreach(f ${subset})
+    if(NOT f IN_LIST BLOCKSIM_TEST_SOURCES)
+      message(FATAL_ERROR "BLOCKSIM_TEST_SUBSET: no test file ${f}")
+    endif()
+  endforeach()
+  set(BLOCKSIM_TEST_SOURCES ${subset})
+endif()
 add_executable(blocksim_tests ${BLOCKSIM_TEST_SOURCES})
+if(BLOCKSIM_TEST_OPT)
+  target_compile_options(blocksim_tests PRIVATE ${BLOCKSIM_TEST_OPT})
+endif()
+if(BLOCKSIM_PCH)
+  target_precompile_headers(blocksim_tests PRIVATE <gmock/gmock.h> <gtest/gtest.h> <filesystem> <fstream> <string> <vector>
+                            <Eigen/Dense> <nlohmann/json.hpp>)
+endif()
 target_link_libraries(blocksim_tests PRIVATE blocksim_app GTest::gmock GTest::gtest_main SUNDIALS::nvecserial_shared)
 target_compile_definitions(blocksim_tests PRIVATE
   BLOCKSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -13,10 +29,12 @@ gtest_discover_tests(blocksim_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
 # Counts heap allocations around right-hand-side calls: its own binary, because it
 # replaces the global operator new.
-add_executable(rhs_allocation_test rhs_allocation_test.cpp)
-target_link_libraries(rhs_allocation_test PRIVATE blocksim_lib GTest::gtest_main)
-target_compile_definitions(rhs_allocation_test PRIVATE BLOCKSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-gtest_discover_tests(rhs_allocation_test DISCOVERY_TIMEOUT 60)
+if(NOT BLOCKSIM_TEST_SUBSET)
+  add_executable(rhs_allocation_test rhs_allocation_test.cpp)
+  target_link_libraries(rhs_allocation_test PRIVATE blocksim_lib GTest::gtest_main)
+  target_compile_definitions(rhs_allocation_test PRIVATE BLOCKSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(rhs_allocation_test DISCOVERY_TIMEOUT 60)
+endif()
 
 # Plugins the plugin tests load (one per failure mode, and one that works).
 foreach(p good_plugin duplicate_plugin throwing_plugin no_entry_plugin wrong_version_plugin)
