@@ -68,10 +68,17 @@ if(BLOCKSIM_PCH)
   target_precompile_headers(blocksim_lib PRIVATE <algorithm> <functional> <map> <memory> <string> <vector>
                             <Eigen/Dense> <nlohmann/json.hpp>)
 endif()
-# The fuzzer's coverage: the library is what it explores (the tests linking this build are
-# not instrumented; the sanitizer runtime has no-op hooks for them).
+# The fuzzer's coverage: the library is what it explores. Every file counts its edges (the
+# coverage libFuzzer steers by); the loader's files also report their comparisons
+# (trace-cmp, which -fsanitize=fuzzer-no-link adds everywhere): on the numerical paths those
+# callbacks made the sanitizer suite linking this library 4x slower. The tests are not
+# instrumented; the sanitizer runtime has no-op hooks for them.
 if(BLOCKSIM_FUZZ)
-  target_compile_options(blocksim_lib PRIVATE -fsanitize=fuzzer-no-link)
+  target_compile_options(blocksim_lib PRIVATE -fsanitize-coverage=inline-8bit-counters,pc-table)
+  file(GLOB BLOCKSIM_LOADER_SOURCES CONFIGURE_DEPENDS framework/loader/*.cpp framework/expressions/*.cpp)
+  set_property(SOURCE ${BLOCKSIM_LOADER_SOURCES} framework/diagram_loader.cpp framework/params.cpp framework/registry.cpp
+               framework/settings.cpp framework/sample_times.cpp framework/plugin.cpp
+               APPEND PROPERTY COMPILE_OPTIONS -fsanitize-coverage=trace-cmp)
 endif()
 set_target_properties(blocksim_lib PROPERTIES OUTPUT_NAME blocksim EXPORT_NAME blocksim
                       VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})

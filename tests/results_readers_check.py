@@ -137,7 +137,19 @@ out = os.path.join(work, "killed")
 p = subprocess.Popen([exe, "run", fig5, "--out", out, "--t-final", "5000", "--output-interval", "0.1",
                       "--format", "csv,hdf5", "-q"],
                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-time.sleep(3.0)
+# Killed once its CSV holds 1000 rows and two of the HDF5 file's once-a-second flushes have
+# passed since (not after a fixed time: under the sanitizers a run is several times slower).
+csv_path = os.path.join(out, "signals.csv")
+deadline = time.monotonic() + 240
+while time.monotonic() < deadline and p.poll() is None:
+    try:
+        with open(csv_path, "rb") as f:
+            if f.read().count(b"\n") > 1100:
+                break
+    except FileNotFoundError:
+        pass
+    time.sleep(0.1)
+time.sleep(2.5)
 p.send_signal(signal.SIGKILL)
 p.wait()
 stats = json.load(open(os.path.join(out, "stats.json")))
