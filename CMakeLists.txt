@@ -71,8 +71,9 @@ endif()
 # The fuzzer's coverage: the library is what it explores. Every file counts its edges (the
 # coverage libFuzzer steers by); the loader's files also report their comparisons
 # (trace-cmp, which -fsanitize=fuzzer-no-link adds everywhere): on the numerical paths those
-# callbacks made the sanitizer suite linking this library 4x slower. The tests are not
-# instrumented; the sanitizer runtime has no-op hooks for them.
+# callbacks cost the sanitizer suite linking this library ~20 % (ctest 652 s against 535 s
+# on 2026-12-20's host). The tests are not instrumented; the sanitizer runtime has no-op
+# hooks for them.
 if(BLOCKSIM_FUZZ)
   target_compile_options(blocksim_lib PRIVATE -fsanitize-coverage=inline-8bit-counters,pc-table)
   file(GLOB BLOCKSIM_LOADER_SOURCES CONFIGURE_DEPENDS framework/loader/*.cpp framework/expressions/*.cpp)
