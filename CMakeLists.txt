@@ -16,9 +16,10 @@ option(BLOCKSIM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(BLOCKSIM_BUILD_BENCH "Build the benchmarks" ON)
 option(BLOCKSIM_FUZZ "Also build the libFuzzer target (clang only; implies BLOCKSIM_SANITIZE)" OFF)
 option(BLOCKSIM_PCH "Precompile the external headers (Eigen, nlohmann-json, GoogleTest)" ON)
-# The tests exercise the library; their own code needs little optimisation, and compiling
-# them at -O1 (-O0 in the sanitizer builds) instead of the build type's level halves their
-# build time. Empty: the build type's flags.
+# The tests exercise the library; their own code needs little optimisation. At -O1 a test
+# file compiles in two thirds of the time it takes at -O3 (tests/stability_test.cpp, gcc:
+# 44 s against 65 s); the sanitizer builds use -O0, half of -O1's time under clang ASan
+# (40 s against 88 s). Empty: the build type's flags.
 set(BLOCKSIM_TEST_OPT "-O1" CACHE STRING "Optimisation flag for the test programs")
 # A subset of tests/*_test.cpp (file names without _test.cpp) for builds that run only
 # some tests, such as the ThreadSanitizer job. Empty: all of them.
