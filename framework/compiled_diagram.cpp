@@ -226,6 +226,7 @@ CompiledDiagram::CompiledDiagram(std::string name, Wiring wiring, const std::vec
     logged_.push_back({w_.names[b] + sep + port.name, out_offset_[b][static_cast<std::size_t>(p.port)],
                        port.size, ei < every.size() ? std::max(1, every[ei]) : 1});
     logged_width_ += port.size;
+    for (int k = 0; k < port.size; ++k) logged_index_.push_back(out_offset_[b][static_cast<std::size_t>(p.port)] + k);
     work.push_back(g.first_node[b] + p.port);
   }
   const std::vector<char> for_log = g.closure(work);

@@ -132,6 +132,9 @@ class CompiledDiagram final {
   std::vector<std::size_t> zc_event_index_;
   std::vector<LoggedSignal> logged_;
   int logged_width_ = 0;
+  // Where each logged column reads in the signals (logged_width_ offsets): a row is one
+  // gather, whatever the number and sizes of the logged ports.
+  std::vector<int> logged_index_;
 };
 
 }  // namespace blocksim

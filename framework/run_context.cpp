@@ -16,6 +16,7 @@ namespace blocksim {
 RunContext::RunContext(const CompiledDiagram& d) : d_(d) {
   const std::size_t nb = d_.w_.blocks.size();
   signals_.assign(static_cast<std::size_t>(d_.signal_size_), 0.0);
+  logged_row_.assign(static_cast<std::size_t>(d_.logged_width_), 0.0);
   zeros_.assign(static_cast<std::size_t>(d_.max_input_), 0.0);
   modes_.assign(static_cast<std::size_t>(std::max(d_.nmodes_, 1)), 0);
   no_crossing_.assign(static_cast<std::size_t>(std::max(d_.nzc_, 1)), 0);
@@ -239,10 +240,14 @@ bool RunContext::outputs_finite(double t) {
 
 bool RunContext::eval_logged(double t, const double* x) {
   eval_nodes(d_.log_order_, t, x);
-  for (const auto& s : d_.logged_)
-    for (int i = 0; i < s.size; ++i)
-      if (!std::isfinite(signals_[static_cast<std::size_t>(s.offset + i)])) return !locate_fault(t, nullptr, false);
-  return true;
+  // The row gathered here, checked on its bits (finite_check.hpp); copy_logged() copies it.
+  const double* const signals = signals_.data();
+  const int* const index = d_.logged_index_.data();
+  double* const row = logged_row_.data();
+  const int n = d_.logged_width_;
+  for (int k = 0; k < n; ++k) row[k] = signals[index[k]];
+  if (!any_nonfinite(nonfinite_carry(row, n))) return true;
+  return !locate_fault(t, nullptr, false);
 }
 
 bool RunContext::locate_fault(double t, const double* xdot, bool with_derivatives) {
@@ -292,15 +297,7 @@ void RunContext::set_segment_end(double t_end) {
 }
 
 void RunContext::copy_logged(double* row) const {
-  // Locals: the stores through row could otherwise alias the signals' vector and the
-  // list's elements, which the compiler would reload after every value.
-  const double* const signals = signals_.data();
-  for (const auto& s : d_.logged_) {
-    const double* from = signals + s.offset;
-    const int n = s.size;
-    for (int i = 0; i < n; ++i) row[i] = from[i];
-    row += n;
-  }
+  std::copy(logged_row_.begin(), logged_row_.end(), row);
 }
 
 }  // namespace blocksim

@@ -113,7 +113,7 @@ class RunContext final : public OdeSystem {
   Eigen::Map<const Eigen::VectorXd> signal(PortId p) const;
   const double* signal_buffer() const { return signals_.data(); }  // CompiledDiagram::signal_offset
   Eigen::Map<const Eigen::VectorXd> signal(const std::string& block, const std::string& port) const;
-  // Copies the logged signals (after eval_logged) into `row` (logged_width() elements).
+  // Copies the logged signals eval_logged() gathered into `row` (logged_width() elements).
   void copy_logged(double* row) const;
 
   // Blocks are shown times strictly before `t_end` (the left limit at t_end) until the
@@ -153,6 +153,7 @@ class RunContext final : public OdeSystem {
 
   const CompiledDiagram& d_;
   std::vector<double> signals_;
+  std::vector<double> logged_row_;  // the logged values eval_logged() gathered
   std::vector<double> zeros_;
   std::vector<InputSlot> slots_;  // all input slots, contiguous
   std::vector<std::unique_ptr<ScratchBase>> scratch_;

@@ -203,28 +203,38 @@ void Hdf5Sink::write(const RowBlock& rows) {
   quiet();
   Impl& p = *p_;
   const std::size_t n = rows.size();
-  // Time vectors: rows where their signals are due.
-  for (std::size_t ti = 0; ti < p.layout.times.size(); ++ti) {
-    p.gather.clear();
-    const int every = ti == 0 ? 1 : p.layout.times[ti].every;
+  // Gathered through a pointer into a buffer that only grows: no per-row call, and no
+  // zeroing of what is written over anyway.
+  const auto buffer = [&p](std::size_t values) {
+    if (p.gather.size() < values) p.gather.resize(values);
+    return p.gather.data();
+  };
+  // Time vectors: rows where their signals are due (the first: every row).
+  p.append(p.times[0], rows.times(), n);
+  for (std::size_t ti = 1; ti < p.layout.times.size(); ++ti) {
+    const int every = p.layout.times[ti].every;
+    double* to = buffer(n);
+    std::size_t k = 0;
     for (std::size_t i = 0; i < n; ++i)
-      if (ti == 0 || LogLayout::due(every, rows.grid(i))) p.gather.push_back(rows.t(i));
-    p.append(p.times[ti], p.gather.data(), p.gather.size());
+      if (LogLayout::due(every, rows.grid(i))) to[k++] = rows.t(i);
+    p.append(p.times[ti], to, k);
   }
-  p.gather_u8.clear();
-  for (std::size_t i = 0; i < n; ++i) p.gather_u8.push_back(static_cast<std::uint8_t>(rows.kind(i)));
+  if (p.gather_u8.size() < n) p.gather_u8.resize(n);
+  for (std::size_t i = 0; i < n; ++i) p.gather_u8[i] = static_cast<std::uint8_t>(rows.kind(i));
   p.append(p.event, p.gather_u8.data(), n);
   for (std::size_t si = 0; si < p.layout.signals.size(); ++si) {
     const auto& s = p.layout.signals[si];
-    p.gather.clear();
+    const std::size_t w = static_cast<std::size_t>(s.width);
+    double* const to = buffer(n * w);
     std::size_t k = 0;
     for (std::size_t i = 0; i < n; ++i) {
       if (!LogLayout::due(s.every, rows.grid(i))) continue;
       const double* v = rows.row(i) + s.first;
-      p.gather.insert(p.gather.end(), v, v + s.width);
+      double* o = to + k * w;
+      for (std::size_t c = 0; c < w; ++c) o[c] = v[c];
       ++k;
     }
-    p.append(p.signals[si], p.gather.data(), k);
+    p.append(p.signals[si], to, k);
   }
   if (Clock::now() - p.last_flush > std::chrono::seconds(1)) p.flush();
 }

@@ -77,6 +77,7 @@ class RowBlock {
   void clear();
   int width() const { return width_; }
   double t(std::size_t i) const { return t_[i]; }
+  const double* times() const { return t_.data(); }  // size() values
   long grid(std::size_t i) const { return grid_[i]; }
   RowKind kind(std::size_t i) const { return kind_[i]; }
   const double* row(std::size_t i) const { return values_.data() + i * static_cast<std::size_t>(width_); }
