@@ -446,6 +446,7 @@ void results_streaming(const BlockRegistry& reg, bool quick) {
     std::printf("Where the time goes (rtol 1e-6, 1 ms grid, median of %d):\n\n", reps);
     std::printf("| | 5 s [ms] | 50 s [ms] | 50 s - 5 s, per step [us] | / logging off |\n|---|---|---|---|---|\n");
     double base_marginal = 0;
+    std::size_t shared_rows = 0, all_rows = 0;  // rows the solver's thread evaluated (writer behind)
     for (int variant = 0; variant < 4; ++variant) {
       double t[2];
       long steps[2];
@@ -468,6 +469,8 @@ void results_streaming(const BlockRegistry& reg, bool quick) {
             Hdf5Sink file(tmp / "bench.h5", desc);
             WriterThread writer(file);
             r = simulate(*d.diagram, sk, writer);
+            shared_rows += writer.rows_evaluated_by_caller();
+            all_rows += r.rows();
           }
         });
         steps[len] = r.stats.steps;
@@ -479,7 +482,8 @@ void results_streaming(const BlockRegistry& reg, bool quick) {
       std::printf("| %s | %.3f | %.3f | %.3f | %.2f |\n", names[variant], 1e3 * t[0], 1e3 * t[1], 1e6 * marginal,
                   marginal / base_marginal);
     }
-    std::printf("\n");
+    std::printf("\nRows the solver's thread evaluated itself (the writer two blocks behind): %zu of %zu\n\n", shared_rows,
+                all_rows);
   }
 
   // (b) CSV formatting on its own: the rows of the shipped figure-5 run (1e-4 s grid).

@@ -118,7 +118,7 @@ class Recorder {
     if (writer_) {
       if (states_.empty()) return;
       try {
-        writer_->write_states(states_);  // throws a fault the writer found in an earlier block
+        writer_->write_states(states_, &d_);  // throws a fault the writer found in an earlier block
       } catch (...) {
         states_.clear();  // rows after the fault: not results
         r_.row_count = writer_->rows_written();

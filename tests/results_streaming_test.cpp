@@ -387,6 +387,55 @@ TEST(WriterThread, ValuesEqualInlineEvaluationOnTheShippedFigure5) {
   EXPECT_TRUE(kept.values == inline_run.values) << "values differ between the writer thread and inline evaluation";
 }
 
+TEST(WriterThread, RowsTheSolverThreadEvaluatesWhenTheWriterIsBehindAreTheSame) {
+  // share_after 0: the solver's thread evaluates every block before handing it over (what
+  // it does when the writer is two blocks behind), with each row's modes and segment end
+  // and its own put back after. Figure 5 with its events, and an overflow fault (g.y, the
+  // overflow test's signal, its clock driven by 1 + sin(10 t) so that steps go on): rows,
+  // values, the run's steps (it ends at the fault) and the message the same as inline.
+  BlockRegistry reg;
+  register_standard_blocks(reg);
+  LoadedDiagram fig5 = load_diagram(kFig5, reg);
+  SimulationSettings s = fig5.spec.simulation;
+  s.t_final = 1;
+  LoadedDiagram overflow = load_diagram_text(R"({"name": "overflow",
+    "blocks": [{"name": "one", "type": "sine", "params": {"omega": [10.0], "bias": [1.0]}},
+               {"name": "clock", "type": "integrator"},
+               {"name": "g", "type": "gain", "params": {"k": 1e308}}],
+    "connections": [{"from": "one.y", "to": "clock.u"}, {"from": "clock.y", "to": "g.u"}],
+    "log": ["clock.y", "g.y"],
+    "simulation": {"t_final": 30, "output_interval": 0.001}})", reg);
+  for (const auto& [diagram, settings] : {std::pair{fig5.diagram.get(), s},
+                                          std::pair{overflow.diagram.get(), overflow.spec.simulation}}) {
+    const SimulationResult inline_run = simulate(*diagram, settings);
+    SimulationResult kept;
+    MemorySink memory(kept);
+    WriterThread writer(memory);
+    writer.set_share_after(0);
+    const SimulationResult shared = simulate(*diagram, settings, writer);
+    const std::string name = diagram->name();
+    EXPECT_EQ(writer.rows_evaluated_by_caller(), inline_run.rows()) << name;
+    EXPECT_EQ(shared.complete, inline_run.complete) << name;
+    EXPECT_EQ(shared.failure, inline_run.failure) << name;
+    if (inline_run.complete) {
+      EXPECT_EQ(shared.stats.steps, inline_run.stats.steps) << name;
+    } else {
+      // Found at the hand-off of the block it is in, the fault ends the run there; found by
+      // the writer, the solver learns of it at that hand-off at the soonest.
+      SimulationResult ignored;
+      MemorySink dropped(ignored);
+      WriterThread plain(dropped);
+      const SimulationResult later = simulate(*diagram, settings, plain);
+      EXPECT_EQ(later.failure, inline_run.failure);
+      EXPECT_LE(shared.stats.steps, later.stats.steps) << name;
+    }
+    EXPECT_EQ(shared.rows(), inline_run.rows()) << name;
+    EXPECT_EQ(kept.times, inline_run.times) << name;
+    EXPECT_EQ(kept.kinds, inline_run.kinds) << name;
+    EXPECT_TRUE(kept.values == inline_run.values) << name << ": values differ";
+  }
+}
+
 TEST(WriterThread, RowsReachTheSinkInFullBlocksThoughStatesComeInSmallOnes) {
   // The solver hands states over kStateRows at a time (so the writer keeps pace); the
   // inner sink still gets its rows a full block at a time (an HDF5 write per dataset and

@@ -55,7 +55,9 @@ StateBlock::StateBlock(int nx, int nmodes, std::size_t capacity)
       arena_(std::make_unique_for_overwrite<double[]>(4 * capacity * static_cast<std::size_t>(nx))),
       step_q_(std::make_unique_for_overwrite<int[]>(capacity)),
       step_at_(std::make_unique_for_overwrite<std::size_t[]>(capacity)),
-      arena_size_(4 * capacity * static_cast<std::size_t>(nx)) {}
+      arena_size_(4 * capacity * static_cast<std::size_t>(nx)),
+      x_scratch_(std::make_unique_for_overwrite<double[]>(static_cast<std::size_t>(nx))),
+      own_modes_(std::make_unique_for_overwrite<int[]>(static_cast<std::size_t>(nmodes))) {}
 
 std::size_t StateBlock::begin_row(double t, long grid, RowKind kind, const int* modes, double seg_end, int step) {
   const std::size_t i = n_++;
@@ -138,7 +140,32 @@ void StateBlock::prefetch_next_state() const {
   prefetch_for_write(x + nx_ - 1);
 }
 
+void StateBlock::evaluate(RunContext& ctx, int width) {
+  if (!values_ || width_ != width) {
+    values_ = std::make_unique_for_overwrite<double[]>(capacity_ * static_cast<std::size_t>(width));
+    width_ = width;
+  }
+  const double seg_end = ctx.segment_end();
+  std::copy(ctx.modes().begin(), ctx.modes().begin() + nm_, own_modes_.get());
+  evaluated_ = true;
+  for (n_evaluated_ = 0; n_evaluated_ < n_; ++n_evaluated_) {
+    const std::size_t r = n_evaluated_;
+    ctx.set_modes(modes(r));
+    ctx.set_segment_end(segment_end(r));
+    if (!ctx.eval_logged(t(r), state(r, x_scratch_.get()))) {
+      fault_ = ctx.last_fault();
+      break;
+    }
+    ctx.copy_logged(values_.get() + r * static_cast<std::size_t>(width));
+  }
+  ctx.set_modes(own_modes_.get());
+  ctx.set_segment_end(seg_end);
+}
+
 void StateBlock::clear() {
+  evaluated_ = false;
+  n_evaluated_ = 0;
+  fault_.clear();
   n_ = 0;
   n_steps_ = 0;
   arena_used_ = 0;
@@ -166,6 +193,13 @@ void StateBlock::swap(StateBlock& o) noexcept {
   std::swap(arena_used_, o.arena_used_);
   std::swap(arena_size_, o.arena_size_);
   std::swap(last_serial_, o.last_serial_);
+  values_.swap(o.values_);
+  std::swap(width_, o.width_);
+  std::swap(evaluated_, o.evaluated_);
+  std::swap(n_evaluated_, o.n_evaluated_);
+  fault_.swap(o.fault_);
+  x_scratch_.swap(o.x_scratch_);
+  own_modes_.swap(o.own_modes_);
 }
 
 struct WriterThread::State {
@@ -189,6 +223,7 @@ struct WriterThread::State {
   std::exception_ptr error;
   bool closing = false;
   bool flush_requested = false;  // drain(): write the rows held once the queue is empty
+  bool busy = false;  // evaluating or writing a block (not napping)
   std::chrono::steady_clock::time_point last_write = std::chrono::steady_clock::now();
   std::chrono::microseconds nap{250};
   std::mutex m;
@@ -238,6 +273,7 @@ struct WriterThread::State {
           queue.pop_front();
           have_block = true;
         }
+        busy = true;
         failed = static_cast<bool>(error);
         // Rows go to the file when the block fills, half a second after the last write (a
         // slow run's file stays current), and when the solver waits for them.
@@ -247,7 +283,15 @@ struct WriterThread::State {
       std::size_t n = 0;
       if (!failed) {
         try {
-          if (have_block) {
+          if (have_block && pool[i].evaluated()) {  // evaluated on the solver's thread
+            const StateBlock& b = pool[i];
+            const std::size_t w = static_cast<std::size_t>(layout.width());
+            for (std::size_t r = 0; r < b.evaluated_rows(); ++r) {
+              std::copy(b.values(r), b.values(r) + w, rows.append(b.t(r), b.grid(r), b.kind(r)));
+              if (rows.full()) n += write_rows(inner);
+            }
+            if (!b.fault().empty()) e = std::make_exception_ptr(SimulationError(b.fault()));
+          } else if (have_block) {
             const StateBlock& b = pool[i];
             for (std::size_t r = 0; r < b.size(); ++r) {
               ctx->set_modes(b.modes(r));
@@ -277,6 +321,7 @@ struct WriterThread::State {
           --in_flight;
         }
         if (flush && queue.empty()) flush_requested = false;
+        busy = false;
       }
       cv.notify_all();
     }
@@ -309,9 +354,26 @@ StateBlock WriterThread::begin_states(const CompiledDiagram& diagram, const LogL
   return StateBlock(s.nx, s.nm, kStateRows);
 }
 
-void WriterThread::write_states(StateBlock& states) {
+void WriterThread::write_states(StateBlock& states, RunContext* solver_ctx) {
   if (states.empty()) return;
   State& s = *s_;
+  bool faulted = false;
+  std::string fault;
+  if (solver_ctx) {
+    // Behind: evaluating, with blocks waiting. A writer that naps with blocks waiting is
+    // woken instead (below): it is not slow, it has not looked yet.
+    bool behind;
+    {
+      std::lock_guard lock(s.m);
+      behind = share_after_ == 0 || (s.busy && s.queue.size() >= share_after_);
+    }
+    if (behind) {
+      states.evaluate(*solver_ctx, s.layout.width());
+      caller_rows_ += states.evaluated_rows();
+      faulted = !states.fault().empty();
+      if (faulted) fault = states.fault();
+    }
+  }
   {
     std::unique_lock lock(s.m);
     s.cv.wait(lock, [&] { return !s.free.empty() || s.made < s.pool.size(); });
@@ -329,11 +391,19 @@ void WriterThread::write_states(StateBlock& states) {
     s.pool[i].swap(states);
     s.queue.push_back(i);
     states.prefetch_next();
-    // The writer finds the block on its own (see run()); it is woken only when the
-    // blocks pile up, so that the solver seldom waits for a free one.
-    if (s.queue.size() < s.pool.size() / 2) return;
+    // The writer finds the block on its own (see run()); it is woken only when it naps
+    // with blocks waiting (or they pile up), so that the solver seldom evaluates or waits.
+    if (!faulted && s.queue.size() < std::max<std::size_t>(share_after_, 2) && s.queue.size() < s.pool.size() / 2) return;
+    if (!faulted && s.busy && s.queue.size() < s.pool.size() / 2) return;
   }
   s.cv.notify_all();
+  if (!faulted) return;
+  // The run ends here, as it would have evaluating inline: once the rows before the fault
+  // are written (rows_written() counts them), the fault the writer now holds is thrown.
+  std::unique_lock lock(s.m);
+  s.cv.wait(lock, [&] { return s.in_flight == 0; });
+  if (s.error) std::rethrow_exception(s.error);
+  throw SimulationError(fault);
 }
 
 void WriterThread::drain() {

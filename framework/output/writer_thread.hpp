@@ -18,6 +18,7 @@
 
 #include <cstddef>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "framework/output/result_sink.hpp"
@@ -25,6 +26,7 @@
 namespace blocksim {
 
 struct NordsieckStep;
+class RunContext;
 
 // The states of rows still to be evaluated. A row holds its state, or the polynomial of the
 // integrator's step it lies in (dense_output.hpp): a step's polynomial is copied in once
@@ -58,6 +60,17 @@ class StateBlock {
   const int* modes(std::size_t i) const { return modes_.get() + i * static_cast<std::size_t>(nm_); }
   double segment_end(std::size_t i) const { return seg_end_[i]; }
 
+  // Evaluates the logged signals of every row in `ctx` (RunContext::eval_logged with the
+  // row's modes and segment end; ctx's own are put back after) and keeps them in the
+  // block, `width` values a row: the solver's thread does this when the writer is behind
+  // (WriterThread::write_states). Stops at a non-finite output: the rows before it keep
+  // their values, fault() says what and where.
+  void evaluate(RunContext& ctx, int width);
+  bool evaluated() const { return evaluated_; }
+  std::size_t evaluated_rows() const { return n_evaluated_; }
+  const double* values(std::size_t i) const { return values_.get() + i * static_cast<std::size_t>(width_); }
+  const std::string& fault() const { return fault_; }
+
  private:
   int nx_ = 0, nm_ = 0;
   std::size_t capacity_ = 0, n_ = 0;
@@ -81,6 +94,15 @@ class StateBlock {
   std::unique_ptr<std::size_t[]> step_at_;
   std::size_t n_steps_ = 0, arena_used_ = 0, arena_size_ = 0;
   long last_serial_ = -1;
+  // Rows evaluated by evaluate(): their values (made at the first call), how many, and the
+  // fault that stopped it; a row's interpolated state and the context's own modes meanwhile.
+  std::unique_ptr<double[]> values_;
+  int width_ = 0;
+  bool evaluated_ = false;
+  std::size_t n_evaluated_ = 0;
+  std::string fault_;
+  std::unique_ptr<double[]> x_scratch_;
+  std::unique_ptr<int[]> own_modes_;
 };
 
 class WriterThread final : public ResultSink {
@@ -103,7 +125,17 @@ class WriterThread final : public ResultSink {
   // the shape write_states() takes.
   StateBlock begin_states(const CompiledDiagram& diagram, const LogLayout& layout, std::size_t capacity);
   // Trades the block for a free one (waits while none is free), leaving `states` empty.
-  void write_states(StateBlock& states);
+  // With `solver_ctx` (the solver's context), when the writer has `share_after` blocks or
+  // more still to evaluate, the rows of this one are evaluated here first
+  // (StateBlock::evaluate): the two threads share the work of a run that logs faster than
+  // one thread evaluates. A non-finite output found here is thrown once the rows before
+  // it are written.
+  void write_states(StateBlock& states, RunContext* solver_ctx = nullptr);
+  // Blocks waiting for the writer from which write_states() evaluates on the caller's
+  // thread (default 2; 0: always, for tests).
+  void set_share_after(std::size_t blocks) { share_after_ = blocks; }
+  // Rows write_states() evaluated on the caller's thread so far (read on that thread).
+  std::size_t rows_evaluated_by_caller() const { return caller_rows_; }
   // Waits until every state handed over is evaluated and its row written to the inner
   // sink; rethrows the writer's error.
   void drain();
@@ -119,6 +151,8 @@ class WriterThread final : public ResultSink {
   ResultSink& inner_;
   ResultSink* progress_;
   int buffers_;
+  std::size_t share_after_ = 2;
+  std::size_t caller_rows_ = 0;
   std::unique_ptr<State> s_;
 };
 
