@@ -11,6 +11,12 @@
 // the bit: outputs are a function of (t, x, modes, segment end), and the interpolation is
 // CVODE's. Memory: `buffers` blocks of states and one of rows.
 //
+// When the writer is behind (busy, with two blocks waiting), the solver's thread
+// evaluates the rows of the block it hands over itself, in its own context, with each
+// row's modes and segment end (StateBlock::evaluate): a run that logs faster than one
+// thread evaluates (figure 5 at 1e-4 s: about 20 rows a step) then uses both cores, and
+// the writer only copies those rows.
+//
 // A non-finite output found there ends the run as it would have on the solver's thread:
 // the next hand-off (or drain()) throws SimulationError with the block, port and time,
 // and no row from it on is written.
