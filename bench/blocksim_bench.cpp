@@ -447,7 +447,7 @@ void results_streaming(const BlockRegistry& reg, bool quick) {
     std::printf("| | 5 s [ms] | 50 s [ms] | 50 s - 5 s, per step [us] | / logging off |\n|---|---|---|---|---|\n");
     double base_marginal = 0;
     std::size_t shared_rows = 0, all_rows = 0;  // rows the solver's thread evaluated (writer behind)
-    for (int variant = 0; variant < 4; ++variant) {
+    for (int variant = 0; variant < 5; ++variant) {
       double t[2];
       long steps[2];
       for (int len = 0; len < 2; ++len) {
@@ -465,12 +465,12 @@ void results_streaming(const BlockRegistry& reg, bool quick) {
             NullSink null;
             WriterThread writer(null);
             r = simulate(*d.diagram, sk, writer);
-          } else {  // ... and writes them to HDF5
+          } else {  // ... and writes them to HDF5 (4: the solver's thread never evaluates rows)
             Hdf5Sink file(tmp / "bench.h5", desc);
             WriterThread writer(file);
+            if (variant == 4) writer.set_share_after(std::numeric_limits<std::size_t>::max());
             r = simulate(*d.diagram, sk, writer);
-            shared_rows += writer.rows_evaluated_by_caller();
-            all_rows += r.rows();
+            if (variant == 3) shared_rows += writer.rows_evaluated_by_caller(), all_rows += r.rows();
           }
         });
         steps[len] = r.stats.steps;
@@ -478,11 +478,12 @@ void results_streaming(const BlockRegistry& reg, bool quick) {
       const double marginal = (t[1] - t[0]) / static_cast<double>(steps[1] - steps[0]);
       if (variant == 0) base_marginal = marginal;
       static const char* names[] = {"logging off", "1 ms rows, evaluated inline, dropped",
-                                    "1 ms rows, writer thread, dropped", "1 ms rows, writer thread, HDF5"};
+                                    "1 ms rows, writer thread, dropped", "1 ms rows, writer thread, HDF5",
+                                    "the same, the solver's thread never evaluating rows"};
       std::printf("| %s | %.3f | %.3f | %.3f | %.2f |\n", names[variant], 1e3 * t[0], 1e3 * t[1], 1e6 * marginal,
                   marginal / base_marginal);
     }
-    std::printf("\nRows the solver's thread evaluated itself (the writer two blocks behind): %zu of %zu\n\n", shared_rows,
+    std::printf("\nRows the solver's thread evaluated itself in the HDF5 runs (the writer two blocks behind): %zu of %zu\n\n", shared_rows,
                 all_rows);
   }
 
