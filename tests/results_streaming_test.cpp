@@ -8,12 +8,16 @@
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cmath>
+#include <condition_variable>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <stdexcept>
 #include <string>
+#include <thread>
 
 #include "blocks/standard_blocks.hpp"
 #include "cli_support.hpp"
@@ -21,6 +25,7 @@
 #include "framework/output/output_grid.hpp"
 #include "framework/output/results_folder.hpp"
 #include "framework/output/writer_thread.hpp"
+#include "framework/run_context.hpp"
 #include "framework/simulator.hpp"
 
 namespace fs = std::filesystem;
@@ -434,6 +439,59 @@ TEST(WriterThread, RowsTheSolverThreadEvaluatesWhenTheWriterIsBehindAreTheSame) 
     EXPECT_EQ(kept.kinds, inline_run.kinds) << name;
     EXPECT_TRUE(kept.values == inline_run.values) << name << ": values differ";
   }
+}
+
+TEST(WriterThread, TheSolverThreadEvaluatesOnlyWhenSixteenBlocksWaitOnABusyWriter) {
+  // A writer that keeps pace on average is behind for a moment whenever it writes a
+  // file's chunk; a block the solver evaluated then cost the solver what the writer would
+  // have done anyway. So the solver's thread shares the work only when 16 blocks wait. Held
+  // in its sink's write() (a gate), the writer is busy; the solver hands blocks over one by
+  // one and evaluates none until 16 wait, then every one after.
+  struct Gate final : ResultSink {
+    std::mutex m;
+    std::condition_variable cv;
+    bool open = false;
+    std::atomic<bool> entered{false};
+    void begin(const LogLayout&) override {}
+    void write(const RowBlock&) override {
+      entered = true;
+      std::unique_lock lock(m);
+      cv.wait(lock, [&] { return open; });
+    }
+    void finish(const SimulationResult&) override {}
+  } gate;
+  BlockRegistry reg;
+  register_standard_blocks(reg);
+  LoadedDiagram d = load_diagram(kFig5, reg);
+  const CompiledDiagram& diagram = *d.diagram;
+  RunContext solver(diagram);
+  const std::vector<double> x(static_cast<std::size_t>(diagram.size()), 0.0);
+  const std::vector<int> modes(static_cast<std::size_t>(std::max(diagram.num_modes(), 1)), 0);
+  WriterThread writer(gate);
+  // Rows go to the sink one at a time: the first row the writer evaluates holds it.
+  StateBlock states = writer.begin_states(diagram, LogLayout::of(diagram), 1);
+  long grid = 0;
+  const auto hand_over = [&] {
+    for (int r = 0; r < 4; ++r, ++grid) states.append(1e-3 * grid, grid, RowKind::sample, x.data(), modes.data(), 1.0);
+    writer.write_states(states, &solver);
+  };
+  hand_over();
+  while (!gate.entered) std::this_thread::yield();
+  for (int waiting = 0; waiting < 16; ++waiting) {
+    hand_over();
+    EXPECT_EQ(writer.rows_evaluated_by_caller(), 0u) << "with " << waiting << " blocks waiting";
+  }
+  hand_over();  // 16 wait: this one is evaluated here
+  EXPECT_EQ(writer.rows_evaluated_by_caller(), 4u);
+  hand_over();
+  EXPECT_EQ(writer.rows_evaluated_by_caller(), 8u);
+  {
+    std::lock_guard lock(gate.m);
+    gate.open = true;
+  }
+  gate.cv.notify_all();
+  writer.drain();
+  EXPECT_EQ(writer.rows_written(), static_cast<std::size_t>(grid));
 }
 
 TEST(WriterThread, RowsReachTheSinkInFullBlocksThoughStatesComeInSmallOnes) {

@@ -59,7 +59,9 @@ struct LogLayout {
   static LogLayout of(const CompiledDiagram& diagram);
   int width() const { return static_cast<int>(columns.size()); }
   // grid: the output-grid index of a sample row; -1 for event rows and the final row.
-  static bool due(int every, long grid) { return grid < 0 || grid % every == 0; }
+  // (every == 1 first: a 64-bit division per row and signal cost a writer more than
+  // gathering the row.)
+  static bool due(int every, long grid) { return every == 1 || grid < 0 || grid % every == 0; }
   bool any_due(long grid) const;
 };
 

@@ -393,7 +393,7 @@ void WriterThread::write_states(StateBlock& states, RunContext* solver_ctx) {
     states.prefetch_next();
     // The writer finds the block on its own (see run()); it is woken only when it naps
     // with blocks waiting (or they pile up), so that the solver seldom evaluates or waits.
-    if (!faulted && s.queue.size() < std::max<std::size_t>(share_after_, 2) && s.queue.size() < s.pool.size() / 2) return;
+    if (!faulted && s.queue.size() < 2 && s.queue.size() < s.pool.size() / 2) return;
     if (!faulted && s.busy && s.queue.size() < s.pool.size() / 2) return;
   }
   s.cv.notify_all();

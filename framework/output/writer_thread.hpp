@@ -11,11 +11,15 @@
 // the bit: outputs are a function of (t, x, modes, segment end), and the interpolation is
 // CVODE's. Memory: `buffers` blocks of states and one of rows.
 //
-// When the writer is behind (busy, with two blocks waiting), the solver's thread
+// When the writer is behind (busy, with 16 blocks waiting), the solver's thread
 // evaluates the rows of the block it hands over itself, in its own context, with each
 // row's modes and segment end (StateBlock::evaluate): a run that logs faster than one
 // thread evaluates (figure 5 at 1e-4 s: about 20 rows a step) then uses both cores, and
-// the writer only copies those rows.
+// the writer only copies those rows. Sixteen, not two: a writer that keeps pace on
+// average is still behind for a moment while it writes a file's chunk, and a block the
+// solver evaluates then costs the solver what the writer would have done for free
+// (figure 5 at 1 ms rows: a third of the rows at two blocks, 1 % at sixteen; at 1e-4 s
+// the same share of rows either way, see bench/README.md section 4).
 //
 // A non-finite output found there ends the run as it would have on the solver's thread:
 // the next hand-off (or drain()) throws SimulationError with the block, port and time,
@@ -138,7 +142,7 @@ class WriterThread final : public ResultSink {
   // it are written.
   void write_states(StateBlock& states, RunContext* solver_ctx = nullptr);
   // Blocks waiting for the writer from which write_states() evaluates on the caller's
-  // thread (default 2; 0: always, for tests).
+  // thread (default 16; 0: always, for tests).
   void set_share_after(std::size_t blocks) { share_after_ = blocks; }
   // Rows write_states() evaluated on the caller's thread so far (read on that thread).
   std::size_t rows_evaluated_by_caller() const { return caller_rows_; }
@@ -157,7 +161,7 @@ class WriterThread final : public ResultSink {
   ResultSink& inner_;
   ResultSink* progress_;
   int buffers_;
-  std::size_t share_after_ = 2;
+  std::size_t share_after_ = 16;
   std::size_t caller_rows_ = 0;
   std::unique_ptr<State> s_;
 };
