@@ -445,46 +445,54 @@ void results_streaming(const BlockRegistry& reg, bool quick) {
     const int reps = quick ? 5 : 15;
     std::printf("Where the time goes (rtol 1e-6, 1 ms grid, median of %d):\n\n", reps);
     std::printf("| | 5 s [ms] | 50 s [ms] | 50 s - 5 s, per step [us] | / logging off |\n|---|---|---|---|---|\n");
-    double base_marginal = 0;
     std::size_t shared_rows = 0, all_rows = 0;  // rows the solver's thread evaluated (writer behind)
-    for (int variant = 0; variant < 5; ++variant) {
-      double t[2];
-      long steps[2];
-      for (int len = 0; len < 2; ++len) {
-        SimulationSettings sk = d.spec.simulation;
-        sk.solver.rtol = 1e-6;
-        sk.t_final = len == 0 ? 5 : 50;
-        sk.output_interval = variant == 0 ? sk.t_final : 1e-3;
-        desc.settings = sk;
-        SimulationResult r;
-        t[len] = median_time(reps, [&] {
-          if (variant == 0 || variant == 1) {  // logging off; rows evaluated inline, dropped
-            NullSink null;
-            r = simulate(*d.diagram, sk, null);
-          } else if (variant == 2) {  // rows' states to a writer thread that evaluates and drops them
-            NullSink null;
-            WriterThread writer(null);
-            r = simulate(*d.diagram, sk, writer);
-          } else {  // ... and writes them to HDF5 (4: the solver's thread never evaluates rows)
-            Hdf5Sink file(tmp / "bench.h5", desc);
-            WriterThread writer(file);
-            if (variant == 4) writer.set_share_after(std::numeric_limits<std::size_t>::max());
-            r = simulate(*d.diagram, sk, writer);
-            if (variant == 3) shared_rows += writer.rows_evaluated_by_caller(), all_rows += r.rows();
-          }
-        });
-        steps[len] = r.stats.steps;
+    // The variants alternate run by run (as in (a)): the shared machine's speed drifts
+    // over seconds, and a variant timed in one stretch of its own measured its stretch.
+    constexpr int kVariants = 5;
+    double t[kVariants][2];
+    long steps[kVariants][2];
+    for (int len = 0; len < 2; ++len) {
+      std::vector<double> times[kVariants];
+      for (int rep = 0; rep < reps; ++rep) {
+        for (int variant = 0; variant < kVariants; ++variant) {
+          SimulationSettings sk = d.spec.simulation;
+          sk.solver.rtol = 1e-6;
+          sk.t_final = len == 0 ? 5 : 50;
+          sk.output_interval = variant == 0 ? sk.t_final : 1e-3;
+          desc.settings = sk;
+          SimulationResult r;
+          times[variant].push_back(time_once([&] {
+            if (variant == 0 || variant == 1) {  // logging off; rows evaluated inline, dropped
+              NullSink null;
+              r = simulate(*d.diagram, sk, null);
+            } else if (variant == 2) {  // rows' states to a writer thread that evaluates and drops them
+              NullSink null;
+              WriterThread writer(null);
+              r = simulate(*d.diagram, sk, writer);
+            } else {  // ... and writes them to HDF5 (4: the solver's thread never evaluates rows)
+              Hdf5Sink file(tmp / "bench.h5", desc);
+              WriterThread writer(file);
+              if (variant == 4) writer.set_share_after(std::numeric_limits<std::size_t>::max());
+              r = simulate(*d.diagram, sk, writer);
+              if (variant == 3) shared_rows += writer.rows_evaluated_by_caller(), all_rows += r.rows();
+            }
+          }));
+          steps[variant][len] = r.stats.steps;
+        }
       }
-      const double marginal = (t[1] - t[0]) / static_cast<double>(steps[1] - steps[0]);
-      if (variant == 0) base_marginal = marginal;
-      static const char* names[] = {"logging off", "1 ms rows, evaluated inline, dropped",
-                                    "1 ms rows, writer thread, dropped", "1 ms rows, writer thread, HDF5",
-                                    "the same, the solver's thread never evaluating rows"};
-      std::printf("| %s | %.3f | %.3f | %.3f | %.2f |\n", names[variant], 1e3 * t[0], 1e3 * t[1], 1e6 * marginal,
-                  marginal / base_marginal);
+      for (int variant = 0; variant < kVariants; ++variant) t[variant][len] = median(times[variant]);
     }
-    std::printf("\nRows the solver's thread evaluated itself in the HDF5 runs (the writer two blocks behind): %zu of %zu\n\n", shared_rows,
-                all_rows);
+    const auto marginal = [&](int v) {
+      return (t[v][1] - t[v][0]) / static_cast<double>(steps[v][1] - steps[v][0]);
+    };
+    static const char* names[] = {"logging off", "1 ms rows, evaluated inline, dropped",
+                                  "1 ms rows, writer thread, dropped", "1 ms rows, writer thread, HDF5",
+                                  "the same, the solver's thread never evaluating rows"};
+    for (int variant = 0; variant < kVariants; ++variant)
+      std::printf("| %s | %.3f | %.3f | %.3f | %.2f |\n", names[variant], 1e3 * t[variant][0], 1e3 * t[variant][1],
+                  1e6 * marginal(variant), marginal(variant) / marginal(0));
+    std::printf("\nRows the solver's thread evaluated itself in the HDF5 runs (the writer 16 blocks behind): %zu of %zu\n\n",
+                shared_rows, all_rows);
   }
 
   // (b) CSV formatting on its own: the rows of the shipped figure-5 run (1e-4 s grid).
