@@ -10,6 +10,8 @@
 #include <mutex>
 #include <stdexcept>
 #include <thread>
+#include <type_traits>
+#include <utility>
 
 #include "framework/dense_output.hpp"
 #include "framework/diagnostics.hpp"
@@ -172,35 +174,10 @@ void StateBlock::clear() {
   last_serial_ = -1;
 }
 
-void StateBlock::swap(StateBlock& o) noexcept {
-  std::swap(nx_, o.nx_);
-  std::swap(nm_, o.nm_);
-  std::swap(capacity_, o.capacity_);
-  std::swap(n_, o.n_);
-  t_.swap(o.t_);
-  grid_.swap(o.grid_);
-  kind_.swap(o.kind_);
-  seg_end_.swap(o.seg_end_);
-  x_.swap(o.x_);
-  modes_.swap(o.modes_);
-  step_of_.swap(o.step_of_);
-  step_tn_.swap(o.step_tn_);
-  step_h_.swap(o.step_h_);
-  arena_.swap(o.arena_);
-  step_q_.swap(o.step_q_);
-  step_at_.swap(o.step_at_);
-  std::swap(n_steps_, o.n_steps_);
-  std::swap(arena_used_, o.arena_used_);
-  std::swap(arena_size_, o.arena_size_);
-  std::swap(last_serial_, o.last_serial_);
-  values_.swap(o.values_);
-  std::swap(width_, o.width_);
-  std::swap(evaluated_, o.evaluated_);
-  std::swap(n_evaluated_, o.n_evaluated_);
-  fault_.swap(o.fault_);
-  x_scratch_.swap(o.x_scratch_);
-  own_modes_.swap(o.own_modes_);
-}
+// Every member is movable: the default moves swap them all, and a member added later
+// cannot be forgotten here.
+void StateBlock::swap(StateBlock& o) noexcept { std::swap(*this, o); }
+static_assert(std::is_nothrow_move_constructible_v<StateBlock> && std::is_nothrow_move_assignable_v<StateBlock>);
 
 struct WriterThread::State {
   std::unique_ptr<RunContext> ctx;
