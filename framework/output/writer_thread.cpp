@@ -39,6 +39,9 @@ inline void prefetch_for_write(const void* p) {
 #endif
 }
 
+// The steps' arena: 4 states' worth of values per row (see writer_thread.hpp).
+std::size_t arena_values(std::size_t capacity, int nx) { return 4 * capacity * static_cast<std::size_t>(nx); }
+
 }  // namespace
 
 StateBlock::StateBlock(int nx, int nmodes, std::size_t capacity)
@@ -54,10 +57,10 @@ StateBlock::StateBlock(int nx, int nmodes, std::size_t capacity)
       step_of_(std::make_unique_for_overwrite<int[]>(capacity)),
       step_tn_(std::make_unique_for_overwrite<double[]>(capacity)),
       step_h_(std::make_unique_for_overwrite<double[]>(capacity)),
-      arena_(std::make_unique_for_overwrite<double[]>(4 * capacity * static_cast<std::size_t>(nx))),
+      arena_(std::make_unique_for_overwrite<double[]>(arena_values(capacity, nx))),
       step_q_(std::make_unique_for_overwrite<int[]>(capacity)),
       step_at_(std::make_unique_for_overwrite<std::size_t[]>(capacity)),
-      arena_size_(4 * capacity * static_cast<std::size_t>(nx)),
+      arena_size_(arena_values(capacity, nx)),
       x_scratch_(std::make_unique_for_overwrite<double[]>(static_cast<std::size_t>(nx))),
       own_modes_(std::make_unique_for_overwrite<int[]>(static_cast<std::size_t>(nmodes))) {}
 
@@ -142,6 +145,12 @@ void StateBlock::prefetch_next_state() const {
   prefetch_for_write(x + nx_ - 1);
 }
 
+bool StateBlock::eval_row(RunContext& ctx, std::size_t i, double* scratch) const {
+  ctx.set_modes(modes(i));
+  ctx.set_segment_end(segment_end(i));
+  return ctx.eval_logged(t(i), state(i, scratch));
+}
+
 void StateBlock::evaluate(RunContext& ctx, int width) {
   if (!values_ || width_ != width) {
     values_ = std::make_unique_for_overwrite<double[]>(capacity_ * static_cast<std::size_t>(width));
@@ -152,9 +161,7 @@ void StateBlock::evaluate(RunContext& ctx, int width) {
   evaluated_ = true;
   for (n_evaluated_ = 0; n_evaluated_ < n_; ++n_evaluated_) {
     const std::size_t r = n_evaluated_;
-    ctx.set_modes(modes(r));
-    ctx.set_segment_end(segment_end(r));
-    if (!ctx.eval_logged(t(r), state(r, x_scratch_.get()))) {
+    if (!eval_row(ctx, r, x_scratch_.get())) {
       fault_ = ctx.last_fault();
       break;
     }
@@ -271,9 +278,7 @@ struct WriterThread::State {
           } else if (have_block) {
             const StateBlock& b = pool[i];
             for (std::size_t r = 0; r < b.size(); ++r) {
-              ctx->set_modes(b.modes(r));
-              ctx->set_segment_end(b.segment_end(r));
-              if (!ctx->eval_logged(b.t(r), b.state(r, x.data()))) {
+              if (!b.eval_row(*ctx, r, x.data())) {
                 e = std::make_exception_ptr(SimulationError(ctx->last_fault()));
                 break;
               }

@@ -70,6 +70,10 @@ class StateBlock {
   const int* modes(std::size_t i) const { return modes_.get() + i * static_cast<std::size_t>(nm_); }
   double segment_end(std::size_t i) const { return seg_end_[i]; }
 
+  // Row i's logged signals, evaluated in `ctx` with the row's modes and segment end (left
+  // set there) and its state (interpolated into `scratch`, nx values): false at a
+  // non-finite output (ctx.last_fault() says which). The writer's loop and evaluate() use it.
+  bool eval_row(RunContext& ctx, std::size_t i, double* scratch) const;
   // Evaluates the logged signals of every row in `ctx` (RunContext::eval_logged with the
   // row's modes and segment end; ctx's own are put back after) and keeps them in the
   // block, `width` values a row: the solver's thread does this when the writer is behind
