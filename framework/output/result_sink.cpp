@@ -38,7 +38,7 @@ LogLayout LogLayout::of(const CompiledDiagram& diagram) {
 bool LogLayout::any_due(long grid) const {
   if (grid < 0 || signals.empty()) return true;
   for (const auto& s : signals)
-    if (grid % s.every == 0) return true;
+    if (due(s.every, grid)) return true;
   return false;
 }
 
