@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <condition_variable>
 #include <cstdlib>
@@ -476,7 +477,16 @@ TEST(WriterThread, TheSolverThreadEvaluatesOnlyWhenSixteenBlocksWaitOnABusyWrite
     writer.write_states(states, &solver);
   };
   hand_over();
-  while (!gate.entered) std::this_thread::yield();
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (!gate.entered && std::chrono::steady_clock::now() < deadline) std::this_thread::yield();
+  if (!gate.entered) {  // let the writer go before failing: its destructor joins it
+    {
+      std::lock_guard lock(gate.m);
+      gate.open = true;
+    }
+    gate.cv.notify_all();
+    FAIL() << "the writer never reached its sink's write()";
+  }
   for (int waiting = 0; waiting < 16; ++waiting) {
     hand_over();
     EXPECT_EQ(writer.rows_evaluated_by_caller(), 0u) << "with " << waiting << " blocks waiting";
