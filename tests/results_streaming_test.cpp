@@ -395,7 +395,7 @@ TEST(WriterThread, ValuesEqualInlineEvaluationOnTheShippedFigure5) {
 
 TEST(WriterThread, RowsTheSolverThreadEvaluatesWhenTheWriterIsBehindAreTheSame) {
   // share_after 0: the solver's thread evaluates every block before handing it over (what
-  // it does when the writer is two blocks behind), with each row's modes and segment end
+  // it does when the writer is 16 blocks behind), with each row's modes and segment end
   // and its own put back after. Figure 5 with its events, and an overflow fault (g.y, the
   // overflow test's signal, its clock driven by 1 + sin(10 t) so that steps go on): rows,
   // values, the run's steps (it ends at the fault) and the message the same as inline.

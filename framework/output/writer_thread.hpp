@@ -18,7 +18,7 @@
 // the writer only copies those rows. Sixteen, not two: a writer that keeps pace on
 // average is still behind for a moment while it writes a file's chunk, and a block the
 // solver evaluates then costs the solver what the writer would have done for free
-// (figure 5 at 1 ms rows: a third of the rows at two blocks, 1 % at sixteen; at 1e-4 s
+// (figure 5 at 1 ms rows: a third of the rows at two blocks, 3 % at sixteen; at 1e-4 s
 // the same share of rows either way, see bench/README.md section 4).
 //
 // A non-finite output found there ends the run as it would have on the solver's thread:
