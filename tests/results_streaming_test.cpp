@@ -460,6 +460,13 @@ TEST(WriterThread, TheSolverThreadEvaluatesOnlyWhenSixteenBlocksWaitOnABusyWrite
       cv.wait(lock, [&] { return open; });
     }
     void finish(const SimulationResult&) override {}
+    void release() {
+      {
+        std::lock_guard lock(m);
+        open = true;
+      }
+      cv.notify_all();
+    }
   } gate;
   BlockRegistry reg;
   register_standard_blocks(reg);
@@ -480,11 +487,7 @@ TEST(WriterThread, TheSolverThreadEvaluatesOnlyWhenSixteenBlocksWaitOnABusyWrite
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   while (!gate.entered && std::chrono::steady_clock::now() < deadline) std::this_thread::yield();
   if (!gate.entered) {  // let the writer go before failing: its destructor joins it
-    {
-      std::lock_guard lock(gate.m);
-      gate.open = true;
-    }
-    gate.cv.notify_all();
+    gate.release();
     FAIL() << "the writer never reached its sink's write()";
   }
   for (int waiting = 0; waiting < 16; ++waiting) {
@@ -495,11 +498,7 @@ TEST(WriterThread, TheSolverThreadEvaluatesOnlyWhenSixteenBlocksWaitOnABusyWrite
   EXPECT_EQ(writer.rows_evaluated_by_caller(), 4u);
   hand_over();
   EXPECT_EQ(writer.rows_evaluated_by_caller(), 8u);
-  {
-    std::lock_guard lock(gate.m);
-    gate.open = true;
-  }
-  gate.cv.notify_all();
+  gate.release();
   writer.drain();
   EXPECT_EQ(writer.rows_written(), static_cast<std::size_t>(grid));
 }
