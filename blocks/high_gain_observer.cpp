@@ -52,6 +52,21 @@ void HighGainObserver::calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::Ve
   const auto xh2 = x.tail(n);
   const auto y = ctx.input(y_);
   model::ArmWorkspace& ws = model::with_memo(ctx.scratch(ws_), ctx.scratch(memo_));
+  if (n == 2) {
+    // The two-link arm's case: what forward_dynamics and the lines below compute, written
+    // out on two elements (the same operations in the same order, the same bits).
+    const auto u = ctx.input(u_), eta = ctx.input(eta_);
+    model::inertia_and_bias(*model_, xh1, xh2, ws);
+    double a[2];
+    for (int i = 0; i < 2; ++i) a[i] = (u[i] + eta[i]) - ws.h[i];
+    model::solve_spd2(ws.D, a);
+    for (int i = 0; i < 2; ++i) {
+      const double e = y[i] - xh1[i];
+      xdot[2 + i] = a[i] + h2_ * e;
+      xdot[i] = xh2[i] + h1_ * e;
+    }
+    return;
+  }
   ws.tmp = ctx.input(u_) + ctx.input(eta_);
   // xh2' = D0^-1 (u + eta - C0 xh2 - G0) + H2 (y - xh1)
   model::forward_dynamics(*model_, xh1, xh2, ws.tmp, ws, xdot.tail(n));

@@ -64,7 +64,29 @@ void TwoLinkArm::accelerations(const Context& ctx, const int* modes, Work& w) co
   }
 }
 
+void TwoLinkArm::free_accelerations(const Context& ctx, double* qdd) const {
+  const double* x = ctx.state().data();
+  const double* u = ctx.input(u_).data();
+  const double* b = ctx.input(b_).data();
+  Eigen::Matrix2d D;
+  Eigen::Vector2d h;
+  model_.inertia_and_bias2(x, x + 2, D, h);
+  const Eigen::VectorXd& fc = friction_model_.Fc();
+  const Eigen::VectorXd& fv = friction_model_.Fv();
+  for (int i = 0; i < 2; ++i) {
+    const double r = (u[i] + b[i]) - h[i];  // torque_before_friction
+    qdd[i] = r - fv[i] * x[2 + i];          // StickSlip::accelerations without modes
+    qdd[i] -= fc[i] * model::sgn(x[2 + i]);
+  }
+  model::solve_spd2(D, qdd);
+}
+
 void TwoLinkArm::calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const {
+  if (friction_ != Friction::Tanh && ctx.num_modes() == 0) {
+    free_accelerations(ctx, xdot.data() + 2);
+    xdot.head<2>() = ctx.state().tail<2>();
+    return;
+  }
   int buf[2];
   const int* modes = modes_of(ctx, buf);
   Work& w = ctx.scratch(work_);

@@ -58,6 +58,11 @@ class TwoLinkArm final : public LeafBlock<TwoLinkArm> {
   };
   // qdd at the context's state and inputs under `modes` (D, r, qdd, f into w).
   void accelerations(const Context& ctx, const int* modes, Work& w) const;
+  // What accelerations() computes when no joint can stick (no modes) and the Coulomb law is
+  // not tanh: the same operations in the same order (the same bits) on fixed-size storage,
+  // with no workspace. It is the right-hand side of every run without stick-slip friction,
+  // where the general path's dynamic-size Eigen expressions cost more than the maths.
+  void free_accelerations(const Context& ctx, double* qdd) const;
   // r = u + b - C qd - G (and the tanh friction) at (q, qd); D into arm.D.
   void torque_before_friction(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
                               const Eigen::Vector2d& tau, model::ArmWorkspace& arm, Eigen::Ref<Eigen::VectorXd> r) const;

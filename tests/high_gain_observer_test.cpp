@@ -1,7 +1,11 @@
 // The high-gain observer alone, fed by the plant's y and u: it converges at the rate the
 // roots of s^2 + h1 s + h2 predict.
 #include "blocks/high_gain_observer.hpp"
+#include "blocks/model/two_link_model.hpp"
 #include "tests/test_support.hpp"
+
+#include <cstring>
+#include <random>
 
 namespace blocksim::testing {
 namespace {
@@ -13,6 +17,41 @@ TEST(HighGainObserver, GainsFromGammaAndEpsFollowEq56) {
   EXPECT_DOUBLE_EQ(obs.h2(), 10000.0);
   EXPECT_THROW(registry().create("high_gain_observer", {{"h1", 5.0}, {"gamma1", 2.0}, {"gamma2", 1.0}, {"eps", 0.1}}),
                InputError);
+}
+
+TEST(HighGainObserver, TheTwoLinkRightHandSideIsTheGeneralPathsBits) {
+  // For a two-link model the observer's derivatives are written out on two elements. They
+  // must be, to the bit, the general path's: the model through its RigidArmModel interface,
+  // qdd = D0^-1 (u + eta - h0) in dynamic-size storage, then the gains.
+  auto blk = registry().create("high_gain_observer", {{"h1", 1e4}, {"h2", 1e8}});
+  BlockHarness hb(*blk);
+  const model::TwoLinkModel tl{model::TwoLinkParams{}};
+  const model::RigidArmModel& m = tl;
+  Eigen::LLT<Eigen::MatrixXd> llt(2);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> r(-4.0, 4.0);
+  for (int k = 0; k < 200; ++k) {
+    const Eigen::Vector4d x(r(rng), r(rng), r(rng), r(rng));
+    const Eigen::Vector2d y(x[0] + 1e-3 * r(rng), x[1] + 1e-3 * r(rng));
+    const Eigen::Vector2d u(100 * r(rng), 100 * r(rng)), eta(5 * r(rng), 5 * r(rng));
+    hb.set_state(x);
+    hb.set_input("y", y);
+    hb.set_input("u", u);
+    hb.set_input("eta", eta);
+    const Eigen::VectorXd xd = hb.derivatives();
+    Eigen::MatrixXd D(2, 2);
+    Eigen::VectorXd h(2), tau(2), expected(4);
+    m.inertia_and_bias(x.head<2>(), x.tail<2>(), D, h);
+    tau = u + eta;
+    Eigen::VectorXd qdd = tau - h;
+    model::solve_spd(D, llt, qdd);
+    const Eigen::VectorXd e = y - x.head<2>();
+    expected.tail(2) = qdd;
+    expected.tail(2) += 1e8 * e;
+    expected.head(2) = x.tail<2>() + 1e4 * e;
+    ASSERT_EQ(std::memcmp(xd.data(), expected.data(), 4 * sizeof(double)), 0)
+        << "at x = " << x.transpose() << ": " << xd.transpose() << " against " << expected.transpose();
+  }
 }
 
 TEST(HighGainObserver, ConvergesAtThePredictedRate) {

@@ -1,6 +1,10 @@
 // The NMPC law (30): gains from tau_r (eq. 29-30) and the closed-loop error dynamics.
+#include "blocks/model/two_link_model.hpp"
 #include "blocks/nmpc_law.hpp"
 #include "tests/test_support.hpp"
+
+#include <cstring>
+#include <random>
 
 namespace blocksim::testing {
 namespace {
@@ -14,6 +18,38 @@ TEST(NmpcLaw, GainsFromPredictionTimeMatchEq30) {
     EXPECT_NEAR(law.K2()[1], (std::pow(tau, 4) / 8) / (std::pow(tau, 5) / 20), 1e-9 * law.K2()[1]);
     EXPECT_NEAR(law.K1()[0], 10.0 / (3.0 * tau * tau), 1e-9 * law.K1()[0]);
     EXPECT_NEAR(law.K2()[0], 5.0 / (2.0 * tau), 1e-12 * law.K2()[0]);
+  }
+}
+
+TEST(NmpcLaw, TheTwoLinkLawIsTheGeneralPathsBits) {
+  // For a two-link model computed_torque writes the law out on two elements. It must be, to
+  // the bit, the general path's: u = D0 v + (h0 - eta), v = yrdd - K2 (qd - yrd) - K1 (q - yr),
+  // in dynamic-size storage with the model through its RigidArmModel interface.
+  auto blk = registry().create("nmpc_law", {{"tau_r", 1e-3}});
+  const auto& law = dynamic_cast<const blocks::NmpcLaw&>(*blk);
+  BlockHarness hb(*blk);
+  const model::TwoLinkModel tl{model::TwoLinkParams{}};
+  const model::RigidArmModel& m = tl;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> r(-4.0, 4.0);
+  for (int k = 0; k < 200; ++k) {
+    const Eigen::Vector2d q(r(rng), r(rng)), qd(r(rng), r(rng)), yr(r(rng), r(rng)), yrd(r(rng), r(rng)),
+        yrdd(r(rng), r(rng)), eta(r(rng), r(rng));
+    hb.set_input("q", q);
+    hb.set_input("qd", qd);
+    hb.set_input("yr", yr);
+    hb.set_input("yrd", yrd);
+    hb.set_input("yrdd", yrdd);
+    hb.set_input("eta", eta);
+    const Eigen::VectorXd u = hb.output("u");
+    Eigen::MatrixXd D(2, 2);
+    Eigen::VectorXd h(2), v(2), expected(2);
+    m.inertia_and_bias(q, qd, D, h);
+    v = yrdd - law.K2().cwiseProduct(qd - yrd) - law.K1().cwiseProduct(q - yr);
+    expected = D.lazyProduct(v);
+    expected += h - eta;
+    ASSERT_EQ(std::memcmp(u.data(), expected.data(), 2 * sizeof(double)), 0)
+        << "at q = " << q.transpose() << ": " << u.transpose() << " against " << expected.transpose();
   }
 }
 

@@ -171,5 +171,49 @@ TEST(TwoLinkArm, ForwardDynamicsInvertsTheEquationOfMotion) {
   EXPECT_LT((xd.head<2>() - x.tail<2>()).norm(), 1e-15);
 }
 
+TEST(TwoLinkArm, TheFixedSizeRightHandSideIsTheGeneralPathsBits) {
+  // Without stick-slip modes and without the tanh law, the block computes its accelerations
+  // on fixed-size storage (TwoLinkArm::free_accelerations). It must give, to the bit, what
+  // the general path gives: the model through its RigidArmModel interface, r = u + b - h,
+  // then StickSlip::accelerations with no modes.
+  struct Case {
+    nlohmann::json params;
+    double fc, fv;
+  };
+  const Case cases[] = {{nlohmann::json::object(), 0.0, 0.0},
+                        {{{"friction", "sign"}, {"Fc", 5.0}, {"Fv", 2.0}}, 5.0, 2.0},
+                        {{{"Fv", 1.5}}, 0.0, 1.5}};
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> r(-4.0, 4.0);
+  for (const Case& c : cases) {
+    auto blk = registry().create("two_link_arm", c.params);
+    ASSERT_EQ(blk->num_modes(), 0) << c.params.dump();
+    BlockHarness h(*blk);
+    const TwoLinkModel tl{TwoLinkParams{}};
+    const model::RigidArmModel& m = tl;
+    const model::StickSlip friction(Eigen::Vector2d::Constant(c.fc), Eigen::Vector2d::Constant(c.fv));
+    model::StickSlip::Workspace fw(2);
+    for (int k = 0; k < 200; ++k) {
+      Eigen::Vector4d x(r(rng), r(rng), r(rng), r(rng));
+      if (k % 10 == 0) x[2] = 0.0;  // sign(0) = 0
+      const Eigen::Vector2d u(50 * r(rng), 50 * r(rng)), b(r(rng), r(rng));
+      h.set_state(x);
+      h.set_input("u", u);
+      h.set_input("b", b);
+      const Eigen::VectorXd xd = h.derivatives();
+      Eigen::MatrixXd D(2, 2);
+      Eigen::VectorXd hq(2), qdd(2), f(2);
+      m.inertia_and_bias(x.head<2>(), x.tail<2>(), D, hq);
+      const Eigen::Vector2d tau = u + b;
+      const Eigen::VectorXd rr = tau - hq;
+      friction.accelerations(D, rr, x.tail<2>(), nullptr, qdd, f, fw);
+      ASSERT_EQ(std::memcmp(xd.data() + 2, qdd.data(), 2 * sizeof(double)), 0)
+          << c.params.dump() << " at x = " << x.transpose() << ": " << xd.tail<2>().transpose() << " against "
+          << qdd.transpose();
+      ASSERT_EQ(std::memcmp(xd.data(), x.data() + 2, 2 * sizeof(double)), 0);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace blocksim::testing

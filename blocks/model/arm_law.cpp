@@ -40,6 +40,16 @@ void computed_torque(const RigidArmModel& m, const Eigen::Ref<const Eigen::Vecto
                      const Eigen::Ref<const Eigen::VectorXd>& eta, const Eigen::VectorXd& K1,
                      const Eigen::VectorXd& K2, ArmWorkspace& ws, Eigen::Ref<Eigen::VectorXd> u) {
   inertia_and_bias(m, q, qd, ws);
+  if (q.size() == 2) {
+    // The two-link arm's case, every evaluation of figure 5's law: the operations below
+    // written out on two elements (the same order, the same bits), where Eigen's
+    // dynamic-size expressions cost more than the arithmetic.
+    const Eigen::MatrixXd& D = ws.D;
+    double v[2];
+    for (int i = 0; i < 2; ++i) v[i] = (yrdd[i] - K2[i] * (qd[i] - yrd[i])) - K1[i] * (q[i] - yr[i]);
+    for (int i = 0; i < 2; ++i) u[i] = (D(i, 0) * v[0] + D(i, 1) * v[1]) + (ws.h[i] - eta[i]);
+    return;
+  }
   // v = yr'' - K2 (qd - yr') - K1 (q - yr)                                  (eq. 16)
   ws.tmp = yrdd - K2.cwiseProduct(qd - yrd) - K1.cwiseProduct(q - yr);
   // u = D0 (v + D0^-1 (C0 qd + G0)) - eta = D0 v + h - eta                   (eq. 15, 36)

@@ -15,10 +15,7 @@ void solve_spd(const Eigen::Ref<const Eigen::MatrixXd>& D, Eigen::LLT<Eigen::Mat
   if (D.rows() == 1) {
     b[0] /= D(0, 0);
   } else if (D.rows() == 2) {
-    const double det = D(0, 0) * D(1, 1) - D(0, 1) * D(1, 0);
-    const double b0 = b[0], b1 = b[1];
-    b[0] = (D(1, 1) * b0 - D(0, 1) * b1) / det;
-    b[1] = (D(0, 0) * b1 - D(1, 0) * b0) / det;
+    solve_spd2(D, b);
   } else {
     llt.compute(D);
     llt.solveInPlace(b);
@@ -127,6 +124,26 @@ bool same_bits(const Eigen::Ref<const Eigen::VectorXd>& a, const Eigen::VectorXd
 void inertia_and_bias(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,
                       const Eigen::Ref<const Eigen::VectorXd>& qd, ArmWorkspace& ws) {
   ArmEvalMemo* memo = ws.memo;
+  if (memo && q.size() == 2 && memo->q.size() == 2) {
+    // The two-link arm's case: the same test and copies on fixed sizes (inlined compares
+    // and moves instead of memcmp and Eigen's dynamic-size assignments).
+    double* D = ws.D.data();
+    double* h = ws.h.data();
+    if (memo->valid && std::memcmp(q.data(), memo->q.data(), 2 * sizeof(double)) == 0 &&
+        std::memcmp(qd.data(), memo->qd.data(), 2 * sizeof(double)) == 0) {
+      std::memcpy(D, memo->D.data(), 4 * sizeof(double));
+      std::memcpy(h, memo->h.data(), 2 * sizeof(double));
+      ++memo->hits;
+      return;
+    }
+    m.inertia_and_bias(q, qd, ws.D, ws.h, ws.scratch.get());
+    std::memcpy(memo->q.data(), q.data(), 2 * sizeof(double));
+    std::memcpy(memo->qd.data(), qd.data(), 2 * sizeof(double));
+    std::memcpy(memo->D.data(), D, 4 * sizeof(double));
+    std::memcpy(memo->h.data(), h, 2 * sizeof(double));
+    memo->valid = true;
+    return;
+  }
   if (memo && memo->valid && same_bits(q, memo->q) && same_bits(qd, memo->qd)) {
     ws.D = memo->D;
     ws.h = memo->h;

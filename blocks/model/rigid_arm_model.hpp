@@ -161,6 +161,15 @@ void forward_dynamics_derivatives(const RigidArmModel& m, const Eigen::Ref<const
 // `llt` (sized n) otherwise.
 void solve_spd(const Eigen::Ref<const Eigen::MatrixXd>& D, Eigen::LLT<Eigen::MatrixXd>& llt,
                Eigen::Ref<Eigen::VectorXd> b);
+// solve_spd's closed form for n = 2, on any 2x2 matrix and 2-vector (fixed-size storage on
+// the two-link hot paths: the same operations, the same bits).
+template <class Mat, class Vec>
+inline void solve_spd2(const Mat& D, Vec& b) {
+  const double det = D(0, 0) * D(1, 1) - D(0, 1) * D(1, 0);
+  const double b0 = b[0], b1 = b[1];
+  b[0] = (D(1, 1) * b0 - D(0, 1) * b1) / det;
+  b[1] = (D(0, 0) * b1 - D(1, 0) * b0) / det;
+}
 
 // D(q) into ws.D and h(q, qd) = C(q, qd) qd + G(q) (Coriolis, centripetal and gravity
 // torques) into ws.h; copied from ws.memo when it holds this q and qd.

@@ -6,9 +6,6 @@
 
 namespace blocksim::model {
 
-namespace {
-int sgn(double v) { return (v > 0) - (v < 0); }
-}  // namespace
 
 StickSlip::StickSlip(Eigen::VectorXd Fc, Eigen::VectorXd Fv)
     : fc_(std::move(Fc)), fv_(std::move(Fv)) {}

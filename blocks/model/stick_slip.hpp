@@ -21,6 +21,9 @@
 
 namespace blocksim::model {
 
+// The sign of v: -1, 0 or 1 (the Coulomb law's direction, a stick-slip mode).
+inline int sgn(double v) { return (v > 0) - (v < 0); }
+
 class StickSlip {
  public:
   // Scratch of accelerations(): the owning block declares one per run (declare_scratch).

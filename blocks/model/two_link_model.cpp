@@ -23,15 +23,17 @@ ParamList<TwoLinkParams> two_link_param_list() {
 
 namespace {
 // D(q) from c2 = cos q2, and h(q, qd) from s2 = sin q2: the expressions of calc_inertia and
-// calc_bias, shared with calc_inertia_and_bias (the same bits whichever is called).
-void inertia_from(const TwoLinkParams& p, double c2, Eigen::Ref<Eigen::MatrixXd> D) {
+// calc_bias, shared with calc_inertia_and_bias and inertia_and_bias2 (the same bits
+// whichever is called, in dynamic or fixed-size storage).
+template <class Mat>
+void inertia_from(const TwoLinkParams& p, double c2, Mat& D) {
   D(0, 0) = p.m1 * p.lc1 * p.lc1 + p.m2 * (p.l1 * p.l1 + p.lc2 * p.lc2 + 2 * p.l1 * p.lc2 * c2) + p.I1 + p.I2;
   D(0, 1) = D(1, 0) = p.m2 * (p.lc2 * p.lc2 + p.l1 * p.lc2 * c2) + p.I2;
   D(1, 1) = p.m2 * p.lc2 * p.lc2 + p.I2;
 }
 
-void bias_from(const TwoLinkParams& p, double s2, const Eigen::Ref<const Eigen::VectorXd>& q,
-               const Eigen::Ref<const Eigen::VectorXd>& qd, Eigen::Ref<Eigen::VectorXd> h) {
+template <class In, class Vec>
+void bias_from(const TwoLinkParams& p, double s2, const In& q, const In& qd, Vec& h) {
   // C qd + G written out: h1 = -hs (2 qd1 qd2 + qd2^2) + G1, h2 = hs qd1^2 + G2.
   const double hs = p.m2 * p.l1 * p.lc2 * s2;
   const double c12 = std::cos(q[0] + q[1]);
@@ -51,6 +53,12 @@ void TwoLinkModel::calc_inertia_and_bias(const Eigen::Ref<const Eigen::VectorXd>
                                          const Eigen::Ref<const Eigen::VectorXd>& qd, Eigen::Ref<Eigen::MatrixXd> D,
                                          Eigen::Ref<Eigen::VectorXd> h, Scratch*) const {
   const double s2 = std::sin(q[1]), c2 = std::cos(q[1]);  // one sincos
+  inertia_from(p_, c2, D);
+  bias_from(p_, s2, q, qd, h);
+}
+
+void TwoLinkModel::inertia_and_bias2(const double* q, const double* qd, Eigen::Matrix2d& D, Eigen::Vector2d& h) const {
+  const double s2 = std::sin(q[1]), c2 = std::cos(q[1]);
   inertia_from(p_, c2, D);
   bias_from(p_, s2, q, qd, h);
 }

@@ -45,6 +45,10 @@ class TwoLinkModel final : public RigidArmModel {
   void bias_derivatives(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
                         Eigen::Ref<Eigen::MatrixXd> dh_dq, Eigen::Ref<Eigen::MatrixXd> dh_dqd) const override;
   const TwoLinkParams& params() const { return p_; }
+  // D(q) and h(q, qd) of calc_inertia_and_bias, in fixed-size storage and without the
+  // virtual calls and the workspace: the plant's right-hand side (TwoLinkArm) calls it on
+  // every evaluation. The same expressions, the same bits.
+  void inertia_and_bias2(const double* q, const double* qd, Eigen::Matrix2d& D, Eigen::Vector2d& h) const;
 
  protected:
   void calc_inertia(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::MatrixXd> D,
