@@ -495,6 +495,44 @@ void results_streaming(const BlockRegistry& reg, bool quick) {
                 shared_rows, all_rows);
   }
 
+  // When the writer cannot keep pace alone: the shipped 1e-4 s grid (50 k rows in 5 s) to
+  // HDF5, with the solver's thread sharing the evaluation when 2 or 16 (the default) blocks
+  // wait, or never. Alternating, as above.
+  {
+    LoadedDiagram d = fig5(reg, true, /*shipped_log=*/true);
+    RunDescription desc;
+    desc.diagram_name = d.spec.name;
+    desc.diagram_text = d.spec.text;
+    desc.formats = {"hdf5"};
+    SimulationSettings sk = d.spec.simulation;
+    sk.solver.rtol = 1e-6;
+    sk.output_interval = 1e-4;
+    desc.settings = sk;
+    const std::size_t thresholds[] = {2, 16, std::numeric_limits<std::size_t>::max()};
+    constexpr int kThresholds = 3;
+    const int reps = quick ? 3 : 9;
+    std::vector<double> times[kThresholds];
+    std::size_t shared[kThresholds] = {0, 0, 0}, rows = 0;
+    for (int rep = 0; rep < reps; ++rep)
+      for (int v = 0; v < kThresholds; ++v)
+        times[v].push_back(time_once([&] {
+          Hdf5Sink file(tmp / "bench.h5", desc);
+          WriterThread writer(file);
+          writer.set_share_after(thresholds[v]);
+          const SimulationResult r = simulate(*d.diagram, sk, writer);
+          shared[v] = writer.rows_evaluated_by_caller();
+          rows = r.rows();
+        }));
+    std::printf("The writer behind: 5 s at 1e-4 s (%zu rows) to HDF5, median of %d (alternating):\n\n", rows, reps);
+    std::printf("| the solver's thread evaluates rows when | run [ms] | rows it evaluated (last run) | / never |\n"
+                "|---|---|---|---|\n");
+    const double never = median(times[2]);
+    static const char* labels[] = {"2 blocks wait", "16 blocks wait (the default)", "never"};
+    for (int v = 0; v < kThresholds; ++v)
+      std::printf("| %s | %.1f | %zu | %.2f |\n", labels[v], 1e3 * median(times[v]), shared[v], median(times[v]) / never);
+    std::printf("\n");
+  }
+
   // (b) CSV formatting on its own: the rows of the shipped figure-5 run (1e-4 s grid).
   {
     const std::string file = std::string(BLOCKSIM_SOURCE_DIR) + "/diagrams/fig5_nmpc_estimator49.json";
