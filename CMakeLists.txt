@@ -40,9 +40,14 @@ find_package(urdfdom REQUIRED)  # liburdfdom-dev: reading URDF files
 
 add_compile_options(-Wall -Wextra)
 # GCC 12 reports a false -Wrestrict inside libstdc++'s string concatenation at -O2
-# (GCC bug 105329); it says nothing about our code.
+# (GCC bug 105329); it says nothing about our code. The same inlined concatenations
+# ("y" + std::to_string(i), "/" + std::string(key)) draw false -Wstringop-overflow and
+# -Warray-bounds reports from char_traits.h at -O1 and above (17 in a full build, all in
+# libstdc++'s memcpy of a std::string), so those two are off for GCC 12 as well. The
+# sanitizer builds (clang) keep clang's own -Warray-bounds, and AddressSanitizer checks
+# every access at run time.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
-  add_compile_options(-Wno-restrict)
+  add_compile_options(-Wno-restrict -Wno-stringop-overflow -Wno-array-bounds)
 endif()
 if(BLOCKSIM_FUZZ AND NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
   message(FATAL_ERROR "BLOCKSIM_FUZZ needs clang (cmake -DCMAKE_CXX_COMPILER=clang++-14)")
