@@ -14,6 +14,7 @@
 #include "framework/dense_output.hpp"
 #include "framework/diagram_loader.hpp"
 #include "framework/integrator.hpp"
+#include "tests/writer_support.hpp"
 #include "framework/output/writer_thread.hpp"
 #include "framework/simulator.hpp"
 
@@ -162,19 +163,12 @@ TEST(DenseOutput, ADivergingRunThroughTheWriterStopsWhereAnInlineRunStops) {
     "log": ["x.y"],
     "simulation": {"t_final": 20, "output_interval": 0.001, "state_limit": 1000}})";
   LoadedDiagram d = load_diagram_text(text, reg);
-  const SimulationResult inline_run = simulate(*d.diagram, d.spec.simulation);
-  SimulationResult kept;
-  MemorySink memory(kept);
-  WriterThread writer(memory);
-  const SimulationResult threaded = simulate(*d.diagram, d.spec.simulation, writer);
-  ASSERT_FALSE(inline_run.complete);
-  EXPECT_NE(inline_run.failure.find("diverges"), std::string::npos) << inline_run.failure;
-  EXPECT_NE(inline_run.failure.find("at t = 6.908"), std::string::npos) << inline_run.failure;
-  EXPECT_EQ(threaded.failure, inline_run.failure);
-  EXPECT_EQ(threaded.rows(), inline_run.rows());
-  EXPECT_EQ(kept.times, inline_run.times);
-  EXPECT_TRUE(kept.values == inline_run.values);
-  EXPECT_GT(kept.times.size(), 6900u);
+  const blocksim::testing::InlineAndThreaded r = blocksim::testing::run_inline_and_threaded(*d.diagram, d.spec.simulation);
+  ASSERT_FALSE(r.inline_run.complete);
+  EXPECT_NE(r.inline_run.failure.find("diverges"), std::string::npos) << r.inline_run.failure;
+  EXPECT_NE(r.inline_run.failure.find("at t = 6.908"), std::string::npos) << r.inline_run.failure;
+  blocksim::testing::expect_same_rows(r);
+  EXPECT_GT(r.kept.times.size(), 6900u);
 }
 
 }  // namespace

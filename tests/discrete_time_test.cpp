@@ -9,6 +9,7 @@
 
 #include "blocks/standard_blocks.hpp"
 #include "tests/test_support.hpp"
+#include "tests/writer_support.hpp"
 #include "cli_support.hpp"
 #include "framework/diagram_loader.hpp"
 #include "framework/discrete_block.hpp"
@@ -175,14 +176,9 @@ TEST(DiscreteTime, ALimitedIntegratorStopsAtItsLimitAndLeavesItAtOnce) {
 
 TEST(DiscreteTime, TheWriterThreadRecordsTheSameHeldValues) {
   LoadedDiagram ld = load(chain(false));
-  const SimulationResult inline_run = simulate(*ld.diagram, ld.spec.simulation);
-  SimulationResult kept;
-  MemorySink memory(kept);
-  WriterThread writer(memory);
-  const SimulationResult threaded = simulate(*ld.diagram, ld.spec.simulation, writer);
-  ASSERT_TRUE(threaded.complete) << threaded.failure;
-  EXPECT_EQ(kept.times, inline_run.times);
-  EXPECT_TRUE(kept.values == inline_run.values);
+  const blocksim::testing::InlineAndThreaded r = blocksim::testing::run_inline_and_threaded(*ld.diagram, ld.spec.simulation);
+  ASSERT_TRUE(r.threaded.complete) << r.threaded.failure;
+  blocksim::testing::expect_same_rows(r);
 }
 
 TEST(DiscreteTime, HitTimesAreTheDecimalValues) {

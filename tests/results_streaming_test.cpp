@@ -28,6 +28,7 @@
 #include "framework/output/writer_thread.hpp"
 #include "framework/run_context.hpp"
 #include "framework/simulator.hpp"
+#include "tests/writer_support.hpp"
 
 namespace fs = std::filesystem;
 using namespace blocksim;
@@ -358,20 +359,12 @@ TEST(WriterThread, RowsAndAFaultAreTheSameAsWhenTheSolverThreadEvaluates) {
   // 30 000 rows are more blocks than the writer's pool holds: the solver must hand a block
   // over after the writer found the fault, and learns of it there.
   LoadedDiagram d = load_diagram_text(text, reg);
-  const SimulationResult inline_run = simulate(*d.diagram, d.spec.simulation);
-  SimulationResult kept;
-  MemorySink memory(kept);
-  WriterThread writer(memory);
-  const SimulationResult threaded = simulate(*d.diagram, d.spec.simulation, writer);
-  ASSERT_FALSE(inline_run.complete);
-  ASSERT_FALSE(threaded.complete);
-  EXPECT_NE(inline_run.failure.find("block \"g\" (gain) output \"y\"[0] is inf at t = 1.798"), std::string::npos)
-      << inline_run.failure;
-  EXPECT_EQ(threaded.failure, inline_run.failure);
-  EXPECT_EQ(threaded.rows(), inline_run.rows());
-  EXPECT_EQ(kept.times, inline_run.times);
-  EXPECT_EQ(kept.values, inline_run.values);
-  EXPECT_GT(kept.times.size(), 1700u);
+  const blocksim::testing::InlineAndThreaded r = blocksim::testing::run_inline_and_threaded(*d.diagram, d.spec.simulation);
+  ASSERT_FALSE(r.inline_run.complete);
+  EXPECT_NE(r.inline_run.failure.find("block \"g\" (gain) output \"y\"[0] is inf at t = 1.798"), std::string::npos)
+      << r.inline_run.failure;
+  blocksim::testing::expect_same_rows(r);
+  EXPECT_GT(r.kept.times.size(), 1700u);
 }
 
 TEST(WriterThread, ValuesEqualInlineEvaluationOnTheShippedFigure5) {
@@ -380,17 +373,10 @@ TEST(WriterThread, ValuesEqualInlineEvaluationOnTheShippedFigure5) {
   LoadedDiagram d = load_diagram(kFig5, reg);
   SimulationSettings s = d.spec.simulation;
   s.t_final = 1;  // events (saturation, the disturbance switching on) included
-  const SimulationResult inline_run = simulate(*d.diagram, s);
-  SimulationResult kept;
-  MemorySink memory(kept);
-  WriterThread writer(memory);
-  const SimulationResult threaded = simulate(*d.diagram, s, writer);
-  ASSERT_TRUE(threaded.complete) << threaded.failure;
-  EXPECT_GT(threaded.state_events + threaded.time_events, 0);
-  EXPECT_EQ(threaded.rows(), inline_run.rows());
-  EXPECT_EQ(kept.times, inline_run.times);
-  EXPECT_EQ(kept.kinds, inline_run.kinds);
-  EXPECT_TRUE(kept.values == inline_run.values) << "values differ between the writer thread and inline evaluation";
+  const blocksim::testing::InlineAndThreaded r = blocksim::testing::run_inline_and_threaded(*d.diagram, s);
+  ASSERT_TRUE(r.threaded.complete) << r.threaded.failure;
+  EXPECT_GT(r.threaded.state_events + r.threaded.time_events, 0);
+  blocksim::testing::expect_same_rows(r);
 }
 
 TEST(WriterThread, RowsTheSolverThreadEvaluatesWhenTheWriterIsBehindAreTheSame) {
@@ -413,16 +399,12 @@ TEST(WriterThread, RowsTheSolverThreadEvaluatesWhenTheWriterIsBehindAreTheSame) 
     "simulation": {"t_final": 30, "output_interval": 0.001}})", reg);
   for (const auto& [diagram, settings] : {std::pair{fig5.diagram.get(), s},
                                           std::pair{overflow.diagram.get(), overflow.spec.simulation}}) {
-    const SimulationResult inline_run = simulate(*diagram, settings);
-    SimulationResult kept;
-    MemorySink memory(kept);
-    WriterThread writer(memory);
-    writer.set_share_after(0);
-    const SimulationResult shared = simulate(*diagram, settings, writer);
+    const blocksim::testing::InlineAndThreaded r = blocksim::testing::run_inline_and_threaded(*diagram, settings, 0);
+    const SimulationResult& inline_run = r.inline_run;
+    const SimulationResult& shared = r.threaded;
     const std::string name = diagram->name();
-    EXPECT_EQ(writer.rows_evaluated_by_caller(), inline_run.rows()) << name;
-    EXPECT_EQ(shared.complete, inline_run.complete) << name;
-    EXPECT_EQ(shared.failure, inline_run.failure) << name;
+    EXPECT_EQ(r.rows_by_caller, inline_run.rows()) << name;
+    blocksim::testing::expect_same_rows(r, name);
     if (inline_run.complete) {
       EXPECT_EQ(shared.stats.steps, inline_run.stats.steps) << name;
     } else {
@@ -435,10 +417,6 @@ TEST(WriterThread, RowsTheSolverThreadEvaluatesWhenTheWriterIsBehindAreTheSame) 
       EXPECT_EQ(later.failure, inline_run.failure);
       EXPECT_LE(shared.stats.steps, later.stats.steps) << name;
     }
-    EXPECT_EQ(shared.rows(), inline_run.rows()) << name;
-    EXPECT_EQ(kept.times, inline_run.times) << name;
-    EXPECT_EQ(kept.kinds, inline_run.kinds) << name;
-    EXPECT_TRUE(kept.values == inline_run.values) << name << ": values differ";
   }
 }
 

@@ -6,7 +6,6 @@
 
 namespace blocksim::model {
 
-
 StickSlip::StickSlip(Eigen::VectorXd Fc, Eigen::VectorXd Fv)
     : fc_(std::move(Fc)), fv_(std::move(Fv)) {}
 
