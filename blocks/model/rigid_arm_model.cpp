@@ -123,39 +123,24 @@ bool same_bits(const Eigen::Ref<const Eigen::VectorXd>& a, const Eigen::VectorXd
 
 void inertia_and_bias(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,
                       const Eigen::Ref<const Eigen::VectorXd>& qd, ArmWorkspace& ws) {
-  ArmEvalMemo* memo = ws.memo;
-  if (memo && q.size() == 2 && memo->q.size() == 2) {
-    // The two-link arm's case: the same test and copies on fixed sizes (inlined compares
-    // and moves instead of memcmp and Eigen's dynamic-size assignments).
-    double* D = ws.D.data();
-    double* h = ws.h.data();
-    if (memo->valid && std::memcmp(q.data(), memo->q.data(), 2 * sizeof(double)) == 0 &&
-        std::memcmp(qd.data(), memo->qd.data(), 2 * sizeof(double)) == 0) {
-      std::memcpy(D, memo->D.data(), 4 * sizeof(double));
-      std::memcpy(h, memo->h.data(), 2 * sizeof(double));
-      ++memo->hits;
-      return;
-    }
-    m.inertia_and_bias(q, qd, ws.D, ws.h, ws.scratch.get());
-    std::memcpy(memo->q.data(), q.data(), 2 * sizeof(double));
-    std::memcpy(memo->qd.data(), qd.data(), 2 * sizeof(double));
-    std::memcpy(memo->D.data(), D, 4 * sizeof(double));
-    std::memcpy(memo->h.data(), h, 2 * sizeof(double));
-    memo->valid = true;
-    return;
-  }
+  // The workspace and the memo are sized for the model (the memo's key is the model), and
+  // q for its joints; a memo of another size is not used. Raw copies: Eigen's dynamic-size
+  // assignments (a resize test each) cost more than the copies on a two-link arm.
+  ArmEvalMemo* memo = ws.memo && ws.memo->q.size() == q.size() ? ws.memo : nullptr;
+  const auto n = static_cast<std::size_t>(q.size());
+  const std::size_t vec = sizeof(double) * n, mat = vec * n;
   if (memo && memo->valid && same_bits(q, memo->q) && same_bits(qd, memo->qd)) {
-    ws.D = memo->D;
-    ws.h = memo->h;
+    std::memcpy(ws.D.data(), memo->D.data(), mat);
+    std::memcpy(ws.h.data(), memo->h.data(), vec);
     ++memo->hits;
     return;
   }
   m.inertia_and_bias(q, qd, ws.D, ws.h, ws.scratch.get());
   if (!memo) return;
-  memo->q = q;
-  memo->qd = qd;
-  memo->D = ws.D;
-  memo->h = ws.h;
+  std::memcpy(memo->q.data(), q.data(), vec);
+  std::memcpy(memo->qd.data(), qd.data(), vec);
+  std::memcpy(memo->D.data(), ws.D.data(), mat);
+  std::memcpy(memo->h.data(), ws.h.data(), vec);
   memo->valid = true;
 }
 
