@@ -29,7 +29,7 @@ if(BLOCKSIM_FUZZ)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(SUNDIALS 6 REQUIRED)
+include(cmake/BlocksimSundials.cmake)  # BLOCKSIM_SUNDIALS: the optimised build or Debian's
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)  # Debian's libhdf5-dev (serial)
@@ -94,11 +94,15 @@ target_include_directories(blocksim_lib PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/blocksim>)
 target_link_libraries(blocksim_lib
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json ${orocos_kdl_LIBRARIES} ${CMAKE_DL_LIBS}
-  PRIVATE urdfdom::urdfdom_model SUNDIALS::cvode_shared SUNDIALS::arkode_shared SUNDIALS::nvecserial_shared
-          SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared
-          SUNDIALS::sunnonlinsolfixedpoint_shared SUNDIALS::sunnonlinsolnewton_shared
-          SUNDIALS::sunmatrixsparse_shared SUNDIALS::sunlinsolklu_shared SUNDIALS::KLU
-          HDF5::HDF5 OpenSSL::Crypto muparser::muparser)
+  PRIVATE urdfdom::urdfdom_model ${BLOCKSIM_SUNDIALS_LIBS} HDF5::HDF5 OpenSSL::Crypto muparser::muparser)
+# The optimised SUNDIALS is linked in as archives: its symbols stay inside libblocksim, so a
+# plugin or a program that links Debian's shared SUNDIALS gets its own copy, not ours.
+if(BLOCKSIM_SUNDIALS_USED STREQUAL "source")
+  target_link_options(blocksim_lib PRIVATE "LINKER:--exclude-libs,ALL")
+else()
+  # Debian's -O0 libraries: the integrator installs vector kernels of its own (serial_vector_ops.hpp).
+  set_property(SOURCE framework/sundials_integrator.cpp APPEND PROPERTY COMPILE_DEFINITIONS BLOCKSIM_SUNDIALS_UNOPTIMISED=1)
+endif()
 target_compile_definitions(blocksim_lib PUBLIC BLOCKSIM_VERSION="${PROJECT_VERSION}")
 
 # --- the command-line program -----------------------------------------------

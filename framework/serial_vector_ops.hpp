@@ -6,6 +6,12 @@
 // Where that costs most on blocksim's paths, an operation is written here, computing what
 // SUNDIALS documents element by element in SUNDIALS' own order, so that the results are the
 // same to the bit (tests/serial_vector_ops_test.cpp checks it against the library's).
+//
+// The operations are installed only when blocksim links Debian's libraries
+// (BLOCKSIM_SUNDIALS=system): against the optimised build of the same source (the
+// default, scripts/build_sundials.sh) the library's own operation costs as much as ours,
+// so there they are left out (bench/README, section 11). The kernel linear_combination
+// stays either way: the writer thread's dense output (dense_output.hpp) sums with it.
 #pragma once
 
 #include <nvector/nvector_serial.h>

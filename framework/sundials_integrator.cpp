@@ -135,9 +135,11 @@ class SundialsIntegrator final : public Integrator {
     // its derivative is zero.
     y_ = check_ptr(N_VNew_Serial(std::max<sunindextype>(n_, 1), ctx_), "N_VNew_Serial");
     N_VConst(0.0, y_);
+#if BLOCKSIM_SUNDIALS_UNOPTIMISED
     // Operations of our own where Debian's unoptimised build costs most (serial_vector_ops.hpp);
     // the package's vectors are cloned from y_ and inherit them.
     use_own_serial_ops(y_);
+#endif
     if constexpr (!kArk) mem_ = check_ptr(CVodeCreate(s.method == "adams" ? CV_ADAMS : CV_BDF, ctx_), "CVodeCreate");
   }
 

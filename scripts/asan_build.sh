@@ -8,8 +8,10 @@ bash scripts/setup.sh fuzz   # clang-14, libFuzzer and the sanitizer runtimes
 # -O1 -g1 for the library: the sanitizers need no more optimisation than that and line
 # tables are enough for their stack traces. The tests' own code at -O0 (BLOCKSIM_TEST_OPT):
 # under the sanitizers it compiles in half the time of -O1.
+# Debian's own SUNDIALS (BLOCKSIM_SUNDIALS=system): the plain suite runs on the optimised
+# build, so the whole suite passes with both libraries.
 cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG" \
-      -DCMAKE_CXX_COMPILER=clang++-14 -DBLOCKSIM_FUZZ=ON -DBLOCKSIM_TEST_OPT=-O0 -DBLOCKSIM_BUILD_BENCH=OFF \
+      -DCMAKE_CXX_COMPILER=clang++-14 -DBLOCKSIM_SUNDIALS=system -DBLOCKSIM_FUZZ=ON -DBLOCKSIM_TEST_OPT=-O0 -DBLOCKSIM_BUILD_BENCH=OFF \
       > build-asan.log 2>&1 || { cat build-asan.log; exit 1; }
 targets=()
 for t in "$@"; do targets+=(--target "$t"); done

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# Installs the Debian 12 packages blocksim builds with (skips apt when all are present).
+# Installs the Debian 12 packages blocksim builds with (skips apt when all are present), then
+# builds SUNDIALS with optimisation from Debian's source package (scripts/build_sundials.sh;
+# cached, so a second run reuses it).
 set -euo pipefail
-PACKAGES=(build-essential cmake libeigen3-dev libsundials-dev nlohmann-json3-dev
+PACKAGES=(build-essential cmake dpkg-dev libeigen3-dev libsundials-dev nlohmann-json3-dev
           libgtest-dev libgmock-dev libcli11-dev libbenchmark-dev gnuplot-nox graphviz python3-jsonschema
           libhdf5-dev libssl-dev python3-h5py python3-scipy python3-numpy
           libmuparser-dev libsuitesparse-dev liburdfdom-dev liborocos-kdl-dev slurm-wlm munge)  # the Slurm test starts its own single-node cluster
@@ -11,8 +13,10 @@ missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
+here="$(dirname "$0")"
 if [ ${#missing[@]} -eq 0 ]; then
   echo "setup: all packages present"
+  bash "$here/build_sundials.sh"
   exit 0
 fi
 SUDO=""
@@ -30,3 +34,4 @@ fi
 trap '[ -n "$guard" ] && $SUDO rm -f /usr/sbin/policy-rc.d' EXIT
 $SUDO apt-get update -qq
 DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+bash "$here/build_sundials.sh"

@@ -20,7 +20,7 @@ if(BLOCKSIM_PCH)
   target_precompile_headers(blocksim_tests PRIVATE <gmock/gmock.h> <gtest/gtest.h> <filesystem> <fstream> <string> <vector>
                             <Eigen/Dense> <nlohmann/json.hpp>)
 endif()
-target_link_libraries(blocksim_tests PRIVATE blocksim_app GTest::gmock GTest::gtest_main SUNDIALS::nvecserial_shared)
+target_link_libraries(blocksim_tests PRIVATE blocksim_app GTest::gmock GTest::gtest_main ${BLOCKSIM_SUNDIALS_NVECSERIAL})
 target_compile_definitions(blocksim_tests PRIVATE
   BLOCKSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   BLOCKSIM_EXE="$<TARGET_FILE:blocksim>")

@@ -132,9 +132,11 @@ m = scipy.io.loadmat(os.path.join(out, "signals.mat"))
 check(same_bits(m["t_every_10"][:, 0], t[has_y]), "MAT t_every_10 = the CSV rows plant.y has")
 check(m["plant_y"].shape == (has_y.sum(), 2), "MAT plant_y shape %s" % (m["plant_y"].shape,))
 
-# 3. SIGKILL: a long run killed after a few seconds leaves readable, marked files.
+# 3. SIGKILL: a long run killed after a few seconds leaves readable, marked files. 10 000 s at
+# rtol 1e-9 takes about 7 s with the optimised SUNDIALS (5 000 s at the default rtol ended
+# before the kill).
 out = os.path.join(work, "killed")
-p = subprocess.Popen([exe, "run", fig5, "--out", out, "--t-final", "5000", "--output-interval", "0.1",
+p = subprocess.Popen([exe, "run", fig5, "--out", out, "--t-final", "10000", "--rtol", "1e-9", "--output-interval", "0.1",
                       "--format", "csv,hdf5", "-q"],
                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 # Killed once its CSV holds 1000 rows and two of the HDF5 file's once-a-second flushes have
