@@ -1,6 +1,10 @@
 #include "app/draw.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <fstream>
 #include <functional>
 #include <map>
@@ -10,6 +14,7 @@
 #include <system_error>
 
 #include "app/external_tool.hpp"
+#include "framework/output/safe_files.hpp"
 
 namespace blocksim {
 
@@ -239,27 +244,31 @@ void write_drawing(const std::string& dot, const fs::path& out) {
   std::error_code ec;
   if (out.has_parent_path()) fs::create_directories(out.parent_path(), ec);
   if (ext == ".dot" || ext == ".gv") {
-    std::ofstream f(out, std::ios::binary | std::ios::trunc);
-    f << dot;
-    if (!f) throw std::runtime_error("cannot write " + out.string());
+    write_file_atomically(out, dot);  // a link at `out` is replaced, not written through
     return;
   }
   if (ext != ".svg" && ext != ".png" && ext != ".pdf")
     throw std::runtime_error(out.string() + ": the drawing is written as .svg, .png, .pdf or .dot");
-  const fs::path src = fs::path(out.string() + ".dot.tmp");
-  {
-    std::ofstream f(src, std::ios::binary | std::ios::trunc);
-    f << dot;
-    if (!f) throw std::runtime_error("cannot write " + src.string());
-  }
+  // The DOT text and Graphviz's output both go to names of their own beside `out`; the
+  // drawing is renamed over `out` once dot succeeded.
+  TempFile src = create_temp_beside(out);
+  ::close(src.fd);
+  const fs::path drawn = temp_name_beside(out);
+  auto cleanup = [&] {
+    ::unlink(src.path.c_str());
+    ::unlink(drawn.c_str());
+  };
   try {
-    run_external_tool({"dot", "-T" + ext.substr(1), "-o", out.string(), src.string()},
+    write_file_atomically(src.path, dot);
+    run_external_tool({"dot", "-T" + ext.substr(1), "-o", drawn.string(), src.path.string()},
                       "install Graphviz with `apt-get install graphviz`, or write the DOT text with --out FILE.dot");
+    if (::rename(drawn.c_str(), out.c_str()) != 0)
+      throw std::runtime_error("cannot rename " + drawn.string() + " to " + out.string() + ": " + std::strerror(errno));
   } catch (...) {
-    fs::remove(src, ec);
+    cleanup();
     throw;
   }
-  fs::remove(src, ec);
+  cleanup();
 }
 
 }  // namespace blocksim

@@ -74,12 +74,50 @@ std::string label_text(const std::string& s) {
 }  // namespace
 
 namespace {
+// An absolute path, so that the written script runs from any folder.
+std::string abs_path(const fs::path& p) {
+  std::error_code ec;
+  return fs::absolute(p, ec).lexically_normal().string();
+}
+
 // Runs gnuplot on the script without a shell (argv, not a command line): no path or name
 // is ever interpreted by sh. Its output (stdout and stderr) is kept for the error message.
-void run_gnuplot(const fs::path& script) {
-  run_external_tool({gnuplot_command(), script.string()},
-                    "install it with `apt-get install gnuplot-nox` (or point BLOCKSIM_GNUPLOT at it). "
-                    "The results themselves are written.");
+//
+// `text` is saved as `script` for the user to run again, with the figures' own names. The
+// copy gnuplot runs here writes each figure to a name of its own beside it (gnuplot's
+// `set output` would write through a link or over a file already at the name); the figures
+// are renamed over their names once gnuplot succeeded, and removed if it failed.
+void run_gnuplot(const fs::path& script, const std::string& text, const std::vector<fs::path>& figures) {
+  write_file_atomically(script, text);
+  std::string run_text = text;
+  std::vector<std::pair<fs::path, fs::path>> drawn;  // {temporary, final}
+  for (const auto& f : figures) {
+    const std::string line = "set output " + gnuplot_string(abs_path(f)) + "\n";
+    const fs::path tmp = temp_name_beside(f);
+    const std::string tmp_line = "set output " + gnuplot_string(abs_path(tmp)) + "\n";
+    for (auto at = run_text.find(line); at != std::string::npos; at = run_text.find(line, at + tmp_line.size()))
+      run_text.replace(at, line.size(), tmp_line);
+    drawn.emplace_back(tmp, f);
+  }
+  TempFile runnable = create_temp_beside(script);
+  ::close(runnable.fd);
+  auto remove_all = [&] {
+    ::unlink(runnable.path.c_str());
+    for (const auto& [tmp, f] : drawn) ::unlink(tmp.c_str());
+  };
+  try {
+    write_file_atomically(runnable.path, run_text);
+    run_external_tool({gnuplot_command(), runnable.path.string()},
+                      "install it with `apt-get install gnuplot-nox` (or point BLOCKSIM_GNUPLOT at it). "
+                      "The results themselves are written.");
+    for (const auto& [tmp, f] : drawn)
+      if (something_at(tmp) && ::rename(tmp.c_str(), f.c_str()) != 0)
+        throw std::runtime_error("cannot rename " + tmp.string() + " to " + f.string() + ": " + std::strerror(errno));
+  } catch (...) {
+    remove_all();
+    throw;
+  }
+  remove_all();
 }
 }  // namespace
 
@@ -100,11 +138,6 @@ std::string terminal_for(const fs::path& file, int w, int h) {
   return t.str();
 }
 
-// An absolute path, so that the written script runs from any folder.
-std::string abs_path(const fs::path& p) {
-  std::error_code ec;
-  return fs::absolute(p, ec).lexically_normal().string();
-}
 }  // namespace
 
 std::vector<fs::path> make_comparison_plots(const Comparison& c, const fs::path& out_dir) {
@@ -180,8 +213,7 @@ std::vector<fs::path> make_comparison_plots(const Comparison& c, const fs::path&
        << gnuplot_string(label_text(c.rows[i].label + (c.rows[i].complete ? "" : " (failed)")));
   gp << "\nset output\n";
   const fs::path script = out_dir / "compare.gp";
-  write_file_atomically(script, gp.str());
-  run_gnuplot(script);
+  run_gnuplot(script, gp.str(), {wp, et});
   return {wp, et};
 }
 
@@ -282,8 +314,7 @@ std::vector<fs::path> make_plots(const json& plots, const std::vector<PlotRun>& 
   }
 
   const fs::path script = out_dir / "plots.gp";
-  write_file_atomically(script, gp.str());
-  run_gnuplot(script);
+  run_gnuplot(script, gp.str(), made);
   return made;
 }
 
@@ -308,8 +339,7 @@ fs::path make_bode_plot(const fs::path& csv, const std::vector<std::string>& pai
     gp << "\n";
   }
   gp << "unset multiplot\nset output\n";
-  write_file_atomically(script, gp.str());
-  run_gnuplot(script);
+  run_gnuplot(script, gp.str(), {png});
   return png;
 }
 
@@ -459,8 +489,8 @@ std::vector<fs::path> make_sweep_plots(const fs::path& dir, const SweepSpec& spe
       figures.push_back(png);
     }
   }
-  write_file_atomically(script, gp.str());
-  if (!figures.empty()) run_gnuplot(script);
+  if (figures.empty()) write_file_atomically(script, gp.str());
+  else run_gnuplot(script, gp.str(), figures);
   return figures;
 }
 

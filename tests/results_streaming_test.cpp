@@ -281,10 +281,18 @@ TEST(ResultsFolder, StatsSayIncompleteUntilTheRunEnds) {
 
 TEST(ResultsWriteFailure, AResultFileThatCannotBeCreatedIsAClearError) {
   const fs::path out = temp_dir("write_fail");
-  fs::create_directories(out / "signals.csv" / "x");  // a folder where the CSV goes
-  const auto r = cli({"run", kFig5, "--out", out.string(), "--t-final", "0.1", "-q"});
+  // A folder where the CSV goes, left by an earlier run's manifest: removing it fails.
+  fs::create_directories(out / "signals.csv" / "x");
+  std::ofstream(out / ".blocksim-manifest") << "signals.csv\n";
+  auto r = cli({"run", kFig5, "--out", out.string(), "--t-final", "0.1", "-q"});
   EXPECT_EQ(r.rc, kExitSimulationFailed);
-  EXPECT_NE(r.err.find("cannot create " + (out / "signals.csv").string()), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("cannot remove " + (out / "signals.csv").string()), std::string::npos) << r.err;
+  // Without a manifest, the folder is not blocksim's to clear.
+  fs::remove(out / ".blocksim-manifest");
+  r = cli({"run", kFig5, "--out", out.string(), "--t-final", "0.1", "-q"});
+  EXPECT_EQ(r.rc, kExitSimulationFailed);
+  EXPECT_NE(r.err.find("holds signals.csv"), std::string::npos) << r.err;
+  EXPECT_TRUE(fs::is_directory(out / "signals.csv" / "x"));
   fs::remove_all(out);
 }
 

@@ -7,6 +7,8 @@
 #include <charconv>
 #include <cstring>
 
+#include "framework/output/safe_files.hpp"
+
 namespace blocksim {
 
 namespace {
@@ -16,8 +18,7 @@ std::string os_error(const std::string& what, const std::filesystem::path& p) {
 }  // namespace
 
 CsvSink::CsvSink(std::filesystem::path path) : path_(std::move(path)) {
-  fd_ = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd_ < 0) throw OutputError(os_error("cannot create", path_));
+  fd_ = create_new_file(path_);  // never through a file or link already there
 }
 
 CsvSink::~CsvSink() {

@@ -6,15 +6,17 @@
 #include <type_traits>
 
 #include "framework/output/result_sink.hpp"
+#include "framework/output/safe_files.hpp"
 
 namespace blocksim {
 
 static_assert(std::is_same_v<hid_t, std::int64_t>, "HDF5 >= 1.10: hid_t is a 64-bit integer");
 
 H5File::H5File(const std::filesystem::path& path) : path_(path) {
-  tmp_ = path;
-  tmp_ += ".tmp";
-  id_ = H5Fcreate(tmp_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  // A temporary name of its own, created exclusively (never through a link), renamed over
+  // path at commit.
+  tmp_ = temp_name_beside(path);
+  id_ = H5Fcreate(tmp_.c_str(), H5F_ACC_EXCL, H5P_DEFAULT, H5P_DEFAULT);
   if (id_ < 0) throw OutputError("cannot create " + path_.string() + " (HDF5)");
 }
 

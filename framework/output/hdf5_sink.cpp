@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "framework/output/safe_files.hpp"
 #include "framework/simulator.hpp"
 
 namespace blocksim {
@@ -163,14 +164,13 @@ void Hdf5Sink::begin(const LogLayout& layout) {
   Impl& p = *p_;
   p.layout = layout;
   // Created here rather than in the constructor: on the writer thread, beside the solver.
-  // An earlier file of that name is unlinked first rather than truncated: truncating
-  // drops its pages one by one, and ext4 then writes the new file back at close (its
-  // defence of programs that rewrite a file in place): 0.5-1 ms per run. A reader that
-  // still has the old file open keeps reading the old one.
-  std::error_code ignored;
-  if (std::filesystem::is_regular_file(std::filesystem::symlink_status(p.path, ignored)))
-    std::filesystem::remove(p.path, ignored);
-  p.file = H5Fcreate(p.path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  // Exclusively: a file or link already at the name is an error, never written through
+  // (the results folder removes the previous run's file first). A new file rather than a
+  // truncated one also spares ext4 writing the old pages back at close.
+  if (something_at(p.path))
+    throw OutputError("cannot create " + p.path.string() +
+                      ": something is already at that name (blocksim never writes through an existing file or link)");
+  p.file = H5Fcreate(p.path.c_str(), H5F_ACC_EXCL, H5P_DEFAULT, H5P_DEFAULT);
   p.check_id(p.file, "create the file");
   p.set_string(p.file, "blocksim_version", BLOCKSIM_VERSION);
   p.set_string(p.file, "diagram", p.desc.diagram_name);

@@ -5,6 +5,9 @@
 #include <cstring>
 
 #include "framework/output/result_sink.hpp"
+#include "framework/output/safe_files.hpp"
+
+#include <unistd.h>
 
 namespace blocksim {
 
@@ -15,10 +18,14 @@ constexpr std::uint32_t mxCHAR_CLASS = 4, mxDOUBLE_CLASS = 6;
 }  // namespace
 
 MatFile::MatFile(std::filesystem::path path) : path_(std::move(path)) {
-  tmp_ = path_;
-  tmp_ += ".tmp";
-  out_ = std::fopen(tmp_.c_str(), "wb");
-  if (!out_) fail("cannot create");
+  TempFile t = create_temp_beside(path_);  // a name of its own, renamed over path_ at commit
+  tmp_ = t.path;
+  out_ = ::fdopen(t.fd, "wb");
+  if (!out_) {
+    ::close(t.fd);
+    std::remove(tmp_.c_str());
+    fail("cannot create");
+  }
   char head[128];
   std::memset(head, ' ', 116);
   const std::string text = std::string("MATLAB 5.0 MAT-file, Platform: GLNXA64, Created by: blocksim ") + BLOCKSIM_VERSION;

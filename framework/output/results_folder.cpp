@@ -1,13 +1,11 @@
 #include "framework/output/results_folder.hpp"
 
 #include <fcntl.h>
-#include <sys/file.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
 #include <sstream>
 
 #include "framework/output/csv_sink.hpp"
@@ -18,26 +16,6 @@
 namespace blocksim {
 
 namespace fs = std::filesystem;
-
-void write_file_atomically(const fs::path& path, const std::string& text) {
-  fs::path tmp = path;
-  tmp += ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw OutputError("cannot write " + tmp.string());
-    out.write(text.data(), static_cast<std::streamsize>(text.size()));
-    out.flush();
-    if (!out) {
-      out.close();
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      throw OutputError("error while writing " + tmp.string() + " (disk full?)");
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) throw OutputError("cannot rename " + tmp.string() + " to " + path.string() + ": " + ec.message());
-}
 
 int parse_compression(const std::string& text) {
   if (text == "none") return 0;
@@ -120,7 +98,6 @@ double peak_memory_mib() {
 }
 
 const char* const kManifest = ".blocksim-manifest";
-const char* const kLock = ".blocksim.lock";
 
 // A name the manifest may list: a plain file name in the folder, nothing else.
 bool plain_name(const std::string& n) {
@@ -133,22 +110,27 @@ ResultsFolder::ResultsFolder(fs::path dir, RunDescription description)
   std::error_code ec;
   fs::create_directories(dir_, ec);
   if (ec) throw OutputError("cannot create " + dir_.string() + ": " + ec.message());
-  lock_fd_ = ::open((dir_ / kLock).c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (lock_fd_ < 0) throw OutputError("cannot write in " + dir_.string() + ": " + std::strerror(errno));
-  if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
-    ::close(lock_fd_);
-    lock_fd_ = -1;
-    throw OutputError(dir_.string() + " is in use by another blocksim run (wait for it, or choose another --out)");
-  }
-  // What the previous run wrote goes, so the folder is this run's alone.
-  std::vector<std::string> old = {"signals.csv", "signals.h5", "signals.mat", "stats.json", "diagram.json",
-                                  "diagram.flat.json"};
-  {
-    std::ifstream in(dir_ / kManifest);
+  if (!fs::is_directory(fs::symlink_status(dir_, ec)) && !fs::is_directory(dir_, ec))
+    throw OutputError("cannot write results into " + dir_.string() + ": it is not a folder");
+  if (something_at(dir_ / "sweep.json"))
+    throw OutputError(dir_.string() + " is a sweep's folder (it holds sweep.json): a run's results would mix with "
+                      "the sweep's; choose another --out");
+  lock_ = std::make_unique<FolderLock>(dir_);
+  // What the previous run wrote goes, so the folder is this run's alone: the files its
+  // manifest lists, nothing else.
+  std::string manifest;
+  if (read_regular_file(dir_ / kManifest, manifest)) {
+    std::istringstream in(manifest);
     for (std::string line; std::getline(in, line);)
-      if (plain_name(line)) old.push_back(line);
+      if (plain_name(line) && ::unlink((dir_ / line).c_str()) != 0 && errno != ENOENT)
+        throw OutputError("cannot remove " + (dir_ / line).string() + " (written by an earlier run): " + std::strerror(errno));
   }
-  for (const auto& f : old) fs::remove(dir_ / f, ec);
+  // Whatever is still at a name a run writes was not written by blocksim: refuse, rather
+  // than delete or overwrite a user's file.
+  for (const char* name : {"signals.csv", "signals.h5", "signals.mat", "stats.json", "diagram.json", "diagram.flat.json"})
+    if (something_at(dir_ / name))
+      throw OutputError(dir_.string() + " holds " + name + ", which no blocksim manifest (" + kManifest +
+                        ") lists: blocksim removes only the files it wrote; move it away or choose another --out");
 
   files_ = {"diagram.json", "stats.json"};
   if (!desc_.flat_diagram_text.empty()) files_.push_back("diagram.flat.json");
@@ -170,7 +152,7 @@ ResultsFolder::ResultsFolder(fs::path dir, RunDescription description)
 ResultsFolder::~ResultsFolder() {
   writer_.reset();
   file_sinks_.clear();
-  if (lock_fd_ >= 0) ::close(lock_fd_);  // releases the lock
+  lock_.reset();  // releases the lock
 }
 
 ResultSink& ResultsFolder::sink(ResultSink* progress) {

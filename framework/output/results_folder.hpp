@@ -8,8 +8,11 @@
 //
 // A run takes the folder's lock (.blocksim.lock, flock(2): released even when the process
 // is killed), so a second run into the same folder at once is refused instead of mixing
-// files. It then removes what the previous run wrote there (listed in .blocksim-manifest),
-// so no file of an older run stays beside the new one. Other files are left alone.
+// files. It then removes what the previous run wrote there -- the files listed in its
+// .blocksim-manifest, and only those -- so no file of an older run stays beside the new
+// one. A file at one of the names this run writes that no manifest lists (a user's own
+// signals.csv, a link) makes the folder refused; so does a sweep's folder (sweep.json).
+// Every file is created new (safe_files.hpp): no existing file or link is written through.
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -21,12 +24,11 @@
 
 #include "framework/output/result_sink.hpp"
 #include "framework/output/run_description.hpp"
+#include "framework/output/safe_files.hpp"
 #include "framework/output/writer_thread.hpp"
 
 namespace blocksim {
 
-// Writes text to path atomically (temporary file in the same folder, then rename).
-void write_file_atomically(const std::filesystem::path& path, const std::string& text);
 
 
 class ResultsFolder {
@@ -54,7 +56,7 @@ class ResultsFolder {
   void write_manifest();
   std::filesystem::path dir_;
   RunDescription desc_;
-  int lock_fd_ = -1;
+  std::unique_ptr<FolderLock> lock_;
   std::vector<std::string> files_;
   std::vector<std::unique_ptr<ResultSink>> file_sinks_;
   SinkList list_;

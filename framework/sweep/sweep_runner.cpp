@@ -100,11 +100,12 @@ struct SummaryText {
 
 SummaryText read_summary(const fs::path& file) {
   SummaryText s;
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError(file.string() + ": cannot be read");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string text = ss.str();
+  std::string text;
+  try {  // a regular file only: a FIFO would block the read forever
+    if (!read_regular_file(file, text)) throw InputError(file.string() + ": cannot be read (no such file)");
+  } catch (const OutputError& e) {
+    throw InputError(e.what());
+  }
   std::size_t pos = 0;
   bool first = true;
   while (pos < text.size()) {
@@ -131,7 +132,13 @@ SummaryText read_summary(const fs::path& file) {
 
 std::map<long, double> read_timings(const fs::path& file) {
   std::map<long, double> t;
-  std::ifstream in(file);
+  std::string text;
+  try {
+    read_regular_file(file, text);
+  } catch (const OutputError& e) {
+    throw InputError(e.what());
+  }
+  std::istringstream in(text);
   std::string line;
   std::getline(in, line);  // header
   while (std::getline(in, line)) {
@@ -187,26 +194,27 @@ void write_summary_files(const fs::path& dir, const std::vector<std::string>& co
   h.commit();
 }
 
-// flock(2) on DIR/.blocksim.lock for the life of the object: released when the process
-// ends however it ends.
-class FolderLock {
- public:
-  explicit FolderLock(const fs::path& dir) {
-    const std::string p = (dir / ".blocksim.lock").string();
-    fd_ = ::open(p.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-    if (fd_ < 0) throw OutputError("cannot create " + p);
-    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
-      ::close(fd_);
-      throw OutputError(dir.string() + " is in use by another blocksim process (its lock is held)");
+// Which of a sweep's source files differ between two lists of them (sweep.json's
+// "sources"): "PATH was edited", "PATH is new", "PATH is no longer read".
+std::string changed_source(const json& before, const json& now) {
+  auto find = [](const json& list, const json& path) -> const json* {
+    if (!list.is_array()) return nullptr;
+    for (const auto& e : list)
+      if (e.is_object() && e.contains("path") && e["path"] == path) return &e;
+    return nullptr;
+  };
+  if (now.is_array())
+    for (const auto& e : now) {
+      const json* b = find(before, e["path"]);
+      if (!b) return e["path"].get<std::string>() + " is read now and was not then";
+      if ((*b).value("sha256", "") != e.value("sha256", "")) return e["path"].get<std::string>() + " was edited";
     }
-  }
-  ~FolderLock() { ::close(fd_); }
-  FolderLock(const FolderLock&) = delete;
-  FolderLock& operator=(const FolderLock&) = delete;
-
- private:
-  int fd_ = -1;
-};
+  if (before.is_array())
+    for (const auto& e : before)
+      if (e.is_object() && e.contains("path") && e["path"].is_string() && !find(now, e["path"]))
+        return e["path"].get<std::string>() + " is no longer read";
+  return "the sweep.json of the earlier sweep does not list its files";
+}
 
 std::string spec_digest(const json& spec) { return sha256_hex(spec.dump()); }
 
@@ -363,7 +371,24 @@ SweepOutcome run_sweep(const SweepSpec& spec, const BlockRegistry& registry, con
   std::error_code ec;
   fs::create_directories(opt.out, ec);
   if (!fs::is_directory(opt.out, ec)) throw OutputError("cannot create the folder " + opt.out.string());
+  if (something_at(opt.out / ".blocksim-manifest") || something_at(opt.out / "stats.json"))
+    throw OutputError(opt.out.string() + " is a run's results folder (it holds .blocksim-manifest or stats.json): "
+                      "the sweep's files would mix with the run's; choose another --out");
   FolderLock lock(opt.out);
+  // A sweep's own files are those of a folder whose sweep.json blocksim wrote; anything at
+  // those names in another folder is a user's, and the folder is refused rather than cleared.
+  std::string old_info_text;
+  json old_info;
+  if (read_regular_file(opt.out / "sweep.json", old_info_text)) {
+    old_info = json::parse(old_info_text, nullptr, false);
+    if (!old_info.is_object() || !old_info.contains("spec_sha256") || !old_info.contains("blocksim_version"))
+      throw OutputError(opt.out.string() + "/sweep.json was not written by a blocksim sweep: choose another --out");
+  } else {
+    for (const char* f : {"summary.csv", "summary.h5", "timings.csv"})
+      if (something_at(opt.out / f))
+        throw OutputError(opt.out.string() + " holds " + f + " but no sweep.json: blocksim removes only the files "
+                          "a sweep of its own wrote; move it away or choose another --out");
+  }
   const json spec_json = spec.to_json();
   json info = {{"blocksim_version", BLOCKSIM_VERSION},
                {"spec", spec_json},
@@ -377,34 +402,41 @@ SweepOutcome run_sweep(const SweepSpec& spec, const BlockRegistry& registry, con
                {"jobs", opt.jobs},
                {"complete", false}};
   for (const auto& o : opt.load.set) info["set"][o.name] = o.value;
+  info["sources"] = probe.spec.sources;  // every file the diagram was made from, with its digest
   const fs::path summary_path = opt.out / "summary.csv";
   SummaryText summary{header, {}};
   std::map<long, double> timings;
-  if (opt.resume && fs::exists(summary_path)) {
-    std::ifstream in(opt.out / "sweep.json");
-    json old = json::parse(in, nullptr, false);
-    if (old.is_discarded() || old.value("spec_sha256", "") != info["spec_sha256"] || old["shard"] != info["shard"] ||
+  if (opt.resume && something_at(summary_path)) {
+    const json& old = old_info;
+    if (!old.is_object() || old.value("spec_sha256", "") != info["spec_sha256"] || old["shard"] != info["shard"] ||
         old["set"] != info["set"])
       throw InputError("--resume: " + opt.out.string() + " holds another sweep (its sweep.json has a different spec, --set or "
                        "shard); run into another --out, or without --resume to start again");
+    // The runs already in the summary were made from the files the sweep read then: each
+    // of them (the diagram, its subsystems, plugins, URDFs, data files) must be unchanged.
+    if (!old.contains("sources") || old["sources"] != info["sources"])
+      throw InputError("--resume: the diagram or a file it reads changed since " + opt.out.string() +
+                       " was started (" + changed_source(old.value("sources", json::array()), info["sources"]) +
+                       "); the runs already there were made from the old files: run without --resume to start again");
     summary = read_summary(summary_path);
     if (summary.header != header)
       throw InputError("--resume: the columns of " + summary_path.string() + " differ from this sweep's");
     timings = read_timings(opt.out / "timings.csv");
   } else {
-    for (const char* f : {"summary.csv", "summary.h5", "timings.csv", "sweep.json"}) fs::remove(opt.out / f, ec);
+    for (const char* f : {"summary.csv", "summary.h5", "timings.csv", "sweep.json"}) ::unlink((opt.out / f).c_str());
   }
   for (auto it = summary.rows.begin(); it != summary.rows.end();)  // rows of other shards are not ours
     it = (it->first % opt.shard_count != opt.shard_index || it->first >= out.runs_total) ? summary.rows.erase(it) : std::next(it);
   write_file_atomically(opt.out / "sweep.json", info.dump(2) + "\n");
   // Append as runs finish: the sorted file replaces this one at the end.
   write_summary_files(opt.out, out.columns, summary, timings);
-  std::FILE* append = std::fopen(summary_path.c_str(), "ab");
-  std::FILE* append_t = std::fopen((opt.out / "timings.csv").c_str(), "ab");
-  if (!append || !append_t) {
-    if (append) std::fclose(append);
-    if (append_t) std::fclose(append_t);
-    throw OutputError("cannot write " + summary_path.string());
+  std::FILE* append = open_for_append(summary_path);
+  std::FILE* append_t = nullptr;
+  try {
+    append_t = open_for_append(opt.out / "timings.csv");
+  } catch (...) {
+    std::fclose(append);
+    throw;
   }
 
   std::vector<long> todo;
@@ -532,20 +564,42 @@ SweepOutcome merge_sweeps(const std::vector<fs::path>& shards, const fs::path& d
   std::map<long, double> timings;
   std::set<long> seen_shards;
   json shard_list = json::array();
+  std::error_code ec;
+  const fs::path dest_abs = fs::weakly_canonical(dest, ec);
   for (const auto& dir : shards) {
-    std::ifstream in(dir / "sweep.json");
-    if (!in) throw InputError(dir.string() + ": no sweep.json here (is it a folder written by blocksim sweep?)");
-    json info = json::parse(in, nullptr, false);
-    if (info.is_discarded() || !info.contains("shard") || !info.contains("spec_sha256"))
+    if (!ec && fs::weakly_canonical(dir, ec) == dest_abs)
+      throw InputError("sweep-merge: --out " + dest.string() + " is one of the shards given: the merge would overwrite "
+                       "it; choose another --out");
+    std::string text;
+    bool found = false;
+    try {
+      found = read_regular_file(dir / "sweep.json", text);
+    } catch (const OutputError& e) {
+      throw InputError(e.what());
+    }
+    if (!found) throw InputError(dir.string() + ": no sweep.json here (is it a folder written by blocksim sweep?)");
+    json info = json::parse(text, nullptr, false);
+    if (info.is_discarded() || !info.is_object() || !info.contains("shard") || !info.contains("spec_sha256"))
       throw InputError(dir.string() + "/sweep.json: not a sweep's record");
+    if (info["shard"].is_null())
+      throw InputError(dir.string() + ": is a merged sweep (sweep-merge wrote it), not a shard: merge the shards it "
+                       "was merged from instead");
+    if (!info["shard"].is_object() || !info["shard"].value("index", json()).is_number_integer() ||
+        !info["shard"].value("count", json()).is_number_integer())
+      throw InputError(dir.string() + "/sweep.json: its \"shard\" is not {\"index\": k, \"count\": n}");
     if (first.is_null()) {
       first = info;
       out.runs_total = info.value("runs_total", 0L);
       out.columns = info["columns"].get<std::vector<std::string>>();
     } else if (info["spec_sha256"] != first["spec_sha256"] || info["set"] != first["set"] ||
-               info["shard"]["count"] != first["shard"]["count"] || info["diagram"]["sha256"] != first["diagram"]["sha256"]) {
+               info["shard"]["count"] != first["shard"]["count"] || info["diagram"] != first["diagram"]) {
       throw InputError(dir.string() + ": is a shard of another sweep than " + shards.front().string() +
                        " (its spec, --set, diagram or number of shards differ)");
+    } else if (info.value("sources", json()) != first.value("sources", json())) {
+      // Every file a run read (subsystems, plugins, URDFs, data files), not only the top
+      // diagram: an edit between two shards makes their runs incomparable.
+      throw InputError(dir.string() + ": its runs read other files than those of " + shards.front().string() + " (" +
+                       changed_source(first.value("sources", json::array()), info.value("sources", json::array())) + ")");
     }
     const long k = info["shard"]["index"].get<long>();
     if (!seen_shards.insert(k).second) throw InputError(dir.string() + ": shard " + std::to_string(k) + " is given twice");
@@ -572,7 +626,6 @@ SweepOutcome merge_sweeps(const std::vector<fs::path>& shards, const fs::path& d
   if (static_cast<long>(merged.rows.size()) != out.runs_total)
     throw InputError("sweep-merge: the shards hold " + std::to_string(merged.rows.size()) + " rows of " +
                      std::to_string(out.runs_total) + " runs");
-  std::error_code ec;
   fs::create_directories(dest, ec);
   FolderLock lock(dest);
   for (const auto& [run, line] : merged.rows) {
