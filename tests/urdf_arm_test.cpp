@@ -17,6 +17,10 @@
 #include <sstream>
 
 #include "blocks/model/two_link_model.hpp"
+#include <chrono>
+#include <future>
+#include <thread>
+
 #include "blocks/model/urdf_model.hpp"
 #include "blocks/feedback_linearization_law.hpp"
 #include "blocks/rigid_arm.hpp"
@@ -396,6 +400,27 @@ TEST(UrdfArm, BadFilesAreNamedWithTheReason) {
   EXPECT_THAT(model_error({{"type", "urdf"}, {"file", good}, {"tip", "link9"}}), ::testing::HasSubstr("model/tip"));
   EXPECT_THAT(model_error({{"type", "urdf"}, {"file", good}, {"payload", {{"mass", 1}, {"inertia", {1, 1, -1, 0, 0, 0}}}}}),
               ::testing::HasSubstr("model/payload"));
+}
+
+TEST(UrdfArm, AKinematicLoopIsRefusedNotWalkedForEver) {
+  // j3 makes l1, the parent of l2, the child of l2: base -> l1 -> l2 -> l1 -> ...
+  auto joint = [](const std::string& name, const std::string& parent, const std::string& child) {
+    return "<joint name=\"" + name + "\" type=\"revolute\"><parent link=\"" + parent + "\"/><child link=\"" + child +
+           "\"/><axis xyz=\"0 0 1\"/><limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint>";
+  };
+  const std::string loop = write_temp("loop", "<robot name=\"loop\"><link name=\"b\"/><link name=\"l1\">" +
+                                                   inertial(1, "0.1 0 0") + "</link><link name=\"l2\">" + inertial(1, "0.1 0 0") +
+                                                   "</link>" + joint("j1", "b", "l1") + joint("j2", "l1", "l2") +
+                                                   joint("j3", "l2", "l1") + "</robot>");
+  // On a thread of its own, so that a regression fails the test instead of hanging it.
+  // (Detached: a thread that never ends is left behind, and dies with the process.)
+  std::packaged_task<std::string()> task([loop] { return model_error({{"type", "urdf"}, {"file", loop}, {"tip", "l2"}}); });
+  std::future<std::string> result = task.get_future();
+  std::thread(std::move(task)).detach();
+  ASSERT_EQ(result.wait_for(std::chrono::seconds(30)), std::future_status::ready) << "the loop was walked for ever";
+  const std::string err = result.get();
+  EXPECT_THAT(err, ::testing::HasSubstr("kinematic loop through link")) << err;
+  EXPECT_THAT(err, ::testing::HasSubstr("model/file")) << err;
 }
 
 TEST(UrdfArm, ASaturationTakesTheUrdfsEffortLimits) {

@@ -146,8 +146,25 @@ KdlScratch& kdl(RigidArmModel::Scratch* s) { return static_cast<KdlScratch&>(*s)
 
 }  // namespace
 
+namespace {
+// A joint whose child is an ancestor of its parent closes a kinematic loop: every walk of
+// the tree (to the root, down to a leaf, the masses below a link) would go round it for
+// ever. Each link's way up to the root is at most as long as there are links.
+void refuse_kinematic_loops(const urdf::ModelInterface& m) {
+  const std::size_t n = m.links_.size();
+  for (const auto& [name, link] : m.links_) {
+    std::size_t up = 0;
+    for (urdf::LinkConstSharedPtr l = link; l; l = l->getParent())
+      if (++up > n)
+        fail("the joints make a kinematic loop through link \"" + name + "\" (a joint's child is an ancestor of its "
+             "parent): blocksim models a serial chain from base to tip", "file");
+  }
+}
+}  // namespace
+
 UrdfArmModel::UrdfArmModel(const Options& o) : options_(o) {
   const urdf::ModelInterfaceSharedPtr m = parse(o.file);
+  refuse_kinematic_loops(*m);
   const std::string base = o.base.empty() ? m->getRoot()->name : o.base;
   urdf::LinkConstSharedPtr base_link = m->getLink(base);
   if (!base_link) fail("the URDF has no link \"" + base + "\" (base)", "base");
