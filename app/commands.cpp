@@ -2,7 +2,9 @@
 
 #include <CLI/CLI.hpp>
 
+#include <cctype>
 #include <charconv>
+#include <cmath>
 #include <filesystem>
 #include <limits>
 #include <fstream>
@@ -42,6 +44,32 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
+
+// The first option value of the parsed command that is a number but not a finite one
+// ("nan", "inf", "-inf", "1e999"), as a message naming the option; "" when there is none.
+// No option of blocksim's takes a non-finite number, and a NaN passes every range check
+// (each comparison with it is false), so they are refused here, once for every option.
+std::string non_finite_option(const CLI::App& app) {
+  std::vector<const CLI::App*> apps = {&app};
+  for (const CLI::App* sc : app.get_subcommands()) apps.push_back(sc);
+  for (const CLI::App* a : apps)
+    for (const CLI::Option* o : a->get_options()) {
+      if (o->count() == 0 || o->get_name() == "--set") continue;  // --set NAME=VALUE: checked with the diagram
+      for (const std::string& r : o->results()) {
+        std::stringstream ss(r);
+        for (std::string v; std::getline(ss, v, ',');) {
+          while (!v.empty() && std::isspace(static_cast<unsigned char>(v.front()))) v.erase(v.begin());
+          while (!v.empty() && std::isspace(static_cast<unsigned char>(v.back()))) v.pop_back();
+          if (v.empty()) continue;
+          char* end = nullptr;
+          const double d = std::strtod(v.c_str(), &end);
+          if (end == v.c_str() + v.size() && !std::isfinite(d))
+            return o->get_name() + ": must be a finite number, got " + safe_snippet(v, 40);
+        }
+      }
+    }
+  return "";
+}
 
 std::string short_number(double v) {
   char buf[32];
@@ -295,8 +323,59 @@ std::string summary_line(const SimulationResult& r) {
 
 }  // namespace
 
-int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ostream& err,
+namespace {
+// Forwards what is written to another stream with control characters escaped ("\x1b"):
+// names and keys from a diagram reach the messages, and an ESC or BEL from there must not
+// act on the user's terminal. Newline, tab and carriage return (the progress line) pass.
+class EscapingBuf final : public std::streambuf {
+ public:
+  explicit EscapingBuf(std::ostream& to) : to_(to) {}
+
+ protected:
+  int_type overflow(int_type c) override {
+    if (traits_type::eq_int_type(c, traits_type::eof())) return traits_type::not_eof(c);
+    put(traits_type::to_char_type(c));
+    return c;
+  }
+  std::streamsize xsputn(const char* s, std::streamsize n) override {
+    for (std::streamsize i = 0; i < n; ++i) put(s[i]);
+    return n;
+  }
+  int sync() override {
+    to_.flush();
+    return to_ ? 0 : -1;
+  }
+
+ private:
+  void put(char ch) {
+    const auto u = static_cast<unsigned char>(ch);
+    if ((u < 0x20 && ch != '\n' && ch != '\t' && ch != '\r') || u == 0x7f) {
+      static const char* const hex = "0123456789abcdef";
+      const char esc[4] = {'\\', 'x', hex[u >> 4], hex[u & 15]};
+      to_.write(esc, 4);
+    } else {
+      to_.put(ch);
+    }
+  }
+  std::ostream& to_;
+};
+
+int blocksim_command(int argc, const char* const* argv, std::ostream& out, std::ostream& err,
+                     const StopSource* stop_source);
+}  // namespace
+
+int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ostream& raw_err,
                   const StopSource* stop_source) {
+  EscapingBuf buf(raw_err);
+  std::ostream err(&buf);
+  const int rc = blocksim_command(argc, argv, out, err, stop_source);
+  err.flush();
+  return rc;
+}
+
+namespace {
+int blocksim_command(int argc, const char* const* argv, std::ostream& out, std::ostream& err,
+                     const StopSource* stop_source) {
   const StopToken stop = stop_source ? StopToken(*stop_source) : StopToken();
   CLI::App app{"blocksim: block-diagram simulation with SUNDIALS CVODE\n"
                "Diagrams are JSON files (see README.md, \"Diagram format\").",
@@ -545,6 +624,11 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
     for (const auto* sc : app.get_subcommands()) prefix += " " + sc->get_name();
     err << (code != 0 && !eo.str().empty() ? prefix + ": " : "") << eo.str();
     return code == 0 ? kExitOk : kExitBadInput;
+  }
+
+  if (const std::string bad = non_finite_option(app); !bad.empty()) {
+    err << "blocksim: " << bad << "\n";
+    return kExitBadInput;
   }
 
   BlockRegistry registry;
@@ -1060,5 +1144,6 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
   }
   return kExitOk;
 }
+}  // namespace
 
 }  // namespace blocksim

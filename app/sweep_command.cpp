@@ -35,7 +35,8 @@ void SweepCommand::add_to(CLI::App& app) {
                     "a random axis NAME=uniform:LOW:HIGH, NAME=normal:MEAN:STD or NAME=lognormal:MU:SIGMA (repeatable)")
       ->allow_extra_args(false);
   sweep->add_option("--samples", samples_, "runs per grid point (random axes need it)")->check(CLI::Range(1L, kMaxSweepRuns));
-  sweep->add_option("--seed", seed_, "seed of the random axes (run i draws from a stream of (seed, i): default 0)");
+  sweep->add_option("--seed", seed_, "seed of the random axes (run i draws from a stream of (seed, i): default 0)")
+      ->check(CLI::Range(0.0, 18446744073709551615.0));  // "-1" would wrap to 2^64 - 1
   sweep->add_option("--keep", keep_, "summary (default: one row per run) or signals (also every run's results folder)")
       ->check(CLI::IsMember({"summary", "signals"}));
   sweep->add_option("--format,-f", formats_, "with --keep signals: the runs' files, csv, hdf5, mat (commas)")

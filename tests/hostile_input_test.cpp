@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include <gmock/gmock.h>
+
 #include "app/plot.hpp"
 #include "tests/cli_support.hpp"
 #include "tests/test_support.hpp"
@@ -267,6 +269,41 @@ TEST(NonRegularFiles, AFifoAsDiagramOrSubsystemIsRefusedWithoutBlocking) {
   r = cli({"check", (dir / "d.json").string()});
   EXPECT_EQ(r.rc, 2);
   EXPECT_THAT(r.err, ::testing::HasSubstr("is not a regular file"));
+}
+
+TEST(HostileInput, NonFiniteNumbersAreRefusedByEveryOptionNamingIt) {
+  const std::string fig5 = std::string(BLOCKSIM_SOURCE_DIR) + "/diagrams/fig5_nmpc_estimator49.json";
+  const std::vector<std::vector<std::string>> cases = {
+      {"linearize", fig5, "--state", "nan"},
+      {"linearize", fig5, "--state", "0", "1", "inf"},
+      {"stability", fig5, "--q", "nan"},
+      {"check-jacobian", fig5, "--tolerance", "nan"},
+      {"compare", fig5, "--solvers", "bdf", "--inaccurate-above", "nan"},
+      {"run", fig5, "--rtol", "-inf"},
+      {"run", fig5, "--t-final", "1e999"}};
+  for (const auto& c : cases) {
+    const auto r = cli(c);
+    const std::string& option = c[c.size() - 2].starts_with("--") ? c[c.size() - 2] : c[2];
+    EXPECT_EQ(r.rc, kExitBadInput) << c[0] << " " << option;
+    EXPECT_THAT(r.err, ::testing::HasSubstr(option + ": must be a finite number")) << r.err;
+  }
+  const auto seed = cli({"sweep", "--spec", "x.json", "--seed", "-1"});
+  EXPECT_EQ(seed.rc, kExitBadInput);
+  EXPECT_THAT(seed.err, ::testing::HasSubstr("--seed")) << seed.err;
+}
+
+TEST(HostileInput, ControlCharactersInNamesAndKeysReachNoMessageRaw) {
+  const fs::path dir = temp_dir("control_chars");
+  fs::create_directories(dir);
+  // ESC [31m (red), BEL, backspace: in a block name, an unknown type, a parameter key.
+  std::ofstream(dir / "d.json") << R"({"name": "x", "blocks": [
+      {"name": "a\u001b[31mred", "type": "no\u0007such"},
+      {"name": "g", "type": "gain", "params": {"k\u0008ey": 1}}]})";
+  const auto r = cli({"check", (dir / "d.json").string()});
+  EXPECT_EQ(r.rc, kExitBadInput);
+  for (const char c : {'\x1b', '\x07', '\x08'}) EXPECT_EQ(r.err.find(c), std::string::npos) << r.err;
+  EXPECT_THAT(r.err, ::testing::HasSubstr("\\x1b")) << r.err;
+  fs::remove_all(dir);
 }
 
 TEST(HostileInput, AHugeArrayIsRefusedBeforeParsing) {
