@@ -18,7 +18,7 @@
 //  8. where figures 5 and 7 spend their time (profiled runs);
 //  9. arms from URDF: the figure-5 loop on n = 2 (hand-written and URDF), 6 (UR5), 7 (Panda)
 //     and a generated 20-link chain: one right-hand side and a whole 5 s run against n.
-// Usage: blocksim_bench [--quick] [--section N]
+// Usage: blocksim_bench [--quick] [--section N] [--baseline PATH/TO/blocksim]
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 
@@ -339,15 +339,22 @@ void switching_scaling(const BlockRegistry& reg, bool quick) {
   std::printf("\n");
 }
 
+// `p` with nothing at it: the sinks create their files new, never over an existing one.
+std::filesystem::path fresh(const std::filesystem::path& p) {
+  std::error_code ec;
+  std::filesystem::remove(p, ec);
+  return p;
+}
+
 // A sink that drops the rows (logging off still records t_start and t_final).
 struct NullSink final : ResultSink {
   void write(const RowBlock&) override {}
 };
 
 // Runs `blocksim ARGS...` and returns (wall seconds, peak resident set in MiB).
-std::pair<double, double> run_process(const std::vector<std::string>& args) {
+std::pair<double, double> run_process(const std::vector<std::string>& args, const std::string& program = "") {
   std::vector<char*> argv;
-  const std::string exe = BLOCKSIM_EXE;
+  const std::string exe = program.empty() ? std::string(BLOCKSIM_EXE) : program;
   argv.push_back(const_cast<char*>(exe.c_str()));
   for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
@@ -405,7 +412,7 @@ void results_streaming(const BlockRegistry& reg, bool quick) {
         std::vector<double> a, b, c;
         for (int rep = 0; rep < reps; ++rep) {
           a.push_back(time_once([&] {
-            Hdf5Sink file(tmp / "bench.h5", desc);
+            Hdf5Sink file(fresh(tmp / "bench.h5"), desc);
             WriterThread writer(file);  // as `blocksim run` writes: evaluation and I/O on a writer thread
             r_h5 = simulate(*d.diagram, sk, writer);
           }));
@@ -470,7 +477,7 @@ void results_streaming(const BlockRegistry& reg, bool quick) {
               WriterThread writer(null);
               r = simulate(*d.diagram, sk, writer);
             } else {  // ... and writes them to HDF5 (4: the solver's thread never evaluates rows)
-              Hdf5Sink file(tmp / "bench.h5", desc);
+              Hdf5Sink file(fresh(tmp / "bench.h5"), desc);
               WriterThread writer(file);
               if (variant == 4) writer.set_share_after(std::numeric_limits<std::size_t>::max());
               r = simulate(*d.diagram, sk, writer);
@@ -516,7 +523,7 @@ void results_streaming(const BlockRegistry& reg, bool quick) {
     for (int rep = 0; rep < reps; ++rep)
       for (int v = 0; v < kThresholds; ++v)
         times[v].push_back(time_once([&] {
-          Hdf5Sink file(tmp / "bench.h5", desc);
+          Hdf5Sink file(fresh(tmp / "bench.h5"), desc);
           WriterThread writer(file);
           writer.set_share_after(thresholds[v]);
           const SimulationResult r = simulate(*d.diagram, sk, writer);
@@ -1089,17 +1096,180 @@ void sampled_loops(const BlockRegistry& reg, bool quick) {
 
 }  // namespace
 
+// Section 11: the targets of the optimised SUNDIALS build, each a ratio measured in this
+// run against the hand-written loop integrated by the same library (the one this program
+// links: see the first line printed). `baseline` is a blocksim program built against
+// another SUNDIALS (Debian's, -DBLOCKSIM_SUNDIALS=system) for the last comparison.
+void solver_at_full_speed(const BlockRegistry& reg, bool quick, const std::string& baseline) {
+  std::printf("## 11. The solver at full speed\n\n");
+  namespace fs = std::filesystem;
+  const fs::path tmp = fs::temp_directory_path() / ("blocksim-bench-speed-" + std::to_string(::getpid()));
+  fs::create_directories(tmp);
+  const std::string src = BLOCKSIM_SOURCE_DIR;
+  LoadedDiagram d = fig5(reg, true, /*shipped_log=*/true);
+  const int K = 8;  // perturbed tolerances, as in sections 1 and 4
+  // Engine and hand-written loop over the same tolerances, alternating run by run; the
+  // engine's rows go to `sink_for` (nullptr: logging off).
+  auto per_step_ratio = [&](double out_dt, double tf, int reps, bool hdf5) {
+    double t_e = 0, t_h = 0;
+    long s_e = 0, s_h = 0;
+    std::vector<double> log;
+    RunDescription desc;
+    desc.diagram_name = d.spec.name;
+    desc.diagram_text = d.spec.text;
+    desc.formats = {"hdf5"};
+    for (int k = 0; k < K; ++k) {
+      SimulationSettings sk = d.spec.simulation;
+      sk.solver.rtol = 1e-6 * (1.0 + 1e-6 * k);
+      sk.t_final = tf;
+      sk.output_interval = out_dt;
+      desc.settings = sk;
+      SimulationResult r;
+      RunStats h;
+      std::vector<double> a, b;
+      for (int rep = 0; rep < reps; ++rep) {
+        a.push_back(time_once([&] {
+          if (hdf5) {
+            Hdf5Sink file(tmp / ("speed" + std::to_string(rep) + ".h5"), desc);
+            WriterThread writer(file);
+            r = simulate(*d.diagram, sk, writer);
+          } else {
+            NullSink null;
+            r = simulate(*d.diagram, sk, null);
+          }
+        }));
+        std::error_code ec;
+        fs::remove(tmp / ("speed" + std::to_string(rep) + ".h5"), ec);
+        b.push_back(time_once([&] { h = run_hand_written(sk.solver, out_dt, log, tf); }));
+      }
+      t_e += median(a), t_h += median(b);
+      s_e += r.stats.steps, s_h += h.steps;
+    }
+    std::printf("| %s, %.0f s | %ld | %ld | %.3f | %.3f | %.2f |\n", hdf5 ? "rows every 1e-3 s to HDF5" : "rows every 0.5 s",
+                tf, s_e, s_h, 1e6 * t_e / s_e, 1e6 * t_h / s_h, (t_e / s_e) / (t_h / s_h));
+    return (t_e / s_e) / (t_h / s_h);
+  };
+  std::printf("Figure 5 (estimator 49, BDF, rtol 1e-6 perturbed %d ways, median of runs alternating):\n\n", K);
+  std::printf("| engine | steps | hand-written steps | engine per step [us] | hand-written per step [us] | ratio |\n"
+              "|---|---|---|---|---|---|\n");
+  const double integ = per_step_ratio(0.5, 50.0, quick ? 1 : 5, false);
+  const double h5 = per_step_ratio(1e-3, 50.0, quick ? 1 : 5, true);
+  std::printf("\nTarget: integration alone <= 1.1x the hand-written loop per step: %s (%.2f)\n", integ <= 1.1 ? "MET" : "NOT MET", integ);
+  std::printf("Target: rows every 1e-3 s to HDF5 <= 1.25x the hand-written loop per step: %s (%.2f)\n\n",
+              h5 <= 1.25 ? "MET" : "NOT MET", h5);
+
+  // A whole `blocksim run` process of the shipped figure 5 (5 s, 1e-4 s rows to CSV, as
+  // shipped) against its integration in this process: the same diagram and settings, the
+  // same rows written to a CSV file by the writer thread, without the process's start,
+  // loading and results folder. Logging off is printed beside it.
+  const std::string file = src + "/diagrams/fig5_nmpc_estimator49.json";
+  const std::string out = (tmp / "run").string();
+  const int reps = quick ? 3 : 11;
+  std::vector<double> whole, integration, off_times;
+  LoadedDiagram shipped = load_diagram(file, reg);
+  for (int rep = 0; rep < reps; ++rep) {
+    whole.push_back(run_process({"run", file, "--out", out, "-q"}).first);
+    integration.push_back(time_once([&] {
+      CsvSink csv(fresh(tmp / "integration.csv"));
+      WriterThread writer(csv);
+      simulate(*shipped.diagram, shipped.spec.simulation, writer);
+    }));
+    SimulationSettings off = shipped.spec.simulation;
+    off.output_interval = off.t_final;
+    off.solver.max_steps = 100000000;
+    off_times.push_back(time_once([&] {
+      NullSink null;
+      simulate(*shipped.diagram, off, null);
+    }));
+  }
+  const double proc = median(whole) / median(integration);
+  std::printf("Whole `blocksim run` of the shipped figure-5 diagram (50 k rows to CSV; median of %d, alternating): %.4g s; "
+              "its integration with the same rows to CSV in this process: %.4g s (logging off: %.4g s)\n",
+              reps, median(whole), median(integration), median(off_times));
+  std::printf("Target: a whole run <= 2x its integration: %s (%.2f)\n\n", proc <= 2 ? "MET" : "NOT MET", proc);
+
+  // 100 runs of the figure-7 Monte Carlo, --jobs 1 against --jobs 2, alternating.
+  Diagnostics diags;
+  SweepSpec mc = read_sweep_spec(src + "/sweeps/fig7_monte_carlo_estimator49.json", diags);
+  mc.samples = quick ? 40 : 100;
+  SweepOptions opt;
+  opt.diagram = src + "/diagrams/fig7_mismatch_estimator49.json";
+  double best[3] = {0, 1e30, 1e30};
+  for (int rep = 0; rep < (quick ? 1 : 3); ++rep)
+    for (int jobs : {1, 2}) {
+      opt.jobs = jobs;
+      opt.out = tmp / ("mc" + std::to_string(jobs) + "-" + std::to_string(rep));
+      best[jobs] = std::min(best[jobs], time_once([&] { run_sweep(mc, reg, opt); }));
+    }
+  const unsigned cores = std::thread::hardware_concurrency();
+  std::printf("Figure 7 Monte Carlo, %ld runs (best of %d): --jobs 1 %.4g s, --jobs 2 %.4g s: %.2fx on %u core(s)\n",
+              mc.samples, quick ? 1 : 3, best[1], best[2], best[1] / best[2], cores);
+  std::printf("Target: --jobs 2 >= 1.8x faster than --jobs 1: %s (%.2f)\n\n",
+              cores < 2 ? "cannot be shown on one core" : best[1] / best[2] >= 1.8 ? "MET" : "NOT MET", best[1] / best[2]);
+
+  // The same run with a blocksim built against another SUNDIALS.
+  if (baseline.empty() || !fs::exists(baseline)) {
+    std::printf("Against a blocksim linked with Debian's SUNDIALS: not measured (give --baseline PATH to a blocksim built "
+                "with -DBLOCKSIM_SUNDIALS=system, e.g. build-system/blocksim from scripts/bench_baseline.sh)\n\n");
+  } else {
+    // The same runs with either library: the run's own time (stats.json's wall_time_s:
+    // integration and logging, not the process's start or loading) with rows every 0.5 s
+    // (the integration) and every 1e-3 s to HDF5, and the whole process of the shipped run
+    // (1e-4 s rows to CSV), alternating run by run.
+    const std::string out2 = (tmp / "run2").string();
+    auto run_time = [](const std::string& dir) {
+      return nlohmann::json::parse(slurp_file(fs::path(dir) / "stats.json")).value("wall_time_s", -1.0);
+    };
+    struct Variant {
+      const char* what;
+      std::vector<std::string> extra;
+      bool whole;
+      std::vector<double> ours, theirs;
+    };
+    std::vector<Variant> variants = {
+        {"figure 5, rows every 0.5 s (the integration): the run", {"--output-interval", "0.5", "--format", "csv"}, false, {}, {}},
+        {"figure 5, rows every 1e-3 s to HDF5: the run", {"--output-interval", "1e-3", "--format", "hdf5"}, false, {}, {}},
+        {"the shipped figure-5 run (1e-4 s rows to CSV), whole process", {}, true, {}, {}}};
+    bool same = true;
+    for (int rep = 0; rep < reps; ++rep)
+      for (auto& v : variants) {
+        std::vector<std::string> a = {"run", file, "--out", out, "-q"}, b = {"run", file, "--out", out2, "-q"};
+        a.insert(a.end(), v.extra.begin(), v.extra.end());
+        b.insert(b.end(), v.extra.begin(), v.extra.end());
+        const double wa = run_process(a).first;
+        v.ours.push_back(v.whole ? wa : run_time(out));
+        const double wb = run_process(b, baseline).first;
+        v.theirs.push_back(v.whole ? wb : run_time(out2));
+        if (v.extra.empty() || v.extra.back() == "csv")
+          same = same && slurp_file(fs::path(out) / "signals.csv") == slurp_file(fs::path(out2) / "signals.csv");
+      }
+    std::printf("Against %s (median of %d, alternating):\n\n", baseline.c_str(), reps);
+    std::printf("| | this build [s] | baseline [s] | speed-up |\n|---|---|---|---|\n");
+    for (const auto& v : variants)
+      std::printf("| %s | %.4g | %.4g | %.2f |\n", v.what, median(v.ours), median(v.theirs), median(v.theirs) / median(v.ours));
+    const double speedup = median(variants[0].theirs) / median(variants[0].ours);
+    std::printf("\nsignals.csv the same bytes with both libraries: %s\n", same ? "yes" : "NO");
+    std::printf("Target: figure 5's run (its integration) >= 2x faster than with Debian's SUNDIALS: %s (%.2f)\n\n",
+                speedup >= 2 ? "MET" : "NOT MET", speedup);
+  }
+  std::error_code ec;
+  fs::remove_all(tmp, ec);
+}
+
 int main(int argc, char** argv) {
   bool quick = false;
   int only = 0;  // --section N runs section N alone
+  std::string baseline;  // --baseline: a blocksim built against Debian's SUNDIALS (section 11)
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--quick") == 0) quick = true;
     else if (std::strcmp(argv[i], "--section") == 0 && i + 1 < argc) only = std::atoi(argv[++i]);
+    else if (std::strcmp(argv[i], "--baseline") == 0 && i + 1 < argc) baseline = argv[++i];
     else {
-      std::fprintf(stderr, "usage: blocksim_bench [--quick] [--section 1-10]\n");
+      std::fprintf(stderr, "usage: blocksim_bench [--quick] [--section 1-11] [--baseline PATH/TO/blocksim]\n");
       return 2;
     }
   }
+  std::printf("SUNDIALS: %s\n\n", BLOCKSIM_SUNDIALS_USED);
   BlockRegistry reg;
   register_standard_blocks(reg);
   if (!only || only == 1) engine_overhead(reg, quick ? 3 : 15);
@@ -1115,5 +1285,6 @@ int main(int argc, char** argv) {
   if (!only || only == 8) time_shares(reg, quick);
   if (!only || only == 9) arms_against_n(reg, quick);
   if (!only || only == 10) sampled_loops(reg, quick);
+  if (!only || only == 11) solver_at_full_speed(reg, quick, baseline);
   return 0;
 }
