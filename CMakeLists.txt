@@ -61,30 +61,46 @@ elseif(BLOCKSIM_SANITIZE)
 endif()
 
 # --- libblocksim: the engine (framework/) and the block library (blocks/) -----
-# One shared library: the program, the tests and out-of-tree plugins all link it, so a
-# plugin's blocks and the built-in ones share one copy of the framework.
-file(GLOB BLOCKSIM_FRAMEWORK_SOURCES CONFIGURE_DEPENDS framework/*.cpp framework/loader/*.cpp framework/output/*.cpp framework/sweep/*.cpp framework/expressions/*.cpp)
-file(GLOB BLOCKSIM_BLOCK_SOURCES CONFIGURE_DEPENDS blocks/*.cpp blocks/model/*.cpp)
-add_library(blocksim_lib SHARED ${BLOCKSIM_FRAMEWORK_SOURCES} ${BLOCKSIM_BLOCK_SOURCES})
+# Layers, each linking (including) only those below it (cmake/BlocksimLayers.cmake):
+#   core      block API, parameters, registry, diagnostics, JSON paths, text files, plugins
+#   solve     settings, compiled diagram, integrators, run context, simulator, dense
+#             output, sample times, discrete and sampled blocks, the result-sink interface
+#             and the writer thread
+#   output    the results files (CSV, HDF5, MAT), the results folder, files written safely
+#   loader    parsing, flattening, overrides, building a diagram, the schema
+#   blocks    the block library (generic, discrete, equations, arm and its models)
+#   analysis  linearization, stiffness, comparisons, Jacobian checks, the paper's stability
+#   sweep     sweeps and Monte Carlo
+# The command line (app/) sits on all of them.
+include(cmake/BlocksimLayers.cmake)
+blocksim_layer(core FOLDERS framework/core LIBS OpenSSL::Crypto)
+blocksim_layer(solve FOLDERS framework/solve DEPENDS core LIBS ${BLOCKSIM_SUNDIALS_LIBS})
+blocksim_layer(output FOLDERS framework/output DEPENDS solve LIBS HDF5::HDF5)
+blocksim_layer(loader FOLDERS framework/loader DEPENDS output)
+blocksim_layer(blocks FOLDERS blocks SOURCES blocks/*.cpp blocks/*/*.cpp blocks/arm/model/*.cpp DEPENDS solve
+               LIBS urdfdom::urdfdom_model muparser::muparser ${orocos_kdl_LIBRARIES})
+blocksim_layer(analysis FOLDERS framework/analysis DEPENDS output blocks
+               LIBS urdfdom::urdfdom_model muparser::muparser ${orocos_kdl_LIBRARIES})
+blocksim_layer(sweep FOLDERS framework/sweep DEPENDS loader)
+blocksim_write_layer_graph(${CMAKE_BINARY_DIR}/layers.dot)
+get_property(BLOCKSIM_LAYER_TARGETS GLOBAL PROPERTY BLOCKSIM_LAYER_TARGETS)
+set(BLOCKSIM_LAYER_OBJECTS "")
+foreach(layer IN LISTS BLOCKSIM_LAYER_TARGETS)
+  list(APPEND BLOCKSIM_LAYER_OBJECTS $<TARGET_OBJECTS:${layer}>)
+endforeach()
+add_library(blocksim_lib SHARED ${BLOCKSIM_LAYER_OBJECTS})
 add_library(blocksim::blocksim ALIAS blocksim_lib)
 # Our SUNDIALS vector kernels must round as the library's: no fused multiply-add.
-set_source_files_properties(framework/serial_vector_ops.cpp framework/dense_output.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off
+set_source_files_properties(framework/solve/serial_vector_ops.cpp framework/solve/dense_output.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off
                             SKIP_PRECOMPILE_HEADERS ON)
-if(BLOCKSIM_PCH)
-  target_precompile_headers(blocksim_lib PRIVATE <algorithm> <functional> <map> <memory> <string> <vector>
-                            <Eigen/Dense> <nlohmann/json.hpp>)
-endif()
-# The fuzzer's coverage: the library is what it explores. Every file counts its edges (the
-# coverage libFuzzer steers by); the loader's files also report their comparisons
-# (trace-cmp, which -fsanitize=fuzzer-no-link adds everywhere): on the numerical paths those
-# callbacks cost the sanitizer suite linking this library ~20 % (ctest 652 s against 535 s
-# on 2026-12-20's host). The tests are not instrumented; the sanitizer runtime has no-op
-# hooks for them.
+# The loader's files also report their comparisons to the fuzzer (trace-cmp, which
+# -fsanitize=fuzzer-no-link adds everywhere): on the numerical paths those callbacks cost
+# the sanitizer suite linking this library ~20 %, so only the input-handling files have them.
+# The tests are not instrumented; the sanitizer runtime has no-op hooks for them.
 if(BLOCKSIM_FUZZ)
-  target_compile_options(blocksim_lib PRIVATE -fsanitize-coverage=inline-8bit-counters,pc-table)
-  file(GLOB BLOCKSIM_LOADER_SOURCES CONFIGURE_DEPENDS framework/loader/*.cpp framework/expressions/*.cpp)
-  set_property(SOURCE ${BLOCKSIM_LOADER_SOURCES} framework/diagram_loader.cpp framework/params.cpp framework/registry.cpp
-               framework/settings.cpp framework/sample_times.cpp framework/plugin.cpp
+  file(GLOB BLOCKSIM_LOADER_SOURCES CONFIGURE_DEPENDS framework/loader/*.cpp blocks/equations/*.cpp)
+  set_property(SOURCE ${BLOCKSIM_LOADER_SOURCES} framework/core/params.cpp framework/core/registry.cpp framework/core/json_path.cpp
+               framework/solve/settings.cpp framework/solve/sample_times.cpp framework/core/plugin.cpp
                APPEND PROPERTY COMPILE_OPTIONS -fsanitize-coverage=trace-cmp)
 endif()
 set_target_properties(blocksim_lib PROPERTIES OUTPUT_NAME blocksim EXPORT_NAME blocksim
@@ -101,12 +117,12 @@ if(BLOCKSIM_SUNDIALS_USED STREQUAL "source")
   target_link_options(blocksim_lib PRIVATE "LINKER:--exclude-libs,ALL")
 else()
   # Debian's -O0 libraries: the integrator installs vector kernels of its own (serial_vector_ops.hpp).
-  set_property(SOURCE framework/sundials_integrator.cpp APPEND PROPERTY COMPILE_DEFINITIONS BLOCKSIM_SUNDIALS_UNOPTIMISED=1)
+  set_property(SOURCE framework/solve/sundials_integrator.cpp APPEND PROPERTY COMPILE_DEFINITIONS BLOCKSIM_SUNDIALS_UNOPTIMISED=1)
 endif()
 target_compile_definitions(blocksim_lib PUBLIC BLOCKSIM_VERSION="${PROJECT_VERSION}")
 
 # --- the command-line program -----------------------------------------------
-add_library(blocksim_app STATIC app/commands.cpp app/plot.cpp app/draw.cpp app/external_tool.cpp app/stability.cpp app/sweep_command.cpp)
+add_library(blocksim_app STATIC app/commands.cpp app/plot.cpp app/draw.cpp app/external_tool.cpp app/sweep_command.cpp)
 target_link_libraries(blocksim_app PUBLIC blocksim_lib CLI11::CLI11)
 add_executable(blocksim app/main.cpp)
 target_link_libraries(blocksim PRIVATE blocksim_app)
@@ -115,9 +131,9 @@ set_target_properties(blocksim PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INST
 # --- installation: the program, the library, the public block API, a package config ---
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
-set(BLOCKSIM_PUBLIC_HEADERS framework/block.hpp framework/params.hpp framework/param_list.hpp framework/registry.hpp
-    framework/diagnostics.hpp framework/plugin.hpp)
-install(FILES ${BLOCKSIM_PUBLIC_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/blocksim/framework)
+set(BLOCKSIM_PUBLIC_HEADERS framework/core/block.hpp framework/core/params.hpp framework/core/param_list.hpp framework/core/registry.hpp
+    framework/core/diagnostics.hpp framework/core/plugin.hpp)
+install(FILES ${BLOCKSIM_PUBLIC_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/blocksim/framework/core)
 install(TARGETS blocksim_lib EXPORT blocksimTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS blocksim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

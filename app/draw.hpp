@@ -10,7 +10,7 @@
 #include <filesystem>
 #include <string>
 
-#include "framework/diagram_loader.hpp"
+#include "framework/loader/diagram_loader.hpp"
 
 namespace blocksim {
 

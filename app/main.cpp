@@ -2,7 +2,7 @@
 #include <iostream>
 
 #include "app/commands.hpp"
-#include "framework/run_context.hpp"
+#include "framework/solve/run_context.hpp"
 
 namespace {
 // Every run in flight watches this source; the handler only sets an atomic flag.

@@ -19,8 +19,8 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "framework/comparison.hpp"
-#include "framework/params.hpp"
+#include "framework/analysis/comparison.hpp"
+#include "framework/core/params.hpp"
 #include "framework/output/results_folder.hpp"
 #include "framework/sweep/sweep_runner.hpp"
 

@@ -20,7 +20,7 @@
 #include <string>
 #include <vector>
 
-#include "framework/diagnostics.hpp"
+#include "framework/core/diagnostics.hpp"
 
 namespace blocksim {
 

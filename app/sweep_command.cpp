@@ -12,11 +12,11 @@
 
 #include "app/commands.hpp"
 #include "app/plot.hpp"
-#include "framework/diagnostics.hpp"
+#include "framework/core/diagnostics.hpp"
 #include "framework/loader/diagram_spec.hpp"
-#include "framework/output/result_sink.hpp"
-#include "framework/registry.hpp"
-#include "framework/run_context.hpp"
+#include "framework/solve/result_sink.hpp"
+#include "framework/core/registry.hpp"
+#include "framework/solve/run_context.hpp"
 #include "framework/sweep/sweep_runner.hpp"
 
 namespace blocksim {

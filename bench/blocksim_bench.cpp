@@ -34,13 +34,13 @@
 #include <vector>
 
 #include "blocks/standard_blocks.hpp"
-#include "framework/diagram_loader.hpp"
-#include "framework/integrator.hpp"
-#include "framework/run_context.hpp"
+#include "framework/loader/diagram_loader.hpp"
+#include "framework/solve/integrator.hpp"
+#include "framework/solve/run_context.hpp"
 #include "framework/output/csv_sink.hpp"
 #include "framework/output/hdf5_sink.hpp"
-#include "framework/output/writer_thread.hpp"
-#include "framework/simulator.hpp"
+#include "framework/solve/writer_thread.hpp"
+#include "framework/solve/simulator.hpp"
 #include "framework/sweep/metrics.hpp"
 #include "framework/sweep/sweep_runner.hpp"
 

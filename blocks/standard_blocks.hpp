@@ -1,6 +1,6 @@
 // The built-in block library.
 #pragma once
-#include "framework/registry.hpp"
+#include "framework/core/registry.hpp"
 
 namespace blocksim {
 

@@ -19,8 +19,8 @@
 #include <string_view>
 
 #include "blocks/standard_blocks.hpp"
-#include "framework/diagram_loader.hpp"
-#include "framework/run_context.hpp"
+#include "framework/loader/diagram_loader.hpp"
+#include "framework/solve/run_context.hpp"
 
 namespace fs = std::filesystem;
 

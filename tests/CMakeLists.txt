@@ -78,3 +78,32 @@ add_test(NAME Sweeps.SlurmJobArrayAndMergeGiveTheLocalSummary
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_check.sh $<TARGET_FILE:blocksim> ${PROJECT_SOURCE_DIR}
                  ${CMAKE_CURRENT_BINARY_DIR}/slurm_check)
 set_tests_properties(Sweeps.SlurmJobArrayAndMergeGiveTheLocalSummary PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400 RUN_SERIAL TRUE)
+
+# The layers hold (cmake/BlocksimLayers.cmake): a source of a layer that includes a header
+# of a layer above it does not compile, one that includes a header from below does. Each
+# probe is a one-line source built with its layer's include root; the tests build them.
+if(NOT BLOCKSIM_TEST_SUBSET)
+  set(upward core_to_solve solve_to_output output_to_loader blocks_to_loader loader_to_blocks)
+  set(downward core_to_core blocks_to_solve sweep_to_loader)
+  foreach(probe IN LISTS upward downward)
+    string(REGEX MATCH "^[a-z]+" layer ${probe})
+    add_library(layer_probe_${probe} OBJECT EXCLUDE_FROM_ALL layers/${probe}.cpp)
+    target_include_directories(layer_probe_${probe} PRIVATE ${CMAKE_BINARY_DIR}/layers/${layer})
+    target_link_libraries(layer_probe_${probe} PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json)
+    if(probe IN_LIST upward)
+      set(name Layers.AnUpwardIncludeFailsToBuild.${probe})
+    else()
+      set(name Layers.AnIncludeFromBelowBuilds.${probe})
+    endif()
+    add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target layer_probe_${probe})
+    # One build at a time in the build tree.
+    set_tests_properties(${name} PROPERTIES RESOURCE_LOCK build_tree)
+    if(probe IN_LIST upward)
+      set_tests_properties(${name} PROPERTIES PASS_REGULAR_EXPRESSION "No such file or directory")
+    endif()
+  endforeach()
+  # docs/layers.dot (rendered in docs/architecture.md) is the picture this build makes.
+  add_test(NAME Layers.ThePictureIsTheBuilds
+           COMMAND ${CMAKE_COMMAND} -E compare_files ${CMAKE_BINARY_DIR}/layers.dot ${PROJECT_SOURCE_DIR}/docs/layers.dot)
+endif()
+

@@ -5,7 +5,7 @@
 #include <sstream>
 
 #include "app/commands.hpp"
-#include "framework/comparison.hpp"
+#include "framework/analysis/comparison.hpp"
 #include "tests/test_support.hpp"
 
 namespace blocksim::testing {

@@ -7,11 +7,11 @@
 #include <cmath>
 #include <string>
 
-#include "blocks/band_limited_noise.hpp"
+#include "blocks/discrete/band_limited_noise.hpp"
 #include "blocks/standard_blocks.hpp"
 #include "tests/test_support.hpp"
-#include "framework/diagram_loader.hpp"
-#include "framework/simulator.hpp"
+#include "framework/loader/diagram_loader.hpp"
+#include "framework/solve/simulator.hpp"
 
 namespace blocksim {
 namespace {

@@ -1,4 +1,4 @@
-// Rows interpolated away from the integrator (framework/dense_output.hpp): a copy of a CVODE
+// Rows interpolated away from the integrator (framework/solve/dense_output.hpp): a copy of a CVODE
 // step's Nordsieck array, evaluated with nordsieck_value, gives CVodeGetDky's values to the
 // bit, at every order the methods take; and a run logging through the writer thread (which
 // interpolates its rows so) stops at a diverging state as a run evaluating inline does.
@@ -11,12 +11,12 @@
 #include <vector>
 
 #include "blocks/standard_blocks.hpp"
-#include "framework/dense_output.hpp"
-#include "framework/diagram_loader.hpp"
-#include "framework/integrator.hpp"
+#include "framework/solve/dense_output.hpp"
+#include "framework/loader/diagram_loader.hpp"
+#include "framework/solve/integrator.hpp"
 #include "tests/writer_support.hpp"
-#include "framework/output/writer_thread.hpp"
-#include "framework/simulator.hpp"
+#include "framework/solve/writer_thread.hpp"
+#include "framework/solve/simulator.hpp"
 
 namespace blocksim {
 namespace {

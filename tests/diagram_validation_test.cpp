@@ -3,7 +3,7 @@
 #include <set>
 
 #include "blocks/standard_blocks.hpp"
-#include "framework/diagram_loader.hpp"
+#include "framework/loader/diagram_loader.hpp"
 #include "tests/cli_support.hpp"
 #include "tests/test_support.hpp"
 

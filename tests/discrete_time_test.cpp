@@ -1,5 +1,5 @@
 // Discrete blocks: sample hits, zero-order hold, unit delay, discrete integrator, each
-// against a closed form (framework/discrete_block.hpp has the semantics).
+// against a closed form (framework/solve/discrete_block.hpp has the semantics).
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -11,10 +11,10 @@
 #include "tests/test_support.hpp"
 #include "tests/writer_support.hpp"
 #include "cli_support.hpp"
-#include "framework/diagram_loader.hpp"
-#include "framework/discrete_block.hpp"
-#include "framework/output/writer_thread.hpp"
-#include "framework/simulator.hpp"
+#include "framework/loader/diagram_loader.hpp"
+#include "framework/solve/discrete_block.hpp"
+#include "framework/solve/writer_thread.hpp"
+#include "framework/solve/simulator.hpp"
 
 namespace blocksim {
 namespace {

@@ -4,8 +4,8 @@
 #include <cmath>
 #include <random>
 
-#include "blocks/two_link_arm.hpp"
-#include "framework/jacobian_check.hpp"
+#include "blocks/arm/two_link_arm.hpp"
+#include "framework/analysis/jacobian_check.hpp"
 #include "tests/test_support.hpp"
 
 namespace blocksim::testing {

@@ -1,4 +1,4 @@
-// The right-hand side's check for Inf and NaN on the bits (framework/finite_check.hpp)
+// The right-hand side's check for Inf and NaN on the bits (framework/core/finite_check.hpp)
 // agrees with std::isfinite on the values where a bit trick could go wrong: the largest
 // finite double, subnormals, signed zeros, infinities and NaNs of either sign and kind,
 // anywhere in spans of lengths around the vector width.
@@ -9,7 +9,7 @@
 #include <limits>
 #include <vector>
 
-#include "framework/finite_check.hpp"
+#include "framework/core/finite_check.hpp"
 
 namespace blocksim {
 namespace {

@@ -1,7 +1,7 @@
 // The high-gain observer alone, fed by the plant's y and u: it converges at the rate the
 // roots of s^2 + h1 s + h2 predict.
-#include "blocks/high_gain_observer.hpp"
-#include "blocks/model/two_link_model.hpp"
+#include "blocks/arm/high_gain_observer.hpp"
+#include "blocks/arm/model/two_link_model.hpp"
 #include "tests/test_support.hpp"
 
 #include <cstring>

@@ -10,9 +10,9 @@
 #include <random>
 #include <set>
 
-#include "framework/jacobian.hpp"
-#include "framework/jacobian_check.hpp"
-#include "framework/simulator.hpp"
+#include "framework/solve/jacobian.hpp"
+#include "framework/analysis/jacobian_check.hpp"
+#include "framework/solve/simulator.hpp"
 #include "test_support.hpp"
 
 namespace blocksim {

@@ -3,7 +3,7 @@
 #include <complex>
 #include <filesystem>
 
-#include "framework/linearize.hpp"
+#include "framework/analysis/linearize.hpp"
 #include "tests/cli_support.hpp"
 #include "tests/test_support.hpp"
 

@@ -1,6 +1,6 @@
 // The general-cost NMPC law (34): Pi of eq. (32) against quadrature, and the reduction to
 // law (30) when R = 0.
-#include "blocks/nmpc_general_law.hpp"
+#include "blocks/arm/nmpc_general_law.hpp"
 #include "tests/test_support.hpp"
 
 namespace blocksim::testing {

@@ -3,7 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "framework/param_list.hpp"
+#include "framework/core/param_list.hpp"
 #include "test_support.hpp"
 
 namespace blocksim {

@@ -9,7 +9,7 @@
 #include <sstream>
 
 #include "app/commands.hpp"
-#include "framework/plugin.hpp"
+#include "framework/core/plugin.hpp"
 #include "tests/test_support.hpp"
 
 namespace blocksim::testing {
@@ -171,7 +171,7 @@ TEST(PluginExample, BuildsOutOfTreeAgainstTheInstalledPackageAndRuns) {
   };
   fs::create_directories(tmp);
   ASSERT_TRUE(sh("cmake --install " + std::string(BLOCKSIM_BINARY_DIR) + " --prefix " + prefix));
-  ASSERT_TRUE(fs::exists(fs::path(prefix) / "include/blocksim/framework/block.hpp"));
+  ASSERT_TRUE(fs::exists(fs::path(prefix) / "include/blocksim/framework/core/block.hpp"));
   // The installed program runs the installed paper diagrams (subsystem paths intact).
   ASSERT_TRUE(sh(prefix + "/bin/blocksim check " + prefix + "/share/blocksim/diagrams/fig5_nmpc_estimator49.json"));
   ASSERT_TRUE(fs::exists(fs::path(prefix) / "share/blocksim/examples/plugin/dc_motor.cpp"));

@@ -22,12 +22,12 @@
 
 #include "blocks/standard_blocks.hpp"
 #include "cli_support.hpp"
-#include "framework/diagram_loader.hpp"
-#include "framework/output/output_grid.hpp"
+#include "framework/loader/diagram_loader.hpp"
+#include "framework/solve/output_grid.hpp"
 #include "framework/output/results_folder.hpp"
-#include "framework/output/writer_thread.hpp"
-#include "framework/run_context.hpp"
-#include "framework/simulator.hpp"
+#include "framework/solve/writer_thread.hpp"
+#include "framework/solve/run_context.hpp"
+#include "framework/solve/simulator.hpp"
 #include "tests/writer_support.hpp"
 
 namespace fs = std::filesystem;

@@ -12,8 +12,8 @@
 #include <vector>
 
 #include "blocks/standard_blocks.hpp"
-#include "framework/diagram_loader.hpp"
-#include "framework/run_context.hpp"
+#include "framework/loader/diagram_loader.hpp"
+#include "framework/solve/run_context.hpp"
 
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
 #define BLOCKSIM_COUNT_MALLOC 0

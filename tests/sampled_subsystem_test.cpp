@@ -1,4 +1,4 @@
-// Sampled subsystems (framework/sampled_subsystem.hpp): a subsystem with "sample_time"
+// Sampled subsystems (framework/solve/sampled_subsystem.hpp): a subsystem with "sample_time"
 // samples its inputs, advances its inner continuous blocks over each period with a
 // fixed-step method and holds its outputs. Each test against a closed form or a second,
 // independent computation.
@@ -13,8 +13,8 @@
 #include "blocks/standard_blocks.hpp"
 #include "tests/test_support.hpp"
 #include "cli_support.hpp"
-#include "framework/diagram_loader.hpp"
-#include "framework/simulator.hpp"
+#include "framework/loader/diagram_loader.hpp"
+#include "framework/solve/simulator.hpp"
 
 namespace blocksim {
 namespace {

@@ -1,5 +1,5 @@
 // The serial vector operations blocksim installs in SUNDIALS' vectors give the same bits as
-// the library's own (framework/serial_vector_ops.hpp).
+// the library's own (framework/solve/serial_vector_ops.hpp).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,7 +9,7 @@
 
 #include <sundials/sundials_context.h>
 
-#include "framework/serial_vector_ops.hpp"
+#include "framework/solve/serial_vector_ops.hpp"
 
 namespace blocksim {
 namespace {

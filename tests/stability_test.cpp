@@ -4,7 +4,7 @@
 
 #include <Eigen/Eigenvalues>
 
-#include "app/stability.hpp"
+#include "framework/analysis/stability.hpp"
 #include "tests/cli_support.hpp"
 #include "tests/test_support.hpp"
 

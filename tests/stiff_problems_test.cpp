@@ -5,7 +5,7 @@
 // compare.
 #include <cmath>
 
-#include "framework/comparison.hpp"
+#include "framework/analysis/comparison.hpp"
 #include "framework/loader/overrides.hpp"
 #include "tests/test_support.hpp"
 

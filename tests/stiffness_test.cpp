@@ -1,5 +1,5 @@
 // The stiffness report: eigenvalues, stable steps, and the verdict, against closed forms.
-#include "framework/stiffness.hpp"
+#include "framework/analysis/stiffness.hpp"
 #include "tests/test_support.hpp"
 
 namespace blocksim::testing {

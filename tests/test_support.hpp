@@ -10,10 +10,10 @@
 #include <fstream>
 #include <string>
 
-#include "blocks/model/two_link_model.hpp"
+#include "blocks/arm/model/two_link_model.hpp"
 #include "blocks/standard_blocks.hpp"
-#include "framework/diagram_loader.hpp"
-#include "framework/simulator.hpp"
+#include "framework/loader/diagram_loader.hpp"
+#include "framework/solve/simulator.hpp"
 
 namespace blocksim::testing {
 

@@ -1,6 +1,6 @@
 // The arm model and plant: structure of D and C, and conservation of energy.
-#include "blocks/model/two_link_model.hpp"
-#include "blocks/two_link_arm.hpp"
+#include "blocks/arm/model/two_link_model.hpp"
+#include "blocks/arm/two_link_arm.hpp"
 #include "tests/test_support.hpp"
 
 #include <Eigen/Eigenvalues>

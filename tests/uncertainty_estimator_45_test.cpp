@@ -1,5 +1,5 @@
 // Estimator (45): the Lyapunov solution of eq. (39) and the update law (43).
-#include "blocks/uncertainty_estimator_45.hpp"
+#include "blocks/arm/uncertainty_estimator_45.hpp"
 #include "tests/test_support.hpp"
 
 namespace blocksim::testing {

@@ -1,4 +1,4 @@
-// Arms read from URDF (blocks/model/urdf_model.hpp) and the rigid_arm plant: the URDF model
+// Arms read from URDF (blocks/arm/model/urdf_model.hpp) and the rigid_arm plant: the URDF model
 // of the paper's arm against the hand-written equations, the physics every arm must obey
 // (symmetric positive definite D, the energy identity, conservation of energy), a gravity
 // torque worked out by hand from the published UR5 numbers, the joint types, and the errors
@@ -16,16 +16,16 @@
 #include <random>
 #include <sstream>
 
-#include "blocks/model/two_link_model.hpp"
+#include "blocks/arm/model/two_link_model.hpp"
 #include <chrono>
 #include <future>
 #include <thread>
 
-#include "blocks/model/urdf_model.hpp"
-#include "blocks/feedback_linearization_law.hpp"
-#include "blocks/rigid_arm.hpp"
-#include "framework/diagram_loader.hpp"
-#include "framework/simulator.hpp"
+#include "blocks/arm/model/urdf_model.hpp"
+#include "blocks/arm/feedback_linearization_law.hpp"
+#include "blocks/arm/rigid_arm.hpp"
+#include "framework/loader/diagram_loader.hpp"
+#include "framework/solve/simulator.hpp"
 #include "test_support.hpp"
 
 namespace blocksim::testing {

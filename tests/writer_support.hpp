@@ -8,9 +8,9 @@
 #include <optional>
 #include <string>
 
-#include "framework/output/result_sink.hpp"
-#include "framework/output/writer_thread.hpp"
-#include "framework/simulator.hpp"
+#include "framework/solve/result_sink.hpp"
+#include "framework/solve/writer_thread.hpp"
+#include "framework/solve/simulator.hpp"
 
 namespace blocksim::testing {
 

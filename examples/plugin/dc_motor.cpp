@@ -5,9 +5,9 @@
 //
 //   L di/dt = v - R i - Ke qd,    tau = Kt i
 //
-// Written against blocksim's public block API only (framework/block.hpp, params.hpp,
+// Written against blocksim's public block API only (framework/core/block.hpp, params.hpp,
 // param_list.hpp, registry.hpp, plugin.hpp): what an out-of-tree plugin sees.
-#include <framework/plugin.hpp>
+#include <framework/core/plugin.hpp>
 
 namespace {
 

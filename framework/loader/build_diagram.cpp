@@ -1,13 +1,13 @@
-#include "framework/discrete_block.hpp"
+#include "framework/solve/discrete_block.hpp"
 #include "framework/loader/build_diagram.hpp"
 #include "framework/loader/sampled_groups.hpp"
-#include "framework/sample_times.hpp"
+#include "framework/solve/sample_times.hpp"
 
 #include <algorithm>
 #include <map>
 #include <set>
 
-#include "framework/params.hpp"
+#include "framework/core/params.hpp"
 
 namespace blocksim {
 

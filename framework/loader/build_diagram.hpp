@@ -6,10 +6,10 @@
 
 #include <memory>
 
-#include "framework/compiled_diagram.hpp"
-#include "framework/diagnostics.hpp"
+#include "framework/solve/compiled_diagram.hpp"
+#include "framework/core/diagnostics.hpp"
 #include "framework/loader/diagram_spec.hpp"
-#include "framework/registry.hpp"
+#include "framework/core/registry.hpp"
 
 namespace blocksim {
 

@@ -14,8 +14,9 @@
 #include <string>
 #include <vector>
 
-#include "framework/loader/json_path.hpp"
-#include "framework/settings.hpp"
+#include "framework/core/json_path.hpp"
+#include "framework/core/text_file.hpp"
+#include "framework/solve/settings.hpp"
 
 namespace blocksim {
 
@@ -24,7 +25,7 @@ inline constexpr int kMaxJsonDepth = 200;
 // A diagram file's size and its number of JSON values are bounded before it is parsed
 // (a parsed value takes 16 bytes and more): a 60 MB array is refused at once instead of
 // taking gigabytes. Above any diagram: 1e5 switching times x 10 values are 1e6.
-inline constexpr std::size_t kMaxDiagramBytes = 64u << 20;
+inline constexpr std::size_t kMaxDiagramBytes = kMaxTextFileBytes;
 inline constexpr std::size_t kMaxJsonValues = 2'000'000;
 
 struct BlockSpec {
@@ -33,7 +34,7 @@ struct BlockSpec {
   bool valid = true;      // false when the entry itself is malformed
   std::string subsystem;  // a diagram file used as this block (flattened at load time)
   // A subsystem's "sample_time", "method" and "substeps" as written (an object holding
-  // those given; null: a continuous subsystem). See framework/sampled_subsystem.hpp.
+  // those given; null: a continuous subsystem). See framework/solve/sampled_subsystem.hpp.
   nlohmann::json sampling;
   Origin origin;          // "/blocks/3", or that place in a subsystem file
 };

@@ -6,7 +6,7 @@
 // include paths; include cycles, nesting depth and the total block count are checked.
 #pragma once
 
-#include "framework/diagnostics.hpp"
+#include "framework/core/diagnostics.hpp"
 #include "framework/loader/diagram_spec.hpp"
 
 namespace blocksim {

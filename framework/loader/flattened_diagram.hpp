@@ -4,7 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include "framework/loader/diagram_spec.hpp"
-#include "framework/settings.hpp"
+#include "framework/solve/settings.hpp"
 
 namespace blocksim {
 

@@ -1,6 +1,6 @@
 #include "framework/loader/overrides.hpp"
 
-#include "framework/settings.hpp"
+#include "framework/solve/settings.hpp"
 
 namespace blocksim {
 

@@ -4,10 +4,10 @@
 #include <fstream>
 #include <system_error>
 
-#include "framework/file_digest.hpp"
+#include "framework/core/file_digest.hpp"
 #include "framework/loader/plot_spec.hpp"
 #include "framework/output/run_description.hpp"
-#include "framework/params.hpp"
+#include "framework/core/params.hpp"
 
 namespace blocksim {
 
@@ -628,38 +628,6 @@ bool parse_json_text(const std::string& text, json& j, Diagnostics& diags) {
     diags.add(d);
     return false;
   }
-  return true;
-}
-
-bool read_text_file(const std::string& path, std::string& text, Diagnostics& diags, const char* what) {
-  std::error_code ec;
-  const fs::path p(path);
-  if (!fs::exists(p, ec)) {
-    diags.error("", "no such file");
-    return false;
-  }
-  if (fs::is_directory(p, ec)) {
-    diags.error("", std::string("is a directory, not a ") + what + " file");
-    return false;
-  }
-  if (!fs::is_regular_file(p, ec)) {
-    // A FIFO or a device would block the reader (and ignore signals) or never end.
-    diags.error("", std::string("is not a regular file (a pipe, device or socket); blocksim reads ") + what +
-                        " files from regular files");
-    return false;
-  }
-  std::ifstream in(p, std::ios::binary);
-  if (!in) {
-    diags.error("", "cannot be read (permission denied?)");
-    return false;
-  }
-  if (fs::file_size(p, ec) > kMaxDiagramBytes) {
-    diags.error("", "is larger than " + std::to_string(kMaxDiagramBytes >> 20) + " MiB; not a " + what);
-    return false;
-  }
-  text.assign(static_cast<std::size_t>(fs::file_size(p, ec)), '\0');  // one copy of the file, no more
-  in.read(text.data(), static_cast<std::streamsize>(text.size()));
-  text.resize(static_cast<std::size_t>(in.gcount()));
   return true;
 }
 

@@ -11,7 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "framework/diagnostics.hpp"
+#include "framework/core/diagnostics.hpp"
+#include "framework/core/text_file.hpp"
 #include "framework/loader/diagram_spec.hpp"
 
 namespace blocksim {
@@ -24,10 +25,6 @@ void resolve_model_files(DiagramSpec& spec);
 // The same of a text; `file` names it in messages.
 DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diagnostics& diags);
 
-// A regular file of at most kMaxDiagramBytes read whole into `text`; false (with the
-// problem at "" in diags) when it is missing, a folder, a pipe or device, unreadable or too
-// large. `what` names the kind of file in messages ("diagram", "sweep spec").
-bool read_text_file(const std::string& path, std::string& text, Diagnostics& diags, const char* what);
 // The text as one JSON document blocksim may read: size, nesting depth and value-count
 // limits, no duplicate keys, no NUL byte, valid syntax (line:column in the diagnostic).
 bool parse_json_text(const std::string& text, nlohmann::json& j, Diagnostics& diags);

@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "framework/diagnostics.hpp"
-#include "framework/loader/json_path.hpp"
+#include "framework/core/diagnostics.hpp"
+#include "framework/core/json_path.hpp"
 
 namespace blocksim {
 

@@ -4,8 +4,8 @@
 #include <cmath>
 #include <map>
 
-#include "framework/params.hpp"
-#include "framework/sampled_subsystem.hpp"
+#include "framework/core/params.hpp"
+#include "framework/solve/sampled_subsystem.hpp"
 
 namespace blocksim {
 

@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "framework/output/result_sink.hpp"
+#include "framework/solve/result_sink.hpp"
 
 namespace blocksim {
 

@@ -5,7 +5,7 @@
 #include <cstdio>
 #include <type_traits>
 
-#include "framework/output/result_sink.hpp"
+#include "framework/solve/result_sink.hpp"
 #include "framework/output/safe_files.hpp"
 
 namespace blocksim {

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "framework/output/safe_files.hpp"
-#include "framework/simulator.hpp"
+#include "framework/solve/simulator.hpp"
 
 namespace blocksim {
 

@@ -22,7 +22,7 @@
 #include <filesystem>
 #include <memory>
 
-#include "framework/output/result_sink.hpp"
+#include "framework/solve/result_sink.hpp"
 #include "framework/output/run_description.hpp"
 
 namespace blocksim {

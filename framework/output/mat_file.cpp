@@ -4,7 +4,7 @@
 #include <cerrno>
 #include <cstring>
 
-#include "framework/output/result_sink.hpp"
+#include "framework/solve/result_sink.hpp"
 #include "framework/output/safe_files.hpp"
 
 #include <unistd.h>

@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "framework/output/mat_file.hpp"
-#include "framework/simulator.hpp"
+#include "framework/solve/simulator.hpp"
 
 namespace blocksim {
 

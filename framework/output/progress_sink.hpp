@@ -7,7 +7,7 @@
 #include <ostream>
 #include <string>
 
-#include "framework/output/result_sink.hpp"
+#include "framework/solve/result_sink.hpp"
 
 namespace blocksim {
 

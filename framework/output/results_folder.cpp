@@ -11,7 +11,7 @@
 #include "framework/output/csv_sink.hpp"
 #include "framework/output/hdf5_sink.hpp"
 #include "framework/output/mat_sink.hpp"
-#include "framework/simulator.hpp"
+#include "framework/solve/simulator.hpp"
 
 namespace blocksim {
 

@@ -22,10 +22,10 @@
 #include <string>
 #include <vector>
 
-#include "framework/output/result_sink.hpp"
+#include "framework/solve/result_sink.hpp"
 #include "framework/output/run_description.hpp"
 #include "framework/output/safe_files.hpp"
-#include "framework/output/writer_thread.hpp"
+#include "framework/solve/writer_thread.hpp"
 
 namespace blocksim {
 

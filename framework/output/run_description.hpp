@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "framework/settings.hpp"
+#include "framework/solve/settings.hpp"
 
 namespace blocksim {
 

@@ -9,7 +9,7 @@
 #include <cerrno>
 #include <cstring>
 
-#include "framework/output/result_sink.hpp"
+#include "framework/solve/result_sink.hpp"
 
 namespace blocksim {
 

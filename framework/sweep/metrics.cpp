@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "framework/diagnostics.hpp"
+#include "framework/core/diagnostics.hpp"
 
 namespace blocksim {
 

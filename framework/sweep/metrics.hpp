@@ -21,7 +21,7 @@
 #include <string>
 #include <vector>
 
-#include "framework/output/result_sink.hpp"
+#include "framework/solve/result_sink.hpp"
 #include "framework/sweep/sweep_spec.hpp"
 
 namespace blocksim {

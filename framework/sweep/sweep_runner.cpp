@@ -21,13 +21,13 @@
 #include <sstream>
 #include <thread>
 
-#include "framework/diagram_loader.hpp"
-#include "framework/file_digest.hpp"
+#include "framework/loader/diagram_loader.hpp"
+#include "framework/core/file_digest.hpp"
 #include "framework/loader/overrides.hpp"
 #include "framework/output/h5_file.hpp"
 #include "framework/output/results_folder.hpp"
-#include "framework/params.hpp"
-#include "framework/simulator.hpp"
+#include "framework/core/params.hpp"
+#include "framework/solve/simulator.hpp"
 #include "framework/sweep/metrics.hpp"
 
 namespace blocksim {

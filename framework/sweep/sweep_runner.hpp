@@ -27,8 +27,8 @@
 #include <vector>
 
 #include "framework/loader/diagram_spec.hpp"
-#include "framework/registry.hpp"
-#include "framework/run_context.hpp"
+#include "framework/core/registry.hpp"
+#include "framework/solve/run_context.hpp"
 #include "framework/sweep/sweep_spec.hpp"
 
 namespace blocksim {

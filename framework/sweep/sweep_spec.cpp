@@ -4,9 +4,9 @@
 #include <cmath>
 #include <set>
 
-#include "framework/loader/json_path.hpp"
+#include "framework/core/json_path.hpp"
 #include "framework/loader/parse_diagram.hpp"
-#include "framework/params.hpp"
+#include "framework/core/params.hpp"
 #include "framework/sweep/random_stream.hpp"
 
 namespace blocksim {

@@ -33,7 +33,7 @@
 #include <string>
 #include <vector>
 
-#include "framework/diagnostics.hpp"
+#include "framework/core/diagnostics.hpp"
 #include "framework/loader/diagram_spec.hpp"
 
 namespace blocksim {

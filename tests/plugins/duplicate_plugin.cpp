@@ -1,6 +1,6 @@
 // Test plugin: registers a type name the built-in library already has.
-#include "blocks/gain.hpp"
-#include "framework/plugin.hpp"
+#include "blocks/generic/gain.hpp"
+#include "framework/core/plugin.hpp"
 
 namespace {
 void register_blocks(blocksim::BlockRegistry& r) { r.add(blocksim::blocks::Gain::type()); }

@@ -1,7 +1,7 @@
 // Test plugin: the built-in state-space block under another name, so that a diagram using
 // it can be compared bit for bit with the built-in block.
-#include "blocks/state_space.hpp"
-#include "framework/plugin.hpp"
+#include "blocks/generic/state_space.hpp"
+#include "framework/core/plugin.hpp"
 
 namespace {
 void register_blocks(blocksim::BlockRegistry& r) {

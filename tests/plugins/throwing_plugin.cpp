@@ -1,7 +1,7 @@
 // Test plugin: throws while registering.
 #include <stdexcept>
 
-#include "framework/plugin.hpp"
+#include "framework/core/plugin.hpp"
 
 namespace {
 void register_blocks(blocksim::BlockRegistry&) { throw std::runtime_error("license server unreachable"); }

@@ -1,5 +1,5 @@
 // Test plugin: built for a future plugin API.
-#include "framework/plugin.hpp"
+#include "framework/core/plugin.hpp"
 
 namespace {
 void register_blocks(blocksim::BlockRegistry&) {}

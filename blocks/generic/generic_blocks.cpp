@@ -1,0 +1,37 @@
+#include "blocks/generic/generic_blocks.hpp"
+
+#include "blocks/generic/constant.hpp"
+#include "blocks/generic/demux.hpp"
+#include "blocks/generic/gain.hpp"
+#include "blocks/generic/integrator.hpp"
+#include "blocks/generic/mux.hpp"
+#include "blocks/generic/pid.hpp"
+#include "blocks/generic/piecewise_constant.hpp"
+#include "blocks/generic/quantizer.hpp"
+#include "blocks/generic/saturation.hpp"
+#include "blocks/generic/sine.hpp"
+#include "blocks/generic/state_space.hpp"
+#include "blocks/generic/step.hpp"
+#include "blocks/generic/sum.hpp"
+#include "blocks/generic/transfer_function.hpp"
+
+namespace blocksim {
+
+void register_generic_blocks(BlockRegistry& r) {
+  r.add(blocks::Constant::type());
+  r.add(blocks::Step::type());
+  r.add(blocks::Sine::type());
+  r.add(blocks::Gain::type());
+  r.add(blocks::Sum::type());
+  r.add(blocks::Mux::type());
+  r.add(blocks::Demux::type());
+  r.add(blocks::Saturation::type());
+  r.add(blocks::Integrator::type());
+  r.add(blocks::StateSpace::type());
+  r.add(blocks::TransferFunction::type());
+  r.add(blocks::Pid::type());
+  r.add(blocks::Quantizer::type());
+  r.add(blocks::PiecewiseConstant::type());
+}
+
+}  // namespace blocksim

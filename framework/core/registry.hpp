@@ -1,0 +1,98 @@
+// BlockRegistry: block types by name. An object someone owns (the CLI, a test), filled
+// explicitly -- by register_standard_blocks() for the built-in library and by plugins --
+// never by static initialisers.
+#pragma once
+
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+#include "framework/core/block.hpp"
+#include "framework/core/param_list.hpp"
+#include "framework/core/params.hpp"
+
+namespace blocksim {
+
+// What a block is for in a control loop: drawings colour blocks by it.
+enum class BlockRole { other, source, operator_, plant, controller, estimator, sink };
+const char* to_string(BlockRole r);
+
+struct BlockType {
+  // A plugin's library, kept loaded while the type lives. First, so that it is destroyed
+  // last: `make` points into the library's code.
+  std::shared_ptr<void> library;
+  std::string name;
+  std::string description;  // one line
+  std::vector<ParamSpec> params;
+  std::function<std::unique_ptr<Block>(const Params&)> make;
+  std::string origin = "built-in";  // or the plugin's name and path
+  BlockRole role = BlockRole::other;
+};
+
+class BlockRegistry {
+ public:
+  // Throws std::invalid_argument when the name is taken or the type is incomplete.
+  void add(BlockType type);
+  const BlockType* find(const std::string& name) const;
+  std::vector<const BlockType*> types() const;  // sorted by name
+  // Makes a block with checked parameters (throws InputError when they are bad). A block
+  // of a plugin's type keeps the plugin loaded for as long as it lives.
+  BlockPtr create(const std::string& type, const nlohmann::json& params = {}) const;
+
+  // Plugin files already loaded (canonical paths): loading one twice is a no-op.
+  bool has_plugin(const std::string& canonical_path) const;
+  void note_plugin(const std::string& canonical_path) { plugins_.push_back(canonical_path); }
+
+ private:
+  std::map<std::string, BlockType> types_;
+  std::vector<std::string> plugins_;
+};
+
+// A BlockType for class B, constructed from its settings struct B::Settings, filled from
+// the parameters declared (once each) in `params`.
+template <class B>
+BlockType make_block_type(std::string name, std::string description, ParamList<typename B::Settings> params,
+                          BlockRole role = BlockRole::other) {
+  BlockType t;
+  t.role = role;
+  t.name = std::move(name);
+  t.description = std::move(description);
+  t.params = params.specs();
+  t.make = [list = std::move(params)](const Params& p) -> std::unique_ptr<Block> {
+    const typename B::Settings s = list.fill(p);
+    return list.naming_errors(s, [&] { return std::unique_ptr<Block>(std::make_unique<B>(s)); });
+  };
+  return t;
+}
+
+// A BlockType for a block without parameters, default-constructed.
+template <class B>
+  requires std::is_default_constructible_v<B>
+BlockType make_block_type(std::string name, std::string description, BlockRole role = BlockRole::other) {
+  BlockType t;
+  t.role = role;
+  t.name = std::move(name);
+  t.description = std::move(description);
+  t.make = [](const Params&) -> std::unique_ptr<Block> { return std::make_unique<B>(); };
+  return t;
+}
+
+// The low-level form: B is constructed from the checked Params themselves and looks its
+// parameters up by name (for blocks whose parameters are not fixed, e.g. generated ones).
+// Prefer the ParamList form above: each parameter is then declared once.
+template <class B>
+BlockType make_block_type(std::string name, std::string description,
+                          std::vector<ParamSpec> params, BlockRole role = BlockRole::other) {
+  BlockType t;
+  t.role = role;
+  t.name = std::move(name);
+  t.description = std::move(description);
+  t.params = std::move(params);
+  t.make = [](const Params& p) -> std::unique_ptr<Block> { return std::make_unique<B>(p); };
+  return t;
+}
+
+}  // namespace blocksim
