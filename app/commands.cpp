@@ -1113,6 +1113,9 @@ int blocksim_command(int argc, const char* const* argv, std::ostream& out, std::
       for (std::size_t i = 0; i < plot_dirs.size(); ++i) {
         if (!fs::exists(fs::path(plot_dirs[i]) / "signals.csv"))
           throw InputError(plot_dirs[i] + ": no signals.csv here (run `blocksim run` first)");
+        // A FIFO or a device there would block the header's read and gnuplot for ever.
+        if (!fs::is_regular_file(fs::path(plot_dirs[i]) / "signals.csv"))
+          throw InputError(plot_dirs[i] + "/signals.csv is not a regular file (a pipe, device or socket)");
         std::string label = plot_labels.empty() ? (plot_dirs.size() > 1 ? fs::path(plot_dirs[i]).filename().string() : "")
                                                 : plot_labels[i];
         if (const std::string bad = describe_control_character(label); !bad.empty())

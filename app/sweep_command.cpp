@@ -138,6 +138,9 @@ int SweepCommand::run_sweep_command(const BlockRegistry& registry, const LoadOpt
     };
   const SweepOutcome o = run_sweep(spec, registry, opt);
   if (show && drawn) err << "\r" << std::string(drawn, ' ') << "\r" << std::flush;
+  if (o.jobs_started > 0 && o.jobs_started < opt.jobs)
+    err << "blocksim sweep: only " << o.jobs_started << " of " << opt.jobs
+        << " job threads could be started (a memory or process limit?); the runs went on with those\n";
   const std::string shard = opt.shard_count > 1 ? " (shard " + std::to_string(opt.shard_index) + "/" + std::to_string(opt.shard_count) +
                                                       " of " + std::to_string(o.runs_total) + ")"
                                                 : "";
@@ -149,7 +152,7 @@ int SweepCommand::run_sweep_command(const BlockRegistry& registry, const LoadOpt
   if (!quiet_) {
     out << "sweep: " << o.runs_selected << " runs" << shard << ", " << o.failed << " failed";
     if (o.resumed) out << " (" << o.resumed << " kept from before)";
-    out << ", in " << std::setprecision(3) << o.wall << " s with " << opt.jobs << " job(s); wrote " << opt.out.string()
+    out << ", in " << std::setprecision(3) << o.wall << " s with " << (o.jobs_started > 0 ? o.jobs_started : opt.jobs) << " job(s); wrote " << opt.out.string()
         << " (summary.csv, summary.h5, timings.csv, sweep.json" << (spec.keep_signals ? ", runs/" : "") << ")\n";
   }
   if (plot_) {

@@ -8,6 +8,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -121,6 +123,16 @@ TEST(WrittenFiles, AManifestThatIsAFifoIsRefusedWithoutBlocking) {
   EXPECT_THAT(r.err, HasSubstr("not a regular file"));
 }
 
+TEST(WrittenFiles, PlotRefusesASignalsFileThatIsAFifoWithoutBlocking) {
+  Scene s("fifo_plot");
+  ASSERT_EQ(s.run().rc, 0);
+  fs::remove(s.out / "signals.csv");
+  ASSERT_EQ(::mkfifo((s.out / "signals.csv").c_str(), 0644), 0);
+  const auto r = cli({"plot", s.out.string()});
+  EXPECT_EQ(r.rc, kExitBadInput);
+  EXPECT_THAT(r.err, HasSubstr("signals.csv is not a regular file"));
+}
+
 TEST(WrittenFiles, AUsersResultsNamedFilesAreNeverDeleted) {
   Scene s("user_files");
   fs::create_directories(s.out);
@@ -195,6 +207,27 @@ TEST(WrittenFiles, ASweepLeavesAUsersSummaryAloneAndNeverFollowsLinks) {
   r = cli({"sweep", "--spec", spec.string(), "-o", out2.string(), "-q"});
   ASSERT_EQ(r.rc, 0) << r.err;
   EXPECT_TRUE(s.victim_intact());
+}
+
+TEST(WrittenFiles, ASweepGoesOnWithTheThreadsTheSystemGives) {
+  Scene s("sweep_threads");
+  const fs::path spec = write_sweep(s);
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  GTEST_SKIP() << "the sanitizers reserve terabytes of address space: no ulimit -v leaves room for them";
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+  GTEST_SKIP() << "the sanitizers reserve terabytes of address space: no ulimit -v leaves room for them";
+#endif
+#endif
+  // 600 threads of 8 MiB stacks do not fit in 1.5 GiB of address space: some cannot start.
+  const std::string cmd = "ulimit -v 1500000; '" + std::string(BLOCKSIM_EXE) + "' sweep --spec '" + spec.string() +
+                          "' -o '" + s.out.string() + "' --jobs 600 -q 2> '" + (s.dir / "err.txt").string() + "'";
+  const int rc = std::system(("sh -c \"" + cmd + "\"").c_str());
+  const std::string err = slurp(s.dir / "err.txt");
+  EXPECT_EQ(rc, 0) << err;
+  EXPECT_THAT(err, HasSubstr("job threads could be started")) << err;
+  const std::string summary = slurp(s.out / "summary.csv");
+  EXPECT_EQ(std::count(summary.begin(), summary.end(), '\n'), 5) << summary;  // the header and the four runs
 }
 
 TEST(WrittenFiles, AResumeAfterTheDiagramChangedIsRefused) {

@@ -19,6 +19,7 @@
 #include <mutex>
 #include <set>
 #include <sstream>
+#include <system_error>
 #include <thread>
 
 #include "framework/loader/diagram_loader.hpp"
@@ -536,7 +537,16 @@ SweepOutcome run_sweep(const SweepSpec& spec, const BlockRegistry& registry, con
   if (jobs > 1) mallopt(M_TRIM_THRESHOLD, 256 * 1024 * 1024);
 #endif
   std::vector<std::thread> threads;
-  for (int j = 1; j < jobs; ++j) threads.emplace_back(worker);
+  // A thread that cannot be started (a memory or process limit) leaves its runs to the
+  // others: every worker takes runs from the same queue until it is empty.
+  for (int j = 1; j < jobs; ++j) {
+    try {
+      threads.emplace_back(worker);
+    } catch (const std::system_error&) {
+      break;
+    }
+  }
+  out.jobs_started = static_cast<int>(threads.size()) + 1;
   worker();
   for (auto& t : threads) t.join();
   std::fclose(append);
