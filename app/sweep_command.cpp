@@ -138,8 +138,8 @@ int SweepCommand::run_sweep_command(const BlockRegistry& registry, const LoadOpt
     };
   const SweepOutcome o = run_sweep(spec, registry, opt);
   if (show && drawn) err << "\r" << std::string(drawn, ' ') << "\r" << std::flush;
-  if (o.jobs_started > 0 && o.jobs_started < opt.jobs)
-    err << "blocksim sweep: only " << o.jobs_started << " of " << opt.jobs
+  if (o.jobs_started < o.jobs)
+    err << "blocksim sweep: only " << o.jobs_started << " of " << o.jobs
         << " job threads could be started (a memory or process limit?); the runs went on with those\n";
   const std::string shard = opt.shard_count > 1 ? " (shard " + std::to_string(opt.shard_index) + "/" + std::to_string(opt.shard_count) +
                                                       " of " + std::to_string(o.runs_total) + ")"

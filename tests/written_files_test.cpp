@@ -211,7 +211,13 @@ TEST(WrittenFiles, ASweepLeavesAUsersSummaryAloneAndNeverFollowsLinks) {
 
 TEST(WrittenFiles, ASweepGoesOnWithTheThreadsTheSystemGives) {
   Scene s("sweep_threads");
-  const fs::path spec = write_sweep(s);
+  // 600 runs (--jobs is at most one thread per run).
+  json sweep = {{"diagram", "d.json"}, {"metrics", json::parse(R"([{"name": "peak", "kind": "max_abs", "signal": "wave.y[0]"}])")}};
+  json values = json::array();
+  for (int i = 0; i < 600; ++i) values.push_back(1.0 + i);
+  sweep["grid"] = json::array({{{"name", "amp"}, {"param", "wave.amplitude"}, {"values", values}}});
+  std::ofstream(s.dir / "spec.json") << sweep.dump();
+  const fs::path spec = s.dir / "spec.json";
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
   GTEST_SKIP() << "the sanitizers reserve terabytes of address space: no ulimit -v leaves room for them";
 #elif defined(__has_feature)
@@ -227,7 +233,7 @@ TEST(WrittenFiles, ASweepGoesOnWithTheThreadsTheSystemGives) {
   EXPECT_EQ(rc, 0) << err;
   EXPECT_THAT(err, HasSubstr("job threads could be started")) << err;
   const std::string summary = slurp(s.out / "summary.csv");
-  EXPECT_EQ(std::count(summary.begin(), summary.end(), '\n'), 5) << summary;  // the header and the four runs
+  EXPECT_EQ(std::count(summary.begin(), summary.end(), '\n'), 601);  // the header and every run
 }
 
 TEST(WrittenFiles, AResumeAfterTheDiagramChangedIsRefused) {

@@ -546,6 +546,7 @@ SweepOutcome run_sweep(const SweepSpec& spec, const BlockRegistry& registry, con
       break;
     }
   }
+  out.jobs = jobs;
   out.jobs_started = static_cast<int>(threads.size()) + 1;
   worker();
   for (auto& t : threads) t.join();

@@ -57,7 +57,8 @@ struct SweepOutcome {
   bool complete = false;   // every run of the shard has its row
   double wall = 0;
   std::vector<std::string> columns;  // of summary.csv
-  int jobs_started = 0;  // threads that ran runs (fewer than asked when the system refused some)
+  int jobs = 0;          // threads the sweep asked for (--jobs, at most one per run)
+  int jobs_started = 0;  // threads that ran runs (fewer when the system refused some)
 };
 
 // Checks that the spec's names resolve and its metrics' signals exist, then runs it.
