@@ -247,6 +247,28 @@ TEST(Sweeps, MergeRefusesMissingOrForeignShards) {
   EXPECT_THAT(r.err, HasSubstr("another sweep"));
 }
 
+TEST(Sweeps, TwoAxesOnOneParameterAndCollidingColumnsAreRefusedBeforeAnyRun) {
+  const fs::path dir = testing::temp_dir("sweep_collide");
+  // Two axes setting wave.amplitude: the second would overwrite the first in every run.
+  fs::path spec = write_case(dir, json::parse(R"({
+    "grid": [{"name": "a1", "param": "wave.amplitude", "values": [1, 2]},
+             {"name": "a2", "param": "wave.amplitude", "values": [3, 4]}],
+    "metrics": [{"name": "peak", "kind": "max_abs", "signal": "wave.y[0]"}]})"));
+  auto r = cli({"sweep", "--spec", spec.string(), "-o", (dir / "o1").string(), "-q"});
+  EXPECT_EQ(r.rc, kExitBadInput);
+  EXPECT_THAT(r.err, HasSubstr("/grid/1: axis \"a2\" sets wave.amplitude, which axis \"a1\" sets already")) << r.err;
+  // level.y is two wide: metric "lv" makes lv[0] and lv[1], and another metric is "lv[1]".
+  spec = write_case(dir, json::parse(R"({
+    "grid": [{"name": "amp", "param": "wave.amplitude", "values": [1, 2]}],
+    "metrics": [{"name": "lv", "kind": "final", "signal": "level.y"},
+                {"name": "lv[1]", "kind": "final", "signal": "wave.y[0]"}]})"));
+  r = cli({"sweep", "--spec", spec.string(), "-o", (dir / "o2").string(), "-q"});
+  EXPECT_EQ(r.rc, kExitBadInput);
+  EXPECT_THAT(r.err, HasSubstr("two columns \"lv[1]\"")) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "o2" / "summary.csv")) << "a run started before the columns were checked";
+  fs::remove_all(dir);
+}
+
 TEST(Sweeps, AFailedRunIsARowWithItsReasonAndTheOthersGoOn) {
   const fs::path dir = testing::temp_dir("sweep_fail");
   // A negative max_steps is refused by the diagram's checks; 20 steps are too few.

@@ -366,6 +366,15 @@ SweepOutcome run_sweep(const SweepSpec& spec, const BlockRegistry& registry, con
     for (const auto& a : *axes) out.columns.push_back(a.name);
   for (const char* c : kRunColumns) out.columns.push_back(c);
   out.columns.insert(out.columns.end(), metric_cols.begin(), metric_cols.end());
+  // A wide signal's metric "a" makes columns a[0], a[1], ...: one of them can be the name of
+  // another metric or axis. Found now, before any run, not by the HDF5 summary at the end.
+  {
+    std::set<std::string> seen;
+    for (const auto& c : out.columns)
+      if (!seen.insert(c).second)
+        throw InputError("the summary would have two columns \"" + c + "\" (a metric of a wide signal makes columns " +
+                         "NAME[0], NAME[1], ...; an axis or another metric has that name): rename one");
+  }
   const std::string header = join_header(out.columns);
 
   // The folder: locked, sweep.json first (incomplete), then the rows as they come.

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <set>
 
 #include "framework/core/json_path.hpp"
@@ -553,8 +554,17 @@ void check_sweep_spec(const SweepSpec& s, Diagnostics& diags) {
       diags.error(where, "the column name \"" + n + "\" is used twice (axes, metrics and the run's own columns: run, "
                          "success, failure, t_reached, steps, rhs_evals, events)");
   };
+  std::map<std::string, std::string> set_by;  // parameter -> the axis that sets it
   for (const auto* axes : {&s.grid, &s.random})
-    for (const auto& a : *axes) unique(a.name, a.where);
+    for (const auto& a : *axes) {
+      unique(a.name, a.where);
+      for (const auto& t : a.targets) {
+        const auto [it, fresh] = set_by.emplace(t.param, a.name);
+        if (!fresh)
+          diags.error(a.where, "axis \"" + a.name + "\" sets " + t.param + ", which axis \"" + it->second +
+                                   "\" sets already (one of the two would have no effect)");
+      }
+    }
   for (const auto& m : s.metrics) unique(m.name, m.where);
   if (!s.random.empty() && !s.samples_given)
     diags.error("/samples", "random axes need \"samples\" (or --samples): how many runs each grid point gets");
