@@ -119,15 +119,16 @@ struct Overrides {
       }
       max_steps = v;
     }
+    if (t_start) s.t_start = *t_start;
+    if (t_final) s.t_final = *t_final;
     if (solver) {
-      // "dirk:table=KVAERNO_4_2_3", "bdf:rtol=1e-8": a configuration as compare takes it.
-      if (solver->find(':') != std::string::npos) s.solver = parse_solver_config(*solver, s.solver, "--solver").settings;
+      // "dirk:table=KVAERNO_4_2_3", "bdf:rtol=1e-8": a configuration as compare takes it,
+      // over the run's span.
+      if (solver->find(':') != std::string::npos) s.solver = parse_solver_config(*solver, s, "--solver").settings;
       else s.solver.method = *solver;
     }
     if (rtol) s.solver.rtol = *rtol;
     if (atol) set_atol(s, *atol);
-    if (t_start) s.t_start = *t_start;
-    if (t_final) s.t_final = *t_final;
     if (dt) s.solver.dt = *dt;
     if (max_step) s.solver.max_step = *max_step;
     if (initial_step) s.solver.initial_step = *initial_step;
@@ -989,7 +990,7 @@ int blocksim_command(int argc, const char* const* argv, std::ostream& out, std::
       (*cmp ? cmp_ov : stf_ov).apply(settings, diags);
       if (!diags.empty()) throw InputError(file, diags);
       if (*stf) {
-        const SolverConfig ref = parse_solver_config(stf_ref, settings.solver, "--reference");
+        const SolverConfig ref = parse_solver_config(stf_ref, settings, "--reference");
         SimulationSettings rs = settings;
         rs.solver = ref.settings;
         const auto times = stf_times.empty() ? default_stiffness_times(settings) : stf_times;
@@ -1001,7 +1002,7 @@ int blocksim_command(int argc, const char* const* argv, std::ostream& out, std::
         return rep.failure.empty() ? kExitOk : kExitSimulationFailed;
       }
       std::vector<SolverConfig> configs;
-      for (const auto& s : cmp_solvers) configs.push_back(parse_solver_config(s, settings.solver));
+      for (const auto& s : cmp_solvers) configs.push_back(parse_solver_config(s, settings));
       // With sample hits, BDF at 1e-12 restarts at every hit and runs out of steps: a
       // one-step reference at a tenth of the fastest sample time is exact at the hits.
       if (cmp_ref_opt->count() == 0) {
@@ -1020,7 +1021,7 @@ int blocksim_command(int argc, const char* const* argv, std::ostream& out, std::
           }
         }
       }
-      const SolverConfig ref = parse_solver_config(cmp_ref, settings.solver, "--reference");
+      const SolverConfig ref = parse_solver_config(cmp_ref, settings, "--reference");
       if (cmp_out.empty()) cmp_out = (fs::path("results") / ("compare-" + fs::path(file).stem().string())).string();
       Comparison c = compare_solvers(*d.diagram, settings, ref, configs, cmp_signals, stop,
                                      d.spec.reference.given() && d.spec.reference.t == settings.t_final ? &d.spec.reference : nullptr);

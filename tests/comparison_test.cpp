@@ -1,11 +1,13 @@
 // Solver comparison: convergence orders, the outputs of `blocksim compare`, and a
 // configuration that fails.
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <sstream>
 
 #include "app/commands.hpp"
 #include "framework/analysis/comparison.hpp"
+#include "tests/cli_support.hpp"
 #include "tests/test_support.hpp"
 
 namespace blocksim::testing {
@@ -20,7 +22,7 @@ const char* kArm = R"({"name": "arm", "blocks": [
 
 double error_of(const std::string& config) {
   LoadedDiagram d = load_text(kArm);
-  const SolverSettings base = d.spec.simulation.solver;
+  const SimulationSettings& base = d.spec.simulation;
   const Comparison c = compare_solvers(*d.diagram, d.spec.simulation,
                                        parse_solver_config("bdf:rtol=1e-13,atol=1e-14", base),
                                        {parse_solver_config(config, base)});
@@ -43,6 +45,26 @@ TEST(Comparison, BdfErrorFallsWithTheTolerance) {
                e10 = error_of("bdf:rtol=1e-10,atol=1e-12");
   EXPECT_LT(e8, 0.2 * e6);
   EXPECT_LT(e10, 0.2 * e8);
+}
+
+TEST(Comparison, AFixedStepIsCheckedAgainstTheRunsOwnSpan) {
+  SimulationSettings run;
+  run.t_start = 0;
+  run.t_final = 100;  // a step of 2 s is fine over 100 s (it was refused against 1 s)
+  EXPECT_EQ(parse_solver_config("rk4:dt=2", run).settings.dt, 2.0);
+  run.t_final = 0.5;  // and 0.8 s is longer than 0.5 s (it was accepted against 1 s)
+  expect_input_error([&] { parse_solver_config("rk4:dt=0.8", run); }, {"rk4:dt=0.8", "larger than the time span"});
+  // The same through the command line, with the diagram's span.
+  namespace fs = std::filesystem;
+  const fs::path dir = temp_dir("compare_span");
+  fs::create_directories(dir);
+  nlohmann::json arm = nlohmann::json::parse(kArm);
+  arm["simulation"]["t_final"] = 0.5;
+  std::ofstream(dir / "arm.json") << arm.dump();
+  const auto r = cli({"compare", (dir / "arm.json").string(), "--solvers", "rk4:dt=0.8"});
+  EXPECT_EQ(r.rc, kExitBadInput);
+  EXPECT_THAT(r.err, ::testing::HasSubstr("larger than the time span")) << r.err;
+  fs::remove_all(dir);
 }
 
 TEST(Comparison, BadConfigurationsAreInputErrors) {
@@ -71,15 +93,16 @@ TEST(Comparison, BadConfigurationsAreInputErrors) {
 // A configuration starts from the diagram's solver settings; what belongs to the diagram's
 // method alone (its table, max_order, ...) stays behind when a configuration changes method.
 TEST(Comparison, MethodSpecificSettingsStayWithTheirMethod) {
-  SolverSettings base;
+  SimulationSettings run;
+  SolverSettings& base = run.solver;
   base.method = "bdf";
   base.max_order = 4;
   base.stability_limit_detection = true;
   base.max_nonlinear_iters = 5;
-  const SolverConfig same = parse_solver_config("bdf:rtol=1e-7", base);
+  const SolverConfig same = parse_solver_config("bdf:rtol=1e-7", run);
   EXPECT_EQ(same.settings.max_order, 4);
   EXPECT_TRUE(same.settings.stability_limit_detection);
-  const SolverConfig other = parse_solver_config("dirk", base);
+  const SolverConfig other = parse_solver_config("dirk", run);
   EXPECT_EQ(other.settings.max_order, 0);
   EXPECT_FALSE(other.settings.stability_limit_detection);
   EXPECT_EQ(other.settings.max_nonlinear_iters, 5);  // applies to dirk too
@@ -90,11 +113,11 @@ TEST(Comparison, MethodSpecificSettingsStayWithTheirMethod) {
 TEST(Comparison, MaxOrderReachesTheSolver) {
   const LoadedDiagram d = load_diagram(source_path("diagrams/stiff_linear.json"), registry(), source_tree_includes());
   SimulationSettings s = d.spec.simulation;
-  s.solver = parse_solver_config("bdf:rtol=1e-6", s.solver).settings;
+  s.solver = parse_solver_config("bdf:rtol=1e-6", s).settings;
   const SimulationResult five = simulate(*d.diagram, s);
-  s.solver = parse_solver_config("bdf:rtol=1e-6,max_order=1", s.solver).settings;
+  s.solver = parse_solver_config("bdf:rtol=1e-6,max_order=1", s).settings;
   const SimulationResult one = simulate(*d.diagram, s);
-  s.solver = parse_solver_config("bdf:rtol=1e-6,max_order=2,stability_limit_detection=true", s.solver).settings;
+  s.solver = parse_solver_config("bdf:rtol=1e-6,max_order=2,stability_limit_detection=true", s).settings;
   const SimulationResult two = simulate(*d.diagram, s);
   ASSERT_TRUE(five.complete && one.complete && two.complete);
   EXPECT_GT(one.stats.steps, 5 * five.stats.steps);
@@ -110,7 +133,7 @@ TEST(Comparison, ProfilingTimesThePartsAndChangesNothing) {
     SimulationSettings s = d.spec.simulation;
     s.t_final = 1.0;
     s.output_interval = 0.1;
-    s.solver = parse_solver_config(method, s.solver).settings;
+    s.solver = parse_solver_config(method, s).settings;
     const SimulationResult plain = simulate(*d.diagram, s);
     s.solver.profile = true;
     const SimulationResult timed = simulate(*d.diagram, s);
@@ -172,12 +195,13 @@ TEST(Comparison, CommandWritesEveryFileAndListsAFailingConfiguration) {
 }
 
 TEST(Comparison, AnRtolOverrideScalesTheAtolAndAnExplicitAtolIsKept) {
-  SolverSettings base;
+  SimulationSettings run;
+  SolverSettings& base = run.solver;
   base.rtol = 1e-6;
   base.atol = 1e-8;
-  EXPECT_DOUBLE_EQ(parse_solver_config("bdf:rtol=1e-12", base).settings.atol, 1e-14);
-  EXPECT_DOUBLE_EQ(parse_solver_config("bdf:rtol=1e-12,atol=1e-9", base).settings.atol, 1e-9);
-  EXPECT_DOUBLE_EQ(parse_solver_config("bdf", base).settings.atol, 1e-8);
+  EXPECT_DOUBLE_EQ(parse_solver_config("bdf:rtol=1e-12", run).settings.atol, 1e-14);
+  EXPECT_DOUBLE_EQ(parse_solver_config("bdf:rtol=1e-12,atol=1e-9", run).settings.atol, 1e-9);
+  EXPECT_DOUBLE_EQ(parse_solver_config("bdf", run).settings.atol, 1e-8);
 }
 
 TEST(Comparison, ARunThatFinishesWithALargeErrorIsInaccurateNotOk) {

@@ -224,9 +224,9 @@ TEST(StateAtol, ReachesTheSolver) {
 
 TEST(CompareWithReference, ReportsSignificantDigitsThatGrowWithTheTolerance) {
   const LoadedDiagram d = load_stiff("hires");
-  SolverConfig ref = parse_solver_config("bdf:rtol=1e-12,atol=1e-14", d.spec.simulation.solver);
-  std::vector<SolverConfig> configs = {parse_solver_config("bdf:rtol=1e-4", d.spec.simulation.solver),
-                                       parse_solver_config("bdf:rtol=1e-8", d.spec.simulation.solver)};
+  SolverConfig ref = parse_solver_config("bdf:rtol=1e-12,atol=1e-14", d.spec.simulation);
+  std::vector<SolverConfig> configs = {parse_solver_config("bdf:rtol=1e-4", d.spec.simulation),
+                                       parse_solver_config("bdf:rtol=1e-8", d.spec.simulation)};
   const Comparison c = compare_solvers(*d.diagram, d.spec.simulation, ref, configs, {}, {}, &d.spec.reference);
   ASSERT_EQ(c.rows.size(), 2u);
   EXPECT_GT(c.rows[0].scd, 2.0);

@@ -11,15 +11,19 @@
 
 namespace blocksim {
 
-SolverConfig parse_solver_config(const std::string& text, const SolverSettings& base, const std::string& what) {
+SolverConfig parse_solver_config(const std::string& text, const SimulationSettings& run, const std::string& what) {
+  const SolverSettings& base = run.solver;
   SolverConfig c;
   c.label = text;
   const auto colon = text.find(':');
   const std::string method = text.substr(0, colon);
   // The base's settings as a "simulation" object, the configuration's keys on top, read back
   // by the one settings reader (so a bad value gets the message a diagram would get).
+  // Over the run's own time span: a fixed step is checked against it (dt larger than the
+  // span, or below the time's resolution near t_start).
   SimulationSettings start;
-  start.t_final = 1.0;
+  start.t_start = run.t_start;
+  start.t_final = run.t_final;
   start.solver = base.for_method(method);
   nlohmann::json j = simulation_settings_json(start);
   j.erase("max_steps");  // effective_max_steps(): keep "automatic" automatic

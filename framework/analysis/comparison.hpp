@@ -23,8 +23,9 @@ struct SolverConfig {
 };
 
 // "method[:key=value[,key=value...]]", keys rtol, atol, dt, max_step, initial_step,
-// max_steps; unspecified values come from `base`. Throws InputError naming `what`.
-SolverConfig parse_solver_config(const std::string& text, const SolverSettings& base,
+// max_steps; unspecified values come from `run`'s solver, and the values are checked over
+// `run`'s time span. Throws InputError naming `what`.
+SolverConfig parse_solver_config(const std::string& text, const SimulationSettings& run,
                                  const std::string& what = "--solvers");
 
 struct ComparisonRow {
