@@ -380,7 +380,7 @@ std::vector<fs::path> make_sweep_plots(const fs::path& dir, const SweepSpec& spe
   std::ostringstream gp;
   const fs::path script = pdir / "sweep_plots.gp";
   gp << "# Written by blocksim; run it from anywhere with: gnuplot " << gnuplot_string(abs_path(script)) << "\n"
-     << "set datafile separator ','\nset grid\nset key outside right top\nset datafile missing ''\n";
+     << "set datafile separator ','\nset grid\nset key outside right top\nset datafile missing ''\nset format y '%.3g'\n";
   auto ok = [&](const std::vector<std::string>& r) { return success >= 0 && r[static_cast<std::size_t>(success)] == "1"; };
   auto number17 = [](double v) { return (std::ostringstream() << std::setprecision(17) << v).str(); };
   auto begin_figure = [&](const fs::path& png, const Metric& m, const std::string& title) {

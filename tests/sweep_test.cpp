@@ -398,6 +398,9 @@ TEST(Sweeps, ProgressLineAndPlotsOfMetricsAgainstAxesAndHistograms) {
     const std::string png = slurp(dir / "o" / "plots" / f);
     EXPECT_EQ(png.substr(0, 4), "\x89PNG") << f;
   }
+  // Tick labels with three significant digits, as the run plots have (gnuplot's default
+  // %g-like format printed 0.000002 three times on one axis).
+  EXPECT_THAT(slurp(dir / "o" / "plots" / "sweep_plots.gp"), HasSubstr("set format y '%.3g'"));
   // The data behind "peak against amp": the largest peak over the samples at each amplitude
   // (peaks are positive: the largest in magnitude).
   const SummaryTable t = read_summary_table(dir / "o" / "summary.csv");

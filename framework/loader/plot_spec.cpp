@@ -1,7 +1,9 @@
 #include "framework/loader/plot_spec.hpp"
 
 #include <algorithm>
+#include <map>
 
+#include "framework/core/params.hpp"
 #include "framework/loader/parse_diagram.hpp"
 
 namespace blocksim {
@@ -23,6 +25,10 @@ void check_plot_structure(const json& plots, const JsonPath& path, Diagnostics& 
     if (const std::string bad = describe_control_character(obj[key].get<std::string>()); !bad.empty())
       diags.error(at / key, std::string(key) + " contains " + bad + " (control characters are not allowed in plot text)");
   };
+  // What gnuplot would refuse only after a whole run, or draw unreadably, is refused here:
+  // two figures to one file, more panels than a figure can show.
+  constexpr std::size_t kMaxPanels = 24;
+  std::map<std::string, std::size_t> file_of;  // figure file -> the plot that writes it
   for (std::size_t i = 0; i < plots.size(); ++i) {
     const JsonPath p = path / i;
     const json& f = plots[i];
@@ -37,13 +43,20 @@ void check_plot_structure(const json& plots, const JsonPath& path, Diagnostics& 
       if (n.size() < 5 || n.find('/') != std::string::npos || n.find('\\') != std::string::npos || n.front() == '.') return false;
       return n.ends_with(".png") || n.ends_with(".svg") || n.ends_with(".pdf");
     };
-    if (!f.contains("file") || !figure_file(f["file"]))
+    if (!f.contains("file") || !figure_file(f["file"])) {
       diags.error(p / "file", "plot needs \"file\": a file name without folders ending in .png, .svg or .pdf (\"name.png\")");
+    } else if (const auto [it, fresh] = file_of.emplace(f["file"].get<std::string>(), i); !fresh) {
+      diags.error(p / "file", "plot " + std::to_string(it->second) + " writes \"" + it->first +
+                                  "\" already: each plot needs a file of its own");
+    }
     check_text(f, "title", p);
     if (!f.contains("panels") || !f["panels"].is_array() || f["panels"].empty()) {
       diags.error(p / "panels", "plot needs a non-empty \"panels\" array");
       continue;
     }
+    if (f["panels"].size() > kMaxPanels)
+      diags.error(p / "panels", "a plot has at most " + std::to_string(kMaxPanels) + " panels (" +
+                                    std::to_string(f["panels"].size()) + " here): split them over several plots");
     for (std::size_t k = 0; k < f["panels"].size(); ++k) {
       const JsonPath pp = p / "panels" / k;
       const json& pan = f["panels"][k];
@@ -60,6 +73,14 @@ void check_plot_structure(const json& plots, const JsonPath& path, Diagnostics& 
       if (pan.contains("yrange") && !(pan["yrange"].is_array() && pan["yrange"].size() == 2 &&
                                       pan["yrange"][0].is_number() && pan["yrange"][1].is_number()))
         diags.error(pp / "yrange", "yrange must be [low, high]");
+      else if (pan.contains("yrange")) {
+        const double lo = pan["yrange"][0].get<double>(), hi = pan["yrange"][1].get<double>();
+        if (!(lo < hi))
+          diags.error(pp / "yrange", "yrange [" + fmt_number(lo) + ", " + fmt_number(hi) + "] must have low < high");
+        else if (pan.contains("log_y") && pan["log_y"].is_boolean() && pan["log_y"].get<bool>() && !(lo > 0))
+          diags.error(pp / "yrange", "a log_y panel's yrange must be positive, got [" + fmt_number(lo) + ", " +
+                                         fmt_number(hi) + "] (the axis shows |y|)");
+      }
       if (!pan.contains("series") || !pan["series"].is_array() || pan["series"].empty()) {
         diags.error(pp / "series", "panel needs a non-empty \"series\" array");
         continue;
