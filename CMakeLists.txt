@@ -120,6 +120,9 @@ else()
   set_property(SOURCE framework/solve/sundials_integrator.cpp APPEND PROPERTY COMPILE_DEFINITIONS BLOCKSIM_SUNDIALS_UNOPTIMISED=1)
 endif()
 target_compile_definitions(blocksim_lib PUBLIC BLOCKSIM_VERSION="${PROJECT_VERSION}")
+# The public headers are C++20: a plugin that links blocksim::blocksim compiles as C++20
+# without saying so itself.
+target_compile_features(blocksim_lib INTERFACE cxx_std_20)
 
 # --- the command-line program -----------------------------------------------
 add_library(blocksim_app STATIC app/commands.cpp app/plot.cpp app/draw.cpp app/external_tool.cpp app/sweep_command.cpp)
@@ -141,6 +144,9 @@ install(TARGETS blocksim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY diagrams/ DESTINATION ${CMAKE_INSTALL_DATADIR}/blocksim/diagrams)
 install(DIRECTORY examples/ DESTINATION ${CMAKE_INSTALL_DATADIR}/blocksim/examples)
 install(EXPORT blocksimTargets NAMESPACE blocksim:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/blocksim)
+# The same targets from the build tree: a plugin builds against it with -Dblocksim_DIR=build
+# (blocksimConfig.cmake below is written into the build tree too).
+export(EXPORT blocksimTargets NAMESPACE blocksim:: FILE ${CMAKE_CURRENT_BINARY_DIR}/blocksimTargets.cmake)
 configure_package_config_file(cmake/blocksimConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/blocksimConfig.cmake
                               INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/blocksim)
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/blocksimConfigVersion.cmake

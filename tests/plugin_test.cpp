@@ -178,6 +178,13 @@ TEST(PluginExample, BuildsOutOfTreeAgainstTheInstalledPackageAndRuns) {
   ASSERT_TRUE(sh("cmake -S " + source_path("examples/plugin") + " -B " + build + " -DCMAKE_PREFIX_PATH=" + prefix +
                  " -DCMAKE_CXX_COMPILER=" + BLOCKSIM_CXX_COMPILER));
   ASSERT_TRUE(sh("cmake --build " + build));
+  // The same example against the build tree (its exported targets), with the same four
+  // lines: no C++ standard set by the plugin, blocksim::blocksim carries C++20.
+  const std::string build_tree = (tmp / "build-tree").string();
+  ASSERT_TRUE(sh("cmake -S " + source_path("examples/plugin") + " -B " + build_tree + " -Dblocksim_DIR=" +
+                 std::string(BLOCKSIM_BINARY_DIR) + " -DCMAKE_CXX_COMPILER=" + BLOCKSIM_CXX_COMPILER));
+  ASSERT_TRUE(sh("cmake --build " + build_tree));
+  EXPECT_TRUE(fs::exists(fs::path(build_tree) / "libdc_motor.so"));
   // The example diagram, pointed at this build of the plugin.
   nlohmann::json d = read_json("examples/plugin/dc_motor_step.json");
   d["plugins"] = {build + "/libdc_motor.so"};
