@@ -170,6 +170,18 @@ TEST(SweepSpecs, ProblemsAreReportedAtTheirJsonPaths) {
   check_sweep_spec(s, d2);
   EXPECT_TRUE(testing::has_problem(d2, "/samples", "random axes need")) << d2.to_string("x");
   testing::expect_input_error([] { parse_grid_option("x.v=1,two"); }, {"--grid", "two", "not a finite number"});
+  // Axis arithmetic that overflows: a range wider than a double, an affine target to inf.
+  Diagnostics d3;
+  parse_sweep_spec(json::parse(R"({"grid": [{"name": "w", "param": "x.v", "values": {"from": -1e308, "to": 1e308, "num": 3}}],
+    "metrics": [{"name": "m", "kind": "max_abs", "signal": "a.b"}]})"), "spec.json", d3);
+  EXPECT_TRUE(testing::has_problem(d3, "/grid/0/values", "wider than a double holds")) << d3.to_string("x");
+  Diagnostics d4;
+  const SweepSpec big = parse_sweep_spec(json::parse(R"({"grid": [{"name": "w", "values": [1, 10],
+    "set": {"x.v": {"offset": 0, "scale": 1e308}}}], "metrics": [{"name": "m", "kind": "max_abs", "signal": "a.b"}]})"),
+                                         "spec.json", d4);
+  ASSERT_TRUE(d4.empty()) << d4.to_string("x");
+  check_sweep_spec(big, d4);
+  EXPECT_TRUE(testing::has_problem(d4, "/grid/0", "which is not a finite number")) << d4.to_string("x");
   testing::expect_input_error([] { parse_random_option("x.v=gauss:0:1"); }, {"--random", "uniform"});
   testing::expect_input_error([] { parse_shard("2/2"); }, {"--shard 2/2", "0 .. N-1"});
 }

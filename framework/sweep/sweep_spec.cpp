@@ -34,6 +34,10 @@ bool read_range(const json& j, const JsonPath& at, std::vector<double>& out, Dia
     diags.error(at / "num", "must be a whole number from 1 to " + std::to_string(kMaxAxisValues) + ", got " + fmt_number(n));
     return false;
   }
+  if (!std::isfinite(to - from)) {  // {"from": -1e308, "to": 1e308}: the values would be inf and NaN
+    diags.error(at, "the range from " + fmt_number(from) + " to " + fmt_number(to) + " is wider than a double holds");
+    return false;
+  }
   const long num = static_cast<long>(n);
   for (long k = 0; k < num; ++k)
     out.push_back(num == 1 ? from : (k == num - 1 ? to : from + (to - from) * static_cast<double>(k) / static_cast<double>(num - 1)));
@@ -559,6 +563,12 @@ void check_sweep_spec(const SweepSpec& s, Diagnostics& diags) {
     for (const auto& a : *axes) {
       unique(a.name, a.where);
       for (const auto& t : a.targets) {
+        for (double v : a.values)
+          if (!std::isfinite(t.offset + t.scale * v)) {
+            diags.error(a.where, "axis \"" + a.name + "\" sets " + t.param + " to " + fmt_number(t.offset) + " + " +
+                                     fmt_number(t.scale) + " * " + fmt_number(v) + ", which is not a finite number");
+            break;
+          }
         const auto [it, fresh] = set_by.emplace(t.param, a.name);
         if (!fresh)
           diags.error(a.where, "axis \"" + a.name + "\" sets " + t.param + ", which axis \"" + it->second +
