@@ -99,7 +99,7 @@ if(NOT BLOCKSIM_TEST_SUBSET)
     # One build at a time in the build tree.
     set_tests_properties(${name} PROPERTIES RESOURCE_LOCK build_tree)
     if(probe IN_LIST upward)
-      set_tests_properties(${name} PROPERTIES PASS_REGULAR_EXPRESSION "No such file or directory")
+      set_tests_properties(${name} PROPERTIES PASS_REGULAR_EXPRESSION "No such file or directory|file not found")  # gcc | clang
     endif()
   endforeach()
   # docs/layers.dot (rendered in docs/architecture.md) is the picture this build makes.
