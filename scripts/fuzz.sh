@@ -37,10 +37,11 @@ for target in urdf sweep; do
   esac
   old=(tests/fuzz_corpus/"$target"-*)
   if [ ${#old[@]} -gt 0 ]; then
-    "$exe" "${old[@]}" > "build-asan/fuzz-logs/$target-regressions.log" 2>&1 || { tail -40 "build-asan/fuzz-logs/$target-regressions.log"; exit 1; }
+    LSAN_OPTIONS="suppressions=$PWD/fuzz/lsan.supp" "$exe" "${old[@]}" > "build-asan/fuzz-logs/$target-regressions.log" 2>&1 || { tail -40 "build-asan/fuzz-logs/$target-regressions.log"; exit 1; }
   fi
   w=$(mktemp -d)
-  "$exe" "$w" "${seeds[@]}" -max_total_time="$SHARE" -max_len=65536 -timeout=10 -rss_limit_mb=2048 \
+  # urdfdom leaks on some files it refuses (fuzz/lsan.supp says which); ours must not.
+  LSAN_OPTIONS="suppressions=$PWD/fuzz/lsan.supp" "$exe" "$w" "${seeds[@]}" -max_total_time="$SHARE" -max_len=65536 -timeout=10 -rss_limit_mb=2048 \
       -artifact_prefix="tests/fuzz_corpus/$target-" -print_final_stats=1 > "build-asan/fuzz-logs/$target.log" 2>&1 \
     || { tail -60 "build-asan/fuzz-logs/$target.log"; rm -rf "$w"; echo "fuzz ($target): FAILED, the input is in tests/fuzz_corpus/"; exit 1; }
   rm -rf "$w"

@@ -155,9 +155,16 @@ void refuse_kinematic_loops(const urdf::ModelInterface& m) {
   for (const auto& [name, link] : m.links_) {
     std::size_t up = 0;
     for (urdf::LinkConstSharedPtr l = link; l; l = l->getParent())
-      if (++up > n)
+      if (++up > n) {
+        // The links hold their children by shared_ptr: round a loop they hold each other,
+        // and the model would never be freed. Cut every link's children first.
+        for (const auto& [other, l2] : m.links_) {
+          l2->child_links.clear();
+          l2->child_joints.clear();
+        }
         fail("the joints make a kinematic loop through link \"" + name + "\" (a joint's child is an ancestor of its "
              "parent): blocksim models a serial chain from base to tip", "file");
+      }
   }
 }
 }  // namespace
