@@ -20,6 +20,8 @@ if [ ${#regressions[@]} -gt 0 ]; then
   "$FUZZER" "${regressions[@]}" > build-asan/fuzz-logs/regressions.log 2>&1 || { tail -40 build-asan/fuzz-logs/regressions.log; exit 1; }
   echo "fuzz: ${#regressions[@]} regression input(s) pass"
 fi
+# urdfdom leaks on some files it refuses (fuzz/lsan.supp): a diagram may name a URDF too.
+export LSAN_OPTIONS="suppressions=$PWD/fuzz/lsan.supp"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 "$FUZZER" "$work" diagrams diagrams/stiff tests/bad_diagrams fuzz/seeds -dict=fuzz/diagram.dict -max_total_time="$SECONDS_TO_RUN" -max_len=8192 -timeout=10 \
@@ -37,11 +39,10 @@ for target in urdf sweep; do
   esac
   old=(tests/fuzz_corpus/"$target"-*)
   if [ ${#old[@]} -gt 0 ]; then
-    LSAN_OPTIONS="suppressions=$PWD/fuzz/lsan.supp" "$exe" "${old[@]}" > "build-asan/fuzz-logs/$target-regressions.log" 2>&1 || { tail -40 "build-asan/fuzz-logs/$target-regressions.log"; exit 1; }
+    "$exe" "${old[@]}" > "build-asan/fuzz-logs/$target-regressions.log" 2>&1 || { tail -40 "build-asan/fuzz-logs/$target-regressions.log"; exit 1; }
   fi
   w=$(mktemp -d)
-  # urdfdom leaks on some files it refuses (fuzz/lsan.supp says which); ours must not.
-  LSAN_OPTIONS="suppressions=$PWD/fuzz/lsan.supp" "$exe" "$w" "${seeds[@]}" -max_total_time="$SHARE" -max_len=65536 -timeout=10 -rss_limit_mb=2048 \
+  "$exe" "$w" "${seeds[@]}" -max_total_time="$SHARE" -max_len=65536 -timeout=10 -rss_limit_mb=2048 \
       -artifact_prefix="tests/fuzz_corpus/$target-" -print_final_stats=1 > "build-asan/fuzz-logs/$target.log" 2>&1 \
     || { tail -60 "build-asan/fuzz-logs/$target.log"; rm -rf "$w"; echo "fuzz ($target): FAILED, the input is in tests/fuzz_corpus/"; exit 1; }
   rm -rf "$w"
