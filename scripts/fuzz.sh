@@ -11,6 +11,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SECONDS_TO_RUN="${1:-60}"
+# urdfdom leaks on some files it refuses (fuzz/lsan.supp): a diagram may name a URDF too.
+export LSAN_OPTIONS="suppressions=$PWD/fuzz/lsan.supp"
 bash scripts/asan_build.sh diagram_fuzzer urdf_fuzzer sweep_spec_fuzzer
 FUZZER=build-asan/fuzz/diagram_fuzzer
 mkdir -p build-asan/fuzz-logs
@@ -20,8 +22,6 @@ if [ ${#regressions[@]} -gt 0 ]; then
   "$FUZZER" "${regressions[@]}" > build-asan/fuzz-logs/regressions.log 2>&1 || { tail -40 build-asan/fuzz-logs/regressions.log; exit 1; }
   echo "fuzz: ${#regressions[@]} regression input(s) pass"
 fi
-# urdfdom leaks on some files it refuses (fuzz/lsan.supp): a diagram may name a URDF too.
-export LSAN_OPTIONS="suppressions=$PWD/fuzz/lsan.supp"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 "$FUZZER" "$work" diagrams diagrams/stiff tests/bad_diagrams fuzz/seeds -dict=fuzz/diagram.dict -max_total_time="$SECONDS_TO_RUN" -max_len=8192 -timeout=10 \
