@@ -214,18 +214,25 @@ TEST(DiscreteTime, BadSampleTimesAreRefusedAtTheParameter) {
   }
 }
 
-TEST(DiscreteTime, TooManyHitsEndTheRunWithTheCount) {
-  const json d = {{"name", "fine"},
-                  {"blocks",
-                   {{{"name", "one"}, {"type", "constant"}},
-                    {{"name", "h"}, {"type", "zero_order_hold"}, {"params", {{"sample_time", 1e-9}}}}}},
-                  {"connections", {{{"from", "one.y"}, {"to", "h.u"}}}},
-                  {"simulation", {{"t_final", 100.0}}}};
+TEST(DiscreteTime, TooManyHitsAreRefusedAtLoadAndEndARunWithTheCount) {
+  json d = {{"name", "fine"},
+            {"blocks",
+             {{{"name", "one"}, {"type", "constant"}},
+              {{"name", "h"}, {"type", "zero_order_hold"}, {"params", {{"sample_time", 1e-9}}}}}},
+            {"connections", {{{"from", "one.y"}, {"to", "h.u"}}}},
+            {"simulation", {{"t_final", 100.0}}}};
+  // Over the diagram's own span the loader (so `check` too) refuses it, at the parameter.
+  testing::expect_input_error([&] { load(d); }, {"/blocks/1/params/sample_time", "1e+11 sample hits"});
+  // A run whose span is made longer after loading meets the same limit at run time.
+  d["blocks"][1]["params"]["sample_time"] = 1e-6;
+  d["simulation"]["t_final"] = 1.0;
   LoadedDiagram ld = load(d);
-  const SimulationResult r = simulate(*ld.diagram, ld.spec.simulation);
+  SimulationSettings s = ld.spec.simulation;
+  s.t_final = 100.0;
+  const SimulationResult r = simulate(*ld.diagram, s);
   EXPECT_FALSE(r.complete);
   EXPECT_NE(r.failure.find("sample hits"), std::string::npos) << r.failure;
-  EXPECT_NE(r.failure.find("1e+11"), std::string::npos) << r.failure;
+  EXPECT_NE(r.failure.find("99999999 sample hits"), std::string::npos) << r.failure;
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 #include "framework/solve/sample_times.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <set>
 
@@ -59,6 +60,17 @@ std::unique_ptr<CompiledDiagram> build_diagram(const DiagramSpec& spec,
     }
     try {
       BlockPtr blk(type->make(*params).release(), BlockDeleter{type->library});
+      // A sample time far below the run's span: refused here, at the parameter, as `run`
+      // would refuse it at the first segment (DiscreteBlock::kMaxHits).
+      if (const auto* d = dynamic_cast<const DiscreteBlock*>(blk.get()); d && d->sample_time().period > 0) {
+        const double hits = (spec.simulation.t_final - spec.simulation.t_start) / d->sample_time().period;
+        if (hits > static_cast<double>(DiscreteBlock::kMaxHits))
+          report(diags, at / "params" / "sample_time",
+                 "block \"" + b.name + "\": a sample time of " + fmt_number(d->sample_time().period) + " s gives " +
+                     fmt_number(std::floor(hits)) + " sample hits between t = " + fmt_number(spec.simulation.t_start) +
+                     " and " + fmt_number(spec.simulation.t_final) + " (at most " + std::to_string(DiscreteBlock::kMaxHits) +
+                     "; each is an integrator restart)");
+      }
       index[b.name] = static_cast<int>(w.blocks.size());
       w.names.push_back(b.name);
       w.types.push_back(b.type);
