@@ -17,6 +17,7 @@
 #include <unistd.h>
 
 #include "app/draw.hpp"
+#include "app/external_tool.hpp"
 #include "app/plot.hpp"
 #include "framework/analysis/stability.hpp"
 #include "app/sweep_command.hpp"
@@ -369,7 +370,10 @@ int blocksim_main(int argc, const char* const* argv, std::ostream& out, std::ost
                   const StopSource* stop_source) {
   EscapingBuf buf(raw_err);
   std::ostream err(&buf);
+  // gnuplot and dot are stopped with the run (external_tool.hpp).
+  set_external_tool_stop(stop_source ? stop_source->flag() : nullptr);
   const int rc = blocksim_command(argc, argv, out, err, stop_source);
+  set_external_tool_stop(nullptr);
   err.flush();
   return rc;
 }

@@ -1,5 +1,7 @@
 #include "app/external_tool.hpp"
 
+#include <poll.h>
+#include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -11,6 +13,12 @@
 extern char** environ;
 
 namespace blocksim {
+
+namespace {
+const std::atomic<bool>* g_stop = nullptr;
+}  // namespace
+
+void set_external_tool_stop(const std::atomic<bool>* flag) { g_stop = flag; }
 
 void run_external_tool(const std::vector<std::string>& args, const std::string& missing) {
   if (args.empty()) throw std::runtime_error("no program to run");
@@ -33,9 +41,21 @@ void run_external_tool(const std::vector<std::string>& args, const std::string& 
     if (rc_spawn == ENOENT) throw std::runtime_error(args[0] + " was not found; " + missing);
     throw std::runtime_error("cannot start " + args[0] + ": " + std::strerror(rc_spawn));
   }
+  // Its output is read until it closes it, in slices of 100 ms, so that a stop request is
+  // seen while it runs (a signal handler only sets a flag; the read would go on).
   std::string output;
   char buf[512];
+  bool stopped = false;
   for (;;) {
+    if (g_stop && g_stop->load(std::memory_order_relaxed)) {
+      stopped = true;
+      ::kill(pid, SIGTERM);
+      break;
+    }
+    pollfd p{out[0], POLLIN, 0};
+    const int ready = ::poll(&p, 1, 100);
+    if (ready < 0 && errno == EINTR) continue;
+    if (ready == 0) continue;
     const ssize_t n = read(out[0], buf, sizeof buf);
     if (n > 0) output.append(buf, static_cast<std::size_t>(n));
     else if (n < 0 && errno == EINTR) continue;
@@ -43,6 +63,19 @@ void run_external_tool(const std::vector<std::string>& args, const std::string& 
   }
   close(out[0]);
   int status = 0;
+  if (stopped) {
+    // A second to end on SIGTERM, then SIGKILL: the program never outlives the stop.
+    for (int i = 0; i < 10; ++i) {
+      if (waitpid(pid, &status, WNOHANG) == pid) break;
+      ::usleep(100000);
+      if (i == 9) {
+        ::kill(pid, SIGKILL);
+        while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+        }
+      }
+    }
+    throw std::runtime_error("stopped: " + args[0] + " was interrupted (SIGINT or SIGTERM) and ended");
+  }
   while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
   }
   if (!(WIFEXITED(status) && WEXITSTATUS(status) == 0)) {

@@ -1,7 +1,13 @@
 // Hostile input: diagram text never runs as code (gnuplot, a shell), plugin and subsystem
 // paths are files where the user says they are, and inputs built to hang or blow up the
 // loader fail fast with a clear error.
+#include <fcntl.h>
+#include <spawn.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <csignal>
 
 #include <filesystem>
 #include <fstream>
@@ -11,6 +17,8 @@
 #include "app/plot.hpp"
 #include "tests/cli_support.hpp"
 #include "tests/test_support.hpp"
+
+extern char** environ;
 
 namespace blocksim::testing {
 namespace {
@@ -303,6 +311,54 @@ TEST(HostileInput, ControlCharactersInNamesAndKeysReachNoMessageRaw) {
   EXPECT_EQ(r.rc, kExitBadInput);
   for (const char c : {'\x1b', '\x07', '\x08'}) EXPECT_EQ(r.err.find(c), std::string::npos) << r.err;
   EXPECT_THAT(r.err, ::testing::HasSubstr("\\x1b")) << r.err;
+  fs::remove_all(dir);
+}
+
+TEST(HostileInput, SigintWhileGnuplotRunsStopsGnuplotAndTheProgram) {
+  const fs::path dir = temp_dir("sigint_gnuplot");
+  fs::create_directories(dir);
+  const std::string fig5 = std::string(BLOCKSIM_SOURCE_DIR) + "/diagrams/fig5_nmpc_estimator49.json";
+  ASSERT_EQ(cli({"run", fig5, "--out", (dir / "r").string(), "--t-final", "0.1", "-q"}).rc, 0);
+  // A "gnuplot" that never ends: it writes its pid, then sleeps.
+  std::ofstream(dir / "slow_gnuplot") << "#!/bin/sh\necho $$ > '" << (dir / "pid").string() << "'\nexec sleep 60\n";
+  fs::permissions(dir / "slow_gnuplot", fs::perms::owner_all);
+  // blocksim plot, a child of this process (so that its end is seen by waitpid).
+  const std::string env = "BLOCKSIM_GNUPLOT=" + (dir / "slow_gnuplot").string();
+  std::vector<char*> envp;
+  for (char** e = environ; *e; ++e) envp.push_back(*e);
+  envp.push_back(const_cast<char*>(env.c_str()));
+  envp.push_back(nullptr);
+  const std::string exe = BLOCKSIM_EXE, run_dir = (dir / "r").string(), err_file = (dir / "err").string();
+  std::vector<char*> argv = {const_cast<char*>(exe.c_str()), const_cast<char*>("plot"), const_cast<char*>(run_dir.c_str()),
+                             nullptr};
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 2, err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+  pid_t blocksim = 0;
+  ASSERT_EQ(posix_spawn(&blocksim, exe.c_str(), &fa, nullptr, argv.data(), envp.data()), 0);
+  posix_spawn_file_actions_destroy(&fa);
+  for (int i = 0; i < 1500 && !fs::exists(dir / "pid"); ++i) ::usleep(20000);  // gnuplot started
+  ASSERT_TRUE(fs::exists(dir / "pid"));
+  ::usleep(100000);  // the pid file is written before it is complete
+  const pid_t gnuplot = std::stoi(slurp(dir / "pid"));
+  ASSERT_EQ(::kill(blocksim, SIGINT), 0);
+  int status = 0;
+  bool ended = false;
+  for (int i = 0; i < 100 && !ended; ++i) {  // 10 s at most (it takes about 0.1 s)
+    ::usleep(100000);
+    ended = ::waitpid(blocksim, &status, WNOHANG) == blocksim;
+  }
+  if (!ended) {
+    ::kill(blocksim, SIGKILL);
+    ::waitpid(blocksim, &status, 0);
+  }
+  EXPECT_TRUE(ended) << "blocksim went on waiting for gnuplot after SIGINT";
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) != 0) << status;
+  ::usleep(200000);
+  EXPECT_NE(::kill(gnuplot, 0), 0) << "gnuplot outlived the stop";
+  EXPECT_THAT(slurp(dir / "err"), ::testing::HasSubstr("was interrupted"));
+  ::kill(gnuplot, SIGKILL);
   fs::remove_all(dir);
 }
 
