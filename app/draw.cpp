@@ -251,16 +251,14 @@ void write_drawing(const std::string& dot, const fs::path& out) {
     throw std::runtime_error(out.string() + ": the drawing is written as .svg, .png, .pdf or .dot");
   // The DOT text and Graphviz's output both go to names of their own beside `out`; the
   // drawing is renamed over `out` once dot succeeded.
-  TempFile src = create_temp_beside(out);
-  ::close(src.fd);
+  const fs::path src = write_temp_beside(out, dot);
   const fs::path drawn = temp_name_beside(out);
   auto cleanup = [&] {
-    ::unlink(src.path.c_str());
+    ::unlink(src.c_str());
     ::unlink(drawn.c_str());
   };
   try {
-    write_file_atomically(src.path, dot);
-    run_external_tool({"dot", "-T" + ext.substr(1), "-o", drawn.string(), src.path.string()},
+    run_external_tool({"dot", "-T" + ext.substr(1), "-o", drawn.string(), src.string()},
                       "install Graphviz with `apt-get install graphviz`, or write the DOT text with --out FILE.dot");
     if (::rename(drawn.c_str(), out.c_str()) != 0)
       throw std::runtime_error("cannot rename " + drawn.string() + " to " + out.string() + ": " + std::strerror(errno));

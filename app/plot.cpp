@@ -99,15 +99,22 @@ void run_gnuplot(const fs::path& script, const std::string& text, const std::vec
       run_text.replace(at, line.size(), tmp_line);
     drawn.emplace_back(tmp, f);
   }
-  TempFile runnable = create_temp_beside(script);
-  ::close(runnable.fd);
-  auto remove_all = [&] {
-    ::unlink(runnable.path.c_str());
+  auto remove_figures = [&] {
     for (const auto& [tmp, f] : drawn) ::unlink(tmp.c_str());
   };
+  fs::path runnable;
   try {
-    write_file_atomically(runnable.path, run_text);
-    run_external_tool({gnuplot_command(), runnable.path.string()},
+    runnable = write_temp_beside(script, run_text);
+  } catch (...) {
+    remove_figures();
+    throw;
+  }
+  auto remove_all = [&] {
+    ::unlink(runnable.c_str());
+    remove_figures();
+  };
+  try {
+    run_external_tool({gnuplot_command(), runnable.string()},
                       "install it with `apt-get install gnuplot-nox` (or point BLOCKSIM_GNUPLOT at it). "
                       "The results themselves are written.");
     for (const auto& [tmp, f] : drawn)

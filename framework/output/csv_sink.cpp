@@ -25,17 +25,7 @@ CsvSink::~CsvSink() {
   if (fd_ >= 0) ::close(fd_);
 }
 
-void CsvSink::put(const char* data, std::size_t n) {
-  while (n > 0) {
-    const ssize_t w = ::write(fd_, data, n);
-    if (w < 0) {
-      if (errno == EINTR) continue;
-      throw OutputError(os_error("cannot write", path_));
-    }
-    data += w;
-    n -= static_cast<std::size_t>(w);
-  }
-}
+void CsvSink::put(const char* data, std::size_t n) { write_all(fd_, data, n, path_); }
 
 void CsvSink::begin(const LogLayout& layout) {
   layout_ = layout;

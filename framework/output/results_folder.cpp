@@ -110,7 +110,7 @@ ResultsFolder::ResultsFolder(fs::path dir, RunDescription description)
   std::error_code ec;
   fs::create_directories(dir_, ec);
   if (ec) throw OutputError("cannot create " + dir_.string() + ": " + ec.message());
-  if (!fs::is_directory(fs::symlink_status(dir_, ec)) && !fs::is_directory(dir_, ec))
+  if (!fs::is_directory(dir_, ec))
     throw OutputError("cannot write results into " + dir_.string() + ": it is not a folder");
   if (something_at(dir_ / "sweep.json"))
     throw OutputError(dir_.string() + " is a sweep's folder (it holds sweep.json): a run's results would mix with "

@@ -30,6 +30,8 @@ fs::path next_temp_name(const fs::path& path) {
   return t;
 }
 
+}  // namespace
+
 void write_all(int fd, const char* data, std::size_t n, const fs::path& p) {
   while (n > 0) {
     const ssize_t w = ::write(fd, data, n);
@@ -41,8 +43,6 @@ void write_all(int fd, const char* data, std::size_t n, const fs::path& p) {
     n -= static_cast<std::size_t>(w);
   }
 }
-
-}  // namespace
 
 int create_new_file(const fs::path& path) {
   const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
@@ -71,7 +71,7 @@ fs::path temp_name_beside(const fs::path& path) {
   throw OutputError("cannot find a free temporary name beside " + path.string());
 }
 
-void write_file_atomically(const fs::path& path, const std::string& text) {
+fs::path write_temp_beside(const fs::path& path, const std::string& text) {
   TempFile t = create_temp_beside(path);
   try {
     write_all(t.fd, text.data(), text.size(), t.path);
@@ -85,9 +85,14 @@ void write_file_atomically(const fs::path& path, const std::string& text) {
     ::unlink(t.path.c_str());
     throw OutputError(msg);
   }
-  if (::rename(t.path.c_str(), path.c_str()) != 0) {
-    const std::string msg = "cannot rename " + t.path.string() + " to " + path.string() + ": " + std::strerror(errno);
-    ::unlink(t.path.c_str());
+  return t.path;
+}
+
+void write_file_atomically(const fs::path& path, const std::string& text) {
+  const fs::path tmp = write_temp_beside(path, text);
+  if (::rename(tmp.c_str(), path.c_str()) != 0) {
+    const std::string msg = "cannot rename " + tmp.string() + " to " + path.string() + ": " + std::strerror(errno);
+    ::unlink(tmp.c_str());
     throw OutputError(msg);
   }
 }

@@ -34,9 +34,17 @@ TempFile create_temp_beside(const std::filesystem::path& path);
 // (HDF5's H5F_ACC_EXCL): path's plus ".<pid>-<n>.tmp", not taken when returned.
 std::filesystem::path temp_name_beside(const std::filesystem::path& path);
 
+// A temporary file beside `path` (create_temp_beside) holding `text`, closed; its path.
+// Throws OutputError (the file removed).
+std::filesystem::path write_temp_beside(const std::filesystem::path& path, const std::string& text);
+
 // Writes text to path atomically: a temporary file of its own in the same folder, then
 // rename. A link at `path` is replaced, not followed. Throws OutputError.
 void write_file_atomically(const std::filesystem::path& path, const std::string& text);
+
+// Writes all n bytes to fd (again after EINTR and short writes); `path` names it in the
+// OutputError thrown on failure.
+void write_all(int fd, const char* data, std::size_t n, const std::filesystem::path& path);
 
 // Opens an existing regular file to append to (O_APPEND | O_NOFOLLOW | O_NONBLOCK): a
 // link, FIFO or device at `path` is refused. Throws OutputError.

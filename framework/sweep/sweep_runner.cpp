@@ -99,14 +99,20 @@ struct SummaryText {
   std::map<long, std::string> rows;
 };
 
-SummaryText read_summary(const fs::path& file) {
-  SummaryText s;
-  std::string text;
-  try {  // a regular file only: a FIFO would block the read forever
-    if (!read_regular_file(file, text)) throw InputError(file.string() + ": cannot be read (no such file)");
+// A sweep's own file read whole (read_regular_file), a problem with it an input error
+// (the folder given is not a sweep's, or a FIFO stands there). False: nothing there.
+bool read_sweep_file(const fs::path& file, std::string& text) {
+  try {
+    return read_regular_file(file, text);
   } catch (const OutputError& e) {
     throw InputError(e.what());
   }
+}
+
+SummaryText read_summary(const fs::path& file) {
+  SummaryText s;
+  std::string text;  // a regular file only: a FIFO would block the read forever
+  if (!read_sweep_file(file, text)) throw InputError(file.string() + ": cannot be read (no such file)");
   std::size_t pos = 0;
   bool first = true;
   while (pos < text.size()) {
@@ -134,11 +140,7 @@ SummaryText read_summary(const fs::path& file) {
 std::map<long, double> read_timings(const fs::path& file) {
   std::map<long, double> t;
   std::string text;
-  try {
-    read_regular_file(file, text);
-  } catch (const OutputError& e) {
-    throw InputError(e.what());
-  }
+  read_sweep_file(file, text);
   std::istringstream in(text);
   std::string line;
   std::getline(in, line);  // header
@@ -591,13 +593,7 @@ SweepOutcome merge_sweeps(const std::vector<fs::path>& shards, const fs::path& d
       throw InputError("sweep-merge: --out " + dest.string() + " is one of the shards given: the merge would overwrite "
                        "it; choose another --out");
     std::string text;
-    bool found = false;
-    try {
-      found = read_regular_file(dir / "sweep.json", text);
-    } catch (const OutputError& e) {
-      throw InputError(e.what());
-    }
-    if (!found) throw InputError(dir.string() + ": no sweep.json here (is it a folder written by blocksim sweep?)");
+    if (!read_sweep_file(dir / "sweep.json", text)) throw InputError(dir.string() + ": no sweep.json here (is it a folder written by blocksim sweep?)");
     json info = json::parse(text, nullptr, false);
     if (info.is_discarded() || !info.is_object() || !info.contains("shard") || !info.contains("spec_sha256"))
       throw InputError(dir.string() + "/sweep.json: not a sweep's record");
