@@ -125,7 +125,10 @@ target_compile_definitions(blocksim_lib PUBLIC BLOCKSIM_VERSION="${PROJECT_VERSI
 target_compile_features(blocksim_lib INTERFACE cxx_std_20)
 
 # --- the command-line program -----------------------------------------------
-add_library(blocksim_app STATIC app/commands.cpp app/plot.cpp app/draw.cpp app/external_tool.cpp app/sweep_command.cpp)
+# app/commands/ holds one file per subcommand (a Command, command.hpp); app/commands.cpp
+# builds the parser from them and dispatches.
+file(GLOB BLOCKSIM_COMMAND_SOURCES CONFIGURE_DEPENDS app/commands/*.cpp)
+add_library(blocksim_app STATIC app/commands.cpp app/plot.cpp app/draw.cpp app/external_tool.cpp ${BLOCKSIM_COMMAND_SOURCES})
 target_link_libraries(blocksim_app PUBLIC blocksim_lib CLI11::CLI11)
 add_executable(blocksim app/main.cpp)
 target_link_libraries(blocksim PRIVATE blocksim_app)

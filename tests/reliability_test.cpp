@@ -79,6 +79,44 @@ TEST(CommandLine, HelpWorksEverywhere) {
   }
 }
 
+// The subcommands `blocksim --help` lists, read from its "Subcommands:" section.
+std::vector<std::string> listed_subcommands() {
+  const CliResult r = cli({"--help"});
+  std::vector<std::string> names;
+  std::istringstream in(r.out.substr(r.out.find("Subcommands:")));
+  std::string line;
+  std::getline(in, line);
+  while (std::getline(in, line) && line.size() > 2 && line[0] == ' ')
+    names.push_back(line.substr(2, line.find(' ', 2) - 2));
+  return names;
+}
+
+TEST(CommandLine, UnknownCommandListsEveryCommandTheParserHas) {
+  const std::vector<std::string> names = listed_subcommands();
+  ASSERT_GE(names.size(), 14u);
+  const CliResult r = cli({"warp", "x.json"});
+  EXPECT_EQ(r.rc, 2);
+  std::string expected;
+  for (const auto& n : names) expected += (expected.empty() ? "" : ", ") + n;
+  EXPECT_THAT(r.err, ::testing::HasSubstr("unknown command \"warp\" (commands: " + expected + ";"));
+  for (const auto& n : names) {  // each answers --help
+    const CliResult h = cli({n, "--help"});
+    EXPECT_EQ(h.rc, 0) << n;
+    EXPECT_THAT(h.out, ::testing::HasSubstr("Usage")) << n;
+  }
+}
+
+TEST(CommandLine, PluginAndSetOptionsGoWithTheCommandsThatLoadDiagrams) {
+  for (const auto& n : listed_subcommands()) {
+    const std::string help = cli({n, "--help"}).out;
+    const bool plugins = n != "plot" && n != "sweep-merge";
+    const bool set = plugins && n != "blocks" && n != "schema";
+    EXPECT_EQ(help.find("--plugin") != std::string::npos, plugins) << n;
+    EXPECT_EQ(help.find("--include-path") != std::string::npos, plugins) << n;
+    EXPECT_EQ(help.find("--set") != std::string::npos, set) << n;
+  }
+}
+
 TEST(CommandLine, UnreadableFileIsABadInput) {
   if (geteuid() == 0) GTEST_SKIP() << "root reads files whatever their permissions";
   const fs::path d = temp_dir("unreadable");

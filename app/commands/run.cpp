@@ -1,0 +1,184 @@
+// `blocksim run`: simulate a diagram into a results folder (signals, stats.json, plots).
+#include <CLI/CLI.hpp>
+
+#include <filesystem>
+#include <iomanip>
+#include <sstream>
+#include <unistd.h>
+
+#include "app/commands.hpp"
+#include "app/commands/command.hpp"
+#include "app/commands/settings_overrides.hpp"
+#include "app/draw.hpp"
+#include "app/plot.hpp"
+#include "framework/core/diagnostics.hpp"
+#include "framework/core/file_digest.hpp"
+#include "framework/core/registry.hpp"
+#include "framework/loader/diagram_loader.hpp"
+#include "framework/loader/flattened_diagram.hpp"
+#include "framework/loader/parse_diagram.hpp"
+#include "framework/loader/plot_spec.hpp"
+#include "framework/output/progress_sink.hpp"
+#include "framework/output/results_folder.hpp"
+#include "framework/output/run_description.hpp"
+#include "framework/solve/run_context.hpp"
+#include "framework/solve/simulator.hpp"
+
+namespace blocksim {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+std::string summary_line(const SimulationResult& r) {
+  std::ostringstream os;
+  os << (r.complete ? "complete" : "INCOMPLETE") << ", t = " << r.t_reached
+     << ", steps = " << r.stats.steps << ", rhs evals = " << r.rhs_evals
+     << ", jac evals = " << r.stats.jac_evals << ", wall = " << std::setprecision(3)
+     << r.wall_time << " s";
+  return os.str();
+}
+
+class RunCommand final : public Command {
+ public:
+  CLI::App* add_to(CLI::App& app) override {
+  CLI::App* sub = app.add_subcommand("run", "simulate a diagram, write its signals (CSV, HDF5, MAT) and stats.json");
+  sub->add_option("diagram", file_, "diagram JSON file")->required();
+  sub->add_option("--out,-o", out_dir_, "results folder (default results/<diagram file name without .json>)");
+  sub->add_option("--format,-f", formats_,
+                  "result files: csv (signals.csv), hdf5 (signals.h5), mat (signals.mat); several with commas "
+                  "(default: the diagram's output.format, else csv)")
+      ->delimiter(',')
+      ->allow_extra_args(false);
+  sub->add_option("--log", logs_,
+                  "log this signal instead of the diagram's list (repeatable); SIGNAL:K logs it every K-th output time")
+      ->allow_extra_args(false);
+  sub->add_option("--compression", compression_,
+                  "HDF5 compression: none (default), gzip (shuffle + deflate, level 1) or gzip:N (N = 1..9)");
+  sub->add_option("--every", every_, "log every K-th output time (signals without their own K; events always)");
+  sub->add_flag("--quiet,-q", quiet_, "print nothing on success (and no progress line unless --progress)");
+  sub->add_flag("--progress", progress_, "show the progress line even when stderr is not a terminal");
+  sub->add_flag("--plot", plot_, "also draw the diagram's plots (PNG, needs gnuplot; writes signals.csv too)");
+  overrides_.add_to(*sub);
+    return sub;
+  }
+
+  int execute(CommandContext& ctx) override {
+    const BlockRegistry& registry = ctx.registry;
+    LoadOptions& load_options = ctx.load;
+    const StopToken& stop = ctx.stop;
+    std::ostream& out = ctx.out;
+    std::ostream& err = ctx.err;
+    const std::vector<std::string>& plugins = ctx.plugins;
+    // --log and --every replace the diagram's log list and output.every.
+    if (!logs_.empty()) {
+      std::vector<LogSpec> logs;
+      for (std::size_t i = 0; i < logs_.size(); ++i) {
+        const std::string& e = logs_[i];
+        LogSpec l{e, Origin(JsonPath::raw("--log")), 0};
+        if (const auto colon = e.rfind(':'); colon != std::string::npos) {
+          l.signal = e.substr(0, colon);
+          Diagnostics ed;
+          json k = json::parse(e.substr(colon + 1), nullptr, /*allow_exceptions=*/false);
+          if (!read_every(k, JsonPath::raw("--log"), l.every, ed))
+            throw InputError("--log " + e + ": after the colon comes how often to log (a whole number >= 1)");
+        }
+        logs.push_back(l);
+      }
+      load_options.log = logs;
+    }
+    if (every_) {
+      Diagnostics ed;
+      int k = 0;
+      if (!read_every(json::parse(*every_, nullptr, false), JsonPath::raw("--every"), k, ed))
+        throw InputError("--every: expected a whole number from 1 to 1e9, got \"" + *every_ + "\"");
+      load_options.log_every = k;
+    }
+    LoadedDiagram d = load_diagram(file_, registry, load_options);
+    SimulationSettings settings = d.spec.simulation;
+    Diagnostics diags;
+    overrides_.apply(settings, diags);
+    // With --log the diagram's plots may name signals not logged now: that matters only
+    // when they are drawn.
+    if (logs_.empty() || plot_) check_plot_signals(d.spec.plots, d.diagram->logged_columns(), JsonPath() / "plots", diags);
+    if (!diags.empty()) throw InputError(file_, diags);
+    if (out_dir_.empty()) out_dir_ = (fs::path("results") / fs::path(file_).stem()).string();
+    {  // A results folder that cannot be one is bad input: found now, not after the run.
+      std::error_code ec;
+      if (fs::exists(out_dir_, ec) && !fs::is_directory(out_dir_, ec))
+        throw InputError("--out: " + out_dir_ + " exists and is not a folder");
+    }
+    RunDescription desc;
+    desc.diagram_name = d.spec.name;
+    desc.diagram_file = file_;
+    desc.diagram_text = d.spec.text;
+    desc.settings = settings;
+    desc.flat_diagram_text = flattened_diagram_json(d.spec, settings).dump(2) + "\n";
+    desc.sources = d.spec.sources;
+    for (const auto& p : plugins) {  // --plugin libraries (loaded before the diagram)
+      std::error_code ec;
+      const std::string c = fs::canonical(p, ec).string();
+      desc.sources.push_back(SourceFile{"plugin", c, sha256_file_hex(c), fs::file_size(c, ec)});
+    }
+    for (const auto& f : formats_.empty() ? d.spec.formats : formats_) {
+      if (results_file_name(f).empty())
+        throw InputError("--format: unknown format \"" + f + "\" (known: csv, hdf5, mat)");
+      if (std::find(desc.formats.begin(), desc.formats.end(), f) == desc.formats.end()) desc.formats.push_back(f);
+    }
+    desc.hdf5_gzip_level = parse_compression(compression_.value_or(d.spec.compression));
+    if (desc.hdf5_gzip_level < 0)
+      throw InputError("--compression: expected none, gzip or gzip:N (N = 1..9), got \"" + *compression_ + "\"");
+    if (desc.formats.empty() || (plot_ && std::find(desc.formats.begin(), desc.formats.end(), "csv") == desc.formats.end()))
+      desc.formats.insert(desc.formats.begin(), "csv");
+
+    ResultsFolder folder(out_dir_, desc);
+    // The progress_ line: on a terminal after a second; from the start with --progress_.
+    ProgressSink progress_line(err, progress_ ? 0.0 : 1.0);
+    const bool show_progress = progress_ || (!quiet_ && ::isatty(STDERR_FILENO));
+    SimulationResult r = simulate(*d.diagram, settings, folder.sink(show_progress ? &progress_line : nullptr), stop);
+    folder.finish(r);
+    std::string files;
+    for (const auto& f : desc.formats) files += (files.empty() ? "" : ", ") + results_file_name(f);
+    if (!r.complete) {
+      err << "blocksim run: " << file_ << ": simulation failed: " << r.failure << "\n";
+      err << "blocksim run: kept " << r.rows() << " rows up to t = " << r.t_reached << " in " << out_dir_ << " ("
+          << files << "; stats.json says \"complete\": false)\n";
+      return kExitSimulationFailed;
+    }
+    if (!quiet_) out << d.spec.name << ": " << summary_line(r) << "; wrote " << out_dir_ << " (" << files << ")\n";
+    if (plot_) {
+      try {
+        // A diagram without "plots" gets one panel per logged port (signals.png).
+        const json plots = d.spec.plots.empty() ? default_plots(d.diagram->logged_columns()) : d.spec.plots;
+        auto figures = make_plots(plots, {{out_dir_, ""}}, out_dir_);
+        for (const auto& f : figures) folder.add_file(fs::path(f).filename().string());
+        folder.add_file("plots.gp");
+        if (!quiet_)
+          out << "plots: " << figures.size() << " figure(s) in " << out_dir_
+              << (d.spec.plots.empty() ? " (the diagram has no \"plots\": every logged signal, by port)" : "") << "\n";
+        // The diagram's drawing beside its plots (the loop that made them).
+        folder.add_file("diagram.svg");
+        write_drawing(diagram_dot(drawing_of(d.spec, registry)), fs::path(out_dir_) / "diagram.svg");
+        if (!quiet_) out << "drawing: " << (fs::path(out_dir_) / "diagram.svg").string() << "\n";
+      } catch (const std::exception& e) {
+        err << "blocksim run: plotting failed: " << e.what() << "\n";
+        return kExitSimulationFailed;
+      }
+    }
+    return kExitOk;
+  }
+
+ private:
+  std::string file_, out_dir_;
+  bool quiet_ = false, plot_ = false, progress_ = false;
+  std::vector<std::string> formats_, logs_;
+  std::optional<std::string> every_, compression_;
+  SettingsOverrides overrides_;
+};
+
+}  // namespace
+
+std::unique_ptr<Command> make_run_command() { return std::make_unique<RunCommand>(); }
+
+}  // namespace blocksim
