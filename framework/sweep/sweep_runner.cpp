@@ -282,30 +282,96 @@ std::pair<long, long> parse_shard(const std::string& text) {
   return {k, n};
 }
 
-SweepOutcome run_sweep(const SweepSpec& spec, const BlockRegistry& registry, const SweepOptions& opt) {
-  const auto t0 = std::chrono::steady_clock::now();
-  SweepOutcome out;
-  out.runs_total = spec.total_runs();
+namespace {
 
+// One sweep, in phases: the base diagram and its log list, the axes checked, the summary's
+// columns, the folder opened (or resumed), the runs on the job threads, the files finished.
+class SweepRun {
+ public:
+  SweepRun(const SweepSpec& spec, const BlockRegistry& registry, const SweepOptions& opt)
+      : spec_(spec), registry_(registry), opt_(opt), t0_(std::chrono::steady_clock::now()) {
+    out_.runs_total = spec.total_runs();
+  }
+
+  SweepOutcome run() {
+    load_base();
+    check_axes();
+    choose_columns();
+    open_folder();
+    run_all();
+    finish();
+    return out_;
+  }
+
+ private:
   // The overrides of run i: the spec's "set", then --set, then the axes.
-  auto run_overrides = [&](long run) {
-    std::vector<ValueOverride> o = spec.set;
-    o.insert(o.end(), opt.load.set.begin(), opt.load.set.end());
-    const std::vector<ValueOverride> all = spec.overrides(run);
-    o.insert(o.end(), all.begin() + static_cast<std::ptrdiff_t>(spec.set.size()), all.end());
+  std::vector<ValueOverride> run_overrides(long run) const {
+    std::vector<ValueOverride> o = spec_.set;
+    o.insert(o.end(), opt_.load.set.begin(), opt_.load.set.end());
+    const std::vector<ValueOverride> all = spec_.overrides(run);
+    o.insert(o.end(), all.begin() + static_cast<std::ptrdiff_t>(spec_.set.size()), all.end());
     return o;
-  };
+  }
 
   // The base diagram (no axis values): it must load, and its logged columns decide the
   // metrics' columns. Summary-only sweeps log just the metrics' signals.
-  LoadOptions base = opt.load;
+  void load_base();
+  // Every name an axis sets must resolve: each axis alone must load with one of its values
+  // (a grid axis: one of its first ten; a random axis: its distribution's centre). A value
+  // a block refuses is that run's failure, not the sweep's; a name no value can make
+  // work stops the sweep before it starts.
+  void check_axes() const;
+  void choose_columns();
+  // The folder: locked, sweep.json first (incomplete), the rows kept from before (--resume)
+  // read back, the files opened for appending rows as they come.
+  void open_folder();
+  // The sweep.json blocksim wrote in the folder earlier ({} when there is none); refuses
+  // files at a sweep's names that blocksim did not write.
+  json read_old_info() const;
+  void resume_or_clear(const json& old_info);
+  // Runs the runs not done yet on the job threads.
+  void run_all();
+  // The worker of a job thread: takes runs from the queue until it is empty.
+  void worker();
+  // One run: its summary row (without the newline).
+  std::string run_one(long run, bool& failed, bool& interrupted) const;
+  void finish();
+
+  const SweepSpec& spec_;
+  const BlockRegistry& registry_;
+  const SweepOptions& opt_;
+  const std::chrono::steady_clock::time_point t0_;
+  SweepOutcome out_;
+  LoadOptions base_;
+  std::vector<std::string> metric_cols_;
+  std::string header_;
+  std::optional<FolderLock> lock_;
+  json info_;
+  fs::path summary_path_;
+  SummaryText summary_;
+  std::map<long, double> timings_;
+  std::FILE* append_ = nullptr;
+  std::FILE* append_t_ = nullptr;
+  std::vector<long> todo_;
+  std::mutex mu_;
+  std::atomic<long> next_{0};
+  SweepProgress progress_{};
+  std::string write_error_;
+  int width_ = 6;
+};
+
+void SweepRun::load_base() {
+  const SweepSpec& spec = spec_;
+  const SweepOptions& opt = opt_;
+  LoadOptions& base = base_;
+  base = opt.load;
   if (!base.file_cache) base.file_cache = std::make_shared<DiagramFileCache>();  // read once, for every run
   base.set = spec.set;
   base.set.insert(base.set.end(), opt.load.set.begin(), opt.load.set.end());
   Diagnostics diags;
   DiagramSpec written = read_diagram_file(opt.diagram, diags, base.file_cache.get());
   if (!diags.empty()) throw InputError(opt.diagram, diags);
-  LoadedDiagram probe = load_diagram(opt.diagram, registry, base);
+  LoadedDiagram probe = load_diagram(opt.diagram, registry_, base);
   {  // the metrics' signals, among every output of the diagram (they are logged for them)
     std::vector<std::string> every;
     const CompiledDiagram& cd = *probe.diagram;
@@ -334,10 +400,12 @@ SweepOutcome run_sweep(const SweepSpec& spec, const BlockRegistry& registry, con
       }
     if (!logs.empty() || !spec.keep_signals) base.log = logs;
   }
-  // Every name an axis sets must resolve: each axis alone must load with one of its values
-  // (a grid axis: one of its first ten; a random axis: its distribution's centre). A value
-  // a block refuses is that run's failure, not the sweep's; a name no value can make
-  // work stops the sweep before it starts.
+}
+
+void SweepRun::check_axes() const {
+  const SweepSpec& spec = spec_;
+  const SweepOptions& opt = opt_;
+  const LoadOptions& base = base_;
   for (const auto* axes : {&spec.grid, &spec.random})
     for (const auto& a : *axes) {
       std::vector<double> candidates;
@@ -349,7 +417,7 @@ SweepOutcome run_sweep(const SweepSpec& spec, const BlockRegistry& registry, con
         LoadOptions lo = base;
         for (const auto& t : a.targets) lo.set.push_back({t.param, axis_value_json(t.offset + t.scale * v)});
         try {
-          load_diagram(opt.diagram, registry, lo);
+          load_diagram(opt.diagram, registry_, lo);
           loads = true;
           break;
         } catch (const InputError& e) {
@@ -361,8 +429,14 @@ SweepOutcome run_sweep(const SweepSpec& spec, const BlockRegistry& registry, con
                          (a.random ? std::string("its distribution's centre") : "its first " + std::to_string(candidates.size()) + " value(s)") +
                          "; " + first_error);
     }
-  probe = load_diagram(opt.diagram, registry, base);  // with the sweep's log list
-  const std::vector<std::string> metric_cols = metric_columns(spec.metrics, probe.diagram->logged_columns());
+}
+
+void SweepRun::choose_columns() {
+  const SweepSpec& spec = spec_;
+  SweepOutcome& out = out_;
+  const LoadedDiagram probe = load_diagram(opt_.diagram, registry_, base_);  // with the sweep's log list
+  metric_cols_ = metric_columns(spec.metrics, probe.diagram->logged_columns());
+  const std::vector<std::string>& metric_cols = metric_cols_;
   out.columns = {"run"};
   for (const auto* axes : {&spec.grid, &spec.random})
     for (const auto& a : *axes) out.columns.push_back(a.name);
@@ -377,16 +451,51 @@ SweepOutcome run_sweep(const SweepSpec& spec, const BlockRegistry& registry, con
         throw InputError("the summary would have two columns \"" + c + "\" (a metric of a wide signal makes columns " +
                          "NAME[0], NAME[1], ...; an axis or another metric has that name): rename one");
   }
-  const std::string header = join_header(out.columns);
+  header_ = join_header(out.columns);
+  const json spec_json = spec.to_json();
+  info_ = {{"blocksim_version", BLOCKSIM_VERSION},
+           {"spec", spec_json},
+           {"spec_sha256", spec_digest(spec_json)},
+           {"spec_file", spec.file},
+           {"diagram", {{"file", opt_.diagram}, {"sha256", probe.spec.sources.empty() ? "" : probe.spec.sources.front().sha256}}},
+           {"set", json::object()},
+           {"runs_total", out.runs_total},
+           {"shard", {{"index", opt_.shard_index}, {"count", opt_.shard_count}}},
+           {"columns", out.columns},
+           {"jobs", opt_.jobs},
+           {"complete", false}};
+  for (const auto& o : opt_.load.set) info_["set"][o.name] = o.value;
+  info_["sources"] = probe.spec.sources;  // every file the diagram was made from, with its digest
+}
 
-  // The folder: locked, sweep.json first (incomplete), then the rows as they come.
+void SweepRun::open_folder() {
+  const SweepOptions& opt = opt_;
   std::error_code ec;
   fs::create_directories(opt.out, ec);
   if (!fs::is_directory(opt.out, ec)) throw OutputError("cannot create the folder " + opt.out.string());
   if (something_at(opt.out / ".blocksim-manifest") || something_at(opt.out / "stats.json"))
     throw OutputError(opt.out.string() + " is a run's results folder (it holds .blocksim-manifest or stats.json): "
                       "the sweep's files would mix with the run's; choose another --out");
-  FolderLock lock(opt.out);
+  lock_.emplace(opt.out);
+  summary_path_ = opt.out / "summary.csv";
+  summary_ = SummaryText{header_, {}};
+  resume_or_clear(read_old_info());
+  for (auto it = summary_.rows.begin(); it != summary_.rows.end();)  // rows of other shards are not ours
+    it = (it->first % opt.shard_count != opt.shard_index || it->first >= out_.runs_total) ? summary_.rows.erase(it) : std::next(it);
+  write_file_atomically(opt.out / "sweep.json", info_.dump(2) + "\n");
+  // Append as runs finish: the sorted file replaces this one at the end.
+  write_summary_files(opt.out, out_.columns, summary_, timings_);
+  append_ = open_for_append(summary_path_);
+  try {
+    append_t_ = open_for_append(opt.out / "timings.csv");
+  } catch (...) {
+    std::fclose(append_);
+    throw;
+  }
+}
+
+json SweepRun::read_old_info() const {
+  const SweepOptions& opt = opt_;
   // A sweep's own files are those of a folder whose sweep.json blocksim wrote; anything at
   // those names in another folder is a user's, and the folder is refused rather than cleared.
   std::string old_info_text;
@@ -401,25 +510,14 @@ SweepOutcome run_sweep(const SweepSpec& spec, const BlockRegistry& registry, con
         throw OutputError(opt.out.string() + " holds " + f + " but no sweep.json: blocksim removes only the files "
                           "a sweep of its own wrote; move it away or choose another --out");
   }
-  const json spec_json = spec.to_json();
-  json info = {{"blocksim_version", BLOCKSIM_VERSION},
-               {"spec", spec_json},
-               {"spec_sha256", spec_digest(spec_json)},
-               {"spec_file", spec.file},
-               {"diagram", {{"file", opt.diagram}, {"sha256", probe.spec.sources.empty() ? "" : probe.spec.sources.front().sha256}}},
-               {"set", json::object()},
-               {"runs_total", out.runs_total},
-               {"shard", {{"index", opt.shard_index}, {"count", opt.shard_count}}},
-               {"columns", out.columns},
-               {"jobs", opt.jobs},
-               {"complete", false}};
-  for (const auto& o : opt.load.set) info["set"][o.name] = o.value;
-  info["sources"] = probe.spec.sources;  // every file the diagram was made from, with its digest
-  const fs::path summary_path = opt.out / "summary.csv";
-  SummaryText summary{header, {}};
-  std::map<long, double> timings;
+  return old_info;
+}
+
+void SweepRun::resume_or_clear(const json& old) {
+  const SweepOptions& opt = opt_;
+  const json& info = info_;
+  const fs::path& summary_path = summary_path_;
   if (opt.resume && something_at(summary_path)) {
-    const json& old = old_info;
     if (!old.is_object() || old.value("spec_sha256", "") != info["spec_sha256"] || old["shard"] != info["shard"] ||
         old["set"] != info["set"])
       throw InputError("--resume: " + opt.out.string() + " holds another sweep (its sweep.json has a different spec, --set or "
@@ -430,58 +528,100 @@ SweepOutcome run_sweep(const SweepSpec& spec, const BlockRegistry& registry, con
       throw InputError("--resume: the diagram or a file it reads changed since " + opt.out.string() +
                        " was started (" + changed_source(old.value("sources", json::array()), info["sources"]) +
                        "); the runs already there were made from the old files: run without --resume to start again");
-    summary = read_summary(summary_path);
-    if (summary.header != header)
+    summary_ = read_summary(summary_path);
+    if (summary_.header != header_)
       throw InputError("--resume: the columns of " + summary_path.string() + " differ from this sweep's");
-    timings = read_timings(opt.out / "timings.csv");
+    timings_ = read_timings(opt.out / "timings.csv");
   } else {
     for (const char* f : {"summary.csv", "summary.h5", "timings.csv", "sweep.json"}) ::unlink((opt.out / f).c_str());
   }
-  for (auto it = summary.rows.begin(); it != summary.rows.end();)  // rows of other shards are not ours
-    it = (it->first % opt.shard_count != opt.shard_index || it->first >= out.runs_total) ? summary.rows.erase(it) : std::next(it);
-  write_file_atomically(opt.out / "sweep.json", info.dump(2) + "\n");
-  // Append as runs finish: the sorted file replaces this one at the end.
-  write_summary_files(opt.out, out.columns, summary, timings);
-  std::FILE* append = open_for_append(summary_path);
-  std::FILE* append_t = nullptr;
-  try {
-    append_t = open_for_append(opt.out / "timings.csv");
-  } catch (...) {
-    std::fclose(append);
-    throw;
-  }
+}
 
-  std::vector<long> todo;
+void SweepRun::run_all() {
+  SweepOutcome& out = out_;
+  const SweepOptions& opt = opt_;
   for (long i = opt.shard_index; i < out.runs_total; i += opt.shard_count) {
     ++out.runs_selected;
-    if (summary.rows.count(i)) ++out.resumed;
-    else todo.push_back(i);
+    if (summary_.rows.count(i)) ++out.resumed;
+    else todo_.push_back(i);
   }
-  for (const auto& [run, line] : summary.rows)
-    if (csv_split(line).size() > spec.grid.size() + spec.random.size() + 1 &&
-        csv_split(line)[spec.grid.size() + spec.random.size() + 1] == "0")
+  for (const auto& [run, line] : summary_.rows)
+    if (csv_split(line).size() > spec_.grid.size() + spec_.random.size() + 1 &&
+        csv_split(line)[spec_.grid.size() + spec_.random.size() + 1] == "0")
       ++out.failed;
 
-  std::mutex mu;
-  std::atomic<long> next{0};
-  SweepProgress progress{out.resumed, out.failed, out.runs_selected, 0};
-  std::string write_error;
-  const int width = std::max<int>(6, static_cast<int>(std::to_string(out.runs_total - 1).size()));
+  progress_ = SweepProgress{out.resumed, out.failed, out.runs_selected, 0};
+  width_ = std::max<int>(6, static_cast<int>(std::to_string(out.runs_total - 1).size()));
+  const int jobs = std::max(1, std::min<int>(opt.jobs, static_cast<int>(std::max<std::size_t>(1, todo_.size()))));
+#if defined(__GLIBC__)
+  // glibc gives a worker thread's heap back to the kernel whenever 128 KiB at its top are
+  // free, which is after every run, and the next run faults the pages back in: measured,
+  // --jobs 2 on figure 7's Monte Carlo went from 1.74x to 1.9x the runs per second of
+  // --jobs 1 with a high trim threshold (bench/README.md, section 5). The memory kept is
+  // what a run used anyway. Process-wide, and left so (a sweep is what the process does).
+  if (jobs > 1) mallopt(M_TRIM_THRESHOLD, 256 * 1024 * 1024);
+#endif
+  std::vector<std::thread> threads;
+  // A thread that cannot be started (a memory or process limit) leaves its runs to the
+  // others: every worker takes runs from the same queue until it is empty.
+  for (int j = 1; j < jobs; ++j) {
+    try {
+      threads.emplace_back([this] { worker(); });
+    } catch (const std::system_error&) {
+      break;
+    }
+  }
+  out.jobs = jobs;
+  out.jobs_started = static_cast<int>(threads.size()) + 1;
+  worker();
+  for (auto& t : threads) t.join();
+  std::fclose(append_);
+  std::fclose(append_t_);
+  if (!write_error_.empty()) throw OutputError(write_error_);
+}
 
-  auto worker = [&] {
-    while (!opt.stop.stop_requested()) {
-      const long k = next.fetch_add(1);
-      if (k >= static_cast<long>(todo.size())) return;
-      const long run = todo[static_cast<std::size_t>(k)];
-      const auto r0 = std::chrono::steady_clock::now();
+void SweepRun::worker() {
+  while (!opt_.stop.stop_requested()) {
+    const long k = next_.fetch_add(1);
+    if (k >= static_cast<long>(todo_.size())) return;
+    const long run = todo_[static_cast<std::size_t>(k)];
+    const auto r0 = std::chrono::steady_clock::now();
+    bool failed = false, interrupted = false;
+    const std::string line = run_one(run, failed, interrupted);
+    if (interrupted) return;  // not a result
+    const double wall = seconds_since(r0);
+    std::lock_guard<std::mutex> g(mu_);
+    const std::string row = line + "\n";
+    const std::string trow = std::to_string(run) + "," + number_text(wall) + "\n";
+    if (std::fwrite(row.data(), 1, row.size(), append_) != row.size() || std::fflush(append_) != 0 ||
+        std::fwrite(trow.data(), 1, trow.size(), append_t_) != trow.size() || std::fflush(append_t_) != 0)
+      write_error_ = "cannot write " + summary_path_.string();
+    summary_.rows[run] = line;
+    timings_[run] = wall;
+    ++out_.done;
+    ++progress_.done;
+    if (failed) {
+      ++out_.failed;
+      ++progress_.failed;
+    }
+    progress_.wall = seconds_since(t0_);
+    if (opt_.progress) opt_.progress(progress_);
+  }
+}
+
+std::string SweepRun::run_one(long run, bool& failed, bool& interrupted) const {
+  const SweepSpec& spec = spec_;
+  const SweepOptions& opt = opt_;
+  const std::vector<std::string>& metric_cols = metric_cols_;
+  const int width = width_;
       const std::vector<double> values = spec.values(run);
       std::string failure;
       SimulationResult r;
       std::vector<double> metric_values;
       try {
-        LoadOptions lo = base;
+        LoadOptions lo = base_;
         lo.set = run_overrides(run);
-        LoadedDiagram d = load_diagram(opt.diagram, registry, lo);
+        LoadedDiagram d = load_diagram(opt.diagram, registry_, lo);
         if (metric_columns(spec.metrics, d.diagram->logged_columns()) != metric_cols)
           throw InputError("the metrics' signals have other sizes in this run than in the nominal diagram");
         MetricsSink metrics(spec.metrics);
@@ -503,7 +643,10 @@ SweepOutcome run_sweep(const SweepSpec& spec, const BlockRegistry& registry, con
         } else {
           r = simulate(*d.diagram, d.spec.simulation, metrics, opt.stop);
         }
-        if (!r.complete && opt.stop.stop_requested()) return;  // interrupted: not a result
+        if (!r.complete && opt.stop.stop_requested()) {  // interrupted: not a result
+          interrupted = true;
+          return "";
+        }
         if (r.complete) metric_values = metrics.values();
         else failure = r.failure;
       } catch (const InputError& e) {
@@ -519,63 +662,29 @@ SweepOutcome run_sweep(const SweepSpec& spec, const BlockRegistry& registry, con
               (ran ? std::to_string(r.rhs_evals) : "") + "," + (ran ? std::to_string(r.time_events + r.state_events) : "");
       for (std::size_t c = 0; c < metric_cols.size(); ++c)
         line += "," + (c < metric_values.size() ? number_text(metric_values[c]) : std::string());
-      const double wall = seconds_since(r0);
-      std::lock_guard<std::mutex> g(mu);
-      const std::string row = line + "\n";
-      const std::string trow = std::to_string(run) + "," + number_text(wall) + "\n";
-      if (std::fwrite(row.data(), 1, row.size(), append) != row.size() || std::fflush(append) != 0 ||
-          std::fwrite(trow.data(), 1, trow.size(), append_t) != trow.size() || std::fflush(append_t) != 0)
-        write_error = "cannot write " + summary_path.string();
-      summary.rows[run] = line;
-      timings[run] = wall;
-      ++out.done;
-      ++progress.done;
-      if (!failure.empty()) {
-        ++out.failed;
-        ++progress.failed;
-      }
-      progress.wall = seconds_since(t0);
-      if (opt.progress) opt.progress(progress);
-    }
-  };
-  const int jobs = std::max(1, std::min<int>(opt.jobs, static_cast<int>(std::max<std::size_t>(1, todo.size()))));
-#if defined(__GLIBC__)
-  // glibc gives a worker thread's heap back to the kernel whenever 128 KiB at its top are
-  // free, which is after every run, and the next run faults the pages back in: measured,
-  // --jobs 2 on figure 7's Monte Carlo went from 1.74x to 1.9x the runs per second of
-  // --jobs 1 with a high trim threshold (bench/README.md, section 5). The memory kept is
-  // what a run used anyway. Process-wide, and left so (a sweep is what the process does).
-  if (jobs > 1) mallopt(M_TRIM_THRESHOLD, 256 * 1024 * 1024);
-#endif
-  std::vector<std::thread> threads;
-  // A thread that cannot be started (a memory or process limit) leaves its runs to the
-  // others: every worker takes runs from the same queue until it is empty.
-  for (int j = 1; j < jobs; ++j) {
-    try {
-      threads.emplace_back(worker);
-    } catch (const std::system_error&) {
-      break;
-    }
-  }
-  out.jobs = jobs;
-  out.jobs_started = static_cast<int>(threads.size()) + 1;
-  worker();
-  for (auto& t : threads) t.join();
-  std::fclose(append);
-  std::fclose(append_t);
-  if (!write_error.empty()) throw OutputError(write_error);
+      failed = !failure.empty();
+      return line;
+}
 
+void SweepRun::finish() {
+  SweepOutcome& out = out_;
+  json& info = info_;
   out.complete = out.resumed + out.done == out.runs_selected;
-  out.wall = seconds_since(t0);
-  write_summary_files(opt.out, out.columns, summary, timings);
+  out.wall = seconds_since(t0_);
+  write_summary_files(opt_.out, out.columns, summary_, timings_);
   info["runs_selected"] = out.runs_selected;
-  info["runs_done"] = static_cast<long>(summary.rows.size());
+  info["runs_done"] = static_cast<long>(summary_.rows.size());
   info["runs_failed"] = out.failed;
   info["resumed"] = out.resumed;
   info["complete"] = out.complete;
   info["wall_time_s"] = out.wall;
-  write_file_atomically(opt.out / "sweep.json", info.dump(2) + "\n");
-  return out;
+  write_file_atomically(opt_.out / "sweep.json", info.dump(2) + "\n");
+}
+
+}  // namespace
+
+SweepOutcome run_sweep(const SweepSpec& spec, const BlockRegistry& registry, const SweepOptions& opt) {
+  return SweepRun(spec, registry, opt).run();
 }
 
 SweepOutcome merge_sweeps(const std::vector<fs::path>& shards, const fs::path& dest) {
