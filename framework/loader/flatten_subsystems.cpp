@@ -52,215 +52,295 @@ void flatten_subsystems(DiagramSpec& spec, Diagnostics& diags, const LoadOptions
 }
 
 namespace {
-void flatten(DiagramSpec& spec, Diagnostics& diags, FlattenState& st, std::vector<std::string> stack) {
-  bool any = false;
-  for (const auto& b : spec.blocks) any = any || (b.valid && !b.subsystem.empty());
-  if (!any) return;
-  const LoadOptions& options = st.options;
-  const std::vector<fs::path>& roots = st.roots;
-  auto roots_text = [&] {
+
+// One level of flattening: the subsystem instances of `spec` replaced by their blocks
+// (each inner file flattened first), the connections rewired through the exposed ports,
+// and this diagram's own interface pointed at the inner ports.
+class LevelFlattener {
+ public:
+  LevelFlattener(DiagramSpec& spec, Diagnostics& diags, FlattenState& st, std::vector<std::string> stack)
+      : spec_(spec), diags_(diags), st_(st), stack_(std::move(stack)) {}
+
+  void run() {
+    bool any = false;
+    for (const auto& b : spec_.blocks) any = any || (b.valid && !b.subsystem.empty());
+    if (!any || too_deep()) return;
+    for (const auto& b : spec_.blocks) {
+      if (b.subsystem.empty() || !b.valid) {  // a block, or an instance already reported as malformed
+        blocks_.push_back(b);
+        continue;
+      }
+      if (!expand(b)) {  // past the block limit: nothing of the diagram is kept
+        spec_.blocks.clear();
+        spec_.connections.clear();
+        return;
+      }
+    }
+    rewire_connections();
+    rewrite_interface();
+    spec_.blocks = std::move(blocks_);
+    spec_.connections = std::move(connections_);
+  }
+
+ private:
+  std::string roots_text() const {
     std::string t;
-    for (const auto& r : roots) t += (t.empty() ? "" : ", ") + r.string();
+    for (const auto& r : st_.roots) t += (t.empty() ? "" : ", ") + r.string();
     return t;
-  };
-  if (static_cast<int>(stack.size()) >= options.max_subsystem_depth) {
-    std::string chain;
-    for (std::size_t i = 0; i < stack.size(); ++i)
-      if (i < 3 || i + 3 >= stack.size()) chain += stack[i] + " -> ";
-      else if (i == 3) chain += "... -> ";
-    diags.error("", "subsystems are nested more than " + std::to_string(options.max_subsystem_depth) +
-                        " levels deep: " + chain + spec.file);
-    return;
   }
-  std::vector<BlockSpec> blocks;
-  std::vector<ConnectionSpec> connections;
+  std::string chain() const {
+    std::string c;
+    for (const auto& s : stack_) c += s + " -> ";
+    return c;
+  }
+  bool too_deep();
+  // The subsystem's file, or "" after reporting why it cannot be used (not .json, outside
+  // the allowed folders, including itself).
+  fs::path usable_file(const BlockSpec& b, std::string& canonical);
+  // Replaces instance b by its blocks; false when the diagram went past the block limit.
+  bool expand(const BlockSpec& b);
+  // The inner file read and flattened, its problems reported under b; false when it had some.
+  bool read_inner(const BlockSpec& b, const fs::path& file, DiagramSpec& inner);
+  // The files the inner diagram was made from, and the plugins it asks for.
+  void take_sources(const BlockSpec& b, const fs::path& file, const DiagramSpec& inner);
+  // The instance's "params": exposed parameters, and "block.param" of any inner block.
+  void apply_params(const BlockSpec& b, const std::string& prefix, DiagramSpec& inner);
+  // The inner blocks and connections renamed into the hierarchy, with their exposed ports.
+  void splice(const BlockSpec& b, const fs::path& file, DiagramSpec& inner);
+  void rewire_connections();
+  void rewrite_interface();
+
+  DiagramSpec& spec_;
+  Diagnostics& diags_;
+  FlattenState& st_;
+  const std::vector<std::string> stack_;
+  std::vector<BlockSpec> blocks_;
+  std::vector<ConnectionSpec> connections_;
   // Exposed ports of each subsystem, by "sub.port": the inner ports they stand for.
-  std::map<std::string, std::vector<std::string>> inputs_of;
-  std::map<std::string, std::string> output_of;
-  std::map<std::string, std::vector<std::string>> param_of;  // "sub.param" -> inner "block.param"s
-  std::map<std::string, JsonPath> subsystem_path;  // sub name -> its JSON path
+  std::map<std::string, std::vector<std::string>> inputs_of_;
+  std::map<std::string, std::string> output_of_;
+  std::map<std::string, std::vector<std::string>> param_of_;  // "sub.param" -> inner "block.param"s
+  std::map<std::string, JsonPath> subsystem_path_;  // sub name -> its JSON path
   // "sub.port" -> the inner output that feeds it when nothing outside does, and where that is said.
-  std::map<std::string, std::pair<std::string, Origin>> default_of;
-  std::set<std::string> fed;  // exposed inputs connected here (or passed on by this diagram's interface)
-  for (const auto& b : spec.blocks) {
-    if (b.subsystem.empty() || !b.valid) {  // a block, or an instance already reported as malformed
-      blocks.push_back(b);
-      continue;
-    }
-    // A subsystem that cannot be flattened stays as an invalid placeholder, so that the
-    // connections to it raise no further errors.
-    BlockSpec placeholder = b;
-    placeholder.valid = false;
-    const JsonPath& path = b.origin.path;
-    fs::path file(b.subsystem);
-    if (file.is_relative()) file = spec.dir / file;
-    std::error_code ec;
-    const std::string canonical = fs::weakly_canonical(file, ec).string();
-    std::string chain;
-    for (const auto& s : stack) chain += s + " -> ";
-    if (file.extension() != ".json") {
-      diags.error(path / "subsystem", "subsystem \"" + b.name + "\": \"" + b.subsystem +
-                                           "\" is not a .json file (subsystems are diagram files ending in .json)");
-      blocks.push_back(placeholder);
-      continue;
-    }
-    {
-      bool inside = false;
-      for (const auto& r : roots) inside = inside || is_inside(fs::path(canonical), r);
-      if (!inside) {
-        diags.error(path / "subsystem", "subsystem \"" + b.name + "\": " + canonical +
-                                             " is outside the folders subsystems may come from (" + roots_text() +
-                                             "); add its folder with --include-path");
-        blocks.push_back(placeholder);
-        continue;
-      }
-    }
-    if (std::find(stack.begin(), stack.end(), canonical) != stack.end() || canonical == fs::weakly_canonical(spec.file, ec).string()) {
-      diags.error(path / "subsystem", "subsystem \"" + b.name + "\" includes itself: " + chain +
-                                           fs::weakly_canonical(spec.file, ec).string() + " -> " + canonical);
-      blocks.push_back(placeholder);
-      continue;
-    }
-    if (st.made > options.max_blocks) {  // already reported: stop reading files at once
-      blocks.push_back(placeholder);
-      continue;
-    }
-    Diagnostics inner_diags;
-    DiagramSpec inner = read_diagram_file(file.string(), inner_diags, options.file_cache.get());
-    std::vector<std::string> inner_stack = stack;
-    inner_stack.push_back(fs::weakly_canonical(spec.file, ec).string());
-    if (inner_diags.empty()) flatten(inner, inner_diags, st, inner_stack);
-    const std::string prefix = "subsystem \"" + b.name + "\" (" + file.string() + "): ";
-    for (const auto& d : inner_diags.items()) {
-      Diagnostic dd = d;
-      dd.message = prefix + (d.line ? std::to_string(d.line) + ":" + std::to_string(d.column) + ": " : (d.path.empty() ? "" : d.path + ": ")) + d.message;
-      dd.path = (path / "subsystem").str();
-      dd.line = dd.column = 0;
-      diags.add(dd);
-    }
-    if (!inner_diags.empty()) {
-      blocks.push_back(placeholder);
-      continue;
-    }
-    if (!inner.has_interface)
-      diags.error(path / "subsystem", prefix + "the file has no \"interface\" (inputs, outputs, params it exposes)");
-    // The files it was made from, and the plugins it asks for (relative to its own folder).
-    for (auto src : inner.sources) {
-      if (src.role == "diagram") src.role = "subsystem";
-      bool seen = false;
-      for (const auto& have : spec.sources) seen = seen || (have.path == src.path && have.role == src.role);
-      if (!seen) spec.sources.push_back(std::move(src));
-    }
-    for (const auto& pl : inner.plugins) {
-      fs::path pf(pl.file);
-      if (pf.is_relative()) pf = inner.dir / pf;
-      const std::string abs = pf.lexically_normal().string();
-      bool seen = false;
-      for (const auto& have : spec.plugins) seen = seen || have.file == abs;
-      if (!seen) spec.plugins.push_back({abs, pl.at.through(b.name, file.string(), path)});
-    }
-    // Parameter overrides.
-    std::map<std::string, std::size_t> inner_index;
-    for (std::size_t i = 0; i < inner.blocks.size(); ++i) inner_index[inner.blocks[i].name] = i;
-    if (!b.params.is_object()) continue;
-    std::vector<std::tuple<std::size_t, std::string, const nlohmann::json*>> direct;  // applied last: they win
-    for (auto it = b.params.begin(); it != b.params.end(); ++it) {
-      // "block.param" (or "inner_sub/block.param") sets any inner block's parameter, exposed or not.
-      if (std::string bn, pn; split_port_ref(it.key(), bn, pn)) {
-        auto ib = inner_index.find(bn);
-        if (ib == inner_index.end()) {
-          std::vector<std::string> names;
-          for (const auto& [n, i] : inner_index) names.push_back(n);
-          std::string list;
-          for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
-          diags.error(path / "params" / it.key(), "subsystem \"" + b.name + "\" has no block \"" + bn + "\"" +
-                                                        did_you_mean(bn, names) + " (its blocks: " + list + ")");
-          continue;
-        }
-        direct.emplace_back(ib->second, pn, &*it);  // an unknown pn is reported when the block is made
-        continue;
-      }
-      auto ex = inner.interface_params.find(it.key());
-      if (ex == inner.interface_params.end()) {
+  std::map<std::string, std::pair<std::string, Origin>> default_of_;
+  std::set<std::string> fed_;  // exposed inputs connected here (or passed on by this diagram's interface)
+};
+
+void flatten(DiagramSpec& spec, Diagnostics& diags, FlattenState& st, std::vector<std::string> stack) {
+  LevelFlattener(spec, diags, st, std::move(stack)).run();
+}
+
+bool LevelFlattener::too_deep() {
+  const LoadOptions& options = st_.options;
+  const std::vector<std::string>& stack = stack_;
+  if (static_cast<int>(stack.size()) < options.max_subsystem_depth) return false;
+  std::string chain;
+  for (std::size_t i = 0; i < stack.size(); ++i)
+    if (i < 3 || i + 3 >= stack.size()) chain += stack[i] + " -> ";
+    else if (i == 3) chain += "... -> ";
+  diags_.error("", "subsystems are nested more than " + std::to_string(options.max_subsystem_depth) +
+                       " levels deep: " + chain + spec_.file);
+  return true;
+}
+
+fs::path LevelFlattener::usable_file(const BlockSpec& b, std::string& canonical) {
+  const JsonPath& path = b.origin.path;
+  fs::path file(b.subsystem);
+  if (file.is_relative()) file = spec_.dir / file;
+  std::error_code ec;
+  canonical = fs::weakly_canonical(file, ec).string();
+  if (file.extension() != ".json") {
+    diags_.error(path / "subsystem", "subsystem \"" + b.name + "\": \"" + b.subsystem +
+                                         "\" is not a .json file (subsystems are diagram files ending in .json)");
+    return {};
+  }
+  bool inside = false;
+  for (const auto& r : st_.roots) inside = inside || is_inside(fs::path(canonical), r);
+  if (!inside) {
+    diags_.error(path / "subsystem", "subsystem \"" + b.name + "\": " + canonical +
+                                         " is outside the folders subsystems may come from (" + roots_text() +
+                                         "); add its folder with --include-path");
+    return {};
+  }
+  const std::string self = fs::weakly_canonical(spec_.file, ec).string();
+  if (std::find(stack_.begin(), stack_.end(), canonical) != stack_.end() || canonical == self) {
+    diags_.error(path / "subsystem", "subsystem \"" + b.name + "\" includes itself: " + chain() + self + " -> " + canonical);
+    return {};
+  }
+  return file;
+}
+
+bool LevelFlattener::expand(const BlockSpec& b) {
+  const LoadOptions& options = st_.options;
+  // A subsystem that cannot be flattened stays as an invalid placeholder, so that the
+  // connections to it raise no further errors.
+  BlockSpec placeholder = b;
+  placeholder.valid = false;
+  const JsonPath& path = b.origin.path;
+  std::string canonical;
+  const fs::path file = usable_file(b, canonical);
+  DiagramSpec inner;
+  // st_.made past the limit: already reported, stop reading files at once.
+  if (file.empty() || st_.made > options.max_blocks || !read_inner(b, file, inner)) {
+    blocks_.push_back(placeholder);
+    return true;
+  }
+  const std::string prefix = "subsystem \"" + b.name + "\" (" + file.string() + "): ";
+  if (!inner.has_interface)
+    diags_.error(path / "subsystem", prefix + "the file has no \"interface\" (inputs, outputs, params it exposes)");
+  take_sources(b, file, inner);
+  if (!b.params.is_object()) return true;
+  apply_params(b, prefix, inner);
+  // The inner blocks, renamed into the hierarchy, take the subsystem's place.
+  if (st_.made > options.max_blocks) {  // an inner level ran out and reported it
+    blocks_.push_back(placeholder);
+    return true;
+  }
+  st_.made += inner.blocks.size();
+  if (blocks_.size() + inner.blocks.size() > options.max_blocks || st_.made > options.max_blocks) {
+    st_.made = options.max_blocks + 1;
+    diags_.error(path / "subsystem", "subsystem \"" + b.name + "\" (" + file.string() + ") takes the diagram past " +
+                                         std::to_string(options.max_blocks) + " blocks made while flattening (include chain: " +
+                                         chain() + spec_.file + " -> " + canonical + ")");
+    return false;
+  }
+  splice(b, file, inner);
+  return true;
+}
+
+bool LevelFlattener::read_inner(const BlockSpec& b, const fs::path& file, DiagramSpec& inner) {
+  const JsonPath& path = b.origin.path;
+  std::error_code ec;
+  Diagnostics inner_diags;
+  inner = read_diagram_file(file.string(), inner_diags, st_.options.file_cache.get());
+  std::vector<std::string> inner_stack = stack_;
+  inner_stack.push_back(fs::weakly_canonical(spec_.file, ec).string());
+  if (inner_diags.empty()) flatten(inner, inner_diags, st_, inner_stack);
+  const std::string prefix = "subsystem \"" + b.name + "\" (" + file.string() + "): ";
+  for (const auto& d : inner_diags.items()) {
+    Diagnostic dd = d;
+    dd.message = prefix + (d.line ? std::to_string(d.line) + ":" + std::to_string(d.column) + ": " : (d.path.empty() ? "" : d.path + ": ")) + d.message;
+    dd.path = (path / "subsystem").str();
+    dd.line = dd.column = 0;
+    diags_.add(dd);
+  }
+  return inner_diags.empty();
+}
+
+void LevelFlattener::take_sources(const BlockSpec& b, const fs::path& file, const DiagramSpec& inner) {
+  DiagramSpec& spec = spec_;
+  const JsonPath& path = b.origin.path;
+  for (auto src : inner.sources) {
+    if (src.role == "diagram") src.role = "subsystem";
+    bool seen = false;
+    for (const auto& have : spec.sources) seen = seen || (have.path == src.path && have.role == src.role);
+    if (!seen) spec.sources.push_back(std::move(src));
+  }
+  for (const auto& pl : inner.plugins) {
+    fs::path pf(pl.file);
+    if (pf.is_relative()) pf = inner.dir / pf;
+    const std::string abs = pf.lexically_normal().string();
+    bool seen = false;
+    for (const auto& have : spec.plugins) seen = seen || have.file == abs;
+    if (!seen) spec.plugins.push_back({abs, pl.at.through(b.name, file.string(), path)});
+  }
+}
+
+void LevelFlattener::apply_params(const BlockSpec& b, const std::string& prefix, DiagramSpec& inner) {
+  Diagnostics& diags = diags_;
+  const JsonPath& path = b.origin.path;
+  std::map<std::string, std::size_t> inner_index;
+  for (std::size_t i = 0; i < inner.blocks.size(); ++i) inner_index[inner.blocks[i].name] = i;
+  std::vector<std::tuple<std::size_t, std::string, const nlohmann::json*>> direct;  // applied last: they win
+  for (auto it = b.params.begin(); it != b.params.end(); ++it) {
+    // "block.param" (or "inner_sub/block.param") sets any inner block's parameter, exposed or not.
+    if (std::string bn, pn; split_port_ref(it.key(), bn, pn)) {
+      auto ib = inner_index.find(bn);
+      if (ib == inner_index.end()) {
         std::vector<std::string> names;
-        std::string known;
-        for (const auto& [k, v] : inner.interface_params) {
-          names.push_back(k);
-          known += (known.empty() ? "" : ", ") + k;
-        }
-        diags.error(path / "params" / it.key(), "subsystem \"" + b.name + "\" exposes no parameter \"" + it.key() +
-                                                      "\"" + did_you_mean(it.key(), names) + " (exposed: " +
-                                                      (known.empty() ? "none" : known) +
-                                                      "; any inner parameter is set as \"block.param\")");
+        for (const auto& [n, i] : inner_index) names.push_back(n);
+        std::string list;
+        for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+        diags.error(path / "params" / it.key(), "subsystem \"" + b.name + "\" has no block \"" + bn + "\"" +
+                                                      did_you_mean(bn, names) + " (its blocks: " + list + ")");
         continue;
       }
-      for (const auto& target : ex->second.targets) {
-        std::string bn, pn;
-        if (!split_port_ref(target, bn, pn) || !inner_index.count(bn)) {
-          diags.error(path / "params" / it.key(), prefix + ex->second.path.str() + ": \"" + target +
-                                                        "\" is not \"block.param\" of a block in the subsystem");
-          continue;
-        }
-        inner.blocks[inner_index[bn]].params[pn] = *it;
-      }
-    }
-    for (const auto& [i, pn, v] : direct) inner.blocks[i].params[pn] = *v;
-    // The inner blocks, renamed into the hierarchy, take the subsystem's place.
-    if (st.made > options.max_blocks) {  // an inner level ran out and reported it
-      blocks.push_back(placeholder);
+      direct.emplace_back(ib->second, pn, &*it);  // an unknown pn is reported when the block is made
       continue;
     }
-    st.made += inner.blocks.size();
-    if (blocks.size() + inner.blocks.size() > options.max_blocks || st.made > options.max_blocks) {
-      st.made = options.max_blocks + 1;
-      std::string chain;
-      for (const auto& s : stack) chain += s + " -> ";
-      diags.error(path / "subsystem", "subsystem \"" + b.name + "\" (" + file.string() + ") takes the diagram past " +
-                                           std::to_string(options.max_blocks) + " blocks made while flattening (include chain: " +
-                                           chain + spec.file + " -> " + canonical + ")");
-      spec.blocks.clear();
-      spec.connections.clear();
-      return;
-    }
-    const std::string pre = b.name + "/";
-    for (auto ib : inner.blocks) {
-      ib.origin = ib.origin.through(b.name, file.string(), path);
-      ib.name = pre + ib.name;
-      blocks.push_back(std::move(ib));
-    }
-    auto rename = [&](const std::string& ref) { return pre + ref; };
-    for (auto c : inner.connections) {
-      c.from = rename(c.from);
-      c.to = rename(c.to);
-      c.from_at = c.from_at.through(b.name, file.string(), path);
-      c.to_at = c.to_at.through(b.name, file.string(), path);
-      connections.push_back(std::move(c));
-    }
-    for (const auto& [name, ex] : inner.interface_inputs) {
-      for (const auto& t : ex.targets) inputs_of[b.name + "." + name].push_back(rename(t));
-      if (!ex.default_source.empty())
-        default_of[b.name + "." + name] = {rename(ex.default_source), Origin(ex.path / "default").through(b.name, file.string(), path)};
-    }
-    for (const auto& [name, ex] : inner.interface_outputs) output_of[b.name + "." + name] = rename(ex.targets.front());
-    for (const auto& [name, ex] : inner.interface_params)
-      for (const auto& t : ex.targets) param_of[b.name + "." + name].push_back(rename(t));
-    subsystem_path[b.name] = path;
-    {  // Remembered for drawings: this instance, then the ones inside it, renamed.
-      SubsystemInstance inst{b.name, file.string(), {}, {}, b.origin, b.sampling};
-      for (const auto& [name, ex] : inner.interface_inputs)
-        for (const auto& t : ex.targets) inst.inputs[name].push_back(rename(t));
-      for (const auto& [name, ex] : inner.interface_outputs) inst.outputs[name] = rename(ex.targets.front());
-      spec.instances.push_back(std::move(inst));
-      for (auto in : inner.instances) {
-        in.name = pre + in.name;
-        in.origin = in.origin.through(b.name, file.string(), path);
-        for (auto& [n, ts] : in.inputs)
-          for (auto& t : ts) t = rename(t);
-        for (auto& [n, t] : in.outputs) t = rename(t);
-        spec.instances.push_back(std::move(in));
+    auto ex = inner.interface_params.find(it.key());
+    if (ex == inner.interface_params.end()) {
+      std::vector<std::string> names;
+      std::string known;
+      for (const auto& [k, v] : inner.interface_params) {
+        names.push_back(k);
+        known += (known.empty() ? "" : ", ") + k;
       }
+      diags.error(path / "params" / it.key(), "subsystem \"" + b.name + "\" exposes no parameter \"" + it.key() +
+                                                    "\"" + did_you_mean(it.key(), names) + " (exposed: " +
+                                                    (known.empty() ? "none" : known) +
+                                                    "; any inner parameter is set as \"block.param\")");
+      continue;
+    }
+    for (const auto& target : ex->second.targets) {
+      std::string bn, pn;
+      if (!split_port_ref(target, bn, pn) || !inner_index.count(bn)) {
+        diags.error(path / "params" / it.key(), prefix + ex->second.path.str() + ": \"" + target +
+                                                      "\" is not \"block.param\" of a block in the subsystem");
+        continue;
+      }
+      inner.blocks[inner_index[bn]].params[pn] = *it;
     }
   }
+  for (const auto& [i, pn, v] : direct) inner.blocks[i].params[pn] = *v;
+}
+
+void LevelFlattener::splice(const BlockSpec& b, const fs::path& file, DiagramSpec& inner) {
+  DiagramSpec& spec = spec_;
+  const JsonPath& path = b.origin.path;
+  const std::string pre = b.name + "/";
+  for (auto ib : inner.blocks) {
+    ib.origin = ib.origin.through(b.name, file.string(), path);
+    ib.name = pre + ib.name;
+    blocks_.push_back(std::move(ib));
+  }
+  auto rename = [&](const std::string& ref) { return pre + ref; };
+  for (auto c : inner.connections) {
+    c.from = rename(c.from);
+    c.to = rename(c.to);
+    c.from_at = c.from_at.through(b.name, file.string(), path);
+    c.to_at = c.to_at.through(b.name, file.string(), path);
+    connections_.push_back(std::move(c));
+  }
+  for (const auto& [name, ex] : inner.interface_inputs) {
+    for (const auto& t : ex.targets) inputs_of_[b.name + "." + name].push_back(rename(t));
+    if (!ex.default_source.empty())
+      default_of_[b.name + "." + name] = {rename(ex.default_source), Origin(ex.path / "default").through(b.name, file.string(), path)};
+  }
+  for (const auto& [name, ex] : inner.interface_outputs) output_of_[b.name + "." + name] = rename(ex.targets.front());
+  for (const auto& [name, ex] : inner.interface_params)
+    for (const auto& t : ex.targets) param_of_[b.name + "." + name].push_back(rename(t));
+  subsystem_path_[b.name] = path;
+  {  // Remembered for drawings: this instance, then the ones inside it, renamed.
+    SubsystemInstance inst{b.name, file.string(), {}, {}, b.origin, b.sampling};
+    for (const auto& [name, ex] : inner.interface_inputs)
+      for (const auto& t : ex.targets) inst.inputs[name].push_back(rename(t));
+    for (const auto& [name, ex] : inner.interface_outputs) inst.outputs[name] = rename(ex.targets.front());
+    spec.instances.push_back(std::move(inst));
+    for (auto in : inner.instances) {
+      in.name = pre + in.name;
+      in.origin = in.origin.through(b.name, file.string(), path);
+      for (auto& [n, ts] : in.inputs)
+        for (auto& t : ts) t = rename(t);
+      for (auto& [n, t] : in.outputs) t = rename(t);
+      spec.instances.push_back(std::move(in));
+    }
+  }
+}
+
+void LevelFlattener::rewire_connections() {
+  DiagramSpec& spec = spec_;
+  Diagnostics& diags = diags_;
   // "exposes no input "yy" (exposed: y, yr, ...)": the names a subsystem exposes, from a map
   // keyed by "sub.port", with a suggestion for the one asked for.
   auto exposed = [](const auto& by_port, const std::string& sub, const std::string& asked) {
@@ -275,44 +355,48 @@ void flatten(DiagramSpec& spec, Diagnostics& diags, FlattenState& st, std::vecto
   for (const auto& c : spec.connections) {
     ConnectionSpec r = c;
     std::string bn, pn;
-    if (split_port_ref(c.from, bn, pn) && subsystem_path.count(bn)) {
-      auto it = output_of.find(c.from);
-      if (it == output_of.end()) {
-        report(diags, c.from_at, "subsystem \"" + bn + "\" exposes no output \"" + pn + "\"" + exposed(output_of, bn, pn));
+    if (split_port_ref(c.from, bn, pn) && subsystem_path_.count(bn)) {
+      auto it = output_of_.find(c.from);
+      if (it == output_of_.end()) {
+        report(diags, c.from_at, "subsystem \"" + bn + "\" exposes no output \"" + pn + "\"" + exposed(output_of_, bn, pn));
         continue;
       }
       r.from = it->second;
     }
-    if (split_port_ref(c.to, bn, pn) && subsystem_path.count(bn)) {
-      auto it = inputs_of.find(c.to);
-      if (it == inputs_of.end()) {
-        report(diags, c.to_at, "subsystem \"" + bn + "\" exposes no input \"" + pn + "\"" + exposed(inputs_of, bn, pn));
+    if (split_port_ref(c.to, bn, pn) && subsystem_path_.count(bn)) {
+      auto it = inputs_of_.find(c.to);
+      if (it == inputs_of_.end()) {
+        report(diags, c.to_at, "subsystem \"" + bn + "\" exposes no input \"" + pn + "\"" + exposed(inputs_of_, bn, pn));
         continue;
       }
       for (const auto& t : it->second) {
         ConnectionSpec rr = r;
         rr.to = t;
-        connections.push_back(rr);
+        connections_.push_back(rr);
       }
-      fed.insert(c.to);
+      fed_.insert(c.to);
       continue;
     }
-    connections.push_back(r);
+    connections_.push_back(r);
   }
   // Exposed inputs with a default source that nothing outside feeds: the default feeds them.
-  for (const auto& [name, ex] : spec.interface_inputs) fed.insert(ex.targets.begin(), ex.targets.end());
-  for (const auto& [port, d] : default_of) {
-    if (fed.count(port)) continue;
-    for (const auto& t : inputs_of[port]) connections.push_back({d.first, t, d.second, d.second});
+  for (const auto& [name, ex] : spec.interface_inputs) fed_.insert(ex.targets.begin(), ex.targets.end());
+  for (const auto& [port, d] : default_of_) {
+    if (fed_.count(port)) continue;
+    for (const auto& t : inputs_of_[port]) connections_.push_back({d.first, t, d.second, d.second});
   }
   for (auto& l : spec.log) {
-    auto it = output_of.find(l.signal);
-    if (it != output_of.end()) l.signal = it->second;
+    auto it = output_of_.find(l.signal);
+    if (it != output_of_.end()) l.signal = it->second;
   }
+}
+
+void LevelFlattener::rewrite_interface() {
+  DiagramSpec& spec = spec_;
   // This diagram's own interface, when it refers to a subsystem's exposed ports and
   // parameters, now refers to the inner ones (nesting of any depth).
   // Each target that stands for several inner ones is replaced by them.
-  auto expand = [](std::vector<std::string>& targets, const std::map<std::string, std::vector<std::string>>& inner) {
+  auto expand_targets = [](std::vector<std::string>& targets, const std::map<std::string, std::vector<std::string>>& inner) {
     std::vector<std::string> t;
     for (const auto& target : targets) {
       auto it = inner.find(target);
@@ -322,17 +406,14 @@ void flatten(DiagramSpec& spec, Diagnostics& diags, FlattenState& st, std::vecto
     targets = t;
   };
   for (auto& [name, ex] : spec.interface_inputs) {
-    expand(ex.targets, inputs_of);
-    if (auto it = output_of.find(ex.default_source); it != output_of.end()) ex.default_source = it->second;
+    expand_targets(ex.targets, inputs_of_);
+    if (auto it = output_of_.find(ex.default_source); it != output_of_.end()) ex.default_source = it->second;
   }
   for (auto& [name, ex] : spec.interface_outputs)
-    if (auto it = output_of.find(ex.targets.front()); it != output_of.end()) ex.targets.front() = it->second;
-  for (auto& [name, ex] : spec.interface_params) expand(ex.targets, param_of);
-  spec.blocks = std::move(blocks);
-  spec.connections = std::move(connections);
+    if (auto it = output_of_.find(ex.targets.front()); it != output_of_.end()) ex.targets.front() = it->second;
+  for (auto& [name, ex] : spec.interface_params) expand_targets(ex.targets, param_of_);
 }
 
 }  // namespace
-
 
 }  // namespace blocksim
