@@ -263,203 +263,264 @@ std::vector<double> state_tolerances(const SimulationSettings& s, const Compiled
   return out;
 }
 
-SimulationResult simulate(RunContext& ctx, const SimulationSettings& settings, ResultSink& sink, StopToken stop) {
-  const CompiledDiagram& diagram = ctx.diagram();
-  SimulationResult r;
-  r.columns = diagram.logged_columns();
-  const double t0 = settings.t_start, tf = settings.t_final;
-  const double h = settings.effective_output_interval();
-  const OutputGrid grid(t0, h);
-  // Rows on the uniform grid, or at the listed times (entries at t0 are the initial row).
-  const std::vector<double>& listed = settings.output_times;
-  const std::size_t listed_from = static_cast<std::size_t>(
-      std::upper_bound(listed.begin(), listed.end(), t0) - listed.begin());
-  auto grid_at = [&](long k) {
-    return listed.empty() ? grid.at(k) : listed[listed_from + static_cast<std::size_t>(k - 1)];
-  };
-  const LogLayout layout = LogLayout::of(diagram);
+namespace {
 
-  Eigen::VectorXd x(diagram.size());
-  diagram.initial_state(x);
-  ctx.reset();
-  ctx.set_stop_token(stop);
-  std::unique_ptr<Integrator> integ;
-  const auto wall0 = Clock::now();
-  double t = t0;
-  bool sink_failed = false;
+// One run of simulate(), in the phases of Drake's Simulator: initialize (the integrator,
+// the initial row), then advance through the segments between breakpoints (time events
+// and sample hits), the output rows and state events inside each; then the rows still held
+// go to the sink, also after a failure, and the statistics are collected.
+class RunLoop {
+ public:
+  RunLoop(RunContext& ctx, const SimulationSettings& settings, ResultSink& sink, StopToken stop)
+      : ctx_(ctx), diagram_(ctx.diagram()), settings_(settings), sink_(sink), stop_(stop), t0_(settings.t_start),
+        tf_(settings.t_final), h_(settings.effective_output_interval()), grid_(t0_, h_), listed_(settings.output_times),
+        listed_from_(static_cast<std::size_t>(std::upper_bound(listed_.begin(), listed_.end(), t0_) - listed_.begin())),
+        layout_(LogLayout::of(diagram_)), x_(diagram_.size()),
+        recent_(static_cast<std::size_t>(settings.zeno_events), -1e300), t_(t0_), seg_end_(t0_) {
+    r_.columns = diagram_.logged_columns();
+  }
+
+  SimulationResult run();
+
+ private:
+  // Grid row k: on the uniform grid, or at the listed times (entries at t0 are the initial row).
+  double grid_at(long k) const {
+    return listed_.empty() ? grid_.at(k) : listed_[listed_from_ + static_cast<std::size_t>(k - 1)];
+  }
   // Grid points this close to a segment end merge with it (listed times: a few ulps).
-  auto merge_at = [&](double end) { return listed.empty() ? 1e-9 * h : 1e-14 * std::max(1.0, std::abs(end)); };
-  // The last zeno_events event times, for the Zeno guard.
-  std::vector<double> recent(static_cast<std::size_t>(settings.zeno_events), -1e300);
-  std::size_t recent_at = 0;
-  double seg_end = t0;
-  std::optional<Recorder> rec_storage;
-
-  try {
-    std::vector<char> sample_only;
-    const std::vector<double> bps = diagram.breakpoints(t0, tf, &sample_only);
-    const auto n_grid = listed.empty() ? static_cast<long>(std::floor((tf - t0) / h + 1e-9))
-                                       : static_cast<long>(listed.size() - listed_from);
-    Recorder& rec = rec_storage.emplace(ctx, r, sink, layout, settings, wall0);
-
-    // A state event at te: the row before, new modes (and state resets), the row after.
-    auto handle_event = [&](double te) {
-      t = te;
-      rec.record(te, x, -1, RowKind::before_event);
-      ctx.update_modes(te, x, integ->root_directions().data());
-      rec.record(te, x, -1, RowKind::after_event);
-      ++r.state_events;
-      const double oldest = recent[recent_at];
-      recent[recent_at] = te;
-      recent_at = (recent_at + 1) % recent.size();
-      if (te - oldest < settings.zeno_window) {
-        std::string who;
-        long most = 0;
-        for (const auto& e : ctx.event_counts())
-          if (e.count > most) most = e.count, who = "block \"" + e.block + "\" (zero crossing " + e.kind + ")";
-        throw SimulationError("Zeno behaviour: " + std::to_string(settings.zeno_events) + " events within " +
-                              fmt_number(te - oldest) + " s before t = " + fmt_number(te) + ", most from " + who +
-                              ". Try a smooth model of the discontinuity, or raise zeno_events / zeno_window");
-      }
-      integ->start(te, x, seg_end);
-    };
-    // Steps until tout is in the last step, handling the events before it; false when an
-    // event came first, after which the integrator has restarted and advance_to() goes on.
-    auto step_past = [&](double tout) {
-      const AdvanceResult res = integ->step_past(tout, x);
-      if (!res.root) return true;
-      handle_event(res.t);
-      return false;
-    };
-    auto advance_to = [&](double tout) {
-      for (;;) {
-        const AdvanceResult res = integ->advance(tout, x);
-        if (!res.root) break;
-        handle_event(res.t);
-      }
-      t = tout;
-    };
-
-    if (const std::string why = fixed_step_sample_time_problem(settings, diagram); !why.empty())
-      throw SimulationError(why);
-    SolverSettings solver = settings.solver;
-    solver.max_steps = settings.effective_max_steps();
-    if (!settings.state_atol.empty()) solver.atol_per_state = state_tolerances(settings, diagram);
-    integ = make_integrator(solver, ctx);
-    rec.set_integrator(integ.get());
-    long k = 1;  // next grid index
-    double seg_start = t0;
-    // A sample hit that changes no state and no mode of the continuous part (the hit
-    // indices discrete blocks keep as modes aside) needs no restart: the integrator goes on.
-    std::vector<char> hit_tag(static_cast<std::size_t>(diagram.num_modes()), 0);
-    for (int b = 0; b < diagram.num_blocks(); ++b)
-      if (dynamic_cast<const DiscreteBlock*>(&diagram.block(b))) hit_tag[static_cast<std::size_t>(diagram.mode_offset(b))] = 1;
-    Eigen::VectorXd x_before(x.size());
-    std::vector<int> modes_before(hit_tag.size());
-    bool go_on = false;
-    for (std::size_t s = 0; s <= bps.size(); ++s) {
-      seg_end = s < bps.size() ? bps[s] : tf;
-      ctx.set_segment_end(seg_end);
-      if (s == 0) {
-        ctx.update_modes(t0, x, nullptr);
-        rec.record(t0, x, 0, RowKind::sample);
-      }
-      if (go_on) integ->extend(seg_end);
-      else integ->start(seg_start, x, seg_end);
-      go_on = false;
-      for (; k <= n_grid; ++k) {
-        const double g = grid_at(k);
-        if (g >= seg_end - merge_at(seg_end)) break;
-        // With a writer and CVODE the writer interpolates the row from its step (the
-        // solver's thread only steps); else, or after an event or for a step that could
-        // pass state_limit, the row is interpolated here.
-        if (rec.records_in_step() && step_past(g) && rec.record_in_step(g, k)) {
-          t = g;
-        } else {
-          advance_to(g);
-          rec.record(g, x, k, RowKind::sample);
-        }
-        if (stop.stop_requested())
-          throw SimulationError("interrupted by a signal at t = " + fmt_number(g));
-      }
-      advance_to(seg_end);
-      // A sample hit (and nothing else) is no event for the rows: held outputs change there
-      // as the output grid shows them, the value after the hit at a grid point on it.
-      const bool hit = s < bps.size() && sample_only[s];
-      const bool on_grid = k <= n_grid && std::abs(grid_at(k) - seg_end) <= merge_at(seg_end);
-      // A sample hit at t_final is taken, as any other: the last row shows its outputs.
-      if (s == bps.size() && diagram.sample_hit_at(tf)) ctx.update_modes(tf, x, nullptr);
-      // The left limit at a breakpoint, or t_final.
-      if (!hit) rec.record(seg_end, x, -1, s < bps.size() ? RowKind::before_event : RowKind::sample);
-      const long k_here = on_grid ? k++ : -1;
-      if (s < bps.size()) {
-        ctx.set_segment_end(s + 1 < bps.size() ? bps[s + 1] : tf);
-        if (hit) {
-          x_before = x;
-          std::copy(ctx.modes().begin(), ctx.modes().end(), modes_before.begin());
-        }
-        ctx.update_modes(seg_end, x, nullptr);
-        if (hit) {
-          go_on = (x.array() == x_before.array()).all();
-          for (std::size_t m = 0; go_on && m < hit_tag.size(); ++m)
-            go_on = hit_tag[m] || ctx.modes()[m] == modes_before[m];
-          if (k_here >= 0) rec.record(grid_at(k_here), x, k_here, RowKind::sample);
-          ++r.sample_hits;
-        } else {
-          rec.record(seg_end, x, -1, RowKind::after_event);  // the value after the jump
-          ++r.time_events;
-        }
-      }
-      seg_start = seg_end;
-    }
-    rec.hand_off();
-    rec.drain();
-    r.complete = true;
-  } catch (const SimulationError& e) {
-    r.failure = e.what();
-    if (integ) t = std::max(t, integ->current_time());
-    // The right-hand side refuses to go on once a stop is requested; say so plainly.
-    if (stop.stop_requested()) r.failure = "interrupted by a signal at t = " + fmt_number(t);
-  } catch (const OutputError& e) {
-    sink_failed = true;
-    r.failure = std::string("cannot write results: ") + e.what();
-  } catch (const std::bad_alloc&) {
-    r.failure = "out of memory at t = " + fmt_number(t) + " (" + std::to_string(r.rows()) + " rows recorded)";
-  } catch (const std::exception& e) {
-    r.failure = std::string("internal error: ") + e.what();
-  } catch (...) {  // a plugin block may throw anything
-    r.failure = "a block threw a non-standard exception at t = " + fmt_number(t);
-  }
+  double merge_at(double end) const { return listed_.empty() ? 1e-9 * h_ : 1e-14 * std::max(1.0, std::abs(end)); }
+  // Makes the integrator and the tables the segments use.
+  void initialize();
+  // Integrates segment s (up to breakpoint s, or t_final), with its rows, and takes the
+  // breakpoint at its end.
+  void advance_segment(std::size_t s);
+  // The breakpoint at the end of segment s: a sample hit (which may need no restart) or a
+  // time event (the rows before and after the jump).
+  void take_breakpoint(std::size_t s, long k_here, bool hit);
+  // A state event at te: the row before, new modes (and state resets), the row after.
+  void handle_event(double te);
+  // Steps until tout is in the last step, handling the events before it; false when an
+  // event came first, after which the integrator has restarted and advance_to() goes on.
+  bool step_past(double tout);
+  void advance_to(double tout);
   // A failed run keeps what it computed: the rows still held go to the sink.
-  if (!r.complete && !sink_failed && rec_storage) {
-    try {
-      rec_storage->hand_off();
-      rec_storage->drain();
-    } catch (const SimulationError& e) {
-      // The writer thread found a non-finite output in a row before the failure: that
-      // came first.
-      r.failure = e.what();
-    } catch (const std::exception& e) {
-      sink_failed = true;
-      r.failure += std::string("; cannot write results: ") + e.what();
-    }
-  }
-  r.wall_time = std::chrono::duration<double>(Clock::now() - wall0).count();
-  r.t_reached = r.complete ? tf : t;
-  if (integ) r.stats = integ->stats();
-  r.stats.jacobian_block_evals = ctx.jacobian_block_evals();
-  r.rhs_evals = ctx.rhs_evals();
-  r.events = ctx.event_counts();
-  ctx.set_stop_token({});
-  r.x_final = x;
+  void keep_rows_after_failure();
+  void collect_stats();
+
+  RunContext& ctx_;
+  const CompiledDiagram& diagram_;
+  const SimulationSettings& settings_;
+  ResultSink& sink_;
+  const StopToken stop_;
+  const double t0_, tf_, h_;
+  const OutputGrid grid_;
+  const std::vector<double>& listed_;
+  const std::size_t listed_from_;
+  const LogLayout layout_;
+  SimulationResult r_;
+  Eigen::VectorXd x_;
+  std::unique_ptr<Integrator> integ_;
+  Clock::time_point wall0_;
+  // The last zeno_events event times, for the Zeno guard.
+  std::vector<double> recent_;
+  std::size_t recent_at_ = 0;
+  double t_, seg_end_;
+  bool sink_failed_ = false;
+  std::optional<Recorder> rec_;
+  std::vector<double> bps_;
+  std::vector<char> sample_only_;
+  long n_grid_ = 0;
+  long k_ = 1;  // next grid index
+  double seg_start_ = 0;
+  // A sample hit that changes no state and no mode of the continuous part (the hit
+  // indices discrete blocks keep as modes aside) needs no restart: the integrator goes on.
+  std::vector<char> hit_tag_;
+  Eigen::VectorXd x_before_;
+  std::vector<int> modes_before_;
+  bool go_on_ = false;
+};
+
+SimulationResult RunLoop::run() {
+  diagram_.initial_state(x_);
+  ctx_.reset();
+  ctx_.set_stop_token(stop_);
+  wall0_ = Clock::now();
   try {
-    sink.finish(r);
+    initialize();
+    for (std::size_t s = 0; s <= bps_.size(); ++s) advance_segment(s);
+    rec_->hand_off();
+    rec_->drain();
+    r_.complete = true;
+  } catch (const SimulationError& e) {
+    r_.failure = e.what();
+    if (integ_) t_ = std::max(t_, integ_->current_time());
+    // The right-hand side refuses to go on once a stop is requested; say so plainly.
+    if (stop_.stop_requested()) r_.failure = "interrupted by a signal at t = " + fmt_number(t_);
+  } catch (const OutputError& e) {
+    sink_failed_ = true;
+    r_.failure = std::string("cannot write results: ") + e.what();
+  } catch (const std::bad_alloc&) {
+    r_.failure = "out of memory at t = " + fmt_number(t_) + " (" + std::to_string(r_.rows()) + " rows recorded)";
   } catch (const std::exception& e) {
-    if (r.complete) r.failure = std::string("cannot write results: ") + e.what();
-    else if (!sink_failed) r.failure += std::string("; cannot write results: ") + e.what();
-    r.complete = false;
+    r_.failure = std::string("internal error: ") + e.what();
+  } catch (...) {  // a plugin block may throw anything
+    r_.failure = "a block threw a non-standard exception at t = " + fmt_number(t_);
   }
-  return r;
+  if (!r_.complete && !sink_failed_ && rec_) keep_rows_after_failure();
+  collect_stats();
+  try {
+    sink_.finish(r_);
+  } catch (const std::exception& e) {
+    if (r_.complete) r_.failure = std::string("cannot write results: ") + e.what();
+    else if (!sink_failed_) r_.failure += std::string("; cannot write results: ") + e.what();
+    r_.complete = false;
+  }
+  return r_;
+}
+
+void RunLoop::initialize() {
+  bps_ = diagram_.breakpoints(t0_, tf_, &sample_only_);
+  n_grid_ = listed_.empty() ? static_cast<long>(std::floor((tf_ - t0_) / h_ + 1e-9))
+                            : static_cast<long>(listed_.size() - listed_from_);
+  Recorder& rec = rec_.emplace(ctx_, r_, sink_, layout_, settings_, wall0_);
+  if (const std::string why = fixed_step_sample_time_problem(settings_, diagram_); !why.empty()) throw SimulationError(why);
+  SolverSettings solver = settings_.solver;
+  solver.max_steps = settings_.effective_max_steps();
+  if (!settings_.state_atol.empty()) solver.atol_per_state = state_tolerances(settings_, diagram_);
+  integ_ = make_integrator(solver, ctx_);
+  rec.set_integrator(integ_.get());
+  seg_start_ = t0_;
+  hit_tag_.assign(static_cast<std::size_t>(diagram_.num_modes()), 0);
+  for (int b = 0; b < diagram_.num_blocks(); ++b)
+    if (dynamic_cast<const DiscreteBlock*>(&diagram_.block(b))) hit_tag_[static_cast<std::size_t>(diagram_.mode_offset(b))] = 1;
+  x_before_.resize(x_.size());
+  modes_before_.resize(hit_tag_.size());
+}
+
+void RunLoop::advance_segment(std::size_t s) {
+  Recorder& rec = *rec_;
+  seg_end_ = s < bps_.size() ? bps_[s] : tf_;
+  ctx_.set_segment_end(seg_end_);
+  if (s == 0) {
+    ctx_.update_modes(t0_, x_, nullptr);
+    rec.record(t0_, x_, 0, RowKind::sample);
+  }
+  if (go_on_) integ_->extend(seg_end_);
+  else integ_->start(seg_start_, x_, seg_end_);
+  go_on_ = false;
+  for (; k_ <= n_grid_; ++k_) {
+    const double g = grid_at(k_);
+    if (g >= seg_end_ - merge_at(seg_end_)) break;
+    // With a writer and CVODE the writer interpolates the row from its step (the
+    // solver's thread only steps); else, or after an event or for a step that could
+    // pass state_limit, the row is interpolated here.
+    if (rec.records_in_step() && step_past(g) && rec.record_in_step(g, k_)) {
+      t_ = g;
+    } else {
+      advance_to(g);
+      rec.record(g, x_, k_, RowKind::sample);
+    }
+    if (stop_.stop_requested()) throw SimulationError("interrupted by a signal at t = " + fmt_number(g));
+  }
+  advance_to(seg_end_);
+  // A sample hit (and nothing else) is no event for the rows: held outputs change there
+  // as the output grid shows them, the value after the hit at a grid point on it.
+  const bool hit = s < bps_.size() && sample_only_[s];
+  const bool on_grid = k_ <= n_grid_ && std::abs(grid_at(k_) - seg_end_) <= merge_at(seg_end_);
+  // A sample hit at t_final is taken, as any other: the last row shows its outputs.
+  if (s == bps_.size() && diagram_.sample_hit_at(tf_)) ctx_.update_modes(tf_, x_, nullptr);
+  // The left limit at a breakpoint, or t_final.
+  if (!hit) rec.record(seg_end_, x_, -1, s < bps_.size() ? RowKind::before_event : RowKind::sample);
+  const long k_here = on_grid ? k_++ : -1;
+  if (s < bps_.size()) take_breakpoint(s, k_here, hit);
+  seg_start_ = seg_end_;
+}
+
+void RunLoop::take_breakpoint(std::size_t s, long k_here, bool hit) {
+  Recorder& rec = *rec_;
+  ctx_.set_segment_end(s + 1 < bps_.size() ? bps_[s + 1] : tf_);
+  if (hit) {
+    x_before_ = x_;
+    std::copy(ctx_.modes().begin(), ctx_.modes().end(), modes_before_.begin());
+  }
+  ctx_.update_modes(seg_end_, x_, nullptr);
+  if (hit) {
+    go_on_ = (x_.array() == x_before_.array()).all();
+    for (std::size_t m = 0; go_on_ && m < hit_tag_.size(); ++m) go_on_ = hit_tag_[m] || ctx_.modes()[m] == modes_before_[m];
+    if (k_here >= 0) rec.record(grid_at(k_here), x_, k_here, RowKind::sample);
+    ++r_.sample_hits;
+  } else {
+    rec.record(seg_end_, x_, -1, RowKind::after_event);  // the value after the jump
+    ++r_.time_events;
+  }
+}
+
+void RunLoop::handle_event(double te) {
+  t_ = te;
+  rec_->record(te, x_, -1, RowKind::before_event);
+  ctx_.update_modes(te, x_, integ_->root_directions().data());
+  rec_->record(te, x_, -1, RowKind::after_event);
+  ++r_.state_events;
+  const double oldest = recent_[recent_at_];
+  recent_[recent_at_] = te;
+  recent_at_ = (recent_at_ + 1) % recent_.size();
+  if (te - oldest < settings_.zeno_window) {
+    std::string who;
+    long most = 0;
+    for (const auto& e : ctx_.event_counts())
+      if (e.count > most) most = e.count, who = "block \"" + e.block + "\" (zero crossing " + e.kind + ")";
+    throw SimulationError("Zeno behaviour: " + std::to_string(settings_.zeno_events) + " events within " +
+                          fmt_number(te - oldest) + " s before t = " + fmt_number(te) + ", most from " + who +
+                          ". Try a smooth model of the discontinuity, or raise zeno_events / zeno_window");
+  }
+  integ_->start(te, x_, seg_end_);
+}
+
+bool RunLoop::step_past(double tout) {
+  const AdvanceResult res = integ_->step_past(tout, x_);
+  if (!res.root) return true;
+  handle_event(res.t);
+  return false;
+}
+
+void RunLoop::advance_to(double tout) {
+  for (;;) {
+    const AdvanceResult res = integ_->advance(tout, x_);
+    if (!res.root) break;
+    handle_event(res.t);
+  }
+  t_ = tout;
+}
+
+void RunLoop::keep_rows_after_failure() {
+  try {
+    rec_->hand_off();
+    rec_->drain();
+  } catch (const SimulationError& e) {
+    // The writer thread found a non-finite output in a row before the failure: that
+    // came first.
+    r_.failure = e.what();
+  } catch (const std::exception& e) {
+    sink_failed_ = true;
+    r_.failure += std::string("; cannot write results: ") + e.what();
+  }
+}
+
+void RunLoop::collect_stats() {
+  r_.wall_time = std::chrono::duration<double>(Clock::now() - wall0_).count();
+  r_.t_reached = r_.complete ? tf_ : t_;
+  if (integ_) r_.stats = integ_->stats();
+  r_.stats.jacobian_block_evals = ctx_.jacobian_block_evals();
+  r_.rhs_evals = ctx_.rhs_evals();
+  r_.events = ctx_.event_counts();
+  ctx_.set_stop_token({});
+  r_.x_final = x_;
+}
+
+}  // namespace
+
+SimulationResult simulate(RunContext& ctx, const SimulationSettings& settings, ResultSink& sink, StopToken stop) {
+  return RunLoop(ctx, settings, sink, stop).run();
 }
 
 }  // namespace blocksim
