@@ -55,155 +55,183 @@ int depth_of(const std::string& name) { return static_cast<int>(std::count(name.
 
 }  // namespace
 
-std::string diagram_dot(const DiagramForDrawing& d, const DrawOptions& o) {
-  const Wiring& w = d.wiring;
-  const std::size_t nb = w.blocks.size();
-  std::ostringstream dot;
-  dot << "digraph blocksim {\n"
-      << "  graph [rankdir=LR, newrank=true, nodesep=0.25, ranksep=0.5, fontname=\"Helvetica\", fontsize=12, "
-         "labelloc=t, label=<"
-      << dot_html(d.spec.name) << ">];\n"
-      << "  node [shape=plain, fontname=\"Helvetica\", fontsize=10];\n"
-      << "  edge [fontname=\"Helvetica\", fontsize=9, arrowsize=0.7];\n";
+namespace {
 
-  // Subsystem instances: which are clusters and which are drawn as one block.
-  const auto& inst = d.spec.instances;
-  std::vector<int> collapsed_into(nb, -1);  // block -> instance drawn as one node
-  auto owner = [&](const std::string& name) {  // innermost instance holding `name`
+// Writes the DOT text of a diagram: the subsystem clusters (or collapsed instances) with
+// their blocks as nodes, then the wires, the feedback ones reversed for the layout.
+class DotWriter {
+ public:
+  DotWriter(const DiagramForDrawing& d, const DrawOptions& o)
+      : d_(d), o_(o), w_(d.wiring), nb_(w_.blocks.size()), inst_(d.spec.instances), collapsed_into_(nb_, -1) {
+    // The outermost collapsed instance holding a block.
+    for (std::size_t b = 0; b < nb_; ++b) {
+      for (int k = owner(w_.names[b]); k >= 0; k = owner(inst_[static_cast<std::size_t>(k)].name))
+        if (collapsed(static_cast<std::size_t>(k))) collapsed_into_[b] = k;
+    }
+    for (const auto& l : d.spec.log) logged_.insert(l.signal);
+    log_all_ = d.spec.log.empty();
+    // The algebraic loop, if any: its output ports, blocks and wires.
+    const std::vector<PortId> loop = find_algebraic_loop(w_);
+    for (std::size_t i = 0; i < loop.size(); ++i) {
+      loop_blocks_.insert(loop[i].block);
+      loop_wires_.insert({loop[i].block, loop[(i + 1) % loop.size()].block});
+    }
+  }
+
+  std::string write() {
+    dot_ << "digraph blocksim {\n"
+        << "  graph [rankdir=LR, newrank=true, nodesep=0.25, ranksep=0.5, fontname=\"Helvetica\", fontsize=12, "
+           "labelloc=t, label=<"
+        << dot_html(d_.spec.name) << ">];\n"
+        << "  node [shape=plain, fontname=\"Helvetica\", fontsize=10];\n"
+        << "  edge [fontname=\"Helvetica\", fontsize=9, arrowsize=0.7];\n";
+
+    emit(-1, "  ");
+    emit_edges();
+    dot_ << "}\n";
+    return dot_.str();
+  }
+
+ private:
+  // The innermost instance holding `name`, or -1.
+  int owner(const std::string& name) const {
     int best = -1;
-    for (std::size_t k = 0; k < inst.size(); ++k)
-      if (name.rfind(inst[k].name + "/", 0) == 0 && (best < 0 || inst[k].name.size() > inst[static_cast<std::size_t>(best)].name.size()))
+    for (std::size_t k = 0; k < inst_.size(); ++k)
+      if (name.rfind(inst_[k].name + "/", 0) == 0 && (best < 0 || inst_[k].name.size() > inst_[static_cast<std::size_t>(best)].name.size()))
         best = static_cast<int>(k);
     return best;
-  };
-  auto collapsed = [&](std::size_t k) { return !o.flat && o.depth >= 0 && depth_of(inst[k].name) >= o.depth; };
-  // The outermost collapsed instance holding a block.
-  for (std::size_t b = 0; b < nb; ++b) {
-    for (int k = owner(w.names[b]); k >= 0; k = owner(inst[static_cast<std::size_t>(k)].name))
-      if (collapsed(static_cast<std::size_t>(k))) collapsed_into[b] = k;
   }
-
-  // Logged outputs.
-  std::set<std::string> logged;
-  for (const auto& l : d.spec.log) logged.insert(l.signal);
-  const bool log_all = d.spec.log.empty();
-
-  // The algebraic loop, if any: its output ports, blocks and wires.
-  const std::vector<PortId> loop = find_algebraic_loop(w);
-  std::set<int> loop_blocks;
-  std::set<std::pair<int, int>> loop_wires;  // (from block, to block)
-  for (std::size_t i = 0; i < loop.size(); ++i) {
-    loop_blocks.insert(loop[i].block);
-    loop_wires.insert({loop[i].block, loop[(i + 1) % loop.size()].block});
-  }
-
-  auto block_node = [&](std::size_t b, const std::string& indent) {
-    const Block& blk = *w.blocks[b];
-    const bool red = loop_blocks.count(static_cast<int>(b)) > 0;
-    std::ostringstream t;
-    t << indent << "n" << b << " [label=<<table border=\"" << (red ? 3 : 1) << "\" cellborder=\"0\" cellspacing=\"0\" "
-      << "cellpadding=\"3\" bgcolor=\"" << fill_of(b < d.roles.size() ? d.roles[b] : BlockRole::other) << "\""
-      << (red ? " color=\"red\"" : "") << ">";
-    const std::string name = o.flat ? w.names[b] : w.names[b].substr(w.names[b].rfind('/') + 1);
-    t << "<tr><td colspan=\"2\"><b>" << dot_html(name) << "</b><br/><font point-size=\"8\">" << dot_html(w.types[b])
-      << "</font></td></tr>";
-    const int rows = std::max(blk.num_inputs(), blk.num_outputs());
-    for (int r = 0; r < rows; ++r) {
-      t << "<tr>";
-      if (r < blk.num_inputs())
-        t << "<td port=\"i" << r << "\" align=\"left\">" << dot_html(blk.input_port(r).name) << "</td>";
-      else
-        t << "<td></td>";
-      if (r < blk.num_outputs()) {
-        const auto& op = blk.output_port(r);
-        const bool is_logged = !log_all && logged.count(w.names[b] + "." + op.name);
-        t << "<td port=\"o" << r << "\" align=\"right\"" << (is_logged ? " bgcolor=\"#ffe866\"" : "") << ">"
-          << dot_html(op.name) << "</td>";
-      } else {
-        t << "<td></td>";
-      }
-      t << "</tr>";
-    }
-    t << "</table>>];\n";
-    return t.str();
-  };
-  auto instance_node = [&](std::size_t k, const std::string& indent) {
-    const SubsystemInstance& s = inst[k];
-    std::ostringstream t;
-    t << indent << "s" << k << " [label=<<table border=\"1\" style=\"rounded\" cellborder=\"0\" cellspacing=\"0\" "
-      << "cellpadding=\"3\" bgcolor=\"#f7f7f7\"><tr><td colspan=\"2\"><b>" << dot_html(s.name.substr(s.name.rfind('/') + 1))
-      << "</b><br/><font point-size=\"8\">subsystem " << dot_html(fs::path(s.file).filename().string()) << "</font></td></tr>";
-    std::vector<std::string> ins, outs;
-    for (const auto& [n, _] : s.inputs) ins.push_back(n);
-    for (const auto& [n, _] : s.outputs) outs.push_back(n);
-    const std::size_t rows = std::max(ins.size(), outs.size());
-    for (std::size_t r = 0; r < rows; ++r) {
-      t << "<tr>" << (r < ins.size() ? "<td port=\"i" + std::to_string(r) + "\" align=\"left\">" + dot_html(ins[r]) + "</td>" : "<td></td>")
-        << (r < outs.size() ? "<td port=\"o" + std::to_string(r) + "\" align=\"right\">" + dot_html(outs[r]) + "</td>" : "<td></td>")
-        << "</tr>";
-    }
-    t << "</table>>];\n";
-    return t.str();
-  };
-
+  bool collapsed(std::size_t k) const { return !o_.flat && o_.depth >= 0 && depth_of(inst_[k].name) >= o_.depth; }
+  std::string block_node(std::size_t b, const std::string& indent) const;
+  std::string instance_node(std::size_t k, const std::string& indent) const;
   // Nodes, inside their clusters.
-  std::function<void(int, const std::string&)> emit = [&](int parent, const std::string& indent) {
-    for (std::size_t k = 0; k < inst.size(); ++k) {
-      if (o.flat || owner(inst[k].name) != parent) continue;
-      if (collapsed(k)) {
-        dot << instance_node(k, indent);
-        continue;
-      }
-      dot << indent << "subgraph cluster_" << k << " {\n"
-          << indent << "  graph [style=\"rounded,dashed\", color=\"#777777\", fontsize=10, labeljust=l, label=<"
-          << dot_html(inst[k].name.substr(inst[k].name.rfind('/') + 1)) << " <font point-size=\"8\">("
-          << dot_html(fs::path(inst[k].file).filename().string()) << ")</font>>];\n";
-      emit(static_cast<int>(k), indent + "  ");
-      dot << indent << "}\n";
-    }
-    for (std::size_t b = 0; b < nb; ++b)
-      if (collapsed_into[b] < 0 && (o.flat ? parent < 0 : owner(w.names[b]) == parent)) dot << block_node(b, indent);
-  };
-  emit(-1, "  ");
-
+  void emit(int parent, const std::string& indent);
   // Endpoints: a block's port, or a collapsed subsystem's exposed port.
-  auto out_end = [&](const PortId& p) {
-    const std::size_t b = static_cast<std::size_t>(p.block);
-    if (collapsed_into[b] < 0) return "n" + std::to_string(b) + ":o" + std::to_string(p.port) + ":e";
-    const SubsystemInstance& s = inst[static_cast<std::size_t>(collapsed_into[b])];
-    const std::string ref = w.names[b] + "." + w.blocks[b]->output_port(p.port).name;
-    int r = 0;
-    for (const auto& [n, t] : s.outputs) {
-      if (t == ref) return "s" + std::to_string(collapsed_into[b]) + ":o" + std::to_string(r) + ":e";
-      ++r;
-    }
-    return "s" + std::to_string(collapsed_into[b]);
-  };
-  auto in_end = [&](std::size_t b, int port) {
-    if (collapsed_into[b] < 0) return "n" + std::to_string(b) + ":i" + std::to_string(port) + ":w";
-    const SubsystemInstance& s = inst[static_cast<std::size_t>(collapsed_into[b])];
-    const std::string ref = w.names[b] + "." + w.blocks[b]->input_port(port).name;
-    int r = 0;
-    for (const auto& [n, ts] : s.inputs) {
-      if (std::find(ts.begin(), ts.end(), ref) != ts.end())
-        return "s" + std::to_string(collapsed_into[b]) + ":i" + std::to_string(r) + ":w";
-      ++r;
-    }
-    return "s" + std::to_string(collapsed_into[b]);
-  };
-
+  std::string out_end(const PortId& p) const;
+  std::string in_end(std::size_t b, int port) const;
   // Feedback edges: those that close a cycle in a depth-first walk from the sources (blocks
   // with no driven input first, in diagram order) are reversed for the layout.
-  std::vector<std::vector<std::size_t>> next(nb);
-  std::vector<bool> has_input(nb, false);
-  for (std::size_t b = 0; b < nb; ++b)
-    for (const auto& src : w.sources[b])
+  std::set<std::pair<std::size_t, std::size_t>> feedback_edges() const;
+  void emit_edges();
+
+  const DiagramForDrawing& d_;
+  const DrawOptions& o_;
+  const Wiring& w_;
+  const std::size_t nb_;
+  const std::vector<SubsystemInstance>& inst_;
+  std::vector<int> collapsed_into_;  // block -> instance drawn as one node
+  std::set<std::string> logged_;     // logged outputs
+  bool log_all_ = false;
+  std::set<int> loop_blocks_;
+  std::set<std::pair<int, int>> loop_wires_;  // (from block, to block)
+  std::ostringstream dot_;
+};
+
+std::string DotWriter::block_node(std::size_t b, const std::string& indent) const {
+  const Block& blk = *w_.blocks[b];
+  const bool red = loop_blocks_.count(static_cast<int>(b)) > 0;
+  std::ostringstream t;
+  t << indent << "n" << b << " [label=<<table border=\"" << (red ? 3 : 1) << "\" cellborder=\"0\" cellspacing=\"0\" "
+    << "cellpadding=\"3\" bgcolor=\"" << fill_of(b < d_.roles.size() ? d_.roles[b] : BlockRole::other) << "\""
+    << (red ? " color=\"red\"" : "") << ">";
+  const std::string name = o_.flat ? w_.names[b] : w_.names[b].substr(w_.names[b].rfind('/') + 1);
+  t << "<tr><td colspan=\"2\"><b>" << dot_html(name) << "</b><br/><font point-size=\"8\">" << dot_html(w_.types[b])
+    << "</font></td></tr>";
+  const int rows = std::max(blk.num_inputs(), blk.num_outputs());
+  for (int r = 0; r < rows; ++r) {
+    t << "<tr>";
+    if (r < blk.num_inputs())
+      t << "<td port=\"i" << r << "\" align=\"left\">" << dot_html(blk.input_port(r).name) << "</td>";
+    else
+      t << "<td></td>";
+    if (r < blk.num_outputs()) {
+      const auto& op = blk.output_port(r);
+      const bool is_logged = !log_all_ && logged_.count(w_.names[b] + "." + op.name);
+      t << "<td port=\"o" << r << "\" align=\"right\"" << (is_logged ? " bgcolor=\"#ffe866\"" : "") << ">"
+        << dot_html(op.name) << "</td>";
+    } else {
+      t << "<td></td>";
+    }
+    t << "</tr>";
+  }
+  t << "</table>>];\n";
+  return t.str();
+}
+
+std::string DotWriter::instance_node(std::size_t k, const std::string& indent) const {
+  const SubsystemInstance& s = inst_[k];
+  std::ostringstream t;
+  t << indent << "s" << k << " [label=<<table border=\"1\" style=\"rounded\" cellborder=\"0\" cellspacing=\"0\" "
+    << "cellpadding=\"3\" bgcolor=\"#f7f7f7\"><tr><td colspan=\"2\"><b>" << dot_html(s.name.substr(s.name.rfind('/') + 1))
+    << "</b><br/><font point-size=\"8\">subsystem " << dot_html(fs::path(s.file).filename().string()) << "</font></td></tr>";
+  std::vector<std::string> ins, outs;
+  for (const auto& [n, _] : s.inputs) ins.push_back(n);
+  for (const auto& [n, _] : s.outputs) outs.push_back(n);
+  const std::size_t rows = std::max(ins.size(), outs.size());
+  for (std::size_t r = 0; r < rows; ++r) {
+    t << "<tr>" << (r < ins.size() ? "<td port=\"i" + std::to_string(r) + "\" align=\"left\">" + dot_html(ins[r]) + "</td>" : "<td></td>")
+      << (r < outs.size() ? "<td port=\"o" + std::to_string(r) + "\" align=\"right\">" + dot_html(outs[r]) + "</td>" : "<td></td>")
+      << "</tr>";
+  }
+  t << "</table>>];\n";
+  return t.str();
+}
+
+void DotWriter::emit(int parent, const std::string& indent) {
+  for (std::size_t k = 0; k < inst_.size(); ++k) {
+    if (o_.flat || owner(inst_[k].name) != parent) continue;
+    if (collapsed(k)) {
+      dot_ << instance_node(k, indent);
+      continue;
+    }
+    dot_ << indent << "subgraph cluster_" << k << " {\n"
+        << indent << "  graph [style=\"rounded,dashed\", color=\"#777777\", fontsize=10, labeljust=l, label=<"
+        << dot_html(inst_[k].name.substr(inst_[k].name.rfind('/') + 1)) << " <font point-size=\"8\">("
+        << dot_html(fs::path(inst_[k].file).filename().string()) << ")</font>>];\n";
+    emit(static_cast<int>(k), indent + "  ");
+    dot_ << indent << "}\n";
+  }
+  for (std::size_t b = 0; b < nb_; ++b)
+    if (collapsed_into_[b] < 0 && (o_.flat ? parent < 0 : owner(w_.names[b]) == parent)) dot_ << block_node(b, indent);
+}
+
+std::string DotWriter::out_end(const PortId& p) const {
+  const std::size_t b = static_cast<std::size_t>(p.block);
+  if (collapsed_into_[b] < 0) return "n" + std::to_string(b) + ":o" + std::to_string(p.port) + ":e";
+  const SubsystemInstance& s = inst_[static_cast<std::size_t>(collapsed_into_[b])];
+  const std::string ref = w_.names[b] + "." + w_.blocks[b]->output_port(p.port).name;
+  int r = 0;
+  for (const auto& [n, t] : s.outputs) {
+    if (t == ref) return "s" + std::to_string(collapsed_into_[b]) + ":o" + std::to_string(r) + ":e";
+    ++r;
+  }
+  return "s" + std::to_string(collapsed_into_[b]);
+}
+
+std::string DotWriter::in_end(std::size_t b, int port) const {
+  if (collapsed_into_[b] < 0) return "n" + std::to_string(b) + ":i" + std::to_string(port) + ":w";
+  const SubsystemInstance& s = inst_[static_cast<std::size_t>(collapsed_into_[b])];
+  const std::string ref = w_.names[b] + "." + w_.blocks[b]->input_port(port).name;
+  int r = 0;
+  for (const auto& [n, ts] : s.inputs) {
+    if (std::find(ts.begin(), ts.end(), ref) != ts.end())
+      return "s" + std::to_string(collapsed_into_[b]) + ":i" + std::to_string(r) + ":w";
+    ++r;
+  }
+  return "s" + std::to_string(collapsed_into_[b]);
+}
+
+std::set<std::pair<std::size_t, std::size_t>> DotWriter::feedback_edges() const {
+  std::vector<std::vector<std::size_t>> next(nb_);
+  std::vector<bool> has_input(nb_, false);
+  for (std::size_t b = 0; b < nb_; ++b)
+    for (const auto& src : w_.sources[b])
       if (src.valid()) {
         next[static_cast<std::size_t>(src.block)].push_back(b);
         has_input[b] = true;
       }
   std::set<std::pair<std::size_t, std::size_t>> back;
-  std::vector<int> state(nb, 0);  // 0 unseen, 1 on the stack, 2 done
+  std::vector<int> state(nb_, 0);  // 0 unseen, 1 on the stack, 2 done
   std::function<void(std::size_t)> dfs = [&](std::size_t u) {
     state[u] = 1;
     for (std::size_t v : next[u]) {
@@ -213,31 +241,38 @@ std::string diagram_dot(const DiagramForDrawing& d, const DrawOptions& o) {
     state[u] = 2;
   };
   for (int pass = 0; pass < 2; ++pass)
-    for (std::size_t b = 0; b < nb; ++b)
+    for (std::size_t b = 0; b < nb_; ++b)
       if (state[b] == 0 && (pass == 1 || !has_input[b])) dfs(b);
 
+  return back;
+}
+
+void DotWriter::emit_edges() {
+  const std::set<std::pair<std::size_t, std::size_t>> back = feedback_edges();
   std::set<std::string> drawn;  // one edge per pair of endpoints (an exposed input feeding two inner ones)
-  for (std::size_t b = 0; b < nb; ++b) {
-    for (std::size_t i = 0; i < w.sources[b].size(); ++i) {
-      const PortId& src = w.sources[b][i];
+  for (std::size_t b = 0; b < nb_; ++b) {
+    for (std::size_t i = 0; i < w_.sources[b].size(); ++i) {
+      const PortId& src = w_.sources[b][i];
       if (!src.valid()) continue;
       const std::size_t a = static_cast<std::size_t>(src.block);
-      if (collapsed_into[a] >= 0 && collapsed_into[a] == collapsed_into[b]) continue;  // inside one drawn block
+      if (collapsed_into_[a] >= 0 && collapsed_into_[a] == collapsed_into_[b]) continue;  // inside one drawn block
       const std::string from = out_end(src), to = in_end(b, static_cast<int>(i));
       if (!drawn.insert(from + ">" + to).second) continue;
-      const auto& op = w.blocks[a]->output_port(src.port);
-      const bool red = loop_wires.count({src.block, static_cast<int>(b)}) > 0;
+      const auto& op = w_.blocks[a]->output_port(src.port);
+      const bool red = loop_wires_.count({src.block, static_cast<int>(b)}) > 0;
       const std::string attrs = "label=<" + dot_html(op.name) + " [" + std::to_string(op.size) + "]>" +
                                 (red ? ", color=\"red\", fontcolor=\"red\", penwidth=2" : "");
       if (back.count({a, b}))  // drawn from the later block back to the earlier one
-        dot << "  " << to << " -> " << from << " [dir=back, " << attrs << "];\n";
+        dot_ << "  " << to << " -> " << from << " [dir=back, " << attrs << "];\n";
       else
-        dot << "  " << from << " -> " << to << " [" << attrs << "];\n";
+        dot_ << "  " << from << " -> " << to << " [" << attrs << "];\n";
     }
   }
-  dot << "}\n";
-  return dot.str();
 }
+
+}  // namespace
+
+std::string diagram_dot(const DiagramForDrawing& d, const DrawOptions& o) { return DotWriter(d, o).write(); }
 
 void write_drawing(const std::string& dot, const fs::path& out) {
   const std::string ext = out.extension().string();
