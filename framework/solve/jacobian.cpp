@@ -35,10 +35,15 @@ std::vector<std::vector<std::pair<long, int>>> by_row(const JacobianLayout::Part
 }  // namespace
 
 DiagramJacobian::DiagramJacobian(RunContext& rc) : rc_(rc) {
-  const CompiledDiagram& d = rc.d_;
-  const std::size_t nb = d.w_.blocks.size();
-  const int nx = d.nx_;
+  make_members();
+  build_rows();
+  mark_live_inputs();
+  build_csc();
+}
 
+void DiagramJacobian::make_members() {
+  const CompiledDiagram& d = rc_.d_;
+  const std::size_t nb = d.w_.blocks.size();
   // Who takes part: blocks with states, and blocks with an output in the derivatives'
   // schedule.
   member_of_.assign(nb, -1);
@@ -88,6 +93,11 @@ DiagramJacobian::DiagramJacobian(RunContext& rc) : rc_(rc) {
   y1_.resize(y0_.size());
   slots_.resize(max_inputs);
 
+}
+
+void DiagramJacobian::build_rows() {
+  const CompiledDiagram& d = rc_.d_;
+  const int nx = d.nx_;
   // Rows: every element of the outputs in the schedule, in order, then the states.
   signal_row_.assign(static_cast<std::size_t>(d.signal_size_), -1);
   for (const auto& n : d.rhs_order_)
@@ -164,6 +174,10 @@ DiagramJacobian::DiagramJacobian(RunContext& rc) : rc_(rc) {
   }
   if (static_cast<int>(pat_start_.size()) != nrows + 1) throw std::logic_error("DiagramJacobian: row count");
   pat_vals_.assign(pat_cols_.size(), 0.0);
+}
+
+void DiagramJacobian::mark_live_inputs() {
+  const CompiledDiagram& d = rc_.d_;
   // Inputs worth differencing: connected to a signal that depends on the states.
   for (Member& m : members_) {
     const auto b = static_cast<std::size_t>(m.block);
@@ -174,6 +188,11 @@ DiagramJacobian::DiagramJacobian(RunContext& rc) : rc_(rc) {
       m.live_input.push_back(r >= 0 && pat_start_[static_cast<std::size_t>(r + size)] > pat_start_[static_cast<std::size_t>(r)]);
     }
   }
+}
+
+void DiagramJacobian::build_csc() {
+  const CompiledDiagram& d = rc_.d_;
+  const int nx = d.nx_;
   work_.assign(static_cast<std::size_t>(std::max(nx, 1)), 0.0);
 
   // CSC of the state rows.

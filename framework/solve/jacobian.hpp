@@ -67,6 +67,12 @@ class DiagramJacobian {
     int src;     // >= 0: a signal row; < 0: -1 - (global state column)
   };
   void difference(Member& m, const double* state_scale);
+  // The constructor's phases: the blocks that take part and their work buffers, the rows
+  // with their terms and patterns, the inputs worth differencing, the CSC pattern.
+  void make_members();
+  void build_rows();
+  void mark_live_inputs();
+  void build_csc();
 
   RunContext& rc_;
   std::vector<Member> members_;
