@@ -44,10 +44,36 @@ std::vector<std::string> strings_of(const json& v, const void* member, const std
 }  // namespace
 
 EquationBlock::EquationBlock(const Settings& s, bool with_states) {
+  if (!s.inputs.is_object()) throw ParamError(&s.inputs, "", ": must be an object {\"name\": size}");
+  t_slot_ = sys_.add_variable("t", {&s.inputs, ""});
+  read_inputs(s);
+  std::vector<std::string> state_names;
+  const Eigen::VectorXd x0 = with_states ? read_states(s, state_names) : Eigen::VectorXd();
+  // Zero crossings and their modes (the names exist before any expression is parsed).
+  std::vector<Origin> zc_where;
+  const std::vector<std::string> zc = read_zero_crossing_names(s, zc_where);
+  read_constants_and_definitions(s);
+  read_outputs(s, with_states, state_names);
+  if (with_states) {
+    read_derivatives(s, state_names);
+    declare_state(x0);
+  }
+  if (!s.jacobian.is_null()) {
+    std::vector<std::string> output_names;
+    for (int p = 0; p < num_outputs(); ++p) output_names.push_back(output_port(p).name);
+    read_jacobian(s, state_names, output_names);
+  }
+  if (num_zc_ > 0) {
+    zero_crossings_ = sys_.add_group(zc, zc_where);
+    declare_modes(Eigen::VectorXi::Ones(num_zc_));
+    declare_zero_crossings(zc);
+  }
+  ws_ = declare_scratch([this] { return sys_.make_workspace(); });
+}
+
+// Inputs: ports in the order of their names (JSON objects are read sorted).
+void EquationBlock::read_inputs(const Settings& s) {
   const void* in_m = &s.inputs;
-  if (!s.inputs.is_object()) throw ParamError(in_m, "", ": must be an object {\"name\": size}");
-  t_slot_ = sys_.add_variable("t", {in_m, ""});
-  // Inputs: ports in the order of their names (JSON objects are read sorted).
   for (const auto& [name, size] : s.inputs.items()) {
     const Origin at{in_m, pointer_token(name)};
     if (!size.is_number_integer() || size.get<long>() < 1 || size.get<long>() > 1'000'000)
@@ -62,42 +88,41 @@ EquationBlock::EquationBlock(const Settings& s, bool with_states) {
     v.port = declare_input(name, v.size, "size " + std::to_string(v.size));
     inputs_.push_back(v);
   }
-  // States.
-  Eigen::VectorXd x0;
-  std::vector<std::string> state_names;
-  if (with_states) {
-    const void* st_m = &s.states;
-    if (!s.states.is_object() || s.states.empty())
-      throw ParamError(st_m, "", ": must be an object of initial values, {\"y\": [1, 0, 0]}");
-    std::vector<double> values;
-    for (const auto& [name, init] : s.states.items()) {
-      const Origin at{st_m, pointer_token(name)};
-      std::vector<double> xs;
-      if (init.is_number()) xs.push_back(init.get<double>());
-      else if (init.is_array() && !init.empty() && std::all_of(init.begin(), init.end(), [](const json& e) { return e.is_number(); }))
-        for (const auto& e : init) xs.push_back(e.get<double>());
-      else
-        throw ParamError(st_m, at.subpath, ": an initial value is a number or a non-empty list of numbers, got " + init.dump());
-      for (double x : xs)
-        if (!std::isfinite(x)) throw ParamError(st_m, at.subpath, ": initial values must be finite");
-      if (values.size() + xs.size() > 1'000'000) throw ParamError(st_m, at.subpath, ": more than 1000000 states");
-      Vars v;
-      v.port = static_cast<int>(values.size());
-      v.size = static_cast<int>(xs.size());
-      for (int k = 0; k < v.size; ++k) {
-        const int slot = sys_.add_variable(name + "[" + std::to_string(k) + "]", at);
-        if (k == 0) v.slot = slot;
-      }
-      if (v.size == 1) v.alias = sys_.add_variable(name, at);
-      states_.push_back(v);
-      state_names.push_back(name);
-      values.insert(values.end(), xs.begin(), xs.end());
+}
+
+Eigen::VectorXd EquationBlock::read_states(const Settings& s, std::vector<std::string>& state_names) {
+  const void* st_m = &s.states;
+  if (!s.states.is_object() || s.states.empty())
+    throw ParamError(st_m, "", ": must be an object of initial values, {\"y\": [1, 0, 0]}");
+  std::vector<double> values;
+  for (const auto& [name, init] : s.states.items()) {
+    const Origin at{st_m, pointer_token(name)};
+    std::vector<double> xs;
+    if (init.is_number()) xs.push_back(init.get<double>());
+    else if (init.is_array() && !init.empty() && std::all_of(init.begin(), init.end(), [](const json& e) { return e.is_number(); }))
+      for (const auto& e : init) xs.push_back(e.get<double>());
+    else
+      throw ParamError(st_m, at.subpath, ": an initial value is a number or a non-empty list of numbers, got " + init.dump());
+    for (double x : xs)
+      if (!std::isfinite(x)) throw ParamError(st_m, at.subpath, ": initial values must be finite");
+    if (values.size() + xs.size() > 1'000'000) throw ParamError(st_m, at.subpath, ": more than 1000000 states");
+    Vars v;
+    v.port = static_cast<int>(values.size());
+    v.size = static_cast<int>(xs.size());
+    for (int k = 0; k < v.size; ++k) {
+      const int slot = sys_.add_variable(name + "[" + std::to_string(k) + "]", at);
+      if (k == 0) v.slot = slot;
     }
-    x0 = Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
+    if (v.size == 1) v.alias = sys_.add_variable(name, at);
+    states_.push_back(v);
+    state_names.push_back(name);
+    values.insert(values.end(), xs.begin(), xs.end());
   }
-  // Zero crossings and their modes (the names exist before any expression is parsed).
+  return Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
+}
+
+std::vector<std::string> EquationBlock::read_zero_crossing_names(const Settings& s, std::vector<Origin>& zc_where) {
   const void* zc_m = &s.zero_crossings;
-  std::vector<Origin> zc_where;
   std::vector<std::string> zc;
   if (!s.zero_crossings.is_null()) zc = strings_of(s.zero_crossings, zc_m, "", "zero_crossings", zc_where);
   num_zc_ = static_cast<int>(zc.size());
@@ -105,7 +130,10 @@ EquationBlock::EquationBlock(const Settings& s, bool with_states) {
     const int slot = sys_.add_variable("mode[" + std::to_string(i) + "]", zc_where[static_cast<std::size_t>(i)]);
     if (i == 0) mode_slot_ = slot;
   }
-  // Constants.
+  return zc;
+}
+
+void EquationBlock::read_constants_and_definitions(const Settings& s) {
   const void* c_m = &s.constants;
   if (!s.constants.is_object()) throw ParamError(c_m, "", ": must be an object {\"name\": number}");
   for (const auto& [name, value] : s.constants.items()) {
@@ -120,7 +148,9 @@ EquationBlock::EquationBlock(const Settings& s, bool with_states) {
                                               : strings_of(s.definitions, &s.definitions, "", "definitions", where);
     for (std::size_t i = 0; i < defs.size(); ++i) sys_.add_definition(defs[i], where[i]);
   }
-  // Outputs.
+}
+
+void EquationBlock::read_outputs(const Settings& s, bool with_states, const std::vector<std::string>& state_names) {
   const void* out_m = &s.outputs;
   if (!s.outputs.is_null() && !(s.outputs.is_object() && !s.outputs.empty()))
     throw ParamError(out_m, "", ": must be an object {\"name\": expression or [expressions]}");
@@ -149,48 +179,37 @@ EquationBlock::EquationBlock(const Settings& s, bool with_states) {
       outputs_.push_back({group, 0, 0});
     }
   }
-  // Derivatives, in state order.
-  if (with_states) {
-    const void* d_m = &s.derivatives;
-    std::vector<std::string> all;
-    std::vector<Origin> where;
-    if (s.derivatives.is_object()) {
-      for (const auto& [name, _] : s.derivatives.items())
-        if (std::find(state_names.begin(), state_names.end(), name) == state_names.end())
-          throw ParamError(d_m, pointer_token(name), ": \"" + name + "\" is not a state (states: " +
-                                                         [&] { std::string o; for (auto& n : state_names) o += (o.empty() ? "" : ", ") + n; return o; }() + ")");
-      for (std::size_t i = 0; i < state_names.size(); ++i) {
-        const std::string key = pointer_token(state_names[i]);
-        if (!s.derivatives.contains(state_names[i]))
-          throw ParamError(d_m, "", ": the derivative of state \"" + state_names[i] + "\" is missing");
-        const auto list = strings_of(s.derivatives.at(state_names[i]), d_m, key, "a derivative", where);
-        if (static_cast<int>(list.size()) != states_[i].size)
-          throw ParamError(d_m, key, ": " + std::to_string(list.size()) + " expressions for a state of size " +
-                                         std::to_string(states_[i].size));
-        all.insert(all.end(), list.begin(), list.end());
-      }
-    } else {
-      if (states_.size() != 1)
-        throw ParamError(d_m, "", ": with several states, derivatives is an object {\"state\": [expressions]}");
-      all = strings_of(s.derivatives, d_m, "", "derivatives", where);
-      if (static_cast<int>(all.size()) != states_[0].size)
-        throw ParamError(d_m, "", ": " + std::to_string(all.size()) + " expressions for " +
-                                      std::to_string(states_[0].size) + " states");
+}
+
+// Derivatives, in state order.
+void EquationBlock::read_derivatives(const Settings& s, const std::vector<std::string>& state_names) {
+  const void* d_m = &s.derivatives;
+  std::vector<std::string> all;
+  std::vector<Origin> where;
+  if (s.derivatives.is_object()) {
+    for (const auto& [name, _] : s.derivatives.items())
+      if (std::find(state_names.begin(), state_names.end(), name) == state_names.end())
+        throw ParamError(d_m, pointer_token(name), ": \"" + name + "\" is not a state (states: " +
+                                                       [&] { std::string o; for (auto& n : state_names) o += (o.empty() ? "" : ", ") + n; return o; }() + ")");
+    for (std::size_t i = 0; i < state_names.size(); ++i) {
+      const std::string key = pointer_token(state_names[i]);
+      if (!s.derivatives.contains(state_names[i]))
+        throw ParamError(d_m, "", ": the derivative of state \"" + state_names[i] + "\" is missing");
+      const auto list = strings_of(s.derivatives.at(state_names[i]), d_m, key, "a derivative", where);
+      if (static_cast<int>(list.size()) != states_[i].size)
+        throw ParamError(d_m, key, ": " + std::to_string(list.size()) + " expressions for a state of size " +
+                                       std::to_string(states_[i].size));
+      all.insert(all.end(), list.begin(), list.end());
     }
-    derivatives_ = sys_.add_group(all, where);
-    declare_state(x0);
+  } else {
+    if (states_.size() != 1)
+      throw ParamError(d_m, "", ": with several states, derivatives is an object {\"state\": [expressions]}");
+    all = strings_of(s.derivatives, d_m, "", "derivatives", where);
+    if (static_cast<int>(all.size()) != states_[0].size)
+      throw ParamError(d_m, "", ": " + std::to_string(all.size()) + " expressions for " +
+                                    std::to_string(states_[0].size) + " states");
   }
-  if (!s.jacobian.is_null()) {
-    std::vector<std::string> output_names;
-    for (int p = 0; p < num_outputs(); ++p) output_names.push_back(output_port(p).name);
-    read_jacobian(s, state_names, output_names);
-  }
-  if (num_zc_ > 0) {
-    zero_crossings_ = sys_.add_group(zc, zc_where);
-    declare_modes(Eigen::VectorXi::Ones(num_zc_));
-    declare_zero_crossings(zc);
-  }
-  ws_ = declare_scratch([this] { return sys_.make_workspace(); });
+  derivatives_ = sys_.add_group(all, where);
 }
 
 // "jacobian": {"y'/y": [[...], ...], "out/u": [[...]]}: each key a row group (a state's
@@ -201,85 +220,90 @@ void EquationBlock::read_jacobian(const Settings& s, const std::vector<std::stri
   const void* m = &s.jacobian;
   if (!s.jacobian.is_object()) throw ParamError(m, "", ": must be an object {\"y'/y\": [[expressions], ...]}");
   has_jac_ = true;
-  // Rows and columns of each name.
+  JacEntries parts;  // per part (by kind, output, input): its entries
+  std::vector<std::pair<std::string, std::string>> given;  // (row group, column variable)
+  for (const auto& [key, matrix] : s.jacobian.items())
+    given.push_back(read_jacobian_key(key, matrix, m, state_names, output_names, parts));
+  require_jacobian_pairs(m, state_names, output_names, given);
+  declare_jacobian_parts(parts);
+}
+
+std::pair<std::string, std::string> EquationBlock::read_jacobian_key(const std::string& key, const json& matrix, const void* m,
+                                                                     const std::vector<std::string>& state_names,
+                                                                     const std::vector<std::string>& output_names,
+                                                                     JacEntries& parts) {
   auto state_index = [&](const std::string& n) {
     const auto it = std::find(state_names.begin(), state_names.end(), n);
     return it == state_names.end() ? -1 : static_cast<int>(it - state_names.begin());
   };
-  auto input_index = [&](const std::string& n) { return find_input(n); };
-  struct Entry {
-    int r, c;
-    std::string e;
-    Origin at;
-  };
-  // Per part (by kind, output, input): its entries.
-  std::vector<std::pair<JacobianPart, std::vector<Entry>>> parts;
-  auto part_entries = [&](const JacobianPart& p) -> std::vector<Entry>& {
+  auto part_entries = [&](const JacobianPart& p) -> std::vector<JacEntry>& {
     for (auto& [q, v] : parts)
       if (q == p) return v;
-    parts.emplace_back(p, std::vector<Entry>{});
+    parts.emplace_back(p, std::vector<JacEntry>{});
     return parts.back().second;
   };
-  std::vector<std::pair<std::string, std::string>> given;  // (row group, column variable)
-  for (const auto& [key, matrix] : s.jacobian.items()) {
-    const std::string at = pointer_token(key);
-    const auto slash = key.find('/');
-    if (slash == std::string::npos)
-      throw ParamError(m, at, ": a key is \"row/column\": \"y'/y\" (state y's derivatives by y), \"out/u\" (output out by input u)");
-    std::string row = key.substr(0, slash), col = key.substr(slash + 1);
-    const bool derivative = !row.empty() && row.back() == '\'';
-    if (derivative) row.pop_back();
-    int row_offset = 0, rows = 0, out_port = -1;
-    if (derivative) {
-      const int i = state_index(row);
-      if (i < 0) throw ParamError(m, at, ": \"" + row + "\" is not a state" + (state_names.empty() ? " (the block has none)" : ""));
-      row_offset = states_[static_cast<std::size_t>(i)].port;
-      rows = states_[static_cast<std::size_t>(i)].size;
-    } else {
-      const auto it = std::find(output_names.begin(), output_names.end(), row);
-      if (it == output_names.end()) throw ParamError(m, at, ": \"" + row + "\" is not an output (a state's derivatives are written \"" + row + "'\")");
-      out_port = static_cast<int>(it - output_names.begin());
-      if (outputs_[static_cast<std::size_t>(out_port)].group < 0)
-        throw ParamError(m, at, ": output \"" + row + "\" is the state itself: its derivatives are known");
-      rows = output_port(out_port).size;
-    }
-    const int si = state_index(col), ui = input_index(col);
-    if (si < 0 && ui < 0) throw ParamError(m, at, ": \"" + col + "\" is neither a state nor an input");
-    int col_offset = 0, cols = 0;
-    JacobianPart part;
-    if (si >= 0) {
-      col_offset = states_[static_cast<std::size_t>(si)].port;
-      cols = states_[static_cast<std::size_t>(si)].size;
-      part = derivative ? JacobianPart::dxdot_dx() : JacobianPart::dy_dx(out_port);
-    } else {
-      const auto& ft = output_port(std::max(out_port, 0)).feedthrough;
-      if (!derivative && std::find(ft.begin(), ft.end(), ui) == ft.end())
-        throw ParamError(m, at, ": output \"" + row + "\" does not read input \"" + col + "\": its derivative by it is 0");
-      cols = input_port(ui).size;
-      part = derivative ? JacobianPart::dxdot_du(ui) : JacobianPart::dy_du(out_port, ui);
-    }
-    if (!matrix.is_array() || static_cast<int>(matrix.size()) != rows)
-      throw ParamError(m, at, ": must be " + std::to_string(rows) + " rows (lists of " + std::to_string(cols) + " expressions)");
-    auto& entries = part_entries(part);
-    for (int r = 0; r < rows; ++r) {
-      const json& line = matrix[static_cast<std::size_t>(r)];
-      const std::string rp = at + "/" + std::to_string(r);
-      if (!line.is_array() || static_cast<int>(line.size()) != cols)
-        throw ParamError(m, rp, ": a row is a list of " + std::to_string(cols) + " expressions");
-      for (int c = 0; c < cols; ++c) {
-        const json& e = line[static_cast<std::size_t>(c)];
-        const std::string ep = rp + "/" + std::to_string(c);
-        if (!e.is_string()) throw ParamError(m, ep, ": must be a string (an expression), got " + std::string(e.type_name()));
-        std::string text = e.get<std::string>();
-        const auto first = text.find_first_not_of(" \t"), last = text.find_last_not_of(" \t");
-        if (first == std::string::npos) throw ParamError(m, ep, ": an empty expression");
-        if (text.substr(first, last - first + 1) == "0") continue;  // a structural zero
-        entries.push_back({row_offset + r, col_offset + c, std::move(text), {m, ep}});
-      }
-    }
-    given.emplace_back(derivative ? row + "'" : row, col);
+  const std::string at = pointer_token(key);
+  const auto slash = key.find('/');
+  if (slash == std::string::npos)
+    throw ParamError(m, at, ": a key is \"row/column\": \"y'/y\" (state y's derivatives by y), \"out/u\" (output out by input u)");
+  std::string row = key.substr(0, slash), col = key.substr(slash + 1);
+  const bool derivative = !row.empty() && row.back() == '\'';
+  if (derivative) row.pop_back();
+  int row_offset = 0, rows = 0, out_port = -1;
+  if (derivative) {
+    const int i = state_index(row);
+    if (i < 0) throw ParamError(m, at, ": \"" + row + "\" is not a state" + (state_names.empty() ? " (the block has none)" : ""));
+    row_offset = states_[static_cast<std::size_t>(i)].port;
+    rows = states_[static_cast<std::size_t>(i)].size;
+  } else {
+    const auto it = std::find(output_names.begin(), output_names.end(), row);
+    if (it == output_names.end()) throw ParamError(m, at, ": \"" + row + "\" is not an output (a state's derivatives are written \"" + row + "'\")");
+    out_port = static_cast<int>(it - output_names.begin());
+    if (outputs_[static_cast<std::size_t>(out_port)].group < 0)
+      throw ParamError(m, at, ": output \"" + row + "\" is the state itself: its derivatives are known");
+    rows = output_port(out_port).size;
   }
-  // Every pair the maths read must be there: a missing one would be a silent zero.
+  const int si = state_index(col), ui = find_input(col);
+  if (si < 0 && ui < 0) throw ParamError(m, at, ": \"" + col + "\" is neither a state nor an input");
+  int col_offset = 0, cols = 0;
+  JacobianPart part;
+  if (si >= 0) {
+    col_offset = states_[static_cast<std::size_t>(si)].port;
+    cols = states_[static_cast<std::size_t>(si)].size;
+    part = derivative ? JacobianPart::dxdot_dx() : JacobianPart::dy_dx(out_port);
+  } else {
+    const auto& ft = output_port(std::max(out_port, 0)).feedthrough;
+    if (!derivative && std::find(ft.begin(), ft.end(), ui) == ft.end())
+      throw ParamError(m, at, ": output \"" + row + "\" does not read input \"" + col + "\": its derivative by it is 0");
+    cols = input_port(ui).size;
+    part = derivative ? JacobianPart::dxdot_du(ui) : JacobianPart::dy_du(out_port, ui);
+  }
+  if (!matrix.is_array() || static_cast<int>(matrix.size()) != rows)
+    throw ParamError(m, at, ": must be " + std::to_string(rows) + " rows (lists of " + std::to_string(cols) + " expressions)");
+  auto& entries = part_entries(part);
+  for (int r = 0; r < rows; ++r) {
+    const json& line = matrix[static_cast<std::size_t>(r)];
+    const std::string rp = at + "/" + std::to_string(r);
+    if (!line.is_array() || static_cast<int>(line.size()) != cols)
+      throw ParamError(m, rp, ": a row is a list of " + std::to_string(cols) + " expressions");
+    for (int c = 0; c < cols; ++c) {
+      const json& e = line[static_cast<std::size_t>(c)];
+      const std::string ep = rp + "/" + std::to_string(c);
+      if (!e.is_string()) throw ParamError(m, ep, ": must be a string (an expression), got " + std::string(e.type_name()));
+      std::string text = e.get<std::string>();
+      const auto first = text.find_first_not_of(" \t"), last = text.find_last_not_of(" \t");
+      if (first == std::string::npos) throw ParamError(m, ep, ": an empty expression");
+      if (text.substr(first, last - first + 1) == "0") continue;  // a structural zero
+      entries.push_back({row_offset + r, col_offset + c, std::move(text), {m, ep}});
+    }
+  }
+  return {derivative ? row + "'" : row, col};
+}
+
+// Every pair the maths read must be there: a missing one would be a silent zero.
+void EquationBlock::require_jacobian_pairs(const void* m, const std::vector<std::string>& state_names,
+                                           const std::vector<std::string>& output_names,
+                                           const std::vector<std::pair<std::string, std::string>>& given) const {
   auto reads = [&](int group, int slot, int size, int alias) {
     const auto& r = sys_.slots_read(group);
     return std::any_of(r.begin(), r.end(), [&](int sl) { return (sl >= slot && sl < slot + size) || sl == alias; });
@@ -302,7 +326,10 @@ void EquationBlock::read_jacobian(const Settings& s, const std::vector<std::stri
   }
   for (int p = 0; p < num_outputs(); ++p)
     if (outputs_[static_cast<std::size_t>(p)].group >= 0) require(output_names[static_cast<std::size_t>(p)], outputs_[static_cast<std::size_t>(p)].group);
-  // Parts: their patterns and one group of expressions each; state outputs: identity.
+}
+
+// Parts: their patterns and one group of expressions each; state outputs: identity.
+void EquationBlock::declare_jacobian_parts(JacEntries& parts) {
   for (auto& [part, entries] : parts) {
     SparsityPattern pattern;
     std::vector<std::string> exprs;

@@ -63,8 +63,32 @@ class EquationBlock : public Block {
     JacobianPart part;
     int group = -1;  // -1: the identity of a state output
   };
+  // The constructor's phases, in the order the names must exist: inputs, states (their
+  // initial values and names), modes, constants and definitions, outputs, derivatives.
+  void read_inputs(const Settings& s);
+  Eigen::VectorXd read_states(const Settings& s, std::vector<std::string>& state_names);
+  std::vector<std::string> read_zero_crossing_names(const Settings& s, std::vector<expr::Origin>& where);
+  void read_constants_and_definitions(const Settings& s);
+  void read_outputs(const Settings& s, bool with_states, const std::vector<std::string>& state_names);
+  void read_derivatives(const Settings& s, const std::vector<std::string>& state_names);
+  // "jacobian": each key's matrix read into the entries of its part, every pair the
+  // expressions read checked to be there, the parts declared.
+  struct JacEntry {
+    int r, c;
+    std::string e;
+    expr::Origin at;
+  };
+  using JacEntries = std::vector<std::pair<JacobianPart, std::vector<JacEntry>>>;
   void read_jacobian(const Settings& s, const std::vector<std::string>& state_names,
                      const std::vector<std::string>& output_names);
+  // One key "row/column" and its matrix; returns the (row group, column variable) it gives.
+  std::pair<std::string, std::string> read_jacobian_key(const std::string& key, const nlohmann::json& matrix,
+                                                        const void* member, const std::vector<std::string>& state_names,
+                                                        const std::vector<std::string>& output_names, JacEntries& parts);
+  void require_jacobian_pairs(const void* member, const std::vector<std::string>& state_names,
+                              const std::vector<std::string>& output_names,
+                              const std::vector<std::pair<std::string, std::string>>& given) const;
+  void declare_jacobian_parts(JacEntries& parts);
   using Workspace = std::unique_ptr<expr::ExpressionWorkspace>;
   expr::ExpressionWorkspace& load(const Context& ctx, const int* modes) const;
 
