@@ -329,8 +329,10 @@ json simulation_settings_json(const SimulationSettings& s) {
   return j;
 }
 
-void check_simulation_settings(const SimulationSettings& s, const std::string& path,
-                               Diagnostics& diags) {
+namespace {
+
+// The method, its table, the Jacobian and the linear solver are known names.
+void check_solver_names(const SimulationSettings& s, const std::string& path, Diagnostics& diags) {
   bool known = false;
   for (const char* m : kSolverMethods) known = known || s.solver.method == m;
   if (!known)
@@ -357,32 +359,38 @@ void check_simulation_settings(const SimulationSettings& s, const std::string& p
                 "unknown linear_solver \"" + s.solver.linear_solver + "\" (known: auto, dense, klu)");
   else if (s.solver.linear_solver == "klu" && s.solver.jacobian == "dq")
     diags.error(path + "/linear_solver", "linear_solver klu needs jacobian analytic (CVODE differences only dense matrices)");
-  {
-    // The tuning options, each for the methods it applies to (0 / false: the default).
-    const SolverSettings& v = s.solver;
-    const std::string& m = v.method;
-    const bool cvode = m == "bdf" || m == "adams", implicit = cvode || m == "dirk";
-    auto only = [&](const char* key, bool given, bool applies, const char* methods) {
-      if (given && !applies) diags.error(path + "/" + key, std::string(key) + " is for " + methods + ", not " + m);
-      return given && applies;
-    };
-    const int top = m == "adams" ? 12 : 5;
-    if (only("max_order", v.max_order != 0, cvode, "bdf and adams") && (v.max_order < 1 || v.max_order > top))
-      diags.error(path + "/max_order", m + "'s max_order is from 1 to " + std::to_string(top) + ", got " + std::to_string(v.max_order));
-    only("stability_limit_detection", v.stability_limit_detection, m == "bdf", "bdf");
-    only("profile", v.profile, !v.is_fixed_step(), "bdf, adams, dirk and erk");
-    if (only("max_nonlinear_iters", v.max_nonlinear_iters != 0, implicit, "bdf, adams and dirk") && v.max_nonlinear_iters < 1)
-      diags.error(path + "/max_nonlinear_iters", "max_nonlinear_iters must be >= 1, got " + std::to_string(v.max_nonlinear_iters));
-    if (only("nonlinear_conv_coef", v.nonlinear_conv_coef != 0, implicit, "bdf, adams and dirk") &&
-        !(v.nonlinear_conv_coef > 0 && std::isfinite(v.nonlinear_conv_coef)))
-      diags.error(path + "/nonlinear_conv_coef", "nonlinear_conv_coef must be a finite number > 0, got " + fmt_number(v.nonlinear_conv_coef));
-    if (only("max_error_test_fails", v.max_error_test_fails != 0, !v.is_fixed_step(), "bdf, adams, dirk and erk") &&
-        v.max_error_test_fails < 1)
-      diags.error(path + "/max_error_test_fails", "max_error_test_fails must be >= 1, got " + std::to_string(v.max_error_test_fails));
-    if (only("predictor", v.predictor != 0, m == "dirk", "dirk") && (v.predictor < 0 || v.predictor > 3))
-      diags.error(path + "/predictor", "predictor is 0 (trivial), 1 (maximum order), 2 (variable order) or 3 (cutoff), got " +
-                                           std::to_string(v.predictor));
-  }
+}
+
+// The tuning options, each for the methods it applies to (0 / false: the default).
+void check_tuning_options(const SimulationSettings& s, const std::string& path, Diagnostics& diags) {
+  const SolverSettings& v = s.solver;
+  const std::string& m = v.method;
+  const bool cvode = m == "bdf" || m == "adams", implicit = cvode || m == "dirk";
+  auto only = [&](const char* key, bool given, bool applies, const char* methods) {
+    if (given && !applies) diags.error(path + "/" + key, std::string(key) + " is for " + methods + ", not " + m);
+    return given && applies;
+  };
+  const int top = m == "adams" ? 12 : 5;
+  if (only("max_order", v.max_order != 0, cvode, "bdf and adams") && (v.max_order < 1 || v.max_order > top))
+    diags.error(path + "/max_order", m + "'s max_order is from 1 to " + std::to_string(top) + ", got " + std::to_string(v.max_order));
+  only("stability_limit_detection", v.stability_limit_detection, m == "bdf", "bdf");
+  only("profile", v.profile, !v.is_fixed_step(), "bdf, adams, dirk and erk");
+  if (only("max_nonlinear_iters", v.max_nonlinear_iters != 0, implicit, "bdf, adams and dirk") && v.max_nonlinear_iters < 1)
+    diags.error(path + "/max_nonlinear_iters", "max_nonlinear_iters must be >= 1, got " + std::to_string(v.max_nonlinear_iters));
+  if (only("nonlinear_conv_coef", v.nonlinear_conv_coef != 0, implicit, "bdf, adams and dirk") &&
+      !(v.nonlinear_conv_coef > 0 && std::isfinite(v.nonlinear_conv_coef)))
+    diags.error(path + "/nonlinear_conv_coef", "nonlinear_conv_coef must be a finite number > 0, got " + fmt_number(v.nonlinear_conv_coef));
+  if (only("max_error_test_fails", v.max_error_test_fails != 0, !v.is_fixed_step(), "bdf, adams, dirk and erk") &&
+      v.max_error_test_fails < 1)
+    diags.error(path + "/max_error_test_fails", "max_error_test_fails must be >= 1, got " + std::to_string(v.max_error_test_fails));
+  if (only("predictor", v.predictor != 0, m == "dirk", "dirk") && (v.predictor < 0 || v.predictor > 3))
+    diags.error(path + "/predictor", "predictor is 0 (trivial), 1 (maximum order), 2 (variable order) or 3 (cutoff), got " +
+                                         std::to_string(v.predictor));
+}
+
+// Every number finite (inf passes "> 0" and would silently mean "no limit"), then in range.
+// False when one is not finite: the time checks below need finite numbers.
+bool check_numbers(const SimulationSettings& s, const std::string& path, Diagnostics& diags) {
   auto positive = [&](const char* key, double v) {
     if (!(v > 0))
       diags.error(path + "/" + key, std::string(key) + " must be > 0, got " + fmt_number(v));
@@ -409,7 +417,7 @@ void check_simulation_settings(const SimulationSettings& s, const std::string& p
   require_finite("initial_step", s.solver.initial_step);
   require_finite("state_limit", s.state_limit);
   require_finite("zeno_window", s.zeno_window);
-  if (!finite) return;
+  if (!finite) return false;
   positive("rtol", s.solver.rtol);
   positive("atol", s.solver.atol);
   positive("dt", s.solver.dt);
@@ -423,15 +431,11 @@ void check_simulation_settings(const SimulationSettings& s, const std::string& p
   if (s.solver.max_steps < 0)
     diags.error(path + "/max_steps",
                 "max_steps must be > 0, got " + std::to_string(s.solver.max_steps));
-  if (!(s.t_final > s.t_start))
-    diags.error(path + "/t_final", "t_final must be > t_start, got t_start = " +
-                                       fmt_number(s.t_start) + ", t_final = " +
-                                       fmt_number(s.t_final));
-  const double span = s.t_final - s.t_start;
-  if (!std::isfinite(span)) {
-    diags.error(path + "/t_final", "t_final - t_start = " + fmt_number(span) + " is not a finite time span");
-    return;
-  }
+  return true;
+}
+
+// The output times: finite, inside [t_start, t_final], increasing, not too many rows.
+void check_output_times(const SimulationSettings& s, const std::string& path, double span, Diagnostics& diags) {
   for (std::size_t i = 0; i < s.output_times.size(); ++i) {
     const double ti = s.output_times[i];
     const std::string at = path + "/output_times/" + std::to_string(i);
@@ -453,6 +457,10 @@ void check_simulation_settings(const SimulationSettings& s, const std::string& p
   if (span > 0 && s.output_interval > 0 && span / s.output_interval > 1e8)
     diags.error(path + "/output_interval",
                 "output_interval " + fmt_number(s.output_interval) + " gives more than 1e8 rows");
+}
+
+// A fixed step: not too many steps, not larger than the span, resolvable by the time.
+void check_fixed_step(const SimulationSettings& s, const std::string& path, double span, Diagnostics& diags) {
   if (span > 0 && s.solver.is_fixed_step() && s.solver.dt > 0 && span / s.solver.dt > 1e10)
     diags.error(path + "/dt", "dt " + fmt_number(s.solver.dt) + " gives more than 1e10 steps");
   if (span > 0 && s.solver.is_fixed_step() && s.solver.dt > span)
@@ -465,6 +473,25 @@ void check_simulation_settings(const SimulationSettings& s, const std::string& p
     diags.error(path + "/dt", "dt = " + fmt_number(s.solver.dt) + " is below the resolution of the time near t = " +
                                   fmt_number(t_big) + " (one ulp is " + fmt_number(ulp) +
                                   "; steps would be rounded): shift t_start towards 0 or use a larger dt");
+}
+
+}  // namespace
+
+void check_simulation_settings(const SimulationSettings& s, const std::string& path, Diagnostics& diags) {
+  check_solver_names(s, path, diags);
+  check_tuning_options(s, path, diags);
+  if (!check_numbers(s, path, diags)) return;
+  if (!(s.t_final > s.t_start))
+    diags.error(path + "/t_final", "t_final must be > t_start, got t_start = " +
+                                       fmt_number(s.t_start) + ", t_final = " +
+                                       fmt_number(s.t_final));
+  const double span = s.t_final - s.t_start;
+  if (!std::isfinite(span)) {
+    diags.error(path + "/t_final", "t_final - t_start = " + fmt_number(span) + " is not a finite time span");
+    return;
+  }
+  check_output_times(s, path, span, diags);
+  check_fixed_step(s, path, span, diags);
 }
 
 }  // namespace blocksim
