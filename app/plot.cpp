@@ -366,139 +366,169 @@ double field_number(const std::string& f) {
 
 }  // namespace
 
-std::vector<fs::path> make_sweep_plots(const fs::path& dir, const SweepSpec& spec) {
-  const SummaryTable t = read_summary_table(dir / "summary.csv");
-  const fs::path pdir = dir / "plots";
-  fs::create_directories(pdir);
-  const int success = t.column("success");
-  // The metrics, each with its columns (one per element: a panel each).
+namespace {
+
+std::string number17(double v) { return (std::ostringstream() << std::setprecision(17) << v).str(); }
+
+// The plots of a sweep folder, written into one gnuplot script: each metric against each
+// grid axis, and a histogram of each metric when there are random axes.
+class SweepPlotter {
+ public:
+  SweepPlotter(const fs::path& dir, const SweepSpec& spec)
+      : spec_(spec), t_(read_summary_table(dir / "summary.csv")), pdir_(dir / "plots"), script_(pdir_ / "sweep_plots.gp"),
+        success_(t_.column("success")) {
+    fs::create_directories(pdir_);
+    // The metrics, each with its columns (one per element: a panel each).
+    for (int c = t_.column("events") + 1; c < static_cast<int>(t_.columns.size()); ++c) {
+      const std::string& col = t_.columns[static_cast<std::size_t>(c)];
+      const std::string name = col.substr(0, col.find('['));
+      if (metrics_.empty() || metrics_.back().name != name) metrics_.push_back({name, {}});
+      metrics_.back().cols.push_back(c);
+    }
+    gp_ << "# Written by blocksim; run it from anywhere with: gnuplot " << gnuplot_string(abs_path(script_)) << "\n"
+        << "set datafile separator ','\nset grid\nset key outside right top\nset datafile missing ''\nset format y '%.3g'\n";
+  }
+
+  std::vector<fs::path> write() {
+    // Each metric against each grid axis with more than one value.
+    for (std::size_t a = 0; a < spec_.grid.size(); ++a)
+      if (spec_.grid[a].values.size() > 1) grid_axes_.push_back(static_cast<int>(a));
+    for (int x : grid_axes_)
+      for (const Metric& m : metrics_) plot_against(m, x);
+    if (!spec_.random.empty())
+      for (const Metric& m : metrics_) plot_histogram(m);
+    if (figures_.empty()) write_file_atomically(script_, gp_.str());
+    else run_gnuplot(script_, gp_.str(), figures_);
+    return figures_;
+  }
+
+ private:
   struct Metric {
     std::string name;
     std::vector<int> cols;
   };
-  std::vector<Metric> metrics;
-  for (int c = t.column("events") + 1; c < static_cast<int>(t.columns.size()); ++c) {
-    const std::string& col = t.columns[static_cast<std::size_t>(c)];
-    const std::string name = col.substr(0, col.find('['));
-    if (metrics.empty() || metrics.back().name != name) metrics.push_back({name, {}});
-    metrics.back().cols.push_back(c);
-  }
-  std::vector<fs::path> figures;
-  std::ostringstream gp;
-  const fs::path script = pdir / "sweep_plots.gp";
-  gp << "# Written by blocksim; run it from anywhere with: gnuplot " << gnuplot_string(abs_path(script)) << "\n"
-     << "set datafile separator ','\nset grid\nset key outside right top\nset datafile missing ''\nset format y '%.3g'\n";
-  auto ok = [&](const std::vector<std::string>& r) { return success >= 0 && r[static_cast<std::size_t>(success)] == "1"; };
-  auto number17 = [](double v) { return (std::ostringstream() << std::setprecision(17) << v).str(); };
-  auto begin_figure = [&](const fs::path& png, const Metric& m, const std::string& title) {
+  bool ok(const std::vector<std::string>& r) const { return success_ >= 0 && r[static_cast<std::size_t>(success_)] == "1"; }
+  void begin_figure(const fs::path& png, const Metric& m, const std::string& title) {
     const int panels = static_cast<int>(m.cols.size());
-    gp << terminal_for(png, 900, 120 + 300 * panels) << "\nset output " << gnuplot_string(abs_path(png)) << "\n"
-       << "set multiplot layout " << panels << ",1 title " << gnuplot_string(label_text(title)) << " font ',12'\n";
-  };
+    gp_ << terminal_for(png, 900, 120 + 300 * panels) << "\nset output " << gnuplot_string(abs_path(png)) << "\n"
+        << "set multiplot layout " << panels << ",1 title " << gnuplot_string(label_text(title)) << " font ',12'\n";
+  }
+  // Metric m against grid axis x: the largest value over the other axes and samples, one
+  // line per value of a second grid axis.
+  void plot_against(const Metric& m, int x);
+  void plot_histogram(const Metric& m);
 
-  // Each metric against each grid axis with more than one value: the largest value over
-  // the other axes and samples, one line per value of a second grid axis.
-  std::vector<int> grid_axes;
-  for (std::size_t a = 0; a < spec.grid.size(); ++a)
-    if (spec.grid[a].values.size() > 1) grid_axes.push_back(static_cast<int>(a));
-  for (int x : grid_axes) {
-    const SweepAxis& xa = spec.grid[static_cast<std::size_t>(x)];
-    const int xcol = t.column(xa.name);
-    int line_axis = -1;
-    for (int a : grid_axes)
-      if (a != x) {
-        line_axis = a;
-        break;
-      }
-    const int lcol = line_axis >= 0 ? t.column(spec.grid[static_cast<std::size_t>(line_axis)].name) : -1;
-    const std::vector<double>& xs = xa.values;
-    const std::vector<double> ls = line_axis >= 0 ? spec.grid[static_cast<std::size_t>(line_axis)].values : std::vector<double>{0.0};
-    const bool others = spec.grid.size() > (line_axis >= 0 ? 2u : 1u) || spec.samples > 1;
-    for (const Metric& m : metrics) {
-      // worst[element][x][line]: the value largest in magnitude over everything else
-      std::vector<std::vector<std::vector<double>>> worst(
-          m.cols.size(), std::vector<std::vector<double>>(xs.size(), std::vector<double>(ls.size(), std::nan(""))));
-      for (const auto& r : t.rows) {
-        if (!ok(r)) continue;
-        const double xv = field_number(r[static_cast<std::size_t>(xcol)]);
-        const double lv = lcol >= 0 ? field_number(r[static_cast<std::size_t>(lcol)]) : 0.0;
-        const auto xi = std::find(xs.begin(), xs.end(), xv) - xs.begin();
-        const auto li = std::find(ls.begin(), ls.end(), lv) - ls.begin();
-        if (xi >= static_cast<long>(xs.size()) || li >= static_cast<long>(ls.size())) continue;
-        for (std::size_t e = 0; e < m.cols.size(); ++e) {
-          const double v = field_number(r[static_cast<std::size_t>(m.cols[e])]);
-          double& w = worst[e][static_cast<std::size_t>(xi)][static_cast<std::size_t>(li)];
-          if (!std::isnan(v) && (std::isnan(w) || std::abs(v) > std::abs(w))) w = v;  // the largest in magnitude
-        }
-      }
-      const std::string base = "sweep_" + file_part(m.name) + "_vs_" + file_part(xa.name);
-      const fs::path data = pdir / (base + ".csv"), png = pdir / (base + ".png");
-      std::ostringstream d;  // x, then per element the lines' values
-      for (std::size_t i = 0; i < xs.size(); ++i) {
-        d << number17(xs[i]);
-        for (const auto& el : worst)
-          for (double w : el[i]) d << "," << (std::isnan(w) ? std::string() : number17(w));
-        d << "\n";
-      }
-      write_file_atomically(data, d.str());
-      begin_figure(png, m, m.name + " against " + xa.name + (others ? " (largest in magnitude over the other axes and samples)" : ""));
-      for (std::size_t e = 0; e < m.cols.size(); ++e) {
-        const std::string& col = t.columns[static_cast<std::size_t>(m.cols[e])];
-        gp << (e + 1 == m.cols.size() ? "set xlabel " + gnuplot_string(label_text(xa.name)) : std::string("unset xlabel"))
-           << "\nset ylabel " << gnuplot_string(label_text(col)) << "\nplot ";
-        for (std::size_t l = 0; l < ls.size(); ++l)
-          gp << (l ? ", " : "") << gnuplot_string(abs_path(data)) << " using 1:" << 2 + e * ls.size() + l
-             << " with linespoints lw 1.5 pt 7 lc rgb '" << kPalette[l % kPaletteSize] << "' dt " << (l / kPaletteSize) % 5 + 1
-             << " title "
-             << gnuplot_string(line_axis >= 0 && e == 0 ? label_text(spec.grid[static_cast<std::size_t>(line_axis)].name + " = " +
-                                                                     (std::ostringstream() << ls[l]).str())
-                                                        : std::string());
-        gp << "\n";
-      }
-      gp << "unset multiplot\nset output\n";
-      figures.push_back(png);
+  const SweepSpec& spec_;
+  const SummaryTable t_;
+  const fs::path pdir_, script_;
+  const int success_;
+  std::vector<Metric> metrics_;
+  std::vector<int> grid_axes_;
+  std::vector<fs::path> figures_;
+  std::ostringstream gp_;
+};
+
+void SweepPlotter::plot_against(const Metric& m, int x) {
+  const SweepSpec& spec = spec_;
+  const SummaryTable& t = t_;
+  const fs::path& pdir = pdir_;
+  std::ostringstream& gp = gp_;
+  const SweepAxis& xa = spec.grid[static_cast<std::size_t>(x)];
+  const int xcol = t.column(xa.name);
+  int line_axis = -1;
+  for (int a : grid_axes_)
+    if (a != x) {
+      line_axis = a;
+      break;
+    }
+  const int lcol = line_axis >= 0 ? t.column(spec.grid[static_cast<std::size_t>(line_axis)].name) : -1;
+  const std::vector<double>& xs = xa.values;
+  const std::vector<double> ls = line_axis >= 0 ? spec.grid[static_cast<std::size_t>(line_axis)].values : std::vector<double>{0.0};
+  const bool others = spec.grid.size() > (line_axis >= 0 ? 2u : 1u) || spec.samples > 1;
+  // worst[element][x][line]: the value largest in magnitude over everything else
+  std::vector<std::vector<std::vector<double>>> worst(
+      m.cols.size(), std::vector<std::vector<double>>(xs.size(), std::vector<double>(ls.size(), std::nan(""))));
+  for (const auto& r : t.rows) {
+    if (!ok(r)) continue;
+    const double xv = field_number(r[static_cast<std::size_t>(xcol)]);
+    const double lv = lcol >= 0 ? field_number(r[static_cast<std::size_t>(lcol)]) : 0.0;
+    const auto xi = std::find(xs.begin(), xs.end(), xv) - xs.begin();
+    const auto li = std::find(ls.begin(), ls.end(), lv) - ls.begin();
+    if (xi >= static_cast<long>(xs.size()) || li >= static_cast<long>(ls.size())) continue;
+    for (std::size_t e = 0; e < m.cols.size(); ++e) {
+      const double v = field_number(r[static_cast<std::size_t>(m.cols[e])]);
+      double& w = worst[e][static_cast<std::size_t>(xi)][static_cast<std::size_t>(li)];
+      if (!std::isnan(v) && (std::isnan(w) || std::abs(v) > std::abs(w))) w = v;  // the largest in magnitude
     }
   }
-  // A histogram of every metric when there are random axes.
-  if (!spec.random.empty()) {
-    for (const Metric& m : metrics) {
-      const std::string base = "sweep_" + file_part(m.name) + "_histogram";
-      const fs::path png = pdir / (base + ".png");
-      std::ostringstream panels;
-      for (std::size_t e = 0; e < m.cols.size(); ++e) {
-        std::vector<double> v;
-        for (const auto& r : t.rows)
-          if (ok(r)) {
-            const double x = field_number(r[static_cast<std::size_t>(m.cols[e])]);
-            if (std::isfinite(x)) v.push_back(x);
-          }
-        const std::string& col = t.columns[static_cast<std::size_t>(m.cols[e])];
-        if (v.empty()) {
-          panels << "set title " << gnuplot_string(label_text(col + ": no finite value")) << "\nplot NaN notitle\nunset title\n";
-          continue;
-        }
-        const auto [lo_it, hi_it] = std::minmax_element(v.begin(), v.end());
-        const double lo = *lo_it, hi = *hi_it;
-        const int bins = std::clamp(static_cast<int>(std::sqrt(static_cast<double>(v.size()))), 1, 40);
-        const double width = hi > lo ? (hi - lo) / bins : 1.0;
-        std::vector<long> count(static_cast<std::size_t>(bins), 0);
-        for (double x : v) ++count[static_cast<std::size_t>(std::min(bins - 1, static_cast<int>((x - lo) / width)))];
-        const fs::path data = pdir / (base + (m.cols.size() > 1 ? "_" + std::to_string(e) : std::string()) + ".csv");
-        std::ostringstream d;
-        for (int b = 0; b < bins; ++b) d << number17(lo + (b + 0.5) * width) << "," << count[static_cast<std::size_t>(b)] << "\n";
-        write_file_atomically(data, d.str());
-        panels << "set xlabel " << gnuplot_string(label_text(col)) << "\nset ylabel 'runs'\nset style fill solid 0.6\n"
-               << "set boxwidth " << number17(width * 0.9) << "\nplot " << gnuplot_string(abs_path(data))
-               << " using 1:2 with boxes lc rgb '" << kPalette[0] << "' notitle\n";
-      }
-      begin_figure(png, m, m.name + " over " + std::to_string(t.rows.size()) + " runs");
-      gp << panels.str() << "unset multiplot\nset output\nset style fill empty\n";
-      figures.push_back(png);
-    }
+  const std::string base = "sweep_" + file_part(m.name) + "_vs_" + file_part(xa.name);
+  const fs::path data = pdir / (base + ".csv"), png = pdir / (base + ".png");
+  std::ostringstream d;  // x, then per element the lines' values
+  for (std::size_t i = 0; i < xs.size(); ++i) {
+    d << number17(xs[i]);
+    for (const auto& el : worst)
+      for (double w : el[i]) d << "," << (std::isnan(w) ? std::string() : number17(w));
+    d << "\n";
   }
-  if (figures.empty()) write_file_atomically(script, gp.str());
-  else run_gnuplot(script, gp.str(), figures);
-  return figures;
+  write_file_atomically(data, d.str());
+  begin_figure(png, m, m.name + " against " + xa.name + (others ? " (largest in magnitude over the other axes and samples)" : ""));
+  for (std::size_t e = 0; e < m.cols.size(); ++e) {
+    const std::string& col = t.columns[static_cast<std::size_t>(m.cols[e])];
+    gp << (e + 1 == m.cols.size() ? "set xlabel " + gnuplot_string(label_text(xa.name)) : std::string("unset xlabel"))
+       << "\nset ylabel " << gnuplot_string(label_text(col)) << "\nplot ";
+    for (std::size_t l = 0; l < ls.size(); ++l)
+      gp << (l ? ", " : "") << gnuplot_string(abs_path(data)) << " using 1:" << 2 + e * ls.size() + l
+         << " with linespoints lw 1.5 pt 7 lc rgb '" << kPalette[l % kPaletteSize] << "' dt " << (l / kPaletteSize) % 5 + 1
+         << " title "
+         << gnuplot_string(line_axis >= 0 && e == 0 ? label_text(spec.grid[static_cast<std::size_t>(line_axis)].name + " = " +
+                                                                 (std::ostringstream() << ls[l]).str())
+                                                    : std::string());
+    gp << "\n";
+  }
+  gp << "unset multiplot\nset output\n";
+  figures_.push_back(png);
 }
+
+void SweepPlotter::plot_histogram(const Metric& m) {
+  const SummaryTable& t = t_;
+  const fs::path& pdir = pdir_;
+  std::ostringstream& gp = gp_;
+  const std::string base = "sweep_" + file_part(m.name) + "_histogram";
+  const fs::path png = pdir / (base + ".png");
+  std::ostringstream panels;
+  for (std::size_t e = 0; e < m.cols.size(); ++e) {
+    std::vector<double> v;
+    for (const auto& r : t.rows)
+      if (ok(r)) {
+        const double x = field_number(r[static_cast<std::size_t>(m.cols[e])]);
+        if (std::isfinite(x)) v.push_back(x);
+      }
+    const std::string& col = t.columns[static_cast<std::size_t>(m.cols[e])];
+    if (v.empty()) {
+      panels << "set title " << gnuplot_string(label_text(col + ": no finite value")) << "\nplot NaN notitle\nunset title\n";
+      continue;
+    }
+    const auto [lo_it, hi_it] = std::minmax_element(v.begin(), v.end());
+    const double lo = *lo_it, hi = *hi_it;
+    const int bins = std::clamp(static_cast<int>(std::sqrt(static_cast<double>(v.size()))), 1, 40);
+    const double width = hi > lo ? (hi - lo) / bins : 1.0;
+    std::vector<long> count(static_cast<std::size_t>(bins), 0);
+    for (double x : v) ++count[static_cast<std::size_t>(std::min(bins - 1, static_cast<int>((x - lo) / width)))];
+    const fs::path data = pdir / (base + (m.cols.size() > 1 ? "_" + std::to_string(e) : std::string()) + ".csv");
+    std::ostringstream d;
+    for (int b = 0; b < bins; ++b) d << number17(lo + (b + 0.5) * width) << "," << count[static_cast<std::size_t>(b)] << "\n";
+    write_file_atomically(data, d.str());
+    panels << "set xlabel " << gnuplot_string(label_text(col)) << "\nset ylabel 'runs'\nset style fill solid 0.6\n"
+           << "set boxwidth " << number17(width * 0.9) << "\nplot " << gnuplot_string(abs_path(data))
+           << " using 1:2 with boxes lc rgb '" << kPalette[0] << "' notitle\n";
+  }
+  begin_figure(png, m, m.name + " over " + std::to_string(t.rows.size()) + " runs");
+  gp << panels.str() << "unset multiplot\nset output\nset style fill empty\n";
+  figures_.push_back(png);
+}
+
+}  // namespace
+
+std::vector<fs::path> make_sweep_plots(const fs::path& dir, const SweepSpec& spec) { return SweepPlotter(dir, spec).write(); }
 
 }  // namespace blocksim
