@@ -113,63 +113,9 @@ CompiledDiagram::CompiledDiagram(std::string name, Wiring wiring, const std::vec
   const std::size_t nb = w_.blocks.size();
   if (w_.names.size() != nb || w_.sources.size() != nb || w_.types.size() != nb)
     throw std::logic_error("CompiledDiagram: inconsistent wiring");
-
-  // State slices.
-  x_offset_.resize(nb);
-  for (std::size_t b = 0; b < nb; ++b) {
-    x_offset_[b] = nx_;
-    nx_ += w_.blocks[b]->num_states();
-    if (w_.blocks[b]->num_states() > 0) {
-      stateful_.push_back(static_cast<int>(b));
-      if (!w_.blocks[b]->derivatives_are_zero()) rate_blocks_.push_back(static_cast<int>(b));
-      else still_spans_.emplace_back(x_offset_[b], x_offset_[b] + w_.blocks[b]->num_states());
-    }
-  }
-
-  // Modes and zero crossings.
-  zc_offset_.resize(nb);
-  mode_offset_.resize(nb);
-  for (std::size_t b = 0; b < nb; ++b) {
-    const Block& blk = *w_.blocks[b];
-    zc_offset_[b] = nzc_;
-    mode_offset_[b] = nmodes_;
-    nzc_ += blk.num_zero_crossings();
-    nmodes_ += blk.num_modes();
-    if (blk.num_zero_crossings() > 0) zc_blocks_.push_back(static_cast<int>(b));
-    if (blk.num_modes() > 0) mode_blocks_.push_back(static_cast<int>(b));
-    for (int i = 0; i < blk.num_zero_crossings(); ++i) {
-      zc_event_index_.push_back(event_kinds_.size());
-      event_kinds_.push_back({w_.names[b], blk.zero_crossing_name(i), 0});
-    }
-  }
-
-  // Signal slots: one per output port; each input reads the slot of its driver.
-  out_offset_.resize(nb);
-  for (std::size_t b = 0; b < nb; ++b) {
-    const Block& blk = *w_.blocks[b];
-    for (int o = 0; o < blk.num_outputs(); ++o) {
-      out_offset_[b].push_back(signal_size_);
-      signal_size_ += blk.output_port(o).size;
-    }
-    for (int i = 0; i < blk.num_inputs(); ++i) max_input_ = std::max(max_input_, blk.input_port(i).size);
-  }
-  in_offset_.resize(nb);
-  for (std::size_t b = 0; b < nb; ++b) {
-    const Block& blk = *w_.blocks[b];
-    for (int i = 0; i < blk.num_inputs(); ++i) {
-      const PortId src = w_.sources[b][static_cast<std::size_t>(i)];
-      if (src.valid()) {
-        const auto sb = static_cast<std::size_t>(src.block);
-        if (w_.blocks[sb]->output_port(src.port).size != blk.input_port(i).size)
-          throw std::logic_error("CompiledDiagram: size mismatch survived validation");
-        in_offset_[b].push_back(out_offset_[sb][static_cast<std::size_t>(src.port)]);
-      } else {
-        if (!blk.input_port(i).optional)
-          throw std::logic_error("CompiledDiagram: unconnected input survived validation");
-        in_offset_[b].push_back(-1);
-      }
-    }
-  }
+  lay_out_states();
+  lay_out_modes();
+  lay_out_signals();
 
   // Schedules.
   PortGraph g(w_);
@@ -232,6 +178,72 @@ CompiledDiagram::CompiledDiagram(std::string name, Wiring wiring, const std::vec
   const std::vector<char> for_log = g.closure(work);
   for (int n : order)
     if (for_log[static_cast<std::size_t>(n)]) log_order_.push_back(node_of(n));
+}
+
+// State slices.
+void CompiledDiagram::lay_out_states() {
+  const std::size_t nb = w_.blocks.size();
+  x_offset_.resize(nb);
+  for (std::size_t b = 0; b < nb; ++b) {
+    x_offset_[b] = nx_;
+    nx_ += w_.blocks[b]->num_states();
+    if (w_.blocks[b]->num_states() > 0) {
+      stateful_.push_back(static_cast<int>(b));
+      if (!w_.blocks[b]->derivatives_are_zero()) rate_blocks_.push_back(static_cast<int>(b));
+      else still_spans_.emplace_back(x_offset_[b], x_offset_[b] + w_.blocks[b]->num_states());
+    }
+  }
+}
+
+// Modes and zero crossings.
+void CompiledDiagram::lay_out_modes() {
+  const std::size_t nb = w_.blocks.size();
+  zc_offset_.resize(nb);
+  mode_offset_.resize(nb);
+  for (std::size_t b = 0; b < nb; ++b) {
+    const Block& blk = *w_.blocks[b];
+    zc_offset_[b] = nzc_;
+    mode_offset_[b] = nmodes_;
+    nzc_ += blk.num_zero_crossings();
+    nmodes_ += blk.num_modes();
+    if (blk.num_zero_crossings() > 0) zc_blocks_.push_back(static_cast<int>(b));
+    if (blk.num_modes() > 0) mode_blocks_.push_back(static_cast<int>(b));
+    for (int i = 0; i < blk.num_zero_crossings(); ++i) {
+      zc_event_index_.push_back(event_kinds_.size());
+      event_kinds_.push_back({w_.names[b], blk.zero_crossing_name(i), 0});
+    }
+  }
+}
+
+// Signal slots: one per output port; each input reads the slot of its driver.
+void CompiledDiagram::lay_out_signals() {
+  const std::size_t nb = w_.blocks.size();
+  out_offset_.resize(nb);
+  for (std::size_t b = 0; b < nb; ++b) {
+    const Block& blk = *w_.blocks[b];
+    for (int o = 0; o < blk.num_outputs(); ++o) {
+      out_offset_[b].push_back(signal_size_);
+      signal_size_ += blk.output_port(o).size;
+    }
+    for (int i = 0; i < blk.num_inputs(); ++i) max_input_ = std::max(max_input_, blk.input_port(i).size);
+  }
+  in_offset_.resize(nb);
+  for (std::size_t b = 0; b < nb; ++b) {
+    const Block& blk = *w_.blocks[b];
+    for (int i = 0; i < blk.num_inputs(); ++i) {
+      const PortId src = w_.sources[b][static_cast<std::size_t>(i)];
+      if (src.valid()) {
+        const auto sb = static_cast<std::size_t>(src.block);
+        if (w_.blocks[sb]->output_port(src.port).size != blk.input_port(i).size)
+          throw std::logic_error("CompiledDiagram: size mismatch survived validation");
+        in_offset_[b].push_back(out_offset_[sb][static_cast<std::size_t>(src.port)]);
+      } else {
+        if (!blk.input_port(i).optional)
+          throw std::logic_error("CompiledDiagram: unconnected input survived validation");
+        in_offset_[b].push_back(-1);
+      }
+    }
+  }
 }
 
 int CompiledDiagram::find_block(const std::string& name) const {

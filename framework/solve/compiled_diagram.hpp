@@ -103,6 +103,10 @@ class CompiledDiagram final {
   int logged_width() const { return logged_width_; }
 
  private:
+  // The constructor's layouts: state slices, modes and zero crossings, signal slots.
+  void lay_out_states();
+  void lay_out_modes();
+  void lay_out_signals();
   friend class RunContext;
   friend class DiagramJacobian;
   struct Node {  // one output port in the schedule
