@@ -40,10 +40,15 @@ const BlockRegistry& with_plugins(DiagramSpec& spec, const BlockRegistry& regist
 }
 }  // namespace
 
-LoadedDiagram load_diagram(const std::string& path, const BlockRegistry& registry, const LoadOptions& options) {
-  Diagnostics diags;
+namespace {
+
+// The load pipeline after reading: the command line's log options and overrides, the
+// subsystems flattened, the diagram's plugins loaded, the diagram built and its settings
+// checked against it. `where` names the file in the error.
+LoadedDiagram finish_loading(DiagramSpec spec, Diagnostics& diags, const BlockRegistry& registry, const LoadOptions& options,
+                             const std::string& where) {
   LoadedDiagram out;
-  out.spec = read_diagram_file(path, diags, options.file_cache.get());
+  out.spec = std::move(spec);
   apply_log_options(out.spec, options);
   if (diags.empty()) apply_overrides(out.spec, options.set, diags);  // a file that does not parse: its errors first
   // Flattened even after parse errors, so that the checks that follow see the subsystems'
@@ -58,35 +63,27 @@ LoadedDiagram load_diagram(const std::string& path, const BlockRegistry& registr
     if (const std::string why = fixed_step_sample_time_problem(out.spec.simulation, *out.diagram); !why.empty())
       diags.error("/simulation/dt", why);
   }
-  if (!diags.empty()) throw InputError(path, diags);
+  if (!diags.empty()) throw InputError(where, diags);
   return out;
+}
+
+}  // namespace
+
+LoadedDiagram load_diagram(const std::string& path, const BlockRegistry& registry, const LoadOptions& options) {
+  Diagnostics diags;
+  DiagramSpec spec = read_diagram_file(path, diags, options.file_cache.get());
+  return finish_loading(std::move(spec), diags, registry, options, path);
 }
 
 LoadedDiagram load_diagram_text(const std::string& text, const BlockRegistry& registry, const std::string& file,
                                 const LoadOptions& options) {
   Diagnostics diags;
-  LoadedDiagram out;
-  out.spec = parse_diagram(text, file, diags);
+  DiagramSpec spec = parse_diagram(text, file, diags);
   std::error_code ec;
-  out.spec.dir = fs::absolute(fs::path(file), ec).lexically_normal().parent_path();
-  out.spec.sources.push_back({"diagram", file, sha256_hex(text), text.size()});
-  resolve_model_files(out.spec);
-  apply_log_options(out.spec, options);
-  if (diags.empty()) apply_overrides(out.spec, options.set, diags);  // a file that does not parse: its errors first
-  // Flattened even after parse errors, so that the checks that follow see the subsystems'
-  // blocks and do not report references to them as follow-on errors.
-  flatten_subsystems(out.spec, diags, options);
-  BlockRegistry local;
-  const BlockRegistry& reg = with_plugins(out.spec, registry, local, diags);
-  if (diags.empty()) out.diagram = build_diagram(out.spec, reg, diags);
-  else if (!out.spec.blocks.empty()) build_diagram(out.spec, reg, diags);
-  if (out.diagram) {
-    check_state_tolerances(out.spec.simulation, *out.diagram, diags);
-    if (const std::string why = fixed_step_sample_time_problem(out.spec.simulation, *out.diagram); !why.empty())
-      diags.error("/simulation/dt", why);
-  }
-  if (!diags.empty()) throw InputError(file, diags);
-  return out;
+  spec.dir = fs::absolute(fs::path(file), ec).lexically_normal().parent_path();
+  spec.sources.push_back({"diagram", file, sha256_hex(text), text.size()});
+  resolve_model_files(spec);
+  return finish_loading(std::move(spec), diags, registry, options, file);
 }
 
 DiagramForDrawing load_for_drawing(const std::string& path, const BlockRegistry& registry,
