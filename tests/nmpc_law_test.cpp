@@ -1,6 +1,6 @@
 // The NMPC law (30): gains from tau_r (eq. 29-30) and the closed-loop error dynamics.
 #include "blocks/arm/model/two_link_model.hpp"
-#include "blocks/arm/nmpc_law.hpp"
+#include "blocks/arm/computed_torque_law.hpp"
 #include "tests/test_support.hpp"
 
 #include <cstring>

@@ -22,7 +22,7 @@
 #include <thread>
 
 #include "blocks/arm/model/urdf_model.hpp"
-#include "blocks/arm/feedback_linearization_law.hpp"
+#include "blocks/arm/computed_torque_law.hpp"
 #include "blocks/arm/rigid_arm.hpp"
 #include "framework/loader/diagram_loader.hpp"
 #include "framework/solve/simulator.hpp"

@@ -1,9 +1,8 @@
 #include "blocks/arm/arm_blocks.hpp"
 
-#include "blocks/arm/feedback_linearization_law.hpp"
+#include "blocks/arm/computed_torque_law.hpp"
 #include "blocks/arm/high_gain_observer.hpp"
 #include "blocks/arm/nmpc_general_law.hpp"
-#include "blocks/arm/nmpc_law.hpp"
 #include "blocks/arm/reference.hpp"
 #include "blocks/arm/rigid_arm.hpp"
 #include "blocks/arm/sliding_mass.hpp"

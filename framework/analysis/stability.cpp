@@ -6,9 +6,8 @@
 #include <cmath>
 #include <sstream>
 
-#include "blocks/arm/feedback_linearization_law.hpp"
+#include "blocks/arm/computed_torque_law.hpp"
 #include "blocks/arm/high_gain_observer.hpp"
-#include "blocks/arm/nmpc_law.hpp"
 #include "blocks/arm/two_link_arm.hpp"
 #include "framework/solve/run_context.hpp"
 #include "framework/solve/simulator.hpp"
@@ -105,10 +104,8 @@ StabilityReport stability_report(const CompiledDiagram& d, double q) {
       c.eigenvalues = sym_eigenvalues(A1.transpose() * e->P() + e->P() * A1);
       c.negative_definite = c.eigenvalues.maxCoeff() < 0;
       rep.estimators.push_back(c);
-    } else if (const auto* l = dynamic_cast<const blocks::NmpcLaw*>(&blk)) {
+    } else if (const auto* l = dynamic_cast<const blocks::ComputedTorqueLaw*>(&blk)) {
       laws.push_back({d.block_name(b), {l->K1(), l->K2()}});
-    } else if (const auto* f = dynamic_cast<const blocks::FeedbackLinearizationLaw*>(&blk)) {
-      laws.push_back({d.block_name(b), {f->K1(), f->K2()}});
     } else if (const auto* o = dynamic_cast<const blocks::HighGainObserver*>(&blk)) {
       observers.push_back({d.block_name(b), {o->h1(), o->h2()}});
     }
