@@ -346,9 +346,11 @@ class Block {
   std::vector<std::pair<JacobianPart, std::unique_ptr<SparsityPattern>>> sparsity_;
 };
 
-// The base of most blocks (Drake's LeafSystem plays this part): every output port is
-// declared with its own calc function, a const member function of the block, so no code
-// branches on port numbers:
+// The base of every block whose output ports are computed by functions of their own (as
+// Drake's LeafSystem): each output port is declared with its calc function, a const member
+// function of the block, so no code branches on port numbers. A block with one output, or
+// with outputs made alike from data (demux's slices, an expression block's outputs),
+// derives from Block and overrides calc_output(port, ...) instead.
 //
 //   class Arm final : public LeafBlock<Arm> {
 //     explicit Arm(const Params& p) {
