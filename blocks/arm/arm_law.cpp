@@ -32,6 +32,33 @@ void nmpc_gains(const NmpcGains& g, int n, Eigen::VectorXd& K1, Eigen::VectorXd&
   }
 }
 
+namespace {
+
+// computed_torque's arithmetic in storage of N elements (Eigen::Dynamic: any n). The
+// two-link arm's case, every evaluation of figure 5's law, is N = 2, where Eigen's
+// dynamic-size expressions cost more than the arithmetic; it is the same code, the same
+// operations in the same order, so the same bits.
+template <int N>
+void computed_torque_n(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
+                       const Eigen::Ref<const Eigen::VectorXd>& yr, const Eigen::Ref<const Eigen::VectorXd>& yrd,
+                       const Eigen::Ref<const Eigen::VectorXd>& yrdd, const Eigen::Ref<const Eigen::VectorXd>& eta,
+                       const Eigen::VectorXd& K1, const Eigen::VectorXd& K2, ArmWorkspace& ws,
+                       Eigen::Ref<Eigen::VectorXd> u) {
+  using V = Eigen::Matrix<double, N, 1>;
+  using M = Eigen::Matrix<double, N, N>;
+  const Eigen::Index n = q.size();
+  auto in = [n](const auto& v) { return Eigen::Map<const V>(v.data(), n); };
+  // v = yr'' - K2 (qd - yr') - K1 (q - yr)                                  (eq. 16)
+  Eigen::Map<V> v(ws.tmp.data(), n);
+  v = in(yrdd) - in(K2).cwiseProduct(in(qd) - in(yrd)) - in(K1).cwiseProduct(in(q) - in(yr));
+  // u = D0 (v + D0^-1 (C0 qd + G0)) - eta = D0 v + h - eta                   (eq. 15, 36)
+  Eigen::Map<V> out(u.data(), n);
+  out = Eigen::Map<const M>(ws.D.data(), n, n).lazyProduct(v);
+  out += in(ws.h) - in(eta);
+}
+
+}  // namespace
+
 void computed_torque(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,
                      const Eigen::Ref<const Eigen::VectorXd>& qd,
                      const Eigen::Ref<const Eigen::VectorXd>& yr,
@@ -40,21 +67,8 @@ void computed_torque(const RigidArmModel& m, const Eigen::Ref<const Eigen::Vecto
                      const Eigen::Ref<const Eigen::VectorXd>& eta, const Eigen::VectorXd& K1,
                      const Eigen::VectorXd& K2, ArmWorkspace& ws, Eigen::Ref<Eigen::VectorXd> u) {
   inertia_and_bias(m, q, qd, ws);
-  if (q.size() == 2) {
-    // The two-link arm's case, every evaluation of figure 5's law: the operations below
-    // written out on two elements (the same order, the same bits), where Eigen's
-    // dynamic-size expressions cost more than the arithmetic.
-    const Eigen::MatrixXd& D = ws.D;
-    double v[2];
-    for (int i = 0; i < 2; ++i) v[i] = (yrdd[i] - K2[i] * (qd[i] - yrd[i])) - K1[i] * (q[i] - yr[i]);
-    for (int i = 0; i < 2; ++i) u[i] = (D(i, 0) * v[0] + D(i, 1) * v[1]) + (ws.h[i] - eta[i]);
-    return;
-  }
-  // v = yr'' - K2 (qd - yr') - K1 (q - yr)                                  (eq. 16)
-  ws.tmp = yrdd - K2.cwiseProduct(qd - yrd) - K1.cwiseProduct(q - yr);
-  // u = D0 (v + D0^-1 (C0 qd + G0)) - eta = D0 v + h - eta                   (eq. 15, 36)
-  u = ws.D.lazyProduct(ws.tmp);
-  u += ws.h - eta;
+  if (q.size() == 2) computed_torque_n<2>(q, qd, yr, yrd, yrdd, eta, K1, K2, ws, u);
+  else computed_torque_n<Eigen::Dynamic>(q, qd, yr, yrd, yrdd, eta, K1, K2, ws, u);
 }
 
 void computed_torque_derivatives(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,

@@ -45,33 +45,37 @@ void HighGainObserver::calc_xh2(const Context& ctx, Eigen::Ref<Eigen::VectorXd> 
 }
 void HighGainObserver::calc_xh(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const { y = ctx.state(); }
 
+namespace {
+
+// The observer's derivatives in storage of N elements per half (Eigen::Dynamic: any n):
+//   xh1' = xh2 + h1 (y - xh1),  xh2' = D0^-1 (u + eta - C0 xh2 - G0) + h2 (y - xh1).
+// The two-link arm's case is N = 2: the same code, the same operations in the same order
+// (solve_spd takes the 2 x 2 closed form for either), so the same bits.
+template <int N>
+void observer_derivatives(const model::RigidArmModel& m, double h1, double h2, const Eigen::Ref<const Eigen::VectorXd>& x,
+                          const Eigen::Ref<const Eigen::VectorXd>& y, const Eigen::Ref<const Eigen::VectorXd>& u,
+                          const Eigen::Ref<const Eigen::VectorXd>& eta, model::ArmWorkspace& ws,
+                          Eigen::Ref<Eigen::VectorXd> xdot) {
+  using V = Eigen::Matrix<double, N, 1>;
+  const Eigen::Index n = x.size() / 2;
+  const Eigen::Map<const V> xh1(x.data(), n), xh2(x.data() + n, n), ym(y.data(), n);
+  Eigen::Map<V> d1(xdot.data(), n), d2(xdot.data() + n, n);
+  model::inertia_and_bias(m, x.head(n), x.tail(n), ws);
+  d2 = (Eigen::Map<const V>(u.data(), n) + Eigen::Map<const V>(eta.data(), n)) - Eigen::Map<const V>(ws.h.data(), n);
+  model::solve_spd(ws.D, ws.llt, xdot.tail(n));
+  d2 += h2 * (ym - xh1);
+  d1 = xh2 + h1 * (ym - xh1);
+}
+
+}  // namespace
+
 void HighGainObserver::calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const {
   const auto x = ctx.state();
-  const Eigen::Index n = x.size() / 2;
-  const auto xh1 = x.head(n);
-  const auto xh2 = x.tail(n);
-  const auto y = ctx.input(y_);
   model::ArmWorkspace& ws = model::with_memo(ctx.scratch(ws_), ctx.scratch(memo_));
-  if (n == 2) {
-    // The two-link arm's case: what forward_dynamics and the lines below compute, written
-    // out on two elements (the same operations in the same order, the same bits).
-    const auto u = ctx.input(u_), eta = ctx.input(eta_);
-    model::inertia_and_bias(*model_, xh1, xh2, ws);
-    double a[2];
-    for (int i = 0; i < 2; ++i) a[i] = (u[i] + eta[i]) - ws.h[i];
-    model::solve_spd2(ws.D, a);
-    for (int i = 0; i < 2; ++i) {
-      const double e = y[i] - xh1[i];
-      xdot[2 + i] = a[i] + h2_ * e;
-      xdot[i] = xh2[i] + h1_ * e;
-    }
-    return;
-  }
-  ws.tmp = ctx.input(u_) + ctx.input(eta_);
-  // xh2' = D0^-1 (u + eta - C0 xh2 - G0) + H2 (y - xh1)
-  model::forward_dynamics(*model_, xh1, xh2, ws.tmp, ws, xdot.tail(n));
-  xdot.tail(n) += h2_ * (y - xh1);
-  xdot.head(n) = xh2 + h1_ * (y - xh1);
+  if (x.size() == 4)
+    observer_derivatives<2>(*model_, h1_, h2_, x, ctx.input(y_), ctx.input(u_), ctx.input(eta_), ws, xdot);
+  else
+    observer_derivatives<Eigen::Dynamic>(*model_, h1_, h2_, x, ctx.input(y_), ctx.input(u_), ctx.input(eta_), ws, xdot);
 }
 
 // xh1' = xh2 + h1 (y - xh1), xh2' = qdd0(xh1, xh2, u + eta) + h2 (y - xh1): the nominal
