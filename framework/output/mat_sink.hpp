@@ -9,9 +9,11 @@
 //   blocksim_info  char          JSON: which variable is which signal (and its time
 //                                vector and columns), complete, reason, stats, settings
 //
-// Why not through matio: matio 1.5 streams (Mat_VarWriteAppend, Mat_VarWriteData) only into
-// version 7.3 files, which are HDF5 files that scipy.io.loadmat cannot read, and writing a
-// version 5 variable with it needs the whole array in memory. A version 5 file cannot be
+// Why not through matio (Debian's libmatio-dev 1.5.23): it streams only into version 7.3
+// files (Mat_VarWriteAppend), which are HDF5 files that scipy.io.loadmat cannot read; for
+// version 5, Mat_VarWriteInfo and Mat_VarWriteData return an error (not supported), and
+// Mat_VarWrite needs each whole variable in memory, which would make a long run's peak
+// memory grow with its rows. A version 5 file cannot be
 // appended to either (each variable's size comes before its data), so this sink keeps each
 // column in a temporary file next to the target while the run goes, and at the end writes
 // the MAT file (to a temporary name, then renamed) by copying the columns through a small
