@@ -108,7 +108,11 @@ TEST(DiagramValidation, UnconnectedInput) {
 
 TEST(DiagramValidation, UnconnectedOutputIsFine) {
   const std::string extra = R"({"name": "spare", "type": "constant"})";
-  EXPECT_NO_THROW(load_text(diagram(kSrc + "," + kInt + "," + extra, kWire)));
+  const LoadedDiagram d = load_text(diagram(kSrc + "," + kInt + "," + extra, kWire));
+  ASSERT_EQ(d.diagram->num_blocks(), 3);
+  EXPECT_GE(d.diagram->find_block("spare"), 0);  // kept and evaluated, its output read by nothing
+  const SimulationResult r = simulate(*d.diagram, d.spec.simulation);
+  EXPECT_TRUE(r.complete) << r.failure;
 }
 
 TEST(DiagramValidation, InputDrivenTwice) {

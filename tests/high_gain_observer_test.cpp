@@ -15,8 +15,12 @@ TEST(HighGainObserver, GainsFromGammaAndEpsFollowEq56) {
   const auto& obs = dynamic_cast<const blocks::HighGainObserver&>(*blk);
   EXPECT_DOUBLE_EQ(obs.h1(), 200.0);
   EXPECT_DOUBLE_EQ(obs.h2(), 10000.0);
-  EXPECT_THROW(registry().create("high_gain_observer", {{"h1", 5.0}, {"gamma1", 2.0}, {"gamma2", 1.0}, {"eps", 0.1}}),
-               InputError);
+  try {
+    registry().create("high_gain_observer", {{"h1", 5.0}, {"gamma1", 2.0}, {"gamma2", 1.0}, {"eps", 0.1}});
+    ADD_FAILURE() << "h1 together with gamma1, gamma2, eps was accepted";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("give either h1, h2 or gamma1, gamma2, eps, not both"));
+  }
 }
 
 TEST(HighGainObserver, TheTwoLinkRightHandSideIsTheGeneralPathsBits) {
@@ -80,9 +84,13 @@ TEST(HighGainObserver, ConvergesAtThePredictedRate) {
   auto linear = [&](double e0, double t) {
     return e0 * std::exp(-s * t) * (std::cos(w * t) - s / w * std::sin(w * t));
   };
+  // The error dynamics are linear up to the difference between the plant's acceleration at
+  // (q, qd) and the nominal model's at (xh1, xh2): O(|e|) against h2 e, a part in 1e5 here
+  // (measured: at most 8e-8 rad of the 0.01 rad error). 1e-6 rad is 1e-4 of e0; a gain off
+  // by 1 % (h2 = 1.01e8) moves e(t) by 8.6e-6 to 2.2e-5.
   for (double t : {5e-5, 1e-4, 2e-4, 4e-4, 6e-4}) {
-    EXPECT_NEAR(value_at(r, "err.y[0]", t), linear(-0.01, t), 0.01 * 0.01) << "t = " << t;
-    EXPECT_NEAR(value_at(r, "err.y[1]", t), linear(0.01, t), 0.01 * 0.01) << "t = " << t;
+    EXPECT_NEAR(value_at(r, "err.y[0]", t), linear(-0.01, t), 1e-6) << "t = " << t;
+    EXPECT_NEAR(value_at(r, "err.y[1]", t), linear(0.01, t), 1e-6) << "t = " << t;
   }
   // After 2 ms the envelope 0.01 e^{-5000 t} (1.16) is 5e-7: the error is below that.
   for (std::size_t i = 0; i < r.rows(); ++i) {

@@ -1,5 +1,8 @@
 // The claims of the paper's section 7, checked against values derived independently of
-// the code (SCENARIOS.md): quasi-steady errors from eq. (37) and the observer bias.
+// the code (docs/paper.md, "Section 7's simulations, made exact"): quasi-steady errors
+// from eq. (37) and the observer bias.
+#include "blocks/arm/computed_torque_law.hpp"
+#include "blocks/arm/high_gain_observer.hpp"
 #include "tests/test_support.hpp"
 
 namespace blocksim::testing {
@@ -44,16 +47,26 @@ SimulationResult* PaperFigures::fig5_49_ = nullptr;
 SimulationResult* PaperFigures::fig5_45_ = nullptr;
 
 TEST_F(PaperFigures, Fig2SteadyErrorWithObserverMatchesTheBiasFormula) {
-  // e_ss = (1 + K1/h2 + K2 h1/h2) D0(q)^-1 b / K1   (SCENARIOS.md)
+  // e_ss = (1 + K1/h2 + K2 h1/h2) D0(q)^-1 b / K1   (docs/paper.md)
+  // The constants above are the shipped diagram's gains and disturbance.
+  {
+    const LoadedDiagram d = load_diagram(source_path("diagrams/fig2_nmpc_no_compensation.json"), registry());
+    const CompiledDiagram& cd = *d.diagram;
+    const auto& law = dynamic_cast<const blocks::ComputedTorqueLaw&>(cd.block(cd.find_block("law")));
+    const auto& obs = dynamic_cast<const blocks::HighGainObserver&>(cd.block(cd.find_block("observer")));
+    EXPECT_DOUBLE_EQ(law.K1()[0], kK1);
+    EXPECT_DOUBLE_EQ(law.K2()[1], kK2);
+    EXPECT_DOUBLE_EQ(obs.h1(), kH1);
+    EXPECT_DOUBLE_EQ(obs.h2(), kH2);
+  }
   const double factor = 1 + kK1 / kH2 + kK2 * kH1 / kH2;
-  EXPECT_NEAR(factor, 1.2833, 1e-3);
   for (double t : {2.0, 3.9}) {
     const Eigen::Vector2d expected = factor * nominal_dinv(q_at(*fig2_, t)) * kB / kK1;
     const Eigen::Vector2d e = error_at(*fig2_, t);
     for (int i = 0; i < 2; ++i)
       EXPECT_NEAR(e[i], expected[i], 0.05 * std::abs(expected[i])) << "t = " << t << " joint " << i;
   }
-  // The magnitude SCENARIOS.md quotes at t = 3.9 s.
+  // The magnitude docs/paper.md quotes at t = 3.9 s.
   EXPECT_NEAR(error_at(*fig2_, 3.9)[0], -9.6e-7, 0.05e-6);
   EXPECT_NEAR(error_at(*fig2_, 3.9)[1], 4.55e-6, 0.1e-6);
 }

@@ -1,5 +1,7 @@
 // ParamList: each parameter declared once, bound to the settings member it fills; a block's
 // own checks name the parameter by its member.
+#include <cstring>
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -166,15 +168,31 @@ TEST(ParamList, ABlocksRejectionIsReportedAtTheParameterOfTheMember) {
   EXPECT_TRUE(has_problem(d, "/blocks/0/params/sizes", "sizes[1] must be a whole number")) << dump(d);
 }
 
-// Every built-in type builds from its defaults alone: each declared parameter fills its
-// member, none is read by name.
+// Every built-in type builds from its defaults alone, and each default is the one the
+// block uses: given explicitly at the value `blocks` lists, every parameter makes the same
+// block (ports, sizes, initial state to the bit) as leaving it out.
 TEST(ParamList, EveryBuiltInTypeBuildsFromItsDeclaredDefaults) {
+  int compared = 0;
   for (const BlockType* t : registry().types()) {
     bool required = false;
     for (const auto& p : t->params) required = required || p.required();
     if (required) continue;
-    EXPECT_NO_THROW(registry().create(t->name)) << t->name;
+    BlockPtr implicit, explicit_;
+    ASSERT_NO_THROW(implicit = registry().create(t->name)) << t->name;
+    nlohmann::json given = nlohmann::json::object();
+    for (const auto& p : t->params)
+      if (p.default_value && p.computed_default.empty()) given[p.name] = *p.default_value;
+    ASSERT_NO_THROW(explicit_ = registry().create(t->name, given)) << t->name << " with " << given.dump();
+    ASSERT_EQ(implicit->num_inputs(), explicit_->num_inputs()) << t->name;
+    ASSERT_EQ(implicit->num_outputs(), explicit_->num_outputs()) << t->name;
+    for (int i = 0; i < implicit->num_outputs(); ++i)
+      EXPECT_EQ(implicit->output_port(i).size, explicit_->output_port(i).size) << t->name;
+    ASSERT_EQ(implicit->num_states(), explicit_->num_states()) << t->name;
+    const Eigen::VectorXd a = implicit->initial_state(), b = explicit_->initial_state();
+    EXPECT_EQ(std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())), 0) << t->name;
+    ++compared;
   }
+  EXPECT_GE(compared, 20);
 }
 
 }  // namespace

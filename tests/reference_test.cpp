@@ -1,4 +1,5 @@
-// The reference generator: derivatives against finite differences; SCENARIOS.md's values.
+// The reference generator: derivatives against finite differences; the reference of
+// docs/paper.md ("Section 7's simulations, made exact").
 #include "tests/test_support.hpp"
 
 namespace blocksim::testing {

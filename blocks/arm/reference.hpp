@@ -1,7 +1,7 @@
 // reference: a joint-space reference trajectory with its first two derivatives.
 //   outputs: yr, yrd, yrdd (n each, n = len(a) or len(q_start)); no inputs, no states.
 //   kind "cosine":  yr = a (1 - cos(w t)), yrd = a w sin(w t), yrdd = a w^2 cos(w t)
-//                   (SCENARIOS.md: a = [1, 0.5], w = [1, 2])
+//                   (docs/paper.md: a = [1, 0.5], w = [1, 2])
 //   kind "quintic": rest-to-rest from q_start at t_start to q_end at t_start + duration,
 //                   yr = q_start + (q_end - q_start)(10 s^3 - 15 s^4 + 6 s^5), s in [0, 1];
 //                   its start and end are breakpoints.
