@@ -75,8 +75,9 @@ struct SimulationSettings {
 
   // max_steps, or when it is 0 (the default) 1e5 per second of simulated time, at least 5e5
   // and at most 2e7:
-  // generous for smooth runs of any length (figure 5 takes 460 per second with BDF), and a
-  // run whose steps collapse (an unhandled switch chattering) stops in seconds.
+  // generous for smooth runs of any length (a stiff loop with a fast observer takes a few
+  // hundred per second with BDF), and a run whose steps collapse (an unhandled switch
+  // chattering) stops in seconds.
   long effective_max_steps() const {
     if (solver.max_steps > 0) return solver.max_steps;
     const double automatic = 1e5 * (t_final - t_start);

@@ -24,10 +24,9 @@ namespace {
 
 // A block is reused after the writer thread has read it, so its cache lines are in the
 // other CPU's cache: the solver's first store to each of them waits for that CPU to give
-// the line up, and the stores behind it (the solver's code stores a lot: Debian's
-// SUNDIALS is -O0 code) wait too. Measured on the figure-5 run: 90 ns per row, a third of
-// what a row cost the solver. Asking for the lines the next row writes for writing now, a
-// row ahead of their use, moves that wait off the solver's path.
+// the line up, and the stores behind it wait too. Asking for the lines the next row writes
+// for writing now, a row ahead of their use, moves that wait off the solver's path
+// (bench/README.md, section 4, has what it saves).
 inline void prefetch_for_write(const void* p) {
 #if defined(__x86_64__) || defined(__i386__)
   // PREFETCHW (every x86-64 CPU of the last decade; a no-op hint on older ones): GCC

@@ -14,12 +14,11 @@
 // When the writer is behind (busy, with 16 blocks waiting), the solver's thread
 // evaluates the rows of the block it hands over itself, in its own context, with each
 // row's modes and segment end (StateBlock::evaluate): a run that logs faster than one
-// thread evaluates (figure 5 at 1e-4 s: about 20 rows a step) then uses both cores, and
-// the writer only copies those rows. Sixteen, not two: a writer that keeps pace on
-// average is still behind for a moment while it writes a file's chunk, and a block the
-// solver evaluates then costs the solver what the writer would have done for free
-// (figure 5 at 1 ms rows: a third of the rows at two blocks, 3 % at sixteen; at 1e-4 s
-// the same share of rows either way, see bench/README.md section 4).
+// thread evaluates (many rows a step) then uses both cores, and the writer only copies
+// those rows. Sixteen, not two: a writer that keeps pace on average is still behind for a
+// moment while it writes a file's chunk, and a block the solver evaluates then costs the
+// solver what the writer would have done for free (bench/README.md, section 4, measures
+// the shares).
 //
 // A non-finite output found there ends the run as it would have on the solver's thread:
 // the next hand-off (or drain()) throws SimulationError with the block, port and time,

@@ -555,10 +555,10 @@ void SweepRun::run_all() {
   const int jobs = std::max(1, std::min<int>(opt.jobs, static_cast<int>(std::max<std::size_t>(1, todo_.size()))));
 #if defined(__GLIBC__)
   // glibc gives a worker thread's heap back to the kernel whenever 128 KiB at its top are
-  // free, which is after every run, and the next run faults the pages back in: measured,
-  // --jobs 2 on figure 7's Monte Carlo went from 1.74x to 1.9x the runs per second of
-  // --jobs 1 with a high trim threshold (bench/README.md, section 5). The memory kept is
-  // what a run used anyway. Process-wide, and left so (a sweep is what the process does).
+  // free, which is after every run, and the next run faults the pages back in; a high
+  // trim threshold keeps them (bench/README.md, section 5, measures the runs per second it
+  // gains). The memory kept is what a run used anyway. Process-wide, and left so (a sweep
+  // is what the process does).
   if (jobs > 1) mallopt(M_TRIM_THRESHOLD, 256 * 1024 * 1024);
 #endif
   std::vector<std::thread> threads;
