@@ -134,9 +134,10 @@ std::string unknown_command(const CLI::App& app, int argc, const char* const* ar
 int blocksim_command(int argc, const char* const* argv, std::ostream& out, std::ostream& err,
                      const StopSource* stop_source) {
   const StopToken stop = stop_source ? StopToken(*stop_source) : StopToken();
-  CLI::App app{"blocksim: block-diagram simulation with SUNDIALS CVODE\n"
-               "Diagrams are JSON files (see README.md, \"Diagram format\").",
-               "blocksim"};
+  CLI::App app{
+      "blocksim: block-diagram simulation with SUNDIALS CVODE\n"
+      "Diagrams are JSON files (see README.md, \"Diagram format\").",
+      "blocksim"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("blocksim ") + BLOCKSIM_VERSION);
 

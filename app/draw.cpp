@@ -25,12 +25,23 @@ std::string dot_html(const std::string& s) {
   out.reserve(s.size());
   for (char c : s) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&#39;"; break;
-      default: out += (static_cast<unsigned char>(c) < 32 || c == 127) ? ' ' : c;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&#39;";
+        break;
+      default:
+        out += (static_cast<unsigned char>(c) < 32 || c == 127) ? ' ' : c;
     }
   }
   return out;
@@ -40,13 +51,20 @@ namespace {
 
 const char* fill_of(BlockRole r) {
   switch (r) {
-    case BlockRole::source: return "#dbe9f9";      // blue
-    case BlockRole::operator_: return "#eeeeee";   // grey
-    case BlockRole::plant: return "#fde2c8";       // orange
-    case BlockRole::controller: return "#d5efd5";  // green
-    case BlockRole::estimator: return "#e9dcf7";   // purple
-    case BlockRole::sink: return "#fff4c2";        // yellow
-    case BlockRole::other: break;
+    case BlockRole::source:
+      return "#dbe9f9";  // blue
+    case BlockRole::operator_:
+      return "#eeeeee";  // grey
+    case BlockRole::plant:
+      return "#fde2c8";  // orange
+    case BlockRole::controller:
+      return "#d5efd5";  // green
+    case BlockRole::estimator:
+      return "#e9dcf7";  // purple
+    case BlockRole::sink:
+      return "#fff4c2";  // yellow
+    case BlockRole::other:
+      break;
   }
   return "#ffffff";
 }
@@ -80,11 +98,11 @@ class DotWriter {
 
   std::string write() {
     dot_ << "digraph blocksim {\n"
-        << "  graph [rankdir=LR, newrank=true, nodesep=0.25, ranksep=0.5, fontname=\"Helvetica\", fontsize=12, "
-           "labelloc=t, label=<"
-        << dot_html(d_.spec.name) << ">];\n"
-        << "  node [shape=plain, fontname=\"Helvetica\", fontsize=10];\n"
-        << "  edge [fontname=\"Helvetica\", fontsize=9, arrowsize=0.7];\n";
+         << "  graph [rankdir=LR, newrank=true, nodesep=0.25, ranksep=0.5, fontname=\"Helvetica\", fontsize=12, "
+            "labelloc=t, label=<"
+         << dot_html(d_.spec.name) << ">];\n"
+         << "  node [shape=plain, fontname=\"Helvetica\", fontsize=10];\n"
+         << "  edge [fontname=\"Helvetica\", fontsize=9, arrowsize=0.7];\n";
 
     emit(-1, "  ");
     emit_edges();
@@ -97,7 +115,8 @@ class DotWriter {
   int owner(const std::string& name) const {
     int best = -1;
     for (std::size_t k = 0; k < inst_.size(); ++k)
-      if (name.rfind(inst_[k].name + "/", 0) == 0 && (best < 0 || inst_[k].name.size() > inst_[static_cast<std::size_t>(best)].name.size()))
+      if (name.rfind(inst_[k].name + "/", 0) == 0 &&
+          (best < 0 || inst_[k].name.size() > inst_[static_cast<std::size_t>(best)].name.size()))
         best = static_cast<int>(k);
     return best;
   }
@@ -162,15 +181,19 @@ std::string DotWriter::instance_node(std::size_t k, const std::string& indent) c
   const SubsystemInstance& s = inst_[k];
   std::ostringstream t;
   t << indent << "s" << k << " [label=<<table border=\"1\" style=\"rounded\" cellborder=\"0\" cellspacing=\"0\" "
-    << "cellpadding=\"3\" bgcolor=\"#f7f7f7\"><tr><td colspan=\"2\"><b>" << dot_html(s.name.substr(s.name.rfind('/') + 1))
-    << "</b><br/><font point-size=\"8\">subsystem " << dot_html(fs::path(s.file).filename().string()) << "</font></td></tr>";
+    << "cellpadding=\"3\" bgcolor=\"#f7f7f7\"><tr><td colspan=\"2\"><b>"
+    << dot_html(s.name.substr(s.name.rfind('/') + 1)) << "</b><br/><font point-size=\"8\">subsystem "
+    << dot_html(fs::path(s.file).filename().string()) << "</font></td></tr>";
   std::vector<std::string> ins, outs;
   for (const auto& [n, _] : s.inputs) ins.push_back(n);
   for (const auto& [n, _] : s.outputs) outs.push_back(n);
   const std::size_t rows = std::max(ins.size(), outs.size());
   for (std::size_t r = 0; r < rows; ++r) {
-    t << "<tr>" << (r < ins.size() ? "<td port=\"i" + std::to_string(r) + "\" align=\"left\">" + dot_html(ins[r]) + "</td>" : "<td></td>")
-      << (r < outs.size() ? "<td port=\"o" + std::to_string(r) + "\" align=\"right\">" + dot_html(outs[r]) + "</td>" : "<td></td>")
+    t << "<tr>"
+      << (r < ins.size() ? "<td port=\"i" + std::to_string(r) + "\" align=\"left\">" + dot_html(ins[r]) + "</td>"
+                         : "<td></td>")
+      << (r < outs.size() ? "<td port=\"o" + std::to_string(r) + "\" align=\"right\">" + dot_html(outs[r]) + "</td>"
+                          : "<td></td>")
       << "</tr>";
   }
   t << "</table>>];\n";
@@ -185,9 +208,9 @@ void DotWriter::emit(int parent, const std::string& indent) {
       continue;
     }
     dot_ << indent << "subgraph cluster_" << k << " {\n"
-        << indent << "  graph [style=\"rounded,dashed\", color=\"#777777\", fontsize=10, labeljust=l, label=<"
-        << dot_html(inst_[k].name.substr(inst_[k].name.rfind('/') + 1)) << " <font point-size=\"8\">("
-        << dot_html(fs::path(inst_[k].file).filename().string()) << ")</font>>];\n";
+         << indent << "  graph [style=\"rounded,dashed\", color=\"#777777\", fontsize=10, labeljust=l, label=<"
+         << dot_html(inst_[k].name.substr(inst_[k].name.rfind('/') + 1)) << " <font point-size=\"8\">("
+         << dot_html(fs::path(inst_[k].file).filename().string()) << ")</font>>];\n";
     emit(static_cast<int>(k), indent + "  ");
     dot_ << indent << "}\n";
   }
@@ -235,8 +258,10 @@ std::set<std::pair<std::size_t, std::size_t>> DotWriter::feedback_edges() const 
   std::function<void(std::size_t)> dfs = [&](std::size_t u) {
     state[u] = 1;
     for (std::size_t v : next[u]) {
-      if (state[v] == 1) back.insert({u, v});
-      else if (state[v] == 0) dfs(v);
+      if (state[v] == 1)
+        back.insert({u, v});
+      else if (state[v] == 0)
+        dfs(v);
     }
     state[u] = 2;
   };

@@ -57,9 +57,12 @@ void run_external_tool(const std::vector<std::string>& args, const std::string& 
     if (ready < 0 && errno == EINTR) continue;
     if (ready == 0) continue;
     const ssize_t n = read(out[0], buf, sizeof buf);
-    if (n > 0) output.append(buf, static_cast<std::size_t>(n));
-    else if (n < 0 && errno == EINTR) continue;
-    else break;
+    if (n > 0)
+      output.append(buf, static_cast<std::size_t>(n));
+    else if (n < 0 && errno == EINTR)
+      continue;
+    else
+      break;
   }
   close(out[0]);
   int status = 0;

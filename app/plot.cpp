@@ -44,9 +44,7 @@ std::string gnuplot_string(const std::string& s) {
   return out + "'";
 }
 
-namespace {
-
-}  // namespace
+namespace {}  // namespace
 
 std::vector<std::string> csv_columns(const fs::path& csv) {
   std::ifstream in(csv);
@@ -139,9 +137,14 @@ constexpr int kPaletteSize = 10;
 std::string terminal_for(const fs::path& file, int w, int h) {
   const std::string ext = file.extension().string();
   std::ostringstream t;
-  if (ext == ".svg") t << "set terminal svg size " << w << "," << h << " enhanced font 'DejaVu Sans,10' linewidth 1.5 background '#ffffff'";
-  else if (ext == ".pdf") t << "set terminal pdfcairo size " << w / 100.0 << "in," << h / 100.0 << "in enhanced font 'DejaVu Sans,8' linewidth 1.5";
-  else t << "set terminal pngcairo size " << w << "," << h << " enhanced font 'DejaVu Sans,10' linewidth 1.5";
+  if (ext == ".svg")
+    t << "set terminal svg size " << w << "," << h
+      << " enhanced font 'DejaVu Sans,10' linewidth 1.5 background '#ffffff'";
+  else if (ext == ".pdf")
+    t << "set terminal pdfcairo size " << w / 100.0 << "in," << h / 100.0
+      << "in enhanced font 'DejaVu Sans,8' linewidth 1.5";
+  else
+    t << "set terminal pngcairo size " << w << "," << h << " enhanced font 'DejaVu Sans,10' linewidth 1.5";
   return t.str();
 }
 
@@ -158,7 +161,8 @@ std::vector<fs::path> make_comparison_plots(const Comparison& c, const fs::path&
   pts << "label,rhs_evals,wall_time," << (scd ? "scd" : "max_rel_error") << "\n";
   std::vector<std::string> plotted;  // labels of the rows written, in order
   for (const auto& r : c.rows)
-    if (scd ? r.complete && std::isfinite(r.scd) : r.complete && r.max_rel_error > 0 && std::isfinite(r.max_rel_error)) {
+    if (scd ? r.complete && std::isfinite(r.scd)
+            : r.complete && r.max_rel_error > 0 && std::isfinite(r.max_rel_error)) {
       pts << r.label << "," << r.rhs_evals << "," << r.wall_time << "," << (scd ? r.scd : r.max_rel_error) << "\n";
       plotted.push_back(r.label);
     }
@@ -170,8 +174,10 @@ std::vector<fs::path> make_comparison_plots(const Comparison& c, const fs::path&
     for (const auto& r : c.rows) {
       const double e = r.error_over_time[g];
       eot << ",";
-      if (std::isfinite(e) && e > 0) eot << e;
-      else eot << "NaN";
+      if (std::isfinite(e) && e > 0)
+        eot << e;
+      else
+        eot << "NaN";
     }
     eot << "\n";
   }
@@ -183,10 +189,13 @@ std::vector<fs::path> make_comparison_plots(const Comparison& c, const fs::path&
   gp << "set terminal pngcairo size 1300,480 enhanced font 'DejaVu Sans,10'\n"
      << "set datafile separator ','\nset grid\n"
      << (scd ? "set logscale x\nset offsets graph 0.15, graph 0.15, graph 0.3, graph 0.3\nset format x '10^{%L}'\n"
-             : "set logscale xy\nset offsets graph 0.15, graph 0.15, graph 0.3, graph 0.3\nset format x '10^{%L}'\nset format y '10^{%L}'\n")
+             : "set logscale xy\nset offsets graph 0.15, graph 0.15, graph 0.3, graph 0.3\nset format x '10^{%L}'\nset "
+               "format y '10^{%L}'\n")
      << "set output " << gnuplot_string(abs_path(wp)) << "\n"
-     << "set multiplot layout 1,2 title " << gnuplot_string(label_text("Work-precision: " + c.diagram + " (reference " + c.reference.label + ")")) << "\n"
-     << "set xlabel 'RHS evaluations'\nset ylabel " << (scd ? "'significant correct digits at t_{final}'" : "'max relative error'") << "\n"
+     << "set multiplot layout 1,2 title "
+     << gnuplot_string(label_text("Work-precision: " + c.diagram + " (reference " + c.reference.label + ")")) << "\n"
+     << "set xlabel 'RHS evaluations'\nset ylabel "
+     << (scd ? "'significant correct digits at t_{final}'" : "'max relative error'") << "\n"
      << "set key outside right top\n";
   // One point per configuration with its own legend entry (no labels to overlap): the
   // colour is the solver family ("bdf", "adams", "rk4", ...), the point shape its index.
@@ -206,24 +215,24 @@ std::vector<fs::path> make_comparison_plots(const Comparison& c, const fs::path&
     if (plotted.empty()) pl << "NaN notitle";
     return pl.str() + "\n";
   };
-  gp << points_of(2, false) << "set xlabel 'integration wall time [s]'\n" << points_of(3, true)
-     << "unset multiplot\nset output\n"
+  gp << points_of(2, false) << "set xlabel 'integration wall time [s]'\n"
+     << points_of(3, true) << "unset multiplot\nset output\n"
      << "set terminal pngcairo size 1100,500 enhanced font 'DejaVu Sans,10'\n"
-     << "unset logscale x\nset logscale y\nset offsets 0, 0, 0, 0\nset format x '%g'\nset format y '10^{%L}'\nset key outside right top\n"
+     << "unset logscale x\nset logscale y\nset offsets 0, 0, 0, 0\nset format x '%g'\nset format y '10^{%L}'\nset key "
+        "outside right top\n"
      << "set output " << gnuplot_string(abs_path(et)) << "\n"
      << "set title " << gnuplot_string(label_text("Error over time against " + c.reference.label)) << "\n"
      << "set xlabel 't [s]'\nset ylabel 'max relative error over the logged signals'\n"
      << "plot ";
   for (std::size_t i = 0; i < c.rows.size(); ++i)
-    gp << (i ? ", " : "") << gnuplot_string(abs_path(errors)) << " every ::1 using 1:" << i + 2 << " with lines lw 1.5 lc rgb '"
-       << kPalette[i % kPaletteSize] << "' dt " << (i / kPaletteSize) % 5 + 1 << " title "
-       << gnuplot_string(label_text(c.rows[i].label + (c.rows[i].complete ? "" : " (failed)")));
+    gp << (i ? ", " : "") << gnuplot_string(abs_path(errors)) << " every ::1 using 1:" << i + 2
+       << " with lines lw 1.5 lc rgb '" << kPalette[i % kPaletteSize] << "' dt " << (i / kPaletteSize) % 5 + 1
+       << " title " << gnuplot_string(label_text(c.rows[i].label + (c.rows[i].complete ? "" : " (failed)")));
   gp << "\nset output\n";
   const fs::path script = out_dir / "compare.gp";
   run_gnuplot(script, gp.str(), {wp, et});
   return {wp, et};
 }
-
 
 json default_plots(const std::vector<std::string>& columns) {
   // Columns "block.port[i]" grouped by port, in the order logged; six panels per figure.
@@ -245,9 +254,10 @@ json default_plots(const std::vector<std::string>& columns) {
       panels.push_back({{"ylabel", ports[k].first}, {"series", series}});
     }
     const std::size_t n = i / per_figure + 1;
-    plots.push_back({{"file", n == 1 ? std::string("signals.png") : "signals_" + std::to_string(n) + ".png"},
-                     {"title", "Logged signals" + (ports.size() > per_figure ? " (" + std::to_string(n) + ")" : std::string())},
-                     {"panels", panels}});
+    plots.push_back(
+        {{"file", n == 1 ? std::string("signals.png") : "signals_" + std::to_string(n) + ".png"},
+         {"title", "Logged signals" + (ports.size() > per_figure ? " (" + std::to_string(n) + ")" : std::string())},
+         {"panels", panels}});
   }
   return plots;
 }
@@ -262,7 +272,8 @@ std::vector<fs::path> make_plots(const json& plots, const std::vector<PlotRun>& 
 
   // Every path in the script is absolute: `gnuplot plots.gp` works from any folder.
   std::ostringstream gp;
-  gp << "# Written by blocksim; run it from anywhere with: gnuplot " << gnuplot_string(abs_path(out_dir / "plots.gp")) << "\n"
+  gp << "# Written by blocksim; run it from anywhere with: gnuplot " << gnuplot_string(abs_path(out_dir / "plots.gp"))
+     << "\n"
      << "set datafile separator ','\nset grid\nset key outside right top\nset format y '%.3g'\n";
   for (const auto& f : plots) {
     const auto& panels = f["panels"];
@@ -274,9 +285,12 @@ std::vector<fs::path> make_plots(const json& plots, const std::vector<PlotRun>& 
     for (const auto& pan : panels) {
       const bool log_y = pan.value("log_y", false);
       const std::string ylabel = pan.value("ylabel", std::string());
-      gp << "set xlabel 't [s]'\nset ylabel " << gnuplot_string(label_text(log_y && !ylabel.empty() ? "|" + ylabel + "|" : ylabel)) << "\n";
-      if (log_y) gp << "set logscale y\nset format y '10^{%L}'\n";
-      else gp << "unset logscale y\nset format y '%.3g'\n";
+      gp << "set xlabel 't [s]'\nset ylabel "
+         << gnuplot_string(label_text(log_y && !ylabel.empty() ? "|" + ylabel + "|" : ylabel)) << "\n";
+      if (log_y)
+        gp << "set logscale y\nset format y '10^{%L}'\n";
+      else
+        gp << "unset logscale y\nset format y '%.3g'\n";
       if (pan.contains("yrange"))
         gp << "set yrange [" << pan["yrange"][0].get<double>() << ":" << pan["yrange"][1].get<double>() << "]\n";
       else
@@ -307,8 +321,9 @@ std::vector<fs::path> make_plots(const json& plots, const std::vector<PlotRun>& 
           const std::string value = log_y ? "abs($" + std::to_string(col) + ")" : "$" + std::to_string(col);
           if (!first) gp << ", \\\n     ";
           first = false;
-          gp << gnuplot_string(abs_path(runs[r].dir / "signals.csv")) << " every ::1 using 1:($1 >= "
-             << fmt_number(skip) << (log_y ? " && $" + std::to_string(col) + " != 0" : std::string()) << " ? " << value
+          gp << gnuplot_string(abs_path(runs[r].dir / "signals.csv"))
+             << " every ::1 using 1:($1 >= " << fmt_number(skip)
+             << (log_y ? " && $" + std::to_string(col) + " != 0" : std::string()) << " ? " << value
              << " : NaN) with lines lc rgb '" << kPalette[colour % kPaletteSize] << "' dt " << dash
              << (ser.value("dashed", false) ? " lw 2" : "") << " title " << gnuplot_string(label_text(label));
         }
@@ -375,7 +390,10 @@ std::string number17(double v) { return (std::ostringstream() << std::setprecisi
 class SweepPlotter {
  public:
   SweepPlotter(const fs::path& dir, const SweepSpec& spec)
-      : spec_(spec), t_(read_summary_table(dir / "summary.csv")), pdir_(dir / "plots"), script_(pdir_ / "sweep_plots.gp"),
+      : spec_(spec),
+        t_(read_summary_table(dir / "summary.csv")),
+        pdir_(dir / "plots"),
+        script_(pdir_ / "sweep_plots.gp"),
         success_(t_.column("success")) {
     fs::create_directories(pdir_);
     // The metrics, each with its columns (one per element: a panel each).
@@ -386,7 +404,8 @@ class SweepPlotter {
       metrics_.back().cols.push_back(c);
     }
     gp_ << "# Written by blocksim; run it from anywhere with: gnuplot " << gnuplot_string(abs_path(script_)) << "\n"
-        << "set datafile separator ','\nset grid\nset key outside right top\nset datafile missing ''\nset format y '%.3g'\n";
+        << "set datafile separator ','\nset grid\nset key outside right top\nset datafile missing ''\nset format y "
+           "'%.3g'\n";
   }
 
   std::vector<fs::path> write() {
@@ -397,8 +416,10 @@ class SweepPlotter {
       for (const Metric& m : metrics_) plot_against(m, x);
     if (!spec_.random.empty())
       for (const Metric& m : metrics_) plot_histogram(m);
-    if (figures_.empty()) write_file_atomically(script_, gp_.str());
-    else run_gnuplot(script_, gp_.str(), figures_);
+    if (figures_.empty())
+      write_file_atomically(script_, gp_.str());
+    else
+      run_gnuplot(script_, gp_.str(), figures_);
     return figures_;
   }
 
@@ -407,7 +428,9 @@ class SweepPlotter {
     std::string name;
     std::vector<int> cols;
   };
-  bool ok(const std::vector<std::string>& r) const { return success_ >= 0 && r[static_cast<std::size_t>(success_)] == "1"; }
+  bool ok(const std::vector<std::string>& r) const {
+    return success_ >= 0 && r[static_cast<std::size_t>(success_)] == "1";
+  }
   void begin_figure(const fs::path& png, const Metric& m, const std::string& title) {
     const int panels = static_cast<int>(m.cols.size());
     gp_ << terminal_for(png, 900, 120 + 300 * panels) << "\nset output " << gnuplot_string(abs_path(png)) << "\n"
@@ -443,7 +466,8 @@ void SweepPlotter::plot_against(const Metric& m, int x) {
     }
   const int lcol = line_axis >= 0 ? t.column(spec.grid[static_cast<std::size_t>(line_axis)].name) : -1;
   const std::vector<double>& xs = xa.values;
-  const std::vector<double> ls = line_axis >= 0 ? spec.grid[static_cast<std::size_t>(line_axis)].values : std::vector<double>{0.0};
+  const std::vector<double> ls =
+      line_axis >= 0 ? spec.grid[static_cast<std::size_t>(line_axis)].values : std::vector<double>{0.0};
   const bool others = spec.grid.size() > (line_axis >= 0 ? 2u : 1u) || spec.samples > 1;
   // worst[element][x][line]: the value largest in magnitude over everything else
   std::vector<std::vector<std::vector<double>>> worst(
@@ -471,17 +495,19 @@ void SweepPlotter::plot_against(const Metric& m, int x) {
     d << "\n";
   }
   write_file_atomically(data, d.str());
-  begin_figure(png, m, m.name + " against " + xa.name + (others ? " (largest in magnitude over the other axes and samples)" : ""));
+  begin_figure(
+      png, m,
+      m.name + " against " + xa.name + (others ? " (largest in magnitude over the other axes and samples)" : ""));
   for (std::size_t e = 0; e < m.cols.size(); ++e) {
     const std::string& col = t.columns[static_cast<std::size_t>(m.cols[e])];
     gp << (e + 1 == m.cols.size() ? "set xlabel " + gnuplot_string(label_text(xa.name)) : std::string("unset xlabel"))
        << "\nset ylabel " << gnuplot_string(label_text(col)) << "\nplot ";
     for (std::size_t l = 0; l < ls.size(); ++l)
       gp << (l ? ", " : "") << gnuplot_string(abs_path(data)) << " using 1:" << 2 + e * ls.size() + l
-         << " with linespoints lw 1.5 pt 7 lc rgb '" << kPalette[l % kPaletteSize] << "' dt " << (l / kPaletteSize) % 5 + 1
-         << " title "
-         << gnuplot_string(line_axis >= 0 && e == 0 ? label_text(spec.grid[static_cast<std::size_t>(line_axis)].name + " = " +
-                                                                 (std::ostringstream() << ls[l]).str())
+         << " with linespoints lw 1.5 pt 7 lc rgb '" << kPalette[l % kPaletteSize] << "' dt "
+         << (l / kPaletteSize) % 5 + 1 << " title "
+         << gnuplot_string(line_axis >= 0 && e == 0 ? label_text(spec.grid[static_cast<std::size_t>(line_axis)].name +
+                                                                 " = " + (std::ostringstream() << ls[l]).str())
                                                     : std::string());
     gp << "\n";
   }
@@ -505,7 +531,8 @@ void SweepPlotter::plot_histogram(const Metric& m) {
       }
     const std::string& col = t.columns[static_cast<std::size_t>(m.cols[e])];
     if (v.empty()) {
-      panels << "set title " << gnuplot_string(label_text(col + ": no finite value")) << "\nplot NaN notitle\nunset title\n";
+      panels << "set title " << gnuplot_string(label_text(col + ": no finite value"))
+             << "\nplot NaN notitle\nunset title\n";
       continue;
     }
     const auto [lo_it, hi_it] = std::minmax_element(v.begin(), v.end());
@@ -516,7 +543,8 @@ void SweepPlotter::plot_histogram(const Metric& m) {
     for (double x : v) ++count[static_cast<std::size_t>(std::min(bins - 1, static_cast<int>((x - lo) / width)))];
     const fs::path data = pdir / (base + (m.cols.size() > 1 ? "_" + std::to_string(e) : std::string()) + ".csv");
     std::ostringstream d;
-    for (int b = 0; b < bins; ++b) d << number17(lo + (b + 0.5) * width) << "," << count[static_cast<std::size_t>(b)] << "\n";
+    for (int b = 0; b < bins; ++b)
+      d << number17(lo + (b + 0.5) * width) << "," << count[static_cast<std::size_t>(b)] << "\n";
     write_file_atomically(data, d.str());
     panels << "set xlabel " << gnuplot_string(label_text(col)) << "\nset ylabel 'runs'\nset style fill solid 0.6\n"
            << "set boxwidth " << number17(width * 0.9) << "\nplot " << gnuplot_string(abs_path(data))
@@ -529,6 +557,8 @@ void SweepPlotter::plot_histogram(const Metric& m) {
 
 }  // namespace
 
-std::vector<fs::path> make_sweep_plots(const fs::path& dir, const SweepSpec& spec) { return SweepPlotter(dir, spec).write(); }
+std::vector<fs::path> make_sweep_plots(const fs::path& dir, const SweepSpec& spec) {
+  return SweepPlotter(dir, spec).write();
+}
 
 }  // namespace blocksim

@@ -35,8 +35,7 @@ struct PlotRun {
 // Writes the figures (PNG, SVG or PDF by each "file"'s extension) and plots.gp into out_dir
 // and returns the figures' paths. Throws std::runtime_error when
 // gnuplot is missing (saying how to install it) or fails.
-std::vector<std::filesystem::path> make_plots(const nlohmann::json& plots,
-                                              const std::vector<PlotRun>& runs,
+std::vector<std::filesystem::path> make_plots(const nlohmann::json& plots, const std::vector<PlotRun>& runs,
                                               const std::filesystem::path& out_dir);
 
 // The plots drawn for a diagram without a "plots" section: its logged columns grouped by
@@ -49,8 +48,7 @@ std::vector<std::string> csv_columns(const std::filesystem::path& csv);
 
 // Work-precision plot (max relative error against RHS evaluations and against wall time,
 // log-log, one point per configuration that finished) and error-over-time plot.
-std::vector<std::filesystem::path> make_comparison_plots(const Comparison& c,
-                                                         const std::filesystem::path& out_dir);
+std::vector<std::filesystem::path> make_comparison_plots(const Comparison& c, const std::filesystem::path& out_dir);
 
 // The Bode plot of a `blocksim linearize --bode` table (bode.csv: omega, then magnitude and
 // phase per pair): bode.png and bode.gp in out_dir, one colour per pair. Returns the PNG.
@@ -60,8 +58,9 @@ std::filesystem::path make_bode_plot(const std::filesystem::path& csv, const std
 // A sweep's plots, from its summary.csv (failed runs left out): each metric against each
 // grid axis with more than one value (the value largest in magnitude over the other axes and samples,
 // one line per value of a second grid axis), and a histogram of each metric when the sweep
-// has random axes; a metric of several elements has a panel per element. sweep_<metric>_vs_<axis>.png / sweep_<metric>_histogram.png with their
-// data (.csv) and sweep_plots.gp in dir/plots/. Throws std::runtime_error when gnuplot fails.
+// has random axes; a metric of several elements has a panel per element. sweep_<metric>_vs_<axis>.png /
+// sweep_<metric>_histogram.png with their data (.csv) and sweep_plots.gp in dir/plots/. Throws std::runtime_error when
+// gnuplot fails.
 std::vector<std::filesystem::path> make_sweep_plots(const std::filesystem::path& dir, const SweepSpec& spec);
 
 // `s` as a gnuplot single-quoted string literal: quotes doubled; inside single quotes

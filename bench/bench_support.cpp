@@ -57,7 +57,8 @@ RunStats run_hand_written(const SolverSettings& settings, double out_dt, std::ve
 }
 
 LoadedDiagram fig5(const BlockRegistry& reg, bool peaking, bool shipped_log) {
-  nlohmann::json d = nlohmann::json::parse(slurp_file(std::string(BLOCKSIM_SOURCE_DIR) + "/diagrams/fig5_nmpc_estimator49.json"));
+  nlohmann::json d =
+      nlohmann::json::parse(slurp_file(std::string(BLOCKSIM_SOURCE_DIR) + "/diagrams/fig5_nmpc_estimator49.json"));
   // The controller is a subsystem file; the diagram is loaded from text, so its path is
   // made absolute, and its saturation's zero crossings are switched off.
   for (auto& b : d["blocks"])

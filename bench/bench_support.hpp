@@ -56,7 +56,8 @@ class HandWrittenFig5 final : public OdeSystem {
     D(0, 1) = D(1, 0) = m2 * (lc2 * lc2 + l1 * lc2 * c2) + I2;
     D(1, 1) = m2 * lc2 * lc2 + I2;
     const double hs = m2 * l1 * lc2 * s2;
-    h[0] = -hs * qd[1] * qd[0] - hs * (qd[0] + qd[1]) * qd[1] + (m1 * lc1 + m2 * l1) * g * std::cos(q[0]) + m2 * lc2 * g * c12;
+    h[0] = -hs * qd[1] * qd[0] - hs * (qd[0] + qd[1]) * qd[1] + (m1 * lc1 + m2 * l1) * g * std::cos(q[0]) +
+           m2 * lc2 * g * c12;
     h[1] = hs * qd[0] * qd[0] + m2 * lc2 * g * c12;
   }
 
@@ -97,7 +98,8 @@ struct RunStats {
 
 // The same segments (breakpoints 0.5 s and 4 s) and output grid the engine uses; every
 // row stores the whole state (10 values) into memory reserved beforehand.
-RunStats run_hand_written(const SolverSettings& settings, double out_dt, std::vector<double>& log, double t_final = 5.0);
+RunStats run_hand_written(const SolverSettings& settings, double out_dt, std::vector<double>& log,
+                          double t_final = 5.0);
 
 // Figure 5 as the engine runs it, made comparable: no saturation events (the hand-written
 // loop clips), only the plant's angles logged (or the shipped diagram's list), output

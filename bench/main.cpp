@@ -14,12 +14,15 @@ using namespace blocksim::bench;
 
 int main(int argc, char** argv) {
   bool quick = false;
-  int only = 0;  // --section N runs section N alone
+  int only = 0;          // --section N runs section N alone
   std::string baseline;  // --baseline: a blocksim built against Debian's SUNDIALS (section 11)
   for (int i = 1; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--quick") == 0) quick = true;
-    else if (std::strcmp(argv[i], "--section") == 0 && i + 1 < argc) only = std::atoi(argv[++i]);
-    else if (std::strcmp(argv[i], "--baseline") == 0 && i + 1 < argc) baseline = argv[++i];
+    if (std::strcmp(argv[i], "--quick") == 0)
+      quick = true;
+    else if (std::strcmp(argv[i], "--section") == 0 && i + 1 < argc)
+      only = std::atoi(argv[++i]);
+    else if (std::strcmp(argv[i], "--baseline") == 0 && i + 1 < argc)
+      baseline = argv[++i];
     else {
       std::fprintf(stderr, "usage: blocksim_bench [--quick] [--section 1-11] [--baseline PATH/TO/blocksim]\n");
       return 2;

@@ -65,10 +65,12 @@ void engine_overhead(const BlockRegistry& reg, int reps) {
   const double per_step = (t_engine / steps_e) / (t_hand / steps_h);
   std::printf("\n| | engine | hand-written | ratio |\n|---|---|---|---|\n");
   std::printf("| one RHS evaluation [ns] | %.0f | %.0f | %.2f |\n", 1e9 * te / N, 1e9 * th / N, te / th);
-  std::printf("| %d runs, median of %d each [s] | %.4g | %.4g | %.2f |\n", K, reps, t_engine, t_hand, t_engine / t_hand);
+  std::printf("| %d runs, median of %d each [s] | %.4g | %.4g | %.2f |\n", K, reps, t_engine, t_hand,
+              t_engine / t_hand);
   std::printf("| steps in the %d runs | %ld | %ld | %.2f |\n", K, steps_e, steps_h, double(steps_e) / steps_h);
   std::printf("| RHS evaluations in the %d runs | %ld | %ld | %.2f |\n", K, rhs_e, rhs_h, double(rhs_e) / rhs_h);
-  std::printf("| time per step [us] | %.3f | %.3f | %.2f |\n\n", 1e6 * t_engine / steps_e, 1e6 * t_hand / steps_h, per_step);
+  std::printf("| time per step [us] | %.3f | %.3f | %.2f |\n\n", 1e6 * t_engine / steps_e, 1e6 * t_hand / steps_h,
+              per_step);
   std::printf("RHS agreement at t = 4.5 s: max relative difference %.2g.\n", rhs_diff);
   std::printf("Target: engine <= 1.3x the hand-written loop per step of the same solver: %s (%.2f)\n\n",
               per_step <= 1.3 ? "MET" : "NOT MET", per_step);

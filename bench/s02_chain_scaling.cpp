@@ -12,7 +12,8 @@ namespace blocksim::bench {
 
 std::string chain_diagram(int n) {
   std::string s = R"({"name": "chain", "blocks": [{"name": "src", "type": "sine"},)";
-  for (int i = 0; i < n; ++i) s += R"({"name": "g)" + std::to_string(i) + R"(", "type": "gain", "params": {"k": 0.999}},)";
+  for (int i = 0; i < n; ++i)
+    s += R"({"name": "g)" + std::to_string(i) + R"(", "type": "gain", "params": {"k": 0.999}},)";
   s += R"({"name": "x", "type": "integrator"}], "connections": [)";
   s += R"({"from": "src.y", "to": "g0.u"},)";
   for (int i = 1; i < n; ++i)
@@ -23,7 +24,9 @@ std::string chain_diagram(int n) {
 
 void chain_scaling(const BlockRegistry& reg, bool quick) {
   std::printf("## 2. Scaling with diagram size: a chain of N gain blocks\n\n");
-  std::printf("| N | load + validate + schedule [ms] | per block [us] | one RHS [us] | per block [ns] |\n|---|---|---|---|---|\n");
+  std::printf(
+      "| N | load + validate + schedule [ms] | per block [us] | one RHS [us] | per block [ns] "
+      "|\n|---|---|---|---|---|\n");
   for (int n : {10, 100, 1000, 10000}) {
     if (quick && n > 1000) break;
     const std::string text = chain_diagram(n);
@@ -35,7 +38,8 @@ void chain_scaling(const BlockRegistry& reg, bool quick) {
     const double tr = median_time(5, [&] {
       for (int i = 0; i < reps; ++i) ctx.rhs(0.1, x.data(), xd.data());
     });
-    std::printf("| %d | %.3f | %.2f | %.3f | %.1f |\n", n, 1e3 * tl, 1e6 * tl / n, 1e6 * tr / reps, 1e9 * tr / reps / n);
+    std::printf("| %d | %.3f | %.2f | %.3f | %.1f |\n", n, 1e3 * tl, 1e6 * tl / n, 1e6 * tr / reps,
+                1e9 * tr / reps / n);
   }
   std::printf("\n");
 }

@@ -18,7 +18,9 @@ void tolerance_scaling(const BlockRegistry& reg) {
   s.solver.rtol = 1e-12;
   s.solver.atol = 1e-14;
   const SimulationResult ref = simulate(*d.diagram, s);
-  std::printf("| rtol | steps | RHS evals | Jacobians | wall [s] | max error of q vs rtol 1e-12 [rad] |\n|---|---|---|---|---|---|\n");
+  std::printf(
+      "| rtol | steps | RHS evals | Jacobians | wall [s] | max error of q vs rtol 1e-12 [rad] "
+      "|\n|---|---|---|---|---|---|\n");
   for (double rtol : {1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10}) {
     s.solver.rtol = rtol;
     s.solver.atol = 1e-3 * rtol;
@@ -27,8 +29,8 @@ void tolerance_scaling(const BlockRegistry& reg) {
     double err = 0;
     for (std::size_t i = 0; i < std::min(r.values.size(), ref.values.size()); ++i)
       err = std::max(err, std::abs(r.values[i] - ref.values[i]));
-    std::printf("| %.0e | %ld | %ld | %ld | %.4g | %.3g%s |\n", rtol, r.stats.steps, r.rhs_evals, r.stats.jac_evals, t, err,
-                r.complete ? "" : " (failed)");
+    std::printf("| %.0e | %ld | %ld | %ld | %.4g | %.3g%s |\n", rtol, r.stats.steps, r.rhs_evals, r.stats.jac_evals, t,
+                err, r.complete ? "" : " (failed)");
   }
   std::printf("\n");
 }
@@ -48,9 +50,11 @@ void switching_scaling(const BlockRegistry& reg, bool quick) {
     }
     const double tf = 1e-3 * (n + 1);
     nlohmann::json d = {{"name", "switching"},
-                        {"blocks", {{{"name", "src"}, {"type", "piecewise_constant"},
-                                     {"params", {{"times", times}, {"values", values}, {"initial", 0.0}}}},
-                                    {{"name", "x"}, {"type", "integrator"}}}},
+                        {"blocks",
+                         {{{"name", "src"},
+                           {"type", "piecewise_constant"},
+                           {"params", {{"times", times}, {"values", values}, {"initial", 0.0}}}},
+                          {{"name", "x"}, {"type", "integrator"}}}},
                         {"connections", {{{"from", "src.y"}, {"to", "x.u"}}}},
                         {"log", {"x.y"}},
                         {"simulation", {{"t_final", tf}, {"output_interval", tf}, {"solver", "bdf"}}}};

@@ -122,17 +122,16 @@ void where_the_time_goes(const BlockRegistry& reg, bool quick, const fs::path& t
     }
     for (int variant = 0; variant < kVariants; ++variant) t[variant][len] = median(times[variant]);
   }
-  const auto marginal = [&](int v) {
-    return (t[v][1] - t[v][0]) / static_cast<double>(steps[v][1] - steps[v][0]);
-  };
+  const auto marginal = [&](int v) { return (t[v][1] - t[v][0]) / static_cast<double>(steps[v][1] - steps[v][0]); };
   static const char* names[] = {"logging off", "1 ms rows, evaluated inline, dropped",
                                 "1 ms rows, writer thread, dropped", "1 ms rows, writer thread, HDF5",
                                 "the same, the solver's thread never evaluating rows"};
   for (int variant = 0; variant < kVariants; ++variant)
     std::printf("| %s | %.3f | %.3f | %.3f | %.2f |\n", names[variant], 1e3 * t[variant][0], 1e3 * t[variant][1],
                 1e6 * marginal(variant), marginal(variant) / marginal(0));
-  std::printf("\nRows the solver's thread evaluated itself in the HDF5 runs (the writer 16 blocks behind): %zu of %zu\n\n",
-              shared_rows, all_rows);
+  std::printf(
+      "\nRows the solver's thread evaluated itself in the HDF5 runs (the writer 16 blocks behind): %zu of %zu\n\n",
+      shared_rows, all_rows);
 }
 
 // When the writer cannot keep pace alone: the shipped 1e-4 s grid (50 k rows in 5 s) to
@@ -164,8 +163,9 @@ void writer_behind(const BlockRegistry& reg, bool quick, const fs::path& tmp) {
         rows = r.rows();
       }));
   std::printf("The writer behind: 5 s at 1e-4 s (%zu rows) to HDF5, median of %d (alternating):\n\n", rows, reps);
-  std::printf("| the solver's thread evaluates rows when | run [ms] | rows it evaluated (last run) | / never |\n"
-              "|---|---|---|---|\n");
+  std::printf(
+      "| the solver's thread evaluates rows when | run [ms] | rows it evaluated (last run) | / never |\n"
+      "|---|---|---|---|\n");
   const double never = median(times[2]);
   static const char* labels[] = {"2 blocks wait", "16 blocks wait (the default)", "never"};
   for (int v = 0; v < kThresholds; ++v)
@@ -194,7 +194,8 @@ void csv_formatting(const BlockRegistry& reg, bool quick) {
     for (const auto& b : blocks) bytes += format_csv_rows(b, layout, buf);
   });
   const double mbs = bytes / t / 1e6;
-  std::printf("CSV formatting: %zu rows x %d columns, %.1f MB in %.4g s: %.0f MB/s\n", r.rows(), w, bytes / 1e6, t, mbs);
+  std::printf("CSV formatting: %zu rows x %d columns, %.1f MB in %.4g s: %.0f MB/s\n", r.rows(), w, bytes / 1e6, t,
+              mbs);
   std::printf("Target: CSV writer formats >= 150 MB/s: %s (%.0f MB/s)\n\n", mbs >= 150 ? "MET" : "NOT MET", mbs);
 }
 
@@ -211,7 +212,8 @@ void whole_processes(bool quick, const fs::path& tmp) {
   };
   // One output interval over the whole run: max_steps (steps between two outputs) raised.
   const double off = whole({"--output-interval", "5", "--max-steps", "100000000"});
-  std::printf("Whole `blocksim run` of the shipped figure-5 diagram (5 s, 1e-4 s grid: 50 k rows), median of %d:\n\n", reps);
+  std::printf("Whole `blocksim run` of the shipped figure-5 diagram (5 s, 1e-4 s grid: 50 k rows), median of %d:\n\n",
+              reps);
   std::printf("| format | wall [s] | / logging off |\n|---|---|---|\n");
   std::printf("| logging off (--output-interval 5) | %.4g | 1.00 |\n", off);
   double hdf5_ratio = 0;
@@ -222,7 +224,8 @@ void whole_processes(bool quick, const fs::path& tmp) {
   }
   const double gz = whole({"--format", "hdf5", "--compression", "gzip"});
   std::printf("| hdf5, --compression gzip | %.4g | %.2f |\n\n", gz, gz / off);
-  std::printf("Target: --format hdf5 <= 3x logging off: %s (%.2f)\n\n", hdf5_ratio <= 3 ? "MET" : "NOT MET", hdf5_ratio);
+  std::printf("Target: --format hdf5 <= 3x logging off: %s (%.2f)\n\n", hdf5_ratio <= 3 ? "MET" : "NOT MET",
+              hdf5_ratio);
 
   const std::string tf = quick ? "20" : "100";
   std::printf("Peak memory (max RSS) of a %s s figure-5 run logging at 1e-4 s (%s k rows):\n\n", tf.c_str(),
@@ -244,9 +247,11 @@ void whole_processes(bool quick, const fs::path& tmp) {
     std::printf("| %s | %.3g | %.1f |\n", f, t, mib);
   }
   const double t_off = run_process({"run", file, "--out", out, "-q", "--t-final", tf, "--output-interval", tf,
-                                    "--max-steps", "100000000"}).first;
+                                    "--max-steps", "100000000"})
+                           .first;
   std::printf("| logging off | %.3g | %.1f |\n\n", t_off, peak());
-  std::printf("Target: peak memory < 64 MiB with every format: %s (%.1f MiB)\n\n", worst < 64 ? "MET" : "NOT MET", worst);
+  std::printf("Target: peak memory < 64 MiB with every format: %s (%.1f MiB)\n\n", worst < 64 ? "MET" : "NOT MET",
+              worst);
 }
 
 }  // namespace

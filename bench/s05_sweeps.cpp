@@ -39,9 +39,13 @@ void sweeps(const BlockRegistry& reg, bool quick) {
   for (int j : {1, 2}) std::printf("| %d | %.4g | %.1f |\n", j, jt.best[j], static_cast<double>(jt.runs) / jt.best[j]);
   const unsigned cores = std::thread::hardware_concurrency();
   const double speedup = jt.best[1] / jt.best[2];
-  std::printf("\nSpeed-up of --jobs 2: %.2fx on %u core(s) (target >= 1.8x on 2 cores: %s); summaries identical: %s\n\n",
-              speedup, cores, cores < 2 ? "cannot be shown on one core" : speedup >= 1.8 ? "MET" : "NOT MET",
-              jt.same_summaries ? "yes" : "NO");
+  std::printf(
+      "\nSpeed-up of --jobs 2: %.2fx on %u core(s) (target >= 1.8x on 2 cores: %s); summaries identical: %s\n\n",
+      speedup, cores,
+      cores < 2        ? "cannot be shown on one core"
+      : speedup >= 1.8 ? "MET"
+                       : "NOT MET",
+      jt.same_summaries ? "yes" : "NO");
 
   // (b) The cost per run outside integration: a figure-5 sweep of 40 runs over the plant's
   // m2 (--jobs 1) against the same 40 integrations of diagrams built beforehand, logging
@@ -93,14 +97,18 @@ void sweeps(const BlockRegistry& reg, bool quick) {
   }
   std::printf("Figure 5, 40 runs over plant.m2 (--jobs 1, best of %d):\n\n", quick ? 2 : 5);
   std::printf("| | total [s] | per run [ms] |\n|---|---|---|\n");
-  std::printf("| whole sweep (checks, loading, integration, metrics, summary files) | %.4g | %.3f |\n", sweep_best, 1e3 * sweep_best / 40);
-  std::printf("| the runs themselves (timings.csv: load, integrate, metrics, row) | %.4g | %.3f |\n", runs_best, 1e3 * runs_best / 40);
-  std::printf("| integration alone (diagrams built beforehand, same log, metrics sink) | %.4g | %.3f |\n", integ_best, 1e3 * integ_best / 40);
+  std::printf("| whole sweep (checks, loading, integration, metrics, summary files) | %.4g | %.3f |\n", sweep_best,
+              1e3 * sweep_best / 40);
+  std::printf("| the runs themselves (timings.csv: load, integrate, metrics, row) | %.4g | %.3f |\n", runs_best,
+              1e3 * runs_best / 40);
+  std::printf("| integration alone (diagrams built beforehand, same log, metrics sink) | %.4g | %.3f |\n", integ_best,
+              1e3 * integ_best / 40);
   std::printf("| loading alone (parse, overrides, build) | %.4g | %.3f |\n", load_best, 1e3 * load_best / 40);
   const double overhead = (runs_best - integ_best) / integ_best;
-  std::printf("\nPer-run cost outside integration: %.1f %% of a run's integration (target < 10 %%: %s); once per sweep "
-              "(checks, the summary files written at the start and the end): %.1f ms\n\n",
-              100 * overhead, overhead < 0.10 ? "MET" : "NOT MET", 1e3 * (sweep_best - runs_best));
+  std::printf(
+      "\nPer-run cost outside integration: %.1f %% of a run's integration (target < 10 %%: %s); once per sweep "
+      "(checks, the summary files written at the start and the end): %.1f ms\n\n",
+      100 * overhead, overhead < 0.10 ? "MET" : "NOT MET", 1e3 * (sweep_best - runs_best));
 }
 
 }  // namespace blocksim::bench

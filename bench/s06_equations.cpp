@@ -81,9 +81,10 @@ void equations_in_the_diagram(const BlockRegistry& reg, bool quick) {
     t_arm = std::min(t_arm, seconds_since(t0));
   }
   const double n = 1000.0 * reps;
-  std::printf("per evaluation (derivatives + the outputs y, qd, x): ode %.0f ns, two_link_arm %.0f ns: ratio %.2f "
-              "(target <= 3: %s)\n",
-              1e9 * t_ode / n, 1e9 * t_arm / n, t_ode / t_arm, t_ode / t_arm <= 3 ? "MET" : "NOT MET");
+  std::printf(
+      "per evaluation (derivatives + the outputs y, qd, x): ode %.0f ns, two_link_arm %.0f ns: ratio %.2f "
+      "(target <= 3: %s)\n",
+      1e9 * t_ode / n, 1e9 * t_arm / n, t_ode / t_arm, t_ode / t_arm <= 3 ? "MET" : "NOT MET");
   // Whole runs of figure 5 (integration only, rows at 1e-2 s).
   auto run_time = [&](const std::string& file) {
     LoadedDiagram d = load_diagram(dir + "/" + file, reg);

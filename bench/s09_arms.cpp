@@ -18,9 +18,10 @@ std::string chain_urdf(int n) {
   o << "<robot name=\"chain" << n << "\"><link name=\"base\"/>";
   for (int i = 1; i <= n; ++i) {
     const double m = 3.0 * std::pow(0.9, i - 1), l = 0.15;
-    o << "<joint name=\"j" << i << "\" type=\"revolute\"><parent link=\"" << (i == 1 ? std::string("base") : "l" + std::to_string(i - 1))
-      << "\"/><child link=\"l" << i << "\"/><origin xyz=\"" << (i == 1 ? 0.0 : l) << " 0 0\"/><axis xyz=\""
-      << (i % 2 ? "0 0 1" : "0 1 0") << "\"/><limit lower=\"-3\" upper=\"3\" effort=\"1000\" velocity=\"10\"/></joint>"
+    o << "<joint name=\"j" << i << "\" type=\"revolute\"><parent link=\""
+      << (i == 1 ? std::string("base") : "l" + std::to_string(i - 1)) << "\"/><child link=\"l" << i
+      << "\"/><origin xyz=\"" << (i == 1 ? 0.0 : l) << " 0 0\"/><axis xyz=\"" << (i % 2 ? "0 0 1" : "0 1 0")
+      << "\"/><limit lower=\"-3\" upper=\"3\" effort=\"1000\" velocity=\"10\"/></joint>"
       << "<link name=\"l" << i << "\"><inertial><origin xyz=\"" << l / 2 << " 0 0\"/><mass value=\"" << m
       << "\"/><inertia ixx=\"" << m * 1e-3 << "\" iyy=\"" << m * l * l / 12 << "\" izz=\"" << m * l * l / 12
       << "\" ixy=\"0\" ixz=\"0\" iyz=\"0\"/></inertial></link>";
@@ -69,8 +70,10 @@ void arms_against_n(const BlockRegistry& reg, bool quick) {
   file("n = 6, UR5", "arm6_nmpc_estimator49.json");
   file("n = 7, Panda", "arm7_nmpc_estimator49.json");
   cases.push_back({"n = 20, generated chain", load_diagram_text(arm_loop(chain, 20).dump(), reg, chain + ".json")});
-  std::printf("| arm | states | one RHS [us] | RHS / two-link's | steps | RHS evals | Jacobians | 5 s run [ms] | run / two-link's |\n"
-              "|---|---|---|---|---|---|---|---|---|\n");
+  std::printf(
+      "| arm | states | one RHS [us] | RHS / two-link's | steps | RHS evals | Jacobians | 5 s run [ms] | run / "
+      "two-link's |\n"
+      "|---|---|---|---|---|---|---|---|---|\n");
   double rhs0 = 0, run0 = 0;
   for (auto& c : cases) {
     const CompiledDiagram& g = *c.d.diagram;
@@ -97,12 +100,14 @@ void arms_against_n(const BlockRegistry& reg, bool quick) {
       best = std::min(best, r.wall_time);
     }
     if (rhs0 == 0) rhs0 = best_rhs, run0 = best;
-    std::printf("| %s | %d | %.2f | %.1fx | %ld | %ld | %ld | %.1f | %.1fx |\n", c.label.c_str(), g.size(), 1e6 * best_rhs,
-                best_rhs / rhs0, r.stats.steps, r.rhs_evals, r.stats.jac_evals, 1e3 * best, best / run0);
+    std::printf("| %s | %d | %.2f | %.1fx | %ld | %ld | %ld | %.1f | %.1fx |\n", c.label.c_str(), g.size(),
+                1e6 * best_rhs, best_rhs / rhs0, r.stats.steps, r.rhs_evals, r.stats.jac_evals, 1e3 * best,
+                best / run0);
     if (!r.complete) std::printf("(run failed: %s)\n", r.failure.c_str());
   }
-  std::printf("\n(The two-link runs log at 1e-2 s like the others; target: the 6-DoF loop's 5 s run at most 10x "
-              "the two-link loop's, same solver settings.)\n\n");
+  std::printf(
+      "\n(The two-link runs log at 1e-2 s like the others; target: the 6-DoF loop's 5 s run at most 10x "
+      "the two-link loop's, same solver settings.)\n\n");
   std::error_code ec;
   std::filesystem::remove(chain, ec);
 }

@@ -48,12 +48,16 @@ void per_step_against_hand_written(const BlockRegistry& reg, bool quick, const f
   };
   std::printf("Figure 5 (estimator 49, BDF, rtol 1e-6 perturbed %d ways, median of runs alternating):\n\n",
               kPerturbedTolerances);
-  std::printf("| engine | steps | hand-written steps | engine per step [us] | hand-written per step [us] | ratio |\n"
-              "|---|---|---|---|---|---|\n");
+  std::printf(
+      "| engine | steps | hand-written steps | engine per step [us] | hand-written per step [us] | ratio |\n"
+      "|---|---|---|---|---|---|\n");
   const int reps = quick ? 1 : 5;
-  const double integ = row("rows every 0.5 s", 50.0, engine_against_hand_written(d.spec.simulation, 50.0, 0.5, reps, {off}));
-  const double h5 = row("rows every 1e-3 s to HDF5", 50.0, engine_against_hand_written(d.spec.simulation, 50.0, 1e-3, reps, {hdf5}));
-  std::printf("\nTarget: integration alone <= 1.1x the hand-written loop per step: %s (%.2f)\n", integ <= 1.1 ? "MET" : "NOT MET", integ);
+  const double integ =
+      row("rows every 0.5 s", 50.0, engine_against_hand_written(d.spec.simulation, 50.0, 0.5, reps, {off}));
+  const double h5 =
+      row("rows every 1e-3 s to HDF5", 50.0, engine_against_hand_written(d.spec.simulation, 50.0, 1e-3, reps, {hdf5}));
+  std::printf("\nTarget: integration alone <= 1.1x the hand-written loop per step: %s (%.2f)\n",
+              integ <= 1.1 ? "MET" : "NOT MET", integ);
   std::printf("Target: rows every 1e-3 s to HDF5 <= 1.25x the hand-written loop per step: %s (%.2f)\n\n",
               h5 <= 1.25 ? "MET" : "NOT MET", h5);
 }
@@ -84,9 +88,10 @@ void whole_run_against_integration(const BlockRegistry& reg, bool quick, const f
     }));
   }
   const double proc = median(whole) / median(integration);
-  std::printf("Whole `blocksim run` of the shipped figure-5 diagram (50 k rows to CSV; median of %d, alternating): %.4g s; "
-              "its integration with the same rows to CSV in this process: %.4g s (logging off: %.4g s)\n",
-              reps, median(whole), median(integration), median(off_times));
+  std::printf(
+      "Whole `blocksim run` of the shipped figure-5 diagram (50 k rows to CSV; median of %d, alternating): %.4g s; "
+      "its integration with the same rows to CSV in this process: %.4g s (logging off: %.4g s)\n",
+      reps, median(whole), median(integration), median(off_times));
   std::printf("Target: a whole run <= 2x its integration: %s (%.2f)\n\n", proc <= 2 ? "MET" : "NOT MET", proc);
 }
 
@@ -103,7 +108,10 @@ void jobs_1_against_2(const BlockRegistry& reg, bool quick, const fs::path& tmp)
   std::printf("Figure 7 Monte Carlo, %ld runs (best of %d): --jobs 1 %.4g s, --jobs 2 %.4g s: %.2fx on %u core(s)\n",
               mc.samples, reps, best[1], best[2], best[1] / best[2], cores);
   std::printf("Target: --jobs 2 >= 1.8x faster than --jobs 1: %s (%.2f)\n\n",
-              cores < 2 ? "cannot be shown on one core" : best[1] / best[2] >= 1.8 ? "MET" : "NOT MET", best[1] / best[2]);
+              cores < 2                  ? "cannot be shown on one core"
+              : best[1] / best[2] >= 1.8 ? "MET"
+                                         : "NOT MET",
+              best[1] / best[2]);
 }
 
 // The same runs with a blocksim built against another SUNDIALS: the run's own time
@@ -124,10 +132,17 @@ void against_baseline(bool quick, const std::string& baseline, const fs::path& t
     bool whole;
     std::vector<double> ours, theirs;
   };
-  std::vector<Variant> variants = {
-      {"figure 5, rows every 0.5 s (the integration): the run", {"--output-interval", "0.5", "--format", "csv"}, false, {}, {}},
-      {"figure 5, rows every 1e-3 s to HDF5: the run", {"--output-interval", "1e-3", "--format", "hdf5"}, false, {}, {}},
-      {"the shipped figure-5 run (1e-4 s rows to CSV), whole process", {}, true, {}, {}}};
+  std::vector<Variant> variants = {{"figure 5, rows every 0.5 s (the integration): the run",
+                                    {"--output-interval", "0.5", "--format", "csv"},
+                                    false,
+                                    {},
+                                    {}},
+                                   {"figure 5, rows every 1e-3 s to HDF5: the run",
+                                    {"--output-interval", "1e-3", "--format", "hdf5"},
+                                    false,
+                                    {},
+                                    {}},
+                                   {"the shipped figure-5 run (1e-4 s rows to CSV), whole process", {}, true, {}, {}}};
   bool same = true;
   for (int rep = 0; rep < reps; ++rep)
     for (auto& v : variants) {
@@ -144,7 +159,8 @@ void against_baseline(bool quick, const std::string& baseline, const fs::path& t
   std::printf("Against %s (median of %d, alternating):\n\n", baseline.c_str(), reps);
   std::printf("| | this build [s] | baseline [s] | speed-up |\n|---|---|---|---|\n");
   for (const auto& v : variants)
-    std::printf("| %s | %.4g | %.4g | %.2f |\n", v.what, median(v.ours), median(v.theirs), median(v.theirs) / median(v.ours));
+    std::printf("| %s | %.4g | %.4g | %.2f |\n", v.what, median(v.ours), median(v.theirs),
+                median(v.theirs) / median(v.ours));
   const double speedup = median(variants[0].theirs) / median(variants[0].ours);
   std::printf("\nsignals.csv the same bytes with both libraries: %s\n", same ? "yes" : "NO");
   std::printf("Target: figure 5's run (its integration) >= 2x faster than with Debian's SUNDIALS: %s (%.2f)\n\n",
@@ -164,8 +180,9 @@ void solver_at_full_speed(const BlockRegistry& reg, bool quick, const std::strin
   whole_run_against_integration(reg, quick, tmp.path());
   jobs_1_against_2(reg, quick, tmp.path());
   if (baseline.empty() || !fs::exists(baseline))
-    std::printf("Against a blocksim linked with Debian's SUNDIALS: not measured (give --baseline PATH to a blocksim built "
-                "with -DBLOCKSIM_SUNDIALS=system, e.g. build-system/blocksim from scripts/bench_baseline.sh)\n\n");
+    std::printf(
+        "Against a blocksim linked with Debian's SUNDIALS: not measured (give --baseline PATH to a blocksim built "
+        "with -DBLOCKSIM_SUNDIALS=system, e.g. build-system/blocksim from scripts/bench_baseline.sh)\n\n");
   else
     against_baseline(quick, baseline, tmp.path());
 }

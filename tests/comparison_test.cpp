@@ -23,9 +23,9 @@ const char* kArm = R"({"name": "arm", "blocks": [
 double error_of(const std::string& config) {
   LoadedDiagram d = load_text(kArm);
   const SimulationSettings& base = d.spec.simulation;
-  const Comparison c = compare_solvers(*d.diagram, d.spec.simulation,
-                                       parse_solver_config("bdf:rtol=1e-13,atol=1e-14", base),
-                                       {parse_solver_config(config, base)});
+  const Comparison c =
+      compare_solvers(*d.diagram, d.spec.simulation, parse_solver_config("bdf:rtol=1e-13,atol=1e-14", base),
+                      {parse_solver_config(config, base)});
   EXPECT_TRUE(c.rows[0].complete) << c.rows[0].failure;
   return c.rows[0].max_abs_error;
 }
@@ -82,8 +82,10 @@ TEST(Comparison, BadConfigurationsAreInputErrors) {
                      {"stability_limit_detection is for bdf, not adams"});
   expect_input_error([] { parse_solver_config("bdf:stability_limit_detection=1", {}); },
                      {"stability_limit_detection must be true or false"});
-  expect_input_error([] { parse_solver_config("erk:max_nonlinear_iters=4", {}); }, {"max_nonlinear_iters is for bdf, adams and dirk"});
-  expect_input_error([] { parse_solver_config("dirk:nonlinear_conv_coef=-1", {}); }, {"nonlinear_conv_coef must be a finite number > 0"});
+  expect_input_error([] { parse_solver_config("erk:max_nonlinear_iters=4", {}); },
+                     {"max_nonlinear_iters is for bdf, adams and dirk"});
+  expect_input_error([] { parse_solver_config("dirk:nonlinear_conv_coef=-1", {}); },
+                     {"nonlinear_conv_coef must be a finite number > 0"});
   expect_input_error([] { parse_solver_config("rk4:max_error_test_fails=3", {}); }, {"max_error_test_fails is for"});
   expect_input_error([] { parse_solver_config("dirk:predictor=4", {}); }, {"predictor is 0 (trivial)", "got 4"});
   expect_input_error([] { parse_solver_config("bdf:predictor=1", {}); }, {"predictor is for dirk, not bdf"});
@@ -128,7 +130,8 @@ TEST(Comparison, MaxOrderReachesTheSolver) {
 // of SUNDIALS' one: the run is the same to the last bit, and the parts add up to at most
 // the whole.
 TEST(Comparison, ProfilingTimesThePartsAndChangesNothing) {
-  const LoadedDiagram d = load_diagram(source_path("diagrams/fig7_mismatch_estimator49.json"), registry(), source_tree_includes());
+  const LoadedDiagram d =
+      load_diagram(source_path("diagrams/fig7_mismatch_estimator49.json"), registry(), source_tree_includes());
   for (const char* method : {"bdf", "dirk"}) {
     SimulationSettings s = d.spec.simulation;
     s.t_final = 1.0;
@@ -148,7 +151,8 @@ TEST(Comparison, ProfilingTimesThePartsAndChangesNothing) {
     EXPECT_GT(p.time_linear_solve_s, 0) << method;
     EXPECT_GT(p.time_roots_s, 0) << method;  // the saturation's and the friction's crossings
     EXPECT_LE(p.time_rhs_s + p.time_jacobian_s + p.time_linear_setup_s + p.time_linear_solve_s + p.time_roots_s,
-              timed.wall_time) << method;
+              timed.wall_time)
+        << method;
     EXPECT_GT(p.linear_setups, 0) << method;
     EXPECT_TRUE(timed.stats.to_json().contains("profile"));
   }
@@ -170,9 +174,10 @@ TEST(Comparison, CommandWritesEveryFileAndListsAFailingConfiguration) {
   fs::remove_all(out);
   const std::string diagram = source_path("diagrams/stiff_linear.json");
   // Euler at dt = 3e-4 is beyond the -1e4 mode's limit (2e-4): it fails, the others do not.
-  const char* argv[] = {"blocksim", "compare", diagram.c_str(), "--solvers", "bdf:rtol=1e-6", "rk4:dt=2e-4",
-                        "euler:dt=3e-4", "--reference", "bdf:rtol=1e-10,atol=1e-14", "--out", out.c_str(),
-                        "--stiffness"};
+  const char* argv[] = {"blocksim",      "compare",       diagram.c_str(),
+                        "--solvers",     "bdf:rtol=1e-6", "rk4:dt=2e-4",
+                        "euler:dt=3e-4", "--reference",   "bdf:rtol=1e-10,atol=1e-14",
+                        "--out",         out.c_str(),     "--stiffness"};
   std::ostringstream o, e;
   const int rc = blocksim_main(static_cast<int>(std::size(argv)), argv, o, e);
   EXPECT_EQ(rc, 0) << e.str();
@@ -208,8 +213,9 @@ TEST(Comparison, ARunThatFinishesWithALargeErrorIsInaccurateNotOk) {
   // A loose BDF run against a tight reference, with the threshold below its error.
   const auto out = std::filesystem::temp_directory_path() / "blocksim_compare_inaccurate";
   const std::string diagram = source_path("diagrams/stiff_linear.json");
-  const char* argv[] = {"blocksim", "compare", diagram.c_str(), "--t-final", "1", "--solvers", "bdf:rtol=1e-3",
-                        "bdf:rtol=1e-9", "--inaccurate-above", "1e-6", "--no-plots", "--out", out.c_str()};
+  const char* argv[] = {"blocksim",   "compare",       diagram.c_str(), "--t-final",          "1",
+                        "--solvers",  "bdf:rtol=1e-3", "bdf:rtol=1e-9", "--inaccurate-above", "1e-6",
+                        "--no-plots", "--out",         out.c_str()};
   std::ostringstream o, e;
   ASSERT_EQ(blocksim_main(static_cast<int>(std::size(argv)), argv, o, e), 0) << e.str();
   std::ifstream in(out / "compare.json");

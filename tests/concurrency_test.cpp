@@ -53,7 +53,8 @@ void run_concurrently(const std::string& diagram_file, double t_final) {
   j["simulation"]["t_final"] = t_final;
   j.erase("plots");
   // Loaded as if from its own file: a URDF it names is relative to it.
-  const LoadedDiagram loaded = load_diagram_text(j.dump(), registry(), source_path(diagram_file), source_tree_includes());
+  const LoadedDiagram loaded =
+      load_diagram_text(j.dump(), registry(), source_path(diagram_file), source_tree_includes());
   const CompiledDiagram& diagram = *loaded.diagram;  // shared, const
   const auto configs = eight_configurations(loaded.spec.simulation);
 

@@ -42,7 +42,8 @@ json one_block(const json& source, const json& block, const std::string& in, con
                double interval) {
   return {{"name", "one"},
           {"blocks", {source, block}},
-          {"connections", {{{"from", source["name"].get<std::string>() + ".y"}, {"to", block["name"].get<std::string>() + "." + in}}}},
+          {"connections",
+           {{{"from", source["name"].get<std::string>() + ".y"}, {"to", block["name"].get<std::string>() + "." + in}}}},
           {"log", {block["name"].get<std::string>() + "." + out}},
           {"simulation", {{"t_final", t_final}, {"output_interval", interval}, {"rtol", 1e-10}, {"atol", 1e-12}}}};
 }
@@ -50,28 +51,32 @@ const json kOne = {{"name", "src"}, {"type", "constant"}, {"params", {{"value", 
 
 TEST(TransferFunction, StepResponsesAreTheClosedForms) {
   // (s + 2) / (s + 1): 2 - e^-t (direct feedthrough at t = 0: y(0) = 1).
-  const auto a = run(one_block(kOne, {{"name", "g"}, {"type", "transfer_function"}, {"params", {{"num", {1, 2}}, {"den", {1, 1}}}}},
-                               "u", "y", 3, 0.1));
+  const auto a = run(
+      one_block(kOne, {{"name", "g"}, {"type", "transfer_function"}, {"params", {{"num", {1, 2}}, {"den", {1, 1}}}}},
+                "u", "y", 3, 0.1));
   for (double t : {0.0, 0.5, 1.0, 3.0}) EXPECT_NEAR(at(a, "g.y[0]", t), 2 - std::exp(-t), 1e-8) << t;
   // 1 / (s^2 + 2 zeta w s + w^2), underdamped: (1 - e^(-zeta w t) (cos wd t + zeta w / wd sin wd t)) / w^2.
   const double w = 3.0, z = 0.2, wd = w * std::sqrt(1 - z * z);
-  const auto b = run(one_block(kOne, {{"name", "g"}, {"type", "transfer_function"},
-                                      {"params", {{"num", {2.0}}, {"den", {2.0, 4 * z * w, 2 * w * w}}}}},
+  const auto b = run(one_block(kOne,
+                               {{"name", "g"},
+                                {"type", "transfer_function"},
+                                {"params", {{"num", {2.0}}, {"den", {2.0, 4 * z * w, 2 * w * w}}}}},
                                "u", "y", 4, 0.1));
   for (double t : {0.3, 1.0, 2.5, 4.0})
-    EXPECT_NEAR(at(b, "g.y[0]", t), (1 - std::exp(-z * w * t) * (std::cos(wd * t) + z * w / wd * std::sin(wd * t))) / (w * w), 1e-8)
+    EXPECT_NEAR(at(b, "g.y[0]", t),
+                (1 - std::exp(-z * w * t) * (std::cos(wd * t) + z * w / wd * std::sin(wd * t))) / (w * w), 1e-8)
         << t;
 }
 
 TEST(TransferFunction, ImproperOrConstantRatiosAreRejectedAtTheirParameter) {
-  for (const auto& [params, path, message] :
-       std::vector<std::tuple<json, std::string, std::string>>{
+  for (const auto& [params, path, message] : std::vector<std::tuple<json, std::string, std::string>>{
            {{{"num", {1, 2, 3}}, {"den", {1, 1}}}, "/blocks/1/params/num", "must be proper"},
            {{{"num", {1}}, {"den", {0, 1}}}, "/blocks/1/params/den", "a0 must not be 0"},
            {{{"num", {1}}, {"den", {2}}}, "/blocks/1/params/den", "degree 1 or more"}}) {
     try {
-      load_diagram_text(one_block(kOne, {{"name", "g"}, {"type", "transfer_function"}, {"params", params}}, "u", "y", 1, 0.1).dump(),
-                        registry());
+      load_diagram_text(
+          one_block(kOne, {{"name", "g"}, {"type", "transfer_function"}, {"params", params}}, "u", "y", 1, 0.1).dump(),
+          registry());
       ADD_FAILURE() << params.dump();
     } catch (const InputError& e) {
       ASSERT_FALSE(e.diagnostics().empty());
@@ -86,17 +91,20 @@ TEST(DiscreteTransferFunction, OutputsFollowTheDifferenceEquation) {
   // y_k = 0.3 y_(k-1) - 0.1 y_(k-2) + 0.5 u_(k-1) + 0.2 u_(k-2); (z + 0.5) / (z - 0.5):
   // y_k = 0.5 y_(k-1) + u_k + 0.5 u_(k-1) (the input at the same hit).
   const double T = 0.1;
-  const json d = {{"name", "dtf"},
-                  {"blocks",
-                   {{{"name", "clock"}, {"type", "integrator"}},
-                    kOne,
-                    {{"name", "g"}, {"type", "discrete_transfer_function"},
-                     {"params", {{"num", {0.5, 0.2}}, {"den", {1, -0.3, 0.1}}, {"sample_time", T}}}},
-                    {{"name", "h"}, {"type", "discrete_transfer_function"},
-                     {"params", {{"num", {2, 1}}, {"den", {2, -1}}, {"sample_time", T}}}}}},
-                  {"connections", {{{"from", "src.y"}, {"to", "clock.u"}}, {{"from", "clock.y"}, {"to", {"g.u", "h.u"}}}}},
-                  {"log", {"g.y", "h.y"}},
-                  {"simulation", {{"t_final", 2.0}, {"output_interval", T / 2}, {"rtol", 1e-12}, {"atol", 1e-14}}}};
+  const json d = {
+      {"name", "dtf"},
+      {"blocks",
+       {{{"name", "clock"}, {"type", "integrator"}},
+        kOne,
+        {{"name", "g"},
+         {"type", "discrete_transfer_function"},
+         {"params", {{"num", {0.5, 0.2}}, {"den", {1, -0.3, 0.1}}, {"sample_time", T}}}},
+        {{"name", "h"},
+         {"type", "discrete_transfer_function"},
+         {"params", {{"num", {2, 1}}, {"den", {2, -1}}, {"sample_time", T}}}}}},
+      {"connections", {{{"from", "src.y"}, {"to", "clock.u"}}, {{"from", "clock.y"}, {"to", {"g.u", "h.u"}}}}},
+      {"log", {"g.y", "h.y"}},
+      {"simulation", {{"t_final", 2.0}, {"output_interval", T / 2}, {"rtol", 1e-12}, {"atol", 1e-14}}}};
   const auto r = run(d);
   double g1 = 0, g2 = 0, h1 = 0;
   for (int k = 0; k < 20; ++k) {
@@ -111,11 +119,13 @@ TEST(DiscreteTransferFunction, OutputsFollowTheDifferenceEquation) {
 
 TEST(Pid, ProportionalIntegralAndFilteredDerivativeAreTheClosedForms) {
   // e = 2: u = Kp e + Ki e t.
-  const auto pi = run(one_block({{"name", "src"}, {"type", "constant"}, {"params", {{"value", 2.0}}}},
-                                {{"name", "c"}, {"type", "pid"}, {"params", {{"Kp", 3}, {"Ki", 4}}}}, "e", "u", 1, 0.1));
+  const auto pi =
+      run(one_block({{"name", "src"}, {"type", "constant"}, {"params", {{"value", 2.0}}}},
+                    {{"name", "c"}, {"type", "pid"}, {"params", {{"Kp", 3}, {"Ki", 4}}}}, "e", "u", 1, 0.1));
   for (double t : {0.0, 0.5, 1.0}) EXPECT_NEAR(at(pi, "c.u[0]", t), 6 + 8 * t, 1e-8) << t;
   // e = t: Kd N s / (s + N) applied to a ramp is Kd (1 - e^(-N t)).
-  json d = one_block(kOne, {{"name", "c"}, {"type", "pid"}, {"params", {{"Kp", 0}, {"Kd", 0.5}, {"N", 10}}}}, "e", "u", 1, 0.1);
+  json d = one_block(kOne, {{"name", "c"}, {"type", "pid"}, {"params", {{"Kp", 0}, {"Kd", 0.5}, {"N", 10}}}}, "e", "u",
+                     1, 0.1);
   d["blocks"].push_back({{"name", "clock"}, {"type", "integrator"}});
   d["connections"] = {{{"from", "src.y"}, {"to", "clock.u"}}, {{"from", "clock.y"}, {"to", "c.e"}}};
   const auto pd = run(d);
@@ -125,11 +135,14 @@ TEST(Pid, ProportionalIntegralAndFilteredDerivativeAreTheClosedForms) {
 TEST(Pid, TheIntegralStopsAtTheLimitAndTheOutputLeavesItAtOnce) {
   // e = +1 until t = 1, then -1; Ki = 1, upper = 0.5: u = t up to 0.5, held there, and
   // from t = 1 on 0.5 - (t - 1) (a wound-up integral, at 1, would keep u at 0.5 until 1.5).
-  const json d = one_block({{"name", "src"}, {"type", "piecewise_constant"},
+  const json d = one_block({{"name", "src"},
+                            {"type", "piecewise_constant"},
                             {"params", {{"times", {1.0}}, {"values", {{-1.0}}}, {"initial", 1.0}}}},
-                           {{"name", "c"}, {"type", "pid"}, {"params", {{"Kp", 0}, {"Ki", 1}, {"upper", 0.5}}}}, "e", "u", 2, 0.05);
+                           {{"name", "c"}, {"type", "pid"}, {"params", {{"Kp", 0}, {"Ki", 1}, {"upper", 0.5}}}}, "e",
+                           "u", 2, 0.05);
   const auto r = run(d);
-  for (const auto& [t, u] : std::vector<std::pair<double, double>>{{0.25, 0.25}, {0.75, 0.5}, {1.0, 0.5}, {1.2, 0.3}, {1.45, 0.05}, {2.0, -0.5}})
+  for (const auto& [t, u] : std::vector<std::pair<double, double>>{
+           {0.25, 0.25}, {0.75, 0.5}, {1.0, 0.5}, {1.2, 0.3}, {1.45, 0.05}, {2.0, -0.5}})
     EXPECT_NEAR(at(r, "c.u[0]", t), u, 1e-7) << "t = " << t;
   EXPECT_EQ(r.state_events, 1);  // into the limit at 0.5 (it leaves at the step at t = 1, a time event)
 }
@@ -137,12 +150,15 @@ TEST(Pid, TheIntegralStopsAtTheLimitAndTheOutputLeavesItAtOnce) {
 TEST(DiscretePid, IntegralDerivativeAndAntiWindupFollowTheirRecurrences) {
   const double T = 0.1, N = 5, Kd = 0.4;
   // e = 1: forward Euler, u_k = Ki k T.
-  const auto i = run(one_block(kOne, {{"name", "c"}, {"type", "discrete_pid"}, {"params", {{"Kp", 0}, {"Ki", 2}, {"sample_time", T}}}},
-                               "e", "u", 1, T / 2));
+  const auto i = run(
+      one_block(kOne, {{"name", "c"}, {"type", "discrete_pid"}, {"params", {{"Kp", 0}, {"Ki", 2}, {"sample_time", T}}}},
+                "e", "u", 1, T / 2));
   for (int k = 0; k < 10; ++k) EXPECT_NEAR(at(i, "c.u[0]", k * T + T / 2), 2 * k * T, 1e-12) << k;
   // e_k = k T: the backward-Euler filter gives D_k = Kd (1 - (1 + N T)^-k).
-  json d = one_block(kOne, {{"name", "c"}, {"type", "discrete_pid"}, {"params", {{"Kp", 0}, {"Kd", Kd}, {"N", N}, {"sample_time", T}}}},
-                     "e", "u", 2, T / 2);
+  json d = one_block(
+      kOne,
+      {{"name", "c"}, {"type", "discrete_pid"}, {"params", {{"Kp", 0}, {"Kd", Kd}, {"N", N}, {"sample_time", T}}}}, "e",
+      "u", 2, T / 2);
   d["blocks"].push_back({{"name", "clock"}, {"type", "integrator"}});
   d["connections"] = {{{"from", "src.y"}, {"to", "clock.u"}}, {{"from", "clock.y"}, {"to", "c.e"}}};
   const auto pd = run(d);
@@ -150,9 +166,11 @@ TEST(DiscretePid, IntegralDerivativeAndAntiWindupFollowTheirRecurrences) {
     EXPECT_NEAR(at(pd, "c.u[0]", k * T + T / 2), Kd * (1 - std::pow(1 + N * T, -k)), 1e-9) << k;
   // Anti-windup: e = +1 then -1 from t = 1, upper = 0.25: I stops at 0.3 (u = 0.25), and
   // at the first hit with e < 0 it falls: u_11 = 0.2 (wound up, I_10 = 1 would hold 0.25).
-  const auto aw = run(one_block({{"name", "src"}, {"type", "piecewise_constant"},
+  const auto aw = run(one_block({{"name", "src"},
+                                 {"type", "piecewise_constant"},
                                  {"params", {{"times", {0.95}}, {"values", {{-1.0}}}, {"initial", 1.0}}}},
-                                {{"name", "c"}, {"type", "discrete_pid"},
+                                {{"name", "c"},
+                                 {"type", "discrete_pid"},
                                  {"params", {{"Kp", 0}, {"Ki", 1}, {"upper", 0.25}, {"sample_time", T}}}},
                                 "e", "u", 1.5, T / 2));
   const double expect[] = {0, 0.1, 0.2, 0.25, 0.25, 0.25, 0.25, 0.25, 0.25, 0.25, 0.25, 0.2, 0.1, 0.0};
@@ -183,11 +201,14 @@ TEST(BandLimitedNoise, HasItsPowerOverTsIsWhiteAndRepeatsWithItsSeed) {
   // variance within 6 %, the lag-1 correlation within 4 / sqrt(n) of 0.
   const double P = 0.02, T = 0.01;
   auto noise = [&](long seed) {
-    return run({{"name", "noise"},
-                {"blocks", {{{"name", "n"}, {"type", "band_limited_noise"},
-                             {"params", {{"power", P}, {"seed", seed}, {"sample_time", T}, {"size", 2}}}}}},
-                {"log", {"n.y"}},
-                {"simulation", {{"t_final", 100 - T / 2}, {"output_interval", T / 2}, {"solver", "rk4"}, {"dt", T / 2}}}});
+    return run(
+        {{"name", "noise"},
+         {"blocks",
+          {{{"name", "n"},
+            {"type", "band_limited_noise"},
+            {"params", {{"power", P}, {"seed", seed}, {"sample_time", T}, {"size", 2}}}}}},
+         {"log", {"n.y"}},
+         {"simulation", {{"t_final", 100 - T / 2}, {"output_interval", T / 2}, {"solver", "rk4"}, {"dt", T / 2}}}});
   };
   const auto a = noise(7), b = noise(7), c = noise(8);
   EXPECT_EQ(a.values, b.values);

@@ -163,7 +163,8 @@ TEST(DenseOutput, ADivergingRunThroughTheWriterStopsWhereAnInlineRunStops) {
     "log": ["x.y"],
     "simulation": {"t_final": 20, "output_interval": 0.001, "state_limit": 1000}})";
   LoadedDiagram d = load_diagram_text(text, reg);
-  const blocksim::testing::InlineAndThreaded r = blocksim::testing::run_inline_and_threaded(*d.diagram, d.spec.simulation);
+  const blocksim::testing::InlineAndThreaded r =
+      blocksim::testing::run_inline_and_threaded(*d.diagram, d.spec.simulation);
   ASSERT_FALSE(r.inline_run.complete);
   EXPECT_NE(r.inline_run.failure.find("diverges"), std::string::npos) << r.inline_run.failure;
   EXPECT_NE(r.inline_run.failure.find("at t = 6.908"), std::string::npos) << r.inline_run.failure;

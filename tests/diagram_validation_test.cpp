@@ -11,10 +11,8 @@ namespace blocksim::testing {
 namespace {
 
 // A valid two-block diagram that the cases below break in one place each.
-std::string diagram(const std::string& blocks, const std::string& connections,
-                    const std::string& extra = "") {
-  return R"({"name": "t", "blocks": [)" + blocks + R"(], "connections": [)" + connections + "]" +
-         extra + "}";
+std::string diagram(const std::string& blocks, const std::string& connections, const std::string& extra = "") {
+  return R"({"name": "t", "blocks": [)" + blocks + R"(], "connections": [)" + connections + "]" + extra + "}";
 }
 const std::string kSrc = R"({"name": "src", "type": "constant", "params": {"value": [1, 2]}})";
 const std::string kInt = R"({"name": "int", "type": "integrator", "params": {"size": 2}})";
@@ -56,8 +54,7 @@ TEST(DiagramValidation, ParameterOutOfRange) {
 
 TEST(DiagramValidation, MatrixOfWrongShapeNamesBothShapes) {
   Diagnostics d = problems(diagram(
-      R"({"name": "ss", "type": "state_space", "params": {"A": [[0, 1], [0, 0]], "B": [[1]], "C": [[1, 0]]}})",
-      ""));
+      R"({"name": "ss", "type": "state_space", "params": {"A": [[0, 1], [0, 0]], "B": [[1]], "C": [[1, 0]]}})", ""));
   EXPECT_TRUE(has_problem(d, "/blocks/0/params/B", "B must have 2 rows")) << dump(d);
 }
 
@@ -92,12 +89,15 @@ TEST(DiagramValidation, AMisspelledTopLevelKeyIsTheOnlyProblemReported) {
   d.erase("simulation");
   Diagnostics p = problems(d.dump());
   ASSERT_EQ(p.size(), 1u) << dump(p);
-  EXPECT_TRUE(has_problem(p, "/simulaton", "unknown top-level key \"simulaton\" (did you mean \"simulation\"?)")) << dump(p);
+  EXPECT_TRUE(has_problem(p, "/simulaton", "unknown top-level key \"simulaton\" (did you mean \"simulation\"?)"))
+      << dump(p);
 }
 
 TEST(DiagramValidation, AVectorOfTheWrongLengthSaysWhatSetsTheLength) {
-  Diagnostics d = problems(diagram(R"({"name": "s", "type": "sine", "params": {"amplitude": [1, 2, 3], "omega": [1, 2]}})", ""));
-  EXPECT_TRUE(has_problem(d, "/blocks/0/params/omega", "omega must have 1 or 3 elements (as many as amplitude, which has 3), got 2"))
+  Diagnostics d =
+      problems(diagram(R"({"name": "s", "type": "sine", "params": {"amplitude": [1, 2, 3], "omega": [1, 2]}})", ""));
+  EXPECT_TRUE(has_problem(d, "/blocks/0/params/omega",
+                          "omega must have 1 or 3 elements (as many as amplitude, which has 3), got 2"))
       << dump(d);
 }
 
@@ -117,15 +117,13 @@ TEST(DiagramValidation, UnconnectedOutputIsFine) {
 
 TEST(DiagramValidation, InputDrivenTwice) {
   const std::string src2 = R"({"name": "src2", "type": "constant", "params": {"value": [3, 4]}})";
-  Diagnostics d = problems(diagram(kSrc + "," + src2 + "," + kInt,
-                                   kWire + R"(, {"from": "src2.y", "to": "int.u"})"));
+  Diagnostics d = problems(diagram(kSrc + "," + src2 + "," + kInt, kWire + R"(, {"from": "src2.y", "to": "int.u"})"));
   EXPECT_TRUE(has_problem(d, "/connections/1/to", "input int.u is driven twice: by src.y")) << dump(d);
 }
 
 TEST(DiagramValidation, DuplicateInstanceNames) {
   Diagnostics d = problems(diagram(kSrc + "," + kSrc, ""));
-  EXPECT_TRUE(has_problem(d, "/blocks/1/name", "duplicate block name \"src\" (first used at /blocks/0)"))
-      << dump(d);
+  EXPECT_TRUE(has_problem(d, "/blocks/1/name", "duplicate block name \"src\" (first used at /blocks/0)")) << dump(d);
 }
 
 TEST(DiagramValidation, AlgebraicLoopNamesTheCycleInOrder) {
@@ -153,8 +151,7 @@ TEST(DiagramValidation, ReportsEveryProblemNotJustTheFirst) {
       R"({"name": "a", "type": "nope"},
          {"name": "b", "type": "step", "params": {"time": "x"}},
          {"name": "c", "type": "integrator"})";
-  Diagnostics d = problems(diagram(blocks, R"({"from": "zz.y", "to": "c.u"})",
-                                   R"(, "simulation": {"rtol": -1})"));
+  Diagnostics d = problems(diagram(blocks, R"({"from": "zz.y", "to": "c.u"})", R"(, "simulation": {"rtol": -1})"));
   EXPECT_TRUE(has_problem(d, "/blocks/0/type", "unknown block type")) << dump(d);
   EXPECT_TRUE(has_problem(d, "/blocks/1/params/time", "must be a number")) << dump(d);
   EXPECT_TRUE(has_problem(d, "/connections/0/from", "no block named \"zz\"")) << dump(d);
@@ -162,8 +159,9 @@ TEST(DiagramValidation, ReportsEveryProblemNotJustTheFirst) {
 }
 
 TEST(DiagramValidation, BadSimulationSettings) {
-  Diagnostics d = problems(diagram(kSrc + "," + kInt, kWire,
-                                   R"(, "simulation": {"t_start": 1, "t_final": 1, "solver": "magic", "dt": 0, "output_interval": -1})"));
+  Diagnostics d = problems(
+      diagram(kSrc + "," + kInt, kWire,
+              R"(, "simulation": {"t_start": 1, "t_final": 1, "solver": "magic", "dt": 0, "output_interval": -1})"));
   EXPECT_TRUE(has_problem(d, "/simulation/t_final", "t_final must be > t_start")) << dump(d);
   EXPECT_TRUE(has_problem(d, "/simulation/solver", "unknown solver \"magic\"")) << dump(d);
   EXPECT_TRUE(has_problem(d, "/simulation/dt", "dt must be > 0")) << dump(d);
@@ -201,13 +199,15 @@ TEST(DiagramValidation, OverflowingNumberIsRefusedWithItsPosition) {
 }
 
 TEST(DiagramValidation, NumbersGivenAsStringsAreRefused) {
-  Diagnostics d = problems(diagram(R"({"name": "a", "type": "step", "params": {"time": "NaN", "after": ["Infinity"]}})", ""));
+  Diagnostics d =
+      problems(diagram(R"({"name": "a", "type": "step", "params": {"time": "NaN", "after": ["Infinity"]}})", ""));
   EXPECT_TRUE(has_problem(d, "/blocks/0/params/time", "must be a number, got \"NaN\"")) << dump(d);
   EXPECT_TRUE(has_problem(d, "/blocks/0/params/after/0", "must be a number")) << dump(d);
 }
 
 TEST(DiagramValidation, MissingFileAndDirectory) {
-  expect_input_error([] { load_diagram("/nonexistent/diagram.json", registry()); }, {"/nonexistent/diagram.json", "no such file"});
+  expect_input_error([] { load_diagram("/nonexistent/diagram.json", registry()); },
+                     {"/nonexistent/diagram.json", "no such file"});
   try {
     load_diagram(BLOCKSIM_SOURCE_DIR, registry());
     FAIL();
@@ -269,7 +269,8 @@ TEST(Plots, AnIndexPastALoggedPortSaysSoAndGivesTheSize) {
                        "c.y[0] to c.y[1]"),
             std::string::npos)
       << r.err;
-  EXPECT_NE(r.err.find("/plots/0/panels/0/series/1/signal: signal \"q.y[0]\" is not a logged column"), std::string::npos)
+  EXPECT_NE(r.err.find("/plots/0/panels/0/series/1/signal: signal \"q.y[0]\" is not a logged column"),
+            std::string::npos)
       << r.err;
 }
 
@@ -282,7 +283,8 @@ TEST(Signals, ListsEveryOutputPortWithItsSizeAndWhetherItIsLogged) {
   register_standard_blocks(reg);
   const LoadedDiagram d = load_diagram(file, reg);
   std::size_t ports = 0;
-  for (int b = 0; b < d.diagram->num_blocks(); ++b) ports += static_cast<std::size_t>(d.diagram->block(b).num_outputs());
+  for (int b = 0; b < d.diagram->num_blocks(); ++b)
+    ports += static_cast<std::size_t>(d.diagram->block(b).num_outputs());
   ASSERT_EQ(list.size(), ports);
   std::set<std::string> logged_in_diagram, logged_listed;
   for (const auto& l : d.spec.log) logged_in_diagram.insert(l.signal);
@@ -303,13 +305,17 @@ TEST(Subsystems, CheckAndBlocksTreatAFileWithAnInterfaceAsASubsystem) {
   auto r = cli({"check", file});
   EXPECT_EQ(r.rc, 0) << r.err;
   EXPECT_THAT(r.out, ::testing::HasSubstr("ok as a subsystem (4 blocks"));
-  EXPECT_THAT(r.out, ::testing::HasSubstr("inputs estimator_q[2], estimator_qd[2], y[2], yr[2], yrd[2], yrdd[2]; outputs eta_hat[2], u[2], u_law[2], xh[4]"));
+  EXPECT_THAT(r.out, ::testing::HasSubstr("inputs estimator_q[2], estimator_qd[2], y[2], yr[2], yrd[2], yrdd[2]; "
+                                          "outputs eta_hat[2], u[2], u_law[2], xh[4]"));
   r = cli({"blocks", file});
   EXPECT_EQ(r.rc, 0) << r.err;
   EXPECT_THAT(r.out, ::testing::HasSubstr("yr           size 2 (feeds law.yr, estimator.yr)"));
   EXPECT_THAT(r.out, ::testing::HasSubstr("xh           size 4 (from observer.xh)"));
-  EXPECT_THAT(r.out, ::testing::HasSubstr("estimator_q  size 2 (feeds estimator.q; from observer.xh1 when unconnected)"));
-  EXPECT_THAT(r.out, ::testing::HasSubstr("L            vector > 0, default 100: gain L = l I (number or per joint) (sets estimator.L)"));
+  EXPECT_THAT(r.out,
+              ::testing::HasSubstr("estimator_q  size 2 (feeds estimator.q; from observer.xh1 when unconnected)"));
+  EXPECT_THAT(r.out,
+              ::testing::HasSubstr(
+                  "L            vector > 0, default 100: gain L = l I (number or per joint) (sets estimator.L)"));
   r = cli({"blocks", file, "--json"});
   ASSERT_EQ(r.rc, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
@@ -324,8 +330,10 @@ TEST(Subsystems, CheckAndBlocksTreatAFileWithAnInterfaceAsASubsystem) {
   std::ofstream(tmp) << bad.dump();
   r = cli({"check", tmp.string()});
   EXPECT_EQ(r.rc, 2);
-  EXPECT_THAT(r.err, ::testing::HasSubstr("/interface/inputs/y: block \"observer\" (high_gain_observer) has no input port \"yy\""));
-  EXPECT_THAT(r.err, ::testing::HasSubstr("/interface/outputs/u: block \"saturation\" (saturation) has no output port \"out\""));
+  EXPECT_THAT(r.err, ::testing::HasSubstr(
+                         "/interface/inputs/y: block \"observer\" (high_gain_observer) has no input port \"yy\""));
+  EXPECT_THAT(r.err, ::testing::HasSubstr(
+                         "/interface/outputs/u: block \"saturation\" (saturation) has no output port \"out\""));
 }
 
 }  // namespace

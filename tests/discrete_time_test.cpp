@@ -41,12 +41,14 @@ TEST(DiscreteTime, ZohSampledFirstOrderLoopIsExactAtTheSamples) {
   const double a = 2.0, b = 3.0, K = 1.5, T = 0.05, x0 = 1.0;
   const json d = {{"name", "zoh_loop"},
                   {"blocks",
-                   {{{"name", "plant"}, {"type", "state_space"},
+                   {{{"name", "plant"},
+                     {"type", "state_space"},
                      {"params", {{"A", {{-a}}}, {"B", {{b}}}, {"C", {{1.0}}}, {"x0", x0}}}},
                     {{"name", "k"}, {"type", "gain"}, {"params", {{"k", -K}}}},
                     {{"name", "hold"}, {"type", "zero_order_hold"}, {"params", {{"sample_time", T}}}}}},
                   {"connections",
-                   {{{"from", "plant.y"}, {"to", "k.u"}}, {{"from", "k.y"}, {"to", "hold.u"}},
+                   {{{"from", "plant.y"}, {"to", "k.u"}},
+                    {{"from", "k.y"}, {"to", "hold.u"}},
                     {{"from", "hold.y"}, {"to", "plant.u"}}}},
                   {"log", {"plant.y", "hold.y"}},
                   {"simulation", {{"t_final", 1.0}, {"output_interval", T}, {"rtol", 1e-10}, {"atol", 1e-12}}}};
@@ -90,8 +92,10 @@ json chain(bool delays_first) {
   return {{"name", "delays"},
           {"blocks", all},
           {"connections",
-           {{{"from", "one.y"}, {"to", "clock.u"}}, {{"from", "clock.y"}, {"to", "hold.u"}},
-            {{"from", "hold.y"}, {"to", "d1.u"}}, {{"from", "d1.y"}, {"to", "d2.u"}}}},
+           {{{"from", "one.y"}, {"to", "clock.u"}},
+            {{"from", "clock.y"}, {"to", "hold.u"}},
+            {{"from", "hold.y"}, {"to", "d1.u"}},
+            {{"from", "d1.y"}, {"to", "d2.u"}}}},
           {"log", {"hold.y", "d1.y", "d2.y"}},
           {"simulation", {{"t_final", 1.0}, {"output_interval", 0.05}}}};
 }
@@ -125,8 +129,10 @@ TEST(DiscreteTime, TheRightHandSideWritesZerosForHeldStates) {
     const bool discrete = dynamic_cast<const DiscreteBlock*>(&d.block(b)) != nullptr;
     held += discrete ? d.block(b).num_states() : 0;
     for (int i = 0; i < d.block(b).num_states(); ++i)
-      if (discrete) EXPECT_EQ(xdot[d.state_offset(b) + i], 0.0) << b << " " << i;
-      else EXPECT_TRUE(std::isfinite(xdot[d.state_offset(b) + i])) << b << " " << i;
+      if (discrete)
+        EXPECT_EQ(xdot[d.state_offset(b) + i], 0.0) << b << " " << i;
+      else
+        EXPECT_TRUE(std::isfinite(xdot[d.state_offset(b) + i])) << b << " " << i;
   }
   EXPECT_GE(held, 3);
 }
@@ -139,10 +145,13 @@ TEST(DiscreteTime, DiscreteIntegratorsOfARampMatchTheirSums) {
                  {{"name", "clock"}, {"type", "integrator"}}};
   json conns = {{{"from", "one.y"}, {"to", "clock.u"}}};
   for (std::string m : {"forward_euler", "backward_euler", "trapezoidal"}) {
-    blocks.push_back({{"name", m}, {"type", "discrete_integrator"}, {"params", {{"sample_time", T}, {"k", K}, {"method", m}}}});
+    blocks.push_back(
+        {{"name", m}, {"type", "discrete_integrator"}, {"params", {{"sample_time", T}, {"k", K}, {"method", m}}}});
     conns.push_back({{"from", "clock.y"}, {"to", m + ".u"}});
   }
-  const json d = {{"name", "ramp"}, {"blocks", blocks}, {"connections", conns},
+  const json d = {{"name", "ramp"},
+                  {"blocks", blocks},
+                  {"connections", conns},
                   {"log", {"forward_euler.y", "backward_euler.y", "trapezoidal.y"}},
                   {"simulation", {{"t_final", 1.0}, {"output_interval", 0.05}}}};
   LoadedDiagram ld = load(d);
@@ -159,14 +168,16 @@ TEST(DiscreteTime, DiscreteIntegratorsOfARampMatchTheirSums) {
 TEST(DiscreteTime, ALimitedIntegratorStopsAtItsLimitAndLeavesItAtOnce) {
   // u = +1 until t = 0.5, then -1 (a step); forward Euler, T = 0.1, upper = 0.25: the sum
   // climbs 0, 0.1, 0.2, 0.25, 0.25, 0.25 and, with no wind-up, falls from 0.25 at once.
-  const json d = {{"name", "limited"},
-                  {"blocks",
-                   {{{"name", "u"}, {"type", "piecewise_constant"},
-                     {"params", {{"times", {0.55}}, {"values", {{-1.0}}}, {"initial", 1.0}}}},
-                    {{"name", "i"}, {"type", "discrete_integrator"}, {"params", {{"sample_time", 0.1}, {"upper", 0.25}}}}}},
-                  {"connections", {{{"from", "u.y"}, {"to", "i.u"}}}},
-                  {"log", {"i.y"}},
-                  {"simulation", {{"t_final", 1.0}, {"output_interval", 0.05}}}};
+  const json d = {
+      {"name", "limited"},
+      {"blocks",
+       {{{"name", "u"},
+         {"type", "piecewise_constant"},
+         {"params", {{"times", {0.55}}, {"values", {{-1.0}}}, {"initial", 1.0}}}},
+        {{"name", "i"}, {"type", "discrete_integrator"}, {"params", {{"sample_time", 0.1}, {"upper", 0.25}}}}}},
+      {"connections", {{{"from", "u.y"}, {"to", "i.u"}}}},
+      {"log", {"i.y"}},
+      {"simulation", {{"t_final", 1.0}, {"output_interval", 0.05}}}};
   LoadedDiagram ld = load(d);
   const SimulationResult r = simulate(*ld.diagram, ld.spec.simulation);
   ASSERT_TRUE(r.complete) << r.failure;
@@ -176,7 +187,8 @@ TEST(DiscreteTime, ALimitedIntegratorStopsAtItsLimitAndLeavesItAtOnce) {
 
 TEST(DiscreteTime, TheWriterThreadRecordsTheSameHeldValues) {
   LoadedDiagram ld = load(chain(false));
-  const blocksim::testing::InlineAndThreaded r = blocksim::testing::run_inline_and_threaded(*ld.diagram, ld.spec.simulation);
+  const blocksim::testing::InlineAndThreaded r =
+      blocksim::testing::run_inline_and_threaded(*ld.diagram, ld.spec.simulation);
   ASSERT_TRUE(r.threaded.complete) << r.threaded.failure;
   blocksim::testing::expect_same_rows(r);
 }
@@ -195,8 +207,9 @@ TEST(DiscreteTime, BadSampleTimesAreRefusedAtTheParameter) {
     json st;
     std::string message;
   };
-  for (const Case& c : {Case{0.0, "must be > 0"}, Case{-1.0, "must be > 0"}, Case{json::array({0.1, 0.1}), "offset 0.1"},
-                        Case{json::array({0.1, -0.01}), "offset -0.01"}, Case{json::array({0.1, 0.0, 1.0}), "Ts or [Ts, offset]"}}) {
+  for (const Case& c :
+       {Case{0.0, "must be > 0"}, Case{-1.0, "must be > 0"}, Case{json::array({0.1, 0.1}), "offset 0.1"},
+        Case{json::array({0.1, -0.01}), "offset -0.01"}, Case{json::array({0.1, 0.0, 1.0}), "Ts or [Ts, offset]"}}) {
     const json d = {{"name", "bad"},
                     {"blocks",
                      {{{"name", "one"}, {"type", "constant"}},
@@ -282,7 +295,7 @@ TEST(DiscreteTime, AFixedStepDtMustDivideTheSampleTime) {
   const SimulationResult r = simulate(*ld.diagram, ld.spec.simulation);
   ASSERT_TRUE(r.complete) << r.failure;
   EXPECT_NEAR(held(r, "d2.y[0]", 0.55), 0.3, 1e-12);  // the clock is linear: RK4 is exact
-  SimulationSettings s = ld.spec.simulation;  // a setting changed after loading (the command line)
+  SimulationSettings s = ld.spec.simulation;          // a setting changed after loading (the command line)
   s.solver.dt = 0.03;
   const SimulationResult bad = simulate(*ld.diagram, s);
   EXPECT_FALSE(bad.complete);
@@ -372,18 +385,24 @@ TEST(DiscreteTime, TheZohDiscretizationOfALinearSystemIsExactAtTheSamples) {
   M.topRightCorner<2, 1>() = B * T;
   const Eigen::Matrix3d E = M.exp();
   const json Phi = {{E(0, 0), E(0, 1)}, {E(1, 0), E(1, 1)}}, Gamma = {{E(0, 2)}, {E(1, 2)}};
-  const json d = {{"name", "c2d"},
-                  {"blocks",
-                   {{{"name", "u"}, {"type", "sine"}, {"params", {{"omega", 3.0}, {"amplitude", 2.0}}}},
-                    {{"name", "hold"}, {"type", "zero_order_hold"}, {"params", {{"sample_time", T}}}},
-                    {{"name", "plant"}, {"type", "state_space"},
-                     {"params", {{"A", {{0.0, 1.0}, {-4.0, -0.4}}}, {"B", {{0.0}, {1.0}}}, {"C", {{1.0, 0.0}}}, {"x0", {0.3, -0.2}}}}},
-                    {{"name", "model"}, {"type", "discrete_state_space"},
-                     {"params", {{"A", Phi}, {"B", Gamma}, {"C", {{1.0, 0.0}}}, {"x0", {0.3, -0.2}}, {"sample_time", T}}}}}},
-                  {"connections",
-                   {{{"from", "u.y"}, {"to", "hold.u"}}, {{"from", "hold.y"}, {"to", "plant.u"}}, {{"from", "u.y"}, {"to", "model.u"}}}},
-                  {"log", {"plant.y", "model.y"}},
-                  {"simulation", {{"t_final", 2.0}, {"output_interval", T}, {"rtol", 1e-10}, {"atol", 1e-12}}}};
+  const json d = {
+      {"name", "c2d"},
+      {"blocks",
+       {{{"name", "u"}, {"type", "sine"}, {"params", {{"omega", 3.0}, {"amplitude", 2.0}}}},
+        {{"name", "hold"}, {"type", "zero_order_hold"}, {"params", {{"sample_time", T}}}},
+        {{"name", "plant"},
+         {"type", "state_space"},
+         {"params",
+          {{"A", {{0.0, 1.0}, {-4.0, -0.4}}}, {"B", {{0.0}, {1.0}}}, {"C", {{1.0, 0.0}}}, {"x0", {0.3, -0.2}}}}},
+        {{"name", "model"},
+         {"type", "discrete_state_space"},
+         {"params", {{"A", Phi}, {"B", Gamma}, {"C", {{1.0, 0.0}}}, {"x0", {0.3, -0.2}}, {"sample_time", T}}}}}},
+      {"connections",
+       {{{"from", "u.y"}, {"to", "hold.u"}},
+        {{"from", "hold.y"}, {"to", "plant.u"}},
+        {{"from", "u.y"}, {"to", "model.u"}}}},
+      {"log", {"plant.y", "model.y"}},
+      {"simulation", {{"t_final", 2.0}, {"output_interval", T}, {"rtol", 1e-10}, {"atol", 1e-12}}}};
   LoadedDiagram ld = load(d);
   const SimulationResult r = simulate(*ld.diagram, ld.spec.simulation);
   ASSERT_TRUE(r.complete) << r.failure;
@@ -467,9 +486,9 @@ TEST(DiscreteTime, InheritedRatesAreSeenThroughAndPrinted) {
   std::ofstream(dir / "d.json") << diagram(0.1).dump();
   const auto r = testing::cli({"check", (dir / "d.json").string()});
   EXPECT_EQ(r.rc, 0) << r.err;
-  for (const char* line : {"  clock: continuous\n", "  one: constant\n", "  two: constant\n", "  hold: discrete [0.1, 0]\n",
-                           "  g: inherited [0.1, 0]\n", "  s: inherited [0.1, 0]\n", "  mixed: continuous\n",
-                           "  d: discrete [0.1, 0]\n"})
+  for (const char* line :
+       {"  clock: continuous\n", "  one: constant\n", "  two: constant\n", "  hold: discrete [0.1, 0]\n",
+        "  g: inherited [0.1, 0]\n", "  s: inherited [0.1, 0]\n", "  mixed: continuous\n", "  d: discrete [0.1, 0]\n"})
     EXPECT_NE(r.out.find(line), std::string::npos) << line << " not in:\n" << r.out;
   std::filesystem::remove_all(dir);
 }
@@ -479,9 +498,10 @@ TEST(DiscreteTime, InheritedRatesAreSeenThroughAndPrinted) {
 TEST(DiscreteTime, AHitThatChangesNothingDoesNotRestartTheIntegrator) {
   auto run = [](const json& source, const std::string& method) {
     const json d = {{"name", "quiet"},
-                    {"blocks", {source,
-                                {{"name", "hold"}, {"type", "zero_order_hold"}, {"params", {{"sample_time", 0.01}}}},
-                                {{"name", "i"}, {"type", "integrator"}}}},
+                    {"blocks",
+                     {source,
+                      {{"name", "hold"}, {"type", "zero_order_hold"}, {"params", {{"sample_time", 0.01}}}},
+                      {{"name", "i"}, {"type", "integrator"}}}},
                     {"connections", {{{"from", "src.y"}, {"to", "hold.u"}}, {{"from", "hold.y"}, {"to", "i.u"}}}},
                     {"log", {"i.y"}},
                     {"simulation", {{"t_final", 1.0}, {"solver", method}, {"dt", 0.01}}}};

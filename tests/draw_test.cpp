@@ -86,7 +86,8 @@ TEST(Draw, EveryShippedDiagramDrawsWithOneNodePerBlockAndOneEdgePerConnection) {
 TEST(Draw, SubsystemsAreBoxesOrSingleBlocksBelowTheDepth) {
   if (!graphviz_available()) GTEST_SKIP() << "Graphviz (dot) is not installed";
   const fs::path out = fs::path(::testing::TempDir()) / "fig5_depth0.dot";
-  const auto r = cli({"draw", source_path("diagrams/fig5_nmpc_estimator49.json"), "--depth", "0", "--out", out.string()});
+  const auto r =
+      cli({"draw", source_path("diagrams/fig5_nmpc_estimator49.json"), "--depth", "0", "--out", out.string()});
   ASSERT_EQ(r.rc, 0) << r.err;
   const Drawn g = read_drawing(graphviz_json(out));
   EXPECT_EQ(g.clusters.size(), 0u);

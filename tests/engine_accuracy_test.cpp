@@ -8,8 +8,7 @@ namespace blocksim::testing {
 namespace {
 
 std::string with_solver(const std::string& method, const std::string& opts) {
-  return R"("simulation": {"t_final": 2, "output_interval": 0.1, "solver": ")" + method + "\"" +
-         opts + "}";
+  return R"("simulation": {"t_final": 2, "output_interval": 0.1, "solver": ")" + method + "\"" + opts + "}";
 }
 
 TEST(EngineAccuracy, IntegratorOfAConstantIsARamp) {
@@ -118,7 +117,8 @@ TEST(EngineAccuracy, BreakpointsOneUlpApartOrAtTheEndDoNotStopTheSolver) {
     EXPECT_EQ(r.t_reached, 1.0);
     // x(1) = 1 (1 - t1) + 2 (1 - t2) + 4 (1 - t3)
     // DIRK's stages are Newton solves to a tolerance (2.4e-9 here), not exact.
-    EXPECT_NEAR(r.at(r.rows() - 1, 0), (1 - t1) + 2 * (1 - t2) + 4 * (1 - t3), std::string(method) == "dirk" ? 1e-8 : 1e-9)
+    EXPECT_NEAR(r.at(r.rows() - 1, 0), (1 - t1) + 2 * (1 - t2) + 4 * (1 - t3),
+                std::string(method) == "dirk" ? 1e-8 : 1e-9)
         << method;
   }
 }
@@ -147,8 +147,7 @@ TEST(EngineAccuracy, StiffSystemBdfNeedsFarFewerEvaluationsThanRk4) {
     EXPECT_NEAR(r->at(last, 1), 0.0, 1e-7);
   }
   EXPECT_EQ(rk4.rhs_evals, 4 * 40000);
-  EXPECT_LT(bdf.rhs_evals * 50, rk4.rhs_evals)
-      << "bdf " << bdf.rhs_evals << " vs rk4 " << rk4.rhs_evals;
+  EXPECT_LT(bdf.rhs_evals * 50, rk4.rhs_evals) << "bdf " << bdf.rhs_evals << " vs rk4 " << rk4.rhs_evals;
   // ARKODE: the L-stable ESDIRK follows the slow mode too; the explicit Dormand-Prince,
   // adaptive as it is, is held to the fast mode's stability limit like RK4.
   auto dirk = with("dirk");

@@ -38,10 +38,11 @@ TEST(OdeBlock, HarmonicOscillatorFollowsTheClosedForm) {
 
 TEST(ExpressionBlock, ComputesItsOutputsFromTimeInputsConstantsAndDefinitions) {
   const auto b = registry().create(
-      "expression", {{"inputs", {{"u", 2}, {"k", 1}}},
-                     {"constants", {{"a", 0.5}}},
-                     {"definitions", {"s = u[0] + u[1]", "s2 = s^2"}},
-                     {"outputs", {{"y", {"a*s2 + t", "k*u[1] - min(u[0], 0) + (t > 1 ? 10 : 0)"}}, {"z", "atan2(k, 2)"}}}});
+      "expression",
+      {{"inputs", {{"u", 2}, {"k", 1}}},
+       {"constants", {{"a", 0.5}}},
+       {"definitions", {"s = u[0] + u[1]", "s2 = s^2"}},
+       {"outputs", {{"y", {"a*s2 + t", "k*u[1] - min(u[0], 0) + (t > 1 ? 10 : 0)"}}, {"z", "atan2(k, 2)"}}}});
   BlockHarness h(*b);
   h.set_input("u", Eigen::Vector2d(-1.5, 4.0));
   h.set_input("k", Eigen::VectorXd::Constant(1, 3.0));
@@ -71,12 +72,13 @@ TEST(ExpressionBlock, FeedsThroughExactlyTheInputsItsExpressionsRead) {
 // and one that reads it cannot.
 TEST(ExpressionBlock, AnOutputThatDoesNotReadItsInputClosesALoop) {
   auto loop = [](const std::string& e) {
-    return json{{"name", "loop"},
-                {"blocks",
-                 {{{"name", "f"}, {"type", "expression"}, {"params", {{"inputs", {{"u", 1}}}, {"outputs", {{"y", e}}}}}},
-                  {{"name", "i"}, {"type", "integrator"}}}},
-                {"connections", {{{"from", "f.y"}, {"to", "i.u"}}, {{"from", "i.y"}, {"to", "f.u"}}}},
-                {"simulation", {{"t_final", 1.0}}}};
+    return json{
+        {"name", "loop"},
+        {"blocks",
+         {{{"name", "f"}, {"type", "expression"}, {"params", {{"inputs", {{"u", 1}}}, {"outputs", {{"y", e}}}}}},
+          {{"name", "i"}, {"type", "integrator"}}}},
+        {"connections", {{{"from", "f.y"}, {"to", "i.u"}}, {{"from", "i.y"}, {"to", "f.u"}}}},
+        {"simulation", {{"t_final", 1.0}}}};
   };
   EXPECT_TRUE(run_json(loop("-u")).complete);  // through the integrator: fine
   const auto looped = [&] {
@@ -183,9 +185,7 @@ TEST(OdeBlock, DeclaredZeroCrossingsTurnARelayIntoExactEventsInsteadOfChattering
 
 // --- bad input: the block, the JSON path, the column ----------------------------------
 
-json bad(const json& params) {
-  return one_block({{"name", "f"}, {"type", "expression"}, {"params", params}});
-}
+json bad(const json& params) { return one_block({{"name", "f"}, {"type", "expression"}, {"params", params}}); }
 json bad_ode(const json& params) { return one_block({{"name", "f"}, {"type", "ode"}, {"params", params}}); }
 
 // A pendulum with a torque input and an output that reads both: its partial derivatives
@@ -217,7 +217,8 @@ TEST(EquationJacobian, WrittenOutPartialDerivativesMatchCentralDifferences) {
   json wrong = kPendulumJacobian;
   wrong["x'/x"][1][0] = "cos(x[0])";
   const auto w = registry().create("ode", pendulum(wrong));
-  const BlockJacobianCheck r = check_block_jacobian(*w, 0.0, Eigen::Vector2d(0.3, 0.1), {Eigen::VectorXd::Constant(1, 0.5)}, Eigen::VectorXi());
+  const BlockJacobianCheck r =
+      check_block_jacobian(*w, 0.0, Eigen::Vector2d(0.3, 0.1), {Eigen::VectorXd::Constant(1, 0.5)}, Eigen::VectorXi());
   EXPECT_GT(r.max_error, 0.1);
   EXPECT_EQ(r.worst_part, "dxdot/dx");
   // Without "jacobian" the block has none (the engine differences it).
@@ -231,7 +232,8 @@ TEST(EquationJacobian, MissingPairsBadKeysAndShapesAreNamed) {
   json j = kPendulumJacobian;
   j.erase("x'/u");
   Diagnostics d = jac_problem(j);
-  EXPECT_TRUE(has_problem(d, "/blocks/0/params/jacobian", "\"x'/u\" is missing (the expressions of x' read u)")) << dump(d);
+  EXPECT_TRUE(has_problem(d, "/blocks/0/params/jacobian", "\"x'/u\" is missing (the expressions of x' read u)"))
+      << dump(d);
   j = kPendulumJacobian;
   j["x/x"] = j["x'/x"];
   d = jac_problem(j);
@@ -329,9 +331,14 @@ TEST(OdeBlock, ALargeSystemIsSplitIntoChunksAndStaysExact) {
   json deriv = json::array();
   for (int i = 0; i < n; ++i) deriv.push_back("-" + std::to_string(i + 1) + "*s*y[" + std::to_string(i) + "]");
   const json d = {{"name", "chain"},
-                  {"blocks", {{{"name", "c"}, {"type", "ode"},
-                               {"params", {{"states", {{"y", std::vector<double>(n, 1.0)}}}, {"constants", {{"k", 1.0}}},
-                                           {"definitions", {"s = 1e-3*k"}}, {"derivatives", deriv}}}}}},
+                  {"blocks",
+                   {{{"name", "c"},
+                     {"type", "ode"},
+                     {"params",
+                      {{"states", {{"y", std::vector<double>(n, 1.0)}}},
+                       {"constants", {{"k", 1.0}}},
+                       {"definitions", {"s = 1e-3*k"}},
+                       {"derivatives", deriv}}}}}},
                   {"simulation", {{"t_final", 1.0}, {"solver", "rk4"}, {"dt", 1e-3}, {"output_interval", 0.5}}}};
   std::string all;
   for (const auto& e : deriv) all += e.get<std::string>() + ", ";
@@ -347,9 +354,9 @@ TEST(OdeBlock, ALargeSystemIsSplitIntoChunksAndStaysExact) {
 TEST(EquationErrors, OneExpressionTooLongForMuParserSaysSo) {
   std::string e = "t";
   while (e.size() < 25000) e += " + t";
-  const Diagnostics d = problems(json{{"name", "t"},
-                                      {"blocks", {{{"name", "f"}, {"type", "expression"}, {"params", {{"outputs", {{"y", e}}}}}}}}}
-                                     .dump());
+  const Diagnostics d = problems(
+      json{{"name", "t"}, {"blocks", {{{"name", "f"}, {"type", "expression"}, {"params", {{"outputs", {{"y", e}}}}}}}}}
+          .dump());
   EXPECT_TRUE(has_problem(d, "/blocks/0/params/outputs/y", "characters long")) << dump(d);
 }
 

@@ -24,9 +24,7 @@ class BouncingBall final : public Block {
     xd[0] = ctx.state()[1];
     xd[1] = -g_;
   }
-  void calc_zero_crossings(const Context& ctx, Eigen::Ref<Eigen::VectorXd> g) const override {
-    g[0] = ctx.state()[0];
-  }
+  void calc_zero_crossings(const Context& ctx, Eigen::Ref<Eigen::VectorXd> g) const override { g[0] = ctx.state()[0]; }
   bool update_modes(const Context&, const int* crossed, Eigen::Ref<Eigen::VectorXi>,
                     Eigen::Ref<Eigen::VectorXd> x) const override {
     if (crossed[0] >= 0 || x[1] >= 0) return false;
@@ -35,9 +33,9 @@ class BouncingBall final : public Block {
     return true;
   }
   static BlockType type() {
-    return make_block_type<BouncingBall>("bouncing_ball", "test ball",
-                                         {ParamSpec::number("g", 9.81, ""), ParamSpec::number("e", 0.8, ""),
-                                          ParamSpec::number("h0", 1.0, "")});
+    return make_block_type<BouncingBall>(
+        "bouncing_ball", "test ball",
+        {ParamSpec::number("g", 9.81, ""), ParamSpec::number("e", 0.8, ""), ParamSpec::number("h0", 1.0, "")});
   }
 
  private:
@@ -70,8 +68,13 @@ std::vector<double> event_rows(const SimulationResult& r) {
 nlohmann::json ball(double t_final, const std::string& solver = "bdf") {
   return {{"name", "ball"},
           {"blocks", {{{"name", "ball"}, {"type", "bouncing_ball"}, {"params", {{"e", 0.8}, {"h0", 1.0}}}}}},
-          {"simulation", {{"t_final", t_final}, {"solver", solver}, {"rtol", 1e-10}, {"atol", 1e-12},
-                          {"dt", 1e-3}, {"output_interval", 1e-3}}}};
+          {"simulation",
+           {{"t_final", t_final},
+            {"solver", solver},
+            {"rtol", 1e-10},
+            {"atol", 1e-12},
+            {"dt", 1e-3},
+            {"output_interval", 1e-3}}}};
 }
 
 TEST(Events, BouncingBallImpactsAndApexesFollowTheAnalyticSequence) {
@@ -110,12 +113,18 @@ TEST(Events, BouncingBallPastTheAccumulationPointStopsAsZeno) {
 
 nlohmann::json sine_saturation(const std::string& solver) {
   return {{"name", "sinesat"},
-          {"blocks", {{{"name", "s"}, {"type", "sine"}},
-                      {{"name", "sat"}, {"type", "saturation"}, {"params", {{"lower", -0.5}, {"upper", 0.5}}}},
-                      {{"name", "int"}, {"type", "integrator"}}}},
+          {"blocks",
+           {{{"name", "s"}, {"type", "sine"}},
+            {{"name", "sat"}, {"type", "saturation"}, {"params", {{"lower", -0.5}, {"upper", 0.5}}}},
+            {{"name", "int"}, {"type", "integrator"}}}},
           {"connections", {{{"from", "s.y"}, {"to", "sat.u"}}, {{"from", "sat.y"}, {"to", "int.u"}}}},
-          {"simulation", {{"t_final", 6.2}, {"solver", solver}, {"rtol", 1e-10}, {"atol", 1e-12},
-                          {"dt", 1e-3}, {"output_interval", 0.01}}},
+          {"simulation",
+           {{"t_final", 6.2},
+            {"solver", solver},
+            {"rtol", 1e-10},
+            {"atol", 1e-12},
+            {"dt", 1e-3},
+            {"output_interval", 0.01}}},
           {"log", {"s.y", "sat.y", "int.y"}}};
 }
 
@@ -131,8 +140,12 @@ TEST(Events, SineThroughSaturationEntersAndLeavesAtTheAnalyticTimes) {
     // The output is exact: the limit while saturated, the input elsewhere.
     for (std::size_t i = 0; i < r.rows(); ++i) {
       const double u = r.at(i, 0), y = r.at(i, 1);
-      if (std::abs(u) > 0.5 + 1e-9) { EXPECT_EQ(std::abs(y), 0.5) << solver << " t=" << r.times[i]; }
-      if (std::abs(u) < 0.5 - 1e-9) { EXPECT_EQ(y, u) << solver << " t=" << r.times[i]; }
+      if (std::abs(u) > 0.5 + 1e-9) {
+        EXPECT_EQ(std::abs(y), 0.5) << solver << " t=" << r.times[i];
+      }
+      if (std::abs(u) < 0.5 - 1e-9) {
+        EXPECT_EQ(y, u) << solver << " t=" << r.times[i];
+      }
     }
     if (std::string(solver) == "euler") continue;  // first order: the integral is less exact
     // Its integral at pi: 2 (1 - cos(pi/6)) + 0.5 (2 pi / 3).
@@ -145,8 +158,8 @@ TEST(Events, SineThroughSaturationEntersAndLeavesAtTheAnalyticTimes) {
 
 nlohmann::json mass(const nlohmann::json& force_block, double t_final, double Fv = 0.0) {
   return {{"name", "mass"},
-          {"blocks", {force_block,
-                      {{"name", "m"}, {"type", "sliding_mass"}, {"params", {{"m", 2.0}, {"Fc", 5.0}, {"Fv", Fv}}}}}},
+          {"blocks",
+           {force_block, {{"name", "m"}, {"type", "sliding_mass"}, {"params", {{"m", 2.0}, {"Fc", 5.0}, {"Fv", Fv}}}}}},
           {"connections", {{{"from", "F.y"}, {"to", "m.F"}}}},
           {"simulation", {{"t_final", t_final}, {"rtol", 1e-10}, {"atol", 1e-12}, {"output_interval", 0.01}}},
           {"log", {"F.y", "m.x", "m.v"}}};
@@ -192,7 +205,9 @@ TEST(Events, MassUnderSinusoidalForceSticksAndSlipsAtTheAnalyticTimes) {
   EXPECT_NEAR(ev[2], pi + tb, 1e-8);
   // Stuck between t_s and pi + t_b: the velocity is exactly zero.
   for (std::size_t i = 0; i < r.rows(); ++i)
-    if (r.times[i] > ts + 1e-6 && r.times[i] < pi + tb - 1e-6) { EXPECT_EQ(r.at(i, 2), 0.0) << r.times[i]; }
+    if (r.times[i] > ts + 1e-6 && r.times[i] < pi + tb - 1e-6) {
+      EXPECT_EQ(r.at(i, 2), 0.0) << r.times[i];
+    }
   EXPECT_NEAR(value_at(r, "m.v[0]", 1.5), v(1.5), 1e-8);
 }
 

@@ -22,10 +22,22 @@ double from_bits(std::uint64_t u) {
 
 TEST(FiniteCheck, AgreesWithIsfiniteOnEveryKindOfDouble) {
   using L = std::numeric_limits<double>;
-  const std::vector<double> values = {0.0, -0.0, 1.0, -1.0, L::denorm_min(), -L::denorm_min(), L::min(),
-                                      L::max(), -L::max(), std::nextafter(L::max(), 0.0),
-                                      L::infinity(), -L::infinity(), L::quiet_NaN(), -L::quiet_NaN(),
-                                      L::signaling_NaN(), from_bits(0x7ff0000000000001ULL),  // smallest NaN payload
+  const std::vector<double> values = {0.0,
+                                      -0.0,
+                                      1.0,
+                                      -1.0,
+                                      L::denorm_min(),
+                                      -L::denorm_min(),
+                                      L::min(),
+                                      L::max(),
+                                      -L::max(),
+                                      std::nextafter(L::max(), 0.0),
+                                      L::infinity(),
+                                      -L::infinity(),
+                                      L::quiet_NaN(),
+                                      -L::quiet_NaN(),
+                                      L::signaling_NaN(),
+                                      from_bits(0x7ff0000000000001ULL),  // smallest NaN payload
                                       from_bits(0xffffffffffffffffULL)};
   int nonfinite = 0;
   for (double v : values) {
@@ -39,7 +51,8 @@ TEST(FiniteCheck, AgreesWithIsfiniteOnEveryKindOfDouble) {
       for (int at = 0; at < n; ++at) {
         std::vector<double> span(static_cast<std::size_t>(n), -L::max());
         span[static_cast<std::size_t>(at)] = v;
-        EXPECT_EQ(any_nonfinite(nonfinite_carry(span.data(), n)), !std::isfinite(v)) << v << " at " << at << " of " << n;
+        EXPECT_EQ(any_nonfinite(nonfinite_carry(span.data(), n)), !std::isfinite(v))
+            << v << " at " << at << " of " << n;
       }
   // Spans combine with |; an empty one is finite.
   const double inf = L::infinity(), one = 1.0;

@@ -48,9 +48,15 @@ TEST(GenericBlocks, SaturationClipsElementWise) {
     h.set_input("u", Eigen::Vector2d(0.5, 7));
     h.settle_modes();
     EXPECT_EQ(h.output("y"), Eigen::VectorXd(Eigen::Vector2d(0.5, 5)));
-    if (events) { EXPECT_EQ(h.modes(), Eigen::VectorXi(Eigen::Vector4i(0, 1, 0, 0).head(2))); }
+    if (events) {
+      EXPECT_EQ(h.modes(), Eigen::VectorXi(Eigen::Vector4i(0, 1, 0, 0).head(2)));
+    }
   }
-  expect_input_error([] { registry().create("saturation", {{"lower", 2}, {"upper", 1}}); }, {"upper", "is below lower"});
+  expect_input_error(
+      [] {
+        registry().create("saturation", {{"lower", 2}, {"upper", 1}});
+      },
+      {"upper", "is below lower"});
 }
 
 TEST(GenericBlocks, SineAndStepAndPiecewiseConstant) {
@@ -61,13 +67,18 @@ TEST(GenericBlocks, SineAndStepAndPiecewiseConstant) {
   BlockHarness ht(*st);
   EXPECT_EQ(ht.output("y", 1.999)[0], 1.0);
   EXPECT_EQ(ht.output("y", 2.0)[0], -1.0);
-  auto pc = registry().create("piecewise_constant", {{"times", {0.5, 4.0}}, {"values", {{10, 10}, {0, 0}}}, {"initial", 0}});
+  auto pc =
+      registry().create("piecewise_constant", {{"times", {0.5, 4.0}}, {"values", {{10, 10}, {0, 0}}}, {"initial", 0}});
   BlockHarness hp(*pc);
   EXPECT_EQ(hp.output("y", 0.49)[0], 0.0);
   EXPECT_EQ(hp.output("y", 0.5)[1], 10.0);
   EXPECT_EQ(hp.output("y", 3.99)[0], 10.0);
   EXPECT_EQ(hp.output("y", 4.0)[0], 0.0);
-  expect_input_error([] { registry().create("piecewise_constant", {{"times", {1.0, 0.5}}, {"values", {{1}, {2}}}}); }, {"times", "must increase strictly"});
+  expect_input_error(
+      [] {
+        registry().create("piecewise_constant", {{"times", {1.0, 0.5}}, {"values", {{1}, {2}}}});
+      },
+      {"times", "must increase strictly"});
 }
 
 TEST(GenericBlocks, PiecewiseConstantWithManySwitchesMatchesALinearScan) {
@@ -106,9 +117,15 @@ TEST(GenericBlocks, DisturbanceSwitchesExactlyAtItsBreakpoints) {
   int rows_at_05 = 0, rows_at_4 = 0;
   for (std::size_t i = 0; i < r.rows(); ++i) {
     const double t = r.times[i], v = r.at(i, static_cast<std::size_t>(c));
-    if (t == 0.5) { EXPECT_EQ(v, rows_at_05++ == 0 ? 0.0 : 10.0); }
-    if (t == 4.0) { EXPECT_EQ(v, rows_at_4++ == 0 ? 10.0 : 0.0); }
-    if (t > 0.5 && t < 4.0) { EXPECT_EQ(v, 10.0); }
+    if (t == 0.5) {
+      EXPECT_EQ(v, rows_at_05++ == 0 ? 0.0 : 10.0);
+    }
+    if (t == 4.0) {
+      EXPECT_EQ(v, rows_at_4++ == 0 ? 10.0 : 0.0);
+    }
+    if (t > 0.5 && t < 4.0) {
+      EXPECT_EQ(v, 10.0);
+    }
   }
   EXPECT_EQ(rows_at_05, 2);
   EXPECT_EQ(rows_at_4, 2);

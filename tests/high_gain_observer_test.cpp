@@ -60,21 +60,23 @@ TEST(HighGainObserver, TheTwoLinkRightHandSideIsTheGeneralPathsBits) {
 
 TEST(HighGainObserver, ConvergesAtThePredictedRate) {
   // Plant driven by a smooth torque; observer starts 0.01 rad off in position.
-  nlohmann::json d = {
-      {"name", "observer_alone"},
-      {"blocks",
-       {{{"name", "torque"}, {"type", "sine"}, {"params", {{"amplitude", {80.0, 20.0}}, {"omega", 3.0}, {"bias", {120.0, 25.0}}}}},
-        {{"name", "plant"}, {"type", "two_link_arm"}},
-        {{"name", "observer"}, {"type", "high_gain_observer"},
-         {"params", {{"h1", 1e4}, {"h2", 1e8}, {"x_hat0", {0.01, -0.01, 0.0, 0.0}}}}},
-        {{"name", "err"}, {"type", "sum"}, {"params", {{"signs", "+-"}, {"size", 4}}}}}},
-      {"connections",
-       {{{"from", "torque.y"}, {"to", {"plant.u", "observer.u"}}},
-        {{"from", "plant.y"}, {"to", "observer.y"}},
-        {{"from", "plant.x"}, {"to", "err.u1"}},
-        {{"from", "observer.xh"}, {"to", "err.u2"}}}},
-      {"simulation", {{"t_final", 0.01}, {"rtol", 1e-10}, {"atol", 1e-14}, {"output_interval", 1e-5}}},
-      {"log", {"err.y"}}};
+  nlohmann::json d = {{"name", "observer_alone"},
+                      {"blocks",
+                       {{{"name", "torque"},
+                         {"type", "sine"},
+                         {"params", {{"amplitude", {80.0, 20.0}}, {"omega", 3.0}, {"bias", {120.0, 25.0}}}}},
+                        {{"name", "plant"}, {"type", "two_link_arm"}},
+                        {{"name", "observer"},
+                         {"type", "high_gain_observer"},
+                         {"params", {{"h1", 1e4}, {"h2", 1e8}, {"x_hat0", {0.01, -0.01, 0.0, 0.0}}}}},
+                        {{"name", "err"}, {"type", "sum"}, {"params", {{"signs", "+-"}, {"size", 4}}}}}},
+                      {"connections",
+                       {{{"from", "torque.y"}, {"to", {"plant.u", "observer.u"}}},
+                        {{"from", "plant.y"}, {"to", "observer.y"}},
+                        {{"from", "plant.x"}, {"to", "err.u1"}},
+                        {{"from", "observer.xh"}, {"to", "err.u2"}}}},
+                      {"simulation", {{"t_final", 0.01}, {"rtol", 1e-10}, {"atol", 1e-14}, {"output_interval", 1e-5}}},
+                      {"log", {"err.y"}}};
   auto r = run_json(d);
   ASSERT_TRUE(r.complete) << r.failure;
   // Linear error dynamics of e = q - xh1: e'' + h1 e' + h2 e = 0 with e(0) = e0 and

@@ -47,8 +47,8 @@ TEST(GnuplotText, EveryHostileStringReachesGnuplotAsTheSameText) {
   for (const auto& t : texts) script << "print " << gnuplot_string(t) << "\n";
   script.close();
   // Run the real interpreter on the script and read back what it printed.
-  const std::string cmd = gnuplot_command() + " " + (dir / "print.gp").string() + " > " +
-                          (dir / "out.txt").string() + " 2>&1";
+  const std::string cmd =
+      gnuplot_command() + " " + (dir / "print.gp").string() + " > " + (dir / "out.txt").string() + " 2>&1";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << slurp(dir / "out.txt");
   std::string expected;
   for (const auto& t : texts) expected += t + "\n";
@@ -57,9 +57,9 @@ TEST(GnuplotText, EveryHostileStringReachesGnuplotAsTheSameText) {
 }
 
 TEST(GnuplotText, ControlCharactersAreRefusedNotPasted) {
-  const std::vector<std::string> bad_texts = {"a\nb", "a\rb", "tab\there", std::string("nul\0x", 5), "bell\x07", "del\x7f"};
-  for (const auto& bad : bad_texts)
-    EXPECT_THROW(gnuplot_string(bad), std::invalid_argument) << bad;
+  const std::vector<std::string> bad_texts = {"a\nb",     "a\rb",   "tab\there", std::string("nul\0x", 5),
+                                              "bell\x07", "del\x7f"};
+  for (const auto& bad : bad_texts) EXPECT_THROW(gnuplot_string(bad), std::invalid_argument) << bad;
   EXPECT_EQ(gnuplot_string("a'b"), "'a''b'");
 }
 
@@ -139,7 +139,8 @@ TEST(ResultsFolder, AnOutPathThatIsAFileIsBadInputBeforeTheRun) {
   const fs::path dir = temp_dir("out_is_file");
   fs::create_directories(dir);
   std::ofstream(dir / "taken") << "not a folder";
-  const CliResult r = cli({"run", source_path("diagrams/fig5_nmpc_estimator49.json"), "--out", (dir / "taken").string()});
+  const CliResult r =
+      cli({"run", source_path("diagrams/fig5_nmpc_estimator49.json"), "--out", (dir / "taken").string()});
   EXPECT_EQ(r.rc, 2) << r.err;
   EXPECT_THAT(r.err, ::testing::HasSubstr("exists and is not a folder"));
   EXPECT_EQ(slurp(dir / "taken"), "not a folder");
@@ -168,9 +169,11 @@ void write_user(const fs::path& file, const std::string& sub) {
   fs::create_directories(file.parent_path());
   std::ofstream(file) << nlohmann::json{
       {"name", "user"},
-      {"blocks", {{{"name", "src"}, {"type", "constant"}, {"params", {{"value", {1.0}}}}}, {{"name", "s"}, {"subsystem", sub}}}},
-      {"connections", {{{"from", "src.y"}, {"to", "s.u"}}}}}
-                             .dump();
+      {"blocks",
+       {{{"name", "src"}, {"type", "constant"}, {"params", {{"value", {1.0}}}}}, {{"name", "s"}, {"subsystem", sub}}}},
+      {"connections",
+       {{{"from", "src.y"},
+         {"to", "s.u"}}}}}.dump();
 }
 
 void write_passthrough(const fs::path& file) {
@@ -230,7 +233,8 @@ TEST(SubsystemPaths, DeepNestingIsAnErrorNotAStackOverflow) {
     if (i + 1 < kDepth) {
       fs::create_directories(dir);
       std::ofstream(f) << R"({"name": "s", "interface": {"inputs": {"u": "in.u"}, "outputs": {"y": "in.y"}},
-        "blocks": [{"name": "in", "subsystem": "s)" << i + 1 << R"(.json"}]})";
+        "blocks": [{"name": "in", "subsystem": "s)"
+                       << i + 1 << R"(.json"}]})";
     } else {
       write_passthrough(f);
     }
@@ -249,8 +253,8 @@ TEST(SubsystemPaths, ExponentialExpansionStopsAtTheBlockLimitWithTheIncludeChain
     const fs::path f = dir / ("e" + std::to_string(i) + ".json");
     if (i + 1 < kLevels)
       std::ofstream(f) << R"({"name": "e", "interface": {"inputs": {"u": ["a.u", "b.u"]}, "outputs": {"y": "a.y"}},
-        "blocks": [{"name": "a", "subsystem": "e)" << i + 1 << R"(.json"}, {"name": "b", "subsystem": "e)" << i + 1
-                       << R"(.json"}]})";
+        "blocks": [{"name": "a", "subsystem": "e)"
+                       << i + 1 << R"(.json"}, {"name": "b", "subsystem": "e)" << i + 1 << R"(.json"}]})";
     else
       write_passthrough(f);
   }
@@ -329,8 +333,8 @@ TEST(HostileInput, SigintWhileGnuplotRunsStopsGnuplotAndTheProgram) {
   envp.push_back(const_cast<char*>(env.c_str()));
   envp.push_back(nullptr);
   const std::string exe = BLOCKSIM_EXE, run_dir = (dir / "r").string(), err_file = (dir / "err").string();
-  std::vector<char*> argv = {const_cast<char*>(exe.c_str()), const_cast<char*>("plot"), const_cast<char*>(run_dir.c_str()),
-                             nullptr};
+  std::vector<char*> argv = {const_cast<char*>(exe.c_str()), const_cast<char*>("plot"),
+                             const_cast<char*>(run_dir.c_str()), nullptr};
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
   posix_spawn_file_actions_addopen(&fa, 2, err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
@@ -374,8 +378,9 @@ TEST(HostileInput, AHugeArrayIsRefusedBeforeParsing) {
   { std::ofstream(dir / "big.json", std::ios::binary) << text; }
   const auto r = cli({"check", (dir / "big.json").string()});
   EXPECT_EQ(r.rc, kExitBadInput);
-  EXPECT_NE(r.err.find("more than 2000000 JSON values (the file is 57 MiB): too large for a diagram, refused before parsing"),
-            std::string::npos)
+  EXPECT_NE(
+      r.err.find("more than 2000000 JSON values (the file is 57 MiB): too large for a diagram, refused before parsing"),
+      std::string::npos)
       << r.err.substr(0, 300);
   fs::remove_all(dir);
 }

@@ -26,12 +26,16 @@ nlohmann::json chain(int n, double t_final = 2.0) {
   blocks.push_back({{"name", "src"}, {"type", "sine"}, {"params", {{"amplitude", 1.0}, {"omega", 6.0}}}});
   for (int k = 0; k < n; ++k) {
     const double w = std::pow(1000.0, n > 1 ? double(k % 50) / 49.0 : 0.0), z = 0.7;
-    blocks.push_back({{"name", "s" + std::to_string(k)},
-                      {"type", "state_space"},
-                      {"params", {{"A", {{0.0, 1.0}, {-w * w, -2 * z * w}}}, {"B", {{0.0}, {w * w}}}, {"C", {{1.0, 0.0}}}}}});
-    wires.push_back({{"from", k == 0 ? std::string("src.y") : "s" + std::to_string(k - 1) + ".y"}, {"to", "s" + std::to_string(k) + ".u"}});
+    blocks.push_back(
+        {{"name", "s" + std::to_string(k)},
+         {"type", "state_space"},
+         {"params", {{"A", {{0.0, 1.0}, {-w * w, -2 * z * w}}}, {"B", {{0.0}, {w * w}}}, {"C", {{1.0, 0.0}}}}}});
+    wires.push_back({{"from", k == 0 ? std::string("src.y") : "s" + std::to_string(k - 1) + ".y"},
+                     {"to", "s" + std::to_string(k) + ".u"}});
   }
-  return {{"name", "chain"}, {"blocks", blocks}, {"connections", wires},
+  return {{"name", "chain"},
+          {"blocks", blocks},
+          {"connections", wires},
           {"simulation", {{"t_final", t_final}, {"output_interval", t_final / 10}}},
           {"log", {"s" + std::to_string(n - 1) + ".y"}}};
 }
@@ -69,7 +73,8 @@ const Case kCases[] = {
     {"sum", {{"signs", "+-+"}, {"size", 2}}},
     {"mux", {{"sizes", {2, 1, 3}}}},
     {"demux", {{"sizes", {1, 3, 2}}}},
-    {"state_space", {{"A", {{-1.0, 2.0}, {-3.0, -4.0}}}, {"B", {{1.0, 0.0}, {0.5, 2.0}}}, {"C", {{1.0, -1.0}}}, {"D", {{0.0, 0.7}}}}},
+    {"state_space",
+     {{"A", {{-1.0, 2.0}, {-3.0, -4.0}}}, {"B", {{1.0, 0.0}, {0.5, 2.0}}}, {"C", {{1.0, -1.0}}}, {"D", {{0.0, 0.7}}}}},
     {"state_space", {{"A", {{-1.0}}}, {"B", {{1.0}}}, {"C", {{2.0}}}}},
     {"saturation", {{"lower", -0.5}, {"upper", 0.8}, {"size", 4}, {"zero_crossings", false}}},
     {"saturation", {{"lower", -0.5}, {"upper", 0.8}, {"size", 4}}},
@@ -82,7 +87,12 @@ const Case kCases[] = {
     {"zero_order_hold", {{"sample_time", 0.1}, {"size", 2}}},
     {"unit_delay", {{"sample_time", {0.1, 0.05}}, {"initial", {1.0, 2.0}}}},
     {"discrete_integrator", {{"sample_time", 0.1}, {"method", "trapezoidal"}, {"size", 2}}},
-    {"discrete_state_space", {{"A", {{0.9, 0.1}, {0.0, 0.8}}}, {"B", {{0.0}, {1.0}}}, {"C", {{1.0, 0.0}}}, {"D", {{0.5}}}, {"sample_time", 0.01}}},
+    {"discrete_state_space",
+     {{"A", {{0.9, 0.1}, {0.0, 0.8}}},
+      {"B", {{0.0}, {1.0}}},
+      {"C", {{1.0, 0.0}}},
+      {"D", {{0.5}}},
+      {"sample_time", 0.01}}},
     {"discrete_transfer_function", {{"num", {0.5, 0.2}}, {"den", {1.0, -0.3, 0.1}}, {"sample_time", 0.1}}},
     {"discrete_pid", {{"Kp", 2.0}, {"Ki", 1.0}, {"Kd", 0.3}, {"upper", 0.5}, {"size", 2}, {"sample_time", 0.1}}},
     {"band_limited_noise", {{"sample_time", 0.1}, {"size", 2}}},
@@ -179,7 +189,8 @@ TEST(BlockJacobians, TheGeneralLawWithoutControlWeightHasTheDerivativesOfLaw30) 
       for (int i = 0; i < law->num_inputs(); ++i) {
         const Eigen::MatrixXd ga = a.dense(JacobianPart::dy_du(0, i)), lb = b.dense(JacobianPart::dy_du(0, i));
         EXPECT_LT((ga - lb).norm(), 1e-9 * std::max(1.0, lb.norm())) << law->input_port(i).name << "\n"
-                                                                      << ga << "\n" << lb;
+                                                                     << ga << "\n"
+                                                                     << lb;
       }
     }
   }
@@ -210,7 +221,8 @@ TEST(BlockJacobians, EveryTypeIsAnalyticOrKnownToBeDifferenced) {
   const std::set<std::string> differenced = {"expression", "ode"};
   for (const BlockType* t : registry().types()) {
     // ... and is checked against differences: here, or by the EquationJacobian tests.
-    const bool here = std::any_of(std::begin(kCases), std::end(kCases), [&](const Case& c) { return c.type == t->name; });
+    const bool here =
+        std::any_of(std::begin(kCases), std::end(kCases), [&](const Case& c) { return c.type == t->name; });
     EXPECT_TRUE(here || differenced.count(t->name)) << t->name << " has no case in BlockJacobians.AnalyticParts...";
     BlockPtr b;
     try {
@@ -246,13 +258,14 @@ TEST(DiagramJacobians, EveryShippedDiagramMatchesCentralDifferencesAlongItsRun) 
       // acceleration (inertia 1e-4 kg m^2) curves so strongly in the upper joints that the
       // forward differences lose another digit.
       const bool urdf = d.spec.sources.end() != std::find_if(d.spec.sources.begin(), d.spec.sources.end(),
-                                                              [](const SourceFile& f) { return f.role == "urdf"; });
+                                                             [](const SourceFile& f) { return f.role == "urdf"; });
       for (const auto& p : points) {
         // Forward differences of blocks without their own derivatives are good to ~1e-6
         // of a row's largest entry; analytic ones to central differences' ~1e-10.
-        EXPECT_LT(p.max_error, all_analytic ? 1e-8 : (urdf ? 1e-3 : 1e-4)) << e.path().filename() << " at t = " << p.t << ": worst d("
-                                     << (p.worst.empty() ? "" : d.diagram->describe_state(p.worst[0].row)) << ")/d("
-                                     << (p.worst.empty() ? "" : d.diagram->describe_state(p.worst[0].col)) << ")";
+        EXPECT_LT(p.max_error, all_analytic ? 1e-8 : (urdf ? 1e-3 : 1e-4))
+            << e.path().filename() << " at t = " << p.t << ": worst d("
+            << (p.worst.empty() ? "" : d.diagram->describe_state(p.worst[0].row)) << ")/d("
+            << (p.worst.empty() ? "" : d.diagram->describe_state(p.worst[0].col)) << ")";
         EXPECT_EQ(p.outside_pattern, 0) << e.path().filename() << " at t = " << p.t;
       }
       ++checked;

@@ -35,7 +35,8 @@ TEST(Linearize, AStateSpaceBlockGivesBackItsOwnMatrices) {
       {"name", "ss"},
       {"blocks",
        {{{"name", "u"}, {"type", "constant"}, {"params", {{"value", {0.3, -0.2}}}}},
-        {{"name", "sys"}, {"type", "state_space"},
+        {{"name", "sys"},
+         {"type", "state_space"},
          {"params", {{"A", rows(A)}, {"B", rows(B)}, {"C", rows(C)}, {"D", rows(D)}, {"x0", {1, -1, 2}}}}}}},
       {"connections", {{{"from", "u.y"}, {"to", "sys.u"}}}},
       {"simulation", {{"t_final", 1.0}}}};
@@ -101,7 +102,8 @@ TEST(Linearize, TheCommandWritesTheModelAndNamesBadSignals) {
     for (const auto& v : row) EXPECT_EQ(v.get<double>(), 0.0);
   r = cli({"linearize", file, "--inputs", "disturbance.yy"});
   EXPECT_EQ(r.rc, 2);
-  EXPECT_THAT(r.err, ::testing::HasSubstr("--inputs: \"disturbance.yy\": block \"disturbance\" has no output port \"yy\""));
+  EXPECT_THAT(r.err,
+              ::testing::HasSubstr("--inputs: \"disturbance.yy\": block \"disturbance\" has no output port \"yy\""));
   r = cli({"linearize", file, "--outputs", "plant.y[7]"});
   EXPECT_EQ(r.rc, 2);
   EXPECT_THAT(r.err, ::testing::HasSubstr("plant.y has 2 element(s)"));
@@ -110,28 +112,29 @@ TEST(Linearize, TheCommandWritesTheModelAndNamesBadSignals) {
   EXPECT_THAT(r.err, ::testing::HasSubstr("--at: 99 is outside [t_start, t_final]"));
 }
 
-
 // The two-link arm under PD control with a constant set point r: at rest the PD torque
 // holds the arm against gravity, Kp (r - q) = G(q) -- below the set point (gravity droop).
 // G from the paper's equations (section 7), written out here, not taken from the block.
 TEST(Linearize, TrimFindsTheArmsEquilibriumUnderPdControlAgainstGravity) {
   const double kp = 150.0, kd = 30.0;
   const Eigen::Vector2d r(0.6, -0.3);
-  const nlohmann::json d = {
-      {"name", "arm_pd"},
-      {"blocks",
-       {{{"name", "ref"}, {"type", "constant"}, {"params", {{"value", {r[0], r[1]}}}}},
-        {{"name", "arm"}, {"type", "two_link_arm"}, {"params", {{"q0", {0.1, 0.1}}}}},
-        {{"name", "e"}, {"type", "sum"}, {"params", {{"signs", "+-"}, {"size", 2}}}},
-        {{"name", "kp"}, {"type", "gain"}, {"params", {{"k", kp}, {"size", 2}}}},
-        {{"name", "kd"}, {"type", "gain"}, {"params", {{"k", -kd}, {"size", 2}}}},
-        {{"name", "u"}, {"type", "sum"}, {"params", {{"signs", "++"}, {"size", 2}}}}}},
-      {"connections",
-       {{{"from", "ref.y"}, {"to", "e.u1"}}, {{"from", "arm.y"}, {"to", "e.u2"}},
-        {{"from", "e.y"}, {"to", "kp.u"}}, {{"from", "arm.qd"}, {"to", "kd.u"}},
-        {{"from", "kp.y"}, {"to", "u.u1"}}, {{"from", "kd.y"}, {"to", "u.u2"}},
-        {{"from", "u.y"}, {"to", "arm.u"}}}},
-      {"simulation", {{"t_final", 1.0}}}};
+  const nlohmann::json d = {{"name", "arm_pd"},
+                            {"blocks",
+                             {{{"name", "ref"}, {"type", "constant"}, {"params", {{"value", {r[0], r[1]}}}}},
+                              {{"name", "arm"}, {"type", "two_link_arm"}, {"params", {{"q0", {0.1, 0.1}}}}},
+                              {{"name", "e"}, {"type", "sum"}, {"params", {{"signs", "+-"}, {"size", 2}}}},
+                              {{"name", "kp"}, {"type", "gain"}, {"params", {{"k", kp}, {"size", 2}}}},
+                              {{"name", "kd"}, {"type", "gain"}, {"params", {{"k", -kd}, {"size", 2}}}},
+                              {{"name", "u"}, {"type", "sum"}, {"params", {{"signs", "++"}, {"size", 2}}}}}},
+                            {"connections",
+                             {{{"from", "ref.y"}, {"to", "e.u1"}},
+                              {{"from", "arm.y"}, {"to", "e.u2"}},
+                              {{"from", "e.y"}, {"to", "kp.u"}},
+                              {{"from", "arm.qd"}, {"to", "kd.u"}},
+                              {{"from", "kp.y"}, {"to", "u.u1"}},
+                              {{"from", "kd.y"}, {"to", "u.u2"}},
+                              {{"from", "u.y"}, {"to", "arm.u"}}}},
+                            {"simulation", {{"t_final", 1.0}}}};
   LoadedDiagram l = load_text(d.dump());
   const LinearModel m = linearize_at(*l.diagram, l.spec.simulation, 0.0, {}, {}, OperatingPoint{std::nullopt, true});
   ASSERT_TRUE(m.trim.has_value());
@@ -157,8 +160,8 @@ TEST(Linearize, TrimFindsTheArmsEquilibriumUnderPdControlAgainstGravity) {
   LoadedDiagram l2 = load_text(loose.dump());
   // With no torque the arm hangs down (q1 = -pi/2, q2 = 0): trim finds it from nearby.
   const Eigen::Vector4d near_down(-1.4, 0.1, 0, 0);
-  const LinearModel down = linearize_at(*l2.diagram, l2.spec.simulation, 0.0, {}, {},
-                                        OperatingPoint{Eigen::VectorXd(near_down), true});
+  const LinearModel down =
+      linearize_at(*l2.diagram, l2.spec.simulation, 0.0, {}, {}, OperatingPoint{Eigen::VectorXd(near_down), true});
   EXPECT_NEAR(std::cos(down.x[0]), 0.0, 1e-9);
   EXPECT_NEAR(std::cos(down.x[0] + down.x[1]), 0.0, 1e-9);
   EXPECT_THROW(linearize_at(*l2.diagram, l2.spec.simulation, 0.0, {}, {}, OperatingPoint{Eigen::VectorXd(3), false}),
@@ -225,11 +228,12 @@ TEST(Linearize, TheCommandTrimsAndWritesABodeTable) {
   EXPECT_NEAR(j["x"][1].get<double>(), 0.0, 1e-9);
   ASSERT_EQ(j["margins"].size(), 1u);
   const std::string csv = slurp(dir / "bode.csv");
-  EXPECT_EQ(csv.substr(0, csv.find('\n')), "omega,mag_db reference.y[0] -> split.y1[0],phase_deg reference.y[0] -> split.y1[0]");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')),
+            "omega,mag_db reference.y[0] -> split.y1[0],phase_deg reference.y[0] -> split.y1[0]");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 51);
   // --plot draws bode.png from that table (gnuplot is installed by scripts/setup.sh).
-  r = cli({"linearize", file, "--at", "3", "--inputs", "reference.y", "--outputs", "split.y1", "--bode", "--plot", "--out",
-           dir.string()});
+  r = cli({"linearize", file, "--at", "3", "--inputs", "reference.y", "--outputs", "split.y1", "--bode", "--plot",
+           "--out", dir.string()});
   ASSERT_EQ(r.rc, 0) << r.err;
   EXPECT_GT(std::filesystem::file_size(dir / "bode.png"), 1000u);
   EXPECT_THAT(slurp(dir / "bode.gp"), ::testing::HasSubstr("title 'reference.y[0] -> split.y1[0]'"));
@@ -243,7 +247,6 @@ TEST(Linearize, TheCommandTrimsAndWritesABodeTable) {
   EXPECT_EQ(r.rc, 2);
   EXPECT_THAT(r.err, ::testing::HasSubstr("--state: the diagram has 2 states, got 3 values"));
 }
-
 
 // Figure 2's loop (NMPC law + observer, no estimator) linearized on its trajectory: the
 // poles are the roots of s^2 + K2 s + K1 (tracking error, eq. 30) and s^2 + h1 s + h2

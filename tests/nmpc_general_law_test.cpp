@@ -86,7 +86,11 @@ TEST(NmpcGeneralLaw, ControlWeightShrinksTheTorque) {
 }
 
 TEST(NmpcGeneralLaw, RejectsAnIndefiniteWeight) {
-  expect_input_error([] { registry().create("nmpc_general_law", {{"Q", {{1.0, 0.0}, {0.0, -1.0}}}}); }, {"Q", "positive semi-definite"});
+  expect_input_error(
+      [] {
+        registry().create("nmpc_general_law", {{"Q", {{1.0, 0.0}, {0.0, -1.0}}}});
+      },
+      {"Q", "positive semi-definite"});
 }
 
 }  // namespace

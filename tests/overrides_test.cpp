@@ -30,9 +30,9 @@ const nlohmann::json& flat_params(const DiagramSpec& spec, const std::string& na
 TEST(Overrides, AValueSetOnTheCommandLineEqualsTheSameValueInTheFile) {
   const std::string file = source_path("diagrams/fig5_nmpc_estimator49.json");
   // The exposed L of the controller, a parameter inside it, a simulation setting, a vector.
-  const LoadedDiagram set = load_diagram(file, registry(),
-                                         with_set({"controller.L=70", "controller/law.tau_r=2e-3",
-                                                   "simulation.t_final=0.3", "plant.q0=[0.05,0]"}));
+  const LoadedDiagram set = load_diagram(
+      file, registry(),
+      with_set({"controller.L=70", "controller/law.tau_r=2e-3", "simulation.t_final=0.3", "plant.q0=[0.05,0]"}));
   nlohmann::json j = read_json("diagrams/fig5_nmpc_estimator49.json");
   block_named(j, "controller")["params"]["L"] = 70;
   block_named(j, "controller")["params"]["law.tau_r"] = 2e-3;

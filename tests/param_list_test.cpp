@@ -74,9 +74,9 @@ TEST(ParamList, FillsEveryMemberFromTheValuesGivenAndTheDefaults) {
   EXPECT_EQ(d.inner.gain, 2.0);
   EXPECT_FALSE(d.inner.extra.has_value());
 
-  const json given = {{"x", -2.0}, {"n", 5},        {"big", 11},     {"on", false}, {"kind", "b"},
-                      {"v", {3, 4, 5}}, {"m", {{1, 2}}}, {"obj", {{"z", 0}}}, {"computed", 8.0}, {"given", 9.0},
-                      {"gain", 6.0}, {"extra", 0.5}};
+  const json given = {{"x", -2.0},       {"n", 5},         {"big", 11},     {"on", false},
+                      {"kind", "b"},     {"v", {3, 4, 5}}, {"m", {{1, 2}}}, {"obj", {{"z", 0}}},
+                      {"computed", 8.0}, {"given", 9.0},   {"gain", 6.0},   {"extra", 0.5}};
   const Every s = list.fill(Params::from_json(list.specs(), given));
   EXPECT_EQ(s.x, -2.0);
   EXPECT_EQ(s.n, 5);

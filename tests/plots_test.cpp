@@ -21,7 +21,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-bool starts_with_bytes(const fs::path& p, const std::string& magic) { return slurp(p).compare(0, magic.size(), magic) == 0; }
+bool starts_with_bytes(const fs::path& p, const std::string& magic) {
+  return slurp(p).compare(0, magic.size(), magic) == 0;
+}
 const std::string kPng = "\x89PNG";
 
 // The colours (lc rgb '#rrggbb') of the curves of the first `plot` command after `after`.
@@ -51,7 +53,8 @@ int run_gnuplot_in(const fs::path& cwd, const fs::path& script) {
 
 TEST(Plots, ADiagramWithoutPlotsGetsAPanelPerLoggedPortAndTheScriptRerunsFromAnyFolder) {
   const fs::path out = temp_dir("default_plots");
-  const auto r = cli({"run", source_path("diagrams/mass_spring_damper_pd.json"), "--out", out.string(), "--plot", "-q"});
+  const auto r =
+      cli({"run", source_path("diagrams/mass_spring_damper_pd.json"), "--out", out.string(), "--plot", "-q"});
   ASSERT_EQ(r.rc, 0) << r.err;
   ASSERT_TRUE(fs::exists(out / "signals.png")) << "no default figure";
   EXPECT_TRUE(starts_with_bytes(out / "signals.png", kPng));
@@ -73,10 +76,13 @@ TEST(Plots, SvgAndPdfFiguresAndALogScaleOfTheMagnitude) {
   const fs::path dir = temp_dir("plot_formats");
   fs::create_directories(dir);
   nlohmann::json d = nlohmann::json::parse(slurp(source_path("diagrams/mass_spring_damper_pd.json")));
-  const nlohmann::json panel = {{"ylabel", "error"}, {"log_y", true},
-                                {"series", {{{"signal", "plant.y[0]"}, {"label", "x"}},
-                                            {{"signal", "reference.y[0]"}, {"label", "r"}, {"dashed", true}}}}};
-  d["plots"] = {{{"file", "a.svg"}, {"panels", {panel}}}, {{"file", "b.pdf"}, {"panels", {panel}}},
+  const nlohmann::json panel = {
+      {"ylabel", "error"},
+      {"log_y", true},
+      {"series",
+       {{{"signal", "plant.y[0]"}, {"label", "x"}}, {{"signal", "reference.y[0]"}, {"label", "r"}, {"dashed", true}}}}};
+  d["plots"] = {{{"file", "a.svg"}, {"panels", {panel}}},
+                {{"file", "b.pdf"}, {"panels", {panel}}},
                 {{"file", "c.png"}, {"panels", {panel}}}};
   std::ofstream(dir / "d.json") << d.dump();
   const auto r = cli({"run", (dir / "d.json").string(), "--out", (dir / "r").string(), "--plot", "-q"});
@@ -96,7 +102,9 @@ TEST(Plots, SvgAndPdfFiguresAndALogScaleOfTheMagnitude) {
   std::ofstream(dir / "bad.json") << d.dump();
   const auto bad = cli({"check", (dir / "bad.json").string()});
   EXPECT_EQ(bad.rc, 2);
-  EXPECT_THAT(bad.err, ::testing::HasSubstr("/plots/0/file: plot needs \"file\": a file name without folders ending in .png, .svg or .pdf"));
+  EXPECT_THAT(bad.err,
+              ::testing::HasSubstr(
+                  "/plots/0/file: plot needs \"file\": a file name without folders ending in .png, .svg or .pdf"));
 }
 
 TEST(Plots, EightOverlaidRunsHaveEightColours) {
@@ -121,9 +129,9 @@ TEST(Plots, EightOverlaidRunsHaveEightColours) {
 
 TEST(Plots, TheWorkPrecisionPlotHasALegendColouredBySolverFamily) {
   const fs::path out = temp_dir("wp_legend");
-  const auto r = cli({"compare", source_path("diagrams/mass_spring_damper_pd.json"), "--solvers", "bdf:rtol=1e-4",
-                      "bdf:rtol=1e-6", "adams:rtol=1e-5", "rk4:dt=1e-3", "--reference", "bdf:rtol=1e-10", "--out",
-                      out.string()});
+  const auto r =
+      cli({"compare", source_path("diagrams/mass_spring_damper_pd.json"), "--solvers", "bdf:rtol=1e-4", "bdf:rtol=1e-6",
+           "adams:rtol=1e-5", "rk4:dt=1e-3", "--reference", "bdf:rtol=1e-10", "--out", out.string()});
   ASSERT_EQ(r.rc, 0) << r.err;
   EXPECT_TRUE(starts_with_bytes(out / "work_precision.png", kPng));
   const std::string gp = slurp(out / "compare.gp");

@@ -41,10 +41,9 @@ TEST(Plugins, EveryLoadingErrorIsClearAndHarmless) {
   std::ofstream(text) << "this is not an ELF file\n";
   expect_load_error(text.string(), "cannot be loaded as a shared library");
   expect_load_error(NO_ENTRY_PLUGIN_PATH, "has no entry point blocksim_plugin");
-  expect_load_error(WRONG_VERSION_PLUGIN_PATH, "was built for plugin API version " +
-                                                   std::to_string(BLOCKSIM_PLUGIN_API_VERSION + 998) +
-                                                   ", this blocksim has version " +
-                                                   std::to_string(BLOCKSIM_PLUGIN_API_VERSION));
+  expect_load_error(WRONG_VERSION_PLUGIN_PATH,
+                    "was built for plugin API version " + std::to_string(BLOCKSIM_PLUGIN_API_VERSION + 998) +
+                        ", this blocksim has version " + std::to_string(BLOCKSIM_PLUGIN_API_VERSION));
   expect_load_error(DUPLICATE_PLUGIN_PATH, "block type \"gain\" is already registered (by built-in)");
   expect_load_error(THROWING_PLUGIN_PATH, "threw while registering its blocks: license server unreachable");
   expect_load_error(BLOCKSIM_SOURCE_DIR, "is a directory");
@@ -129,8 +128,9 @@ TEST(Plugins, ASubsystemsOwnPluginListIsReadRelativeToItsFile) {
   // The plugin is among the files the run was made from, with its digest.
   bool recorded = false;
   for (const auto& src : d.spec.sources)
-    recorded = recorded || (src.role == "plugin" && fs::path(src.path) == fs::canonical(dir / "sub" / "lib" / "libgood.so") &&
-                            src.sha256.size() == 64);
+    recorded =
+        recorded || (src.role == "plugin" && fs::path(src.path) == fs::canonical(dir / "sub" / "lib" / "libgood.so") &&
+                     src.sha256.size() == 64);
   EXPECT_TRUE(recorded);
   // y' = -y + 1 from 0: y(1) = 1 - e^-1.
   SimulationResult r = simulate(*d.diagram, d.spec.simulation);

@@ -28,8 +28,9 @@ TEST(Reference, CosineMatchesScenarios) {
 }
 
 TEST(Reference, QuinticIsRestToRest) {
-  auto b = registry().create("reference", {{"kind", "quintic"}, {"q_start", {0.0, 1.0}}, {"q_end", {1.0, -1.0}},
-                                            {"t_start", 0.5}, {"duration", 2.0}});
+  auto b = registry().create(
+      "reference",
+      {{"kind", "quintic"}, {"q_start", {0.0, 1.0}}, {"q_end", {1.0, -1.0}}, {"t_start", 0.5}, {"duration", 2.0}});
   BlockHarness h(*b);
   EXPECT_NEAR(h.output("yr", 0.0)[1], 1.0, 1e-15);
   EXPECT_NEAR(h.output("yr", 2.5)[0], 1.0, 1e-15);

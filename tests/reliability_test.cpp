@@ -17,7 +17,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-
 const std::string kMsd = source_path("diagrams/mass_spring_damper_pd.json");
 
 TEST(CommandLine, BadOptionValuesGetExitCode2AndNameTheOption) {
@@ -147,23 +146,27 @@ TEST(RunTimeFaults, NonFiniteOutputNamesBlockPortAndTime) {
     LoadedDiagram d = load_diagram_text(std::string(R"({"name": "nan", "blocks": [
         {"name": "bad", "type": "nan_after"}, {"name": "x", "type": "integrator"}],
       "connections": [{"from": "bad.y", "to": "x.u"}],
-      "simulation": {"t_final": 1, "output_interval": 0.1, "dt": 0.01, "solver": ")") + solver + "\"}}",
+      "simulation": {"t_final": 1, "output_interval": 0.1, "dt": 0.01, "solver": ")") +
+                                            solver + "\"}}",
                                         reg);
     auto r = simulate(*d.diagram, d.spec.simulation);
     EXPECT_FALSE(r.complete) << solver;
-    EXPECT_THAT(r.failure, ::testing::HasSubstr("block \"bad\" (nan_after) output \"y\"[0] is NaN at t = 0.5")) << solver;
+    EXPECT_THAT(r.failure, ::testing::HasSubstr("block \"bad\" (nan_after) output \"y\"[0] is NaN at t = 0.5"))
+        << solver;
     EXPECT_GE(r.rows(), 5u) << "the rows before the fault are kept";
     EXPECT_NEAR(r.t_reached, 0.5, 0.02) << solver;
   }
 }
 
 TEST(RunTimeFaults, TooManyStatesForDenseBdfIsRefusedNotAllocatedAndKluRunsThem) {
-  nlohmann::json j = {{"name", "big"},
-                      {"blocks", {{{"name", "x"}, {"type", "integrator"}, {"params", {{"size", 100000}}}},
-                                  {{"name", "zero"}, {"type", "constant"}, {"params", {{"value", std::vector<double>(100000, 0.0)}}}}}},
-                      {"connections", {{{"from", "zero.y"}, {"to", "x.u"}}}},
-                      {"simulation", {{"t_final", 1.0}, {"output_interval", 0.5}}},
-                      {"log", {"x.y"}}};
+  nlohmann::json j = {
+      {"name", "big"},
+      {"blocks",
+       {{{"name", "x"}, {"type", "integrator"}, {"params", {{"size", 100000}}}},
+        {{"name", "zero"}, {"type", "constant"}, {"params", {{"value", std::vector<double>(100000, 0.0)}}}}}},
+      {"connections", {{{"from", "zero.y"}, {"to", "x.u"}}}},
+      {"simulation", {{"t_final", 1.0}, {"output_interval", 0.5}}},
+      {"log", {"x.y"}}};
   j["simulation"]["linear_solver"] = "dense";
   auto r = run_json(j);
   EXPECT_FALSE(r.complete);
@@ -246,8 +249,8 @@ TEST_P(StopSignal, StopsTheRunAndKeepsItsResults) {
   fs::create_directories(out);
   std::ofstream(out / "long.json") << d.dump();
   const std::string cmd = "timeout -s " + GetParam() + " --preserve-status 2 " + std::string(BLOCKSIM_EXE) + " run " +
-                          (out / "long.json").string() + " -I " + BLOCKSIM_SOURCE_DIR + " --out " + (out / "res").string() +
-                          " > /dev/null 2>&1";
+                          (out / "long.json").string() + " -I " + BLOCKSIM_SOURCE_DIR + " --out " +
+                          (out / "res").string() + " > /dev/null 2>&1";
   const int status = std::system(cmd.c_str());
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 1);

@@ -129,8 +129,8 @@ TEST(Recorder, PeakMemoryOfARunDoesNotGrowWithItsLength) {
   if (BLOCKSIM_UNDER_SANITIZER) GTEST_SKIP() << "a sanitizer's own memory (shadow, quarantine) swamps the figure";
   const fs::path dir = temp_dir("peak");
   auto peak = [&](const std::string& tf) {
-    const std::string cmd = std::string(BLOCKSIM_EXE) + " run " + kFig5 + " -q --format csv,hdf5,mat --t-final " +
-                            tf + " --out " + (dir / tf).string();
+    const std::string cmd = std::string(BLOCKSIM_EXE) + " run " + kFig5 + " -q --format csv,hdf5,mat --t-final " + tf +
+                            " --out " + (dir / tf).string();
     EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
     return nlohmann::json::parse(slurp(dir / tf / "stats.json")).at("peak_memory_mib").get<double>();
   };
@@ -203,9 +203,11 @@ TEST(ResultsFolder, RecordsTheFilesReadWithDigestsAndAFlattenedDiagramThatReprod
   fs::create_directories(dir / "subsystems");
   const fs::path src = fs::path(BLOCKSIM_SOURCE_DIR) / "diagrams";
   fs::copy_file(src / "fig5_nmpc_estimator49.json", dir / "fig5.json");
-  fs::copy_file(src / "subsystems" / "nmpc_observer_estimator49.json", dir / "subsystems" / "nmpc_observer_estimator49.json");
+  fs::copy_file(src / "subsystems" / "nmpc_observer_estimator49.json",
+                dir / "subsystems" / "nmpc_observer_estimator49.json");
   const fs::path sub = dir / "subsystems" / "nmpc_observer_estimator49.json";
-  auto r = cli({"run", (dir / "fig5.json").string(), "--out", (dir / "a").string(), "--t-final", "0.6", "--rtol", "1e-7", "-q"});
+  auto r = cli(
+      {"run", (dir / "fig5.json").string(), "--out", (dir / "a").string(), "--t-final", "0.6", "--rtol", "1e-7", "-q"});
   ASSERT_EQ(r.rc, 0) << r.err;
   const auto stats = nlohmann::json::parse(slurp(dir / "a" / "stats.json"));
   ASSERT_EQ(stats["sources"].size(), 2u) << stats.dump(2);
@@ -230,7 +232,8 @@ TEST(ResultsFolder, RecordsTheFilesReadWithDigestsAndAFlattenedDiagramThatReprod
   r = cli({"run", (dir / "a" / "diagram.flat.json").string(), "--out", (dir / "b").string(), "-q"});
   ASSERT_EQ(r.rc, 0) << r.err;
   EXPECT_EQ(slurp(dir / "b" / "signals.csv"), slurp(dir / "a" / "signals.csv"));
-  r = cli({"run", (dir / "fig5.json").string(), "--out", (dir / "c").string(), "--t-final", "0.6", "--rtol", "1e-7", "-q"});
+  r = cli(
+      {"run", (dir / "fig5.json").string(), "--out", (dir / "c").string(), "--t-final", "0.6", "--rtol", "1e-7", "-q"});
   ASSERT_EQ(r.rc, 0) << r.err;
   EXPECT_NE(slurp(dir / "c" / "signals.csv"), slurp(dir / "a" / "signals.csv"));
   // A name with '/' is for flattened files only.
@@ -335,13 +338,13 @@ TEST(ResultsOptions, BadFormatsLogsAndDecimationAreBadInput) {
     std::vector<std::string> args;
     std::string message;
   };
-  for (const auto& c : std::vector<Case>{
-           {{"--format", "xlsx"}, "--format: unknown format \"xlsx\" (known: csv, hdf5, mat)"},
-           {{"--every", "0"}, "--every: expected a whole number from 1 to 1e9"},
-           {{"--every", "ten"}, "--every: expected a whole number"},
-           {{"--log", "plant.y:0"}, "--log plant.y:0: after the colon comes how often to log"},
-           {{"--log", "plant.nope"}, "--log: block \"plant\""},
-           {{"--compression", "zstd"}, "--compression: expected none, gzip or gzip:N"}}) {
+  for (const auto& c :
+       std::vector<Case>{{{"--format", "xlsx"}, "--format: unknown format \"xlsx\" (known: csv, hdf5, mat)"},
+                         {{"--every", "0"}, "--every: expected a whole number from 1 to 1e9"},
+                         {{"--every", "ten"}, "--every: expected a whole number"},
+                         {{"--log", "plant.y:0"}, "--log plant.y:0: after the colon comes how often to log"},
+                         {{"--log", "plant.nope"}, "--log: block \"plant\""},
+                         {{"--compression", "zstd"}, "--compression: expected none, gzip or gzip:N"}}) {
     std::vector<std::string> args = {"run", kFig5, "--out", out.string()};
     args.insert(args.end(), c.args.begin(), c.args.end());
     const auto r = cli(args);
@@ -367,7 +370,8 @@ TEST(WriterThread, RowsAndAFaultAreTheSameAsWhenTheSolverThreadEvaluates) {
   // 30 000 rows are more blocks than the writer's pool holds: the solver must hand a block
   // over after the writer found the fault, and learns of it there.
   LoadedDiagram d = load_diagram_text(text, reg);
-  const blocksim::testing::InlineAndThreaded r = blocksim::testing::run_inline_and_threaded(*d.diagram, d.spec.simulation);
+  const blocksim::testing::InlineAndThreaded r =
+      blocksim::testing::run_inline_and_threaded(*d.diagram, d.spec.simulation);
   ASSERT_FALSE(r.inline_run.complete);
   EXPECT_NE(r.inline_run.failure.find("block \"g\" (gain) output \"y\"[0] is inf at t = 1.798"), std::string::npos)
       << r.inline_run.failure;
@@ -404,9 +408,10 @@ TEST(WriterThread, RowsTheSolverThreadEvaluatesWhenTheWriterIsBehindAreTheSame) 
                {"name": "g", "type": "gain", "params": {"k": 1e308}}],
     "connections": [{"from": "one.y", "to": "clock.u"}, {"from": "clock.y", "to": "g.u"}],
     "log": ["clock.y", "g.y"],
-    "simulation": {"t_final": 30, "output_interval": 0.001}})", reg);
-  for (const auto& [diagram, settings] : {std::pair{fig5.diagram.get(), s},
-                                          std::pair{overflow.diagram.get(), overflow.spec.simulation}}) {
+    "simulation": {"t_final": 30, "output_interval": 0.001}})",
+                                             reg);
+  for (const auto& [diagram, settings] :
+       {std::pair{fig5.diagram.get(), s}, std::pair{overflow.diagram.get(), overflow.spec.simulation}}) {
     const blocksim::testing::InlineAndThreaded r = blocksim::testing::run_inline_and_threaded(*diagram, settings, 0);
     const SimulationResult& inline_run = r.inline_run;
     const SimulationResult& shared = r.threaded;

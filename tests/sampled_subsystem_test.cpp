@@ -31,7 +31,9 @@ struct Folder {
   explicit Folder(const std::string& name) : dir(testing::temp_dir(name)) { fs::create_directories(dir); }
   ~Folder() { fs::remove_all(dir); }
   void write(const std::string& file, const json& j) const { std::ofstream(dir / file) << j.dump(2); }
-  LoadedDiagram load(const json& d) const { return load_diagram_text(d.dump(), registry(), (dir / "top.json").string()); }
+  LoadedDiagram load(const json& d) const {
+    return load_diagram_text(d.dump(), registry(), (dir / "top.json").string());
+  }
 };
 
 // Rows at the sample instants k T: (k, value of `col`).
@@ -41,7 +43,8 @@ std::vector<std::pair<long, double>> at_samples(const SimulationResult& r, const
   EXPECT_GE(c, 0) << col;
   for (std::size_t i = 0; i < r.rows(); ++i) {
     const long k = std::lround(r.times[i] / T);
-    if (std::abs(r.times[i] - k * T) < 1e-12) out.emplace_back(k, r.values[i * r.columns.size() + static_cast<std::size_t>(c)]);
+    if (std::abs(r.times[i] - k * T) < 1e-12)
+      out.emplace_back(k, r.values[i * r.columns.size() + static_cast<std::size_t>(c)]);
   }
   return out;
 }
@@ -57,7 +60,8 @@ TEST(SampledSubsystem, AGainSampledInASubsystemIsTheZohLoopExactlyAtTheSamples) 
                        {"blocks", {{{"name", "k"}, {"type", "gain"}, {"params", {{"k", -K}}}}}}});
   const json d = {{"name", "loop"},
                   {"blocks",
-                   {{{"name", "plant"}, {"type", "state_space"},
+                   {{{"name", "plant"},
+                     {"type", "state_space"},
                      {"params", {{"A", {{-a}}}, {"B", {{b}}}, {"C", {{1.0}}}, {"x0", 1.0}}}},
                     {{"name", "c"}, {"subsystem", "ctl.json"}, {"sample_time", T}}}},
                   {"connections", {{{"from", "plant.y"}, {"to", "c.y"}}, {{"from", "c.u"}, {"to", "plant.u"}}}},
@@ -89,20 +93,25 @@ TEST(SampledSubsystem, AGainSampledInASubsystemIsTheZohLoopExactlyAtTheSamples) 
 TEST(SampledSubsystem, InnerStatesAdvanceByTheMethodsRecurrence) {
   const double p = 20.0, T = 0.01;
   Folder f("sampled_lag");
-  f.write("lag.json", {{"name", "lag"},
-                       {"interface", {{"inputs", {{"u", "ss.u"}}}, {"outputs", {{"y", "ss.y"}}}}},
-                       {"blocks", {{{"name", "ss"}, {"type", "state_space"},
-                                    {"params", {{"A", {{-p}}}, {"B", {{p}}}, {"C", {{1.0}}}}}}}}});
+  f.write("lag.json",
+          {{"name", "lag"},
+           {"interface", {{"inputs", {{"u", "ss.u"}}}, {"outputs", {{"y", "ss.y"}}}}},
+           {"blocks",
+            {{{"name", "ss"}, {"type", "state_space"}, {"params", {{"A", {{-p}}}, {"B", {{p}}}, {"C", {{1.0}}}}}}}}});
   struct Case {
     const char* method;
     int substeps;
   };
   for (const Case c : {Case{"euler", 1}, Case{"rk4", 1}, Case{"rk4", 3}, Case{"euler", 4}, Case{"exact", 1}}) {
     const json d = {{"name", "lag_run"},
-                    {"blocks", {{{"name", "one"}, {"type", "constant"}, {"params", {{"value", 1.0}}}},
-                                {{"name", "lag"}, {"subsystem", "lag.json"}, {"sample_time", T},
-                                 {"method", c.method}, {"substeps", c.substeps}},
-                                {{"name", "i"}, {"type", "integrator"}}}},
+                    {"blocks",
+                     {{{"name", "one"}, {"type", "constant"}, {"params", {{"value", 1.0}}}},
+                      {{"name", "lag"},
+                       {"subsystem", "lag.json"},
+                       {"sample_time", T},
+                       {"method", c.method},
+                       {"substeps", c.substeps}},
+                      {{"name", "i"}, {"type", "integrator"}}}},
                     {"connections", {{{"from", "one.y"}, {"to", "lag.u"}}, {{"from", "lag.y"}, {"to", "i.u"}}}},
                     {"log", {"lag.y", "i.y"}},
                     {"simulation", {{"t_final", 0.3}, {"output_interval", T}}}};
@@ -111,7 +120,8 @@ TEST(SampledSubsystem, InnerStatesAdvanceByTheMethodsRecurrence) {
     ASSERT_TRUE(r.complete) << r.failure;
     const double z = -p * T / c.substeps;
     const std::string m = c.method;
-    const double R1 = m == "euler" ? 1 + z : (m == "rk4" ? 1 + z + z * z / 2 + z * z * z / 6 + z * z * z * z / 24 : std::exp(z));
+    const double R1 =
+        m == "euler" ? 1 + z : (m == "rk4" ? 1 + z + z * z / 2 + z * z * z / 6 + z * z * z * z / 24 : std::exp(z));
     const double R = std::pow(R1, c.substeps);
     int n = 0;
     for (const auto& [k, y] : at_samples(r, "lag/ss.y[0]", T)) {
@@ -139,9 +149,12 @@ TEST(SampledSubsystem, Figure5EulerFailsOnTheUnitCircleAndTracksInsideIt) {
   EXPECT_LT(std::abs(1.0 + s * 9e-5), 1.0);
   auto run = [](const std::string& method, double ts) {
     LoadOptions o;
-    o.set = {{"controller.method", method}, {"controller.sample_time", ts}, {"simulation.dt", ts},
+    o.set = {{"controller.method", method},
+             {"controller.sample_time", ts},
+             {"simulation.dt", ts},
              {"simulation.t_final", 1.0}};
-    LoadedDiagram d = load_diagram(std::string(BLOCKSIM_SOURCE_DIR) + "/diagrams/fig5_sampled_estimator49.json", registry(), o);
+    LoadedDiagram d =
+        load_diagram(std::string(BLOCKSIM_SOURCE_DIR) + "/diagrams/fig5_sampled_estimator49.json", registry(), o);
     return simulate(*d.diagram, d.spec.simulation);
   };
   const SimulationResult euler = run("euler", 1e-4);
@@ -154,7 +167,8 @@ TEST(SampledSubsystem, Figure5EulerFailsOnTheUnitCircleAndTracksInsideIt) {
     const int c0 = r.column("tracking_error.y[0]"), c1 = r.column("tracking_error.y[1]");
     for (std::size_t i = 0; i < r.rows(); ++i)
       if (r.times[i] >= 0.5)
-        worst = std::max({worst, std::abs(r.values[i * r.columns.size() + c0]), std::abs(r.values[i * r.columns.size() + c1])});
+        worst = std::max(
+            {worst, std::abs(r.values[i * r.columns.size() + c0]), std::abs(r.values[i * r.columns.size() + c1])});
     EXPECT_LT(worst, 1e-4) << m << " at Ts = " << ts;
   }
 }
@@ -163,8 +177,11 @@ TEST(SampledSubsystem, Figure5EulerFailsOnTheUnitCircleAndTracksInsideIt) {
 TEST(SampledSubsystem, SetOnTheCommandLineSamplesAContinuousSubsystemAsTheFileDoes) {
   const std::string dir = std::string(BLOCKSIM_SOURCE_DIR) + "/diagrams/";
   LoadOptions o;
-  o.set = {{"controller.sample_time", 1e-4},      {"controller.method", "rk4"}, {"simulation.solver", "rk4"},
-           {"simulation.output_interval", 1e-3}, {"simulation.t_final", 0.5}};
+  o.set = {{"controller.sample_time", 1e-4},
+           {"controller.method", "rk4"},
+           {"simulation.solver", "rk4"},
+           {"simulation.output_interval", 1e-3},
+           {"simulation.t_final", 0.5}};
   LoadedDiagram a = load_diagram(dir + "fig5_nmpc_estimator49.json", registry(), o);
   o.set = {{"simulation.t_final", 0.5}};
   LoadedDiagram b = load_diagram(dir + "fig5_sampled_estimator49.json", registry(), o);
@@ -203,7 +220,8 @@ TEST(SampledSubsystem, BadSamplingIsReportedWhereItIsWritten) {
            {plus({{"sample_time", -0.1}}), "/blocks/1/sample_time", "the period Ts = -0.1 must be > 0"},
            {plus({{"sample_time", {0.1, 0.2}}}), "/blocks/1/sample_time", "the offset 0.2 must be in [0, Ts)"},
            {plus({{"sample_time", "fast"}}), "/blocks/1/sample_time", "sample_time must be Ts or [Ts, offset]"},
-           {plus({{"sample_time", 0.1}, {"method", "rk45"}}), "/blocks/1/method", "method must be \"euler\", \"rk4\" or \"exact\""},
+           {plus({{"sample_time", 0.1}, {"method", "rk45"}}), "/blocks/1/method",
+            "method must be \"euler\", \"rk4\" or \"exact\""},
            {plus({{"sample_time", 0.1}, {"substeps", 0}}), "/blocks/1/substeps", "substeps must be a whole number"},
            {plus({{"method", "euler"}}), "/blocks/1/method", "give its \"sample_time\" too"},
            {json{{"name", "c"}, {"subsystem", "dctl.json"}, {"sample_time", 0.1}}, "/blocks/1/sample_time",
@@ -228,19 +246,24 @@ TEST(SampledSubsystem, ExactRefusesANonlinearInnerBlockWithTheReason) {
   Folder f("sampled_exact_nonlinear");
   f.write("sq.json", {{"name", "sq"},
                       {"interface", {{"inputs", {{"u", "e.u"}}}, {"outputs", {{"y", "i.y"}}}}},
-                      {"blocks", {{{"name", "e"}, {"type", "expression"}, {"params", {{"inputs", {{"u", 1}}}, {"outputs", {{"y", "u[0] * u[0]"}}}}}},
-                                  {{"name", "i"}, {"type", "integrator"}}}},
+                      {"blocks",
+                       {{{"name", "e"},
+                         {"type", "expression"},
+                         {"params", {{"inputs", {{"u", 1}}}, {"outputs", {{"y", "u[0] * u[0]"}}}}}},
+                        {{"name", "i"}, {"type", "integrator"}}}},
                       {"connections", {{{"from", "e.y"}, {"to", "i.u"}}}}});
   const json d = {{"name", "nl"},
-                  {"blocks", {{{"name", "c"}, {"type", "constant"}, {"params", {{"value", 2.0}}}},
-                              {{"name", "s"}, {"subsystem", "sq.json"}, {"sample_time", 0.1}, {"method", "exact"}},
-                              {{"name", "g"}, {"type", "gain"}}}},
+                  {"blocks",
+                   {{{"name", "c"}, {"type", "constant"}, {"params", {{"value", 2.0}}}},
+                    {{"name", "s"}, {"subsystem", "sq.json"}, {"sample_time", 0.1}, {"method", "exact"}},
+                    {{"name", "g"}, {"type", "gain"}}}},
                   {"connections", {{{"from", "c.y"}, {"to", "s.u"}}, {{"from", "s.y"}, {"to", "g.u"}}}},
                   {"simulation", {{"t_final", 1.0}}}};
   LoadedDiagram ld = f.load(d);
   const SimulationResult r = simulate(*ld.diagram, ld.spec.simulation);
   EXPECT_FALSE(r.complete);
-  EXPECT_NE(r.failure.find("method \"exact\" needs linear time-invariant inner blocks"), std::string::npos) << r.failure;
+  EXPECT_NE(r.failure.find("method \"exact\" needs linear time-invariant inner blocks"), std::string::npos)
+      << r.failure;
 }
 
 // compare on a sampled diagram; its default reference is RK4 at a tenth of the sample
@@ -250,7 +273,8 @@ TEST(SampledSubsystem, CompareRunsOnTheSampledDiagram) {
   const auto r = cli({"compare", std::string(BLOCKSIM_SOURCE_DIR) + "/diagrams/fig5_sampled_estimator49.json", "--out",
                       out.string(), "--t-final", "0.2", "--solvers", "rk4:dt=1e-4", "adams", "--no-plots"});
   EXPECT_EQ(r.rc, 0) << r.err << r.out;
-  EXPECT_NE(r.out.find("reference rk4:dt=1e-05: the diagram has sample hits (every 0.0001 s)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("reference rk4:dt=1e-05: the diagram has sample hits (every 0.0001 s)"), std::string::npos)
+      << r.out;
   EXPECT_NE(r.out.find("rk4"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("adams"), std::string::npos) << r.out;
   fs::remove_all(out);

@@ -64,7 +64,8 @@ TEST(Stability, TheCompositeSystemsPolesAreTheLawsAndTheObserversAndTheBoundFoll
   const double tau = 1e-3, k1 = 10 / (3 * tau * tau), k2 = 5 / (2 * tau);
   std::vector<std::complex<double>> want;
   for (int joint = 0; joint < 2; ++joint)
-    for (auto roots : {quadratic_roots(k2, k1), quadratic_roots(3000.0, 4e6)}) want.insert(want.end(), roots.begin(), roots.end());
+    for (auto roots : {quadratic_roots(k2, k1), quadratic_roots(3000.0, 4e6)})
+      want.insert(want.end(), roots.begin(), roots.end());
   for (const auto& c : rep.composites) {
     EXPECT_TRUE(c.hurwitz);
     ASSERT_EQ(c.poles.size(), want.size());
@@ -107,7 +108,6 @@ TEST(Stability, TheCommandReportsBothChecks) {
   ASSERT_EQ(r.rc, 0) << r.err;
   EXPECT_THAT(r.out, ::testing::HasSubstr("nothing to check"));
 }
-
 
 // On figure 2's run the observer error settles where e_obs1' = e_obs2 - h1 e_obs1 = 0 and
 // e_obs2' = delta - h2 e_obs1 = 0: then |delta| / |e_obs| = h2 |e1| / (|e1| sqrt(1 + h1^2))

@@ -41,7 +41,8 @@ class StiffProblem : public ::testing::TestWithParam<std::string> {};
 TEST_P(StiffProblem, EndPointAtRtol1e8AgreesWithTheReferenceToSixDigits) {
   std::vector<std::string> set = {"simulation.rtol=1e-8", "simulation.atol=1e-12"};
   // Robertson's y2 is 2e-13 at the end: its absolute tolerance must be far below that.
-  if (GetParam() == "robertson") set = {"simulation.rtol=1e-8", "simulation.atol=1e-18", "simulation.state_atol={\"rober\": [1e-18, 1e-22, 1e-18]}"};
+  if (GetParam() == "robertson")
+    set = {"simulation.rtol=1e-8", "simulation.atol=1e-18", "simulation.state_atol={\"rober\": [1e-18, 1e-22, 1e-18]}"};
   const LoadedDiagram d = load_stiff(GetParam(), set);
   const SimulationResult r = simulate(*d.diagram, d.spec.simulation);
   ASSERT_TRUE(r.complete) << r.failure;
@@ -59,8 +60,7 @@ TEST(Robertson, TightRunMatchesTheTestSetReferenceAt1e11) {
   ASSERT_TRUE(r.complete) << r.failure;
   ASSERT_EQ(r.times.back(), 1e11);
   const double published[3] = {0.2083340149701255e-07, 0.8333360770334713e-13, 0.9999999791665050};
-  for (int i = 0; i < 3; ++i)
-    EXPECT_NEAR(r.x_final[i] / published[i], 1.0, 1e-7) << "y" << i + 1;
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(r.x_final[i] / published[i], 1.0, 1e-7) << "y" << i + 1;
 }
 
 // SUNDIALS' cvRoberts_dns (examples/cvode/serial/cvRoberts_dns.out of SUNDIALS 6.4.1, as
@@ -92,7 +92,8 @@ TEST(Robertson, WithTheExampleSettingsReproducesCvRobertsDns) {
     EXPECT_EQ(r.times[k + 1], p.t);
     for (int i = 0; i < 3; ++i)
       // To the example's 7 printed digits (half a unit of the last one).
-      EXPECT_NEAR(r.at(k + 1, static_cast<std::size_t>(i)), p.y[i], 0.5e-6 * std::pow(10.0, std::floor(std::log10(std::abs(p.y[i])))))
+      EXPECT_NEAR(r.at(k + 1, static_cast<std::size_t>(i)), p.y[i],
+                  0.5e-6 * std::pow(10.0, std::floor(std::log10(std::abs(p.y[i])))))
           << "t = " << p.t << ", y" << i + 1;
   }
 }
@@ -103,14 +104,16 @@ TEST(Robertson, TheDiagramAsShippedIsAsAccurateAsItsTolerancesAsk) {
   ASSERT_TRUE(r.complete) << r.failure;
   ASSERT_EQ(r.rows(), 13u);  // t = 0, then exactly the 12 output times
   const double atol[3] = {1e-8, 1e-14, 1e-6};
-  const LoadedDiagram tight = load_stiff("robertson", {"simulation.rtol=1e-10", "simulation.state_atol={\"rober\": [1e-20, 1e-24, 1e-20]}"});
+  const LoadedDiagram tight =
+      load_stiff("robertson", {"simulation.rtol=1e-10", "simulation.state_atol={\"rober\": [1e-20, 1e-24, 1e-20]}"});
   const SimulationResult truth = simulate(*tight.diagram, tight.spec.simulation);
   ASSERT_TRUE(truth.complete) << truth.failure;
   ASSERT_EQ(truth.rows(), 13u);
   for (std::size_t k = 1; k < 13; ++k)
     for (int i = 0; i < 3; ++i) {
       const double y = truth.at(k, static_cast<std::size_t>(i));
-      EXPECT_LE(std::abs(r.at(k, static_cast<std::size_t>(i)) - y), 10 * (1e-4 * std::abs(y) + atol[i])) << "t = " << r.times[k] << ", y" << i + 1;
+      EXPECT_LE(std::abs(r.at(k, static_cast<std::size_t>(i)) - y), 10 * (1e-4 * std::abs(y) + atol[i]))
+          << "t = " << r.times[k] << ", y" << i + 1;
     }
   // The last row is the step that ends at 4e10, not an interpolation past it: it differs
   // from the example's (6.934511e-08) in the second digit, as much as rtol 1e-4 allows there.
@@ -118,7 +121,8 @@ TEST(Robertson, TheDiagramAsShippedIsAsAccurateAsItsTolerancesAsk) {
 }
 
 TEST(Robertson, TightRunMatchesTheTrueSolutionWhereTheExampleIsOffInTheFourthDigit) {
-  const LoadedDiagram d = load_stiff("robertson", {"simulation.rtol=1e-10", "simulation.state_atol={\"rober\": [1e-20, 1e-24, 1e-20]}"});
+  const LoadedDiagram d =
+      load_stiff("robertson", {"simulation.rtol=1e-10", "simulation.state_atol={\"rober\": [1e-20, 1e-24, 1e-20]}"});
   const SimulationResult r = simulate(*d.diagram, d.spec.simulation);
   ASSERT_TRUE(r.complete) << r.failure;
   EXPECT_GE(digits_at_end(d, r), 7.0);
@@ -154,12 +158,14 @@ TEST(Robertson, DirkWithArkRobertsonsNewtonSettingsTakesAFractionOfTheSteps) {
 }
 
 TEST(Robertson, MassIsConservedToTheToleranceAlongTheRun) {
-  const LoadedDiagram d = load_stiff("robertson", {"simulation.output_times={\"log_from\": 1e-6, \"to\": 4e10, \"per_decade\": 4}"});
+  const LoadedDiagram d =
+      load_stiff("robertson", {"simulation.output_times={\"log_from\": 1e-6, \"to\": 4e10, \"per_decade\": 4}"});
   const SimulationResult r = simulate(*d.diagram, d.spec.simulation);
   ASSERT_TRUE(r.complete) << r.failure;
   ASSERT_GT(r.rows(), 60u);
   double worst = 0;
-  for (std::size_t k = 0; k < r.rows(); ++k) worst = std::max(worst, std::abs(r.at(k, 0) + r.at(k, 1) + r.at(k, 2) - 1));
+  for (std::size_t k = 0; k < r.rows(); ++k)
+    worst = std::max(worst, std::abs(r.at(k, 0) + r.at(k, 1) + r.at(k, 2) - 1));
   EXPECT_LT(worst, 1e-6);  // rtol 1e-4: BDF keeps linear invariants up to its Newton error
 }
 
@@ -167,11 +173,13 @@ TEST(OutputTimes, RowsAtExactlyTheListedAndLogSpacedInstants) {
   const LoadedDiagram d = load_stiff("robertson");
   const std::vector<double>& t = d.spec.simulation.output_times;
   ASSERT_EQ(t.size(), 12u);
-  for (int k = 0; k < 12; ++k) EXPECT_EQ(t[static_cast<std::size_t>(k)], std::strtod(("4e" + std::to_string(k - 1)).c_str(), nullptr));
+  for (int k = 0; k < 12; ++k)
+    EXPECT_EQ(t[static_cast<std::size_t>(k)], std::strtod(("4e" + std::to_string(k - 1)).c_str(), nullptr));
   // A list, with t_final not in it: its row comes anyway.
-  json j = {{"name", "x"},
-            {"blocks", {{{"name", "e"}, {"type", "ode"}, {"params", {{"states", {{"x", 1.0}}}, {"derivatives", {"-x"}}}}}}},
-            {"simulation", {{"t_final", 3.0}, {"rtol", 1e-10}, {"atol", 1e-12}, {"output_times", {0.1, 0.25, 1.7}}}}};
+  json j = {
+      {"name", "x"},
+      {"blocks", {{{"name", "e"}, {"type", "ode"}, {"params", {{"states", {{"x", 1.0}}}, {"derivatives", {"-x"}}}}}}},
+      {"simulation", {{"t_final", 3.0}, {"rtol", 1e-10}, {"atol", 1e-12}, {"output_times", {0.1, 0.25, 1.7}}}}};
   const SimulationResult r = run_json(j);
   ASSERT_TRUE(r.complete);
   EXPECT_EQ(r.times, (std::vector<double>{0.0, 0.1, 0.25, 1.7, 3.0}));
@@ -182,9 +190,10 @@ TEST(OutputTimes, RowsAtExactlyTheListedAndLogSpacedInstants) {
 }
 
 TEST(OutputTimes, BadListsAreReportedWhereTheyAre) {
-  json j = {{"name", "x"},
-            {"blocks", {{{"name", "e"}, {"type", "ode"}, {"params", {{"states", {{"x", 1.0}}}, {"derivatives", {"-x"}}}}}}},
-            {"simulation", {{"t_final", 3.0}, {"output_times", {0.1, 0.1}}}}};
+  json j = {
+      {"name", "x"},
+      {"blocks", {{{"name", "e"}, {"type", "ode"}, {"params", {{"states", {{"x", 1.0}}}, {"derivatives", {"-x"}}}}}}},
+      {"simulation", {{"t_final", 3.0}, {"output_times", {0.1, 0.1}}}}};
   EXPECT_TRUE(has_problem(problems(j.dump()), "/simulation/output_times/1", "must increase"));
   j["simulation"]["output_times"] = {1.0, 4.0};
   EXPECT_TRUE(has_problem(problems(j.dump()), "/simulation/output_times/1", "outside [t_start, t_final]"));
@@ -199,11 +208,15 @@ TEST(OutputTimes, BadListsAreReportedWhereTheyAre) {
 
 TEST(StateAtol, UnknownBlocksAndWrongSizesAreReported) {
   json j = {{"name", "x"},
-            {"blocks", {{{"name", "e"}, {"type", "ode"}, {"params", {{"states", {{"x", {1.0, 2.0}}}}, {"derivatives", {"-x[0]", "-x[1]"}}}}}}},
+            {"blocks",
+             {{{"name", "e"},
+               {"type", "ode"},
+               {"params", {{"states", {{"x", {1.0, 2.0}}}}, {"derivatives", {"-x[0]", "-x[1]"}}}}}}},
             {"simulation", {{"t_final", 1.0}, {"state_atol", {{"f", 1e-9}}}}}};
   EXPECT_TRUE(has_problem(problems(j.dump()), "/simulation/state_atol/f", "no block \"f\""));
   j["simulation"]["state_atol"] = {{"e", {1e-9, 1e-9, 1e-9}}};
-  EXPECT_TRUE(has_problem(problems(j.dump()), "/simulation/state_atol/e", "3 tolerances for block \"e\", which has 2 states"));
+  EXPECT_TRUE(
+      has_problem(problems(j.dump()), "/simulation/state_atol/e", "3 tolerances for block \"e\", which has 2 states"));
   j["simulation"]["state_atol"] = {{"e", -1.0}};
   EXPECT_TRUE(has_problem(problems(j.dump()), "/simulation/state_atol/e", "number > 0"));
 }

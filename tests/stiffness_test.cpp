@@ -7,9 +7,11 @@ namespace {
 
 std::string linear(const std::string& A, const std::string& x0, double t_final, const std::string& extra = "") {
   return R"({"name": "lin", "blocks": [{"name": "z", "type": "constant"},
-      {"name": "ss", "type": "state_space", "params": {"A": )" + A + R"(, "B": [[0], [0]], "C": [[1, 0]], "x0": )" + x0 +
+      {"name": "ss", "type": "state_space", "params": {"A": )" +
+         A + R"(, "B": [[0], [0]], "C": [[1, 0]], "x0": )" + x0 +
          R"(}}], "connections": [{"from": "z.y", "to": "ss.u"}],
-      "simulation": {"t_final": )" + std::to_string(t_final) + extra + "}}";
+      "simulation": {"t_final": )" +
+         std::to_string(t_final) + extra + "}}";
 }
 
 TEST(Stiffness, Figure5ObserverEigenvaluesAreTheRootsOfItsCharacteristicPolynomial) {
@@ -113,7 +115,8 @@ TEST(Stiffness, EulerJustAboveAndBelowItsStableStep) {
     return run_text(R"({"name": "lin", "blocks": [{"name": "z", "type": "constant"},
         {"name": "ss", "type": "state_space", "params": {"A": [[-5000]], "B": [[0]], "C": [[1]], "x0": 1}}],
         "connections": [{"from": "z.y", "to": "ss.u"}],
-        "simulation": {"t_final": 4, "solver": "euler", "dt": )" + fmt_number(dt) + "}}");
+        "simulation": {"t_final": 4, "solver": "euler", "dt": )" +
+                    fmt_number(dt) + "}}");
   };
   const auto below = run(0.99 * h), above = run(1.01 * h);
   EXPECT_TRUE(below.complete) << below.failure;

@@ -70,7 +70,9 @@ TEST(Subsystems, ErrorsNameThePathThroughTheHierarchy) {
                               "): /blocks/1/params/k: parameter k must be a number or an array of rows"))
       << dump(p);
   EXPECT_THAT(dump(p), ::testing::Not(::testing::HasSubstr("is not connected"))) << "no follow-on errors";
-  EXPECT_TRUE(has_problem(p, "/blocks/3/params/gain", "subsystem \"ctrl\" exposes no parameter \"gain\" (exposed: kp, limit; any inner parameter is set as \"block.param\")"))
+  EXPECT_TRUE(has_problem(p, "/blocks/3/params/gain",
+                          "subsystem \"ctrl\" exposes no parameter \"gain\" (exposed: kp, limit; any inner parameter "
+                          "is set as \"block.param\")"))
       << dump(p);
 }
 
@@ -83,7 +85,8 @@ TEST(Subsystems, AnUnconnectedExposedInputIsReportedOnceByTheInstancesNameWhereI
     if (c["to"] != "ctrl.v") kept.push_back(c);
   d["connections"] = kept;
   Diagnostics p = problems(d.dump());
-  EXPECT_TRUE(has_problem(p, "/blocks/3", "input ctrl.v of subsystem \"ctrl\" (1 element(s)) is not connected (it feeds ctrl/law/kd.u)"))
+  EXPECT_TRUE(has_problem(
+      p, "/blocks/3", "input ctrl.v of subsystem \"ctrl\" (1 element(s)) is not connected (it feeds ctrl/law/kd.u)"))
       << dump(p);
   EXPECT_EQ(p.size(), 1u) << dump(p);
   EXPECT_THAT(dump(p), ::testing::Not(::testing::HasSubstr("ctrl/law/kd.u (1 element(s)) is not connected")));
@@ -119,7 +122,8 @@ TEST(Subsystems, AnInstanceSetsAnyInnerParameterAsBlockDotParam) {
   for (auto& b : inner["blocks"])
     if (b["name"] == "controller") b["params"] = {{"estimatr.L", 50}, {"law.tau_rr", 1}};
   Diagnostics p = problems(inner.dump());
-  EXPECT_THAT(dump(p), ::testing::HasSubstr("subsystem \"controller\" has no block \"estimatr\" (did you mean \"estimator\"?)"));
+  EXPECT_THAT(dump(p),
+              ::testing::HasSubstr("subsystem \"controller\" has no block \"estimatr\" (did you mean \"estimator\"?)"));
   EXPECT_THAT(dump(p), ::testing::HasSubstr("unknown parameter \"tau_rr\""));
 }
 
@@ -134,9 +138,10 @@ TEST(Subsystems, AnExposedInputWithADefaultIsFedFromInsideUnlessConnected) {
                {"name": "g", "type": "gain", "params": {"k": 3}}]})";
   auto top = [&](bool connect) {
     nlohmann::json d = {{"name", "top"},
-                        {"blocks", {{{"name", "s"}, {"subsystem", (dir / "sub.json").string()}},
-                                    {{"name", "five"}, {"type", "constant"}, {"params", {{"value", 5}}}},
-                                    {{"name", "i"}, {"type", "integrator"}}}},
+                        {"blocks",
+                         {{{"name", "s"}, {"subsystem", (dir / "sub.json").string()}},
+                          {{"name", "five"}, {"type", "constant"}, {"params", {{"value", 5}}}},
+                          {{"name", "i"}, {"type", "integrator"}}}},
                         {"connections", {{{"from", "s.y"}, {"to", "i.u"}}}},
                         {"simulation", {{"t_final", 1.0}}},
                         {"log", {"i.y"}}};
@@ -151,7 +156,7 @@ TEST(Subsystems, AnExposedInputWithADefaultIsFedFromInsideUnlessConnected) {
   };
   const auto inside = run(top(false)), outside = run(top(true));
   ASSERT_TRUE(inside.complete && outside.complete) << inside.failure << outside.failure;
-  EXPECT_NEAR(value_at(inside, "i.y[0]", 1.0), 6.0, 1e-6);   // integral of 3 * 2 over 1 s
+  EXPECT_NEAR(value_at(inside, "i.y[0]", 1.0), 6.0, 1e-6);    // integral of 3 * 2 over 1 s
   EXPECT_NEAR(value_at(outside, "i.y[0]", 1.0), 15.0, 1e-6);  // integral of 3 * 5
 }
 
@@ -188,12 +193,20 @@ TEST(Subsystems, ThePaperControllerSubsystemReproducesTheFlatFigure5Loop) {
   }
   flat["blocks"] = blocks;
   flat["connections"] = sub["connections"];
-  for (const auto& c : std::vector<std::pair<std::string, std::string>>{
-           {"saturation.y", "plant.u"}, {"disturbance.y", "plant.b"}, {"plant.y", "observer.y"},
-           {"ref.yr", "law.yr"}, {"ref.yr", "estimator.yr"}, {"ref.yrd", "law.yrd"}, {"ref.yrd", "estimator.yrd"},
-           {"ref.yrdd", "law.yrdd"}, {"plant.y", "tracking_error.u1"}, {"ref.yr", "tracking_error.u2"},
-           {"plant.x", "observer_error.u1"}, {"observer.xh", "observer_error.u2"},
-           {"observer.xh1", "estimator.q"}, {"observer.xh2", "estimator.qd"}})
+  for (const auto& c : std::vector<std::pair<std::string, std::string>>{{"saturation.y", "plant.u"},
+                                                                        {"disturbance.y", "plant.b"},
+                                                                        {"plant.y", "observer.y"},
+                                                                        {"ref.yr", "law.yr"},
+                                                                        {"ref.yr", "estimator.yr"},
+                                                                        {"ref.yrd", "law.yrd"},
+                                                                        {"ref.yrd", "estimator.yrd"},
+                                                                        {"ref.yrdd", "law.yrdd"},
+                                                                        {"plant.y", "tracking_error.u1"},
+                                                                        {"ref.yr", "tracking_error.u2"},
+                                                                        {"plant.x", "observer_error.u1"},
+                                                                        {"observer.xh", "observer_error.u2"},
+                                                                        {"observer.xh1", "estimator.q"},
+                                                                        {"observer.xh2", "estimator.qd"}})
     flat["connections"].push_back({{"from", c.first}, {"to", c.second}});
   flat.erase("log");
   flat.erase("plots");

@@ -18,8 +18,8 @@ namespace {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 using testing::cli;
-using testing::slurp;
 using ::testing::HasSubstr;
+using testing::slurp;
 
 // wave = A sin(2 pi t) (A = 2), decay' = -decay from 1 (decay = e^-t), level = a constant;
 // 0 to 6 s logged every 1 ms.
@@ -60,9 +60,12 @@ MetricSpec metric(MetricKind k, const std::string& signal, double from = -INFINI
 
 TEST(SweepMetrics, MatchTheClosedFormsOfASineAndAnExponential) {
   const double A = 2.0, h = 1e-3, pi = std::numbers::pi;
-  std::vector<MetricSpec> ms = {metric(MetricKind::max_abs, "wave.y[0]"),       metric(MetricKind::rms, "wave.y[0]"),
-                                metric(MetricKind::mean, "wave.y[0]"),          metric(MetricKind::final_value, "wave.y[0]"),
-                                metric(MetricKind::max, "decay.y[0]"),          metric(MetricKind::min, "decay.y[0]"),
+  std::vector<MetricSpec> ms = {metric(MetricKind::max_abs, "wave.y[0]"),
+                                metric(MetricKind::rms, "wave.y[0]"),
+                                metric(MetricKind::mean, "wave.y[0]"),
+                                metric(MetricKind::final_value, "wave.y[0]"),
+                                metric(MetricKind::max, "decay.y[0]"),
+                                metric(MetricKind::min, "decay.y[0]"),
                                 metric(MetricKind::max_abs, "wave.y[0]", 0.3, 0.4)};
   MetricSpec at = metric(MetricKind::at, "wave.y[0]");
   at.time = 0.3;  // on the grid
@@ -78,7 +81,7 @@ TEST(SweepMetrics, MatchTheClosedFormsOfASineAndAnExponential) {
   const auto v = metrics_of(signals_diagram(), ms);
   ASSERT_EQ(v.size(), ms.size());
   EXPECT_NEAR(v[0], A, A * (1 - std::cos(2 * pi * h / 2)) + 1e-12);  // the peak is at most h/2 from a row
-  EXPECT_NEAR(v[1], A / std::sqrt(2.0), 1e-6);                         // whole periods
+  EXPECT_NEAR(v[1], A / std::sqrt(2.0), 1e-6);                       // whole periods
   EXPECT_NEAR(v[2], 0.0, 1e-6);
   EXPECT_NEAR(v[3], A * std::sin(2 * pi * 6.0), 1e-9);
   EXPECT_NEAR(v[4], 1.0, 1e-12);
@@ -94,7 +97,8 @@ TEST(SweepMetrics, MatchTheClosedFormsOfASineAndAnExponential) {
 
 TEST(SweepMetrics, AWholePortGivesAColumnPerElementAndAMissingSignalIsNamed) {
   const std::vector<std::string> cols = {"level.y[0]", "level.y[1]", "wave.y[0]"};
-  std::vector<MetricSpec> ms = {metric(MetricKind::final_value, "level.y"), metric(MetricKind::final_value, "wave.y[0]")};
+  std::vector<MetricSpec> ms = {metric(MetricKind::final_value, "level.y"),
+                                metric(MetricKind::final_value, "wave.y[0]")};
   ms[0].name = "lv";
   ms[1].name = "w";
   EXPECT_EQ(metric_columns(ms, cols), (std::vector<std::string>{"lv[0]", "lv[1]", "w"}));
@@ -172,8 +176,10 @@ TEST(SweepSpecs, ProblemsAreReportedAtTheirJsonPaths) {
   testing::expect_input_error([] { parse_grid_option("x.v=1,two"); }, {"--grid", "two", "not a finite number"});
   // Axis arithmetic that overflows: a range wider than a double, an affine target to inf.
   Diagnostics d3;
-  parse_sweep_spec(json::parse(R"({"grid": [{"name": "w", "param": "x.v", "values": {"from": -1e308, "to": 1e308, "num": 3}}],
-    "metrics": [{"name": "m", "kind": "max_abs", "signal": "a.b"}]})"), "spec.json", d3);
+  parse_sweep_spec(
+      json::parse(R"({"grid": [{"name": "w", "param": "x.v", "values": {"from": -1e308, "to": 1e308, "num": 3}}],
+    "metrics": [{"name": "m", "kind": "max_abs", "signal": "a.b"}]})"),
+      "spec.json", d3);
   EXPECT_TRUE(testing::has_problem(d3, "/grid/0/values", "wider than a double holds")) << d3.to_string("x");
   Diagnostics d4;
   const SweepSpec big = parse_sweep_spec(json::parse(R"({"grid": [{"name": "w", "values": [1, 10],
@@ -213,7 +219,8 @@ TEST(Sweeps, SummaryIsTheSameBytesWithOneOrTwoJobsAndFromMergedShards) {
   auto two = cli({"sweep", "--spec", sp, "--jobs", "2", "-o", (dir / "j2").string(), "-q"});
   ASSERT_EQ(two.rc, 0) << two.err;
   for (int k = 0; k < 3; ++k) {
-    auto r = cli({"sweep", "--spec", sp, "--shard", std::to_string(k) + "/3", "-o", (dir / ("s" + std::to_string(k))).string(), "-q"});
+    auto r = cli({"sweep", "--spec", sp, "--shard", std::to_string(k) + "/3", "-o",
+                  (dir / ("s" + std::to_string(k))).string(), "-q"});
     ASSERT_EQ(r.rc, 0) << r.err;
   }
   auto m = cli({"sweep-merge", (dir / "s2").string(), (dir / "s0").string(), (dir / "s1").string(), "-o", o});
@@ -249,12 +256,18 @@ TEST(Sweeps, MergeRefusesMissingOrForeignShards) {
   const fs::path dir = testing::temp_dir("sweep_merge_bad");
   const fs::path spec = write_case(dir, kSpec);
   for (int k = 0; k < 2; ++k)
-    ASSERT_EQ(cli({"sweep", "--spec", spec.string(), "--shard", std::to_string(k) + "/3", "-o", (dir / ("s" + std::to_string(k))).string(), "-q"}).rc, 0);
+    ASSERT_EQ(cli({"sweep", "--spec", spec.string(), "--shard", std::to_string(k) + "/3", "-o",
+                   (dir / ("s" + std::to_string(k))).string(), "-q"})
+                  .rc,
+              0);
   auto r = cli({"sweep-merge", (dir / "s0").string(), (dir / "s1").string(), "-o", (dir / "m").string()});
   EXPECT_EQ(r.rc, kExitBadInput);
   EXPECT_THAT(r.err, HasSubstr("missing: 2"));
-  ASSERT_EQ(cli({"sweep", "--spec", spec.string(), "--seed", "12", "--shard", "2/3", "-o", (dir / "s2").string(), "-q"}).rc, 0);
-  r = cli({"sweep-merge", (dir / "s0").string(), (dir / "s1").string(), (dir / "s2").string(), "-o", (dir / "m").string()});
+  ASSERT_EQ(
+      cli({"sweep", "--spec", spec.string(), "--seed", "12", "--shard", "2/3", "-o", (dir / "s2").string(), "-q"}).rc,
+      0);
+  r = cli(
+      {"sweep-merge", (dir / "s0").string(), (dir / "s1").string(), (dir / "s2").string(), "-o", (dir / "m").string()});
   EXPECT_EQ(r.rc, kExitBadInput);
   EXPECT_THAT(r.err, HasSubstr("another sweep"));
 }
@@ -406,7 +419,8 @@ TEST(Sweeps, ProgressLineAndPlotsOfMetricsAgainstAxesAndHistograms) {
   EXPECT_THAT(r.err, HasSubstr("sweep: 12/12 runs, 0 failed,"));
   EXPECT_THAT(r.err, HasSubstr("runs/s"));
   EXPECT_THAT(r.out, HasSubstr("plots: 6 figure(s)"));  // 3 metrics x (1 grid axis + histograms)
-  for (const char* f : {"sweep_peak_vs_amp.png", "sweep_lv_vs_amp.png", "sweep_fin_histogram.png", "sweep_lv_histogram.png"}) {
+  for (const char* f :
+       {"sweep_peak_vs_amp.png", "sweep_lv_vs_amp.png", "sweep_fin_histogram.png", "sweep_lv_histogram.png"}) {
     const std::string png = slurp(dir / "o" / "plots" / f);
     EXPECT_EQ(png.substr(0, 4), "\x89PNG") << f;
   }
@@ -418,13 +432,14 @@ TEST(Sweeps, ProgressLineAndPlotsOfMetricsAgainstAxesAndHistograms) {
   const SummaryTable t = read_summary_table(dir / "o" / "summary.csv");
   std::vector<double> worst(3, 0.0);
   for (const auto& row : t.rows)
-    worst[static_cast<std::size_t>(std::stod(row[t.column("amp")]) - 1)] =
-        std::max(worst[static_cast<std::size_t>(std::stod(row[t.column("amp")]) - 1)], std::stod(row[t.column("peak")]));
+    worst[static_cast<std::size_t>(std::stod(row[t.column("amp")]) - 1)] = std::max(
+        worst[static_cast<std::size_t>(std::stod(row[t.column("amp")]) - 1)], std::stod(row[t.column("peak")]));
   std::istringstream data(slurp(dir / "o" / "plots" / "sweep_peak_vs_amp.csv"));
   std::string line;
   for (int i = 0; i < 3; ++i) {
     ASSERT_TRUE(std::getline(data, line));
-    EXPECT_NEAR(std::stod(line.substr(line.find(',') + 1)), worst[static_cast<std::size_t>(i)], 1e-12 * worst[static_cast<std::size_t>(i)]);
+    EXPECT_NEAR(std::stod(line.substr(line.find(',') + 1)), worst[static_cast<std::size_t>(i)],
+                1e-12 * worst[static_cast<std::size_t>(i)]);
   }
   // A signed metric: the value of the largest magnitude, with its sign (the bias is normal).
   std::vector<double> fin(3, 0.0);

@@ -75,9 +75,7 @@ inline SimulationResult run_text(const std::string& text) {
   return simulate(*d.diagram, d.spec.simulation);
 }
 
-inline std::string source_path(const std::string& rel) {
-  return std::string(BLOCKSIM_SOURCE_DIR) + "/" + rel;
-}
+inline std::string source_path(const std::string& rel) { return std::string(BLOCKSIM_SOURCE_DIR) + "/" + rel; }
 
 }  // namespace blocksim::testing
 

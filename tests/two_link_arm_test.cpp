@@ -120,21 +120,20 @@ double energy(const TwoLinkParams& p, const Eigen::Vector4d& x) {
 }
 
 void expect_energy_conserved(double g) {
-  nlohmann::json d = {
-      {"name", "free_arm"},
-      {"blocks", {{{"name", "zero"}, {"type", "constant"}, {"params", {{"value", {0.0, 0.0}}}}},
-                  {{"name", "arm"}, {"type", "two_link_arm"},
-                   {"params", {{"g", g}, {"q0", {0.3, -0.4}}, {"qd0", {2.0, -1.5}}}}}}},
-      {"connections", {{{"from", "zero.y"}, {"to", "arm.u"}}}},
-      {"simulation", {{"t_final", 3.0}, {"rtol", 1e-11}, {"atol", 1e-12}, {"output_interval", 0.01}}},
-      {"log", {"arm.x"}}};
+  nlohmann::json d = {{"name", "free_arm"},
+                      {"blocks",
+                       {{{"name", "zero"}, {"type", "constant"}, {"params", {{"value", {0.0, 0.0}}}}},
+                        {{"name", "arm"},
+                         {"type", "two_link_arm"},
+                         {"params", {{"g", g}, {"q0", {0.3, -0.4}}, {"qd0", {2.0, -1.5}}}}}}},
+                      {"connections", {{{"from", "zero.y"}, {"to", "arm.u"}}}},
+                      {"simulation", {{"t_final", 3.0}, {"rtol", 1e-11}, {"atol", 1e-12}, {"output_interval", 0.01}}},
+                      {"log", {"arm.x"}}};
   auto r = run_json(d);
   ASSERT_TRUE(r.complete) << r.failure;
   TwoLinkParams p;
   p.g = g;
-  auto state = [&](std::size_t i) {
-    return Eigen::Vector4d(r.at(i, 0), r.at(i, 1), r.at(i, 2), r.at(i, 3));
-  };
+  auto state = [&](std::size_t i) { return Eigen::Vector4d(r.at(i, 0), r.at(i, 1), r.at(i, 2), r.at(i, 3)); };
   const double E0 = energy(p, state(0));
   double drift = 0, motion = 0;
   for (std::size_t i = 1; i < r.rows(); ++i) {

@@ -32,7 +32,11 @@ TEST(UncertaintyEstimator45, UpdateLawIsGammaInvDinvBtPe) {
 
 TEST(UncertaintyEstimator45, RejectsMatricesThatAreNotPositiveDefinite) {
   expect_input_error([] { registry().create("uncertainty_estimator_45", {{"P", -1.0}}); }, {"P", "positive definite"});
-  expect_input_error([] { registry().create("uncertainty_estimator_45", {{"Gamma", {{1.0, 2.0}, {2.0, 1.0}}}}); }, {"Gamma", "positive definite"});
+  expect_input_error(
+      [] {
+        registry().create("uncertainty_estimator_45", {{"Gamma", {{1.0, 2.0}, {2.0, 1.0}}}});
+      },
+      {"Gamma", "positive definite"});
   expect_input_error([] { registry().create("uncertainty_estimator_45", {{"P", 1.0}, {"Q", 1.0}}); }, {"P", "Q"});
 }
 

@@ -40,9 +40,7 @@ UrdfArmModel urdf_model(const std::string& rel, Eigen::Vector3d g = {0, 0, -9.81
   return UrdfArmModel(o);
 }
 
-double rel_diff(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
-  return (a - b).norm() / std::max(1.0, b.norm());
-}
+double rel_diff(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) { return (a - b).norm() / std::max(1.0, b.norm()); }
 
 TEST(UrdfArm, TheTwoLinkUrdfIsThePapersArmTo1e12At1000States) {
   const UrdfArmModel u = urdf_model("diagrams/arms/two_link.urdf", {0, -9.81, 0});
@@ -158,11 +156,14 @@ TEST_P(RealArms, EnergyIsConservedWithoutTorqueOrFrictionOver5s) {
       {"blocks",
        {{{"name", "plant"},
          {"type", "rigid_arm"},
-         {"params", {{"model", model}, {"q0", std::vector<double>(q0.data(), q0.data() + n)},
-                     {"qd0", std::vector<double>(qd0.data(), qd0.data() + n)}}}},
+         {"params",
+          {{"model", model},
+           {"q0", std::vector<double>(q0.data(), q0.data() + n)},
+           {"qd0", std::vector<double>(qd0.data(), qd0.data() + n)}}}},
         {{"name", "zero"}, {"type", "constant"}, {"params", {{"value", std::vector<double>(n, 0.0)}}}}}},
       {"connections", {{{"from", "zero.y"}, {"to", "plant.u"}}}},
-      {"simulation", {{"t_final", 5.0}, {"solver", "bdf"}, {"rtol", 1e-11}, {"atol", 1e-12}, {"output_interval", 0.05}}},
+      {"simulation",
+       {{"t_final", 5.0}, {"solver", "bdf"}, {"rtol", 1e-11}, {"atol", 1e-12}, {"output_interval", 0.05}}},
       {"log", {"plant.x"}}};
   const SimulationResult r = run_json(d);
   ASSERT_TRUE(r.complete) << r.failure;
@@ -215,13 +216,14 @@ TEST(UrdfArm, ThePapersBlocksTakeASixJointModel) {
   const nlohmann::json ur5 = {{"type", "urdf"}, {"file", source_path("diagrams/arms/ur5.urdf")}};
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> r(-1, 1);
-  for (const char* type : {"rigid_arm", "high_gain_observer", "nmpc_law", "nmpc_general_law", "feedback_linearization_law",
-                           "uncertainty_estimator_45", "uncertainty_estimator_49"}) {
+  for (const char* type : {"rigid_arm", "high_gain_observer", "nmpc_law", "nmpc_general_law",
+                           "feedback_linearization_law", "uncertainty_estimator_45", "uncertainty_estimator_49"}) {
     SCOPED_TRACE(type);
     const BlockPtr b = registry().create(type, {{"model", ur5}});
     std::vector<std::unique_ptr<ScratchBase>> scratch;
     std::vector<ScratchBase*> ptrs;
-    for (int i = 0; i < b->num_scratch(); ++i) scratch.push_back(b->make_scratch(i)), ptrs.push_back(scratch.back().get());
+    for (int i = 0; i < b->num_scratch(); ++i)
+      scratch.push_back(b->make_scratch(i)), ptrs.push_back(scratch.back().get());
     std::vector<Eigen::VectorXd> u;
     for (int i = 0; i < b->num_inputs(); ++i) {
       const int sz = b->input_port(i).size;
@@ -280,16 +282,28 @@ TEST(UrdfArm, PrismaticFixedRevoluteAndContinuousJointsHaveTheHandComputedGravit
       "<robot name=\"mixed\"><link name=\"world\"/>"
       "<joint name=\"lift\" type=\"prismatic\"><parent link=\"world\"/><child link=\"carriage\"/>"
       "<axis xyz=\"0 0 1\"/><limit lower=\"-1\" upper=\"1\" effort=\"500\" velocity=\"1\"/></joint>"
-      "<link name=\"carriage\">" + inertial(m1, "0 0 0") + "</link>"
+      "<link name=\"carriage\">" +
+      inertial(m1, "0 0 0") +
+      "</link>"
       "<joint name=\"bracket\" type=\"fixed\"><parent link=\"carriage\"/><child link=\"bracket\"/>"
-      "<origin xyz=\"0 0 " + std::to_string(zb) + "\"/></joint>"
-      "<link name=\"bracket\">" + inertial(mb, "0 0 0") + "<visual><geometry><box size=\"1 1 1\"/></geometry></visual></link>"
+      "<origin xyz=\"0 0 " +
+      std::to_string(zb) +
+      "\"/></joint>"
+      "<link name=\"bracket\">" +
+      inertial(mb, "0 0 0") +
+      "<visual><geometry><box size=\"1 1 1\"/></geometry></visual></link>"
       "<joint name=\"shoulder\" type=\"revolute\"><parent link=\"bracket\"/><child link=\"arm\"/>"
       "<axis xyz=\"0 1 0\"/><limit lower=\"-2\" upper=\"2\" effort=\"100\" velocity=\"3\"/></joint>"
-      "<link name=\"arm\">" + inertial(m2, std::to_string(lc) + " 0 0") + "</link>"
+      "<link name=\"arm\">" +
+      inertial(m2, std::to_string(lc) + " 0 0") +
+      "</link>"
       "<joint name=\"roll\" type=\"continuous\"><parent link=\"arm\"/><child link=\"hand\"/>"
-      "<origin xyz=\"" + std::to_string(L) + " 0 0\"/><axis xyz=\"1 0 0\"/></joint>"
-      "<link name=\"hand\">" + inertial(m3, "0 0 " + std::to_string(r)) + "</link>"
+      "<origin xyz=\"" +
+      std::to_string(L) +
+      " 0 0\"/><axis xyz=\"1 0 0\"/></joint>"
+      "<link name=\"hand\">" +
+      inertial(m3, "0 0 " + std::to_string(r)) +
+      "</link>"
       "<transmission name=\"t\"><type>SimpleTransmission</type></transmission>"
       "<gazebo reference=\"arm\"/></robot>";
   UrdfArmModel::Options o;
@@ -317,13 +331,17 @@ TEST(UrdfArm, PrismaticFixedRevoluteAndContinuousJointsHaveTheHandComputedGravit
 TEST(UrdfArm, AnInertialsRotationTurnsItsTensor) {
   auto arm = [](const std::string& name, const std::string& rpy, const std::string& tensor) {
     const std::string j = "<limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/>";
-    return write_temp(name,
-                      "<robot name=\"r\"><link name=\"b\"/>"
-                      "<joint name=\"j1\" type=\"revolute\"><parent link=\"b\"/><child link=\"l1\"/><axis xyz=\"0 0 1\"/>" + j +
-                      "</joint><link name=\"l1\">" + inertial(1, "0.2 0 0") + "</link>"
-                      "<joint name=\"j2\" type=\"revolute\"><parent link=\"l1\"/><child link=\"l2\"/><origin xyz=\"0.4 0 0\"/>"
-                      "<axis xyz=\"1 0 0\"/>" + j + "</joint><link name=\"l2\"><inertial><origin xyz=\"0.1 0.05 0\" rpy=\"" + rpy +
-                      "\"/><mass value=\"2\"/><inertia " + tensor + " ixz=\"0\" iyz=\"0\" izz=\"0.05\"/></inertial></link></robot>");
+    return write_temp(
+        name,
+        "<robot name=\"r\"><link name=\"b\"/>"
+        "<joint name=\"j1\" type=\"revolute\"><parent link=\"b\"/><child link=\"l1\"/><axis xyz=\"0 0 1\"/>" +
+            j + "</joint><link name=\"l1\">" + inertial(1, "0.2 0 0") +
+            "</link>"
+            "<joint name=\"j2\" type=\"revolute\"><parent link=\"l1\"/><child link=\"l2\"/><origin xyz=\"0.4 0 0\"/>"
+            "<axis xyz=\"1 0 0\"/>" +
+            j + "</joint><link name=\"l2\"><inertial><origin xyz=\"0.1 0.05 0\" rpy=\"" + rpy +
+            "\"/><mass value=\"2\"/><inertia " + tensor +
+            " ixz=\"0\" iyz=\"0\" izz=\"0.05\"/></inertial></link></robot>");
   };
   const double A = 0.1, B = 0.2, th = M_PI / 6, c = std::cos(th), s = std::sin(th);
   auto num = [](double v) {
@@ -376,19 +394,26 @@ TEST(UrdfArm, BadFilesAreNamedWithTheReason) {
   const std::string tree =
       "<robot name=\"t\"><link name=\"b\"/>"
       "<joint name=\"j1\" type=\"revolute\"><parent link=\"b\"/><child link=\"l1\"/><axis xyz=\"0 0 1\"/>"
-      "<limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint><link name=\"l1\">" + inertial(1, "0.1 0 0") + "</link>"
+      "<limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint><link name=\"l1\">" +
+      inertial(1, "0.1 0 0") +
+      "</link>"
       "<joint name=\"j2\" type=\"revolute\"><parent link=\"l1\"/><child link=\"l2\"/><axis xyz=\"0 0 1\"/>"
-      "<limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint><link name=\"l2\">" + inertial(1, "0.1 0 0") + "</link>"
+      "<limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint><link name=\"l2\">" +
+      inertial(1, "0.1 0 0") +
+      "</link>"
       "<joint name=\"j3\" type=\"revolute\"><parent link=\"l1\"/><child link=\"l3\"/><axis xyz=\"0 0 1\"/>"
-      "<limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint><link name=\"l3\">" + inertial(1, "0.1 0 0") + "</link></robot>";
+      "<limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint><link name=\"l3\">" +
+      inertial(1, "0.1 0 0") + "</link></robot>";
   const std::string tree_file = write_temp("tree", tree);
-  EXPECT_THAT(model_error({{"type", "urdf"}, {"file", tree_file}, {"tip", "l2"}}),
-              ::testing::HasSubstr("branches"));
+  EXPECT_THAT(model_error({{"type", "urdf"}, {"file", tree_file}, {"tip", "l2"}}), ::testing::HasSubstr("branches"));
   EXPECT_THAT(model_error(with(tree_file)), ::testing::HasSubstr("say which link is the tip"));
   auto one_link = [&](const std::string& inert) {
-    return write_temp("one", "<robot name=\"o\"><link name=\"b\"/><joint name=\"j\" type=\"revolute\"><parent link=\"b\"/>"
-                             "<child link=\"l\"/><axis xyz=\"0 0 1\"/><limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/>"
-                             "</joint><link name=\"l\">" + inert + "</link></robot>");
+    return write_temp(
+        "one",
+        "<robot name=\"o\"><link name=\"b\"/><joint name=\"j\" type=\"revolute\"><parent link=\"b\"/>"
+        "<child link=\"l\"/><axis xyz=\"0 0 1\"/><limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/>"
+        "</joint><link name=\"l\">" +
+            inert + "</link></robot>");
   };
   EXPECT_THAT(model_error(with(one_link(inertial(0, "0 0 0")))), ::testing::HasSubstr("mass must be > 0"));
   EXPECT_THAT(model_error(with(one_link(inertial(-1, "0 0 0")))), ::testing::HasSubstr("mass must be > 0"));
@@ -398,8 +423,9 @@ TEST(UrdfArm, BadFilesAreNamedWithTheReason) {
   // The error is at the setting that is wrong, in the block's parameters.
   EXPECT_THAT(model_error(with("/nonexistent/arm.urdf")), ::testing::HasSubstr("model/file"));
   EXPECT_THAT(model_error({{"type", "urdf"}, {"file", good}, {"tip", "link9"}}), ::testing::HasSubstr("model/tip"));
-  EXPECT_THAT(model_error({{"type", "urdf"}, {"file", good}, {"payload", {{"mass", 1}, {"inertia", {1, 1, -1, 0, 0, 0}}}}}),
-              ::testing::HasSubstr("model/payload"));
+  EXPECT_THAT(
+      model_error({{"type", "urdf"}, {"file", good}, {"payload", {{"mass", 1}, {"inertia", {1, 1, -1, 0, 0, 0}}}}}),
+      ::testing::HasSubstr("model/payload"));
 }
 
 TEST(UrdfArm, AKinematicLoopIsRefusedNotWalkedForEver) {
@@ -408,13 +434,15 @@ TEST(UrdfArm, AKinematicLoopIsRefusedNotWalkedForEver) {
     return "<joint name=\"" + name + "\" type=\"revolute\"><parent link=\"" + parent + "\"/><child link=\"" + child +
            "\"/><axis xyz=\"0 0 1\"/><limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint>";
   };
-  const std::string loop = write_temp("loop", "<robot name=\"loop\"><link name=\"b\"/><link name=\"l1\">" +
-                                                   inertial(1, "0.1 0 0") + "</link><link name=\"l2\">" + inertial(1, "0.1 0 0") +
-                                                   "</link>" + joint("j1", "b", "l1") + joint("j2", "l1", "l2") +
-                                                   joint("j3", "l2", "l1") + "</robot>");
+  const std::string loop =
+      write_temp("loop", "<robot name=\"loop\"><link name=\"b\"/><link name=\"l1\">" + inertial(1, "0.1 0 0") +
+                             "</link><link name=\"l2\">" + inertial(1, "0.1 0 0") + "</link>" + joint("j1", "b", "l1") +
+                             joint("j2", "l1", "l2") + joint("j3", "l2", "l1") + "</robot>");
   // On a thread of its own, so that a regression fails the test instead of hanging it.
   // (Detached: a thread that never ends is left behind, and dies with the process.)
-  std::packaged_task<std::string()> task([loop] { return model_error({{"type", "urdf"}, {"file", loop}, {"tip", "l2"}}); });
+  std::packaged_task<std::string()> task([loop] {
+    return model_error({{"type", "urdf"}, {"file", loop}, {"tip", "l2"}});
+  });
   std::future<std::string> result = task.get_future();
   std::thread(std::move(task)).detach();
   ASSERT_EQ(result.wait_for(std::chrono::seconds(30)), std::future_status::ready) << "the loop was walked for ever";
@@ -443,16 +471,18 @@ TEST(UrdfArm, ASaturationTakesTheUrdfsEffortLimits) {
 TEST(UrdfArm, APositionLimitEndsTheRunNamingTheJoint) {
   // The two-link URDF's joints stop at +-3.14159; the free arm, released at q1 = 3 rad (nearly
   // horizontal), falls through joint 1's upper limit.
-  const nlohmann::json model = {{"type", "urdf"}, {"file", source_path("diagrams/arms/two_link.urdf")}, {"gravity", {0, -9.81, 0}}};
-  nlohmann::json d = {
-      {"blocksim", 1},
-      {"name", "falling"},
-      {"blocks",
-       {{{"name", "plant"}, {"type", "rigid_arm"}, {"params", {{"model", model}, {"q0", {3.0, 0}}, {"position_limits", "stop"}}}},
-        {{"name", "zero"}, {"type", "constant"}, {"params", {{"value", {0, 0}}}}}}},
-      {"connections", {{{"from", "zero.y"}, {"to", "plant.u"}}}},
-      {"simulation", {{"t_final", 10.0}, {"output_interval", 0.01}}},
-      {"log", {"plant.y"}}};
+  const nlohmann::json model = {
+      {"type", "urdf"}, {"file", source_path("diagrams/arms/two_link.urdf")}, {"gravity", {0, -9.81, 0}}};
+  nlohmann::json d = {{"blocksim", 1},
+                      {"name", "falling"},
+                      {"blocks",
+                       {{{"name", "plant"},
+                         {"type", "rigid_arm"},
+                         {"params", {{"model", model}, {"q0", {3.0, 0}}, {"position_limits", "stop"}}}},
+                        {{"name", "zero"}, {"type", "constant"}, {"params", {{"value", {0, 0}}}}}}},
+                      {"connections", {{{"from", "zero.y"}, {"to", "plant.u"}}}},
+                      {"simulation", {{"t_final", 10.0}, {"output_interval", 0.01}}},
+                      {"log", {"plant.y"}}};
   const SimulationResult r = run_json(d);
   EXPECT_FALSE(r.complete);
   EXPECT_THAT(r.failure, ::testing::HasSubstr("position limit"));

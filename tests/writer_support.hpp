@@ -15,9 +15,9 @@
 namespace blocksim::testing {
 
 struct InlineAndThreaded {
-  SimulationResult inline_run;  // simulate() evaluating every row on the solver's thread
-  SimulationResult threaded;    // the same through a WriterThread (its status and stats)
-  SimulationResult kept;        // the rows the WriterThread's inner sink received
+  SimulationResult inline_run;     // simulate() evaluating every row on the solver's thread
+  SimulationResult threaded;       // the same through a WriterThread (its status and stats)
+  SimulationResult kept;           // the rows the WriterThread's inner sink received
   std::size_t rows_by_caller = 0;  // rows the solver's thread evaluated for the writer
 };
 

@@ -153,7 +153,8 @@ TEST(WrittenFiles, DrawReplacesALinkAtItsOutputAndItsTemporaryFilesInsteadOfWrit
   for (const char* name : {"d.dot", "d.svg"}) {
     fs::create_symlink(s.victim, s.out / name);
     fs::create_symlink(s.victim, s.out / (std::string(name) + ".dot.tmp"));
-    for (int n = 0; n < 50; ++n) fs::create_symlink(s.victim, s.out / (std::string(name) + "." + pid + "-" + std::to_string(n) + ".tmp"));
+    for (int n = 0; n < 50; ++n)
+      fs::create_symlink(s.victim, s.out / (std::string(name) + "." + pid + "-" + std::to_string(n) + ".tmp"));
   }
   for (const char* name : {"d.dot", "d.svg"}) {
     const auto r = cli({"draw", s.diagram.string(), "--out", (s.out / name).string()});
@@ -202,7 +203,8 @@ TEST(WrittenFiles, ASweepLeavesAUsersSummaryAloneAndNeverFollowsLinks) {
   const std::string pid = std::to_string(::getpid());
   for (const char* name : {"summary.csv", "timings.csv", "sweep.json", "summary.h5"}) {
     fs::create_symlink(s.victim, out2 / (std::string(name) + ".tmp"));
-    for (int n = 0; n < 100; ++n) fs::create_symlink(s.victim, out2 / (std::string(name) + "." + pid + "-" + std::to_string(n) + ".tmp"));
+    for (int n = 0; n < 100; ++n)
+      fs::create_symlink(s.victim, out2 / (std::string(name) + "." + pid + "-" + std::to_string(n) + ".tmp"));
   }
   r = cli({"sweep", "--spec", spec.string(), "-o", out2.string(), "-q"});
   ASSERT_EQ(r.rc, 0) << r.err;
@@ -212,7 +214,8 @@ TEST(WrittenFiles, ASweepLeavesAUsersSummaryAloneAndNeverFollowsLinks) {
 TEST(WrittenFiles, ASweepGoesOnWithTheThreadsTheSystemGives) {
   Scene s("sweep_threads");
   // 600 runs (--jobs is at most one thread per run).
-  json sweep = {{"diagram", "d.json"}, {"metrics", json::parse(R"([{"name": "peak", "kind": "max_abs", "signal": "wave.y[0]"}])")}};
+  json sweep = {{"diagram", "d.json"},
+                {"metrics", json::parse(R"([{"name": "peak", "kind": "max_abs", "signal": "wave.y[0]"}])")}};
   json values = json::array();
   for (int i = 0; i < 600; ++i) values.push_back(1.0 + i);
   sweep["grid"] = json::array({{{"name", "amp"}, {"param", "wave.amplitude"}, {"values", values}}});
@@ -254,7 +257,9 @@ TEST(WrittenFiles, SweepMergeRefusesAMergedFolderAndAnOutThatIsAShard) {
   const fs::path spec = write_sweep(s);
   for (int k = 0; k < 2; ++k)
     ASSERT_EQ(cli({"sweep", "--spec", spec.string(), "--shard", std::to_string(k) + "/2", "-o",
-                   (s.dir / ("s" + std::to_string(k))).string(), "-q"}).rc, 0);
+                   (s.dir / ("s" + std::to_string(k))).string(), "-q"})
+                  .rc,
+              0);
   const std::string s0 = (s.dir / "s0").string(), s1 = (s.dir / "s1").string();
   const std::string shard0 = slurp(s.dir / "s0" / "summary.csv");
   auto r = cli({"sweep-merge", s0, s1, "-o", s0});

@@ -12,16 +12,15 @@ namespace blocksim {
 
 using nlohmann::json;
 
-void print_block_types(const BlockRegistry& reg, const std::string& only, bool as_json,
-                       std::ostream& out) {
+void print_block_types(const BlockRegistry& reg, const std::string& only, bool as_json, std::ostream& out) {
   json all = json::array();
   for (const BlockType* t : reg.types()) {
     if (!only.empty() && t->name != only) continue;
     json j = {{"type", t->name}, {"description", t->description}, {"origin", t->origin}};
     json params = json::array();
     for (const auto& p : t->params) {
-      json pj = {{"name", p.name}, {"type", p.describe_type()}, {"description", p.description},
-                 {"schema", param_schema(p)}};
+      json pj = {
+          {"name", p.name}, {"type", p.describe_type()}, {"description", p.description}, {"schema", param_schema(p)}};
       pj["default"] = p.default_value ? *p.default_value : json(nullptr);
       if (!p.computed_default.empty()) pj["computed_default"] = p.computed_default;
       pj["required"] = p.required();
@@ -35,15 +34,13 @@ void print_block_types(const BlockRegistry& reg, const std::string& only, bool a
       auto blk = t->make(Params::defaults(t->params));
       for (int i = 0; i < blk->num_inputs(); ++i) {
         const auto& p = blk->input_port(i);
-        inputs.push_back({{"name", p.name}, {"size", p.size}, {"size_rule", p.doc},
-                          {"optional", p.optional}});
+        inputs.push_back({{"name", p.name}, {"size", p.size}, {"size_rule", p.doc}, {"optional", p.optional}});
       }
       for (int i = 0; i < blk->num_outputs(); ++i) {
         const auto& p = blk->output_port(i);
         json ft = json::array();
         for (int k : p.feedthrough) ft.push_back(blk->input_port(k).name);
-        outputs.push_back({{"name", p.name}, {"size", p.size}, {"size_rule", p.doc},
-                           {"feedthrough", ft}});
+        outputs.push_back({{"name", p.name}, {"size", p.size}, {"size_rule", p.doc}, {"feedthrough", ft}});
       }
       states = blk->num_states();
     } catch (const std::exception& e) {
@@ -85,7 +82,8 @@ json describe_subsystem(const DiagramForDrawing& d, const BlockRegistry& reg) {
     inputs.push_back({{"name", name}, {"size", size}, {"size_rule", rule}, {"optional", !ex.default_source.empty()}});
   }
   for (const auto& [name, ex] : spec.interface_outputs) {
-    outputs.push_back({{"name", name}, {"size", size_of(ex.targets.front(), true)}, {"size_rule", "from " + ex.targets.front()}});
+    outputs.push_back(
+        {{"name", name}, {"size", size_of(ex.targets.front(), true)}, {"size_rule", "from " + ex.targets.front()}});
   }
   for (const auto& [name, ex] : spec.interface_params) {
     json pj = {{"name", name}, {"type", "?"}, {"description", "sets " + joined(ex.targets)}, {"required", false}};
@@ -127,11 +125,10 @@ void print_type_entries(const json& all, bool as_json, std::ostream& out) {
       if (list.empty()) return;
       out << "  " << title << ":\n";
       for (const auto& p : list) {
-        out << "    " << std::left << std::setw(12) << p["name"].get<std::string>() << " size "
-            << p["size"].get<int>();
-        if (!p["size_rule"].get<std::string>().empty())
-          out << " (" << p["size_rule"].get<std::string>() << ")";
-        if (p.contains("optional") && p["optional"].get<bool>() && p["size_rule"].get<std::string>().find("when unconnected") == std::string::npos)
+        out << "    " << std::left << std::setw(12) << p["name"].get<std::string>() << " size " << p["size"].get<int>();
+        if (!p["size_rule"].get<std::string>().empty()) out << " (" << p["size_rule"].get<std::string>() << ")";
+        if (p.contains("optional") && p["optional"].get<bool>() &&
+            p["size_rule"].get<std::string>().find("when unconnected") == std::string::npos)
           out << ", optional (zeros if unconnected)";
         if (p.contains("feedthrough")) {
           std::string ft;
@@ -149,11 +146,11 @@ void print_type_entries(const json& all, bool as_json, std::ostream& out) {
       out << "  states: " << j["states_with_defaults"].get<int>() << " (with default parameters)\n";
     if (!j["params"].empty()) out << "  params:\n";
     for (const auto& p : j["params"]) {
-      out << "    " << std::left << std::setw(12) << p["name"].get<std::string>() << " "
-          << p["type"].get<std::string>() << ", "
-          << (p["required"].get<bool>()      ? std::string("required")
+      out << "    " << std::left << std::setw(12) << p["name"].get<std::string>() << " " << p["type"].get<std::string>()
+          << ", "
+          << (p["required"].get<bool>()        ? std::string("required")
               : p.contains("computed_default") ? "default " + p["computed_default"].get<std::string>()
-                                                 : "default " + p["default"].dump())
+                                               : "default " + p["default"].dump())
           << ": " << p["description"].get<std::string>() << "\n";
     }
     out << "\n";

@@ -1,7 +1,6 @@
 // `blocksim blocks` and `blocksim schema`: the block types (and subsystem files) and the diagram schema.
 #include <CLI/CLI.hpp>
 
-
 #include "app/commands.hpp"
 #include "app/commands/block_types.hpp"
 #include "app/commands/command.hpp"
@@ -21,9 +20,9 @@ namespace {
 class BlocksCommand final : public Command {
  public:
   CLI::App* add_to(CLI::App& app) override {
-  CLI::App* sub = app.add_subcommand("blocks", "list block types with their ports and parameters");
-  sub->add_flag("--json", json_, "machine-readable output");
-  sub->add_option("type", type_, "show only this block type");
+    CLI::App* sub = app.add_subcommand("blocks", "list block types with their ports and parameters");
+    sub->add_flag("--json", json_, "machine-readable output");
+    sub->add_option("type", type_, "show only this block type");
     return sub;
   }
 
@@ -40,7 +39,8 @@ class BlocksCommand final : public Command {
       DiagramForDrawing d = load_for_drawing(type_, registry, lo);
       if (!d.problems.empty()) throw InputError(type_, d.problems);
       if (!d.spec.has_interface)
-        throw InputError(type_ + ": has no \"interface\", so it is a diagram, not a subsystem (blocksim check describes it)");
+        throw InputError(type_ +
+                         ": has no \"interface\", so it is a diagram, not a subsystem (blocksim check describes it)");
       print_type_entries(json::array({describe_subsystem(d, registry)}), json_, out);
       return kExitOk;
     }
@@ -60,8 +60,9 @@ class BlocksCommand final : public Command {
 class SchemaCommand final : public Command {
  public:
   CLI::App* add_to(CLI::App& app) override {
-    return app.add_subcommand("schema", "print the JSON Schema (draft 2020-12) of diagram files, "
-                                        "with every block type (and those of --plugin)");
+    return app.add_subcommand("schema",
+                              "print the JSON Schema (draft 2020-12) of diagram files, "
+                              "with every block type (and those of --plugin)");
   }
 
   bool takes_set() const override { return false; }

@@ -1,7 +1,6 @@
 // `blocksim check`: load and validate diagrams (or subsystem files), listing every problem.
 #include <CLI/CLI.hpp>
 
-
 #include "app/commands.hpp"
 #include "app/commands/block_types.hpp"
 #include "app/commands/command.hpp"
@@ -23,8 +22,8 @@ namespace {
 class CheckCommand final : public Command {
  public:
   CLI::App* add_to(CLI::App& app) override {
-  CLI::App* sub = app.add_subcommand("check", "validate diagrams, listing every problem found");
-  sub->add_option("diagrams", files_, "diagram JSON files")->required();
+    CLI::App* sub = app.add_subcommand("check", "validate diagrams, listing every problem found");
+    sub->add_option("diagrams", files_, "diagram JSON files")->required();
     return sub;
   }
 
@@ -43,19 +42,22 @@ class CheckCommand final : public Command {
           const json desc = describe_subsystem(drawing_of(d.spec, registry), registry);
           auto ports = [](const json& list) {
             std::string s;
-            for (const auto& p : list) s += (s.empty() ? "" : ", ") + p["name"].get<std::string>() + "[" + std::to_string(p["size"].get<int>()) + "]";
+            for (const auto& p : list)
+              s += (s.empty() ? "" : ", ") + p["name"].get<std::string>() + "[" + std::to_string(p["size"].get<int>()) +
+                   "]";
             return s.empty() ? std::string("none") : s;
           };
-          out << f << ": ok as a subsystem (" << d.spec.blocks.size() << " blocks, " << desc["states_with_defaults"].get<int>()
-              << " states; inputs " << ports(desc["inputs"]) << "; outputs " << ports(desc["outputs"]) << "; "
-              << desc["params"].size() << " exposed parameters; `blocksim blocks " << f << "` describes them)\n";
+          out << f << ": ok as a subsystem (" << d.spec.blocks.size() << " blocks, "
+              << desc["states_with_defaults"].get<int>() << " states; inputs " << ports(desc["inputs"]) << "; outputs "
+              << ports(desc["outputs"]) << "; " << desc["params"].size() << " exposed parameters; `blocksim blocks "
+              << f << "` describes them)\n";
           continue;
         }
         Diagnostics pd;
         check_plot_signals(d.spec.plots, d.diagram->logged_columns(), JsonPath() / "plots", pd);
         if (!pd.empty()) throw InputError(f, pd);
-        out << f << ": ok (" << d.diagram->num_blocks() << " blocks, " << d.diagram->size()
-            << " states, " << d.diagram->logged_width() << " logged signals)\n";
+        out << f << ": ok (" << d.diagram->num_blocks() << " blocks, " << d.diagram->size() << " states, "
+            << d.diagram->logged_width() << " logged signals)\n";
         // Sample times, as text (Simulink shows them as colours): a line per block once
         // any block is discrete.
         std::vector<std::string> rates;

@@ -29,15 +29,20 @@ std::string short_number(double v) {
 class CheckJacobianCommand final : public Command {
  public:
   CLI::App* add_to(CLI::App& app) override {
-  CLI::App* sub = app.add_subcommand("check-jacobian", "compare the Jacobian blocksim assembles from the blocks' partial "
-                                                  "derivatives with central differences, at points along a run");
-  sub->add_option("diagram", file_, "diagram JSON file")->required();
-  sub->add_option("--points", points_, "instants along the run, t_start and t_final included")->capture_default_str()->check(CLI::Range(1, 1000));
-  sub->add_option("--top", top_, "worst entries to list")->capture_default_str()->check(CLI::Range(1, 10000));
-  sub->add_option("--tolerance", tol_, "largest error accepted (relative to the largest entry of its row); above it the exit status is 1")
-      ->capture_default_str()->check(CLI::PositiveNumber);
-  sub->add_flag("--json", json_, "machine-readable output");
-  overrides_.add_to(*sub);
+    CLI::App* sub = app.add_subcommand("check-jacobian",
+                                       "compare the Jacobian blocksim assembles from the blocks' partial "
+                                       "derivatives with central differences, at points along a run");
+    sub->add_option("diagram", file_, "diagram JSON file")->required();
+    sub->add_option("--points", points_, "instants along the run, t_start and t_final included")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 1000));
+    sub->add_option("--top", top_, "worst entries to list")->capture_default_str()->check(CLI::Range(1, 10000));
+    sub->add_option("--tolerance", tol_,
+                    "largest error accepted (relative to the largest entry of its row); above it the exit status is 1")
+        ->capture_default_str()
+        ->check(CLI::PositiveNumber);
+    sub->add_flag("--json", json_, "machine-readable output");
+    overrides_.add_to(*sub);
     return sub;
   }
 
@@ -69,17 +74,23 @@ class CheckJacobianCommand final : public Command {
     std::vector<std::string> diff_names;
     for (int b : differenced) diff_names.push_back(cd.block_name(b) + " (" + cd.block_type(b) + ")");
     if (json_) {
-      json j = {{"diagram", cd.name()}, {"states", cd.size()}, {"tolerance", tol_}, {"max_error", worst}, {"ok", ok},
-                {"differenced_blocks", diff_names}, {"points", json::array()}};
+      json j = {{"diagram", cd.name()},
+                {"states", cd.size()},
+                {"tolerance", tol_},
+                {"max_error", worst},
+                {"ok", ok},
+                {"differenced_blocks", diff_names},
+                {"points", json::array()}};
       for (const auto& p : points) j["points"].push_back(to_json(p, cd));
       out << j.dump(2) << "\n";
     } else {
       const long nnz = points.empty() ? 0 : points.front().nnz;
       out << "check-jacobian " << cd.name() << ": " << cd.size() << " states, " << nnz << " entries in the pattern ("
-          << short_number(cd.size() ? 100.0 * static_cast<double>(nnz) / (static_cast<double>(cd.size()) * cd.size()) : 0.0)
+          << short_number(cd.size() ? 100.0 * static_cast<double>(nnz) / (static_cast<double>(cd.size()) * cd.size())
+                                    : 0.0)
           << " % of a dense matrix)\n";
       out << "blocks differenced on their own states and inputs (no partial derivatives of their own): "
-          << (diff_names.empty() ? std::string("none") : "") ;
+          << (diff_names.empty() ? std::string("none") : "");
       for (std::size_t i = 0; i < diff_names.size(); ++i) out << (i ? ", " : "") << diff_names[i];
       out << "\n\n";
       for (const auto& p : points) {
@@ -89,12 +100,13 @@ class CheckJacobianCommand final : public Command {
         out << "\n";
         for (const auto& e : p.worst) {
           if (e.error < 1e-14) break;
-          out << "    " << short_number(e.error) << "  d(" << cd.describe_state(e.row) << ")' / d(" << cd.describe_state(e.col)
-              << "): assembled " << fmt_number(e.assembled) << ", differenced " << fmt_number(e.differenced) << "\n";
+          out << "    " << short_number(e.error) << "  d(" << cd.describe_state(e.row) << ")' / d("
+              << cd.describe_state(e.col) << "): assembled " << fmt_number(e.assembled) << ", differenced "
+              << fmt_number(e.differenced) << "\n";
         }
       }
-      out << (ok ? "ok" : "FAILED") << ": largest error " << short_number(worst) << (ok ? " <= " : " > ") << "tolerance "
-          << fmt_number(tol_) << (outside ? " (and entries outside the pattern)" : "") << "\n";
+      out << (ok ? "ok" : "FAILED") << ": largest error " << short_number(worst) << (ok ? " <= " : " > ")
+          << "tolerance " << fmt_number(tol_) << (outside ? " (and entries outside the pattern)" : "") << "\n";
     }
     return ok ? kExitOk : kExitSimulationFailed;
   }

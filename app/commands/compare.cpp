@@ -27,27 +27,28 @@ namespace {
 class CompareCommand final : public Command {
  public:
   CLI::App* add_to(CLI::App& app) override {
-  CLI::App* sub = app.add_subcommand("compare", "run a diagram with several solvers and compare cost and accuracy");
-  sub->add_option("diagram", file_, "diagram JSON file")->required();
-  std::string solver_keys;
-  for (const char* k : kSolverSettingKeys) solver_keys += std::string(solver_keys.empty() ? "" : ", ") + k;
-  sub->add_option("--solvers", solvers_,
-                  "configurations method[:key=value,...], e.g. bdf:rtol=1e-6 rk4:dt=1e-4 bdf:max_order=4 "
-                  "(keys: the simulation settings " + solver_keys + ")")
-      ->required();
-  reference_given_ = sub->add_option("--reference", ref_,
-                                      "the reference configuration (a diagram with sample hits: rk4 at dt = the "
-                                      "smallest Ts / 10 unless given)")
-                         ->capture_default_str();
-  sub->add_option("--out,-o", out_, "results folder (default results/compare-<diagram name>)");
-  sub->add_option("--signals", signals_, "compare only these logged signals (prefixes: plant.y tracking_error.y)");
-  sub->add_flag("--stiffness", stiffness_, "add the stiffness report (eigenvalues along the reference run)");
-  sub->add_flag("--no-plots", no_plots_, "skip the PNG plots");
-  sub->add_option("--inaccurate-above", inaccurate_,
-                  "mark a run inaccurate when its largest error relative to the signal's size is above this")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
-  overrides_.add_to(*sub);
+    CLI::App* sub = app.add_subcommand("compare", "run a diagram with several solvers and compare cost and accuracy");
+    sub->add_option("diagram", file_, "diagram JSON file")->required();
+    std::string solver_keys;
+    for (const char* k : kSolverSettingKeys) solver_keys += std::string(solver_keys.empty() ? "" : ", ") + k;
+    sub->add_option("--solvers", solvers_,
+                    "configurations method[:key=value,...], e.g. bdf:rtol=1e-6 rk4:dt=1e-4 bdf:max_order=4 "
+                    "(keys: the simulation settings " +
+                        solver_keys + ")")
+        ->required();
+    reference_given_ = sub->add_option("--reference", ref_,
+                                       "the reference configuration (a diagram with sample hits: rk4 at dt = the "
+                                       "smallest Ts / 10 unless given)")
+                           ->capture_default_str();
+    sub->add_option("--out,-o", out_, "results folder (default results/compare-<diagram name>)");
+    sub->add_option("--signals", signals_, "compare only these logged signals (prefixes: plant.y tracking_error.y)");
+    sub->add_flag("--stiffness", stiffness_, "add the stiffness report (eigenvalues along the reference run)");
+    sub->add_flag("--no-plots", no_plots_, "skip the PNG plots");
+    sub->add_option("--inaccurate-above", inaccurate_,
+                    "mark a run inaccurate when its largest error relative to the signal's size is above this")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    overrides_.add_to(*sub);
     return sub;
   }
 
@@ -85,8 +86,9 @@ class CompareCommand final : public Command {
     }
     const SolverConfig ref = parse_solver_config(ref_, settings, "--reference");
     if (out_.empty()) out_ = (fs::path("results") / ("compare-" + fs::path(file).stem().string())).string();
-    Comparison c = compare_solvers(*d.diagram, settings, ref, configs, signals_, stop,
-                                   d.spec.reference.given() && d.spec.reference.t == settings.t_final ? &d.spec.reference : nullptr);
+    Comparison c = compare_solvers(
+        *d.diagram, settings, ref, configs, signals_, stop,
+        d.spec.reference.given() && d.spec.reference.t == settings.t_final ? &d.spec.reference : nullptr);
     c.inaccurate_above = inaccurate_;
     fs::create_directories(out_);
     nlohmann::json j = c.to_json();
@@ -102,7 +104,8 @@ class CompareCommand final : public Command {
     write_file_atomically(fs::path(out_) / "compare.md", md);
     write_file_atomically(fs::path(out_) / "compare.csv", c.to_csv());
     out << c.to_text();
-    if (stiffness_) out << "stiffness: " << (j["stiffness"]["stiff"].get<bool>() ? "stiff" : "not stiff") << " (see compare.md)\n";
+    if (stiffness_)
+      out << "stiffness: " << (j["stiffness"]["stiff"].get<bool>() ? "stiff" : "not stiff") << " (see compare.md)\n";
     if (!no_plots_) {
       try {
         make_comparison_plots(c, out_);
@@ -111,8 +114,8 @@ class CompareCommand final : public Command {
         return kExitSimulationFailed;
       }
     }
-    out << "wrote " << out_ << "/compare.{md,csv,json}" << (no_plots_ ? "" : ", work_precision.png, error_over_time.png")
-        << "\n";
+    out << "wrote " << out_ << "/compare.{md,csv,json}"
+        << (no_plots_ ? "" : ", work_precision.png, error_over_time.png") << "\n";
     if (!c.reference.complete) {
       err << "blocksim compare: the reference run failed: " << c.reference.failure << "\n";
       return kExitSimulationFailed;

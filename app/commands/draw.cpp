@@ -21,12 +21,13 @@ namespace {
 class DrawCommand final : public Command {
  public:
   CLI::App* add_to(CLI::App& app) override {
-  CLI::App* sub = app.add_subcommand("draw", "draw a diagram (Graphviz): blocks, ports, wires, subsystems, loops");
-  sub->add_option("diagram", file_, "diagram JSON file")->required();
-  sub->add_option("--out,-o", out_, "FILE.svg, .png, .pdf (through Graphviz's dot) or .dot (default: <diagram>.svg here)");
-  sub->add_flag("--flat", flat_, "the flattened diagram: no subsystem boxes, hierarchical names");
-  sub->add_option("--depth", depth_, "draw subsystems nested N levels deep or more as single blocks (0: every one)")
-      ->check(CLI::Range(0, 64));
+    CLI::App* sub = app.add_subcommand("draw", "draw a diagram (Graphviz): blocks, ports, wires, subsystems, loops");
+    sub->add_option("diagram", file_, "diagram JSON file")->required();
+    sub->add_option("--out,-o", out_,
+                    "FILE.svg, .png, .pdf (through Graphviz's dot) or .dot (default: <diagram>.svg here)");
+    sub->add_flag("--flat", flat_, "the flattened diagram: no subsystem boxes, hierarchical names");
+    sub->add_option("--depth", depth_, "draw subsystems nested N levels deep or more as single blocks (0: every one)")
+        ->check(CLI::Range(0, 64));
     return sub;
   }
 

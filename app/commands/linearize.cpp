@@ -26,32 +26,39 @@ namespace {
 class LinearizeCommand final : public Command {
  public:
   CLI::App* add_to(CLI::App& app) override {
-  CLI::App* sub = app.add_subcommand("linearize", "linear model A, B, C, D of the closed loop about a point of its run, "
-                                              "with its poles and the blocks they belong to");
-  sub->add_option("diagram", file_, "diagram JSON file")->required();
-  sub->add_option("--at", at_, "the time to linearize at: the diagram runs to it first (default: t_start, the initial state)");
-  sub->add_option("--inputs", inputs_,
-                  "signals cut open as inputs (block.port or block.port[i]); their perturbation reaches everything downstream")
-      ->allow_extra_args(true);
-  sub->add_option("--outputs", outputs_, "signals taken as outputs (block.port or block.port[i])")->allow_extra_args(true);
-  sub->add_option("--out,-o", out_, "write linearization.json (t, state/input/output names, A, B, C, D, modes) here");
-  sub->add_flag("--json", json_, "print the JSON instead of the text report");
-  sub->add_flag("--trim", trim_,
-                "linearize about an equilibrium: Newton on dx/dt = 0 from the point (--at, --state), time, modes and "
-                "sources held");
-  sub->add_option("--state", state_, "linearize about this state (all states, in the order of the report)")
-      ->allow_extra_args(true);
-  sub->add_flag("--bode", bode_,
-                "frequency response of every input -> output pair, with gain and phase margins (writes bode.csv with --out)");
-  sub->add_option("--format,-f", formats_,
-                  "with --out: linearization.json always, and linearization.mat (mat) and/or linearization.h5 (hdf5); "
-                  "several with commas")
-      ->delimiter(',')
-      ->check(CLI::IsMember({"json", "mat", "hdf5"}));
-  sub->add_flag("--plot", plot_, "with --bode and --out: also draw bode.png (needs gnuplot)");
-  sub->add_option("--omega", omega_, "FROM TO [POINTS]: the Bode frequencies [rad/s], log-spaced (default 1e-2 1e4 400)")
-      ->expected(2, 3);
-  overrides_.add_to(*sub);
+    CLI::App* sub = app.add_subcommand("linearize",
+                                       "linear model A, B, C, D of the closed loop about a point of its run, "
+                                       "with its poles and the blocks they belong to");
+    sub->add_option("diagram", file_, "diagram JSON file")->required();
+    sub->add_option("--at", at_,
+                    "the time to linearize at: the diagram runs to it first (default: t_start, the initial state)");
+    sub->add_option(
+           "--inputs", inputs_,
+           "signals cut open as inputs (block.port or block.port[i]); their perturbation reaches everything downstream")
+        ->allow_extra_args(true);
+    sub->add_option("--outputs", outputs_, "signals taken as outputs (block.port or block.port[i])")
+        ->allow_extra_args(true);
+    sub->add_option("--out,-o", out_, "write linearization.json (t, state/input/output names, A, B, C, D, modes) here");
+    sub->add_flag("--json", json_, "print the JSON instead of the text report");
+    sub->add_flag("--trim", trim_,
+                  "linearize about an equilibrium: Newton on dx/dt = 0 from the point (--at, --state), time, modes and "
+                  "sources held");
+    sub->add_option("--state", state_, "linearize about this state (all states, in the order of the report)")
+        ->allow_extra_args(true);
+    sub->add_flag(
+        "--bode", bode_,
+        "frequency response of every input -> output pair, with gain and phase margins (writes bode.csv with --out)");
+    sub->add_option(
+           "--format,-f", formats_,
+           "with --out: linearization.json always, and linearization.mat (mat) and/or linearization.h5 (hdf5); "
+           "several with commas")
+        ->delimiter(',')
+        ->check(CLI::IsMember({"json", "mat", "hdf5"}));
+    sub->add_flag("--plot", plot_, "with --bode and --out: also draw bode.png (needs gnuplot)");
+    sub->add_option("--omega", omega_,
+                    "FROM TO [POINTS]: the Bode frequencies [rad/s], log-spaced (default 1e-2 1e4 400)")
+        ->expected(2, 3);
+    overrides_.add_to(*sub);
     return sub;
   }
 
@@ -75,7 +82,8 @@ class LinearizeCommand final : public Command {
     try {
       OperatingPoint point;
       point.trim = trim_;
-      if (!state_.empty()) point.state = Eigen::Map<const Eigen::VectorXd>(state_.data(), static_cast<Eigen::Index>(state_.size()));
+      if (!state_.empty())
+        point.state = Eigen::Map<const Eigen::VectorXd>(state_.data(), static_cast<Eigen::Index>(state_.size()));
       model = linearize_at(*d.diagram, settings, at, inputs, outputs, point);
     } catch (const SimulationError& e) {
       err << "blocksim linearize: " << file_ << ": " << e.what() << "\n";
@@ -86,9 +94,9 @@ class LinearizeCommand final : public Command {
     bool plot_failed = false;
     if (bode_) {
       if (inputs.empty() || outputs.empty()) throw InputError("--bode needs --inputs and --outputs");
-      const std::vector<double> omega = log_frequencies(omega_.empty() ? 1e-2 : omega_[0],
-                                                        omega_.size() < 2 ? 1e4 : omega_[1],
-                                                        omega_.size() < 3 ? 400 : static_cast<int>(omega_[2]));
+      const std::vector<double> omega =
+          log_frequencies(omega_.empty() ? 1e-2 : omega_[0], omega_.size() < 2 ? 1e4 : omega_[1],
+                          omega_.size() < 3 ? 400 : static_cast<int>(omega_[2]));
       std::vector<FrequencyResponse> frs;
       for (int o = 0; o < static_cast<int>(outputs.size()); ++o)
         for (int i = 0; i < static_cast<int>(inputs.size()); ++i) frs.push_back(frequency_response(model, i, o, omega));
@@ -106,15 +114,24 @@ class LinearizeCommand final : public Command {
         const std::string pair = fr.input + " -> " + fr.output;
         csv << "," << csv_field("mag_db " + pair) << "," << csv_field("phase_deg " + pair);
         auto opt = [](const std::optional<double>& v) { return v ? json(*v) : json(nullptr); };
-        margins.push_back({{"input", fr.input}, {"output", fr.output}, {"gain_crossover", opt(fr.gain_crossover)},
-                           {"phase_margin_deg", opt(fr.phase_margin_deg)}, {"phase_crossover", opt(fr.phase_crossover)},
+        margins.push_back({{"input", fr.input},
+                           {"output", fr.output},
+                           {"gain_crossover", opt(fr.gain_crossover)},
+                           {"phase_margin_deg", opt(fr.phase_margin_deg)},
+                           {"phase_crossover", opt(fr.phase_crossover)},
                            {"gain_margin_db", opt(fr.gain_margin_db)}});
         text << "  " << pair << ": ";
-        if (fr.phase_margin_deg) text << "phase margin " << fmt_number(*fr.phase_margin_deg) << " deg at " << fmt_number(*fr.gain_crossover) << " rad/s";
-        else text << "no gain crossover";
+        if (fr.phase_margin_deg)
+          text << "phase margin " << fmt_number(*fr.phase_margin_deg) << " deg at " << fmt_number(*fr.gain_crossover)
+               << " rad/s";
+        else
+          text << "no gain crossover";
         text << "; ";
-        if (fr.gain_margin_db) text << "gain margin " << fmt_number(*fr.gain_margin_db) << " dB at " << fmt_number(*fr.phase_crossover) << " rad/s";
-        else text << "no phase crossover";
+        if (fr.gain_margin_db)
+          text << "gain margin " << fmt_number(*fr.gain_margin_db) << " dB at " << fmt_number(*fr.phase_crossover)
+               << " rad/s";
+        else
+          text << "no phase crossover";
         text << "\n";
       }
       csv << "\n";

@@ -22,12 +22,12 @@ namespace {
 class PlotCommand final : public Command {
  public:
   CLI::App* add_to(CLI::App& app) override {
-  CLI::App* sub = app.add_subcommand("plot", "draw the plots of one or more finished runs (overlaid)");
-  sub->add_option("dirs", dirs_, "results folders (each with signals.csv)")->required();
-  sub->add_option("--labels", labels_, "legend label per folder (default: folder names)");
-  sub->add_option("--out,-o", out_, "where the PNGs go (default: the first folder)");
-  sub->add_option("--diagram", diagram_,
-                       "take the \"plots\" section from this diagram (default: <first folder>/diagram.json)");
+    CLI::App* sub = app.add_subcommand("plot", "draw the plots of one or more finished runs (overlaid)");
+    sub->add_option("dirs", dirs_, "results folders (each with signals.csv)")->required();
+    sub->add_option("--labels", labels_, "legend label per folder (default: folder names)");
+    sub->add_option("--out,-o", out_, "where the PNGs go (default: the first folder)");
+    sub->add_option("--diagram", diagram_,
+                    "take the \"plots\" section from this diagram (default: <first folder>/diagram.json)");
     return sub;
   }
 
@@ -37,8 +37,8 @@ class PlotCommand final : public Command {
   int execute(CommandContext& ctx) override {
     std::ostream& out = ctx.out;
     if (!labels_.empty() && labels_.size() != dirs_.size())
-      throw InputError("--labels: give one label per folder (" + std::to_string(dirs_.size()) +
-                       " folders, " + std::to_string(labels_.size()) + " labels)");
+      throw InputError("--labels: give one label per folder (" + std::to_string(dirs_.size()) + " folders, " +
+                       std::to_string(labels_.size()) + " labels)");
     std::vector<PlotRun> runs;
     for (std::size_t i = 0; i < dirs_.size(); ++i) {
       if (!fs::exists(fs::path(dirs_[i]) / "signals.csv"))
@@ -46,8 +46,8 @@ class PlotCommand final : public Command {
       // A FIFO or a device there would block the header's read and gnuplot for ever.
       if (!fs::is_regular_file(fs::path(dirs_[i]) / "signals.csv"))
         throw InputError(dirs_[i] + "/signals.csv is not a regular file (a pipe, device or socket)");
-      std::string label = labels_.empty() ? (dirs_.size() > 1 ? fs::path(dirs_[i]).filename().string() : "")
-                                              : labels_[i];
+      std::string label =
+          labels_.empty() ? (dirs_.size() > 1 ? fs::path(dirs_[i]).filename().string() : "") : labels_[i];
       if (const std::string bad = describe_control_character(label); !bad.empty())
         throw InputError("--labels: label " + std::to_string(i + 1) + " contains " + bad +
                          " (control characters are not allowed in plot text)");

@@ -33,9 +33,8 @@ namespace {
 
 std::string summary_line(const SimulationResult& r) {
   std::ostringstream os;
-  os << (r.complete ? "complete" : "INCOMPLETE") << ", t = " << r.t_reached
-     << ", steps = " << r.stats.steps << ", rhs evals = " << r.rhs_evals
-     << ", jac evals = " << r.stats.jac_evals << ", wall = " << std::setprecision(3)
+  os << (r.complete ? "complete" : "INCOMPLETE") << ", t = " << r.t_reached << ", steps = " << r.stats.steps
+     << ", rhs evals = " << r.rhs_evals << ", jac evals = " << r.stats.jac_evals << ", wall = " << std::setprecision(3)
      << r.wall_time << " s";
   return os.str();
 }
@@ -43,24 +42,25 @@ std::string summary_line(const SimulationResult& r) {
 class RunCommand final : public Command {
  public:
   CLI::App* add_to(CLI::App& app) override {
-  CLI::App* sub = app.add_subcommand("run", "simulate a diagram, write its signals (CSV, HDF5, MAT) and stats.json");
-  sub->add_option("diagram", file_, "diagram JSON file")->required();
-  sub->add_option("--out,-o", out_dir_, "results folder (default results/<diagram file name without .json>)");
-  sub->add_option("--format,-f", formats_,
-                  "result files: csv (signals.csv), hdf5 (signals.h5), mat (signals.mat); several with commas "
-                  "(default: the diagram's output.format, else csv)")
-      ->delimiter(',')
-      ->allow_extra_args(false);
-  sub->add_option("--log", logs_,
-                  "log this signal instead of the diagram's list (repeatable); SIGNAL:K logs it every K-th output time")
-      ->allow_extra_args(false);
-  sub->add_option("--compression", compression_,
-                  "HDF5 compression: none (default), gzip (shuffle + deflate, level 1) or gzip:N (N = 1..9)");
-  sub->add_option("--every", every_, "log every K-th output time (signals without their own K; events always)");
-  sub->add_flag("--quiet,-q", quiet_, "print nothing on success (and no progress line unless --progress)");
-  sub->add_flag("--progress", progress_, "show the progress line even when stderr is not a terminal");
-  sub->add_flag("--plot", plot_, "also draw the diagram's plots (PNG, needs gnuplot; writes signals.csv too)");
-  overrides_.add_to(*sub);
+    CLI::App* sub = app.add_subcommand("run", "simulate a diagram, write its signals (CSV, HDF5, MAT) and stats.json");
+    sub->add_option("diagram", file_, "diagram JSON file")->required();
+    sub->add_option("--out,-o", out_dir_, "results folder (default results/<diagram file name without .json>)");
+    sub->add_option("--format,-f", formats_,
+                    "result files: csv (signals.csv), hdf5 (signals.h5), mat (signals.mat); several with commas "
+                    "(default: the diagram's output.format, else csv)")
+        ->delimiter(',')
+        ->allow_extra_args(false);
+    sub->add_option(
+           "--log", logs_,
+           "log this signal instead of the diagram's list (repeatable); SIGNAL:K logs it every K-th output time")
+        ->allow_extra_args(false);
+    sub->add_option("--compression", compression_,
+                    "HDF5 compression: none (default), gzip (shuffle + deflate, level 1) or gzip:N (N = 1..9)");
+    sub->add_option("--every", every_, "log every K-th output time (signals without their own K; events always)");
+    sub->add_flag("--quiet,-q", quiet_, "print nothing on success (and no progress line unless --progress)");
+    sub->add_flag("--progress", progress_, "show the progress line even when stderr is not a terminal");
+    sub->add_flag("--plot", plot_, "also draw the diagram's plots (PNG, needs gnuplot; writes signals.csv too)");
+    overrides_.add_to(*sub);
     return sub;
   }
 
@@ -101,7 +101,8 @@ class RunCommand final : public Command {
     overrides_.apply(settings, diags);
     // With --log the diagram's plots may name signals not logged now: that matters only
     // when they are drawn.
-    if (logs_.empty() || plot_) check_plot_signals(d.spec.plots, d.diagram->logged_columns(), JsonPath() / "plots", diags);
+    if (logs_.empty() || plot_)
+      check_plot_signals(d.spec.plots, d.diagram->logged_columns(), JsonPath() / "plots", diags);
     if (!diags.empty()) throw InputError(file_, diags);
     if (out_dir_.empty()) out_dir_ = (fs::path("results") / fs::path(file_).stem()).string();
     {  // A results folder that cannot be one is bad input: found now, not after the run.
@@ -129,7 +130,8 @@ class RunCommand final : public Command {
     desc.hdf5_gzip_level = parse_compression(compression_.value_or(d.spec.compression));
     if (desc.hdf5_gzip_level < 0)
       throw InputError("--compression: expected none, gzip or gzip:N (N = 1..9), got \"" + *compression_ + "\"");
-    if (desc.formats.empty() || (plot_ && std::find(desc.formats.begin(), desc.formats.end(), "csv") == desc.formats.end()))
+    if (desc.formats.empty() ||
+        (plot_ && std::find(desc.formats.begin(), desc.formats.end(), "csv") == desc.formats.end()))
       desc.formats.insert(desc.formats.begin(), "csv");
 
     ResultsFolder folder(out_dir_, desc);

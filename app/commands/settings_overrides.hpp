@@ -15,7 +15,6 @@ class Diagnostics;
 struct SimulationSettings;
 
 struct SettingsOverrides {
-
   std::optional<std::string> solver, jacobian, linear_solver;
   std::optional<double> rtol, atol, t_start, t_final, dt, max_step, initial_step, output_interval, state_limit;
   std::optional<std::string> max_steps_text;  // parsed in apply(): CLI11 would clamp out-of-range values

@@ -22,9 +22,10 @@ namespace {
 class SignalsCommand final : public Command {
  public:
   CLI::App* add_to(CLI::App& app) override {
-  CLI::App* sub = app.add_subcommand("signals", "list every signal a diagram can log (block.port, size, logged or not)");
-  sub->add_option("diagram", file_, "diagram JSON file")->required();
-  sub->add_flag("--json", json_, "as JSON");
+    CLI::App* sub =
+        app.add_subcommand("signals", "list every signal a diagram can log (block.port, size, logged or not)");
+    sub->add_option("diagram", file_, "diagram JSON file")->required();
+    sub->add_flag("--json", json_, "as JSON");
     return sub;
   }
 
@@ -43,17 +44,21 @@ class SignalsCommand final : public Command {
         const auto& op = cd.block(b).output_port(i);
         const std::string name = cd.block_name(b) + "." + op.name;
         width = std::max(width, name.size());
-        list.push_back({{"signal", name}, {"size", op.size}, {"logged", logged.count(name) > 0},
-                        {"block_type", cd.block_type(b)}, {"size_rule", op.doc}});
+        list.push_back({{"signal", name},
+                        {"size", op.size},
+                        {"logged", logged.count(name) > 0},
+                        {"block_type", cd.block_type(b)},
+                        {"size_rule", op.doc}});
       }
     if (json_) {
       out << list.dump(2) << "\n";
       return kExitOk;
     }
-    out << d.spec.name << ": " << list.size() << " signals, " << logged.size() << " logged ("
-        << cd.logged_width() << " columns); log a signal with \"log\" in the diagram or --log SIGNAL\n";
+    out << d.spec.name << ": " << list.size() << " signals, " << logged.size() << " logged (" << cd.logged_width()
+        << " columns); log a signal with \"log\" in the diagram or --log SIGNAL\n";
     out << std::left << std::setw(static_cast<int>(width) + 2) << "signal" << std::setw(6) << "size" << std::setw(8)
-        << "logged" << "block type\n";
+        << "logged"
+        << "block type\n";
     for (const auto& e : list)
       out << std::left << std::setw(static_cast<int>(width) + 2) << e["signal"].get<std::string>() << std::setw(6)
           << e["size"].get<int>() << std::setw(8) << (e["logged"].get<bool>() ? "yes" : "no")

@@ -1,7 +1,6 @@
 // `blocksim stiffness`: the closed loop's eigenvalues along a reference run.
 #include <CLI/CLI.hpp>
 
-
 #include "app/commands.hpp"
 #include "app/commands/command.hpp"
 #include "app/commands/settings_overrides.hpp"
@@ -22,12 +21,12 @@ namespace {
 class StiffnessCommand final : public Command {
  public:
   CLI::App* add_to(CLI::App& app) override {
-  CLI::App* sub = app.add_subcommand("stiffness", "eigenvalues of the closed loop's Jacobian along a reference run");
-  sub->add_option("diagram", file_, "diagram JSON file")->required();
-  sub->add_option("--times", times_, "analysis times (default: 2, 25, 50, 75 and 100 % of the run)");
-  sub->add_option("--reference", ref_, "solver configuration of the reference run")->capture_default_str();
-  sub->add_flag("--json", json_, "machine-readable output");
-  overrides_.add_to(*sub);
+    CLI::App* sub = app.add_subcommand("stiffness", "eigenvalues of the closed loop's Jacobian along a reference run");
+    sub->add_option("diagram", file_, "diagram JSON file")->required();
+    sub->add_option("--times", times_, "analysis times (default: 2, 25, 50, 75 and 100 % of the run)");
+    sub->add_option("--reference", ref_, "solver configuration of the reference run")->capture_default_str();
+    sub->add_flag("--json", json_, "machine-readable output");
+    overrides_.add_to(*sub);
     return sub;
   }
 

@@ -28,41 +28,53 @@ namespace {
 
 std::string eta_text(double s) {
   std::ostringstream o;
-  if (s >= 3600) o << static_cast<long>(s / 3600) << " h " << static_cast<long>(std::fmod(s, 3600) / 60) << " min";
-  else if (s >= 60) o << static_cast<long>(s / 60) << " min " << static_cast<long>(std::fmod(s, 60)) << " s";
-  else o << std::fixed << std::setprecision(s < 10 ? 1 : 0) << s << " s";
+  if (s >= 3600)
+    o << static_cast<long>(s / 3600) << " h " << static_cast<long>(std::fmod(s, 3600) / 60) << " min";
+  else if (s >= 60)
+    o << static_cast<long>(s / 60) << " min " << static_cast<long>(std::fmod(s, 60)) << " s";
+  else
+    o << std::fixed << std::setprecision(s < 10 ? 1 : 0) << s << " s";
   return o.str();
 }
 
 class SweepCommand final : public Command {
  public:
   CLI::App* add_to(CLI::App& app) override {
-    CLI::App* sweep = app.add_subcommand("sweep", "run a diagram over a grid and/or random values of its parameters, one summary row "
-                                        "per run (metrics, success, steps), on every core or as shards of a cluster job");
+    CLI::App* sweep =
+        app.add_subcommand("sweep",
+                           "run a diagram over a grid and/or random values of its parameters, one summary row "
+                           "per run (metrics, success, steps), on every core or as shards of a cluster job");
     sweep->add_option("diagram", diagram_, "diagram JSON file (default: the spec's \"diagram\")");
-    sweep->add_option("--spec", spec_file_, "sweep spec JSON file: grid and random axes, samples, seed, metrics, keep (README, "
-                                            "\"Sweeps and Monte Carlo\")");
+    sweep->add_option("--spec", spec_file_,
+                      "sweep spec JSON file: grid and random axes, samples, seed, metrics, keep (README, "
+                      "\"Sweeps and Monte Carlo\")");
     sweep->add_option("--grid", grid_, "a grid axis NAME=V1,V2,... or NAME=FROM:TO:NUM (repeatable; NAME as for --set)")
         ->allow_extra_args(false);
-    sweep->add_option("--random", random_,
-                      "a random axis NAME=uniform:LOW:HIGH, NAME=normal:MEAN:STD or NAME=lognormal:MU:SIGMA (repeatable)")
+    sweep
+        ->add_option(
+            "--random", random_,
+            "a random axis NAME=uniform:LOW:HIGH, NAME=normal:MEAN:STD or NAME=lognormal:MU:SIGMA (repeatable)")
         ->allow_extra_args(false);
-    sweep->add_option("--samples", samples_, "runs per grid point (random axes need it)")->check(CLI::Range(1L, kMaxSweepRuns));
+    sweep->add_option("--samples", samples_, "runs per grid point (random axes need it)")
+        ->check(CLI::Range(1L, kMaxSweepRuns));
     sweep->add_option("--seed", seed_, "seed of the random axes (run i draws from a stream of (seed, i): default 0)")
         ->check(CLI::Range(0.0, 18446744073709551615.0));  // "-1" would wrap to 2^64 - 1
-    sweep->add_option("--keep", keep_, "summary (default: one row per run) or signals (also every run's results folder)")
+    sweep
+        ->add_option("--keep", keep_, "summary (default: one row per run) or signals (also every run's results folder)")
         ->check(CLI::IsMember({"summary", "signals"}));
     sweep->add_option("--format,-f", formats_, "with --keep signals: the runs' files, csv, hdf5, mat (commas)")
         ->delimiter(',')
         ->check(CLI::IsMember({"csv", "hdf5", "mat"}));
     sweep->add_option("--jobs,-j", jobs_, "runs at once (default: every core)")->check(CLI::Range(0, 1024));
     sweep->add_option("--out,-o", out_, "the sweep's folder (default results/sweep-<diagram name>)");
-    sweep->add_option("--shard", shard_, "K/N: run only runs i with i % N == K (0 <= K < N); slurm: K and N from the job "
-                                        "array's SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT");
+    sweep->add_option("--shard", shard_,
+                      "K/N: run only runs i with i % N == K (0 <= K < N); slurm: K and N from the job "
+                      "array's SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT");
     sweep->add_flag("--resume", resume_, "keep the rows already in the folder's summary.csv and run only the others");
     sweep->add_flag("--quiet,-q", quiet_, "print nothing on success (no progress line unless --progress)");
     sweep->add_flag("--progress", progress_, "show the progress line even when stderr is not a terminal");
-    sweep->add_flag("--plot", plot_, "also draw the metrics against the grid axes and histograms for random axes (gnuplot)");
+    sweep->add_flag("--plot", plot_,
+                    "also draw the metrics against the grid axes and histograms for random axes (gnuplot)");
     return sweep;
   }
 
@@ -116,8 +128,8 @@ class SweepCommand final : public Command {
         last_drawn = p.wall;
         std::ostringstream line;
         const double rate = p.wall > 0 ? static_cast<double>(p.done) / p.wall : 0.0;
-        line << "sweep: " << p.done << "/" << p.total << " runs, " << p.failed << " failed, " << std::setprecision(3) << rate
-             << " runs/s";
+        line << "sweep: " << p.done << "/" << p.total << " runs, " << p.failed << " failed, " << std::setprecision(3)
+             << rate << " runs/s";
         if (rate > 0 && p.done < p.total) line << ", ETA " << eta_text(static_cast<double>(p.total - p.done) / rate);
         std::string s = line.str();
         const std::size_t w = s.size();
@@ -130,19 +142,22 @@ class SweepCommand final : public Command {
     if (o.jobs_started < o.jobs)
       err << "blocksim sweep: only " << o.jobs_started << " of " << o.jobs
           << " job threads could be started (a memory or process limit?); the runs went on with those\n";
-    const std::string shard = opt.shard_count > 1 ? " (shard " + std::to_string(opt.shard_index) + "/" + std::to_string(opt.shard_count) +
-                                                        " of " + std::to_string(o.runs_total) + ")"
-                                                  : "";
+    const std::string shard = opt.shard_count > 1
+                                  ? " (shard " + std::to_string(opt.shard_index) + "/" +
+                                        std::to_string(opt.shard_count) + " of " + std::to_string(o.runs_total) + ")"
+                                  : "";
     if (!o.complete) {
-      err << "blocksim sweep: interrupted: " << (o.resumed + o.done) << " of " << o.runs_selected << " runs done" << shard
-          << "; the rows so far are in " << (opt.out / "summary.csv").string() << " (`--resume` runs the rest)\n";
+      err << "blocksim sweep: interrupted: " << (o.resumed + o.done) << " of " << o.runs_selected << " runs done"
+          << shard << "; the rows so far are in " << (opt.out / "summary.csv").string()
+          << " (`--resume` runs the rest)\n";
       return kExitSimulationFailed;
     }
     if (!quiet_) {
       out << "sweep: " << o.runs_selected << " runs" << shard << ", " << o.failed << " failed";
       if (o.resumed) out << " (" << o.resumed << " kept from before)";
-      out << ", in " << std::setprecision(3) << o.wall << " s with " << (o.jobs_started > 0 ? o.jobs_started : opt.jobs) << " job(s); wrote " << opt.out.string()
-          << " (summary.csv, summary.h5, timings.csv, sweep.json" << (spec.keep_signals ? ", runs/" : "") << ")\n";
+      out << ", in " << std::setprecision(3) << o.wall << " s with " << (o.jobs_started > 0 ? o.jobs_started : opt.jobs)
+          << " job(s); wrote " << opt.out.string() << " (summary.csv, summary.h5, timings.csv, sweep.json"
+          << (spec.keep_signals ? ", runs/" : "") << ")\n";
     }
     if (plot_) {
       try {
@@ -169,8 +184,9 @@ class SweepCommand final : public Command {
 class SweepMergeCommand final : public Command {
  public:
   CLI::App* add_to(CLI::App& app) override {
-    CLI::App* merge = app.add_subcommand("sweep-merge", "join the folders of a sweep's shards (--shard K/N) into the summary one "
-                                              "sweep would have written");
+    CLI::App* merge = app.add_subcommand("sweep-merge",
+                                         "join the folders of a sweep's shards (--shard K/N) into the summary one "
+                                         "sweep would have written");
     merge->add_option("shards", merge_dirs_, "the shards' folders (all of them)")->required();
     merge->add_option("--out,-o", merge_out_, "the merged sweep's folder")->required();
     return merge;
@@ -181,11 +197,11 @@ class SweepMergeCommand final : public Command {
 
   int execute(CommandContext& ctx) override {
     std::ostream& out = ctx.out;
-      std::vector<fs::path> dirs(merge_dirs_.begin(), merge_dirs_.end());
-      const SweepOutcome o = merge_sweeps(dirs, merge_out_);
-      out << "sweep-merge: " << o.runs_total << " runs (" << o.failed << " failed) from " << dirs.size() << " shards; wrote "
-          << merge_out_ << " (summary.csv, summary.h5, timings.csv, sweep.json)\n";
-      return kExitOk;
+    std::vector<fs::path> dirs(merge_dirs_.begin(), merge_dirs_.end());
+    const SweepOutcome o = merge_sweeps(dirs, merge_out_);
+    out << "sweep-merge: " << o.runs_total << " runs (" << o.failed << " failed) from " << dirs.size()
+        << " shards; wrote " << merge_out_ << " (summary.csv, summary.h5, timings.csv, sweep.json)\n";
+    return kExitOk;
   }
 
  private:

@@ -50,7 +50,7 @@ void computed_torque_n(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::
   auto in = [n](const auto& v) { return Eigen::Map<const V>(v.data(), n); };
   // v = yr'' - K2 (qd - yr') - K1 (q - yr)                                  (eq. 16)
   Eigen::Map<V> v(ws.tmp.data(), n);
-  v = in(yrdd) - in(K2).cwiseProduct(in(qd) - in(yrd)) - in(K1).cwiseProduct(in(q) - in(yr));
+  v = in(yrdd)-in(K2).cwiseProduct(in(qd)-in(yrd)) - in(K1).cwiseProduct(in(q)-in(yr));
   // u = D0 (v + D0^-1 (C0 qd + G0)) - eta = D0 v + h - eta                   (eq. 15, 36)
   Eigen::Map<V> out(u.data(), n);
   out = Eigen::Map<const M>(ws.D.data(), n, n).lazyProduct(v);
@@ -60,26 +60,23 @@ void computed_torque_n(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::
 }  // namespace
 
 void computed_torque(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,
-                     const Eigen::Ref<const Eigen::VectorXd>& qd,
-                     const Eigen::Ref<const Eigen::VectorXd>& yr,
-                     const Eigen::Ref<const Eigen::VectorXd>& yrd,
-                     const Eigen::Ref<const Eigen::VectorXd>& yrdd,
-                     const Eigen::Ref<const Eigen::VectorXd>& eta, const Eigen::VectorXd& K1,
-                     const Eigen::VectorXd& K2, ArmWorkspace& ws, Eigen::Ref<Eigen::VectorXd> u) {
+                     const Eigen::Ref<const Eigen::VectorXd>& qd, const Eigen::Ref<const Eigen::VectorXd>& yr,
+                     const Eigen::Ref<const Eigen::VectorXd>& yrd, const Eigen::Ref<const Eigen::VectorXd>& yrdd,
+                     const Eigen::Ref<const Eigen::VectorXd>& eta, const Eigen::VectorXd& K1, const Eigen::VectorXd& K2,
+                     ArmWorkspace& ws, Eigen::Ref<Eigen::VectorXd> u) {
   inertia_and_bias(m, q, qd, ws);
-  if (q.size() == 2) computed_torque_n<2>(q, qd, yr, yrd, yrdd, eta, K1, K2, ws, u);
-  else computed_torque_n<Eigen::Dynamic>(q, qd, yr, yrd, yrdd, eta, K1, K2, ws, u);
+  if (q.size() == 2)
+    computed_torque_n<2>(q, qd, yr, yrd, yrdd, eta, K1, K2, ws, u);
+  else
+    computed_torque_n<Eigen::Dynamic>(q, qd, yr, yrd, yrdd, eta, K1, K2, ws, u);
 }
 
-void computed_torque_derivatives(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,
-                                 const Eigen::Ref<const Eigen::VectorXd>& qd,
-                                 const Eigen::Ref<const Eigen::VectorXd>& yr,
-                                 const Eigen::Ref<const Eigen::VectorXd>& yrd,
-                                 const Eigen::Ref<const Eigen::VectorXd>& yrdd, const Eigen::VectorXd& K1,
-                                 const Eigen::VectorXd& K2, ArmWorkspace& ws, ArmDerivativeWorkspace& w,
-                                 Eigen::Ref<Eigen::MatrixXd> du_dq, Eigen::Ref<Eigen::MatrixXd> du_dqd,
-                                 Eigen::Ref<Eigen::MatrixXd> du_dyr, Eigen::Ref<Eigen::MatrixXd> du_dyrd,
-                                 Eigen::Ref<Eigen::MatrixXd> du_dyrdd) {
+void computed_torque_derivatives(
+    const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
+    const Eigen::Ref<const Eigen::VectorXd>& yr, const Eigen::Ref<const Eigen::VectorXd>& yrd,
+    const Eigen::Ref<const Eigen::VectorXd>& yrdd, const Eigen::VectorXd& K1, const Eigen::VectorXd& K2,
+    ArmWorkspace& ws, ArmDerivativeWorkspace& w, Eigen::Ref<Eigen::MatrixXd> du_dq, Eigen::Ref<Eigen::MatrixXd> du_dqd,
+    Eigen::Ref<Eigen::MatrixXd> du_dyr, Eigen::Ref<Eigen::MatrixXd> du_dyrd, Eigen::Ref<Eigen::MatrixXd> du_dyrdd) {
   const Eigen::Index n = q.size();
   m.inertia(q, ws.D, ws.scratch.get());
   m.bias_derivatives(q, qd, w.dh_dq, w.dh_dqd);
@@ -104,14 +101,13 @@ void ArmLawBlock::calc_computed_torque(const Context& ctx, const Eigen::VectorXd
 
 void ArmLawBlock::calc_computed_torque_jacobian(const Context& ctx, const Eigen::VectorXd& K1,
                                                 const Eigen::VectorXd& K2, const BlockJacobian& J) const {
-  computed_torque_derivatives(*model_, ctx.input(q_), ctx.input(qd_), ctx.input(yr_), ctx.input(yrd_),
-                              ctx.input(yrdd_), K1, K2, workspace(ctx), ctx.scratch(dws_), J.dy_du(0, q_),
-                              J.dy_du(0, qd_), J.dy_du(0, yr_), J.dy_du(0, yrd_), J.dy_du(0, yrdd_));
+  computed_torque_derivatives(*model_, ctx.input(q_), ctx.input(qd_), ctx.input(yr_), ctx.input(yrd_), ctx.input(yrdd_),
+                              K1, K2, workspace(ctx), ctx.scratch(dws_), J.dy_du(0, q_), J.dy_du(0, qd_),
+                              J.dy_du(0, yr_), J.dy_du(0, yrd_), J.dy_du(0, yrdd_));
   J.dy_du(0, eta_) = -Eigen::MatrixXd::Identity(n(), n());
 }
 
-ArmLawBlock::ArmLawBlock(const nlohmann::json& model, bool with_yrdd, bool with_eta)
-    : model_(make_arm_model(model)) {
+ArmLawBlock::ArmLawBlock(const nlohmann::json& model, bool with_yrdd, bool with_eta) : model_(make_arm_model(model)) {
   ws_ = declare_scratch([m = model_.get()] { return ArmWorkspace(*m); });
   dws_ = declare_scratch([n = model_->dof()] { return ArmDerivativeWorkspace(n); });
   memo_ = declare_shared_scratch(arm_memo_key(model), [n = model_->dof()] { return ArmEvalMemo(n); });

@@ -26,24 +26,19 @@ void nmpc_gains(const NmpcGains& g, int n, Eigen::VectorXd& K1, Eigen::VectorXd&
 // u = D0(q) (yrdd - K2 (qd - yrd) - K1 (q - yr)) + C0(q, qd) qd + G0(q) - eta
 // Law (15)+(16) with the uncertainty estimate of (36); with K1, K2 from tau_r it is (30).
 void computed_torque(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,
-                     const Eigen::Ref<const Eigen::VectorXd>& qd,
-                     const Eigen::Ref<const Eigen::VectorXd>& yr,
-                     const Eigen::Ref<const Eigen::VectorXd>& yrd,
-                     const Eigen::Ref<const Eigen::VectorXd>& yrdd,
-                     const Eigen::Ref<const Eigen::VectorXd>& eta, const Eigen::VectorXd& K1,
-                     const Eigen::VectorXd& K2, ArmWorkspace& ws, Eigen::Ref<Eigen::VectorXd> u);
+                     const Eigen::Ref<const Eigen::VectorXd>& qd, const Eigen::Ref<const Eigen::VectorXd>& yr,
+                     const Eigen::Ref<const Eigen::VectorXd>& yrd, const Eigen::Ref<const Eigen::VectorXd>& yrdd,
+                     const Eigen::Ref<const Eigen::VectorXd>& eta, const Eigen::VectorXd& K1, const Eigen::VectorXd& K2,
+                     ArmWorkspace& ws, Eigen::Ref<Eigen::VectorXd> u);
 
 // Partial derivatives of computed_torque's u with respect to q, qd, yr, yrd, yrdd (eta: -I,
 // left to the caller), for the laws' Jacobians. Needs m.has_derivatives().
-void computed_torque_derivatives(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,
-                                 const Eigen::Ref<const Eigen::VectorXd>& qd,
-                                 const Eigen::Ref<const Eigen::VectorXd>& yr,
-                                 const Eigen::Ref<const Eigen::VectorXd>& yrd,
-                                 const Eigen::Ref<const Eigen::VectorXd>& yrdd, const Eigen::VectorXd& K1,
-                                 const Eigen::VectorXd& K2, ArmWorkspace& ws, ArmDerivativeWorkspace& w,
-                                 Eigen::Ref<Eigen::MatrixXd> du_dq, Eigen::Ref<Eigen::MatrixXd> du_dqd,
-                                 Eigen::Ref<Eigen::MatrixXd> du_dyr, Eigen::Ref<Eigen::MatrixXd> du_dyrd,
-                                 Eigen::Ref<Eigen::MatrixXd> du_dyrdd);
+void computed_torque_derivatives(
+    const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
+    const Eigen::Ref<const Eigen::VectorXd>& yr, const Eigen::Ref<const Eigen::VectorXd>& yrd,
+    const Eigen::Ref<const Eigen::VectorXd>& yrdd, const Eigen::VectorXd& K1, const Eigen::VectorXd& K2,
+    ArmWorkspace& ws, ArmDerivativeWorkspace& w, Eigen::Ref<Eigen::MatrixXd> du_dq, Eigen::Ref<Eigen::MatrixXd> du_dqd,
+    Eigen::Ref<Eigen::MatrixXd> du_dyr, Eigen::Ref<Eigen::MatrixXd> du_dyrd, Eigen::Ref<Eigen::MatrixXd> du_dyrdd);
 
 // Base of the blocks that read the tracking error: declares the inputs
 //   q, qd (n): position and velocity (measured or estimated: the wiring decides)
@@ -63,9 +58,9 @@ class ArmLawBlock : public Block {
   void calc_computed_torque_jacobian(const Context& ctx, const Eigen::VectorXd& K1, const Eigen::VectorXd& K2,
                                      const BlockJacobian& J) const;
   std::unique_ptr<RigidArmModel> model_;
-  ScratchIndex<ArmWorkspace> ws_;  // the model's workspace, one per run
+  ScratchIndex<ArmWorkspace> ws_;             // the model's workspace, one per run
   ScratchIndex<ArmDerivativeWorkspace> dws_;  // its derivatives' workspace, one per run
-  ScratchIndex<ArmEvalMemo> memo_;  // shared with the blocks of the same model
+  ScratchIndex<ArmEvalMemo> memo_;            // shared with the blocks of the same model
   int q_ = -1, qd_ = -1, yr_ = -1, yrd_ = -1, yrdd_ = -1, eta_ = -1;
 };
 

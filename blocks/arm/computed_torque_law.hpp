@@ -41,12 +41,15 @@ class ComputedTorqueLawWith final : public ComputedTorqueLaw {
     typename Gains::Settings gains;
     nlohmann::json model;
   };
-  explicit ComputedTorqueLawWith(const Settings& s) : ComputedTorqueLaw(s.model) { Gains::gains(s.gains, n(), K1_, K2_); }
+  explicit ComputedTorqueLawWith(const Settings& s) : ComputedTorqueLaw(s.model) {
+    Gains::gains(s.gains, n(), K1_, K2_);
+  }
   static BlockType type() {
     ParamList<Settings> p;
     p.add_group(&Settings::gains, Gains::params());
     p.add(&Settings::model, model::nominal_model_param());
-    return make_block_type<ComputedTorqueLawWith>(Gains::kName, Gains::kDescription, std::move(p), BlockRole::controller);
+    return make_block_type<ComputedTorqueLawWith>(Gains::kName, Gains::kDescription, std::move(p),
+                                                  BlockRole::controller);
   }
 };
 
@@ -67,7 +70,9 @@ struct PredictionTimeGains {
   static constexpr const char* kName = "nmpc_law";
   static constexpr const char* kDescription = "NMPC law (30)/(36)/(57): K1 = 10/(3 tau_r^2), K2 = 5/(2 tau_r)";
   static ParamList<Settings> params() { return model::nmpc_gain_params(); }
-  static void gains(const Settings& s, int n, Eigen::VectorXd& K1, Eigen::VectorXd& K2) { model::nmpc_gains(s, n, K1, K2); }
+  static void gains(const Settings& s, int n, Eigen::VectorXd& K1, Eigen::VectorXd& K2) {
+    model::nmpc_gains(s, n, K1, K2);
+  }
 };
 
 using FeedbackLinearizationLaw = ComputedTorqueLawWith<PolePlacementGains>;

@@ -4,8 +4,7 @@
 
 namespace blocksim::blocks {
 
-HighGainObserver::HighGainObserver(const Settings& s)
-    : model_(model::make_arm_model(s.model)), h1_(s.h1), h2_(s.h2) {
+HighGainObserver::HighGainObserver(const Settings& s) : model_(model::make_arm_model(s.model)), h1_(s.h1), h2_(s.h2) {
   ws_ = declare_scratch([m = model_.get()] { return model::ArmWorkspace(*m); });
   dws_ = declare_scratch([n = model_->dof()] { return Work(n); });
   memo_ = declare_shared_scratch(model::arm_memo_key(s.model), [n = model_->dof()] { return model::ArmEvalMemo(n); });
@@ -52,10 +51,10 @@ namespace {
 // The two-link arm's case is N = 2: the same code, the same operations in the same order
 // (solve_spd takes the 2 x 2 closed form for either), so the same bits.
 template <int N>
-void observer_derivatives(const model::RigidArmModel& m, double h1, double h2, const Eigen::Ref<const Eigen::VectorXd>& x,
-                          const Eigen::Ref<const Eigen::VectorXd>& y, const Eigen::Ref<const Eigen::VectorXd>& u,
-                          const Eigen::Ref<const Eigen::VectorXd>& eta, model::ArmWorkspace& ws,
-                          Eigen::Ref<Eigen::VectorXd> xdot) {
+void observer_derivatives(const model::RigidArmModel& m, double h1, double h2,
+                          const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& y,
+                          const Eigen::Ref<const Eigen::VectorXd>& u, const Eigen::Ref<const Eigen::VectorXd>& eta,
+                          model::ArmWorkspace& ws, Eigen::Ref<Eigen::VectorXd> xdot) {
   using V = Eigen::Matrix<double, N, 1>;
   const Eigen::Index n = x.size() / 2;
   const Eigen::Map<const V> xh1(x.data(), n), xh2(x.data() + n, n), ym(y.data(), n);

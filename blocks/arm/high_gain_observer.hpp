@@ -42,7 +42,7 @@ class HighGainObserver final : public LeafBlock<HighGainObserver> {
   int y_, u_, eta_;
   ScratchIndex<model::ArmWorkspace> ws_;
   ScratchIndex<model::ArmEvalMemo> memo_;  // shared with a law of the same model
-  struct Work {  // per run, for calc_jacobian
+  struct Work {                            // per run, for calc_jacobian
     explicit Work(int n) : d(n), qdd(n) {}
     model::ArmDerivativeWorkspace d;
     Eigen::VectorXd qdd, no_friction;

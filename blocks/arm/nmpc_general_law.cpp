@@ -107,14 +107,14 @@ void NmpcGeneralLaw::calc_jacobian(const Context& ctx, const BlockJacobian& J) c
     w.v3.noalias() = w.dM * ws.h;
     w.v3.noalias() += w.Dinv * d.dh_dq.col(j);
     w.v1 = Pi2t_.col(j);
-    w.v1.noalias() -= Pi3_ * w.v3;              // d rhs
-    w.v2.noalias() = w.Dinv * w.v1;             // M d rhs
-    w.v2.noalias() += w.dM * w.rhs;             // + dM rhs
-    w.v3.noalias() = w.Pi3M * w.up;             // Pi3 M u'
-    w.v2.noalias() -= w.dM * w.v3;              // - dM Pi3 M u'
+    w.v1.noalias() -= Pi3_ * w.v3;   // d rhs
+    w.v2.noalias() = w.Dinv * w.v1;  // M d rhs
+    w.v2.noalias() += w.dM * w.rhs;  // + dM rhs
+    w.v3.noalias() = w.Pi3M * w.up;  // Pi3 M u'
+    w.v2.noalias() -= w.dM * w.v3;   // - dM Pi3 M u'
     w.v3.noalias() = w.dM * w.up;
     w.v4.noalias() = Pi3_ * w.v3;
-    w.v2.noalias() -= w.Dinv * w.v4;            // - M Pi3 dM u'
+    w.v2.noalias() -= w.Dinv * w.v4;  // - M Pi3 dM u'
     w.llt_a.solveInPlace(w.v2);
     dq.col(j) = -w.v2;
   }
@@ -129,9 +129,9 @@ BlockType NmpcGeneralLaw::type() {
   p.add(&Settings::tau_u,
         ParamSpec::number("tau_u", std::nullopt, "control horizon tau_u [s]").positive().defaults_to("tau_r"));
   p.add(&Settings::model, model::nominal_model_param());
-  return make_block_type<NmpcGeneralLaw>(
-      "nmpc_general_law", "NMPC law (34) for the general cost (31): weights Q, R, horizons tau_r, tau_u",
-      std::move(p), BlockRole::controller);
+  return make_block_type<NmpcGeneralLaw>("nmpc_general_law",
+                                         "NMPC law (34) for the general cost (31): weights Q, R, horizons tau_r, tau_u",
+                                         std::move(p), BlockRole::controller);
 }
 
 }  // namespace blocksim::blocks

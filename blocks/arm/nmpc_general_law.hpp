@@ -42,8 +42,7 @@ class NmpcGeneralLaw final : public model::ArmLawBlock {
   Eigen::MatrixXd Pi2t_, Pi3_, Rtu_;
   struct Work {  // per run
     explicit Work(Eigen::Index k)
-        : Dinv(k, k), A(k, k), Pi3M(k, k), dM(k, k), err(2 * k), rhs(k), up(k), v1(k), v2(k), v3(k), v4(k),
-          llt_a(k) {}
+        : Dinv(k, k), A(k, k), Pi3M(k, k), dM(k, k), err(2 * k), rhs(k), up(k), v1(k), v2(k), v3(k), v4(k), llt_a(k) {}
     Eigen::MatrixXd Dinv, A, Pi3M, dM;
     Eigen::VectorXd err, rhs, up, v1, v2, v3, v4;
     Eigen::LLT<Eigen::MatrixXd> llt_a;

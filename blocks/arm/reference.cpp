@@ -17,8 +17,7 @@ Reference::Reference(const Settings& s)
   if (quintic_) {
     if (q0_.size() == 1 && q1_.size() > 1) q0_ = Eigen::VectorXd::Constant(q1_.size(), q0_[0]);
     if (q0_.size() != q1_.size())
-      reject(s.q_end, "has " + std::to_string(q1_.size()) + " elements, q_start has " +
-                          std::to_string(q0_.size()));
+      reject(s.q_end, "has " + std::to_string(q1_.size()) + " elements, q_start has " + std::to_string(q0_.size()));
     n = q1_.size();
   } else {
     if (w_.size() == 1 && a_.size() > 1) w_ = Eigen::VectorXd::Constant(a_.size(), w_[0]);
@@ -56,9 +55,12 @@ void Reference::derivative(int order, const Context& ctx, Eigen::Ref<Eigen::Vect
   if (!quintic_) {
     const Trig& g = trig_at(ctx);
     for (Eigen::Index i = 0; i < y.size(); ++i) {
-      if (order == 0) y[i] = a_[i] * (1.0 - g.c[i]) + offset_[i];
-      else if (order == 1) y[i] = a_[i] * w_[i] * g.s[i];
-      else y[i] = a_[i] * w_[i] * w_[i] * g.c[i];
+      if (order == 0)
+        y[i] = a_[i] * (1.0 - g.c[i]) + offset_[i];
+      else if (order == 1)
+        y[i] = a_[i] * w_[i] * g.s[i];
+      else
+        y[i] = a_[i] * w_[i] * w_[i] * g.c[i];
     }
     return;
   }
@@ -66,9 +68,12 @@ void Reference::derivative(int order, const Context& ctx, Eigen::Ref<Eigen::Vect
   const double s = std::clamp((t - t_start_) / duration_, 0.0, 1.0);
   const double T = duration_;
   double f;
-  if (order == 0) f = s * s * s * (10 - 15 * s + 6 * s * s);
-  else if (order == 1) f = 30 * s * s * (1 - s) * (1 - s) / T;
-  else f = 60 * s * (1 - s) * (1 - 2 * s) / (T * T);
+  if (order == 0)
+    f = s * s * s * (10 - 15 * s + 6 * s * s);
+  else if (order == 1)
+    f = 30 * s * s * (1 - s) * (1 - s) / T;
+  else
+    f = 60 * s * (1 - s) * (1 - 2 * s) / (T * T);
   y = f * (q1_ - q0_);
   if (order == 0) y += q0_;
 }
@@ -85,7 +90,8 @@ BlockType Reference::type() {
   p.add(&Settings::kind, ParamSpec::string("kind", "cosine", {"cosine", "quintic"}, "trajectory family"));
   p.add(&Settings::a, ParamSpec::vector("a", json::array({1.0, 0.5}), "cosine: amplitude a in a (1 - cos(w t)) [rad]"));
   p.add(&Settings::w, ParamSpec::vector("w", json::array({1.0, 2.0}), "cosine: angular frequency w [rad/s]"));
-  p.add(&Settings::offset, ParamSpec::vector("offset", 0.0, "cosine: yr = offset + a (1 - cos(w t)), the start pose [rad]"));
+  p.add(&Settings::offset,
+        ParamSpec::vector("offset", 0.0, "cosine: yr = offset + a (1 - cos(w t)), the start pose [rad]"));
   p.add(&Settings::q_start, ParamSpec::vector("q_start", 0.0, "quintic: start position [rad]"));
   p.add(&Settings::q_end, ParamSpec::vector("q_end", json::array({1.0, 0.5}), "quintic: end position [rad]"));
   p.add(&Settings::t_start, ParamSpec::number("t_start", 0.0, "quintic: start time [s]"));

@@ -163,8 +163,8 @@ bool RigidArm::update_modes(const Context& ctx, const int* crossed, Eigen::Ref<E
         const model::JointLimits* lim = model_->joint_limits();
         throw SimulationError("joint " + std::to_string(i + 1) + " of the arm reached its " +
                               (limit_side_[c] < 0 ? "lower" : "upper") + " position limit " +
-                              fmt_number(limit_side_[c] < 0 ? lim->lower[i] : lim->upper[i]) + " at t = " +
-                              fmt_number(ctx.time()) + " (\"position_limits\": \"stop\")");
+                              fmt_number(limit_side_[c] < 0 ? lim->lower[i] : lim->upper[i]) +
+                              " at t = " + fmt_number(ctx.time()) + " (\"position_limits\": \"stop\")");
       }
   if (n_friction_zc_ == 0) return false;
   Work& w = ctx.scratch(work_);

@@ -47,8 +47,7 @@ class RigidArm final : public LeafBlock<RigidArm> {
   enum class Friction { StickSlip, Tanh, Sign };
   struct Work {  // per run
     explicit Work(const model::RigidArmModel& m)
-        : arm(m), friction(m.dof()), d(m.dof()), r(m.dof()), qdd(m.dof()), f(m.dof()), slope(m.dof()),
-          modes(m.dof()) {}
+        : arm(m), friction(m.dof()), d(m.dof()), r(m.dof()), qdd(m.dof()), f(m.dof()), slope(m.dof()), modes(m.dof()) {}
     model::ArmWorkspace arm;
     model::StickSlip::Workspace friction;
     model::ArmDerivativeWorkspace d;
@@ -69,7 +68,7 @@ class RigidArm final : public LeafBlock<RigidArm> {
   model::StickSlip friction_model_;
   Friction friction_;
   double v_eps_;
-  int n_friction_zc_ = 0;        // zero crossings of the stick-slip law (first)
+  int n_friction_zc_ = 0;         // zero crossings of the stick-slip law (first)
   std::vector<int> limit_joint_;  // then one per watched limit: its joint ...
   std::vector<int> limit_side_;   // ... and side (-1 lower, +1 upper)
   int u_, b_;

@@ -95,7 +95,8 @@ BlockType SlidingMass::type() {
   p.add(&Settings::Fv, ParamSpec::number("Fv", 0.0, "viscous friction [N s/m]").nonnegative());
   p.add(&Settings::x0, ParamSpec::number("x0", 0.0, "initial position [m]"));
   p.add(&Settings::v0, ParamSpec::number("v0", 0.0, "initial velocity [m/s]"));
-  p.add(&Settings::friction, ParamSpec::string("friction", "stick_slip", {"stick_slip", "tanh", "sign"}, "Coulomb law"));
+  p.add(&Settings::friction,
+        ParamSpec::string("friction", "stick_slip", {"stick_slip", "tanh", "sign"}, "Coulomb law"));
   p.add(&Settings::v_eps, ParamSpec::number("v_eps", 1e-3, "velocity scale of the tanh law [m/s]").positive());
   return make_block_type<SlidingMass>("sliding_mass", "mass with Coulomb + viscous friction (stick-slip events)",
                                       std::move(p), BlockRole::plant);

@@ -65,7 +65,8 @@ class TwoLinkArm final : public LeafBlock<TwoLinkArm> {
   void free_accelerations(const Context& ctx, double* qdd) const;
   // r = u + b - C qd - G (and the tanh friction) at (q, qd); D into arm.D.
   void torque_before_friction(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
-                              const Eigen::Vector2d& tau, model::ArmWorkspace& arm, Eigen::Ref<Eigen::VectorXd> r) const;
+                              const Eigen::Vector2d& tau, model::ArmWorkspace& arm,
+                              Eigen::Ref<Eigen::VectorXd> r) const;
   const int* modes_of(const Context& ctx, int* buf) const;
 
   model::TwoLinkModel model_;

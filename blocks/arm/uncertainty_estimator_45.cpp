@@ -89,7 +89,7 @@ void UncertaintyEstimator45::calc_jacobian(const Context& ctx, const BlockJacobi
   w.w.noalias() = BtP_ * w.ebar;
   model_->inertia(q, ws.D, ws.scratch.get());
   model::invert_spd(ws.D, ws.llt, d.Minv);
-  d.col.noalias() = d.Minv * w.w;        // v
+  d.col.noalias() = d.Minv * w.w;       // v
   d.M.noalias() = Gamma_inv_ * d.Minv;  // Gamma^-1 D0^-1
   auto dq = J.dxdot_du(q_);
   auto dqd = J.dxdot_du(qd_);
@@ -113,9 +113,9 @@ BlockType UncertaintyEstimator45::type() {
   p.add(&Settings::Gamma, ParamSpec::matrix("Gamma", 1.0, "Gamma (n x n SPD, or a number times I)"));
   p.add_group(&Settings::gains, model::nmpc_gain_params());
   p.add(&Settings::model, model::nominal_model_param());
-  return make_block_type<UncertaintyEstimator45>(
-      "uncertainty_estimator_45", "uncertainty estimator (43)/(45), guaranteed-stability form", std::move(p),
-      BlockRole::estimator);
+  return make_block_type<UncertaintyEstimator45>("uncertainty_estimator_45",
+                                                 "uncertainty estimator (43)/(45), guaranteed-stability form",
+                                                 std::move(p), BlockRole::estimator);
 }
 
 }  // namespace blocksim::blocks

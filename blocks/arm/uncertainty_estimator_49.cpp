@@ -75,9 +75,9 @@ BlockType UncertaintyEstimator49::type() {
                                            "L in 1/s whatever the arm's inertia (README, \"Arms from URDF\")"));
   p.add_group(&Settings::gains, model::nmpc_gain_params());
   p.add(&Settings::model, model::nominal_model_param());
-  return make_block_type<UncertaintyEstimator49>(
-      "uncertainty_estimator_49", "uncertainty estimator (49)/(58) with integral action", std::move(p),
-      BlockRole::estimator);
+  return make_block_type<UncertaintyEstimator49>("uncertainty_estimator_49",
+                                                 "uncertainty estimator (49)/(58) with integral action", std::move(p),
+                                                 BlockRole::estimator);
 }
 
 }  // namespace blocksim::blocks

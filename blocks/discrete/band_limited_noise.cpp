@@ -27,7 +27,8 @@ double BandLimitedNoise::standard_normal(std::uint64_t seed, std::uint64_t eleme
 namespace {
 Eigen::VectorXd sized_power(const BandLimitedNoise::Settings& s) {
   for (Eigen::Index i = 0; i < s.power.size(); ++i)
-    if (!(s.power[i] >= 0)) reject(s.power, "[" + std::to_string(i) + "] = " + fmt_number(s.power[i]) + " must be >= 0");
+    if (!(s.power[i] >= 0))
+      reject(s.power, "[" + std::to_string(i) + "] = " + fmt_number(s.power[i]) + " must be >= 0");
   return sized_initial(s.power, s.size);
 }
 }  // namespace
@@ -37,10 +38,12 @@ BandLimitedNoise::BandLimitedNoise(const Settings& s) : BandLimitedNoise(s, size
 BandLimitedNoise::BandLimitedNoise(const Settings& s, const Eigen::VectorXd& power)
     : DiscreteBlock(sample_time_of(s.sample_time), std::vector<Port>{}, {{"y", static_cast<int>(power.size()), "size"}},
                     Eigen::VectorXd::Zero(power.size()), Eigen::VectorXd()),
-      scale_((power / sample_time().period).cwiseSqrt()), seed_(static_cast<std::uint64_t>(s.seed)) {}
+      scale_((power / sample_time().period).cwiseSqrt()),
+      seed_(static_cast<std::uint64_t>(s.seed)) {}
 
-void BandLimitedNoise::step(const Context& ctx, const Eigen::Ref<const Eigen::VectorXd>&, const Eigen::Ref<const Eigen::VectorXd>&,
-                            Eigen::Ref<Eigen::VectorXd>, Eigen::Ref<Eigen::VectorXd> y) const {
+void BandLimitedNoise::step(const Context& ctx, const Eigen::Ref<const Eigen::VectorXd>&,
+                            const Eigen::Ref<const Eigen::VectorXd>&, Eigen::Ref<Eigen::VectorXd>,
+                            Eigen::Ref<Eigen::VectorXd> y) const {
   const long k = sample_time().hit_index(ctx.time());
   for (Eigen::Index i = 0; i < y.size(); ++i)
     y[i] = scale_[i] * standard_normal(seed_, static_cast<std::uint64_t>(i), k);
@@ -52,9 +55,9 @@ BlockType BandLimitedNoise::type() {
   p.add(&Settings::seed, ParamSpec::integer("seed", 0, "the noise's seed: the same seed, the same noise"));
   p.add(&Settings::size, signal_size_param());
   p.add(&Settings::sample_time, sample_time_param());
-  return make_block_type<BandLimitedNoise>("band_limited_noise",
-                                           "seeded white noise of a given power, sampled every Ts and held (sensor noise)",
-                                           std::move(p), BlockRole::source);
+  return make_block_type<BandLimitedNoise>(
+      "band_limited_noise", "seeded white noise of a given power, sampled every Ts and held (sensor noise)",
+      std::move(p), BlockRole::source);
 }
 
 }  // namespace blocksim::blocks

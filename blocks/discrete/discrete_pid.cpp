@@ -16,15 +16,22 @@ DiscretePid::DiscretePid(const Settings& s) : DiscretePid(s, sized_initial(s.ini
 
 DiscretePid::DiscretePid(const Settings& s, const Eigen::VectorXd& i0)
     : DiscreteBlock(sample_time_of(s.sample_time), {{"e", static_cast<int>(i0.size()), "size"}},
-                    {{"u", static_cast<int>(i0.size()), "size"}}, Eigen::VectorXd::Zero(i0.size()), pid_initial_state(i0)),
-      kp_(s.Kp), ki_(s.Ki), kd_(s.Kd), n_(s.N), lower_(s.lower.value_or(-std::numeric_limits<double>::infinity())),
-      upper_(s.upper.value_or(std::numeric_limits<double>::infinity())), size_(static_cast<int>(i0.size())) {
+                    {{"u", static_cast<int>(i0.size()), "size"}}, Eigen::VectorXd::Zero(i0.size()),
+                    pid_initial_state(i0)),
+      kp_(s.Kp),
+      ki_(s.Ki),
+      kd_(s.Kd),
+      n_(s.N),
+      lower_(s.lower.value_or(-std::numeric_limits<double>::infinity())),
+      upper_(s.upper.value_or(std::numeric_limits<double>::infinity())),
+      size_(static_cast<int>(i0.size())) {
   if ((s.lower || s.upper) && !(lower_ < upper_))
     reject(s.upper, "= " + fmt_number(upper_) + " must be above lower = " + fmt_number(lower_));
 }
 
-void DiscretePid::step(const Context&, const Eigen::Ref<const Eigen::VectorXd>& xd, const Eigen::Ref<const Eigen::VectorXd>& e,
-                       Eigen::Ref<Eigen::VectorXd> xd_next, Eigen::Ref<Eigen::VectorXd> u) const {
+void DiscretePid::step(const Context&, const Eigen::Ref<const Eigen::VectorXd>& xd,
+                       const Eigen::Ref<const Eigen::VectorXd>& e, Eigen::Ref<Eigen::VectorXd> xd_next,
+                       Eigen::Ref<Eigen::VectorXd> u) const {
   const double T = period();
   for (Eigen::Index i = 0; i < size_; ++i) {
     const double integral = xd[i], f = (xd[size_ + i] + T * n_ * e[i]) / (1 + T * n_);

@@ -10,10 +10,14 @@ DiscreteStateSpace::DiscreteStateSpace(const Settings& s) : DiscreteStateSpace(s
 DiscreteStateSpace::DiscreteStateSpace(const Settings& s, const std::pair<Eigen::MatrixXd, Eigen::VectorXd>& d_x0)
     : DiscreteBlock(sample_time_of(s.sample_time), static_cast<int>(s.B.cols()), static_cast<int>(s.C.rows()),
                     s.C * d_x0.second, d_x0.second, "cols(B)", "rows(C)"),
-      A_(s.A), B_(s.B), C_(s.C), D_(d_x0.first) {}
+      A_(s.A),
+      B_(s.B),
+      C_(s.C),
+      D_(d_x0.first) {}
 
-void DiscreteStateSpace::step(const Context&, const Eigen::Ref<const Eigen::VectorXd>& xd, const Eigen::Ref<const Eigen::VectorXd>& u,
-                              Eigen::Ref<Eigen::VectorXd> xd_next, Eigen::Ref<Eigen::VectorXd> y) const {
+void DiscreteStateSpace::step(const Context&, const Eigen::Ref<const Eigen::VectorXd>& xd,
+                              const Eigen::Ref<const Eigen::VectorXd>& u, Eigen::Ref<Eigen::VectorXd> xd_next,
+                              Eigen::Ref<Eigen::VectorXd> y) const {
   y.noalias() = C_ * xd;
   y.noalias() += D_ * u;
   xd_next.noalias() = A_ * xd;

@@ -8,8 +8,9 @@ ZeroOrderHold::ZeroOrderHold(const Settings& s, const Eigen::VectorXd& y0)
     : DiscreteBlock(sample_time_of(s.sample_time), static_cast<int>(y0.size()), static_cast<int>(y0.size()), y0,
                     Eigen::VectorXd(), "size", "size") {}
 
-void ZeroOrderHold::step(const Context&, const Eigen::Ref<const Eigen::VectorXd>&, const Eigen::Ref<const Eigen::VectorXd>& u,
-                         Eigen::Ref<Eigen::VectorXd>, Eigen::Ref<Eigen::VectorXd> y) const {
+void ZeroOrderHold::step(const Context&, const Eigen::Ref<const Eigen::VectorXd>&,
+                         const Eigen::Ref<const Eigen::VectorXd>& u, Eigen::Ref<Eigen::VectorXd>,
+                         Eigen::Ref<Eigen::VectorXd> y) const {
   y = u;
 }
 

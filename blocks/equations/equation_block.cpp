@@ -8,22 +8,25 @@ namespace blocksim {
 
 namespace {
 
-using nlohmann::json;
 using expr::Origin;
+using nlohmann::json;
 
 std::string pointer_token(const std::string& key) {
   std::string out;
   for (char c : key) {
-    if (c == '~') out += "~0";
-    else if (c == '/') out += "~1";
-    else out += c;
+    if (c == '~')
+      out += "~0";
+    else if (c == '/')
+      out += "~1";
+    else
+      out += c;
   }
   return "/" + out;
 }
 
 // A string or a list of strings, as a list; `what` names it in errors.
-std::vector<std::string> strings_of(const json& v, const void* member, const std::string& path,
-                                    const std::string& what, std::vector<Origin>& where) {
+std::vector<std::string> strings_of(const json& v, const void* member, const std::string& path, const std::string& what,
+                                    std::vector<Origin>& where) {
   std::vector<std::string> out;
   if (v.is_string()) {
     out.push_back(v.get<std::string>());
@@ -34,7 +37,8 @@ std::vector<std::string> strings_of(const json& v, const void* member, const std
     throw ParamError(member, path, ": " + what + " must be a string or a list of strings, got " + v.type_name());
   for (std::size_t i = 0; i < v.size(); ++i) {
     const std::string p = path + "/" + std::to_string(i);
-    if (!v[i].is_string()) throw ParamError(member, p, ": must be a string (an expression), got " + std::string(v[i].type_name()));
+    if (!v[i].is_string())
+      throw ParamError(member, p, ": must be a string (an expression), got " + std::string(v[i].type_name()));
     out.push_back(v[i].get<std::string>());
     where.push_back({member, p});
   }
@@ -77,7 +81,8 @@ void EquationBlock::read_inputs(const Settings& s) {
   for (const auto& [name, size] : s.inputs.items()) {
     const Origin at{in_m, pointer_token(name)};
     if (!size.is_number_integer() || size.get<long>() < 1 || size.get<long>() > 1'000'000)
-      throw ParamError(in_m, at.subpath, ": the size of an input must be a whole number from 1 to 1000000, got " + size.dump());
+      throw ParamError(in_m, at.subpath,
+                       ": the size of an input must be a whole number from 1 to 1000000, got " + size.dump());
     Vars v;
     v.size = static_cast<int>(size.get<long>());
     for (int k = 0; k < v.size; ++k) {
@@ -98,11 +103,14 @@ Eigen::VectorXd EquationBlock::read_states(const Settings& s, std::vector<std::s
   for (const auto& [name, init] : s.states.items()) {
     const Origin at{st_m, pointer_token(name)};
     std::vector<double> xs;
-    if (init.is_number()) xs.push_back(init.get<double>());
-    else if (init.is_array() && !init.empty() && std::all_of(init.begin(), init.end(), [](const json& e) { return e.is_number(); }))
+    if (init.is_number())
+      xs.push_back(init.get<double>());
+    else if (init.is_array() && !init.empty() &&
+             std::all_of(init.begin(), init.end(), [](const json& e) { return e.is_number(); }))
       for (const auto& e : init) xs.push_back(e.get<double>());
     else
-      throw ParamError(st_m, at.subpath, ": an initial value is a number or a non-empty list of numbers, got " + init.dump());
+      throw ParamError(st_m, at.subpath,
+                       ": an initial value is a number or a non-empty list of numbers, got " + init.dump());
     for (double x : xs)
       if (!std::isfinite(x)) throw ParamError(st_m, at.subpath, ": initial values must be finite");
     if (values.size() + xs.size() > 1'000'000) throw ParamError(st_m, at.subpath, ": more than 1000000 states");
@@ -137,8 +145,7 @@ void EquationBlock::read_constants_and_definitions(const Settings& s) {
   const void* c_m = &s.constants;
   if (!s.constants.is_object()) throw ParamError(c_m, "", ": must be an object {\"name\": number}");
   for (const auto& [name, value] : s.constants.items()) {
-    if (!value.is_number())
-      throw ParamError(c_m, pointer_token(name), ": a constant is a number, got " + value.dump());
+    if (!value.is_number()) throw ParamError(c_m, pointer_token(name), ": a constant is a number, got " + value.dump());
     sys_.add_constant(name, value.get<double>(), {c_m, pointer_token(name)});
   }
   // Definitions, in order.
@@ -169,9 +176,8 @@ void EquationBlock::read_outputs(const Settings& s, bool with_states, const std:
       std::vector<int> reads;
       for (const auto& in : inputs_) {
         const auto& r = sys_.slots_read(group);
-        const bool hit = std::any_of(r.begin(), r.end(), [&](int sl) {
-          return (sl >= in.slot && sl < in.slot + in.size) || sl == in.alias;
-        });
+        const bool hit = std::any_of(
+            r.begin(), r.end(), [&](int sl) { return (sl >= in.slot && sl < in.slot + in.size) || sl == in.alias; });
         if (hit) reads.push_back(in.port);
       }
       declare_output(name, static_cast<int>(list.size()), Feedthrough::of(std::move(reads)),
@@ -189,16 +195,21 @@ void EquationBlock::read_derivatives(const Settings& s, const std::vector<std::s
   if (s.derivatives.is_object()) {
     for (const auto& [name, _] : s.derivatives.items())
       if (std::find(state_names.begin(), state_names.end(), name) == state_names.end())
-        throw ParamError(d_m, pointer_token(name), ": \"" + name + "\" is not a state (states: " +
-                                                       [&] { std::string o; for (auto& n : state_names) o += (o.empty() ? "" : ", ") + n; return o; }() + ")");
+        throw ParamError(
+            d_m, pointer_token(name), ": \"" + name + "\" is not a state (states: " + [&] {
+              std::string o;
+              for (auto& n : state_names) o += (o.empty() ? "" : ", ") + n;
+              return o;
+            }() + ")");
     for (std::size_t i = 0; i < state_names.size(); ++i) {
       const std::string key = pointer_token(state_names[i]);
       if (!s.derivatives.contains(state_names[i]))
         throw ParamError(d_m, "", ": the derivative of state \"" + state_names[i] + "\" is missing");
       const auto list = strings_of(s.derivatives.at(state_names[i]), d_m, key, "a derivative", where);
       if (static_cast<int>(list.size()) != states_[i].size)
-        throw ParamError(d_m, key, ": " + std::to_string(list.size()) + " expressions for a state of size " +
-                                       std::to_string(states_[i].size));
+        throw ParamError(
+            d_m, key,
+            ": " + std::to_string(list.size()) + " expressions for a state of size " + std::to_string(states_[i].size));
       all.insert(all.end(), list.begin(), list.end());
     }
   } else {
@@ -206,8 +217,9 @@ void EquationBlock::read_derivatives(const Settings& s, const std::vector<std::s
       throw ParamError(d_m, "", ": with several states, derivatives is an object {\"state\": [expressions]}");
     all = strings_of(s.derivatives, d_m, "", "derivatives", where);
     if (static_cast<int>(all.size()) != states_[0].size)
-      throw ParamError(d_m, "", ": " + std::to_string(all.size()) + " expressions for " +
-                                    std::to_string(states_[0].size) + " states");
+      throw ParamError(
+          d_m, "",
+          ": " + std::to_string(all.size()) + " expressions for " + std::to_string(states_[0].size) + " states");
   }
   derivatives_ = sys_.add_group(all, where);
 }
@@ -220,7 +232,7 @@ void EquationBlock::read_jacobian(const Settings& s, const std::vector<std::stri
   const void* m = &s.jacobian;
   if (!s.jacobian.is_object()) throw ParamError(m, "", ": must be an object {\"y'/y\": [[expressions], ...]}");
   has_jac_ = true;
-  JacEntries parts;  // per part (by kind, output, input): its entries
+  JacEntries parts;                                        // per part (by kind, output, input): its entries
   std::vector<std::pair<std::string, std::string>> given;  // (row group, column variable)
   for (const auto& [key, matrix] : s.jacobian.items())
     given.push_back(read_jacobian_key(key, matrix, m, state_names, output_names, parts));
@@ -228,7 +240,8 @@ void EquationBlock::read_jacobian(const Settings& s, const std::vector<std::stri
   declare_jacobian_parts(parts);
 }
 
-std::pair<std::string, std::string> EquationBlock::read_jacobian_key(const std::string& key, const json& matrix, const void* m,
+std::pair<std::string, std::string> EquationBlock::read_jacobian_key(const std::string& key, const json& matrix,
+                                                                     const void* m,
                                                                      const std::vector<std::string>& state_names,
                                                                      const std::vector<std::string>& output_names,
                                                                      JacEntries& parts) {
@@ -245,19 +258,24 @@ std::pair<std::string, std::string> EquationBlock::read_jacobian_key(const std::
   const std::string at = pointer_token(key);
   const auto slash = key.find('/');
   if (slash == std::string::npos)
-    throw ParamError(m, at, ": a key is \"row/column\": \"y'/y\" (state y's derivatives by y), \"out/u\" (output out by input u)");
+    throw ParamError(
+        m, at, ": a key is \"row/column\": \"y'/y\" (state y's derivatives by y), \"out/u\" (output out by input u)");
   std::string row = key.substr(0, slash), col = key.substr(slash + 1);
   const bool derivative = !row.empty() && row.back() == '\'';
   if (derivative) row.pop_back();
   int row_offset = 0, rows = 0, out_port = -1;
   if (derivative) {
     const int i = state_index(row);
-    if (i < 0) throw ParamError(m, at, ": \"" + row + "\" is not a state" + (state_names.empty() ? " (the block has none)" : ""));
+    if (i < 0)
+      throw ParamError(m, at,
+                       ": \"" + row + "\" is not a state" + (state_names.empty() ? " (the block has none)" : ""));
     row_offset = states_[static_cast<std::size_t>(i)].port;
     rows = states_[static_cast<std::size_t>(i)].size;
   } else {
     const auto it = std::find(output_names.begin(), output_names.end(), row);
-    if (it == output_names.end()) throw ParamError(m, at, ": \"" + row + "\" is not an output (a state's derivatives are written \"" + row + "'\")");
+    if (it == output_names.end())
+      throw ParamError(m, at,
+                       ": \"" + row + "\" is not an output (a state's derivatives are written \"" + row + "'\")");
     out_port = static_cast<int>(it - output_names.begin());
     if (outputs_[static_cast<std::size_t>(out_port)].group < 0)
       throw ParamError(m, at, ": output \"" + row + "\" is the state itself: its derivatives are known");
@@ -274,12 +292,14 @@ std::pair<std::string, std::string> EquationBlock::read_jacobian_key(const std::
   } else {
     const auto& ft = output_port(std::max(out_port, 0)).feedthrough;
     if (!derivative && std::find(ft.begin(), ft.end(), ui) == ft.end())
-      throw ParamError(m, at, ": output \"" + row + "\" does not read input \"" + col + "\": its derivative by it is 0");
+      throw ParamError(m, at,
+                       ": output \"" + row + "\" does not read input \"" + col + "\": its derivative by it is 0");
     cols = input_port(ui).size;
     part = derivative ? JacobianPart::dxdot_du(ui) : JacobianPart::dy_du(out_port, ui);
   }
   if (!matrix.is_array() || static_cast<int>(matrix.size()) != rows)
-    throw ParamError(m, at, ": must be " + std::to_string(rows) + " rows (lists of " + std::to_string(cols) + " expressions)");
+    throw ParamError(m, at,
+                     ": must be " + std::to_string(rows) + " rows (lists of " + std::to_string(cols) + " expressions)");
   auto& entries = part_entries(part);
   for (int r = 0; r < rows; ++r) {
     const json& line = matrix[static_cast<std::size_t>(r)];
@@ -289,7 +309,8 @@ std::pair<std::string, std::string> EquationBlock::read_jacobian_key(const std::
     for (int c = 0; c < cols; ++c) {
       const json& e = line[static_cast<std::size_t>(c)];
       const std::string ep = rp + "/" + std::to_string(c);
-      if (!e.is_string()) throw ParamError(m, ep, ": must be a string (an expression), got " + std::string(e.type_name()));
+      if (!e.is_string())
+        throw ParamError(m, ep, ": must be a string (an expression), got " + std::string(e.type_name()));
       std::string text = e.get<std::string>();
       const auto first = text.find_first_not_of(" \t"), last = text.find_last_not_of(" \t");
       if (first == std::string::npos) throw ParamError(m, ep, ": an empty expression");
@@ -312,12 +333,15 @@ void EquationBlock::require_jacobian_pairs(const void* m, const std::vector<std:
     for (std::size_t i = 0; i < states_.size(); ++i)
       if (reads(group, states_[i].slot, states_[i].size, states_[i].alias) &&
           std::find(given.begin(), given.end(), std::make_pair(row, state_names[i])) == given.end())
-        throw ParamError(m, "", ": \"" + row + "/" + state_names[i] + "\" is missing (the expressions of " + row + " read " + state_names[i] + ")");
+        throw ParamError(m, "",
+                         ": \"" + row + "/" + state_names[i] + "\" is missing (the expressions of " + row + " read " +
+                             state_names[i] + ")");
     for (const auto& in : inputs_)
       if (reads(group, in.slot, in.size, in.alias) &&
           std::find(given.begin(), given.end(), std::make_pair(row, input_port(in.port).name)) == given.end())
-        throw ParamError(m, "", ": \"" + row + "/" + input_port(in.port).name + "\" is missing (the expressions of " + row + " read " +
-                                    input_port(in.port).name + ")");
+        throw ParamError(m, "",
+                         ": \"" + row + "/" + input_port(in.port).name + "\" is missing (the expressions of " + row +
+                             " read " + input_port(in.port).name + ")");
   };
   if (derivatives_ >= 0) {
     // The derivatives group holds every state's; check per state vector by its rows' reads
@@ -325,7 +349,8 @@ void EquationBlock::require_jacobian_pairs(const void* m, const std::vector<std:
     for (std::size_t i = 0; i < states_.size(); ++i) require(state_names[i] + "'", derivatives_);
   }
   for (int p = 0; p < num_outputs(); ++p)
-    if (outputs_[static_cast<std::size_t>(p)].group >= 0) require(output_names[static_cast<std::size_t>(p)], outputs_[static_cast<std::size_t>(p)].group);
+    if (outputs_[static_cast<std::size_t>(p)].group >= 0)
+      require(output_names[static_cast<std::size_t>(p)], outputs_[static_cast<std::size_t>(p)].group);
 }
 
 // Parts: their patterns and one group of expressions each; state outputs: identity.
@@ -431,10 +456,14 @@ bool EquationBlock::update_modes(const Context& ctx, const int* crossed, Eigen::
   bool changed = false;
   for (int i = 0; i < num_zc_; ++i) {
     int m = modes[i];
-    if (crossed[i] > 0) m = 1;
-    else if (crossed[i] < 0) m = -1;
-    else if (g[i] > 0) m = 1;
-    else if (g[i] < 0) m = -1;
+    if (crossed[i] > 0)
+      m = 1;
+    else if (crossed[i] < 0)
+      m = -1;
+    else if (g[i] > 0)
+      m = 1;
+    else if (g[i] < 0)
+      m = -1;
     changed = changed || m != modes[i];
     modes[i] = m;
   }

@@ -56,8 +56,8 @@ class EquationBlock : public Block {
     int slot = 0, size = 0, alias = -1;
   };
   struct Output {
-    int group = -1;             // expressions, or
-    int state = 0, size = 0;    // a state vector as is
+    int group = -1;           // expressions, or
+    int state = 0, size = 0;  // a state vector as is
   };
   struct JacPart {  // one part of the partial derivatives: a group of expressions, or ones
     JacobianPart part;
@@ -84,7 +84,8 @@ class EquationBlock : public Block {
   // One key "row/column" and its matrix; returns the (row group, column variable) it gives.
   std::pair<std::string, std::string> read_jacobian_key(const std::string& key, const nlohmann::json& matrix,
                                                         const void* member, const std::vector<std::string>& state_names,
-                                                        const std::vector<std::string>& output_names, JacEntries& parts);
+                                                        const std::vector<std::string>& output_names,
+                                                        JacEntries& parts);
   void require_jacobian_pairs(const void* member, const std::vector<std::string>& state_names,
                               const std::vector<std::string>& output_names,
                               const std::vector<std::pair<std::string, std::string>>& given) const;

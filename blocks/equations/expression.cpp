@@ -4,27 +4,28 @@ namespace blocksim::blocks {
 
 namespace {
 using nlohmann::json;
-const json kStrings = {{"oneOf", json::array({{{"type", "string"}},
-                                              {{"type", "array"}, {"items", {{"type", "string"}}}}})}};
+const json kStrings = {
+    {"oneOf", json::array({{{"type", "string"}}, {{"type", "array"}, {"items", {{"type", "string"}}}}})}};
 }  // namespace
 
 void add_equation_params(ParamList<EquationBlock::Settings>& p, bool outputs_required) {
   using S = EquationBlock::Settings;
-  p.add(&S::inputs, ParamSpec::any("inputs", json::object(),
-                                    {{"type", "object"}, {"additionalProperties", {{"type", "integer"}, {"minimum", 1}}}},
-                                    "input ports, {\"name\": size}; elements read as name[i] (and name when size 1)"));
+  p.add(&S::inputs,
+        ParamSpec::any("inputs", json::object(),
+                       {{"type", "object"}, {"additionalProperties", {{"type", "integer"}, {"minimum", 1}}}},
+                       "input ports, {\"name\": size}; elements read as name[i] (and name when size 1)"));
   p.add(&S::constants, ParamSpec::any("constants", json::object(),
-                                       {{"type", "object"}, {"additionalProperties", {{"type", "number"}}}},
-                                       "named numbers the expressions read, {\"name\": value}"));
+                                      {{"type", "object"}, {"additionalProperties", {{"type", "number"}}}},
+                                      "named numbers the expressions read, {\"name\": value}"));
   p.add(&S::definitions, ParamSpec::any("definitions", json::array(), kStrings,
-                                         "intermediate results in order, \"name = expression\", each readable by the "
-                                         "ones after it and by every expression"));
+                                        "intermediate results in order, \"name = expression\", each readable by the "
+                                        "ones after it and by every expression"));
   const json outputs_schema = {{"type", "object"}, {"minProperties", 1}, {"additionalProperties", kStrings}};
   p.add(&S::outputs, ParamSpec::any("outputs", outputs_required ? std::optional<json>{} : std::optional<json>{json()},
-                                     outputs_schema,
-                                     outputs_required ? "output ports, {\"name\": expression or [one per element]}"
-                                                      : "output ports, {\"name\": expression or [one per element]} "
-                                                        "(default: one port per state vector, the state as is)"));
+                                    outputs_schema,
+                                    outputs_required ? "output ports, {\"name\": expression or [one per element]}"
+                                                     : "output ports, {\"name\": expression or [one per element]} "
+                                                       "(default: one port per state vector, the state as is)"));
   p.add(&S::jacobian,
         ParamSpec::any("jacobian", json(),
                        {{"type", "object"},
@@ -35,8 +36,8 @@ void add_equation_params(ParamList<EquationBlock::Settings>& p, bool outputs_req
                        "\"0\" entries are structural zeros. Given, every pair the expressions read must be; "
                        "without it the engine differences the block"));
   p.add(&S::zero_crossings, ParamSpec::any("zero_crossings", json::array(), kStrings,
-                                            "expressions whose sign changes are state events; mode[i] is the sign "
-                                            "of the i-th, frozen between events"));
+                                           "expressions whose sign changes are state events; mode[i] is the sign "
+                                           "of the i-th, frozen between events"));
 }
 
 BlockType Expression::type() {

@@ -170,10 +170,11 @@ std::vector<int> ExpressionSystem::parse(const std::string& text, const Origin& 
   for (std::size_t i = 0; i < text.size(); ++i) {
     const unsigned char c = static_cast<unsigned char>(text[i]);
     if (!(std::isalnum(c) || std::strchr(" \t_[]().,+-*/^<>=!&|?:", c) != nullptr) || c == 0)
-      fail(where, ": column " + std::to_string(column0 + static_cast<int>(i) + 1) + ": unexpected character " +
-                      (c >= 32 && c < 127 ? "'" + std::string(1, static_cast<char>(c)) + "'" : "byte " + std::to_string(c)) +
-                      " (an expression holds names, numbers, operators + - * / ^ == != < <= > >= && || ?:, "
-                      "parentheses and commas)");
+      fail(where,
+           ": column " + std::to_string(column0 + static_cast<int>(i) + 1) + ": unexpected character " +
+               (c >= 32 && c < 127 ? "'" + std::string(1, static_cast<char>(c)) + "'" : "byte " + std::to_string(c)) +
+               " (an expression holds names, numbers, operators + - * / ^ == != < <= > >= && || ?:, "
+               "parentheses and commas)");
   }
   const auto eq = assignment_at(text);
   if (eq != std::string::npos)
@@ -184,8 +185,8 @@ std::vector<int> ExpressionSystem::parse(const std::string& text, const Origin& 
     probe_->SetExpr(text);
     probe_->Eval();
     if (probe_->GetNumResults() != 1)
-      fail(where, ": one expression expected, found " + std::to_string(probe_->GetNumResults()) +
-                      " separated by commas");
+      fail(where,
+           ": one expression expected, found " + std::to_string(probe_->GetNumResults()) + " separated by commas");
     std::vector<int> reads;
     for (const auto& [name, ptr] : probe_->GetUsedVar()) reads.push_back(probe_slot_.at(ptr));
     std::sort(reads.begin(), reads.end());
@@ -268,16 +269,17 @@ int ExpressionSystem::add_group(const std::vector<std::string>& expressions, con
     }
     std::sort(c.slots.begin(), c.slots.end());
     c.slots.erase(std::unique(c.slots.begin(), c.slots.end()), c.slots.end());
-    for (int k : defs) c.compiled += defs_[static_cast<std::size_t>(k)].name + " = (" + defs_[static_cast<std::size_t>(k)].text + "), ";
+    for (int k : defs)
+      c.compiled += defs_[static_cast<std::size_t>(k)].name + " = (" + defs_[static_cast<std::size_t>(k)].text + "), ";
     for (std::size_t i = first; i < first + count; ++i) c.compiled += (i > first ? ", (" : "(") + expressions[i] + ")";
     return c.compiled.size() < limit;
   };
   for (std::size_t first = 0; first < expressions.size();) {
     Chunk best;
     if (!compile(first, 1, best))
-      fail(where.at(first), ": with the definitions it reads, this expression is " + std::to_string(best.compiled.size()) +
-                                " characters long; muParser compiles at most " + std::to_string(limit) +
-                                " at once (read fewer or shorter definitions)");
+      fail(where.at(first), ": with the definitions it reads, this expression is " +
+                                std::to_string(best.compiled.size()) + " characters long; muParser compiles at most " +
+                                std::to_string(limit) + " at once (read fewer or shorter definitions)");
     // Grow the chunk while it fits (doubling, then one by one).
     std::size_t count = 1;
     for (std::size_t step = 1; first + count < expressions.size();) {
@@ -302,7 +304,8 @@ int ExpressionSystem::add_group(const std::vector<std::string>& expressions, con
       probe_->SetExpr(c.compiled);
       probe_->Eval();
     } catch (const mu::Parser::exception_type& e) {
-      fail(where.at(static_cast<std::size_t>(c.first)), ": these expressions do not compile together: " + clean_message(e.GetMsg()));
+      fail(where.at(static_cast<std::size_t>(c.first)),
+           ": these expressions do not compile together: " + clean_message(e.GetMsg()));
     }
   }
   g.text = expressions;
@@ -335,8 +338,7 @@ std::unique_ptr<ExpressionWorkspace> ExpressionSystem::make_workspace() const {
   return std::make_unique<ExpressionWorkspace>(*this);
 }
 
-ExpressionWorkspace::ExpressionWorkspace(const ExpressionSystem& system)
-    : values_(system.slots_.size(), 0.0) {
+ExpressionWorkspace::ExpressionWorkspace(const ExpressionSystem& system) : values_(system.slots_.size(), 0.0) {
   for (const auto& g : system.groups_) {
     std::vector<Compiled> chunks;
     for (const auto& c : g.chunks) {

@@ -130,8 +130,8 @@ class ExpressionWorkspace {
     std::unique_ptr<mu::Parser> parser;
     int first = 0, count = 0, skip = 0;
   };
-  std::vector<std::vector<Compiled>> groups_;   // per group, per chunk
-  std::vector<std::vector<double>> results_;    // per group of several chunks
+  std::vector<std::vector<Compiled>> groups_;  // per group, per chunk
+  std::vector<std::vector<double>> results_;   // per group of several chunks
 };
 
 }  // namespace blocksim::expr

@@ -12,21 +12,25 @@ Gain::Gain(const Settings& s) : K_(s.k) {
     declare_sparsity(JacobianPart::dy_du(0, u_), diagonal_pattern(n));
   } else {
     if (s.size.given && s.size.value != K_.cols())
-      reject(s.size, std::to_string(s.size.value) + " disagrees with the " + std::to_string(K_.cols()) +
-                         " columns of k");
+      reject(s.size,
+             std::to_string(s.size.value) + " disagrees with the " + std::to_string(K_.cols()) + " columns of k");
     u_ = declare_input("u", static_cast<int>(K_.cols()), "cols(k)");
     declare_output("y", static_cast<int>(K_.rows()), Feedthrough::of({u_}), "rows(k)");
   }
 }
 
 void Gain::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {
-  if (scalar_) y = k_ * ctx.input(u_);
-  else y.noalias() = K_ * ctx.input(u_);
+  if (scalar_)
+    y = k_ * ctx.input(u_);
+  else
+    y.noalias() = K_ * ctx.input(u_);
 }
 
 void Gain::calc_jacobian(const Context&, const BlockJacobian& J) const {
-  if (scalar_) J.values(JacobianPart::dy_du(0, u_)).setConstant(k_);
-  else J.dy_du(0, u_) = K_;
+  if (scalar_)
+    J.values(JacobianPart::dy_du(0, u_)).setConstant(k_);
+  else
+    J.dy_du(0, u_) = K_;
 }
 
 BlockType Gain::type() {

@@ -20,13 +20,9 @@ Integrator::Integrator(const Settings& s) {
   declare_sparsity(JacobianPart::dy_dx(0), diagonal_pattern(static_cast<int>(n)));
 }
 
-void Integrator::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {
-  y = ctx.state();
-}
+void Integrator::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const { y = ctx.state(); }
 
-void Integrator::calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const {
-  xdot = ctx.input(u_);
-}
+void Integrator::calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const { xdot = ctx.input(u_); }
 
 void Integrator::calc_jacobian(const Context&, const BlockJacobian& J) const {
   J.values(JacobianPart::dxdot_du(u_)).setOnes();
@@ -36,7 +32,8 @@ void Integrator::calc_jacobian(const Context&, const BlockJacobian& J) const {
 BlockType Integrator::type() {
   ParamList<Settings> p;
   p.add(&Settings::x0, ParamSpec::vector("x0", 0.0, "initial state (number or vector)"));
-  p.add(&Settings::size, ParamSpec::integer("size", 1, "number of states when x0 is a number").at_least(1).at_most(1e6));
+  p.add(&Settings::size,
+        ParamSpec::integer("size", 1, "number of states when x0 is a number").at_least(1).at_most(1e6));
   return make_block_type<Integrator>("integrator", "vector integrator x' = u, y = x", std::move(p),
                                      BlockRole::operator_);
 }

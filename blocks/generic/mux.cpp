@@ -33,8 +33,7 @@ void Mux::calc_jacobian(const Context&, const BlockJacobian& J) const {
 BlockType Mux::type() {
   ParamList<Settings> p;
   p.add(&Settings::sizes, ParamSpec::vector("sizes", nlohmann::json::array({1, 1}), "size of each input"));
-  return make_block_type<Mux>("mux", "concatenates its inputs: y = [u1; u2; ...]", std::move(p),
-                              BlockRole::operator_);
+  return make_block_type<Mux>("mux", "concatenates its inputs: y = [u1; u2; ...]", std::move(p), BlockRole::operator_);
 }
 
 }  // namespace blocksim::blocks

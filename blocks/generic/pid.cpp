@@ -7,9 +7,15 @@
 namespace blocksim::blocks {
 
 Pid::Pid(const Settings& s)
-    : kp_(s.Kp), ki_(s.Ki), kd_(s.Kd), n_(s.N), lower_(s.lower.value_or(-std::numeric_limits<double>::infinity())),
-      upper_(s.upper.value_or(std::numeric_limits<double>::infinity())), limited_(s.lower || s.upper) {
-  if (limited_ && !(lower_ < upper_)) reject(s.upper, "= " + fmt_number(upper_) + " must be above lower = " + fmt_number(lower_));
+    : kp_(s.Kp),
+      ki_(s.Ki),
+      kd_(s.Kd),
+      n_(s.N),
+      lower_(s.lower.value_or(-std::numeric_limits<double>::infinity())),
+      upper_(s.upper.value_or(std::numeric_limits<double>::infinity())),
+      limited_(s.lower || s.upper) {
+  if (limited_ && !(lower_ < upper_))
+    reject(s.upper, "= " + fmt_number(upper_) + " must be above lower = " + fmt_number(lower_));
   const Eigen::VectorXd i0 = sized_initial(s.initial_integral, s.size);
   size_ = static_cast<int>(i0.size());
   e_ = declare_input("e", size_, "size");
@@ -81,14 +87,19 @@ bool Pid::update_modes(const Context& ctx, const int* crossed, Eigen::Ref<Eigen:
   for (Eigen::Index i = 0; i < size_; ++i) {
     const double r = raw(ctx, i);
     int m;
-    if (crossed[2 * i] != 0) m = crossed[2 * i] < 0 ? -1 : 0;
-    else if (crossed[2 * i + 1] != 0) m = crossed[2 * i + 1] > 0 ? 1 : 0;
+    if (crossed[2 * i] != 0)
+      m = crossed[2 * i] < 0 ? -1 : 0;
+    else if (crossed[2 * i + 1] != 0)
+      m = crossed[2 * i + 1] > 0 ? 1 : 0;
     // At a limit exactly (where an event left it), the output stays there only while the
     // error pushes into it: otherwise the integral turns back at once, and a zero crossing
     // starting at zero would not be seen.
-    else if (r > upper_ || (r == upper_ && modes[i] > 0 && e[i] > 0)) m = 1;
-    else if (r < lower_ || (r == lower_ && modes[i] < 0 && e[i] < 0)) m = -1;
-    else m = 0;
+    else if (r > upper_ || (r == upper_ && modes[i] > 0 && e[i] > 0))
+      m = 1;
+    else if (r < lower_ || (r == lower_ && modes[i] < 0 && e[i] < 0))
+      m = -1;
+    else
+      m = 0;
     changed = changed || m != modes[i];
     modes[i] = m;
   }
@@ -118,7 +129,8 @@ BlockType Pid::type() {
   p.add(&Settings::Kp, ParamSpec::number("Kp", 1.0, "proportional gain"));
   p.add(&Settings::Ki, ParamSpec::number("Ki", 0.0, "integral gain"));
   p.add(&Settings::Kd, ParamSpec::number("Kd", 0.0, "derivative gain"));
-  p.add(&Settings::N, ParamSpec::number("N", 100.0, "derivative filter coefficient [1/s]: Kd N s / (s + N)").positive());
+  p.add(&Settings::N,
+        ParamSpec::number("N", 100.0, "derivative filter coefficient [1/s]: Kd N s / (s + N)").positive());
   p.add(&Settings::lower, ParamSpec::number("lower", std::nullopt, "lower output limit").defaults_to("none"));
   p.add(&Settings::upper, ParamSpec::number("upper", std::nullopt, "upper output limit").defaults_to("none"));
   p.add(&Settings::initial_integral, ParamSpec::vector("initial_integral", 0.0, "I at the start (number or vector)"));

@@ -20,8 +20,7 @@ Saturation::Saturation(const Settings& s) : lower_(s.lower), upper_(s.upper), ev
   if (lower_.size() > 1) n = lower_.size();
   if (upper_.size() > 1) {
     if (lower_.size() > 1 && upper_.size() != lower_.size())
-      reject(s.upper, "has " + std::to_string(upper_.size()) + " elements, lower has " +
-                          std::to_string(lower_.size()));
+      reject(s.upper, "has " + std::to_string(upper_.size()) + " elements, lower has " + std::to_string(lower_.size()));
     n = upper_.size();
   }
   if (lower_.size() == 1) lower_ = Eigen::VectorXd::Constant(n, lower_[0]);
@@ -72,9 +71,14 @@ bool Saturation::update_modes(const Context& ctx, const int* crossed, Eigen::Ref
   for (Eigen::Index i = 0; i < u.size(); ++i) {
     int m;
     // The direction of a crossing decides at the limit itself; elsewhere the value does.
-    if (crossed[2 * i] != 0) m = crossed[2 * i] < 0 ? -1 : 0;
-    else if (crossed[2 * i + 1] != 0) m = crossed[2 * i + 1] > 0 ? 1 : 0;
-    else m = u[i] < lower_[i] ? -1 : (u[i] > upper_[i] ? 1 : (modes[i] != 0 && (u[i] == lower_[i] || u[i] == upper_[i]) ? modes[i] : 0));
+    if (crossed[2 * i] != 0)
+      m = crossed[2 * i] < 0 ? -1 : 0;
+    else if (crossed[2 * i + 1] != 0)
+      m = crossed[2 * i + 1] > 0 ? 1 : 0;
+    else
+      m = u[i] < lower_[i]
+              ? -1
+              : (u[i] > upper_[i] ? 1 : (modes[i] != 0 && (u[i] == lower_[i] || u[i] == upper_[i]) ? modes[i] : 0));
     changed = changed || m != modes[i];
     modes[i] = m;
   }
@@ -104,8 +108,8 @@ BlockType Saturation::type() {
                           "lower and upper (-effort, +effort)"));
   p.add(&Settings::zero_crossings,
         ParamSpec::boolean("zero_crossings", true, "locate the limit crossings as events (modes)"));
-  return make_block_type<Saturation>("saturation", "element-wise limits: y = min(max(u, lower), upper)",
-                                     std::move(p), BlockRole::operator_);
+  return make_block_type<Saturation>("saturation", "element-wise limits: y = min(max(u, lower), upper)", std::move(p),
+                                     BlockRole::operator_);
 }
 
 }  // namespace blocksim::blocks

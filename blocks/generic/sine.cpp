@@ -15,8 +15,7 @@ Sine::Sine(const Settings& s) : amplitude_(s.amplitude) {
 
 void Sine::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {
   const double t = ctx.time();
-  for (Eigen::Index i = 0; i < y.size(); ++i)
-    y[i] = amplitude_[i] * std::sin(omega_[i] * t + phase_[i]) + bias_[i];
+  for (Eigen::Index i = 0; i < y.size(); ++i) y[i] = amplitude_[i] * std::sin(omega_[i] * t + phase_[i]) + bias_[i];
 }
 
 BlockType Sine::type() {

@@ -25,8 +25,7 @@ StateSpace::StateSpace(const Settings& s) : A_(s.A), B_(s.B), C_(s.C) {
   std::tie(D_, x0) = checked_state_space(s);
   has_d_ = !D_.isZero(0.0);
   u_ = declare_input("u", static_cast<int>(B_.cols()), "cols(B)");
-  declare_output("y", static_cast<int>(C_.rows()), has_d_ ? Feedthrough::of({u_}) : Feedthrough::none(),
-                 "rows(C)");
+  declare_output("y", static_cast<int>(C_.rows()), has_d_ ? Feedthrough::of({u_}) : Feedthrough::none(), "rows(C)");
   declare_state(x0);
   // The matrices' zeros are structural: a chain of these has an exactly sparse Jacobian.
   declare_sparsity(JacobianPart::dxdot_dx(), nonzeros(A_));

@@ -9,8 +9,7 @@ Sum::Sum(const Settings& s) {
     signs_.push_back(c == '+' ? 1.0 : -1.0);
   }
   const int n = s.size;
-  for (std::size_t i = 0; i < signs_.size(); ++i)
-    declare_input("u" + std::to_string(i + 1), n, "size");
+  for (std::size_t i = 0; i < signs_.size(); ++i) declare_input("u" + std::to_string(i + 1), n, "size");
   declare_output("y", n, "size");
   for (int i = 0; i < num_inputs(); ++i) declare_sparsity(JacobianPart::dy_du(0, i), diagonal_pattern(n));
 }

@@ -49,7 +49,8 @@ SolverConfig parse_solver_config(const std::string& text, const SimulationSettin
       atol_given = atol_given || k == "atol";
       // A number where it reads as one, true/false, else the text.
       nlohmann::json value = v;
-      if (v == "true" || v == "false") value = v == "true";
+      if (v == "true" || v == "false")
+        value = v == "true";
       else if (!v.empty()) {
         try {
           std::size_t used = 0;
@@ -113,18 +114,20 @@ double interpolate(const SimulationResult& r, std::size_t c, double t, std::size
 }  // namespace
 
 Comparison compare_solvers(const CompiledDiagram& d, const SimulationSettings& base, const SolverConfig& reference,
-                           const std::vector<SolverConfig>& configs, const std::vector<std::string>& signals, StopToken stop,
-                           const ReferenceSolution* known) {
+                           const std::vector<SolverConfig>& configs, const std::vector<std::string>& signals,
+                           StopToken stop, const ReferenceSolution* known) {
   Comparison out;
   out.diagram = d.name();
   // The known solution's elements as logged columns ("hires.y" -> hires.y[0], ...).
   std::vector<std::pair<std::string, double>> known_at_end;
   if (known && known->given()) {
     if (known->t != base.t_final)
-      throw InputError("the diagram's reference solution is at t = " + fmt_number(known->t) + ", the run ends at t_final = " +
-                       fmt_number(base.t_final) + " (significant digits are measured at the end point)");
+      throw InputError("the diagram's reference solution is at t = " + fmt_number(known->t) +
+                       ", the run ends at t_final = " + fmt_number(base.t_final) +
+                       " (significant digits are measured at the end point)");
     for (const auto& [signal, xs] : known->values)
-      for (std::size_t i = 0; i < xs.size(); ++i) known_at_end.emplace_back(signal + "[" + std::to_string(i) + "]", xs[i]);
+      for (std::size_t i = 0; i < xs.size(); ++i)
+        known_at_end.emplace_back(signal + "[" + std::to_string(i) + "]", xs[i]);
     out.reference_source = known->source.empty() ? "the diagram's reference" : known->source;
   }
   auto score = [&](ComparisonRow& row, const SimulationResult& r) {
@@ -133,7 +136,8 @@ Comparison compare_solvers(const CompiledDiagram& d, const SimulationSettings& b
     for (const auto& [col, value] : known_at_end) {
       const int c = r.column(col);
       if (c < 0) throw InputError("reference/values: no logged column " + col + " (log the signal, or fix its name)");
-      const double e = std::abs(r.at(r.rows() - 1, static_cast<std::size_t>(c)) - value) / std::max(std::abs(value), 1e-300);
+      const double e =
+          std::abs(r.at(r.rows() - 1, static_cast<std::size_t>(c)) - value) / std::max(std::abs(value), 1e-300);
       if (!(e <= worst)) worst = e, row.scd_element = col;
     }
     row.scd = worst > 0 ? -std::log10(worst) : std::numeric_limits<double>::infinity();
@@ -203,25 +207,26 @@ Comparison compare_solvers(const CompiledDiagram& d, const SimulationSettings& b
 nlohmann::json Comparison::to_json() const {
   auto row_json = [](const ComparisonRow& r) {
     nlohmann::json j{{"config", r.label},
-                          {"settings", r.settings.to_json()},
-                          {"complete", r.complete},
-                          {"failure", r.failure},
-                          {"t_reached", r.t_reached},
-                          {"steps", r.stats.steps},
-                          {"rhs_evals", r.rhs_evals},
-                          {"jac_evals", r.stats.jac_evals},
-                          {"jacobian_block_evals", r.stats.jacobian_block_evals},
-                          {"newton_iters", r.stats.newton_iters},
-                          {"events", r.events},
-                          {"wall_time_s", r.wall_time},
-                          {"max_abs_error", r.max_abs_error},
-                          {"max_abs_error_signal", r.max_abs_signal},
-                          {"max_rel_error", r.max_rel_error},
-                          {"max_rel_error_signal", r.max_rel_signal},
-                          {"rms_rel_error", r.rms_rel_error}};
+                     {"settings", r.settings.to_json()},
+                     {"complete", r.complete},
+                     {"failure", r.failure},
+                     {"t_reached", r.t_reached},
+                     {"steps", r.stats.steps},
+                     {"rhs_evals", r.rhs_evals},
+                     {"jac_evals", r.stats.jac_evals},
+                     {"jacobian_block_evals", r.stats.jacobian_block_evals},
+                     {"newton_iters", r.stats.newton_iters},
+                     {"events", r.events},
+                     {"wall_time_s", r.wall_time},
+                     {"max_abs_error", r.max_abs_error},
+                     {"max_abs_error_signal", r.max_abs_signal},
+                     {"max_rel_error", r.max_rel_error},
+                     {"max_rel_error_signal", r.max_rel_signal},
+                     {"rms_rel_error", r.rms_rel_error}};
     // Significant correct digits against the diagram's reference solution (null: no
     // reference, or the run did not finish; a value past 16 is written as 16).
-    if (!std::isnan(r.scd) || r.complete) j["scd"] = std::isnan(r.scd) ? nlohmann::json() : nlohmann::json(std::min(r.scd, 16.0));
+    if (!std::isnan(r.scd) || r.complete)
+      j["scd"] = std::isnan(r.scd) ? nlohmann::json() : nlohmann::json(std::min(r.scd, 16.0));
     if (!r.scd_element.empty()) j["scd_element"] = r.scd_element;
     return j;
   };
@@ -257,8 +262,10 @@ std::string digits(double scd) {
 }
 std::string tolerances(const SolverSettings& s) {
   std::ostringstream os;
-  if (s.is_fixed_step()) os << "dt " << s.dt;
-  else os << "rtol " << s.rtol << ", atol " << s.atol;
+  if (s.is_fixed_step())
+    os << "dt " << s.dt;
+  else
+    os << "rtol " << s.rtol << ", atol " << s.atol;
   return os.str();
 }
 }  // namespace
@@ -272,21 +279,24 @@ std::string Comparison::to_markdown() const {
   const bool scd = !reference_source.empty();
   if (scd)
     os << "Significant correct digits (scd) at t_final: -log10 of the largest relative error against the reference "
-          "solution (" << reference_source << "); the reference run scores " << digits(reference.scd) << ".\n\n";
-  os << "| config | result | steps | RHS evals | Jacobians | Newton iters | events | wall [s] | " << (scd ? "scd | " : "")
-     << "max rel error | worst signal | RMS rel error | max abs error |\n";
+          "solution ("
+       << reference_source << "); the reference run scores " << digits(reference.scd) << ".\n\n";
+  os << "| config | result | steps | RHS evals | Jacobians | Newton iters | events | wall [s] | "
+     << (scd ? "scd | " : "") << "max rel error | worst signal | RMS rel error | max abs error |\n";
   os << "|---|---|---|---|---|---|---|---|" << (scd ? "---|" : "") << "---|---|---|---|\n";
   for (const auto& r : rows)
-    os << "| `" << r.label << "` (" << tolerances(r.settings) << ") | " << status(r, inaccurate_above) << " | " << r.stats.steps << " | " << r.rhs_evals << " | "
-       << r.stats.jac_evals << " | " << r.stats.newton_iters << " | " << r.events << " | " << sci(r.wall_time)
-       << " | " << (scd ? digits(r.scd) + " | " : "") << sci(r.max_rel_error) << " | `" << r.max_rel_signal << "` | " << sci(r.rms_rel_error) << " | "
-       << sci(r.max_abs_error) << " (`" << r.max_abs_signal << "`) |\n";
+    os << "| `" << r.label << "` (" << tolerances(r.settings) << ") | " << status(r, inaccurate_above) << " | "
+       << r.stats.steps << " | " << r.rhs_evals << " | " << r.stats.jac_evals << " | " << r.stats.newton_iters << " | "
+       << r.events << " | " << sci(r.wall_time) << " | " << (scd ? digits(r.scd) + " | " : "") << sci(r.max_rel_error)
+       << " | `" << r.max_rel_signal << "` | " << sci(r.rms_rel_error) << " | " << sci(r.max_abs_error) << " (`"
+       << r.max_abs_signal << "`) |\n";
   return os.str();
 }
 
 std::string Comparison::to_csv() const {
   std::ostringstream os;
-  os << "config,complete,failure,t_reached,steps,rhs_evals,jac_evals,jacobian_block_evals,newton_iters,events,wall_time_s,"
+  os << "config,complete,failure,t_reached,steps,rhs_evals,jac_evals,jacobian_block_evals,newton_iters,events,wall_"
+        "time_s,"
         "max_rel_error,max_rel_error_signal,rms_rel_error,max_abs_error,max_abs_error_signal,scd\n";
   auto quote = [](std::string s) {
     std::string o = "\"";
@@ -296,9 +306,8 @@ std::string Comparison::to_csv() const {
   for (const auto& r : rows)
     os << quote(r.label) << "," << (r.complete ? 1 : 0) << "," << quote(r.failure) << "," << r.t_reached << ","
        << r.stats.steps << "," << r.rhs_evals << "," << r.stats.jac_evals << "," << r.stats.jacobian_block_evals << ","
-       << r.stats.newton_iters << ","
-       << r.events << "," << r.wall_time << "," << r.max_rel_error << "," << r.max_rel_signal << ","
-       << r.rms_rel_error << "," << r.max_abs_error << "," << r.max_abs_signal << ","
+       << r.stats.newton_iters << "," << r.events << "," << r.wall_time << "," << r.max_rel_error << ","
+       << r.max_rel_signal << "," << r.rms_rel_error << "," << r.max_abs_error << "," << r.max_abs_signal << ","
        << (std::isnan(r.scd) ? std::string() : digits(r.scd)) << "\n";
   return os.str();
 }
@@ -309,15 +318,18 @@ std::string Comparison::to_text() const {
      << "): " << (reference.complete ? "ok" : "FAILED: " + reference.failure) << ", " << reference.stats.steps
      << " steps\n(a run is \"inaccurate\" when its largest relative error is above " << inaccurate_above << ")\n";
   if (!reference_source.empty())
-    os << "scd: significant correct digits at t_final against " << reference_source << " (the reference run: "
-       << digits(reference.scd) << ")\n";
+    os << "scd: significant correct digits at t_final against " << reference_source
+       << " (the reference run: " << digits(reference.scd) << ")\n";
   os << std::left << std::setw(22) << "config" << std::setw(11) << "result" << std::right << std::setw(9) << "steps"
      << std::setw(11) << "RHS evals" << std::setw(8) << "Jacs" << std::setw(8) << "events" << std::setw(11)
-     << "wall [s]" << std::setw(12) << "max rel err" << (reference_source.empty() ? "" : "    scd") << "  worst signal\n";
+     << "wall [s]" << std::setw(12) << "max rel err" << (reference_source.empty() ? "" : "    scd")
+     << "  worst signal\n";
   for (const auto& r : rows) {
     // A long label gets a line of its own, the numbers below it.
-    if (r.label.size() >= 22) os << r.label << "\n" << std::string(22, ' ');
-    else os << std::left << std::setw(22) << r.label;
+    if (r.label.size() >= 22)
+      os << r.label << "\n" << std::string(22, ' ');
+    else
+      os << std::left << std::setw(22) << r.label;
     os << std::left << std::setw(11) << (r.complete ? r.verdict(inaccurate_above) : "FAILED") << std::right
        << std::setw(9) << r.stats.steps << std::setw(11) << r.rhs_evals << std::setw(8) << r.stats.jac_evals
        << std::setw(8) << r.events << std::setw(11) << sci(r.wall_time) << std::setw(12) << sci(r.max_rel_error)

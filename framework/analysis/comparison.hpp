@@ -58,7 +58,7 @@ struct ComparisonRow {
 
 struct Comparison {
   std::string diagram;
-  double inaccurate_above = 0.1;  // largest relative error a run may have and still be "ok"
+  double inaccurate_above = 0.1;     // largest relative error a run may have and still be "ok"
   std::vector<std::string> signals;  // the compared columns
   ComparisonRow reference;
   std::vector<double> grid;

@@ -75,14 +75,20 @@ JacobianComparison compare_jacobian(RunContext& ctx, double t, const Eigen::Vect
     const int r2 = ctx.rhs(t, xp.data(), fm.data());
     xp[j] = x[j];
     if (r1 != 0 || r2 != 0)
-      throw SimulationError("check-jacobian: the right-hand side failed next to t = " + fmt_number(t) + ": " + ctx.last_fault());
+      throw SimulationError("check-jacobian: the right-hand side failed next to t = " + fmt_number(t) + ": " +
+                            ctx.last_fault());
     D.col(static_cast<Eigen::Index>(c)) = (fp - fm) / (2 * h);
   }
   Eigen::VectorXd f0(n);
   if (ctx.rhs(t, x.data(), f0.data()) != 0)
-    throw SimulationError("check-jacobian: the right-hand side failed at t = " + fmt_number(t) + ": " + ctx.last_fault());
-  const Eigen::VectorXd scale =
-      A.cwiseAbs().rowwise().maxCoeff().cwiseMax(D.cwiseAbs().rowwise().maxCoeff()).cwiseMax(f0.cwiseAbs()).cwiseMax(kRowFloor);
+    throw SimulationError("check-jacobian: the right-hand side failed at t = " + fmt_number(t) + ": " +
+                          ctx.last_fault());
+  const Eigen::VectorXd scale = A.cwiseAbs()
+                                    .rowwise()
+                                    .maxCoeff()
+                                    .cwiseMax(D.cwiseAbs().rowwise().maxCoeff())
+                                    .cwiseMax(f0.cwiseAbs())
+                                    .cwiseMax(kRowFloor);
   std::vector<JacobianEntryError> all;
   for (std::size_t c = 0; c < cols.size(); ++c)
     for (int r = 0; r < n; ++r) {
@@ -114,7 +120,8 @@ std::vector<JacobianComparison> check_jacobian_along_run(const CompiledDiagram& 
       SimulationSettings run = s;
       run.t_final = t;
       const SimulationResult r = simulate(ctx, run);  // leaves ctx at t with the run's modes
-      if (!r.complete) throw SimulationError("check-jacobian: the run to t = " + fmt_number(t) + " failed: " + r.failure);
+      if (!r.complete)
+        throw SimulationError("check-jacobian: the run to t = " + fmt_number(t) + " failed: " + r.failure);
       x = r.x_final;
     }
     std::vector<double> scale = state_tolerances(s, d);
@@ -164,7 +171,8 @@ BlockJacobianCheck check_block_jacobian(const Block& b, double t, const Eigen::V
     v = v0;
     Fx.col(col) = (fp - fm) / (2 * h);
     for (int p = 0; p < no; ++p)
-      Yx[static_cast<std::size_t>(p)].col(col) = (yp[static_cast<std::size_t>(p)] - ym[static_cast<std::size_t>(p)]) / (2 * h);
+      Yx[static_cast<std::size_t>(p)].col(col) =
+          (yp[static_cast<std::size_t>(p)] - ym[static_cast<std::size_t>(p)]) / (2 * h);
   };
   // Differenced (D) and assembled (A) parts, by rows: the derivatives, then each output.
   struct Part {
@@ -205,7 +213,8 @@ BlockJacobianCheck check_block_jacobian(const Block& b, double t, const Eigen::V
   // Row scales over every part of a row group.
   std::vector<Eigen::VectorXd> scale(static_cast<std::size_t>(1 + no));
   scale[0] = Eigen::VectorXd::Constant(nx, kRowFloor);
-  for (int p = 0; p < no; ++p) scale[static_cast<std::size_t>(1 + p)] = Eigen::VectorXd::Constant(b.output_port(p).size, kRowFloor);
+  for (int p = 0; p < no; ++p)
+    scale[static_cast<std::size_t>(1 + p)] = Eigen::VectorXd::Constant(b.output_port(p).size, kRowFloor);
   for (const auto& q : parts)
     for (Eigen::Index r = 0; r < q.A.rows(); ++r) {
       double& s = scale[static_cast<std::size_t>(q.row_group)][r];
@@ -236,9 +245,12 @@ nlohmann::json to_json(const JacobianComparison& c, const CompiledDiagram& d) {
                      {"assembled", e.assembled},
                      {"differenced", e.differenced},
                      {"error", e.error}});
-  return {{"t", c.t},           {"states", c.n},
-          {"nnz", c.nnz},       {"columns_checked", c.columns_checked},
-          {"max_error", c.max_error}, {"outside_pattern", c.outside_pattern},
+  return {{"t", c.t},
+          {"states", c.n},
+          {"nnz", c.nnz},
+          {"columns_checked", c.columns_checked},
+          {"max_error", c.max_error},
+          {"outside_pattern", c.outside_pattern},
           {"worst", worst}};
 }
 

@@ -37,8 +37,8 @@ std::vector<ScalarSignal> resolve_scalar_signals(const CompiledDiagram& d, const
     if (p < 0) {
       std::string list;
       for (int i = 0; i < blk.num_outputs(); ++i) list += (list.empty() ? "" : ", ") + blk.output_port(i).name;
-      throw InputError(option + ": \"" + name + "\": block \"" + bn + "\" has no output port \"" + pn + "\" (outputs: " +
-                       (list.empty() ? "none" : list) + ")");
+      throw InputError(option + ": \"" + name + "\": block \"" + bn + "\" has no output port \"" + pn +
+                       "\" (outputs: " + (list.empty() ? "none" : list) + ")");
     }
     const int size = blk.output_port(p).size;
     if (element >= size)
@@ -78,7 +78,8 @@ LinearModel linearize(RunContext& ctx, double t, const Eigen::VectorXd& x, const
 
   Eigen::VectorXd xp = x, fp(n), fm(n), yp(p), ym(p);
   auto evaluate = [&](const Eigen::VectorXd& at, Eigen::VectorXd& f, Eigen::VectorXd& y) {
-    if (ctx.rhs(t, at.data(), f.data()) < 0) throw SimulationError("linearize: the right-hand side failed: " + ctx.last_fault());
+    if (ctx.rhs(t, at.data(), f.data()) < 0)
+      throw SimulationError("linearize: the right-hand side failed: " + ctx.last_fault());
     if (p > 0) {
       ctx.eval_outputs(t, at.data());
       for (int i = 0; i < p; ++i) y[i] = ctx.signal_buffer()[outputs[static_cast<std::size_t>(i)].offset];
@@ -119,7 +120,8 @@ Eigen::VectorXd trim(RunContext& ctx, double t, const Eigen::VectorXd& x0, TrimI
   const int n = static_cast<int>(x0.size());
   Eigen::VectorXd x = x0, f(n), fn(n), xn(n);
   auto rhs = [&](const Eigen::VectorXd& at, Eigen::VectorXd& out) {
-    if (ctx.rhs(t, at.data(), out.data()) < 0) throw SimulationError("trim: the right-hand side failed: " + ctx.last_fault());
+    if (ctx.rhs(t, at.data(), out.data()) < 0)
+      throw SimulationError("trim: the right-hand side failed: " + ctx.last_fault());
     return out.size() ? out.lpNorm<Eigen::Infinity>() : 0.0;
   };
   double r = rhs(x, f);
@@ -197,8 +199,10 @@ FrequencyResponse frequency_response(const LinearModel& m, int input, int output
     for (int i = 0; i < 80; ++i) {
       const double mid = 0.5 * (lo + hi);
       const double v = value(std::exp(mid), fr.phase_deg[k]);
-      if ((v > 0) == (vlo > 0)) lo = mid;
-      else hi = mid;
+      if ((v > 0) == (vlo > 0))
+        lo = mid;
+      else
+        hi = mid;
     }
     return std::exp(0.5 * (lo + hi));
   };
@@ -216,7 +220,9 @@ FrequencyResponse frequency_response(const LinearModel& m, int input, int output
       const double a = fr.phase_deg[k] + 180.0, b = fr.phase_deg[k + 1] + 180.0;
       const double j = std::round(a / 360.0);  // the -180 + 360 j line nearest the start
       if ((a - 360.0 * j > 0) != (b - 360.0 * j > 0) && std::abs(b - a) < 180.0) {
-        auto ph = [&](double w, double near) { return phase_near(transfer(m, input, output, w), near) + 180.0 - 360.0 * j; };
+        auto ph = [&](double w, double near) {
+          return phase_near(transfer(m, input, output, w), near) + 180.0 - 360.0 * j;
+        };
         const double w = refine(k, ph);
         fr.phase_crossover = w;
         fr.gain_margin_db = -mag(w, 0.0);
@@ -268,9 +274,15 @@ nlohmann::json LinearModel::to_json() const {
     }
     return rows;
   };
-  nlohmann::json j = {{"t", t},        {"states", states}, {"inputs", inputs}, {"outputs", outputs},
+  nlohmann::json j = {{"t", t},
+                      {"states", states},
+                      {"inputs", inputs},
+                      {"outputs", outputs},
                       {"x", std::vector<double>(x.data(), x.data() + x.size())},
-                      {"A", matrix(A)},  {"B", matrix(B)},   {"C", matrix(C)},   {"D", matrix(D)},
+                      {"A", matrix(A)},
+                      {"B", matrix(B)},
+                      {"C", matrix(C)},
+                      {"D", matrix(D)},
                       {"modes", modes_json(modes)}};
   if (trim) j["trim"] = {{"iterations", trim->iterations}, {"residual", trim->residual}};
   return j;
@@ -287,11 +299,12 @@ std::string LinearModel::to_text() const {
     os << "\n";
   };
   if (trim)
-    os << "operating point: an equilibrium (trim: " << trim->iterations << " Newton steps, max |dx/dt| = "
-       << fmt_number(trim->residual) << ")\n";
+    os << "operating point: an equilibrium (trim: " << trim->iterations
+       << " Newton steps, max |dx/dt| = " << fmt_number(trim->residual) << ")\n";
   if (trim || x.size() <= 12) {
     os << "x:";
-    for (Eigen::Index i = 0; i < x.size(); ++i) os << " " << states[static_cast<std::size_t>(i)] << "=" << fmt_number(x[i]);
+    for (Eigen::Index i = 0; i < x.size(); ++i)
+      os << " " << states[static_cast<std::size_t>(i)] << "=" << fmt_number(x[i]);
     os << "\n";
   }
   list("inputs", inputs);

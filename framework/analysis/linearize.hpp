@@ -42,8 +42,8 @@ struct TrimInfo {
 
 struct LinearModel {
   double t = 0.0;
-  Eigen::VectorXd x;               // the operating point's state
-  std::optional<TrimInfo> trim;    // set when the point is a trimmed equilibrium
+  Eigen::VectorXd x;                                 // the operating point's state
+  std::optional<TrimInfo> trim;                      // set when the point is a trimmed equilibrium
   std::vector<std::string> states, inputs, outputs;  // "plant.x[2]", "disturbance.y[0]", ...
   Eigen::MatrixXd A, B, C, D;
   std::vector<Mode> modes;  // of A, with the blocks that own the states taking part
@@ -82,7 +82,7 @@ LinearModel linearize_at(const CompiledDiagram& d, const SimulationSettings& set
 // Frequency response of one input -> output pair: G(jw) = C (jw I - A)^-1 B + D.
 struct FrequencyResponse {
   std::string input, output;
-  std::vector<double> omega;                // rad/s, increasing
+  std::vector<double> omega;                    // rad/s, increasing
   std::vector<double> magnitude_db, phase_deg;  // phase unwrapped from the lowest frequency
   // Classical margins of G taken as the loop transfer of a negative-feedback loop:
   // gain crossover |G| = 1 (phase margin = 180 + phase there), phase crossover at

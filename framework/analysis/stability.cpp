@@ -113,44 +113,49 @@ StabilityReport stability_report(const CompiledDiagram& d, double q) {
   for (const auto& [law, gains] : laws)
     for (const auto& [obs, h] : observers)
       for (Coupling coupling : {Coupling::as_printed_60, Coupling::as_derived_59}) {
-      CompositeCheck c;
-      c.law = law;
-      c.observer = obs;
-      c.coupling = coupling;
-      c.q = q;
-      const Eigen::MatrixXd A = composite_matrix(gains.first, gains.second, h.first, h.second, coupling);
-      const Eigen::VectorXcd ev = A.eigenvalues();
-      c.poles.assign(ev.data(), ev.data() + ev.size());
-      std::sort(c.poles.begin(), c.poles.end(),
-                [](auto a, auto b) { return std::abs(a) > std::abs(b) || (std::abs(a) == std::abs(b) && a.imag() > b.imag()); });
-      c.hurwitz = std::all_of(c.poles.begin(), c.poles.end(), [](auto p) { return p.real() < 0; });
-      if (c.hurwitz) {
-        const Eigen::MatrixXd Q = q * Eigen::MatrixXd::Identity(A.rows(), A.cols());
-        const Eigen::MatrixXd P = blocks::UncertaintyEstimator45::solve_lyapunov(A, Q);
-        const Eigen::VectorXd pe = sym_eigenvalues(P);
-        c.lambda_min_P = pe.minCoeff();
-        c.lambda_max_P = pe.maxCoeff();
-        c.lyapunov_residual = (A.transpose() * P + P * A + Q).cwiseAbs().maxCoeff() / q;
-        c.gamma_bound = q / (2.0 * c.lambda_max_P);
+        CompositeCheck c;
+        c.law = law;
+        c.observer = obs;
+        c.coupling = coupling;
+        c.q = q;
+        const Eigen::MatrixXd A = composite_matrix(gains.first, gains.second, h.first, h.second, coupling);
+        const Eigen::VectorXcd ev = A.eigenvalues();
+        c.poles.assign(ev.data(), ev.data() + ev.size());
+        std::sort(c.poles.begin(), c.poles.end(), [](auto a, auto b) {
+          return std::abs(a) > std::abs(b) || (std::abs(a) == std::abs(b) && a.imag() > b.imag());
+        });
+        c.hurwitz = std::all_of(c.poles.begin(), c.poles.end(), [](auto p) { return p.real() < 0; });
+        if (c.hurwitz) {
+          const Eigen::MatrixXd Q = q * Eigen::MatrixXd::Identity(A.rows(), A.cols());
+          const Eigen::MatrixXd P = blocks::UncertaintyEstimator45::solve_lyapunov(A, Q);
+          const Eigen::VectorXd pe = sym_eigenvalues(P);
+          c.lambda_min_P = pe.minCoeff();
+          c.lambda_max_P = pe.maxCoeff();
+          c.lyapunov_residual = (A.transpose() * P + P * A + Q).cwiseAbs().maxCoeff() / q;
+          c.gamma_bound = q / (2.0 * c.lambda_max_P);
+        }
+        rep.composites.push_back(c);
       }
-      rep.composites.push_back(c);
-    }
   return rep;
 }
 
 nlohmann::json StabilityReport::to_json() const {
   nlohmann::json j = {{"estimators_45", nlohmann::json::array()}, {"composite", nlohmann::json::array()}};
   for (const auto& e : estimators)
-    j["estimators_45"].push_back({{"block", e.block},
-                                  {"P", e.solved_from_q ? "solved from Q (39)" : "given"},
-                                  {"eigenvalues_A1tP_PA1", std::vector<double>(e.eigenvalues.data(), e.eigenvalues.data() + e.eigenvalues.size())},
-                                  {"negative_definite", e.negative_definite}});
+    j["estimators_45"].push_back(
+        {{"block", e.block},
+         {"P", e.solved_from_q ? "solved from Q (39)" : "given"},
+         {"eigenvalues_A1tP_PA1",
+          std::vector<double>(e.eigenvalues.data(), e.eigenvalues.data() + e.eigenvalues.size())},
+         {"negative_definite", e.negative_definite}});
   for (const auto& c : composites) {
     nlohmann::json poles = nlohmann::json::array();
     for (auto p : c.poles) poles.push_back({p.real(), p.imag()});
-    nlohmann::json cj = {{"law", c.law},         {"observer", c.observer},
+    nlohmann::json cj = {{"law", c.law},
+                         {"observer", c.observer},
                          {"coupling", c.coupling == Coupling::as_printed_60 ? "B of (60) as printed" : "B from (59)"},
-                         {"poles", poles},       {"hurwitz", c.hurwitz},
+                         {"poles", poles},
+                         {"hurwitz", c.hurwitz},
                          {"q", c.q}};
     if (c.hurwitz) {
       cj["lambda_min_P"] = c.lambda_min_P;
@@ -187,15 +192,16 @@ std::string StabilityReport::to_text() const {
   for (const auto& c : composites) {
     os << "composite system (63), law \"" << c.law << "\" with observer \"" << c.observer << "\", "
        << (c.coupling == Coupling::as_printed_60 ? "B of (60) as printed ([[H2, 0], [0, 0]])"
-                                                  : "B from (59) ([[0, 0], [H2, 0]])")
+                                                 : "B from (59) ([[0, 0], [H2, 0]])")
        << ": ";
     if (!c.hurwitz) {
       os << "A is NOT Hurwitz (a pole with Re >= 0): the gains do not stabilise the error dynamics\n";
       continue;
     }
-    os << "A is Hurwitz (slowest pole Re = " << fmt_number(std::max_element(c.poles.begin(), c.poles.end(), [](auto a, auto b) {
-                                                 return a.real() < b.real();
-                                               })->real())
+    os << "A is Hurwitz (slowest pole Re = "
+       << fmt_number(
+              std::max_element(c.poles.begin(), c.poles.end(), [](auto a, auto b) { return a.real() < b.real(); })
+                  ->real())
        << ")\n  (64) with Q = " << fmt_number(c.q) << " I: lambda(P) in [" << fmt_number(c.lambda_min_P) << ", "
        << fmt_number(c.lambda_max_P) << "], residual " << fmt_number(c.lyapunov_residual)
        << "\n  (69): V' < 0 while gamma < lambda_min(Q) / (2 lambda_max(P)) = " << fmt_number(c.gamma_bound)
@@ -207,14 +213,13 @@ std::string StabilityReport::to_text() const {
       continue;
     }
     if (g.times.empty()) continue;
-    os << "gamma on the run (observer \"" << g.observer << "\", plant \"" << g.plant
-       << "\"): |delta| / |e_obs| at " << g.times.size() << " times, largest " << fmt_number(g.largest) << " at t = "
-       << fmt_number(g.at) << "\n";
+    os << "gamma on the run (observer \"" << g.observer << "\", plant \"" << g.plant << "\"): |delta| / |e_obs| at "
+       << g.times.size() << " times, largest " << fmt_number(g.largest) << " at t = " << fmt_number(g.at) << "\n";
     for (const auto& c : composites)
       if (c.observer == g.observer && c.hurwitz)
         os << "  against the bound for B " << (c.coupling == Coupling::as_printed_60 ? "as printed (60)" : "from (59)")
-           << ": " << (g.largest < c.gamma_bound ? "within it" : "beyond it") << ", gamma / bound = "
-           << fmt_number(g.largest / c.gamma_bound) << "\n";
+           << ": " << (g.largest < c.gamma_bound ? "within it" : "beyond it")
+           << ", gamma / bound = " << fmt_number(g.largest / c.gamma_bound) << "\n";
   }
   return os.str();
 }

@@ -45,10 +45,10 @@ struct CompositeCheck {
   Coupling coupling = Coupling::as_printed_60;
   std::vector<std::complex<double>> poles;  // eigenvalues of the composite A
   bool hurwitz = false;
-  double q = 1.0;                           // Q = q I
+  double q = 1.0;  // Q = q I
   double lambda_max_P = 0.0, lambda_min_P = 0.0;
-  double lyapunov_residual = 0.0;           // max |A^T P + P A + Q|, relative to q
-  double gamma_bound = 0.0;                 // lambda_min(Q) / (2 lambda_max(P))
+  double lyapunov_residual = 0.0;  // max |A^T P + P A + Q|, relative to q
+  double gamma_bound = 0.0;        // lambda_min(Q) / (2 lambda_max(P))
 };
 
 // gamma(t) = |delta(t)| / |e_obs(t)| along the run (empty when the diagram has no

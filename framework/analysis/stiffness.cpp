@@ -36,8 +36,10 @@ std::string fmt_step(double h) {
 
 std::string modes_table(const std::vector<Mode>& modes) {
   std::ostringstream os;
-  os << "  " << std::left << std::setw(24) << "mode [1/s]" << std::setw(9) << "damping" << std::setw(18) << "nat. freq [rad/s]"
-     << " " << std::setw(16) << "time const [s]" << "blocks (participation)\n";
+  os << "  " << std::left << std::setw(24) << "mode [1/s]" << std::setw(9) << "damping" << std::setw(18)
+     << "nat. freq [rad/s]"
+     << " " << std::setw(16) << "time const [s]"
+     << "blocks (participation)\n";
   for (const auto& m : modes) {
     std::string ev = g4(m.eigenvalue.real());
     if (m.pair) ev += " +- " + g4(m.eigenvalue.imag()) + "i";
@@ -46,8 +48,9 @@ std::string modes_table(const std::vector<Mode>& modes) {
       if (share < 0.1 && !who.empty()) break;  // the blocks that take part, not the noise
       who += (who.empty() ? "" : ", ") + b + " " + std::to_string(static_cast<int>(std::lround(100 * share))) + "%";
     }
-    os << "  " << std::left << std::setw(24) << ev << std::setw(9) << g4(m.damping) << std::setw(18) << g4(m.natural_frequency)
-       << " " << std::setw(16) << (std::isinf(m.time_constant) ? std::string("-") : g4(m.time_constant)) << who << "\n";
+    os << "  " << std::left << std::setw(24) << ev << std::setw(9) << g4(m.damping) << std::setw(18)
+       << g4(m.natural_frequency) << " " << std::setw(16)
+       << (std::isinf(m.time_constant) ? std::string("-") : g4(m.time_constant)) << who << "\n";
   }
   return os.str();
 }
@@ -57,12 +60,13 @@ nlohmann::json modes_json(const std::vector<Mode>& modes) {
   for (const auto& m : modes) {
     nlohmann::json blocks = nlohmann::json::array();
     for (const auto& [b, share] : m.blocks) blocks.push_back({{"block", b}, {"participation", share}});
-    out.push_back({{"eigenvalue", {m.eigenvalue.real(), m.eigenvalue.imag()}},
-                   {"conjugate_pair", m.pair},
-                   {"damping_ratio", m.damping},
-                   {"natural_frequency", m.natural_frequency},
-                   {"time_constant", std::isinf(m.time_constant) ? nlohmann::json(nullptr) : nlohmann::json(m.time_constant)},
-                   {"blocks", blocks}});
+    out.push_back(
+        {{"eigenvalue", {m.eigenvalue.real(), m.eigenvalue.imag()}},
+         {"conjugate_pair", m.pair},
+         {"damping_ratio", m.damping},
+         {"natural_frequency", m.natural_frequency},
+         {"time_constant", std::isinf(m.time_constant) ? nlohmann::json(nullptr) : nlohmann::json(m.time_constant)},
+         {"blocks", blocks}});
   }
   return out;
 }
@@ -124,8 +128,10 @@ std::vector<Mode> modes_of(const Eigen::MatrixXd& J, const std::vector<std::stri
       total += pk;
       const std::string& b = static_cast<std::size_t>(k) < owner.size() ? owner[static_cast<std::size_t>(k)] : "?";
       auto it = std::find_if(share.begin(), share.end(), [&](const auto& e) { return e.first == b; });
-      if (it == share.end()) share.push_back({b, pk});
-      else it->second += pk;
+      if (it == share.end())
+        share.push_back({b, pk});
+      else
+        it->second += pk;
     }
     for (auto& e : share) e.second = total > 0 ? e.second / total : 0.0;
     std::stable_sort(share.begin(), share.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
@@ -182,7 +188,8 @@ StiffnessPoint analyse_point(RunContext& d, double t, const Eigen::VectorXd& x) 
   std::vector<std::string> owner(static_cast<std::size_t>(d.size()));
   const CompiledDiagram& cd = d.diagram();
   for (int b = 0; b < cd.num_blocks(); ++b)
-    for (int k = 0; k < cd.block(b).num_states(); ++k) owner[static_cast<std::size_t>(cd.state_offset(b) + k)] = cd.block_name(b);
+    for (int k = 0; k < cd.block(b).num_states(); ++k)
+      owner[static_cast<std::size_t>(cd.state_offset(b) + k)] = cd.block_name(b);
   p.modes = modes_of(J, owner);
   p.spectral_radius = radius(p.eigenvalues);
   double lo = kInf, hi = 0;
@@ -201,8 +208,7 @@ StiffnessPoint analyse_point(RunContext& d, double t, const Eigen::VectorXd& x) 
 
 std::vector<double> default_stiffness_times(const SimulationSettings& s) {
   const double span = s.t_final - s.t_start;
-  return {s.t_start + 0.02 * span, s.t_start + 0.25 * span, s.t_start + 0.5 * span,
-          s.t_start + 0.75 * span, s.t_final};
+  return {s.t_start + 0.02 * span, s.t_start + 0.25 * span, s.t_start + 0.5 * span, s.t_start + 0.75 * span, s.t_final};
 }
 
 StiffnessReport stiffness_report(const CompiledDiagram& diagram, const SimulationSettings& reference,

@@ -38,9 +38,9 @@ double rk4_max_stable_step(const Eigenvalues& ev, double negligible = 1e-9);
 // participation factors |v_k w_k| (v, w the right and left eigenvectors), largest first.
 struct Mode {
   std::complex<double> eigenvalue;
-  bool pair = false;  // stands for eigenvalue and its conjugate
+  bool pair = false;                                                   // stands for eigenvalue and its conjugate
   double damping = 0.0, natural_frequency = 0.0, time_constant = 0.0;  // time_constant: inf if Re >= 0
-  std::vector<std::pair<std::string, double>> blocks;  // block name, share in [0, 1]
+  std::vector<std::pair<std::string, double>> blocks;                  // block name, share in [0, 1]
 };
 
 // The modes of J (eigenvalues largest first) with each state's owning block (owner[k] for
@@ -66,12 +66,12 @@ struct StiffnessReport {
   std::vector<StiffnessPoint> points;
   double spectral_radius = 0.0, stiffness_ratio = 1.0;
   double euler_step = 0.0, rk4_step = 0.0;  // smallest over the points
-  double span = 0.0;                         // t_final - t_start of the run
-  double stiffness_index = 0.0;              // spectral radius * span
+  double span = 0.0;                        // t_final - t_start of the run
+  double stiffness_index = 0.0;             // spectral radius * span
   // Stiff: stiffness ratio >= 1e3, or the fastest mode is >= 1e4 times faster than the
   // run is long (an explicit method would need >= 1e4 steps for stability alone).
-  bool stiff = false;                        // (false, and meaningless, without points)
-  std::string failure;                       // a reference run that did not reach a point
+  bool stiff = false;   // (false, and meaningless, without points)
+  std::string failure;  // a reference run that did not reach a point
   nlohmann::json to_json() const;
   std::string to_text() const;
 };

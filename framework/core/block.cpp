@@ -18,8 +18,7 @@ int Block::find_output(const std::string& name) const {
 }
 
 void Block::calc_derivatives(const Context&, Eigen::Ref<Eigen::VectorXd> xdot) const {
-  if (xdot.size() != 0)
-    throw std::logic_error("block declares states but does not compute their derivatives");
+  if (xdot.size() != 0) throw std::logic_error("block declares states but does not compute their derivatives");
 }
 
 void Block::calc_jacobian(const Context&, const BlockJacobian&) const {
@@ -57,10 +56,14 @@ JacobianLayout::JacobianLayout(const Block& b, bool use_sparsity)
 
 const JacobianLayout::Part& JacobianLayout::part(const JacobianPart& p) const {
   switch (p.kind) {
-    case JacobianPart::kXX: return parts[0];
-    case JacobianPart::kXU: return parts.at(static_cast<std::size_t>(1 + p.input));
-    case JacobianPart::kYX: return parts.at(static_cast<std::size_t>(1 + ni + p.output));
-    case JacobianPart::kYU: break;
+    case JacobianPart::kXX:
+      return parts[0];
+    case JacobianPart::kXU:
+      return parts.at(static_cast<std::size_t>(1 + p.input));
+    case JacobianPart::kYX:
+      return parts.at(static_cast<std::size_t>(1 + ni + p.output));
+    case JacobianPart::kYU:
+      break;
   }
   if (p.output < 0 || p.output >= no || p.input < 0 || p.input >= ni)
     throw std::logic_error("JacobianLayout: no such part");
@@ -78,10 +81,18 @@ void Block::declare_sparsity(const JacobianPart& part, SparsityPattern entries) 
   auto in = [&](int i) { return input_port(i).size; };
   auto out = [&](int p) { return output_port(p).size; };
   switch (part.kind) {
-    case JacobianPart::kXX: rows = cols = num_states(); break;
-    case JacobianPart::kXU: rows = num_states(), cols = in(part.input); break;
-    case JacobianPart::kYX: rows = out(part.output), cols = num_states(); break;
-    case JacobianPart::kYU: rows = out(part.output), cols = in(part.input); break;
+    case JacobianPart::kXX:
+      rows = cols = num_states();
+      break;
+    case JacobianPart::kXU:
+      rows = num_states(), cols = in(part.input);
+      break;
+    case JacobianPart::kYX:
+      rows = out(part.output), cols = num_states();
+      break;
+    case JacobianPart::kYU:
+      rows = out(part.output), cols = in(part.input);
+      break;
   }
   for (const auto& [r, c] : entries)
     if (r < 0 || r >= rows || c < 0 || c >= cols)
@@ -99,12 +110,10 @@ void Block::time_breakpoints(double, double, std::vector<double>&) const {}
 void Block::sample_hits(double, double, std::vector<double>&) const {}
 
 void Block::calc_zero_crossings(const Context&, Eigen::Ref<Eigen::VectorXd> g) const {
-  if (g.size() != 0)
-    throw std::logic_error("block declares zero crossings but does not compute them");
+  if (g.size() != 0) throw std::logic_error("block declares zero crossings but does not compute them");
 }
 
-bool Block::update_modes(const Context&, const int*, Eigen::Ref<Eigen::VectorXi>,
-                         Eigen::Ref<Eigen::VectorXd>) const {
+bool Block::update_modes(const Context&, const int*, Eigen::Ref<Eigen::VectorXi>, Eigen::Ref<Eigen::VectorXd>) const {
   return false;
 }
 
@@ -128,8 +137,7 @@ int Block::declare_output(std::string name, int size, Feedthrough feedthrough, s
   if (find_output(name) >= 0) throw std::logic_error("output port " + name + " declared twice");
   std::vector<int> reads = feedthrough.is_all() ? all_inputs() : feedthrough.inputs();
   for (int i : reads)
-    if (i < 0 || i >= num_inputs())
-      throw std::logic_error("output port " + name + " reads an undeclared input");
+    if (i < 0 || i >= num_inputs()) throw std::logic_error("output port " + name + " reads an undeclared input");
   outputs_.push_back({std::move(name), size, std::move(reads), std::move(doc)});
   feeds_all_.push_back(feedthrough.is_all());
   return num_outputs() - 1;

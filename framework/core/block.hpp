@@ -106,9 +106,7 @@ class Context {
   double time() const { return t_; }
   int num_states() const { return nx_; }
   Eigen::Map<const Eigen::VectorXd> state() const { return {x_, nx_}; }
-  Eigen::Map<const Eigen::VectorXd> input(int port) const {
-    return {inputs_[port].data, inputs_[port].size};
-  }
+  Eigen::Map<const Eigen::VectorXd> input(int port) const { return {inputs_[port].data, inputs_[port].size}; }
   // The block's discrete modes (frozen between events).
   int mode(int i) const { return modes_[i]; }
   int num_modes() const { return nm_; }
@@ -120,8 +118,8 @@ class Context {
   }
 
   // For the engine, and for tests and tools that evaluate a block on its own.
-  Context(double t, const double* x, int nx, const InputSlot* inputs, const int* modes = nullptr,
-          int nm = 0, ScratchBase* const* scratch = nullptr)
+  Context(double t, const double* x, int nx, const InputSlot* inputs, const int* modes = nullptr, int nm = 0,
+          ScratchBase* const* scratch = nullptr)
       : t_(t), x_(x), nx_(nx), inputs_(inputs), modes_(modes), nm_(nm), scratch_(scratch) {}
   Context() = default;
   void set_time(double t) { t_ = t; }
@@ -191,9 +189,7 @@ class BlockJacobian {
   Eigen::Map<Eigen::MatrixXd> dxdot_du(int input) const { return matrix(JacobianPart::dxdot_du(input)); }
   Eigen::Map<Eigen::MatrixXd> dy_dx(int output) const { return matrix(JacobianPart::dy_dx(output)); }
   // Only for an input the output reads directly (its feedthrough).
-  Eigen::Map<Eigen::MatrixXd> dy_du(int output, int input) const {
-    return matrix(JacobianPart::dy_du(output, input));
-  }
+  Eigen::Map<Eigen::MatrixXd> dy_du(int output, int input) const { return matrix(JacobianPart::dy_du(output, input)); }
   // A sparse part's values, in the order of its declared pattern.
   Eigen::Map<Eigen::VectorXd> values(const JacobianPart& p) const {
     const auto& q = l_->part(p);
@@ -218,9 +214,7 @@ class Block {
   int num_inputs() const { return static_cast<int>(inputs_.size()); }
   int num_outputs() const { return static_cast<int>(outputs_.size()); }
   const InputPortDecl& input_port(int i) const { return inputs_.at(static_cast<std::size_t>(i)); }
-  const OutputPortDecl& output_port(int i) const {
-    return outputs_.at(static_cast<std::size_t>(i));
-  }
+  const OutputPortDecl& output_port(int i) const { return outputs_.at(static_cast<std::size_t>(i)); }
   int find_input(const std::string& name) const;   // -1 when absent
   int find_output(const std::string& name) const;  // -1 when absent
   int num_states() const { return static_cast<int>(x0_.size()); }
@@ -283,9 +277,7 @@ class Block {
   // --- scratch -------------------------------------------------------------
   int num_scratch() const { return static_cast<int>(scratch_makers_.size()); }
   // A fresh scratch `i` (run contexts call this once each).
-  std::unique_ptr<ScratchBase> make_scratch(int i) const {
-    return scratch_makers_.at(static_cast<std::size_t>(i))();
-  }
+  std::unique_ptr<ScratchBase> make_scratch(int i) const { return scratch_makers_.at(static_cast<std::size_t>(i))(); }
   // Empty for a block's own scratch; for a shared one (declare_shared_scratch) the key
   // that the blocks sharing it have in common.
   const std::string& scratch_key(int i) const { return scratch_keys_.at(static_cast<std::size_t>(i)); }

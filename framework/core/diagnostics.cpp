@@ -57,9 +57,7 @@ std::string Diagnostics::to_string(const std::string& file) const {
 InputError::InputError(std::string file, Diagnostics diags)
     : std::runtime_error(diags.to_string(file)), diags_(std::move(diags)) {}
 
-InputError::InputError(const std::string& message) : std::runtime_error(message) {
-  diags_.error("", message);
-}
+InputError::InputError(const std::string& message) : std::runtime_error(message) { diags_.error("", message); }
 
 std::string did_you_mean(const std::string& word, const std::vector<std::string>& known) {
   if (word.size() > 64) return "";

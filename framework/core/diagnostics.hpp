@@ -34,9 +34,7 @@ std::string did_you_mean(const std::string& word, const std::vector<std::string>
 
 class Diagnostics {
  public:
-  void error(std::string path, std::string message) {
-    items_.push_back({std::move(path), std::move(message)});
-  }
+  void error(std::string path, std::string message) { items_.push_back({std::move(path), std::move(message)}); }
   void add(Diagnostic d) { items_.push_back(std::move(d)); }
   bool empty() const { return items_.empty(); }
   std::size_t size() const { return items_.size(); }

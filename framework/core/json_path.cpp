@@ -7,9 +7,12 @@ JsonPath JsonPath::operator/(std::string_view key) const {
   p.s_.reserve(p.s_.size() + key.size() + 1);
   p.s_ += '/';
   for (char c : key) {
-    if (c == '~') p.s_ += "~0";
-    else if (c == '/') p.s_ += "~1";
-    else p.s_ += c;
+    if (c == '~')
+      p.s_ += "~0";
+    else if (c == '/')
+      p.s_ += "~1";
+    else
+      p.s_ += c;
   }
   return p;
 }
@@ -47,7 +50,8 @@ void report(Diagnostics& diags, const Origin& at, const std::string& message) {
     diags.error(at.path, message);
     return;
   }
-  diags.error(at.anchor / "subsystem", at.via + ": " + (at.path.empty() ? std::string() : at.path.str() + ": ") + message);
+  diags.error(at.anchor / "subsystem",
+              at.via + ": " + (at.path.empty() ? std::string() : at.path.str() + ": ") + message);
 }
 
 }  // namespace blocksim

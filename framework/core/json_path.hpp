@@ -46,9 +46,9 @@ class JsonPath {
 // subsystem instances and files on the way), and the subsystem block of the top diagram
 // under which messages are filed.
 struct Origin {
-  JsonPath path;      // in the file the piece was written in
-  JsonPath anchor;    // nested pieces: the outermost subsystem block in the top diagram
-  std::string via;    // "" in the top diagram; `subsystem "controller" (subsystems/c.json)`
+  JsonPath path;    // in the file the piece was written in
+  JsonPath anchor;  // nested pieces: the outermost subsystem block in the top diagram
+  std::string via;  // "" in the top diagram; `subsystem "controller" (subsystems/c.json)`
 
   Origin() = default;
   Origin(JsonPath p) : path(std::move(p)) {}  // NOLINT: a top-level path is an origin

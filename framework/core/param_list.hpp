@@ -128,9 +128,7 @@ class ParamList {
                                             : "a std::optional member is for a computed default (defaults_to); "
                                               "use Given<T> to know whether a defaulted value was given"));
     Binding b;
-    b.fill = [member, name = spec.name](const Params& p, S& s) {
-      s.*member = detail::param_member<T>::read(p, name);
-    };
+    b.fill = [member, name = spec.name](const Params& p, S& s) { s.*member = detail::param_member<T>::read(p, name); };
     b.holds = [member](const S& s, const void* addr) { return within(s.*member, addr); };
     b.name = spec.name;
     bindings_.push_back(std::move(b));

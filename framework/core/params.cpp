@@ -11,14 +11,22 @@ using nlohmann::json;
 
 const char* to_string(ParamType t) {
   switch (t) {
-    case ParamType::Number: return "number";
-    case ParamType::Integer: return "integer";
-    case ParamType::Bool: return "bool";
-    case ParamType::String: return "string";
-    case ParamType::Vector: return "vector";
-    case ParamType::Matrix: return "matrix";
-    case ParamType::Object: return "object";
-    case ParamType::Json: return "JSON";
+    case ParamType::Number:
+      return "number";
+    case ParamType::Integer:
+      return "integer";
+    case ParamType::Bool:
+      return "bool";
+    case ParamType::String:
+      return "string";
+    case ParamType::Vector:
+      return "vector";
+    case ParamType::Matrix:
+      return "matrix";
+    case ParamType::Object:
+      return "object";
+    case ParamType::Json:
+      return "JSON";
   }
   return "?";
 }
@@ -56,8 +64,8 @@ ParamSpec ParamSpec::boolean(std::string name, bool def, std::string doc) {
   s.default_value = def;
   return s;
 }
-ParamSpec ParamSpec::string(std::string name, std::optional<std::string> def,
-                            std::vector<std::string> choices, std::string doc) {
+ParamSpec ParamSpec::string(std::string name, std::optional<std::string> def, std::vector<std::string> choices,
+                            std::string doc) {
   ParamSpec s = number(std::move(name), std::nullopt, std::move(doc));
   s.type = ParamType::String;
   if (def) s.default_value = *def;
@@ -97,8 +105,8 @@ std::string ParamSpec::describe_type() const {
     out += ")";
   }
   if (min && max) {
-    out += std::string(" in ") + (min_exclusive ? "(" : "[") + fmt_number(*min) + ", " +
-           fmt_number(*max) + (max_exclusive ? ")" : "]");
+    out += std::string(" in ") + (min_exclusive ? "(" : "[") + fmt_number(*min) + ", " + fmt_number(*max) +
+           (max_exclusive ? ")" : "]");
   } else if (min) {
     out += std::string(min_exclusive ? " > " : " >= ") + fmt_number(*min);
   } else if (max) {
@@ -111,8 +119,8 @@ namespace {
 
 std::string range_text(const ParamSpec& s) {
   if (s.min && s.max)
-    return std::string("in ") + (s.min_exclusive ? "(" : "[") + fmt_number(*s.min) + ", " +
-           fmt_number(*s.max) + (s.max_exclusive ? ")" : "]");
+    return std::string("in ") + (s.min_exclusive ? "(" : "[") + fmt_number(*s.min) + ", " + fmt_number(*s.max) +
+           (s.max_exclusive ? ")" : "]");
   if (s.min) return std::string(s.min_exclusive ? "> " : ">= ") + fmt_number(*s.min);
   return std::string(s.max_exclusive ? "< " : "<= ") + fmt_number(*s.max);
 }
@@ -124,11 +132,10 @@ bool in_range(const ParamSpec& s, double v) {
 }
 
 // Checks one number; `where` is the JSON path of the value.
-bool check_number(const ParamSpec& s, const json& v, const std::string& where, bool integer,
-                  Diagnostics& diags) {
+bool check_number(const ParamSpec& s, const json& v, const std::string& where, bool integer, Diagnostics& diags) {
   if (!v.is_number()) {
-    diags.error(where, "parameter " + s.name + " must be a " +
-                           (integer ? "whole number" : "number") + ", got " + brief(v));
+    diags.error(where,
+                "parameter " + s.name + " must be a " + (integer ? "whole number" : "number") + ", got " + brief(v));
     return false;
   }
   const double x = v.get<double>();
@@ -141,18 +148,18 @@ bool check_number(const ParamSpec& s, const json& v, const std::string& where, b
     return false;
   }
   if (!in_range(s, x)) {
-    diags.error(where, "parameter " + s.name + " must be " + range_text(s) + ", got " +
-                           fmt_number(x));
+    diags.error(where, "parameter " + s.name + " must be " + range_text(s) + ", got " + fmt_number(x));
     return false;
   }
   return true;
 }
 
-bool check_value(const ParamSpec& s, const json& v, const std::string& where,
-                 Diagnostics& diags) {
+bool check_value(const ParamSpec& s, const json& v, const std::string& where, Diagnostics& diags) {
   switch (s.type) {
-    case ParamType::Number: return check_number(s, v, where, false, diags);
-    case ParamType::Integer: return check_number(s, v, where, true, diags);
+    case ParamType::Number:
+      return check_number(s, v, where, false, diags);
+    case ParamType::Integer:
+      return check_number(s, v, where, true, diags);
     case ParamType::Bool:
       if (!v.is_boolean()) {
         diags.error(where, "parameter " + s.name + " must be true or false, got " + brief(v));
@@ -175,15 +182,13 @@ bool check_value(const ParamSpec& s, const json& v, const std::string& where,
     case ParamType::Vector: {
       if (v.is_number()) return check_number(s, v, where, false, diags);
       if (!v.is_array() || v.empty()) {
-        diags.error(where, "parameter " + s.name +
-                               " must be a number or a non-empty array of numbers, got " +
-                               brief(v));
+        diags.error(where,
+                    "parameter " + s.name + " must be a number or a non-empty array of numbers, got " + brief(v));
         return false;
       }
       if (v.size() > kMaxParamElements) {
         diags.error(where, "parameter " + s.name + " has " + std::to_string(v.size()) +
-                               " elements, more than the limit of " +
-                               std::to_string(kMaxParamElements));
+                               " elements, more than the limit of " + std::to_string(kMaxParamElements));
         return false;
       }
       bool ok = true;
@@ -194,8 +199,7 @@ bool check_value(const ParamSpec& s, const json& v, const std::string& where,
     case ParamType::Matrix: {
       if (v.is_number()) return check_number(s, v, where, false, diags);
       if (!v.is_array() || v.empty()) {
-        diags.error(where, "parameter " + s.name +
-                               " must be a number or an array of rows (arrays of numbers), got " +
+        diags.error(where, "parameter " + s.name + " must be a number or an array of rows (arrays of numbers), got " +
                                brief(v));
         return false;
       }
@@ -211,9 +215,8 @@ bool check_value(const ParamSpec& s, const json& v, const std::string& where,
         }
         if (r == 0) cols = v[r].size();
         if (v[r].size() != cols) {
-          diags.error(rw, "parameter " + s.name + ": row " + std::to_string(r) + " has " +
-                              std::to_string(v[r].size()) + " columns, row 0 has " +
-                              std::to_string(cols));
+          diags.error(rw, "parameter " + s.name + ": row " + std::to_string(r) + " has " + std::to_string(v[r].size()) +
+                              " columns, row 0 has " + std::to_string(cols));
           ok = false;
           continue;
         }
@@ -227,7 +230,8 @@ bool check_value(const ParamSpec& s, const json& v, const std::string& where,
       }
       return ok;
     }
-    case ParamType::Json: return true;  // the block checks it
+    case ParamType::Json:
+      return true;  // the block checks it
     case ParamType::Object:
       if (!v.is_object()) {
         diags.error(where, "parameter " + s.name + " must be an object, got " + brief(v));
@@ -240,8 +244,8 @@ bool check_value(const ParamSpec& s, const json& v, const std::string& where,
 
 }  // namespace
 
-std::optional<Params> Params::validate(const std::vector<ParamSpec>& specs, const json& given,
-                                       const std::string& path, Diagnostics& diags) {
+std::optional<Params> Params::validate(const std::vector<ParamSpec>& specs, const json& given, const std::string& path,
+                                       Diagnostics& diags) {
   const std::size_t before = diags.size();
   Params p;
   if (!given.is_null() && !given.is_object()) {
@@ -259,8 +263,8 @@ std::optional<Params> Params::validate(const std::vector<ParamSpec>& specs, cons
       std::vector<std::string> known_names;
       for (const auto& s : specs) known_names.push_back(s.name);
       diags.error(JsonPath::raw(path) / it.key(), "unknown parameter \"" + it.key() + "\"" +
-                                                      did_you_mean(it.key(), known_names) + " (known: " +
-                                                      (names.empty() ? "none" : names) + ")");
+                                                      did_you_mean(it.key(), known_names) +
+                                                      " (known: " + (names.empty() ? "none" : names) + ")");
     }
   }
   for (const auto& s : specs) {
@@ -268,8 +272,8 @@ std::optional<Params> Params::validate(const std::vector<ParamSpec>& specs, cons
     if (it == g.end()) {
       if (!s.computed_default.empty()) continue;  // the block computes it
       if (!s.default_value) {
-        diags.error(path, "missing required parameter \"" + s.name + "\" (" + s.describe_type() +
-                              ": " + s.description + ")");
+        diags.error(path,
+                    "missing required parameter \"" + s.name + "\" (" + s.describe_type() + ": " + s.description + ")");
         continue;
       }
       p.values_[s.name] = *s.default_value;
@@ -289,9 +293,7 @@ std::string ParamSpec::describe_default() const {
   return default_value ? default_value->dump() : std::string();
 }
 
-Params Params::defaults(const std::vector<ParamSpec>& specs) {
-  return from_json(specs, json::object());
-}
+Params Params::defaults(const std::vector<ParamSpec>& specs) { return from_json(specs, json::object()); }
 
 Params Params::from_json(const std::vector<ParamSpec>& specs, const json& given) {
   Diagnostics d;
@@ -302,25 +304,16 @@ Params Params::from_json(const std::vector<ParamSpec>& specs, const json& given)
 
 const json& Params::at(const std::string& name) const {
   auto it = values_.find(name);
-  if (it == values_.end())
-    throw std::logic_error("block reads parameter \"" + name + "\" that it did not declare");
+  if (it == values_.end()) throw std::logic_error("block reads parameter \"" + name + "\" that it did not declare");
   return *it;
 }
 
 double Params::number(const std::string& name) const { return at(name).get<double>(); }
-long Params::integer(const std::string& name) const {
-  return static_cast<long>(at(name).get<double>());
-}
+long Params::integer(const std::string& name) const { return static_cast<long>(at(name).get<double>()); }
 bool Params::boolean(const std::string& name) const { return at(name).get<bool>(); }
-std::string Params::string(const std::string& name) const {
-  return at(name).get<std::string>();
-}
-Eigen::VectorXd Params::vector(const std::string& name) const {
-  return json_to_vector(at(name), name);
-}
-Eigen::MatrixXd Params::matrix(const std::string& name) const {
-  return json_to_matrix(at(name), name);
-}
+std::string Params::string(const std::string& name) const { return at(name).get<std::string>(); }
+Eigen::VectorXd Params::vector(const std::string& name) const { return json_to_vector(at(name), name); }
+Eigen::MatrixXd Params::matrix(const std::string& name) const { return json_to_matrix(at(name), name); }
 const json& Params::object(const std::string& name) const { return at(name); }
 std::vector<int> port_sizes(const Eigen::VectorXd& v) {
   if (v.size() > 256) reject(v, "lists more than 256 ports");
@@ -360,19 +353,15 @@ bool Params::was_given(const std::string& name) const {
   return false;
 }
 
-void Params::fail(const std::string& name, const std::string& message) {
-  throw ParamError(name, message);
-}
+void Params::fail(const std::string& name, const std::string& message) { throw ParamError(name, message); }
 
 Eigen::VectorXd json_to_vector(const json& j, const std::string& name) {
   if (j.is_number()) return Eigen::VectorXd::Constant(1, j.get<double>());
   if (!j.is_array()) Params::fail(name, "parameter " + name + " must be a vector, got " + brief(j));
-  if (j.size() > kMaxParamElements)
-    Params::fail(name, "parameter " + name + " is larger than the element limit");
+  if (j.size() > kMaxParamElements) Params::fail(name, "parameter " + name + " is larger than the element limit");
   Eigen::VectorXd v(static_cast<Eigen::Index>(j.size()));
   for (std::size_t i = 0; i < j.size(); ++i) {
-    if (!j[i].is_number())
-      Params::fail(name, "parameter " + name + "[" + std::to_string(i) + "] must be a number");
+    if (!j[i].is_number()) Params::fail(name, "parameter " + name + "[" + std::to_string(i) + "] must be a number");
     v[static_cast<Eigen::Index>(i)] = j[i].get<double>();
     if (!std::isfinite(v[static_cast<Eigen::Index>(i)]))
       Params::fail(name, "parameter " + name + "[" + std::to_string(i) + "] must be finite");
@@ -385,13 +374,11 @@ Eigen::MatrixXd json_to_matrix(const json& j, const std::string& name) {
   if (!j.is_array() || j.empty() || !j[0].is_array())
     Params::fail(name, "parameter " + name + " must be a matrix (array of rows), got " + brief(j));
   const std::size_t rows = j.size(), cols = j[0].size();
-  if (rows * cols > kMaxParamElements)
-    Params::fail(name, "parameter " + name + " is larger than the element limit");
+  if (rows * cols > kMaxParamElements) Params::fail(name, "parameter " + name + " is larger than the element limit");
   Eigen::MatrixXd m(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols));
   for (std::size_t r = 0; r < rows; ++r) {
     if (!j[r].is_array() || j[r].size() != cols)
-      Params::fail(name, "parameter " + name + ": rows must all have " + std::to_string(cols) +
-                             " columns");
+      Params::fail(name, "parameter " + name + ": rows must all have " + std::to_string(cols) + " columns");
     Eigen::VectorXd row = json_to_vector(j[r], name);
     m.row(static_cast<Eigen::Index>(r)) = row.transpose();
   }

@@ -23,11 +23,11 @@ enum class ParamType {
   Number,   // a finite double
   Integer,  // a whole number
   Bool,
-  String,   // optionally restricted to `choices`
-  Vector,   // a number (length 1) or an array of numbers
-  Matrix,   // a number (1x1) or an array of equal-length rows
-  Object,   // a JSON object checked by the block itself (e.g. a robot model)
-  Json,     // any JSON value checked by the block itself (`json_schema` describes it)
+  String,  // optionally restricted to `choices`
+  Vector,  // a number (length 1) or an array of numbers
+  Matrix,  // a number (1x1) or an array of equal-length rows
+  Object,  // a JSON object checked by the block itself (e.g. a robot model)
+  Json,    // any JSON value checked by the block itself (`json_schema` describes it)
 };
 const char* to_string(ParamType t);
 
@@ -52,18 +52,33 @@ struct ParamSpec {
   static ParamSpec number(std::string name, std::optional<double> def, std::string doc);
   static ParamSpec integer(std::string name, std::optional<long> def, std::string doc);
   static ParamSpec boolean(std::string name, bool def, std::string doc);
-  static ParamSpec string(std::string name, std::optional<std::string> def,
-                          std::vector<std::string> choices, std::string doc);
+  static ParamSpec string(std::string name, std::optional<std::string> def, std::vector<std::string> choices,
+                          std::string doc);
   static ParamSpec vector(std::string name, std::optional<nlohmann::json> def, std::string doc);
   static ParamSpec matrix(std::string name, std::optional<nlohmann::json> def, std::string doc);
   static ParamSpec object(std::string name, nlohmann::json def, std::string doc);
   // Any JSON value (nullopt default: required), described to users by `schema`.
-  static ParamSpec any(std::string name, std::optional<nlohmann::json> def, nlohmann::json schema,
-                        std::string doc);
-  ParamSpec& positive() { min = 0.0; min_exclusive = true; return *this; }
-  ParamSpec& nonnegative() { min = 0.0; min_exclusive = false; return *this; }
-  ParamSpec& at_least(double v) { min = v; min_exclusive = false; return *this; }
-  ParamSpec& at_most(double v) { max = v; max_exclusive = false; return *this; }
+  static ParamSpec any(std::string name, std::optional<nlohmann::json> def, nlohmann::json schema, std::string doc);
+  ParamSpec& positive() {
+    min = 0.0;
+    min_exclusive = true;
+    return *this;
+  }
+  ParamSpec& nonnegative() {
+    min = 0.0;
+    min_exclusive = false;
+    return *this;
+  }
+  ParamSpec& at_least(double v) {
+    min = v;
+    min_exclusive = false;
+    return *this;
+  }
+  ParamSpec& at_most(double v) {
+    max = v;
+    max_exclusive = false;
+    return *this;
+  }
   // Optional, defaulting to what the block computes (`rule` documents it); the block reads
   // it only when was_given().
   ParamSpec& defaults_to(std::string rule) {
@@ -85,8 +100,7 @@ struct ParamSpec {
 // filled; ParamList turns that into the parameter's name.
 class ParamError : public std::runtime_error {
  public:
-  ParamError(std::string param, const std::string& message)
-      : std::runtime_error(message), param_(std::move(param)) {}
+  ParamError(std::string param, const std::string& message) : std::runtime_error(message), param_(std::move(param)) {}
   // For the parameter held in the settings member at `member` (at `subpath` inside it, a
   // JSON pointer such as "/m1" for an object parameter); `message` follows its name.
   ParamError(const void* member, std::string subpath, const std::string& message)
@@ -128,9 +142,8 @@ class Params {
   Params() = default;
   // Checks `given` against `specs`, reporting problems under `path` ("/blocks/3/params").
   // Returns nullopt when anything is wrong.
-  static std::optional<Params> validate(const std::vector<ParamSpec>& specs,
-                                        const nlohmann::json& given, const std::string& path,
-                                        Diagnostics& diags);
+  static std::optional<Params> validate(const std::vector<ParamSpec>& specs, const nlohmann::json& given,
+                                        const std::string& path, Diagnostics& diags);
   // All defaults (used by `blocksim blocks` and by tests).
   static Params defaults(const std::vector<ParamSpec>& specs);
   static Params from_json(const std::vector<ParamSpec>& specs, const nlohmann::json& given);

@@ -35,8 +35,7 @@ void load_plugin(const std::string& path, BlockRegistry& registry) {
   dlerror();
   using Entry = const PluginApi* (*)();
   auto entry = reinterpret_cast<Entry>(dlsym(handle, "blocksim_plugin"));
-  if (!entry)
-    fail("has no entry point blocksim_plugin (define it with BLOCKSIM_PLUGIN(name, register_function))");
+  if (!entry) fail("has no entry point blocksim_plugin (define it with BLOCKSIM_PLUGIN(name, register_function))");
   const PluginApi* api = entry();
   if (!api || !api->register_blocks) fail("its entry point returned no registration function");
   if (api->api_version != BLOCKSIM_PLUGIN_API_VERSION)

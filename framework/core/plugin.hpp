@@ -36,8 +36,8 @@ void load_plugin(const std::string& path, BlockRegistry& registry);
 
 }  // namespace blocksim
 
-#define BLOCKSIM_PLUGIN(NAME, REGISTER_FUNCTION)                                               \
+#define BLOCKSIM_PLUGIN(NAME, REGISTER_FUNCTION)                                                   \
   extern "C" __attribute__((visibility("default"))) const blocksim::PluginApi* blocksim_plugin() { \
-    static const blocksim::PluginApi api{BLOCKSIM_PLUGIN_API_VERSION, NAME, REGISTER_FUNCTION}; \
-    return &api;                                                                               \
+    static const blocksim::PluginApi api{BLOCKSIM_PLUGIN_API_VERSION, NAME, REGISTER_FUNCTION};    \
+    return &api;                                                                                   \
   }

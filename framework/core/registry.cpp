@@ -9,21 +9,28 @@ void BlockRegistry::add(BlockType type) {
   if (!type.make) throw std::invalid_argument("block type " + type.name + " has no factory");
   auto it = types_.find(type.name);
   if (it != types_.end())
-    throw std::invalid_argument("block type \"" + type.name + "\" is already registered (by " +
-                                it->second.origin + ")");
+    throw std::invalid_argument("block type \"" + type.name + "\" is already registered (by " + it->second.origin +
+                                ")");
   std::string name = type.name;
   types_.emplace(std::move(name), std::move(type));
 }
 
 const char* to_string(BlockRole r) {
   switch (r) {
-    case BlockRole::source: return "source";
-    case BlockRole::operator_: return "operator";
-    case BlockRole::plant: return "plant";
-    case BlockRole::controller: return "controller";
-    case BlockRole::estimator: return "estimator";
-    case BlockRole::sink: return "sink";
-    case BlockRole::other: break;
+    case BlockRole::source:
+      return "source";
+    case BlockRole::operator_:
+      return "operator";
+    case BlockRole::plant:
+      return "plant";
+    case BlockRole::controller:
+      return "controller";
+    case BlockRole::estimator:
+      return "estimator";
+    case BlockRole::sink:
+      return "sink";
+    case BlockRole::other:
+      break;
   }
   return "other";
 }
@@ -45,8 +52,7 @@ std::vector<const BlockType*> BlockRegistry::types() const {
   return out;
 }
 
-BlockPtr BlockRegistry::create(const std::string& type,
-                                             const nlohmann::json& params) const {
+BlockPtr BlockRegistry::create(const std::string& type, const nlohmann::json& params) const {
   const BlockType* t = find(type);
   if (!t) throw InputError("unknown block type \"" + type + "\"");
   Diagnostics d;

@@ -75,14 +75,15 @@ BlockType make_block_type(std::string name, std::string description, ParamList<t
   return detail::block_type(std::move(name), std::move(description), std::move(specs), role,
                             [list = std::move(params)](const Params& p) -> std::unique_ptr<Block> {
                               const typename B::Settings s = list.fill(p);
-                              return list.naming_errors(s, [&] { return std::unique_ptr<Block>(std::make_unique<B>(s)); });
+                              return list.naming_errors(s,
+                                                        [&] { return std::unique_ptr<Block>(std::make_unique<B>(s)); });
                             });
 }
 
 // A BlockType for a block without parameters, default-constructed.
 template <class B>
-  requires std::is_default_constructible_v<B>
-BlockType make_block_type(std::string name, std::string description, BlockRole role = BlockRole::other) {
+requires std::is_default_constructible_v<B> BlockType make_block_type(std::string name, std::string description,
+                                                                      BlockRole role = BlockRole::other) {
   return detail::block_type(std::move(name), std::move(description), {}, role,
                             [](const Params&) -> std::unique_ptr<Block> { return std::make_unique<B>(); });
 }

@@ -39,7 +39,7 @@ class DiagramBuilder {
     Wiring& w = w_;
     Diagnostics& diags = diags_;
     const DiagramSpec& spec = spec_;
-  if (keep) {
+    if (keep) {
       *keep = std::move(w);
       return nullptr;
     }
@@ -75,8 +75,8 @@ class DiagramBuilder {
   const BlockRegistry& registry_;
   Diagnostics& diags_;
   Wiring w_;
-  std::map<std::string, int> index_;             // name -> block index in w_
-  std::map<std::string, std::string> invalid_;   // names of blocks that could not be made
+  std::map<std::string, int> index_;            // name -> block index in w_
+  std::map<std::string, std::string> invalid_;  // names of blocks that could not be made
   std::map<std::string, std::size_t> first_seen_;
   std::vector<std::string> excused_;  // inputs whose source was already reported (not "unconnected")
   std::map<std::pair<int, int>, Connected> connected_at_;  // input -> the connection driving it
@@ -95,8 +95,9 @@ void DiagramBuilder::make_block(std::size_t i) {
   if (!b.name.empty()) {
     auto [it, fresh] = first_seen_.emplace(b.name, i);
     if (!fresh) {
-      report(diags, at / "name", "duplicate block name \"" + b.name + "\" (first used at " +
-                                     spec.blocks[it->second].origin.describe() + ")");
+      report(
+          diags, at / "name",
+          "duplicate block name \"" + b.name + "\" (first used at " + spec.blocks[it->second].origin.describe() + ")");
       return;
     }
   }
@@ -112,8 +113,9 @@ void DiagramBuilder::make_block(std::size_t i) {
   if (!type) {
     std::vector<std::string> names;
     for (const auto* t : registry_.types()) names.push_back(t->name);
-    report(diags, at / "type", "unknown block type \"" + b.type + "\"" + did_you_mean(b.type, names) +
-                                   " (`blocksim blocks` lists the known types)");
+    report(diags, at / "type",
+           "unknown block type \"" + b.type + "\"" + did_you_mean(b.type, names) +
+               " (`blocksim blocks` lists the known types)");
     invalid[b.name] = b.type;
     return;
   }
@@ -138,8 +140,8 @@ void DiagramBuilder::make_block(std::size_t i) {
         report(diags, at / "params" / "sample_time",
                "block \"" + b.name + "\": a sample time of " + fmt_number(d->sample_time().period) + " s gives " +
                    fmt_number(std::floor(hits)) + " sample hits between t = " + fmt_number(spec.simulation.t_start) +
-                   " and " + fmt_number(spec.simulation.t_final) + " (at most " + std::to_string(DiscreteBlock::kMaxHits) +
-                   "; each is an integrator restart)");
+                   " and " + fmt_number(spec.simulation.t_final) + " (at most " +
+                   std::to_string(DiscreteBlock::kMaxHits) + "; each is an integrator restart)");
     }
     index_[b.name] = static_cast<int>(w.blocks.size());
     w.names.push_back(b.name);
@@ -156,8 +158,11 @@ void DiagramBuilder::make_block(std::size_t i) {
     report(diags, at, "block \"" + b.name + "\" (" + b.type + ") cannot be made: " + e.what());
     invalid[b.name] = b.type;
   } catch (...) {  // a plugin may throw anything
-    report(diags, at, "block \"" + b.name + "\" (" + b.type + ") cannot be made: its constructor threw a "
-                      "non-standard exception (" + type->origin + ")");
+    report(diags, at,
+           "block \"" + b.name + "\" (" + b.type +
+               ") cannot be made: its constructor threw a "
+               "non-standard exception (" +
+               type->origin + ")");
     invalid[b.name] = b.type;
   }
 }
@@ -165,34 +170,35 @@ void DiagramBuilder::make_block(std::size_t i) {
 std::string port_list(const Block& blk, bool outputs) {
   std::string s;
   const int n = outputs ? blk.num_outputs() : blk.num_inputs();
-  for (int i = 0; i < n; ++i) s += (s.empty() ? "" : ", ") + (outputs ? blk.output_port(i).name : blk.input_port(i).name);
+  for (int i = 0; i < n; ++i)
+    s += (s.empty() ? "" : ", ") + (outputs ? blk.output_port(i).name : blk.input_port(i).name);
   return s.empty() ? std::string("none") : s;
 }
 
 bool DiagramBuilder::resolve(const std::string& ref, bool output, const Origin& path, PortId& out) {
   Diagnostics& diags = diags_;
   const Wiring& w = w_;
-std::string bn, pn;
-if (!split_port_ref(ref, bn, pn)) {
-  report(diags, path, "\"" + ref + "\" is not of the form \"block.port\"");
-  return false;
-}
-auto it = index_.find(bn);
-if (it == index_.end()) {
-  if (!invalid_.count(bn)) report(diags, path, "no block named \"" + bn + "\" (in \"" + ref + "\")");
-  return false;
-}
-const Block& blk = *w.blocks[static_cast<std::size_t>(it->second)];
-const int p = output ? blk.find_output(pn) : blk.find_input(pn);
-if (p < 0) {
-  const std::string& type = w.types[static_cast<std::size_t>(it->second)];
-  report(diags, path, "block \"" + bn + "\" (" + type + ") has no " +
-                        (output ? "output" : "input") + " port \"" + pn + "\" (" +
-                        (output ? "outputs: " : "inputs: ") + port_list(blk, output) + ")");
-  return false;
-}
-out = {it->second, p};
-return true;
+  std::string bn, pn;
+  if (!split_port_ref(ref, bn, pn)) {
+    report(diags, path, "\"" + ref + "\" is not of the form \"block.port\"");
+    return false;
+  }
+  auto it = index_.find(bn);
+  if (it == index_.end()) {
+    if (!invalid_.count(bn)) report(diags, path, "no block named \"" + bn + "\" (in \"" + ref + "\")");
+    return false;
+  }
+  const Block& blk = *w.blocks[static_cast<std::size_t>(it->second)];
+  const int p = output ? blk.find_output(pn) : blk.find_input(pn);
+  if (p < 0) {
+    const std::string& type = w.types[static_cast<std::size_t>(it->second)];
+    report(diags, path,
+           "block \"" + bn + "\" (" + type + ") has no " + (output ? "output" : "input") + " port \"" + pn + "\" (" +
+               (output ? "outputs: " : "inputs: ") + port_list(blk, output) + ")");
+    return false;
+  }
+  out = {it->second, p};
+  return true;
 }
 
 void DiagramBuilder::connect() {
@@ -209,22 +215,23 @@ void DiagramBuilder::connect() {
     const auto& in = w.blocks[static_cast<std::size_t>(dst.block)]->input_port(dst.port);
     const auto& outp = w.blocks[static_cast<std::size_t>(src.block)]->output_port(src.port);
     if (in.size != outp.size) {
-      report(diags, c.to_at, "size mismatch: " + c.from + " has " + std::to_string(outp.size) +
-                              " element(s), " + c.to + " expects " + std::to_string(in.size));
+      report(diags, c.to_at,
+             "size mismatch: " + c.from + " has " + std::to_string(outp.size) + " element(s), " + c.to + " expects " +
+                 std::to_string(in.size));
       excused_.push_back(c.to);  // reported here, not again as "not connected"
       continue;
     }
-    auto [it, fresh] = driven_by.emplace(std::make_pair(dst.block, dst.port),
-                                         c.from + " (" + c.from_at.describe() + ")");
+    auto [it, fresh] =
+        driven_by.emplace(std::make_pair(dst.block, dst.port), c.from + " (" + c.from_at.describe() + ")");
     if (!fresh) {
-      report(diags, c.to_at, "input " + c.to + " is driven twice: by " + it->second + " and by " + c.from + " (" +
-                                 c.from_at.describe() + ")");
+      report(diags, c.to_at,
+             "input " + c.to + " is driven twice: by " + it->second + " and by " + c.from + " (" +
+                 c.from_at.describe() + ")");
       continue;
     }
     w.sources[static_cast<std::size_t>(dst.block)][static_cast<std::size_t>(dst.port)] = src;
     connected_at_[{dst.block, dst.port}] = {c.from, c.to, c.to_at};
   }
-
 }
 
 void DiagramBuilder::check_rate_transitions() {
@@ -238,9 +245,10 @@ void DiagramBuilder::check_rate_transitions() {
     const BlockRate& from = rates[static_cast<std::size_t>(src.block)];
     const BlockRate& to = rates[static_cast<std::size_t>(dst.first)];
     if (from.sampled() && !from.same_rate(to))
-      report(diags, c.to_at, c.to + " (" + to.describe() + ") reads " + c.from + " (" + from.describe() +
-                                 ") at another rate: put a zero_order_hold with sample_time " + to.st.describe() +
-                                 " between them (the rate transition)");
+      report(diags, c.to_at,
+             c.to + " (" + to.describe() + ") reads " + c.from + " (" + from.describe() +
+                 ") at another rate: put a zero_order_hold with sample_time " + to.st.describe() +
+                 " between them (the rate transition)");
   }
 }
 
@@ -275,15 +283,15 @@ void DiagramBuilder::check_inputs_connected() {
         if (!said.insert(inst->name + "." + name).second) continue;
         std::string feeds;
         for (const auto& t : inst->inputs.at(name)) feeds += (feeds.empty() ? "" : ", ") + t;
-        report(diags, inst->origin, "input " + inst->name + "." + name + " of subsystem \"" + inst->name + "\" (" +
-                                        size + ") is not connected (it feeds " + feeds + ")");
+        report(diags, inst->origin,
+               "input " + inst->name + "." + name + " of subsystem \"" + inst->name + "\" (" + size +
+                   ") is not connected (it feeds " + feeds + ")");
         continue;
       }
       const std::size_t spec_index = first_seen_[w.names[b]];
       report(diags, spec.blocks[spec_index].origin, "input " + ref + " (" + size + ") is not connected");
     }
   }
-
 }
 
 void DiagramBuilder::check_algebraic_loops() {
@@ -300,7 +308,6 @@ void DiagramBuilder::check_algebraic_loops() {
     diags.error("/connections", "algebraic loop (each output feeds the next directly): " + cyc +
                                     "; break it with a block that has state (an integrator, a filter)");
   }
-
 }
 
 void DiagramBuilder::resolve_logs() {
@@ -313,13 +320,12 @@ void DiagramBuilder::resolve_logs() {
     }
   }
   if (spec.log.empty()) every_.push_back(spec.log_every);
-
 }
 
 }  // namespace
 
-std::unique_ptr<CompiledDiagram> build_diagram(const DiagramSpec& spec, const BlockRegistry& registry, Diagnostics& diags,
-                                               Wiring* keep) {
+std::unique_ptr<CompiledDiagram> build_diagram(const DiagramSpec& spec, const BlockRegistry& registry,
+                                               Diagnostics& diags, Wiring* keep) {
   return DiagramBuilder(spec, registry, diags).build(keep);
 }
 

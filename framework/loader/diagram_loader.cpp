@@ -45,8 +45,8 @@ namespace {
 // The load pipeline after reading: the command line's log options and overrides, the
 // subsystems flattened, the diagram's plugins loaded, the diagram built and its settings
 // checked against it. `where` names the file in the error.
-LoadedDiagram finish_loading(DiagramSpec spec, Diagnostics& diags, const BlockRegistry& registry, const LoadOptions& options,
-                             const std::string& where) {
+LoadedDiagram finish_loading(DiagramSpec spec, Diagnostics& diags, const BlockRegistry& registry,
+                             const LoadOptions& options, const std::string& where) {
   LoadedDiagram out;
   out.spec = std::move(spec);
   apply_log_options(out.spec, options);
@@ -56,8 +56,10 @@ LoadedDiagram finish_loading(DiagramSpec spec, Diagnostics& diags, const BlockRe
   flatten_subsystems(out.spec, diags, options);
   BlockRegistry local;
   const BlockRegistry& reg = with_plugins(out.spec, registry, local, diags);
-  if (diags.empty()) out.diagram = build_diagram(out.spec, reg, diags);
-  else if (!out.spec.name.empty() || !out.spec.blocks.empty()) build_diagram(out.spec, reg, diags);
+  if (diags.empty())
+    out.diagram = build_diagram(out.spec, reg, diags);
+  else if (!out.spec.name.empty() || !out.spec.blocks.empty())
+    build_diagram(out.spec, reg, diags);
   if (out.diagram) {
     check_state_tolerances(out.spec.simulation, *out.diagram, diags);
     if (const std::string why = fixed_step_sample_time_problem(out.spec.simulation, *out.diagram); !why.empty())
@@ -86,8 +88,7 @@ LoadedDiagram load_diagram_text(const std::string& text, const BlockRegistry& re
   return finish_loading(std::move(spec), diags, registry, options, file);
 }
 
-DiagramForDrawing load_for_drawing(const std::string& path, const BlockRegistry& registry,
-                                   const LoadOptions& options) {
+DiagramForDrawing load_for_drawing(const std::string& path, const BlockRegistry& registry, const LoadOptions& options) {
   Diagnostics diags;
   DiagramSpec spec = read_diagram_file(path, diags);
   if (diags.empty()) apply_overrides(spec, options.set, diags);

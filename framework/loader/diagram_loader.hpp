@@ -38,8 +38,7 @@ struct LoadedDiagram {
 
 // Everything above, with the diagram's own plugins (and its subsystems') loaded into a
 // copy of `registry`; throws InputError listing every problem.
-LoadedDiagram load_diagram(const std::string& path, const BlockRegistry& registry,
-                           const LoadOptions& options = {});
+LoadedDiagram load_diagram(const std::string& path, const BlockRegistry& registry, const LoadOptions& options = {});
 // `file` names the text in messages; relative paths in it are relative to its folder.
 LoadedDiagram load_diagram_text(const std::string& text, const BlockRegistry& registry,
                                 const std::string& file = "<text>", const LoadOptions& options = {});

@@ -36,11 +36,11 @@ struct BlockSpec {
   // A subsystem's "sample_time", "method" and "substeps" as written (an object holding
   // those given; null: a continuous subsystem). See framework/solve/sampled_subsystem.hpp.
   nlohmann::json sampling;
-  Origin origin;          // "/blocks/3", or that place in a subsystem file
+  Origin origin;  // "/blocks/3", or that place in a subsystem file
 };
 
 struct ConnectionSpec {
-  std::string from, to;  // "block.port"
+  std::string from, to;   // "block.port"
   Origin from_at, to_at;  // ".../from" and ".../to" (or ".../to/1")
 };
 
@@ -75,27 +75,27 @@ struct SubsystemInstance {
   std::string name;  // "controller", "controller/law"
   std::string file;
   std::map<std::string, std::vector<std::string>> inputs;  // exposed input -> inner "block.port"s
-  std::map<std::string, std::string> outputs;               // exposed output -> inner "block.port"
-  Origin origin;  // where the instance is written (the block entry with "subsystem")
+  std::map<std::string, std::string> outputs;              // exposed output -> inner "block.port"
+  Origin origin;            // where the instance is written (the block entry with "subsystem")
   nlohmann::json sampling;  // BlockSpec::sampling of the instance
 };
 
 struct DiagramSpec {
-  std::string file;  // for messages
-  std::string text;  // the file's text as read (what was loaded; results record it)
+  std::string file;           // for messages
+  std::string text;           // the file's text as read (what was loaded; results record it)
   std::filesystem::path dir;  // folder of the file (relative paths in the diagram)
   std::string name, description;
   std::vector<BlockSpec> blocks;
   std::vector<ConnectionSpec> connections;
   SimulationSettings simulation;
-  ReferenceSolution reference;  // "reference": a known solution at one instant
+  ReferenceSolution reference;       // "reference": a known solution at one instant
   nlohmann::json simulation_source;  // the file's "simulation" object as written (--set re-reads it)
-  std::vector<LogSpec> log;  // empty: every output port
+  std::vector<LogSpec> log;          // empty: every output port
   // "output": result formats ("csv", "hdf5", "mat"; empty: the command line decides) and
   // the decimation of signals without their own "every".
   std::vector<std::string> formats;
   int log_every = 1;
-  std::string compression = "none";  // of HDF5 files: "none", "gzip", "gzip:N"
+  std::string compression = "none";                // of HDF5 files: "none", "gzip", "gzip:N"
   nlohmann::json plots = nlohmann::json::array();  // checked (plot_spec.hpp) but for signal names
   // Shared libraries to load, as given (relative to dir); after flattening also those of
   // the subsystems, as absolute paths.
@@ -116,8 +116,8 @@ struct DiagramSpec {
   // Inner inputs that the user of a subsystem file feeds: set when the file is checked on its
   // own (LoadOptions::as_subsystem), so that they are not reported as unconnected.
   std::map<std::string, Origin> free_inputs;  // inner "block.port" -> the exposed input's path
-  bool as_subsystem = false;  // checked as a subsystem: its interface's targets are checked too
-  bool flattened = false;  // a flattened diagram (see flattened_diagram_json): names may hold '/'
+  bool as_subsystem = false;                  // checked as a subsystem: its interface's targets are checked too
+  bool flattened = false;                     // a flattened diagram (see flattened_diagram_json): names may hold '/'
 };
 
 class DiagramFileCache;
@@ -133,8 +133,8 @@ struct LoadOptions {
   // Subsystem files must be regular `.json` files under the top diagram's folder or under
   // one of these folders (after resolving `..` and symbolic links).
   std::vector<std::filesystem::path> include_paths;
-  int max_subsystem_depth = 64;            // subsystems inside subsystems
-  std::size_t max_blocks = 1'000'000;      // blocks after flattening
+  int max_subsystem_depth = 64;        // subsystems inside subsystems
+  std::size_t max_blocks = 1'000'000;  // blocks after flattening
   // Command-line replacements of the diagram's "log" list and "output.every".
   std::optional<std::vector<LogSpec>> log;
   std::optional<int> log_every;

@@ -46,7 +46,8 @@ void flatten_subsystems(DiagramSpec& spec, Diagnostics& diags, const LoadOptions
       if (ex.default_source.empty())
         for (const auto& t : ex.targets) spec.free_inputs.emplace(t, Origin(ex.path));
       else
-        for (const auto& t : ex.targets) spec.connections.push_back({ex.default_source, t, Origin(ex.path / "default"), Origin(ex.path)});
+        for (const auto& t : ex.targets)
+          spec.connections.push_back({ex.default_source, t, Origin(ex.path / "default"), Origin(ex.path)});
     }
   }
 }
@@ -120,7 +121,7 @@ class LevelFlattener {
   std::map<std::string, std::vector<std::string>> inputs_of_;
   std::map<std::string, std::string> output_of_;
   std::map<std::string, std::vector<std::string>> param_of_;  // "sub.param" -> inner "block.param"s
-  std::map<std::string, JsonPath> subsystem_path_;  // sub name -> its JSON path
+  std::map<std::string, JsonPath> subsystem_path_;            // sub name -> its JSON path
   // "sub.port" -> the inner output that feeds it when nothing outside does, and where that is said.
   std::map<std::string, std::pair<std::string, Origin>> default_of_;
   std::set<std::string> fed_;  // exposed inputs connected here (or passed on by this diagram's interface)
@@ -136,8 +137,10 @@ bool LevelFlattener::too_deep() {
   if (static_cast<int>(stack.size()) < options.max_subsystem_depth) return false;
   std::string chain;
   for (std::size_t i = 0; i < stack.size(); ++i)
-    if (i < 3 || i + 3 >= stack.size()) chain += stack[i] + " -> ";
-    else if (i == 3) chain += "... -> ";
+    if (i < 3 || i + 3 >= stack.size())
+      chain += stack[i] + " -> ";
+    else if (i == 3)
+      chain += "... -> ";
   diags_.error("", "subsystems are nested more than " + std::to_string(options.max_subsystem_depth) +
                        " levels deep: " + chain + spec_.file);
   return true;
@@ -164,7 +167,8 @@ fs::path LevelFlattener::usable_file(const BlockSpec& b, std::string& canonical)
   }
   const std::string self = fs::weakly_canonical(spec_.file, ec).string();
   if (std::find(stack_.begin(), stack_.end(), canonical) != stack_.end() || canonical == self) {
-    diags_.error(path / "subsystem", "subsystem \"" + b.name + "\" includes itself: " + chain() + self + " -> " + canonical);
+    diags_.error(path / "subsystem",
+                 "subsystem \"" + b.name + "\" includes itself: " + chain() + self + " -> " + canonical);
     return {};
   }
   return file;
@@ -200,8 +204,9 @@ bool LevelFlattener::expand(const BlockSpec& b) {
   if (blocks_.size() + inner.blocks.size() > options.max_blocks || st_.made > options.max_blocks) {
     st_.made = options.max_blocks + 1;
     diags_.error(path / "subsystem", "subsystem \"" + b.name + "\" (" + file.string() + ") takes the diagram past " +
-                                         std::to_string(options.max_blocks) + " blocks made while flattening (include chain: " +
-                                         chain() + spec_.file + " -> " + canonical + ")");
+                                         std::to_string(options.max_blocks) +
+                                         " blocks made while flattening (include chain: " + chain() + spec_.file +
+                                         " -> " + canonical + ")");
     return false;
   }
   splice(b, file, inner);
@@ -219,7 +224,10 @@ bool LevelFlattener::read_inner(const BlockSpec& b, const fs::path& file, Diagra
   const std::string prefix = "subsystem \"" + b.name + "\" (" + file.string() + "): ";
   for (const auto& d : inner_diags.items()) {
     Diagnostic dd = d;
-    dd.message = prefix + (d.line ? std::to_string(d.line) + ":" + std::to_string(d.column) + ": " : (d.path.empty() ? "" : d.path + ": ")) + d.message;
+    dd.message = prefix +
+                 (d.line ? std::to_string(d.line) + ":" + std::to_string(d.column) + ": "
+                         : (d.path.empty() ? "" : d.path + ": ")) +
+                 d.message;
     dd.path = (path / "subsystem").str();
     dd.line = dd.column = 0;
     diags_.add(dd);
@@ -262,7 +270,7 @@ void LevelFlattener::apply_params(const BlockSpec& b, const std::string& prefix,
         std::string list;
         for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
         diags.error(path / "params" / it.key(), "subsystem \"" + b.name + "\" has no block \"" + bn + "\"" +
-                                                      did_you_mean(bn, names) + " (its blocks: " + list + ")");
+                                                    did_you_mean(bn, names) + " (its blocks: " + list + ")");
         continue;
       }
       direct.emplace_back(ib->second, pn, &*it);  // an unknown pn is reported when the block is made
@@ -276,17 +284,17 @@ void LevelFlattener::apply_params(const BlockSpec& b, const std::string& prefix,
         names.push_back(k);
         known += (known.empty() ? "" : ", ") + k;
       }
-      diags.error(path / "params" / it.key(), "subsystem \"" + b.name + "\" exposes no parameter \"" + it.key() +
-                                                    "\"" + did_you_mean(it.key(), names) + " (exposed: " +
-                                                    (known.empty() ? "none" : known) +
-                                                    "; any inner parameter is set as \"block.param\")");
+      diags.error(path / "params" / it.key(), "subsystem \"" + b.name + "\" exposes no parameter \"" + it.key() + "\"" +
+                                                  did_you_mean(it.key(), names) +
+                                                  " (exposed: " + (known.empty() ? "none" : known) +
+                                                  "; any inner parameter is set as \"block.param\")");
       continue;
     }
     for (const auto& target : ex->second.targets) {
       std::string bn, pn;
       if (!split_port_ref(target, bn, pn) || !inner_index.count(bn)) {
         diags.error(path / "params" / it.key(), prefix + ex->second.path.str() + ": \"" + target +
-                                                      "\" is not \"block.param\" of a block in the subsystem");
+                                                    "\" is not \"block.param\" of a block in the subsystem");
         continue;
       }
       inner.blocks[inner_index[bn]].params[pn] = *it;
@@ -315,7 +323,8 @@ void LevelFlattener::splice(const BlockSpec& b, const fs::path& file, DiagramSpe
   for (const auto& [name, ex] : inner.interface_inputs) {
     for (const auto& t : ex.targets) inputs_of_[b.name + "." + name].push_back(rename(t));
     if (!ex.default_source.empty())
-      default_of_[b.name + "." + name] = {rename(ex.default_source), Origin(ex.path / "default").through(b.name, file.string(), path)};
+      default_of_[b.name + "." + name] = {rename(ex.default_source),
+                                          Origin(ex.path / "default").through(b.name, file.string(), path)};
   }
   for (const auto& [name, ex] : inner.interface_outputs) output_of_[b.name + "." + name] = rename(ex.targets.front());
   for (const auto& [name, ex] : inner.interface_params)
@@ -346,7 +355,8 @@ void LevelFlattener::rewire_connections() {
   auto exposed = [](const auto& by_port, const std::string& sub, const std::string& asked) {
     std::vector<std::string> names;
     for (const auto& [key, v] : by_port)
-      if (key.size() > sub.size() && key.compare(0, sub.size() + 1, sub + ".") == 0) names.push_back(key.substr(sub.size() + 1));
+      if (key.size() > sub.size() && key.compare(0, sub.size() + 1, sub + ".") == 0)
+        names.push_back(key.substr(sub.size() + 1));
     std::string list;
     for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
     return did_you_mean(asked, names) + " (exposed: " + (list.empty() ? "none" : list) + ")";
@@ -358,7 +368,8 @@ void LevelFlattener::rewire_connections() {
     if (split_port_ref(c.from, bn, pn) && subsystem_path_.count(bn)) {
       auto it = output_of_.find(c.from);
       if (it == output_of_.end()) {
-        report(diags, c.from_at, "subsystem \"" + bn + "\" exposes no output \"" + pn + "\"" + exposed(output_of_, bn, pn));
+        report(diags, c.from_at,
+               "subsystem \"" + bn + "\" exposes no output \"" + pn + "\"" + exposed(output_of_, bn, pn));
         continue;
       }
       r.from = it->second;
@@ -366,7 +377,8 @@ void LevelFlattener::rewire_connections() {
     if (split_port_ref(c.to, bn, pn) && subsystem_path_.count(bn)) {
       auto it = inputs_of_.find(c.to);
       if (it == inputs_of_.end()) {
-        report(diags, c.to_at, "subsystem \"" + bn + "\" exposes no input \"" + pn + "\"" + exposed(inputs_of_, bn, pn));
+        report(diags, c.to_at,
+               "subsystem \"" + bn + "\" exposes no input \"" + pn + "\"" + exposed(inputs_of_, bn, pn));
         continue;
       }
       for (const auto& t : it->second) {
@@ -396,12 +408,15 @@ void LevelFlattener::rewrite_interface() {
   // This diagram's own interface, when it refers to a subsystem's exposed ports and
   // parameters, now refers to the inner ones (nesting of any depth).
   // Each target that stands for several inner ones is replaced by them.
-  auto expand_targets = [](std::vector<std::string>& targets, const std::map<std::string, std::vector<std::string>>& inner) {
+  auto expand_targets = [](std::vector<std::string>& targets,
+                           const std::map<std::string, std::vector<std::string>>& inner) {
     std::vector<std::string> t;
     for (const auto& target : targets) {
       auto it = inner.find(target);
-      if (it == inner.end()) t.push_back(target);
-      else t.insert(t.end(), it->second.begin(), it->second.end());
+      if (it == inner.end())
+        t.push_back(target);
+      else
+        t.insert(t.end(), it->second.begin(), it->second.end());
     }
     targets = t;
   };

@@ -7,7 +7,8 @@ namespace blocksim {
 ValueOverride parse_override(const std::string& arg) {
   const auto eq = arg.find('=');
   if (eq == std::string::npos || eq == 0)
-    throw InputError("--set \"" + arg + "\": expected NAME=VALUE (block.param, instance/block.param or simulation.key)");
+    throw InputError("--set \"" + arg +
+                     "\": expected NAME=VALUE (block.param, instance/block.param or simulation.key)");
   ValueOverride o;
   o.name = arg.substr(0, eq);
   const std::string text = arg.substr(eq + 1);
@@ -108,7 +109,8 @@ void apply_overrides(DiagramSpec& spec, const std::vector<ValueOverride>& overri
       }
       if (ok) *at = o.value;
     } else if (b->subsystem.empty()) {
-      diags.error(where, "\"" + block + "\" is a " + b->type + " block, not a subsystem: there is nothing inside it to set");
+      diags.error(where,
+                  "\"" + block + "\" is a " + b->type + " block, not a subsystem: there is nothing inside it to set");
     } else {
       b->params[target.substr(slash + 1) + "." + key] = o.value;  // the instance's "inner.param"
     }

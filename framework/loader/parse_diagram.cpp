@@ -47,12 +47,16 @@ bool check_depth(const std::string& text, Diagnostics& diags) {
   for (std::size_t i = 0; i < text.size(); ++i) {
     const char c = text[i];
     if (in_string) {
-      if (escape) escape = false;
-      else if (c == '\\') escape = true;
-      else if (c == '"') in_string = false;
+      if (escape)
+        escape = false;
+      else if (c == '\\')
+        escape = true;
+      else if (c == '"')
+        in_string = false;
       continue;
     }
-    if (c == '"') in_string = true;
+    if (c == '"')
+      in_string = true;
     else if (c == ',' && ++values > kMaxJsonValues) {
       Diagnostic d;
       line_col(text, i, d.line, d.column);
@@ -139,8 +143,7 @@ void read_blocks(const json& j, DiagramSpec& spec, Diagnostics& diags) {
       const JsonPath path = JsonPath() / "blocks" / i;
       BlockSpec bs;
       if (!b.is_object()) {
-        diags.error(path, std::string("a block must be an object with name, type and params, got ") +
-                              type_name(b));
+        diags.error(path, std::string("a block must be an object with name, type and params, got ") + type_name(b));
         bs.valid = false;
         spec.blocks.push_back(bs);
         continue;
@@ -155,8 +158,8 @@ void read_blocks(const json& j, DiagramSpec& spec, Diagnostics& diags) {
                                  : std::string("block name must be a string, got ") + type_name(*n));
         bs.valid = false;
       } else if (!is_valid_name(n->get<std::string>(), spec.flattened)) {
-        diags.error(path / "name", "block name \"" + n->get<std::string>() +
-                                        "\" must be 1-200 letters, digits, '_' or '-'");
+        diags.error(path / "name",
+                    "block name \"" + n->get<std::string>() + "\" must be 1-200 letters, digits, '_' or '-'");
         bs.valid = false;
       } else {
         bs.name = n->get<std::string>();
@@ -166,8 +169,9 @@ void read_blocks(const json& j, DiagramSpec& spec, Diagnostics& diags) {
       if (sub == b.end())
         for (const char* key : kSamplingKeys)
           if (b.contains(key))
-            diags.error(path / key, std::string("\"") + key + "\" belongs to a subsystem entry (a sampled subsystem); a "
-                                    "block's own sample time is one of its params");
+            diags.error(path / key, std::string("\"") + key +
+                                        "\" belongs to a subsystem entry (a sampled subsystem); a "
+                                        "block's own sample time is one of its params");
       if (sub != b.end()) {
         if (t != b.end()) diags.error(path, "a block has a \"type\" or a \"subsystem\", not both");
         if (!sub->is_string() || sub->get<std::string>().empty())
@@ -186,8 +190,7 @@ void read_blocks(const json& j, DiagramSpec& spec, Diagnostics& diags) {
       }
       if (auto p = b.find("params"); p != b.end()) {
         if (!p->is_object()) {
-          diags.error(path / "params",
-                      std::string("params must be an object, got ") + type_name(*p));
+          diags.error(path / "params", std::string("params must be an object, got ") + type_name(*p));
           bs.valid = false;
         } else {
           bs.params = *p;
@@ -209,15 +212,15 @@ void read_connections(const json& j, DiagramSpec& spec, Diagnostics& diags) {
         const JsonPath path = JsonPath() / "connections" / i;
         if (!c.is_object()) {
           diags.error(path, std::string("a connection must be an object {\"from\": \"block.port\", "
-                                        "\"to\": \"block.port\"}, got ") + type_name(c));
+                                        "\"to\": \"block.port\"}, got ") +
+                                type_name(c));
           continue;
         }
         check_keys(c, path, {"from", "to"}, "connection", diags);
         auto f = c.find("from");
         auto to = c.find("to");
         if (f == c.end() || !f->is_string()) {
-          diags.error((f == c.end() ? path : path / "from"),
-                      "connection needs \"from\": \"block.port\" (a string)");
+          diags.error((f == c.end() ? path : path / "from"), "connection needs \"from\": \"block.port\" (a string)");
           continue;
         }
         std::vector<std::pair<std::string, JsonPath>> targets;
@@ -263,8 +266,9 @@ void read_log(const json& j, DiagramSpec& spec, Diagnostics& diags) {
           if (auto eit = e.find("every"); eit != e.end()) read_every(*eit, path / "every", l.every, diags);
           if (!l.signal.empty()) spec.log.push_back(l);
         } else {
-          diags.error(path, "log entries must be strings \"block.port\" or objects {\"signal\": \"block.port\", "
-                            "\"every\": k}");
+          diags.error(path,
+                      "log entries must be strings \"block.port\" or objects {\"signal\": \"block.port\", "
+                      "\"every\": k}");
         }
       }
     }
@@ -275,14 +279,14 @@ void read_log(const json& j, DiagramSpec& spec, Diagnostics& diags) {
 void read_output(const json& j, DiagramSpec& spec, Diagnostics& diags) {
   if (auto oit = j.find("output"); oit != j.end()) {
     if (!oit->is_object()) {
-      diags.error("/output", std::string("output must be an object {\"format\": [...], \"every\": k}, got ") +
-                                 type_name(*oit));
+      diags.error("/output",
+                  std::string("output must be an object {\"format\": [...], \"every\": k}, got ") + type_name(*oit));
     } else {
       check_keys(*oit, JsonPath() / "output", {"format", "every", "compression"}, "output", diags);
       if (auto cit = oit->find("compression"); cit != oit->end()) {
         if (!cit->is_string() || parse_compression(cit->get<std::string>()) < 0)
-          diags.error("/output/compression", "compression must be \"none\", \"gzip\" or \"gzip:N\" (N = 1..9), got " +
-                                                 brief(*cit));
+          diags.error("/output/compression",
+                      "compression must be \"none\", \"gzip\" or \"gzip:N\" (N = 1..9), got " + brief(*cit));
         else
           spec.compression = cit->get<std::string>();
       }
@@ -292,7 +296,8 @@ void read_output(const json& j, DiagramSpec& spec, Diagnostics& diags) {
           diags.error("/output/format", "format must be \"csv\", \"hdf5\", \"mat\" or a list of them");
         } else {
           for (std::size_t i = 0; i < list.size(); ++i) {
-            const JsonPath path = fit->is_string() ? JsonPath() / "output" / "format" : JsonPath() / "output" / "format" / i;
+            const JsonPath path =
+                fit->is_string() ? JsonPath() / "output" / "format" : JsonPath() / "output" / "format" / i;
             const std::string f = list[i].is_string() ? list[i].get<std::string>() : "";
             if (results_file_name(f).empty())
               diags.error(path, "unknown format " + brief(list[i]) + " (known: csv, hdf5, mat)");
@@ -301,7 +306,8 @@ void read_output(const json& j, DiagramSpec& spec, Diagnostics& diags) {
           }
         }
       }
-      if (auto eit = oit->find("every"); eit != oit->end()) read_every(*eit, JsonPath() / "output" / "every", spec.log_every, diags);
+      if (auto eit = oit->find("every"); eit != oit->end())
+        read_every(*eit, JsonPath() / "output" / "every", spec.log_every, diags);
     }
   }
 }
@@ -324,7 +330,8 @@ void read_interface(const json& j, DiagramSpec& spec, Diagnostics& diags) {
         }
         for (auto e = it->begin(); e != it->end(); ++e) {
           const JsonPath ep = p / e.key();
-          if (!is_valid_name(e.key())) diags.error(ep, "exposed name \"" + e.key() + "\" must be letters, digits, '_' or '-'");
+          if (!is_valid_name(e.key()))
+            diags.error(ep, "exposed name \"" + e.key() + "\" must be letters, digits, '_' or '-'");
           DiagramSpec::Exposed x;
           x.path = ep;
           const json* targets = &*e;
@@ -333,14 +340,17 @@ void read_interface(const json& j, DiagramSpec& spec, Diagnostics& diags) {
             check_keys(*e, ep, {"to", "default"}, "exposed input", diags);
             auto to = e->find("to");
             if (to == e->end()) {
-              diags.error(ep, "an exposed input written as an object needs \"to\" (the inner \"block.port\"s it feeds)");
+              diags.error(ep,
+                          "an exposed input written as an object needs \"to\" (the inner \"block.port\"s it feeds)");
               continue;
             }
             targets = &*to;
             if (auto d = e->find("default"); d != e->end()) {
               if (!d->is_string() || d->get<std::string>().empty()) {
-                diags.error(ep / "default", "default must be the inner output (\"block.port\") that feeds the input "
-                                            "when the instance leaves it unconnected, got " + brief(*d));
+                diags.error(ep / "default",
+                            "default must be the inner output (\"block.port\") that feeds the input "
+                            "when the instance leaves it unconnected, got " +
+                                brief(*d));
                 continue;
               }
               x.default_source = d->get<std::string>();
@@ -350,13 +360,18 @@ void read_interface(const json& j, DiagramSpec& spec, Diagnostics& diags) {
             x.targets.push_back(targets->get<std::string>());
           } else if (many && targets->is_array() && !targets->empty()) {
             for (const auto& t : *targets) {
-              if (t.is_string()) x.targets.push_back(t.get<std::string>());
-              else diags.error(ep, "targets must be \"block.port\" strings");
+              if (t.is_string())
+                x.targets.push_back(t.get<std::string>());
+              else
+                diags.error(ep, "targets must be \"block.port\" strings");
             }
           } else {
-            diags.error(ep, many ? (input ? "must be \"block.port\", an array of them, or {\"to\": ..., \"default\": \"block.port\"}"
-                                          : "must be \"block.port\" or an array of them")
-                                 : "must be a \"block.port\" string");
+            diags.error(
+                ep,
+                many
+                    ? (input ? "must be \"block.port\", an array of them, or {\"to\": ..., \"default\": \"block.port\"}"
+                             : "must be \"block.port\" or an array of them")
+                    : "must be a \"block.port\" string");
             continue;
           }
           out[e.key()] = x;
@@ -392,8 +407,9 @@ void read_flat_subsystems(const json& j, DiagramSpec& spec, Diagnostics& diags) 
   if (sit == j.end()) return;
   const JsonPath top = JsonPath() / "subsystems";
   if (!spec.flattened) {
-    diags.error(top, "\"subsystems\" belongs to a flattened diagram (diagram.flat.json, with \"flattened\"); a "
-                     "diagram uses a subsystem as a block entry with \"subsystem\": FILE");
+    diags.error(top,
+                "\"subsystems\" belongs to a flattened diagram (diagram.flat.json, with \"flattened\"); a "
+                "diagram uses a subsystem as a block entry with \"subsystem\": FILE");
     return;
   }
   if (!sit->is_array()) {
@@ -405,11 +421,12 @@ void read_flat_subsystems(const json& j, DiagramSpec& spec, Diagnostics& diags) 
     const json& e = (*sit)[i];
     const JsonPath path = top / i;
     if (!e.is_object()) {
-      diags.error(path, std::string("a subsystem instance must be an object with name, inputs and outputs, got ") + type_name(e));
+      diags.error(path, std::string("a subsystem instance must be an object with name, inputs and outputs, got ") +
+                            type_name(e));
       continue;
     }
-    check_keys(e, path, {"name", "file", "inputs", "outputs", "sample_time", "method", "substeps"}, "subsystem instance",
-               diags);
+    check_keys(e, path, {"name", "file", "inputs", "outputs", "sample_time", "method", "substeps"},
+               "subsystem instance", diags);
     SubsystemInstance inst;
     inst.origin = Origin(path);
     bool ok = true;
@@ -422,8 +439,10 @@ void read_flat_subsystems(const json& j, DiagramSpec& spec, Diagnostics& diags) 
       inst.name = n->get<std::string>();
     }
     if (auto f = e.find("file"); f != e.end()) {
-      if (f->is_string()) inst.file = f->get<std::string>();
-      else diags.error(path / "file", std::string("file must be a string, got ") + type_name(*f)), ok = false;
+      if (f->is_string())
+        inst.file = f->get<std::string>();
+      else
+        diags.error(path / "file", std::string("file must be a string, got ") + type_name(*f)), ok = false;
     }
     if (auto in = e.find("inputs"); in != e.end()) {
       if (!in->is_object()) {
@@ -432,7 +451,8 @@ void read_flat_subsystems(const json& j, DiagramSpec& spec, Diagnostics& diags) 
       } else {
         for (const auto& [name, targets] : in->items()) {
           if (!targets.is_array() || targets.empty() || !std::all_of(targets.begin(), targets.end(), is_ref)) {
-            diags.error(path / "inputs" / name, "an exposed input maps to an array of inner \"block.port\"s, got " + brief(targets));
+            diags.error(path / "inputs" / name,
+                        "an exposed input maps to an array of inner \"block.port\"s, got " + brief(targets));
             ok = false;
             continue;
           }
@@ -447,7 +467,8 @@ void read_flat_subsystems(const json& j, DiagramSpec& spec, Diagnostics& diags) 
       } else {
         for (const auto& [name, target] : out->items()) {
           if (!is_ref(target)) {
-            diags.error(path / "outputs" / name, "an exposed output maps to an inner \"block.port\", got " + brief(target));
+            diags.error(path / "outputs" / name,
+                        "an exposed output maps to an inner \"block.port\", got " + brief(target));
             ok = false;
             continue;
           }
@@ -472,8 +493,9 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
     diags.error("", std::string("a diagram must be a JSON object, got ") + type_name(j));
     return spec;
   }
-  check_keys(j, JsonPath(), {"blocksim", "name", "description", "blocks", "connections", "simulation",
-                     "log", "output", "plots", "plugins", "interface", "flattened", "subsystems", "reference"},
+  check_keys(j, JsonPath(),
+             {"blocksim", "name", "description", "blocks", "connections", "simulation", "log", "output", "plots",
+              "plugins", "interface", "flattened", "subsystems", "reference"},
              "top-level", diags);
   if (auto it = j.find("flattened"); it != j.end()) {
     // Written by blocksim into results folders: the files the diagram was flattened from.
@@ -483,8 +505,7 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
   }
   if (auto it = j.find("blocksim"); it != j.end()) {
     if (!it->is_number_integer() || it->get<int>() != kDiagramFormatVersion)
-      diags.error("/blocksim", "unsupported diagram format version " + brief(*it) +
-                                   " (this blocksim reads version " +
+      diags.error("/blocksim", "unsupported diagram format version " + brief(*it) + " (this blocksim reads version " +
                                    std::to_string(kDiagramFormatVersion) + ")");
   }
   auto read_string = [&](const char* key, std::string& out, bool required) {
@@ -494,8 +515,7 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
       return;
     }
     if (!it->is_string())
-      diags.error(std::string("/") + key,
-                  std::string(key) + " must be a string, got " + type_name(*it));
+      diags.error(std::string("/") + key, std::string(key) + " must be a string, got " + type_name(*it));
     else
       out = it->get<std::string>();
   };
@@ -573,7 +593,8 @@ bool parse_json_text(const std::string& text, json& j, Diagnostics& diags) {
           f.key = parsed.get<std::string>();
           if (std::find(f.keys.begin(), f.keys.end(), f.key) != f.keys.end())
             diags.error(pointer(frames.size()), "duplicate key \"" + safe_snippet(f.key, 60) + "\" in " +
-                                                    (frames.size() > 1 ? pointer(frames.size() - 1).str() : std::string("the top-level object")) +
+                                                    (frames.size() > 1 ? pointer(frames.size() - 1).str()
+                                                                       : std::string("the top-level object")) +
                                                     " (given twice; say it once)");
           else
             f.keys.push_back(f.key);
@@ -600,7 +621,8 @@ bool parse_json_text(const std::string& text, json& j, Diagnostics& diags) {
     // all: show a short, escaped piece of it.
     if (auto lr = msg.find("last read: '"); lr != std::string::npos) {
       const auto start = lr + 12, end = msg.rfind('\'');
-      const std::string read = end != std::string::npos && end > start ? msg.substr(start, end - start) : msg.substr(start);
+      const std::string read =
+          end != std::string::npos && end > start ? msg.substr(start, end - start) : msg.substr(start);
       msg = msg.substr(0, start) + safe_snippet(read, 24) + "'";
     }
     d.message = "not valid JSON: " + safe_snippet(msg, 200);
@@ -647,7 +669,8 @@ void resolve_model_files(json& j, const fs::path& dir, std::vector<SourceFile>& 
     std::error_code ec;
     const auto size = fs::is_regular_file(f, ec) ? fs::file_size(f, ec) : 0;
     // Regular files the model will read (the model itself refuses the rest, and the large).
-    const bool listed = std::any_of(sources.begin(), sources.end(), [&](const SourceFile& s) { return s.path == f.string(); });
+    const bool listed =
+        std::any_of(sources.begin(), sources.end(), [&](const SourceFile& s) { return s.path == f.string(); });
     if (!ec && !listed && size > 0 && size <= kMaxDiagramBytes)
       sources.push_back({"urdf", f.string(), sha256_file_hex(f.string()), size});
     return;
@@ -667,11 +690,11 @@ DiagramSpec read_diagram_file(const std::string& path, Diagnostics& diags) {
   if (!read_text_file(path, text, diags, "diagram")) return {};
   DiagramSpec spec = parse_diagram(text, path, diags);
   spec.dir = fs::absolute(p, ec).lexically_normal().parent_path();
-  spec.sources.push_back({"diagram", fs::weakly_canonical(fs::absolute(p, ec), ec).string(), sha256_hex(text), text.size()});
+  spec.sources.push_back(
+      {"diagram", fs::weakly_canonical(fs::absolute(p, ec), ec).string(), sha256_hex(text), text.size()});
   resolve_model_files(spec);
   return spec;
 }
-
 
 DiagramSpec DiagramFileCache::read(const std::string& path, Diagnostics& diags) {
   std::lock_guard<std::mutex> g(mu_);

@@ -49,7 +49,7 @@ bool read_every(const nlohmann::json& j, const JsonPath& path, int& out, Diagnos
 
 // Reports every key of `obj` not in `known` ("unknown <what> key", with a suggestion and the
 // known keys), at its JSON path.
-void check_keys(const nlohmann::json& obj, const JsonPath& path, const std::vector<std::string>& known, const char* what,
-                Diagnostics& diags);
+void check_keys(const nlohmann::json& obj, const JsonPath& path, const std::vector<std::string>& known,
+                const char* what, Diagnostics& diags);
 
 }  // namespace blocksim

@@ -23,7 +23,8 @@ void check_plot_structure(const json& plots, const JsonPath& path, Diagnostics& 
       return;
     }
     if (const std::string bad = describe_control_character(obj[key].get<std::string>()); !bad.empty())
-      diags.error(at / key, std::string(key) + " contains " + bad + " (control characters are not allowed in plot text)");
+      diags.error(at / key,
+                  std::string(key) + " contains " + bad + " (control characters are not allowed in plot text)");
   };
   // What gnuplot would refuse only after a whole run, or draw unreadably, is refused here:
   // two figures to one file, more panels than a figure can show.
@@ -40,11 +41,13 @@ void check_plot_structure(const json& plots, const JsonPath& path, Diagnostics& 
     auto figure_file = [](const json& v) {
       if (!v.is_string()) return false;
       const std::string n = v.get<std::string>();
-      if (n.size() < 5 || n.find('/') != std::string::npos || n.find('\\') != std::string::npos || n.front() == '.') return false;
+      if (n.size() < 5 || n.find('/') != std::string::npos || n.find('\\') != std::string::npos || n.front() == '.')
+        return false;
       return n.ends_with(".png") || n.ends_with(".svg") || n.ends_with(".pdf");
     };
     if (!f.contains("file") || !figure_file(f["file"])) {
-      diags.error(p / "file", "plot needs \"file\": a file name without folders ending in .png, .svg or .pdf (\"name.png\")");
+      diags.error(p / "file",
+                  "plot needs \"file\": a file name without folders ending in .png, .svg or .pdf (\"name.png\")");
     } else if (const auto [it, fresh] = file_of.emplace(f["file"].get<std::string>(), i); !fresh) {
       diags.error(p / "file", "plot " + std::to_string(it->second) + " writes \"" + it->first +
                                   "\" already: each plot needs a file of its own");

@@ -39,8 +39,10 @@ bool read_sampling(const SubsystemInstance& inst, Group& g, Diagnostics& diags) 
     return false;
   }
   std::vector<double> v;
-  if (ts->is_number()) v.push_back(ts->get<double>());
-  else if (ts->is_array() && !ts->empty() && ts->size() <= 2 && std::all_of(ts->begin(), ts->end(), [](const auto& e) { return e.is_number(); }))
+  if (ts->is_number())
+    v.push_back(ts->get<double>());
+  else if (ts->is_array() && !ts->empty() && ts->size() <= 2 &&
+           std::all_of(ts->begin(), ts->end(), [](const auto& e) { return e.is_number(); }))
     for (const auto& e : *ts) v.push_back(e.get<double>());
   else {
     bad("sample_time", "sample_time must be Ts or [Ts, offset] (numbers, in s), got " + ts->dump());
@@ -53,12 +55,14 @@ bool read_sampling(const SubsystemInstance& inst, Group& g, Diagnostics& diags) 
   }
   if (auto m = s.find("method"); m != s.end()) {
     if (!m->is_string() || !SampledSubsystem::parse_method(m->get<std::string>(), g.method))
-      bad("method", "method must be \"euler\", \"rk4\" or \"exact\" (how the inner states advance over a period), got " +
-                        m->dump());
+      bad("method",
+          "method must be \"euler\", \"rk4\" or \"exact\" (how the inner states advance over a period), got " +
+              m->dump());
   }
   if (auto n = s.find("substeps"); n != s.end()) {
     if (!n->is_number_integer() || n->get<long long>() < 1 || n->get<long long>() > 1000000)
-      bad("substeps", "substeps must be a whole number from 1 to 1e6 (steps of Ts / substeps per period), got " + n->dump());
+      bad("substeps",
+          "substeps must be a whole number from 1 to 1e6 (steps of Ts / substeps per period), got " + n->dump());
     else
       g.substeps = static_cast<int>(n->get<long long>());
   }
@@ -137,8 +141,9 @@ bool SampledGrouping::read_groups() {
     if (inst.sampling.is_null()) continue;
     for (const auto& g : groups_)
       if (inst.name.compare(0, g.inst->name.size() + 1, g.inst->name + "/") == 0) {
-        report(diags, inst.origin, "subsystem \"" + inst.name + "\" is sampled inside the sampled subsystem \"" +
-                                       g.inst->name + "\": a sampled subsystem holds continuous blocks only");
+        report(diags, inst.origin,
+               "subsystem \"" + inst.name + "\" is sampled inside the sampled subsystem \"" + g.inst->name +
+                   "\": a sampled subsystem holds continuous blocks only");
         ok = false;
       }
     Group g;
@@ -165,10 +170,11 @@ bool SampledGrouping::assign_members() {
   for (auto& g : groups_) {
     for (int b : g.members)
       if (dynamic_cast<const DiscreteBlock*>(w.blocks[static_cast<std::size_t>(b)].get())) {
-        report(diags, g.inst->origin / "sample_time",
-               "subsystem \"" + g.inst->name + "\" is sampled, and its block \"" + w.names[static_cast<std::size_t>(b)] +
-                   "\" (" + w.types[static_cast<std::size_t>(b)] +
-                   ") is discrete: a sampled subsystem holds continuous blocks (the subsystem's sample time is theirs)");
+        report(
+            diags, g.inst->origin / "sample_time",
+            "subsystem \"" + g.inst->name + "\" is sampled, and its block \"" + w.names[static_cast<std::size_t>(b)] +
+                "\" (" + w.types[static_cast<std::size_t>(b)] +
+                ") is discrete: a sampled subsystem holds continuous blocks (the subsystem's sample time is theirs)");
         ok = false;
       }
     if (g.members.empty()) {
@@ -183,8 +189,10 @@ void SampledGrouping::renumber() {
   new_index_.assign(static_cast<std::size_t>(nb_), -1);
   for (int b = 0; b < nb_; ++b) {
     const int gi = group_of_[static_cast<std::size_t>(b)];
-    if (gi < 0) new_index_[static_cast<std::size_t>(b)] = next_++;
-    else if (groups_[static_cast<std::size_t>(gi)].index < 0) groups_[static_cast<std::size_t>(gi)].index = next_++;
+    if (gi < 0)
+      new_index_[static_cast<std::size_t>(b)] = next_++;
+    else if (groups_[static_cast<std::size_t>(gi)].index < 0)
+      groups_[static_cast<std::size_t>(gi)].index = next_++;
   }
 }
 
@@ -196,13 +204,15 @@ void SampledGrouping::find_held_and_derived() {
       const int gs = group_of_[static_cast<std::size_t>(s.block)];
       if (gs < 0 || gs == group_of_[static_cast<std::size_t>(b)]) continue;
       Group& g = groups_[static_cast<std::size_t>(gs)];
-      if (g.held_port.emplace(std::make_pair(s.block, s.port), static_cast<int>(g.held.size())).second) g.held.push_back(s);
+      if (g.held_port.emplace(std::make_pair(s.block, s.port), static_cast<int>(g.held.size())).second)
+        g.held.push_back(s);
     }
   for (const PortId& p : logs_) {
     const int gi = group_of_[static_cast<std::size_t>(p.block)];
     if (gi < 0) continue;
     Group& g = groups_[static_cast<std::size_t>(gi)];
-    if (g.derived_port.emplace(std::make_pair(p.block, p.port), static_cast<int>(g.derived.size())).second) g.derived.push_back(p);
+    if (g.derived_port.emplace(std::make_pair(p.block, p.port), static_cast<int>(g.derived.size())).second)
+      g.derived.push_back(p);
   }
 }
 
@@ -217,7 +227,8 @@ void SampledGrouping::outer_wiring(Wiring& out) {
     const auto nbi = static_cast<std::size_t>(new_index_[static_cast<std::size_t>(b)]);
     out.names[nbi] = w.names[static_cast<std::size_t>(b)];
     out.types[nbi] = w.types[static_cast<std::size_t>(b)];
-    for (const PortId& s : w.sources[static_cast<std::size_t>(b)]) out.sources[nbi].push_back(s.valid() ? outside(s) : s);
+    for (const PortId& s : w.sources[static_cast<std::size_t>(b)])
+      out.sources[nbi].push_back(s.valid() ? outside(s) : s);
     out.blocks[nbi] = std::move(w.blocks[static_cast<std::size_t>(b)]);
   }
 }
@@ -235,8 +246,8 @@ void SampledGrouping::make_group_block(Group& g, Wiring& out) {
   }
   // The subsystem's inputs: one per exposed input fed from outside (an inport inside).
   std::vector<SampledSubsystem::Input> inputs;
-  std::vector<PortId> input_sources;                  // outer, per input
-  std::map<std::string, int> inport_of;               // exposed name -> inner inport block
+  std::vector<PortId> input_sources;     // outer, per input
+  std::map<std::string, int> inport_of;  // exposed name -> inner inport block
   auto exposed_input = [&](const std::string& ref) {
     for (const auto& [name, targets] : inst.inputs)
       if (std::find(targets.begin(), targets.end(), ref) != targets.end()) return name;
@@ -275,7 +286,8 @@ void SampledGrouping::make_group_block(Group& g, Wiring& out) {
     held.push_back({name, {inner_index[p.block], p.port}});
   }
   const std::string prefix = inst.name + "/";
-  for (const PortId& p : g.derived) derived.push_back({ref_of(w, p).substr(prefix.size()), {inner_index[p.block], p.port}});
+  for (const PortId& p : g.derived)
+    derived.push_back({ref_of(w, p).substr(prefix.size()), {inner_index[p.block], p.port}});
   for (int b : g.members) inner.blocks.push_back(std::move(w.blocks[static_cast<std::size_t>(b)]));
   for (const auto& in : inputs) {
     inner.names.push_back(inst.name + "/input " + in.name);

@@ -33,44 +33,94 @@ json simulation_schema() {
   const json nonnegative = {{"type", "number"}, {"minimum", 0}};
   json methods = json::array();
   for (const char* m : kSolverMethods) methods.push_back(m);
-  return {{"type", "object"},
-          {"description", "solver and time span; command-line options override these"},
-          {"additionalProperties", false},
-          {"properties",
-           {{"t_start", {{"type", "number"}, {"description", "start time [s]"}}},
-            {"t_final", {{"type", "number"}, {"description", "end time [s]"}}},
-            {"output_interval", doc(nonnegative, "output grid [s]")},
-            {"solver", {{"enum", methods}, {"description", "integration method"}}},
-            {"rtol", doc(positive, "relative tolerance (bdf, adams)")},
-            {"atol", doc(positive, "absolute tolerance (bdf, adams)")},
-            {"max_step", doc(nonnegative, "largest step, 0 = unlimited")},
-            {"initial_step", doc(nonnegative, "first step, 0 = solver's choice")},
-            {"max_steps", {{"type", "integer"}, {"minimum", 1}, {"description", "internal steps allowed in the whole run (bdf, adams); default 1e5 per simulated second, at least 5e5, at most 2e7"}}},
-            {"dt", doc(positive, "step of rk4 and euler [s]")},
-            {"jacobian", {{"enum", {"analytic", "dq"}}, {"description", "bdf's Jacobian: assembled from the blocks' partial derivatives, or CVODE's differences over the whole system"}}},
-            {"linear_solver", {{"enum", {"auto", "dense", "klu"}}, {"description", "bdf's linear solver: dense, sparse KLU, or chosen by size and density"}}},
-            {"table", {{"type", "string"}, {"description", "ARKODE Butcher table of the dirk or erk solver (e.g. ESDIRK436L2SA_6_3_4, KVAERNO_4_2_3, DORMAND_PRINCE_7_4_5, VERNER_8_5_6)"}}},
-            {"max_order", {{"type", "integer"}, {"minimum", 0}, {"maximum", 12}, {"description", "largest order of bdf (1-5) or adams (1-12); 0 = the solver's (5, 12)"}}},
-            {"stability_limit_detection", {{"type", "boolean"}, {"description", "bdf: CVODE's stability-limit detection (lowers the order when the step is at a stability boundary)"}}},
-            {"max_nonlinear_iters", {{"type", "integer"}, {"minimum", 0}, {"description", "bdf, adams, dirk: nonlinear iterations per solve; 0 = the solver's (3)"}}},
-            {"nonlinear_conv_coef", doc(nonnegative, "bdf, adams, dirk: safety factor of the nonlinear convergence test; 0 = the solver's (0.1)")},
-            {"max_error_test_fails", {{"type", "integer"}, {"minimum", 0}, {"description", "error test failures allowed per step; 0 = the solver's (7)"}}},
-            {"predictor", {{"type", "integer"}, {"minimum", 0}, {"maximum", 3}, {"description", "dirk: ARKODE's predictor (0 trivial, 1 maximum order, 2 variable order, 3 cutoff)"}}},
-            {"profile", {{"type", "boolean"}, {"description", "bdf, adams, dirk, erk: time the right-hand side, the Jacobian and the linear solver (stats.json \"profile\")"}}},
-            {"state_limit", doc(positive, "a state beyond this stops the run")},
-            {"zeno_events", {{"type", "integer"}, {"minimum", 1}, {"description", "Zeno guard: events ..."}}},
-            {"zeno_window", doc(positive, "... within this many seconds")},
-            {"output_times",
-             {{"description", "rows at these instants instead of output_interval: a list, or a log-spaced or linear range"},
-              {"oneOf", json::array({{{"type", "array"}, {"minItems", 1}, {"items", {{"type", "number"}}}},
-                                     {{"type", "object"}, {"additionalProperties", false}, {"required", {"log_from", "to", "per_decade"}},
-                                      {"properties", {{"log_from", positive}, {"to", positive}, {"per_decade", {{"type", "integer"}, {"minimum", 1}}}}}},
-                                     {{"type", "object"}, {"additionalProperties", false}, {"required", {"from", "to", "num"}},
-                                      {"properties", {{"from", {{"type", "number"}}}, {"to", {{"type", "number"}}}, {"num", {{"type", "integer"}, {"minimum", 1}}}}}}})}}},
-            {"state_atol",
-             {{"type", "object"},
-              {"description", "absolute tolerances of chosen blocks' states (bdf, adams): {\"block\": atol or [one per state]}"},
-              {"additionalProperties", {{"oneOf", json::array({positive, {{"type", "array"}, {"minItems", 1}, {"items", positive}}})}}}}}}}};
+  return {
+      {"type", "object"},
+      {"description", "solver and time span; command-line options override these"},
+      {"additionalProperties", false},
+      {"properties",
+       {{"t_start", {{"type", "number"}, {"description", "start time [s]"}}},
+        {"t_final", {{"type", "number"}, {"description", "end time [s]"}}},
+        {"output_interval", doc(nonnegative, "output grid [s]")},
+        {"solver", {{"enum", methods}, {"description", "integration method"}}},
+        {"rtol", doc(positive, "relative tolerance (bdf, adams)")},
+        {"atol", doc(positive, "absolute tolerance (bdf, adams)")},
+        {"max_step", doc(nonnegative, "largest step, 0 = unlimited")},
+        {"initial_step", doc(nonnegative, "first step, 0 = solver's choice")},
+        {"max_steps",
+         {{"type", "integer"},
+          {"minimum", 1},
+          {"description",
+           "internal steps allowed in the whole run (bdf, adams); default 1e5 per simulated second, at least 5e5, at "
+           "most 2e7"}}},
+        {"dt", doc(positive, "step of rk4 and euler [s]")},
+        {"jacobian",
+         {{"enum", {"analytic", "dq"}},
+          {"description",
+           "bdf's Jacobian: assembled from the blocks' partial derivatives, or CVODE's differences over the whole "
+           "system"}}},
+        {"linear_solver",
+         {{"enum", {"auto", "dense", "klu"}},
+          {"description", "bdf's linear solver: dense, sparse KLU, or chosen by size and density"}}},
+        {"table",
+         {{"type", "string"},
+          {"description",
+           "ARKODE Butcher table of the dirk or erk solver (e.g. ESDIRK436L2SA_6_3_4, KVAERNO_4_2_3, "
+           "DORMAND_PRINCE_7_4_5, VERNER_8_5_6)"}}},
+        {"max_order",
+         {{"type", "integer"},
+          {"minimum", 0},
+          {"maximum", 12},
+          {"description", "largest order of bdf (1-5) or adams (1-12); 0 = the solver's (5, 12)"}}},
+        {"stability_limit_detection",
+         {{"type", "boolean"},
+          {"description",
+           "bdf: CVODE's stability-limit detection (lowers the order when the step is at a stability boundary)"}}},
+        {"max_nonlinear_iters",
+         {{"type", "integer"},
+          {"minimum", 0},
+          {"description", "bdf, adams, dirk: nonlinear iterations per solve; 0 = the solver's (3)"}}},
+        {"nonlinear_conv_coef",
+         doc(nonnegative, "bdf, adams, dirk: safety factor of the nonlinear convergence test; 0 = the solver's (0.1)")},
+        {"max_error_test_fails",
+         {{"type", "integer"},
+          {"minimum", 0},
+          {"description", "error test failures allowed per step; 0 = the solver's (7)"}}},
+        {"predictor",
+         {{"type", "integer"},
+          {"minimum", 0},
+          {"maximum", 3},
+          {"description", "dirk: ARKODE's predictor (0 trivial, 1 maximum order, 2 variable order, 3 cutoff)"}}},
+        {"profile",
+         {{"type", "boolean"},
+          {"description",
+           "bdf, adams, dirk, erk: time the right-hand side, the Jacobian and the linear solver (stats.json "
+           "\"profile\")"}}},
+        {"state_limit", doc(positive, "a state beyond this stops the run")},
+        {"zeno_events", {{"type", "integer"}, {"minimum", 1}, {"description", "Zeno guard: events ..."}}},
+        {"zeno_window", doc(positive, "... within this many seconds")},
+        {"output_times",
+         {{"description", "rows at these instants instead of output_interval: a list, or a log-spaced or linear range"},
+          {"oneOf",
+           json::array(
+               {{{"type", "array"}, {"minItems", 1}, {"items", {{"type", "number"}}}},
+                {{"type", "object"},
+                 {"additionalProperties", false},
+                 {"required", {"log_from", "to", "per_decade"}},
+                 {"properties",
+                  {{"log_from", positive}, {"to", positive}, {"per_decade", {{"type", "integer"}, {"minimum", 1}}}}}},
+                {{"type", "object"},
+                 {"additionalProperties", false},
+                 {"required", {"from", "to", "num"}},
+                 {"properties",
+                  {{"from", {{"type", "number"}}},
+                   {"to", {{"type", "number"}}},
+                   {"num", {{"type", "integer"}, {"minimum", 1}}}}}}})}}},
+        {"state_atol",
+         {{"type", "object"},
+          {"description",
+           "absolute tolerances of chosen blocks' states (bdf, adams): {\"block\": atol or [one per state]}"},
+          {"additionalProperties",
+           {{"oneOf", json::array({positive, {{"type", "array"}, {"minItems", 1}, {"items", positive}}})}}}}}}}};
 }
 
 json plots_schema() {
@@ -79,25 +129,28 @@ json plots_schema() {
   const json series = {{"type", "object"},
                        {"required", {"signal"}},
                        {"additionalProperties", false},
-                       {"properties", {{"signal", {{"type", "string"}, {"description", "block.port[i]"}}},
-                                       {"label", text},
-                                       {"dashed", {{"type", "boolean"}, {"description", "draw the curve dashed"}}}}}};
-  const json panel = {{"type", "object"},
-                      {"required", {"series"}},
-                      {"additionalProperties", false},
-                      {"properties",
-                       {{"ylabel", text},
-                        {"series", {{"type", "array"}, {"minItems", 1}, {"items", series}}},
-                        {"skip_until", {{"type", "number"}}},
-                        {"log_y", {{"type", "boolean"}, {"description", "|y| on a logarithmic axis"}}},
-                        {"yrange", {{"type", "array"}, {"minItems", 2}, {"maxItems", 2}, {"items", {{"type", "number"}}}}}}}};
-  const json plot = {{"type", "object"},
-                     {"required", {"file", "panels"}},
-                     {"additionalProperties", false},
-                     {"properties",
-                      {{"file", {{"type", "string"}, {"pattern", "^[^/\\\\.][^/\\\\]*\\.(png|svg|pdf)$"}, {"minLength", 5}}},
-                       {"title", text},
-                       {"panels", {{"type", "array"}, {"minItems", 1}, {"items", panel}}}}}};
+                       {"properties",
+                        {{"signal", {{"type", "string"}, {"description", "block.port[i]"}}},
+                         {"label", text},
+                         {"dashed", {{"type", "boolean"}, {"description", "draw the curve dashed"}}}}}};
+  const json panel = {
+      {"type", "object"},
+      {"required", {"series"}},
+      {"additionalProperties", false},
+      {"properties",
+       {{"ylabel", text},
+        {"series", {{"type", "array"}, {"minItems", 1}, {"items", series}}},
+        {"skip_until", {{"type", "number"}}},
+        {"log_y", {{"type", "boolean"}, {"description", "|y| on a logarithmic axis"}}},
+        {"yrange", {{"type", "array"}, {"minItems", 2}, {"maxItems", 2}, {"items", {{"type", "number"}}}}}}}};
+  const json plot = {
+      {"type", "object"},
+      {"required", {"file", "panels"}},
+      {"additionalProperties", false},
+      {"properties",
+       {{"file", {{"type", "string"}, {"pattern", "^[^/\\\\.][^/\\\\]*\\.(png|svg|pdf)$"}, {"minLength", 5}}},
+        {"title", text},
+        {"panels", {{"type", "array"}, {"minItems", 1}, {"items", panel}}}}}};
   return {{"type", "array"}, {"items", plot}};
 }
 
@@ -106,9 +159,15 @@ json plots_schema() {
 json param_schema(const ParamSpec& p) {
   json s;
   switch (p.type) {
-    case ParamType::Number: s = number_schema(p); break;
-    case ParamType::Integer: s = number_schema(p, "integer"); break;
-    case ParamType::Bool: s = {{"type", "boolean"}}; break;
+    case ParamType::Number:
+      s = number_schema(p);
+      break;
+    case ParamType::Integer:
+      s = number_schema(p, "integer");
+      break;
+    case ParamType::Bool:
+      s = {{"type", "boolean"}};
+      break;
     case ParamType::String:
       s = {{"type", "string"}};
       if (!p.choices.empty()) s["enum"] = p.choices;
@@ -124,8 +183,12 @@ json param_schema(const ParamSpec& p) {
       s = {{"oneOf", json::array({element, {{"type", "array"}, {"minItems", 1}, {"items", row}}})}};
       break;
     }
-    case ParamType::Object: s = {{"type", "object"}}; break;
-    case ParamType::Json: s = p.json_schema.is_null() ? json::object() : p.json_schema; break;
+    case ParamType::Object:
+      s = {{"type", "object"}};
+      break;
+    case ParamType::Json:
+      s = p.json_schema.is_null() ? json::object() : p.json_schema;
+      break;
   }
   s["description"] = p.description + (p.computed_default.empty() ? "" : " (default: " + p.computed_default + ")");
   if (p.default_value) s["default"] = *p.default_value;
@@ -153,39 +216,55 @@ json diagram_schema(const BlockRegistry& registry) {
                           {"description", {{"type", "string"}}},
                           {"params", params}}}});
   }
-  branches.push_back({{"title", "subsystem"},
-                      {"description", "a diagram file used as a block (its \"interface\" says what it exposes)"},
-                      {"type", "object"},
-                      {"required", {"name", "subsystem"}},
-                      {"additionalProperties", false},
-                      {"properties",
-                       {{"name", {{"type", "string"}, {"pattern", kName}}},
-                        {"subsystem", {{"type", "string"}, {"pattern", "\\.json$"}}},
-                        {"description", {{"type", "string"}}},
-                        {"sample_time",
-                         {{"description", "makes it a sampled subsystem: Ts or [Ts, offset] [s]; inputs sampled and outputs held at each hit"},
-                          {"oneOf", json::array({{{"type", "number"}, {"exclusiveMinimum", 0}},
-                                                 {{"type", "array"}, {"items", {{"type", "number"}}}, {"minItems", 1}, {"maxItems", 2}}})}}},
-                        {"method", {{"enum", {"euler", "rk4", "exact"}}, {"description", "how a sampled subsystem advances its inner states over a period: euler, rk4 (the default), exact (e^(M Ts): linear time-invariant inner blocks)"}}},
-                        {"substeps", {{"type", "integer"}, {"minimum", 1}, {"maximum", 1000000}, {"description", "steps of Ts / substeps per period (default 1)"}}},
-                        {"params", {{"type", "object"}, {"description", "values of the parameters the subsystem exposes, or of any inner block's as \"block.param\""}}}}}});
+  branches.push_back(
+      {{"title", "subsystem"},
+       {"description", "a diagram file used as a block (its \"interface\" says what it exposes)"},
+       {"type", "object"},
+       {"required", {"name", "subsystem"}},
+       {"additionalProperties", false},
+       {"properties",
+        {{"name", {{"type", "string"}, {"pattern", kName}}},
+         {"subsystem", {{"type", "string"}, {"pattern", "\\.json$"}}},
+         {"description", {{"type", "string"}}},
+         {"sample_time",
+          {{"description",
+            "makes it a sampled subsystem: Ts or [Ts, offset] [s]; inputs sampled and outputs held at each hit"},
+           {"oneOf",
+            json::array({{{"type", "number"}, {"exclusiveMinimum", 0}},
+                         {{"type", "array"}, {"items", {{"type", "number"}}}, {"minItems", 1}, {"maxItems", 2}}})}}},
+         {"method",
+          {{"enum", {"euler", "rk4", "exact"}},
+           {"description",
+            "how a sampled subsystem advances its inner states over a period: euler, rk4 (the default), exact (e^(M "
+            "Ts): linear time-invariant inner blocks)"}}},
+         {"substeps",
+          {{"type", "integer"},
+           {"minimum", 1},
+           {"maximum", 1000000},
+           {"description", "steps of Ts / substeps per period (default 1)"}}},
+         {"params",
+          {{"type", "object"},
+           {"description",
+            "values of the parameters the subsystem exposes, or of any inner block's as \"block.param\""}}}}}});
 
   const json port_ref = {{"type", "string"}, {"pattern", kPortRef}};
-  const json every = {{"type", "integer"}, {"minimum", 1}, {"maximum", 1000000000},
+  const json every = {{"type", "integer"},
+                      {"minimum", 1},
+                      {"maximum", 1000000000},
                       {"description", "log every k-th output time (events, t_start and t_final always)"}};
-  const json exposed_many = {{"type", "object"}, {"propertyNames", {{"pattern", kName}}},
+  const json exposed_many = {{"type", "object"},
+                             {"propertyNames", {{"pattern", kName}}},
                              {"additionalProperties", string_or_strings(port_ref)}};
   // An exposed input may name the inner output that feeds it when the instance leaves it unconnected.
-  const json exposed_inputs = {
-      {"type", "object"},
-      {"propertyNames", {{"pattern", kName}}},
-      {"additionalProperties",
-       {{"oneOf", {string_or_strings(port_ref),
-                   {{"type", "object"},
-                    {"required", {"to"}},
-                    {"additionalProperties", false},
-                    {"properties", {{"to", string_or_strings(port_ref)},
-                                    {"default", port_ref}}}}}}}}};
+  const json exposed_inputs = {{"type", "object"},
+                               {"propertyNames", {{"pattern", kName}}},
+                               {"additionalProperties",
+                                {{"oneOf",
+                                  {string_or_strings(port_ref),
+                                   {{"type", "object"},
+                                    {"required", {"to"}},
+                                    {"additionalProperties", false},
+                                    {"properties", {{"to", string_or_strings(port_ref)}, {"default", port_ref}}}}}}}}};
   return {{"$schema", "https://json-schema.org/draft/2020-12/schema"},
           {"title", "blocksim diagram"},
           {"description", "A block diagram for blocksim (README.md, \"Diagram format\")"},
@@ -208,12 +287,11 @@ json diagram_schema(const BlockRegistry& registry) {
             {"log",
              {{"type", "array"},
               {"items",
-               {{"oneOf",
-                 json::array({port_ref,
-                              {{"type", "object"},
-                               {"required", {"signal"}},
-                               {"additionalProperties", false},
-                               {"properties", {{"signal", port_ref}, {"every", every}}}}})}}}}},
+               {{"oneOf", json::array({port_ref,
+                                       {{"type", "object"},
+                                        {"required", {"signal"}},
+                                        {"additionalProperties", false},
+                                        {"properties", {{"signal", port_ref}, {"every", every}}}}})}}}}},
             {"output",
              {{"type", "object"},
               {"additionalProperties", false},
@@ -221,36 +299,45 @@ json diagram_schema(const BlockRegistry& registry) {
               {"properties",
                {{"format", string_or_strings({{"enum", {"csv", "hdf5", "mat"}}})},
                 {"every", every},
-                {"compression", {{"type", "string"}, {"pattern", "^(none|gzip|gzip:[1-9])$"},
-                                 {"description", "HDF5 datasets: none (default, fastest) or shuffle + deflate"}}}}}}},
+                {"compression",
+                 {{"type", "string"},
+                  {"pattern", "^(none|gzip|gzip:[1-9])$"},
+                  {"description", "HDF5 datasets: none (default, fastest) or shuffle + deflate"}}}}}}},
             {"plots", plots_schema()},
             {"reference",
              {{"type", "object"},
-              {"description", "a known solution at one instant (blocksim compare reports significant correct digits against it)"},
+              {"description",
+               "a known solution at one instant (blocksim compare reports significant correct digits against it)"},
               {"required", {"t", "values"}},
               {"additionalProperties", false},
               {"properties",
                {{"t", {{"type", "number"}}},
-                {"values", {{"type", "object"}, {"minProperties", 1},
-                            {"additionalProperties", {{"oneOf", json::array({{{"type", "number"}}, {{"type", "array"}, {"minItems", 1}, {"items", {{"type", "number"}}}}})}}}}},
+                {"values",
+                 {{"type", "object"},
+                  {"minProperties", 1},
+                  {"additionalProperties",
+                   {{"oneOf", json::array({{{"type", "number"}},
+                                           {{"type", "array"}, {"minItems", 1}, {"items", {{"type", "number"}}}}})}}}}},
                 {"source", {{"type", "string"}}}}}}},
             {"plugins", {{"type", "array"}, {"items", {{"type", "string"}, {"minLength", 1}}}}},
             {"flattened",
              {{"type", "array"},
-              {"description", "written by blocksim in results folders (diagram.flat.json): the files a flattened "
-                              "diagram was made from; its block names hold '/' and are not checked by this schema"}}},
+              {"description",
+               "written by blocksim in results folders (diagram.flat.json): the files a flattened "
+               "diagram was made from; its block names hold '/' and are not checked by this schema"}}},
             {"subsystems",
              {{"type", "array"},
-              {"description", "written by blocksim in flattened diagrams only: the subsystem instances the blocks "
-                              "came from, their exposed ports and their sampling (sample_time, method, substeps)"},
+              {"description",
+               "written by blocksim in flattened diagrams only: the subsystem instances the blocks "
+               "came from, their exposed ports and their sampling (sample_time, method, substeps)"},
               {"items", {{"type", "object"}, {"required", {"name"}}}}}},
             {"interface",
              {{"type", "object"},
               {"additionalProperties", false},
               {"properties",
                {{"inputs", exposed_inputs},
-                {"outputs", {{"type", "object"}, {"propertyNames", {{"pattern", kName}}},
-                             {"additionalProperties", port_ref}}},
+                {"outputs",
+                 {{"type", "object"}, {"propertyNames", {{"pattern", kName}}}, {"additionalProperties", port_ref}}},
                 {"params", exposed_many}}}}}}}};
 }
 

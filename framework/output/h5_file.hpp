@@ -34,7 +34,8 @@ class H5File {
   void commit();
 
  private:
-  void write(const std::string& name, std::int64_t space, std::int64_t file_type, std::int64_t mem_type, const void* data);
+  void write(const std::string& name, std::int64_t space, std::int64_t file_type, std::int64_t mem_type,
+             const void* data);
   std::filesystem::path path_, tmp_;
   std::int64_t id_ = -1;
 };

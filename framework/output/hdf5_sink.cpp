@@ -34,7 +34,7 @@ struct Hdf5Sink::Impl {
   int gzip_level = 0;  // 0: no compression
   hid_t file = -1;
   LogLayout layout;
-  std::vector<Dataset> times;    // one per layout.times
+  std::vector<Dataset> times;  // one per layout.times
   Dataset event;
   std::vector<Dataset> signals;  // one per layout.signals
   std::vector<double> gather;
@@ -183,12 +183,11 @@ void Hdf5Sink::begin(const LogLayout& layout) {
   p.set_long(p.file, "rows", 0);
   p.set_long(p.file, "complete", 0);
   p.set_string(p.file, "reason", "running (or the process was killed: rows up to the last flush are here)");
-  for (const auto& t : layout.times)
-    p.times.push_back(p.make(p.file, t.name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 1, 1));
+  for (const auto& t : layout.times) p.times.push_back(p.make(p.file, t.name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 1, 1));
   p.event = p.make(p.file, "event", H5T_STD_U8LE, H5T_NATIVE_UINT8, 1, 1);
   for (const auto& s : layout.signals) {
-    p.signals.push_back(p.make(p.file, "signals/" + s.name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 2,
-                               static_cast<hsize_t>(s.width)));
+    p.signals.push_back(
+        p.make(p.file, "signals/" + s.name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 2, static_cast<hsize_t>(s.width)));
     const hid_t ds = p.signals.back().id;
     p.set_string(ds, "time", "/" + layout.times[static_cast<std::size_t>(s.time)].name);
     p.set_long(ds, "every", s.every);

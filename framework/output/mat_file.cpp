@@ -28,7 +28,8 @@ MatFile::MatFile(std::filesystem::path path) : path_(std::move(path)) {
   }
   char head[128];
   std::memset(head, ' ', 116);
-  const std::string text = std::string("MATLAB 5.0 MAT-file, Platform: GLNXA64, Created by: blocksim ") + BLOCKSIM_VERSION;
+  const std::string text =
+      std::string("MATLAB 5.0 MAT-file, Platform: GLNXA64, Created by: blocksim ") + BLOCKSIM_VERSION;
   std::memcpy(head, text.data(), std::min<std::size_t>(text.size(), 116));
   std::memset(head + 116, 0, 8);       // no subsystem data
   head[124] = 0x00, head[125] = 0x01;  // version 0x0100
@@ -63,7 +64,8 @@ void MatFile::header(const std::string& name, std::uint32_t cls, std::uint64_t r
   const std::uint64_t name_bytes = name.size() + (8 - name.size() % 8) % 8;
   const std::uint64_t total = 16 + 16 + 8 + name_bytes + 8 + bytes + (8 - bytes % 8) % 8;
   if (total >= (std::uint64_t{1} << 32) || rows >= (std::uint64_t{1} << 31) || cols >= (std::uint64_t{1} << 31))
-    throw OutputError("variable " + name + " is larger than a version 5 MAT-file can hold (4 GiB); "
+    throw OutputError("variable " + name +
+                      " is larger than a version 5 MAT-file can hold (4 GiB); "
                       "use --format hdf5 for runs this long, or decimate the signal (\"every\")");
   put32(miMATRIX);
   put32(static_cast<std::uint32_t>(total));

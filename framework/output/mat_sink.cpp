@@ -42,7 +42,7 @@ struct MatSink::Impl {
   std::filesystem::path path;
   RunDescription desc;
   LogLayout layout;
-  std::vector<Spool> times;    // per layout.times
+  std::vector<Spool> times;  // per layout.times
   Spool event;
   std::vector<std::vector<Spool>> signals;  // [signal][column]
   std::vector<std::string> names;           // MAT variable per signal

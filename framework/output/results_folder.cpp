@@ -52,8 +52,9 @@ nlohmann::json stats_json(const SimulationResult* r, const RunDescription& d) {
     j["complete"] = false;
     j["success"] = false;
     j["running"] = true;
-    j["reason"] = "the run has not finished (if no blocksim process is running, it was killed: "
-                  "signals.csv and signals.h5 hold the rows written until then)";
+    j["reason"] =
+        "the run has not finished (if no blocksim process is running, it was killed: "
+        "signals.csv and signals.h5 hold the rows written until then)";
     return j;
   }
   j["complete"] = r->complete;
@@ -90,7 +91,8 @@ double peak_memory_mib() {
   if (fd < 0) return -1;
   char buf[8192];
   std::size_t n = 0;
-  for (ssize_t got; n + 1 < sizeof buf && (got = ::read(fd, buf + n, sizeof buf - 1 - n)) > 0;) n += static_cast<std::size_t>(got);
+  for (ssize_t got; n + 1 < sizeof buf && (got = ::read(fd, buf + n, sizeof buf - 1 - n)) > 0;)
+    n += static_cast<std::size_t>(got);
   ::close(fd);
   buf[n] = '\0';
   const char* line = std::strstr(buf, "\nVmHWM:");
@@ -113,7 +115,8 @@ ResultsFolder::ResultsFolder(fs::path dir, RunDescription description)
   if (!fs::is_directory(dir_, ec))
     throw OutputError("cannot write results into " + dir_.string() + ": it is not a folder");
   if (something_at(dir_ / "sweep.json"))
-    throw OutputError(dir_.string() + " is a sweep's folder (it holds sweep.json): a run's results would mix with "
+    throw OutputError(dir_.string() +
+                      " is a sweep's folder (it holds sweep.json): a run's results would mix with "
                       "the sweep's; choose another --out");
   lock_ = std::make_unique<FolderLock>(dir_);
   // What the previous run wrote goes, so the folder is this run's alone: the files its
@@ -123,11 +126,13 @@ ResultsFolder::ResultsFolder(fs::path dir, RunDescription description)
     std::istringstream in(manifest);
     for (std::string line; std::getline(in, line);)
       if (plain_name(line) && ::unlink((dir_ / line).c_str()) != 0 && errno != ENOENT)
-        throw OutputError("cannot remove " + (dir_ / line).string() + " (written by an earlier run): " + std::strerror(errno));
+        throw OutputError("cannot remove " + (dir_ / line).string() +
+                          " (written by an earlier run): " + std::strerror(errno));
   }
   // Whatever is still at a name a run writes was not written by blocksim: refuse, rather
   // than delete or overwrite a user's file.
-  for (const char* name : {"signals.csv", "signals.h5", "signals.mat", "stats.json", "diagram.json", "diagram.flat.json"})
+  for (const char* name :
+       {"signals.csv", "signals.h5", "signals.mat", "stats.json", "diagram.json", "diagram.flat.json"})
     if (something_at(dir_ / name))
       throw OutputError(dir_.string() + " holds " + name + ", which no blocksim manifest (" + kManifest +
                         ") lists: blocksim removes only the files it wrote; move it away or choose another --out");
@@ -141,10 +146,14 @@ ResultsFolder::ResultsFolder(fs::path dir, RunDescription description)
   write_file_atomically(dir_ / "stats.json", stats_json(nullptr, desc_).dump(2) + "\n");
   for (const auto& f : desc_.formats) {
     const fs::path p = dir_ / results_file_name(f);
-    if (f == "csv") file_sinks_.push_back(std::make_unique<CsvSink>(p));
-    else if (f == "hdf5") file_sinks_.push_back(std::make_unique<Hdf5Sink>(p, desc_));
-    else if (f == "mat") file_sinks_.push_back(std::make_unique<MatSink>(p, desc_));
-    else throw OutputError("unknown results format \"" + f + "\"");
+    if (f == "csv")
+      file_sinks_.push_back(std::make_unique<CsvSink>(p));
+    else if (f == "hdf5")
+      file_sinks_.push_back(std::make_unique<Hdf5Sink>(p, desc_));
+    else if (f == "mat")
+      file_sinks_.push_back(std::make_unique<MatSink>(p, desc_));
+    else
+      throw OutputError("unknown results format \"" + f + "\"");
   }
   for (auto& s : file_sinks_) list_.add(*s);
 }

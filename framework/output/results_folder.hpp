@@ -29,8 +29,6 @@
 
 namespace blocksim {
 
-
-
 class ResultsFolder {
  public:
   // Creates and locks `dir`, clears the previous run's files, writes diagram.json and the

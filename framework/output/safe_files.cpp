@@ -152,7 +152,8 @@ FolderLock::FolderLock(const fs::path& dir) {
   fd_ = ::open(p.c_str(), O_RDWR | O_CREAT | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC, 0644);
   if (fd_ < 0) {
     if (errno == ELOOP)
-      throw OutputError("cannot lock " + dir.string() + ": " + p.string() + " is a symbolic link (blocksim never follows one)");
+      throw OutputError("cannot lock " + dir.string() + ": " + p.string() +
+                        " is a symbolic link (blocksim never follows one)");
     throw OutputError(os_error("cannot write in " + dir.string() + ": cannot create", p));
   }
   struct stat st {};
@@ -162,7 +163,8 @@ FolderLock::FolderLock(const fs::path& dir) {
   }
   if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
     ::close(fd_);
-    throw OutputError(dir.string() + " is in use by another blocksim run or sweep (wait for it, or choose another --out)");
+    throw OutputError(dir.string() +
+                      " is in use by another blocksim run or sweep (wait for it, or choose another --out)");
   }
 }
 

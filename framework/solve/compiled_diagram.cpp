@@ -5,7 +5,6 @@
 #include <limits>
 #include <stdexcept>
 
-
 namespace blocksim {
 
 namespace {
@@ -14,8 +13,10 @@ std::vector<std::pair<int, int>> merged_spans(std::vector<std::pair<int, int>> s
   std::sort(spans.begin(), spans.end());
   std::vector<std::pair<int, int>> out;
   for (const auto& sp : spans) {
-    if (!out.empty() && sp.first <= out.back().second) out.back().second = std::max(out.back().second, sp.second);
-    else out.push_back(sp);
+    if (!out.empty() && sp.first <= out.back().second)
+      out.back().second = std::max(out.back().second, sp.second);
+    else
+      out.push_back(sp);
   }
   return out;
 }
@@ -32,8 +33,7 @@ struct PortGraph {
   explicit PortGraph(const Wiring& w) {
     for (std::size_t b = 0; b < w.blocks.size(); ++b) {
       first_node.push_back(static_cast<int>(nodes.size()));
-      for (int o = 0; o < w.blocks[b]->num_outputs(); ++o)
-        nodes.push_back({static_cast<int>(b), o});
+      for (int o = 0; o < w.blocks[b]->num_outputs(); ++o) nodes.push_back({static_cast<int>(b), o});
     }
     deps.resize(nodes.size());
     for (std::size_t n = 0; n < nodes.size(); ++n) {
@@ -74,8 +74,7 @@ struct PortGraph {
           const int d = deps[static_cast<std::size_t>(n)][next++];
           if (state[static_cast<std::size_t>(d)] == kActive) {
             // The cycle runs from d's place on the stack to the top.
-            auto it = std::find_if(stack.begin(), stack.end(),
-                                   [d](const auto& e) { return e.first == d; });
+            auto it = std::find_if(stack.begin(), stack.end(), [d](const auto& e) { return e.first == d; });
             for (; it != stack.end(); ++it) cycle.push_back(it->first);
             return false;
           }
@@ -120,8 +119,7 @@ CompiledDiagram::CompiledDiagram(std::string name, Wiring wiring, const std::vec
   // Schedules.
   PortGraph g(w_);
   std::vector<int> order, cycle;
-  if (!g.order(order, cycle))
-    throw std::logic_error("CompiledDiagram: algebraic loop survived validation");
+  if (!g.order(order, cycle)) throw std::logic_error("CompiledDiagram: algebraic loop survived validation");
   auto node_of = [&](int n) {
     const PortId p = g.nodes[static_cast<std::size_t>(n)];
     const Block& blk = *w_.blocks[static_cast<std::size_t>(p.block)];
@@ -169,8 +167,8 @@ CompiledDiagram::CompiledDiagram(std::string name, Wiring wiring, const std::vec
     const std::size_t ei = logs.empty() ? 0 : i;
     // A port named "law.u" is a sampled subsystem's inner signal: logged as "controller/law.u".
     const char sep = port.name.find('.') == std::string::npos ? '.' : '/';
-    logged_.push_back({w_.names[b] + sep + port.name, out_offset_[b][static_cast<std::size_t>(p.port)],
-                       port.size, ei < every.size() ? std::max(1, every[ei]) : 1});
+    logged_.push_back({w_.names[b] + sep + port.name, out_offset_[b][static_cast<std::size_t>(p.port)], port.size,
+                       ei < every.size() ? std::max(1, every[ei]) : 1});
     logged_width_ += port.size;
     for (int k = 0; k < port.size; ++k) logged_index_.push_back(out_offset_[b][static_cast<std::size_t>(p.port)] + k);
     work.push_back(g.first_node[b] + p.port);
@@ -189,8 +187,10 @@ void CompiledDiagram::lay_out_states() {
     nx_ += w_.blocks[b]->num_states();
     if (w_.blocks[b]->num_states() > 0) {
       stateful_.push_back(static_cast<int>(b));
-      if (!w_.blocks[b]->derivatives_are_zero()) rate_blocks_.push_back(static_cast<int>(b));
-      else still_spans_.emplace_back(x_offset_[b], x_offset_[b] + w_.blocks[b]->num_states());
+      if (!w_.blocks[b]->derivatives_are_zero())
+        rate_blocks_.push_back(static_cast<int>(b));
+      else
+        still_spans_.emplace_back(x_offset_[b], x_offset_[b] + w_.blocks[b]->num_states());
     }
   }
 }
@@ -275,8 +275,7 @@ std::string CompiledDiagram::describe_state(int i) const {
   for (std::size_t b = 0; b < w_.blocks.size(); ++b) {
     const int n = w_.blocks[b]->num_states();
     if (i >= x_offset_[b] && i < x_offset_[b] + n)
-      return "block \"" + w_.names[b] + "\" (" + w_.types[b] + ") state " +
-             std::to_string(i - x_offset_[b]);
+      return "block \"" + w_.names[b] + "\" (" + w_.types[b] + ") state " + std::to_string(i - x_offset_[b]);
   }
   return "state " + std::to_string(i);
 }

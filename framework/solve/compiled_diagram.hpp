@@ -35,7 +35,7 @@ struct PortId {
 struct Wiring {
   std::vector<std::string> names;
   std::vector<std::string> types;
-  std::vector<BlockPtr> blocks;  // each keeps its plugin's library loaded
+  std::vector<BlockPtr> blocks;              // each keeps its plugin's library loaded
   std::vector<std::vector<PortId>> sources;  // sources[b][i]: output driving input i of b
 };
 
@@ -46,7 +46,7 @@ struct LoggedSignal {
   std::string name;  // "block.port"
   int offset = 0;    // in the signal buffer
   int size = 0;
-  int every = 1;     // sampled on every k-th output time (see output/result_sink.hpp)
+  int every = 1;  // sampled on every k-th output time (see output/result_sink.hpp)
 };
 
 // Zero-crossing events of one kind of one block, counted over a run.
@@ -64,8 +64,7 @@ class CompiledDiagram final {
  public:
   // `logs` lists output ports to record; empty means every output port. `every[i]` is the
   // decimation of logs[i] (missing: 1); with `logs` empty, every[0] applies to all ports.
-  CompiledDiagram(std::string name, Wiring wiring, const std::vector<PortId>& logs,
-                  const std::vector<int>& every = {});
+  CompiledDiagram(std::string name, Wiring wiring, const std::vector<PortId>& logs, const std::vector<int>& every = {});
 
   const std::string& name() const { return name_; }
   int num_blocks() const { return static_cast<int>(w_.blocks.size()); }
@@ -73,7 +72,7 @@ class CompiledDiagram final {
   const std::string& block_name(int b) const { return w_.names[static_cast<std::size_t>(b)]; }
   const std::string& block_type(int b) const { return w_.types[static_cast<std::size_t>(b)]; }
   const Wiring& wiring() const { return w_; }
-  int find_block(const std::string& name) const;  // -1 when absent
+  int find_block(const std::string& name) const;                                // -1 when absent
   PortId find_output(const std::string& block, const std::string& port) const;  // throws when absent
   int state_offset(int b) const { return x_offset_[static_cast<std::size_t>(b)]; }
   int mode_offset(int b) const { return mode_offset_[static_cast<std::size_t>(b)]; }

@@ -32,6 +32,8 @@ struct NordsieckStep {
 // y[0..n) = the polynomial at t: CVodeGetDky(t, 0)'s coefficients s^j, computed as it
 // does (a product, left to right), combined in its order (zn[q] first).
 void nordsieck_value(double tn, double h, int q, const double* const* zn, int n, double t, double* y);
-inline void nordsieck_value(const NordsieckStep& p, double t, double* y) { nordsieck_value(p.tn, p.h, p.q, p.zn, p.n, t, y); }
+inline void nordsieck_value(const NordsieckStep& p, double t, double* y) {
+  nordsieck_value(p.tn, p.h, p.q, p.zn, p.n, t, y);
+}
 
 }  // namespace blocksim

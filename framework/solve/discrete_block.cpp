@@ -75,7 +75,8 @@ DiscreteBlock::DiscreteBlock(SampleTime st, const std::vector<Port>& inputs, con
   for (int i = 0; i < num_inputs(); ++i) declare_sparsity(JacobianPart::dxdot_du(i), {});
   for (int p = 0; p < held_; ++p) {
     SparsityPattern sel;
-    for (int i = 0; i < outputs[static_cast<std::size_t>(p)].size; ++i) sel.emplace_back(i, y_offset_[static_cast<std::size_t>(p)] + i);
+    for (int i = 0; i < outputs[static_cast<std::size_t>(p)].size; ++i)
+      sel.emplace_back(i, y_offset_[static_cast<std::size_t>(p)] + i);
     declare_sparsity(JacobianPart::dy_dx(p), sel);
   }
 }

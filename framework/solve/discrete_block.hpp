@@ -115,8 +115,8 @@ class DiscreteBlock : public Block {
   SampleTime st_;
   OutputGrid hits_;  // t_k as the decimal values written (3 * 0.1 is 0.3, not 0.30000000000000004)
   int ny_, nd_, nu_;
-  std::vector<int> y_offset_;  // per held output, in y
-  int held_ = 0;               // outputs 0 .. held_-1 are held
+  std::vector<int> y_offset_;             // per held output, in y
+  int held_ = 0;                          // outputs 0 .. held_-1 are held
   ScratchIndex<Eigen::VectorXd> before_;  // [y, xd_next] before a call: did it change them?
   ScratchIndex<Eigen::VectorXd> u_all_;   // the inputs one after the other (several inputs)
 };

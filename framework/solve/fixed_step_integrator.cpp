@@ -22,11 +22,9 @@ namespace {
 
 class FixedStepIntegrator final : public Integrator {
  public:
-  FixedStepIntegrator(const SolverSettings& s, OdeSystem& sys)
-      : dt_(s.dt), rk4_(s.method == "rk4"), sys_(sys) {
+  FixedStepIntegrator(const SolverSettings& s, OdeSystem& sys) : dt_(s.dt), rk4_(s.method == "rk4"), sys_(sys) {
     const int n = sys.size();
-    for (Eigen::VectorXd* v : {&x_, &x_prev_, &f_prev_, &k1_, &k2_, &k3_, &k4_, &tmp_, &trial_})
-      v->setZero(n);
+    for (Eigen::VectorXd* v : {&x_, &x_prev_, &f_prev_, &k1_, &k2_, &k3_, &k4_, &tmp_, &trial_}) v->setZero(n);
     nroots_ = sys.num_roots();
     g_prev_.setZero(nroots_);
     g_new_.setZero(nroots_);
@@ -85,9 +83,8 @@ class FixedStepIntegrator final : public Integrator {
     ++stats_.rhs_evals;
     const int r = sys_.rhs(t, x.data(), k.data());
     if (r != 0)
-      throw SimulationError(std::string(rk4_ ? "RK4" : "Euler") + " failed at t = " +
-                            fmt_number(t) + " (step size " + fmt_number(dt_) +
-                            "): " + sys_.last_fault() +
+      throw SimulationError(std::string(rk4_ ? "RK4" : "Euler") + " failed at t = " + fmt_number(t) + " (step size " +
+                            fmt_number(dt_) + "): " + sys_.last_fault() +
                             ". Try: a smaller dt (--dt), or an implicit solver (--solver bdf)");
   }
   void ensure_k1() {
@@ -100,8 +97,7 @@ class FixedStepIntegrator final : public Integrator {
       throw SimulationError("zero-crossing evaluation failed at t = " + fmt_number(t) + ": " + sys_.last_fault());
   }
   // One step of size h from (t0, x0) whose slope f0 is known, into `out`.
-  void single_step(double t0, const Eigen::VectorXd& x0, const Eigen::VectorXd& f0, double h,
-                   Eigen::VectorXd& out) {
+  void single_step(double t0, const Eigen::VectorXd& x0, const Eigen::VectorXd& f0, double h, Eigen::VectorXd& out) {
     if (!rk4_) {
       out = x0 + h * f0;
       return;
@@ -141,8 +137,10 @@ class FixedStepIntegrator final : public Integrator {
           const double mid = 0.5 * (lo + hi);
           single_step(t_, x_prev_, f_prev_, mid, trial_);
           eval_roots(t_ + mid, trial_, g_new_);
-          if (any_crossed(g_new_)) hi = mid;
-          else lo = mid;
+          if (any_crossed(g_new_))
+            hi = mid;
+          else
+            lo = mid;
         }
         h = hi;
         single_step(t_, x_prev_, f_prev_, h, x_);
@@ -161,9 +159,8 @@ class FixedStepIntegrator final : public Integrator {
     stats_.last_step = h;
     for (Eigen::Index i = 0; i < x_.size(); ++i)
       if (!std::isfinite(x_[i]))
-        throw SimulationError(std::string(rk4_ ? "RK4" : "Euler") + " blew up at t = " +
-                              fmt_number(t_) + ": " + sys_.describe_state(static_cast<int>(i)) +
-                              " is not finite (step size " + fmt_number(h) +
+        throw SimulationError(std::string(rk4_ ? "RK4" : "Euler") + " blew up at t = " + fmt_number(t_) + ": " +
+                              sys_.describe_state(static_cast<int>(i)) + " is not finite (step size " + fmt_number(h) +
                               "). The step is probably beyond the method's stability limit: "
                               "try a smaller dt (--dt) or --solver bdf");
     return root;

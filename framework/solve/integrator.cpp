@@ -6,15 +6,15 @@ namespace blocksim {
 
 nlohmann::json SolverStats::to_json() const {
   nlohmann::json j = {{"steps", steps},
-          {"rhs_evals", rhs_evals + rhs_evals_jac},
-          {"rhs_evals_method", rhs_evals},
-          {"rhs_evals_jacobian", rhs_evals_jac},
-          {"jac_evals", jac_evals},
-          {"newton_iters", newton_iters},
-          {"nonlinear_conv_fails", nonlin_conv_fails},
-          {"error_test_fails", err_test_fails},
-          {"restarts", restarts},
-          {"last_step", last_step}};
+                      {"rhs_evals", rhs_evals + rhs_evals_jac},
+                      {"rhs_evals_method", rhs_evals},
+                      {"rhs_evals_jacobian", rhs_evals_jac},
+                      {"jac_evals", jac_evals},
+                      {"newton_iters", newton_iters},
+                      {"nonlinear_conv_fails", nonlin_conv_fails},
+                      {"error_test_fails", err_test_fails},
+                      {"restarts", restarts},
+                      {"last_step", last_step}};
   if (!jacobian.empty()) {
     j["jacobian"] = jacobian;
     j["linear_solver"] = linear_solver;

@@ -62,8 +62,10 @@ void DiagramJacobian::make_members() {
     m.layout = std::make_unique<JacobianLayout>(blk, m.analytic);
     if (m.layout->total > kMaxBlockValues)
       throw SimulationError("block \"" + d.w_.names[b] + "\" (" + d.w_.types[b] + ") has " +
-                            std::to_string(blk.num_states()) + " states and inputs and outputs whose partial "
-                            "derivatives, dense, would take " + fmt_number(8.0 * static_cast<double>(m.layout->total) / 1e9) +
+                            std::to_string(blk.num_states()) +
+                            " states and inputs and outputs whose partial "
+                            "derivatives, dense, would take " +
+                            fmt_number(8.0 * static_cast<double>(m.layout->total) / 1e9) +
                             " GB: run it with --jacobian dq (up to 5000 states) or --solver adams");
     m.data = static_cast<long>(vals_.size());
     vals_.resize(vals_.size() + static_cast<std::size_t>(m.layout->total), 0.0);
@@ -92,7 +94,6 @@ void DiagramJacobian::make_members() {
   y0_.resize(static_cast<std::size_t>(std::max(max_out, 1)));
   y1_.resize(y0_.size());
   slots_.resize(max_inputs);
-
 }
 
 void DiagramJacobian::build_rows() {
@@ -165,7 +166,8 @@ void DiagramJacobian::build_rows() {
         inputs.emplace_back(i, by_row(m.layout->part(JacobianPart::dxdot_du(i)), m.data));
     for (int r = 0; r < blk.num_states(); ++r) {
       const int row = d.x_offset_[bb] + r;
-      if (!mark[static_cast<std::size_t>(row)]) mark[static_cast<std::size_t>(row)] = 1, cols.push_back(row);  // diagonal
+      if (!mark[static_cast<std::size_t>(row)])
+        mark[static_cast<std::size_t>(row)] = 1, cols.push_back(row);  // diagonal
       add_terms(own[static_cast<std::size_t>(r)], -1, d.x_offset_[bb]);
       for (const auto& [i, rows] : inputs)
         add_terms(rows[static_cast<std::size_t>(r)], d.in_offset_[bb][static_cast<std::size_t>(i)], 0);
@@ -185,7 +187,8 @@ void DiagramJacobian::mark_live_inputs() {
       const int so = d.in_offset_[b][static_cast<std::size_t>(i)];
       const int r = so < 0 ? -1 : signal_row_[static_cast<std::size_t>(so)];
       const int size = d.w_.blocks[b]->input_port(i).size;
-      m.live_input.push_back(r >= 0 && pat_start_[static_cast<std::size_t>(r + size)] > pat_start_[static_cast<std::size_t>(r)]);
+      m.live_input.push_back(r >= 0 &&
+                             pat_start_[static_cast<std::size_t>(r + size)] > pat_start_[static_cast<std::size_t>(r)]);
     }
   }
 }
@@ -199,8 +202,10 @@ void DiagramJacobian::build_csc() {
   pattern_.n = nx;
   pattern_.colptr.assign(static_cast<std::size_t>(nx) + 1, 0);
   const long first = pat_start_[static_cast<std::size_t>(num_signal_rows_)];
-  for (long q = first; q < pat_start_.back(); ++q) ++pattern_.colptr[static_cast<std::size_t>(pat_cols_[static_cast<std::size_t>(q)]) + 1];
-  for (int c = 0; c < nx; ++c) pattern_.colptr[static_cast<std::size_t>(c) + 1] += pattern_.colptr[static_cast<std::size_t>(c)];
+  for (long q = first; q < pat_start_.back(); ++q)
+    ++pattern_.colptr[static_cast<std::size_t>(pat_cols_[static_cast<std::size_t>(q)]) + 1];
+  for (int c = 0; c < nx; ++c)
+    pattern_.colptr[static_cast<std::size_t>(c) + 1] += pattern_.colptr[static_cast<std::size_t>(c)];
   pattern_.rowidx.assign(static_cast<std::size_t>(pattern_.colptr.back()), 0);
   csc_index_.assign(static_cast<std::size_t>(pat_start_.back() - first), 0);
   std::vector<int> fill(pattern_.colptr.begin(), pattern_.colptr.end() - 1);
@@ -265,7 +270,8 @@ int DiagramJacobian::evaluate(double t, const double* x, const double* state_sca
     const auto row = static_cast<std::size_t>(num_signal_rows_ + r);
     for (long q = pat_start_[row]; q < pat_start_[row + 1]; ++q)
       if (!std::isfinite(pat_vals_[static_cast<std::size_t>(q)])) {
-        rc.fault_ = "the Jacobian entry (" + d.describe_state(r) + ", " + d.describe_state(pat_cols_[static_cast<std::size_t>(q)]) +
+        rc.fault_ = "the Jacobian entry (" + d.describe_state(r) + ", " +
+                    d.describe_state(pat_cols_[static_cast<std::size_t>(q)]) +
                     ") is not finite at t = " + fmt_number(t);
         return 1;
       }
@@ -330,7 +336,8 @@ void DiagramJacobian::difference(Member& m, const double* state_scale) {
     }
     v = v0;
   };
-  for (int j = 0; j < nx; ++j) column(xbuf_[static_cast<std::size_t>(j)], state_scale ? state_scale[x0 + j] : 1.0, j, -1);
+  for (int j = 0; j < nx; ++j)
+    column(xbuf_[static_cast<std::size_t>(j)], state_scale ? state_scale[x0 + j] : 1.0, j, -1);
   at = 0;
   for (int i = 0; i < blk.num_inputs(); ++i) {
     const int size = blk.input_port(i).size;

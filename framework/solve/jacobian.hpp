@@ -56,10 +56,10 @@ class DiagramJacobian {
     int block = -1;
     bool analytic = false;
     std::unique_ptr<JacobianLayout> layout;
-    long data = 0;                // offset in vals_
-    std::vector<int> ports;       // its output ports in the derivatives' schedule
-    std::vector<int> port_value;  // offset of each in y0_ (same order as ports)
-    int first_slot = 0;           // its inputs' slots in the run context
+    long data = 0;                 // offset in vals_
+    std::vector<int> ports;        // its output ports in the derivatives' schedule
+    std::vector<int> port_value;   // offset of each in y0_ (same order as ports)
+    int first_slot = 0;            // its inputs' slots in the run context
     std::vector<char> live_input;  // per input: connected to a signal that depends on x
   };
   struct Term {
@@ -80,15 +80,15 @@ class DiagramJacobian {
   std::vector<double> vals_;    // every member's parts
   // Rows: signal rows first (schedule order), then one per state.
   int num_signal_rows_ = 0;
-  std::vector<int> signal_row_;           // per signal-buffer element: its row, or -1
-  std::vector<long> term_start_;          // per row: its terms [term_start_[r], term_start_[r + 1])
+  std::vector<int> signal_row_;   // per signal-buffer element: its row, or -1
+  std::vector<long> term_start_;  // per row: its terms [term_start_[r], term_start_[r + 1])
   std::vector<Term> terms_;
-  std::vector<long> pat_start_;           // per row: its pattern [pat_start_[r], pat_start_[r + 1])
+  std::vector<long> pat_start_;  // per row: its pattern [pat_start_[r], pat_start_[r + 1])
   std::vector<int> pat_cols_;
   std::vector<double> pat_vals_;
-  std::vector<long> csc_index_;           // per state-row pattern entry: its place in the CSC values
+  std::vector<long> csc_index_;  // per state-row pattern entry: its place in the CSC values
   SparsePattern pattern_;
-  std::vector<double> work_;              // dense accumulator, zero between rows
+  std::vector<double> work_;  // dense accumulator, zero between rows
   // Differencing workspace.
   std::vector<double> xbuf_, ubuf_, f0_, f1_, y0_, y1_;
   std::vector<InputSlot> slots_;

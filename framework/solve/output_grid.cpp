@@ -22,8 +22,10 @@ bool to_decimal(double v, std::int64_t& mantissa, int& exponent) {
   bool after_point = false, negative = false;
   for (std::size_t i = 0; i < e; ++i) {
     const char c = s[i];
-    if (c == '-') negative = true;
-    else if (c == '.') after_point = true;
+    if (c == '-')
+      negative = true;
+    else if (c == '.')
+      after_point = true;
     else {
       m = m * 10 + (c - '0');
       if (after_point) ++digits_after_point;

@@ -43,7 +43,7 @@ struct LogLayout {
     int first = 0;     // first column
     int width = 0;
     int every = 1;
-    int time = 0;      // index into `times`
+    int time = 0;  // index into `times`
   };
   // A time vector: the times of the rows a set of signals is sampled in. times[0], "t",
   // is every row written; "t_every_K" is the rows of signals with every = K when that is

@@ -98,8 +98,10 @@ void RunContext::reset() {
 
 void RunContext::eval_nodes(const std::vector<Node>& order, double t, const double* x) {
   // One test per evaluation, not per block: a simulation runs the loop without perturbations.
-  if (perturb_.empty()) eval_nodes_impl<false>(order, t, x);
-  else eval_nodes_impl<true>(order, t, x);
+  if (perturb_.empty())
+    eval_nodes_impl<false>(order, t, x);
+  else
+    eval_nodes_impl<true>(order, t, x);
 }
 
 template <bool kPerturbed>
@@ -184,8 +186,10 @@ void RunContext::update_modes(double t, Eigen::Ref<Eigen::VectorXd> x, const int
 bool RunContext::update_modes_and_outputs(double t, Eigen::Ref<Eigen::VectorXd> x) {
   // The full order holds the mode order's nodes in the same relative order, so the mode
   // blocks see the same inputs, and the last evaluation is every output's.
-  if (d_.mode_blocks_.empty()) eval_nodes(d_.full_order_, t, x.data());
-  else settle_modes(d_.full_order_, t, x, nullptr);
+  if (d_.mode_blocks_.empty())
+    eval_nodes(d_.full_order_, t, x.data());
+  else
+    settle_modes(d_.full_order_, t, x, nullptr);
   return outputs_finite(t);
 }
 
@@ -296,8 +300,6 @@ void RunContext::set_segment_end(double t_end) {
   seg_end_left_ = std::nextafter(t_end, -std::numeric_limits<double>::infinity());
 }
 
-void RunContext::copy_logged(double* row) const {
-  std::copy(logged_row_.begin(), logged_row_.end(), row);
-}
+void RunContext::copy_logged(double* row) const { std::copy(logged_row_.begin(), logged_row_.end(), row); }
 
 }  // namespace blocksim

@@ -158,7 +158,7 @@ class RunContext final : public OdeSystem {
   std::vector<InputSlot> slots_;  // all input slots, contiguous
   std::vector<std::unique_ptr<ScratchBase>> scratch_;
   std::vector<ScratchBase*> scratch_ptrs_;  // per block, contiguous
-  std::vector<Context> ctx_;      // one per block
+  std::vector<Context> ctx_;                // one per block
   std::vector<int> modes_;
   Eigen::VectorXi mode_scratch_;
   std::vector<int> no_crossing_;

@@ -4,10 +4,14 @@ namespace blocksim {
 
 std::string BlockRate::describe() const {
   switch (kind) {
-    case discrete: return "discrete " + st.describe();
-    case inherited: return "inherited " + st.describe();
-    case constant: return "constant";
-    default: return "continuous";
+    case discrete:
+      return "discrete " + st.describe();
+    case inherited:
+      return "inherited " + st.describe();
+    case constant:
+      return "constant";
+    default:
+      return "continuous";
   }
 }
 

@@ -61,10 +61,14 @@ struct SampledSubsystem::Work {
 };
 
 bool SampledSubsystem::parse_method(const std::string& name, Method& m) {
-  if (name == "euler") m = Method::euler;
-  else if (name == "rk4") m = Method::rk4;
-  else if (name == "exact") m = Method::exact;
-  else return false;
+  if (name == "euler")
+    m = Method::euler;
+  else if (name == "rk4")
+    m = Method::rk4;
+  else if (name == "exact")
+    m = Method::exact;
+  else
+    return false;
   return true;
 }
 
@@ -80,7 +84,8 @@ std::vector<DiscreteBlock::Port> SampledSubsystem::input_ports(const std::vector
   return p;
 }
 
-std::vector<DiscreteBlock::Port> SampledSubsystem::output_ports(const CompiledDiagram& inner, const std::vector<Output>& out) {
+std::vector<DiscreteBlock::Port> SampledSubsystem::output_ports(const CompiledDiagram& inner,
+                                                                const std::vector<Output>& out) {
   std::vector<Port> p;
   for (const auto& o : out)
     p.push_back({o.name, inner.block(o.inner.block).output_port(o.inner.port).size, "held between hits"});
@@ -95,10 +100,14 @@ int SampledSubsystem::held_size(const CompiledDiagram& inner, const std::vector<
 
 SampledSubsystem::SampledSubsystem(SampleTime st, Method method, int substeps, std::unique_ptr<CompiledDiagram> inner,
                                    std::vector<Input> inputs, std::vector<Output> outputs, std::vector<Output> derived)
-    : DiscreteBlock(st, input_ports(inputs), output_ports(*inner, outputs), Eigen::VectorXd::Zero(held_size(*inner, outputs)),
-                    initial_state_of(*inner)),
-      inner_(std::move(inner)), method_(method), substeps_(substeps), inputs_(std::move(inputs)),
-      outputs_(std::move(outputs)), derived_(std::move(derived)) {
+    : DiscreteBlock(st, input_ports(inputs), output_ports(*inner, outputs),
+                    Eigen::VectorXd::Zero(held_size(*inner, outputs)), initial_state_of(*inner)),
+      inner_(std::move(inner)),
+      method_(method),
+      substeps_(substeps),
+      inputs_(std::move(inputs)),
+      outputs_(std::move(outputs)),
+      derived_(std::move(derived)) {
   if (substeps_ < 1) throw std::logic_error("SampledSubsystem: substeps < 1");
   first_derived_ = num_outputs();
   for (const auto& d : derived_)
@@ -131,7 +140,8 @@ void SampledSubsystem::step(const Context& ctx, const Eigen::Ref<const Eigen::Ve
                             Eigen::Ref<Eigen::VectorXd> y) const {
   Work& w = *ctx.scratch(work_);
   const double t = ctx.time();
-  if (w.have_last && w.last_t == t && (w.last_u.array() == u.array()).all() && (w.last_xd.array() == xd.array()).all()) {
+  if (w.have_last && w.last_t == t && (w.last_u.array() == u.array()).all() &&
+      (w.last_xd.array() == xd.array()).all()) {
     xd_next = w.last_next;
     y = w.last_y;
     return;
@@ -153,8 +163,10 @@ void SampledSubsystem::step(const Context& ctx, const Eigen::Ref<const Eigen::Ve
     y.segment(static_cast<Eigen::Index>(at), s.size()) = s;
     at += static_cast<std::size_t>(s.size());
   }
-  if (method_ == Method::exact) advance_exactly(w, t, x);
-  else advance_fixed_step(w, t, x);
+  if (method_ == Method::exact)
+    advance_exactly(w, t, x);
+  else
+    advance_fixed_step(w, t, x);
   xd_next = x;
   w.have_last = true;
   w.last_t = t;
@@ -216,9 +228,9 @@ void SampledSubsystem::advance_exactly(Work& w, double t, Eigen::VectorXd& x) co
   const double scale = std::max({1.0, w.k1.lpNorm<Eigen::Infinity>(), (w.M.cwiseAbs() * x.cwiseAbs()).maxCoeff()});
   const double off = (w.k1 - w.k2).lpNorm<Eigen::Infinity>();
   if (off > 1e-9 * scale)
-    throw SimulationError("sampled subsystem: method \"exact\" needs linear time-invariant inner blocks, but at t = " +
-                          fmt_number(t) + " their derivatives differ from M x (M their Jacobian) by " + fmt_number(off) +
-                          "; use \"rk4\" or \"euler\"");
+    throw SimulationError(
+        "sampled subsystem: method \"exact\" needs linear time-invariant inner blocks, but at t = " + fmt_number(t) +
+        " their derivatives differ from M x (M their Jacobian) by " + fmt_number(off) + "; use \"rk4\" or \"euler\"");
   w.stage.noalias() = w.phi * x;
   x = w.stage;
 }

@@ -39,7 +39,7 @@ class SampledSubsystem final : public DiscreteBlock {
   static const char* method_name(Method m);
 
   struct Input {
-    std::string name;   // the exposed input ("y")
+    std::string name;  // the exposed input ("y")
     int size = 0;
     int state_offset = 0;  // of its inport's state in the inner state vector
   };

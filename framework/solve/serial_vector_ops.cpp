@@ -26,12 +26,23 @@ void combine(const double* c, const double* const* X, double* z, long n) {
 void linear_combination(int nvec, const double* c, const double* const* X, double* z, long n) {
   // CVODE's dense output combines q + 1 <= 6 vectors (BDF's orders 1 to 5).
   switch (nvec) {
-    case 2: combine<2>(c, X, z, n); return;
-    case 3: combine<3>(c, X, z, n); return;
-    case 4: combine<4>(c, X, z, n); return;
-    case 5: combine<5>(c, X, z, n); return;
-    case 6: combine<6>(c, X, z, n); return;
-    default: break;
+    case 2:
+      combine<2>(c, X, z, n);
+      return;
+    case 3:
+      combine<3>(c, X, z, n);
+      return;
+    case 4:
+      combine<4>(c, X, z, n);
+      return;
+    case 5:
+      combine<5>(c, X, z, n);
+      return;
+    case 6:
+      combine<6>(c, X, z, n);
+      return;
+    default:
+      break;
   }
   const double* x0 = X[0];
   if (x0 != z) {

@@ -22,7 +22,8 @@ json SolverSettings::to_json() const {
     j["max_step"] = max_step;
     j["initial_step"] = initial_step;
     if (max_steps > 0) j["max_steps"] = max_steps;  // 0: automatic (SimulationSettings::effective_max_steps)
-    if (method == "dirk" || method == "erk") j["table"] = table.empty() ? (method == "dirk" ? "ESDIRK436L2SA_6_3_4" : "DORMAND_PRINCE_7_4_5") : table;
+    if (method == "dirk" || method == "erk")
+      j["table"] = table.empty() ? (method == "dirk" ? "ESDIRK436L2SA_6_3_4" : "DORMAND_PRINCE_7_4_5") : table;
     if (method == "bdf" || method == "dirk") {
       j["jacobian"] = jacobian;
       j["linear_solver"] = linear_solver;
@@ -53,8 +54,7 @@ SolverSettings SolverSettings::for_method(const std::string& m) const {
 
 namespace {
 
-void read_number(const json& j, const char* key, double& out, const std::string& path,
-                 Diagnostics& diags) {
+void read_number(const json& j, const char* key, double& out, const std::string& path, Diagnostics& diags) {
   auto it = j.find(key);
   if (it == j.end()) return;
   if (!it->is_number() || !std::isfinite(it->get<double>())) {
@@ -93,23 +93,27 @@ static void read_output_times(const json& v, const std::string& path, std::vecto
     return;
   }
   if (!v.is_object()) {
-    diags.error(path, "output_times must be a list of times, {\"log_from\": a, \"to\": b, \"per_decade\": n} or "
-                      "{\"from\": a, \"to\": b, \"num\": n}, got " + brief(v));
+    diags.error(path,
+                "output_times must be a list of times, {\"log_from\": a, \"to\": b, \"per_decade\": n} or "
+                "{\"from\": a, \"to\": b, \"num\": n}, got " +
+                    brief(v));
     return;
   }
   const bool log = v.contains("log_from");
-  const std::vector<std::string> keys = log ? std::vector<std::string>{"log_from", "to", "per_decade"}
-                                            : std::vector<std::string>{"from", "to", "num"};
+  const std::vector<std::string> keys =
+      log ? std::vector<std::string>{"log_from", "to", "per_decade"} : std::vector<std::string>{"from", "to", "num"};
   for (auto it = v.begin(); it != v.end(); ++it)
     if (std::find(keys.begin(), keys.end(), it.key()) == keys.end()) {
       diags.error(path + "/" + it.key(), "unknown key \"" + it.key() + "\" (" +
                                              (log ? "a log-spaced range has log_from, to, per_decade"
-                                                  : "a range has from, to, num; or log_from, to, per_decade") + ")");
+                                                  : "a range has from, to, num; or log_from, to, per_decade") +
+                                             ")");
       return;
     }
   for (const auto& k : keys)
     if (!v.contains(k) || !v[k].is_number()) {
-      diags.error(path + "/" + k, "\"" + k + "\" must be a number" + (v.contains(k) ? ", got " + brief(v[k]) : " (missing)"));
+      diags.error(path + "/" + k,
+                  "\"" + k + "\" must be a number" + (v.contains(k) ? ", got " + brief(v[k]) : " (missing)"));
       return;
     }
   const double a = v[keys[0]].get<double>(), b = v["to"].get<double>();
@@ -155,7 +159,8 @@ void set_atol(SimulationSettings& s, double atol) {
 ReferenceSolution read_reference_solution(const json& j, const std::string& path, Diagnostics& diags) {
   ReferenceSolution r;
   if (!j.is_object()) {
-    diags.error(path, "\"reference\" must be an object {\"t\": time, \"values\": {\"block.port\": [...]}, \"source\": text}");
+    diags.error(path,
+                "\"reference\" must be an object {\"t\": time, \"values\": {\"block.port\": [...]}, \"source\": text}");
     return r;
   }
   for (auto it = j.begin(); it != j.end(); ++it)
@@ -165,8 +170,10 @@ ReferenceSolution read_reference_solution(const json& j, const std::string& path
     diags.error(path + "/t", "the reference needs \"t\", a finite time");
   else
     r.t = j["t"].get<double>();
-  if (j.contains("source") && !j["source"].is_string()) diags.error(path + "/source", "source must be a string");
-  else r.source = j.value("source", "");
+  if (j.contains("source") && !j["source"].is_string())
+    diags.error(path + "/source", "source must be a string");
+  else
+    r.source = j.value("source", "");
   const auto v = j.find("values");
   if (v == j.end() || !v->is_object() || v->empty()) {
     diags.error(path + "/values", "the reference needs \"values\": {\"block.port\": [elements]}");
@@ -174,7 +181,8 @@ ReferenceSolution read_reference_solution(const json& j, const std::string& path
   }
   for (const auto& [signal, list] : v->items()) {
     std::vector<double> xs;
-    if (list.is_number()) xs.push_back(list.get<double>());
+    if (list.is_number())
+      xs.push_back(list.get<double>());
     else if (list.is_array())
       for (const auto& e : list) xs.push_back(e.is_number() ? e.get<double>() : std::nan(""));
     if (xs.empty() || std::any_of(xs.begin(), xs.end(), [](double x) { return !std::isfinite(x); })) {
@@ -186,20 +194,38 @@ ReferenceSolution read_reference_solution(const json& j, const std::string& path
   return r;
 }
 
-SimulationSettings read_simulation_settings(const json& j, const std::string& path,
-                                            Diagnostics& diags) {
+SimulationSettings read_simulation_settings(const json& j, const std::string& path, Diagnostics& diags) {
   SimulationSettings s;
   if (j.is_null()) return s;
   if (!j.is_object()) {
     diags.error(path, "\"simulation\" must be an object, got " + brief(j));
     return s;
   }
-  static const char* known[] = {"t_start",  "t_final",      "output_interval", "solver", "rtol",
-                                "atol",     "max_step",     "initial_step",    "max_steps",
-                                "dt",       "state_limit", "zeno_events", "zeno_window", "output_times",
-                                "state_atol", "jacobian", "linear_solver", "table", "max_order",
-                                "stability_limit_detection", "max_nonlinear_iters", "nonlinear_conv_coef",
-                                "max_error_test_fails", "predictor", "profile"};
+  static const char* known[] = {"t_start",
+                                "t_final",
+                                "output_interval",
+                                "solver",
+                                "rtol",
+                                "atol",
+                                "max_step",
+                                "initial_step",
+                                "max_steps",
+                                "dt",
+                                "state_limit",
+                                "zeno_events",
+                                "zeno_window",
+                                "output_times",
+                                "state_atol",
+                                "jacobian",
+                                "linear_solver",
+                                "table",
+                                "max_order",
+                                "stability_limit_detection",
+                                "max_nonlinear_iters",
+                                "nonlinear_conv_coef",
+                                "max_error_test_fails",
+                                "predictor",
+                                "profile"};
   for (auto it = j.begin(); it != j.end(); ++it) {
     bool ok = false;
     for (const char* k : known) ok = ok || it.key() == k;
@@ -234,8 +260,9 @@ SimulationSettings read_simulation_settings(const json& j, const std::string& pa
       else
         *field = it->get<int>();
     }
-  for (const auto& [key, field] : {std::pair<const char*, bool*>{"stability_limit_detection", &s.solver.stability_limit_detection},
-                                   {"profile", &s.solver.profile}})
+  for (const auto& [key, field] :
+       {std::pair<const char*, bool*>{"stability_limit_detection", &s.solver.stability_limit_detection},
+        {"profile", &s.solver.profile}})
     if (auto it = j.find(key); it != j.end()) {
       if (!it->is_boolean())
         diags.error(path + "/" + key, std::string(key) + " must be true or false, got " + brief(*it));
@@ -263,15 +290,19 @@ SimulationSettings read_simulation_settings(const json& j, const std::string& pa
   }
   if (auto it = j.find("state_atol"); it != j.end()) {
     if (!it->is_object()) {
-      diags.error(path + "/state_atol", "state_atol must be an object {\"block\": atol or [one per state]}, got " + brief(*it));
+      diags.error(path + "/state_atol",
+                  "state_atol must be an object {\"block\": atol or [one per state]}, got " + brief(*it));
     } else {
       for (const auto& [block, v] : it->items()) {
         std::vector<double> tol;
-        if (v.is_number()) tol.push_back(v.get<double>());
+        if (v.is_number())
+          tol.push_back(v.get<double>());
         else if (v.is_array())
           for (const auto& e : v) tol.push_back(e.is_number() ? e.get<double>() : std::nan(""));
-        if (tol.empty() || std::any_of(tol.begin(), tol.end(), [](double a) { return !(a > 0) || !std::isfinite(a); })) {
-          diags.error(path + "/state_atol/" + block, "an absolute tolerance is a number > 0 or a list of them, got " + brief(v));
+        if (tol.empty() ||
+            std::any_of(tol.begin(), tol.end(), [](double a) { return !(a > 0) || !std::isfinite(a); })) {
+          diags.error(path + "/state_atol/" + block,
+                      "an absolute tolerance is a number > 0 or a list of them, got " + brief(v));
           continue;
         }
         s.state_atol.emplace_back(block, std::move(tol));
@@ -284,7 +315,9 @@ SimulationSettings read_simulation_settings(const json& j, const std::string& pa
       if (!it->is_string())
         diags.error(path + "/" + key, k + " must be a string, got " + brief(*it));
       else
-        (k == "jacobian" ? s.solver.jacobian : k == "table" ? s.solver.table : s.solver.linear_solver) = it->get<std::string>();
+        (k == "jacobian" ? s.solver.jacobian
+         : k == "table"  ? s.solver.table
+                         : s.solver.linear_solver) = it->get<std::string>();
     }
   if (auto it = j.find("solver"); it != j.end()) {
     if (!it->is_string())
@@ -298,34 +331,36 @@ SimulationSettings read_simulation_settings(const json& j, const std::string& pa
 
 json simulation_settings_json(const SimulationSettings& s) {
   json j = {{"t_start", s.t_start},
-          {"t_final", s.t_final},
-          {"state_limit", s.state_limit},
-          {"zeno_events", s.zeno_events},
-          {"zeno_window", s.zeno_window},
-          {"solver", s.solver.method},
-          {"rtol", s.solver.rtol},
-          {"atol", s.solver.atol},
-          {"max_step", s.solver.max_step},
-          {"initial_step", s.solver.initial_step},
-          {"max_steps", s.effective_max_steps()},
-          {"dt", s.solver.dt},
-          {"jacobian", s.solver.jacobian},
-          {"linear_solver", s.solver.linear_solver},
-          {"table", s.solver.table},
-          {"max_order", s.solver.max_order},
-          {"stability_limit_detection", s.solver.stability_limit_detection},
-          {"max_nonlinear_iters", s.solver.max_nonlinear_iters},
-          {"nonlinear_conv_coef", s.solver.nonlinear_conv_coef},
-          {"max_error_test_fails", s.solver.max_error_test_fails},
-          {"predictor", s.solver.predictor},
-          {"profile", s.solver.profile}};
+            {"t_final", s.t_final},
+            {"state_limit", s.state_limit},
+            {"zeno_events", s.zeno_events},
+            {"zeno_window", s.zeno_window},
+            {"solver", s.solver.method},
+            {"rtol", s.solver.rtol},
+            {"atol", s.solver.atol},
+            {"max_step", s.solver.max_step},
+            {"initial_step", s.solver.initial_step},
+            {"max_steps", s.effective_max_steps()},
+            {"dt", s.solver.dt},
+            {"jacobian", s.solver.jacobian},
+            {"linear_solver", s.solver.linear_solver},
+            {"table", s.solver.table},
+            {"max_order", s.solver.max_order},
+            {"stability_limit_detection", s.solver.stability_limit_detection},
+            {"max_nonlinear_iters", s.solver.max_nonlinear_iters},
+            {"nonlinear_conv_coef", s.solver.nonlinear_conv_coef},
+            {"max_error_test_fails", s.solver.max_error_test_fails},
+            {"predictor", s.solver.predictor},
+            {"profile", s.solver.profile}};
   if (!s.state_atol.empty()) {
     json a = json::object();
     for (const auto& [block, tol] : s.state_atol) a[block] = tol;
     j["state_atol"] = a;
   }
-  if (s.output_times.empty()) j["output_interval"] = s.effective_output_interval();
-  else j["output_times"] = s.output_times;
+  if (s.output_times.empty())
+    j["output_interval"] = s.effective_output_interval();
+  else
+    j["output_times"] = s.output_times;
   return j;
 }
 
@@ -336,8 +371,8 @@ void check_solver_names(const SimulationSettings& s, const std::string& path, Di
   bool known = false;
   for (const char* m : kSolverMethods) known = known || s.solver.method == m;
   if (!known)
-    diags.error(path + "/solver", "unknown solver \"" + s.solver.method +
-                                      "\" (known: bdf, adams, dirk, erk, rk4, euler)");
+    diags.error(path + "/solver",
+                "unknown solver \"" + s.solver.method + "\" (known: bdf, adams, dirk, erk, rk4, euler)");
   if (!s.solver.table.empty()) {
     const bool dirk = s.solver.method == "dirk", erk = s.solver.method == "erk";
     const std::string t = s.solver.table.rfind("ARKODE_", 0) == 0 ? s.solver.table.substr(7) : s.solver.table;
@@ -350,7 +385,8 @@ void check_solver_names(const SimulationSettings& s, const std::string& path, Di
     if (!dirk && !erk)
       diags.error(path + "/table", "a table is for the dirk and erk solvers, not " + s.solver.method);
     else if (!found)
-      diags.error(path + "/table", "unknown " + s.solver.method + " table \"" + s.solver.table + "\" (known: " + names + ")");
+      diags.error(path + "/table",
+                  "unknown " + s.solver.method + " table \"" + s.solver.table + "\" (known: " + names + ")");
   }
   if (s.solver.jacobian != "analytic" && s.solver.jacobian != "dq")
     diags.error(path + "/jacobian", "unknown jacobian \"" + s.solver.jacobian + "\" (known: analytic, dq)");
@@ -358,7 +394,8 @@ void check_solver_names(const SimulationSettings& s, const std::string& path, Di
     diags.error(path + "/linear_solver",
                 "unknown linear_solver \"" + s.solver.linear_solver + "\" (known: auto, dense, klu)");
   else if (s.solver.linear_solver == "klu" && s.solver.jacobian == "dq")
-    diags.error(path + "/linear_solver", "linear_solver klu needs jacobian analytic (CVODE differences only dense matrices)");
+    diags.error(path + "/linear_solver",
+                "linear_solver klu needs jacobian analytic (CVODE differences only dense matrices)");
 }
 
 // The tuning options, each for the methods it applies to (0 / false: the default).
@@ -372,32 +409,36 @@ void check_tuning_options(const SimulationSettings& s, const std::string& path, 
   };
   const int top = m == "adams" ? 12 : 5;
   if (only("max_order", v.max_order != 0, cvode, "bdf and adams") && (v.max_order < 1 || v.max_order > top))
-    diags.error(path + "/max_order", m + "'s max_order is from 1 to " + std::to_string(top) + ", got " + std::to_string(v.max_order));
+    diags.error(path + "/max_order",
+                m + "'s max_order is from 1 to " + std::to_string(top) + ", got " + std::to_string(v.max_order));
   only("stability_limit_detection", v.stability_limit_detection, m == "bdf", "bdf");
   only("profile", v.profile, !v.is_fixed_step(), "bdf, adams, dirk and erk");
-  if (only("max_nonlinear_iters", v.max_nonlinear_iters != 0, implicit, "bdf, adams and dirk") && v.max_nonlinear_iters < 1)
-    diags.error(path + "/max_nonlinear_iters", "max_nonlinear_iters must be >= 1, got " + std::to_string(v.max_nonlinear_iters));
+  if (only("max_nonlinear_iters", v.max_nonlinear_iters != 0, implicit, "bdf, adams and dirk") &&
+      v.max_nonlinear_iters < 1)
+    diags.error(path + "/max_nonlinear_iters",
+                "max_nonlinear_iters must be >= 1, got " + std::to_string(v.max_nonlinear_iters));
   if (only("nonlinear_conv_coef", v.nonlinear_conv_coef != 0, implicit, "bdf, adams and dirk") &&
       !(v.nonlinear_conv_coef > 0 && std::isfinite(v.nonlinear_conv_coef)))
-    diags.error(path + "/nonlinear_conv_coef", "nonlinear_conv_coef must be a finite number > 0, got " + fmt_number(v.nonlinear_conv_coef));
+    diags.error(path + "/nonlinear_conv_coef",
+                "nonlinear_conv_coef must be a finite number > 0, got " + fmt_number(v.nonlinear_conv_coef));
   if (only("max_error_test_fails", v.max_error_test_fails != 0, !v.is_fixed_step(), "bdf, adams, dirk and erk") &&
       v.max_error_test_fails < 1)
-    diags.error(path + "/max_error_test_fails", "max_error_test_fails must be >= 1, got " + std::to_string(v.max_error_test_fails));
+    diags.error(path + "/max_error_test_fails",
+                "max_error_test_fails must be >= 1, got " + std::to_string(v.max_error_test_fails));
   if (only("predictor", v.predictor != 0, m == "dirk", "dirk") && (v.predictor < 0 || v.predictor > 3))
-    diags.error(path + "/predictor", "predictor is 0 (trivial), 1 (maximum order), 2 (variable order) or 3 (cutoff), got " +
-                                         std::to_string(v.predictor));
+    diags.error(path + "/predictor",
+                "predictor is 0 (trivial), 1 (maximum order), 2 (variable order) or 3 (cutoff), got " +
+                    std::to_string(v.predictor));
 }
 
 // Every number finite (inf passes "> 0" and would silently mean "no limit"), then in range.
 // False when one is not finite: the time checks below need finite numbers.
 bool check_numbers(const SimulationSettings& s, const std::string& path, Diagnostics& diags) {
   auto positive = [&](const char* key, double v) {
-    if (!(v > 0))
-      diags.error(path + "/" + key, std::string(key) + " must be > 0, got " + fmt_number(v));
+    if (!(v > 0)) diags.error(path + "/" + key, std::string(key) + " must be > 0, got " + fmt_number(v));
   };
   auto nonnegative = [&](const char* key, double v) {
-    if (!(v >= 0))
-      diags.error(path + "/" + key, std::string(key) + " must be >= 0, got " + fmt_number(v));
+    if (!(v >= 0)) diags.error(path + "/" + key, std::string(key) + " must be >= 0, got " + fmt_number(v));
   };
   // Every number finite first: inf passes "> 0" and would silently mean "no limit".
   bool finite = true;
@@ -429,8 +470,7 @@ bool check_numbers(const SimulationSettings& s, const std::string& path, Diagnos
   nonnegative("initial_step", s.solver.initial_step);
   nonnegative("output_interval", s.output_interval);
   if (s.solver.max_steps < 0)
-    diags.error(path + "/max_steps",
-                "max_steps must be > 0, got " + std::to_string(s.solver.max_steps));
+    diags.error(path + "/max_steps", "max_steps must be > 0, got " + std::to_string(s.solver.max_steps));
   return true;
 }
 
@@ -449,7 +489,8 @@ void check_output_times(const SimulationSettings& s, const std::string& path, do
       break;
     }
     if (i > 0 && !(ti > s.output_times[i - 1])) {
-      diags.error(at, "output times must increase: " + fmt_number(ti) + " follows " + fmt_number(s.output_times[i - 1]));
+      diags.error(at,
+                  "output times must increase: " + fmt_number(ti) + " follows " + fmt_number(s.output_times[i - 1]));
       break;
     }
   }
@@ -482,9 +523,8 @@ void check_simulation_settings(const SimulationSettings& s, const std::string& p
   check_tuning_options(s, path, diags);
   if (!check_numbers(s, path, diags)) return;
   if (!(s.t_final > s.t_start))
-    diags.error(path + "/t_final", "t_final must be > t_start, got t_start = " +
-                                       fmt_number(s.t_start) + ", t_final = " +
-                                       fmt_number(s.t_final));
+    diags.error(path + "/t_final", "t_final must be > t_start, got t_start = " + fmt_number(s.t_start) +
+                                       ", t_final = " + fmt_number(s.t_final));
   const double span = s.t_final - s.t_start;
   if (!std::isfinite(span)) {
     diags.error(path + "/t_final", "t_final - t_start = " + fmt_number(span) + " is not a finite time span");

@@ -21,7 +21,7 @@ struct SolverSettings {
   double atol = 1e-8;
   double max_step = 0.0;      // 0: no limit
   double initial_step = 0.0;  // 0: the solver chooses
-  long max_steps = 0;  // internal steps allowed in the whole run (CVODE methods); 0: automatic
+  long max_steps = 0;         // internal steps allowed in the whole run (CVODE methods); 0: automatic
   double dt = 1e-4;           // fixed-step methods
   // Absolute tolerance per state (CVODE methods), from SimulationSettings::state_atol and
   // the diagram's layout when the run starts; empty: atol for every state.
@@ -104,37 +104,65 @@ ReferenceSolution read_reference_solution(const nlohmann::json& j, const std::st
 
 // The simulation settings that choose and tune the solver (what a `blocksim compare`
 // configuration may set).
-inline constexpr const char* kSolverSettingKeys[] = {
-    "rtol", "atol", "max_step", "initial_step", "max_steps", "dt", "jacobian", "linear_solver", "table",
-    "max_order", "stability_limit_detection", "max_nonlinear_iters", "nonlinear_conv_coef",
-    "max_error_test_fails", "predictor", "profile"};
+inline constexpr const char* kSolverSettingKeys[] = {"rtol",
+                                                     "atol",
+                                                     "max_step",
+                                                     "initial_step",
+                                                     "max_steps",
+                                                     "dt",
+                                                     "jacobian",
+                                                     "linear_solver",
+                                                     "table",
+                                                     "max_order",
+                                                     "stability_limit_detection",
+                                                     "max_nonlinear_iters",
+                                                     "nonlinear_conv_coef",
+                                                     "max_error_test_fails",
+                                                     "predictor",
+                                                     "profile"};
 
 inline constexpr const char* kSolverMethods[] = {"bdf", "adams", "dirk", "erk", "rk4", "euler"};
 // ARKODE's tables with an embedded error estimate (adaptive steps), by method.
-inline constexpr const char* kDirkTables[] = {
-    "SDIRK_2_1_2", "BILLINGTON_3_3_2", "TRBDF2_3_3_2", "KVAERNO_4_2_3", "ARK324L2SA_DIRK_4_2_3", "CASH_5_2_4",
-    "CASH_5_3_4", "SDIRK_5_3_4", "KVAERNO_5_3_4", "ARK436L2SA_DIRK_6_3_4", "KVAERNO_7_4_5", "ARK548L2SA_DIRK_8_4_5",
-    "ARK437L2SA_DIRK_7_3_4", "ARK548L2SAb_DIRK_8_4_5", "ESDIRK324L2SA_4_2_3", "ESDIRK325L2SA_5_2_3",
-    "ESDIRK32I5L2SA_5_2_3", "ESDIRK436L2SA_6_3_4", "ESDIRK43I6L2SA_6_3_4", "QESDIRK436L2SA_6_3_4",
-    "ESDIRK437L2SA_7_3_4", "ESDIRK547L2SA_7_4_5", "ESDIRK547L2SA2_7_4_5"};
-inline constexpr const char* kErkTables[] = {
-    "HEUN_EULER_2_1_2", "BOGACKI_SHAMPINE_4_2_3", "ARK324L2SA_ERK_4_2_3", "ZONNEVELD_5_3_4", "ARK436L2SA_ERK_6_3_4",
-    "SAYFY_ABURUB_6_3_4", "CASH_KARP_6_4_5", "FEHLBERG_6_4_5", "DORMAND_PRINCE_7_4_5", "ARK548L2SA_ERK_8_4_5",
-    "VERNER_8_5_6", "FEHLBERG_13_7_8", "ARK437L2SA_ERK_7_3_4", "ARK548L2SAb_ERK_8_4_5"};
+inline constexpr const char* kDirkTables[] = {"SDIRK_2_1_2",
+                                              "BILLINGTON_3_3_2",
+                                              "TRBDF2_3_3_2",
+                                              "KVAERNO_4_2_3",
+                                              "ARK324L2SA_DIRK_4_2_3",
+                                              "CASH_5_2_4",
+                                              "CASH_5_3_4",
+                                              "SDIRK_5_3_4",
+                                              "KVAERNO_5_3_4",
+                                              "ARK436L2SA_DIRK_6_3_4",
+                                              "KVAERNO_7_4_5",
+                                              "ARK548L2SA_DIRK_8_4_5",
+                                              "ARK437L2SA_DIRK_7_3_4",
+                                              "ARK548L2SAb_DIRK_8_4_5",
+                                              "ESDIRK324L2SA_4_2_3",
+                                              "ESDIRK325L2SA_5_2_3",
+                                              "ESDIRK32I5L2SA_5_2_3",
+                                              "ESDIRK436L2SA_6_3_4",
+                                              "ESDIRK43I6L2SA_6_3_4",
+                                              "QESDIRK436L2SA_6_3_4",
+                                              "ESDIRK437L2SA_7_3_4",
+                                              "ESDIRK547L2SA_7_4_5",
+                                              "ESDIRK547L2SA2_7_4_5"};
+inline constexpr const char* kErkTables[] = {"HEUN_EULER_2_1_2",     "BOGACKI_SHAMPINE_4_2_3", "ARK324L2SA_ERK_4_2_3",
+                                             "ZONNEVELD_5_3_4",      "ARK436L2SA_ERK_6_3_4",   "SAYFY_ABURUB_6_3_4",
+                                             "CASH_KARP_6_4_5",      "FEHLBERG_6_4_5",         "DORMAND_PRINCE_7_4_5",
+                                             "ARK548L2SA_ERK_8_4_5", "VERNER_8_5_6",           "FEHLBERG_13_7_8",
+                                             "ARK437L2SA_ERK_7_3_4", "ARK548L2SAb_ERK_8_4_5"};
 
 // `s` with the absolute tolerance `atol`: state_atol scales by the same factor, so a
 // tighter run (a compare reference, --atol) is tighter on every state.
 void set_atol(SimulationSettings& s, double atol);
 
 // Reads the "simulation" object at `path` ("/simulation"), reporting every bad field.
-SimulationSettings read_simulation_settings(const nlohmann::json& j, const std::string& path,
-                                            Diagnostics& diags);
+SimulationSettings read_simulation_settings(const nlohmann::json& j, const std::string& path, Diagnostics& diags);
 // The inverse: a "simulation" object that read_simulation_settings reads back to `s`
 // (every setting written; the output interval as the one the run uses).
 nlohmann::json simulation_settings_json(const SimulationSettings& s);
 // Checks ranges and consistency (rtol > 0, t_final > t_start, ...). `path` prefixes the
 // JSON paths ("/simulation"); `what` says where the values came from, for messages.
-void check_simulation_settings(const SimulationSettings& s, const std::string& path,
-                               Diagnostics& diags);
+void check_simulation_settings(const SimulationSettings& s, const std::string& path, Diagnostics& diags);
 
 }  // namespace blocksim

@@ -33,10 +33,17 @@ using Clock = std::chrono::steady_clock;
 // (so the files of a slow run stay current).
 class Recorder {
  public:
-  Recorder(RunContext& d, SimulationResult& r, ResultSink& sink, const LogLayout& layout,
-           const SimulationSettings& s, Clock::time_point wall0)
-      : d_(d), r_(r), sink_(sink), layout_(layout), writer_(sink.as_writer_thread()),
-        limit_(s.state_limit), wall0_(wall0), last_handoff_(wall0), last_progress_(wall0) {
+  Recorder(RunContext& d, SimulationResult& r, ResultSink& sink, const LogLayout& layout, const SimulationSettings& s,
+           Clock::time_point wall0)
+      : d_(d),
+        r_(r),
+        sink_(sink),
+        layout_(layout),
+        writer_(sink.as_writer_thread()),
+        limit_(s.state_limit),
+        wall0_(wall0),
+        last_handoff_(wall0),
+        last_progress_(wall0) {
     const std::size_t cap = rows_per_block(layout.width());
     if (writer_) {  // the writer thread evaluates the rows from their states
       states_ = writer_->begin_states(d.diagram(), layout, cap);
@@ -90,10 +97,9 @@ class Recorder {
     if (!(x.array().abs() <= limit_).all())
       for (Eigen::Index i = 0; i < x.size(); ++i)
         if (!(std::abs(x[i]) <= limit_))
-          throw SimulationError("the solution diverges: " + d_.describe_state(static_cast<int>(i)) +
-                                " = " + fmt_number(x[i]) + " at t = " + fmt_number(t) +
-                                " is beyond state_limit = " + fmt_number(limit_) + hint_ +
-                                " (raise --state-limit if such values are expected)");
+          throw SimulationError("the solution diverges: " + d_.describe_state(static_cast<int>(i)) + " = " +
+                                fmt_number(x[i]) + " at t = " + fmt_number(t) + " is beyond state_limit = " +
+                                fmt_number(limit_) + hint_ + " (raise --state-limit if such values are expected)");
     // The clock is read every 8th call (it costs as much as interpolating the state).
     if ((++calls_ & 7) == 0) now_ = Clock::now();
     const auto now = now_;
@@ -223,7 +229,8 @@ void check_state_tolerances(const SimulationSettings& s, const CompiledDiagram& 
       continue;
     }
     const int n = d.block(b).num_states();
-    if (n == 0) diags.error(at, "block \"" + block + "\" has no states");
+    if (n == 0)
+      diags.error(at, "block \"" + block + "\" has no states");
     else if (tol.size() != 1 && static_cast<int>(tol.size()) != n)
       diags.error(at, std::to_string(tol.size()) + " tolerances for block \"" + block + "\", which has " +
                           std::to_string(n) + " states (give one, or one per state)");
@@ -242,8 +249,9 @@ std::string fixed_step_sample_time_problem(const SimulationSettings& s, const Co
     if (!disc) continue;
     const SampleTime& st = disc->sample_time();
     if (multiple(st.period) && st.period >= dt * (1 - 1e-9) && multiple(st.offset - s.t_start)) continue;
-    return "dt = " + fmt_number(dt) + " of the fixed-step " + s.solver.method + " solver does not divide the sample time " +
-           st.describe() + " of block \"" + d.block_name(b) + "\" (from t_start = " + fmt_number(s.t_start) +
+    return "dt = " + fmt_number(dt) + " of the fixed-step " + s.solver.method +
+           " solver does not divide the sample time " + st.describe() + " of block \"" + d.block_name(b) +
+           "\" (from t_start = " + fmt_number(s.t_start) +
            "): fixed-step solvers step on every sample hit; choose dt = Ts / m";
   }
   return {};
@@ -258,7 +266,8 @@ std::vector<double> state_tolerances(const SimulationSettings& s, const Compiled
     if (tol.size() != 1 && static_cast<int>(tol.size()) != n)
       throw SimulationError("state_atol of block \"" + block + "\" has " + std::to_string(tol.size()) + " values for " +
                             std::to_string(n) + " states");
-    for (int i = 0; i < n; ++i) out[static_cast<std::size_t>(off + i)] = tol.size() == 1 ? tol[0] : tol[static_cast<std::size_t>(i)];
+    for (int i = 0; i < n; ++i)
+      out[static_cast<std::size_t>(off + i)] = tol.size() == 1 ? tol[0] : tol[static_cast<std::size_t>(i)];
   }
   return out;
 }
@@ -272,11 +281,22 @@ namespace {
 class RunLoop {
  public:
   RunLoop(RunContext& ctx, const SimulationSettings& settings, ResultSink& sink, StopToken stop)
-      : ctx_(ctx), diagram_(ctx.diagram()), settings_(settings), sink_(sink), stop_(stop), t0_(settings.t_start),
-        tf_(settings.t_final), h_(settings.effective_output_interval()), grid_(t0_, h_), listed_(settings.output_times),
+      : ctx_(ctx),
+        diagram_(ctx.diagram()),
+        settings_(settings),
+        sink_(sink),
+        stop_(stop),
+        t0_(settings.t_start),
+        tf_(settings.t_final),
+        h_(settings.effective_output_interval()),
+        grid_(t0_, h_),
+        listed_(settings.output_times),
         listed_from_(static_cast<std::size_t>(std::upper_bound(listed_.begin(), listed_.end(), t0_) - listed_.begin())),
-        layout_(LogLayout::of(diagram_)), x_(diagram_.size()),
-        recent_(static_cast<std::size_t>(settings.zeno_events), -1e300), t_(t0_), seg_end_(t0_) {
+        layout_(LogLayout::of(diagram_)),
+        x_(diagram_.size()),
+        recent_(static_cast<std::size_t>(settings.zeno_events), -1e300),
+        t_(t0_),
+        seg_end_(t0_) {
     r_.columns = diagram_.logged_columns();
   }
 
@@ -371,8 +391,10 @@ SimulationResult RunLoop::run() {
   try {
     sink_.finish(r_);
   } catch (const std::exception& e) {
-    if (r_.complete) r_.failure = std::string("cannot write results: ") + e.what();
-    else if (!sink_failed_) r_.failure += std::string("; cannot write results: ") + e.what();
+    if (r_.complete)
+      r_.failure = std::string("cannot write results: ") + e.what();
+    else if (!sink_failed_)
+      r_.failure += std::string("; cannot write results: ") + e.what();
     r_.complete = false;
   }
   return r_;
@@ -383,7 +405,8 @@ void RunLoop::initialize() {
   n_grid_ = listed_.empty() ? static_cast<long>(std::floor((tf_ - t0_) / h_ + 1e-9))
                             : static_cast<long>(listed_.size() - listed_from_);
   Recorder& rec = rec_.emplace(ctx_, r_, sink_, layout_, settings_, wall0_);
-  if (const std::string why = fixed_step_sample_time_problem(settings_, diagram_); !why.empty()) throw SimulationError(why);
+  if (const std::string why = fixed_step_sample_time_problem(settings_, diagram_); !why.empty())
+    throw SimulationError(why);
   SolverSettings solver = settings_.solver;
   solver.max_steps = settings_.effective_max_steps();
   if (!settings_.state_atol.empty()) solver.atol_per_state = state_tolerances(settings_, diagram_);
@@ -392,7 +415,8 @@ void RunLoop::initialize() {
   seg_start_ = t0_;
   hit_tag_.assign(static_cast<std::size_t>(diagram_.num_modes()), 0);
   for (int b = 0; b < diagram_.num_blocks(); ++b)
-    if (dynamic_cast<const DiscreteBlock*>(&diagram_.block(b))) hit_tag_[static_cast<std::size_t>(diagram_.mode_offset(b))] = 1;
+    if (dynamic_cast<const DiscreteBlock*>(&diagram_.block(b)))
+      hit_tag_[static_cast<std::size_t>(diagram_.mode_offset(b))] = 1;
   x_before_.resize(x_.size());
   modes_before_.resize(hit_tag_.size());
 }
@@ -405,8 +429,10 @@ void RunLoop::advance_segment(std::size_t s) {
     ctx_.update_modes(t0_, x_, nullptr);
     rec.record(t0_, x_, 0, RowKind::sample);
   }
-  if (go_on_) integ_->extend(seg_end_);
-  else integ_->start(seg_start_, x_, seg_end_);
+  if (go_on_)
+    integ_->extend(seg_end_);
+  else
+    integ_->start(seg_start_, x_, seg_end_);
   go_on_ = false;
   for (; k_ <= n_grid_; ++k_) {
     const double g = grid_at(k_);
@@ -446,7 +472,8 @@ void RunLoop::take_breakpoint(std::size_t s, long k_here, bool hit) {
   ctx_.update_modes(seg_end_, x_, nullptr);
   if (hit) {
     go_on_ = (x_.array() == x_before_.array()).all();
-    for (std::size_t m = 0; go_on_ && m < hit_tag_.size(); ++m) go_on_ = hit_tag_[m] || ctx_.modes()[m] == modes_before_[m];
+    for (std::size_t m = 0; go_on_ && m < hit_tag_.size(); ++m)
+      go_on_ = hit_tag_[m] || ctx_.modes()[m] == modes_before_[m];
     if (k_here >= 0) rec.record(grid_at(k_here), x_, k_here, RowKind::sample);
     ++r_.sample_hits;
   } else {

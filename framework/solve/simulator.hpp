@@ -25,20 +25,20 @@ struct SimulationResult {
   // The rows, when the run kept them in memory (a MemorySink; simulate() without a sink).
   std::vector<std::string> columns;  // logged signal elements (without "t")
   std::vector<double> times;
-  std::vector<RowKind> kinds;        // per row: a sample, or the row before / after an event
-  std::vector<double> values;        // row-major, columns.size() per row (NaN: not due)
-  std::size_t row_count = 0;         // rows recorded (also when they streamed to a sink)
+  std::vector<RowKind> kinds;  // per row: a sample, or the row before / after an event
+  std::vector<double> values;  // row-major, columns.size() per row (NaN: not due)
+  std::size_t row_count = 0;   // rows recorded (also when they streamed to a sink)
   bool complete = false;
-  std::string failure;               // why the run stopped early
+  std::string failure;  // why the run stopped early
   double t_reached = 0.0;
   SolverStats stats;
-  long rhs_evals = 0;                // right-hand-side calls counted by the engine
-  long time_events = 0;              // breakpoints passed (sample hits not counted)
-  long sample_hits = 0;              // instants where discrete blocks sampled (and nothing else happened)
-  long state_events = 0;             // zero crossings located
+  long rhs_evals = 0;              // right-hand-side calls counted by the engine
+  long time_events = 0;            // breakpoints passed (sample hits not counted)
+  long sample_hits = 0;            // instants where discrete blocks sampled (and nothing else happened)
+  long state_events = 0;           // zero crossings located
   std::vector<EventCount> events;  // per block and zero-crossing name
-  Eigen::VectorXd x_final;           // the state where the run ended (t_reached)
-  double wall_time = 0.0;            // integration only, seconds
+  Eigen::VectorXd x_final;         // the state where the run ended (t_reached)
+  double wall_time = 0.0;          // integration only, seconds
   std::size_t rows() const { return row_count; }
   double at(std::size_t row, std::size_t col) const { return values[row * columns.size() + col]; }
   int column(const std::string& name) const;  // -1 when absent

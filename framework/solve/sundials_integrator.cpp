@@ -118,14 +118,16 @@ class SundialsIntegrator final : public Integrator {
     if (implicit_ && n_ > 0) {
       // The Newton matrix: assembled from the blocks (dense or KLU), or CVODE's differences.
       if (s.jacobian == "analytic" && sys.has_jacobian()) pattern_ = &sys.jacobian_pattern();
-      sparse_ = pattern_ && (s.linear_solver == "klu" ||
-                             (s.linear_solver == "auto" && n_ >= SolverSettings::kAutoSparseStates &&
-                              pattern_->density() <= SolverSettings::kAutoSparseDensity));
+      sparse_ = pattern_ &&
+                (s.linear_solver == "klu" || (s.linear_solver == "auto" && n_ >= SolverSettings::kAutoSparseStates &&
+                                              pattern_->density() <= SolverSettings::kAutoSparseDensity));
       if (!sparse_ && n_ > kMaxDenseStates)
-        throw SimulationError("the diagram has " + std::to_string(n_) + " states; BDF's dense Newton matrix would need " +
-                              fmt_number(8.0 * n_ * n_ / 1e9) + " GB and a dense factorisation per Jacobian. Try "
+        throw SimulationError("the diagram has " + std::to_string(n_) +
+                              " states; BDF's dense Newton matrix would need " + fmt_number(8.0 * n_ * n_ / 1e9) +
+                              " GB and a dense factorisation per Jacobian. Try "
                               "--linear-solver klu (sparse; with the analytic Jacobian), --solver adams (no matrix), "
-                              "rk4 or euler; dense BDF is for up to " + std::to_string(kMaxDenseStates) + " states");
+                              "rk4 or euler; dense BDF is for up to " +
+                              std::to_string(kMaxDenseStates) + " states");
       if (pattern_) values_.assign(static_cast<std::size_t>(pattern_->nnz()), 0.0);
     }
     nroots_ = sys.num_roots();
@@ -158,8 +160,10 @@ class SundialsIntegrator final : public Integrator {
   void start(double t0, const Eigen::Ref<const Eigen::VectorXd>& x0, double t_stop) override {
     Eigen::Map<Eigen::VectorXd>(data_of(y_), n_) = x0;
     if (!initialised_) {
-      if constexpr (kArk) init_arkode(t0);
-      else init_cvode(t0);
+      if constexpr (kArk)
+        init_arkode(t0);
+      else
+        init_cvode(t0);
       initialised_ = true;
     } else {
       accumulate();
@@ -214,8 +218,8 @@ class SundialsIntegrator final : public Integrator {
         int flag = run_steps_ >= s_.max_steps ? Api::kTooMuchWork : Api::evolve(mem_, t_stop_, y_, &t_reached);
         if (flag != Api::kTooMuchWork) ++run_steps_;
         if (flag == Api::kTooMuchWork && error_text_.empty())
-          error_text_ = "the run took max_steps = " + std::to_string(s_.max_steps) + " internal steps by t = " + fmt_number(tn_) +
-                        " (the limit counts the steps of the whole run)";
+          error_text_ = "the run took max_steps = " + std::to_string(s_.max_steps) +
+                        " internal steps by t = " + fmt_number(tn_) + " (the limit counts the steps of the whole run)";
         if (flag < 0) {
           double tcur = t_, hlast = 0.0;
           Api::current_time(mem_, &tcur);
@@ -263,7 +267,8 @@ class SundialsIntegrator final : public Integrator {
         check_flag(CVodeGetCurrentTime(mem_, &dense_.tn), "CVodeGetCurrentTime");
         check_flag(CVodeGetLastStep(mem_, &dense_.h), "CVodeGetLastStep");
         check_flag(CVodeGetLastOrder(mem_, &q), "CVodeGetLastOrder");
-        if (q < 1 || q + 1 > NordsieckStep::kMaxVectors) throw SimulationError("CVODE: order " + std::to_string(q) + " out of range");
+        if (q < 1 || q + 1 > NordsieckStep::kMaxVectors)
+          throw SimulationError("CVODE: order " + std::to_string(q) + " out of range");
         if (q > noted_q_) {
           if (!noter_) {
             noter_ = check_ptr(N_VNewEmpty(ctx_), "N_VNewEmpty");
@@ -273,8 +278,9 @@ class SundialsIntegrator final : public Integrator {
           }
           noted_ = 0;
           check_flag(CVodeGetDky(mem_, dense_.tn, 0, noter_), "GetDky");
-          if (noted_ != q + 1) throw SimulationError("CVODE: the dense output combined " + std::to_string(noted_) +
-                                                     " vectors at order " + std::to_string(q));
+          if (noted_ != q + 1)
+            throw SimulationError("CVODE: the dense output combined " + std::to_string(noted_) + " vectors at order " +
+                                  std::to_string(q));
           noted_q_ = q;
         }
         dense_.q = q;
@@ -295,7 +301,8 @@ class SundialsIntegrator final : public Integrator {
     return s;
   }
   static void check_flag(int flag, const char* call) {
-    if (flag < 0) throw SimulationError(std::string(kArk ? "ARKODE: " : "CVODE: ") + call + " failed with " + flag_name(flag));
+    if (flag < 0)
+      throw SimulationError(std::string(kArk ? "ARKODE: " : "CVODE: ") + call + " failed with " + flag_name(flag));
   }
   // Tolerances as the package wants them (it keeps a copy of a vector).
   template <class Scalar, class Vector>
@@ -314,7 +321,8 @@ class SundialsIntegrator final : public Integrator {
   void make_linear_solver() {
     const sunindextype n = std::max<sunindextype>(n_, 1);
     if (sparse_) {
-      A_ = check_ptr(SUNSparseMatrix(n, n, static_cast<sunindextype>(pattern_->nnz()), CSC_MAT, ctx_), "SUNSparseMatrix");
+      A_ = check_ptr(SUNSparseMatrix(n, n, static_cast<sunindextype>(pattern_->nnz()), CSC_MAT, ctx_),
+                     "SUNSparseMatrix");
       ls_ = check_ptr(SUNLinSol_KLU(y_, A_, ctx_), "SUNLinSol_KLU");
     } else {
       A_ = check_ptr(SUNDenseMatrix(n, n, ctx_), "SUNDenseMatrix");
@@ -377,9 +385,12 @@ class SundialsIntegrator final : public Integrator {
 
   // The tuning both packages take (0: their default).
   void set_common_tuning() {
-    if (s_.max_nonlinear_iters > 0) check_flag(Api::max_nonlin_iters(mem_, s_.max_nonlinear_iters), "SetMaxNonlinIters");
-    if (s_.nonlinear_conv_coef > 0) check_flag(Api::nonlin_conv_coef(mem_, s_.nonlinear_conv_coef), "SetNonlinConvCoef");
-    if (s_.max_error_test_fails > 0) check_flag(Api::max_err_test_fails(mem_, s_.max_error_test_fails), "SetMaxErrTestFails");
+    if (s_.max_nonlinear_iters > 0)
+      check_flag(Api::max_nonlin_iters(mem_, s_.max_nonlinear_iters), "SetMaxNonlinIters");
+    if (s_.nonlinear_conv_coef > 0)
+      check_flag(Api::nonlin_conv_coef(mem_, s_.nonlinear_conv_coef), "SetNonlinConvCoef");
+    if (s_.max_error_test_fails > 0)
+      check_flag(Api::max_err_test_fails(mem_, s_.max_error_test_fails), "SetMaxErrTestFails");
   }
 
   // ARKStep: the method's right-hand side implicit (DIRK) or explicit (ERK).
@@ -392,8 +403,9 @@ class SundialsIntegrator final : public Integrator {
     check_flag(ARKStepSetErrHandlerFn(mem_, &SundialsIntegrator::error_callback, this), "ARKStepSetErrHandlerFn");
     tolerances(ARKStepSStolerances, ARKStepSVtolerances);
     const std::string table = arkode_table(s_);
-    check_flag(ARKStepSetTableName(mem_, dirk ? table.c_str() : "ARKODE_DIRK_NONE", dirk ? "ARKODE_ERK_NONE" : table.c_str()),
-               "ARKStepSetTableName");
+    check_flag(
+        ARKStepSetTableName(mem_, dirk ? table.c_str() : "ARKODE_DIRK_NONE", dirk ? "ARKODE_ERK_NONE" : table.c_str()),
+        "ARKStepSetTableName");
     if (dirk) {
       make_linear_solver();
       check_flag(ARKStepSetLinearSolver(mem_, linear_solver(), A_), "ARKStepSetLinearSolver");
@@ -411,7 +423,6 @@ class SundialsIntegrator final : public Integrator {
   }
 
  public:
-
   double current_time() const override { return t_; }
 
   SolverStats stats() const override {
@@ -496,7 +507,8 @@ class SundialsIntegrator final : public Integrator {
         std::copy(self->values_.begin(), self->values_.end(), SUNSparseMatrix_Data(J));
       } else {
         double* a = SUNDenseMatrix_Data(J);
-        const auto ld = static_cast<std::size_t>(SUNDenseMatrix_LData(J)) / static_cast<std::size_t>(std::max(self->n_, 1));
+        const auto ld =
+            static_cast<std::size_t>(SUNDenseMatrix_LData(J)) / static_cast<std::size_t>(std::max(self->n_, 1));
         std::fill(a, a + SUNDenseMatrix_LData(J), 0.0);
         for (int c = 0; c < p.n; ++c)
           for (int k = p.colptr[static_cast<std::size_t>(c)]; k < p.colptr[static_cast<std::size_t>(c) + 1]; ++k)
@@ -531,19 +543,24 @@ class SundialsIntegrator final : public Integrator {
   }
 
   std::string method_label() const {
-    if constexpr (kArk) return std::string("ARKODE ") + (s_.method == "dirk" ? "DIRK " : "ERK ") + arkode_table(s_).substr(7);
-    else return s_.method == "adams" ? "CVODE Adams" : "CVODE BDF";
+    if constexpr (kArk)
+      return std::string("ARKODE ") + (s_.method == "dirk" ? "DIRK " : "ERK ") + arkode_table(s_).substr(7);
+    else
+      return s_.method == "adams" ? "CVODE Adams" : "CVODE BDF";
   }
 
   std::string failure_message(int flag, double t, double h) const {
-    std::string m = method_label() + " failed at t = " + fmt_number(t) + " (last step size " + fmt_number(h) + "): " + flag_name(flag);
+    std::string m = method_label() + " failed at t = " + fmt_number(t) + " (last step size " + fmt_number(h) +
+                    "): " + flag_name(flag);
     if (!error_text_.empty()) m += ": " + error_text_;
     if (!fault_.empty()) m += "; the right-hand side failed on the way: " + fault_;
     const bool explicit_method = s_.method == "adams" || s_.method == "erk";
     if (flag == Api::kTooMuchWork)
-      m += explicit_method ? ". Try: the bdf solver (or dirk) if the diagram is stiff (`blocksim stiffness` says), looser tolerances, "
+      m += explicit_method ? ". Try: the bdf solver (or dirk) if the diagram is stiff (`blocksim stiffness` says), "
+                             "looser tolerances, "
                              "or a larger max_steps (--max-steps)"
-                           : ". Try: a larger max_steps (--max-steps) or looser tolerances; many steps with an implicit method point "
+                           : ". Try: a larger max_steps (--max-steps) or looser tolerances; many steps with an "
+                             "implicit method point "
                              "at a fast oscillation, a chattering switch (see the events count) or a blow-up";
     else if (flag == Api::kTooMuchAcc)
       m += ". Try: looser tolerances (--rtol, --atol)";
@@ -609,14 +626,14 @@ class SundialsIntegrator final : public Integrator {
   SUNNonlinearSolver nls_ = nullptr;
   void* mem_ = nullptr;
   bool initialised_ = false;
-  double t_ = 0.0;       // the time of the last solution returned
-  double tn_ = 0.0;      // how far CVODE has stepped (interpolation is valid back to its last step)
-  double t_stop_ = 0.0;  // the segment end
+  double t_ = 0.0;             // the time of the last solution returned
+  double tn_ = 0.0;            // how far CVODE has stepped (interpolation is valid back to its last step)
+  double t_stop_ = 0.0;        // the segment end
   bool root_pending_ = false;  // a zero crossing found beyond the last output time
   double root_t_ = 0.0;
   Eigen::VectorXd root_y_;
   long restarts_ = 0;
-  long run_steps_ = 0;  // internal steps taken in this run, every segment
+  long run_steps_ = 0;           // internal steps taken in this run, every segment
   NordsieckStep dense_;          // the last step's polynomial, when asked for (nordsieck())
   N_Vector noter_ = nullptr;     // notes where zn is (nordsieck()); holds no values
   int noted_q_ = 0, noted_ = 0;  // the highest order whose vectors are noted; vectors noted

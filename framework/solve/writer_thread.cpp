@@ -91,7 +91,9 @@ bool StateBlock::add_step(const NordsieckStep& p) {
   step_q_[k] = p.q;
   step_at_[k] = arena_used_;
   double* to = arena_.get() + arena_used_;
-  for (int j = 0; j <= p.q; ++j) std::memcpy(to + static_cast<std::size_t>(j) * static_cast<std::size_t>(nx_), p.zn[j], sizeof(double) * static_cast<std::size_t>(nx_));
+  for (int j = 0; j <= p.q; ++j)
+    std::memcpy(to + static_cast<std::size_t>(j) * static_cast<std::size_t>(nx_), p.zn[j],
+                sizeof(double) * static_cast<std::size_t>(nx_));
   arena_used_ += need;
   last_serial_ = p.serial;
   // The next step's lines, for writing (see prefetch_next()), as many as this one took.
@@ -101,7 +103,8 @@ bool StateBlock::add_step(const NordsieckStep& p) {
 }
 
 void StateBlock::append_in_step(double t, long grid, RowKind kind, const int* modes, double seg_end) {
-  if (n_ >= capacity_ || n_steps_ == 0) throw std::length_error("StateBlock::append_in_step on a full block or without a step");
+  if (n_ >= capacity_ || n_steps_ == 0)
+    throw std::length_error("StateBlock::append_in_step on a full block or without a step");
   begin_row(t, grid, kind, modes, seg_end, static_cast<int>(n_steps_ - 1));
   prefetch_next();
 }
@@ -111,7 +114,8 @@ const double* StateBlock::state(std::size_t i, double* scratch) const {
   if (k < 0) return x(i);
   const std::size_t ks = static_cast<std::size_t>(k);
   const double* zn[NordsieckStep::kMaxVectors];
-  for (int j = 0; j <= step_q_[ks]; ++j) zn[j] = arena_.get() + step_at_[ks] + static_cast<std::size_t>(j) * static_cast<std::size_t>(nx_);
+  for (int j = 0; j <= step_q_[ks]; ++j)
+    zn[j] = arena_.get() + step_at_[ks] + static_cast<std::size_t>(j) * static_cast<std::size_t>(nx_);
   nordsieck_value(step_tn_[ks], step_h_[ks], step_q_[ks], zn, nx_, t_[i], scratch);
   return scratch;
 }
@@ -188,7 +192,7 @@ static_assert(std::is_nothrow_move_constructible_v<StateBlock> && std::is_nothro
 struct WriterThread::State {
   std::unique_ptr<RunContext> ctx;
   LogLayout layout;
-  RowBlock rows;  // evaluated rows, written to the inner sink when full (or on a flush)
+  RowBlock rows;          // evaluated rows, written to the inner sink when full (or on a flush)
   std::vector<double> x;  // a row's state, interpolated in its step
   // Up to `buffers` blocks, made when the solver first needs one more (a block the writer
   // has not given back yet): when the writer keeps pace a run uses a few, and an unused
@@ -206,7 +210,7 @@ struct WriterThread::State {
   std::exception_ptr error;
   bool closing = false;
   bool flush_requested = false;  // drain(): write the rows held once the queue is empty
-  bool busy = false;  // evaluating or writing a block (not napping)
+  bool busy = false;             // evaluating or writing a block (not napping)
   std::chrono::steady_clock::time_point last_write = std::chrono::steady_clock::now();
   std::chrono::microseconds nap{250};
   std::mutex m;

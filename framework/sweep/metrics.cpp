@@ -16,7 +16,9 @@ std::vector<int> signal_columns(const std::string& signal, const std::vector<std
   const bool element = signal.find('[') != std::string::npos;
   for (std::size_t c = 0; c < columns.size(); ++c) {
     const std::string& col = columns[c];
-    if (element ? col == signal : (col.size() > signal.size() && col.compare(0, signal.size(), signal) == 0 && col[signal.size()] == '['))
+    if (element
+            ? col == signal
+            : (col.size() > signal.size() && col.compare(0, signal.size(), signal) == 0 && col[signal.size()] == '['))
       out.push_back(static_cast<int>(c));
   }
   return out;
@@ -24,14 +26,16 @@ std::vector<int> signal_columns(const std::string& signal, const std::vector<std
 
 }  // namespace
 
-std::vector<std::string> metric_columns(const std::vector<MetricSpec>& metrics, const std::vector<std::string>& columns) {
+std::vector<std::string> metric_columns(const std::vector<MetricSpec>& metrics,
+                                        const std::vector<std::string>& columns) {
   std::vector<std::string> out;
   for (const auto& m : metrics) {
     const auto cols = signal_columns(m.signal, columns);
     if (cols.empty())
       throw InputError("metric \"" + m.name + "\" (" + m.where + "): the diagram has no logged signal \"" + m.signal +
                        "\" (`blocksim signals DIAGRAM` lists them; an element is block.port[i], from 0)");
-    if (cols.size() == 1) out.push_back(m.name);
+    if (cols.size() == 1)
+      out.push_back(m.name);
     else
       for (std::size_t i = 0; i < cols.size(); ++i) out.push_back(m.name + "[" + std::to_string(i) + "]");
   }
@@ -53,7 +57,8 @@ void MetricsSink::add(Acc& a, double t, double x) {
   const MetricSpec& m = *a.m;
   if (m.kind == MetricKind::at) {  // independent of the window
     if (a.done) return;
-    if (t == m.time) a.value = x;  // a later row at the same time (after an event) wins
+    if (t == m.time)
+      a.value = x;  // a later row at the same time (after an event) wins
     else if (t > m.time) {
       if (std::isnan(a.value) && a.have_prev && a.t_prev < m.time)
         a.value = a.x_prev + (x - a.x_prev) * (m.time - a.t_prev) / (t - a.t_prev);
@@ -68,9 +73,15 @@ void MetricsSink::add(Acc& a, double t, double x) {
   if (a.n == 0) a.t_first = t;
   ++a.n;
   switch (m.kind) {
-    case MetricKind::max_abs: a.value = a.n == 1 ? std::abs(x) : std::max(a.value, std::abs(x)); break;
-    case MetricKind::max: a.value = a.n == 1 ? x : std::max(a.value, x); break;
-    case MetricKind::min: a.value = a.n == 1 ? x : std::min(a.value, x); break;
+    case MetricKind::max_abs:
+      a.value = a.n == 1 ? std::abs(x) : std::max(a.value, std::abs(x));
+      break;
+    case MetricKind::max:
+      a.value = a.n == 1 ? x : std::max(a.value, x);
+      break;
+    case MetricKind::min:
+      a.value = a.n == 1 ? x : std::min(a.value, x);
+      break;
     case MetricKind::mean:
     case MetricKind::rms: {
       const double y = m.kind == MetricKind::rms ? x * x : x;
@@ -78,7 +89,9 @@ void MetricsSink::add(Acc& a, double t, double x) {
       a.x_prev = y;
       break;
     }
-    case MetricKind::final_value: a.value = x; break;
+    case MetricKind::final_value:
+      a.value = x;
+      break;
     case MetricKind::settling_time:
       if (std::abs(x - m.target) > m.band) {
         a.outside_now = true;
@@ -88,7 +101,8 @@ void MetricsSink::add(Acc& a, double t, double x) {
         a.value = t;  // inside from here on, unless a later row leaves the band
       }
       break;
-    case MetricKind::at: break;
+    case MetricKind::at:
+      break;
   }
   a.t_prev = t;
   a.have_prev = true;
@@ -130,7 +144,8 @@ std::vector<double> MetricsSink::values() const {
       case MetricKind::settling_time:
         v.push_back(a.outside_now ? std::numeric_limits<double>::infinity() : a.value);
         break;
-      default: v.push_back(a.value);
+      default:
+        v.push_back(a.value);
     }
   }
   return v;

@@ -28,7 +28,8 @@ namespace blocksim {
 
 // The summary's metric columns of `metrics` for a diagram logging `columns`; throws
 // InputError naming the metric when a signal is not logged or has no such element.
-std::vector<std::string> metric_columns(const std::vector<MetricSpec>& metrics, const std::vector<std::string>& columns);
+std::vector<std::string> metric_columns(const std::vector<MetricSpec>& metrics,
+                                        const std::vector<std::string>& columns);
 
 class MetricsSink final : public ResultSink {
  public:

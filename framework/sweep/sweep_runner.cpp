@@ -128,7 +128,8 @@ SummaryText read_summary(const fs::path& file) {
     if (line.empty()) continue;
     long run = -1;
     const auto comma = line.find(',');
-    const auto res = std::from_chars(line.data(), line.data() + (comma == std::string::npos ? line.size() : comma), run);
+    const auto res =
+        std::from_chars(line.data(), line.data() + (comma == std::string::npos ? line.size() : comma), run);
     if (res.ec != std::errc() || run < 0)
       throw InputError(file.string() + ": a row does not start with a run index: \"" + safe_snippet(line, 60) + "\"");
     s.rows[run] = line;
@@ -265,8 +266,9 @@ std::pair<long, long> parse_shard(const std::string& text) {
     const char* id = std::getenv("SLURM_ARRAY_TASK_ID");
     const char* count = std::getenv("SLURM_ARRAY_TASK_COUNT");
     if (!id || !count)
-      throw InputError("--shard slurm: SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT are not set (is this a Slurm job "
-                       "array task? submit with sbatch --array=0-(N-1))");
+      throw InputError(
+          "--shard slurm: SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT are not set (is this a Slurm job "
+          "array task? submit with sbatch --array=0-(N-1))");
     const char* min = std::getenv("SLURM_ARRAY_TASK_MIN");
     k = number(id, "SLURM_ARRAY_TASK_ID") - (min ? number(min, "SLURM_ARRAY_TASK_MIN") : 0);
     n = number(count, "SLURM_ARRAY_TASK_COUNT");
@@ -277,8 +279,8 @@ std::pair<long, long> parse_shard(const std::string& text) {
     n = number(text.substr(slash + 1), "N");
   }
   if (n < 1 || k < 0 || k >= n)
-    throw InputError("--shard " + text + ": the shard index must be in 0 .. N-1 for N >= 1 (got " + std::to_string(k) + " of " +
-                     std::to_string(n) + ")");
+    throw InputError("--shard " + text + ": the shard index must be in 0 .. N-1 for N >= 1 (got " + std::to_string(k) +
+                     " of " + std::to_string(n) + ")");
   return {k, n};
 }
 
@@ -409,8 +411,13 @@ void SweepRun::check_axes() const {
   for (const auto* axes : {&spec.grid, &spec.random})
     for (const auto& a : *axes) {
       std::vector<double> candidates;
-      if (!a.random) candidates.assign(a.values.begin(), a.values.begin() + static_cast<std::ptrdiff_t>(std::min<std::size_t>(10, a.values.size())));
-      else candidates.push_back(a.dist == Distribution::uniform ? 0.5 * (a.a + a.b) : a.dist == Distribution::normal ? a.a : std::exp(a.a));
+      if (!a.random)
+        candidates.assign(a.values.begin(),
+                          a.values.begin() + static_cast<std::ptrdiff_t>(std::min<std::size_t>(10, a.values.size())));
+      else
+        candidates.push_back(a.dist == Distribution::uniform  ? 0.5 * (a.a + a.b)
+                             : a.dist == Distribution::normal ? a.a
+                                                              : std::exp(a.a));
       std::string first_error;
       bool loads = false;
       for (double v : candidates) {
@@ -421,12 +428,14 @@ void SweepRun::check_axes() const {
           loads = true;
           break;
         } catch (const InputError& e) {
-          if (first_error.empty()) first_error = std::string("with ") + a.name + " = " + number_text(v) + ":\n" + e.what();
+          if (first_error.empty())
+            first_error = std::string("with ") + a.name + " = " + number_text(v) + ":\n" + e.what();
         }
       }
       if (!loads)
         throw InputError("axis \"" + a.name + "\" (" + a.where + "): the diagram loads with none of " +
-                         (a.random ? std::string("its distribution's centre") : "its first " + std::to_string(candidates.size()) + " value(s)") +
+                         (a.random ? std::string("its distribution's centre")
+                                   : "its first " + std::to_string(candidates.size()) + " value(s)") +
                          "; " + first_error);
     }
 }
@@ -457,7 +466,8 @@ void SweepRun::choose_columns() {
            {"spec", spec_json},
            {"spec_sha256", spec_digest(spec_json)},
            {"spec_file", spec.file},
-           {"diagram", {{"file", opt_.diagram}, {"sha256", probe.spec.sources.empty() ? "" : probe.spec.sources.front().sha256}}},
+           {"diagram",
+            {{"file", opt_.diagram}, {"sha256", probe.spec.sources.empty() ? "" : probe.spec.sources.front().sha256}}},
            {"set", json::object()},
            {"runs_total", out.runs_total},
            {"shard", {{"index", opt_.shard_index}, {"count", opt_.shard_count}}},
@@ -474,14 +484,16 @@ void SweepRun::open_folder() {
   fs::create_directories(opt.out, ec);
   if (!fs::is_directory(opt.out, ec)) throw OutputError("cannot create the folder " + opt.out.string());
   if (something_at(opt.out / ".blocksim-manifest") || something_at(opt.out / "stats.json"))
-    throw OutputError(opt.out.string() + " is a run's results folder (it holds .blocksim-manifest or stats.json): "
+    throw OutputError(opt.out.string() +
+                      " is a run's results folder (it holds .blocksim-manifest or stats.json): "
                       "the sweep's files would mix with the run's; choose another --out");
   lock_.emplace(opt.out);
   summary_path_ = opt.out / "summary.csv";
   summary_ = SummaryText{header_, {}};
   resume_or_clear(read_old_info());
   for (auto it = summary_.rows.begin(); it != summary_.rows.end();)  // rows of other shards are not ours
-    it = (it->first % opt.shard_count != opt.shard_index || it->first >= out_.runs_total) ? summary_.rows.erase(it) : std::next(it);
+    it = (it->first % opt.shard_count != opt.shard_index || it->first >= out_.runs_total) ? summary_.rows.erase(it)
+                                                                                          : std::next(it);
   write_file_atomically(opt.out / "sweep.json", info_.dump(2) + "\n");
   // Append as runs finish: the sorted file replaces this one at the end.
   write_summary_files(opt.out, out_.columns, summary_, timings_);
@@ -507,7 +519,8 @@ json SweepRun::read_old_info() const {
   } else {
     for (const char* f : {"summary.csv", "summary.h5", "timings.csv"})
       if (something_at(opt.out / f))
-        throw OutputError(opt.out.string() + " holds " + f + " but no sweep.json: blocksim removes only the files "
+        throw OutputError(opt.out.string() + " holds " + f +
+                          " but no sweep.json: blocksim removes only the files "
                           "a sweep of its own wrote; move it away or choose another --out");
   }
   return old_info;
@@ -520,13 +533,14 @@ void SweepRun::resume_or_clear(const json& old) {
   if (opt.resume && something_at(summary_path)) {
     if (!old.is_object() || old.value("spec_sha256", "") != info["spec_sha256"] || old["shard"] != info["shard"] ||
         old["set"] != info["set"])
-      throw InputError("--resume: " + opt.out.string() + " holds another sweep (its sweep.json has a different spec, --set or "
+      throw InputError("--resume: " + opt.out.string() +
+                       " holds another sweep (its sweep.json has a different spec, --set or "
                        "shard); run into another --out, or without --resume to start again");
     // The runs already in the summary were made from the files the sweep read then: each
     // of them (the diagram, its subsystems, plugins, URDFs, data files) must be unchanged.
     if (!old.contains("sources") || old["sources"] != info["sources"])
-      throw InputError("--resume: the diagram or a file it reads changed since " + opt.out.string() +
-                       " was started (" + changed_source(old.value("sources", json::array()), info["sources"]) +
+      throw InputError("--resume: the diagram or a file it reads changed since " + opt.out.string() + " was started (" +
+                       changed_source(old.value("sources", json::array()), info["sources"]) +
                        "); the runs already there were made from the old files: run without --resume to start again");
     summary_ = read_summary(summary_path);
     if (summary_.header != header_)
@@ -542,8 +556,10 @@ void SweepRun::run_all() {
   const SweepOptions& opt = opt_;
   for (long i = opt.shard_index; i < out.runs_total; i += opt.shard_count) {
     ++out.runs_selected;
-    if (summary_.rows.count(i)) ++out.resumed;
-    else todo_.push_back(i);
+    if (summary_.rows.count(i))
+      ++out.resumed;
+    else
+      todo_.push_back(i);
   }
   for (const auto& [run, line] : summary_.rows)
     if (csv_split(line).size() > spec_.grid.size() + spec_.random.size() + 1 &&
@@ -614,56 +630,59 @@ std::string SweepRun::run_one(long run, bool& failed, bool& interrupted) const {
   const SweepOptions& opt = opt_;
   const std::vector<std::string>& metric_cols = metric_cols_;
   const int width = width_;
-      const std::vector<double> values = spec.values(run);
-      std::string failure;
-      SimulationResult r;
-      std::vector<double> metric_values;
-      try {
-        LoadOptions lo = base_;
-        lo.set = run_overrides(run);
-        LoadedDiagram d = load_diagram(opt.diagram, registry_, lo);
-        if (metric_columns(spec.metrics, d.diagram->logged_columns()) != metric_cols)
-          throw InputError("the metrics' signals have other sizes in this run than in the nominal diagram");
-        MetricsSink metrics(spec.metrics);
-        if (spec.keep_signals) {
-          std::string idx = std::to_string(run);
-          idx.insert(0, static_cast<std::size_t>(std::max(0, width - static_cast<int>(idx.size()))), '0');
-          RunDescription desc;
-          desc.diagram_name = d.spec.name;
-          desc.diagram_file = opt.diagram;
-          desc.diagram_text = d.spec.text;
-          desc.settings = d.spec.simulation;
-          desc.flat_diagram_text = flattened_diagram_json(d.spec, d.spec.simulation).dump(2) + "\n";
-          desc.sources = d.spec.sources;
-          desc.formats = spec.formats.empty() ? std::vector<std::string>{"csv"} : spec.formats;
-          ResultsFolder folder(opt.out / "runs" / idx, desc);
-          folder.add_sink(metrics);
-          r = simulate(*d.diagram, d.spec.simulation, folder.sink(), opt.stop);
-          folder.finish(r);
-        } else {
-          r = simulate(*d.diagram, d.spec.simulation, metrics, opt.stop);
-        }
-        if (!r.complete && opt.stop.stop_requested()) {  // interrupted: not a result
-          interrupted = true;
-          return "";
-        }
-        if (r.complete) metric_values = metrics.values();
-        else failure = r.failure;
-      } catch (const InputError& e) {
-        failure = "bad input: " + first_problem(e);
-      } catch (const std::exception& e) {
-        failure = std::string("error: ") + e.what();
-      }
-      std::string line = std::to_string(run);
-      for (double v : values) line += "," + number_text(v);
-      line += failure.empty() ? ",1," : ",0," + csv_field(failure);
-      const bool ran = failure.rfind("bad input: ", 0) != 0 && failure.rfind("error: ", 0) != 0;
-      line += "," + (ran ? number_text(r.t_reached) : std::string()) + "," + (ran ? std::to_string(r.stats.steps) : "") + "," +
-              (ran ? std::to_string(r.rhs_evals) : "") + "," + (ran ? std::to_string(r.time_events + r.state_events) : "");
-      for (std::size_t c = 0; c < metric_cols.size(); ++c)
-        line += "," + (c < metric_values.size() ? number_text(metric_values[c]) : std::string());
-      failed = !failure.empty();
-      return line;
+  const std::vector<double> values = spec.values(run);
+  std::string failure;
+  SimulationResult r;
+  std::vector<double> metric_values;
+  try {
+    LoadOptions lo = base_;
+    lo.set = run_overrides(run);
+    LoadedDiagram d = load_diagram(opt.diagram, registry_, lo);
+    if (metric_columns(spec.metrics, d.diagram->logged_columns()) != metric_cols)
+      throw InputError("the metrics' signals have other sizes in this run than in the nominal diagram");
+    MetricsSink metrics(spec.metrics);
+    if (spec.keep_signals) {
+      std::string idx = std::to_string(run);
+      idx.insert(0, static_cast<std::size_t>(std::max(0, width - static_cast<int>(idx.size()))), '0');
+      RunDescription desc;
+      desc.diagram_name = d.spec.name;
+      desc.diagram_file = opt.diagram;
+      desc.diagram_text = d.spec.text;
+      desc.settings = d.spec.simulation;
+      desc.flat_diagram_text = flattened_diagram_json(d.spec, d.spec.simulation).dump(2) + "\n";
+      desc.sources = d.spec.sources;
+      desc.formats = spec.formats.empty() ? std::vector<std::string>{"csv"} : spec.formats;
+      ResultsFolder folder(opt.out / "runs" / idx, desc);
+      folder.add_sink(metrics);
+      r = simulate(*d.diagram, d.spec.simulation, folder.sink(), opt.stop);
+      folder.finish(r);
+    } else {
+      r = simulate(*d.diagram, d.spec.simulation, metrics, opt.stop);
+    }
+    if (!r.complete && opt.stop.stop_requested()) {  // interrupted: not a result
+      interrupted = true;
+      return "";
+    }
+    if (r.complete)
+      metric_values = metrics.values();
+    else
+      failure = r.failure;
+  } catch (const InputError& e) {
+    failure = "bad input: " + first_problem(e);
+  } catch (const std::exception& e) {
+    failure = std::string("error: ") + e.what();
+  }
+  std::string line = std::to_string(run);
+  for (double v : values) line += "," + number_text(v);
+  line += failure.empty() ? ",1," : ",0," + csv_field(failure);
+  const bool ran = failure.rfind("bad input: ", 0) != 0 && failure.rfind("error: ", 0) != 0;
+  line += "," + (ran ? number_text(r.t_reached) : std::string()) + "," + (ran ? std::to_string(r.stats.steps) : "") +
+          "," + (ran ? std::to_string(r.rhs_evals) : "") + "," +
+          (ran ? std::to_string(r.time_events + r.state_events) : "");
+  for (std::size_t c = 0; c < metric_cols.size(); ++c)
+    line += "," + (c < metric_values.size() ? number_text(metric_values[c]) : std::string());
+  failed = !failure.empty();
+  return line;
 }
 
 void SweepRun::finish() {
@@ -699,15 +718,18 @@ SweepOutcome merge_sweeps(const std::vector<fs::path>& shards, const fs::path& d
   const fs::path dest_abs = fs::weakly_canonical(dest, ec);
   for (const auto& dir : shards) {
     if (!ec && fs::weakly_canonical(dir, ec) == dest_abs)
-      throw InputError("sweep-merge: --out " + dest.string() + " is one of the shards given: the merge would overwrite "
+      throw InputError("sweep-merge: --out " + dest.string() +
+                       " is one of the shards given: the merge would overwrite "
                        "it; choose another --out");
     std::string text;
-    if (!read_sweep_file(dir / "sweep.json", text)) throw InputError(dir.string() + ": no sweep.json here (is it a folder written by blocksim sweep?)");
+    if (!read_sweep_file(dir / "sweep.json", text))
+      throw InputError(dir.string() + ": no sweep.json here (is it a folder written by blocksim sweep?)");
     json info = json::parse(text, nullptr, false);
     if (info.is_discarded() || !info.is_object() || !info.contains("shard") || !info.contains("spec_sha256"))
       throw InputError(dir.string() + "/sweep.json: not a sweep's record");
     if (info["shard"].is_null())
-      throw InputError(dir.string() + ": is a merged sweep (sweep-merge wrote it), not a shard: merge the shards it "
+      throw InputError(dir.string() +
+                       ": is a merged sweep (sweep-merge wrote it), not a shard: merge the shards it "
                        "was merged from instead");
     if (!info["shard"].is_object() || !info["shard"].value("index", json()).is_number_integer() ||
         !info["shard"].value("count", json()).is_number_integer())
@@ -724,15 +746,19 @@ SweepOutcome merge_sweeps(const std::vector<fs::path>& shards, const fs::path& d
       // Every file a run read (subsystems, plugins, URDFs, data files), not only the top
       // diagram: an edit between two shards makes their runs incomparable.
       throw InputError(dir.string() + ": its runs read other files than those of " + shards.front().string() + " (" +
-                       changed_source(first.value("sources", json::array()), info.value("sources", json::array())) + ")");
+                       changed_source(first.value("sources", json::array()), info.value("sources", json::array())) +
+                       ")");
     }
     const long k = info["shard"]["index"].get<long>();
-    if (!seen_shards.insert(k).second) throw InputError(dir.string() + ": shard " + std::to_string(k) + " is given twice");
+    if (!seen_shards.insert(k).second)
+      throw InputError(dir.string() + ": shard " + std::to_string(k) + " is given twice");
     if (!info.value("complete", false))
       throw InputError(dir.string() + ": shard " + std::to_string(k) + " is incomplete (run it again with --resume)");
     SummaryText s = read_summary(dir / "summary.csv");
-    if (merged.header.empty()) merged.header = s.header;
-    else if (s.header != merged.header) throw InputError(dir.string() + "/summary.csv: its columns differ from the other shards'");
+    if (merged.header.empty())
+      merged.header = s.header;
+    else if (s.header != merged.header)
+      throw InputError(dir.string() + "/summary.csv: its columns differ from the other shards'");
     for (auto& [run, line] : s.rows) {
       if (!merged.rows.emplace(run, std::move(line)).second)
         throw InputError(dir.string() + ": run " + std::to_string(run) + " is in two shards");

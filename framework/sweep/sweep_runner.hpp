@@ -39,9 +39,9 @@ struct SweepProgress {
 };
 
 struct SweepOptions {
-  std::string diagram;            // the diagram file
-  LoadOptions load;               // include paths; `set`: --set values, after the spec's "set"
-  std::filesystem::path out;      // the sweep's folder
+  std::string diagram;        // the diagram file
+  LoadOptions load;           // include paths; `set`: --set values, after the spec's "set"
+  std::filesystem::path out;  // the sweep's folder
   int jobs = 1;
   long shard_index = 0, shard_count = 1;
   bool resume = false;
@@ -50,15 +50,15 @@ struct SweepOptions {
 };
 
 struct SweepOutcome {
-  long runs_total = 0;     // of the whole sweep
-  long runs_selected = 0;  // of this shard
-  long resumed = 0;        // already in summary.csv (resume)
+  long runs_total = 0;        // of the whole sweep
+  long runs_selected = 0;     // of this shard
+  long resumed = 0;           // already in summary.csv (resume)
   long done = 0, failed = 0;  // finished here (failed: rows with success = 0)
-  bool complete = false;   // every run of the shard has its row
+  bool complete = false;      // every run of the shard has its row
   double wall = 0;
   std::vector<std::string> columns;  // of summary.csv
-  int jobs = 0;          // threads the sweep asked for (--jobs, at most one per run)
-  int jobs_started = 0;  // threads that ran runs (fewer when the system refused some)
+  int jobs = 0;                      // threads the sweep asked for (--jobs, at most one per run)
+  int jobs_started = 0;              // threads that ran runs (fewer when the system refused some)
 };
 
 // Checks that the spec's names resolve and its metrics' signals exist, then runs it.

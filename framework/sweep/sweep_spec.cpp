@@ -31,7 +31,8 @@ bool read_range(const json& j, const JsonPath& at, std::vector<double>& out, Dia
     }
   const double from = j["from"].get<double>(), to = j["to"].get<double>(), n = j["num"].get<double>();
   if (n < 1 || n > kMaxAxisValues || n != std::floor(n)) {
-    diags.error(at / "num", "must be a whole number from 1 to " + std::to_string(kMaxAxisValues) + ", got " + fmt_number(n));
+    diags.error(at / "num",
+                "must be a whole number from 1 to " + std::to_string(kMaxAxisValues) + ", got " + fmt_number(n));
     return false;
   }
   if (!std::isfinite(to - from)) {  // {"from": -1e308, "to": 1e308}: the values would be inf and NaN
@@ -40,7 +41,9 @@ bool read_range(const json& j, const JsonPath& at, std::vector<double>& out, Dia
   }
   const long num = static_cast<long>(n);
   for (long k = 0; k < num; ++k)
-    out.push_back(num == 1 ? from : (k == num - 1 ? to : from + (to - from) * static_cast<double>(k) / static_cast<double>(num - 1)));
+    out.push_back(
+        num == 1 ? from
+                 : (k == num - 1 ? to : from + (to - from) * static_cast<double>(k) / static_cast<double>(num - 1)));
   return true;
 }
 
@@ -89,10 +92,11 @@ bool read_distribution(const json& j, const JsonPath& at, SweepAxis& a, Diagnost
       x = v[k1].get<double>();
       y = v[k2].get<double>();
     } else {
-      diags.error(p, std::string(d == Distribution::uniform ? "expected [low, high]"
-                                 : d == Distribution::normal ? "expected [mean, std] or {\"mean\", \"std\"}"
-                                                             : "expected [mu, sigma] or {\"mu\", \"sigma\"} (of log x)") +
-                         ", got " + brief(v));
+      diags.error(p,
+                  std::string(d == Distribution::uniform  ? "expected [low, high]"
+                              : d == Distribution::normal ? "expected [mean, std] or {\"mean\", \"std\"}"
+                                                          : "expected [mu, sigma] or {\"mu\", \"sigma\"} (of log x)") +
+                      ", got " + brief(v));
       return false;
     }
     if (d == Distribution::uniform && !(x < y)) {
@@ -107,9 +111,10 @@ bool read_distribution(const json& j, const JsonPath& at, SweepAxis& a, Diagnost
     a.b = y;
   }
   if (found != 1) {
-    diags.error(at, found == 0 ? "a random axis needs its distribution: \"uniform\": [low, high], \"normal\": [mean, std] "
-                                 "or \"lognormal\": [mu, sigma]"
-                               : "give one distribution, not several");
+    diags.error(at, found == 0
+                        ? "a random axis needs its distribution: \"uniform\": [low, high], \"normal\": [mean, std] "
+                          "or \"lognormal\": [mu, sigma]"
+                        : "give one distribution, not several");
     return false;
   }
   return true;
@@ -143,13 +148,15 @@ bool read_targets(const json& j, const JsonPath& at, SweepAxis& a, Diagnostics& 
 
 // One axis, from its long form {"name", "param" | "set", "values" | distribution} or from
 // the short form "param": values-or-distribution.
-bool read_axis(const std::string& key, const json& j, const JsonPath& at, bool random, SweepAxis& a, Diagnostics& diags) {
+bool read_axis(const std::string& key, const json& j, const JsonPath& at, bool random, SweepAxis& a,
+               Diagnostics& diags) {
   a.random = random;
   a.where = at.str();
   const bool long_form = j.is_object() && (j.contains("param") || j.contains("set") || j.contains("name"));
   if (!long_form) {
     if (key.empty()) {
-      diags.error(at, "an axis needs \"param\" (or \"set\") and its " + std::string(random ? "distribution" : "\"values\""));
+      diags.error(
+          at, "an axis needs \"param\" (or \"set\") and its " + std::string(random ? "distribution" : "\"values\""));
       return false;
     }
     a.name = key;
@@ -157,11 +164,14 @@ bool read_axis(const std::string& key, const json& j, const JsonPath& at, bool r
     return random ? read_distribution(j, at, a, diags) : read_values(j, at, a.values, diags);
   }
   std::vector<std::string> known = {"name", "param", "set"};
-  if (random) known.insert(known.end(), {"uniform", "normal", "lognormal"});
-  else known.push_back("values");
+  if (random)
+    known.insert(known.end(), {"uniform", "normal", "lognormal"});
+  else
+    known.push_back("values");
   check_keys(j, at, known, "axis", diags);
   if (j.contains("param") == j.contains("set")) {
-    diags.error(at, "give \"param\" (one parameter) or \"set\" (several, each offset + scale * value), not both or neither");
+    diags.error(
+        at, "give \"param\" (one parameter) or \"set\" (several, each offset + scale * value), not both or neither");
     return false;
   }
   if (j.contains("param")) {
@@ -208,8 +218,9 @@ void read_axes(const json& j, const JsonPath& at, bool random, std::vector<Sweep
 
 const std::vector<std::pair<std::string, MetricKind>>& metric_kinds() {
   static const std::vector<std::pair<std::string, MetricKind>> k = {
-      {"max_abs", MetricKind::max_abs}, {"max", MetricKind::max},   {"min", MetricKind::min},
-      {"mean", MetricKind::mean},       {"rms", MetricKind::rms},   {"at", MetricKind::at},
+      {"max_abs", MetricKind::max_abs},   {"max", MetricKind::max},
+      {"min", MetricKind::min},           {"mean", MetricKind::mean},
+      {"rms", MetricKind::rms},           {"at", MetricKind::at},
       {"final", MetricKind::final_value}, {"settling_time", MetricKind::settling_time}};
   return k;
 }
@@ -236,7 +247,8 @@ bool read_metric(const std::string& key, const json& j, const JsonPath& at, Metr
         kind_ok = true;
       }
   if (!kind_ok) {
-    diags.error(at / "kind", "expected one of " + kinds + ", got " + (j.contains("kind") ? brief(j["kind"]) : "nothing"));
+    diags.error(at / "kind",
+                "expected one of " + kinds + ", got " + (j.contains("kind") ? brief(j["kind"]) : "nothing"));
     return false;
   }
   std::string b, p;
@@ -249,7 +261,8 @@ bool read_metric(const std::string& key, const json& j, const JsonPath& at, Metr
   m.signal = j["signal"].get<std::string>();
   if (j.contains("window")) {
     const json& w = j["window"];
-    if (!w.is_array() || w.size() != 2 || !w[0].is_number() || !w[1].is_number() || !(w[0].get<double>() <= w[1].get<double>())) {
+    if (!w.is_array() || w.size() != 2 || !w[0].is_number() || !w[1].is_number() ||
+        !(w[0].get<double>() <= w[1].get<double>())) {
       diags.error(at / "window", "expected [from, to] with from <= to, got " + brief(w));
       return false;
     }
@@ -258,7 +271,8 @@ bool read_metric(const std::string& key, const json& j, const JsonPath& at, Metr
   }
   auto number = [&](const char* k, double& v, bool required) {
     if (!j.contains(k)) {
-      if (required) diags.error(at, std::string("a metric of kind \"") + metric_kind_name(m.kind) + "\" needs \"" + k + "\"");
+      if (required)
+        diags.error(at, std::string("a metric of kind \"") + metric_kind_name(m.kind) + "\" needs \"" + k + "\"");
       return !required;
     }
     if (!finite_number(j[k])) {
@@ -279,7 +293,8 @@ bool read_metric(const std::string& key, const json& j, const JsonPath& at, Metr
   for (const char* k : {"time", "band", "target"})
     if (j.contains(k) && !((std::string(k) == "time" && m.kind == MetricKind::at) ||
                            (std::string(k) != "time" && m.kind == MetricKind::settling_time)))
-      diags.error(at / k, std::string("\"") + k + "\" means nothing to a metric of kind \"" + metric_kind_name(m.kind) + "\"");
+      diags.error(at / k,
+                  std::string("\"") + k + "\" means nothing to a metric of kind \"" + metric_kind_name(m.kind) + "\"");
   return true;
 }
 
@@ -292,9 +307,7 @@ json axis_value_json(double v) {
   return json(v);
 }
 
-namespace {
-
-}  // namespace
+namespace {}  // namespace
 
 const char* metric_kind_name(MetricKind k) {
   for (const auto& [n, kind] : metric_kinds())
@@ -323,9 +336,15 @@ std::vector<double> SweepSpec::values(long run) const {
     RandomStream s(seed, static_cast<std::uint64_t>(run), k);
     double x = 0;
     switch (a.dist) {
-      case Distribution::uniform: x = a.a + (a.b - a.a) * s.uniform(); break;
-      case Distribution::normal: x = a.a + a.b * s.normal(); break;
-      case Distribution::lognormal: x = std::exp(a.a + a.b * s.normal()); break;
+      case Distribution::uniform:
+        x = a.a + (a.b - a.a) * s.uniform();
+        break;
+      case Distribution::normal:
+        x = a.a + a.b * s.normal();
+        break;
+      case Distribution::lognormal:
+        x = std::exp(a.a + a.b * s.normal());
+        break;
     }
     v[grid.size() + k] = x;
   }
@@ -355,9 +374,12 @@ json SweepSpec::to_json() const {
     json t = json::object();
     for (const auto& tg : a.targets) t[tg.param] = {{"offset", tg.offset}, {"scale", tg.scale}};
     x["set"] = t;
-    if (!a.random) x["values"] = a.values;
+    if (!a.random)
+      x["values"] = a.values;
     else {
-      const char* d = a.dist == Distribution::uniform ? "uniform" : a.dist == Distribution::normal ? "normal" : "lognormal";
+      const char* d = a.dist == Distribution::uniform  ? "uniform"
+                      : a.dist == Distribution::normal ? "normal"
+                                                       : "lognormal";
       x[d] = {a.a, a.b};
     }
     return x;
@@ -372,7 +394,8 @@ json SweepSpec::to_json() const {
   for (const auto& m : metrics) {
     json x = {{"name", m.name}, {"kind", metric_kind_name(m.kind)}, {"signal", m.signal}};
     if (std::isfinite(m.from) || std::isfinite(m.to))
-      x["window"] = {std::isfinite(m.from) ? json(m.from) : json(nullptr), std::isfinite(m.to) ? json(m.to) : json(nullptr)};
+      x["window"] = {std::isfinite(m.from) ? json(m.from) : json(nullptr),
+                     std::isfinite(m.to) ? json(m.to) : json(nullptr)};
     if (m.kind == MetricKind::at) x["time"] = m.time;
     if (m.kind == MetricKind::settling_time) {
       x["band"] = m.band;
@@ -392,7 +415,9 @@ SweepSpec parse_sweep_spec(const json& j, const std::string& file, Diagnostics& 
     diags.error("", "a sweep spec is a JSON object (with \"grid\", \"random\", \"metrics\", ...), got " + brief(j));
     return s;
   }
-  check_keys(j, JsonPath(), {"blocksim_sweep", "description", "diagram", "set", "grid", "random", "samples", "seed", "metrics", "keep", "formats"},
+  check_keys(j, JsonPath(),
+             {"blocksim_sweep", "description", "diagram", "set", "grid", "random", "samples", "seed", "metrics", "keep",
+              "formats"},
              "sweep spec", diags);
   if (j.contains("blocksim_sweep") && j["blocksim_sweep"] != kSweepFormatVersion)
     diags.error("/blocksim_sweep", "this blocksim reads sweep specs of version " + std::to_string(kSweepFormatVersion) +
@@ -416,7 +441,8 @@ SweepSpec parse_sweep_spec(const json& j, const std::string& file, Diagnostics& 
   if (j.contains("samples")) {
     const json& n = j["samples"];
     if (!n.is_number_integer() || n.get<long long>() < 1 || n.get<long long>() > kMaxSweepRuns)
-      diags.error("/samples", "expected a whole number from 1 to " + std::to_string(kMaxSweepRuns) + ", got " + brief(n));
+      diags.error("/samples",
+                  "expected a whole number from 1 to " + std::to_string(kMaxSweepRuns) + ", got " + brief(n));
     else {
       s.samples = n.get<long>();
       s.samples_given = true;
@@ -446,14 +472,17 @@ SweepSpec parse_sweep_spec(const json& j, const std::string& file, Diagnostics& 
     }
   }
   if (j.contains("keep")) {
-    if (j["keep"] == "signals") s.keep_signals = true;
+    if (j["keep"] == "signals")
+      s.keep_signals = true;
     else if (j["keep"] != "summary")
-      diags.error("/keep", "expected \"summary\" (one row per run) or \"signals\" (and every run's results folder), got " +
-                               brief(j["keep"]));
+      diags.error("/keep",
+                  "expected \"summary\" (one row per run) or \"signals\" (and every run's results folder), got " +
+                      brief(j["keep"]));
   }
   if (j.contains("formats")) {
     const json& f = j["formats"];
-    if (!f.is_array() || f.empty()) diags.error("/formats", "expected a list of formats (csv, hdf5, mat), got " + brief(f));
+    if (!f.is_array() || f.empty())
+      diags.error("/formats", "expected a list of formats (csv, hdf5, mat), got " + brief(f));
     else
       for (std::size_t i = 0; i < f.size(); ++i) {
         if (f[i] != "csv" && f[i] != "hdf5" && f[i] != "mat")
@@ -523,7 +552,8 @@ SweepAxis parse_grid_option(const std::string& arg) {
     const auto parts = split(v, ':');
     if (parts.size() != 3) throw InputError("--grid " + arg + ": a range is FROM:TO:NUM");
     Diagnostics d;
-    read_range({{"from", option_number(parts[0], arg, "--grid")}, {"to", option_number(parts[1], arg, "--grid")},
+    read_range({{"from", option_number(parts[0], arg, "--grid")},
+                {"to", option_number(parts[1], arg, "--grid")},
                 {"num", option_number(parts[2], arg, "--grid")}},
                JsonPath::raw("--grid"), a.values, d);
     if (!d.empty()) throw InputError("--grid " + arg + ": " + d.items().front().message);
@@ -534,9 +564,12 @@ SweepAxis parse_grid_option(const std::string& arg) {
 }
 
 SweepAxis parse_random_option(const std::string& arg) {
-  const auto [name, v] = name_value(arg, "--random", "NAME=uniform:LOW:HIGH, NAME=normal:MEAN:STD or NAME=lognormal:MU:SIGMA");
+  const auto [name, v] =
+      name_value(arg, "--random", "NAME=uniform:LOW:HIGH, NAME=normal:MEAN:STD or NAME=lognormal:MU:SIGMA");
   const auto parts = split(v, ':');
-  if (parts.size() != 3) throw InputError("--random " + arg + ": expected DISTRIBUTION:A:B (uniform:LOW:HIGH, normal:MEAN:STD, lognormal:MU:SIGMA)");
+  if (parts.size() != 3)
+    throw InputError("--random " + arg +
+                     ": expected DISTRIBUTION:A:B (uniform:LOW:HIGH, normal:MEAN:STD, lognormal:MU:SIGMA)");
   SweepAxis a;
   a.name = name;
   a.targets.push_back({name, 0.0, 1.0});
@@ -553,10 +586,12 @@ void check_sweep_spec(const SweepSpec& s, Diagnostics& diags) {
   std::set<std::string> names = {"run", "success", "failure", "t_reached", "steps", "rhs_evals", "events"};
   auto unique = [&](const std::string& n, const std::string& where) {
     if (const std::string bad = describe_control_character(n); !bad.empty())
-      diags.error(where, "the name \"" + safe_snippet(n, 40) + "\" contains " + bad + " (names are column and plot labels)");
+      diags.error(where,
+                  "the name \"" + safe_snippet(n, 40) + "\" contains " + bad + " (names are column and plot labels)");
     if (!names.insert(n).second)
-      diags.error(where, "the column name \"" + n + "\" is used twice (axes, metrics and the run's own columns: run, "
-                         "success, failure, t_reached, steps, rhs_evals, events)");
+      diags.error(where, "the column name \"" + n +
+                             "\" is used twice (axes, metrics and the run's own columns: run, "
+                             "success, failure, t_reached, steps, rhs_evals, events)");
   };
   std::map<std::string, std::string> set_by;  // parameter -> the axis that sets it
   for (const auto* axes : {&s.grid, &s.random})
@@ -581,7 +616,8 @@ void check_sweep_spec(const SweepSpec& s, Diagnostics& diags) {
   long double runs = s.samples;
   for (const auto& a : s.grid) runs *= static_cast<long double>(a.values.size());
   if (runs > kMaxSweepRuns)
-    diags.error("", "the sweep has " + fmt_number(static_cast<double>(runs)) + " runs; at most " + std::to_string(kMaxSweepRuns));
+    diags.error("", "the sweep has " + fmt_number(static_cast<double>(runs)) + " runs; at most " +
+                        std::to_string(kMaxSweepRuns));
   if (s.grid.empty() && s.random.empty())
     diags.error("", "the sweep has no axis: give \"grid\" or \"random\" axes (or --grid / --random)");
 }

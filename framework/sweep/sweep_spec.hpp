@@ -55,8 +55,8 @@ struct SweepAxis {
   std::vector<double> values;        // grid axes
   bool random = false;               // random axes: the distribution and its two numbers
   Distribution dist = Distribution::uniform;
-  double a = 0.0, b = 0.0;           // uniform [a, b); normal mean a, std b; lognormal mu a, sigma b
-  std::string where;                 // for messages: "/grid/controller.L", "--grid"
+  double a = 0.0, b = 0.0;  // uniform [a, b); normal mean a, std b; lognormal mu a, sigma b
+  std::string where;        // for messages: "/grid/controller.L", "--grid"
 };
 
 enum class MetricKind { max_abs, max, min, mean, rms, at, final_value, settling_time };
@@ -67,23 +67,23 @@ struct MetricSpec {
   std::string signal;  // "block.port" (every element: a column each) or "block.port[i]"
   double from = -std::numeric_limits<double>::infinity();  // window
   double to = std::numeric_limits<double>::infinity();
-  double time = 0.0;    // at
-  double band = 0.0;    // settling_time: |x - target| <= band from the settling time on
+  double time = 0.0;  // at
+  double band = 0.0;  // settling_time: |x - target| <= band from the settling time on
   double target = 0.0;
   std::string where;
 };
 
 struct SweepSpec {
-  std::string file;              // the spec file ("" when every axis came from options)
-  std::filesystem::path dir;     // its folder (a relative "diagram" is relative to it)
-  std::string diagram;           // as given in the spec ("" when none)
+  std::string file;           // the spec file ("" when every axis came from options)
+  std::filesystem::path dir;  // its folder (a relative "diagram" is relative to it)
+  std::string diagram;        // as given in the spec ("" when none)
   std::vector<ValueOverride> set;
   std::vector<SweepAxis> grid, random;
   long samples = 1;
   bool samples_given = false;
   std::uint64_t seed = 0;
   std::vector<MetricSpec> metrics;
-  bool keep_signals = false;     // "keep": "signals": every run's results folder under runs/
+  bool keep_signals = false;         // "keep": "signals": every run's results folder under runs/
   std::vector<std::string> formats;  // of those folders (default csv)
 
   long grid_points() const;

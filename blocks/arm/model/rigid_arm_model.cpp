@@ -145,9 +145,8 @@ void inertia_and_bias(const RigidArmModel& m, const Eigen::Ref<const Eigen::Vect
 }
 
 void forward_dynamics(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,
-                      const Eigen::Ref<const Eigen::VectorXd>& qd,
-                      const Eigen::Ref<const Eigen::VectorXd>& tau, ArmWorkspace& ws,
-                      Eigen::Ref<Eigen::VectorXd> qdd) {
+                      const Eigen::Ref<const Eigen::VectorXd>& qd, const Eigen::Ref<const Eigen::VectorXd>& tau,
+                      ArmWorkspace& ws, Eigen::Ref<Eigen::VectorXd> qdd) {
   inertia_and_bias(m, q, qd, ws);
   qdd = tau - ws.h;
   solve_spd(ws.D, ws.llt, qdd);

@@ -42,12 +42,10 @@ class RigidArmModel {
   // D(q), h(q, qd) = C(q, qd) qd + G(q) and G(q). `s` is a scratch of this model's
   // make_scratch() (the blocks pass their workspace's); null makes a temporary one, which
   // allocates for a model that needs one (tests, setup code).
-  void inertia(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::MatrixXd> D,
-               Scratch* s = nullptr) const;
+  void inertia(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::MatrixXd> D, Scratch* s = nullptr) const;
   void bias(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
             Eigen::Ref<Eigen::VectorXd> h, Scratch* s = nullptr) const;
-  void gravity(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::VectorXd> G,
-               Scratch* s = nullptr) const;
+  void gravity(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::VectorXd> G, Scratch* s = nullptr) const;
   // D(q) and h(q, qd) at once (what the blocks need on every evaluation): a model may share
   // the work of the two (the two-link model's sin q2 and cos q2).
   void inertia_and_bias(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
@@ -64,9 +62,8 @@ class RigidArmModel {
   virtual void inertia_derivative(const Eigen::Ref<const Eigen::VectorXd>& q, int k,
                                   Eigen::Ref<Eigen::MatrixXd> dD) const;
   // dh/dq and dh/dqd of the bias torques h = C(q, qd) qd + G(q).
-  virtual void bias_derivatives(const Eigen::Ref<const Eigen::VectorXd>& q,
-                                const Eigen::Ref<const Eigen::VectorXd>& qd, Eigen::Ref<Eigen::MatrixXd> dh_dq,
-                                Eigen::Ref<Eigen::MatrixXd> dh_dqd) const;
+  virtual void bias_derivatives(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
+                                Eigen::Ref<Eigen::MatrixXd> dh_dq, Eigen::Ref<Eigen::MatrixXd> dh_dqd) const;
 
  protected:
   // Runs f with the caller's scratch, or with a temporary one when it gave none.
@@ -178,9 +175,8 @@ void inertia_and_bias(const RigidArmModel& m, const Eigen::Ref<const Eigen::Vect
 
 // qdd = D(q)^-1 (tau - C(q, qd) qd - G(q)). Leaves D, its factor and h in `ws`.
 void forward_dynamics(const RigidArmModel& m, const Eigen::Ref<const Eigen::VectorXd>& q,
-                      const Eigen::Ref<const Eigen::VectorXd>& qd,
-                      const Eigen::Ref<const Eigen::VectorXd>& tau, ArmWorkspace& ws,
-                      Eigen::Ref<Eigen::VectorXd> qdd);
+                      const Eigen::Ref<const Eigen::VectorXd>& qd, const Eigen::Ref<const Eigen::VectorXd>& tau,
+                      ArmWorkspace& ws, Eigen::Ref<Eigen::VectorXd> qdd);
 
 // Makes a model from a JSON object {"type": "two_link", ...parameters}; missing
 // parameters take the nominal values of the paper. `j` is the block's settings member: a

@@ -6,8 +6,7 @@
 
 namespace blocksim::model {
 
-StickSlip::StickSlip(Eigen::VectorXd Fc, Eigen::VectorXd Fv)
-    : fc_(std::move(Fc)), fv_(std::move(Fv)) {}
+StickSlip::StickSlip(Eigen::VectorXd Fc, Eigen::VectorXd Fv) : fc_(std::move(Fc)), fv_(std::move(Fv)) {}
 
 Eigen::VectorXi StickSlip::initial_modes(const Eigen::Ref<const Eigen::VectorXd>& qd0) const {
   Eigen::VectorXi m(qd0.size());

@@ -47,8 +47,8 @@ class StickSlip {
   // qdd under the modes (nullptr: no modes, Fc sign(qd) evaluated as is);
   // f = holding friction of stuck joints (0 elsewhere). qdd is not r or qd.
   void accelerations(const Eigen::Ref<const Eigen::MatrixXd>& D, const Eigen::Ref<const Eigen::VectorXd>& r,
-                     const Eigen::Ref<const Eigen::VectorXd>& qd, const int* modes,
-                     Eigen::Ref<Eigen::VectorXd> qdd, Eigen::Ref<Eigen::VectorXd> f, Workspace& ws) const;
+                     const Eigen::Ref<const Eigen::VectorXd>& qd, const int* modes, Eigen::Ref<Eigen::VectorXd> qdd,
+                     Eigen::Ref<Eigen::VectorXd> f, Workspace& ws) const;
   // 2 per joint, see above.
   void zero_crossings(const Eigen::Ref<const Eigen::VectorXd>& qd, const int* modes,
                       const Eigen::Ref<const Eigen::VectorXd>& f, Eigen::Ref<Eigen::VectorXd> g) const;

@@ -51,12 +51,10 @@ class TwoLinkModel final : public RigidArmModel {
   void inertia_and_bias2(const double* q, const double* qd, Eigen::Matrix2d& D, Eigen::Vector2d& h) const;
 
  protected:
-  void calc_inertia(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::MatrixXd> D,
-                    Scratch*) const override;
+  void calc_inertia(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::MatrixXd> D, Scratch*) const override;
   void calc_bias(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
                  Eigen::Ref<Eigen::VectorXd> h, Scratch*) const override;
-  void calc_gravity(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::VectorXd> G,
-                    Scratch*) const override;
+  void calc_gravity(const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::VectorXd> G, Scratch*) const override;
   // sin q2 and cos q2 once for both.
   void calc_inertia_and_bias(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
                              Eigen::Ref<Eigen::MatrixXd> D, Eigen::Ref<Eigen::VectorXd> h, Scratch*) const override;

@@ -63,7 +63,9 @@ urdf::ModelInterfaceSharedPtr parse(const std::string& file) {
     fail("\"" + file + "\" is not a valid URDF file: " + e.what());
   }
   console_bridge::restorePreviousOutputHandler();
-  if (!m) fail("\"" + file + "\" is not a valid URDF file: " + (messages.text().empty() ? "urdfdom refused it" : messages.text()));
+  if (!m)
+    fail("\"" + file +
+         "\" is not a valid URDF file: " + (messages.text().empty() ? "urdfdom refused it" : messages.text()));
   return m;
 }
 
@@ -90,7 +92,8 @@ KDL::RigidBodyInertia body_inertia(double m, const Eigen::Vector3d& c, const Eig
 
 void check_inertia(const std::string& what, double mass, const Eigen::Matrix3d& I) {
   if (!(mass > 0) || !std::isfinite(mass))
-    fail(what + " has mass " + std::to_string(mass) + ": a body's mass must be > 0 (leave <inertial> out for a massless link)");
+    fail(what + " has mass " + std::to_string(mass) +
+         ": a body's mass must be > 0 (leave <inertial> out for a massless link)");
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(I, Eigen::EigenvaluesOnly);
   if (!I.allFinite() || !(es.eigenvalues().minCoeff() > 0))
     fail(what + "'s inertia about its centre of mass is not positive definite (eigenvalues " +
@@ -129,8 +132,14 @@ std::string names(const std::vector<urdf::LinkSharedPtr>& links) {
 // logged outputs while the integrator stepped).
 struct KdlScratch final : RigidArmModel::Scratch {
   KdlScratch(const KDL::Chain& c, const KDL::Vector& g)
-      : chain(c), dyn(chain, g), rne(chain, g), q(c.getNrOfJoints()), qd(c.getNrOfJoints()),
-        zero(c.getNrOfJoints()), tau(c.getNrOfJoints()), H(c.getNrOfJoints()),
+      : chain(c),
+        dyn(chain, g),
+        rne(chain, g),
+        q(c.getNrOfJoints()),
+        qd(c.getNrOfJoints()),
+        zero(c.getNrOfJoints()),
+        tau(c.getNrOfJoints()),
+        H(c.getNrOfJoints()),
         f_ext(c.getNrOfSegments(), KDL::Wrench::Zero()) {}
   KdlScratch(const KdlScratch&) = delete;  // the solvers refer to `chain`
   KdlScratch& operator=(const KdlScratch&) = delete;
@@ -162,8 +171,10 @@ void refuse_kinematic_loops(const urdf::ModelInterface& m) {
           l2->child_links.clear();
           l2->child_joints.clear();
         }
-        fail("the joints make a kinematic loop through link \"" + name + "\" (a joint's child is an ancestor of its "
-             "parent): blocksim models a serial chain from base to tip", "file");
+        fail("the joints make a kinematic loop through link \"" + name +
+                 "\" (a joint's child is an ancestor of its "
+                 "parent): blocksim models a serial chain from base to tip",
+             "file");
       }
   }
 }
@@ -181,7 +192,8 @@ UrdfArmModel::UrdfArmModel(const Options& o) : options_(o) {
     while (l->child_links.size() == 1) l = l->child_links.front();
     if (!l->child_links.empty())
       fail("link \"" + l->name + "\" has several children (" + names(l->child_links) +
-           "): say which link is the tip (\"tip\")", "file");
+               "): say which link is the tip (\"tip\")",
+           "file");
     tip = l->name;
   }
   urdf::LinkConstSharedPtr tip_link = m->getLink(tip);
@@ -190,7 +202,8 @@ UrdfArmModel::UrdfArmModel(const Options& o) : options_(o) {
   // The path from tip up to base.
   std::vector<urdf::LinkConstSharedPtr> path;
   for (urdf::LinkConstSharedPtr l = tip_link; l->name != base; l = l->getParent()) {
-    if (!l->getParent()) fail("link \"" + base + "\" is not an ancestor of link \"" + tip + "\"", o.tip.empty() ? "base" : "tip");
+    if (!l->getParent())
+      fail("link \"" + base + "\" is not an ancestor of link \"" + tip + "\"", o.tip.empty() ? "base" : "tip");
     path.push_back(l);
   }
   if (path.empty()) fail("base and tip are the same link \"" + base + "\": the chain has no joint", "tip");
@@ -202,8 +215,8 @@ UrdfArmModel::UrdfArmModel(const Options& o) : options_(o) {
     const urdf::Link* next = i + 1 < path.size() ? path[i + 1].get() : nullptr;
     for (const auto& c : link.child_links)
       if (c.get() != next && has_mass(*c))
-        fail(next ? "link \"" + link.name + "\" branches (children " + names(link.child_links) +
-                        ") and \"" + c->name + "\" carries mass: blocksim models a serial chain from base to tip"
+        fail(next ? "link \"" + link.name + "\" branches (children " + names(link.child_links) + ") and \"" + c->name +
+                        "\" carries mass: blocksim models a serial chain from base to tip"
                   : "link \"" + c->name + "\" beyond the tip \"" + tip +
                         "\" carries mass: choose a tip further out, or remove its <inertial>");
     const urdf::Joint& j = *link.parent_joint;
@@ -229,13 +242,14 @@ UrdfArmModel::UrdfArmModel(const Options& o) : options_(o) {
         joint = KDL::Joint(j.name, KDL::Joint::Fixed);
         break;
       default:
-        fail("joint \"" + j.name + "\" is floating or planar: only revolute, continuous, prismatic and fixed joints are modelled");
+        fail("joint \"" + j.name +
+             "\" is floating or planar: only revolute, continuous, prismatic and fixed joints are modelled");
     }
     KDL::RigidBodyInertia I = link_inertia(link);
     if (i + 1 == path.size() && o.payload.mass != 0) {
       const auto& p = o.payload;
-      const Eigen::Matrix3d Ip = inertia_matrix(p.inertia[0], p.inertia[1], p.inertia[2], p.inertia[3], p.inertia[4],
-                                                p.inertia[5]);
+      const Eigen::Matrix3d Ip =
+          inertia_matrix(p.inertia[0], p.inertia[1], p.inertia[2], p.inertia[3], p.inertia[4], p.inertia[5]);
       if (!(p.mass > 0)) fail("the payload's mass must be > 0", "payload");
       try {
         if (!Ip.isZero()) check_inertia("the payload", p.mass, Ip);  // zero: a point mass
@@ -318,8 +332,7 @@ std::string string_member(const nlohmann::json& j, const char* key, bool require
 
 template <int N>
 Eigen::Matrix<double, N, 1> numbers(const nlohmann::json& j, const std::string& path, const nlohmann::json& v) {
-  if (!v.is_array() || v.size() != N)
-    reject_at(j, path, "must be an array of " + std::to_string(N) + " numbers");
+  if (!v.is_array() || v.size() != N) reject_at(j, path, "must be an array of " + std::to_string(N) + " numbers");
   Eigen::Matrix<double, N, 1> out;
   for (int i = 0; i < N; ++i) {
     if (!v[i].is_number() || !std::isfinite(v[i].get<double>()))
@@ -342,7 +355,8 @@ std::unique_ptr<RigidArmModel> make_urdf_arm_model(const nlohmann::json& j) {
   if (j.contains("gravity")) o.gravity = numbers<3>(j, "/gravity", j["gravity"]);
   if (j.contains("payload")) {
     const nlohmann::json& p = j["payload"];
-    if (!p.is_object()) reject_at(j, "/payload", "must be an object {\"mass\": ..., \"com\": [...], \"inertia\": [...]}");
+    if (!p.is_object())
+      reject_at(j, "/payload", "must be an object {\"mass\": ..., \"com\": [...], \"inertia\": [...]}");
     for (const auto& [k, v] : p.items()) {
       if (k == "mass") {
         if (!v.is_number() || !(v.get<double>() > 0) || !std::isfinite(v.get<double>()))

@@ -38,8 +38,8 @@ class UrdfArmModel final : public RigidArmModel {
     Eigen::Matrix<double, 6, 1> inertia = Eigen::Matrix<double, 6, 1>::Zero();  // ixx iyy izz ixy ixz iyz
   };
   struct Options {
-    std::string file;         // path of the URDF file (as opened)
-    std::string base, tip;    // empty: the root link / the only leaf
+    std::string file;       // path of the URDF file (as opened)
+    std::string base, tip;  // empty: the root link / the only leaf
     Eigen::Vector3d gravity{0.0, 0.0, -9.81};
     Payload payload;
   };
