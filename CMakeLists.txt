@@ -3,6 +3,7 @@ project(blocksim VERSION 0.1.0 LANGUAGES C CXX)  # C: FindHDF5 probes with the C
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)  # for clang-tidy (scripts/lint.sh)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 include(GNUInstallDirs)

@@ -345,7 +345,8 @@ std::vector<fs::path> make_plots(const json& plots, const std::vector<PlotRun>& 
 namespace blocksim {
 
 fs::path make_bode_plot(const fs::path& csv, const std::vector<std::string>& pairs, const fs::path& out_dir) {
-  const fs::path png = out_dir / "bode.png", script = out_dir / "bode.gp";
+  fs::path png = out_dir / "bode.png";  // returned: not const, so it moves
+  const fs::path script = out_dir / "bode.gp";
   std::ostringstream gp;
   gp << "# Written by blocksim; run it from anywhere with: gnuplot " << gnuplot_string(abs_path(script)) << "\n"
      << "set datafile separator ','\nset grid\nset key outside right top\nset logscale x\nset format x '10^{%L}'\n"

@@ -9,6 +9,8 @@ PACKAGES=(build-essential cmake dpkg-dev libeigen3-dev libsundials-dev nlohmann-
           libmuparser-dev libsuitesparse-dev liburdfdom-dev liborocos-kdl-dev slurm-wlm munge)  # the Slurm test starts its own single-node cluster
 # `setup.sh fuzz` adds what the libFuzzer target needs.
 [ "${1:-}" = "fuzz" ] && PACKAGES+=(clang-14 libfuzzer-14-dev libclang-rt-14-dev)
+# `setup.sh lint` adds the formatter and clang-tidy (scripts/lint.sh).
+[ "${1:-}" = "lint" ] && PACKAGES+=(clang-format clang-tidy)
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -54,12 +54,12 @@ class BlockRegistry {
 namespace detail {
 // What every make_block_type below fills: the type's name, description, parameters and role,
 // and how a block is made from checked parameters.
-inline BlockType block_type(std::string name, std::string description, std::vector<ParamSpec> params, BlockRole role,
-                            std::function<std::unique_ptr<Block>(const Params&)> make) {
+inline BlockType block_type(const std::string& name, const std::string& description, std::vector<ParamSpec> params,
+                            BlockRole role, std::function<std::unique_ptr<Block>(const Params&)> make) {
   BlockType t;
   t.role = role;
-  t.name = std::move(name);
-  t.description = std::move(description);
+  t.name = name;
+  t.description = description;
   t.params = std::move(params);
   t.make = std::move(make);
   return t;
@@ -69,22 +69,22 @@ inline BlockType block_type(std::string name, std::string description, std::vect
 // A BlockType for class B, constructed from its settings struct B::Settings, filled from
 // the parameters declared (once each) in `params`.
 template <class B>
-BlockType make_block_type(std::string name, std::string description, ParamList<typename B::Settings> params,
-                          BlockRole role = BlockRole::other) {
+BlockType make_block_type(const std::string& name, const std::string& description,
+                          ParamList<typename B::Settings> params, BlockRole role = BlockRole::other) {
   std::vector<ParamSpec> specs = params.specs();
-  return detail::block_type(std::move(name), std::move(description), std::move(specs), role,
-                            [list = std::move(params)](const Params& p) -> std::unique_ptr<Block> {
-                              const typename B::Settings s = list.fill(p);
-                              return list.naming_errors(s,
-                                                        [&] { return std::unique_ptr<Block>(std::make_unique<B>(s)); });
-                            });
+  return detail::block_type(
+      name, description, std::move(specs), role, [list = std::move(params)](const Params& p) -> std::unique_ptr<Block> {
+        const typename B::Settings s = list.fill(p);
+        return list.naming_errors(s, [&] { return std::unique_ptr<Block>(std::make_unique<B>(s)); });
+      });
 }
 
 // A BlockType for a block without parameters, default-constructed.
 template <class B>
-requires std::is_default_constructible_v<B> BlockType make_block_type(std::string name, std::string description,
+requires std::is_default_constructible_v<B> BlockType make_block_type(const std::string& name,
+                                                                      const std::string& description,
                                                                       BlockRole role = BlockRole::other) {
-  return detail::block_type(std::move(name), std::move(description), {}, role,
+  return detail::block_type(name, description, {}, role,
                             [](const Params&) -> std::unique_ptr<Block> { return std::make_unique<B>(); });
 }
 
@@ -92,9 +92,9 @@ requires std::is_default_constructible_v<B> BlockType make_block_type(std::strin
 // parameters up by name (for blocks whose parameters are not fixed, e.g. generated ones).
 // Prefer the ParamList form above: each parameter is then declared once.
 template <class B>
-BlockType make_block_type(std::string name, std::string description, std::vector<ParamSpec> params,
+BlockType make_block_type(const std::string& name, const std::string& description, const std::vector<ParamSpec>& params,
                           BlockRole role = BlockRole::other) {
-  return detail::block_type(std::move(name), std::move(description), std::move(params), role,
+  return detail::block_type(name, description, params, role,
                             [](const Params& p) -> std::unique_ptr<Block> { return std::make_unique<B>(p); });
 }
 
