@@ -456,14 +456,11 @@ bool EquationBlock::update_modes(const Context& ctx, const int* crossed, Eigen::
   bool changed = false;
   for (int i = 0; i < num_zc_; ++i) {
     int m = modes[i];
-    if (crossed[i] > 0)
-      m = 1;
-    else if (crossed[i] < 0)
-      m = -1;
-    else if (g[i] > 0)
-      m = 1;
-    else if (g[i] < 0)
-      m = -1;
+    // The direction of the crossing, else the sign of g (unchanged when g is 0 or NaN).
+    if (crossed[i] != 0)
+      m = crossed[i] > 0 ? 1 : -1;
+    else if (g[i] > 0 || g[i] < 0)
+      m = g[i] > 0 ? 1 : -1;
     changed = changed || m != modes[i];
     modes[i] = m;
   }

@@ -298,7 +298,7 @@ std::string Comparison::to_csv() const {
   os << "config,complete,failure,t_reached,steps,rhs_evals,jac_evals,jacobian_block_evals,newton_iters,events,wall_"
         "time_s,"
         "max_rel_error,max_rel_error_signal,rms_rel_error,max_abs_error,max_abs_error_signal,scd\n";
-  auto quote = [](std::string s) {
+  auto quote = [](const std::string& s) {
     std::string o = "\"";
     for (char c : s) o += c == '"' ? std::string("\"\"") : std::string(1, c);
     return o + "\"";

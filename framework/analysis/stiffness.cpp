@@ -101,7 +101,7 @@ std::vector<Mode> modes_of(const Eigen::MatrixXd& J, const std::vector<std::stri
   const Eigen::Index n = J.rows();
   if (n == 0) return modes;
   Eigen::EigenSolver<Eigen::MatrixXd> es(J, true);
-  const Eigen::VectorXcd lambda = es.eigenvalues();
+  const Eigen::VectorXcd& lambda = es.eigenvalues();
   const Eigen::MatrixXcd V = es.eigenvectors();
   // Left eigenvectors: the rows of V^-1. A defective J (V singular) falls back to |v_k|^2.
   Eigen::FullPivLU<Eigen::MatrixXcd> lu(V);

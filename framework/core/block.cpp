@@ -132,6 +132,7 @@ int Block::declare_output(std::string name, int size, std::string doc) {
   return declare_output(std::move(name), size, Feedthrough::all(), std::move(doc));
 }
 
+// NOLINTNEXTLINE(performance-unnecessary-value-param): the signature is the plugins' ABI.
 int Block::declare_output(std::string name, int size, Feedthrough feedthrough, std::string doc) {
   if (size <= 0) throw std::logic_error("output port " + name + " must have a positive size");
   if (find_output(name) >= 0) throw std::logic_error("output port " + name + " declared twice");

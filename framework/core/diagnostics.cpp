@@ -54,6 +54,7 @@ std::string Diagnostics::to_string(const std::string& file) const {
   return out;
 }
 
+// NOLINTNEXTLINE(performance-unnecessary-value-param): the signature is the plugins' ABI.
 InputError::InputError(std::string file, Diagnostics diags)
     : std::runtime_error(diags.to_string(file)), diags_(std::move(diags)) {}
 

@@ -195,7 +195,11 @@ json param_schema(const ParamSpec& p) {
   return s;
 }
 
-json diagram_schema(const BlockRegistry& registry) {
+namespace {
+
+// The "blocks" items' choices: one per block type of the registry, and the subsystem
+// instance.
+json block_branches(const BlockRegistry& registry) {
   json branches = json::array();
   for (const BlockType* t : registry.types()) {
     json props = json::object(), required = json::array();
@@ -246,6 +250,13 @@ json diagram_schema(const BlockRegistry& registry) {
           {{"type", "object"},
            {"description",
             "values of the parameters the subsystem exposes, or of any inner block's as \"block.param\""}}}}}});
+  return branches;
+}
+
+}  // namespace
+
+json diagram_schema(const BlockRegistry& registry) {
+  const json branches = block_branches(registry);
 
   const json port_ref = {{"type", "string"}, {"pattern", kPortRef}};
   const json every = {{"type", "integer"},

@@ -194,13 +194,10 @@ ReferenceSolution read_reference_solution(const json& j, const std::string& path
   return r;
 }
 
-SimulationSettings read_simulation_settings(const json& j, const std::string& path, Diagnostics& diags) {
-  SimulationSettings s;
-  if (j.is_null()) return s;
-  if (!j.is_object()) {
-    diags.error(path, "\"simulation\" must be an object, got " + brief(j));
-    return s;
-  }
+namespace {
+
+// Every key of "simulation" must be a known setting.
+void check_setting_names(const json& j, const std::string& path, Diagnostics& diags) {
   static const char* known[] = {"t_start",
                                 "t_final",
                                 "output_interval",
@@ -239,6 +236,43 @@ SimulationSettings read_simulation_settings(const json& j, const std::string& pa
                       "stability_limit_detection, max_nonlinear_iters, nonlinear_conv_coef, "
                       "max_error_test_fails, predictor, profile)");
   }
+}
+
+// "state_atol": {"block": atol or [one per state]}.
+void read_state_atol(const json& j, const std::string& path, SimulationSettings& s, Diagnostics& diags) {
+  if (auto it = j.find("state_atol"); it != j.end()) {
+    if (!it->is_object()) {
+      diags.error(path + "/state_atol",
+                  "state_atol must be an object {\"block\": atol or [one per state]}, got " + brief(*it));
+    } else {
+      for (const auto& [block, v] : it->items()) {
+        std::vector<double> tol;
+        if (v.is_number())
+          tol.push_back(v.get<double>());
+        else if (v.is_array())
+          for (const auto& e : v) tol.push_back(e.is_number() ? e.get<double>() : std::nan(""));
+        if (tol.empty() ||
+            std::any_of(tol.begin(), tol.end(), [](double a) { return !(a > 0) || !std::isfinite(a); })) {
+          diags.error(path + "/state_atol/" + block,
+                      "an absolute tolerance is a number > 0 or a list of them, got " + brief(v));
+          continue;
+        }
+        s.state_atol.emplace_back(block, std::move(tol));
+      }
+    }
+  }
+}
+
+}  // namespace
+
+SimulationSettings read_simulation_settings(const json& j, const std::string& path, Diagnostics& diags) {
+  SimulationSettings s;
+  if (j.is_null()) return s;
+  if (!j.is_object()) {
+    diags.error(path, "\"simulation\" must be an object, got " + brief(j));
+    return s;
+  }
+  check_setting_names(j, path, diags);
   read_number(j, "t_start", s.t_start, path, diags);
   read_number(j, "t_final", s.t_final, path, diags);
   read_number(j, "output_interval", s.output_interval, path, diags);
@@ -288,27 +322,7 @@ SimulationSettings read_simulation_settings(const json& j, const std::string& pa
       diags.error(path + "/output_times", "give output_interval or output_times, not both");
     read_output_times(*it, path + "/output_times", s.output_times, diags);
   }
-  if (auto it = j.find("state_atol"); it != j.end()) {
-    if (!it->is_object()) {
-      diags.error(path + "/state_atol",
-                  "state_atol must be an object {\"block\": atol or [one per state]}, got " + brief(*it));
-    } else {
-      for (const auto& [block, v] : it->items()) {
-        std::vector<double> tol;
-        if (v.is_number())
-          tol.push_back(v.get<double>());
-        else if (v.is_array())
-          for (const auto& e : v) tol.push_back(e.is_number() ? e.get<double>() : std::nan(""));
-        if (tol.empty() ||
-            std::any_of(tol.begin(), tol.end(), [](double a) { return !(a > 0) || !std::isfinite(a); })) {
-          diags.error(path + "/state_atol/" + block,
-                      "an absolute tolerance is a number > 0 or a list of them, got " + brief(v));
-          continue;
-        }
-        s.state_atol.emplace_back(block, std::move(tol));
-      }
-    }
-  }
+  read_state_atol(j, path, s, diags);
   for (const char* key : {"jacobian", "linear_solver", "table"})
     if (auto it = j.find(key); it != j.end()) {
       const std::string k = key;
