@@ -189,7 +189,9 @@ TEST(ParamList, EveryBuiltInTypeBuildsFromItsDeclaredDefaults) {
       EXPECT_EQ(implicit->output_port(i).size, explicit_->output_port(i).size) << t->name;
     ASSERT_EQ(implicit->num_states(), explicit_->num_states()) << t->name;
     const Eigen::VectorXd a = implicit->initial_state(), b = explicit_->initial_state();
-    EXPECT_EQ(std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())), 0) << t->name;
+    if (a.size() > 0) {  // memcmp of a block without states would get null pointers
+      EXPECT_EQ(std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())), 0) << t->name;
+    }
     ++compared;
   }
   EXPECT_GE(compared, 20);
