@@ -52,10 +52,7 @@ class CheckJacobianCommand final : public Command {
     std::ostream& out = ctx.out;
     std::ostream& err = ctx.err;
     LoadedDiagram d = load_diagram(file_, registry, load_options);
-    SimulationSettings settings = d.spec.simulation;
-    Diagnostics diags;
-    overrides_.apply(settings, diags);
-    if (!diags.empty()) throw InputError(file_, diags);
+    const SimulationSettings settings = overrides_.applied_to(d.spec.simulation, file_);
     const CompiledDiagram& cd = *d.diagram;
     std::vector<JacobianComparison> points;
     std::vector<int> differenced;

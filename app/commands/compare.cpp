@@ -60,10 +60,7 @@ class CompareCommand final : public Command {
     std::ostream& err = ctx.err;
     const std::string& file = file_;
     LoadedDiagram d = load_diagram(file, registry, load_options);
-    SimulationSettings settings = d.spec.simulation;
-    Diagnostics diags;
-    overrides_.apply(settings, diags);
-    if (!diags.empty()) throw InputError(file, diags);
+    const SimulationSettings settings = overrides_.applied_to(d.spec.simulation, file);
     std::vector<SolverConfig> configs;
     for (const auto& s : solvers_) configs.push_back(parse_solver_config(s, settings));
     // With sample hits, BDF at 1e-12 restarts at every hit and runs out of steps: a

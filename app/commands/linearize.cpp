@@ -68,10 +68,7 @@ class LinearizeCommand final : public Command {
     std::ostream& out = ctx.out;
     std::ostream& err = ctx.err;
     LoadedDiagram d = load_diagram(file_, registry, load_options);
-    SimulationSettings settings = d.spec.simulation;
-    Diagnostics diags;
-    overrides_.apply(settings, diags);
-    if (!diags.empty()) throw InputError(file_, diags);
+    const SimulationSettings settings = overrides_.applied_to(d.spec.simulation, file_);
     const double at = at_.value_or(settings.t_start);
     if (!(at >= settings.t_start && at <= settings.t_final))
       throw InputError("--at: " + fmt_number(at) + " is outside [t_start, t_final] = [" + fmt_number(settings.t_start) +

@@ -92,4 +92,12 @@ void SettingsOverrides::apply(SimulationSettings& s, Diagnostics& diags) const {
   }
 }
 
+SimulationSettings SettingsOverrides::applied_to(const SimulationSettings& diagram, const std::string& file) const {
+  SimulationSettings s = diagram;
+  Diagnostics diags;
+  apply(s, diags);
+  if (!diags.empty()) throw InputError(file, diags);
+  return s;
+}
+
 }  // namespace blocksim

@@ -24,6 +24,8 @@ struct SettingsOverrides {
   // Applies the options given to `s` and checks the result; a problem with a value from the
   // command line is reported at "--option", one from the diagram at its JSON path.
   void apply(SimulationSettings& s, Diagnostics& diags) const;
+  // `diagram`'s settings with the options applied; a problem is an InputError naming `file`.
+  SimulationSettings applied_to(const SimulationSettings& diagram, const std::string& file) const;
 };
 
 }  // namespace blocksim

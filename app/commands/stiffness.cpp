@@ -35,10 +35,7 @@ class StiffnessCommand final : public Command {
     LoadOptions& load_options = ctx.load;
     std::ostream& out = ctx.out;
     LoadedDiagram d = load_diagram(file_, registry, load_options);
-    SimulationSettings settings = d.spec.simulation;
-    Diagnostics diags;
-    overrides_.apply(settings, diags);
-    if (!diags.empty()) throw InputError(file_, diags);
+    const SimulationSettings settings = overrides_.applied_to(d.spec.simulation, file_);
     const SolverConfig ref = parse_solver_config(ref_, settings, "--reference");
     SimulationSettings rs = settings;
     rs.solver = ref.settings;
