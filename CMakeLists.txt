@@ -38,6 +38,8 @@ find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)  # libssl-dev: SHA-256 of the
 find_package(muparser 2.3 REQUIRED)  # libmuparser-dev: the expression and ode blocks
 find_package(orocos_kdl 1.4 REQUIRED)  # liborocos-kdl-dev: the dynamics of URDF arms
 find_package(urdfdom REQUIRED)  # liburdfdom-dev: reading URDF files
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio>=1.5.17)  # libmatio-dev: MAT-files (no CMake config)
 
 add_compile_options(-Wall -Wextra)
 # GCC 12 reports a false -Wrestrict inside libstdc++'s string concatenation at -O2
@@ -76,7 +78,7 @@ endif()
 include(cmake/BlocksimLayers.cmake)
 blocksim_layer(core FOLDERS framework/core LIBS OpenSSL::Crypto)
 blocksim_layer(solve FOLDERS framework/solve DEPENDS core LIBS ${BLOCKSIM_SUNDIALS_LIBS})
-blocksim_layer(output FOLDERS framework/output DEPENDS solve LIBS HDF5::HDF5)
+blocksim_layer(output FOLDERS framework/output DEPENDS solve LIBS HDF5::HDF5 PkgConfig::MATIO)
 blocksim_layer(loader FOLDERS framework/loader DEPENDS output)
 blocksim_layer(blocks FOLDERS blocks SOURCES blocks/*.cpp blocks/*/*.cpp blocks/arm/model/*.cpp DEPENDS solve
                LIBS urdfdom::urdfdom_model muparser::muparser ${orocos_kdl_LIBRARIES})
@@ -111,7 +113,8 @@ target_include_directories(blocksim_lib PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/blocksim>)
 target_link_libraries(blocksim_lib
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json ${orocos_kdl_LIBRARIES} ${CMAKE_DL_LIBS}
-  PRIVATE urdfdom::urdfdom_model ${BLOCKSIM_SUNDIALS_LIBS} HDF5::HDF5 OpenSSL::Crypto muparser::muparser)
+  PRIVATE urdfdom::urdfdom_model ${BLOCKSIM_SUNDIALS_LIBS} HDF5::HDF5 PkgConfig::MATIO OpenSSL::Crypto
+          muparser::muparser)
 # The optimised SUNDIALS is linked in as archives: its symbols stay inside libblocksim, so a
 # plugin or a program that links Debian's shared SUNDIALS gets its own copy, not ours.
 if(BLOCKSIM_SUNDIALS_USED STREQUAL "source")

@@ -80,21 +80,22 @@ struct MatSink::Impl {
       for (auto& s : cols) close(s);
   }
 
-  // Writes a double matrix of the spooled columns (column-major: one after the other).
+  // Writes a double matrix of the spooled columns: matio takes a variable whole, so its
+  // columns are read back into one column-major buffer, one variable at a time. The buffer
+  // is sized once for the largest variable and reused: a fresh allocation per variable
+  // leaves freed blocks in the heap that the process's peak memory then counts as well.
+  std::vector<double> buffer;
   void double_variable(MatFile& out, const std::string& name, std::vector<Spool*> cols) {
     const std::uint64_t rows = cols.empty() ? 0 : cols[0]->count;
-    out.begin_matrix(name, rows, cols.size());
-    std::vector<char> buf(1 << 16);
+    if (buffer.size() < rows * cols.size()) buffer.resize(static_cast<std::size_t>(rows * cols.size()));
+    double* at = buffer.data();
     for (Spool* s : cols) {
       if (std::fflush(s->f) != 0 || std::fseek(s->f, 0, SEEK_SET) != 0) fail("cannot read back a temporary file for");
-      std::uint64_t left = s->count * 8;
-      while (left > 0) {
-        const std::size_t n = static_cast<std::size_t>(std::min<std::uint64_t>(left, buf.size()));
-        if (std::fread(buf.data(), 1, n, s->f) != n) fail("cannot read back a temporary file for");
-        out.put(buf.data(), n);
-        left -= n;
-      }
+      const auto n = static_cast<std::size_t>(s->count);
+      if (std::fread(at, sizeof(double), n, s->f) != n) fail("cannot read back a temporary file for");
+      at += n;
     }
+    out.matrix(name, buffer.data(), rows, cols.size());
   }
 };
 
@@ -168,7 +169,11 @@ void MatSink::finish(const SimulationResult& r) {
   info["variables"] = vars;
   info["event"] = "0: a sample; 1: the row just before an event (left limit); 2: the row just after it";
 
+  std::uint64_t largest = p.times[0].count;
+  for (const auto& cols : p.signals)
+    if (!cols.empty()) largest = std::max<std::uint64_t>(largest, cols.size() * cols[0].count);
   try {
+    p.buffer.reserve(static_cast<std::size_t>(largest));
     MatFile out(p.path);
     out.text("blocksim_info", info.dump(-1, ' ', /*ensure_ascii=*/true));
     p.double_variable(out, "t", {&p.times[0]});
@@ -180,6 +185,7 @@ void MatSink::finish(const SimulationResult& r) {
       p.double_variable(out, p.names[si], cols);
     }
     out.commit();
+    p.buffer = {};
   } catch (...) {
     p.close_spools();
     throw;

@@ -9,16 +9,15 @@
 //   blocksim_info  char          JSON: which variable is which signal (and its time
 //                                vector and columns), complete, reason, stats, settings
 //
-// Why not through matio (Debian's libmatio-dev 1.5.23): it streams only into version 7.3
-// files (Mat_VarWriteAppend), which are HDF5 files that scipy.io.loadmat cannot read; for
-// version 5, Mat_VarWriteInfo and Mat_VarWriteData return an error (not supported), and
-// Mat_VarWrite needs each whole variable in memory, which would make a long run's peak
-// memory grow with its rows. A version 5 file cannot be
-// appended to either (each variable's size comes before its data), so this sink keeps each
-// column in a temporary file next to the target while the run goes, and at the end writes
-// the MAT file (to a temporary name, then renamed) by copying the columns through a small
-// buffer: memory stays bounded, the file appears whole or not at all. A version 5 variable
-// holds at most 4 GiB; a larger one is an error that suggests --format hdf5.
+// A version 5 file cannot be appended to (each variable's size comes before its data), so
+// while the run goes this sink keeps each column in an unnamed temporary file next to the
+// target; at the end it writes the MAT file through libmatio (MatFile: a temporary name,
+// then renamed), so the file appears whole or not at all. matio writes a version 5 variable
+// only whole (Mat_VarWriteInfo/Data are not supported for version 5, and
+// Mat_VarWriteAppend writes version 7.3, which scipy.io.loadmat cannot read), so the end of
+// a run holds one variable (its rows x width doubles) in memory at a time; --format hdf5
+// stays bounded for runs of very many rows. A version 5 variable holds at most 4 GiB; a
+// larger one is an error that suggests --format hdf5.
 #pragma once
 
 #include <filesystem>
