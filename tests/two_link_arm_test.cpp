@@ -172,7 +172,7 @@ TEST(TwoLinkArm, ForwardDynamicsInvertsTheEquationOfMotion) {
 
 TEST(TwoLinkArm, TheFixedSizeRightHandSideIsTheGeneralPathsBits) {
   // Without stick-slip modes and without the tanh law, the block computes its accelerations
-  // on fixed-size storage (TwoLinkArm::free_accelerations). It must give, to the bit, what
+  // on fixed-size storage (RigidArm::free_accelerations2). It must give, to the bit, what
   // the general path gives: the model through its RigidArmModel interface, r = u + b - h,
   // then StickSlip::accelerations with no modes.
   struct Case {
@@ -212,6 +212,58 @@ TEST(TwoLinkArm, TheFixedSizeRightHandSideIsTheGeneralPathsBits) {
       ASSERT_EQ(std::memcmp(xd.data(), x.data() + 2, 2 * sizeof(double)), 0);
     }
   }
+}
+
+TEST(TwoLinkArm, IsRigidArmWithTheTwoLinkModelToTheBit) {
+  // two_link_arm is rigid_arm with the paper's model and its parameters at the top level:
+  // for the same parameters (moved into "model"), every derivative is the same to the bit,
+  // and so is a whole run with stick-slip events (figure 7's plant: Fc = Fv = 5).
+  const nlohmann::json cases[] = {nlohmann::json::object(),
+                                  {{"friction", "sign"}, {"Fc", 5.0}, {"Fv", 2.0}, {"m2", 6.5}},
+                                  {{"friction", "tanh"}, {"Fc", {1.0, 2.0}}, {"v_eps", 0.01}, {"lc2", 0.625}},
+                                  {{"Fc", 5.0}, {"Fv", 5.0}, {"I2", 0.5}, {"g", 3.0}, {"qd0", {0.5, -0.5}}}};
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> r(-4.0, 4.0);
+  for (const nlohmann::json& c : cases) {
+    nlohmann::json rigid = c, model = {{"type", "two_link"}};
+    for (const char* k : {"m1", "l1", "lc1", "I1", "m2", "l2", "lc2", "I2", "g"})
+      if (rigid.contains(k)) model[k] = rigid[k], rigid.erase(k);
+    rigid["model"] = model;
+    auto a = registry().create("two_link_arm", c);
+    auto b = registry().create("rigid_arm", rigid);
+    ASSERT_EQ(a->num_modes(), b->num_modes()) << c.dump();
+    ASSERT_EQ(a->num_zero_crossings(), b->num_zero_crossings()) << c.dump();
+    BlockHarness ha(*a), hb(*b);
+    for (int k = 0; k < 200; ++k) {
+      Eigen::Vector4d x(r(rng), r(rng), r(rng), r(rng));
+      if (k % 10 == 0) x[2] = 0.0;  // sign(0) = 0
+      const Eigen::Vector2d u(50 * r(rng), 50 * r(rng)), d(r(rng), r(rng));
+      for (BlockHarness* h : {&ha, &hb}) {
+        h->set_state(x);
+        h->set_input("u", u);
+        h->set_input("b", d);
+      }
+      const Eigen::VectorXd xa = ha.derivatives(), xb = hb.derivatives();
+      ASSERT_EQ(std::memcmp(xa.data(), xb.data(), 4 * sizeof(double)), 0)
+          << c.dump() << " at x = " << x.transpose() << ": " << xa.transpose() << " against " << xb.transpose();
+    }
+  }
+  nlohmann::json d = read_json("diagrams/fig7_mismatch_estimator49.json");
+  const SimulationResult ra = run_json(d);
+  for (auto& blk : d["blocks"])
+    if (blk.value("type", "") == "two_link_arm") {
+      nlohmann::json model = {{"type", "two_link"}};
+      for (const char* k : {"m2", "lc2", "I2"}) model[k] = blk["params"][k], blk["params"].erase(k);
+      blk["type"] = "rigid_arm";
+      blk["params"]["model"] = model;
+    }
+  const SimulationResult rb = run_json(d);
+  ASSERT_TRUE(ra.complete && rb.complete) << ra.failure << rb.failure;
+  ASSERT_GT(ra.state_events, 0);
+  ASSERT_EQ(ra.state_events, rb.state_events);
+  ASSERT_EQ(ra.values.size(), rb.values.size());
+  ASSERT_EQ(ra.times, rb.times);
+  EXPECT_EQ(std::memcmp(ra.values.data(), rb.values.data(), ra.values.size() * sizeof(double)), 0);
 }
 
 }  // namespace

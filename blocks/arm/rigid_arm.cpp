@@ -6,12 +6,10 @@
 
 namespace blocksim::blocks {
 
-namespace {
-std::unique_ptr<model::RigidArmModel> arm_model(const nlohmann::json& j) { return model::make_arm_model(j); }
-}  // namespace
+RigidArm::RigidArm(const Settings& s) : RigidArm(s, model::make_arm_model(s.model)) {}
 
-RigidArm::RigidArm(const Settings& s)
-    : model_(arm_model(s.model)),
+RigidArm::RigidArm(const Settings& s, std::unique_ptr<model::RigidArmModel> model)
+    : model_(std::move(model)),
       friction_model_(broadcast(s.Fc, model_->dof(), "one per joint of the model"),
                       broadcast(s.Fv, model_->dof(), "one per joint of the model")),
       v_eps_(s.v_eps) {
@@ -65,6 +63,8 @@ RigidArm::RigidArm(const Settings& s)
   }
   if (modes.size() > 0) declare_modes(modes);
   if (!zc.empty()) declare_zero_crossings(zc);
+  if (friction_ != Friction::Tanh && modes.size() == 0)
+    two_link_ = dynamic_cast<const model::TwoLinkModel*>(model_.get());
 }
 
 void RigidArm::calc_y(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const { y = ctx.state().head(n()); }
@@ -101,7 +101,29 @@ void RigidArm::accelerations(const Context& ctx, const int* modes, Work& w) cons
   }
 }
 
+void RigidArm::free_accelerations2(const Context& ctx, double* qdd) const {
+  const double* x = ctx.state().data();
+  const double* u = ctx.input(u_).data();
+  const double* b = ctx.input(b_).data();
+  Eigen::Matrix2d D;
+  Eigen::Vector2d h;
+  two_link_->inertia_and_bias2(x, x + 2, D, h);
+  const Eigen::VectorXd& fc = friction_model_.Fc();
+  const Eigen::VectorXd& fv = friction_model_.Fv();
+  for (int i = 0; i < 2; ++i) {
+    const double r = (u[i] + b[i]) - h[i];  // torque_before_friction
+    qdd[i] = r - fv[i] * x[2 + i];          // StickSlip::accelerations without modes
+    qdd[i] -= fc[i] * model::sgn(x[2 + i]);
+  }
+  model::solve_spd2(D, qdd);
+}
+
 void RigidArm::calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const {
+  if (two_link_) {
+    free_accelerations2(ctx, xdot.data() + 2);
+    xdot.head<2>() = ctx.state().tail<2>();
+    return;
+  }
   Work& w = ctx.scratch(work_);
   const int* modes = modes_of(ctx, w);
   accelerations(ctx, modes, w);

@@ -21,19 +21,22 @@
 
 #include "blocks/arm/model/rigid_arm_model.hpp"
 #include "blocks/arm/model/stick_slip.hpp"
+#include "blocks/arm/model/two_link_model.hpp"
 #include "framework/core/registry.hpp"
 
 namespace blocksim::blocks {
 
-class RigidArm final : public LeafBlock<RigidArm> {
+class RigidArm : public LeafBlock<RigidArm> {
  public:
   struct Settings {
     nlohmann::json model;
     Eigen::VectorXd q0, qd0, Fc, Fv;
-    std::string friction, position_limits;
+    std::string friction, position_limits = "ignore";
     double v_eps;
   };
   explicit RigidArm(const Settings& s);
+  // The arm of a given model; s.model is not read (two_link_arm).
+  RigidArm(const Settings& s, std::unique_ptr<model::RigidArmModel> model);
   void calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const override;
   void calc_zero_crossings(const Context& ctx, Eigen::Ref<Eigen::VectorXd> g) const override;
   bool update_modes(const Context& ctx, const int* crossed, Eigen::Ref<Eigen::VectorXi> modes,
@@ -60,11 +63,20 @@ class RigidArm final : public LeafBlock<RigidArm> {
                               const Eigen::Ref<const Eigen::VectorXd>& tau, model::ArmWorkspace& arm,
                               Eigen::Ref<Eigen::VectorXd> r) const;
   const int* modes_of(const Context& ctx, Work& w) const;
+  // What accelerations() computes for the paper's two-link model when no joint can stick
+  // (no modes) and the Coulomb law is not tanh: the same operations in the same order (the
+  // same bits) on fixed-size storage, with no workspace and no virtual call. It is the
+  // right-hand side of every two-link run without stick-slip friction, where the general
+  // path's dynamic-size Eigen expressions cost more than the maths (one figure-5 RHS
+  // evaluation: bench/README, section 1).
+  void free_accelerations2(const Context& ctx, double* qdd) const;
   void calc_y(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const;
   void calc_qd(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const;
   void calc_x(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const;
 
   std::unique_ptr<model::RigidArmModel> model_;
+  const model::TwoLinkModel* two_link_ = nullptr;  // model_ when it is the two-link model and
+                                                   // free_accelerations2 applies
   model::StickSlip friction_model_;
   Friction friction_;
   double v_eps_;

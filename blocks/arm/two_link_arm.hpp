@@ -1,4 +1,6 @@
-// two_link_arm: the plant of the paper's section 7, with optional joint friction.
+// two_link_arm: the plant of the paper's section 7, with optional joint friction: rigid_arm
+// with the paper's two-link model, its parameters m1 ... g given at the top level of the
+// block's params instead of in a "model" object.
 //
 //   inputs:  u  (2) applied torque [N m]          -- no feedthrough
 //            b  (2) disturbance torque [N m]      -- optional (zeros), no feedthrough
@@ -23,61 +25,18 @@
 //   "sign": sign(qd) evaluated blindly, no events (to show why events are needed).
 #pragma once
 
-#include "blocks/arm/model/stick_slip.hpp"
 #include "blocks/arm/model/two_link_model.hpp"
-#include "framework/core/registry.hpp"
+#include "blocks/arm/rigid_arm.hpp"
 
 namespace blocksim::blocks {
 
-class TwoLinkArm final : public LeafBlock<TwoLinkArm> {
+class TwoLinkArm final : public RigidArm {
  public:
-  struct Settings {
+  struct Settings : RigidArm::Settings {
     model::TwoLinkParams arm;
-    Eigen::VectorXd q0, qd0, Fc, Fv;
-    std::string friction;
-    double v_eps;
   };
   explicit TwoLinkArm(const Settings& s);
-  void calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const override;
-  void calc_zero_crossings(const Context& ctx, Eigen::Ref<Eigen::VectorXd> g) const override;
-  bool update_modes(const Context& ctx, const int* crossed, Eigen::Ref<Eigen::VectorXi> modes,
-                    Eigen::Ref<Eigen::VectorXd> x) const override;
-  bool has_jacobian() const override { return true; }
-  void calc_jacobian(const Context& ctx, const BlockJacobian& J) const override;
   static BlockType type();
-  const model::TwoLinkModel& arm() const { return model_; }
-
- private:
-  enum class Friction { StickSlip, Tanh, Sign };
-  struct Work {  // per run
-    Work() : arm(2), friction(2), d(2), r(2), qdd(2), f(2), slope(2) {}
-    model::ArmWorkspace arm;
-    model::StickSlip::Workspace friction;
-    model::ArmDerivativeWorkspace d;
-    Eigen::VectorXd r, qdd, f, slope;
-  };
-  // qdd at the context's state and inputs under `modes` (D, r, qdd, f into w).
-  void accelerations(const Context& ctx, const int* modes, Work& w) const;
-  // What accelerations() computes when no joint can stick (no modes) and the Coulomb law is
-  // not tanh: the same operations in the same order (the same bits) on fixed-size storage,
-  // with no workspace. It is the right-hand side of every run without stick-slip friction,
-  // where the general path's dynamic-size Eigen expressions cost more than the maths.
-  void free_accelerations(const Context& ctx, double* qdd) const;
-  // r = u + b - C qd - G (and the tanh friction) at (q, qd); D into arm.D.
-  void torque_before_friction(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& qd,
-                              const Eigen::Vector2d& tau, model::ArmWorkspace& arm,
-                              Eigen::Ref<Eigen::VectorXd> r) const;
-  const int* modes_of(const Context& ctx, int* buf) const;
-
-  model::TwoLinkModel model_;
-  model::StickSlip friction_model_;
-  Friction friction_;
-  double v_eps_;
-  void calc_y(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const;
-  void calc_qd(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const;
-  void calc_x(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const;
-  int u_, b_;
-  ScratchIndex<Work> work_;
 };
 
 }  // namespace blocksim::blocks

@@ -136,6 +136,12 @@ class ParamList {
     return specs_.back();
   }
 
+  // A member S inherits from a base struct B (a block's settings extending another's).
+  template <class T, class B>
+  requires(std::is_base_of_v<B, S> && !std::is_same_v<B, S>) ParamSpec& add(T B::*member, ParamSpec spec) {
+    return add(static_cast<T S::*>(member), std::move(spec));
+  }
+
   // Adds every parameter of `group` (a ParamList of the member's own struct G).
   template <class G>
   void add_group(G S::*member, const ParamList<G>& group) {

@@ -46,7 +46,7 @@ class TwoLinkModel final : public RigidArmModel {
                         Eigen::Ref<Eigen::MatrixXd> dh_dq, Eigen::Ref<Eigen::MatrixXd> dh_dqd) const override;
   const TwoLinkParams& params() const { return p_; }
   // D(q) and h(q, qd) of calc_inertia_and_bias, in fixed-size storage and without the
-  // virtual calls and the workspace: the plant's right-hand side (TwoLinkArm) calls it on
+  // virtual calls and the workspace: the plant's right-hand side (RigidArm's fast path) calls it on
   // every evaluation. The same expressions, the same bits.
   void inertia_and_bias2(const double* q, const double* qd, Eigen::Matrix2d& D, Eigen::Vector2d& h) const;
 
