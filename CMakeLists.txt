@@ -15,6 +15,7 @@ option(BLOCKSIM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanit
 option(BLOCKSIM_TSAN "Build with ThreadSanitizer" OFF)
 option(BLOCKSIM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(BLOCKSIM_BUILD_BENCH "Build the benchmarks" ON)
+option(BLOCKSIM_PYTHON "Build the Python package (python/, pybind11)" ON)
 option(BLOCKSIM_FUZZ "Also build the libFuzzer target (clang only; implies BLOCKSIM_SANITIZE)" OFF)
 option(BLOCKSIM_PCH "Precompile the external headers (Eigen, nlohmann-json, GoogleTest)" ON)
 # The tests exercise the library; their own code needs little optimisation. At -O1 a test
@@ -132,7 +133,10 @@ target_compile_features(blocksim_lib INTERFACE cxx_std_20)
 # app/commands/ holds one file per subcommand (a Command, command.hpp); app/commands.cpp
 # builds the parser from them and dispatches.
 file(GLOB BLOCKSIM_COMMAND_SOURCES CONFIGURE_DEPENDS app/commands/*.cpp)
-add_library(blocksim_app STATIC app/commands.cpp app/plot.cpp app/draw.cpp app/external_tool.cpp ${BLOCKSIM_COMMAND_SOURCES})
+add_library(blocksim_app STATIC app/commands.cpp app/plot.cpp app/draw.cpp app/external_tool.cpp app/run_description_of.cpp
+            ${BLOCKSIM_COMMAND_SOURCES})
+# PIC: the Python module (python/) links it into a shared object.
+set_target_properties(blocksim_app PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(blocksim_app PUBLIC blocksim_lib CLI11::CLI11)
 add_executable(blocksim app/main.cpp)
 target_link_libraries(blocksim PRIVATE blocksim_app)
@@ -165,6 +169,12 @@ if(BLOCKSIM_BUILD_TESTS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tests/CMakeLists.
   enable_testing()
   add_subdirectory(tests)
 endif()
+# The Python package (python/). Not in the sanitizer builds: an instrumented module needs
+# the sanitizer's runtime preloaded into python3.
+if(BLOCKSIM_PYTHON AND NOT BLOCKSIM_SANITIZE AND NOT BLOCKSIM_TSAN)
+  add_subdirectory(python)
+endif()
+
 if(BLOCKSIM_FUZZ)
   add_subdirectory(fuzz)
 endif()

@@ -10,7 +10,7 @@ bash scripts/setup.sh lint > /dev/null
 bash scripts/format.sh --check
 cmake -S . -B build-lint -DCMAKE_BUILD_TYPE=Release -DCMAKE_DISABLE_PRECOMPILE_HEADERS=ON > build-lint.log 2>&1 ||
   { cat build-lint.log; exit 1; }
-mapfile -t files < <(git ls-files 'framework/*.cpp' 'blocks/*.cpp' 'app/*.cpp' 'bench/*.cpp')
+mapfile -t files < <(git ls-files 'framework/*.cpp' 'blocks/*.cpp' 'app/*.cpp' 'bench/*.cpp' 'python/src/*.cpp')
 log=$(mktemp)
 if ! printf '%s\n' "${files[@]}" | xargs -P"$(nproc)" -n4 clang-tidy -p build-lint --quiet > "$log" 2>&1; then
   grep -E "(warning|error):" "$log" | sort -u >&2 || cat "$log" >&2

@@ -10,9 +10,9 @@
 #include "app/commands/command.hpp"
 #include "app/commands/settings_overrides.hpp"
 #include "app/draw.hpp"
+#include "app/run_description_of.hpp"
 #include "app/plot.hpp"
 #include "framework/core/diagnostics.hpp"
-#include "framework/core/file_digest.hpp"
 #include "framework/core/registry.hpp"
 #include "framework/loader/diagram_loader.hpp"
 #include "framework/loader/flattened_diagram.hpp"
@@ -74,18 +74,7 @@ class RunCommand final : public Command {
     // --log and --every replace the diagram's log list and output.every.
     if (!logs_.empty()) {
       std::vector<LogSpec> logs;
-      for (std::size_t i = 0; i < logs_.size(); ++i) {
-        const std::string& e = logs_[i];
-        LogSpec l{e, Origin(JsonPath::raw("--log")), 0};
-        if (const auto colon = e.rfind(':'); colon != std::string::npos) {
-          l.signal = e.substr(0, colon);
-          Diagnostics ed;
-          json k = json::parse(e.substr(colon + 1), nullptr, /*allow_exceptions=*/false);
-          if (!read_every(k, JsonPath::raw("--log"), l.every, ed))
-            throw InputError("--log " + e + ": after the colon comes how often to log (a whole number >= 1)");
-        }
-        logs.push_back(l);
-      }
+      for (const std::string& e : logs_) logs.push_back(parse_log_entry(e, "--log"));
       load_options.log = logs;
     }
     if (every_) {
@@ -110,28 +99,8 @@ class RunCommand final : public Command {
       if (fs::exists(out_dir_, ec) && !fs::is_directory(out_dir_, ec))
         throw InputError("--out: " + out_dir_ + " exists and is not a folder");
     }
-    RunDescription desc;
-    desc.diagram_name = d.spec.name;
-    desc.diagram_file = file_;
-    desc.diagram_text = d.spec.text;
-    desc.settings = settings;
-    desc.flat_diagram_text = flattened_diagram_json(d.spec, settings).dump(2) + "\n";
-    desc.sources = d.spec.sources;
-    for (const auto& p : plugins) {  // --plugin libraries (loaded before the diagram)
-      std::error_code ec;
-      const std::string c = fs::canonical(p, ec).string();
-      desc.sources.push_back(SourceFile{"plugin", c, sha256_file_hex(c), fs::file_size(c, ec)});
-    }
-    for (const auto& f : formats_.empty() ? d.spec.formats : formats_) {
-      if (results_file_name(f).empty())
-        throw InputError("--format: unknown format \"" + f + "\" (known: csv, hdf5, mat)");
-      if (std::find(desc.formats.begin(), desc.formats.end(), f) == desc.formats.end()) desc.formats.push_back(f);
-    }
-    desc.hdf5_gzip_level = parse_compression(compression_.value_or(d.spec.compression));
-    if (desc.hdf5_gzip_level < 0)
-      throw InputError("--compression: expected none, gzip or gzip:N (N = 1..9), got \"" + *compression_ + "\"");
-    if (desc.formats.empty() ||
-        (plot_ && std::find(desc.formats.begin(), desc.formats.end(), "csv") == desc.formats.end()))
+    RunDescription desc = describe_run(d, file_, settings, plugins, formats_, compression_);
+    if (plot_ && std::find(desc.formats.begin(), desc.formats.end(), "csv") == desc.formats.end())
       desc.formats.insert(desc.formats.begin(), "csv");
 
     ResultsFolder folder(out_dir_, desc);

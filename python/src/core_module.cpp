@@ -1,0 +1,352 @@
+// blocksim._core: the C++ engine for the Python package (python/blocksim/__init__.py wraps
+// it). Diagrams load through the CLI's loader (the same checks and messages), runs go
+// through simulate() with the CLI's results folder when `out` is given, and results come
+// back as numpy arrays that view the C++ rows (no copy).
+//
+// Threads and signals: a run releases the GIL and integrates on a thread of its own while
+// the calling thread checks for Python signals every 50 ms (PyErr_CheckSignals, under the
+// GIL); Ctrl-C requests the run's stop, the run ends at the next step with its rows kept,
+// and the Python layer raises KeyboardInterrupt carrying the partial result.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <chrono>
+#include <condition_variable>
+#include <exception>
+#include <filesystem>
+#include <mutex>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "app/commands/block_types.hpp"
+#include "app/commands/settings_overrides.hpp"
+#include "app/run_description_of.hpp"
+#include "blocks/standard_blocks.hpp"
+#include "framework/core/diagnostics.hpp"
+#include "framework/core/plugin.hpp"
+#include "framework/core/registry.hpp"
+#include "framework/loader/diagram_loader.hpp"
+#include "framework/output/results_folder.hpp"
+#include "framework/solve/result_sink.hpp"
+#include "framework/solve/run_context.hpp"
+#include "framework/solve/simulator.hpp"
+
+namespace py = pybind11;
+namespace fs = std::filesystem;
+
+namespace blocksim::python {
+namespace {
+
+// The built-in block types, made once per process.
+const BlockRegistry& standard_registry() {
+  static const BlockRegistry reg = [] {
+    BlockRegistry r;
+    register_standard_blocks(r);
+    return r;
+  }();
+  return reg;
+}
+
+// A loaded diagram and how it was loaded (a run with another log list loads it again).
+struct Diagram {
+  std::string file;  // as given, or "<text>"
+  std::optional<std::string> text;
+  LoadOptions options;
+  std::shared_ptr<LoadedDiagram> loaded;
+
+  void load() {
+    loaded = std::make_shared<LoadedDiagram>(text ? load_diagram_text(*text, standard_registry(), file, options)
+                                                  : load_diagram(file, standard_registry(), options));
+  }
+};
+
+// A run's rows and statistics; numpy arrays view its vectors and keep it alive.
+struct Result {
+  SimulationResult r;
+  LogLayout layout;
+  std::string stats_text;  // stats.json's content
+  bool interrupted = false;
+};
+
+std::vector<ValueOverride> overrides_of(const py::dict& set) {
+  std::vector<ValueOverride> out;
+  py::module_ json = py::module_::import("json");
+  for (auto [k, v] : set) {
+    const std::string name = py::str(k);
+    const std::string text = py::str(json.attr("dumps")(v, py::arg("allow_nan") = true));
+    nlohmann::json value = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
+    if (value.is_discarded()) throw py::value_error("set[\"" + name + "\"]: not a JSON value");
+    out.push_back({name, value});
+  }
+  return out;
+}
+
+Diagram load(const std::optional<std::string>& path, const std::optional<std::string>& text, const std::string& name,
+             const py::dict& set, const std::vector<std::string>& include_path) {
+  Diagram d;
+  d.file = path ? *path : name;
+  d.text = text;
+  d.options.set = overrides_of(set);
+  for (const auto& p : include_path) d.options.include_paths.emplace_back(p);
+  d.load();
+  return d;
+}
+
+// The run's settings: the diagram's with the keyword arguments applied (the CLI's
+// --solver, --rtol, ... as solver=, rtol=, ...); a problem names the keyword.
+SimulationSettings settings_of(const Diagram& d, const py::dict& kw) {
+  SettingsOverrides o;
+  const std::vector<std::pair<const char*, std::optional<double> SettingsOverrides::*>> numbers = {
+      {"rtol", &SettingsOverrides::rtol},
+      {"atol", &SettingsOverrides::atol},
+      {"t_start", &SettingsOverrides::t_start},
+      {"t_final", &SettingsOverrides::t_final},
+      {"dt", &SettingsOverrides::dt},
+      {"max_step", &SettingsOverrides::max_step},
+      {"initial_step", &SettingsOverrides::initial_step},
+      {"output_interval", &SettingsOverrides::output_interval},
+      {"state_limit", &SettingsOverrides::state_limit}};
+  const std::vector<std::pair<const char*, std::optional<std::string> SettingsOverrides::*>> strings = {
+      {"solver", &SettingsOverrides::solver},
+      {"jacobian", &SettingsOverrides::jacobian},
+      {"linear_solver", &SettingsOverrides::linear_solver}};
+  for (auto [k, v] : kw) {
+    const std::string key = py::str(k);
+    if (v.is_none()) continue;
+    bool known = false;
+    for (const auto& [name, member] : numbers)
+      if (key == name) {
+        if (!py::isinstance<py::int_>(v) && !py::isinstance<py::float_>(v))
+          throw py::type_error(key + "= must be a number, got " +
+                               std::string(py::str(py::type::of(v).attr("__name__"))));
+        o.*member = v.cast<double>();
+        known = true;
+      }
+    for (const auto& [name, member] : strings)
+      if (key == name) {
+        if (!py::isinstance<py::str>(v)) throw py::type_error(key + "= must be a string");
+        o.*member = v.cast<std::string>();
+        known = true;
+      }
+    if (key == "max_steps") {
+      if (!py::isinstance<py::int_>(v)) throw py::type_error("max_steps= must be a whole number");
+      o.max_steps_text = std::string(py::str(v));
+      known = true;
+    }
+    if (!known) {
+      std::string list;
+      for (const auto& [name, m] : numbers) list += std::string(list.empty() ? "" : ", ") + name;
+      for (const auto& [name, m] : strings) list += std::string(", ") + name;
+      throw py::type_error("run() got an unexpected keyword argument '" + key + "' (settings: " + list +
+                           ", max_steps)");
+    }
+  }
+  SimulationSettings s = d.loaded->spec.simulation;
+  Diagnostics diags, named;
+  o.apply(s, diags);
+  for (const auto& item : diags.items()) {  // "--t-final" -> "t_final="
+    std::string where = item.path;
+    if (where.starts_with("--")) {
+      where = where.substr(2);
+      std::replace(where.begin(), where.end(), '-', '_');
+      where += "=";
+    }
+    named.error(where, item.message);
+  }
+  if (!named.empty()) throw InputError(d.file, named);
+  return s;
+}
+
+// Runs `work` on a thread of its own with the GIL released, checking for Python signals
+// meanwhile; a signal's exception (KeyboardInterrupt) stops the run through `stop`.
+// Returns whether the run was interrupted; rethrows what `work` threw.
+template <class Work>
+bool run_interruptibly(StopSource& stop, Work&& work) {
+  std::mutex m;
+  std::condition_variable cv;
+  bool done = false, interrupted = false;
+  std::exception_ptr failure;
+  {
+    py::gil_scoped_release release;
+    std::thread worker([&] {
+      try {
+        work();
+      } catch (...) {
+        failure = std::current_exception();
+      }
+      std::lock_guard<std::mutex> lock(m);
+      done = true;
+      cv.notify_one();
+    });
+    std::unique_lock<std::mutex> lock(m);
+    while (!cv.wait_for(lock, std::chrono::milliseconds(50), [&] { return done; })) {
+      if (interrupted) continue;
+      lock.unlock();
+      {
+        py::gil_scoped_acquire gil;
+        if (PyErr_CheckSignals() != 0) {
+          PyErr_Clear();  // raised again by the Python layer, with the result
+          interrupted = true;
+          stop.request_stop();
+        }
+      }
+      lock.lock();
+    }
+    lock.unlock();
+    worker.join();
+  }
+  if (failure) std::rethrow_exception(failure);
+  return interrupted;
+}
+
+std::shared_ptr<Result> run(Diagram& d, const py::dict& kw, const std::optional<std::vector<std::string>>& log,
+                            const std::optional<std::string>& out, const std::vector<std::string>& formats,
+                            const std::optional<std::string>& compression) {
+  if (log) {  // another log list: the diagram loaded again with it
+    Diagram again = d;
+    again.options.log = std::vector<LogSpec>{};
+    for (const auto& s : *log) again.options.log->push_back(parse_log_entry(s, "log="));
+    again.load();
+    return run(again, kw, std::nullopt, out, formats, compression);
+  }
+  const SimulationSettings settings = settings_of(d, kw);
+  const LoadedDiagram& ld = *d.loaded;
+  RunDescription desc = describe_run(ld, d.file, settings, {}, formats, compression, "formats=", "compression=");
+  auto res = std::make_shared<Result>();
+  res->layout = LogLayout::of(*ld.diagram);
+  SimulationResult rows;
+  MemorySink memory(rows);
+  StopSource stop;
+  std::optional<ResultsFolder> folder;
+  if (out) {
+    std::error_code ec;
+    if (fs::exists(*out, ec) && !fs::is_directory(*out, ec))
+      throw InputError("out=: " + *out + " exists and is not a folder");
+    folder.emplace(*out, desc);
+    folder->add_sink(memory);
+  }
+  res->interrupted = run_interruptibly(stop, [&] {
+    if (folder) {
+      res->r = simulate(*ld.diagram, settings, folder->sink(), stop);
+      folder->finish(res->r);
+    } else {
+      res->r = simulate(*ld.diagram, settings, memory, stop);
+    }
+  });
+  res->r.columns = std::move(rows.columns);
+  res->r.times = std::move(rows.times);
+  res->r.kinds = std::move(rows.kinds);
+  res->r.values = std::move(rows.values);
+  res->stats_text = stats_json(&res->r, desc).dump();
+  return res;
+}
+
+// A read-only array over `n` elements of a Result's memory, keeping the Result alive.
+py::array view(const std::shared_ptr<Result>& owner, const double* data, std::vector<py::ssize_t> shape,
+               std::vector<py::ssize_t> strides) {
+  py::array a(py::dtype::of<double>(), std::move(shape), std::move(strides), data, py::cast(owner));
+  py::detail::array_proxy(a.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
+  return a;
+}
+
+py::array signal(const std::shared_ptr<Result>& res, const std::string& name) {
+  const SimulationResult& r = res->r;
+  const auto rows = static_cast<py::ssize_t>(r.times.size());
+  const auto row_bytes = static_cast<py::ssize_t>(r.columns.size() * sizeof(double));
+  for (const auto& s : res->layout.signals)
+    if (s.name == name) {
+      const double* first = r.values.empty() ? nullptr : r.values.data() + s.first;
+      if (s.width == 1) return view(res, first, {rows}, {row_bytes});
+      return view(res, first, {rows, s.width}, {row_bytes, static_cast<py::ssize_t>(sizeof(double))});
+    }
+  std::string known;
+  for (const auto& s : res->layout.signals) known += (known.empty() ? "" : ", ") + s.name;
+  throw py::key_error("no logged signal \"" + name + "\" (logged: " + known + ")");
+}
+
+std::string block_types_json() {
+  std::ostringstream os;
+  print_block_types(standard_registry(), "", /*as_json=*/true, os);
+  return os.str();
+}
+
+// InputError -> blocksim.DiagramError(message, problems) with each problem's JSON path.
+void translate_input_error(const InputError& e) {
+  py::list problems;
+  for (const auto& item : e.diagnostics().items()) problems.append(py::make_tuple(item.path, item.message));
+  py::object cls = py::module_::import("blocksim._errors").attr("DiagramError");
+  py::object exc = cls(e.what(), problems);
+  PyErr_SetObject(cls.ptr(), exc.ptr());
+}
+
+}  // namespace
+}  // namespace blocksim::python
+
+PYBIND11_MODULE(_core, m) {
+  using namespace blocksim::python;
+  m.doc() = "blocksim's engine (use the blocksim package, not this module)";
+  py::register_exception_translator(
+      [](std::exception_ptr p) {  // NOLINT(performance-unnecessary-value-param): pybind11's signature
+        try {
+          if (p) std::rethrow_exception(p);
+        } catch (const blocksim::InputError& e) {
+          translate_input_error(e);
+        }
+      });
+  py::class_<Diagram>(m, "Diagram")
+      .def_property_readonly("file", [](const Diagram& d) { return d.file; })
+      .def_property_readonly("name", [](const Diagram& d) { return d.loaded->spec.name; })
+      .def_property_readonly("signals",
+                             [](const Diagram& d) {
+                               std::vector<std::string> names;
+                               for (const auto& s : blocksim::LogLayout::of(*d.loaded->diagram).signals)
+                                 names.push_back(s.name);
+                               return names;
+                             })
+      .def_property_readonly("num_states", [](const Diagram& d) { return d.loaded->diagram->size(); })
+      .def("run", &run, py::arg("settings"), py::arg("log"), py::arg("out"), py::arg("formats"),
+           py::arg("compression"));
+  py::class_<Result, std::shared_ptr<Result>>(m, "Result")
+      .def_property_readonly("t",
+                             [](const std::shared_ptr<Result>& r) {
+                               return view(r, r->r.times.data(), {static_cast<py::ssize_t>(r->r.times.size())},
+                                           {static_cast<py::ssize_t>(sizeof(double))});
+                             })
+      .def("signal", &signal)
+      .def_property_readonly(
+          "values",
+          [](const std::shared_ptr<Result>& r) {
+            const auto w = static_cast<py::ssize_t>(r->r.columns.size());
+            return view(r, r->r.values.data(), {static_cast<py::ssize_t>(r->r.times.size()), w},
+                        {w * static_cast<py::ssize_t>(sizeof(double)), static_cast<py::ssize_t>(sizeof(double))});
+          })
+      .def_property_readonly("signals",
+                             [](const Result& r) {
+                               std::vector<std::string> names;
+                               for (const auto& s : r.layout.signals) names.push_back(s.name);
+                               return names;
+                             })
+      .def_property_readonly("columns", [](const Result& r) { return r.r.columns; })
+      .def_property_readonly("event_kinds",
+                             [](const Result& r) {
+                               std::vector<int> k;
+                               k.reserve(r.r.kinds.size());
+                               for (auto x : r.r.kinds) k.push_back(static_cast<int>(x));
+                               return k;
+                             })
+      .def_property_readonly("stats_json", [](const Result& r) { return r.stats_text; })
+      .def_property_readonly("complete", [](const Result& r) { return r.r.complete; })
+      .def_property_readonly("reason", [](const Result& r) { return r.r.failure; })
+      .def_property_readonly("interrupted", [](const Result& r) { return r.interrupted; })
+      .def_property_readonly("events", [](const Result& r) {
+        py::list l;
+        for (const auto& e : r.r.events) l.append(py::make_tuple(e.block, e.kind, e.count));
+        return l;
+      });
+  m.def("load", &load, py::arg("path"), py::arg("text"), py::arg("name"), py::arg("set"), py::arg("include_path"));
+  m.def("block_types_json", &block_types_json);
+}
