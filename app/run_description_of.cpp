@@ -5,6 +5,8 @@
 
 #include "framework/core/file_digest.hpp"
 #include "framework/loader/flattened_diagram.hpp"
+#include "framework/solve/discrete_block.hpp"
+#include "framework/solve/simulator.hpp"
 
 namespace blocksim {
 
@@ -37,6 +39,20 @@ RunDescription describe_run(const LoadedDiagram& d, const std::string& file, con
     throw InputError(compression_option + ": expected none, gzip or gzip:N (N = 1..9), got \"" + level + "\"");
   if (desc.formats.empty()) desc.formats.push_back("csv");
   return desc;
+}
+
+std::string sampled_reference(const CompiledDiagram& d, const SimulationSettings& settings, double* period) {
+  double ts = 0;
+  for (int b = 0; b < d.num_blocks(); ++b)
+    if (const auto* disc = dynamic_cast<const DiscreteBlock*>(&d.block(b)))
+      ts = ts == 0 ? disc->sample_time().period : std::min(ts, disc->sample_time().period);
+  if (period) *period = ts;
+  if (ts <= 0) return "";
+  SimulationSettings probe = settings;
+  probe.solver.method = "rk4";
+  probe.solver.dt = ts / 10;
+  if (!fixed_step_sample_time_problem(probe, d).empty()) return "";
+  return "rk4:dt=" + fmt_number(ts / 10);
 }
 
 LogSpec parse_log_entry(const std::string& entry, const std::string& option) {

@@ -25,4 +25,15 @@ RunDescription describe_run(const LoadedDiagram& d, const std::string& file, con
 // log it every K-th output time. Throws InputError naming `option` for a bad K.
 LogSpec parse_log_entry(const std::string& entry, const std::string& option);
 
+// The reference runs of `compare` and `stiffness` when none is given.
+inline constexpr const char* kCompareReference = "bdf:rtol=1e-12,atol=1e-14";
+inline constexpr const char* kStiffnessReference = "bdf:rtol=1e-10,atol=1e-12";
+
+// The reference run of a solver comparison when none is given, for a diagram with sample
+// hits: with them, BDF at 1e-12 restarts at every hit and runs out of steps, and a one-step
+// rk4 at a tenth of the fastest sample time is exact at the hits ("rk4:dt=..."). Empty for a
+// diagram without sample hits (or when that rk4 cannot run it): the usual reference holds.
+// `period` gets the fastest sample time.
+std::string sampled_reference(const CompiledDiagram& d, const SimulationSettings& settings, double* period = nullptr);
+
 }  // namespace blocksim

@@ -5,6 +5,7 @@
 
 #include "app/commands.hpp"
 #include "app/commands/command.hpp"
+#include "app/run_description_of.hpp"
 #include "app/commands/settings_overrides.hpp"
 #include "app/plot.hpp"
 #include "framework/analysis/comparison.hpp"
@@ -63,24 +64,13 @@ class CompareCommand final : public Command {
     const SimulationSettings settings = overrides_.applied_to(d.spec.simulation, file);
     std::vector<SolverConfig> configs;
     for (const auto& s : solvers_) configs.push_back(parse_solver_config(s, settings));
-    // With sample hits, BDF at 1e-12 restarts at every hit and runs out of steps: a
-    // one-step reference at a tenth of the fastest sample time is exact at the hits.
-    if (reference_given_->count() == 0) {
-      double ts = 0;
-      for (int b = 0; b < d.diagram->num_blocks(); ++b)
-        if (const auto* disc = dynamic_cast<const DiscreteBlock*>(&d.diagram->block(b)))
-          ts = ts == 0 ? disc->sample_time().period : std::min(ts, disc->sample_time().period);
-      if (ts > 0) {
-        SimulationSettings probe = settings;
-        probe.solver.method = "rk4";
-        probe.solver.dt = ts / 10;
-        if (fixed_step_sample_time_problem(probe, *d.diagram).empty()) {
-          ref_ = "rk4:dt=" + fmt_number(ts / 10);
-          out << "reference " << ref_ << ": the diagram has sample hits (every " << fmt_number(ts)
-              << " s), where BDF restarts; --reference chooses another\n";
-        }
+    double ts = 0;
+    if (reference_given_->count() == 0)
+      if (const std::string r = sampled_reference(*d.diagram, settings, &ts); !r.empty()) {
+        ref_ = r;
+        out << "reference " << ref_ << ": the diagram has sample hits (every " << fmt_number(ts)
+            << " s), where BDF restarts; --reference chooses another\n";
       }
-    }
     const SolverConfig ref = parse_solver_config(ref_, settings, "--reference");
     if (out_.empty()) out_ = (fs::path("results") / ("compare-" + fs::path(file).stem().string())).string();
     Comparison c = compare_solvers(
@@ -121,7 +111,7 @@ class CompareCommand final : public Command {
   }
 
  private:
-  std::string file_, out_, ref_ = "bdf:rtol=1e-12,atol=1e-14";
+  std::string file_, out_, ref_ = kCompareReference;
   std::vector<std::string> solvers_, signals_;
   bool stiffness_ = false, no_plots_ = false;
   double inaccurate_ = 0.1;

@@ -3,6 +3,7 @@
 
 #include "app/commands.hpp"
 #include "app/commands/command.hpp"
+#include "app/run_description_of.hpp"
 #include "app/commands/settings_overrides.hpp"
 #include "framework/analysis/comparison.hpp"
 #include "framework/analysis/stiffness.hpp"
@@ -49,7 +50,7 @@ class StiffnessCommand final : public Command {
   }
 
  private:
-  std::string file_, ref_ = "bdf:rtol=1e-10,atol=1e-12";
+  std::string file_, ref_ = kStiffnessReference;
   std::vector<double> times_;
   bool json_ = false;
   SettingsOverrides overrides_;

@@ -14,9 +14,10 @@ read-only views of the rows the run computed (no copy); they keep the run's memo
 import json as _json
 
 from . import _core
-from ._errors import DiagramError
+from ._errors import DiagramError, SimulationError
 
-__all__ = ["load", "loads", "Diagram", "Result", "DiagramError", "block_types"]
+__all__ = ["load", "loads", "sweep", "Diagram", "Result", "LinearModel", "DiagramError", "SimulationError",
+           "block_types"]
 
 
 def load(path, set=None, include_path=None):
@@ -39,6 +40,56 @@ def block_types():
     """Every built-in block type with its ports and parameters, as ``blocksim blocks
     --json`` prints them (a list of dicts)."""
     return _json.loads(_core.block_types_json())
+
+
+def sweep(diagram, grid=None, random=None, metrics=None, samples=None, seed=None, set=None, jobs=None, out=None,
+          keep=None, formats=None, resume=False):
+    """Runs a diagram over a grid and/or random values of its parameters, as ``blocksim
+    sweep`` does, and returns the summary (one row per run) as a pandas DataFrame equal to
+    the command line's ``summary.csv``.
+
+    ``diagram`` is a Diagram loaded from a file (its ``set=`` values apply to every run) or a
+    path. ``grid``, ``random`` and ``metrics`` take the spec file's forms:
+    ``grid={"controller.L": [35, 70, 140]}``, ``random={"plant.m2": {"uniform": [5, 8]}}``,
+    ``metrics={"e_max": {"kind": "max_abs", "signal": "tracking_error.y"}}``; ``set`` adds
+    values for every run. ``out`` is the sweep's folder (summary.csv, summary.h5, sweep.json,
+    and every run's folder with ``keep="signals"``); without it the sweep writes into a
+    temporary folder that is removed. ``jobs`` runs at once (default: every core).
+    Ctrl-C stops the sweep and raises KeyboardInterrupt whose ``summary`` holds the rows
+    finished.
+    """
+    import os
+    import shutil
+    import tempfile
+
+    import pandas as pd
+
+    d = diagram if isinstance(diagram, Diagram) else load(diagram)
+    spec = {"blocksim_sweep": 1}
+    for key, value in (("grid", grid), ("random", random), ("metrics", metrics), ("samples", samples),
+                       ("seed", seed), ("set", set), ("keep", keep), ("formats", formats)):
+        if value is not None:
+            spec[key] = value
+    tmp = None
+    if out is None:
+        tmp = tempfile.mkdtemp(prefix="blocksim-sweep-")
+        folder = os.path.join(tmp, "sweep")
+    else:
+        folder = str(out)
+    try:
+        outcome = _core.sweep(d._core, _json.dumps(spec), folder, int(jobs or 0), bool(resume))
+        summary = os.path.join(folder, "summary.csv")
+        df = pd.read_csv(summary, float_precision="round_trip", keep_default_na=False,
+                         dtype={"failure": str}) if os.path.exists(summary) else pd.DataFrame()
+    finally:
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+    df.attrs["sweep"] = outcome
+    if outcome["interrupted"]:
+        e = KeyboardInterrupt("blocksim sweep interrupted: %d of %d runs done" % (outcome["done"], outcome["runs"]))
+        e.summary = df
+        raise e
+    return df
 
 
 class Diagram:
@@ -94,8 +145,75 @@ class Diagram:
             raise e
         return result
 
+    def linearize(self, t=None, inputs=(), outputs=(), state=None, trim=False, **settings):
+        """The linear model about a point of the run, as ``blocksim linearize`` makes it.
+
+        The diagram runs to ``t`` (default t_start) with the given ``settings`` and is
+        linearized there: ``dx/dt = A dx + B du, dy = C dx + D du`` with ``inputs`` and
+        ``outputs`` signals ("plant.y", or one element "plant.y[1]"; an input is cut open
+        where it is computed). ``state`` replaces the run's state at t; ``trim`` looks for
+        the equilibrium near it first. Returns a LinearModel; raises SimulationError when
+        the run does not reach t or the trim fails.
+        """
+        text, A, B, C, D, x = _core.linearize(self._core, settings, t, [str(s) for s in inputs],
+                                              [str(s) for s in outputs], None if state is None else list(state),
+                                              bool(trim))
+        return LinearModel(_json.loads(text), A, B, C, D, x)
+
+    def stiffness(self, times=None, reference=None, **settings):
+        """The stiffness report of ``blocksim stiffness --json`` (a dict): the Jacobian's
+        eigenvalues and stiffness ratio at ``times`` (default 2, 25, 50, 75 and 100 % of the
+        run) along a ``reference`` run (default "bdf:rtol=1e-10,atol=1e-12")."""
+        args = [self._core, settings, [float(t) for t in times or []]]
+        if reference is not None:
+            args.append(str(reference))
+        return _json.loads(_core.stiffness(*args))
+
+    def compare(self, solvers, reference=None, signals=None, inaccurate_above=0.1, **settings):
+        """The solver comparison of ``blocksim compare`` (its compare.json, as a dict):
+        each of ``solvers`` ("bdf:rtol=1e-6", "rk4:dt=1e-4", ...) against the ``reference``
+        run (default: "bdf:rtol=1e-12,atol=1e-14", or rk4 at a tenth of the fastest sample
+        time for a diagram with sample hits), its cost and its error on ``signals``."""
+        text, interrupted = _core.compare(self._core, settings, [str(s) for s in solvers], reference,
+                                          [str(s) for s in signals or []], float(inaccurate_above))
+        report = _json.loads(text)
+        if interrupted:
+            e = KeyboardInterrupt("blocksim compare interrupted")
+            e.report = report
+            raise e
+        return report
+
     def __repr__(self):
         return "<blocksim.Diagram %r (%s): %d states>" % (self.name, self.file, self.num_states)
+
+
+class LinearModel:
+    """A linear model ``dx/dt = A dx + B du, dy = C dx + D du`` about ``x`` at ``t``, with
+    the names of its ``states``, ``inputs`` and ``outputs``; ``json`` is the command line's
+    linearization.json. ``to_scipy()`` gives a scipy.signal.StateSpace."""
+
+    def __init__(self, report, A, B, C, D, x):
+        self.json = report
+        self.A, self.B, self.C, self.D, self.x = A, B, C, D, x
+        self.t = report["t"]
+        self.states = list(report["states"])
+        self.inputs = list(report["inputs"])
+        self.outputs = list(report["outputs"])
+
+    @property
+    def poles(self):
+        """The eigenvalues of A."""
+        import numpy as np
+        return np.linalg.eigvals(self.A) if self.A.size else np.zeros(0, dtype=complex)
+
+    def to_scipy(self):
+        """The model as a scipy.signal.StateSpace (continuous time)."""
+        import scipy.signal
+        return scipy.signal.StateSpace(self.A, self.B, self.C, self.D)
+
+    def __repr__(self):
+        return "<blocksim.LinearModel at t = %g: %d states, %d inputs, %d outputs>" % (
+            self.t, len(self.states), len(self.inputs), len(self.outputs))
 
 
 class Result:

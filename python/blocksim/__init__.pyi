@@ -16,7 +16,29 @@ class DiagramError(ValueError):
 def load(path: _Path, set: Optional[Mapping[str, Any]] = ..., include_path: Optional[Iterable[_Path]] = ...) -> Diagram: ...
 def loads(text: str, set: Optional[Mapping[str, Any]] = ..., include_path: Optional[Iterable[_Path]] = ...,
           name: str = ...) -> Diagram: ...
+class SimulationError(RuntimeError): ...
+
 def block_types() -> list[dict[str, Any]]: ...
+def sweep(diagram: Union[Diagram, _Path], grid: Optional[Mapping[str, Any]] = ...,
+          random: Optional[Mapping[str, Any]] = ..., metrics: Optional[Mapping[str, Any]] = ...,
+          samples: Optional[int] = ..., seed: Optional[int] = ..., set: Optional[Mapping[str, Any]] = ...,
+          jobs: Optional[int] = ..., out: Optional[_Path] = ..., keep: Optional[str] = ...,
+          formats: Optional[Iterable[str]] = ..., resume: bool = ...) -> pandas.DataFrame: ...
+
+class LinearModel:
+    json: dict[str, Any]
+    A: npt.NDArray[np.float64]
+    B: npt.NDArray[np.float64]
+    C: npt.NDArray[np.float64]
+    D: npt.NDArray[np.float64]
+    x: npt.NDArray[np.float64]
+    t: float
+    states: list[str]
+    inputs: list[str]
+    outputs: list[str]
+    @property
+    def poles(self) -> npt.NDArray[np.complex128]: ...
+    def to_scipy(self) -> Any: ...
 
 class Diagram:
     @property
@@ -34,6 +56,12 @@ class Diagram:
             max_step: Optional[float] = ..., initial_step: Optional[float] = ..., max_steps: Optional[int] = ...,
             output_interval: Optional[float] = ..., state_limit: Optional[float] = ...,
             jacobian: Optional[str] = ..., linear_solver: Optional[str] = ...) -> Result: ...
+    def linearize(self, t: Optional[float] = ..., inputs: Iterable[str] = ..., outputs: Iterable[str] = ...,
+                  state: Optional[Iterable[float]] = ..., trim: bool = ..., **settings: Any) -> LinearModel: ...
+    def stiffness(self, times: Optional[Iterable[float]] = ..., reference: Optional[str] = ...,
+                  **settings: Any) -> dict[str, Any]: ...
+    def compare(self, solvers: Iterable[str], reference: Optional[str] = ..., signals: Optional[Iterable[str]] = ...,
+                inaccurate_above: float = ..., **settings: Any) -> dict[str, Any]: ...
 
 class Result:
     @property

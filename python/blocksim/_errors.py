@@ -12,3 +12,8 @@ class DiagramError(ValueError):
     def __init__(self, message, problems=()):
         super().__init__(message.rstrip())
         self.problems = [tuple(p) for p in problems]
+
+
+class SimulationError(RuntimeError):
+    """An analysis could not run the diagram to where it needed (a solver failure, a trim
+    that did not converge). A plain run does not raise it: its Result says why it stopped."""

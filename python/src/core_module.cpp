@@ -26,7 +26,11 @@
 #include "app/commands/settings_overrides.hpp"
 #include "app/run_description_of.hpp"
 #include "blocks/standard_blocks.hpp"
+#include "framework/analysis/comparison.hpp"
+#include "framework/analysis/linearize.hpp"
+#include "framework/analysis/stiffness.hpp"
 #include "framework/core/diagnostics.hpp"
+#include "framework/core/params.hpp"
 #include "framework/core/plugin.hpp"
 #include "framework/core/registry.hpp"
 #include "framework/loader/diagram_loader.hpp"
@@ -34,6 +38,8 @@
 #include "framework/solve/result_sink.hpp"
 #include "framework/solve/run_context.hpp"
 #include "framework/solve/simulator.hpp"
+#include "framework/sweep/sweep_runner.hpp"
+#include "framework/sweep/sweep_spec.hpp"
 
 namespace py = pybind11;
 namespace fs = std::filesystem;
@@ -268,6 +274,112 @@ py::array signal(const std::shared_ptr<Result>& res, const std::string& name) {
   throw py::key_error("no logged signal \"" + name + "\" (logged: " + known + ")");
 }
 
+// A sweep of the diagram file `d` with the spec given as JSON text (the spec file's form:
+// grid, random, samples, seed, metrics, keep), written into `out` as `blocksim sweep` does;
+// returns the outcome's counts (the Python layer reads summary.csv).
+py::dict sweep(const Diagram& d, const std::string& spec_text, const std::string& out, int jobs, bool resume) {
+  if (d.text) throw py::value_error("sweep() runs a diagram file: this one was loaded from text (loads())");
+  Diagnostics diags;
+  SweepSpec spec = parse_sweep_spec(nlohmann::json::parse(spec_text), "sweep()", diags);
+  if (diags.empty()) check_sweep_spec(spec, diags);
+  if (!diags.empty()) throw InputError("sweep()", diags);
+  SweepOptions opt;
+  opt.diagram = d.file;
+  opt.load = d.options;
+  opt.load.log.reset();
+  opt.jobs = jobs > 0 ? jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  opt.out = out;
+  opt.resume = resume;
+  StopSource stop;
+  opt.stop = stop;
+  SweepOutcome o;
+  const bool interrupted = run_interruptibly(stop, [&] { o = run_sweep(spec, standard_registry(), opt); });
+  py::dict r;
+  r["runs"] = o.runs_selected;
+  r["done"] = o.done;
+  r["failed"] = o.failed;
+  r["resumed"] = o.resumed;
+  r["complete"] = o.complete;
+  r["interrupted"] = interrupted;
+  r["wall"] = o.wall;
+  r["jobs"] = o.jobs_started;
+  return r;
+}
+
+py::array_t<double> matrix(const Eigen::MatrixXd& m) {  // a copy, C order
+  py::array_t<double> a({m.rows(), m.cols()});
+  auto v = a.mutable_unchecked<2>();
+  for (Eigen::Index i = 0; i < m.rows(); ++i)
+    for (Eigen::Index j = 0; j < m.cols(); ++j) v(i, j) = m(i, j);
+  return a;
+}
+
+// `blocksim linearize`: the model about the point of the run at t (default t_start), as
+// its JSON (the CLI's linearization.json) and A, B, C, D, x as arrays.
+py::tuple linearize(const Diagram& d, const py::dict& kw, const std::optional<double>& t,
+                    const std::vector<std::string>& inputs, const std::vector<std::string>& outputs,
+                    const std::optional<std::vector<double>>& state, bool trim) {
+  const SimulationSettings settings = settings_of(d, kw);
+  const double at = t.value_or(settings.t_start);
+  if (!(at >= settings.t_start && at <= settings.t_final))
+    throw InputError("t=: " + fmt_number(at) + " is outside [t_start, t_final] = [" + fmt_number(settings.t_start) +
+                     ", " + fmt_number(settings.t_final) + "]");
+  const CompiledDiagram& cd = *d.loaded->diagram;
+  const auto in = resolve_scalar_signals(cd, inputs, "inputs=");
+  const auto out = resolve_scalar_signals(cd, outputs, "outputs=");
+  OperatingPoint point;
+  point.trim = trim;
+  if (state) point.state = Eigen::Map<const Eigen::VectorXd>(state->data(), static_cast<Eigen::Index>(state->size()));
+  LinearModel model;
+  {
+    py::gil_scoped_release release;
+    model = linearize_at(cd, settings, at, in, out, point);
+  }
+  Eigen::MatrixXd x = model.x;
+  return py::make_tuple(model.to_json().dump(), matrix(model.A), matrix(model.B), matrix(model.C), matrix(model.D),
+                        matrix(x).attr("reshape")(-1));
+}
+
+// `blocksim stiffness --json`: the Jacobian's eigenvalues along a reference run.
+std::string stiffness(const Diagram& d, const py::dict& kw, const std::vector<double>& times,
+                      const std::string& reference) {
+  const SimulationSettings settings = settings_of(d, kw);
+  const SolverConfig ref = parse_solver_config(reference, settings, "reference=");
+  SimulationSettings rs = settings;
+  rs.solver = ref.settings;
+  const auto at = times.empty() ? default_stiffness_times(settings) : times;
+  for (double t : at)
+    if (!(t > settings.t_start && t <= settings.t_final))
+      throw InputError("times=: " + fmt_number(t) + " is outside (t_start, t_final]");
+  py::gil_scoped_release release;
+  return stiffness_report(*d.loaded->diagram, rs, at).to_json().dump();
+}
+
+// `blocksim compare`'s report (compare.json) of `solvers` against `reference` (default as
+// the CLI chooses it); Ctrl-C stops it.
+py::tuple compare(const Diagram& d, const py::dict& kw, const std::vector<std::string>& solvers,
+                  std::optional<std::string> reference, const std::vector<std::string>& signals,
+                  double inaccurate_above) {
+  const SimulationSettings settings = settings_of(d, kw);
+  const CompiledDiagram& cd = *d.loaded->diagram;
+  std::vector<SolverConfig> configs;
+  for (const auto& s : solvers) configs.push_back(parse_solver_config(s, settings, "solvers="));
+  if (!reference) {
+    const std::string r = sampled_reference(cd, settings);
+    reference = r.empty() ? std::string(kCompareReference) : r;
+  }
+  const SolverConfig ref = parse_solver_config(*reference, settings, "reference=");
+  const LoadedDiagram& ld = *d.loaded;
+  const ReferenceSolution* known =
+      ld.spec.reference.given() && ld.spec.reference.t == settings.t_final ? &ld.spec.reference : nullptr;
+  StopSource stop;
+  Comparison c;
+  const bool interrupted =
+      run_interruptibly(stop, [&] { c = compare_solvers(cd, settings, ref, configs, signals, stop, known); });
+  c.inaccurate_above = inaccurate_above;
+  return py::make_tuple(c.to_json().dump(), interrupted);
+}
+
 std::string block_types_json() {
   std::ostringstream os;
   print_block_types(standard_registry(), "", /*as_json=*/true, os);
@@ -347,6 +459,13 @@ PYBIND11_MODULE(_core, m) {
         for (const auto& e : r.r.events) l.append(py::make_tuple(e.block, e.kind, e.count));
         return l;
       });
+  m.def("linearize", &linearize, py::arg("diagram"), py::arg("settings"), py::arg("t"), py::arg("inputs"),
+        py::arg("outputs"), py::arg("state"), py::arg("trim"));
+  m.def("stiffness", &stiffness, py::arg("diagram"), py::arg("settings"), py::arg("times"),
+        py::arg("reference") = std::string(blocksim::kStiffnessReference));
+  m.def("compare", &compare, py::arg("diagram"), py::arg("settings"), py::arg("solvers"), py::arg("reference"),
+        py::arg("signals"), py::arg("inaccurate_above"));
   m.def("load", &load, py::arg("path"), py::arg("text"), py::arg("name"), py::arg("set"), py::arg("include_path"));
   m.def("block_types_json", &block_types_json);
+  m.def("sweep", &sweep, py::arg("diagram"), py::arg("spec"), py::arg("out"), py::arg("jobs"), py::arg("resume"));
 }
