@@ -5,7 +5,7 @@
 find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
 find_package(pybind11 2.6 CONFIG REQUIRED)  # Debian's pybind11-dev
 set(BLOCKSIM_PYTHON_DIR ${CMAKE_BINARY_DIR}/python/blocksim)
-pybind11_add_module(blocksim_python_core MODULE NO_EXTRAS src/core_module.cpp)  # no LTO: links in seconds
+pybind11_add_module(blocksim_python_core MODULE NO_EXTRAS src/core_module.cpp src/python_block.cpp)  # no LTO: links in seconds
 target_link_libraries(blocksim_python_core PRIVATE blocksim_app)
 set_target_properties(blocksim_python_core PROPERTIES OUTPUT_NAME _core LIBRARY_OUTPUT_DIRECTORY ${BLOCKSIM_PYTHON_DIR}
                       INSTALL_RPATH "$ORIGIN/../../..")

@@ -16,8 +16,8 @@ import json as _json
 from . import _core
 from ._errors import DiagramError, SimulationError
 
-__all__ = ["load", "loads", "sweep", "Diagram", "Result", "LinearModel", "DiagramError", "SimulationError",
-           "block_types"]
+__all__ = ["load", "loads", "sweep", "Diagram", "Result", "LinearModel", "Block", "register", "DiagramError",
+           "SimulationError", "block_types"]
 
 
 def load(path, set=None, include_path=None):
@@ -34,6 +34,83 @@ def loads(text, set=None, include_path=None, name="<text>"):
     """Loads and checks a diagram from its JSON text (relative paths in it, such as
     subsystem files, are relative to the current folder). See load()."""
     return Diagram(_core.load(None, str(text), name, dict(set or {}), [str(p) for p in include_path or []]))
+
+
+class Block:
+    """The base of blocks written in Python (the prototyping path; C++ blocks are far faster).
+
+    A subclass lists its parameters with their defaults in the class attribute ``params``
+    (a number, a list for a vector, a list of lists for a matrix, a string or a bool: the
+    default fixes the type the diagram must give); ``__init__`` receives them as keyword
+    arguments and declares the ports, states and zero crossings::
+
+        class VanDerPol(blocksim.Block):
+            params = {"mu": 1.0, "x0": [2.0, 0.0]}
+            def __init__(self, mu, x0):
+                super().__init__()
+                self.mu = mu
+                self.declare_output("y", 2, feedthrough=False)
+                self.declare_state(x0)
+            def output(self, t, x, u):
+                return x
+            def derivatives(self, t, x, u):
+                return [x[1], self.mu * (1 - x[0] ** 2) * x[1] - x[0]]
+
+        blocksim.register("vdp_py", VanDerPol)
+
+    ``output(t, x, u)`` returns the output's values (one array per output port, in the
+    order declared, when there are several); ``derivatives(t, x, u)`` the state's
+    derivatives; ``zero_crossings(t, x, u)`` the functions whose sign changes are events.
+    ``x`` and each ``u[i]`` (one per input port, in order) are read-only numpy views of the
+    engine's memory, valid during the call only (copy what you keep). Each call holds the
+    GIL; an exception ends the run (its Result's reason holds the traceback, the rows are
+    kept). ``output`` is called once per output port per evaluation.
+    """
+
+    params = {}
+
+    def __init__(self, **_ignored):
+        self._inputs = []
+        self._outputs = []
+        self._x0 = []
+        self._zero_crossings = []
+
+    def declare_input(self, name, size, optional=False):
+        """An input port of ``size`` elements (``optional``: zeros when unconnected)."""
+        self._inputs.append((str(name), int(size), bool(optional)))
+        return len(self._inputs) - 1
+
+    def declare_output(self, name, size, feedthrough=True):
+        """An output port; ``feedthrough`` False when output() does not read the inputs
+        (a state's output: the loops through it are not algebraic)."""
+        self._outputs.append((str(name), int(size), bool(feedthrough)))
+        return len(self._outputs) - 1
+
+    def declare_state(self, x0):
+        """The continuous states and their initial values."""
+        self._x0 = [float(v) for v in x0]
+
+    def declare_zero_crossings(self, names):
+        """One name per zero-crossing function (zero_crossings() returns their values)."""
+        self._zero_crossings = [str(n) for n in names]
+
+    def output(self, t, x, u):
+        raise NotImplementedError("%s.output(t, x, u)" % type(self).__name__)
+
+    def derivatives(self, t, x, u):
+        raise NotImplementedError("%s.derivatives(t, x, u)" % type(self).__name__)
+
+    def zero_crossings(self, t, x, u):
+        raise NotImplementedError("%s.zero_crossings(t, x, u)" % type(self).__name__)
+
+
+def register(name, cls, description=""):
+    """Makes the Block subclass ``cls`` the block type ``name`` of every diagram loaded from
+    Python afterwards (in this process). Its ``params`` become the type's parameters,
+    checked as a built-in block's are."""
+    if not (isinstance(cls, type) and issubclass(cls, Block)):
+        raise TypeError("register(%r, ...): a subclass of blocksim.Block is needed, got %r" % (name, cls))
+    _core.register_type(str(name), cls, dict(cls.params), str(description or (cls.__doc__ or "").strip()[:200]))
 
 
 def block_types():

@@ -40,6 +40,7 @@
 #include "framework/solve/simulator.hpp"
 #include "framework/sweep/sweep_runner.hpp"
 #include "framework/sweep/sweep_spec.hpp"
+#include "python_block.hpp"
 
 namespace py = pybind11;
 namespace fs = std::filesystem;
@@ -47,14 +48,64 @@ namespace fs = std::filesystem;
 namespace blocksim::python {
 namespace {
 
-// The built-in block types, made once per process.
-const BlockRegistry& standard_registry() {
-  static const BlockRegistry reg = [] {
+// The block types diagrams loaded from Python can use: the built-in ones and those
+// registered from Python (register_type), for the process's lifetime.
+BlockRegistry& registry() {
+  static BlockRegistry reg = [] {
     BlockRegistry r;
     register_standard_blocks(r);
     return r;
   }();
   return reg;
+}
+const BlockRegistry& standard_registry() { return registry(); }
+
+// A parameter of a Python block type, its type taken from its default.
+ParamSpec param_of(const std::string& name, const py::handle& def) {
+  if (py::isinstance<py::bool_>(def)) return ParamSpec::boolean(name, def.cast<bool>(), "");
+  if (py::isinstance<py::int_>(def) || py::isinstance<py::float_>(def))
+    return ParamSpec::number(name, def.cast<double>(), "");
+  if (py::isinstance<py::str>(def)) return ParamSpec::string(name, def.cast<std::string>(), {}, "");
+  const std::string text = py::str(py::module_::import("json").attr("dumps")(def));
+  const nlohmann::json j = nlohmann::json::parse(text);
+  if (j.is_array() && !j.empty() && j[0].is_array()) return ParamSpec::matrix(name, j, "");
+  if (j.is_array()) return ParamSpec::vector(name, j, "");
+  return ParamSpec::any(name, j, nlohmann::json::object(), "");
+}
+
+// blocksim.register(name, cls): `cls(**params)` makes a block (its parameters declared by
+// the class's `params` defaults).
+void register_type(const std::string& name, const py::object& cls, const py::dict& params,
+                   const std::string& description) {
+  std::vector<ParamSpec> specs;
+  for (auto [k, v] : params) specs.push_back(param_of(py::str(k), v));
+  // The class stays referenced for the process's lifetime: the registry outlives the
+  // interpreter's objects at exit, when no reference may be released.
+  PyObject* c = cls.ptr();
+  Py_INCREF(c);
+  BlockType t =
+      detail::block_type(name, description.empty() ? "block written in Python" : description, std::move(specs),
+                         BlockRole::other, [c, name](const Params& p) -> std::unique_ptr<Block> {
+                           py::gil_scoped_acquire gil;
+                           py::module_ json = py::module_::import("json");
+                           py::dict kw = json.attr("loads")(p.values().dump());
+                           try {
+                             return std::make_unique<PythonBlock>(py::handle(c)(**kw), name);
+                           } catch (py::error_already_set& e) {
+                             throw InputError("Python block " + name + ": " + e.what());
+                           }
+                         });
+  t.origin = "Python";
+  registry().add(std::move(t));
+}
+
+// The Python block types a diagram uses (sweeps refuse them: they run on several threads).
+std::vector<std::string> python_types(const CompiledDiagram& d) {
+  std::vector<std::string> out;
+  for (int b = 0; b < d.num_blocks(); ++b)
+    if (const auto* p = dynamic_cast<const PythonBlock*>(&d.block(b)))
+      if (std::find(out.begin(), out.end(), p->type_name()) == out.end()) out.push_back(p->type_name());
+  return out;
 }
 
 // A loaded diagram and how it was loaded (a run with another log list loads it again).
@@ -279,6 +330,9 @@ py::array signal(const std::shared_ptr<Result>& res, const std::string& name) {
 // returns the outcome's counts (the Python layer reads summary.csv).
 py::dict sweep(const Diagram& d, const std::string& spec_text, const std::string& out, int jobs, bool resume) {
   if (d.text) throw py::value_error("sweep() runs a diagram file: this one was loaded from text (loads())");
+  if (const auto py_types = python_types(*d.loaded->diagram); !py_types.empty())
+    throw py::value_error("sweep() cannot run blocks written in Python (" + py_types.front() +
+                          "): a sweep runs on several threads at once; run the diagram in a loop instead");
   Diagnostics diags;
   SweepSpec spec = parse_sweep_spec(nlohmann::json::parse(spec_text), "sweep()", diags);
   if (diags.empty()) check_sweep_spec(spec, diags);
@@ -382,7 +436,7 @@ py::tuple compare(const Diagram& d, const py::dict& kw, const std::vector<std::s
 
 std::string block_types_json() {
   std::ostringstream os;
-  print_block_types(standard_registry(), "", /*as_json=*/true, os);
+  print_block_types(registry(), "", /*as_json=*/true, os);
   return os.str();
 }
 
@@ -467,5 +521,6 @@ PYBIND11_MODULE(_core, m) {
         py::arg("signals"), py::arg("inaccurate_above"));
   m.def("load", &load, py::arg("path"), py::arg("text"), py::arg("name"), py::arg("set"), py::arg("include_path"));
   m.def("block_types_json", &block_types_json);
+  m.def("register_type", &register_type, py::arg("name"), py::arg("cls"), py::arg("params"), py::arg("description"));
   m.def("sweep", &sweep, py::arg("diagram"), py::arg("spec"), py::arg("out"), py::arg("jobs"), py::arg("resume"));
 }

@@ -117,7 +117,9 @@ def test_bad_input_raises_with_the_json_path(tmp_path):
 
 
 def test_block_types_are_the_clis(exe):
-    assert blocksim.block_types() == json.loads(cli(exe, "blocks", "--json").stdout)
+    # Types registered from Python (by other tests of this session) say so, and only they.
+    ours = [t for t in blocksim.block_types() if t["origin"] != "Python"]
+    assert ours == json.loads(cli(exe, "blocks", "--json").stdout)
 
 
 def test_to_pandas_has_the_csv_columns():
