@@ -260,6 +260,21 @@ bool run_interruptibly(StopSource& stop, Work&& work) {
   return interrupted;
 }
 
+// Room for the rows a run will log (its output grid, and some event rows), reserved before
+// it starts: the rows then never move, and a growing vector's copy (twice the rows'
+// memory at its peak) is avoided. Pages reserved and not written cost no memory. Beyond
+// 4 GiB the vectors grow as they must.
+void reserve_rows(SimulationResult& rows, const SimulationSettings& s, std::size_t width) {
+  const double grid = s.output_times.empty() ? (s.t_final - s.t_start) / s.effective_output_interval()
+                                             : static_cast<double>(s.output_times.size());
+  const double n = grid * 1.05 + 1024;
+  if (!(n * static_cast<double>(width + 2) * sizeof(double) < 4.0 * (1 << 30))) return;
+  const auto k = static_cast<std::size_t>(n);
+  rows.times.reserve(k);
+  rows.kinds.reserve(k);
+  rows.values.reserve(k * width);
+}
+
 std::shared_ptr<Result> run(Diagram& d, const py::dict& kw, const std::optional<std::vector<std::string>>& log,
                             const std::optional<std::string>& out, const std::vector<std::string>& formats,
                             const std::optional<std::string>& compression) {
@@ -276,6 +291,7 @@ std::shared_ptr<Result> run(Diagram& d, const py::dict& kw, const std::optional<
   auto res = std::make_shared<Result>();
   res->layout = LogLayout::of(*ld.diagram);
   SimulationResult rows;
+  reserve_rows(rows, settings, res->layout.columns.size());
   MemorySink memory(rows);
   StopSource stop;
   std::optional<ResultsFolder> folder;

@@ -16,8 +16,8 @@ namespace {
 py::array borrowed(const double* data, Eigen::Index n) {
   static const char anchor = 0;
   py::capsule none(&anchor, [](void*) {});
-  py::array a(py::dtype::of<double>(), {static_cast<py::ssize_t>(n)}, {static_cast<py::ssize_t>(sizeof(double))},
-              data, none);
+  py::array a(py::dtype::of<double>(), {static_cast<py::ssize_t>(n)}, {static_cast<py::ssize_t>(sizeof(double))}, data,
+              none);
   py::detail::array_proxy(a.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
   return a;
 }
@@ -35,8 +35,7 @@ std::string traceback(py::error_already_set& e) {
 
 PythonBlock::PythonBlock(py::object instance, std::string type) : self_(std::move(instance)), type_(std::move(type)) {
   for (py::handle in : self_.attr("_inputs"))
-    declare_input(in[py::int_(0)].cast<std::string>(), in[py::int_(1)].cast<int>(), "",
-                  in[py::int_(2)].cast<bool>());
+    declare_input(in[py::int_(0)].cast<std::string>(), in[py::int_(1)].cast<int>(), "", in[py::int_(2)].cast<bool>());
   for (py::handle out : self_.attr("_outputs"))
     declare_output(out[py::int_(0)].cast<std::string>(), out[py::int_(1)].cast<int>(),
                    out[py::int_(2)].cast<bool>() ? Feedthrough::all() : Feedthrough::none());
