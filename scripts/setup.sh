@@ -6,7 +6,8 @@ set -euo pipefail
 PACKAGES=(build-essential cmake dpkg-dev libeigen3-dev libsundials-dev nlohmann-json3-dev
           libgtest-dev libgmock-dev libcli11-dev libbenchmark-dev gnuplot-nox graphviz python3-jsonschema
           libhdf5-dev libmatio-dev pkg-config libssl-dev python3-h5py python3-scipy python3-numpy
-          python3-dev pybind11-dev python3-pytest python3-pandas
+          python3-dev pybind11-dev python3-pytest python3-pandas python3-matplotlib python3-nbclient
+          python3-nbformat python3-ipykernel
           libmuparser-dev libsuitesparse-dev liburdfdom-dev liborocos-kdl-dev slurm-wlm munge)  # the Slurm test starts its own single-node cluster
 # `setup.sh fuzz` adds what the libFuzzer target needs.
 [ "${1:-}" = "fuzz" ] && PACKAGES+=(clang-14 libfuzzer-14-dev libclang-rt-14-dev)
