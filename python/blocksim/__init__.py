@@ -205,16 +205,16 @@ class Diagram:
         ``jacobian``, ``linear_solver``). ``log`` is a list of signals to log instead of the
         diagram's ("plant.y", "law.u:10" for every 10th row). ``out`` also writes the results
         folder exactly as ``blocksim run --out`` does, in ``formats`` (default: the diagram's,
-        else csv) with HDF5 ``compression``.
+        else csv) with HDF5 ``compression``. ``progress`` prints the command line's progress
+        line on the process's standard error (a terminal's; a notebook does not show it).
 
         A failing run does not raise: its Result has ``complete`` False, the ``reason``, and
         the rows up to the failure. Ctrl-C stops the run and raises KeyboardInterrupt; the
         exception's ``result`` attribute holds the rows computed.
         """
-        del progress  # the progress line is the command line's; accepted for symmetry
         kw = dict(settings, t_final=t_final, solver=solver, rtol=rtol)
         core = self._core.run(kw, None if log is None else [str(s) for s in log], None if out is None else str(out),
-                              list(formats or []), compression)
+                              list(formats or []), compression, bool(progress))
         result = Result(core)
         if core.interrupted:
             e = KeyboardInterrupt("blocksim run interrupted at t = %g" % result.stats.get("t_reached", float("nan")))

@@ -14,6 +14,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <exception>
+#include <iostream>
 #include <filesystem>
 #include <mutex>
 #include <optional>
@@ -34,6 +35,7 @@
 #include "framework/core/plugin.hpp"
 #include "framework/core/registry.hpp"
 #include "framework/loader/diagram_loader.hpp"
+#include "framework/output/progress_sink.hpp"
 #include "framework/output/results_folder.hpp"
 #include "framework/solve/result_sink.hpp"
 #include "framework/solve/run_context.hpp"
@@ -277,13 +279,13 @@ void reserve_rows(SimulationResult& rows, const SimulationSettings& s, std::size
 
 std::shared_ptr<Result> run(Diagram& d, const py::dict& kw, const std::optional<std::vector<std::string>>& log,
                             const std::optional<std::string>& out, const std::vector<std::string>& formats,
-                            const std::optional<std::string>& compression) {
+                            const std::optional<std::string>& compression, bool progress) {
   if (log) {  // another log list: the diagram loaded again with it
     Diagram again = d;
     again.options.log = std::vector<LogSpec>{};
     for (const auto& s : *log) again.options.log->push_back(parse_log_entry(s, "log="));
     again.load();
-    return run(again, kw, std::nullopt, out, formats, compression);
+    return run(again, kw, std::nullopt, out, formats, compression, progress);
   }
   const SimulationSettings settings = settings_of(d, kw);
   const LoadedDiagram& ld = *d.loaded;
@@ -294,6 +296,12 @@ std::shared_ptr<Result> run(Diagram& d, const py::dict& kw, const std::optional<
   reserve_rows(rows, settings, res->layout.columns.size());
   MemorySink memory(rows);
   StopSource stop;
+  // The command line's progress line, on the process's stderr (a terminal's, not a
+  // notebook's), from the start.
+  ProgressSink progress_line(std::cerr, 0.0);
+  SinkList memory_and_progress;
+  memory_and_progress.add(memory);
+  if (progress) memory_and_progress.add(progress_line);
   std::optional<ResultsFolder> folder;
   if (out) {
     std::error_code ec;
@@ -304,10 +312,10 @@ std::shared_ptr<Result> run(Diagram& d, const py::dict& kw, const std::optional<
   }
   res->interrupted = run_interruptibly(stop, [&] {
     if (folder) {
-      res->r = simulate(*ld.diagram, settings, folder->sink(), stop);
+      res->r = simulate(*ld.diagram, settings, folder->sink(progress ? &progress_line : nullptr), stop);
       folder->finish(res->r);
     } else {
-      res->r = simulate(*ld.diagram, settings, memory, stop);
+      res->r = simulate(*ld.diagram, settings, memory_and_progress, stop);
     }
   });
   res->r.columns = std::move(rows.columns);
@@ -490,8 +498,8 @@ PYBIND11_MODULE(_core, m) {
                                return names;
                              })
       .def_property_readonly("num_states", [](const Diagram& d) { return d.loaded->diagram->size(); })
-      .def("run", &run, py::arg("settings"), py::arg("log"), py::arg("out"), py::arg("formats"),
-           py::arg("compression"));
+      .def("run", &run, py::arg("settings"), py::arg("log"), py::arg("out"), py::arg("formats"), py::arg("compression"),
+           py::arg("progress"));
   py::class_<Result, std::shared_ptr<Result>>(m, "Result")
       .def_property_readonly("t",
                              [](const std::shared_ptr<Result>& r) {

@@ -128,3 +128,29 @@ def test_to_pandas_has_the_csv_columns():
     assert list(df.columns) == ["event"] + r.columns
     assert np.array_equal(df.index.to_numpy(), r.t)
     assert np.array_equal(df["plant.y[1]"].to_numpy(), r["plant.y"][:, 1])
+
+
+def test_the_gil_is_released_while_a_run_integrates():
+    # Another Python thread keeps running during the run: with the GIL held by run() it
+    # could not tick at all until run() returned.
+    import threading
+    import time
+    d = blocksim.load(FIG5)
+    ticks, stop = [], threading.Event()
+
+    def tick():
+        while not stop.is_set():
+            ticks.append(time.monotonic())
+            time.sleep(0.001)
+
+    th = threading.Thread(target=tick)
+    th.start()
+    time.sleep(0.05)
+    t0 = time.monotonic()
+    r = d.run(t_final=3, max_step=1e-5)  # 3e5 steps at least: long enough to watch
+    t1 = time.monotonic()
+    stop.set()
+    th.join()
+    assert r.complete and t1 - t0 > 0.2
+    during = [t for t in ticks if t0 + 0.05 < t < t1 - 0.05]
+    assert len(during) > 0.2 * (t1 - t0 - 0.1) / 0.001, (len(during), t1 - t0)
