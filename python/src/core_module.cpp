@@ -487,7 +487,7 @@ PYBIND11_MODULE(_core, m) {
           translate_input_error(e);
         }
       });
-  py::class_<Diagram>(m, "Diagram")
+  py::class_<Diagram>(m, "Diagram", "A loaded diagram (blocksim.Diagram wraps it)")
       .def_property_readonly("file", [](const Diagram& d) { return d.file; })
       .def_property_readonly("name", [](const Diagram& d) { return d.loaded->spec.name; })
       .def_property_readonly("signals",
@@ -498,15 +498,15 @@ PYBIND11_MODULE(_core, m) {
                                return names;
                              })
       .def_property_readonly("num_states", [](const Diagram& d) { return d.loaded->diagram->size(); })
-      .def("run", &run, py::arg("settings"), py::arg("log"), py::arg("out"), py::arg("formats"), py::arg("compression"),
-           py::arg("progress"));
-  py::class_<Result, std::shared_ptr<Result>>(m, "Result")
+      .def("run", &run, "Runs the diagram (blocksim.Diagram.run documents it)", py::arg("settings"), py::arg("log"),
+           py::arg("out"), py::arg("formats"), py::arg("compression"), py::arg("progress"));
+  py::class_<Result, std::shared_ptr<Result>>(m, "Result", "A run's rows and stats (blocksim.Result wraps it)")
       .def_property_readonly("t",
                              [](const std::shared_ptr<Result>& r) {
                                return view(r, r->r.times.data(), {static_cast<py::ssize_t>(r->r.times.size())},
                                            {static_cast<py::ssize_t>(sizeof(double))});
                              })
-      .def("signal", &signal)
+      .def("signal", &signal, "A logged signal's values as a read-only view (rows, or rows x width)")
       .def_property_readonly(
           "values",
           [](const std::shared_ptr<Result>& r) {
@@ -537,14 +537,17 @@ PYBIND11_MODULE(_core, m) {
         for (const auto& e : r.r.events) l.append(py::make_tuple(e.block, e.kind, e.count));
         return l;
       });
-  m.def("linearize", &linearize, py::arg("diagram"), py::arg("settings"), py::arg("t"), py::arg("inputs"),
-        py::arg("outputs"), py::arg("state"), py::arg("trim"));
-  m.def("stiffness", &stiffness, py::arg("diagram"), py::arg("settings"), py::arg("times"),
-        py::arg("reference") = std::string(blocksim::kStiffnessReference));
-  m.def("compare", &compare, py::arg("diagram"), py::arg("settings"), py::arg("solvers"), py::arg("reference"),
-        py::arg("signals"), py::arg("inaccurate_above"));
-  m.def("load", &load, py::arg("path"), py::arg("text"), py::arg("name"), py::arg("set"), py::arg("include_path"));
-  m.def("block_types_json", &block_types_json);
-  m.def("register_type", &register_type, py::arg("name"), py::arg("cls"), py::arg("params"), py::arg("description"));
-  m.def("sweep", &sweep, py::arg("diagram"), py::arg("spec"), py::arg("out"), py::arg("jobs"), py::arg("resume"));
+  m.def("linearize", &linearize, "blocksim linearize: (json, A, B, C, D, x)", py::arg("diagram"), py::arg("settings"),
+        py::arg("t"), py::arg("inputs"), py::arg("outputs"), py::arg("state"), py::arg("trim"));
+  m.def("stiffness", &stiffness, "blocksim stiffness --json, as text", py::arg("diagram"), py::arg("settings"),
+        py::arg("times"), py::arg("reference") = std::string(blocksim::kStiffnessReference));
+  m.def("compare", &compare, "blocksim compare: (compare.json text, interrupted)", py::arg("diagram"),
+        py::arg("settings"), py::arg("solvers"), py::arg("reference"), py::arg("signals"), py::arg("inaccurate_above"));
+  m.def("load", &load, "Loads and checks a diagram file (path) or text", py::arg("path"), py::arg("text"),
+        py::arg("name"), py::arg("set"), py::arg("include_path"));
+  m.def("block_types_json", &block_types_json, "blocksim blocks --json, as text");
+  m.def("register_type", &register_type, "Adds a Python block type to the registry", py::arg("name"), py::arg("cls"),
+        py::arg("params"), py::arg("description"));
+  m.def("sweep", &sweep, "blocksim sweep into a folder; the outcome's counts", py::arg("diagram"), py::arg("spec"),
+        py::arg("out"), py::arg("jobs"), py::arg("resume"));
 }

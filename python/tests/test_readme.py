@@ -10,7 +10,8 @@ from conftest import SOURCE
 def test_the_readme_python_example_runs(tmp_path):
     text = (SOURCE / "README.md").read_text()
     section = text[text.index("### From Python"):]
-    code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    section = section[:section.index("\n## ")]
+    code = "\n".join(re.findall(r"```python\n(.*?)```", section, re.S))
     # Run from a copy's point of view: the diagrams of the source tree, results in tmp_path.
     code = code.replace('"diagrams/', '"%s/diagrams/' % SOURCE).replace('"results/', '"%s/results/' % tmp_path)
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=dict(os.environ),
@@ -20,4 +21,6 @@ def test_the_readme_python_example_runs(tmp_path):
     assert lines[0].startswith("True ") and lines[0].endswith(" bdf"), lines
     assert lines[1] == "True False"
     assert lines[2].startswith("/blocks/"), lines
+    assert lines[3] == "[35, 70]" and lines[4] == "(10, 10) True", lines
+    assert lines[5] == "0.8647", lines  # the lag's step response, 1 - exp(-1 / 0.5)
     assert (tmp_path / "results" / "py_fig5" / "signals.h5").exists()
