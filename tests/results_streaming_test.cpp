@@ -124,19 +124,35 @@ TEST(Recorder, HoldsAFixedNumberOfRowsWhateverTheRunLength) {
 }
 
 TEST(Recorder, PeakMemoryOfARunDoesNotGrowWithItsLength) {
-  // Whole processes, every format: 2 s and 40 s of figure 5 at the 1e-4 s grid (20 k and
-  // 400 k rows; held in memory the long run's rows would take 77 MB more).
+  // Whole processes: 2 s and 40 s of figure 5 at the 1e-4 s grid (20 k and 400 k rows; held
+  // in memory the long run's rows would take 77 MB more). CSV and HDF5 stream in bounded
+  // memory; MAT (through matio, which writes a version 5 variable only whole) holds its
+  // largest variable once at the end: figure 5's 4-wide observer state, rows x 4 doubles
+  // (mat_sink.hpp), and nothing more.
   if (BLOCKSIM_UNDER_SANITIZER) GTEST_SKIP() << "a sanitizer's own memory (shadow, quarantine) swamps the figure";
   const fs::path dir = temp_dir("peak");
-  auto peak = [&](const std::string& tf) {
-    const std::string cmd = std::string(BLOCKSIM_EXE) + " run " + kFig5 + " -q --format csv,hdf5,mat --t-final " + tf +
-                            " --out " + (dir / tf).string();
-    EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
-    return nlohmann::json::parse(slurp(dir / tf / "stats.json")).at("peak_memory_mib").get<double>();
+  struct Peak {
+    double mib;
+    double rows;
   };
-  const double short_mib = peak("2"), long_mib = peak("40");
-  EXPECT_GT(short_mib, 0);
-  EXPECT_LT(long_mib - short_mib, 12.0) << "2 s: " << short_mib << " MiB, 40 s: " << long_mib << " MiB";
+  auto peak = [&](const std::string& tf, const std::string& formats) {
+    const fs::path out = dir / (tf + "-" + formats);
+    const std::string cmd = std::string(BLOCKSIM_EXE) + " run " + kFig5 + " -q --format " + formats + " --t-final " +
+                            tf + " --out " + out.string();
+    EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    const auto stats = nlohmann::json::parse(slurp(out / "stats.json"));
+    return Peak{stats.at("peak_memory_mib").get<double>(), stats.at("rows").get<double>()};
+  };
+  const Peak s = peak("2", "csv,hdf5"), l = peak("40", "csv,hdf5");
+  EXPECT_GT(s.mib, 0);
+  EXPECT_LT(l.mib - s.mib, 12.0) << "csv,hdf5: 2 s: " << s.mib << " MiB, 40 s: " << l.mib << " MiB";
+  const Peak sm = peak("2", "csv,hdf5,mat"), lm = peak("40", "csv,hdf5,mat");
+  const double variable_mib = (lm.rows - sm.rows) * 4 * sizeof(double) / (1 << 20);
+  X
+          // buffer per variable, say, leaves freed blocks in the heap and adds about 9 MiB here).
+          EXPECT_LT((lm.mib - sm.mib) - (l.mib - s.mib), variable_mib + 3.0)
+      << "with mat: 2 s: " << sm.mib << " MiB, 40 s: " << lm.mib << " MiB; without: " << s.mib << ", " << l.mib
+      << " MiB; the largest variable grew " << variable_mib << " MiB";
   fs::remove_all(dir);
 }
 
