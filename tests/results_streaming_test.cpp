@@ -148,9 +148,9 @@ TEST(Recorder, PeakMemoryOfARunDoesNotGrowWithItsLength) {
   EXPECT_LT(l.mib - s.mib, 12.0) << "csv,hdf5: 2 s: " << s.mib << " MiB, 40 s: " << l.mib << " MiB";
   const Peak sm = peak("2", "csv,hdf5,mat"), lm = peak("40", "csv,hdf5,mat");
   const double variable_mib = (lm.rows - sm.rows) * 4 * sizeof(double) / (1 << 20);
-  X
-          // buffer per variable, say, leaves freed blocks in the heap and adds about 9 MiB here).
-          EXPECT_LT((lm.mib - sm.mib) - (l.mib - s.mib), variable_mib + 3.0)
+  // What MAT adds to the streaming formats' growth: that variable, within 3 MiB (every
+  // variable in memory at once would add about 75 MiB here).
+  EXPECT_LT((lm.mib - sm.mib) - (l.mib - s.mib), variable_mib + 3.0)
       << "with mat: 2 s: " << sm.mib << " MiB, 40 s: " << lm.mib << " MiB; without: " << s.mib << ", " << l.mib
       << " MiB; the largest variable grew " << variable_mib << " MiB";
   fs::remove_all(dir);
