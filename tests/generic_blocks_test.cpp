@@ -38,6 +38,27 @@ TEST(GenericBlocks, MuxAndDemuxAreInverse) {
   EXPECT_EQ(d.output("y2"), Eigen::VectorXd::Constant(1, 3));
 }
 
+TEST(GenericBlocks, ASaturatedSignalNeverLeavesItsBoundsOnAnyRow) {
+  // Figure 5's torques (limits +-500 N m) cross the limits 28 times; the rows at a located
+  // crossing, where the mode is still "between the limits" while u is a root-finding
+  // tolerance beyond one, must still be within them.
+  const SimulationResult r = run_json(read_json("diagrams/fig5_nmpc_estimator49.json"));
+  ASSERT_TRUE(r.complete) << r.failure;
+  ASSERT_GE(r.state_events, 20);
+  int event_rows = 0;
+  for (const char* c : {"controller/saturation.y[0]", "controller/saturation.y[1]"}) {
+    const int col = r.column(c);
+    ASSERT_GE(col, 0) << c;
+    for (std::size_t i = 0; i < r.rows(); ++i) {
+      const double y = r.at(i, static_cast<std::size_t>(col));
+      ASSERT_LE(std::abs(y), 500.0) << c << " at t = " << r.times[i] << " (row kind " << static_cast<int>(r.kinds[i])
+                                    << ")";
+      event_rows += r.kinds[i] != RowKind::sample && std::abs(y) == 500.0;
+    }
+  }
+  EXPECT_GT(event_rows, 0);  // the rows at the crossings were checked
+}
+
 TEST(GenericBlocks, SaturationClipsElementWise) {
   for (bool events : {false, true}) {
     auto b = registry().create("saturation", {{"lower", {-1, 0}}, {"upper", {1, 5}}, {"zero_crossings", events}});

@@ -1,5 +1,8 @@
 #include "blocks/generic/saturation.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include "blocks/arm/model/rigid_arm_model.hpp"
 
 namespace blocksim::blocks {
@@ -49,9 +52,21 @@ void Saturation::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd
     y = u.cwiseMax(lower_).cwiseMin(upper_);
     return;
   }
+  // Between the limits (mode 0) y is u: the frozen-mode model the Jacobian and a
+  // linearization describe, also where u has gone beyond a limit. Within a hair of a limit
+  // (1e-9 relative) y is the limit instead: at a located crossing the root finder returns a
+  // time a tolerance past it, where u is that far beyond the limit before the mode changes,
+  // and the rows there must not leave the bounds.
   for (Eigen::Index i = 0; i < y.size(); ++i) {
     const int m = ctx.mode(static_cast<int>(i));
-    y[i] = m < 0 ? lower_[i] : (m > 0 ? upper_[i] : u[i]);
+    if (m != 0) {
+      y[i] = m < 0 ? lower_[i] : upper_[i];
+      continue;
+    }
+    const double lo = lower_[i], hi = upper_[i];
+    y[i] = u[i];
+    if (u[i] > hi && u[i] - hi <= 1e-9 * std::max(1.0, std::abs(hi))) y[i] = hi;
+    if (u[i] < lo && lo - u[i] <= 1e-9 * std::max(1.0, std::abs(lo))) y[i] = lo;
   }
 }
 
