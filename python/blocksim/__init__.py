@@ -60,7 +60,9 @@ class Block:
 
     ``output(t, x, u)`` returns the output's values (one array per output port, in the
     order declared, when there are several); ``derivatives(t, x, u)`` the state's
-    derivatives; ``zero_crossings(t, x, u)`` the functions whose sign changes are events.
+    derivatives; ``zero_crossings(t, x, u)`` the functions whose sign changes are events;
+    with ``declare_modes``, ``update_modes(t, x, u, crossed, modes)`` sets the modes at the
+    start and at each event, and the other methods read them as ``self.modes``.
     ``x`` and each ``u[i]`` (one per input port, in order) are read-only numpy views of the
     engine's memory, valid during the call only (copy what you keep). Each call holds the
     GIL; an exception ends the run (its Result's reason holds the traceback, the rows are
@@ -74,6 +76,7 @@ class Block:
         self._outputs = []
         self._x0 = []
         self._zero_crossings = []
+        self._modes = []
 
     def declare_input(self, name, size, optional=False):
         """An input port of ``size`` elements (``optional``: zeros when unconnected)."""
@@ -93,6 +96,19 @@ class Block:
     def declare_zero_crossings(self, names):
         """One name per zero-crossing function (zero_crossings() returns their values)."""
         self._zero_crossings = [str(n) for n in names]
+
+    def declare_modes(self, initial):
+        """Discrete modes (whole numbers) and their initial values: update_modes() sets
+        them at the start and at every event; output() and derivatives() read them as
+        ``self.modes``."""
+        self._modes = [int(m) for m in initial]
+        self.modes = list(self._modes)
+
+    def update_modes(self, t, x, u, crossed, modes):
+        """At the start and at each event: ``crossed[i]`` is +1 / -1 when zero crossing i
+        rose / fell through zero (else 0); return the new modes, or ``(modes, x)`` to reset
+        the states too, or None for no change. The default keeps the modes."""
+        return None
 
     def output(self, t, x, u):
         raise NotImplementedError("%s.output(t, x, u)" % type(self).__name__)

@@ -21,6 +21,8 @@ class PythonBlock final : public Block {
   void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
   void calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> xdot) const override;
   void calc_zero_crossings(const Context& ctx, Eigen::Ref<Eigen::VectorXd> g) const override;
+  bool update_modes(const Context& ctx, const int* crossed, Eigen::Ref<Eigen::VectorXi> modes,
+                    Eigen::Ref<Eigen::VectorXd> x) const override;
   const std::string& type_name() const { return type_; }
 
  private:

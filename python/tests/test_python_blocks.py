@@ -160,3 +160,52 @@ def test_ctrl_c_stops_a_run_of_python_blocks():
     assert words[0] == "interrupted", out
     assert int(words[1]) > 1 and words[2] == "False"
     assert float(words[3]) - sent < 0.5
+
+
+class Relay(blocksim.Block):
+    """A relay with hysteresis: on (1) when u rises through `on`, off (0) when it falls
+    through `off`; the switches are events found by zero crossings."""
+    params = {"on": 0.5, "off": -0.5}
+
+    def __init__(self, on, off):
+        super().__init__()
+        self.on, self.off = on, off
+        self.declare_input("u", 1)
+        self.declare_output("y", 1)
+        self.declare_zero_crossings(["on", "off"])
+        self.declare_modes([0])
+
+    def output(self, t, x, u):
+        return [float(self.modes[0])]
+
+    def zero_crossings(self, t, x, u):
+        return [u[0][0] - self.on, u[0][0] - self.off]
+
+    def update_modes(self, t, x, u, crossed, modes):
+        if crossed[0] > 0:
+            return [1]
+        if crossed[1] < 0:
+            return [0]
+        return None
+
+
+blocksim.register("test_relay", Relay)
+
+
+def test_modes_and_zero_crossings_switch_at_the_analytic_times():
+    # u = sin(t): on at asin(0.5) + 2 pi k, off at pi + asin(0.5) + 2 pi k. The diagram has
+    # no dynamics to hold the step short, and a step over a whole crossing and back would
+    # hide it: max_step 0.05.
+    d = {"name": "r", "blocks": [{"name": "src", "type": "sine"}, {"name": "r", "type": "test_relay"}],
+         "connections": [{"from": "src.y", "to": "r.u"}], "simulation": dict(SIM, t_final=10, max_step=0.05),
+         "log": ["r.y"]}
+    r = blocksim.loads(json.dumps(d)).run()
+    assert r.complete, r.reason
+    y, t, ev = r["r.y"], r.t, r.event
+    switches = [t[i] for i in range(1, len(t)) if y[i] != y[i - 1]]
+    a = math.asin(0.5)
+    expected = sorted([a, a + 2 * math.pi, math.pi + a, 3 * math.pi + a])
+    assert len(switches) == len(expected), switches
+    assert np.max(np.abs(np.array(switches) - expected)) < 1e-8
+    # Every crossing of either level is an event (4 of 0.5, 3 of -0.5 in [0, 10]); 4 switch.
+    assert r.stats["events"]["state_events"] == 7 and (ev == 1).sum() == 7
