@@ -8,6 +8,7 @@
 #include "blocks/generic/pid.hpp"
 #include "blocks/generic/piecewise_constant.hpp"
 #include "blocks/generic/quantizer.hpp"
+#include "blocks/generic/lookup_1d.hpp"
 #include "blocks/generic/saturation.hpp"
 #include "blocks/generic/sine.hpp"
 #include "blocks/generic/state_space.hpp"
@@ -26,6 +27,7 @@ void register_generic_blocks(BlockRegistry& r) {
   r.add(blocks::Mux::type());
   r.add(blocks::Demux::type());
   r.add(blocks::Saturation::type());
+  r.add(blocks::Lookup1d::type());
   r.add(blocks::Integrator::type());
   r.add(blocks::StateSpace::type());
   r.add(blocks::TransferFunction::type());

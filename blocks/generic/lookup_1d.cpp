@@ -1,0 +1,200 @@
+#include "blocks/generic/lookup_1d.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "framework/core/diagnostics.hpp"
+
+namespace blocksim::blocks {
+
+namespace {
+
+int sign(double v) { return (v > 0) - (v < 0); }
+
+// The derivatives at the breakpoints of the monotone cubic (Fritsch-Carlson, with the
+// one-sided three-point ends of scipy's PchipInterpolator).
+std::vector<double> pchip_slopes(const Eigen::VectorXd& x, const Eigen::VectorXd& y) {
+  const auto n = static_cast<std::size_t>(x.size());
+  std::vector<double> h(n - 1), delta(n - 1), d(n, 0.0);
+  for (std::size_t k = 0; k + 1 < n; ++k) {
+    h[k] = x[static_cast<Eigen::Index>(k + 1)] - x[static_cast<Eigen::Index>(k)];
+    delta[k] = (y[static_cast<Eigen::Index>(k + 1)] - y[static_cast<Eigen::Index>(k)]) / h[k];
+  }
+  if (n == 2) return {delta[0], delta[0]};
+  for (std::size_t k = 1; k + 1 < n; ++k) {
+    if (sign(delta[k - 1]) * sign(delta[k]) <= 0) continue;  // an extremum or a flat part: 0
+    const double w1 = 2 * h[k] + h[k - 1], w2 = h[k] + 2 * h[k - 1];
+    d[k] = (w1 + w2) / (w1 / delta[k - 1] + w2 / delta[k]);
+  }
+  auto edge = [](double h0, double h1, double m0, double m1) {
+    double e = ((2 * h0 + h1) * m0 - h0 * m1) / (h0 + h1);
+    if (sign(e) != sign(m0))
+      e = 0;
+    else if (sign(m0) != sign(m1) && std::abs(e) > 3 * std::abs(m0))
+      e = 3 * m0;
+    return e;
+  };
+  d[0] = edge(h[0], h[1], delta[0], delta[1]);
+  d[n - 1] = edge(h[n - 2], h[n - 3], delta[n - 2], delta[n - 3]);
+  return d;
+}
+
+}  // namespace
+
+Lookup1d::Lookup1d(const Settings& s) : events_(s.breakpoint_events) {
+  const Eigen::VectorXd& x = s.x;
+  const Eigen::VectorXd& y = s.y;
+  if (x.size() < 2) reject(s.x, "needs at least 2 breakpoints, got " + std::to_string(x.size()));
+  if (y.size() != x.size())
+    reject(s.y, "has " + std::to_string(y.size()) + " values for " + std::to_string(x.size()) + " breakpoints");
+  for (Eigen::Index k = 0; k + 1 < x.size(); ++k)
+    if (!(x[k] < x[k + 1]))
+      reject(s.x, "must increase strictly: [" + std::to_string(k) + "] = " + fmt_number(x[k]) + ", [" +
+                      std::to_string(k + 1) + "] = " + fmt_number(x[k + 1]));
+  const auto n = static_cast<std::size_t>(x.size());
+  x_first_ = x[0];
+  x_last_ = x[x.size() - 1];
+  auto at = [&](std::size_t k) { return x[static_cast<Eigen::Index>(k)]; };
+  auto val = [&](std::size_t k) { return y[static_cast<Eigen::Index>(k)]; };
+  // The pieces inside the table, then the two ends.
+  std::vector<Piece> inner;
+  double first_slope = 0, last_slope = 0;
+  if (s.interpolation == "nearest") {
+    for (std::size_t k = 0; k + 1 < n; ++k) edges_.push_back(0.5 * (at(k) + at(k + 1)));
+    for (std::size_t k = 1; k + 1 < n; ++k) inner.push_back({edges_[k - 1], val(k)});
+    edges_.insert(edges_.begin(), at(0));
+    edges_.push_back(at(n - 1));
+    inner.insert(inner.begin(), Piece{at(0), val(0)});
+    inner.push_back({edges_[n - 1], val(n - 1)});
+  } else {
+    for (std::size_t k = 0; k < n; ++k) edges_.push_back(at(k));
+    const std::vector<double> d = s.interpolation == "pchip" ? pchip_slopes(x, y) : std::vector<double>();
+    for (std::size_t k = 0; k + 1 < n; ++k) {
+      const double h = at(k + 1) - at(k), delta = (val(k + 1) - val(k)) / h;
+      if (d.empty()) {
+        inner.push_back({at(k), val(k), delta});
+      } else {
+        inner.push_back({at(k), val(k), d[k], (3 * delta - 2 * d[k] - d[k + 1]) / h, (d[k] + d[k + 1] - 2 * delta) / (h * h)});
+      }
+    }
+    first_slope = d.empty() ? inner.front().c1 : d.front();
+    last_slope = d.empty() ? inner.back().c1 : d.back();
+  }
+  Piece below{x_first_, y[0]}, above{x_last_, y[y.size() - 1]};
+  if (s.extrapolation == "linear") {
+    below.c1 = s.interpolation == "nearest" ? 0.0 : first_slope;
+    above.c1 = s.interpolation == "nearest" ? 0.0 : last_slope;
+  }
+  below.error = above.error = s.extrapolation == "error";
+  pieces_.push_back(below);
+  pieces_.insert(pieces_.end(), inner.begin(), inner.end());
+  pieces_.push_back(above);
+  // pieces_.size() == edges_.size() + 1 (nearest: n + 1 edges; else n).
+
+  const int size = s.size;
+  u_ = declare_input("u", size, "size");
+  declare_output("y", size, Feedthrough::of({u_}), "size");
+  declare_sparsity(JacobianPart::dy_du(0, u_), diagonal_pattern(size));
+  if (events_) {
+    declare_modes(Eigen::VectorXi::Zero(size));
+    std::vector<std::string> names;
+    for (int i = 0; i < size; ++i) {
+      names.push_back("below[" + std::to_string(i) + "]");
+      names.push_back("above[" + std::to_string(i) + "]");
+    }
+    declare_zero_crossings(std::move(names));
+  }
+}
+
+int Lookup1d::piece_of(double u) const {
+  return static_cast<int>(std::upper_bound(edges_.begin(), edges_.end(), u) - edges_.begin());
+}
+
+double Lookup1d::eval(int piece, double u, double* slope) const {
+  const Piece& p = pieces_[static_cast<std::size_t>(piece)];
+  if (p.error) {
+    // With events the mode is frozen a root-finding tolerance past the table's end.
+    const double tol = 1e-9 * std::max(1.0, std::max(std::abs(x_first_), std::abs(x_last_)));
+    if (u < x_first_ - tol || u > x_last_ + tol)
+      throw SimulationError("lookup_1d: input " + fmt_number(u) + " is outside the table [" + fmt_number(x_first_) +
+                            ", " + fmt_number(x_last_) + "] (\"extrapolation\": \"error\")");
+  }
+  const double d = u - p.base;
+  if (slope) *slope = p.c1 + d * (2 * p.c2 + 3 * p.c3 * d);
+  return p.c0 + d * (p.c1 + d * (p.c2 + d * p.c3));
+}
+
+double Lookup1d::value(const Context& ctx, Eigen::Index i, double* slope) const {
+  const double u = ctx.input(u_)[i];
+  return eval(events_ ? ctx.mode(static_cast<int>(i)) : piece_of(u), u, slope);
+}
+
+void Lookup1d::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {
+  for (Eigen::Index i = 0; i < y.size(); ++i) y[i] = value(ctx, i, nullptr);
+}
+
+// The frozen piece's two ends (an open end never crosses).
+void Lookup1d::calc_zero_crossings(const Context& ctx, Eigen::Ref<Eigen::VectorXd> g) const {
+  const auto u = ctx.input(u_);
+  for (Eigen::Index i = 0; i < u.size(); ++i) {
+    const auto j = static_cast<std::size_t>(ctx.mode(static_cast<int>(i)));
+    g[2 * i] = j == 0 ? 1.0 : u[i] - edges_[j - 1];
+    g[2 * i + 1] = j == edges_.size() ? -1.0 : u[i] - edges_[j];
+  }
+}
+
+bool Lookup1d::update_modes(const Context& ctx, const int* crossed, Eigen::Ref<Eigen::VectorXi> modes,
+                            Eigen::Ref<Eigen::VectorXd>) const {
+  if (!events_) return false;
+  const auto u = ctx.input(u_);
+  bool changed = false;
+  for (Eigen::Index i = 0; i < u.size(); ++i) {
+    const int now = modes[i];
+    int m;
+    if (crossed && crossed[2 * i] < 0) {
+      m = now - 1;  // fell through the piece's lower end
+    } else if (crossed && crossed[2 * i + 1] > 0) {
+      m = now + 1;  // rose through its upper end
+    } else {
+      // The engine calls again until nothing changes, without the crossings: a mode that
+      // still holds u (within a root-finding tolerance of its ends) stays, or a crossing
+      // just made would be undone by the value a hair on the other side.
+      const auto j = static_cast<std::size_t>(now);
+      const double lo = j == 0 ? -HUGE_VAL : edges_[j - 1], hi = j == edges_.size() ? HUGE_VAL : edges_[j];
+      const double tol = 1e-9 * std::max({1.0, std::abs(lo == -HUGE_VAL ? 0 : lo), std::abs(hi == HUGE_VAL ? 0 : hi)});
+      m = u[i] >= lo - tol && u[i] <= hi + tol ? now : piece_of(u[i]);
+    }
+    m = std::clamp(m, 0, static_cast<int>(edges_.size()));
+    changed = changed || m != modes[i];
+    modes[i] = m;
+  }
+  return changed;
+}
+
+void Lookup1d::calc_jacobian(const Context& ctx, const BlockJacobian& J) const {
+  auto d = J.values(JacobianPart::dy_du(0, u_));
+  for (Eigen::Index i = 0; i < d.size(); ++i) value(ctx, i, &d[i]);
+}
+
+BlockType Lookup1d::type() {
+  ParamList<Settings> p;
+  p.add(&Settings::x, ParamSpec::vector("x", std::nullopt, "breakpoints, strictly increasing (at least 2)"));
+  p.add(&Settings::y, ParamSpec::vector("y", std::nullopt, "the values at the breakpoints"));
+  p.add(&Settings::interpolation, ParamSpec::string("interpolation", "linear", {"linear", "nearest", "pchip"},
+                                                    "between breakpoints: straight lines, the nearer value, or the "
+                                                    "monotone cubic (scipy's PchipInterpolator)"));
+  p.add(&Settings::extrapolation,
+        ParamSpec::string("extrapolation", "clip", {"clip", "linear", "error"},
+                          "beyond the table: the end value, the tangent at the end, or a run-time error"));
+  p.add(&Settings::size, ParamSpec::integer("size", 1, "signal size (the table applies to each element)")
+                             .at_least(1)
+                             .at_most(1e6));
+  p.add(&Settings::breakpoint_events,
+        ParamSpec::boolean("breakpoint_events", true,
+                           "locate where the input passes a breakpoint as an event (modes), so the solver does not "
+                           "step across a kink"));
+  return make_block_type<Lookup1d>("lookup_1d", "table lookup y = f(u) with interpolation and extrapolation",
+                                   std::move(p), BlockRole::other);
+}
+
+}  // namespace blocksim::blocks

@@ -1,0 +1,92 @@
+"""lookup_1d against numpy.interp and scipy's PchipInterpolator, on every row of a run."""
+import json
+
+import numpy as np
+import pytest
+import scipy.interpolate
+
+import blocksim
+
+X = [-2.0, -1.0, 0.0, 0.5, 2.0]
+Y = [1.0, -1.0, 0.5, 2.0, 1.5]
+
+
+def run(params, t_final=7.0, events=True):
+    p = dict(params, x=X, y=Y, breakpoint_events=events)
+    d = {"name": "lut", "blocks": [{"name": "src", "type": "sine", "params": {"amplitude": 3.0}},
+                                   {"name": "lut", "type": "lookup_1d", "params": p}],
+         "connections": [{"from": "src.y", "to": "lut.u"}], "log": ["src.y", "lut.y"],
+         "simulation": {"t_final": t_final, "rtol": 1e-10, "atol": 1e-12, "max_step": 0.05,
+                        "output_interval": 0.01}}
+    return blocksim.loads(json.dumps(d)).run()
+
+
+def passes(u, levels=X):
+    """How many times u passes a breakpoint (strict sign changes between rows; u starts on
+    the breakpoint 0, which is no pass)."""
+    return sum(int(np.sum((u[1:] - x) * (u[:-1] - x) < 0)) for x in levels)
+
+
+@pytest.mark.parametrize("events", [True, False])
+def test_linear_is_numpy_interp(events):
+    r = run({"interpolation": "linear", "extrapolation": "clip"}, events=events)
+    assert r.complete, r.reason
+    u, y = r["src.y"], r["lut.y"]
+    assert np.max(np.abs(y - np.interp(u, X, Y))) < 1e-11
+    if events:  # every pass of a breakpoint located as an event (u spans [-3, 3])
+        assert r.stats["events"]["state_events"] == passes(u[r.event == 0])
+
+
+def test_linear_extrapolation_is_the_end_segments_line():
+    r = run({"interpolation": "linear", "extrapolation": "linear"})
+    u, y = r["src.y"], r["lut.y"]
+    f = scipy.interpolate.interp1d(X, Y, kind="linear", fill_value="extrapolate")
+    assert np.max(np.abs(y - f(u))) < 1e-11
+
+
+@pytest.mark.parametrize("extrapolation", ["clip", "linear"])
+def test_pchip_is_scipys(extrapolation):
+    r = run({"interpolation": "pchip", "extrapolation": extrapolation})
+    assert r.complete, r.reason
+    u, y = r["src.y"], r["lut.y"]
+    p = scipy.interpolate.PchipInterpolator(X, Y)
+    inside = (u >= X[0]) & (u <= X[-1])
+    assert inside.sum() > 100 and (~inside).sum() > 100
+    assert np.max(np.abs(y[inside] - p(u[inside]))) < 1e-11
+    if extrapolation == "clip":
+        expected = np.where(u < X[0], Y[0], Y[-1])
+    else:  # the tangent at the end
+        d = p.derivative()
+        expected = np.where(u < X[0], Y[0] + d(X[0]) * (u - X[0]), Y[-1] + d(X[-1]) * (u - X[-1]))
+    assert np.max(np.abs(y[~inside] - expected[~inside])) < 1e-11
+
+
+def test_nearest_takes_the_nearer_breakpoint():
+    r = run({"interpolation": "nearest"})
+    # The row just before an event is the left limit: the value of the piece u leaves.
+    keep = r.event != 1
+    u, y = r["src.y"][keep], r["lut.y"][keep]
+    x = np.array(X)
+    k = np.clip(np.searchsorted((x[1:] + x[:-1]) / 2, u, side="right"), 0, len(X) - 1)
+    assert np.array_equal(y, np.array(Y)[k])
+    assert r.stats["events"]["state_events"] == passes(r["src.y"][r.event == 0], (x[1:] + x[:-1]) / 2) + \
+        passes(r["src.y"][r.event == 0], [X[0], X[-1]])
+
+
+def test_extrapolation_error_ends_the_run_and_keeps_the_rows():
+    r = run({"extrapolation": "error"})
+    assert not r.complete
+    assert "outside the table [-2, 2]" in r.reason, r.reason
+    assert len(r.t) > 10 and abs(r["src.y"][-1]) <= 2.0 + 1e-6
+
+
+def test_bad_tables_are_named_at_their_paths():
+    d = {"name": "lut", "blocks": [{"name": "l", "type": "lookup_1d", "params": {"x": [0, 2, 1], "y": [1, 2, 3]}}],
+         "connections": []}
+    with pytest.raises(blocksim.DiagramError) as e:
+        blocksim.loads(json.dumps(d))
+    assert e.value.problems[0][0] == "/blocks/0/params/x" and "increase strictly" in e.value.problems[0][1]
+    d["blocks"][0]["params"] = {"x": [0, 1], "y": [1, 2, 3]}
+    with pytest.raises(blocksim.DiagramError) as e:
+        blocksim.loads(json.dumps(d))
+    assert e.value.problems[0][0] == "/blocks/0/params/y"
