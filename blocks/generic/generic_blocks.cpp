@@ -8,7 +8,11 @@
 #include "blocks/generic/pid.hpp"
 #include "blocks/generic/piecewise_constant.hpp"
 #include "blocks/generic/quantizer.hpp"
+#include "blocks/generic/chirp.hpp"
+#include "blocks/generic/clock.hpp"
 #include "blocks/generic/lookup_1d.hpp"
+#include "blocks/generic/pulse.hpp"
+#include "blocks/generic/ramp.hpp"
 #include "blocks/generic/saturation.hpp"
 #include "blocks/generic/sine.hpp"
 #include "blocks/generic/state_space.hpp"
@@ -28,6 +32,10 @@ void register_generic_blocks(BlockRegistry& r) {
   r.add(blocks::Demux::type());
   r.add(blocks::Saturation::type());
   r.add(blocks::Lookup1d::type());
+  r.add(blocks::Ramp::type());
+  r.add(blocks::Pulse::type());
+  r.add(blocks::Chirp::type());
+  r.add(blocks::Clock::type());
   r.add(blocks::Integrator::type());
   r.add(blocks::StateSpace::type());
   r.add(blocks::TransferFunction::type());

@@ -74,7 +74,8 @@ Lookup1d::Lookup1d(const Settings& s) : events_(s.breakpoint_events) {
       if (d.empty()) {
         inner.push_back({at(k), val(k), delta});
       } else {
-        inner.push_back({at(k), val(k), d[k], (3 * delta - 2 * d[k] - d[k + 1]) / h, (d[k] + d[k + 1] - 2 * delta) / (h * h)});
+        inner.push_back(
+            {at(k), val(k), d[k], (3 * delta - 2 * d[k] - d[k + 1]) / h, (d[k] + d[k + 1] - 2 * delta) / (h * h)});
       }
     }
     first_slope = d.empty() ? inner.front().c1 : d.front();
@@ -186,9 +187,8 @@ BlockType Lookup1d::type() {
   p.add(&Settings::extrapolation,
         ParamSpec::string("extrapolation", "clip", {"clip", "linear", "error"},
                           "beyond the table: the end value, the tangent at the end, or a run-time error"));
-  p.add(&Settings::size, ParamSpec::integer("size", 1, "signal size (the table applies to each element)")
-                             .at_least(1)
-                             .at_most(1e6));
+  p.add(&Settings::size,
+        ParamSpec::integer("size", 1, "signal size (the table applies to each element)").at_least(1).at_most(1e6));
   p.add(&Settings::breakpoint_events,
         ParamSpec::boolean("breakpoint_events", true,
                            "locate where the input passes a breakpoint as an event (modes), so the solver does not "
