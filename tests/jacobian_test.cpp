@@ -93,6 +93,8 @@ const Case kCases[] = {
     {"pulse", {{"amplitude", 3.0}}},
     {"chirp", {}},
     {"clock", {}},
+    {"relay", {{"size", 3}, {"on_value", {1.0, 2.0, 3.0}}}},
+    {"switch", {{"size", 2}, {"threshold", 0.1}}},
     {"sine", {}},
     {"step", {}},
     {"piecewise_constant", {}},

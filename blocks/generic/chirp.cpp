@@ -28,8 +28,8 @@ BlockType Chirp::type() {
   p.add(&Settings::f0, ParamSpec::number("f0", 0.1, "frequency at t = 0 [Hz]"));
   p.add(&Settings::f1, ParamSpec::number("f1", 10.0, "frequency at t = t1 [Hz]"));
   p.add(&Settings::t1, ParamSpec::number("t1", 10.0, "when the frequency is f1 [s]").positive());
-  p.add(&Settings::method, ParamSpec::string("method", "linear", {"linear", "logarithmic"},
-                                             "how the frequency goes from f0 to f1"));
+  p.add(&Settings::method,
+        ParamSpec::string("method", "linear", {"linear", "logarithmic"}, "how the frequency goes from f0 to f1"));
   p.add(&Settings::phi, ParamSpec::number("phi", -90.0, "phase offset [degrees] (-90: a sine that starts at 0)"));
   p.add(&Settings::amplitude, ParamSpec::number("amplitude", 1.0, "amplitude"));
   return make_block_type<Chirp>("chirp", "swept-frequency cosine (scipy.signal.chirp)", std::move(p),

@@ -10,9 +10,7 @@ class Clock final : public Block {
   void calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override { y[0] = ctx.time(); }
   bool has_jacobian() const override { return true; }  // depends on t only
   void calc_jacobian(const Context&, const BlockJacobian&) const override {}
-  static BlockType type() {
-    return make_block_type<Clock>("clock", "the simulation time, y = t", BlockRole::source);
-  }
+  static BlockType type() { return make_block_type<Clock>("clock", "the simulation time, y = t", BlockRole::source); }
 };
 
 }  // namespace blocksim::blocks

@@ -13,6 +13,8 @@
 #include "blocks/generic/lookup_1d.hpp"
 #include "blocks/generic/pulse.hpp"
 #include "blocks/generic/ramp.hpp"
+#include "blocks/generic/relay.hpp"
+#include "blocks/generic/switch_block.hpp"
 #include "blocks/generic/saturation.hpp"
 #include "blocks/generic/sine.hpp"
 #include "blocks/generic/state_space.hpp"
@@ -36,6 +38,8 @@ void register_generic_blocks(BlockRegistry& r) {
   r.add(blocks::Pulse::type());
   r.add(blocks::Chirp::type());
   r.add(blocks::Clock::type());
+  r.add(blocks::Relay::type());
+  r.add(blocks::Switch::type());
   r.add(blocks::Integrator::type());
   r.add(blocks::StateSpace::type());
   r.add(blocks::TransferFunction::type());

@@ -8,8 +8,8 @@ Pulse::Pulse(const Settings& s)
     : amplitude_(s.amplitude), low_(s.low), period_(s.period), duty_(s.duty), delay_(s.delay) {
   if (low_.size() == 1 && amplitude_.size() > 1) low_ = Eigen::VectorXd::Constant(amplitude_.size(), low_[0]);
   if (low_.size() != amplitude_.size())
-    reject(s.low, "has " + std::to_string(low_.size()) + " elements, amplitude has " +
-                      std::to_string(amplitude_.size()));
+    reject(s.low,
+           "has " + std::to_string(low_.size()) + " elements, amplitude has " + std::to_string(amplitude_.size()));
   declare_output("y", static_cast<int>(amplitude_.size()), Feedthrough::none(), "len(amplitude)");
 }
 
@@ -42,7 +42,8 @@ BlockType Pulse::type() {
   p.add(&Settings::amplitude, ParamSpec::vector("amplitude", 1.0, "the value while the pulse is high"));
   p.add(&Settings::low, ParamSpec::vector("low", 0.0, "the value while it is low"));
   p.add(&Settings::period, ParamSpec::number("period", 1.0, "period [s]").positive());
-  p.add(&Settings::duty, ParamSpec::number("duty", 0.5, "the fraction of each period it is high").positive().at_most(1));
+  p.add(&Settings::duty,
+        ParamSpec::number("duty", 0.5, "the fraction of each period it is high").positive().at_most(1));
   p.add(&Settings::delay, ParamSpec::number("delay", 0.0, "the first rising edge [s]").nonnegative());
   return make_block_type<Pulse>("pulse", "periodic pulse train (edges are time breakpoints)", std::move(p),
                                 BlockRole::source);

@@ -63,3 +63,45 @@ def test_clock_is_t_and_a_bad_chirp_is_named():
         assert e.problems[0][0] == "/blocks/0/params/f0" and "> 0" in e.problems[0][1]
     else:
         raise AssertionError("a logarithmic chirp from 0 Hz was accepted")
+
+
+def two(blocks, connections, log, t_final=10.0):
+    d = {"name": "b", "blocks": blocks, "connections": connections, "log": log,
+         "simulation": {"t_final": t_final, "output_interval": 0.01, "max_step": 0.05, "rtol": 1e-10,
+                        "atol": 1e-12}}
+    r = blocksim.loads(json.dumps(d)).run()
+    assert r.complete, r.reason
+    return r
+
+
+def test_relay_switches_at_its_points_with_hysteresis():
+    for initial, start in (("off", 0.0), ("on", 2.0)):
+        r = two([{"name": "src", "type": "sine"},
+                 {"name": "r", "type": "relay", "params": {"on": 0.5, "off": -0.5, "on_value": 2.0,
+                                                          "initial": initial}}],
+                [{"from": "src.y", "to": "r.u"}], ["r.y"])
+        y, t = r["r.y"], r.t
+        assert y[0] == start
+        switches = [t[i] for i in range(1, len(t)) if y[i] != y[i - 1]]
+        a = math.asin(0.5)
+        expected = [a, math.pi + a, 2 * math.pi + a, 3 * math.pi + a]
+        if initial == "on":  # already on at the start: the first switch is off
+            expected = expected[1:]
+        assert len(switches) == len(expected), (initial, switches)
+        assert np.max(np.abs(np.array(switches) - expected)) < 1e-8
+
+
+def test_switch_passes_u1_while_the_control_is_above_the_threshold():
+    r = two([{"name": "c", "type": "sine"}, {"name": "t", "type": "clock"},
+             {"name": "k", "type": "constant", "params": {"value": -1.0}},
+             {"name": "s", "type": "switch", "params": {"threshold": 0.1}}],
+            [{"from": "t.y", "to": "s.u1"}, {"from": "c.y", "to": "s.control"}, {"from": "k.y", "to": "s.u2"}],
+            ["s.y", "c.y"])
+    y, t, c = r["s.y"], r.t, r["c.y"]
+    keep = (r.event != 1) & (np.abs(c - 0.1) > 1e-9)
+    assert np.max(np.abs(y[keep] - np.where(c[keep] >= 0.1, t[keep], -1.0))) < 1e-12
+    b = math.asin(0.1)
+    crossings = [b, math.pi - b, 2 * math.pi + b, 3 * math.pi - b]
+    assert r.stats["events"]["state_events"] == len(crossings)
+    ev = t[r.event == 1]
+    assert np.max(np.abs(ev - crossings)) < 1e-8
