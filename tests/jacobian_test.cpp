@@ -95,6 +95,9 @@ const Case kCases[] = {
     {"clock", {}},
     {"relay", {{"size", 3}, {"on_value", {1.0, 2.0, 3.0}}}},
     {"switch", {{"size", 2}, {"threshold", 0.1}}},
+    {"abs", {{"size", 3}}},
+    {"product", {{"ops", "*/*"}, {"size", 2}}, 1e-6},  // 1 / u2 near u2 = 0: the differences' own error
+    {"product", {{"ops", "**"}, {"size", 3}}},
     {"sine", {}},
     {"step", {}},
     {"piecewise_constant", {}},

@@ -8,9 +8,11 @@
 #include "blocks/generic/pid.hpp"
 #include "blocks/generic/piecewise_constant.hpp"
 #include "blocks/generic/quantizer.hpp"
+#include "blocks/generic/abs_block.hpp"
 #include "blocks/generic/chirp.hpp"
 #include "blocks/generic/clock.hpp"
 #include "blocks/generic/lookup_1d.hpp"
+#include "blocks/generic/product.hpp"
 #include "blocks/generic/pulse.hpp"
 #include "blocks/generic/ramp.hpp"
 #include "blocks/generic/relay.hpp"
@@ -40,6 +42,8 @@ void register_generic_blocks(BlockRegistry& r) {
   r.add(blocks::Clock::type());
   r.add(blocks::Relay::type());
   r.add(blocks::Switch::type());
+  r.add(blocks::Abs::type());
+  r.add(blocks::Product::type());
   r.add(blocks::Integrator::type());
   r.add(blocks::StateSpace::type());
   r.add(blocks::TransferFunction::type());

@@ -9,8 +9,10 @@ Relay::Relay(const Settings& s)
   for (auto* v : {&on_value_, &off_value_}) {
     if (v->size() == 1) *v = Eigen::VectorXd::Constant(n, (*v)[0]);
   }
-  if (on_value_.size() != n) reject(s.on_value, "has " + std::to_string(on_value_.size()) + " elements, size is " + std::to_string(n));
-  if (off_value_.size() != n) reject(s.off_value, "has " + std::to_string(off_value_.size()) + " elements, size is " + std::to_string(n));
+  if (on_value_.size() != n)
+    reject(s.on_value, "has " + std::to_string(on_value_.size()) + " elements, size is " + std::to_string(n));
+  if (off_value_.size() != n)
+    reject(s.off_value, "has " + std::to_string(off_value_.size()) + " elements, size is " + std::to_string(n));
   u_ = declare_input("u", s.size, "size");
   declare_output("y", s.size, Feedthrough::of({u_}), "size");
   declare_sparsity(JacobianPart::dy_du(0, u_), {});

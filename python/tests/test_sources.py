@@ -105,3 +105,28 @@ def test_switch_passes_u1_while_the_control_is_above_the_threshold():
     assert r.stats["events"]["state_events"] == len(crossings)
     ev = t[r.event == 1]
     assert np.max(np.abs(ev - crossings)) < 1e-8
+
+
+def test_abs_and_product_and_a_division_by_zero():
+    r = two([{"name": "s", "type": "sine", "params": {"amplitude": [1.0, 2.0], "bias": [0.3, 0.0]}},
+             {"name": "a", "type": "abs", "params": {"size": 2}},
+             {"name": "k", "type": "constant", "params": {"value": [2.0, 4.0]}},
+             {"name": "p", "type": "product", "params": {"ops": "*/", "size": 2}}],
+            [{"from": "s.y", "to": "a.u"}, {"from": "a.y", "to": "p.u1"}, {"from": "k.y", "to": "p.u2"}],
+            ["s.y", "a.y", "p.y"])
+    s, a, p = r["s.y"], r["a.y"], r["p.y"]
+    assert np.max(np.abs(a - np.abs(s))) < 1e-12
+    assert np.max(np.abs(p - np.abs(s) / [2.0, 4.0])) < 1e-12
+    # Each sign change of each element is an event: sin t + 0.3 and 2 sin t on [0, 10].
+    t = np.linspace(0, 10, 200001)
+    changes = sum(int(np.sum(np.diff(np.sign(f)) != 0)) for f in (np.sin(t) + 0.3, 2 * np.sin(t)[1:]))
+    assert r.stats["events"]["state_events"] == changes
+    bad = {"name": "z", "blocks": [{"name": "k", "type": "constant", "params": {"value": 1.0}},
+                                   {"name": "s", "type": "step", "params": {"time": 0.5, "before": 1.0,
+                                                                             "after": 0.0}},
+                                   {"name": "p", "type": "product", "params": {"ops": "*/"}}],
+           "connections": [{"from": "k.y", "to": "p.u1"}, {"from": "s.y", "to": "p.u2"}],
+           "simulation": {"t_final": 1.0}}
+    r = blocksim.loads(json.dumps(bad)).run()
+    assert not r.complete and "division by zero: input u2[0] is 0 at t = 0.5" in r.reason, r.reason
+    assert len(r.t) > 10
