@@ -60,7 +60,6 @@ BlockRegistry& registry() {
   }();
   return reg;
 }
-const BlockRegistry& standard_registry() { return registry(); }
 
 // A parameter of a Python block type, its type taken from its default.
 ParamSpec param_of(const std::string& name, const py::handle& def) {
@@ -118,8 +117,8 @@ struct Diagram {
   std::shared_ptr<LoadedDiagram> loaded;
 
   void load() {
-    loaded = std::make_shared<LoadedDiagram>(text ? load_diagram_text(*text, standard_registry(), file, options)
-                                                  : load_diagram(file, standard_registry(), options));
+    loaded = std::make_shared<LoadedDiagram>(text ? load_diagram_text(*text, registry(), file, options)
+                                                  : load_diagram(file, registry(), options));
   }
 };
 
@@ -371,7 +370,7 @@ py::dict sweep(const Diagram& d, const std::string& spec_text, const std::string
   StopSource stop;
   opt.stop = stop;
   SweepOutcome o;
-  const bool interrupted = run_interruptibly(stop, [&] { o = run_sweep(spec, standard_registry(), opt); });
+  const bool interrupted = run_interruptibly(stop, [&] { o = run_sweep(spec, registry(), opt); });
   py::dict r;
   r["runs"] = o.runs_selected;
   r["done"] = o.done;

@@ -51,14 +51,19 @@ PythonBlock::~PythonBlock() {
   self_ = py::object();
 }
 
+py::tuple PythonBlock::inputs_of(const Context& ctx) const {
+  py::tuple u(num_inputs());
+  for (int i = 0; i < num_inputs(); ++i) {
+    const auto v = ctx.input(i);
+    u[static_cast<std::size_t>(i)] = borrowed(v.data(), v.size());
+  }
+  return u;
+}
+
 void PythonBlock::call(const char* method, const Context& ctx, int pick, Eigen::Ref<Eigen::VectorXd> out) const {
   py::gil_scoped_acquire gil;
   try {
-    py::tuple u(num_inputs());
-    for (int i = 0; i < num_inputs(); ++i) {
-      const auto v = ctx.input(i);
-      u[static_cast<std::size_t>(i)] = borrowed(v.data(), v.size());
-    }
+    const py::tuple u = inputs_of(ctx);
     if (num_modes() > 0) {  // the context's modes, as self.modes
       py::list m(num_modes());
       for (int i = 0; i < num_modes(); ++i) m[static_cast<std::size_t>(i)] = ctx.mode(i);
@@ -94,11 +99,7 @@ bool PythonBlock::update_modes(const Context& ctx, const int* crossed, Eigen::Re
   if (num_modes() == 0) return false;
   py::gil_scoped_acquire gil;
   try {
-    py::tuple u(num_inputs());
-    for (int i = 0; i < num_inputs(); ++i) {
-      const auto v = ctx.input(i);
-      u[static_cast<std::size_t>(i)] = borrowed(v.data(), v.size());
-    }
+    const py::tuple u = inputs_of(ctx);
     std::vector<int> c(static_cast<std::size_t>(num_zero_crossings()), 0);
     if (crossed) std::copy(crossed, crossed + num_zero_crossings(), c.begin());
     std::vector<int> now(modes.data(), modes.data() + modes.size());

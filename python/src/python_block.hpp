@@ -29,6 +29,8 @@ class PythonBlock final : public Block {
   // Calls method(t, x, u) and copies its result (one array of `out.size()`, or the
   // `pick`-th of a sequence when pick >= 0) into `out`.
   void call(const char* method, const Context& ctx, int pick, Eigen::Ref<Eigen::VectorXd> out) const;
+  // The inputs as the tuple of borrowed read-only arrays the Python methods receive (under the GIL).
+  pybind11::tuple inputs_of(const Context& ctx) const;
 
   pybind11::object self_;
   std::string type_;
