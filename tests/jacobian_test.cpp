@@ -98,6 +98,13 @@ const Case kCases[] = {
     {"abs", {{"size", 3}}},
     {"product", {{"ops", "*/*"}, {"size", 2}}, 1e-6},  // 1 / u2 near u2 = 0: the differences' own error
     {"product", {{"ops", "**"}, {"size", 3}}},
+    {"sign", {{"size", 2}}},
+    {"dead_zone", {{"lower", {-0.5, 0.2}}, {"upper", {0.5, 0.9}}}},
+    {"min_max", {{"inputs", 3}, {"size", 2}}},
+    {"min_max", {{"function", "min"}, {"inputs", 1}, {"size", 4}}},
+    {"selector", {{"indices", {2, 0, 2}}, {"size", 3}}},
+    {"rate_limiter", {{"rising", 2.0}, {"falling", -1.0}, {"time_constant", 0.1}, {"size", 2}}},
+    {"backlash", {{"width", {0.4, 1.0}}, {"time_constant", 0.1}}},
     {"sine", {}},
     {"step", {}},
     {"piecewise_constant", {}},

@@ -9,6 +9,12 @@
 #include "blocks/generic/piecewise_constant.hpp"
 #include "blocks/generic/quantizer.hpp"
 #include "blocks/generic/abs_block.hpp"
+#include "blocks/generic/backlash.hpp"
+#include "blocks/generic/dead_zone.hpp"
+#include "blocks/generic/min_max.hpp"
+#include "blocks/generic/rate_limiter.hpp"
+#include "blocks/generic/selector.hpp"
+#include "blocks/generic/sign_block.hpp"
 #include "blocks/generic/chirp.hpp"
 #include "blocks/generic/clock.hpp"
 #include "blocks/generic/lookup_1d.hpp"
@@ -44,6 +50,12 @@ void register_generic_blocks(BlockRegistry& r) {
   r.add(blocks::Switch::type());
   r.add(blocks::Abs::type());
   r.add(blocks::Product::type());
+  r.add(blocks::Sign::type());
+  r.add(blocks::DeadZone::type());
+  r.add(blocks::MinMax::type());
+  r.add(blocks::Selector::type());
+  r.add(blocks::RateLimiter::type());
+  r.add(blocks::Backlash::type());
   r.add(blocks::Integrator::type());
   r.add(blocks::StateSpace::type());
   r.add(blocks::TransferFunction::type());

@@ -331,6 +331,12 @@ std::vector<int> port_sizes(const Eigen::VectorXd& v) {
   return out;
 }
 
+int elementwise_size(int size, std::initializer_list<const Eigen::VectorXd*> vectors) {
+  for (const Eigen::VectorXd* v : vectors)
+    if (v->size() > 1) return static_cast<int>(v->size());
+  return size;
+}
+
 Eigen::VectorXd broadcast(const Eigen::VectorXd& v, int n, const std::string& why) {
   if (v.size() == 1) return Eigen::VectorXd::Constant(n, v[0]);
   if (v.size() != n)

@@ -10,6 +10,7 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
+#include <initializer_list>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -131,6 +132,9 @@ template <class T>
 // A vector of n elements; a number broadcasts to all n. `why` says where n comes from
 // ("one per joint of the model").
 Eigen::VectorXd broadcast(const Eigen::VectorXd& v, int n, const std::string& why = {});
+// The signal size of an element-wise block: the length of the first of `vectors` with more
+// than one element, else `size` (broadcast() then checks the others against it).
+int elementwise_size(int size, std::initializer_list<const Eigen::VectorXd*> vectors);
 // A square matrix of size n; a number means that multiple of the identity.
 Eigen::MatrixXd square(const Eigen::MatrixXd& m, int n);
 // Port sizes: whole numbers >= 1, at most 256 of them, at most kMaxParamElements in total.
