@@ -87,6 +87,13 @@ const Case kCases[] = {
       {"size", 4}},
      1e-6},  // a cubic piece: the central differences' own error (h^2 f''' / 6) is about 1e-7
     {"lookup_1d",
+     {{"x", {-2.0, -0.3, 0.1, 0.6, 1.5}},
+      {"y", {1.0, -1.0, 0.5, 2.0, 1.5}},
+      {"interpolation", "spline"},
+      {"extrapolation", "linear"},
+      {"size", 4}},
+     1e-6},
+    {"lookup_1d",
      {{"x", {-0.4, 0.3}}, {"y", {1.0, -1.0}}, {"extrapolation", "linear"}, {"size", 3}, {"breakpoint_events", false}}},
     {"constant", {{"value", {1.0, 2.0}}}},
     {"ramp", {{"slope", {1.0, -2.0}}}},

@@ -1,5 +1,8 @@
 #include "blocks/generic/lookup_1d.hpp"
 
+#include <Eigen/SparseCore>
+#include <Eigen/SparseLU>
+
 #include <algorithm>
 #include <cmath>
 
@@ -39,6 +42,49 @@ std::vector<double> pchip_slopes(const Eigen::VectorXd& x, const Eigen::VectorXd
   return d;
 }
 
+// The derivatives at the breakpoints of the not-a-knot cubic spline (scipy's CubicSpline
+// default, MATLAB's spline): continuous second derivatives, and a continuous third one at
+// the second and the second-last breakpoints. A tridiagonal system; two points give the
+// line, three the parabola through them (as scipy does).
+std::vector<double> spline_slopes(const Eigen::VectorXd& x, const Eigen::VectorXd& y) {
+  const Eigen::Index n = x.size();
+  Eigen::VectorXd h(n - 1), delta(n - 1);
+  for (Eigen::Index k = 0; k + 1 < n; ++k) {
+    h[k] = x[k + 1] - x[k];
+    delta[k] = (y[k + 1] - y[k]) / h[k];
+  }
+  if (n == 2) return {delta[0], delta[0]};
+  std::vector<Eigen::Triplet<double>> a;  // the tridiagonal matrix
+  Eigen::VectorXd b(n);
+  for (Eigen::Index k = 1; k + 1 < n; ++k) {
+    a.emplace_back(k, k - 1, h[k]);
+    a.emplace_back(k, k, 2 * (h[k - 1] + h[k]));
+    a.emplace_back(k, k + 1, h[k - 1]);
+    b[k] = 3 * (h[k] * delta[k - 1] + h[k - 1] * delta[k]);
+  }
+  if (n == 3) {  // the parabola: equal second derivatives at the two ends
+    a.emplace_back(0, 0, 1.0);
+    a.emplace_back(0, 1, 1.0);
+    a.emplace_back(2, 1, 1.0);
+    a.emplace_back(2, 2, 1.0);
+    b[0] = 2 * delta[0];
+    b[2] = 2 * delta[1];
+  } else {
+    const double d0 = x[2] - x[0], d1 = x[n - 1] - x[n - 3];
+    a.emplace_back(0, 0, h[1]);
+    a.emplace_back(0, 1, d0);
+    b[0] = ((h[0] + 2 * d0) * h[1] * delta[0] + h[0] * h[0] * delta[1]) / d0;
+    a.emplace_back(n - 1, n - 2, d1);
+    a.emplace_back(n - 1, n - 1, h[n - 3]);
+    b[n - 1] = (h[n - 2] * h[n - 2] * delta[n - 3] + (2 * d1 + h[n - 2]) * h[n - 3] * delta[n - 2]) / d1;
+  }
+  Eigen::SparseMatrix<double> m(n, n);
+  m.setFromTriplets(a.begin(), a.end());
+  Eigen::SparseLU<Eigen::SparseMatrix<double>> lu(m);
+  const Eigen::VectorXd slopes = lu.solve(b);
+  return {slopes.data(), slopes.data() + n};
+}
+
 }  // namespace
 
 Lookup1d::Lookup1d(const Settings& s) : events_(s.breakpoint_events) {
@@ -68,7 +114,9 @@ Lookup1d::Lookup1d(const Settings& s) : events_(s.breakpoint_events) {
     inner.push_back({edges_[n - 1], val(n - 1)});
   } else {
     for (std::size_t k = 0; k < n; ++k) edges_.push_back(at(k));
-    const std::vector<double> d = s.interpolation == "pchip" ? pchip_slopes(x, y) : std::vector<double>();
+    const std::vector<double> d = s.interpolation == "pchip"    ? pchip_slopes(x, y)
+                                  : s.interpolation == "spline" ? spline_slopes(x, y)
+                                                                : std::vector<double>();
     for (std::size_t k = 0; k + 1 < n; ++k) {
       const double h = at(k + 1) - at(k), delta = (val(k + 1) - val(k)) / h;
       if (d.empty()) {
@@ -181,9 +229,10 @@ BlockType Lookup1d::type() {
   ParamList<Settings> p;
   p.add(&Settings::x, ParamSpec::vector("x", std::nullopt, "breakpoints, strictly increasing (at least 2)"));
   p.add(&Settings::y, ParamSpec::vector("y", std::nullopt, "the values at the breakpoints"));
-  p.add(&Settings::interpolation, ParamSpec::string("interpolation", "linear", {"linear", "nearest", "pchip"},
-                                                    "between breakpoints: straight lines, the nearer value, or the "
-                                                    "monotone cubic (scipy's PchipInterpolator)"));
+  p.add(&Settings::interpolation, ParamSpec::string("interpolation", "linear", {"linear", "nearest", "pchip", "spline"},
+                                                    "between breakpoints: straight lines, the nearer value, the "
+                                                    "monotone cubic (scipy's PchipInterpolator) or the not-a-knot "
+                                                    "cubic spline (scipy's CubicSpline)"));
   p.add(&Settings::extrapolation,
         ParamSpec::string("extrapolation", "clip", {"clip", "linear", "error"},
                           "beyond the table: the end value, the tangent at the end, or a run-time error"));

@@ -2,7 +2,8 @@
 //   inputs: u (size `size`); outputs: y (same size), direct feedthrough. No states.
 //   interpolation: "linear" (default), "nearest" (the value of the nearer breakpoint;
 //     halfway between two, the upper one), "pchip" (monotone cubic Hermite: the
-//     Fritsch-Carlson slopes of scipy.interpolate.PchipInterpolator).
+//     Fritsch-Carlson slopes of scipy.interpolate.PchipInterpolator), "spline" (the
+//     not-a-knot cubic spline of scipy.interpolate.CubicSpline).
 //   extrapolation beyond [x0, x_last]: "clip" (the end value, default), "linear" (the
 //     tangent at the end), "error" (the run fails, naming the block, the value and the range).
 //   With breakpoint_events (default): one mode per element, the table's piece u is in,

@@ -90,3 +90,24 @@ def test_bad_tables_are_named_at_their_paths():
     with pytest.raises(blocksim.DiagramError) as e:
         blocksim.loads(json.dumps(d))
     assert e.value.problems[0][0] == "/blocks/0/params/y"
+
+
+@pytest.mark.parametrize("points", [2, 3, 5, 9])
+def test_spline_is_scipys_cubic_spline(points):
+    xs = np.linspace(-2.5, 2.5, points) + 0.1 * np.sin(np.arange(points))  # uneven spacing
+    ys = np.cos(xs) + 0.3 * xs
+    d = {"name": "lut", "blocks": [{"name": "src", "type": "sine", "params": {"amplitude": 3.0}},
+                                   {"name": "lut", "type": "lookup_1d",
+                                    "params": {"x": list(xs), "y": list(ys), "interpolation": "spline",
+                                               "extrapolation": "linear"}}],
+         "connections": [{"from": "src.y", "to": "lut.u"}], "log": ["src.y", "lut.y"],
+         "simulation": {"t_final": 7.0, "rtol": 1e-10, "atol": 1e-12, "max_step": 0.05, "output_interval": 0.01}}
+    r = blocksim.loads(json.dumps(d)).run()
+    assert r.complete, r.reason
+    u, y = r["src.y"], r["lut.y"]
+    c = scipy.interpolate.CubicSpline(xs, ys)  # not-a-knot, as the block's
+    inside = (u >= xs[0]) & (u <= xs[-1])
+    assert np.max(np.abs(y[inside] - c(u[inside]))) < 1e-10
+    dc = c.derivative()
+    expected = np.where(u < xs[0], ys[0] + dc(xs[0]) * (u - xs[0]), ys[-1] + dc(xs[-1]) * (u - xs[-1]))
+    assert np.max(np.abs(y[~inside] - expected[~inside])) < 1e-10
