@@ -18,6 +18,7 @@
 #include "blocks/generic/chirp.hpp"
 #include "blocks/generic/clock.hpp"
 #include "blocks/generic/lookup_1d.hpp"
+#include "blocks/generic/lookup_2d.hpp"
 #include "blocks/generic/product.hpp"
 #include "blocks/generic/pulse.hpp"
 #include "blocks/generic/ramp.hpp"
@@ -42,6 +43,7 @@ void register_generic_blocks(BlockRegistry& r) {
   r.add(blocks::Demux::type());
   r.add(blocks::Saturation::type());
   r.add(blocks::Lookup1d::type());
+  r.add(blocks::Lookup2d::type());
   r.add(blocks::Ramp::type());
   r.add(blocks::Pulse::type());
   r.add(blocks::Chirp::type());

@@ -5,7 +5,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <tuple>
+#include <utility>
 
+#include "blocks/generic/table_pieces.hpp"
+#include "framework/core/csv_table.hpp"
 #include "framework/core/diagnostics.hpp"
 
 namespace blocksim::blocks {
@@ -87,16 +91,52 @@ std::vector<double> spline_slopes(const Eigen::VectorXd& x, const Eigen::VectorX
 
 }  // namespace
 
+namespace {
+
+// The breakpoints and values of a `table` parameter: two columns of a CSV file.
+std::pair<Eigen::VectorXd, Eigen::VectorXd> read_table(const nlohmann::json& table) {
+  for (const auto& [key, v] : table.items())
+    if (key != "type" && key != "file" && key != "x" && key != "y")
+      reject_at(table, "/" + key, "is not a key of a table (type, file, x, y)");
+  for (const char* key : {"type", "file", "x", "y"})
+    if (!table.contains(key) || !table[key].is_string())
+      reject_at(table, std::string("/") + key, "must be given, as a string");
+  if (table["type"] != "csv") reject_at(table, "/type", "must be \"csv\"");
+  auto to_vector = [](const std::vector<double>& v) {
+    return Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())));
+  };
+  try {
+    const CsvTable csv = CsvTable::read(table["file"].get<std::string>(), true);
+    return {to_vector(csv.column(table["x"].get<std::string>())), to_vector(csv.column(table["y"].get<std::string>()))};
+  } catch (const std::runtime_error& e) {
+    reject_at(table, "/file", std::string(": ") + e.what());
+  }
+}
+
+}  // namespace
+
 Lookup1d::Lookup1d(const Settings& s) : events_(s.breakpoint_events) {
-  const Eigen::VectorXd& x = s.x;
-  const Eigen::VectorXd& y = s.y;
-  if (x.size() < 2) reject(s.x, "needs at least 2 breakpoints, got " + std::to_string(x.size()));
+  Eigen::VectorXd x, y;
+  if (!s.table.empty()) {
+    if (s.x || s.y) reject(s.x ? s.x : s.y, "is given with a table: the breakpoints come from one or the other");
+    std::tie(x, y) = read_table(s.table);
+  } else {
+    if (!s.x || !s.y) reject(s.x ? s.y : s.x, "must be given (or a table)");
+    x = *s.x;
+    y = *s.y;
+  }
+  // Which parameter a bad table is told at: the file's, or x's and y's.
+  const void* const x_at = s.table.empty() ? static_cast<const void*>(&s.x) : &s.table;
+  const void* const y_at = s.table.empty() ? static_cast<const void*>(&s.y) : &s.table;
+  if (x.size() < 2) throw ParamError(x_at, {}, "needs at least 2 breakpoints, got " + std::to_string(x.size()));
   if (y.size() != x.size())
-    reject(s.y, "has " + std::to_string(y.size()) + " values for " + std::to_string(x.size()) + " breakpoints");
+    throw ParamError(y_at, {},
+                     "has " + std::to_string(y.size()) + " values for " + std::to_string(x.size()) + " breakpoints");
   for (Eigen::Index k = 0; k + 1 < x.size(); ++k)
     if (!(x[k] < x[k + 1]))
-      reject(s.x, "must increase strictly: [" + std::to_string(k) + "] = " + fmt_number(x[k]) + ", [" +
-                      std::to_string(k + 1) + "] = " + fmt_number(x[k + 1]));
+      throw ParamError(x_at, {},
+                       (s.table.empty() ? "" : ": x ") + std::string("must increase strictly: [") + std::to_string(k) +
+                           "] = " + fmt_number(x[k]) + ", [" + std::to_string(k + 1) + "] = " + fmt_number(x[k + 1]));
   const auto n = static_cast<std::size_t>(x.size());
   x_first_ = x[0];
   x_last_ = x[x.size() - 1];
@@ -155,10 +195,6 @@ Lookup1d::Lookup1d(const Settings& s) : events_(s.breakpoint_events) {
   }
 }
 
-int Lookup1d::piece_of(double u) const {
-  return static_cast<int>(std::upper_bound(edges_.begin(), edges_.end(), u) - edges_.begin());
-}
-
 double Lookup1d::eval(int piece, double u, double* slope) const {
   const Piece& p = pieces_[static_cast<std::size_t>(piece)];
   if (p.error) {
@@ -175,21 +211,18 @@ double Lookup1d::eval(int piece, double u, double* slope) const {
 
 double Lookup1d::value(const Context& ctx, Eigen::Index i, double* slope) const {
   const double u = ctx.input(u_)[i];
-  return eval(events_ ? ctx.mode(static_cast<int>(i)) : piece_of(u), u, slope);
+  return eval(events_ ? ctx.mode(static_cast<int>(i)) : piece_of(edges_, u), u, slope);
 }
 
 void Lookup1d::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {
   for (Eigen::Index i = 0; i < y.size(); ++i) y[i] = value(ctx, i, nullptr);
 }
 
-// The frozen piece's two ends (an open end never crosses).
+// The frozen piece's two ends.
 void Lookup1d::calc_zero_crossings(const Context& ctx, Eigen::Ref<Eigen::VectorXd> g) const {
   const auto u = ctx.input(u_);
-  for (Eigen::Index i = 0; i < u.size(); ++i) {
-    const auto j = static_cast<std::size_t>(ctx.mode(static_cast<int>(i)));
-    g[2 * i] = j == 0 ? 1.0 : u[i] - edges_[j - 1];
-    g[2 * i + 1] = j == edges_.size() ? -1.0 : u[i] - edges_[j];
-  }
+  for (Eigen::Index i = 0; i < u.size(); ++i)
+    piece_crossings(edges_, ctx.mode(static_cast<int>(i)), u[i], g[2 * i], g[2 * i + 1]);
 }
 
 bool Lookup1d::update_modes(const Context& ctx, const int* crossed, Eigen::Ref<Eigen::VectorXi> modes,
@@ -198,22 +231,7 @@ bool Lookup1d::update_modes(const Context& ctx, const int* crossed, Eigen::Ref<E
   const auto u = ctx.input(u_);
   bool changed = false;
   for (Eigen::Index i = 0; i < u.size(); ++i) {
-    const int now = modes[i];
-    int m;
-    if (crossed && crossed[2 * i] < 0) {
-      m = now - 1;  // fell through the piece's lower end
-    } else if (crossed && crossed[2 * i + 1] > 0) {
-      m = now + 1;  // rose through its upper end
-    } else {
-      // The engine calls again until nothing changes, without the crossings: a mode that
-      // still holds u (within a root-finding tolerance of its ends) stays, or a crossing
-      // just made would be undone by the value a hair on the other side.
-      const auto j = static_cast<std::size_t>(now);
-      const double lo = j == 0 ? -HUGE_VAL : edges_[j - 1], hi = j == edges_.size() ? HUGE_VAL : edges_[j];
-      const double tol = 1e-9 * std::max({1.0, std::abs(lo == -HUGE_VAL ? 0 : lo), std::abs(hi == HUGE_VAL ? 0 : hi)});
-      m = u[i] >= lo - tol && u[i] <= hi + tol ? now : piece_of(u[i]);
-    }
-    m = std::clamp(m, 0, static_cast<int>(edges_.size()));
+    const int m = next_piece(edges_, modes[i], crossed ? crossed[2 * i] : 0, crossed ? crossed[2 * i + 1] : 0, u[i]);
     changed = changed || m != modes[i];
     modes[i] = m;
   }
@@ -227,8 +245,14 @@ void Lookup1d::calc_jacobian(const Context& ctx, const BlockJacobian& J) const {
 
 BlockType Lookup1d::type() {
   ParamList<Settings> p;
-  p.add(&Settings::x, ParamSpec::vector("x", std::nullopt, "breakpoints, strictly increasing (at least 2)"));
-  p.add(&Settings::y, ParamSpec::vector("y", std::nullopt, "the values at the breakpoints"));
+  p.add(
+      &Settings::x,
+      ParamSpec::vector("x", std::nullopt, "breakpoints, strictly increasing (at least 2)").defaults_to("the table's"));
+  p.add(&Settings::y, ParamSpec::vector("y", std::nullopt, "the values at the breakpoints").defaults_to("the table's"));
+  p.add(&Settings::table,
+        ParamSpec::object("table", nlohmann::json::object(),
+                          "x and y from two columns of a CSV file with a header row: {\"type\": \"csv\", \"file\": "
+                          "\"motor.csv\", \"x\": \"speed\", \"y\": \"torque\"} (the file relative to the diagram)"));
   p.add(&Settings::interpolation, ParamSpec::string("interpolation", "linear", {"linear", "nearest", "pchip", "spline"},
                                                     "between breakpoints: straight lines, the nearer value, the "
                                                     "monotone cubic (scipy's PchipInterpolator) or the not-a-knot "

@@ -1,4 +1,6 @@
-// lookup_1d: y = f(u) from a table of breakpoints x and values y, element-wise.
+// lookup_1d: y = f(u) from a table of breakpoints x and values y, element-wise. The table
+//   is inline (`x`, `y`) or two columns of a CSV file (`table`: {"type": "csv", "file":
+//   "motor.csv", "x": "speed", "y": "torque"}, the file relative to the diagram).
 //   inputs: u (size `size`); outputs: y (same size), direct feedthrough. No states.
 //   interpolation: "linear" (default), "nearest" (the value of the nearer breakpoint;
 //     halfway between two, the upper one), "pchip" (monotone cubic Hermite: the
@@ -12,6 +14,7 @@
 //   Analytic partial derivatives: dy/du is the piece's slope.
 #pragma once
 
+#include <optional>
 #include <vector>
 
 #include "framework/core/registry.hpp"
@@ -22,7 +25,8 @@ class Lookup1d final : public Block {
  public:
   Timing timing() const override { return Timing::inherits; }
   struct Settings {
-    Eigen::VectorXd x, y;
+    std::optional<Eigen::VectorXd> x, y;
+    nlohmann::json table;
     std::string interpolation, extrapolation;
     int size;
     bool breakpoint_events;
@@ -44,7 +48,6 @@ class Lookup1d final : public Block {
     double base = 0, c0 = 0, c1 = 0, c2 = 0, c3 = 0;
     bool error = false;  // extrapolation "error": u must not be here
   };
-  int piece_of(double u) const;  // by value: the j with e_{j-1} <= u < e_j
   double eval(int piece, double u, double* slope) const;
   double value(const Context& ctx, Eigen::Index i, double* slope) const;
 

@@ -662,7 +662,7 @@ void resolve_model_files(json& j, const fs::path& dir, std::vector<SourceFile>& 
   if (!j.is_object()) return;
   const auto type = j.find("type");
   const auto file = j.find("file");
-  if (type != j.end() && *type == "urdf" && file != j.end() && file->is_string()) {
+  if (type != j.end() && (*type == "urdf" || *type == "csv") && file != j.end() && file->is_string()) {
     fs::path f(file->get<std::string>());
     if (f.is_relative() && !f.empty()) f = (dir / f).lexically_normal();
     *file = f.string();
@@ -672,7 +672,7 @@ void resolve_model_files(json& j, const fs::path& dir, std::vector<SourceFile>& 
     const bool listed =
         std::any_of(sources.begin(), sources.end(), [&](const SourceFile& s) { return s.path == f.string(); });
     if (!ec && !listed && size > 0 && size <= kMaxDiagramBytes)
-      sources.push_back({"urdf", f.string(), sha256_file_hex(f.string()), size});
+      sources.push_back({*type == "urdf" ? "urdf" : "table", f.string(), sha256_file_hex(f.string()), size});
     return;
   }
   for (auto& [k, v] : j.items()) resolve_model_files(v, dir, sources);

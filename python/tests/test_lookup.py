@@ -111,3 +111,46 @@ def test_spline_is_scipys_cubic_spline(points):
     dc = c.derivative()
     expected = np.where(u < xs[0], ys[0] + dc(xs[0]) * (u - xs[0]), ys[-1] + dc(xs[-1]) * (u - xs[-1]))
     assert np.max(np.abs(y[~inside] - expected[~inside])) < 1e-10
+
+
+def table_diagram(tmp_path, csv_text, table=None, **params):
+    (tmp_path / "motor.csv").write_text(csv_text)
+    p = dict(params, table=dict({"type": "csv", "file": "motor.csv", "x": "speed", "y": "torque"}, **(table or {})))
+    d = {"name": "lut", "blocks": [{"name": "src", "type": "sine", "params": {"amplitude": 3.0}},
+                                   {"name": "lut", "type": "lookup_1d", "params": p}],
+         "connections": [{"from": "src.y", "to": "lut.u"}], "log": ["src.y", "lut.y"],
+         "simulation": {"t_final": 7.0, "rtol": 1e-10, "atol": 1e-12, "max_step": 0.05, "output_interval": 0.01}}
+    (tmp_path / "d.json").write_text(json.dumps(d))
+    return tmp_path / "d.json"
+
+
+def test_a_table_from_csv_is_the_inline_table(tmp_path):
+    csv = "# a motor's torque curve\nspeed, torque,\"note, quoted\"\n" + "".join(
+        f"{x!r},{y!r},a\n" for x, y in zip(X, Y)) + "\n"
+    r = blocksim.load(table_diagram(tmp_path, csv, interpolation="pchip")).run()
+    assert r.complete, r.reason
+    u, y = r["src.y"], r["lut.y"]
+    assert np.max(np.abs(y - scipy.interpolate.PchipInterpolator(X, Y, extrapolate=False)(np.clip(u, X[0], X[-1])))) \
+        < 1e-11
+    # The run lists the table among its sources, with its digest.
+    src = [s for s in r.stats["sources"] if s["role"] == "table"]
+    assert len(src) == 1 and src[0]["path"] == str(tmp_path / "motor.csv") and len(src[0]["sha256"]) == 64
+
+
+@pytest.mark.parametrize("csv,table,params,message", [
+    ("speed,torque\n0,1\n1,x2\n", {}, {}, 'motor.csv:3:2: "x2" is not a finite number (column "torque")'),
+    ("speed,torque\n0,1\n1\n", {}, {}, "motor.csv:3: 1 cells, the first row has 2"),
+    ("speed,torque\n0,1\n1,2\n", {"y": "torqe"}, {}, 'no column "torqe" (did you mean "torque"?)'),
+    ("speed,torque\n0,1\n0,2\n", {}, {}, "x must increase strictly: [0] = 0, [1] = 0"),
+    ("speed,torque\n", {}, {}, "no rows of numbers after the header"),
+    ("speed,torque\n0,1\n1,2\n", {"type": "hdf5"}, {}, 'must be "csv"'),
+    ("speed,torque\n0,1\n1,2\n", {"file": "nothere.csv"}, {}, "no such file"),
+    ("speed,torque\n0,1\n1,2\n", {}, {"x": [0.0, 1.0]}, "is given with a table"),
+])
+def test_bad_tables_from_csv_are_named(tmp_path, csv, table, params, message):
+    path = table_diagram(tmp_path, csv, table, **params)
+    with pytest.raises(blocksim.DiagramError) as e:
+        blocksim.load(path)
+    where, text = e.value.problems[0]
+    assert where.startswith("/blocks/1/params/"), e.value.problems
+    assert message in text, text
