@@ -82,7 +82,7 @@ blocksim_layer(solve FOLDERS framework/solve DEPENDS core LIBS ${BLOCKSIM_SUNDIA
 blocksim_layer(output FOLDERS framework/output DEPENDS solve LIBS HDF5::HDF5 PkgConfig::MATIO)
 blocksim_layer(loader FOLDERS framework/loader DEPENDS output)
 blocksim_layer(blocks FOLDERS blocks SOURCES blocks/*.cpp blocks/*/*.cpp blocks/arm/model/*.cpp DEPENDS solve
-               LIBS urdfdom::urdfdom_model muparser::muparser ${orocos_kdl_LIBRARIES})
+               LIBS urdfdom::urdfdom_model muparser::muparser ${orocos_kdl_LIBRARIES} HDF5::HDF5)
 blocksim_layer(analysis FOLDERS framework/analysis DEPENDS output blocks
                LIBS urdfdom::urdfdom_model muparser::muparser ${orocos_kdl_LIBRARIES})
 blocksim_layer(sweep FOLDERS framework/sweep DEPENDS loader)

@@ -2,6 +2,7 @@
 
 #include "blocks/generic/constant.hpp"
 #include "blocks/generic/demux.hpp"
+#include "blocks/generic/from_file.hpp"
 #include "blocks/generic/gain.hpp"
 #include "blocks/generic/integrator.hpp"
 #include "blocks/generic/mux.hpp"
@@ -48,6 +49,7 @@ void register_generic_blocks(BlockRegistry& r) {
   r.add(blocks::Pulse::type());
   r.add(blocks::Chirp::type());
   r.add(blocks::Clock::type());
+  r.add(blocks::FromFile::type());
   r.add(blocks::Relay::type());
   r.add(blocks::Switch::type());
   r.add(blocks::Abs::type());

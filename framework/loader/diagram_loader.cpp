@@ -84,7 +84,7 @@ LoadedDiagram load_diagram_text(const std::string& text, const BlockRegistry& re
   std::error_code ec;
   spec.dir = fs::absolute(fs::path(file), ec).lexically_normal().parent_path();
   spec.sources.push_back({"diagram", file, sha256_hex(text), text.size()});
-  resolve_model_files(spec);
+  resolve_model_files(spec, diags);
   return finish_loading(std::move(spec), diags, registry, options, file);
 }
 

@@ -58,7 +58,7 @@ struct PluginSpec {
 // A file a diagram was made from: results record each with its SHA-256, so a results
 // folder says which files (and which versions of them) made it.
 struct SourceFile {
-  std::string role;    // "diagram", "subsystem", "plugin", "urdf" or "table" (a CSV file)
+  std::string role;    // "diagram", "subsystem", "plugin", "urdf" or "data" (a CSV or HDF5 file)
   std::string path;    // absolute (as given for a diagram passed as text)
   std::string sha256;  // lower-case hex; "" when the file could not be read again
   std::uintmax_t bytes = 0;

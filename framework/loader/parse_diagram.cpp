@@ -654,33 +654,57 @@ bool parse_json_text(const std::string& text, json& j, Diagnostics& diags) {
 }
 
 namespace {
-void resolve_model_files(json& j, const fs::path& dir, std::vector<SourceFile>& sources) {
+// Whether `f` (absolute) is inside the folder `dir`, symbolic links followed.
+bool inside(const fs::path& f, const fs::path& dir) {
+  std::error_code ec;
+  const fs::path rel = fs::weakly_canonical(f, ec).lexically_relative(fs::weakly_canonical(dir, ec));
+  return !ec && !rel.empty() && *rel.begin() != "..";
+}
+
+void resolve_model_files(json& j, const fs::path& dir, std::vector<SourceFile>& sources, const JsonPath& at,
+                         Diagnostics& diags) {
   if (j.is_array()) {
-    for (auto& e : j) resolve_model_files(e, dir, sources);
+    for (std::size_t i = 0; i < j.size(); ++i) resolve_model_files(j[i], dir, sources, at / i, diags);
     return;
   }
   if (!j.is_object()) return;
   const auto type = j.find("type");
   const auto file = j.find("file");
-  if (type != j.end() && (*type == "urdf" || *type == "csv") && file != j.end() && file->is_string()) {
+  const bool data = type != j.end() && (*type == "csv" || *type == "hdf5");
+  if (type != j.end() && (*type == "urdf" || data) && file != j.end() && file->is_string()) {
     fs::path f(file->get<std::string>());
     if (f.is_relative() && !f.empty()) f = (dir / f).lexically_normal();
     *file = f.string();
+    // A data file (a table, a measured signal) is read from the diagram's folder only: a
+    // diagram from elsewhere cannot make blocksim read, and record in its results, files
+    // outside it.
+    if (data && !f.empty() && !inside(f, dir)) {
+      diags.add(
+          {(at / "file").str(),
+           "data file " + f.string() + " is outside the diagram's folder " + dir.string() +
+               " (a diagram reads its data files from its own folder or below, links followed; copy the file there)"});
+      *file = "";
+      return;
+    }
     std::error_code ec;
     const auto size = fs::is_regular_file(f, ec) ? fs::file_size(f, ec) : 0;
     // Regular files the model will read (the model itself refuses the rest, and the large).
     const bool listed =
         std::any_of(sources.begin(), sources.end(), [&](const SourceFile& s) { return s.path == f.string(); });
-    if (!ec && !listed && size > 0 && size <= kMaxDiagramBytes)
-      sources.push_back({*type == "urdf" ? "urdf" : "table", f.string(), sha256_file_hex(f.string()), size});
+    if (!ec && !listed && size > 0 && (data || size <= kMaxDiagramBytes))
+      sources.push_back({data ? "data" : "urdf", f.string(), sha256_file_hex(f.string()), size});
     return;
   }
-  for (auto& [k, v] : j.items()) resolve_model_files(v, dir, sources);
+  for (auto& [k, v] : j.items()) resolve_model_files(v, dir, sources, at / k, diags);
 }
 }  // namespace
 
-void resolve_model_files(DiagramSpec& spec) {
-  for (auto& b : spec.blocks) resolve_model_files(b.params, spec.dir, spec.sources);
+void resolve_model_files(DiagramSpec& spec, Diagnostics& diags) {
+  for (auto& b : spec.blocks) {
+    const std::size_t before = diags.items().size();
+    resolve_model_files(b.params, spec.dir, spec.sources, b.origin.path / "params", diags);
+    if (diags.items().size() != before) b.valid = false;  // reported: not made (nor reported again)
+  }
 }
 
 DiagramSpec read_diagram_file(const std::string& path, Diagnostics& diags) {
@@ -692,7 +716,7 @@ DiagramSpec read_diagram_file(const std::string& path, Diagnostics& diags) {
   spec.dir = fs::absolute(p, ec).lexically_normal().parent_path();
   spec.sources.push_back(
       {"diagram", fs::weakly_canonical(fs::absolute(p, ec), ec).string(), sha256_hex(text), text.size()});
-  resolve_model_files(spec);
+  resolve_model_files(spec, diags);
   return spec;
 }
 

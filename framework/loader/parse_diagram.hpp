@@ -19,10 +19,11 @@ namespace blocksim {
 
 // Reads and schema-checks a diagram file (a regular file of at most kMaxDiagramBytes).
 DiagramSpec read_diagram_file(const std::string& path, Diagnostics& diags);
-// Files a block's parameters name ("file" of a {"type": "urdf"} model or of a {"type": "csv"}
-// table) are relative to the diagram's folder: made absolute (spec.dir) and recorded in
-// spec.sources with their digest.
-void resolve_model_files(DiagramSpec& spec);
+// Files a block's parameters name ("file" of a {"type": "urdf"} model, of a {"type": "csv"}
+// or {"type": "hdf5"} data file) are relative to the diagram's folder: made absolute
+// (spec.dir) and recorded in spec.sources with their digest. A data file must be inside
+// that folder (symbolic links followed): one outside is a problem at its "file".
+void resolve_model_files(DiagramSpec& spec, Diagnostics& diags);
 // The same of a text; `file` names it in messages.
 DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diagnostics& diags);
 

@@ -133,7 +133,7 @@ def test_a_table_from_csv_is_the_inline_table(tmp_path):
     assert np.max(np.abs(y - scipy.interpolate.PchipInterpolator(X, Y, extrapolate=False)(np.clip(u, X[0], X[-1])))) \
         < 1e-11
     # The run lists the table among its sources, with its digest.
-    src = [s for s in r.stats["sources"] if s["role"] == "table"]
+    src = [s for s in r.stats["sources"] if s["role"] == "data"]
     assert len(src) == 1 and src[0]["path"] == str(tmp_path / "motor.csv") and len(src[0]["sha256"]) == 64
 
 
