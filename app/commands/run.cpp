@@ -21,7 +21,9 @@
 #include "framework/output/progress_sink.hpp"
 #include "framework/output/results_folder.hpp"
 #include "framework/output/run_description.hpp"
+#include "framework/core/text_file.hpp"
 #include "framework/solve/run_context.hpp"
+#include "framework/solve/saved_state.hpp"
 #include "framework/solve/simulator.hpp"
 
 namespace blocksim {
@@ -37,6 +39,26 @@ std::string summary_line(const SimulationResult& r) {
      << ", rhs evals = " << r.rhs_evals << ", jac evals = " << r.stats.jac_evals << ", wall = " << std::setprecision(3)
      << r.wall_time << " s";
   return os.str();
+}
+
+// The saved state of a results folder (its final_state.json) or of a file, for diagram d.
+SavedState read_state_file(const std::string& given, const char* option, const CompiledDiagram& d) {
+  std::error_code ec;
+  const fs::path file = fs::is_directory(given, ec) ? fs::path(given) / "final_state.json" : fs::path(given);
+  std::string text;
+  Diagnostics rd;
+  if (!read_text_file(file.string(), text, rd, "saved state"))
+    throw InputError(std::string(option) + " " + given + ": " + rd.items().front().message);
+  const json j = json::parse(text, nullptr, false);
+  Diagnostics diags;
+  SavedState s;
+  if (j.is_discarded())
+    diags.error("", "not valid JSON");
+  else if (read_saved_state(j, d, s, diags) && std::string(option) == "--continue" && !j.value("complete", false))
+    diags.error("/complete", "the run it was saved from did not complete (it stopped at t = " + fmt_number(s.t) +
+                                 "): continue from a complete run, or start from it with --initial-state");
+  if (!diags.empty()) throw InputError(file.string(), diags);
+  return s;
 }
 
 class RunCommand final : public Command {
@@ -60,6 +82,12 @@ class RunCommand final : public Command {
     sub->add_flag("--quiet,-q", quiet_, "print nothing on success (and no progress line unless --progress)");
     sub->add_flag("--progress", progress_, "show the progress line even when stderr is not a terminal");
     sub->add_flag("--plot", plot_, "also draw the diagram's plots (PNG, needs gnuplot; writes signals.csv too)");
+    sub->add_option("--initial-state", initial_state_,
+                    "start from a saved state: a results folder (its final_state.json) or such a file; the "
+                    "diagram's t_start stays");
+    sub->add_option("--continue", continue_,
+                    "continue the run whose results folder this is: start at its final state and time, up to "
+                    "--t-final (the results go to --out, not into that folder)");
     overrides_.add_to(*sub);
     return sub;
   }
@@ -94,6 +122,28 @@ class RunCommand final : public Command {
       check_plot_signals(d.spec.plots, d.diagram->logged_columns(), JsonPath() / "plots", diags);
     if (!diags.empty()) throw InputError(file_, diags);
     if (out_dir_.empty()) out_dir_ = (fs::path("results") / fs::path(file_).stem()).string();
+    if (initial_state_ && continue_) throw InputError("--initial-state and --continue: give one (--continue is both)");
+    if (const std::optional<std::string>& from = continue_ ? continue_ : initial_state_) {
+      const char* option = continue_ ? "--continue" : "--initial-state";
+      auto start = std::make_shared<SavedState>(read_state_file(*from, option, *d.diagram));
+      if (continue_) {
+        std::error_code ec;
+        if (fs::equivalent(*continue_, out_dir_, ec))
+          throw InputError("--continue " + *continue_ +
+                           ": the continued run would replace the results it continues; "
+                           "give it another --out");
+        if (overrides_.t_start) throw InputError("--continue starts at the saved state's time: drop --t-start");
+        if (!overrides_.t_final)
+          throw InputError("--continue needs --t-final: where the continued run ends (it starts at t = " +
+                           fmt_number(start->t) + ")");
+        if (!(*overrides_.t_final > start->t))
+          throw InputError("--t-final " + fmt_number(*overrides_.t_final) +
+                           " is not after the saved state's t = " + fmt_number(start->t));
+        settings.t_start = start->t;
+        settings.output_times.clear();
+      }
+      settings.start = std::move(start);
+    }
     {  // A results folder that cannot be one is bad input: found now, not after the run.
       std::error_code ec;
       if (fs::exists(out_dir_, ec) && !fs::is_directory(out_dir_, ec))
@@ -142,6 +192,7 @@ class RunCommand final : public Command {
 
  private:
   std::string file_, out_dir_;
+  std::optional<std::string> initial_state_, continue_;
   bool quiet_ = false, plot_ = false, progress_ = false;
   std::vector<std::string> formats_, logs_;
   std::optional<std::string> every_, compression_;

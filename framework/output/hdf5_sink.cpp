@@ -248,6 +248,12 @@ void Hdf5Sink::finish(const SimulationResult& r) {
     p.set_string(p.file, "reason", r.complete ? "" : r.failure);
     p.set_long(p.file, "rows", static_cast<long>(p.times.empty() ? 0 : p.times[0].rows));
     p.set_long(p.file, "complete", r.complete ? 1 : 0);
+    // The final state as final_state.json has it, where an attribute can hold it (HDF5's
+    // attributes stay under 64 KiB; a larger state is in final_state.json only).
+    if (!r.final_state.is_null()) {
+      const std::string state = r.final_state.dump();
+      if (state.size() < 60000) p.set_string(p.file, "final_state", state);
+    }
   } catch (...) {
     p.close_all();
     throw;

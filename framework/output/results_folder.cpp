@@ -131,13 +131,13 @@ ResultsFolder::ResultsFolder(fs::path dir, RunDescription description)
   }
   // Whatever is still at a name a run writes was not written by blocksim: refuse, rather
   // than delete or overwrite a user's file.
-  for (const char* name :
-       {"signals.csv", "signals.h5", "signals.mat", "stats.json", "diagram.json", "diagram.flat.json"})
+  for (const char* name : {"signals.csv", "signals.h5", "signals.mat", "stats.json", "diagram.json",
+                           "diagram.flat.json", "final_state.json"})
     if (something_at(dir_ / name))
       throw OutputError(dir_.string() + " holds " + name + ", which no blocksim manifest (" + kManifest +
                         ") lists: blocksim removes only the files it wrote; move it away or choose another --out");
 
-  files_ = {"diagram.json", "stats.json"};
+  files_ = {"diagram.json", "stats.json", "final_state.json"};
   if (!desc_.flat_diagram_text.empty()) files_.push_back("diagram.flat.json");
   for (const auto& f : desc_.formats) files_.push_back(results_file_name(f));
   write_manifest();
@@ -184,6 +184,8 @@ void ResultsFolder::write_manifest() {
 }
 
 void ResultsFolder::finish(const SimulationResult& r) {
+  // The state first: stats.json saying "complete" is the last thing a run writes.
+  if (!r.final_state.is_null()) write_file_atomically(dir_ / "final_state.json", r.final_state.dump(1) + "\n");
   write_file_atomically(dir_ / "stats.json", stats_json(&r, desc_).dump(2) + "\n");
 }
 

@@ -4,6 +4,7 @@
 //   stats.json     written first with "complete": false ("running": true), replaced
 //                  atomically at the end with the outcome and the solver statistics
 //   signals.csv / signals.h5 / signals.mat   the rows, in the formats asked for
+//   final_state.json   where the run ended, by block (framework/solve/saved_state.hpp)
 //   *.png          plots (`run --plot`)
 //
 // A run takes the folder's lock (.blocksim.lock, flock(2): released even when the process

@@ -5,10 +5,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "framework/core/diagnostics.hpp"
+#include "framework/solve/saved_state.hpp"
 
 namespace blocksim {
 
@@ -72,6 +74,9 @@ struct SimulationSettings {
   long zeno_events = 200;
   double zeno_window = 1e-6;
   SolverSettings solver;
+  // Where the run starts instead of the blocks' initial states and modes (a saved state:
+  // `--initial-state`, `--continue`); null: the diagram's own. t_start is not taken from it.
+  std::shared_ptr<const SavedState> start;
 
   // max_steps, or when it is 0 (the default) 1e5 per second of simulated time, at least 5e5
   // and at most 2e7:

@@ -363,6 +363,13 @@ class RunLoop {
 SimulationResult RunLoop::run() {
   diagram_.initial_state(x_);
   ctx_.reset();
+  if (const auto& start = settings_.start) {
+    // A saved state made for this diagram (read_saved_state checked the sizes).
+    if (start->x.size() != x_.size() || static_cast<int>(start->modes.size()) != diagram_.num_modes())
+      throw std::logic_error("simulate: the start state is not this diagram's");
+    x_ = start->x;
+    ctx_.set_modes(start->modes.data());
+  }
   ctx_.set_stop_token(stop_);
   wall0_ = Clock::now();
   try {
@@ -542,6 +549,8 @@ void RunLoop::collect_stats() {
   r_.events = ctx_.event_counts();
   ctx_.set_stop_token({});
   r_.x_final = x_;
+  r_.modes_final = ctx_.modes();
+  r_.final_state = saved_state_json(diagram_, r_.t_reached, x_, r_.modes_final, r_.complete);
 }
 
 }  // namespace

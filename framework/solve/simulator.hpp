@@ -38,6 +38,8 @@ struct SimulationResult {
   long state_events = 0;           // zero crossings located
   std::vector<EventCount> events;  // per block and zero-crossing name
   Eigen::VectorXd x_final;         // the state where the run ended (t_reached)
+  std::vector<int> modes_final;    // and the modes there
+  nlohmann::json final_state;      // both by block (saved_state.hpp): final_state.json
   double wall_time = 0.0;          // integration only, seconds
   std::size_t rows() const { return row_count; }
   double at(std::size_t row, std::size_t col) const { return values[row * columns.size() + col]; }

@@ -12,6 +12,7 @@ read-only views of the rows the run computed (no copy); they keep the run's memo
 """
 
 import json as _json
+import pathlib as _pathlib
 
 from . import _core
 from ._errors import DiagramError, SimulationError
@@ -212,7 +213,7 @@ class Diagram:
         return self._core.num_states
 
     def run(self, t_final=None, solver=None, rtol=None, log=None, out=None, progress=False, formats=None,
-            compression=None, **settings):
+            compression=None, initial_state=None, **settings):
         """Runs the diagram and returns its Result.
 
         ``t_final``, ``solver``, ``rtol`` and the other ``settings`` replace the diagram's
@@ -224,13 +225,19 @@ class Diagram:
         else csv) with HDF5 ``compression``. ``progress`` prints the command line's progress
         line on the process's standard error (a terminal's; a notebook does not show it).
 
+        ``initial_state`` starts the run from a saved state instead of the blocks' initial
+        states and modes: a Result (its ``final_state``), a results folder or a
+        ``final_state.json`` file, or such a dict. The diagram's ``t_start`` stays; to continue
+        a run, pass ``t_start=state["t"]`` too.
+
         A failing run does not raise: its Result has ``complete`` False, the ``reason``, and
         the rows up to the failure. Ctrl-C stops the run and raises KeyboardInterrupt; the
         exception's ``result`` attribute holds the rows computed.
         """
         kw = dict(settings, t_final=t_final, solver=solver, rtol=rtol)
+        state_text, state_name = _saved_state_text(initial_state)
         core = self._core.run(kw, None if log is None else [str(s) for s in log], None if out is None else str(out),
-                              list(formats or []), compression, bool(progress))
+                              list(formats or []), compression, bool(progress), state_text, state_name)
         result = Result(core)
         if core.interrupted:
             e = KeyboardInterrupt("blocksim run interrupted at t = %g" % result.stats.get("t_reached", float("nan")))
@@ -309,6 +316,25 @@ class LinearModel:
             self.t, len(self.states), len(self.inputs), len(self.outputs))
 
 
+def _saved_state_text(state):
+    """A saved state as JSON text and the name messages give it: from a Result, a dict, a
+    results folder or a final_state.json file; (None, "") for none."""
+    if state is None:
+        return None, ""
+    if isinstance(state, Result):
+        return state._core.final_state_json, "initial_state="
+    if isinstance(state, dict):
+        return _json.dumps(state), "initial_state="
+    path = _pathlib.Path(state)
+    if path.is_dir():
+        path = path / "final_state.json"
+    try:
+        return path.read_text(), str(path)
+    except OSError as e:
+        why = "cannot read the saved state %s: %s" % (path, e.strerror)
+        raise DiagramError("initial_state=: " + why, [("initial_state=", why)]) from None
+
+
 class Result:
     """The rows and statistics of one run.
 
@@ -357,6 +383,13 @@ class Result:
     def reason(self):
         """Why the run stopped early ("" when complete)."""
         return self._core.reason
+
+    @property
+    def final_state(self):
+        """Where the run ended, by block (a dict, final_state.json's content): "t",
+        "complete" and "blocks" {name: {"type", "x", "modes"}}. Another run starts there with
+        ``run(initial_state=result)``."""
+        return _json.loads(self._core.final_state_json)
 
     @property
     def stats(self):

@@ -70,6 +70,7 @@ class Diagram:
     def run(self, t_final: Optional[float] = ..., solver: Optional[str] = ..., rtol: Optional[float] = ...,
             log: Optional[Iterable[str]] = ..., out: Optional[_Path] = ..., progress: bool = ...,
             formats: Optional[Iterable[str]] = ..., compression: Optional[str] = ...,
+            initial_state: Union[Result, dict[str, Any], _Path, None] = ...,
             *, atol: Optional[float] = ..., t_start: Optional[float] = ..., dt: Optional[float] = ...,
             max_step: Optional[float] = ..., initial_step: Optional[float] = ..., max_steps: Optional[int] = ...,
             output_interval: Optional[float] = ..., state_limit: Optional[float] = ...,
@@ -100,6 +101,8 @@ class Result:
     def reason(self) -> str: ...
     @property
     def stats(self) -> dict[str, Any]: ...
+    @property
+    def final_state(self) -> dict[str, Any]: ...
     @property
     def events(self) -> list[dict[str, Any]]: ...
     def to_pandas(self) -> pandas.DataFrame: ...

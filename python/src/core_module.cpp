@@ -39,6 +39,7 @@
 #include "framework/output/results_folder.hpp"
 #include "framework/solve/result_sink.hpp"
 #include "framework/solve/run_context.hpp"
+#include "framework/solve/saved_state.hpp"
 #include "framework/solve/simulator.hpp"
 #include "framework/sweep/sweep_runner.hpp"
 #include "framework/sweep/sweep_spec.hpp"
@@ -126,7 +127,8 @@ struct Diagram {
 struct Result {
   SimulationResult r;
   LogLayout layout;
-  std::string stats_text;  // stats.json's content
+  std::string stats_text;        // stats.json's content
+  std::string final_state_text;  // final_state.json's
   bool interrupted = false;
 };
 
@@ -278,16 +280,28 @@ void reserve_rows(SimulationResult& rows, const SimulationSettings& s, std::size
 
 std::shared_ptr<Result> run(Diagram& d, const py::dict& kw, const std::optional<std::vector<std::string>>& log,
                             const std::optional<std::string>& out, const std::vector<std::string>& formats,
-                            const std::optional<std::string>& compression, bool progress) {
+                            const std::optional<std::string>& compression, bool progress,
+                            const std::optional<std::string>& initial_state, const std::string& initial_state_name) {
   if (log) {  // another log list: the diagram loaded again with it
     Diagram again = d;
     again.options.log = std::vector<LogSpec>{};
     for (const auto& s : *log) again.options.log->push_back(parse_log_entry(s, "log="));
     again.load();
-    return run(again, kw, std::nullopt, out, formats, compression, progress);
+    return run(again, kw, std::nullopt, out, formats, compression, progress, initial_state, initial_state_name);
   }
-  const SimulationSettings settings = settings_of(d, kw);
+  SimulationSettings settings = settings_of(d, kw);
   const LoadedDiagram& ld = *d.loaded;
+  if (initial_state) {  // a saved state's JSON text (blocksim.Diagram.run reads files and Results)
+    const nlohmann::json j = nlohmann::json::parse(*initial_state, nullptr, false);
+    Diagnostics diags;
+    auto start = std::make_shared<SavedState>();
+    if (j.is_discarded())
+      diags.error("", "not valid JSON");
+    else
+      read_saved_state(j, *ld.diagram, *start, diags);
+    if (!diags.empty()) throw InputError(initial_state_name, diags);
+    settings.start = std::move(start);
+  }
   RunDescription desc = describe_run(ld, d.file, settings, {}, formats, compression, "formats=", "compression=");
   auto res = std::make_shared<Result>();
   res->layout = LogLayout::of(*ld.diagram);
@@ -322,6 +336,7 @@ std::shared_ptr<Result> run(Diagram& d, const py::dict& kw, const std::optional<
   res->r.kinds = std::move(rows.kinds);
   res->r.values = std::move(rows.values);
   res->stats_text = stats_json(&res->r, desc).dump();
+  res->final_state_text = res->r.final_state.dump();
   return res;
 }
 
@@ -498,7 +513,8 @@ PYBIND11_MODULE(_core, m) {
                              })
       .def_property_readonly("num_states", [](const Diagram& d) { return d.loaded->diagram->size(); })
       .def("run", &run, "Runs the diagram (blocksim.Diagram.run documents it)", py::arg("settings"), py::arg("log"),
-           py::arg("out"), py::arg("formats"), py::arg("compression"), py::arg("progress"));
+           py::arg("out"), py::arg("formats"), py::arg("compression"), py::arg("progress"), py::arg("initial_state"),
+           py::arg("initial_state_name"));
   py::class_<Result, std::shared_ptr<Result>>(m, "Result", "A run's rows and stats (blocksim.Result wraps it)")
       .def_property_readonly("t",
                              [](const std::shared_ptr<Result>& r) {
@@ -528,6 +544,7 @@ PYBIND11_MODULE(_core, m) {
                                return k;
                              })
       .def_property_readonly("stats_json", [](const Result& r) { return r.stats_text; })
+      .def_property_readonly("final_state_json", [](const Result& r) { return r.final_state_text; })
       .def_property_readonly("complete", [](const Result& r) { return r.r.complete; })
       .def_property_readonly("reason", [](const Result& r) { return r.r.failure; })
       .def_property_readonly("interrupted", [](const Result& r) { return r.interrupted; })
