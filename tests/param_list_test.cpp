@@ -168,9 +168,11 @@ TEST(ParamList, ABlocksRejectionIsReportedAtTheParameterOfTheMember) {
   EXPECT_TRUE(has_problem(d, "/blocks/0/params/sizes", "sizes[1] must be a whole number")) << dump(d);
 }
 
-// Every built-in type builds from its defaults alone, and each default is the one the
-// block uses: given explicitly at the value `blocks` lists, every parameter makes the same
-// block (ports, sizes, initial state to the bit) as leaving it out.
+// Every built-in type builds from its defaults alone (or, for a type that takes its data
+// one way or another, such as a lookup table inline or from a file, says what must be
+// given), and each default is the one the block uses: given explicitly at the value
+// `blocks` lists, every parameter makes the same block (ports, sizes, initial state to the
+// bit) as leaving it out.
 TEST(ParamList, EveryBuiltInTypeBuildsFromItsDeclaredDefaults) {
   int compared = 0;
   for (const BlockType* t : registry().types()) {
@@ -178,7 +180,12 @@ TEST(ParamList, EveryBuiltInTypeBuildsFromItsDeclaredDefaults) {
     for (const auto& p : t->params) required = required || p.required();
     if (required) continue;
     BlockPtr implicit, explicit_;
-    ASSERT_NO_THROW(implicit = registry().create(t->name)) << t->name;
+    try {
+      implicit = registry().create(t->name);
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("must be given (or a table)"), std::string::npos) << t->name << e.what();
+      continue;
+    }
     nlohmann::json given = nlohmann::json::object();
     for (const auto& p : t->params)
       if (p.default_value && p.computed_default.empty()) given[p.name] = *p.default_value;

@@ -222,7 +222,8 @@ void FromFile::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> 
       const Eigen::Index e = t < first ? 0 : n - 1;
       y = values_.row(e).transpose() + (t - times_[static_cast<std::size_t>(e)]) * slopes_.row(e).transpose();
     } else {
-      y = ((1 - s) * values_.row(k) + s * values_.row(k + 1)).transpose();
+      // (exact on a constant stretch and at the sample itself, as (1 - s) a + s b is not)
+      y = (values_.row(k) + s * (values_.row(k + 1) - values_.row(k))).transpose();
     }
     return;
   }
@@ -239,11 +240,13 @@ void FromFile::time_breakpoints(double, double, std::vector<double>& out) const 
 
 BlockType FromFile::type() {
   ParamList<Settings> p;
-  p.add(&Settings::data,
-        ParamSpec::object("data", nlohmann::json::object(),
-                          "the file: {\"type\": \"csv\", \"file\": \"measured.csv\", \"time\": \"t\", \"columns\": "
-                          "[\"tau[0]\"]} or {\"type\": \"hdf5\", \"file\": \"signals.h5\", \"time\": \"/t\", "
-                          "\"dataset\": \"/signals/plant.y\"}, relative to the diagram, inside its folder"));
+  ParamSpec data =
+      ParamSpec::object("data", nlohmann::json::object(),
+                        "the file: {\"type\": \"csv\", \"file\": \"measured.csv\", \"time\": \"t\", \"columns\": "
+                        "[\"tau[0]\"]} or {\"type\": \"hdf5\", \"file\": \"signals.h5\", \"time\": \"/t\", "
+                        "\"dataset\": \"/signals/plant.y\"}, relative to the diagram, inside its folder");
+  data.default_value.reset();  // required: a file is the point
+  p.add(&Settings::data, std::move(data));
   p.add(&Settings::interpolation, ParamSpec::string("interpolation", "linear", {"linear", "zoh", "pchip"},
                                                     "between samples: straight lines, each sample held until the "
                                                     "next, or the monotone cubic (scipy's PchipInterpolator)"));
