@@ -109,6 +109,7 @@ const Case kCases[] = {
        {{"type", "csv"},
         {"file", BLOCKSIM_SOURCE_DIR "/diagrams/data/disturbance_measured.csv"},
         {"columns", {"d1", "d2"}}}}}},
+    {"transport_delay", {{"delay", 0.5}, {"size", 2}}},
     {"constant", {{"value", {1.0, 2.0}}}},
     {"ramp", {{"slope", {1.0, -2.0}}}},
     {"pulse", {{"amplitude", 3.0}}},

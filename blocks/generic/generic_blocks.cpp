@@ -31,6 +31,7 @@
 #include "blocks/generic/step.hpp"
 #include "blocks/generic/sum.hpp"
 #include "blocks/generic/transfer_function.hpp"
+#include "blocks/generic/transport_delay.hpp"
 
 namespace blocksim {
 
@@ -60,6 +61,7 @@ void register_generic_blocks(BlockRegistry& r) {
   r.add(blocks::Selector::type());
   r.add(blocks::RateLimiter::type());
   r.add(blocks::Backlash::type());
+  r.add(blocks::TransportDelay::type());
   r.add(blocks::Integrator::type());
   r.add(blocks::StateSpace::type());
   r.add(blocks::TransferFunction::type());

@@ -106,6 +106,8 @@ void Block::declare_sparsity(const JacobianPart& part, SparsityPattern entries) 
 }
 
 void Block::time_breakpoints(double, double, std::vector<double>&) const {}
+void Block::reset_history(const Context&) const {}
+void Block::record_history(const Context&, double) const {}
 
 void Block::sample_hits(double, double, std::vector<double>&) const {}
 

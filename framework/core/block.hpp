@@ -261,6 +261,19 @@ class Block {
   virtual bool update_modes(const Context& ctx, const int* crossed, Eigen::Ref<Eigen::VectorXi> modes,
                             Eigen::Ref<Eigen::VectorXd> x) const;
 
+  // --- history (transport delays) -------------------------------------------
+  // A block whose outputs read its inputs' past returns its delay (> 0) here. The engine
+  // then keeps every integration step at most that long (so t - delay is always in the
+  // past), calls reset_history() when a run starts and record_history() with its inputs
+  // evaluated at the end of every accepted step and on both sides of every event and time
+  // breakpoint (the same t twice: a jump), and makes t + delay a time breakpoint for every
+  // breakpoint and event t (a jump of the input reappears as a time event of the output).
+  // The history lives in the block's scratch. Rows are then evaluated on the solver's
+  // thread (a writer thread's context has no history).
+  virtual double history_delay() const { return 0.0; }
+  virtual void reset_history(const Context& ctx) const;
+  virtual void record_history(const Context& ctx, double t) const;
+
   // --- partial derivatives (optional) ---------------------------------------
   // A block that knows its partial derivatives says so and fills them in calc_jacobian:
   // d xdot/d x, d xdot/d u_i, d y_p/d x and d y_p/d u_i (only for the inputs output p reads

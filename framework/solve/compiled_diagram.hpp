@@ -96,6 +96,10 @@ class CompiledDiagram final {
   std::vector<double> breakpoints(double t0, double t1, std::vector<char>* sample_only = nullptr) const;
   // Whether some discrete block has a sample hit at t.
   bool sample_hit_at(double t) const;
+  // The blocks that read their inputs' past (Block::history_delay() > 0) and the shortest
+  // of their delays (0: none).
+  const std::vector<int>& history_blocks() const { return history_blocks_; }
+  double min_history_delay() const { return min_delay_; }
 
   const std::vector<LoggedSignal>& logged() const { return logged_; }
   std::vector<std::string> logged_columns() const;  // "block.port[i]"
@@ -131,6 +135,8 @@ class CompiledDiagram final {
   std::vector<std::pair<int, int>> still_spans_;
   int nzc_ = 0, nmodes_ = 0;
   std::vector<int> zc_offset_, mode_offset_, zc_blocks_, mode_blocks_;
+  std::vector<int> history_blocks_;
+  double min_delay_ = 0.0;
   std::vector<EventCount> event_kinds_;  // one per zero-crossing function, count 0
   std::vector<std::size_t> zc_event_index_;
   std::vector<LoggedSignal> logged_;

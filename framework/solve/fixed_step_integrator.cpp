@@ -163,6 +163,7 @@ class FixedStepIntegrator final : public Integrator {
                               sys_.describe_state(static_cast<int>(i)) + " is not finite (step size " + fmt_number(h) +
                               "). The step is probably beyond the method's stability limit: "
                               "try a smaller dt (--dt) or --solver bdf");
+    if (!root) sys_.step_accepted(t_, x_.data());
     return root;
   }
 

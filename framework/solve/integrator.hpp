@@ -49,6 +49,9 @@ class OdeSystem {
   virtual bool has_jacobian() const { return false; }
   virtual const SparsePattern& jacobian_pattern() { throw std::logic_error("no Jacobian"); }
   virtual int jacobian(double, const double*, const double*, double*) { return -1; }
+  // Called by the integrator after every step it accepts (not one that ended at a zero
+  // crossing: the run restarts there), with the solution at the step's end.
+  virtual void step_accepted(double t, const double* x) { (void)t, (void)x; }
 };
 
 // How an advance ended.

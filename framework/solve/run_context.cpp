@@ -94,6 +94,8 @@ void RunContext::reset() {
   seg_end_ = std::numeric_limits<double>::infinity();
   seg_end_left_ = seg_end_;
   fault_.clear();
+  for (int b : d_.history_blocks())
+    d_.w_.blocks[static_cast<std::size_t>(b)]->reset_history(ctx_[static_cast<std::size_t>(b)]);
 }
 
 void RunContext::eval_nodes(const std::vector<Node>& order, double t, const double* x) {
@@ -229,6 +231,17 @@ long RunContext::total_events() const {
   long n = 0;
   for (const auto& e : events_) n += e.count;
   return n;
+}
+
+void RunContext::step_accepted(double t, const double* x) {
+  if (!d_.history_blocks().empty()) record_history(t, x);
+}
+
+void RunContext::record_history(double t, const double* x) {
+  if (d_.history_blocks().empty()) return;
+  eval_nodes(d_.full_order_, t, x);
+  for (int b : d_.history_blocks())
+    d_.w_.blocks[static_cast<std::size_t>(b)]->record_history(ctx_[static_cast<std::size_t>(b)], t);
 }
 
 bool RunContext::eval_outputs(double t, const double* x) {

@@ -89,6 +89,12 @@ class RunContext final : public OdeSystem {
   // Jacobian).
   long jacobian_block_evals() const;
 
+  // After an accepted step: the history blocks record their inputs (Block::record_history).
+  void step_accepted(double t, const double* x) override;
+  // The same at an event or a breakpoint, on either side (the outputs with the modes and
+  // segment end as they are now).
+  void record_history(double t, const double* x);
+
   // --- modes and events ---
   // Lets every block with modes choose them consistently with (t, x), repeating until
   // none changes; `crossed` (num_roots() entries, +1/-1/0) says which zero crossings

@@ -47,6 +47,9 @@ class Recorder {
     const std::size_t cap = rows_per_block(layout.width());
     if (writer_) {  // the writer thread evaluates the rows from their states
       states_ = writer_->begin_states(d.diagram(), layout, cap);
+      // ... but not a diagram whose outputs read a history (a transport delay's): the
+      // solver's context holds it, so the rows are evaluated there, each as it comes.
+      if (eager_) writer_->set_share_after(0);
     } else {
       block_ = RowBlock(layout.width(), cap);
       sink.begin(layout);
@@ -59,7 +62,7 @@ class Recorder {
   }
   void set_integrator(Integrator* integ) {
     integ_ = integ;
-    in_step_ = writer_ && integ && integ->has_nordsieck();
+    in_step_ = writer_ && integ && integ->has_nordsieck() && !eager_;
   }
   // Whether sample rows go to the writer as their step's polynomial (record_in_step).
   bool records_in_step() const { return in_step_; }
@@ -108,7 +111,7 @@ class Recorder {
     ++r_.row_count;  // a row the writer thread cannot evaluate is uncounted by drain()
     if (writer_) {
       states_.append(t, grid, kind, x.data(), d_.modes().data(), d_.segment_end());
-      if (states_.full() || now - last_handoff_ > std::chrono::milliseconds(500)) hand_off(now);
+      if (eager_ || states_.full() || now - last_handoff_ > std::chrono::milliseconds(500)) hand_off(now);
       return;
     }
     if (!d_.eval_logged(t, x.data())) {
@@ -162,6 +165,7 @@ class Recorder {
   SimulationResult& r_;
   ResultSink& sink_;
   const LogLayout& layout_;
+  const bool eager_ = !d_.diagram().history_blocks().empty();
   WriterThread* writer_;
   RowBlock block_;
   StateBlock states_;
@@ -322,7 +326,14 @@ class RunLoop {
   // Steps until tout is in the last step, handling the events before it; false when an
   // event came first, after which the integrator has restarted and advance_to() goes on.
   bool step_past(double tout);
-  void advance_to(double tout);
+  // Advances to tout, handling the events before it; false when an event ended the
+  // segment before tout (a transport delay's breakpoint came first).
+  bool advance_to(double tout);
+  // The history blocks record (t, x) (Block::record_history) and each makes t + its delay
+  // a breakpoint: the jumps of their inputs at t reappear there.
+  void history_point(double t);
+  // Adds a breakpoint at tb to those from segment `from` on (merged with one there).
+  void add_breakpoint(double tb, std::size_t from);
   // A failed run keeps what it computed: the rows still held go to the sink.
   void keep_rows_after_failure();
   void collect_stats();
@@ -352,6 +363,7 @@ class RunLoop {
   long n_grid_ = 0;
   long k_ = 1;  // next grid index
   double seg_start_ = 0;
+  std::size_t seg_ = 0;  // the segment being integrated
   // A sample hit that changes no state and no mode of the continuous part (the hit
   // indices discrete blocks keep as modes aside) needs no restart: the integrator goes on.
   std::vector<char> hit_tag_;
@@ -416,6 +428,15 @@ void RunLoop::initialize() {
     throw SimulationError(why);
   SolverSettings solver = settings_.solver;
   solver.max_steps = settings_.effective_max_steps();
+  if (const double d = diagram_.min_history_delay(); d > 0) {
+    // Steps of at most the shortest delay: t - delay is then in the past the blocks have
+    // recorded, at every point a step evaluates.
+    if (solver.is_fixed_step() && solver.dt > d * (1 + 1e-12))
+      throw SimulationError("dt = " + fmt_number(solver.dt) + " of the fixed-step " + solver.method +
+                            " solver is longer than the shortest transport delay, " + fmt_number(d) +
+                            " s: a step reads its inputs' past within one delay; choose dt <= " + fmt_number(d));
+    if (!solver.is_fixed_step()) solver.max_step = solver.max_step > 0 ? std::min(solver.max_step, d) : d;
+  }
   if (!settings_.state_atol.empty()) solver.atol_per_state = state_tolerances(settings_, diagram_);
   integ_ = make_integrator(solver, ctx_);
   rec.set_integrator(integ_.get());
@@ -430,12 +451,15 @@ void RunLoop::initialize() {
 
 void RunLoop::advance_segment(std::size_t s) {
   Recorder& rec = *rec_;
+  seg_ = s;
+  if (s == 0) {
+    ctx_.set_segment_end(s < bps_.size() ? bps_[s] : tf_);
+    ctx_.update_modes(t0_, x_, nullptr);
+    history_point(t0_);  // t0 + delay: where the delays' outputs leave their initial values
+  }
   seg_end_ = s < bps_.size() ? bps_[s] : tf_;
   ctx_.set_segment_end(seg_end_);
-  if (s == 0) {
-    ctx_.update_modes(t0_, x_, nullptr);
-    rec.record(t0_, x_, 0, RowKind::sample);
-  }
+  if (s == 0) rec.record(t0_, x_, 0, RowKind::sample);
   if (go_on_)
     integ_->extend(seg_end_);
   else
@@ -450,7 +474,7 @@ void RunLoop::advance_segment(std::size_t s) {
     if (rec.records_in_step() && step_past(g) && rec.record_in_step(g, k_)) {
       t_ = g;
     } else {
-      advance_to(g);
+      if (!advance_to(g)) break;  // the segment now ends before g
       rec.record(g, x_, k_, RowKind::sample);
     }
     if (stop_.stop_requested()) throw SimulationError("interrupted by a signal at t = " + fmt_number(g));
@@ -477,6 +501,7 @@ void RunLoop::take_breakpoint(std::size_t s, long k_here, bool hit) {
     std::copy(ctx_.modes().begin(), ctx_.modes().end(), modes_before_.begin());
   }
   ctx_.update_modes(seg_end_, x_, nullptr);
+  history_point(seg_end_);  // the value after the jump (the step ending here gave the one before)
   if (hit) {
     go_on_ = (x_.array() == x_before_.array()).all();
     for (std::size_t m = 0; go_on_ && m < hit_tag_.size(); ++m)
@@ -492,7 +517,9 @@ void RunLoop::take_breakpoint(std::size_t s, long k_here, bool hit) {
 void RunLoop::handle_event(double te) {
   t_ = te;
   rec_->record(te, x_, -1, RowKind::before_event);
+  if (!diagram_.history_blocks().empty()) ctx_.record_history(te, x_.data());
   ctx_.update_modes(te, x_, integ_->root_directions().data());
+  history_point(te);
   rec_->record(te, x_, -1, RowKind::after_event);
   ++r_.state_events;
   const double oldest = recent_[recent_at_];
@@ -517,13 +544,40 @@ bool RunLoop::step_past(double tout) {
   return false;
 }
 
-void RunLoop::advance_to(double tout) {
+bool RunLoop::advance_to(double tout) {
   for (;;) {
-    const AdvanceResult res = integ_->advance(tout, x_);
-    if (!res.root) break;
+    const double target = std::min(tout, seg_end_);
+    const AdvanceResult res = integ_->advance(target, x_);
+    if (!res.root) {
+      t_ = target;
+      return target == tout;
+    }
     handle_event(res.t);
   }
-  t_ = tout;
+}
+
+void RunLoop::history_point(double t) {
+  const auto& blocks = diagram_.history_blocks();
+  if (blocks.empty()) return;
+  ctx_.record_history(t, x_.data());
+  for (int b : blocks) add_breakpoint(t + diagram_.block(b).history_delay(), seg_);
+}
+
+void RunLoop::add_breakpoint(double tb, std::size_t from) {
+  if (!(tb < tf_ - merge_at(tf_))) return;
+  const double tol = 1e-12 * std::max(1.0, std::abs(tb));
+  const auto it = std::lower_bound(bps_.begin() + static_cast<std::ptrdiff_t>(from), bps_.end(), tb - tol);
+  const auto i = static_cast<std::size_t>(it - bps_.begin());
+  if (i < bps_.size() && bps_[i] <= tb + tol) {
+    sample_only_[i] = 0;  // a jump there too: rows before and after it, a restart
+    return;
+  }
+  bps_.insert(it, tb);
+  sample_only_.insert(sample_only_.begin() + static_cast<std::ptrdiff_t>(i), 0);
+  if (i == seg_ && tb < seg_end_) {  // inside the segment being integrated: it ends there now
+    seg_end_ = tb;
+    ctx_.set_segment_end(tb);
+  }
 }
 
 void RunLoop::keep_rows_after_failure() {

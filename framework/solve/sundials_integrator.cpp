@@ -236,6 +236,7 @@ class SundialsIntegrator final : public Integrator {
           Api::current_time(mem_, &tn_);
         } else {
           tn_ = flag == Api::kTstop ? t_stop_ : t_reached;
+          sys_.step_accepted(tn_, data_of(y_));
         }
       }
       if (root_pending_ && root_t_ <= tout) {

@@ -1,0 +1,51 @@
+// transport_delay: y(t) = u(t - delay), and `initial` while t - delay is before the run's
+//   start. inputs: u (size len(initial) or `size`); outputs: y (same size), no direct
+//   feedthrough (a delay breaks an algebraic loop). No states.
+//   The input's history is recorded by the engine at the end of every accepted step and on
+//   both sides of every event (Block::record_history): y is the polynomial through the six
+//   recorded points nearest t - delay on the stretch between two of the input's jumps
+//   (fewer on a stretch of fewer points): degree 5, BDF's highest order. The engine keeps the
+//   steps at most `delay` long, and every event or breakpoint t makes t + delay a time
+//   breakpoint, so the output's jumps (the input's, delay later) are time events.
+//   History older than two delays is dropped as the run goes (memory bounded by the steps
+//   in two delays).
+#pragma once
+
+#include <vector>
+
+#include "framework/core/registry.hpp"
+
+namespace blocksim::blocks {
+
+class TransportDelay final : public Block {
+ public:
+  struct Settings {
+    double delay;
+    Eigen::VectorXd initial;
+    int size;
+  };
+  explicit TransportDelay(const Settings& s);
+  void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
+  double history_delay() const override { return delay_; }
+  void reset_history(const Context& ctx) const override;
+  void record_history(const Context& ctx, double t) const override;
+  // No partial derivatives: the output is a function of time (the past) only.
+  bool has_jacobian() const override { return true; }
+  void calc_jacobian(const Context&, const BlockJacobian&) const override {}
+  static BlockType type();
+
+  // The recorded past: times (non-decreasing; a time twice is a jump) and the input's
+  // values, `size` per time, from index `first` on (older ones are dropped in bulk).
+  struct History {
+    std::vector<double> t, u;
+    std::size_t first = 0;
+  };
+
+ private:
+  double delay_;
+  Eigen::VectorXd initial_;
+  int u_;
+  ScratchIndex<History> history_;
+};
+
+}  // namespace blocksim::blocks

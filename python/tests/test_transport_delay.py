@@ -1,0 +1,116 @@
+"""transport_delay against the method of steps: x'(t) = -x(t - 1), x = 1 for t <= 0, is a
+polynomial of degree n + 1 on [n, n + 1] (x(2) = -1/2); a jump of the input reappears a
+delay later as a time event; a loop closed only through a delay is a recurrence."""
+import json
+import math
+
+import numpy as np
+import pytest
+
+import blocksim
+
+
+def method_of_steps(t):
+    """x(t) = sum_{k=0}^{n+1} (-1)^k (t - k + 1)^k / k! on [n, n + 1] (Bellman and Cooke)."""
+    n = math.floor(t)
+    return sum((-1) ** k * (t - k + 1) ** k / math.factorial(k) for k in range(0, n + 2))
+
+
+def dde(**simulation):
+    d = {"name": "dde", "blocks": [
+        {"name": "x", "type": "integrator", "params": {"x0": 1.0}},
+        {"name": "d", "type": "transport_delay", "params": {"delay": 1.0, "initial": 1.0}},
+        {"name": "g", "type": "gain", "params": {"k": -1.0}}],
+        "connections": [{"from": "x.y", "to": "d.u"}, {"from": "d.y", "to": "g.u"}, {"from": "g.y", "to": "x.u"}],
+        "log": ["x.y", "d.y"], "simulation": dict({"t_final": 5.0, "output_interval": 0.01}, **simulation)}
+    return blocksim.loads(json.dumps(d))
+
+
+@pytest.mark.parametrize("solver,tolerance", [("bdf", 1e-8), ("adams", 1e-8), ("rk4", 1e-10)])
+def test_x_prime_is_minus_x_a_second_ago(solver, tolerance):
+    r = dde().run(solver=solver, rtol=1e-10, atol=1e-12, dt=1e-3)
+    assert r.complete, r.reason
+    x = r["x.y"]
+    assert np.max(np.abs(x - [method_of_steps(t) for t in r.t])) < tolerance
+    assert abs(x[np.abs(r.t - 2.0) < 1e-12][0] + 0.5) < tolerance
+    # The delay's output is the state a second earlier (and 1 before t = 1).
+    late = r.t >= 1.0
+    assert np.max(np.abs(r["d.y"][late] - [method_of_steps(t - 1.0) for t in r.t[late]])) < tolerance
+    assert np.all(r["d.y"][r.t < 1.0] == 1.0)
+    # Breakpoints at 1, 2, 3, 4: each where the derivative of a lower order jumps.
+    assert sorted(set(r.t[r.event == 2])) == [1.0, 2.0, 3.0, 4.0]
+
+
+def test_euler_converges_at_first_order():
+    errors = []
+    for dt in [1e-2, 5e-3]:
+        r = dde().run(solver="euler", dt=dt)
+        errors.append(np.max(np.abs(r["x.y"] - [method_of_steps(t) for t in r.t])))
+    assert 1.8 < errors[0] / errors[1] < 2.2, errors
+
+
+def test_a_jump_of_the_input_reappears_a_delay_later():
+    d = {"name": "jump", "blocks": [
+        {"name": "u", "type": "piecewise_constant", "params": {"initial": 1.0, "times": [0.3], "values": [[2.0]]}},
+        {"name": "d", "type": "transport_delay", "params": {"delay": 0.5, "initial": -1.0}}],
+        "connections": [{"from": "u.y", "to": "d.u"}], "log": ["d.y"],
+        "simulation": {"t_final": 1.5, "output_interval": 0.05}}
+    r = blocksim.loads(json.dumps(d)).run()
+    assert r.complete, r.reason
+    t, y = r.t, r["d.y"]
+    rows = r.event == 0
+    assert np.array_equal(y[rows], np.where(t[rows] < 0.5, -1.0, np.where(t[rows] < 0.8, 1.0, 2.0)))
+    for tj, before, after in [(0.5, -1.0, 1.0), (0.8, 1.0, 2.0)]:
+        at = np.abs(t - tj) < 1e-12
+        assert y[at & (r.event == 1)].tolist() == [before] and y[at & (r.event == 2)].tolist() == [after], tj
+
+
+def test_a_loop_closed_through_a_delay_alone_is_a_recurrence():
+    """y(t) = 1 - y(t - 0.25), y = 0 before 0.25: 1 on [0.25, 0.5), 0 on [0.5, 0.75), ...
+    (no algebraic loop: the delay has no direct feedthrough)."""
+    d = {"name": "ring", "blocks": [
+        {"name": "one", "type": "constant", "params": {"value": 1.0}},
+        {"name": "s", "type": "sum", "params": {"signs": "+-"}},
+        {"name": "d", "type": "transport_delay", "params": {"delay": 0.25}}],
+        "connections": [{"from": "one.y", "to": "s.u1"}, {"from": "d.y", "to": "s.u2"}, {"from": "s.y", "to": "d.u"}],
+        "log": ["d.y"], "simulation": {"t_final": 2.1, "output_interval": 0.05}}
+    r = blocksim.loads(json.dumps(d)).run()
+    assert r.complete, r.reason
+    rows = r.event == 0
+    k = np.floor(r.t[rows] / 0.25 + 1e-9)
+    assert np.array_equal(r["d.y"][rows], (k % 2 == 1).astype(float)), r["d.y"][rows]
+
+
+def test_a_fixed_step_longer_than_the_delay_is_refused():
+    r = dde().run(solver="rk4", dt=2.0)
+    assert not r.complete
+    assert "longer than the shortest transport delay, 1 s" in r.reason, r.reason
+
+
+@pytest.mark.parametrize("params,message", [({"delay": 0.0}, "parameter delay must be in (0, 1000000000], got 0"),
+                                            ({"initial": 1.0}, "delay")])
+def test_bad_delays_are_named(params, message):
+    d = {"name": "bad", "blocks": [{"name": "d", "type": "transport_delay", "params": params}]}
+    with pytest.raises(blocksim.DiagramError) as e:
+        blocksim.loads(json.dumps(d))
+    assert e.value.problems[0][0].startswith("/blocks/0/params"), e.value.problems
+    assert message in e.value.problems[0][1], e.value.problems
+
+
+def test_the_results_files_have_the_rows_of_the_run(exe, tmp_path):
+    """The command line's rows go through the writer thread, whose context has no history:
+    a diagram with a delay has them evaluated on the solver's thread instead."""
+    import pandas
+    from conftest import cli
+    path = tmp_path / "dde.json"
+    d = dde()
+    path.write_text(json.dumps({"name": "dde", "blocks": [
+        {"name": "x", "type": "integrator", "params": {"x0": 1.0}},
+        {"name": "d", "type": "transport_delay", "params": {"delay": 1.0, "initial": 1.0}},
+        {"name": "g", "type": "gain", "params": {"k": -1.0}}],
+        "connections": [{"from": "x.y", "to": "d.u"}, {"from": "d.y", "to": "g.u"}, {"from": "g.y", "to": "x.u"}],
+        "log": ["x.y", "d.y"], "simulation": {"t_final": 5.0, "output_interval": 0.01}}))
+    cli(exe, "run", path, "-o", tmp_path / "r", "-q")
+    rows = pandas.read_csv(tmp_path / "r" / "signals.csv", float_precision="round_trip")
+    r = d.run()
+    assert np.array_equal(rows["d.y[0]"].values, r["d.y"]) and np.array_equal(rows["x.y[0]"].values, r["x.y"])
