@@ -127,6 +127,11 @@ class RunCommand final : public Command {
       const char* option = continue_ ? "--continue" : "--initial-state";
       auto start = std::make_shared<SavedState>(read_state_file(*from, option, *d.diagram));
       if (continue_) {
+        if (!d.diagram->history_blocks().empty())
+          throw InputError("--continue: block \"" + d.diagram->block_name(d.diagram->history_blocks().front()) +
+                           "\" is a transport delay, whose input's past a saved state does not hold: the continued "
+                           "run would start it from its initial value (run the whole span in one go, or start "
+                           "fresh from the state with --initial-state)");
         std::error_code ec;
         if (fs::equivalent(*continue_, out_dir_, ec))
           throw InputError("--continue " + *continue_ +

@@ -114,3 +114,17 @@ def test_the_results_files_have_the_rows_of_the_run(exe, tmp_path):
     rows = pandas.read_csv(tmp_path / "r" / "signals.csv", float_precision="round_trip")
     r = d.run()
     assert np.array_equal(rows["d.y[0]"].values, r["d.y"]) and np.array_equal(rows["x.y[0]"].values, r["x.y"])
+
+
+def test_continue_refuses_a_diagram_with_a_delay(exe, tmp_path):
+    from conftest import cli
+    path = tmp_path / "dde.json"
+    path.write_text(json.dumps({"name": "dde", "blocks": [
+        {"name": "x", "type": "integrator", "params": {"x0": 1.0}},
+        {"name": "d", "type": "transport_delay", "params": {"delay": 1.0, "initial": 1.0}},
+        {"name": "g", "type": "gain", "params": {"k": -1.0}}],
+        "connections": [{"from": "x.y", "to": "d.u"}, {"from": "d.y", "to": "g.u"}, {"from": "g.y", "to": "x.u"}],
+        "simulation": {"t_final": 2.0}}))
+    cli(exe, "run", path, "-o", tmp_path / "a", "-q")
+    p = cli(exe, "run", path, "--continue", tmp_path / "a", "--t-final", "3", "-o", tmp_path / "b", check=False)
+    assert p.returncode != 0 and 'block "d" is a transport delay' in p.stderr, p.stderr
