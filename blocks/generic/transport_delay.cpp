@@ -33,10 +33,20 @@ void TransportDelay::reset_history(const Context& ctx) const {
   h.first = 0;
 }
 
-void TransportDelay::record_history(const Context& ctx, double t) const {
+bool TransportDelay::record_history(const Context& ctx, double t) const {
   History& h = ctx.scratch(history_);
   const auto u = ctx.input(u_);
-  // A restart of the same run at an earlier time cannot happen; a new run resets first.
+  const auto n = static_cast<std::size_t>(u.size());
+  // A second point at the same time (an event's other side) ends the stretch the
+  // polynomial is taken on, jump or kink. It is a jump when the values differ by more than
+  // rounding: a loop through the delay would otherwise propagate rounding as jumps, a
+  // delay apart, for ever.
+  bool jump = false;
+  if (!h.t.empty() && h.t.back() == t) {
+    const double* last = h.u.data() + h.u.size() - n;
+    for (std::size_t i = 0; i < n; ++i)
+      jump = jump || std::abs(u[static_cast<Eigen::Index>(i)] - last[i]) > 1e-12 * (1.0 + std::abs(last[i]));
+  }
   h.t.push_back(t);
   h.u.insert(h.u.end(), u.data(), u.data() + u.size());
   // Drop what no evaluation can reach any more: before t - 2 delay (steps are at most a
@@ -45,11 +55,11 @@ void TransportDelay::record_history(const Context& ctx, double t) const {
   const double horizon = t - 2 * delay_;
   while (h.first + kPoints < h.t.size() && h.t[h.first + kPoints] < horizon) ++h.first;
   if (h.first > 256 && h.first * 2 > h.t.size()) {
-    const auto n = static_cast<std::size_t>(u.size());
     h.t.erase(h.t.begin(), h.t.begin() + static_cast<std::ptrdiff_t>(h.first));
     h.u.erase(h.u.begin(), h.u.begin() + static_cast<std::ptrdiff_t>(h.first * n));
     h.first = 0;
   }
+  return jump;
 }
 
 void TransportDelay::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {

@@ -4,9 +4,7 @@
 //   The input's history is recorded by the engine at the end of every accepted step and on
 //   both sides of every event (Block::record_history): y is the polynomial through the six
 //   recorded points nearest t - delay on the stretch between two of the input's jumps
-//   (fewer on a stretch of fewer points): degree 5, BDF's highest order. The engine keeps the
-//   steps at most `delay` long, and every event or breakpoint t makes t + delay a time
-//   breakpoint, so the output's jumps (the input's, delay later) are time events.
+
 //   History older than two delays is dropped as the run goes (memory bounded by the steps
 //   in two delays).
 #pragma once
@@ -28,7 +26,7 @@ class TransportDelay final : public Block {
   void calc_output(int port, const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const override;
   double history_delay() const override { return delay_; }
   void reset_history(const Context& ctx) const override;
-  void record_history(const Context& ctx, double t) const override;
+  bool record_history(const Context& ctx, double t) const override;
   // No partial derivatives: the output is a function of time (the past) only.
   bool has_jacobian() const override { return true; }
   void calc_jacobian(const Context&, const BlockJacobian&) const override {}

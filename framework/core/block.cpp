@@ -107,7 +107,7 @@ void Block::declare_sparsity(const JacobianPart& part, SparsityPattern entries) 
 
 void Block::time_breakpoints(double, double, std::vector<double>&) const {}
 void Block::reset_history(const Context&) const {}
-void Block::record_history(const Context&, double) const {}
+bool Block::record_history(const Context&, double) const { return false; }
 
 void Block::sample_hits(double, double, std::vector<double>&) const {}
 

@@ -266,13 +266,16 @@ class Block {
   // then keeps every integration step at most that long (so t - delay is always in the
   // past), calls reset_history() when a run starts and record_history() with its inputs
   // evaluated at the end of every accepted step and on both sides of every event and time
-  // breakpoint (the same t twice: a jump), and makes t + delay a time breakpoint for every
-  // breakpoint and event t (a jump of the input reappears as a time event of the output).
+  // breakpoint (the same t twice), and makes t + delay a time breakpoint where
+  // record_history() says the input jumped at t (it reappears as a time event of the
+  // output), and at t0 + k delay, k = 1, 2, 3 (where the output leaves its initial value
+  // and the kinks that follow: the method of steps' first pieces).
   // The history lives in the block's scratch. Rows are then evaluated on the solver's
   // thread (a writer thread's context has no history).
   virtual double history_delay() const { return 0.0; }
   virtual void reset_history(const Context& ctx) const;
-  virtual void record_history(const Context& ctx, double t) const;
+  // Returns true when the input jumped at t (a second point at t, with other values).
+  virtual bool record_history(const Context& ctx, double t) const;
 
   // --- partial derivatives (optional) ---------------------------------------
   // A block that knows its partial derivatives says so and fills them in calc_jacobian:

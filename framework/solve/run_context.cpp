@@ -237,11 +237,15 @@ void RunContext::step_accepted(double t, const double* x) {
   if (!d_.history_blocks().empty()) record_history(t, x);
 }
 
-void RunContext::record_history(double t, const double* x) {
-  if (d_.history_blocks().empty()) return;
+void RunContext::record_history(double t, const double* x, char* jumped) {
+  const auto& blocks = d_.history_blocks();
+  if (blocks.empty()) return;
   eval_nodes(d_.full_order_, t, x);
-  for (int b : d_.history_blocks())
-    d_.w_.blocks[static_cast<std::size_t>(b)]->record_history(ctx_[static_cast<std::size_t>(b)], t);
+  for (std::size_t i = 0; i < blocks.size(); ++i) {
+    const auto b = static_cast<std::size_t>(blocks[i]);
+    const bool j = d_.w_.blocks[b]->record_history(ctx_[b], t);
+    if (jumped) jumped[i] = j ? 1 : 0;
+  }
 }
 
 bool RunContext::eval_outputs(double t, const double* x) {

@@ -92,8 +92,9 @@ class RunContext final : public OdeSystem {
   // After an accepted step: the history blocks record their inputs (Block::record_history).
   void step_accepted(double t, const double* x) override;
   // The same at an event or a breakpoint, on either side (the outputs with the modes and
-  // segment end as they are now).
-  void record_history(double t, const double* x);
+  // segment end as they are now); `jumped` (or null) gets, per history block, whether its
+  // input jumped at t.
+  void record_history(double t, const double* x, char* jumped = nullptr);
 
   // --- modes and events ---
   // Lets every block with modes choose them consistently with (t, x), repeating until

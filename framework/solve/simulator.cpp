@@ -329,9 +329,11 @@ class RunLoop {
   // Advances to tout, handling the events before it; false when an event ended the
   // segment before tout (a transport delay's breakpoint came first).
   bool advance_to(double tout);
-  // The history blocks record (t, x) (Block::record_history) and each makes t + its delay
-  // a breakpoint: the jumps of their inputs at t reappear there.
-  void history_point(double t);
+  // The history blocks record (t, x) (Block::record_history); a block whose input jumped
+  // at t makes t + its delay a breakpoint (the jump reappears there), and at the start
+  // t0 + k delay, k = 1, 2, 3 (the output leaves its initial value, then the kinks that
+  // follow; later ones are smooth enough for the solver to step across).
+  void history_point(double t, bool start = false);
   // Adds a breakpoint at tb to those from segment `from` on (merged with one there).
   void add_breakpoint(double tb, std::size_t from);
   // A failed run keeps what it computed: the rows still held go to the sink.
@@ -363,7 +365,8 @@ class RunLoop {
   long n_grid_ = 0;
   long k_ = 1;  // next grid index
   double seg_start_ = 0;
-  std::size_t seg_ = 0;  // the segment being integrated
+  std::size_t seg_ = 0;       // the segment being integrated
+  std::vector<char> jumped_;  // per history block: its input jumped at the last point
   // A sample hit that changes no state and no mode of the continuous part (the hit
   // indices discrete blocks keep as modes aside) needs no restart: the integrator goes on.
   std::vector<char> hit_tag_;
@@ -455,7 +458,7 @@ void RunLoop::advance_segment(std::size_t s) {
   if (s == 0) {
     ctx_.set_segment_end(s < bps_.size() ? bps_[s] : tf_);
     ctx_.update_modes(t0_, x_, nullptr);
-    history_point(t0_);  // t0 + delay: where the delays' outputs leave their initial values
+    history_point(t0_, true);
   }
   seg_end_ = s < bps_.size() ? bps_[s] : tf_;
   ctx_.set_segment_end(seg_end_);
@@ -556,11 +559,18 @@ bool RunLoop::advance_to(double tout) {
   }
 }
 
-void RunLoop::history_point(double t) {
+void RunLoop::history_point(double t, bool start) {
   const auto& blocks = diagram_.history_blocks();
   if (blocks.empty()) return;
-  ctx_.record_history(t, x_.data());
-  for (int b : blocks) add_breakpoint(t + diagram_.block(b).history_delay(), seg_);
+  jumped_.resize(blocks.size());  // once: the number of history blocks is fixed
+  ctx_.record_history(t, x_.data(), jumped_.data());
+  for (std::size_t i = 0; i < blocks.size(); ++i) {
+    const double d = diagram_.block(blocks[i]).history_delay();
+    if (start)
+      for (int k = 1; k <= 3; ++k) add_breakpoint(t + k * d, seg_);
+    else if (jumped_[i])
+      add_breakpoint(t + d, seg_);
+  }
 }
 
 void RunLoop::add_breakpoint(double tb, std::size_t from) {

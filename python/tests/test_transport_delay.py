@@ -37,8 +37,9 @@ def test_x_prime_is_minus_x_a_second_ago(solver, tolerance):
     late = r.t >= 1.0
     assert np.max(np.abs(r["d.y"][late] - [method_of_steps(t - 1.0) for t in r.t[late]])) < tolerance
     assert np.all(r["d.y"][r.t < 1.0] == 1.0)
-    # Breakpoints at 1, 2, 3, 4: each where the derivative of a lower order jumps.
-    assert sorted(set(r.t[r.event == 2])) == [1.0, 2.0, 3.0, 4.0]
+    # Breakpoints at t0 + 1, 2, 3: where the first, second and third derivatives jump (the
+    # fourth's jump at 4 is left to the solver's error control).
+    assert sorted(set(r.t[r.event == 2])) == [1.0, 2.0, 3.0]
 
 
 def test_euler_converges_at_first_order():

@@ -1,6 +1,7 @@
-"""The example diagram whose disturbance comes from a measurement file and whose torques pass
-a motor curve read from CSV (diagrams/fig5_measured_disturbance_motor_curve.json), checked
-against the files themselves, read here with pandas and numpy."""
+"""The example diagram with a sensor latency (transport_delay), a motor curve read from CSV
+(lookup_1d) and a disturbance replayed from a measurement (from_file):
+diagrams/fig5_sensor_delay_motor_curve.json, checked against the files themselves, read
+here with pandas and numpy, and against the undelayed signals."""
 import numpy as np
 import pandas
 import pytest
@@ -8,13 +9,13 @@ import pytest
 import blocksim
 from conftest import SOURCE, FIG5
 
-EXAMPLE = SOURCE / "diagrams" / "fig5_measured_disturbance_motor_curve.json"
+EXAMPLE = SOURCE / "diagrams" / "fig5_sensor_delay_motor_curve.json"
 DATA = SOURCE / "diagrams" / "data"
 
 
 @pytest.fixture(scope="module")
 def run():
-    r = blocksim.load(EXAMPLE).run(output_interval=1e-3)
+    r = blocksim.load(EXAMPLE).run()  # rows every 1e-4 s, the sensor's latency
     assert r.complete, r.reason
     return r
 
@@ -43,8 +44,18 @@ def test_the_torques_pass_the_motor_curve(run):
     assert np.max(np.abs(u)) == 500.0 and np.min(np.abs(y[np.abs(u) == 500.0])) == 470.0  # 6 % short there
 
 
-def test_the_estimator_absorbs_the_motor_curve(run):
+def test_the_controller_sees_the_angles_a_tenth_of_a_millisecond_late(run):
+    rows = np.nonzero(run.event == 0)[0]
+    rows = rows[(rows > 0) & (run.event[rows - 1] == 0)]  # a row and the one before it, 1e-4 s apart
+    assert np.allclose(run.t[rows] - run.t[rows - 1], 1e-4, rtol=1e-6)
+    assert np.max(np.abs(run["sensor.y"][rows] - run["plant.y"][rows - 1])) < 1e-9
+    assert np.all(run["sensor.y"][run.t < 1e-4] == 0.0)  # its initial value
+
+
+def test_the_loop_tracks_with_the_latency_and_the_motor_curve(run):
+    """After 1 s the error is the latency's: the reference moves about 1 rad/s, so
+    |e| ~ 1e-4 rad (figure 5 without them: under 1e-5)."""
     fig5 = blocksim.load(FIG5).run(output_interval=1e-3)
     late, late5 = run.t > 1.0, fig5.t > 1.0
     e, e5 = np.abs(run["tracking_error.y"][late]).max(), np.abs(fig5["tracking_error.y"][late5]).max()
-    assert e < 1e-5 and e < 1.5 * e5, (e, e5)
+    assert e5 < 1e-5 and 5e-5 < e < 2e-4, (e, e5)
