@@ -282,11 +282,27 @@ std::vector<fs::path> make_plots(const json& plots, const std::vector<PlotRun>& 
     gp << "set output " << gnuplot_string(abs_path(file)) << "\n";
     gp << "set multiplot layout " << panels.size() << ",1 title "
        << gnuplot_string(label_text(f.value("title", std::string()))) << " font ',12'\n";
+    // Run r's column (1-based) of a signal: by its name, or inside a subsystem
+    // ("controller/saturation.y[0]" for "saturation.y[0]"), so runs of flat and
+    // hierarchical diagrams overlay; 0 when the run did not log it.
+    auto column_of = [&](std::size_t r, const std::string& sig) {
+      const auto& h = headers[r];
+      std::size_t col = 0;
+      for (std::size_t c = 0; c < h.size(); ++c)
+        if (h[c] == sig) col = c + 1;
+      for (std::size_t c = 0; c < h.size() && col == 0; ++c)
+        if (h[c].size() > sig.size() && h[c].ends_with("/" + sig)) col = c + 1;
+      return col;
+    };
     for (const auto& pan : panels) {
       const bool log_y = pan.value("log_y", false);
       const std::string ylabel = pan.value("ylabel", std::string());
-      gp << "set xlabel 't [s]'\nset ylabel "
-         << gnuplot_string(label_text(log_y && !ylabel.empty() ? "|" + ylabel + "|" : ylabel)) << "\n";
+      // An XY panel ("x": a logged column) draws its series against that column.
+      const std::string x_signal = pan.value("x", std::string());
+      gp << "set xlabel "
+         << (x_signal.empty() ? std::string("'t [s]'") : gnuplot_string(label_text(pan.value("xlabel", x_signal))))
+         << "\nset ylabel " << gnuplot_string(label_text(log_y && !ylabel.empty() ? "|" + ylabel + "|" : ylabel))
+         << "\n";
       if (log_y)
         gp << "set logscale y\nset format y '10^{%L}'\n";
       else
@@ -304,15 +320,9 @@ std::vector<fs::path> make_plots(const json& plots, const std::vector<PlotRun>& 
       for (const auto& ser : pan["series"]) {
         const std::string sig = ser["signal"].get<std::string>();
         for (std::size_t r = 0; r < runs.size(); ++r) {
-          const auto& h = headers[r];
-          // The signal by its name, or inside a subsystem ("controller/saturation.y[0]" for
-          // "saturation.y[0]"), so runs of flat and hierarchical diagrams overlay.
-          std::size_t col = 0;
-          for (std::size_t c = 0; c < h.size(); ++c)
-            if (h[c] == sig) col = c + 1;
-          for (std::size_t c = 0; c < h.size() && col == 0; ++c)
-            if (h[c].size() > sig.size() && h[c].ends_with("/" + sig)) col = c + 1;
-          if (col == 0) continue;  // not logged in this run
+          const std::size_t col = column_of(r, sig);
+          const std::size_t x_col = x_signal.empty() ? 1 : column_of(r, x_signal);
+          if (col == 0 || x_col == 0) continue;  // not logged in this run
           std::string label = ser.value("label", sig);
           if (log_y) label = "|" + label + "|";
           if (!runs[r].label.empty()) label += " " + runs[r].label;
@@ -321,10 +331,9 @@ std::vector<fs::path> make_plots(const json& plots, const std::vector<PlotRun>& 
           const std::string value = log_y ? "abs($" + std::to_string(col) + ")" : "$" + std::to_string(col);
           if (!first) gp << ", \\\n     ";
           first = false;
-          gp << gnuplot_string(abs_path(runs[r].dir / "signals.csv"))
-             << " every ::1 using 1:($1 >= " << fmt_number(skip)
-             << (log_y ? " && $" + std::to_string(col) + " != 0" : std::string()) << " ? " << value
-             << " : NaN) with lines lc rgb '" << kPalette[colour % kPaletteSize] << "' dt " << dash
+          gp << gnuplot_string(abs_path(runs[r].dir / "signals.csv")) << " every ::1 using " << x_col
+             << ":($1 >= " << fmt_number(skip) << (log_y ? " && $" + std::to_string(col) + " != 0" : std::string())
+             << " ? " << value << " : NaN) with lines lc rgb '" << kPalette[colour % kPaletteSize] << "' dt " << dash
              << (ser.value("dashed", false) ? " lw 2" : "") << " title " << gnuplot_string(label_text(label));
         }
         ++k;

@@ -9,6 +9,8 @@
 #include <fstream>
 #include <regex>
 #include <set>
+#include <sstream>
+#include <cstdio>
 
 #include "app/plot.hpp"
 #include "tests/cli_support.hpp"
@@ -105,6 +107,60 @@ TEST(Plots, SvgAndPdfFiguresAndALogScaleOfTheMagnitude) {
   EXPECT_THAT(bad.err,
               ::testing::HasSubstr(
                   "/plots/0/file: plot needs \"file\": a file name without folders ending in .png, .svg or .pdf"));
+}
+
+// An XY panel ("x": a column) draws each series against that column: gnuplot itself, told
+// to write the points it plots as a table instead of a figure, gives back the CSV's pairs.
+TEST(Plots, AnXyPanelDrawsTheSeriesAgainstItsXColumn) {
+  const fs::path dir = temp_dir("plot_xy");
+  fs::create_directories(dir);
+  nlohmann::json d = nlohmann::json::parse(slurp(source_path("diagrams/stiff/van_der_pol.json")));
+  d["simulation"]["t_final"] = 0.2;
+  d["plots"] = {{{"file", "phase.png"},
+                 {"panels", {{{"x", "vdp.y[0]"}, {"xlabel", "y_1"}, {"series", {{{"signal", "vdp.y[1]"}}}}}}}}};
+  std::ofstream(dir / "d.json") << d.dump();
+  const auto r = cli({"run", (dir / "d.json").string(), "--out", (dir / "r").string(), "--plot", "-q"});
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_TRUE(starts_with_bytes(dir / "r" / "phase.png", kPng));
+  std::string gp = slurp(dir / "r" / "plots.gp");
+  EXPECT_NE(gp.find("set xlabel 'y\\_1'"), std::string::npos) << gp;
+  // The same script, writing the plotted points instead of the figure.
+  gp = std::regex_replace(gp, std::regex("set terminal [^\n]*\n"), "");
+  gp = std::regex_replace(gp, std::regex("set output '[^']+'\n"), "set table '" + (dir / "table.txt").string() + "'\n");
+  gp = std::regex_replace(gp, std::regex("(un)?set multiplot[^\n]*\n"), "");
+  gp = std::regex_replace(gp, std::regex("set output\n"), "unset table\n");
+  // (a table prints the numbers in the axes' formats: every digit, here)
+  gp = std::regex_replace(gp, std::regex("set format y '[^']+'\n"), "set format y '%.15g'\nset format x '%.15g'\n");
+  std::ofstream(dir / "table.gp") << gp;
+  ASSERT_EQ(run_gnuplot_in(dir, dir / "table.gp"), 0);
+  std::vector<std::pair<double, double>> plotted;
+  std::istringstream table(slurp(dir / "table.txt"));
+  for (std::string line; std::getline(table, line);) {
+    double x = 0, y = 0;
+    if (line.empty() || line[0] == '#' || std::sscanf(line.c_str(), "%lf %lf", &x, &y) != 2) continue;
+    plotted.emplace_back(x, y);
+  }
+  std::vector<std::pair<double, double>> rows;
+  std::istringstream csv(slurp(dir / "r" / "signals.csv"));
+  std::string line;
+  std::getline(csv, line);
+  ASSERT_EQ(line, "t,event,vdp.y[0],vdp.y[1]");
+  while (std::getline(csv, line)) {
+    double t = 0, y0 = 0, y1 = 0;
+    int e = 0;
+    if (std::sscanf(line.c_str(), "%lf,%d,%lf,%lf", &t, &e, &y0, &y1) == 4) rows.emplace_back(y0, y1);
+  }
+  ASSERT_EQ(plotted.size(), rows.size());
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    EXPECT_NEAR(plotted[i].first, rows[i].first, 1e-12 * (1 + std::abs(rows[i].first))) << i;
+    EXPECT_NEAR(plotted[i].second, rows[i].second, 1e-12 * (1 + std::abs(rows[i].second))) << i;
+  }
+  // An x that is not logged is named at its place.
+  d["plots"][0]["panels"][0]["x"] = "vdp.y[2]";
+  std::ofstream(dir / "bad.json") << d.dump();
+  const auto bad = cli({"check", (dir / "bad.json").string()});
+  EXPECT_EQ(bad.rc, 2);
+  EXPECT_THAT(bad.err, ::testing::HasSubstr("/plots/0/panels/0/x: signal \"vdp.y[2]\": vdp.y is logged but has 2"));
 }
 
 TEST(Plots, EightOverlaidRunsHaveEightColours) {

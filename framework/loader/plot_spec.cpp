@@ -67,7 +67,11 @@ void check_plot_structure(const json& plots, const JsonPath& path, Diagnostics& 
         diags.error(pp, "a panel must be an object with \"series\"");
         continue;
       }
-      check_keys(pan, pp, {"ylabel", "series", "skip_until", "yrange", "log_y"}, "panel", diags);
+      check_keys(pan, pp, {"ylabel", "series", "skip_until", "yrange", "log_y", "x", "xlabel"}, "panel", diags);
+      if (pan.contains("x") && !pan["x"].is_string())
+        diags.error(pp / "x",
+                    "x must be a logged column (\"plant.y[0]\"): the panel then draws each series against it");
+      check_text(pan, "xlabel", pp);
       if (pan.contains("log_y") && !pan["log_y"].is_boolean())
         diags.error(pp / "log_y", "log_y must be true or false (true: |y| on a logarithmic axis)");
       check_text(pan, "ylabel", pp);
@@ -113,12 +117,17 @@ void check_plot_signals(const json& plots, const std::vector<std::string>& colum
     for (std::size_t k = 0; k < f["panels"].size(); ++k) {
       const json& pan = f["panels"][k];
       if (!pan.is_object() || !pan.contains("series") || !pan["series"].is_array()) continue;
+      // The series' signals, and the panel's x (an XY panel), each at its path.
+      std::vector<std::pair<std::string, JsonPath>> named;
+      if (pan.contains("x") && pan["x"].is_string())
+        named.emplace_back(pan["x"].get<std::string>(), path / i / "panels" / k / "x");
       for (std::size_t s = 0; s < pan["series"].size(); ++s) {
         const json& ser = pan["series"][s];
         if (!ser.is_object() || !ser.contains("signal") || !ser["signal"].is_string()) continue;
-        const std::string sig = ser["signal"].get<std::string>();
+        named.emplace_back(ser["signal"].get<std::string>(), path / i / "panels" / k / "series" / s / "signal");
+      }
+      for (const auto& [sig, at] : named) {
         if (std::find(columns.begin(), columns.end(), sig) != columns.end()) continue;
-        const JsonPath at = path / i / "panels" / k / "series" / s / "signal";
         // "port[i]" of a logged port with fewer elements: say so, not "not logged".
         const auto bracket = sig.rfind('[');
         const std::string port = bracket == std::string::npos ? sig : sig.substr(0, bracket);
