@@ -142,6 +142,8 @@ json plots_schema() {
         {"series", {{"type", "array"}, {"minItems", 1}, {"items", series}}},
         {"skip_until", {{"type", "number"}}},
         {"log_y", {{"type", "boolean"}, {"description", "|y| on a logarithmic axis"}}},
+        {"x", {{"type", "string"}, {"description", "a logged column: draw the series against it (an XY panel)"}}},
+        {"xlabel", text},
         {"yrange", {{"type", "array"}, {"minItems", 2}, {"maxItems", 2}, {"items", {{"type", "number"}}}}}}}};
   const json plot = {
       {"type", "object"},
