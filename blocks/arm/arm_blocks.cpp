@@ -8,6 +8,7 @@
 #include "blocks/arm/sliding_mass.hpp"
 #include "blocks/arm/two_link_arm.hpp"
 #include "blocks/arm/uncertainty_estimator_45.hpp"
+#include "blocks/arm/uncertainty_estimator_46.hpp"
 #include "blocks/arm/uncertainty_estimator_49.hpp"
 
 namespace blocksim {
@@ -18,6 +19,7 @@ void register_arm_blocks(BlockRegistry& r) {
   r.add(blocks::Reference::type());
   r.add(blocks::HighGainObserver::type());
   r.add(blocks::UncertaintyEstimator49::type());
+  r.add(blocks::UncertaintyEstimator46::type());
   r.add(blocks::UncertaintyEstimator45::type());
   r.add(blocks::NmpcLaw::type());
   r.add(blocks::NmpcGeneralLaw::type());

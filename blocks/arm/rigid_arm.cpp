@@ -22,6 +22,9 @@ RigidArm::RigidArm(const Settings& s, std::unique_ptr<model::RigidArmModel> mode
   declare_output("y", k, &RigidArm::calc_y, Feedthrough::none(), "n: joint positions q");
   declare_output("qd", k, &RigidArm::calc_qd, Feedthrough::none(), "n: joint velocities");
   declare_output("x", 2 * k, &RigidArm::calc_x, Feedthrough::none(), "2n: [q; qd]");
+  // The acceleration reads the torques directly: an ideal accelerometer, for the
+  // estimators that need y'' ((46), (61)).
+  declare_output("qdd", k, &RigidArm::calc_qdd, Feedthrough::of({u_, b_}), "n: joint accelerations");
   Eigen::VectorXd x0(2 * k);
   x0 << broadcast(s.q0, k, "one per joint of the model"), broadcast(s.qd0, k, "one per joint of the model");
   declare_state(x0);
@@ -135,6 +138,16 @@ void RigidArm::calc_derivatives(const Context& ctx, Eigen::Ref<Eigen::VectorXd> 
       if (modes[i] == 0) xdot[i] = 0.0;  // a stuck joint does not move
 }
 
+void RigidArm::calc_qdd(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const {
+  if (two_link_) {
+    free_accelerations2(ctx, y.data());
+    return;
+  }
+  Work& w = ctx.scratch(work_);
+  accelerations(ctx, modes_of(ctx, w), w);
+  y = w.qdd;
+}
+
 void RigidArm::calc_jacobian(const Context& ctx, const BlockJacobian& J) const {
   Work& w = ctx.scratch(work_);
   const int* modes = modes_of(ctx, w);
@@ -154,6 +167,9 @@ void RigidArm::calc_jacobian(const Context& ctx, const BlockJacobian& J) const {
   model::forward_dynamics_derivatives(*model_, x.head(k), x.tail(k), w.arm.D, w.qdd, w.slope, modes, w.d,
                                       A.bottomLeftCorner(k, k), A.bottomRightCorner(k, k), Bu.bottomRows(k));
   J.dxdot_du(b_) = Bu;
+  J.dy_dx(3) = A.bottomRows(k);  // qdd is xdot's lower half
+  J.dy_du(3, u_) = Bu.bottomRows(k);
+  J.dy_du(3, b_) = Bu.bottomRows(k);
   J.values(JacobianPart::dy_dx(0)).setOnes();
   J.values(JacobianPart::dy_dx(1)).setOnes();
   J.values(JacobianPart::dy_dx(2)).setOnes();

@@ -6,6 +6,7 @@
 //   outputs: y  (n) joint positions q
 //            qd (n) joint velocities
 //            x  (2n) full state [q; qd]
+//            qdd (n) joint accelerations (an ideal accelerometer; reads u and b directly)
 //   states:  q (n), qd (n); initial values q0, qd0
 //
 //   D(q) qdd + C(q, qd) qd + G(q) + Fr(qd) = u + b                        (eq. 3)
@@ -73,6 +74,7 @@ class RigidArm : public LeafBlock<RigidArm> {
   void calc_y(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const;
   void calc_qd(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const;
   void calc_x(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const;
+  void calc_qdd(const Context& ctx, Eigen::Ref<Eigen::VectorXd> y) const;
 
   std::unique_ptr<model::RigidArmModel> model_;
   const model::TwoLinkModel* two_link_ = nullptr;  // model_ when it is the two-link model and

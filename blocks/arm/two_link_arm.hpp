@@ -7,6 +7,7 @@
 //   outputs: y  (2) joint angles q [rad]
 //            qd (2) joint velocities [rad/s]
 //            x  (4) full state [q; qd]
+//            qdd (2) joint accelerations [rad/s^2] (reads u and b directly)
 //   states:  q (2), qd (2); initial values q0, qd0
 //
 //   D(q) qdd + C(q, qd) qd + G(q) + Fr(qd) = u + b                        (eq. 3)
