@@ -266,7 +266,7 @@ TEST(BlockJacobians, AStuckJointHasZeroRowsAndTheFreeOneMatchesDifferences) {
 // here as differenced by the engine (on its own states and inputs).
 TEST(BlockJacobians, EveryTypeIsAnalyticOrKnownToBeDifferenced) {
   // expression and ode blocks give theirs when the diagram writes them ("jacobian").
-  const std::set<std::string> differenced = {"expression", "ode", "uncertainty_estimator_46"};
+  const std::set<std::string> differenced = {"expression", "ode", "uncertainty_estimator_46", "variable_delay"};
   for (const BlockType* t : registry().types()) {
     // ... and is checked against differences: here, or by the EquationJacobian tests.
     const bool here =

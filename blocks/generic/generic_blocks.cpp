@@ -32,6 +32,7 @@
 #include "blocks/generic/sum.hpp"
 #include "blocks/generic/transfer_function.hpp"
 #include "blocks/generic/transport_delay.hpp"
+#include "blocks/generic/variable_delay.hpp"
 
 namespace blocksim {
 
@@ -62,6 +63,7 @@ void register_generic_blocks(BlockRegistry& r) {
   r.add(blocks::RateLimiter::type());
   r.add(blocks::Backlash::type());
   r.add(blocks::TransportDelay::type());
+  r.add(blocks::VariableDelay::type());
   r.add(blocks::Integrator::type());
   r.add(blocks::StateSpace::type());
   r.add(blocks::TransferFunction::type());

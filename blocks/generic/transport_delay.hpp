@@ -11,6 +11,7 @@
 
 #include <vector>
 
+#include "blocks/generic/delay_history.hpp"
 #include "framework/core/registry.hpp"
 
 namespace blocksim::blocks {
@@ -32,18 +33,11 @@ class TransportDelay final : public Block {
   void calc_jacobian(const Context&, const BlockJacobian&) const override {}
   static BlockType type();
 
-  // The recorded past: times (non-decreasing; a time twice is a jump) and the input's
-  // values, `size` per time, from index `first` on (older ones are dropped in bulk).
-  struct History {
-    std::vector<double> t, u;
-    std::size_t first = 0;
-  };
-
  private:
   double delay_;
   Eigen::VectorXd initial_;
   int u_;
-  ScratchIndex<History> history_;
+  ScratchIndex<DelayHistory> history_;
 };
 
 }  // namespace blocksim::blocks

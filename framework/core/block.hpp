@@ -273,6 +273,10 @@ class Block {
   // The history lives in the block's scratch. Rows are then evaluated on the solver's
   // thread (a writer thread's context has no history).
   virtual double history_delay() const { return 0.0; }
+  // Whether the engine records the block's inputs (a delay with history_delay() > 0 does;
+  // a variable delay, whose delay is an input, returns true with history_delay() 0: its
+  // steps are not capped and its input's jumps are not made breakpoints).
+  virtual bool records_history() const { return history_delay() > 0; }
   virtual void reset_history(const Context& ctx) const;
   // Returns true when the input jumped at t (a second point at t, with other values).
   virtual bool record_history(const Context& ctx, double t) const;

@@ -566,6 +566,7 @@ void RunLoop::history_point(double t, bool start) {
   ctx_.record_history(t, x_.data(), jumped_.data());
   for (std::size_t i = 0; i < blocks.size(); ++i) {
     const double d = diagram_.block(blocks[i]).history_delay();
+    if (d <= 0) continue;  // a variable delay: no breakpoints of its own
     if (start)
       for (int k = 1; k <= 3; ++k) add_breakpoint(t + k * d, seg_);
     else if (jumped_[i])

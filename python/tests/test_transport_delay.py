@@ -129,3 +129,43 @@ def test_continue_refuses_a_diagram_with_a_delay(exe, tmp_path):
     cli(exe, "run", path, "-o", tmp_path / "a", "-q")
     p = cli(exe, "run", path, "--continue", tmp_path / "a", "--t-final", "3", "-o", tmp_path / "b", check=False)
     assert p.returncode != 0 and 'block "d" is a transport delay' in p.stderr, p.stderr
+
+
+def variable(tau_block, u_block, max_delay=1.0, t_final=4.0, **simulation):
+    d = {"name": "vd", "blocks": [u_block, tau_block,
+                                  {"name": "d", "type": "variable_delay",
+                                   "params": {"max_delay": max_delay, "initial": -1.0}}],
+         "connections": [{"from": "u.y", "to": "d.u"}, {"from": "tau.y", "to": "d.tau"}],
+         "log": ["u.y", "tau.y", "d.y"],
+         "simulation": dict({"t_final": t_final, "output_interval": 0.01, "max_step": 0.01}, **simulation)}
+    return blocksim.loads(json.dumps(d)).run()
+
+
+def test_a_variable_delay_of_a_ramp_is_the_ramp_at_t_minus_tau():
+    """u = t, tau = 0.5 + 0.25 sin t: y = t - tau(t) exactly (a line is its own
+    polynomial), and the initial value while t - tau < 0."""
+    r = variable({"name": "tau", "type": "sine", "params": {"amplitude": 0.25, "bias": 0.5}},
+                 {"name": "u", "type": "ramp", "params": {"slope": 1.0}})
+    assert r.complete, r.reason
+    t, tau, y = r.t, r["tau.y"], r["d.y"]
+    late = t - tau >= 0
+    assert np.max(np.abs(y[late] - (t[late] - tau[late]))) < 1e-12
+    assert np.all(y[~late] == -1.0) and np.sum(~late) > 10
+
+
+def test_a_variable_delay_held_at_one_solves_the_dde():
+    """tau = 1 from a constant: x'(t) = -x(t - 1) again, without breakpoints (the engine
+    does not know the delay), to the steps' accuracy."""
+    d = {"name": "vdde", "blocks": [
+        {"name": "x", "type": "integrator", "params": {"x0": 1.0}},
+        {"name": "tau", "type": "constant", "params": {"value": 1.0}},
+        {"name": "d", "type": "variable_delay", "params": {"max_delay": 2.0, "initial": 1.0}},
+        {"name": "g", "type": "gain", "params": {"k": -1.0}}],
+        "connections": [{"from": "x.y", "to": "d.u"}, {"from": "tau.y", "to": "d.tau"}, {"from": "d.y", "to": "g.u"},
+                        {"from": "g.y", "to": "x.u"}],
+        "log": ["x.y"], "simulation": {"t_final": 5.0, "output_interval": 0.01, "max_step": 0.01,
+                                       "rtol": 1e-10, "atol": 1e-12}}
+    r = blocksim.loads(json.dumps(d)).run()
+    assert r.complete, r.reason
+    assert np.max(np.abs(r["x.y"] - [method_of_steps(t) for t in r.t])) < 1e-6
+    assert abs(r["x.y"][np.abs(r.t - 2.0) < 1e-12][0] + 0.5) < 1e-6
