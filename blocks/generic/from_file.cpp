@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <mutex>
 
+#include "blocks/generic/data_file.hpp"
 #include "blocks/generic/interpolation.hpp"
 #include "framework/core/csv_table.hpp"
 #include "framework/core/diagnostics.hpp"
@@ -20,23 +21,8 @@ struct Series {
   Eigen::MatrixXd v;  // a row per time
 };
 
-// The keys a `data` object may have, each a string unless listed in `lists`; `required`
-// ones must be there.
-void check_keys(const nlohmann::json& data, const std::vector<std::string>& allowed,
-                const std::vector<std::string>& required) {
-  std::string names;
-  for (const auto& a : allowed) names += (names.empty() ? "" : ", ") + a;
-  for (const auto& [key, v] : data.items()) {
-    if (std::find(allowed.begin(), allowed.end(), key) == allowed.end())
-      reject_at(data, "/" + key, "is not a key of " + data["type"].get<std::string>() + " data (" + names + ")");
-    if (key != "columns" && !v.is_string()) reject_at(data, "/" + key, "must be a string");
-  }
-  for (const auto& key : required)
-    if (!data.contains(key)) reject_at(data, "/" + key, "must be given");
-}
-
 Series read_csv(const nlohmann::json& data) {
-  check_keys(data, {"type", "file", "time", "columns"}, {"file", "columns"});
+  check_data_object(data, {"csv", "hdf5"}, {"time", "columns"}, {"columns"}, {"columns"});
   const auto& cols = data["columns"];
   if (!cols.is_array() || cols.empty()) reject_at(data, "/columns", "must be a non-empty list of column names");
   for (std::size_t j = 0; j < cols.size(); ++j)
@@ -104,7 +90,7 @@ Eigen::MatrixXd read_dataset(hid_t file, const std::string& path, const std::str
 }
 
 Series read_hdf5(const nlohmann::json& data) {
-  check_keys(data, {"type", "file", "time", "dataset"}, {"file", "dataset"});
+  check_data_object(data, {"csv", "hdf5"}, {"time", "dataset"}, {"dataset"});
   const std::string file = data["file"].get<std::string>();
   try {
     std::error_code ec;
@@ -147,12 +133,8 @@ FromFile::FromFile(const Settings& s)
       clip_(s.extrapolation == "clip"),
       error_(s.extrapolation == "error") {
   const auto& data = s.data;
-  if (!data.contains("type") || !data["type"].is_string())
-    reject_at(data, "/type", "must be given: \"csv\" or \"hdf5\"");
-  if (!data.contains("file") || !data["file"].is_string()) reject_at(data, "/file", "must be given, as a string");
-  const std::string type = data["type"].get<std::string>();
-  if (type != "csv" && type != "hdf5") reject_at(data, "/type", "must be \"csv\" or \"hdf5\"");
-  Series series = type == "csv" ? read_csv(data) : read_hdf5(data);
+  // Each reader checks the object (read_hdf5 refuses a type that is neither).
+  Series series = data.value("type", nlohmann::json()) == "csv" ? read_csv(data) : read_hdf5(data);
   times_ = std::move(series.t);
   values_ = std::move(series.v);
   // Times increase strictly but at a jump (a time twice: left and right values).

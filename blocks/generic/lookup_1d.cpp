@@ -5,6 +5,7 @@
 #include <tuple>
 #include <utility>
 
+#include "blocks/generic/data_file.hpp"
 #include "blocks/generic/interpolation.hpp"
 #include "blocks/generic/table_pieces.hpp"
 #include "framework/core/csv_table.hpp"
@@ -16,13 +17,7 @@ namespace {
 
 // The breakpoints and values of a `table` parameter: two columns of a CSV file.
 std::pair<Eigen::VectorXd, Eigen::VectorXd> read_table(const nlohmann::json& table) {
-  for (const auto& [key, v] : table.items())
-    if (key != "type" && key != "file" && key != "x" && key != "y")
-      reject_at(table, "/" + key, "is not a key of a table (type, file, x, y)");
-  for (const char* key : {"type", "file", "x", "y"})
-    if (!table.contains(key) || !table[key].is_string())
-      reject_at(table, std::string("/") + key, "must be given, as a string");
-  if (table["type"] != "csv") reject_at(table, "/type", "must be \"csv\"");
+  check_data_object(table, {"csv"}, {"x", "y"}, {"x", "y"});
   auto to_vector = [](const std::vector<double>& v) {
     return Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())));
   };

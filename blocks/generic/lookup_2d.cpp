@@ -4,6 +4,7 @@
 #include <cmath>
 #include <tuple>
 
+#include "blocks/generic/data_file.hpp"
 #include "blocks/generic/table_pieces.hpp"
 #include "framework/core/csv_table.hpp"
 #include "framework/core/diagnostics.hpp"
@@ -19,12 +20,7 @@ struct Grid {
 
 // A CSV grid: a corner cell and the y breakpoints, then one row per x breakpoint and its z.
 Grid read_grid(const nlohmann::json& table) {
-  for (const auto& [key, v] : table.items())
-    if (key != "type" && key != "file") reject_at(table, "/" + key, "is not a key of a table (type, file)");
-  for (const char* key : {"type", "file"})
-    if (!table.contains(key) || !table[key].is_string())
-      reject_at(table, std::string("/") + key, "must be given, as a string");
-  if (table["type"] != "csv") reject_at(table, "/type", "must be \"csv\"");
+  check_data_object(table, {"csv"}, {}, {});
   try {
     const CsvTable csv = CsvTable::read(table["file"].get<std::string>(), false);
     if (csv.rows() < 3 || csv.cols() < 3)
