@@ -49,12 +49,9 @@ SavedState read_state_file(const std::string& given, const char* option, const C
   Diagnostics rd;
   if (!read_text_file(file.string(), text, rd, "saved state"))
     throw InputError(std::string(option) + " " + given + ": " + rd.items().front().message);
-  const json j = json::parse(text, nullptr, false);
   Diagnostics diags;
   SavedState s;
-  if (j.is_discarded())
-    diags.error("", "not valid JSON");
-  else if (read_saved_state(j, d, s, diags) && std::string(option) == "--continue" && !j.value("complete", false))
+  if (read_saved_state(text, d, s, diags) && std::string(option) == "--continue" && !s.complete)
     diags.error("/complete", "the run it was saved from did not complete (it stopped at t = " + fmt_number(s.t) +
                                  "): continue from a complete run, or start from it with --initial-state");
   if (!diags.empty()) throw InputError(file.string(), diags);

@@ -37,6 +37,7 @@ bool read_saved_state(const json& j, const CompiledDiagram& d, SavedState& out, 
     diags.error("", "not a saved state (blocksim writes them as final_state.json: \"blocksim_state\" is missing)");
     return false;
   }
+  out.complete = j.value("complete", false);
   if (j["blocksim_state"] != 1) diags.error("/blocksim_state", "version " + j["blocksim_state"].dump() + ", 1 is read");
   if (!j.contains("t") || !j["t"].is_number() || !std::isfinite(j["t"].get<double>()))
     diags.error("/t", "must be a finite number (the time of the state)");
@@ -96,6 +97,15 @@ bool read_saved_state(const json& j, const CompiledDiagram& d, SavedState& out, 
     if (d.find_block(name) < 0)
       diags.error((JsonPath() / "blocks" / name).str(), "block \"" + name + "\" is not in the diagram");
   return diags.size() == before;
+}
+
+bool read_saved_state(const std::string& text, const CompiledDiagram& d, SavedState& out, Diagnostics& diags) {
+  const json j = json::parse(text, nullptr, false);
+  if (j.is_discarded()) {
+    diags.error("", "not valid JSON");
+    return false;
+  }
+  return read_saved_state(j, d, out, diags);
 }
 
 }  // namespace blocksim

@@ -15,6 +15,7 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
+#include <string>
 #include <vector>
 
 #include "framework/core/diagnostics.hpp"
@@ -27,6 +28,7 @@ struct SavedState {
   double t = 0.0;
   Eigen::VectorXd x;       // in the diagram's state layout
   std::vector<int> modes;  // in its mode layout
+  bool complete = false;   // whether the run it was saved from completed
 };
 
 nlohmann::json saved_state_json(const CompiledDiagram& d, double t, const Eigen::VectorXd& x,
@@ -36,5 +38,7 @@ nlohmann::json saved_state_json(const CompiledDiagram& d, double t, const Eigen:
 // unknown, another type, a wrong size, a value that is not a finite number or an integer)
 // go to `diags` at their JSON paths; false then.
 bool read_saved_state(const nlohmann::json& j, const CompiledDiagram& d, SavedState& out, Diagnostics& diags);
+// The same of a saved state's text ("not valid JSON" a problem too).
+bool read_saved_state(const std::string& text, const CompiledDiagram& d, SavedState& out, Diagnostics& diags);
 
 }  // namespace blocksim

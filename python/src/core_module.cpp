@@ -292,13 +292,9 @@ std::shared_ptr<Result> run(Diagram& d, const py::dict& kw, const std::optional<
   SimulationSettings settings = settings_of(d, kw);
   const LoadedDiagram& ld = *d.loaded;
   if (initial_state) {  // a saved state's JSON text (blocksim.Diagram.run reads files and Results)
-    const nlohmann::json j = nlohmann::json::parse(*initial_state, nullptr, false);
     Diagnostics diags;
     auto start = std::make_shared<SavedState>();
-    if (j.is_discarded())
-      diags.error("", "not valid JSON");
-    else
-      read_saved_state(j, *ld.diagram, *start, diags);
+    read_saved_state(*initial_state, *ld.diagram, *start, diags);
     if (!diags.empty()) throw InputError(initial_state_name, diags);
     settings.start = std::move(start);
   }
