@@ -275,8 +275,11 @@ class Block {
   virtual double history_delay() const { return 0.0; }
   // Whether the engine records the block's inputs (a delay with history_delay() > 0 does;
   // a variable delay, whose delay is an input, returns true with history_delay() 0: its
-  // steps are not capped and its input's jumps are not made breakpoints).
+  // input's jumps are not made breakpoints, it finds them with zero crossings of its own).
   virtual bool records_history() const { return history_delay() > 0; }
+  // The longest step the engine may take so that every past time the block reads is
+  // recorded: history_delay() by default; a variable delay's lower bound on its delay.
+  virtual double history_step_limit() const { return history_delay(); }
   virtual void reset_history(const Context& ctx) const;
   // Returns true when the input jumped at t (a second point at t, with other values).
   virtual bool record_history(const Context& ctx, double t) const;

@@ -117,7 +117,7 @@ CompiledDiagram::CompiledDiagram(std::string name, Wiring wiring, const std::vec
   lay_out_signals();
   for (std::size_t b = 0; b < nb; ++b) {
     if (w_.blocks[b]->records_history()) history_blocks_.push_back(static_cast<int>(b));
-    if (const double d = w_.blocks[b]->history_delay(); d > 0)
+    if (const double d = w_.blocks[b]->history_step_limit(); d > 0)
       min_delay_ = min_delay_ > 0 ? std::min(min_delay_, d) : d;
   }
 

@@ -96,8 +96,8 @@ class CompiledDiagram final {
   std::vector<double> breakpoints(double t0, double t1, std::vector<char>* sample_only = nullptr) const;
   // Whether some discrete block has a sample hit at t.
   bool sample_hit_at(double t) const;
-  // The blocks that read their inputs' past (Block::records_history()) and the shortest of
-  // their fixed delays (Block::history_delay(); 0: none).
+  // The blocks that read their inputs' past (Block::records_history()) and the shortest
+  // delay any of them is known to keep (Block::history_step_limit(); 0: none).
   const std::vector<int>& history_blocks() const { return history_blocks_; }
   double min_history_delay() const { return min_delay_; }
 

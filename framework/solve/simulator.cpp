@@ -435,9 +435,10 @@ void RunLoop::initialize() {
     // Steps of at most the shortest delay: t - delay is then in the past the blocks have
     // recorded, at every point a step evaluates.
     if (solver.is_fixed_step() && solver.dt > d * (1 + 1e-12))
-      throw SimulationError("dt = " + fmt_number(solver.dt) + " of the fixed-step " + solver.method +
-                            " solver is longer than the shortest transport delay, " + fmt_number(d) +
-                            " s: a step reads its inputs' past within one delay; choose dt <= " + fmt_number(d));
+      throw SimulationError(
+          "dt = " + fmt_number(solver.dt) + " of the fixed-step " + solver.method +
+          " solver is longer than the shortest delay (a transport delay or a variable delay's min_delay), " +
+          fmt_number(d) + " s: a step reads its inputs' past within one delay; choose dt <= " + fmt_number(d));
     if (!solver.is_fixed_step()) solver.max_step = solver.max_step > 0 ? std::min(solver.max_step, d) : d;
   }
   if (!settings_.state_atol.empty()) solver.atol_per_state = state_tolerances(settings_, diagram_);

@@ -85,7 +85,7 @@ def test_a_loop_closed_through_a_delay_alone_is_a_recurrence():
 def test_a_fixed_step_longer_than_the_delay_is_refused():
     r = dde().run(solver="rk4", dt=2.0)
     assert not r.complete
-    assert "longer than the shortest transport delay, 1 s" in r.reason, r.reason
+    assert "longer than the shortest delay (a transport delay or a variable delay's min_delay), 1 s" in r.reason, r.reason
 
 
 @pytest.mark.parametrize("params,message", [({"delay": 0.0}, "parameter delay must be in (0, 1000000000], got 0"),
@@ -148,7 +148,7 @@ def test_a_variable_delay_of_a_ramp_is_the_ramp_at_t_minus_tau():
                  {"name": "u", "type": "ramp", "params": {"slope": 1.0}})
     assert r.complete, r.reason
     t, tau, y = r.t, r["tau.y"], r["d.y"]
-    late = t - tau >= 0
+    late = (t - tau >= 0) & (r.event != 1)  # the row before the event at t - tau = 0 is -1
     assert np.max(np.abs(y[late] - (t[late] - tau[late]))) < 1e-12
     assert np.all(y[~late] == -1.0) and np.sum(~late) > 10
 
@@ -169,3 +169,44 @@ def test_a_variable_delay_held_at_one_solves_the_dde():
     assert r.complete, r.reason
     assert np.max(np.abs(r["x.y"] - [method_of_steps(t) for t in r.t])) < 1e-6
     assert abs(r["x.y"][np.abs(r.t - 2.0) < 1e-12][0] + 0.5) < 1e-6
+
+
+def test_a_jump_reappears_as_an_event_where_t_minus_tau_reaches_it():
+    """u steps from 0 to 1 at 0.5 and tau = 0.2 + 0.1 t: t - tau = 0.9 t - 0.2 reaches the
+    start at 2/9 (y leaves initial = -1 for u(0) = 0) and the step at 7/9; both are state
+    events located to the root tolerance, with y on each side exactly the value there."""
+    r = variable({"name": "tau", "type": "ramp", "params": {"slope": 0.1, "offset": 0.2}},
+                 {"name": "u", "type": "piecewise_constant", "params": {"initial": 0.0, "times": [0.5],
+                                                                         "values": [[1.0]]}},
+                 t_final=1.5, max_step=0.1)
+    assert r.complete, r.reason
+    assert r.stats["events"]["state_events"] == 2, r.stats["events"]
+    for tj, before, after in [(2 / 9, -1.0, 0.0), (7 / 9, 0.0, 1.0)]:
+        at = np.abs(r.t - tj) < 1e-9
+        assert r["d.y"][at & (r.event == 1)].tolist() == [before], (tj, r.t[at], r.event[at])
+        assert r["d.y"][at & (r.event == 2)].tolist() == [after]
+    t, y = r.t, r["d.y"]
+    assert np.all(y[t < 2 / 9 - 1e-9] == -1.0)
+    assert np.all(y[(t > 2 / 9 + 1e-9) & (t < 7 / 9 - 1e-9)] == 0.0)
+    assert np.all(y[t > 7 / 9 + 1e-9] == 1.0)
+
+
+def test_min_delay_caps_the_steps_and_is_checked_against_max_delay():
+    """With min_delay the solver's steps stay within it (t - tau is always recorded);
+    min_delay above max_delay is refused at its path."""
+    r = variable({"name": "tau", "type": "constant", "params": {"value": 0.3}},
+                 {"name": "u", "type": "sine", "params": {"omega": 3.0}}, max_step=0.0,
+                 t_final=3.0, output_interval=0.5)
+    capped = blocksim.loads(json.dumps({"name": "vd", "blocks": [
+        {"name": "u", "type": "sine", "params": {"omega": 3.0}},
+        {"name": "tau", "type": "constant", "params": {"value": 0.3}},
+        {"name": "d", "type": "variable_delay", "params": {"min_delay": 0.25, "max_delay": 1.0}}],
+        "connections": [{"from": "u.y", "to": "d.u"}, {"from": "tau.y", "to": "d.tau"}],
+        "simulation": {"t_final": 3.0, "output_interval": 0.5}})).run()
+    assert capped.complete and r.complete
+    steps, free = capped.stats["stats"]["steps"], r.stats["stats"]["steps"]
+    assert steps >= 3.0 / 0.25 > free, (steps, free)
+    with pytest.raises(blocksim.DiagramError) as e:
+        blocksim.loads(json.dumps({"name": "bad", "blocks": [
+            {"name": "d", "type": "variable_delay", "params": {"min_delay": 2.0, "max_delay": 1.0}}]}))
+    assert "/blocks/0/params/min_delay" in str(e.value) and "must not be above max_delay" in str(e.value)
