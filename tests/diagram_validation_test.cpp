@@ -298,6 +298,30 @@ TEST(Signals, ListsEveryOutputPortWithItsSizeAndWhetherItIsLogged) {
   EXPECT_NE(cli({"signals", file}).out.find("controller/estimator.eta_hat"), std::string::npos);
 }
 
+// `blocks` shows every type's ports: built from the defaults and, for the parameters
+// without one, their examples. Only from_file needs more (a file) and says so.
+TEST(BlockTypes, EveryBuiltInTypeShowsItsPorts) {
+  auto r = cli({"blocks", "--json"});
+  ASSERT_EQ(r.rc, 0) << r.err;
+  const auto all = nlohmann::json::parse(r.out);
+  ASSERT_GT(all.size(), 40u);
+  for (const auto& t : all) {
+    const std::string name = t["type"];
+    if (name == "from_file") {
+      EXPECT_THAT(t.value("note", ""), ::testing::HasSubstr("missing required parameter \"data\""));
+      continue;
+    }
+    EXPECT_FALSE(t.contains("note")) << name << ": " << t.value("note", "");
+    EXPECT_FALSE(t["states"].is_null()) << name;
+    EXPECT_FALSE(t["outputs"].empty() && t["inputs"].empty()) << name;
+    for (const auto& p : t["params"])
+      if (p["required"].get<bool>()) EXPECT_TRUE(t["ports_for"].contains(p["name"])) << name << "." << p["name"];
+  }
+  r = cli({"blocks", "transport_delay"});
+  EXPECT_THAT(r.out, ::testing::HasSubstr("ports and states for {\"delay\":0.1}:"));
+  EXPECT_THAT(r.out, ::testing::HasSubstr("delay        number in (0, 1000000000], required, e.g. 0.1:"));
+}
+
 // A subsystem file is checked as a subsystem: its exposed inputs are fed by its user, so
 // they are no errors; what its interface names must exist; `blocks FILE` describes it.
 TEST(Subsystems, CheckAndBlocksTreatAFileWithAnInterfaceAsASubsystem) {
@@ -319,7 +343,7 @@ TEST(Subsystems, CheckAndBlocksTreatAFileWithAnInterfaceAsASubsystem) {
   r = cli({"blocks", file, "--json"});
   ASSERT_EQ(r.rc, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
-  EXPECT_EQ(j[0]["states_with_defaults"], 4 + 2) << "the observer's x_hat and the estimator's integral";
+  EXPECT_EQ(j[0]["states"], 4 + 2) << "the observer's x_hat and the estimator's integral";
 
   // An interface naming a port that is not there is an error of the file.
   nlohmann::json bad = nlohmann::json::parse(slurp(file));

@@ -8,6 +8,7 @@ Usage: schema_check.py BLOCKSIM_EXE SOURCE_DIR [PLUGIN...]  (plugins: for exampl
    passes it.
 3. Bad diagrams whose fault the schema can see (wrong keys, types, ranges, unknown block
    types and parameters, text with control characters) fail it.
+4. The example parameters `blocksim blocks` shows each type's ports for pass it.
 Prints one line per file and 'N passed, N failed' at the end; exits 1 on any failure.
 """
 import glob
@@ -73,6 +74,15 @@ for n in SCHEMA_VISIBLE:
         doc = json.load(fh)
     report(not validator.is_valid(doc), "rejected: tests/bad_diagrams/" + n + ".json")
 report(not missing, "every listed bad diagram exists (missing: %s)" % missing)
+
+# 4. Each block type with the parameters `blocks` shows its ports for (the defaults and the
+#    examples of those without one) is a valid block of a diagram.
+types = json.loads(subprocess.run(command[:1] + ["blocks", "--json"] + command[2:], check=True,
+                                  capture_output=True, text=True).stdout)
+for t in (t for t in types if "note" not in t):  # from_file: no file, no example
+    doc = {"name": "example", "blocks": [{"name": "b", "type": t["type"], "params": t["ports_for"]}]}
+    errors = list(validator.iter_errors(doc))
+    report(not errors, "example parameters of " + t["type"] + ("" if not errors else ": " + errors[0].message[:200]))
 
 print("%d passed, %d failed" % (passed, failed))
 sys.exit(1 if failed else 0)

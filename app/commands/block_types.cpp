@@ -18,20 +18,26 @@ void print_block_types(const BlockRegistry& reg, const std::string& only, bool a
     if (!only.empty() && t->name != only) continue;
     json j = {{"type", t->name}, {"description", t->description}, {"origin", t->origin}};
     json params = json::array();
+    json example = json::object();  // the parameters the ports below are for, beyond the defaults
     for (const auto& p : t->params) {
       json pj = {
           {"name", p.name}, {"type", p.describe_type()}, {"description", p.description}, {"schema", param_schema(p)}};
       pj["default"] = p.default_value ? *p.default_value : json(nullptr);
       if (!p.computed_default.empty()) pj["computed_default"] = p.computed_default;
       pj["required"] = p.required();
+      if (p.example_value) {
+        pj["example"] = *p.example_value;
+        example[p.name] = *p.example_value;
+      }
       params.push_back(pj);
     }
     j["params"] = params;
-    // Ports with their sizes for the default parameters.
+    // Ports with their sizes for the default parameters and the examples of those without
+    // a fixed default.
     json inputs = json::array(), outputs = json::array();
     int states = 0;
     try {
-      auto blk = t->make(Params::defaults(t->params));
+      auto blk = t->make(Params::from_json(t->params, example));
       for (int i = 0; i < blk->num_inputs(); ++i) {
         const auto& p = blk->input_port(i);
         inputs.push_back({{"name", p.name}, {"size", p.size}, {"size_rule", p.doc}, {"optional", p.optional}});
@@ -48,8 +54,9 @@ void print_block_types(const BlockRegistry& reg, const std::string& only, bool a
     }
     j["inputs"] = inputs;
     j["outputs"] = outputs;
+    j["ports_for"] = example;
     // null: the block cannot be built without its required parameters (the note says why).
-    j["states_with_defaults"] = j.contains("note") ? json(nullptr) : json(states);
+    j["states"] = j.contains("note") ? json(nullptr) : json(states);
     all.push_back(j);
   }
   print_type_entries(all, as_json, out);
@@ -109,7 +116,8 @@ json describe_subsystem(const DiagramForDrawing& d, const BlockRegistry& reg) {
   j["params"] = params;
   j["inputs"] = inputs;
   j["outputs"] = outputs;
-  j["states_with_defaults"] = states;
+  j["ports_for"] = json::object();
+  j["states"] = states;
   return j;
 }
 
@@ -138,12 +146,14 @@ void print_type_entries(const json& all, bool as_json, std::ostream& out) {
         out << "\n";
       }
     };
+    if (j.contains("note")) out << "  " << j["note"].get<std::string>() << "\n";
+    if (!j["ports_for"].empty()) out << "  ports and states for " << j["ports_for"].dump() << ":\n";
     ports("inputs", j["inputs"]);
     ports("outputs", j["outputs"]);
-    if (j["states_with_defaults"].is_null())
+    if (j["states"].is_null())
       out << "  states: set by its parameters\n";
     else
-      out << "  states: " << j["states_with_defaults"].get<int>() << " (with default parameters)\n";
+      out << "  states: " << j["states"].get<int>() << (j["ports_for"].empty() ? " (with default parameters)\n" : "\n");
     if (!j["params"].empty()) out << "  params:\n";
     for (const auto& p : j["params"]) {
       out << "    " << std::left << std::setw(12) << p["name"].get<std::string>() << " " << p["type"].get<std::string>()
@@ -151,7 +161,8 @@ void print_type_entries(const json& all, bool as_json, std::ostream& out) {
           << (p["required"].get<bool>()        ? std::string("required")
               : p.contains("computed_default") ? "default " + p["computed_default"].get<std::string>()
                                                : "default " + p["default"].dump())
-          << ": " << p["description"].get<std::string>() << "\n";
+          << (p.contains("example") ? ", e.g. " + p["example"].dump() : "") << ": "
+          << p["description"].get<std::string>() << "\n";
     }
     out << "\n";
   }

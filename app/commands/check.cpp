@@ -47,10 +47,9 @@ class CheckCommand final : public Command {
                    "]";
             return s.empty() ? std::string("none") : s;
           };
-          out << f << ": ok as a subsystem (" << d.spec.blocks.size() << " blocks, "
-              << desc["states_with_defaults"].get<int>() << " states; inputs " << ports(desc["inputs"]) << "; outputs "
-              << ports(desc["outputs"]) << "; " << desc["params"].size() << " exposed parameters; `blocksim blocks "
-              << f << "` describes them)\n";
+          out << f << ": ok as a subsystem (" << d.spec.blocks.size() << " blocks, " << desc["states"].get<int>()
+              << " states; inputs " << ports(desc["inputs"]) << "; outputs " << ports(desc["outputs"]) << "; "
+              << desc["params"].size() << " exposed parameters; `blocksim blocks " << f << "` describes them)\n";
           continue;
         }
         Diagnostics pd;

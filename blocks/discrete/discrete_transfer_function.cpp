@@ -14,9 +14,11 @@ DiscreteTransferFunction::DiscreteTransferFunction(const Settings& s) : Discrete
 
 BlockType DiscreteTransferFunction::type() {
   ParamList<Settings> p;
-  p.add(&Settings::num, ParamSpec::vector("num", std::nullopt, "numerator [b0, ..., bm], descending powers of z"));
+  p.add(&Settings::num,
+        ParamSpec::vector("num", std::nullopt, "numerator [b0, ..., bm], descending powers of z").example({0.5}));
   p.add(&Settings::den,
-        ParamSpec::vector("den", std::nullopt, "denominator [a0, ..., an], descending powers of z (n >= m)"));
+        ParamSpec::vector("den", std::nullopt, "denominator [a0, ..., an], descending powers of z (n >= m)")
+            .example({1.0, -0.5}));
   p.add(&Settings::sample_time, sample_time_param());
   return make_block_type<DiscreteTransferFunction>(
       "discrete_transfer_function", "SISO discrete transfer function num(z) / den(z) at each hit, held in between",

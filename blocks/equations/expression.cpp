@@ -10,10 +10,11 @@ const json kStrings = {
 
 void add_equation_params(ParamList<EquationBlock::Settings>& p, bool outputs_required) {
   using S = EquationBlock::Settings;
-  p.add(&S::inputs,
-        ParamSpec::any("inputs", json::object(),
-                       {{"type", "object"}, {"additionalProperties", {{"type", "integer"}, {"minimum", 1}}}},
-                       "input ports, {\"name\": size}; elements read as name[i] (and name when size 1)"));
+  ParamSpec inputs = ParamSpec::any(
+      "inputs", json::object(), {{"type", "object"}, {"additionalProperties", {{"type", "integer"}, {"minimum", 1}}}},
+      "input ports, {\"name\": size}; elements read as name[i] (and name when size 1)");
+  if (outputs_required) inputs.example({{"u", 1}});  // what the example outputs read
+  p.add(&S::inputs, std::move(inputs));
   p.add(&S::constants, ParamSpec::any("constants", json::object(),
                                       {{"type", "object"}, {"additionalProperties", {{"type", "number"}}}},
                                       "named numbers the expressions read, {\"name\": value}"));
@@ -21,11 +22,13 @@ void add_equation_params(ParamList<EquationBlock::Settings>& p, bool outputs_req
                                         "intermediate results in order, \"name = expression\", each readable by the "
                                         "ones after it and by every expression"));
   const json outputs_schema = {{"type", "object"}, {"minProperties", 1}, {"additionalProperties", kStrings}};
-  p.add(&S::outputs, ParamSpec::any("outputs", outputs_required ? std::optional<json>{} : std::optional<json>{json()},
-                                    outputs_schema,
-                                    outputs_required ? "output ports, {\"name\": expression or [one per element]}"
-                                                     : "output ports, {\"name\": expression or [one per element]} "
-                                                       "(default: one port per state vector, the state as is)"));
+  ParamSpec outputs =
+      ParamSpec::any("outputs", outputs_required ? std::optional<json>{} : std::optional<json>{json()}, outputs_schema,
+                     outputs_required ? "output ports, {\"name\": expression or [one per element]}"
+                                      : "output ports, {\"name\": expression or [one per element]} "
+                                        "(default: one port per state vector, the state as is)");
+  if (outputs_required) outputs.example({{"y", "2 * u"}});
+  p.add(&S::outputs, std::move(outputs));
   p.add(&S::jacobian,
         ParamSpec::any("jacobian", json(),
                        {{"type", "object"},

@@ -161,10 +161,12 @@ void Lookup1d::calc_jacobian(const Context& ctx, const BlockJacobian& J) const {
 
 BlockType Lookup1d::type() {
   ParamList<Settings> p;
-  p.add(
-      &Settings::x,
-      ParamSpec::vector("x", std::nullopt, "breakpoints, strictly increasing (at least 2)").defaults_to("the table's"));
-  p.add(&Settings::y, ParamSpec::vector("y", std::nullopt, "the values at the breakpoints").defaults_to("the table's"));
+  p.add(&Settings::x, ParamSpec::vector("x", std::nullopt, "breakpoints, strictly increasing (at least 2)")
+                          .defaults_to("the table's")
+                          .example({0.0, 1.0, 2.0}));
+  p.add(&Settings::y, ParamSpec::vector("y", std::nullopt, "the values at the breakpoints")
+                          .defaults_to("the table's")
+                          .example({0.0, 1.0, 4.0}));
   p.add(&Settings::table,
         ParamSpec::object("table", nlohmann::json::object(),
                           "x and y from two columns of a CSV file with a header row: {\"type\": \"csv\", \"file\": "

@@ -166,12 +166,15 @@ void Lookup2d::calc_jacobian(const Context& ctx, const BlockJacobian& J) const {
 BlockType Lookup2d::type() {
   ParamList<Settings> p;
   p.add(&Settings::x, ParamSpec::vector("x", std::nullopt, "breakpoints along u1, strictly increasing (at least 2)")
-                          .defaults_to("the table's"));
+                          .defaults_to("the table's")
+                          .example({0.0, 1.0}));
   p.add(&Settings::y, ParamSpec::vector("y", std::nullopt, "breakpoints along u2, strictly increasing (at least 2)")
-                          .defaults_to("the table's"));
+                          .defaults_to("the table's")
+                          .example({0.0, 1.0}));
   p.add(&Settings::z,
         ParamSpec::matrix("z", std::nullopt, "the values at the grid's points: a row per x, a column per y")
-            .defaults_to("the table's"));
+            .defaults_to("the table's")
+            .example({{0.0, 1.0}, {1.0, 2.0}}));
   p.add(&Settings::table, ParamSpec::object("table", nlohmann::json::object(),
                                             "x, y and z from a CSV grid: {\"type\": \"csv\", \"file\": \"map.csv\"}, "
                                             "its first row a corner cell and the y breakpoints, each further row an "

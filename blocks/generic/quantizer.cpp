@@ -67,7 +67,8 @@ bool Quantizer::update_modes(const Context& ctx, const int* crossed, Eigen::Ref<
 
 BlockType Quantizer::type() {
   ParamList<Settings> p;
-  p.add(&Settings::interval, ParamSpec::number("interval", std::nullopt, "quantization interval q").positive());
+  p.add(&Settings::interval,
+        ParamSpec::number("interval", std::nullopt, "quantization interval q").positive().example(0.1));
   p.add(&Settings::size, ParamSpec::integer("size", 1, "signal size").at_least(1).at_most(1e6));
   p.add(&Settings::zero_crossings,
         ParamSpec::boolean("zero_crossings", true, "locate the level changes as events (modes)"));

@@ -34,9 +34,11 @@ TransferFunction::TransferFunction(const Settings& s) : StateSpace(state_space(s
 
 BlockType TransferFunction::type() {
   ParamList<Settings> p;
-  p.add(&Settings::num, ParamSpec::vector("num", std::nullopt, "numerator [b0, ..., bm], descending powers of s"));
+  p.add(&Settings::num,
+        ParamSpec::vector("num", std::nullopt, "numerator [b0, ..., bm], descending powers of s").example({1.0}));
   p.add(&Settings::den,
-        ParamSpec::vector("den", std::nullopt, "denominator [a0, ..., an], descending powers of s (n >= m)"));
+        ParamSpec::vector("den", std::nullopt, "denominator [a0, ..., an], descending powers of s (n >= m)")
+            .example({1.0, 1.0}));
   return make_block_type<TransferFunction>("transfer_function",
                                            "SISO transfer function num(s) / den(s), zero initial state", std::move(p),
                                            BlockRole::operator_);

@@ -37,7 +37,8 @@ void TransportDelay::calc_output(int, const Context& ctx, Eigen::Ref<Eigen::Vect
 
 BlockType TransportDelay::type() {
   ParamList<Settings> p;
-  p.add(&Settings::delay, ParamSpec::number("delay", std::nullopt, "the delay tau [s]").positive().at_most(1e9));
+  p.add(&Settings::delay,
+        ParamSpec::number("delay", std::nullopt, "the delay tau [s]").positive().at_most(1e9).example(0.1));
   p.add(&Settings::initial, ParamSpec::vector("initial", 0.0, "the output while t - delay is before the run's start"));
   p.add(&Settings::size,
         ParamSpec::integer("size", 1, "signal size when initial is a number").at_least(1).at_most(1e6));

@@ -109,6 +109,7 @@ BlockType VariableDelay::type() {
             .at_most(1e9));
   p.add(&Settings::max_delay,
         ParamSpec::number("max_delay", std::nullopt, "the longest delay [s] (tau is clipped to it)")
+            .example(1.0)
             .positive()
             .at_most(1e9));
   p.add(&Settings::initial, ParamSpec::vector("initial", 0.0, "the output while t - tau is before the run's start"));

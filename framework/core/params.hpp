@@ -48,6 +48,9 @@ struct ParamSpec {
   std::string computed_default;
   // For Json parameters: the JSON Schema of the value (`blocksim schema`); null: any.
   nlohmann::json json_schema;
+  // A typical value of a parameter without a fixed default: `blocksim blocks` builds the
+  // block from the defaults and these to show its ports, and prints them as the example.
+  std::optional<nlohmann::json> example_value;
 
   // Fluent constructors for the common cases.
   static ParamSpec number(std::string name, std::optional<double> def, std::string doc);
@@ -85,6 +88,10 @@ struct ParamSpec {
   ParamSpec& defaults_to(std::string rule) {
     default_value.reset();
     computed_default = std::move(rule);
+    return *this;
+  }
+  ParamSpec& example(nlohmann::json v) {
+    example_value = std::move(v);
     return *this;
   }
   bool required() const { return !default_value && computed_default.empty(); }

@@ -194,6 +194,7 @@ json param_schema(const ParamSpec& p) {
   }
   s["description"] = p.description + (p.computed_default.empty() ? "" : " (default: " + p.computed_default + ")");
   if (p.default_value) s["default"] = *p.default_value;
+  if (p.example_value) s["examples"] = json::array({*p.example_value});
   return s;
 }
 

@@ -38,7 +38,7 @@ Eigen::VectorXd sized_initial(const Eigen::VectorXd& initial, const Given<int>& 
 }
 
 ParamSpec sample_time_param() {
-  return ParamSpec::vector("sample_time", std::nullopt, "Ts or [Ts, offset] [s]: hits at offset + k Ts");
+  return ParamSpec::vector("sample_time", std::nullopt, "Ts or [Ts, offset] [s]: hits at offset + k Ts").example(0.01);
 }
 
 ParamSpec signal_size_param() {
