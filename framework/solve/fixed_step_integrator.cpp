@@ -1,7 +1,11 @@
 // Fixed-step explicit methods: classical fourth-order Runge-Kutta and explicit Euler.
 //
-// Steps lie on a uniform grid t_seg + k dt from the start of each segment; only the last
-// step before a breakpoint (or t_final) is shortened to land on it. Output times between
+// Steps lie on one uniform grid origin + k dt for the whole run (the run's start, or the
+// grid of the run a continued run continues): a segment that starts between grid points
+// (after an event) takes a short step to the next one, and the last step before a
+// breakpoint is shortened to land on it. Grid times are computed as origin + k dt, never
+// accumulated, so two runs that pass the same grid point step identically from it on:
+// a run continued from a saved state at a grid point equals the one-shot run bit for bit. Output times between
 // grid points are interpolated -- cubic Hermite for RK4 (third order, using the slope at
 // the step's end, which is the next step's first stage and so costs nothing extra), linear
 // for Euler -- so the output interval never changes the steps and the stability of the
@@ -22,7 +26,13 @@ namespace {
 
 class FixedStepIntegrator final : public Integrator {
  public:
-  FixedStepIntegrator(const SolverSettings& s, OdeSystem& sys) : dt_(s.dt), rk4_(s.method == "rk4"), sys_(sys) {
+  FixedStepIntegrator(const SolverSettings& s, OdeSystem& sys)
+      : dt_(s.dt),
+        origin_(s.grid_origin),
+        run_end_(s.run_end),
+        rk4_(s.method == "rk4"),
+        resume_on_grid_(s.resume_on_grid),
+        sys_(sys) {
     const int n = sys.size();
     for (Eigen::VectorXd* v : {&x_, &x_prev_, &f_prev_, &k1_, &k2_, &k3_, &k4_, &tmp_, &trial_}) v->setZero(n);
     nroots_ = sys.num_roots();
@@ -32,11 +42,18 @@ class FixedStepIntegrator final : public Integrator {
   }
 
   void start(double t0, const Eigen::Ref<const Eigen::VectorXd>& x0, double t_stop) override {
+    const bool first = !started_;
     if (started_) ++stats_.restarts;
     started_ = true;
     x_ = x0;
-    t_seg_ = t_prev_ = t_ = t0;
-    k_ = 0;
+    if (std::isnan(origin_)) origin_ = t0;
+    // The grid point at or just before t0; a start within rounding of a grid point is on it
+    // and steps from its grid time -- at a restart only when that is not before t0 (the
+    // right-hand side is not evaluated before a breakpoint it starts after).
+    k_ = static_cast<long>(std::floor((t0 - origin_) / dt_ + 1e-9));
+    const double on = grid(k_);
+    const bool snap = std::abs(on - t0) <= 1e-9 * dt_ && (on >= t0 || (first && resume_on_grid_));
+    t_prev_ = t_ = snap ? on : t0;
     t_stop_ = t_stop;
     k1_valid_ = false;
     root_pending_ = false;
@@ -119,10 +136,12 @@ class FixedStepIntegrator final : public Integrator {
 
   // Takes one grid step; returns true when it stopped at a zero crossing instead.
   bool step() {
-    const double next = t_seg_ + static_cast<double>(k_ + 1) * dt_;
+    const double next = grid(k_ + 1);
     const bool last = next >= t_stop_ - 1e-9 * dt_;
     const double t_end = last ? t_stop_ : next;
-    double h = t_end - t_;
+    // At the run's end within rounding of a grid point, the grid's step (its end reported
+    // as t_final): a continued run goes on from that grid point as the one-shot run does.
+    double h = (last && t_stop_ == run_end_ && std::abs(next - t_stop_) <= 1e-9 * dt_ ? next : t_end) - t_;
     ensure_k1();
     x_prev_ = x_;
     f_prev_ = k1_;
@@ -154,7 +173,7 @@ class FixedStepIntegrator final : public Integrator {
     k1_valid_ = false;
     t_prev_ = t_;
     t_ = root ? t_ + h : t_end;
-    if (!root) ++k_;
+    if (!root && t_end >= next - 1e-9 * dt_) ++k_;  // a step to a breakpoint before the grid point is not one
     ++stats_.steps;
     stats_.last_step = h;
     for (Eigen::Index i = 0; i < x_.size(); ++i)
@@ -167,11 +186,13 @@ class FixedStepIntegrator final : public Integrator {
     return root;
   }
 
-  double dt_;
-  bool rk4_;
+  bool rk4_, resume_on_grid_;
   OdeSystem& sys_;
   bool started_ = false, k1_valid_ = false, root_pending_ = false;
-  double t_ = 0.0, t_prev_ = 0.0, t_seg_ = 0.0, t_stop_ = 0.0;
+  double grid(long k) const { return origin_ + static_cast<double>(k) * dt_; }
+
+  double dt_, origin_, run_end_;
+  double t_ = 0.0, t_prev_ = 0.0, t_stop_ = 0.0;
   long k_ = 0;
   int nroots_ = 0;
   Eigen::VectorXd x_, x_prev_, f_prev_, k1_, k2_, k3_, k4_, tmp_, trial_, g_prev_, g_new_;

@@ -43,6 +43,17 @@ bool read_saved_state(const json& j, const CompiledDiagram& d, SavedState& out, 
     diags.error("/t", "must be a finite number (the time of the state)");
   else
     out.t = j["t"].get<double>();
+  if (const auto g = j.find("step_grid"); g != j.end()) {
+    const auto finite = [&](const char* key) {
+      return g->is_object() && g->contains(key) && (*g)[key].is_number() && std::isfinite((*g)[key].get<double>());
+    };
+    if (!finite("origin") || !finite("dt") || !((*g)["dt"].get<double>() > 0))
+      diags.error("/step_grid", "must be {\"origin\": t, \"dt\": step > 0} (a fixed-step run's steps)");
+    else {
+      out.grid_origin = (*g)["origin"].get<double>();
+      out.grid_dt = (*g)["dt"].get<double>();
+    }
+  }
   if (!j.contains("blocks") || !j["blocks"].is_object()) {
     diags.error("/blocks", "must be an object: block name -> {\"x\", \"modes\"}");
     return false;

@@ -9,12 +9,14 @@
 // digits, so they read back bit for bit:
 //   {"blocksim_state": 1, "diagram": "fig5", "t": 5, "complete": true,
 //    "blocks": {"plant": {"type": "two_link_arm", "x": [...], "modes": [...]}, ...}}
+// and, from a fixed-step run, "step_grid": {"origin": 0, "dt": 1e-4}.
 // Blocks with neither states nor modes are not listed.
 #pragma once
 
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -29,6 +31,9 @@ struct SavedState {
   Eigen::VectorXd x;       // in the diagram's state layout
   std::vector<int> modes;  // in its mode layout
   bool complete = false;   // whether the run it was saved from completed
+  // A fixed-step run's step grid (origin + k dt); NaN when the run was not fixed-step.
+  double grid_origin = std::numeric_limits<double>::quiet_NaN();
+  double grid_dt = std::numeric_limits<double>::quiet_NaN();
 };
 
 nlohmann::json saved_state_json(const CompiledDiagram& d, double t, const Eigen::VectorXd& x,

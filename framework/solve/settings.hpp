@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include <memory>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,18 @@ struct SolverSettings {
   double initial_step = 0.0;  // 0: the solver chooses
   long max_steps = 0;         // internal steps allowed in the whole run (CVODE methods); 0: automatic
   double dt = 1e-4;           // fixed-step methods
+  // Fixed-step methods: the steps lie on grid_origin + k dt (NaN: the run's start), a
+  // segment starting between grid points takes a short step to the next one. A continued
+  // run takes its first run's grid, so that it steps where the one-shot run did.
+  double grid_origin = std::numeric_limits<double>::quiet_NaN();
+  // Where the run ends, set when the run starts: a fixed-step run's last step keeps the
+  // grid's length when it lands within rounding of t_final (a breakpoint gets no such step:
+  // the right-hand side is not evaluated past one).
+  double run_end = std::numeric_limits<double>::quiet_NaN();
+  // Set when the run starts where another run stepped through (a continued run, its start
+  // no breakpoint): the first step starts from the grid time within rounding of it, on
+  // either side, as the other run's did. Restarts at breakpoints start after them.
+  bool resume_on_grid = false;
   // Absolute tolerance per state (CVODE methods), from SimulationSettings::state_atol and
   // the diagram's layout when the run starts; empty: atol for every state.
   std::vector<double> atol_per_state;

@@ -1,6 +1,7 @@
 #include "framework/solve/simulator.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <chrono>
 #include <cmath>
 #include <optional>
@@ -373,6 +374,22 @@ class RunLoop {
   Eigen::VectorXd x_before_;
   std::vector<int> modes_before_;
   bool go_on_ = false;
+  double grid_origin_ = 0.0;  // of the fixed-step methods' steps
+  bool open_end_ = false;     // no breakpoint at t_final
+
+  // Whether a time event or a sample hit lies at t (within the breakpoints' rounding).
+  bool breakpoint_at(double t) const {
+    const double w = 1e-9 * std::max(1.0, std::abs(t));
+    if (diagram_.sample_hit_at(t)) return true;
+    for (double b : diagram_.breakpoints(t - w, t + w))
+      if (std::abs(b - t) <= 1e-12 * std::max(1.0, std::abs(t))) return true;
+    return false;
+  }
+  // The segment end the blocks see: at a breakpoint they read its left limit there; the run
+  // ends at t_final without one when none is there, as a run that goes on passes it.
+  double blocks_end(double end) const {
+    return end == tf_ && open_end_ ? std::numeric_limits<double>::infinity() : end;
+  }
 };
 
 SimulationResult RunLoop::run() {
@@ -442,6 +459,17 @@ void RunLoop::initialize() {
     if (!solver.is_fixed_step()) solver.max_step = solver.max_step > 0 ? std::min(solver.max_step, d) : d;
   }
   if (!settings_.state_atol.empty()) solver.atol_per_state = state_tolerances(settings_, diagram_);
+  // A run from a saved state at its time goes on on its fixed steps' grid (with the same dt),
+  // where the run it continues steps.
+  const SavedState* start = settings_.start.get();
+  if (std::isnan(solver.grid_origin))
+    solver.grid_origin = start && start->t == t0_ && start->grid_dt == solver.dt && std::isfinite(start->grid_origin)
+                             ? start->grid_origin
+                             : t0_;
+  solver.run_end = tf_;
+  if (settings_.start && solver.is_fixed_step()) solver.resume_on_grid = !breakpoint_at(t0_);
+  open_end_ = !breakpoint_at(tf_);
+  grid_origin_ = solver.grid_origin;
   integ_ = make_integrator(solver, ctx_);
   rec.set_integrator(integ_.get());
   seg_start_ = t0_;
@@ -457,12 +485,12 @@ void RunLoop::advance_segment(std::size_t s) {
   Recorder& rec = *rec_;
   seg_ = s;
   if (s == 0) {
-    ctx_.set_segment_end(s < bps_.size() ? bps_[s] : tf_);
+    ctx_.set_segment_end(blocks_end(s < bps_.size() ? bps_[s] : tf_));
     ctx_.update_modes(t0_, x_, nullptr);
     history_point(t0_, true);
   }
   seg_end_ = s < bps_.size() ? bps_[s] : tf_;
-  ctx_.set_segment_end(seg_end_);
+  ctx_.set_segment_end(blocks_end(seg_end_));
   if (s == 0) rec.record(t0_, x_, 0, RowKind::sample);
   if (go_on_)
     integ_->extend(seg_end_);
@@ -499,7 +527,7 @@ void RunLoop::advance_segment(std::size_t s) {
 
 void RunLoop::take_breakpoint(std::size_t s, long k_here, bool hit) {
   Recorder& rec = *rec_;
-  ctx_.set_segment_end(s + 1 < bps_.size() ? bps_[s + 1] : tf_);
+  ctx_.set_segment_end(blocks_end(s + 1 < bps_.size() ? bps_[s + 1] : tf_));
   if (hit) {
     x_before_ = x_;
     std::copy(ctx_.modes().begin(), ctx_.modes().end(), modes_before_.begin());
@@ -617,6 +645,8 @@ void RunLoop::collect_stats() {
   r_.x_final = x_;
   r_.modes_final = ctx_.modes();
   r_.final_state = saved_state_json(diagram_, r_.t_reached, x_, r_.modes_final, r_.complete);
+  if (settings_.solver.is_fixed_step())  // where a continued run's steps go on
+    r_.final_state["step_grid"] = {{"origin", grid_origin_}, {"dt", settings_.solver.dt}};
 }
 
 }  // namespace

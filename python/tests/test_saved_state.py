@@ -54,15 +54,33 @@ def test_a_continued_fixed_step_run_is_the_one_shot_run_bit_for_bit(exe, tmp_pat
     assert state(tmp_path / "one")["blocks"] == state(tmp_path / "b")["blocks"]
 
 
-def test_a_continued_continuous_rk4_run_is_the_one_shot_run_to_rounding(exe, tmp_path):
-    """Without a sample hit at the split the one-shot run steps through it (its steps are
-    aligned with its last event) while the first half's last step ends there: the halves
-    equal the one-shot run to rounding, amplified by the high-gain loop, not bit for bit."""
+# Without a sample hit at the split the one-shot run steps through it; its steps lie on one
+# grid from t = 0 (a step after an event is short, to the next grid point), which the saved
+# state carries, so the continued run steps where the one-shot run did. The splits: grid
+# times whose k dt is the decimal the user gives, rounds above it and rounds below it.
+@pytest.mark.parametrize("dt,k,split,side", [("1e-4", 3000, "0.3", 0), ("1e-4", 3500, "0.35", 1),
+                                             ("3e-4", 1100, "0.33", -1)])
+def test_a_continued_continuous_rk4_run_is_the_one_shot_run_bit_for_bit(exe, tmp_path, dt, k, split, side):
+    assert np.sign(k * float(dt) - float(split)) == side
+    opts = ["--solver", "rk4", "--dt", dt, "--output-interval", "0.01", "-q"]
+    cli(exe, "run", FIG5, "-o", tmp_path / "one", "--t-final", "1", *opts)
+    cli(exe, "run", FIG5, "-o", tmp_path / "a", "--t-final", split, *opts)
+    assert state(tmp_path / "a")["step_grid"] == {"origin": 0, "dt": float(dt)}
+    cli(exe, "run", FIG5, "-o", tmp_path / "b", "--continue", tmp_path / "a", "--t-final", "1", *opts)
+    assert state(tmp_path / "one")["blocks"] == state(tmp_path / "b")["blocks"]
+    one, b = rows_from(tmp_path / "one", float(split)), rows_from(tmp_path / "b", float(split))
+    assert len(one) == len(b) and np.array_equal(one.iloc[:, 2:].values, b.iloc[:, 2:].values)
+
+
+def test_a_split_between_grid_points_is_the_one_shot_run_to_rounding(exe, tmp_path):
+    """A split between grid points ends the first run with a short step the one-shot run
+    does not take: the halves equal it to rounding, amplified by the high-gain loop."""
     opts = ["--solver", "rk4", "--dt", "1e-4", "--output-interval", "0.01", "-q"]
     cli(exe, "run", FIG5, "-o", tmp_path / "one", "--t-final", "0.8", *opts)
-    cli(exe, "run", FIG5, "-o", tmp_path / "a", "--t-final", "0.3", *opts)
+    cli(exe, "run", FIG5, "-o", tmp_path / "a", "--t-final", "0.30004", *opts)
     cli(exe, "run", FIG5, "-o", tmp_path / "b", "--continue", tmp_path / "a", "--t-final", "0.8", *opts)
     one, b = state(tmp_path / "one")["blocks"], state(tmp_path / "b")["blocks"]
+    assert one != b
     for name in ["plant", "controller/observer", "controller/estimator"]:
         x1, x2 = np.array(one[name]["x"]), np.array(b[name]["x"])
         assert np.max(np.abs(x1 - x2)) <= 1e-6 * (1 + np.max(np.abs(x1))), name
@@ -109,6 +127,7 @@ def edited(tmp_path, edit):
      "/blocks/controller~1saturation/modes/0: must be an integer"),
     (lambda s: s["blocks"]["plant"]["x"].__setitem__(1, "a"), "/blocks/plant/x/1: must be a finite number"),
     (lambda s: s.pop("blocksim_state"), "not a saved state"),
+    (lambda s: s.update(step_grid={"origin": 0, "dt": 0}), '/step_grid: must be {"origin": t, "dt": step > 0}'),
 ])
 def test_bad_saved_states_are_named(exe, tmp_path, edit, message):
     cli(exe, "run", FIG5, "-o", tmp_path / "a", "--t-final", "0.05", "-q")
