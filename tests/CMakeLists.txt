@@ -57,6 +57,11 @@ add_test(NAME Schema.ShippedDiagramsPassAndBadOnesFail
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/schema_check.py $<TARGET_FILE:blocksim>
                  ${PROJECT_SOURCE_DIR} $<TARGET_FILE:example_dc_motor_plugin>)
 
+# The generated reference pages (docs/reference/) are what the program prints.
+add_test(NAME Docs.ReferenceIsGenerated
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/reference_check.py $<TARGET_FILE:blocksim>
+                 ${PROJECT_SOURCE_DIR})
+
 # Results files read by the readers users have (Debian's python3-h5py, python3-scipy):
 # every value equal to the CSV's, decimation, and a run killed with SIGKILL.
 add_test(NAME Results.ReadersSeeTheSameBitsAndAKilledRunIsReadable

@@ -12,8 +12,13 @@ namespace blocksim {
 class BlockRegistry;
 struct DiagramForDrawing;
 
-// Prints every type of `reg` (or only the one named `only`).
+// Every type of `reg` (or only the one named `only`): name, description, parameters, and
+// the ports and states of a block made from the defaults and the parameters' examples.
+nlohmann::json describe_block_types(const BlockRegistry& reg, const std::string& only);
+// Prints them.
 void print_block_types(const BlockRegistry& reg, const std::string& only, bool as_json, std::ostream& out);
+// Prints them as the Markdown block reference (docs/reference/blocks.md).
+void print_markdown_reference(const nlohmann::json& all, std::ostream& out);
 
 // A subsystem file described like a block type: its exposed inputs and outputs with the
 // sizes of the inner ports they stand for, its exposed parameters with the inner block's

@@ -21,7 +21,9 @@ class BlocksCommand final : public Command {
  public:
   CLI::App* add_to(CLI::App& app) override {
     CLI::App* sub = app.add_subcommand("blocks", "list block types with their ports and parameters");
-    sub->add_flag("--json", json_, "machine-readable output");
+    CLI::Option* as_json = sub->add_flag("--json", json_, "machine-readable output");
+    sub->add_flag("--markdown", markdown_, "the Markdown block reference (docs/reference/blocks.md)")
+        ->excludes(as_json);
     sub->add_option("type", type_, "show only this block type");
     return sub;
   }
@@ -34,6 +36,7 @@ class BlocksCommand final : public Command {
     std::ostream& out = ctx.out;
     std::ostream& err = ctx.err;
     if (type_.size() > 5 && type_.ends_with(".json")) {  // a subsystem file
+      if (markdown_) throw InputError("--markdown writes the block types' reference; " + type_ + " is a file");
       LoadOptions lo = load_options;
       lo.as_subsystem = true;
       DiagramForDrawing d = load_for_drawing(type_, registry, lo);
@@ -48,12 +51,15 @@ class BlocksCommand final : public Command {
       err << "blocksim blocks: unknown block type \"" << type_ << "\"\n";
       return kExitBadInput;
     }
-    print_block_types(registry, type_, json_, out);
+    if (markdown_)
+      print_markdown_reference(describe_block_types(registry, type_), out);
+    else
+      print_block_types(registry, type_, json_, out);
     return kExitOk;
   }
 
  private:
-  bool json_ = false;
+  bool json_ = false, markdown_ = false;
   std::string type_;
 };
 
