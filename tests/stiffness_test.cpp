@@ -80,6 +80,11 @@ TEST(Stiffness, Figure5sFastPairBelongsToTheObserver) {
   EXPECT_EQ(fastest.blocks.front().first, "controller/observer");
   EXPECT_GT(fastest.blocks.front().second, 0.5) << "most of the participation (the rest is the arm it observes)";
   const std::string text = rep.to_text();
+  // Stiff by the run length (5 s x 1e4 1/s), not by the ratio (under 1e3): the verdict says
+  // which rule decided.
+  EXPECT_THAT(text, ::testing::StartsWith("stiffness: STIFF: spectral radius x run length "));
+  EXPECT_THAT(text, ::testing::HasSubstr(" >= 1e4 (stiffness ratio "));
+  EXPECT_THAT(text, ::testing::HasSubstr(" < 1e3)\n"));
   EXPECT_THAT(text, ::testing::HasSubstr("controller/observer"));
   EXPECT_THAT(text, ::testing::HasSubstr("damping"));
 }
@@ -88,6 +93,8 @@ TEST(Stiffness, HarmonicOscillatorIsNotStiff) {
   LoadedDiagram d = load_text(linear("[[0, 1], [-4, 0]]", "[1, 0]", 10.0));
   const StiffnessReport rep = stiffness_report(*d.diagram, d.spec.simulation, {1.0, 5.0});
   EXPECT_FALSE(rep.stiff);
+  EXPECT_THAT(rep.verdict(), ::testing::MatchesRegex("not stiff: stiffness ratio .* < 1e3 and spectral radius x run "
+                                                     "length .* < 1e4"));
   ASSERT_EQ(rep.points.size(), 2u);
   for (const auto& l : rep.points[0].eigenvalues) {
     EXPECT_NEAR(l.real(), 0.0, 1e-6);

@@ -234,13 +234,27 @@ StiffnessReport stiffness_report(const CompiledDiagram& diagram, const Simulatio
   }
   rep.span = reference.t_final - reference.t_start;
   rep.stiffness_index = rep.spectral_radius * rep.span;
-  rep.stiff = rep.stiffness_ratio >= 1e3 || rep.stiffness_index >= 1e4;
+  rep.stiff = rep.stiffness_ratio >= StiffnessReport::kRatio || rep.stiffness_index >= StiffnessReport::kIndex;
   return rep;
+}
+
+std::string StiffnessReport::verdict() const {
+  const bool by_ratio = stiffness_ratio >= kRatio, by_index = stiffness_index >= kIndex;
+  const std::string ratio = "stiffness ratio " + fmt_number(stiffness_ratio) + (by_ratio ? " >= " : " < ") + "1e3";
+  const std::string index =
+      "spectral radius x run length " + fmt_number(stiffness_index) + (by_index ? " >= " : " < ") + "1e4";
+  if (!stiff) return "not stiff: " + ratio + " and " + index;
+  if (by_ratio && by_index) return "STIFF: " + ratio + " and " + index;
+  return "STIFF: " + (by_ratio ? ratio + " (" + index + ")" : index + " (" + ratio + ")");
 }
 
 nlohmann::json StiffnessReport::to_json() const {
   auto step = [](double h) { return std::isinf(h) ? nlohmann::json(nullptr) : nlohmann::json(h); };
   nlohmann::json j = {{"stiff", stiff},
+                      {"verdict", points.empty() ? "" : verdict()},
+                      {"rule",
+                       "stiff when the stiffness ratio max|Re|/min|Re| >= 1e3 or the spectral radius x the run "
+                       "length >= 1e4"},
                       {"spectral_radius", spectral_radius},
                       {"stiffness_ratio", stiffness_ratio},
                       {"stiffness_index", stiffness_index},
@@ -271,9 +285,9 @@ std::string StiffnessReport::to_text() const {
     os << "\n";
     return os.str();
   }
-  os << "stiffness: " << (stiff ? "STIFF" : "not stiff") << " (stiffness ratio " << fmt_number(stiffness_ratio)
-     << ", spectral radius " << fmt_number(spectral_radius) << " 1/s, spectral radius x run length "
-     << fmt_number(stiffness_index) << ")\n";
+  os << "stiffness: " << verdict() << "\n"
+     << "  (stiff when the stiffness ratio max|Re|/min|Re| >= 1e3 or the spectral radius "
+     << fmt_number(spectral_radius) << " 1/s x the run length " << fmt_number(span) << " s >= 1e4)\n";
   os << "largest stable step: explicit Euler " << fmt_step(euler_step) << ", RK4 " << fmt_step(rk4_step) << "\n";
   for (const auto& p : points) {
     os << "t = " << fmt_number(p.t) << ": rho = " << fmt_number(p.spectral_radius)

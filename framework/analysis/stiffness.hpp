@@ -68,9 +68,12 @@ struct StiffnessReport {
   double euler_step = 0.0, rk4_step = 0.0;  // smallest over the points
   double span = 0.0;                        // t_final - t_start of the run
   double stiffness_index = 0.0;             // spectral radius * span
-  // Stiff: stiffness ratio >= 1e3, or the fastest mode is >= 1e4 times faster than the
-  // run is long (an explicit method would need >= 1e4 steps for stability alone).
-  bool stiff = false;   // (false, and meaningless, without points)
+  // Stiff: stiffness ratio >= kRatio, or the fastest mode is >= kIndex times faster than
+  // the run is long (an explicit method would need >= 1e4 steps for stability alone).
+  static constexpr double kRatio = 1e3, kIndex = 1e4;
+  bool stiff = false;  // (false, and meaningless, without points)
+  // Which side of each threshold decided it: "spectral radius x run length 5e4 >= 1e4".
+  std::string verdict() const;
   std::string failure;  // a reference run that did not reach a point
   nlohmann::json to_json() const;
   std::string to_text() const;
