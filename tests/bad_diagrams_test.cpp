@@ -1,8 +1,9 @@
 // Every file in tests/bad_diagrams/ is a bad diagram paired with the errors it must
 // produce (NAME.err, one expected line fragment per line): `blocksim check` exits 2 and
-// prints each of them.
+// prints each of them (a line "N problem(s)" checks the count).
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <sstream>
 
 #include "app/commands.hpp"
@@ -41,8 +42,9 @@ TEST_P(BadDiagram, CheckReportsTheExpectedErrorsWithExitCode2) {
   for (std::string line; std::getline(expected, line);) {
     if (line.empty()) continue;
     ++lines;
-    // "3:1: ..." follows the file name directly; a JSON path or a message after ": ".
-    const bool position = std::isdigit(static_cast<unsigned char>(line[0]));
+    // "3:1: ..." follows the file name directly; a JSON path, a message or the count of
+    // problems ("1 problem(s)": each said once) after ": ".
+    const bool position = std::regex_search(line, std::regex("^[0-9]+:[0-9]+:"));
     EXPECT_THAT(err.str(), ::testing::HasSubstr(path + (position ? ":" : ": ") + line)) << file;
   }
   EXPECT_GT(lines, 0) << "no expected error for " << file;

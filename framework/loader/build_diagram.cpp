@@ -206,9 +206,14 @@ void DiagramBuilder::connect() {
   Diagnostics& diags = diags_;
   Wiring& w = w_;
   std::map<std::pair<int, int>, std::string> driven_by;  // input -> "from (path)"
+  // A connection with several targets is one connection per target, all with the same
+  // "from": a bad one is said once.
+  std::set<std::pair<std::string, std::string>> bad_from;
   for (const auto& c : spec.connections) {
     PortId src, dst;
-    const bool ok_src = resolve(c.from, true, c.from_at, src);
+    const auto from_key = std::make_pair(c.from_at.describe(), c.from);
+    const bool ok_src = !bad_from.count(from_key) && resolve(c.from, true, c.from_at, src);
+    if (!ok_src) bad_from.insert(from_key);
     const bool ok_dst = resolve(c.to, false, c.to_at, dst);
     if (!ok_src) excused_.push_back(c.to);
     if (!ok_src || !ok_dst) continue;
