@@ -82,7 +82,7 @@ done
 echo "slurm: node $host up ($cpus CPUs)"
 
 spec="$src/sweeps/fig7_robustness_estimator45.json"
-ids=$("$src/examples/slurm/submit.sh" "$spec" "$work/out" 3 "$blocksim") || fail "submit.sh failed"
+ids=$(CPUS=1 "$src/examples/slurm/submit.sh" "$spec" "$work/out" 3 "$blocksim") || fail "submit.sh failed"
 echo "$ids"
 merge=$(echo "$ids" | sed -n 's/.*merge job \([0-9]*\).*/\1/p')
 [ -n "$merge" ] || fail "no merge job id in: $ids"
@@ -96,4 +96,8 @@ grep -q '"merged_from"' "$work/out/sweep.json" || fail "sweep.json is not a merg
 "$blocksim" sweep --spec "$spec" -o "$work/local" -q || fail "local sweep failed"
 cmp "$work/out/summary.csv" "$work/local/summary.csv" || fail "merged summary differs from the local one"
 ls -d "$work"/out/shard-* | wc -l | grep -qx 3 || fail "expected 3 shard folders"
+# The shards ran with the job's CPUs per task (CPUS=1), not a number fixed in the script.
+for f in "$work"/out/shard-*/sweep.json; do
+  grep -q '"jobs": 1,' "$f" || fail "$f: the shard did not take the task's 1 CPU: $(grep '"jobs"' "$f")"
+done
 echo "slurm: job array of 3 shards + merge job: summary equals the local sweep's ($(($(wc -l < "$work/local/summary.csv") - 1)) runs)"

@@ -2,8 +2,10 @@
 // shards and merges, failures as rows, interruption and --resume, and the spec's errors.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <sched.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <numbers>
 
 #include "cli_support.hpp"
@@ -250,6 +252,37 @@ TEST(Sweeps, SummaryIsTheSameBytesWithOneOrTwoJobsAndFromMergedShards) {
   EXPECT_TRUE(info["complete"].get<bool>());
   EXPECT_EQ(info["runs_total"], 12);
   EXPECT_EQ(info["merged_from"].size(), 3u);
+}
+
+// --jobs defaults to the CPUs the process may use: its affinity mask (a Slurm job's, a
+// taskset's), and no more than a Slurm task's SLURM_CPUS_PER_TASK.
+TEST(Sweeps, JobsDefaultToTheCpusTheProcessMayUse) {
+  const fs::path dir = testing::temp_dir("sweep_jobs");
+  const std::string sp = write_case(dir, kSpec).string();
+  auto jobs = [&](const std::string& name) {
+    auto r = cli({"sweep", "--spec", sp, "-o", (dir / name).string(), "-q"});
+    EXPECT_EQ(r.rc, 0) << r.err;
+    return json::parse(slurp(dir / name / "sweep.json"))["jobs"].get<int>();
+  };
+  cpu_set_t all, one;
+  ASSERT_EQ(sched_getaffinity(0, sizeof all, &all), 0);
+  EXPECT_EQ(jobs("all"), CPU_COUNT(&all));
+  CPU_ZERO(&one);
+  for (int c = 0; c < CPU_SETSIZE; ++c)
+    if (CPU_ISSET(c, &all)) {
+      CPU_SET(c, &one);
+      break;
+    }
+  ASSERT_EQ(sched_setaffinity(0, sizeof one, &one), 0);
+  const int pinned = jobs("pinned");
+  ASSERT_EQ(sched_setaffinity(0, sizeof all, &all), 0);
+  EXPECT_EQ(pinned, 1);
+  if (CPU_COUNT(&all) > 1) {
+    ::setenv("SLURM_CPUS_PER_TASK", "1", 1);
+    const int slurm = jobs("slurm");
+    ::unsetenv("SLURM_CPUS_PER_TASK");
+    EXPECT_EQ(slurm, 1);
+  }
 }
 
 TEST(Sweeps, MergeRefusesMissingOrForeignShards) {

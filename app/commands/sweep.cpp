@@ -1,9 +1,12 @@
 // `blocksim sweep` and `blocksim sweep-merge`: the options and what they do (the sweep
 // itself is framework/sweep/).
 #include <CLI/CLI.hpp>
+#include <sched.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <iomanip>
 #include <ostream>
@@ -25,6 +28,21 @@ namespace blocksim {
 namespace fs = std::filesystem;
 
 namespace {
+
+// The CPUs this process may run on: its affinity mask (what a Slurm job, taskset or a
+// container's cpuset grants), and no more than a Slurm task's SLURM_CPUS_PER_TASK.
+int cpus_available() {
+  int n = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (sched_getaffinity(0, sizeof set, &set) == 0) n = std::max(1, CPU_COUNT(&set));
+  if (const char* s = std::getenv("SLURM_CPUS_PER_TASK")) {
+    char* end = nullptr;
+    const long v = std::strtol(s, &end, 10);
+    if (end != s && *end == '\0' && v > 0 && v < n) n = static_cast<int>(v);
+  }
+  return n;
+}
 
 std::string eta_text(double s) {
   std::ostringstream o;
@@ -65,7 +83,11 @@ class SweepCommand final : public Command {
     sweep->add_option("--format,-f", formats_, "with --keep signals: the runs' files, csv, hdf5, mat (commas)")
         ->delimiter(',')
         ->check(CLI::IsMember({"csv", "hdf5", "mat"}));
-    sweep->add_option("--jobs,-j", jobs_, "runs at once (default: every core)")->check(CLI::Range(0, 1024));
+    sweep
+        ->add_option("--jobs,-j", jobs_,
+                     "runs at once (default: the CPUs the process may use: its affinity, a Slurm task's "
+                     "SLURM_CPUS_PER_TASK)")
+        ->check(CLI::Range(0, 1024));
     sweep->add_option("--out,-o", out_, "the sweep's folder (default results/sweep-<diagram name>)");
     sweep->add_option("--shard", shard_,
                       "K/N: run only runs i with i % N == K (0 <= K < N); slurm: K and N from the job "
@@ -114,7 +136,7 @@ class SweepCommand final : public Command {
       opt.diagram = (fs::path(spec.diagram).is_absolute() ? fs::path(spec.diagram) : spec.dir / spec.diagram).string();
     }
     opt.load = load;
-    opt.jobs = jobs_ > 0 ? jobs_ : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    opt.jobs = jobs_ > 0 ? jobs_ : cpus_available();
     if (!shard_.empty()) std::tie(opt.shard_index, opt.shard_count) = parse_shard(shard_);
     opt.out = out_.empty() ? fs::path("results") / ("sweep-" + fs::path(opt.diagram).stem().string()) : fs::path(out_);
     opt.resume = resume_;
