@@ -482,13 +482,17 @@ void SweepPlotter::plot_against(const Metric& m, int x) {
   // worst[element][x][line]: the value largest in magnitude over everything else
   std::vector<std::vector<std::vector<double>>> worst(
       m.cols.size(), std::vector<std::vector<double>>(xs.size(), std::vector<double>(ls.size(), std::nan(""))));
+  std::vector<long> failed(xs.size(), 0);  // failed runs at each x (they have no metrics)
   for (const auto& r : t.rows) {
-    if (!ok(r)) continue;
     const double xv = field_number(r[static_cast<std::size_t>(xcol)]);
     const double lv = lcol >= 0 ? field_number(r[static_cast<std::size_t>(lcol)]) : 0.0;
     const auto xi = std::find(xs.begin(), xs.end(), xv) - xs.begin();
     const auto li = std::find(ls.begin(), ls.end(), lv) - ls.begin();
     if (xi >= static_cast<long>(xs.size()) || li >= static_cast<long>(ls.size())) continue;
+    if (!ok(r)) {
+      ++failed[static_cast<std::size_t>(xi)];
+      continue;
+    }
     for (std::size_t e = 0; e < m.cols.size(); ++e) {
       const double v = field_number(r[static_cast<std::size_t>(m.cols[e])]);
       double& w = worst[e][static_cast<std::size_t>(xi)][static_cast<std::size_t>(li)];
@@ -497,20 +501,37 @@ void SweepPlotter::plot_against(const Metric& m, int x) {
   }
   const std::string base = "sweep_" + file_part(m.name) + "_vs_" + file_part(xa.name);
   const fs::path data = pdir / (base + ".csv"), png = pdir / (base + ".png");
-  std::ostringstream d;  // x, then per element the lines' values
+  std::ostringstream d;  // x, then per element the lines' values, then the failed runs
   for (std::size_t i = 0; i < xs.size(); ++i) {
     d << number17(xs[i]);
     for (const auto& el : worst)
       for (double w : el[i]) d << "," << (std::isnan(w) ? std::string() : number17(w));
-    d << "\n";
+    d << "," << failed[i] << "\n";
   }
+  // Failed runs are marked where they are: a red label at their x, near each panel's foot.
+  std::ostringstream marks;
+  long failed_total = 0;
+  for (std::size_t i = 0; i < xs.size(); ++i)
+    if (failed[i] > 0) {
+      failed_total += failed[i];
+      marks << "set label " << gnuplot_string("x " + std::to_string(failed[i]) + " failed") << " at first "
+            << number17(xs[i]) << ", graph 0.06 center textcolor rgb '#d62728' front\n";
+    }
   write_file_atomically(data, d.str());
-  begin_figure(
-      png, m,
-      m.name + " against " + xa.name + (others ? " (largest in magnitude over the other axes and samples)" : ""));
+  begin_figure(png, m,
+               m.name + " against " + xa.name +
+                   (others ? " (largest in magnitude over the other axes and samples)" : "") +
+                   (failed_total > 0 ? ", " + std::to_string(failed_total) + " failed run(s) marked" : ""));
+  // Every grid value on the axis, those of failed runs too (autoscaling sees only the data).
+  const auto [x_lo, x_hi] = std::minmax_element(xs.begin(), xs.end());
+  if (*x_lo < *x_hi) {
+    const double pad = 0.04 * (*x_hi - *x_lo);
+    gp << "set xrange [" << number17(*x_lo - pad) << ":" << number17(*x_hi + pad) << "]\n";
+  }
   for (std::size_t e = 0; e < m.cols.size(); ++e) {
     const std::string& col = t.columns[static_cast<std::size_t>(m.cols[e])];
-    gp << (e + 1 == m.cols.size() ? "set xlabel " + gnuplot_string(label_text(xa.name)) : std::string("unset xlabel"))
+    gp << marks.str()
+       << (e + 1 == m.cols.size() ? "set xlabel " + gnuplot_string(label_text(xa.name)) : std::string("unset xlabel"))
        << "\nset ylabel " << gnuplot_string(label_text(col)) << "\nplot ";
     for (std::size_t l = 0; l < ls.size(); ++l)
       gp << (l ? ", " : "") << gnuplot_string(abs_path(data)) << " using 1:" << 2 + e * ls.size() + l
@@ -519,9 +540,9 @@ void SweepPlotter::plot_against(const Metric& m, int x) {
          << gnuplot_string(line_axis >= 0 && e == 0 ? label_text(spec.grid[static_cast<std::size_t>(line_axis)].name +
                                                                  " = " + (std::ostringstream() << ls[l]).str())
                                                     : std::string());
-    gp << "\n";
+    gp << "\nunset label\n";
   }
-  gp << "unset multiplot\nset output\n";
+  gp << "unset multiplot\nset output\nset autoscale x\n";
   figures_.push_back(png);
 }
 
@@ -532,6 +553,8 @@ void SweepPlotter::plot_histogram(const Metric& m) {
   const std::string base = "sweep_" + file_part(m.name) + "_histogram";
   const fs::path png = pdir / (base + ".png");
   std::ostringstream panels;
+  long failed = 0;
+  for (const auto& r : t.rows) failed += ok(r) ? 0 : 1;
   for (std::size_t e = 0; e < m.cols.size(); ++e) {
     std::vector<double> v;
     for (const auto& r : t.rows)
@@ -560,7 +583,9 @@ void SweepPlotter::plot_histogram(const Metric& m) {
            << "set boxwidth " << number17(width * 0.9) << "\nplot " << gnuplot_string(abs_path(data))
            << " using 1:2 with boxes lc rgb '" << kPalette[0] << "' notitle\n";
   }
-  begin_figure(png, m, m.name + " over " + std::to_string(t.rows.size()) + " runs");
+  begin_figure(png, m,
+               m.name + " over " + std::to_string(t.rows.size() - static_cast<std::size_t>(failed)) + " runs" +
+                   (failed > 0 ? " (" + std::to_string(failed) + " failed, without a value)" : ""));
   gp << panels.str() << "unset multiplot\nset output\nset style fill empty\n";
   figures_.push_back(png);
 }

@@ -55,7 +55,8 @@ std::vector<std::filesystem::path> make_comparison_plots(const Comparison& c, co
 std::filesystem::path make_bode_plot(const std::filesystem::path& csv, const std::vector<std::string>& pairs,
                                      const std::filesystem::path& out_dir);
 
-// A sweep's plots, from its summary.csv (failed runs left out): each metric against each
+// A sweep's plots, from its summary.csv (failed runs have no values: they are marked at
+// their x, "x 2 failed", and counted in the titles): each metric against each
 // grid axis with more than one value (the value largest in magnitude over the other axes and samples,
 // one line per value of a second grid axis), and a histogram of each metric when the sweep
 // has random axes; a metric of several elements has a panel per element. sweep_<metric>_vs_<axis>.png /

@@ -348,6 +348,17 @@ TEST(Sweeps, AFailedRunIsARowWithItsReasonAndTheOthersGoOn) {
   EXPECT_EQ(t.rows[2][ok], "1");
   EXPECT_EQ(t.rows[2][why], "");
   EXPECT_NEAR(std::stod(t.rows[2][peak]), 2.0, 1e-3);
+
+  // The plots mark the failed runs where they are, and the data says how many.
+  r = cli({"sweep", "--spec", spec.string(), "-o", (dir / "p").string(), "-q", "--plot"});
+  ASSERT_EQ(r.rc, 0) << r.err;
+  const std::string gp = slurp(dir / "p" / "plots" / "sweep_plots.gp");
+  EXPECT_THAT(gp, HasSubstr("set label 'x 1 failed' at first -1, graph 0.06"));
+  EXPECT_THAT(gp, HasSubstr("set label 'x 1 failed' at first 20, graph 0.06"));
+  EXPECT_THAT(gp, Not(HasSubstr("at first 100000,")));
+  EXPECT_THAT(gp, HasSubstr("2 failed run(s) marked"));
+  EXPECT_EQ(slurp(dir / "p" / "plots" / "sweep_peak_vs_simulation_max_steps.csv"),
+            "-1,,1\n20,,1\n100000," + t.rows[2][peak] + ",0\n");
 }
 
 TEST(Sweeps, AStoppedSweepKeepsItsFinishedRowsAndResumeCompletesTheSameSummary) {
