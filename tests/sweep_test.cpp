@@ -285,6 +285,40 @@ TEST(Sweeps, JobsDefaultToTheCpusTheProcessMayUse) {
   }
 }
 
+// --metric gives a command-line sweep the spec's metrics: the same columns and values as
+// the spec with them, its mistakes named at the option.
+TEST(Sweeps, MetricsFromTheCommandLineAreTheSpecsMetrics) {
+  const fs::path dir = testing::temp_dir("sweep_metric_option");
+  const std::string spec = write_case(dir, json::parse(R"({
+    "grid": {"wave.amplitude": [1, 3]},
+    "metrics": [{"name": "peak", "kind": "max_abs", "signal": "wave.y[0]", "window": [0.3, 0.5]},
+                {"name": "d1", "kind": "at", "signal": "decay.y[0]", "time": 1}]})"))
+                               .string();
+  auto a = cli({"sweep", "--spec", spec, "-o", (dir / "a").string(), "-q"});
+  ASSERT_EQ(a.rc, 0) << a.err;
+  const std::string d = (dir / "d.json").string();
+  auto b = cli({"sweep", d, "--grid", "wave.amplitude=1,3", "--metric", "peak=max_abs:wave.y[0],window=0.3:0.5",
+                "--metric", "d1=at:decay.y[0],time=1", "-o", (dir / "b").string(), "-q"});
+  ASSERT_EQ(b.rc, 0) << b.err;
+  EXPECT_EQ(slurp(dir / "a" / "summary.csv"), slurp(dir / "b" / "summary.csv"));
+  const SummaryTable t = read_summary_table(dir / "b" / "summary.csv");
+  ASSERT_EQ(t.rows.size(), 2u);
+  // On [0.3, 0.5] the largest |3 sin(2 pi t)| is at 0.3 (a row).
+  EXPECT_NEAR(std::stod(t.rows[1][t.column("peak")]), 3 * std::sin(0.6 * std::numbers::pi), 1e-6);
+  EXPECT_NEAR(std::stod(t.rows[1][t.column("d1")]), std::exp(-1.0), 1e-8);
+  for (const auto& [arg, message] : std::vector<std::pair<std::string, std::string>>{
+           {"e=maxabs:wave.y[0]", "--metric e=maxabs:wave.y[0]/kind: expected one of max_abs"},
+           {"e=at:wave.y[0]", "--metric e=at:wave.y[0]: a metric of kind \"at\" needs \"time\""},
+           {"e=max:wave.y[0],windw=0:1", "unknown metric key \"windw\" (did you mean \"window\"?)"},
+           {"e=max:wave.y[0],window=1", "--metric e=max:wave.y[0],window=1: a window is window=FROM:TO"},
+           {"e=max:wave.yy", "the diagram has no logged signal \"wave.yy\""},
+           {"e=max", "--metric e=max: expected NAME=KIND:SIGNAL"}}) {
+    auto r = cli({"sweep", d, "--grid", "wave.amplitude=1", "--metric", arg, "-o", (dir / "c").string(), "-q"});
+    EXPECT_EQ(r.rc, 2) << arg;
+    EXPECT_THAT(r.err, HasSubstr(message)) << arg;
+  }
+}
+
 TEST(Sweeps, MergeRefusesMissingOrForeignShards) {
   const fs::path dir = testing::temp_dir("sweep_merge_bad");
   const fs::path spec = write_case(dir, kSpec);

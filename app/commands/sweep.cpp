@@ -73,6 +73,11 @@ class SweepCommand final : public Command {
             "--random", random_,
             "a random axis NAME=uniform:LOW:HIGH, NAME=normal:MEAN:STD or NAME=lognormal:MU:SIGMA (repeatable)")
         ->allow_extra_args(false);
+    sweep
+        ->add_option("--metric", metrics_,
+                     "a summary column NAME=KIND:SIGNAL[,window=FROM:TO][,time=T][,band=B][,target=X]; KIND: "
+                     "max_abs, max, min, mean, rms, at, final, settling_time (repeatable; added to the spec's)")
+        ->allow_extra_args(false);
     sweep->add_option("--samples", samples_, "runs per grid point (random axes need it)")
         ->check(CLI::Range(1L, kMaxSweepRuns));
     sweep->add_option("--seed", seed_, "seed of the random axes (run i draws from a stream of (seed, i): default 0)")
@@ -114,6 +119,7 @@ class SweepCommand final : public Command {
     }
     for (const auto& g : grid_) spec.grid.push_back(parse_grid_option(g));
     for (const auto& r : random_) spec.random.push_back(parse_random_option(r));
+    for (const auto& m : metrics_) spec.metrics.push_back(parse_metric_option(m));
     if (samples_) {
       spec.samples = *samples_;
       spec.samples_given = true;
@@ -197,7 +203,7 @@ class SweepCommand final : public Command {
   std::string diagram_, spec_file_, out_, shard_;
   int jobs_ = 0;
   bool resume_ = false, quiet_ = false, progress_ = false, plot_ = false;
-  std::vector<std::string> grid_, random_, formats_;
+  std::vector<std::string> grid_, random_, metrics_, formats_;
   std::optional<long> samples_;
   std::optional<std::uint64_t> seed_;
   std::optional<std::string> keep_;

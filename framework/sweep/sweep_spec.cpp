@@ -563,6 +563,33 @@ SweepAxis parse_grid_option(const std::string& arg) {
   return a;
 }
 
+MetricSpec parse_metric_option(const std::string& arg) {
+  const char* form = "NAME=KIND:SIGNAL[,window=FROM:TO][,time=T][,band=B][,target=X]";
+  const auto [name, v] = name_value(arg, "--metric", form);
+  const auto parts = split(v, ',');
+  const auto kind_signal = split(parts.front(), ':');
+  if (kind_signal.size() != 2) throw InputError("--metric " + arg + ": expected " + form);
+  json j = {{"kind", kind_signal[0]}, {"signal", kind_signal[1]}};
+  for (std::size_t i = 1; i < parts.size(); ++i) {
+    const auto [key, value] = name_value(parts[i], "--metric", form);
+    if (key == "window") {
+      const auto w = split(value, ':');
+      if (w.size() != 2) throw InputError("--metric " + arg + ": a window is window=FROM:TO");
+      j["window"] = {option_number(w[0], arg, "--metric"), option_number(w[1], arg, "--metric")};
+    } else if (key == "time" || key == "band" || key == "target") {
+      j[key] = option_number(value, arg, "--metric");
+    } else {
+      j[key] = value;  // named as unknown by read_metric
+    }
+  }
+  // The spec's own checks, with the option as the place.
+  Diagnostics d;
+  MetricSpec m;
+  const bool ok = read_metric(name, j, JsonPath::raw("--metric " + arg), m, d);
+  if (!ok || !d.empty()) throw InputError("sweep", d);
+  return m;
+}
+
 SweepAxis parse_random_option(const std::string& arg) {
   const auto [name, v] =
       name_value(arg, "--random", "NAME=uniform:LOW:HIGH, NAME=normal:MEAN:STD or NAME=lognormal:MU:SIGMA");

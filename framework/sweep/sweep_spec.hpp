@@ -105,6 +105,9 @@ SweepSpec parse_sweep_spec(const nlohmann::json& j, const std::string& file, Dia
 // "NAME=normal:MEAN:STD", "NAME=lognormal:MU:SIGMA" (random). Throw InputError.
 SweepAxis parse_grid_option(const std::string& arg);
 SweepAxis parse_random_option(const std::string& arg);
+// --metric NAME=KIND:SIGNAL[,window=FROM:TO][,time=T][,band=B][,target=X]: a metric as the
+// spec's "metrics" give it, checked the same way (InputError naming the option).
+MetricSpec parse_metric_option(const std::string& arg);
 // Checks the spec as a whole after options were added (names unique, samples with random
 // axes, the number of runs); problems go to diags.
 void check_sweep_spec(const SweepSpec& spec, Diagnostics& diags);
