@@ -311,7 +311,7 @@ TEST(Sweeps, MetricsFromTheCommandLineAreTheSpecsMetrics) {
            {"e=at:wave.y[0]", "--metric e=at:wave.y[0]: a metric of kind \"at\" needs \"time\""},
            {"e=max:wave.y[0],windw=0:1", "unknown metric key \"windw\" (did you mean \"window\"?)"},
            {"e=max:wave.y[0],window=1", "--metric e=max:wave.y[0],window=1: a window is window=FROM:TO"},
-           {"e=max:wave.yy", "the diagram has no logged signal \"wave.yy\""},
+           {"e=max:wave.yy", "metric \"e\": the diagram has no signal \"wave.yy\""},
            {"e=max", "--metric e=max: expected NAME=KIND:SIGNAL"}}) {
     auto r = cli({"sweep", d, "--grid", "wave.amplitude=1", "--metric", arg, "-o", (dir / "c").string(), "-q"});
     EXPECT_EQ(r.rc, 2) << arg;
@@ -454,6 +454,23 @@ TEST(Sweeps, BadNamesAndSignalsStopTheSweepBeforeAnyRun) {
   r = cli({"sweep", (dir / "d.json").string(), "-o", (dir / "o").string()});
   EXPECT_EQ(r.rc, kExitBadInput);
   EXPECT_THAT(r.err, HasSubstr("no axis"));
+
+  // Every problem of a spec at once, as for diagrams: a bad kind (the spec alone), a bad
+  // signal and a bad axis (the diagram shows them), a duplicate name (the spec's checks).
+  spec = write_case(dir, json::parse(R"({"grid": [{"name": "a", "param": "wave.amplitud", "values": [1]},
+                                                  {"name": "b", "param": "wave.bias", "values": [0, 1]}],
+    "metrics": [{"name": "k", "kind": "maxabs", "signal": "wave.y"},
+                {"name": "s", "kind": "max", "signal": "wave.yy"},
+                {"name": "b", "kind": "final", "signal": "wave.y"}]})"));
+  r = cli({"sweep", "--spec", spec.string(), "-o", (dir / "o").string()});
+  EXPECT_EQ(r.rc, kExitBadInput);
+  const std::string at = spec.string() + ": ";
+  EXPECT_THAT(r.err, HasSubstr(at + "/metrics/0/kind: expected one of"));
+  EXPECT_THAT(r.err, HasSubstr(at + "/metrics/1: metric \"s\": the diagram has no signal \"wave.yy\""));
+  EXPECT_THAT(r.err, HasSubstr(at + "/grid/0: axis \"a\": the diagram loads with none of"));
+  EXPECT_THAT(r.err, HasSubstr("the column name \"b\" is used twice"));
+  EXPECT_THAT(r.err, Not(HasSubstr("/grid/1:")));  // the good axis
+  EXPECT_FALSE(fs::exists(dir / "o" / "summary.csv"));
 }
 
 TEST(Sweeps, KeepSignalsWritesEveryRunsFolderWithTheSameValues) {

@@ -112,10 +112,12 @@ class SweepCommand final : public Command {
     std::ostream& out = ctx.out;
     std::ostream& err = ctx.err;
     SweepSpec spec;
+    // The spec's problems are gathered and reported with those the diagram shows, all at
+    // once; a spec that is not even a JSON object stops here.
+    Diagnostics problems;
     if (!spec_file_.empty()) {
-      Diagnostics d;
-      spec = read_sweep_spec(spec_file_, d);
-      if (!d.empty()) throw InputError(spec_file_, d);
+      spec = read_sweep_spec(spec_file_, problems);
+      if (!problems.empty() && problems.items().front().path.empty()) throw InputError(spec_file_, problems);
     }
     for (const auto& g : grid_) spec.grid.push_back(parse_grid_option(g));
     for (const auto& r : random_) spec.random.push_back(parse_random_option(r));
@@ -130,14 +132,13 @@ class SweepCommand final : public Command {
       if (!spec.keep_signals) throw InputError("--format: the runs' files are written with --keep signals only");
       spec.formats = formats_;
     }
-    {
-      Diagnostics d;
-      check_sweep_spec(spec, d);
-      if (!d.empty()) throw InputError(spec_file_.empty() ? "sweep" : spec_file_, d);
-    }
+    check_sweep_spec(spec, problems);
     SweepOptions opt;
+    opt.problems = problems;
     opt.diagram = diagram_;
     if (opt.diagram.empty()) {
+      if (spec.diagram.empty() && !problems.empty())
+        throw InputError(spec_file_.empty() ? "sweep" : spec_file_, problems);
       if (spec.diagram.empty()) throw InputError("sweep: give the diagram file (or \"diagram\" in the spec)");
       opt.diagram = (fs::path(spec.diagram).is_absolute() ? fs::path(spec.diagram) : spec.dir / spec.diagram).string();
     }

@@ -26,6 +26,15 @@ std::vector<int> signal_columns(const std::string& signal, const std::vector<std
 
 }  // namespace
 
+void check_metric_signals(const std::vector<MetricSpec>& metrics, const std::vector<std::string>& columns,
+                          Diagnostics& diags) {
+  for (const auto& m : metrics)
+    if (signal_columns(m.signal, columns).empty())
+      diags.error(m.where, "metric \"" + m.name + "\": the diagram has no signal \"" + m.signal +
+                               "\" (`blocksim signals DIAGRAM` lists the logged ones; an element is block.port[i], "
+                               "from 0)");
+}
+
 std::vector<std::string> metric_columns(const std::vector<MetricSpec>& metrics,
                                         const std::vector<std::string>& columns) {
   std::vector<std::string> out;

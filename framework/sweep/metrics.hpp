@@ -26,6 +26,10 @@
 
 namespace blocksim {
 
+// Each metric whose signal is not among `columns` (or has no such element), named at its
+// place in the spec.
+void check_metric_signals(const std::vector<MetricSpec>& metrics, const std::vector<std::string>& columns,
+                          Diagnostics& diags);
 // The summary's metric columns of `metrics` for a diagram logging `columns`; throws
 // InputError naming the metric when a signal is not logged or has no such element.
 std::vector<std::string> metric_columns(const std::vector<MetricSpec>& metrics,

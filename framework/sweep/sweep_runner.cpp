@@ -17,6 +17,7 @@
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <system_error>
@@ -291,7 +292,7 @@ namespace {
 class SweepRun {
  public:
   SweepRun(const SweepSpec& spec, const BlockRegistry& registry, const SweepOptions& opt)
-      : spec_(spec), registry_(registry), opt_(opt), t0_(std::chrono::steady_clock::now()) {
+      : spec_(spec), registry_(registry), opt_(opt), problems_(opt.problems), t0_(std::chrono::steady_clock::now()) {
     out_.runs_total = spec.total_runs();
   }
 
@@ -322,7 +323,8 @@ class SweepRun {
   // (a grid axis: one of its first ten; a random axis: its distribution's centre). A value
   // a block refuses is that run's failure, not the sweep's; a name no value can make
   // work stops the sweep before it starts.
-  void check_axes() const;
+  void check_axes();
+  std::string spec_name() const { return spec_.file.empty() ? std::string("sweep") : spec_.file; }
   void choose_columns();
   // The folder: locked, sweep.json first (incomplete), the rows kept from before (--resume)
   // read back, the files opened for appending rows as they come.
@@ -342,6 +344,7 @@ class SweepRun {
   const SweepSpec& spec_;
   const BlockRegistry& registry_;
   const SweepOptions& opt_;
+  Diagnostics problems_;  // of the spec: the options' and those the diagram shows
   const std::chrono::steady_clock::time_point t0_;
   SweepOutcome out_;
   LoadOptions base_;
@@ -372,8 +375,17 @@ void SweepRun::load_base() {
   base.set.insert(base.set.end(), opt.load.set.begin(), opt.load.set.end());
   Diagnostics diags;
   DiagramSpec written = read_diagram_file(opt.diagram, diags, base.file_cache.get());
-  if (!diags.empty()) throw InputError(opt.diagram, diags);
-  LoadedDiagram probe = load_diagram(opt.diagram, registry_, base);
+  // The spec's own problems first when the diagram does not load either.
+  if (!diags.empty()) throw problems_.empty() ? InputError(opt.diagram, diags) : InputError(spec_name(), problems_);
+  std::optional<LoadedDiagram> loaded;
+  try {
+    loaded.emplace(load_diagram(opt.diagram, registry_, base));
+  } catch (const InputError&) {
+    if (!problems_.empty()) throw InputError(spec_name(), problems_);
+    throw;
+  }
+  const LoadedDiagram& probe = *loaded;
+  std::set<std::string> bad_signals;
   {  // the metrics' signals, among every output of the diagram (they are logged for them)
     std::vector<std::string> every;
     const CompiledDiagram& cd = *probe.diagram;
@@ -381,10 +393,10 @@ void SweepRun::load_base() {
       for (int i = 0; i < cd.block(b).num_outputs(); ++i)
         for (int e = 0; e < cd.block(b).output_port(i).size; ++e)
           every.push_back(cd.block_name(b) + "." + cd.block(b).output_port(i).name + "[" + std::to_string(e) + "]");
-    try {
-      metric_columns(spec.metrics, every);
-    } catch (const InputError& e) {
-      throw InputError((spec.file.empty() ? std::string("sweep") : spec.file) + ": " + e.what() + "\n");
+    for (const auto& m : spec.metrics) {
+      const std::size_t before = problems_.size();
+      check_metric_signals({m}, every, problems_);
+      if (problems_.size() > before) bad_signals.insert(m.signal);  // not logged: the axes are checked without it
     }
   }
   {
@@ -398,13 +410,14 @@ void SweepRun::load_base() {
     if (!spec.keep_signals || !written.log.empty())
       for (const auto& m : spec.metrics) {
         const std::string port = m.signal.substr(0, m.signal.find('['));
-        if (have.insert(port).second) logs.push_back(LogSpec{port, Origin(JsonPath::raw(m.where)), 0});
+        if (!bad_signals.count(m.signal) && have.insert(port).second)
+          logs.push_back(LogSpec{port, Origin(JsonPath::raw(m.where)), 0});
       }
     if (!logs.empty() || !spec.keep_signals) base.log = logs;
   }
 }
 
-void SweepRun::check_axes() const {
+void SweepRun::check_axes() {
   const SweepSpec& spec = spec_;
   const SweepOptions& opt = opt_;
   const LoadOptions& base = base_;
@@ -433,11 +446,12 @@ void SweepRun::check_axes() const {
         }
       }
       if (!loads)
-        throw InputError("axis \"" + a.name + "\" (" + a.where + "): the diagram loads with none of " +
-                         (a.random ? std::string("its distribution's centre")
-                                   : "its first " + std::to_string(candidates.size()) + " value(s)") +
-                         "; " + first_error);
+        problems_.error(a.where, "axis \"" + a.name + "\": the diagram loads with none of " +
+                                     (a.random ? std::string("its distribution's centre")
+                                               : "its first " + std::to_string(candidates.size()) + " value(s)") +
+                                     "; " + first_error);
     }
+  if (!problems_.empty()) throw InputError(spec_name(), problems_);
 }
 
 void SweepRun::choose_columns() {

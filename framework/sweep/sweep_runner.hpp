@@ -47,6 +47,9 @@ struct SweepOptions {
   bool resume = false;
   StopToken stop;
   std::function<void(const SweepProgress&)> progress;  // after each run, from one thread at a time
+  // Problems of the spec already found (reading it, check_sweep_spec): reported together
+  // with those only the diagram shows (metric signals, axis names), all at once.
+  Diagnostics problems;
 };
 
 struct SweepOutcome {
