@@ -314,8 +314,11 @@ TEST(BlockTypes, EveryBuiltInTypeShowsItsPorts) {
     EXPECT_FALSE(t.contains("note")) << name << ": " << t.value("note", "");
     EXPECT_FALSE(t["states"].is_null()) << name;
     EXPECT_FALSE(t["outputs"].empty() && t["inputs"].empty()) << name;
-    for (const auto& p : t["params"])
-      if (p["required"].get<bool>()) EXPECT_TRUE(t["ports_for"].contains(p["name"])) << name << "." << p["name"];
+    for (const auto& p : t["params"]) {
+      if (p["required"].get<bool>()) {
+        EXPECT_TRUE(t["ports_for"].contains(p["name"])) << name << "." << p["name"];
+      }
+    }
   }
   r = cli({"blocks", "transport_delay"});
   EXPECT_THAT(r.out, ::testing::HasSubstr("ports and states for {\"delay\":0.1}:"));

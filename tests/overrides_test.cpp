@@ -101,20 +101,28 @@ TEST(Overrides, ANameThatDoesNotResolveSaysWhatExists) {
     ADD_FAILURE() << "loaded";
     return Diagnostics{};
   };
+  // One form for every --set problem: the --set as given, then the reason, with a
+  // suggestion from every name that is valid there.
   Diagnostics d = problems_of({"contoller.L=70"});
-  EXPECT_TRUE(has_problem(d, "--set contoller.L", "no block named \"contoller\" in the diagram (blocks: ref,"))
+  EXPECT_TRUE(has_problem(d, "--set contoller.L=70",
+                          "no block named \"contoller\" in the diagram (did you mean \"controller\"?) (blocks: ref,"))
       << dump(d);
   d = problems_of({"simulation.t_finall=1"});
-  EXPECT_TRUE(has_problem(d, "--set simulation.t_finall", "t_final")) << dump(d);
+  EXPECT_TRUE(has_problem(d, "--set simulation.t_finall=1", "(did you mean \"t_final\"?)")) << dump(d);
   d = problems_of({"simulation.t_final=-1"});
-  EXPECT_TRUE(has_problem(d, "--set simulation.t_final", "t_final")) << dump(d);
+  EXPECT_TRUE(has_problem(d, "--set simulation.t_final=-1", "t_final")) << dump(d);
   d = problems_of({"plant/x.m1=1"});
-  EXPECT_TRUE(has_problem(d, "--set plant/x.m1", "\"plant\" is a two_link_arm block, not a subsystem")) << dump(d);
-  // A parameter the block does not have: the block's own check, with its suggestion.
+  EXPECT_TRUE(has_problem(d, "--set plant/x.m1=1", "\"plant\" is a two_link_arm block, not a subsystem")) << dump(d);
+  // A parameter the block does not have: the block's own check, said at the --set.
   d = problems_of({"plant.m22=1"});
-  bool named = false;
-  for (const auto& item : d.items()) named = named || item.message.find("m22") != std::string::npos;
-  EXPECT_TRUE(named) << dump(d);
+  EXPECT_TRUE(has_problem(d, "--set plant.m22=1", "unknown parameter \"m22\" (did you mean \"m2\"?)")) << dump(d);
+  d = problems_of({"plant.m2=[1,2]"});
+  EXPECT_TRUE(has_problem(d, "--set plant.m2=[1,2]", "parameter m2 must be a number")) << dump(d);
+  // A subsystem instance: its sampling keys are among the names suggested.
+  d = problems_of({"controller.sampletime=2e-4"});
+  EXPECT_TRUE(has_problem(d, "--set controller.sampletime=2e-4",
+                          "exposes no parameter \"sampletime\" (did you mean \"sample_time\"?)"))
+      << dump(d);
   EXPECT_THROW(parse_override("=1"), InputError);
   EXPECT_THROW(parse_override("plant.m2"), InputError);
   EXPECT_EQ(parse_override("law.kind=quintic").value, "quintic");
@@ -132,7 +140,7 @@ TEST(Overrides, EveryDiagramCommandTakesSet) {
   for (const char* cmd : {"check", "signals", "stiffness", "linearize", "stability"}) {
     r = cli({cmd, file, "--set", "nosuch.k=1"});
     EXPECT_EQ(r.rc, 2) << cmd;
-    EXPECT_THAT(r.err, ::testing::HasSubstr("--set nosuch.k: no block named \"nosuch\"")) << cmd;
+    EXPECT_THAT(r.err, ::testing::HasSubstr("--set nosuch.k=1: no block named \"nosuch\"")) << cmd;
   }
   r = cli({"check", file, "--set", "kp"});
   EXPECT_EQ(r.rc, 2);

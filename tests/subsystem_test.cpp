@@ -71,8 +71,8 @@ TEST(Subsystems, ErrorsNameThePathThroughTheHierarchy) {
       << dump(p);
   EXPECT_THAT(dump(p), ::testing::Not(::testing::HasSubstr("is not connected"))) << "no follow-on errors";
   EXPECT_TRUE(has_problem(p, "/blocks/3/params/gain",
-                          "subsystem \"ctrl\" exposes no parameter \"gain\" (exposed: kp, limit; any inner parameter "
-                          "is set as \"block.param\")"))
+                          "subsystem \"ctrl\" exposes no parameter \"gain\" (exposed: kp, limit; its sampling: "
+                          "sample_time, method, substeps; any inner parameter is set as \"block.param\")"))
       << dump(p);
 }
 

@@ -42,6 +42,23 @@ const BlockRegistry& with_plugins(DiagramSpec& spec, const BlockRegistry& regist
 
 namespace {
 
+// A problem of a parameter that --set wrote is said at the --set ("--set plant.m22=1:
+// unknown parameter ..."), as --set's own problems are, rather than at a path in the file.
+Diagnostics at_the_set(const Diagnostics& diags, const std::vector<std::pair<std::string, std::string>>& set_at) {
+  if (set_at.empty()) return diags;
+  Diagnostics out;
+  for (Diagnostic d : diags.items()) {
+    for (const auto& [path, where] : set_at)
+      if (d.path == path ||
+          (d.path.size() > path.size() && d.path.compare(0, path.size(), path) == 0 && d.path[path.size()] == '/')) {
+        d.path = where + d.path.substr(path.size());
+        break;
+      }
+    out.add(std::move(d));
+  }
+  return out;
+}
+
 // The load pipeline after reading: the command line's log options and overrides, the
 // subsystems flattened, the diagram's plugins loaded, the diagram built and its settings
 // checked against it. `where` names the file in the error.
@@ -65,7 +82,7 @@ LoadedDiagram finish_loading(DiagramSpec spec, Diagnostics& diags, const BlockRe
     if (const std::string why = fixed_step_sample_time_problem(out.spec.simulation, *out.diagram); !why.empty())
       diags.error("/simulation/dt", why);
   }
-  if (!diags.empty()) throw InputError(where, diags);
+  if (!diags.empty()) throw InputError(where, at_the_set(diags, out.spec.set_at));
   return out;
 }
 

@@ -81,6 +81,9 @@ struct SubsystemInstance {
 };
 
 struct DiagramSpec {
+  // The parameters --set wrote (their JSON paths in this file) and the --set that wrote
+  // each: a problem found there is said at the --set.
+  std::vector<std::pair<std::string, std::string>> set_at;
   std::string file;           // for messages
   std::string text;           // the file's text as read (what was loaded; results record it)
   std::filesystem::path dir;  // folder of the file (relative paths in the diagram)
@@ -125,8 +128,15 @@ class DiagramFileCache;
 // What a diagram may pull in, and how much (see README, "Guarantees").
 // `--set NAME=VALUE` (loader/overrides.hpp).
 struct ValueOverride {
+  ValueOverride() = default;
+  ValueOverride(std::string n, nlohmann::json v, std::string t = {})
+      : name(std::move(n)), value(std::move(v)), text(std::move(t)) {}
   std::string name;  // "controller/law.K1"
   nlohmann::json value;
+  std::string text;  // as given on the command line, "controller/law.K1=2" ("": not from there)
+  // Where its problems are said: "--set controller/law.K1=2" (the command line), or
+  // "set controller/law.K1=2" (a sweep spec's, Python's set=).
+  std::string where() const { return text.empty() ? "set " + name + "=" + value.dump() : "--set " + text; }
 };
 
 struct LoadOptions {

@@ -278,7 +278,8 @@ void LevelFlattener::apply_params(const BlockSpec& b, const std::string& prefix,
     }
     auto ex = inner.interface_params.find(it.key());
     if (ex == inner.interface_params.end()) {
-      std::vector<std::string> names;
+      // Every name that could be meant: the exposed parameters and the sampling keys.
+      std::vector<std::string> names = {"sample_time", "method", "substeps"};
       std::string known;
       for (const auto& [k, v] : inner.interface_params) {
         names.push_back(k);
@@ -287,7 +288,8 @@ void LevelFlattener::apply_params(const BlockSpec& b, const std::string& prefix,
       diags.error(path / "params" / it.key(), "subsystem \"" + b.name + "\" exposes no parameter \"" + it.key() + "\"" +
                                                   did_you_mean(it.key(), names) +
                                                   " (exposed: " + (known.empty() ? "none" : known) +
-                                                  "; any inner parameter is set as \"block.param\")");
+                                                  "; its sampling: sample_time, method, substeps; any inner "
+                                                  "parameter is set as \"block.param\")");
       continue;
     }
     for (const auto& target : ex->second.targets) {

@@ -10,6 +10,7 @@ ValueOverride parse_override(const std::string& arg) {
     throw InputError("--set \"" + arg +
                      "\": expected NAME=VALUE (block.param, instance/block.param or simulation.key)");
   ValueOverride o;
+  o.text = arg;
   o.name = arg.substr(0, eq);
   const std::string text = arg.substr(eq + 1);
   o.value = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
@@ -35,7 +36,7 @@ void apply_overrides(DiagramSpec& spec, const std::vector<ValueOverride>& overri
   nlohmann::json sim;
   bool sim_changed = false;
   for (const auto& o : overrides) {
-    const std::string where = "--set " + o.name;
+    const std::string where = o.where();
     const auto dot = o.name.rfind('.');
     if (dot == std::string::npos || dot == 0 || dot + 1 == o.name.size()) {
       diags.error(where, "expected block.param, instance/block.param or simulation.key");
@@ -74,7 +75,12 @@ void apply_overrides(DiagramSpec& spec, const std::vector<ValueOverride>& overri
       }
     }
     if (!b) {
-      diags.error(where, "no block named \"" + block + "\" in the diagram (blocks: " + block_list(spec) + ")");
+      std::vector<std::string> names;
+      for (const auto& bs : spec.blocks)
+        if (bs.valid) names.push_back(bs.name);
+      names.emplace_back("simulation");
+      diags.error(where, "no block named \"" + block + "\" in the diagram" + did_you_mean(block, names) +
+                             " (blocks: " + block_list(spec) + ")");
       continue;
     }
     if (slash == std::string::npos && !b->subsystem.empty() && sets_sampling) {
@@ -87,6 +93,7 @@ void apply_overrides(DiagramSpec& spec, const std::vector<ValueOverride>& overri
       const std::string path = o.name.substr(first + 1);
       if (path.find('.') == std::string::npos) {
         b->params[key] = o.value;  // checked when the block (or the instance) is made
+        spec.set_at.emplace_back((b->origin.path / "params" / key).str(), where);
         continue;
       }
       nlohmann::json* at = &b->params;
@@ -107,12 +114,16 @@ void apply_overrides(DiagramSpec& spec, const std::vector<ValueOverride>& overri
         if (end == std::string::npos) break;
         start = end + 1;
       }
-      if (ok) *at = o.value;
+      if (ok) {
+        *at = o.value;
+        spec.set_at.emplace_back((b->origin.path / "params" / path.substr(0, path.find('.'))).str(), where);
+      }
     } else if (b->subsystem.empty()) {
       diags.error(where,
                   "\"" + block + "\" is a " + b->type + " block, not a subsystem: there is nothing inside it to set");
     } else {
       b->params[target.substr(slash + 1) + "." + key] = o.value;  // the instance's "inner.param"
+      spec.set_at.emplace_back((b->origin.path / "params" / (target.substr(slash + 1) + "." + key)).str(), where);
     }
   }
   if (sim_changed) {
@@ -121,7 +132,10 @@ void apply_overrides(DiagramSpec& spec, const std::vector<ValueOverride>& overri
     for (const auto& item : d.items()) {
       // "/simulation/t_final" -> "--set simulation.t_final"
       std::string key = item.path.size() > 12 ? item.path.substr(12) : std::string();
-      diags.error("--set simulation" + (key.empty() ? std::string() : "." + key), item.message);
+      std::string at = "--set simulation" + (key.empty() ? std::string() : "." + key);
+      for (const auto& o : overrides)
+        if (o.name == "simulation." + key) at = o.where();
+      diags.error(at, item.message);
     }
     if (d.empty()) spec.simulation = s;
   }

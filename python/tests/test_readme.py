@@ -20,7 +20,7 @@ def test_the_readme_python_example_runs(tmp_path):
     lines = p.stdout.split("\n")
     assert lines[0].startswith("True ") and lines[0].endswith(" bdf"), lines
     assert lines[1] == "True False"
-    assert lines[2].startswith("/blocks/"), lines
+    assert lines[2] == "set plant.m9=1", lines
     assert lines[3] == "[35, 70]" and lines[4] == "(10, 10) True", lines
     assert lines[5] == "0.8647", lines  # the lag's step response, 1 - exp(-1 / 0.5)
     assert (tmp_path / "results" / "py_fig5" / "signals.h5").exists()
