@@ -103,11 +103,17 @@ class EscapingBuf final : public std::streambuf {
 
 // The options every command that loads diagrams takes, filled by the parser.
 struct CommonOptions {
-  std::vector<std::string> plugins, include_paths, sets;
+  std::vector<std::string> plugins, plugin_path, include_paths, sets;
 
   void add_plugin_options(CLI::App* sub) {
-    sub->add_option("--plugin", plugins, "load block types from this shared library file (repeatable)")
+    sub->add_option("--plugin", plugins,
+                    "load block types from this shared library file (repeatable; a file name not found from "
+                    "here is looked up in the plugin path); it stands in for a diagram's plugin of that file name")
         ->allow_extra_args(false);  // one path per --plugin: a positional after it stays positional
+    sub->add_option("--plugin-path", plugin_path,
+                    "a folder plugins are looked up in by file name, for --plugin and a diagram's \"plugins\" "
+                    "(repeatable; before those of BLOCKSIM_PLUGIN_PATH, colon-separated)")
+        ->allow_extra_args(false);
     sub->add_option("--include-path,-I", include_paths,
                     "a folder subsystem files may also come from (repeatable; default: only the diagram's folder)")
         ->allow_extra_args(false);
@@ -177,6 +183,11 @@ int blocksim_command(int argc, const char* const* argv, std::ostream& out, std::
     LoadOptions load_options;
     for (const auto& p : common.include_paths) load_options.include_paths.emplace_back(p);
     for (const auto& a : common.sets) load_options.set.push_back(parse_override(a));
+    for (const auto& p : common.plugin_path) load_options.plugin_path.emplace_back(p);
+    for (const auto& p : plugin_path_from_environment()) load_options.plugin_path.push_back(p);
+    for (auto& p : common.plugins)
+      if (const std::string found = find_plugin(p, std::filesystem::path(), load_options.plugin_path); !found.empty())
+        p = found;
     for (const auto& p : common.plugins) load_plugin(p, registry);
     CommandContext ctx{registry, load_options, common.plugins, stop, out, err};
     for (std::size_t i = 0; i < commands.size(); ++i)

@@ -146,12 +146,43 @@ TEST(ResultsFolder, AnOutPathThatIsAFileIsBadInputBeforeTheRun) {
   EXPECT_EQ(slurp(dir / "taken"), "not a folder");
 }
 
+// A diagram's plugin that is not where the diagram says: found by file name in
+// --plugin-path or BLOCKSIM_PLUGIN_PATH, or given by --plugin; else named with where it was
+// looked for.
+TEST(PluginPaths, ADiagramsPluginIsFoundInThePluginPathOrGivenOnTheCommandLine) {
+  const fs::path dir = temp_dir("plugin_search");
+  fs::create_directories(dir / "lib");
+  fs::create_directories(dir / "d");
+  fs::copy_file(GOOD_PLUGIN_PATH, dir / "lib" / "libgood.so");
+  const std::string diagram = (dir / "d" / "x.json").string();
+  std::ofstream(diagram) << R"({"name": "x", "plugins": ["../build/libgood.so"], "blocks": [
+    {"name": "s", "type": "plugin_state_space", "params": {"A": [[-1]], "B": [[0]], "C": [[1]], "x0": [1]}},
+    {"name": "zero", "type": "constant", "params": {"value": 0}}],
+    "connections": [{"from": "zero.y", "to": "s.u"}]})";
+  CliResult r = cli({"check", diagram});
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_THAT(r.err, ::testing::HasSubstr("/plugins/0: plugin ../build/libgood.so: no such file (looked next to the "
+                                          "diagram; --plugin FILE loads it from elsewhere"));
+  r = cli({"check", diagram, "--plugin-path", (dir / "nothing").string(), "--plugin-path", (dir / "lib").string()});
+  EXPECT_EQ(r.rc, 0) << r.err;
+  ::setenv("BLOCKSIM_PLUGIN_PATH", ("/nonexistent::" + (dir / "lib").string()).c_str(), 1);
+  r = cli({"check", diagram});
+  ::unsetenv("BLOCKSIM_PLUGIN_PATH");
+  EXPECT_EQ(r.rc, 0) << r.err;
+  r = cli({"check", diagram, "--plugin", (dir / "lib" / "libgood.so").string()});
+  EXPECT_EQ(r.rc, 0) << r.err;
+  // --plugin by file name, from the plugin path.
+  r = cli({"blocks", "--plugin", "libgood.so", "--plugin-path", (dir / "lib").string()});
+  EXPECT_EQ(r.rc, 0) << r.err;
+  EXPECT_THAT(r.out, ::testing::HasSubstr((dir / "lib" / "libgood.so").string()));
+}
+
 TEST(PluginPaths, ALibraryNameIsNeverLookedUpOnTheSystemSearchPath) {
   // libz is on every Debian system's search path; "libz.so.1" must not load it.
   CliResult r = cli({"blocks", "--plugin", "libz.so.1"});
   EXPECT_EQ(r.rc, 2);
   EXPECT_THAT(r.err, ::testing::HasSubstr("plugin libz.so.1: no such file"));
-  EXPECT_THAT(r.err, ::testing::HasSubstr("never library names looked up on the system's search path"));
+  EXPECT_THAT(r.err, ::testing::HasSubstr("; never library names looked up on the system's search path"));
   // A file of that name in the working directory is the one loaded.
   const fs::path dir = temp_dir("plugin_cwd");
   fs::create_directories(dir);

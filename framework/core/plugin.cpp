@@ -2,11 +2,40 @@
 
 #include <dlfcn.h>
 
+#include <cstdlib>
 #include <filesystem>
 
 #include "framework/core/diagnostics.hpp"
 
 namespace blocksim {
+
+std::string find_plugin(const std::string& name, const std::filesystem::path& base,
+                        const std::vector<std::filesystem::path>& search) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (name.empty()) return {};
+  const fs::path given = fs::path(name).is_absolute() ? fs::path(name) : base / name;
+  if (fs::exists(given, ec)) return given.string();
+  const fs::path file = fs::path(name).filename();
+  for (const auto& dir : search)
+    if (fs::exists(dir / file, ec) && !fs::is_directory(dir / file, ec)) return (dir / file).string();
+  return {};
+}
+
+std::vector<std::filesystem::path> plugin_path_from_environment() {
+  std::vector<std::filesystem::path> out;
+  const char* env = std::getenv("BLOCKSIM_PLUGIN_PATH");
+  if (!env) return out;
+  std::string s(env);
+  for (std::size_t start = 0; start <= s.size();) {
+    const auto colon = s.find(':', start);
+    const std::string part = s.substr(start, colon == std::string::npos ? std::string::npos : colon - start);
+    if (!part.empty()) out.emplace_back(part);
+    if (colon == std::string::npos) break;
+    start = colon + 1;
+  }
+  return out;
+}
 
 void load_plugin(const std::string& path, BlockRegistry& registry) {
   auto fail = [&](const std::string& why) { throw InputError("plugin " + path + ": " + why); };
@@ -17,8 +46,9 @@ void load_plugin(const std::string& path, BlockRegistry& registry) {
   if (path.empty() || ec || !std::filesystem::exists(absolute, ec))
     fail("no such file" + (path.find('/') == std::string::npos
                                ? std::string(" (plugin paths are files, relative to the working directory for "
-                                             "--plugin and to the diagram's folder in a diagram, never library "
-                                             "names looked up on the system's search path)")
+                                             "--plugin and to the diagram's folder in a diagram, else looked up "
+                                             "by file name in --plugin-path and BLOCKSIM_PLUGIN_PATH; never "
+                                             "library names looked up on the system's search path)")
                                : std::string()));
   if (std::filesystem::is_directory(absolute, ec)) fail("is a directory, not a shared library");
   if (!std::filesystem::is_regular_file(absolute, ec)) fail("is not a regular file");

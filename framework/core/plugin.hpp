@@ -13,7 +13,9 @@
 #pragma once
 
 #include <memory>
+#include <filesystem>
 #include <string>
+#include <vector>
 
 #include "framework/core/registry.hpp"
 
@@ -33,6 +35,14 @@ struct PluginApi {
 // API version, registers a type name that is taken, or throws while registering -- and
 // then leaves `registry` as it was.
 void load_plugin(const std::string& path, BlockRegistry& registry);
+
+// The plugin file `name` stands for: `name` relative to `base` when that file exists, else
+// the first folder of `search` holding a file of its file name (--plugin-path, then
+// BLOCKSIM_PLUGIN_PATH); "" when neither has it.
+std::string find_plugin(const std::string& name, const std::filesystem::path& base,
+                        const std::vector<std::filesystem::path>& search);
+// The folders of BLOCKSIM_PLUGIN_PATH (colon-separated; empty entries skipped).
+std::vector<std::filesystem::path> plugin_path_from_environment();
 
 }  // namespace blocksim
 

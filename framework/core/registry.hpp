@@ -45,6 +45,7 @@ class BlockRegistry {
   // Plugin files already loaded (canonical paths): loading one twice is a no-op.
   bool has_plugin(const std::string& canonical_path) const;
   void note_plugin(const std::string& canonical_path) { plugins_.push_back(canonical_path); }
+  const std::vector<std::string>& plugins() const { return plugins_; }
 
  private:
   std::map<std::string, BlockType> types_;

@@ -21,12 +21,24 @@ void apply_log_options(DiagramSpec& spec, const LoadOptions& options) {
 // The registry extended with the diagram's own plugins (paths relative to the diagram),
 // each recorded in spec.sources with its digest.
 const BlockRegistry& with_plugins(DiagramSpec& spec, const BlockRegistry& registry, BlockRegistry& local,
-                                  Diagnostics& diags) {
+                                  Diagnostics& diags, const std::vector<fs::path>& search) {
   if (spec.plugins.empty()) return registry;
   local = registry;
   for (const auto& p : spec.plugins) {
-    fs::path file(p.file);
-    if (file.is_relative()) file = spec.dir / file;
+    fs::path file = find_plugin(p.file, spec.dir, search);
+    if (file.empty()) {
+      // A plugin of that file name given on the command line (--plugin) stands in for it.
+      bool given = false;
+      for (const auto& loaded : registry.plugins())
+        given = given || fs::path(loaded).filename() == fs::path(p.file).filename();
+      if (given) continue;
+      std::string where = "next to the diagram";
+      for (const auto& d : search) where += ", in " + d.string();
+      report(diags, p.at,
+             "plugin " + p.file + ": no such file (looked " + where +
+                 "; --plugin FILE loads it from elsewhere, --plugin-path DIR or BLOCKSIM_PLUGIN_PATH adds folders)");
+      continue;
+    }
     try {
       load_plugin(file.string(), local);
       std::error_code ec;
@@ -72,7 +84,7 @@ LoadedDiagram finish_loading(DiagramSpec spec, Diagnostics& diags, const BlockRe
   // blocks and do not report references to them as follow-on errors.
   flatten_subsystems(out.spec, diags, options);
   BlockRegistry local;
-  const BlockRegistry& reg = with_plugins(out.spec, registry, local, diags);
+  const BlockRegistry& reg = with_plugins(out.spec, registry, local, diags, options.plugin_path);
   if (diags.empty())
     out.diagram = build_diagram(out.spec, reg, diags);
   else if (!out.spec.name.empty() || !out.spec.blocks.empty())
@@ -119,7 +131,7 @@ DiagramForDrawing drawing_of(DiagramSpec spec, const BlockRegistry& registry) {
   DiagramForDrawing out;
   out.spec = std::move(spec);
   BlockRegistry local;
-  const BlockRegistry& reg = with_plugins(out.spec, registry, local, diags);
+  const BlockRegistry& reg = with_plugins(out.spec, registry, local, diags, plugin_path_from_environment());
   if (!diags.empty()) throw InputError(out.spec.file, diags);
   build_diagram(out.spec, reg, out.problems, &out.wiring);
   for (const auto& t : out.wiring.types) {

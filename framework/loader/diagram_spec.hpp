@@ -153,6 +153,9 @@ struct LoadOptions {
   bool as_subsystem = false;
   // Values replaced before anything is checked (loader/overrides.hpp).
   std::vector<ValueOverride> set;
+  // Folders a diagram's "plugins" entry is looked up in (by its file name) when it is not
+  // next to the diagram: --plugin-path, then BLOCKSIM_PLUGIN_PATH.
+  std::vector<std::filesystem::path> plugin_path;
   // Diagram and subsystem files read once and reused (a sweep loads one diagram thousands of
   // times); null: every load reads the files (parse_diagram.hpp).
   std::shared_ptr<DiagramFileCache> file_cache;
