@@ -9,6 +9,8 @@ Usage: schema_check.py BLOCKSIM_EXE SOURCE_DIR [PLUGIN...]  (plugins: for exampl
 3. Bad diagrams whose fault the schema can see (wrong keys, types, ranges, unknown block
    types and parameters, text with control characters) fail it.
 4. The example parameters `blocksim blocks` shows each type's ports for pass it.
+5. The validator's best error for a misspelled parameter, a value out of range, an
+   unknown type names the bad key.
 Prints one line per file and 'N passed, N failed' at the end; exits 1 on any failure.
 """
 import glob
@@ -83,6 +85,21 @@ for t in (t for t in types if "note" not in t):  # from_file: no file, no exampl
     doc = {"name": "example", "blocks": [{"name": "b", "type": t["type"], "params": t["ports_for"]}]}
     errors = list(validator.iter_errors(doc))
     report(not errors, "example parameters of " + t["type"] + ("" if not errors else ": " + errors[0].message[:200]))
+
+# 5. A validator's best error names the bad key (an if/then per block type, not a oneOf
+#    over the types, whose error would be "not valid under any of the given schemas").
+POINTED = {
+    "unknown_parameter": ("blocks/0/params", "'valeu' was unexpected"),
+    "param_out_of_range": ("blocks/0/params/tau_r", "minimum"),
+    "unknown_block_type": ("blocks/0/type", "'warp_drive' is not one of"),
+    "param_string_for_number": ("blocks/0/params/time", "'soon' is not of type 'number'"),
+}
+for n, (where, what) in POINTED.items():
+    with open(os.path.join(bad_dir, n + ".json")) as fh:
+        best = jsonschema.exceptions.best_match(validator.iter_errors(json.load(fh)))
+    at = "/".join(map(str, best.absolute_path))
+    report(at == where and what in best.message,
+           "best error of %s at %s: %s" % (n, at, best.message[:120]))
 
 print("%d passed, %d failed" % (passed, failed))
 sys.exit(1 if failed else 0)

@@ -202,8 +202,12 @@ namespace {
 
 // The "blocks" items' choices: one per block type of the registry, and the subsystem
 // instance.
-json block_branches(const BlockRegistry& registry) {
-  json branches = json::array();
+// The schema of a "blocks" item. A block of a type has its parameters checked by an
+// if/then per type (not a oneOf over the types), so that a validator points at the bad key
+// ("blocks/2/params: 'm22' was unexpected") instead of "not valid under any of the given
+// schemas"; an item with "subsystem" is a subsystem instance.
+json block_item_schema(const BlockRegistry& registry) {
+  json names = json::array(), per_type = json::array();
   for (const BlockType* t : registry.types()) {
     json props = json::object(), required = json::array();
     for (const auto& p : t->params) {
@@ -212,54 +216,59 @@ json block_branches(const BlockRegistry& registry) {
     }
     json params = {{"type", "object"}, {"additionalProperties", false}, {"properties", props}};
     if (!required.empty()) params["required"] = required;
-    branches.push_back({{"title", t->name},
-                        {"description", t->description},
-                        {"type", "object"},
-                        {"required", {"name", "type"}},
-                        {"additionalProperties", false},
-                        {"properties",
-                         {{"name", {{"type", "string"}, {"pattern", kName}}},
-                          {"type", {{"const", t->name}}},
-                          {"description", {{"type", "string"}}},
-                          {"params", params}}}});
+    names.push_back(t->name);
+    // Without "params" a type with required parameters is incomplete: required then too.
+    json then = {{"title", t->name}, {"description", t->description}, {"properties", {{"params", params}}}};
+    if (!required.empty()) then["required"] = {"params"};
+    per_type.push_back(
+        {{"if", {{"properties", {{"type", {{"const", t->name}}}}}, {"required", {"type"}}}}, {"then", then}});
   }
-  branches.push_back(
-      {{"title", "subsystem"},
-       {"description", "a diagram file used as a block (its \"interface\" says what it exposes)"},
-       {"type", "object"},
-       {"required", {"name", "subsystem"}},
-       {"additionalProperties", false},
-       {"properties",
-        {{"name", {{"type", "string"}, {"pattern", kName}}},
-         {"subsystem", {{"type", "string"}, {"pattern", "\\.json$"}}},
-         {"description", {{"type", "string"}}},
-         {"sample_time",
-          {{"description",
-            "makes it a sampled subsystem: Ts or [Ts, offset] [s]; inputs sampled and outputs held at each hit"},
-           {"oneOf",
-            json::array({{{"type", "number"}, {"exclusiveMinimum", 0}},
-                         {{"type", "array"}, {"items", {{"type", "number"}}}, {"minItems", 1}, {"maxItems", 2}}})}}},
-         {"method",
-          {{"enum", {"euler", "rk4", "exact"}},
-           {"description",
-            "how a sampled subsystem advances its inner states over a period: euler, rk4 (the default), exact (e^(M "
-            "Ts): linear time-invariant inner blocks)"}}},
-         {"substeps",
-          {{"type", "integer"},
-           {"minimum", 1},
-           {"maximum", 1000000},
-           {"description", "steps of Ts / substeps per period (default 1)"}}},
-         {"params",
-          {{"type", "object"},
-           {"description",
-            "values of the parameters the subsystem exposes, or of any inner block's as \"block.param\""}}}}}});
-  return branches;
+  const json typed = {{"type", "object"},
+                      {"required", {"name", "type"}},
+                      {"additionalProperties", false},
+                      {"properties",
+                       {{"name", {{"type", "string"}, {"pattern", kName}}},
+                        {"type", {{"enum", names}, {"description", "the block type (`blocksim blocks` lists them)"}}},
+                        {"description", {{"type", "string"}}},
+                        {"params", {{"type", "object"}}}}},
+                      {"allOf", per_type}};
+  const json subsystem = {
+      {"title", "subsystem"},
+      {"description", "a diagram file used as a block (its \"interface\" says what it exposes)"},
+      {"type", "object"},
+      {"required", {"name", "subsystem"}},
+      {"additionalProperties", false},
+      {"properties",
+       {{"name", {{"type", "string"}, {"pattern", kName}}},
+        {"subsystem", {{"type", "string"}, {"pattern", "\\.json$"}}},
+        {"description", {{"type", "string"}}},
+        {"sample_time",
+         {{"description",
+           "makes it a sampled subsystem: Ts or [Ts, offset] [s]; inputs sampled and outputs held at each hit"},
+          {"oneOf",
+           json::array({{{"type", "number"}, {"exclusiveMinimum", 0}},
+                        {{"type", "array"}, {"items", {{"type", "number"}}}, {"minItems", 1}, {"maxItems", 2}}})}}},
+        {"method",
+         {{"enum", {"euler", "rk4", "exact"}},
+          {"description",
+           "how a sampled subsystem advances its inner states over a period: euler, rk4 (the default), exact (e^(M "
+           "Ts): linear time-invariant inner blocks)"}}},
+        {"substeps",
+         {{"type", "integer"},
+          {"minimum", 1},
+          {"maximum", 1000000},
+          {"description", "steps of Ts / substeps per period (default 1)"}}},
+        {"params",
+         {{"type", "object"},
+          {"description",
+           "values of the parameters the subsystem exposes, or of any inner block's as \"block.param\""}}}}}};
+  return {{"type", "object"}, {"if", {{"required", {"subsystem"}}}}, {"then", subsystem}, {"else", typed}};
 }
 
 }  // namespace
 
 json diagram_schema(const BlockRegistry& registry) {
-  const json branches = block_branches(registry);
+  const json block_item = block_item_schema(registry);
 
   const json port_ref = {{"type", "string"}, {"pattern", kPortRef}};
   const json every = {{"type", "integer"},
@@ -289,7 +298,7 @@ json diagram_schema(const BlockRegistry& registry) {
            {{"blocksim", {{"const", kDiagramFormatVersion}, {"description", "diagram format version"}}},
             {"name", {{"type", "string"}, {"pattern", "^[^\\u0000-\\u001f\\u007f]*$"}}},
             {"description", {{"type", "string"}}},
-            {"blocks", {{"type", "array"}, {"items", {{"oneOf", branches}}}}},
+            {"blocks", {{"type", "array"}, {"items", block_item}}},
             {"connections",
              {{"type", "array"},
               {"items",
