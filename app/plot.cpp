@@ -389,6 +389,13 @@ double field_number(const std::string& f) {
   return std::strtod(f.c_str(), nullptr);
 }
 
+// The position of a summary field among a grid axis's values (the axis's size when it is
+// none of them): its text for a text axis, its number otherwise.
+std::size_t axis_position(const SweepAxis& a, const std::string& f) {
+  if (a.text()) return static_cast<std::size_t>(std::find(a.labels.begin(), a.labels.end(), f) - a.labels.begin());
+  return static_cast<std::size_t>(std::find(a.values.begin(), a.values.end(), field_number(f)) - a.values.begin());
+}
+
 }  // namespace
 
 namespace {
@@ -475,27 +482,26 @@ void SweepPlotter::plot_against(const Metric& m, int x) {
       break;
     }
   const int lcol = line_axis >= 0 ? t.column(spec.grid[static_cast<std::size_t>(line_axis)].name) : -1;
+  const SweepAxis* la = line_axis >= 0 ? &spec.grid[static_cast<std::size_t>(line_axis)] : nullptr;
+  // x: the axis's values, or the positions 0, 1, ... of a text axis's values (labelled tics).
   const std::vector<double>& xs = xa.values;
-  const std::vector<double> ls =
-      line_axis >= 0 ? spec.grid[static_cast<std::size_t>(line_axis)].values : std::vector<double>{0.0};
+  const std::size_t lines = la ? la->values.size() : 1;
   const bool others = spec.grid.size() > (line_axis >= 0 ? 2u : 1u) || spec.samples > 1;
   // worst[element][x][line]: the value largest in magnitude over everything else
   std::vector<std::vector<std::vector<double>>> worst(
-      m.cols.size(), std::vector<std::vector<double>>(xs.size(), std::vector<double>(ls.size(), std::nan(""))));
+      m.cols.size(), std::vector<std::vector<double>>(xs.size(), std::vector<double>(lines, std::nan(""))));
   std::vector<long> failed(xs.size(), 0);  // failed runs at each x (they have no metrics)
   for (const auto& r : t.rows) {
-    const double xv = field_number(r[static_cast<std::size_t>(xcol)]);
-    const double lv = lcol >= 0 ? field_number(r[static_cast<std::size_t>(lcol)]) : 0.0;
-    const auto xi = std::find(xs.begin(), xs.end(), xv) - xs.begin();
-    const auto li = std::find(ls.begin(), ls.end(), lv) - ls.begin();
-    if (xi >= static_cast<long>(xs.size()) || li >= static_cast<long>(ls.size())) continue;
+    const std::size_t xi = axis_position(xa, r[static_cast<std::size_t>(xcol)]);
+    const std::size_t li = la ? axis_position(*la, r[static_cast<std::size_t>(lcol)]) : 0;
+    if (xi >= xs.size() || li >= lines) continue;
     if (!ok(r)) {
-      ++failed[static_cast<std::size_t>(xi)];
+      ++failed[xi];
       continue;
     }
     for (std::size_t e = 0; e < m.cols.size(); ++e) {
       const double v = field_number(r[static_cast<std::size_t>(m.cols[e])]);
-      double& w = worst[e][static_cast<std::size_t>(xi)][static_cast<std::size_t>(li)];
+      double& w = worst[e][xi][li];
       if (!std::isnan(v) && (std::isnan(w) || std::abs(v) > std::abs(w))) w = v;  // the largest in magnitude
     }
   }
@@ -522,9 +528,15 @@ void SweepPlotter::plot_against(const Metric& m, int x) {
                m.name + " against " + xa.name +
                    (others ? " (largest in magnitude over the other axes and samples)" : "") +
                    (failed_total > 0 ? ", " + std::to_string(failed_total) + " failed run(s) marked" : ""));
-  // Every grid value on the axis, those of failed runs too (autoscaling sees only the data).
+  // Every grid value on the axis, those of failed runs too (autoscaling sees only the data);
+  // a text axis's values as the tics at their positions.
   const auto [x_lo, x_hi] = std::minmax_element(xs.begin(), xs.end());
-  if (*x_lo < *x_hi) {
+  if (xa.text()) {
+    gp << "set xrange [-0.5:" << number17(static_cast<double>(xs.size()) - 0.5) << "]\nset xtics (";
+    for (std::size_t i = 0; i < xs.size(); ++i)
+      gp << (i ? ", " : "") << gnuplot_string(label_text(xa.labels[i])) << " " << i;
+    gp << ")\n";
+  } else if (*x_lo < *x_hi) {
     const double pad = 0.04 * (*x_hi - *x_lo);
     gp << "set xrange [" << number17(*x_lo - pad) << ":" << number17(*x_hi + pad) << "]\n";
   }
@@ -533,16 +545,17 @@ void SweepPlotter::plot_against(const Metric& m, int x) {
     gp << marks.str()
        << (e + 1 == m.cols.size() ? "set xlabel " + gnuplot_string(label_text(xa.name)) : std::string("unset xlabel"))
        << "\nset ylabel " << gnuplot_string(label_text(col)) << "\nplot ";
-    for (std::size_t l = 0; l < ls.size(); ++l)
-      gp << (l ? ", " : "") << gnuplot_string(abs_path(data)) << " using 1:" << 2 + e * ls.size() + l
+    for (std::size_t l = 0; l < lines; ++l)
+      gp << (l ? ", " : "") << gnuplot_string(abs_path(data)) << " using 1:" << 2 + e * lines + l
          << " with linespoints lw 1.5 pt 7 lc rgb '" << kPalette[l % kPaletteSize] << "' dt "
          << (l / kPaletteSize) % 5 + 1 << " title "
-         << gnuplot_string(line_axis >= 0 && e == 0 ? label_text(spec.grid[static_cast<std::size_t>(line_axis)].name +
-                                                                 " = " + (std::ostringstream() << ls[l]).str())
-                                                    : std::string());
+         << gnuplot_string(
+                la && e == 0 ? label_text(la->name + " = " +
+                                          (la->text() ? la->labels[l] : (std::ostringstream() << la->values[l]).str()))
+                             : std::string());
     gp << "\nunset label\n";
   }
-  gp << "unset multiplot\nset output\nset autoscale x\n";
+  gp << "unset multiplot\nset output\nset autoscale x\n" << (xa.text() ? "set xtics autofreq\n" : "");
   figures_.push_back(png);
 }
 

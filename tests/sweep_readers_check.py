@@ -1,6 +1,6 @@
 """A sweep's files read by the readers users have: summary.h5 with h5py (Debian's
 python3-h5py) against summary.csv read with Python's csv module, every value to the last
-bit; a sweep killed with SIGKILL leaves a summary.csv whose complete rows are readable and
+bit, a text axis's values as strings in both; a sweep killed with SIGKILL leaves a summary.csv whose complete rows are readable and
 that --resume completes to the same bytes as an uninterrupted sweep.
 
 usage: sweep_readers_check.py BLOCKSIM SOURCE_DIR WORK_DIR
@@ -38,7 +38,8 @@ spec = {
     "diagram": os.path.join(src, "diagrams", "fig7_mismatch_estimator49.json"),
     "set": {"simulation.output_interval": 0.001, "simulation.t_final": 1.0},
     "grid": [{"name": "L", "param": "controller.L", "values": [35, 70]},
-             {"name": "Fc", "param": "plant.Fc", "values": [0, 5]}],
+             {"name": "Fc", "param": "plant.Fc", "values": [0, 5]},
+             {"name": "solver, method", "param": "simulation.solver", "values": ["bdf", "adams"]}],
     "random": [{"name": "payload", "uniform": [0, 3],
                 "set": {"plant.m2": {"offset": 5, "scale": 1}}}],
     "samples": 2, "seed": 5,
@@ -57,7 +58,7 @@ check(r.returncode == 0, "sweep ran: " + r.stderr)
 with open(os.path.join(out, "summary.csv"), newline="") as f:
     rows = list(csv.reader(f))
 header, body = rows[0], rows[1:]
-check(len(body) == 2 * 3 * 2, "12 rows, got %d" % len(body))
+check(len(body) == 2 * 3 * 2 * 2, "24 rows, got %d" % len(body))
 with h5py.File(os.path.join(out, "summary.h5"), "r") as h:
     names = [n.decode() if isinstance(n, bytes) else n for n in h["columns"][()]]
     check(names == header, "columns dataset equals the CSV header")
@@ -67,9 +68,10 @@ with h5py.File(os.path.join(out, "summary.h5"), "r") as h:
         for i, row in enumerate(body):
             text = row[c]
             v = ds[i]
-            if name == "failure":
+            if name in ("failure", "solver, method"):
+                check(ds.dtype.kind == "O", name + ": a string dataset")
                 v = v.decode() if isinstance(v, bytes) else v
-                check(v == text, "failure of run %d: %r vs %r" % (i, v, text))
+                check(v == text, "%s of run %d: %r vs %r" % (name, i, v, text))
             elif ds.dtype.kind == "i":
                 check(text == "" and v == 0 or int(text) == v, "%s of run %d: %s vs %s" % (name, i, v, text))
             elif text == "":
@@ -78,7 +80,13 @@ with h5py.File(os.path.join(out, "summary.h5"), "r") as h:
                 check(np.float64(text).tobytes() == np.float64(v).tobytes(),
                       "%s of run %d: %r vs %r (bits)" % (name, i, v, text))
 fail = [row for row in body if row[header.index("success")] == "0"]
-check(len(fail) == 4 and all("Fc" in row[header.index("failure")] for row in fail),
+solvers = [row[header.index("solver, method")] for row in body]
+check(solvers == ["bdf", "bdf", "adams", "adams"] * 6,
+      "the text axis varies fastest (two samples each), its values as written: %r" % solvers)
+steps = header.index("steps")
+check(all(body[i][steps] != body[i + 2][steps] for i in range(24) if i % 4 < 2 and body[i][steps]),
+      "each run used its own solver (BDF and Adams take different steps)")
+check(len(fail) == 8 and all("Fc" in row[header.index("failure")] for row in fail),
       "the runs with Fc = -1 failed, saying why: %r" % [row[header.index("failure")] for row in fail])
 
 # SIGKILL in the middle of a longer sweep, then --resume: the same bytes as a whole sweep.

@@ -175,7 +175,9 @@ TEST(SweepSpecs, ProblemsAreReportedAtTheirJsonPaths) {
   s.random = {parse_random_option("u=uniform:0:1")};
   check_sweep_spec(s, d2);
   EXPECT_TRUE(testing::has_problem(d2, "/samples", "random axes need")) << d2.to_string("x");
-  testing::expect_input_error([] { parse_grid_option("x.v=1,two"); }, {"--grid", "two", "not a finite number"});
+  testing::expect_input_error([] { parse_grid_option("x.v=1,two"); }, {"--grid x.v=1,two", "mix numbers and texts"});
+  testing::expect_input_error([] { parse_grid_option("x.v=1,inf"); },
+                              {"--grid x.v=1,inf", "mix numbers and texts (\"inf\" is not a finite number, \"1\" is)"});
   // Axis arithmetic that overflows: a range wider than a double, an affine target to inf.
   Diagnostics d3;
   parse_sweep_spec(
@@ -317,6 +319,83 @@ TEST(Sweeps, MetricsFromTheCommandLineAreTheSpecsMetrics) {
     EXPECT_EQ(r.rc, 2) << arg;
     EXPECT_THAT(r.err, HasSubstr(message)) << arg;
   }
+}
+
+// A text axis: each run's parameter gets the text as written (the solver's steps say which
+// one ran), the summary and the plots show the texts, and a value the diagram refuses is a
+// failed row. The label with a quote and a comma checks the CSV quoting and the gnuplot
+// escaping of tic labels.
+TEST(Sweeps, ATextAxisSetsEachRunsValueAsItIsAndLabelsItsPlot) {
+  const fs::path dir = testing::temp_dir("sweep_text_axis");
+  const std::string odd = "it's \"odd\", really";
+  json spec = json::parse(R"({
+    "grid": [{"name": "solver", "param": "simulation.solver", "values": ["bdf", "adams"]},
+             {"name": "amp", "param": "wave.amplitude", "values": [1, 2]}],
+    "metrics": [{"name": "peak", "kind": "max_abs", "signal": "wave.y[0]"}]})");
+  spec["grid"][0]["values"].push_back(odd);
+  auto r = cli({"sweep", "--spec", write_case(dir, spec).string(), "-o", (dir / "o").string(), "--plot", "-q"});
+  ASSERT_EQ(r.rc, 0) << r.err;  // a sweep whose runs fail still succeeds: the rows say why
+  const SummaryTable t = read_summary_table(dir / "o" / "summary.csv");
+  ASSERT_EQ(t.rows.size(), 6u);
+  const int solver = t.column("solver"), steps = t.column("steps"), success = t.column("success");
+  for (std::size_t i = 0; i < 6; ++i)
+    EXPECT_EQ(t.rows[i][static_cast<std::size_t>(solver)], (std::vector<std::string>{"bdf", "adams", odd})[i / 2]);
+  EXPECT_THAT(slurp(dir / "o" / "summary.csv"), HasSubstr(",\"it's \"\"odd\"\", really\",")) << "RFC 4180 quoting";
+  EXPECT_EQ(t.rows[4][static_cast<std::size_t>(success)], "0");
+  EXPECT_THAT(t.rows[4][t.column("failure")], HasSubstr("simulation.solver"));
+  // Each run's own solver, as `--set` gives it to one run.
+  for (const std::string method : {"bdf", "adams"}) {
+    auto one = cli({"sweep", (dir / "d.json").string(), "--grid", "wave.amplitude=2", "--set",
+                    "simulation.solver=" + method, "-o", (dir / method).string(), "-q"});
+    ASSERT_EQ(one.rc, 0) << one.err;
+    const SummaryTable u = read_summary_table(dir / method / "summary.csv");
+    EXPECT_EQ(u.rows[0][u.column("steps")], t.rows[method == "bdf" ? 1 : 3][static_cast<std::size_t>(steps)]);
+  }
+  EXPECT_NE(t.rows[1][static_cast<std::size_t>(steps)], t.rows[3][static_cast<std::size_t>(steps)]);
+  // The plot against the text axis: its texts at the tics, escaped for gnuplot; gnuplot drew it.
+  const std::string gp = slurp(dir / "o" / "plots" / "sweep_plots.gp");
+  EXPECT_THAT(gp, HasSubstr("set xtics ('bdf' 0, 'adams' 1, 'it''s \"odd\", really' 2)"));
+  EXPECT_EQ(slurp(dir / "o" / "plots" / "sweep_peak_vs_solver.png").substr(0, 4), "\x89PNG");
+  EXPECT_EQ(slurp(dir / "o" / "plots" / "sweep_peak_vs_amp.png").substr(0, 4), "\x89PNG");
+  EXPECT_THAT(gp, HasSubstr("title 'solver = it''s \"odd\", really'"));  // the legend of the other plot
+
+  // The command line's form makes the same summary.
+  auto c = cli({"sweep", (dir / "d.json").string(), "--grid", "solver=bdf,adams", "--grid", "amp=1,2", "-q", "-o",
+                (dir / "c").string(), "--metric", "peak=max_abs:wave.y[0]"});
+  EXPECT_EQ(c.rc, kExitBadInput);  // "solver" is no parameter: --grid names what it sets
+  c = cli({"sweep", (dir / "d.json").string(), "--grid", "simulation.solver=bdf,adams", "--grid", "wave.amplitude=1,2",
+           "-q", "-o", (dir / "c").string(), "--metric", "peak=max_abs:wave.y[0]"});
+  ASSERT_EQ(c.rc, 0) << c.err;
+  const SummaryTable ct = read_summary_table(dir / "c" / "summary.csv");
+  for (std::size_t i = 0; i < 4; ++i)
+    for (const char* col : {"steps", "peak"})
+      EXPECT_EQ(ct.rows[i][ct.column(col)], t.rows[i][t.column(col)]) << i << " " << col;
+
+  // What a text axis cannot be.
+  for (const auto& [values, message] : std::vector<std::pair<std::string, std::string>>{
+           {R"(["bdf", 1])", "/grid/0/values/1: expected a non-empty text like the axis's first value \"bdf\""},
+           {R"([1, "bdf"])", "/grid/0/values/1: expected a finite number, got \"bdf\" (an axis lists numbers or"},
+           {R"(["bdf", "bdf"])", "/grid/0/values/1: the value \"bdf\" is listed twice"},
+           {R"(["bdf", ""])", "/grid/0/values/1: expected a non-empty text"}}) {
+    json bad = json::parse(R"({"grid": [{"param": "simulation.solver"}],
+                              "metrics": [{"name": "peak", "kind": "max_abs", "signal": "wave.y[0]"}]})");
+    bad["grid"][0]["values"] = json::parse(values);
+    auto b = cli({"sweep", "--spec", write_case(dir, bad).string(), "-o", (dir / "b").string(), "-q"});
+    EXPECT_EQ(b.rc, kExitBadInput) << values;
+    EXPECT_THAT(b.err, HasSubstr(message)) << values;
+  }
+  json scaled = json::parse(R"({"grid": [{"name": "s", "values": ["bdf", "adams"],
+                                          "set": {"simulation.solver": {"scale": 2}}}]})");
+  auto b = cli({"sweep", "--spec", write_case(dir, scaled).string(), "-o", (dir / "b").string(), "-q"});
+  EXPECT_EQ(b.rc, kExitBadInput);
+  EXPECT_THAT(b.err, HasSubstr("axis \"s\" lists texts, which set simulation.solver as they are: an offset and a "
+                               "scale are for numbers"));
+  b = cli({"sweep", (dir / "d.json").string(), "--grid", "simulation.solver=bdf,1", "-o", (dir / "b").string(), "-q"});
+  EXPECT_EQ(b.rc, kExitBadInput);
+  EXPECT_THAT(b.err, HasSubstr("--grid simulation.solver=bdf,1: the values mix numbers and texts"));
+  b = cli({"sweep", (dir / "d.json").string(), "--grid", "wave.amplitude=0:1", "-o", (dir / "b").string(), "-q"});
+  EXPECT_THAT(b.err, HasSubstr("a range is FROM:TO:NUM"));
+  fs::remove_all(dir);
 }
 
 TEST(Sweeps, MergeRefusesMissingOrForeignShards) {

@@ -66,7 +66,10 @@ class SweepCommand final : public Command {
     sweep->add_option("--spec", spec_file_,
                       "sweep spec JSON file: grid and random axes, samples, seed, metrics, keep (README, "
                       "\"Sweeps and Monte Carlo\")");
-    sweep->add_option("--grid", grid_, "a grid axis NAME=V1,V2,... or NAME=FROM:TO:NUM (repeatable; NAME as for --set)")
+    sweep
+        ->add_option(
+            "--grid", grid_,
+            "a grid axis NAME=V1,V2,... or NAME=FROM:TO:NUM, or texts NAME=bdf,adams (repeatable; NAME as for --set)")
         ->allow_extra_args(false);
     sweep
         ->add_option(

@@ -156,9 +156,22 @@ std::map<long, double> read_timings(const fs::path& file) {
   return t;
 }
 
-// summary.csv sorted, summary.h5 and timings.csv, each written whole (atomically).
+// The summary columns that hold text: those of the text axes, whose values are strings in
+// the spec as sweep.json records it.
+std::set<std::string> text_columns(const json& spec) {
+  std::set<std::string> c;
+  if (spec.is_object() && spec.contains("grid") && spec["grid"].is_array())
+    for (const auto& a : spec["grid"])
+      if (a.is_object() && a.contains("name") && a["name"].is_string() && a.contains("values") &&
+          a["values"].is_array() && !a["values"].empty() && a["values"][0].is_string())
+        c.insert(a["name"].get<std::string>());
+  return c;
+}
+
+// summary.csv sorted, summary.h5 and timings.csv, each written whole (atomically). `spec` is
+// the sweep's spec as sweep.json records it (it says which columns hold text).
 void write_summary_files(const fs::path& dir, const std::vector<std::string>& columns, const SummaryText& s,
-                         const std::map<long, double>& timings) {
+                         const std::map<long, double>& timings, const json& spec) {
   std::string text = s.header + "\n";
   for (const auto& [run, line] : s.rows) text += line + "\n";
   write_file_atomically(dir / "summary.csv", text);
@@ -168,9 +181,12 @@ void write_summary_files(const fs::path& dir, const std::vector<std::string>& co
   write_file_atomically(dir / "timings.csv", tt);
 
   // The HDF5 file: a 1-D dataset per column; "run", "steps", "rhs_evals", "events" and
-  // "success" as integers, "failure" as strings, everything else as doubles (NaN: none).
+  // "success" as integers, "failure" and text axes as strings, everything else as doubles
+  // (NaN: none).
   H5File h(dir / "summary.h5");
   const std::set<std::string> ints = {"run", "success", "steps", "rhs_evals", "events"};
+  std::set<std::string> texts = text_columns(spec);
+  texts.insert("failure");
   std::vector<std::vector<std::string>> fields;
   for (const auto& [run, line] : s.rows) fields.push_back(csv_split(line));
   for (std::size_t c = 0; c < columns.size(); ++c) {
@@ -180,7 +196,7 @@ void write_summary_files(const fs::path& dir, const std::vector<std::string>& co
       static const std::string none;
       return c < fields[r].size() ? fields[r][c] : none;
     };
-    if (columns[c] == "failure") {
+    if (texts.count(columns[c])) {
       std::vector<std::string> v;
       for (std::size_t r = 0; r < fields.size(); ++r) v.push_back(field(r));
       h.strings(name, v);
@@ -435,14 +451,14 @@ void SweepRun::check_axes() {
       bool loads = false;
       for (double v : candidates) {
         LoadOptions lo = base;
-        for (const auto& t : a.targets) lo.set.push_back({t.param, axis_value_json(t.offset + t.scale * v)});
+        for (const auto& t : a.targets) lo.set.push_back({t.param, a.value_json(t, v)});
         try {
           load_diagram(opt.diagram, registry_, lo);
           loads = true;
           break;
         } catch (const InputError& e) {
           if (first_error.empty())
-            first_error = std::string("with ") + a.name + " = " + number_text(v) + ":\n" + e.what();
+            first_error = std::string("with ") + a.name + " = " + a.value_text(v) + ":\n" + e.what();
         }
       }
       if (!loads)
@@ -510,7 +526,7 @@ void SweepRun::open_folder() {
                                                                                           : std::next(it);
   write_file_atomically(opt.out / "sweep.json", info_.dump(2) + "\n");
   // Append as runs finish: the sorted file replaces this one at the end.
-  write_summary_files(opt.out, out_.columns, summary_, timings_);
+  write_summary_files(opt.out, out_.columns, summary_, timings_, info_["spec"]);
   append_ = open_for_append(summary_path_);
   try {
     append_t_ = open_for_append(opt.out / "timings.csv");
@@ -687,7 +703,7 @@ std::string SweepRun::run_one(long run, bool& failed, bool& interrupted) const {
     failure = std::string("error: ") + e.what();
   }
   std::string line = std::to_string(run);
-  for (double v : values) line += "," + number_text(v);
+  for (std::size_t k = 0; k < values.size(); ++k) line += "," + csv_field(spec.axis(k).value_text(values[k]));
   line += failure.empty() ? ",1," : ",0," + csv_field(failure);
   const bool ran = failure.rfind("bad input: ", 0) != 0 && failure.rfind("error: ", 0) != 0;
   line += "," + (ran ? number_text(r.t_reached) : std::string()) + "," + (ran ? std::to_string(r.stats.steps) : "") +
@@ -704,7 +720,7 @@ void SweepRun::finish() {
   json& info = info_;
   out.complete = out.resumed + out.done == out.runs_selected;
   out.wall = seconds_since(t0_);
-  write_summary_files(opt_.out, out.columns, summary_, timings_);
+  write_summary_files(opt_.out, out.columns, summary_, timings_, info["spec"]);
   info["runs_selected"] = out.runs_selected;
   info["runs_done"] = static_cast<long>(summary_.rows.size());
   info["runs_failed"] = out.failed;
@@ -800,7 +816,7 @@ SweepOutcome merge_sweeps(const std::vector<fs::path>& shards, const fs::path& d
   }
   out.done = out.runs_selected = out.runs_total;
   out.complete = true;
-  write_summary_files(dest, out.columns, merged, timings);
+  write_summary_files(dest, out.columns, merged, timings, first["spec"]);
   json info = first;
   info["shard"] = nullptr;
   info["merged_from"] = shard_list;

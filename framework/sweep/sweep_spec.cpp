@@ -1,6 +1,7 @@
 #include "framework/sweep/sweep_spec.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <map>
 #include <set>
@@ -47,22 +48,46 @@ bool read_range(const json& j, const JsonPath& at, std::vector<double>& out, Dia
   return true;
 }
 
-bool read_values(const json& j, const JsonPath& at, std::vector<double>& out, Diagnostics& diags) {
-  if (j.is_object()) return read_range(j, at, out, diags);
+// A grid axis's values: a list of numbers, a range, or a list of texts (a text axis).
+bool read_values(const json& j, const JsonPath& at, SweepAxis& a, Diagnostics& diags) {
+  if (j.is_object()) return read_range(j, at, a.values, diags);
   if (!j.is_array() || j.empty()) {
-    diags.error(at, "expected a non-empty list of numbers or a range {\"from\", \"to\", \"num\"}, got " + brief(j));
+    diags.error(at, "expected a non-empty list of numbers or of texts, or a range {\"from\", \"to\", \"num\"}, got " +
+                        brief(j));
     return false;
   }
   if (j.size() > static_cast<std::size_t>(kMaxAxisValues)) {
     diags.error(at, "has " + std::to_string(j.size()) + " values; at most " + std::to_string(kMaxAxisValues));
     return false;
   }
+  const bool text = j[0].is_string();  // the first value decides what the others must be
   for (std::size_t i = 0; i < j.size(); ++i) {
-    if (!finite_number(j[i])) {
-      diags.error(at / i, "expected a finite number, got " + brief(j[i]));
-      return false;
+    if (text) {
+      if (!j[i].is_string() || j[i].get<std::string>().empty()) {
+        diags.error(at / i, "expected a non-empty text like the axis's first value " + brief(j[0]) + ", got " +
+                                brief(j[i]) + " (an axis lists numbers or texts, not both)");
+        return false;
+      }
+      const std::string v = j[i].get<std::string>();
+      if (const std::string bad = describe_control_character(v); !bad.empty()) {
+        diags.error(at / i, "the value \"" + safe_snippet(v, 40) + "\" contains " + bad +
+                                " (values are summary fields and plot labels)");
+        return false;
+      }
+      if (std::find(a.labels.begin(), a.labels.end(), v) != a.labels.end()) {
+        diags.error(at / i, "the value \"" + v + "\" is listed twice");
+        return false;
+      }
+      a.labels.push_back(v);
+      a.values.push_back(static_cast<double>(i));
+    } else {
+      if (!finite_number(j[i])) {
+        diags.error(at / i, "expected a finite number, got " + brief(j[i]) +
+                                (j[i].is_string() ? " (an axis lists numbers or texts, not both)" : ""));
+        return false;
+      }
+      a.values.push_back(j[i].get<double>());
     }
-    out.push_back(j[i].get<double>());
   }
   return true;
 }
@@ -161,7 +186,7 @@ bool read_axis(const std::string& key, const json& j, const JsonPath& at, bool r
     }
     a.name = key;
     a.targets.push_back({key, 0.0, 1.0});
-    return random ? read_distribution(j, at, a, diags) : read_values(j, at, a.values, diags);
+    return random ? read_distribution(j, at, a, diags) : read_values(j, at, a, diags);
   }
   std::vector<std::string> known = {"name", "param", "set"};
   if (random)
@@ -193,7 +218,7 @@ bool read_axis(const std::string& key, const json& j, const JsonPath& at, bool r
     diags.error(at, "a grid axis needs \"values\": a list or {\"from\", \"to\", \"num\"}");
     return false;
   }
-  return read_values(j["values"], at / "values", a.values, diags);
+  return read_values(j["values"], at / "values", a, diags);
 }
 
 void read_axes(const json& j, const JsonPath& at, bool random, std::vector<SweepAxis>& out, Diagnostics& diags) {
@@ -307,7 +332,18 @@ json axis_value_json(double v) {
   return json(v);
 }
 
-namespace {}  // namespace
+json SweepAxis::value_json(const SweepTarget& t, double v) const {
+  if (text()) return labels.at(static_cast<std::size_t>(v));
+  return axis_value_json(t.offset + t.scale * v);
+}
+
+std::string SweepAxis::value_text(double v) const {
+  if (text()) return labels.at(static_cast<std::size_t>(v));
+  if (std::isnan(v)) return "";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  char buf[32];
+  return std::string(buf, std::to_chars(buf, buf + sizeof buf, v).ptr);  // the shortest that reads back
+}
 
 const char* metric_kind_name(MetricKind k) {
   for (const auto& [n, kind] : metric_kinds())
@@ -357,7 +393,7 @@ std::vector<ValueOverride> SweepSpec::overrides(long run) const {
   std::size_t k = 0;
   for (const auto* axes : {&grid, &random})
     for (const auto& a : *axes) {
-      for (const auto& t : a.targets) o.push_back({t.param, axis_value_json(t.offset + t.scale * v[k])});
+      for (const auto& t : a.targets) o.push_back({t.param, a.value_json(t, v[k])});
       ++k;
     }
   return o;
@@ -374,7 +410,9 @@ json SweepSpec::to_json() const {
     json t = json::object();
     for (const auto& tg : a.targets) t[tg.param] = {{"offset", tg.offset}, {"scale", tg.scale}};
     x["set"] = t;
-    if (!a.random)
+    if (a.text())
+      x["values"] = a.labels;
+    else if (!a.random)
       x["values"] = a.values;
     else {
       const char* d = a.dist == Distribution::uniform  ? "uniform"
@@ -548,8 +586,30 @@ SweepAxis parse_grid_option(const std::string& arg) {
   a.name = name;
   a.targets.push_back({name, 0.0, 1.0});
   a.where = "--grid " + arg;
-  if (v.find(':') != std::string::npos) {
-    const auto parts = split(v, ':');
+  const auto is_number = [](const std::string& p) {
+    try {
+      option_number(p, "", "");
+      return true;
+    } catch (const InputError&) {
+      return false;
+    }
+  };
+  const auto items = split(v, ',');
+  const auto parts = split(v, ':');
+  const bool numbers = std::all_of(items.begin(), items.end(), is_number);
+  const bool range = items.size() == 1 && parts.size() > 1 && std::all_of(parts.begin(), parts.end(), is_number);
+  if (!numbers && !range) {  // a text axis: every value taken as it is
+    const auto number = std::find_if(items.begin(), items.end(), is_number);
+    if (number != items.end())
+      throw InputError("--grid " + arg + ": the values mix numbers and texts (\"" +
+                       *std::find_if_not(items.begin(), items.end(), is_number) + "\" is not a finite number, \"" +
+                       *number + "\" is); an axis lists numbers (V1,V2,... or FROM:TO:NUM) or texts (bdf,adams)");
+    Diagnostics d;
+    read_values(json(items), JsonPath::raw("--grid"), a, d);
+    if (!d.empty()) throw InputError("--grid " + arg + ": " + d.items().front().message);
+    return a;
+  }
+  if (range) {
     if (parts.size() != 3) throw InputError("--grid " + arg + ": a range is FROM:TO:NUM");
     Diagnostics d;
     read_range({{"from", option_number(parts[0], arg, "--grid")},
@@ -558,7 +618,7 @@ SweepAxis parse_grid_option(const std::string& arg) {
                JsonPath::raw("--grid"), a.values, d);
     if (!d.empty()) throw InputError("--grid " + arg + ": " + d.items().front().message);
   } else {
-    for (const auto& p : split(v, ',')) a.values.push_back(option_number(p, arg, "--grid"));
+    for (const auto& p : items) a.values.push_back(option_number(p, arg, "--grid"));
   }
   return a;
 }
@@ -625,6 +685,10 @@ void check_sweep_spec(const SweepSpec& s, Diagnostics& diags) {
     for (const auto& a : *axes) {
       unique(a.name, a.where);
       for (const auto& t : a.targets) {
+        if (a.text() && (t.offset != 0.0 || t.scale != 1.0))
+          diags.error(a.where, "axis \"" + a.name + "\" lists texts, which set " + t.param +
+                                   " as they are: an offset and a scale are for numbers");
+        if (a.text()) continue;
         for (double v : a.values)
           if (!std::isfinite(t.offset + t.scale * v)) {
             diags.error(a.where, "axis \"" + a.name + "\" sets " + t.param + " to " + fmt_number(t.offset) + " + " +

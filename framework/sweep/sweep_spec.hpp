@@ -23,6 +23,12 @@
 // An axis sets one parameter ("controller.L") or several at once, each an affine function
 // of the axis value ("set": {"plant.m2": {"offset": 5, "scale": 1}, ...}): a payload
 // that changes a link's mass, centre of mass and inertia together is one axis.
+//
+// A grid axis may list text instead of numbers ("simulation.solver": ["bdf", "adams", "rk4"],
+// a sampling method, a file name): each run's parameter gets the text as it is. Such an
+// axis's `values` are the positions 0, 1, ... of its `labels`, so every run still has one
+// number per axis; the summary's column holds the text (a string dataset in summary.h5)
+// and its plots put the texts at the x tics.
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -52,11 +58,19 @@ enum class Distribution { uniform, normal, lognormal };
 struct SweepAxis {
   std::string name;                  // the summary's column
   std::vector<SweepTarget> targets;  // at least one
-  std::vector<double> values;        // grid axes
+  std::vector<double> values;        // grid axes (a text axis: 0, 1, ..., n - 1)
+  std::vector<std::string> labels;   // a text axis: its values
   bool random = false;               // random axes: the distribution and its two numbers
   Distribution dist = Distribution::uniform;
   double a = 0.0, b = 0.0;  // uniform [a, b); normal mean a, std b; lognormal mu a, sigma b
   std::string where;        // for messages: "/grid/controller.L", "--grid"
+
+  bool text() const { return !labels.empty(); }
+  // What target t of this axis is set to when the axis has value v: the text at position v
+  // (a text axis), offset + scale * v otherwise (whole numbers as JSON integers).
+  nlohmann::json value_json(const SweepTarget& t, double v) const;
+  // The value v as the summary and messages show it: the text, or the number.
+  std::string value_text(double v) const;
 };
 
 enum class MetricKind { max_abs, max, min, mean, rms, at, final_value, settling_time };
@@ -90,6 +104,8 @@ struct SweepSpec {
   long total_runs() const;
   // The axis values of run i: grid axes, then random axes.
   std::vector<double> values(long run) const;
+  // Axis k of the values(): grid axes, then random axes.
+  const SweepAxis& axis(std::size_t k) const { return k < grid.size() ? grid[k] : random[k - grid.size()]; }
   // Every override of run i: "set", then each axis's targets.
   std::vector<ValueOverride> overrides(long run) const;
   // The spec as JSON, every shorthand written out (sweep.json records it; a --resume and a
@@ -101,7 +117,8 @@ struct SweepSpec {
 SweepSpec read_sweep_spec(const std::string& path, Diagnostics& diags);
 SweepSpec parse_sweep_spec(const nlohmann::json& j, const std::string& file, Diagnostics& diags);
 
-// Command-line axes: "NAME=V1,V2,..." or "NAME=FROM:TO:NUM" (grid), "NAME=uniform:A:B",
+// Command-line axes: "NAME=V1,V2,..." or "NAME=FROM:TO:NUM" (grid; values that are not all
+// numbers make a text axis, "simulation.solver=bdf,adams"), "NAME=uniform:A:B",
 // "NAME=normal:MEAN:STD", "NAME=lognormal:MU:SIGMA" (random). Throw InputError.
 SweepAxis parse_grid_option(const std::string& arg);
 SweepAxis parse_random_option(const std::string& arg);

@@ -144,7 +144,8 @@ def sweep(diagram, grid=None, random=None, metrics=None, samples=None, seed=None
 
     ``diagram`` is a Diagram loaded from a file (its ``set=`` values apply to every run) or a
     path. ``grid``, ``random`` and ``metrics`` take the spec file's forms:
-    ``grid={"controller.L": [35, 70, 140]}``, ``random={"plant.m2": {"uniform": [5, 8]}}``,
+    ``grid={"controller.L": [35, 70, 140]}`` (or texts: ``{"simulation.solver": ["bdf",
+    "adams"]}``, a column of strings), ``random={"plant.m2": {"uniform": [5, 8]}}``,
     ``metrics={"e_max": {"kind": "max_abs", "signal": "tracking_error.y"}}``; ``set`` adds
     values for every run. ``out`` is the sweep's folder (summary.csv, summary.h5, sweep.json,
     and every run's folder with ``keep="signals"``); without it the sweep writes into a

@@ -43,6 +43,16 @@ def test_sweep_equals_the_clis_summary_csv(exe, tmp_path):
     assert df2.equals(df)
 
 
+def test_a_text_axis_is_a_column_of_strings(tmp_path):
+    # The solver as an axis: pandas reads its texts as strings, and each run used its own
+    # solver (BDF and Adams take different numbers of steps on this stiff loop).
+    df = blocksim.sweep(FIG7, grid={"simulation.solver": ["bdf", "adams"]}, set={"simulation.t_final": 0.2},
+                        metrics=METRICS, jobs=1)
+    assert list(df["simulation.solver"]) == ["bdf", "adams"]
+    assert df["simulation.solver"].dtype == object
+    assert df["steps"][0] != df["steps"][1] and list(df["success"]) == [1, 1]
+
+
 def test_sweep_of_a_text_diagram_is_refused():
     with pytest.raises(ValueError, match="loaded from text"):
         blocksim.sweep(blocksim.loads(FIG5.read_text(), name=str(FIG5)), grid={"controller.L": [1, 2]})
