@@ -173,6 +173,64 @@ TEST(SampledSubsystem, Figure5EulerFailsOnTheUnitCircleAndTracksInsideIt) {
   }
 }
 
+// Why figure 5's sampled tracking error is not monotonic in the sample time (README,
+// "Discrete time", "Not monotonic in Ts"). Two parts of opposite sign: the sampling itself
+// (the law acts on a measurement up to Ts old and holds its torque for Ts), which grows
+// with Ts, and RK4's error on the 1e4 rad/s observer in one step per sample, whose local
+// error is z^5 / 120 (z = s Ts, |s| = 1e4). Four RK4 substeps leave the first part almost
+// alone (|z| / 4): the difference between one and four substeps is the second part, and
+// where it reaches the first (about Ts = 2.05e-4) the error changes sign.
+TEST(SampledSubsystem, Figure5ErrorIsTheSamplingLagLessRk4sObserverError) {
+  struct Error {
+    double max_abs = 0, at_end = 0;  // of e1 on [1, 3.9] s, and e1(3.9)
+  };
+  auto run = [](int substeps, double ts) {
+    LoadOptions o;
+    o.set = {{"controller.sample_time", ts},
+             {"controller.substeps", substeps},
+             {"simulation.dt", 1e-5},
+             {"simulation.t_final", 3.9},
+             {"simulation.output_interval", 1e-3}};
+    LoadedDiagram d =
+        load_diagram(std::string(BLOCKSIM_SOURCE_DIR) + "/diagrams/fig5_sampled_estimator49.json", registry(), o);
+    const SimulationResult r = simulate(*d.diagram, d.spec.simulation);
+    EXPECT_TRUE(r.complete) << substeps << " substeps, Ts = " << ts << ": " << r.failure;
+    Error e;
+    const int c = r.column("tracking_error.y[0]");
+    for (std::size_t i = 0; i < r.rows(); ++i)
+      if (r.times[i] >= 1.0) {
+        e.at_end = r.values[i * r.columns.size() + static_cast<std::size_t>(c)];
+        e.max_abs = std::max(e.max_abs, std::abs(e.at_end));
+      }
+    return e;
+  };
+  const std::vector<double> ts = {5e-5, 1e-4, 1.5e-4, 2e-4};
+  std::vector<Error> one, four;
+  for (double t : ts) {
+    one.push_back(run(1, t));
+    four.push_back(run(4, t));
+  }
+  for (std::size_t k = 0; k < ts.size(); ++k) {
+    // The sampling part: the same sign throughout, growing with Ts.
+    EXPECT_LT(four[k].at_end, 0.0) << ts[k];
+    if (k > 0) {
+      EXPECT_GT(four[k].max_abs, 1.5 * four[k - 1].max_abs) << ts[k];
+    }
+    // RK4's part takes some of it back: one step per sample tracks better than four.
+    EXPECT_LT(one[k].max_abs, four[k].max_abs) << ts[k];
+  }
+  // ... and grows as RK4's local error, Ts^5: doubling Ts multiplies it by about 32.
+  const double gap1 = four[1].max_abs - one[1].max_abs, gap2 = four[3].max_abs - one[3].max_abs;
+  EXPECT_GT(gap2 / gap1, 16.0);
+  EXPECT_LT(gap2 / gap1, 64.0);
+  // The user's observation: 1e-4 -> 1.5e-4 grows, 1.5e-4 -> 2e-4 falls; past the
+  // cancellation the error has changed sign.
+  EXPECT_GT(one[2].max_abs, one[1].max_abs);
+  EXPECT_LT(one[3].max_abs, 0.5 * one[2].max_abs);
+  EXPECT_LT(one[3].at_end, 0.0);
+  EXPECT_GT(run(1, 2.2e-4).at_end, 0.0);
+}
+
 // The sampled diagram is the continuous one with the sampling said on the command line.
 TEST(SampledSubsystem, SetOnTheCommandLineSamplesAContinuousSubsystemAsTheFileDoes) {
   const std::string dir = std::string(BLOCKSIM_SOURCE_DIR) + "/diagrams/";
