@@ -4,9 +4,9 @@
 // grid of the run a continued run continues): a segment that starts between grid points
 // (after an event) takes a short step to the next one, and the last step before a
 // breakpoint is shortened to land on it. Grid times are computed as origin + k dt, never
-// accumulated, so two runs that pass the same grid point step identically from it on:
-// a run continued from a saved state at a grid point equals the one-shot run bit for bit. Output times between
-// grid points are interpolated -- cubic Hermite for RK4 (third order, using the slope at
+// accumulated, so two runs that pass the same grid point step identically from it on: a
+// run continued from a saved state at a grid point equals the one-shot run bit for bit.
+// Output times between grid points are interpolated -- cubic Hermite for RK4 (third order, using the slope at
 // the step's end, which is the next step's first stage and so costs nothing extra), linear
 // for Euler -- so the output interval never changes the steps and the stability of the
 // method is exactly that of its step dt. Work vectors are sized once.
@@ -186,12 +186,13 @@ class FixedStepIntegrator final : public Integrator {
     return root;
   }
 
-  bool rk4_, resume_on_grid_;
-  OdeSystem& sys_;
-  bool started_ = false, k1_valid_ = false, root_pending_ = false;
+  // The step grid: t_k = origin_ + k dt_ for the whole run (a continued run keeps it).
   double grid(long k) const { return origin_ + static_cast<double>(k) * dt_; }
 
   double dt_, origin_, run_end_;
+  bool rk4_, resume_on_grid_;
+  OdeSystem& sys_;
+  bool started_ = false, k1_valid_ = false, root_pending_ = false;
   double t_ = 0.0, t_prev_ = 0.0, t_stop_ = 0.0;
   long k_ = 0;
   int nroots_ = 0;
