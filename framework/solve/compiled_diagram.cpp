@@ -297,9 +297,9 @@ std::vector<double> CompiledDiagram::breakpoints(double t0, double t1, std::vect
   for (double t : out) all.emplace_back(t, 0);
   for (double t : hits) all.emplace_back(t, 1);
   std::sort(all.begin(), all.end());
-  // Instants closer than the solver can resolve (a few ulp; CVODE says CV_TOO_CLOSE) are one
-  // breakpoint; one that close to t0 or t1 is no breakpoint of this span at all.
-  auto tol = [](double t) { return 1e-12 * std::max(1.0, std::abs(t)); };
+  // Instants within breakpoint_tolerance are one breakpoint; one that close to t0 or t1 is
+  // no breakpoint of this span at all.
+  const auto tol = breakpoint_tolerance;
   std::vector<double> merged;
   if (sample_only) sample_only->clear();
   for (const auto& [t, hit] : all) {
@@ -315,12 +315,20 @@ std::vector<double> CompiledDiagram::breakpoints(double t0, double t1, std::vect
 }
 
 bool CompiledDiagram::sample_hit_at(double t) const {
-  const double tol = 1e-12 * std::max(1.0, std::abs(t));
+  const double tol = breakpoint_tolerance(t);
   std::vector<double> hits;
   for (const auto& b : w_.blocks) {
     b->sample_hits(t - tol, t + tol, hits);
     if (!hits.empty()) return true;
   }
+  return false;
+}
+
+bool CompiledDiagram::breakpoint_at(double t) const {
+  if (sample_hit_at(t)) return true;
+  const double w = 1e-9 * std::max(1.0, std::abs(t));  // wide enough that breakpoints() keeps t
+  for (double b : breakpoints(t - w, t + w))
+    if (std::abs(b - t) <= breakpoint_tolerance(t)) return true;
   return false;
 }
 

@@ -96,6 +96,11 @@ class CompiledDiagram final {
   std::vector<double> breakpoints(double t0, double t1, std::vector<char>* sample_only = nullptr) const;
   // Whether some discrete block has a sample hit at t.
   bool sample_hit_at(double t) const;
+  // Whether a time event or a sample hit lies at t.
+  bool breakpoint_at(double t) const;
+  // Instants closer than this to t are one breakpoint: closer than the solver can resolve
+  // (a few ulp; CVODE says CV_TOO_CLOSE).
+  static double breakpoint_tolerance(double t) { return 1e-12 * std::max(1.0, std::abs(t)); }
   // The blocks that read their inputs' past (Block::records_history()) and the shortest
   // delay any of them is known to keep (Block::history_step_limit(); 0: none).
   const std::vector<int>& history_blocks() const { return history_blocks_; }

@@ -1,9 +1,9 @@
 #include "framework/solve/simulator.hpp"
 
 #include <algorithm>
-#include <limits>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <optional>
 
 #include "framework/core/diagnostics.hpp"
@@ -374,17 +374,9 @@ class RunLoop {
   Eigen::VectorXd x_before_;
   std::vector<int> modes_before_;
   bool go_on_ = false;
-  double grid_origin_ = 0.0;  // of the fixed-step methods' steps
+  double grid_origin_ = 0.0;  // of the fixed-step methods' steps (the settings' copy is initialize()'s)
   bool open_end_ = false;     // no breakpoint at t_final
 
-  // Whether a time event or a sample hit lies at t (within the breakpoints' rounding).
-  bool breakpoint_at(double t) const {
-    const double w = 1e-9 * std::max(1.0, std::abs(t));
-    if (diagram_.sample_hit_at(t)) return true;
-    for (double b : diagram_.breakpoints(t - w, t + w))
-      if (std::abs(b - t) <= 1e-12 * std::max(1.0, std::abs(t))) return true;
-    return false;
-  }
   // The segment end the blocks see: at a breakpoint they read its left limit there; the run
   // ends at t_final without one when none is there, as a run that goes on passes it.
   double blocks_end(double end) const {
@@ -467,8 +459,8 @@ void RunLoop::initialize() {
                              ? start->grid_origin
                              : t0_;
   solver.run_end = tf_;
-  if (settings_.start && solver.is_fixed_step()) solver.resume_on_grid = !breakpoint_at(t0_);
-  open_end_ = !breakpoint_at(tf_);
+  if (settings_.start && solver.is_fixed_step()) solver.resume_on_grid = !diagram_.breakpoint_at(t0_);
+  open_end_ = !diagram_.breakpoint_at(tf_);
   grid_origin_ = solver.grid_origin;
   integ_ = make_integrator(solver, ctx_);
   rec.set_integrator(integ_.get());
@@ -605,7 +597,7 @@ void RunLoop::history_point(double t, bool start) {
 
 void RunLoop::add_breakpoint(double tb, std::size_t from) {
   if (!(tb < tf_ - merge_at(tf_))) return;
-  const double tol = 1e-12 * std::max(1.0, std::abs(tb));
+  const double tol = CompiledDiagram::breakpoint_tolerance(tb);
   const auto it = std::lower_bound(bps_.begin() + static_cast<std::ptrdiff_t>(from), bps_.end(), tb - tol);
   const auto i = static_cast<std::size_t>(it - bps_.begin());
   if (i < bps_.size() && bps_[i] <= tb + tol) {

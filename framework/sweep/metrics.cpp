@@ -26,23 +26,26 @@ std::vector<int> signal_columns(const std::string& signal, const std::vector<std
 
 }  // namespace
 
-void check_metric_signals(const std::vector<MetricSpec>& metrics, const std::vector<std::string>& columns,
-                          Diagnostics& diags) {
+std::vector<const MetricSpec*> metrics_without_signal(const std::vector<MetricSpec>& metrics,
+                                                      const std::vector<std::string>& columns) {
+  std::vector<const MetricSpec*> bad;
   for (const auto& m : metrics)
-    if (signal_columns(m.signal, columns).empty())
-      diags.error(m.where, "metric \"" + m.name + "\": the diagram has no signal \"" + m.signal +
-                               "\" (`blocksim signals DIAGRAM` lists the logged ones; an element is block.port[i], "
-                               "from 0)");
+    if (signal_columns(m.signal, columns).empty()) bad.push_back(&m);
+  return bad;
+}
+
+std::string missing_signal_message(const MetricSpec& m) {
+  return "metric \"" + m.name + "\": the diagram has no signal \"" + m.signal +
+         "\" (`blocksim signals DIAGRAM` lists the logged ones; an element is block.port[i], from 0)";
 }
 
 std::vector<std::string> metric_columns(const std::vector<MetricSpec>& metrics,
                                         const std::vector<std::string>& columns) {
+  if (const auto bad = metrics_without_signal(metrics, columns); !bad.empty())
+    throw InputError(bad.front()->where + ": " + missing_signal_message(*bad.front()));
   std::vector<std::string> out;
   for (const auto& m : metrics) {
     const auto cols = signal_columns(m.signal, columns);
-    if (cols.empty())
-      throw InputError("metric \"" + m.name + "\" (" + m.where + "): the diagram has no logged signal \"" + m.signal +
-                       "\" (`blocksim signals DIAGRAM` lists them; an element is block.port[i], from 0)");
     if (cols.size() == 1)
       out.push_back(m.name);
     else

@@ -26,12 +26,13 @@
 
 namespace blocksim {
 
-// Each metric whose signal is not among `columns` (or has no such element), named at its
-// place in the spec.
-void check_metric_signals(const std::vector<MetricSpec>& metrics, const std::vector<std::string>& columns,
-                          Diagnostics& diags);
+// The metrics whose signal is not among `columns` (or has no such element).
+std::vector<const MetricSpec*> metrics_without_signal(const std::vector<MetricSpec>& metrics,
+                                                      const std::vector<std::string>& columns);
+// What is wrong with such a metric (a message for its place in the spec, m.where).
+std::string missing_signal_message(const MetricSpec& m);
 // The summary's metric columns of `metrics` for a diagram logging `columns`; throws
-// InputError naming the metric when a signal is not logged or has no such element.
+// InputError naming the first metric whose signal is not logged or has no such element.
 std::vector<std::string> metric_columns(const std::vector<MetricSpec>& metrics,
                                         const std::vector<std::string>& columns);
 

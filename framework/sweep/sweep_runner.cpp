@@ -409,10 +409,9 @@ void SweepRun::load_base() {
       for (int i = 0; i < cd.block(b).num_outputs(); ++i)
         for (int e = 0; e < cd.block(b).output_port(i).size; ++e)
           every.push_back(cd.block_name(b) + "." + cd.block(b).output_port(i).name + "[" + std::to_string(e) + "]");
-    for (const auto& m : spec.metrics) {
-      const std::size_t before = problems_.size();
-      check_metric_signals({m}, every, problems_);
-      if (problems_.size() > before) bad_signals.insert(m.signal);  // not logged: the axes are checked without it
+    for (const MetricSpec* m : metrics_without_signal(spec.metrics, every)) {
+      problems_.error(m->where, missing_signal_message(*m));
+      bad_signals.insert(m->signal);  // not logged: the axes are checked without it
     }
   }
   {
