@@ -138,6 +138,10 @@ add_library(blocksim_app STATIC app/commands.cpp app/plot.cpp app/draw.cpp app/e
 # PIC: the Python module (python/) links it into a shared object.
 set_target_properties(blocksim_app PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(blocksim_app PUBLIC blocksim_lib CLI11::CLI11)
+# The command line runs once per command (options, reports, plot scripts): -O1 compiles it
+# in about 70% of -O3's time (app/commands/run.cpp: 9.2 s against 12.7 s), which the
+# main job's build is short of. The simulation itself is in libblocksim, at -O3.
+target_compile_options(blocksim_app PRIVATE $<$<CONFIG:Release>:-O1>)
 add_executable(blocksim app/main.cpp)
 target_link_libraries(blocksim PRIVATE blocksim_app)
 set_target_properties(blocksim PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")

@@ -53,8 +53,17 @@ function(blocksim_layer name)
   target_link_libraries(blocksim_${name} PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json ${L_LIBS})
   target_compile_definitions(blocksim_${name} PRIVATE BLOCKSIM_VERSION="${PROJECT_VERSION}")
   if(BLOCKSIM_PCH)
-    target_precompile_headers(blocksim_${name} PRIVATE <algorithm> <functional> <map> <memory> <string> <vector>
-                              <Eigen/Dense> <nlohmann/json.hpp>)
+    # One precompiled header for every layer, made by the first: each would otherwise
+    # compile the same Eigen and nlohmann-json headers again (about 20 s of CPU each at -O3).
+    # A layer whose flags make the header unusable for it (gcc checks) parses the headers.
+    get_property(pch_owner GLOBAL PROPERTY BLOCKSIM_LAYER_PCH)
+    if(pch_owner)
+      target_precompile_headers(blocksim_${name} REUSE_FROM ${pch_owner})
+    else()
+      target_precompile_headers(blocksim_${name} PRIVATE <algorithm> <functional> <map> <memory> <string> <vector>
+                                <Eigen/Dense> <nlohmann/json.hpp>)
+      set_property(GLOBAL PROPERTY BLOCKSIM_LAYER_PCH blocksim_${name})
+    endif()
   endif()
   if(BLOCKSIM_FUZZ)
     # The fuzzer's coverage: every file counts its edges (the coverage libFuzzer steers by).

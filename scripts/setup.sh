@@ -2,16 +2,24 @@
 # Installs the Debian 12 packages blocksim builds with (skips apt when all are present), then
 # builds SUNDIALS with optimisation from Debian's source package (scripts/build_sundials.sh;
 # cached, so a second run reuses it).
+#
+#   setup.sh         everything the test suite needs (GoogleTest, Python, Slurm, ...)
+#   setup.sh main    only what the blocksim program needs to build and to plot
+#   setup.sh fuzz    everything, and the libFuzzer target's clang
+#   setup.sh lint    everything, and clang-format and clang-tidy (scripts/lint.sh)
 set -euo pipefail
-PACKAGES=(build-essential cmake dpkg-dev libeigen3-dev libsundials-dev nlohmann-json3-dev
-          libgtest-dev libgmock-dev libcli11-dev libbenchmark-dev gnuplot-nox graphviz python3-jsonschema
-          libhdf5-dev libmatio-dev pkg-config libssl-dev python3-h5py python3-scipy python3-numpy
-          python3-dev pybind11-dev python3-pytest python3-pandas python3-matplotlib python3-nbclient
-          python3-nbformat python3-ipykernel
-          libmuparser-dev libsuitesparse-dev liburdfdom-dev liborocos-kdl-dev slurm-wlm munge)  # the Slurm test starts its own single-node cluster
-# `setup.sh fuzz` adds what the libFuzzer target needs.
+# What `blocksim` itself builds with and runs (the main job: scripts/main_job.sh).
+PACKAGES=(build-essential cmake dpkg-dev libeigen3-dev libsundials-dev nlohmann-json3-dev libcli11-dev
+          libhdf5-dev libmatio-dev pkg-config libssl-dev libmuparser-dev libsuitesparse-dev liburdfdom-dev
+          liborocos-kdl-dev gnuplot-nox graphviz)  # gnuplot: the plots; graphviz: diagram.svg
+if [ "${1:-}" != "main" ]; then
+  # The tests, benchmarks, Python package and documentation checks.
+  PACKAGES+=(libgtest-dev libgmock-dev libbenchmark-dev python3-jsonschema
+             python3-h5py python3-scipy python3-numpy python3-dev pybind11-dev python3-pytest python3-pandas
+             python3-matplotlib python3-nbclient python3-nbformat python3-ipykernel
+             slurm-wlm munge)  # the Slurm test starts its own single-node cluster
+fi
 [ "${1:-}" = "fuzz" ] && PACKAGES+=(clang-14 libfuzzer-14-dev libclang-rt-14-dev)
-# `setup.sh lint` adds the formatter and clang-tidy (scripts/lint.sh).
 [ "${1:-}" = "lint" ] && PACKAGES+=(clang-format clang-tidy)
 missing=()
 for p in "${PACKAGES[@]}"; do
