@@ -24,7 +24,7 @@ int main(int argc, char** argv) {
     else if (std::strcmp(argv[i], "--baseline") == 0 && i + 1 < argc)
       baseline = argv[++i];
     else {
-      std::fprintf(stderr, "usage: blocksim_bench [--quick] [--section 1-11] [--baseline PATH/TO/blocksim]\n");
+      std::fprintf(stderr, "usage: blocksim_bench [--quick] [--section 1-12] [--baseline PATH/TO/blocksim]\n");
       return 2;
     }
   }
@@ -45,5 +45,6 @@ int main(int argc, char** argv) {
   if (!only || only == 9) arms_against_n(reg, quick);
   if (!only || only == 10) sampled_loops(reg, quick);
   if (!only || only == 11) solver_at_full_speed(reg, quick, baseline);
+  if (!only || only == 12) loading_scales(reg, quick);
   return 0;
 }

@@ -10,7 +10,8 @@
 //  8. where figures 5 and 7 spend their time;
 //  9. arms from URDF against n;
 // 10. discrete time: figure 5 with the torque held every Ts;
-// 11. the solver at full speed: the optimised SUNDIALS build's targets.
+// 11. the solver at full speed: the optimised SUNDIALS build's targets;
+// 12. loading against the size of its input (constants, log entries, subsystem instances).
 #pragma once
 
 #include <string>
@@ -33,5 +34,6 @@ void time_shares(const BlockRegistry& reg, bool quick);
 void arms_against_n(const BlockRegistry& reg, bool quick);
 void sampled_loops(const BlockRegistry& reg, bool quick);
 void solver_at_full_speed(const BlockRegistry& reg, bool quick, const std::string& baseline);
+void loading_scales(const BlockRegistry& reg, bool quick);
 
 }  // namespace blocksim::bench

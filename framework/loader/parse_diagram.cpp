@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <fstream>
 #include <system_error>
+#include <unordered_set>
 
 #include "framework/core/file_digest.hpp"
 #include "framework/loader/plot_spec.hpp"
@@ -545,6 +546,71 @@ DiagramSpec parse_diagram(const std::string& text, const std::string& file, Diag
   return spec;
 }
 
+namespace {
+
+// Duplicate keys: JSON leaves their meaning open (nlohmann keeps the last, others the
+// first), so a diagram with one is ambiguous. A SAX handler that keeps only where it is:
+// the key or index of every enclosing value, and each object's keys so far.
+class DuplicateKeys final : public nlohmann::json_sax<json> {
+ public:
+  explicit DuplicateKeys(Diagnostics& diags) : diags_(diags) {}
+  bool null() override { return value(); }
+  bool boolean(bool) override { return value(); }
+  bool number_integer(number_integer_t) override { return value(); }
+  bool number_unsigned(number_unsigned_t) override { return value(); }
+  bool number_float(number_float_t, const string_t&) override { return value(); }
+  bool string(string_t&) override { return value(); }
+  bool binary(binary_t&) override { return value(); }
+  bool start_object(std::size_t) override { return open(false); }
+  bool start_array(std::size_t) override { return open(true); }
+  bool end_object() override { return close(); }
+  bool end_array() override { return close(); }
+  bool key(string_t& k) override {
+    Frame& f = frames_.back();
+    f.key = k;
+    if (!f.keys.insert(k).second)
+      diags_.error(pointer(frames_.size()),
+                   "duplicate key \"" + safe_snippet(k, 60) + "\" in " +
+                       (frames_.size() > 1 ? pointer(frames_.size() - 1).str() : std::string("the top-level object")) +
+                       " (given twice; say it once)");
+    return true;
+  }
+  bool parse_error(std::size_t, const std::string&, const nlohmann::detail::exception&) override {
+    return false;  // the DOM parse has reported it
+  }
+
+ private:
+  struct Frame {
+    bool array = false;
+    long index = -1;                       // arrays: index of the current element
+    std::string key;                       // objects: the current key
+    std::unordered_set<std::string> keys;  // objects: the keys so far (an object may have 1e5)
+  };
+  bool value() {
+    if (!frames_.empty() && frames_.back().array) ++frames_.back().index;
+    return true;
+  }
+  bool open(bool array) {
+    value();
+    frames_.push_back({array, -1, {}, {}});
+    return true;
+  }
+  bool close() {
+    frames_.pop_back();
+    return true;
+  }
+  JsonPath pointer(std::size_t depth) const {
+    JsonPath p;
+    for (std::size_t i = 0; i < depth && i < frames_.size(); ++i)
+      p = frames_[i].array ? p / static_cast<std::size_t>(frames_[i].index) : p / frames_[i].key;
+    return p;
+  }
+  Diagnostics& diags_;
+  std::vector<Frame> frames_;
+};
+
+}  // namespace
+
 // The text as JSON (parse_diagram.hpp): size, depth and value-count limits, duplicate keys, syntax, NUL bytes.
 // false (with the problems in diags) when it is not a JSON document blocksim may read.
 bool parse_json_text(const std::string& text, json& j, Diagnostics& diags) {
@@ -559,53 +625,11 @@ bool parse_json_text(const std::string& text, json& j, Diagnostics& diags) {
   }
   if (!check_depth(text, diags)) return false;
   try {
-    // Duplicate keys: JSON leaves their meaning open (nlohmann keeps the last, others the
-    // first), so a diagram with one is ambiguous. Found while parsing, with their paths.
-    struct Frame {
-      bool array = false;
-      long index = -1;  // arrays: index of the current element
-      std::string key;  // objects: the current key
-      std::vector<std::string> keys;
-    };
-    std::vector<Frame> frames;
-    auto pointer = [&](std::size_t depth) {
-      JsonPath p;
-      for (std::size_t i = 0; i < depth && i < frames.size(); ++i)
-        p = frames[i].array ? p / static_cast<std::size_t>(frames[i].index) : p / frames[i].key;
-      return p;
-    };
-    auto enter_element = [&] {
-      if (!frames.empty() && frames.back().array) ++frames.back().index;
-    };
-    j = json::parse(text, [&](int, json::parse_event_t event, json& parsed) {
-      switch (event) {
-        case json::parse_event_t::object_start:
-        case json::parse_event_t::array_start:
-          enter_element();
-          frames.push_back({event == json::parse_event_t::array_start, -1, {}, {}});
-          break;
-        case json::parse_event_t::object_end:
-        case json::parse_event_t::array_end:
-          if (!frames.empty()) frames.pop_back();
-          break;
-        case json::parse_event_t::key: {
-          Frame& f = frames.back();
-          f.key = parsed.get<std::string>();
-          if (std::find(f.keys.begin(), f.keys.end(), f.key) != f.keys.end())
-            diags.error(pointer(frames.size()), "duplicate key \"" + safe_snippet(f.key, 60) + "\" in " +
-                                                    (frames.size() > 1 ? pointer(frames.size() - 1).str()
-                                                                       : std::string("the top-level object")) +
-                                                    " (given twice; say it once)");
-          else
-            f.keys.push_back(f.key);
-          break;
-        }
-        case json::parse_event_t::value:
-          enter_element();
-          break;
-      }
-      return true;
-    });
+    j = json::parse(text);
+    // Duplicate keys, with their paths: a second pass, of events only (nlohmann's parse
+    // callback scans an array's elements at the end of each object in it: quadratic).
+    DuplicateKeys dup(diags);
+    json::sax_parse(text, &dup);
     if (!diags.empty()) return false;
   } catch (const std::bad_alloc&) {
     diags.error("", "out of memory while parsing the file (" + std::to_string(text.size() >> 20) + " MiB)");

@@ -1,6 +1,8 @@
 #include "framework/solve/result_sink.hpp"
 
 #include <exception>
+#include <map>
+#include <numeric>
 #include <limits>
 
 #include "framework/solve/compiled_diagram.hpp"
@@ -17,20 +19,20 @@ LogLayout LogLayout::of(const CompiledDiagram& diagram) {
     col += s.size;
   }
   // A signal uses "t" when its rows are every row written: when its `every` divides every
-  // other signal's (rows with grid % k == 0 include those of any multiple of k).
+  // other signal's (rows with grid % k == 0 include those of any multiple of k), that is,
+  // divides their greatest common divisor. Linear in the signals: a log list may have 1e5.
   l.times.push_back({"t", 1});
+  int all = 0;
+  for (const auto& s : l.signals) all = std::gcd(all, s.every);
+  std::map<int, int> time_of;  // every -> its time column, for the others
   for (auto& s : l.signals) {
-    bool divides_all = true;
-    for (const auto& o : l.signals) divides_all = divides_all && o.every % s.every == 0;
-    if (divides_all) {
+    if (all % s.every == 0) {
       l.times[0].every = s.every;
       continue;
     }
-    const std::string name = "t_every_" + std::to_string(s.every);
-    std::size_t i = 1;
-    while (i < l.times.size() && l.times[i].name != name) ++i;
-    if (i == l.times.size()) l.times.push_back({name, s.every});
-    s.time = static_cast<int>(i);
+    const auto [it, fresh] = time_of.emplace(s.every, static_cast<int>(l.times.size()));
+    if (fresh) l.times.push_back({"t_every_" + std::to_string(s.every), s.every});
+    s.time = it->second;
   }
   return l;
 }
