@@ -301,6 +301,45 @@ TEST(SubsystemPaths, ExponentialExpansionStopsAtTheBlockLimitWithTheIncludeChain
   }
 }
 
+// A level is counted before it is built: with a limit of 20000 blocks, 21 instances of a
+// 1000-block file are refused from the count, before any instance's blocks are made, and
+// name the instance that crosses the limit; 20 of them load. Each file is read and flattened once
+// per level, and every instance gets its own copy (its own parameter value here).
+TEST(SubsystemPaths, ALevelPastTheBlockLimitIsRefusedBeforeAnyBlockIsMade) {
+  using nlohmann::json;
+  const fs::path dir = temp_dir("wide_level");
+  fs::create_directories(dir);
+  json mid = {{"name", "mid"},
+              {"interface", {{"outputs", {{"y", "c0.y"}}}, {"params", {{"v", "c0.value"}}}}},
+              {"blocks", json::array()}};
+  for (int i = 0; i < 1000; ++i)
+    mid["blocks"].push_back({{"name", "c" + std::to_string(i)}, {"type", "constant"}, {"params", {{"value", 1.0}}}});
+  std::ofstream(dir / "mid.json") << mid.dump();
+  auto top = [&](int n) {
+    json t = {{"name", "top"}, {"blocks", json::array()}, {"simulation", {{"t_final", 0.01}}}};
+    for (int i = 0; i < n; ++i)
+      t["blocks"].push_back({{"name", "s" + std::to_string(i)}, {"subsystem", "mid.json"}, {"params", {{"v", i}}}});
+    const fs::path f = dir / ("top" + std::to_string(n) + ".json");
+    std::ofstream(f) << t.dump();
+    return f.string();
+  };
+  LoadOptions o;
+  o.max_blocks = 20000;
+  try {
+    load_diagram(top(21), registry(), o);
+    ADD_FAILURE() << "loaded";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("/blocks/20/subsystem: subsystem \"s20\""));
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("past 20000 blocks made while flattening"));
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("counted before any was made"));
+  }
+  const LoadedDiagram d = load_diagram(top(20), registry(), o);
+  EXPECT_EQ(d.diagram->num_blocks(), 20000);
+  for (int i : {0, 1, 19})
+    EXPECT_EQ(d.spec.blocks[static_cast<std::size_t>(i) * 1000].params["value"], i) << "instance " << i;
+  fs::remove_all(dir);
+}
+
 TEST(NonRegularFiles, AFifoAsDiagramOrSubsystemIsRefusedWithoutBlocking) {
   const fs::path dir = temp_dir("fifo");
   fs::create_directories(dir);

@@ -66,6 +66,11 @@ class LevelFlattener {
     bool any = false;
     for (const auto& b : spec_.blocks) any = any || (b.valid && !b.subsystem.empty());
     if (!any || too_deep()) return;
+    if (!fits()) {  // past the block limit: nothing of the diagram is kept
+      spec_.blocks.clear();
+      spec_.connections.clear();
+      return;
+    }
     for (const auto& b : spec_.blocks) {
       if (b.subsystem.empty() || !b.valid) {  // a block, or an instance already reported as malformed
         blocks_.push_back(b);
@@ -97,11 +102,21 @@ class LevelFlattener {
   bool too_deep();
   // The subsystem's file, or "" after reporting why it cannot be used (not .json, outside
   // the allowed folders, including itself).
-  fs::path usable_file(const BlockSpec& b, std::string& canonical);
+  fs::path usable_file(const BlockSpec& b, std::string& canonical, Diagnostics& diags);
   // Replaces instance b by its blocks; false when the diagram went past the block limit.
   bool expand(const BlockSpec& b);
   // The inner file read and flattened, its problems reported under b; false when it had some.
-  bool read_inner(const BlockSpec& b, const fs::path& file, DiagramSpec& inner);
+  bool read_inner(const BlockSpec& b, const fs::path& file, const std::string& canonical, DiagramSpec& inner);
+  // A subsystem file as this level's instances use it: read and flattened once (every
+  // instance of a level has the same include chain, so the same result), with its problems.
+  struct InnerFile {
+    DiagramSpec spec;
+    Diagnostics diags;
+  };
+  const InnerFile& inner_file(const fs::path& file, const std::string& canonical);
+  // The blocks this level flattens to, counted before any is made: false (reported) when
+  // that takes the diagram past the block limit.
+  bool fits();
   // The files the inner diagram was made from, and the plugins it asks for.
   void take_sources(const BlockSpec& b, const fs::path& file, const DiagramSpec& inner);
   // The instance's "params": exposed parameters, and "block.param" of any inner block.
@@ -125,6 +140,7 @@ class LevelFlattener {
   // "sub.port" -> the inner output that feeds it when nothing outside does, and where that is said.
   std::map<std::string, std::pair<std::string, Origin>> default_of_;
   std::set<std::string> fed_;  // exposed inputs connected here (or passed on by this diagram's interface)
+  std::map<std::string, InnerFile> inner_files_;  // by canonical path
 };
 
 void flatten(DiagramSpec& spec, Diagnostics& diags, FlattenState& st, std::vector<std::string> stack) {
@@ -146,32 +162,59 @@ bool LevelFlattener::too_deep() {
   return true;
 }
 
-fs::path LevelFlattener::usable_file(const BlockSpec& b, std::string& canonical) {
+fs::path LevelFlattener::usable_file(const BlockSpec& b, std::string& canonical, Diagnostics& diags) {
   const JsonPath& path = b.origin.path;
   fs::path file(b.subsystem);
   if (file.is_relative()) file = spec_.dir / file;
   std::error_code ec;
   canonical = fs::weakly_canonical(file, ec).string();
   if (file.extension() != ".json") {
-    diags_.error(path / "subsystem", "subsystem \"" + b.name + "\": \"" + b.subsystem +
-                                         "\" is not a .json file (subsystems are diagram files ending in .json)");
+    diags.error(path / "subsystem", "subsystem \"" + b.name + "\": \"" + b.subsystem +
+                                        "\" is not a .json file (subsystems are diagram files ending in .json)");
     return {};
   }
   bool inside = false;
   for (const auto& r : st_.roots) inside = inside || is_inside(fs::path(canonical), r);
   if (!inside) {
-    diags_.error(path / "subsystem", "subsystem \"" + b.name + "\": " + canonical +
-                                         " is outside the folders subsystems may come from (" + roots_text() +
-                                         "); add its folder with --include-path");
+    diags.error(path / "subsystem", "subsystem \"" + b.name + "\": " + canonical +
+                                        " is outside the folders subsystems may come from (" + roots_text() +
+                                        "); add its folder with --include-path");
     return {};
   }
   const std::string self = fs::weakly_canonical(spec_.file, ec).string();
   if (std::find(stack_.begin(), stack_.end(), canonical) != stack_.end() || canonical == self) {
-    diags_.error(path / "subsystem",
-                 "subsystem \"" + b.name + "\" includes itself: " + chain() + self + " -> " + canonical);
+    diags.error(path / "subsystem",
+                "subsystem \"" + b.name + "\" includes itself: " + chain() + self + " -> " + canonical);
     return {};
   }
   return file;
+}
+
+bool LevelFlattener::fits() {
+  const std::size_t limit = st_.options.max_blocks;
+  if (st_.made > limit) return false;  // reported where it happened
+  std::size_t total = 0;
+  for (const auto& b : spec_.blocks) {
+    std::string canonical;
+    Diagnostics quiet;  // a file that cannot be used is reported when its instance is expanded
+    const fs::path file = b.subsystem.empty() || !b.valid ? fs::path() : usable_file(b, canonical, quiet);
+    const InnerFile* f = file.empty() ? nullptr : &inner_file(file, canonical);
+    total += f && f->diags.empty() ? f->spec.blocks.size() : 1;
+    if (st_.made > limit) {  // the inner file went past it: its report, once, under this instance
+      DiagramSpec unused;
+      read_inner(b, file, canonical, unused);
+      return false;
+    }
+    if (st_.made + total > limit) {
+      st_.made = limit + 1;
+      diags_.error(b.origin.path / "subsystem", "subsystem \"" + b.name + "\" (" + file.string() +
+                                                    ") takes the diagram past " + std::to_string(limit) +
+                                                    " blocks made while flattening (include chain: " + chain() +
+                                                    spec_.file + " -> " + canonical + "; counted before any was made)");
+      return false;
+    }
+  }
+  return true;
 }
 
 bool LevelFlattener::expand(const BlockSpec& b) {
@@ -182,10 +225,10 @@ bool LevelFlattener::expand(const BlockSpec& b) {
   placeholder.valid = false;
   const JsonPath& path = b.origin.path;
   std::string canonical;
-  const fs::path file = usable_file(b, canonical);
+  const fs::path file = usable_file(b, canonical, diags_);
   DiagramSpec inner;
   // st_.made past the limit: already reported, stop reading files at once.
-  if (file.empty() || st_.made > options.max_blocks || !read_inner(b, file, inner)) {
+  if (file.empty() || st_.made > options.max_blocks || !read_inner(b, file, canonical, inner)) {
     blocks_.push_back(placeholder);
     return true;
   }
@@ -213,14 +256,23 @@ bool LevelFlattener::expand(const BlockSpec& b) {
   return true;
 }
 
-bool LevelFlattener::read_inner(const BlockSpec& b, const fs::path& file, DiagramSpec& inner) {
-  const JsonPath& path = b.origin.path;
+const LevelFlattener::InnerFile& LevelFlattener::inner_file(const fs::path& file, const std::string& canonical) {
+  if (auto it = inner_files_.find(canonical); it != inner_files_.end()) return it->second;
+  InnerFile& f = inner_files_[canonical];
   std::error_code ec;
-  Diagnostics inner_diags;
-  inner = read_diagram_file(file.string(), inner_diags, st_.options.file_cache.get());
+  f.spec = read_diagram_file(file.string(), f.diags, st_.options.file_cache.get());
   std::vector<std::string> inner_stack = stack_;
   inner_stack.push_back(fs::weakly_canonical(spec_.file, ec).string());
-  if (inner_diags.empty()) flatten(inner, inner_diags, st_, inner_stack);
+  if (f.diags.empty()) flatten(f.spec, f.diags, st_, inner_stack);
+  return f;
+}
+
+bool LevelFlattener::read_inner(const BlockSpec& b, const fs::path& file, const std::string& canonical,
+                                DiagramSpec& inner) {
+  const JsonPath& path = b.origin.path;
+  const InnerFile& f = inner_file(file, canonical);
+  const Diagnostics& inner_diags = f.diags;
+  inner = f.spec;
   const std::string prefix = "subsystem \"" + b.name + "\" (" + file.string() + "): ";
   for (const auto& d : inner_diags.items()) {
     Diagnostic dd = d;
