@@ -181,6 +181,7 @@ int blocksim_command(int argc, const char* const* argv, std::ostream& out, std::
     BlockRegistry registry;
     register_standard_blocks(registry);
     LoadOptions load_options;
+    load_options.stop = stop;
     for (const auto& p : common.include_paths) load_options.include_paths.emplace_back(p);
     for (const auto& a : common.sets) load_options.set.push_back(parse_override(a));
     for (const auto& p : common.plugin_path) load_options.plugin_path.emplace_back(p);
@@ -195,6 +196,9 @@ int blocksim_command(int argc, const char* const* argv, std::ostream& out, std::
   } catch (const InputError& e) {
     err << e.what();
     return kExitBadInput;
+  } catch (const Interrupted& e) {
+    err << "blocksim: " << e.what() << "\n";
+    return kExitSimulationFailed;
   } catch (const std::bad_alloc&) {
     err << "blocksim: out of memory (is a limit set with ulimit -v, or is the diagram very large?)\n";
     return kExitSimulationFailed;

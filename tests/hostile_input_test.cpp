@@ -436,6 +436,51 @@ TEST(HostileInput, SigintWhileGnuplotRunsStopsGnuplotAndTheProgram) {
   fs::remove_all(dir);
 }
 
+// SIGINT while a large diagram loads (600 instances of a 1000-block file: seconds of
+// flattening and building) ends the load at once with the reason, exit code 1; without
+// the checks the load would finish and say ok.
+TEST(HostileInput, SigintWhileLoadingStopsTheLoad) {
+  const fs::path dir = temp_dir("sigint_loading");
+  fs::create_directories(dir);
+  {
+    std::ofstream mid(dir / "mid.json");
+    mid << R"({"name": "mid", "interface": {"outputs": {"y": "c0.y"}}, "blocks": [)";
+    for (int i = 0; i < 1000; ++i)
+      mid << (i ? "," : "") << R"({"name": "c)" << i << R"(", "type": "constant", "params": {"value": 1}})";
+    mid << "]}";
+    std::ofstream top(dir / "top.json");
+    top << R"({"name": "top", "blocks": [)";
+    for (int i = 0; i < 600; ++i) top << (i ? "," : "") << R"({"name": "s)" << i << R"(", "subsystem": "mid.json"})";
+    top << "]}";
+  }
+  const std::string exe = BLOCKSIM_EXE, top = (dir / "top.json").string(), err_file = (dir / "err").string();
+  std::vector<char*> argv = {const_cast<char*>(exe.c_str()), const_cast<char*>("check"), const_cast<char*>(top.c_str()),
+                             nullptr};
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 2, err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+  pid_t blocksim = 0;
+  ASSERT_EQ(posix_spawn(&blocksim, exe.c_str(), &fa, nullptr, argv.data(), environ), 0);
+  posix_spawn_file_actions_destroy(&fa);
+  ::usleep(300000);  // reading the two files takes milliseconds: it is flattening by now
+  ASSERT_EQ(::kill(blocksim, SIGINT), 0);
+  int status = 0;
+  bool ended = false;
+  for (int i = 0; i < 300 && !ended; ++i) {  // 30 s at most (it takes milliseconds)
+    ::usleep(100000);
+    ended = ::waitpid(blocksim, &status, WNOHANG) == blocksim;
+  }
+  if (!ended) {
+    ::kill(blocksim, SIGKILL);
+    ::waitpid(blocksim, &status, 0);
+  }
+  ASSERT_TRUE(ended) << "blocksim went on loading after SIGINT";
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 1) << status;
+  EXPECT_THAT(slurp(dir / "err"), ::testing::HasSubstr("stopped (SIGINT or SIGTERM) while "));
+  fs::remove_all(dir);
+}
+
 TEST(HostileInput, AHugeArrayIsRefusedBeforeParsing) {
   // 30 million numbers in 60 MB (under the 64 MiB file limit): parsed, they would take
   // gigabytes; the value count is checked first, in one pass over the text.

@@ -20,12 +20,16 @@ namespace {
 // lists every problem.
 class DiagramBuilder {
  public:
-  DiagramBuilder(const DiagramSpec& spec, const BlockRegistry& registry, Diagnostics& diags)
-      : spec_(spec), registry_(registry), diags_(diags) {}
+  DiagramBuilder(const DiagramSpec& spec, const BlockRegistry& registry, Diagnostics& diags, StopToken stop)
+      : spec_(spec), registry_(registry), diags_(diags), stop_(stop) {}
 
   std::unique_ptr<CompiledDiagram> build(Wiring* keep) {
     const std::size_t before = diags_.size();
-    for (std::size_t i = 0; i < spec_.blocks.size(); ++i) make_block(i);
+    for (std::size_t i = 0; i < spec_.blocks.size(); ++i) {
+      throw_if_stopped(stop_, "making the diagram's blocks");
+      make_block(i);
+    }
+    throw_if_stopped(stop_, "wiring the diagram");
     connect();
     check_rate_transitions();
     if (spec_.as_subsystem) {  // a subsystem file on its own: what its interface names must exist
@@ -49,6 +53,7 @@ class DiagramBuilder {
       return nullptr;
     }
     if (!group_sampled_subsystems(spec, w, logs_, diags)) return nullptr;
+    throw_if_stopped(stop_, "scheduling the diagram");
     return std::make_unique<CompiledDiagram>(spec.name, std::move(w), logs_, every_);
   }
 
@@ -74,6 +79,7 @@ class DiagramBuilder {
   const DiagramSpec& spec_;
   const BlockRegistry& registry_;
   Diagnostics& diags_;
+  const StopToken stop_;
   Wiring w_;
   std::map<std::string, int> index_;            // name -> block index in w_
   std::map<std::string, std::string> invalid_;  // names of blocks that could not be made
@@ -330,8 +336,8 @@ void DiagramBuilder::resolve_logs() {
 }  // namespace
 
 std::unique_ptr<CompiledDiagram> build_diagram(const DiagramSpec& spec, const BlockRegistry& registry,
-                                               Diagnostics& diags, Wiring* keep) {
-  return DiagramBuilder(spec, registry, diags).build(keep);
+                                               Diagnostics& diags, Wiring* keep, StopToken stop) {
+  return DiagramBuilder(spec, registry, diags, stop).build(keep);
 }
 
 }  // namespace blocksim

@@ -15,8 +15,9 @@ namespace blocksim {
 
 // Makes the blocks and checks the wiring; nullptr when `diags` gained errors. With `keep`,
 // the blocks made and the connections resolved are moved there instead, whatever the
-// problems (for a drawing of a diagram that does not check), and nullptr is returned.
+// problems (for a drawing of a diagram that does not check), and nullptr is returned. A
+// stop request ends it with Interrupted (checked per block made).
 std::unique_ptr<CompiledDiagram> build_diagram(const DiagramSpec& spec, const BlockRegistry& registry,
-                                               Diagnostics& diags, Wiring* keep = nullptr);
+                                               Diagnostics& diags, Wiring* keep = nullptr, StopToken stop = {});
 
 }  // namespace blocksim

@@ -76,6 +76,7 @@ Diagnostics at_the_set(const Diagnostics& diags, const std::vector<std::pair<std
 // checked against it. `where` names the file in the error.
 LoadedDiagram finish_loading(DiagramSpec spec, Diagnostics& diags, const BlockRegistry& registry,
                              const LoadOptions& options, const std::string& where) {
+  throw_if_stopped(options.stop, "reading the diagram");
   LoadedDiagram out;
   out.spec = std::move(spec);
   apply_log_options(out.spec, options);
@@ -86,9 +87,9 @@ LoadedDiagram finish_loading(DiagramSpec spec, Diagnostics& diags, const BlockRe
   BlockRegistry local;
   const BlockRegistry& reg = with_plugins(out.spec, registry, local, diags, options.plugin_path);
   if (diags.empty())
-    out.diagram = build_diagram(out.spec, reg, diags);
+    out.diagram = build_diagram(out.spec, reg, diags, nullptr, options.stop);
   else if (!out.spec.name.empty() || !out.spec.blocks.empty())
-    build_diagram(out.spec, reg, diags);
+    build_diagram(out.spec, reg, diags, nullptr, options.stop);
   if (out.diagram) {
     check_state_tolerances(out.spec.simulation, *out.diagram, diags);
     if (const std::string why = fixed_step_sample_time_problem(out.spec.simulation, *out.diagram); !why.empty())

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "framework/core/json_path.hpp"
+#include "framework/core/stop.hpp"
 #include "framework/core/text_file.hpp"
 #include "framework/solve/settings.hpp"
 
@@ -159,6 +160,9 @@ struct LoadOptions {
   // Diagram and subsystem files read once and reused (a sweep loads one diagram thousands of
   // times); null: every load reads the files (parse_diagram.hpp).
   std::shared_ptr<DiagramFileCache> file_cache;
+  // A stop request ends the load with Interrupted (checked per subsystem instance while
+  // flattening and per block while building).
+  StopToken stop;
 };
 
 // Splits "block.port"; false when malformed.

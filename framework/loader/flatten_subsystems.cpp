@@ -72,6 +72,7 @@ class LevelFlattener {
       return;
     }
     for (const auto& b : spec_.blocks) {
+      throw_if_stopped(st_.options.stop, "flattening subsystems");
       if (b.subsystem.empty() || !b.valid) {  // a block, or an instance already reported as malformed
         blocks_.push_back(b);
         continue;
@@ -195,6 +196,7 @@ bool LevelFlattener::fits() {
   if (st_.made > limit) return false;  // reported where it happened
   std::size_t total = 0;
   for (const auto& b : spec_.blocks) {
+    throw_if_stopped(st_.options.stop, "flattening subsystems");
     std::string canonical;
     Diagnostics quiet;  // a file that cannot be used is reported when its instance is expanded
     const fs::path file = b.subsystem.empty() || !b.valid ? fs::path() : usable_file(b, canonical, quiet);

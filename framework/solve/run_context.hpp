@@ -19,35 +19,11 @@
 #include <string>
 #include <vector>
 
+#include "framework/core/stop.hpp"
 #include "framework/solve/compiled_diagram.hpp"
 #include "framework/solve/integrator.hpp"
 
 namespace blocksim {
-
-// Asks running simulations to stop. request_stop() is async-signal-safe (one lock-free
-// atomic store), so a SIGINT handler may call it.
-class StopSource {
- public:
-  void request_stop() { flag_.store(true, std::memory_order_relaxed); }
-  void reset() { flag_.store(false, std::memory_order_relaxed); }
-  bool stop_requested() const { return flag_.load(std::memory_order_relaxed); }
-  const std::atomic<bool>* flag() const { return &flag_; }
-
- private:
-  std::atomic<bool> flag_{false};
-  static_assert(std::atomic<bool>::is_always_lock_free);
-};
-
-// What a simulation watches: a StopSource's flag, or nothing (never stops).
-class StopToken {
- public:
-  StopToken() = default;
-  StopToken(const StopSource& s) : flag_(s.flag()) {}  // NOLINT: implicit on purpose
-  bool stop_requested() const { return flag_ && flag_->load(std::memory_order_relaxed); }
-
- private:
-  const std::atomic<bool>* flag_ = nullptr;
-};
 
 // An amount added to one element of the signal buffer right after the block computing it,
 // so everything downstream sees it: an input of a linearization (a connection cut open).

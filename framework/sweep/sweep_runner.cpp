@@ -698,6 +698,9 @@ std::string SweepRun::run_one(long run, bool& failed, bool& interrupted) const {
       failure = r.failure;
   } catch (const InputError& e) {
     failure = "bad input: " + first_problem(e);
+  } catch (const Interrupted&) {  // stopped while loading: not a result
+    interrupted = true;
+    return "";
   } catch (const std::exception& e) {
     failure = std::string("error: ") + e.what();
   }
