@@ -3,7 +3,8 @@
 Python's own float parsing (CSV, correctly rounded). Every value of the HDF5 and MAT files
 must equal the CSV's to the last bit; decimated signals must have exactly the rows the CSV
 has values for; a run killed with SIGKILL must leave a readable CSV and HDF5 file holding
-the rows flushed so far and saying it is incomplete.
+the rows flushed so far and saying it is incomplete; a file-size limit must end the run
+with whole rows, readable files and the reason.
 
 usage: results_readers_check.py BLOCKSIM_EXE SOURCE_DIR WORK_DIR
 """
@@ -166,6 +167,51 @@ with h5py.File(os.path.join(out, "signals.h5"), "r") as f:
     k = min(rows, len(csv["t"]))
     check(same_bits(f["t"][:k], csv["t"][:k]), "the killed run's HDF5 rows equal its CSV rows")
     check(same_bits(f["signals/plant.y"][:k, 0], csv["plant.y[0]"][:k]), "the killed run's HDF5 values equal the CSV")
+
+# 4. A file-size limit (ulimit -f; a full disk fails the same way): the run ends saying which
+# file failed and how many rows it keeps; the CSV holds exactly those rows, whole, each equal
+# to the unlimited run's; the files stats.json lists open in their readers, and hold at least
+# those rows; stats.json says incomplete, with the reason, not "running".
+import re
+import resource
+
+
+def limited(kib):
+    return lambda: resource.setrlimit(resource.RLIMIT_FSIZE, (kib * 1024, kib * 1024))
+
+
+full = os.path.join(work, "unlimited")
+run("--out", full, "--format", "csv", "--t-final", "1", "-q")
+_, whole = read_csv(os.path.join(full, "signals.csv"))
+for kib in (200, 1000):
+    out = os.path.join(work, "limit%d" % kib)
+    p = subprocess.run([exe, "run", fig5, "--out", out, "--t-final", "1", "--format", "csv,hdf5,mat"],
+                       capture_output=True, text=True, preexec_fn=limited(kib))
+    check(p.returncode == 1, "limit %d KiB: exit code 1, got %d (%s)" % (kib, p.returncode, p.stderr[-300:]))
+    m = re.search(r"cannot write \S*signals\.csv: File too large .*it keeps its first (\d+) rows", p.stderr)
+    check(m is not None, "limit %d KiB: the message names the file and its rows: %r" % (kib, p.stderr[-400:]))
+    kept = int(m.group(1)) if m else -1
+    with open(os.path.join(out, "signals.csv"), "rb") as f:
+        check(f.read().endswith(b"\n"), "limit %d KiB: the CSV ends with a whole row" % kib)
+    header, csv = read_csv(os.path.join(out, "signals.csv"))  # asserts every row is whole
+    check(len(csv["t"]) == kept, "limit %d KiB: the CSV holds the %d rows said (%d)" % (kib, kept, len(csv["t"])))
+    check(same_bits(csv["t"], whole["t"][:kept]) and same_bits(csv["plant.y[0]"], whole["plant.y[0]"][:kept]),
+          "limit %d KiB: the kept rows are the unlimited run's" % kib)
+    stats = json.load(open(os.path.join(out, "stats.json")))
+    check(stats["complete"] is False and "running" not in stats and "File too large" in stats["reason"],
+          "limit %d KiB: stats.json says why: %r" % (kib, stats.get("reason")))
+    for f in stats["files"]:
+        check(os.path.exists(os.path.join(out, f)), "limit %d KiB: %s is listed and there" % (kib, f))
+    if "signals.h5" in stats["files"]:
+        with h5py.File(os.path.join(out, "signals.h5"), "r") as f:
+            check(f["t"].shape[0] >= kept, "limit %d KiB: the HDF5 file holds the CSV's rows" % kib)
+    if "signals.mat" in stats["files"]:
+        mat = scipy.io.loadmat(os.path.join(out, "signals.mat"))
+        check(mat["t"].shape[0] >= kept, "limit %d KiB: the MAT file holds the CSV's rows" % kib)
+    for f in ("signals.h5", "signals.mat"):
+        if f not in stats["files"]:
+            check(not os.path.exists(os.path.join(out, f)) and f in stats["reason"],
+                  "limit %d KiB: %s, unreadable, is removed and said" % (kib, f))
 
 # blocksim linearize --format mat,hdf5: the same A, B, C, D, x and names as its JSON.
 lin = os.path.join(work, "linearize")

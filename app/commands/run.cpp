@@ -160,13 +160,15 @@ class RunCommand final : public Command {
     ProgressSink progress_line(err, progress_ ? 0.0 : 1.0);
     const bool show_progress = progress_ || (!quiet_ && ::isatty(STDERR_FILENO));
     SimulationResult r = simulate(*d.diagram, settings, folder.sink(show_progress ? &progress_line : nullptr), stop);
-    folder.finish(r);
     std::string files;
-    for (const auto& f : desc.formats) files += (files.empty() ? "" : ", ") + results_file_name(f);
+    for (const auto& f : folder.finish(r)) files += (files.empty() ? "" : ", ") + f;
     if (!r.complete) {
       err << "blocksim run: " << file_ << ": simulation failed: " << r.failure << "\n";
-      err << "blocksim run: kept " << r.rows() << " rows up to t = " << r.t_reached << " in " << out_dir_ << " ("
-          << files << "; stats.json says \"complete\": false)\n";
+      // A failed write says itself what its file keeps; the files may differ in their rows.
+      const bool write_failed = r.failure.rfind("cannot write results", 0) == 0;
+      err << "blocksim run: kept " << (write_failed ? std::string() : std::to_string(r.rows()) + " rows ")
+          << "up to t = " << r.t_reached << " in " << out_dir_ << " (" << (files.empty() ? "no results file" : files)
+          << "; stats.json says \"complete\": false)\n";
       return kExitSimulationFailed;
     }
     if (!quiet_) out << d.spec.name << ": " << summary_line(r) << "; wrote " << out_dir_ << " (" << files << ")\n";

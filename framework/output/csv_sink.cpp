@@ -7,6 +7,7 @@
 #include <charconv>
 #include <cstring>
 
+#include "framework/core/params.hpp"
 #include "framework/output/safe_files.hpp"
 
 namespace blocksim {
@@ -33,6 +34,7 @@ void CsvSink::begin(const LogLayout& layout) {
   for (const auto& c : layout.columns) header += "," + c;
   header += "\n";
   put(header.data(), header.size());
+  bytes_ = header.size();
 }
 
 std::size_t format_csv_rows(const RowBlock& rows, const LogLayout& layout, std::vector<char>& out) {
@@ -61,7 +63,31 @@ std::size_t format_csv_rows(const RowBlock& rows, const LogLayout& layout, std::
 
 void CsvSink::write(const RowBlock& rows) {
   const std::size_t n = format_csv_rows(rows, layout_, buf_);
-  put(buf_.data(), n);
+  std::size_t done = 0;
+  while (done < n) {
+    const ssize_t w = ::write(fd_, buf_.data() + done, n - done);
+    if (w < 0 && errno == EINTR) continue;
+    if (w < 0) {
+      // A full disk or a file-size limit: the file is cut back to its last whole row (a
+      // reader never sees half a number), and the message says what it keeps.
+      const int err = errno;
+      std::size_t keep = done, kept_rows = 0;
+      while (keep > 0 && buf_[keep - 1] != '\n') --keep;
+      for (std::size_t i = 0; i < keep; ++i) kept_rows += buf_[i] == '\n';
+      const bool cut = ::ftruncate(fd_, static_cast<off_t>(bytes_ + keep)) == 0;
+      rows_ += kept_rows;
+      std::string msg = "cannot write " + path_.string() + ": " + std::strerror(err);
+      if (err == ENOSPC || err == EFBIG || err == EDQUOT) msg += " (a full disk, a quota or a file-size limit)";
+      msg += cut ? "; it keeps its first " + std::to_string(rows_) + " rows" +
+                       (rows_ > 0 ? ", to t = " + fmt_number(kept_rows > 0 ? rows.t(kept_rows - 1) : last_t_) : "")
+                 : "; its last row may be cut short";
+      throw OutputError(msg);
+    }
+    done += static_cast<std::size_t>(w);
+  }
+  bytes_ += n;
+  rows_ += rows.size();
+  if (rows.size() > 0) last_t_ = rows.t(rows.size() - 1);
 }
 
 void CsvSink::finish(const SimulationResult&) {

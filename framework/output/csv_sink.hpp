@@ -31,6 +31,8 @@ class CsvSink final : public ResultSink {
   int fd_ = -1;
   LogLayout layout_;
   std::vector<char> buf_;
+  std::size_t bytes_ = 0, rows_ = 0;  // written whole: the header and every row so far
+  double last_t_ = 0.0;               // of the last row written
 };
 
 // Formats rows as CSV lines (no header) at the start of `out` (grown when too small) and

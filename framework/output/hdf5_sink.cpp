@@ -147,6 +147,16 @@ struct Hdf5Sink::Impl {
   }
 };
 
+namespace {
+// HDF5's own exit handler closes the files still open, and a file whose close failed (a
+// write error at close: a full disk, a file-size limit) makes it crash there (in
+// H5F__close_cb, HDF5 1.10.8) after the run has ended and said why. The exit has nothing
+// left to save (the sinks close their files, and a failed file is reported), so the handler
+// is not installed: asked for when libblocksim is loaded, before any HDF5 call (a process
+// that used HDF5 already keeps its handler: the call then does nothing).
+[[maybe_unused]] const bool kNoHdf5ExitHandler = (H5dont_atexit(), true);
+}  // namespace
+
 Hdf5Sink::Hdf5Sink(std::filesystem::path path, const RunDescription& description) : p_(std::make_unique<Impl>()) {
   quiet();
   p_->path = std::move(path);

@@ -1,12 +1,15 @@
 #include "framework/output/results_folder.hpp"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
 #include <sstream>
+
+#include <hdf5.h>
 
 #include "framework/output/csv_sink.hpp"
 #include "framework/output/hdf5_sink.hpp"
@@ -183,10 +186,57 @@ void ResultsFolder::write_manifest() {
   write_file_atomically(dir_ / kManifest, text);
 }
 
-void ResultsFolder::finish(const SimulationResult& r) {
+namespace {
+// Whether a results file holds what a reader can open: HDF5 that opens, a MAT-file whose
+// elements (8-byte tag: type, size) end exactly at its end; CSV is cut back to whole rows
+// by its sink.
+bool readable(const std::string& format, const fs::path& p) {
+  if (format == "hdf5") {
+    const hid_t f = H5Fopen(p.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    return f >= 0 && H5Fclose(f) >= 0;
+  }
+  if (format != "mat") return true;
+  // The tags only, read where they are (the file may hold gigabytes of rows).
+  const int fd = ::open(p.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW);
+  if (fd < 0) return false;
+  struct stat st {};
+  const bool regular = ::fstat(fd, &st) == 0 && S_ISREG(st.st_mode);
+  const auto size = regular ? static_cast<std::uint64_t>(st.st_size) : 0;
+  std::uint64_t at = 128;  // the header
+  bool ok = regular && size >= at;
+  while (ok && at + 8 <= size) {
+    std::uint32_t tag[2];
+    ok = ::pread(fd, tag, 8, static_cast<off_t>(at)) == 8;
+    // A small element has its data inside the tag; another, its size after the type.
+    at += tag[0] >> 16 != 0 ? 8 : 8 + ((static_cast<std::uint64_t>(tag[1]) + 7) / 8) * 8;
+  }
+  ::close(fd);
+  return ok && at == size;
+}
+}  // namespace
+
+std::vector<std::string> ResultsFolder::finish(const SimulationResult& r) {
   // The state first: stats.json saying "complete" is the last thing a run writes.
   if (!r.final_state.is_null()) write_file_atomically(dir_ / "final_state.json", r.final_state.dump(1) + "\n");
-  write_file_atomically(dir_ / "stats.json", stats_json(&r, desc_).dump(2) + "\n");
+  // It lists the results files there are: one a failed write never made (a MAT file is
+  // written whole at the end), or left unreadable (then removed), is not among them.
+  RunDescription d = desc_;
+  std::string removed;
+  std::erase_if(d.formats, [&](const std::string& f) {
+    const fs::path p = dir_ / results_file_name(f);
+    if (!something_at(p)) return true;
+    if (readable(f, p)) return false;
+    ::unlink(p.c_str());
+    removed += (removed.empty() ? "" : ", ") + results_file_name(f);
+    return true;
+  });
+  nlohmann::json j = stats_json(&r, d);
+  if (!removed.empty())
+    j["reason"] = j["reason"].get<std::string>() + "; " + removed + " could not be completed and was removed";
+  write_file_atomically(dir_ / "stats.json", j.dump(2) + "\n");
+  std::vector<std::string> kept;
+  for (const auto& f : d.formats) kept.push_back(results_file_name(f));
+  return kept;
 }
 
 }  // namespace blocksim

@@ -47,8 +47,11 @@ class ResultsFolder {
   void add_sink(ResultSink& s) { list_.add(s); }
   // A file this run wrote besides the standard ones (a plot), for the manifest.
   void add_file(const std::string& name);
-  // Replaces stats.json with the outcome.
-  void finish(const SimulationResult& r);
+  // Writes final_state.json and stats.json. A results file a failed write left unreadable
+  // (an HDF5 file whose close failed, a MAT file cut short; a CSV file is cut back to whole
+  // rows by its sink) is removed and said in stats.json's reason. Returns the results files
+  // there are.
+  std::vector<std::string> finish(const SimulationResult& r);
   const std::filesystem::path& dir() const { return dir_; }
 
  private:

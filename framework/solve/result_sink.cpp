@@ -104,7 +104,17 @@ void SinkList::begin(const LogLayout& layout) {
   for (auto* s : sinks_) s->begin(layout);
 }
 void SinkList::write(const RowBlock& rows) {
-  for (auto* s : sinks_) s->write(rows);
+  // Every sink gets the rows even if one fails (a full disk, a file-size limit): the others
+  // keep every row the failing one was given, and its error ends the run.
+  std::exception_ptr first;
+  for (auto* s : sinks_) {
+    try {
+      s->write(rows);
+    } catch (...) {
+      if (!first) first = std::current_exception();
+    }
+  }
+  if (first) std::rethrow_exception(first);
 }
 void SinkList::progress(const RunProgress& p) {
   for (auto* s : sinks_) s->progress(p);
