@@ -183,10 +183,18 @@ def limited(kib):
 full = os.path.join(work, "unlimited")
 run("--out", full, "--format", "csv", "--t-final", "1", "-q")
 _, whole = read_csv(os.path.join(full, "signals.csv"))
+# HDF5 (1.10.8) leaks about 1 KB of a file whose close failed, inside the library: under
+# LeakSanitizer (the sanitizer suite) these runs suppress leaks whose stack is in libhdf5.
+env = dict(os.environ)
+if "ASAN_OPTIONS" in env:
+    supp = os.path.join(work, "lsan_hdf5_failed_close.supp")
+    with open(supp, "w") as f:
+        f.write("leak:libhdf5_serial.so\n")
+    env["LSAN_OPTIONS"] = "suppressions=" + supp
 for kib in (200, 1000):
     out = os.path.join(work, "limit%d" % kib)
     p = subprocess.run([exe, "run", fig5, "--out", out, "--t-final", "1", "--format", "csv,hdf5,mat"],
-                       capture_output=True, text=True, preexec_fn=limited(kib))
+                       capture_output=True, text=True, preexec_fn=limited(kib), env=env)
     check(p.returncode == 1, "limit %d KiB: exit code 1, got %d (%s)" % (kib, p.returncode, p.stderr[-300:]))
     m = re.search(r"cannot write \S*signals\.csv: File too large .*it keeps its first (\d+) rows", p.stderr)
     check(m is not None, "limit %d KiB: the message names the file and its rows: %r" % (kib, p.stderr[-400:]))
