@@ -103,33 +103,33 @@ void MemorySink::write(const RowBlock& rows) {
 void SinkList::begin(const LogLayout& layout) {
   for (auto* s : sinks_) s->begin(layout);
 }
-void SinkList::write(const RowBlock& rows) {
-  // Every sink gets the rows even if one fails (a full disk, a file-size limit): the others
-  // keep every row the failing one was given, and its error ends the run.
+namespace {
+// Calls f on every sink even if one throws, then rethrows the first exception: a failing
+// sink (a full disk) must not keep the others from their rows or from closing their files.
+template <class F>
+void each_sink(const std::vector<ResultSink*>& sinks, F&& f) {
   std::exception_ptr first;
-  for (auto* s : sinks_) {
+  for (auto* s : sinks) {
     try {
-      s->write(rows);
+      f(*s);
     } catch (...) {
       if (!first) first = std::current_exception();
     }
   }
   if (first) std::rethrow_exception(first);
+}
+}  // namespace
+
+void SinkList::write(const RowBlock& rows) {
+  // The others keep every row the failing one was given, and its error ends the run.
+  each_sink(sinks_, [&](ResultSink& s) { s.write(rows); });
 }
 void SinkList::progress(const RunProgress& p) {
   for (auto* s : sinks_) s->progress(p);
 }
 void SinkList::finish(const SimulationResult& r) {
   // Every sink gets to finish (close its file, say "incomplete") even if one fails.
-  std::exception_ptr first;
-  for (auto* s : sinks_) {
-    try {
-      s->finish(r);
-    } catch (...) {
-      if (!first) first = std::current_exception();
-    }
-  }
-  if (first) std::rethrow_exception(first);
+  each_sink(sinks_, [&](ResultSink& s) { s.finish(r); });
 }
 
 }  // namespace blocksim
